@@ -1,0 +1,1 @@
+//! Learning rewards from demonstrations: soft value iteration, visitation frequencies, MaxEnt IRL.

@@ -1,0 +1,8 @@
+//! hiirl: Human-Interactive Inverse Reinforcement Learning (Pan et al., AAMAS 2018) as a library.
+//!
+//! `world` loads maps into tabular MDPs and holds the automated expert's shortest paths;
+//! `irl` learns rewards from demonstrations (soft value iteration, visitation frequencies,
+//! linear and deep MaxEnt IRL, IRL from failure).
+
+pub mod irl;
+pub mod world;

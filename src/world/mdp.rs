@@ -1,0 +1,66 @@
+//! The tabular MDP that every world becomes: state ids and a deterministic next-state table.
+
+/// Index of a state in a world's MDP (0-based, dense).
+pub type StateId = u32;
+
+/// Number of actions in every hiirl world (grid: stay, up, down, left, right;
+/// parking: stay, forward, back, turn left, turn right).
+pub const N_ACTIONS: usize = 5;
+
+/// A deterministic tabular MDP: `next[s * N_ACTIONS + a]` is the state reached from `s` by `a`.
+///
+/// Goal states are listed in `goals`; whether they are absorbing is a choice of the planner
+/// (see `irl::SoftConfig`), not of the table, so the table always holds the world's own rules.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mdp {
+    /// Number of states.
+    pub n_states: usize,
+    /// Row-major `[state][action]` next-state table, `n_states * N_ACTIONS` long.
+    pub next: Vec<StateId>,
+    /// The map's designated start state.
+    pub start: StateId,
+    /// The goal set (sorted, non-empty).
+    pub goals: Vec<StateId>,
+    /// `is_goal[s]` is true when `s` is in `goals`.
+    pub is_goal: Vec<bool>,
+}
+
+impl Mdp {
+    /// Build an MDP from its table, start and goal set (goals are sorted and de-duplicated).
+    pub fn new(next: Vec<StateId>, start: StateId, mut goals: Vec<StateId>) -> Self {
+        let n_states = next.len() / N_ACTIONS;
+        assert_eq!(next.len(), n_states * N_ACTIONS, "next table is not [state][action]");
+        goals.sort_unstable();
+        goals.dedup();
+        let mut is_goal = vec![false; n_states];
+        for &g in &goals {
+            is_goal[g as usize] = true;
+        }
+        Mdp {
+            n_states,
+            next,
+            start,
+            goals,
+            is_goal,
+        }
+    }
+
+    /// The state reached from `s` by action `a`.
+    #[inline]
+    pub fn step(&self, s: StateId, a: usize) -> StateId {
+        self.next[s as usize * N_ACTIONS + a]
+    }
+
+    /// The five successors of `s`, one per action.
+    #[inline]
+    pub fn successors(&self, s: StateId) -> &[StateId] {
+        let i = s as usize * N_ACTIONS;
+        &self.next[i..i + N_ACTIONS]
+    }
+
+    /// Whether `s` is a goal state.
+    #[inline]
+    pub fn is_goal(&self, s: StateId) -> bool {
+        self.is_goal[s as usize]
+    }
+}

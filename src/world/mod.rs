@@ -1,0 +1,68 @@
+//! The environments: grid worlds and the parking lot, each loaded from a map file into one tabular MDP.
+
+pub mod error;
+pub mod grid;
+pub mod map_file;
+pub mod mdp;
+pub mod parking;
+pub mod paths;
+pub mod trajectory;
+
+pub use error::MapError;
+pub use mdp::{Mdp, StateId, N_ACTIONS};
+pub use parking::{ParkingLayout, Pose};
+pub use trajectory::Trajectory;
+
+use grid::GridLayout;
+
+/// What a renderer and the reward net need to know about a world beyond its MDP.
+#[derive(Debug, Clone)]
+pub enum Layout {
+    /// A grid world: cells, walls, and the cell of each state.
+    Grid(GridLayout),
+    /// The parking lot: the raster, the car, and the pose of each state.
+    Parking(ParkingLayout),
+}
+
+/// A loaded, validated world: the MDP plus the map's teaching protocol facts.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// Short name from the map file (e.g. `grid12`).
+    pub name: String,
+    /// Free-text description from the map file.
+    pub description: String,
+    /// The tabular MDP.
+    pub mdp: Mdp,
+    /// Geometry for rendering and for the reward net's inputs.
+    pub layout: Layout,
+    /// The human-specified critical subgoals, in the order a path from the start meets them.
+    pub subgoals: Vec<StateId>,
+    /// Start states of the test tasks (disjoint from `train_starts`).
+    pub test_starts: Vec<StateId>,
+    /// Start states for demonstrations and the agent's attempts (includes the map's start).
+    pub train_starts: Vec<StateId>,
+}
+
+impl World {
+    /// Names of the five actions in this world, indexed by action.
+    pub fn action_names(&self) -> [&'static str; N_ACTIONS] {
+        match self.layout {
+            Layout::Grid(_) => grid::ACTION_NAMES,
+            Layout::Parking(_) => parking::ACTION_NAMES,
+        }
+    }
+
+    /// A short human-readable label of a state: `(row, col)` on a grid, `x,y,heading` for a car pose.
+    pub fn state_label(&self, s: StateId) -> String {
+        match &self.layout {
+            Layout::Grid(g) => {
+                let (r, c) = g.cell_of(s);
+                format!("({r}, {c})")
+            }
+            Layout::Parking(p) => {
+                let pose = p.poses[s as usize];
+                format!("(x {}, y {}, h {})", pose.x, pose.y, pose.heading)
+            }
+        }
+    }
+}
