@@ -1,0 +1,204 @@
+//! Soft (maximum-causal-entropy) value iteration in log space, and the soft-optimal policy.
+
+use super::PlannerConfig;
+use crate::world::{Mdp, StateId, N_ACTIONS};
+
+/// The result of soft value iteration for one reward.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SoftPlan {
+    /// Soft state values `V(s)`.
+    pub v: Vec<f64>,
+    /// Stochastic policy, `policy[s * N_ACTIONS + a] = pi(a | s)`.
+    pub policy: Vec<f64>,
+    /// Sweeps the value iteration took.
+    pub sweeps: usize,
+    /// Whether it met `vi_tol` before `max_sweeps`.
+    pub converged: bool,
+}
+
+impl SoftPlan {
+    /// `pi(a | s)` for the five actions of `s`.
+    pub fn action_probs(&self, s: StateId) -> &[f64] {
+        let i = s as usize * N_ACTIONS;
+        &self.policy[i..i + N_ACTIONS]
+    }
+
+    /// The most probable action at `s` (lowest index on ties), for greedy rollouts.
+    pub fn greedy_action(&self, s: StateId) -> usize {
+        let p = self.action_probs(s);
+        let mut best = 0;
+        for a in 1..N_ACTIONS {
+            if p[a] > p[best] {
+                best = a;
+            }
+        }
+        best
+    }
+}
+
+/// Soft value iteration bound to one MDP: keeps the distinct successors of each state and the
+/// last values, so that repeated calls with a slowly changing reward start warm.
+#[derive(Debug, Clone)]
+pub struct SoftPlanner {
+    cfg: PlannerConfig,
+    /// Distinct successors of each state, `succ[offsets[s]..offsets[s + 1]]`, with multiplicities.
+    offsets: Vec<u32>,
+    succ: Vec<StateId>,
+    mult: Vec<f64>,
+    absorbing: Vec<bool>,
+    v: Vec<f64>,
+    warm: bool,
+}
+
+impl SoftPlanner {
+    /// Prepare a planner for `mdp` (cost: one pass over the next-state table).
+    pub fn new(mdp: &Mdp, cfg: PlannerConfig) -> Self {
+        let mut offsets = Vec::with_capacity(mdp.n_states + 1);
+        let mut succ = Vec::with_capacity(mdp.next.len());
+        let mut mult = Vec::with_capacity(mdp.next.len());
+        offsets.push(0u32);
+        for s in 0..mdp.n_states as StateId {
+            let first = succ.len();
+            for &t in mdp.successors(s) {
+                match succ[first..].iter().position(|&u| u == t) {
+                    Some(k) => mult[first + k] += 1.0,
+                    None => {
+                        succ.push(t);
+                        mult.push(1.0);
+                    }
+                }
+            }
+            offsets.push(succ.len() as u32);
+        }
+        let absorbing = if cfg.absorbing_goals {
+            mdp.is_goal.clone()
+        } else {
+            vec![false; mdp.n_states]
+        };
+        SoftPlanner {
+            cfg,
+            offsets,
+            succ,
+            mult,
+            absorbing,
+            v: vec![0.0; mdp.n_states],
+            warm: false,
+        }
+    }
+
+    /// The planner's configuration.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.cfg
+    }
+
+    /// Forget the warm start (the next call starts from `V = 0`).
+    pub fn reset(&mut self) {
+        self.v.iter_mut().for_each(|v| *v = 0.0);
+        self.warm = false;
+    }
+
+    /// Soft values and policy for `reward` (one entry per state), warm-started from the last call.
+    pub fn plan(&mut self, mdp: &Mdp, reward: &[f64]) -> SoftPlan {
+        assert_eq!(reward.len(), mdp.n_states, "one reward per state");
+        let gamma = self.cfg.gamma;
+        let n = mdp.n_states;
+        let ln_a = (N_ACTIONS as f64).ln();
+        if !self.warm || self.v.iter().any(|v| !v.is_finite()) {
+            self.v.iter_mut().for_each(|v| *v = 0.0);
+        }
+        for s in 0..n {
+            if self.absorbing[s] {
+                self.v[s] = (reward[s] + ln_a) / (1.0 - gamma);
+            }
+        }
+        let mut sweeps = 0;
+        let mut converged = false;
+        while sweeps < self.cfg.max_sweeps {
+            let forward = sweeps % 2 == 0;
+            let mut delta: f64 = 0.0;
+            for i in 0..n {
+                let s = if forward { i } else { n - 1 - i };
+                if self.absorbing[s] {
+                    continue;
+                }
+                let new = reward[s] + self.soft_backup(s);
+                let d = (new - self.v[s]).abs();
+                if d > delta {
+                    delta = d;
+                }
+                self.v[s] = new;
+            }
+            sweeps += 1;
+            if delta <= self.cfg.vi_tol || !delta.is_finite() {
+                converged = delta.is_finite();
+                break;
+            }
+        }
+        self.warm = converged;
+        let policy = self.policy(mdp);
+        SoftPlan {
+            v: self.v.clone(),
+            policy,
+            sweeps,
+            converged,
+        }
+    }
+
+    /// `log sum_a exp(gamma V(next(s, a)))`, with the maximum subtracted so nothing overflows.
+    #[inline]
+    fn soft_backup(&self, s: usize) -> f64 {
+        let gamma = self.cfg.gamma;
+        let lo = self.offsets[s] as usize;
+        let hi = self.offsets[s + 1] as usize;
+        let succ = &self.succ[lo..hi];
+        let mult = &self.mult[lo..hi];
+        let mut m = f64::NEG_INFINITY;
+        for &t in succ {
+            let q = self.v[t as usize];
+            if q > m {
+                m = q;
+            }
+        }
+        let mut sum = 0.0;
+        for (&t, &k) in succ.iter().zip(mult) {
+            sum += k * (gamma * (self.v[t as usize] - m)).exp();
+        }
+        gamma * m + sum.ln()
+    }
+
+    /// The soft-optimal policy `pi(a | s) = exp(gamma V(s'_a) - (V(s) - r(s)))` for the current values.
+    fn policy(&self, mdp: &Mdp) -> Vec<f64> {
+        let gamma = self.cfg.gamma;
+        let mut policy = vec![0.0; mdp.n_states * N_ACTIONS];
+        for s in 0..mdp.n_states {
+            let out = &mut policy[s * N_ACTIONS..(s + 1) * N_ACTIONS];
+            if self.absorbing[s] {
+                out.iter_mut().for_each(|p| *p = 1.0 / N_ACTIONS as f64);
+                continue;
+            }
+            let succ = mdp.successors(s as StateId);
+            let m = succ
+                .iter()
+                .map(|&t| self.v[t as usize])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let mut sum = 0.0;
+            for (p, &t) in out.iter_mut().zip(succ) {
+                *p = (gamma * (self.v[t as usize] - m)).exp();
+                sum += *p;
+            }
+            out.iter_mut().for_each(|p| *p /= sum);
+        }
+        policy
+    }
+
+    /// The effective next state for the planner: absorbing goals stay put under every action.
+    #[inline]
+    pub fn is_absorbing(&self, s: StateId) -> bool {
+        self.absorbing[s as usize]
+    }
+}
+
+/// One-shot soft value iteration from `V = 0` (see [`SoftPlanner`] for the warm-started form).
+pub fn soft_value_iteration(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan {
+    SoftPlanner::new(mdp, *cfg).plan(mdp, reward)
+}

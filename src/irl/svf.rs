@@ -1,0 +1,49 @@
+//! The forward pass: discounted state-visitation frequencies of a stochastic policy.
+
+use super::PlannerConfig;
+use crate::world::{Mdp, N_ACTIONS};
+
+/// Discounted visitation `sum_{t < horizon} gamma^t P(s_t = s)` from the (possibly signed) initial
+/// mass `p0`, following `policy` (`[s * N_ACTIONS + a]`) through the next-state table.
+///
+/// The pass is linear in `p0`, which lets one call serve a whole set of demonstration windows
+/// (see [`super::demos`]). With `cfg.absorbing_goals`, mass that reaches a goal stays there.
+pub fn state_visitation(
+    mdp: &Mdp,
+    policy: &[f64],
+    cfg: &PlannerConfig,
+    p0: &[f64],
+    horizon: usize,
+) -> Vec<f64> {
+    let n = mdp.n_states;
+    assert_eq!(p0.len(), n, "one initial mass per state");
+    assert_eq!(policy.len(), n * N_ACTIONS, "one probability per state and action");
+    let gamma = cfg.gamma;
+    let mut total = p0.to_vec();
+    let mut cur = p0.to_vec();
+    let mut nxt = vec![0.0; n];
+    for _ in 1..horizon {
+        nxt.iter_mut().for_each(|x| *x = 0.0);
+        for s in 0..n {
+            let d = cur[s];
+            if d == 0.0 {
+                continue;
+            }
+            let d = gamma * d;
+            if cfg.absorbing_goals && mdp.is_goal[s] {
+                nxt[s] += d;
+                continue;
+            }
+            let row = &mdp.next[s * N_ACTIONS..(s + 1) * N_ACTIONS];
+            let pi = &policy[s * N_ACTIONS..(s + 1) * N_ACTIONS];
+            for a in 0..N_ACTIONS {
+                nxt[row[a] as usize] += d * pi[a];
+            }
+        }
+        for (t, &x) in total.iter_mut().zip(&nxt) {
+            *t += x;
+        }
+        std::mem::swap(&mut cur, &mut nxt);
+    }
+    total
+}

@@ -1,0 +1,170 @@
+//! Tabular MaxEnt IRL checked against brute force: visitation, gradients, mass, stability.
+
+use hiirl::irl::demos::{log_likelihood, DemoStats};
+use hiirl::irl::linear::reward_gradient;
+use hiirl::irl::{soft_value_iteration, state_visitation, PlannerConfig};
+use hiirl::world::{Mdp, Trajectory, N_ACTIONS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A small random deterministic MDP with one goal.
+fn tiny_mdp(n: usize, seed: u64) -> Mdp {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut next = Vec::with_capacity(n * N_ACTIONS);
+    for s in 0..n {
+        next.push(s as u32); // stay
+        for _ in 1..N_ACTIONS {
+            next.push(rng.random_range(0..n as u32));
+        }
+    }
+    Mdp::new(next, 0, vec![n as u32 - 1])
+}
+
+fn tight(gamma: f64, absorbing: bool) -> PlannerConfig {
+    PlannerConfig {
+        gamma,
+        absorbing_goals: absorbing,
+        vi_tol: 1e-13,
+        max_sweeps: 100_000,
+        svf_tol: 1e-14,
+    }
+}
+
+/// `sum over all action sequences` of the discounted visitation, by enumeration.
+fn brute_force_svf(mdp: &Mdp, policy: &[f64], cfg: &PlannerConfig, p0: &[f64], horizon: usize) -> Vec<f64> {
+    let mut out = vec![0.0; mdp.n_states];
+    fn walk(
+        mdp: &Mdp,
+        policy: &[f64],
+        cfg: &PlannerConfig,
+        s: usize,
+        t: usize,
+        prob: f64,
+        horizon: usize,
+        out: &mut [f64],
+    ) {
+        out[s] += prob * cfg.gamma.powi(t as i32);
+        if t + 1 == horizon {
+            return;
+        }
+        for a in 0..N_ACTIONS {
+            let next = if cfg.absorbing_goals && mdp.is_goal[s] {
+                s
+            } else {
+                mdp.step(s as u32, a) as usize
+            };
+            walk(mdp, policy, cfg, next, t + 1, prob * policy[s * N_ACTIONS + a], horizon, out);
+        }
+    }
+    for (s, &m) in p0.iter().enumerate() {
+        if m != 0.0 {
+            walk(mdp, policy, cfg, s, 0, m, horizon, &mut out);
+        }
+    }
+    out
+}
+
+#[test]
+fn svf_equals_brute_force_enumeration() {
+    for absorbing in [false, true] {
+        let mdp = tiny_mdp(4, 7);
+        let cfg = tight(0.9, absorbing);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let reward: Vec<f64> = (0..mdp.n_states).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let plan = soft_value_iteration(&mdp, &reward, &cfg);
+        let p0 = vec![0.5, 0.3, 0.2, 0.0];
+        for horizon in [1, 2, 5, 7] {
+            let fast = state_visitation(&mdp, &plan.policy, &cfg, &p0, horizon);
+            let slow = brute_force_svf(&mdp, &plan.policy, &cfg, &p0, horizon);
+            for (a, b) in fast.iter().zip(&slow) {
+                assert!((a - b).abs() < 1e-9, "horizon {horizon}: {fast:?} vs {slow:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn visitation_mass_matches_the_horizon() {
+    let mdp = tiny_mdp(6, 11);
+    for absorbing in [false, true] {
+        let cfg = tight(0.95, absorbing);
+        let reward = vec![0.3, -1.0, 2.0, 0.0, 0.5, 1.0];
+        let plan = soft_value_iteration(&mdp, &reward, &cfg);
+        let p0 = vec![0.25, 0.25, 0.0, 0.5, 0.0, 0.0];
+        for horizon in [1, 10, 100] {
+            let d = state_visitation(&mdp, &plan.policy, &cfg, &p0, horizon);
+            let mass: f64 = d.iter().sum();
+            let want = (1.0 - cfg.gamma.powi(horizon as i32)) / (1.0 - cfg.gamma);
+            assert!((mass - want).abs() < 1e-9, "horizon {horizon}: {mass} vs {want}");
+        }
+    }
+}
+
+#[test]
+fn policy_rows_are_distributions_and_satisfy_the_soft_bellman_equation() {
+    let mdp = tiny_mdp(8, 5);
+    let cfg = tight(0.9, false);
+    let reward: Vec<f64> = (0..8).map(|i| (i as f64 * 0.7).sin()).collect();
+    let plan = soft_value_iteration(&mdp, &reward, &cfg);
+    assert!(plan.converged);
+    for s in 0..mdp.n_states {
+        let p = plan.action_probs(s as u32);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        let lse: f64 = mdp
+            .successors(s as u32)
+            .iter()
+            .map(|&t| (cfg.gamma * plan.v[t as usize]).exp())
+            .sum::<f64>()
+            .ln();
+        assert!((plan.v[s] - reward[s] - lse).abs() < 1e-10);
+    }
+}
+
+/// Random valid trajectories of the tiny MDP (some stop short of the goal, like partial demos).
+fn random_trajs(mdp: &Mdp, k: usize, seed: u64) -> Vec<Trajectory> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..k)
+        .map(|_| {
+            let mut t = Trajectory::at(rng.random_range(0..mdp.n_states as u32));
+            for _ in 0..rng.random_range(0..6) {
+                t.push(mdp, rng.random_range(0..N_ACTIONS));
+            }
+            t
+        })
+        .collect()
+}
+
+#[test]
+fn reward_gradient_matches_finite_differences_of_the_log_likelihood() {
+    for absorbing in [false, true] {
+        let mdp = tiny_mdp(6, 21);
+        let cfg = tight(0.9, absorbing);
+        let trajs = random_trajs(&mdp, 5, 4);
+        let stats = DemoStats::new(&mdp, &cfg, &trajs);
+        let reward = vec![0.2, -0.4, 1.1, 0.0, -0.9, 0.6];
+        let plan = soft_value_iteration(&mdp, &reward, &cfg);
+        let grad = reward_gradient(&mdp, &cfg, &plan, &stats);
+        let ll = |r: &[f64]| log_likelihood(&mdp, &cfg, &soft_value_iteration(&mdp, r, &cfg).policy, &trajs);
+        let h = 1e-5;
+        for s in 0..mdp.n_states {
+            let mut up = reward.clone();
+            up[s] += h;
+            let mut down = reward.clone();
+            down[s] -= h;
+            let fd = (ll(&up) - ll(&down)) / (2.0 * h);
+            assert!((fd - grad[s]).abs() < 1e-6, "absorbing {absorbing}, state {s}: fd {fd} vs analytic {}", grad[s]);
+        }
+    }
+}
+
+#[test]
+fn soft_vi_is_stable_for_rewards_of_any_magnitude() {
+    let mdp = tiny_mdp(6, 2);
+    let cfg = PlannerConfig::default();
+    for scale in [1e-8, 1.0, 1e3, 1e6, 1e12] {
+        let reward: Vec<f64> = (0..6).map(|i| scale * if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+        let plan = soft_value_iteration(&mdp, &reward, &cfg);
+        assert!(plan.v.iter().all(|v| v.is_finite()), "scale {scale}: {:?}", plan.v);
+        assert!(plan.policy.iter().all(|p| p.is_finite() && *p >= 0.0), "scale {scale}");
+    }
+}
