@@ -7,7 +7,9 @@
 //! counts, extended so that partial demonstrations (ending at a subgoal) stay exact.
 
 pub mod demos;
+pub mod irlff;
 pub mod linear;
+pub mod net;
 pub mod rollout;
 pub mod soft_vi;
 pub mod svf;
@@ -38,7 +40,7 @@ impl Default for PlannerConfig {
         PlannerConfig {
             gamma: 0.98,
             absorbing_goals: true,
-            vi_tol: 1e-6,
+            vi_tol: 1e-4,
             max_sweeps: 20_000,
             svf_tol: 1e-6,
         }

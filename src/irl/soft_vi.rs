@@ -47,6 +47,9 @@ pub struct SoftPlanner {
     mult: Vec<f64>,
     absorbing: Vec<bool>,
     v: Vec<f64>,
+    /// Sweep order: states by decreasing value of the last plan, so that a state's best successor
+    /// is usually updated before it (values flow downhill from high-value states).
+    order: Vec<StateId>,
     warm: bool,
 }
 
@@ -82,6 +85,7 @@ impl SoftPlanner {
             mult,
             absorbing,
             v: vec![0.0; mdp.n_states],
+            order: (0..mdp.n_states as StateId).collect(),
             warm: false,
         }
     }
@@ -117,7 +121,7 @@ impl SoftPlanner {
             let forward = sweeps % 2 == 0;
             let mut delta: f64 = 0.0;
             for i in 0..n {
-                let s = if forward { i } else { n - 1 - i };
+                let s = self.order[if forward { i } else { n - 1 - i }] as usize;
                 if self.absorbing[s] {
                     continue;
                 }
@@ -135,6 +139,9 @@ impl SoftPlanner {
             }
         }
         self.warm = converged;
+        let v = &self.v;
+        self.order
+            .sort_unstable_by(|&a, &b| v[b as usize].total_cmp(&v[a as usize]));
         let policy = self.policy(mdp);
         SoftPlan {
             v: self.v.clone(),
@@ -159,9 +166,17 @@ impl SoftPlanner {
                 m = q;
             }
         }
+        // The maximum's own term is exp(0) = 1: skip its exponential.
         let mut sum = 0.0;
+        let mut seen_max = false;
         for (&t, &k) in succ.iter().zip(mult) {
-            sum += k * (gamma * (self.v[t as usize] - m)).exp();
+            let x = self.v[t as usize] - m;
+            if x == 0.0 && !seen_max {
+                seen_max = true;
+                sum += k;
+            } else {
+                sum += k * (gamma * x).exp();
+            }
         }
         gamma * m + sum.ln()
     }

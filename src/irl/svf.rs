@@ -8,6 +8,9 @@ use crate::world::{Mdp, N_ACTIONS};
 ///
 /// The pass is linear in `p0`, which lets one call serve a whole set of demonstration windows
 /// (see [`super::demos`]). With `cfg.absorbing_goals`, mass that reaches a goal stays there.
+/// The pass stops early once what is left, at most `|D_t|_1 / (1 - gamma)`, is below
+/// `cfg.svf_tol * |p0|_1`: signed windows cancel as the policy's mass reaches their ends,
+/// so this usually ends long before `horizon`.
 pub fn state_visitation(
     mdp: &Mdp,
     policy: &[f64],
@@ -22,7 +25,11 @@ pub fn state_visitation(
     let mut total = p0.to_vec();
     let mut cur = p0.to_vec();
     let mut nxt = vec![0.0; n];
+    let stop = cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>() * (1.0 - gamma);
     for _ in 1..horizon {
+        if cur.iter().map(|x| x.abs()).sum::<f64>() * gamma <= stop {
+            break;
+        }
         nxt.iter_mut().for_each(|x| *x = 0.0);
         for s in 0..n {
             let d = cur[s];

@@ -1,0 +1,283 @@
+//! Deep MaxEnt IRL and IRL from failure (Algorithm 2 of the paper) on a candle reward net.
+//!
+//! Each iteration: the net gives `g(s)` and FC1 features `phi(s)`; the reward is
+//! `r = g + theta_f . phi`; soft value iteration gives the policy; one visitation pass per
+//! set gives `D_pi`; the net takes an Adam step on `sum_s g(s) (D_pi(s) - D_D(s))`, whose
+//! gradient with respect to `g` is the paper's `D_pi - D_D`; and with failures,
+//! `theta_f = (phi^T D_pi^F - phi^T D_F) / lambda`, lambda annealed by `alpha_lambda` down to
+//! `lambda_min`. A round (one IRLFF call) starts with `theta_f = 0`, lambda at its initial value and
+//! a fresh optimiser, and warm-starts the net (and the value function) from the previous round.
+
+use super::demos::{log_likelihood, DemoStats};
+use super::net::{build_net, restore, snapshot, to_f64, NetError, NetKind, NetShape, RewardNet};
+use super::soft_vi::{SoftPlan, SoftPlanner};
+use super::svf::state_visitation;
+use super::PlannerConfig;
+use crate::world::{Trajectory, World};
+use candle_core::{Device, Tensor};
+use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Hyper-parameters of reward learning (the paper gives none; defaults chosen by measurement,
+/// see README "Reward nets").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TrainConfig {
+    /// Reward net architecture.
+    pub net: NetKind,
+    /// Layer widths.
+    pub shape: NetShape,
+    /// Adam learning rate for theta_d.
+    pub lr: f64,
+    /// Gradient steps per round (per IRLFF call).
+    pub iters: usize,
+    /// Initial lambda of IRLFF (theta_f = difference / lambda).
+    pub lambda: f64,
+    /// Lambda's annealing factor per iteration.
+    pub alpha_lambda: f64,
+    /// Lambda's floor.
+    pub lambda_min: f64,
+    /// Planner used inside training and for the learned policy.
+    pub planner: PlannerConfig,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            net: NetKind::MapFcn,
+            shape: NetShape::default(),
+            lr: 0.01,
+            iters: 60,
+            lambda: 10.0,
+            alpha_lambda: 0.95,
+            lambda_min: 1.0,
+            planner: PlannerConfig::default(),
+        }
+    }
+}
+
+/// Why training stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// The net itself failed.
+    #[error(transparent)]
+    Net(#[from] NetError),
+    /// A step produced NaN or infinity; its update was undone, the reward is the last good one.
+    #[error("training step {step} of the round produced a non-finite {what}; its update was undone")]
+    NonFinite {
+        /// The failing step (1-based, within the round).
+        step: usize,
+        /// What went non-finite (reward or gradient).
+        what: &'static str,
+    },
+    /// There is nothing to learn from.
+    #[error("no demonstrations to learn from")]
+    NoDemonstrations,
+}
+
+/// Progress of one training iteration, for progress bars and the TUI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterReport {
+    /// Iteration within the round, 1-based.
+    pub iter: usize,
+    /// Iterations in the round.
+    pub iters: usize,
+    /// Mean discounted negative log-likelihood of D before this step.
+    pub nll: f64,
+    /// Lambda after this step.
+    pub lambda: f64,
+    /// Soft value iteration sweeps this step needed.
+    pub sweeps: usize,
+}
+
+/// A reward net with its planner and IRLFF state, trained round by round.
+pub struct Trainer {
+    net: Box<dyn RewardNet>,
+    planner: SoftPlanner,
+    cfg: TrainConfig,
+    theta_f: Vec<f64>,
+    reward: Vec<f64>,
+}
+
+impl Trainer {
+    /// A fresh trainer for `world` whose initial weights come from `seed`.
+    pub fn new(world: &World, cfg: TrainConfig, seed: u64) -> Result<Self, TrainError> {
+        let net = build_net(cfg.net, world, cfg.shape, seed)?;
+        let planner = SoftPlanner::new(&world.mdp, cfg.planner);
+        let mut t = Trainer {
+            theta_f: vec![0.0; net.fc1_width()],
+            net,
+            planner,
+            cfg,
+            reward: Vec::new(),
+        };
+        t.reward = t.full_reward()?.0;
+        Ok(t)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// The reward net (for saving its weights).
+    pub fn net(&self) -> &dyn RewardNet {
+        self.net.as_ref()
+    }
+
+    /// The reward net, mutable (for loading weights).
+    pub fn net_mut(&mut self) -> &mut dyn RewardNet {
+        self.net.as_mut()
+    }
+
+    /// The current learned reward `g + theta_f . phi`, one value per state.
+    pub fn reward(&self) -> &[f64] {
+        &self.reward
+    }
+
+    /// The IRLFF weights theta_f of the last round.
+    pub fn theta_f(&self) -> &[f64] {
+        &self.theta_f
+    }
+
+    /// Set theta_f (when resuming a saved session) and recompute the reward.
+    pub fn set_theta_f(&mut self, theta_f: Vec<f64>) -> Result<(), TrainError> {
+        self.theta_f = theta_f;
+        self.refresh()
+    }
+
+    /// Recompute the reward from the net (after loading weights).
+    pub fn refresh(&mut self) -> Result<(), TrainError> {
+        self.reward = self.full_reward()?.0;
+        Ok(())
+    }
+
+    /// The soft plan of the current reward (warm-started).
+    pub fn plan(&mut self, world: &World) -> SoftPlan {
+        self.planner.plan(&world.mdp, &self.reward)
+    }
+
+    /// `(g + theta_f . phi, phi flat [n_states * k], the net's output)`.
+    fn full_reward(&self) -> Result<(Vec<f64>, Vec<f64>, super::net::NetOutput), TrainError> {
+        let out = self.net.forward()?;
+        let g = to_f64(&out.reward)?;
+        let phi = to_f64(&out.fc1)?;
+        let k = self.net.fc1_width();
+        let reward = g
+            .iter()
+            .enumerate()
+            .map(|(s, &gs)| {
+                gs + phi[s * k..(s + 1) * k]
+                    .iter()
+                    .zip(&self.theta_f)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+            })
+            .collect();
+        Ok((reward, phi, out))
+    }
+
+    /// One IRLFF round (Algorithm 2) on demonstrations `demos` and failures `failures`.
+    ///
+    /// `cancel` stops the round early between iterations (the weights stay at the last step);
+    /// `progress` hears about every iteration. Returns the number of iterations run.
+    pub fn train_round(
+        &mut self,
+        world: &World,
+        demos: &[Trajectory],
+        failures: &[Trajectory],
+        cancel: Option<&AtomicBool>,
+        mut progress: impl FnMut(&IterReport),
+    ) -> Result<usize, TrainError> {
+        if demos.is_empty() {
+            return Err(TrainError::NoDemonstrations);
+        }
+        let mdp = &world.mdp;
+        let pcfg = self.cfg.planner;
+        let horizon = pcfg.svf_horizon();
+        let stats_d = DemoStats::new(mdp, &pcfg, demos);
+        let stats_f = DemoStats::new(mdp, &pcfg, failures);
+        let k = self.net.fc1_width();
+        let mut opt = AdamW::new(
+            self.net.varmap().all_vars(),
+            ParamsAdamW {
+                lr: self.cfg.lr,
+                weight_decay: 0.0,
+                ..Default::default()
+            },
+        )
+        .map_err(NetError::from)?;
+        self.theta_f = vec![0.0; k];
+        let mut lambda = self.cfg.lambda;
+        let mut good = snapshot(self.net.varmap())?;
+        let mut done = 0;
+        for iter in 1..=self.cfg.iters {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                break;
+            }
+            let (reward, phi, out) = self.full_reward()?;
+            if reward.iter().any(|r| !r.is_finite()) {
+                restore(&good)?;
+                self.reward = self.full_reward()?.0;
+                return Err(TrainError::NonFinite {
+                    step: done,
+                    what: "reward",
+                });
+            }
+            let plan = self.planner.plan(mdp, &reward);
+            let nll = -log_likelihood(mdp, &pcfg, &plan.policy, demos);
+            let d_pi = state_visitation(mdp, &plan.policy, &pcfg, &stats_d.p0, horizon);
+            let grad: Vec<f32> = d_pi
+                .iter()
+                .zip(&stats_d.counts)
+                .map(|(p, d)| (p - d) as f32)
+                .collect();
+            if grad.iter().any(|g| !g.is_finite()) {
+                return Err(TrainError::NonFinite {
+                    step: iter,
+                    what: "gradient",
+                });
+            }
+            let g = Tensor::from_vec(grad, mdp.n_states, &Device::Cpu).map_err(NetError::from)?;
+            let loss = (&out.reward * &g)
+                .and_then(|t| t.sum_all())
+                .map_err(NetError::from)?;
+            let grads = loss.backward().map_err(NetError::from)?;
+            good = snapshot(self.net.varmap())?;
+            opt.step(&grads).map_err(NetError::from)?;
+            if !stats_f.is_empty() {
+                let d_pi_f = state_visitation(mdp, &plan.policy, &pcfg, &stats_f.p0, horizon);
+                for j in 0..k {
+                    let mut diff = 0.0;
+                    for s in 0..mdp.n_states {
+                        diff += phi[s * k + j] * (d_pi_f[s] - stats_f.counts[s]);
+                    }
+                    self.theta_f[j] = diff / lambda;
+                }
+                if lambda > self.cfg.lambda_min {
+                    lambda = (lambda * self.cfg.alpha_lambda).max(self.cfg.lambda_min);
+                }
+            }
+            done = iter;
+            progress(&IterReport {
+                iter,
+                iters: self.cfg.iters,
+                nll,
+                lambda,
+                sweeps: plan.sweeps,
+            });
+        }
+        let (reward, _, _) = self.full_reward()?;
+        if reward.iter().any(|r| !r.is_finite()) {
+            restore(&good)?;
+            self.reward = self.full_reward()?.0;
+            return Err(TrainError::NonFinite {
+                step: done,
+                what: "reward",
+            });
+        }
+        self.reward = reward;
+        Ok(done)
+    }
+}

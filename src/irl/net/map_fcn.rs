@@ -1,0 +1,210 @@
+//! `map-fcn`: the paper's layers run fully convolutionally over the map, once per forward pass.
+//!
+//! Grid: input `[1, 4, H, W]` (wall, goal, row and column coordinates in [-1, 1]), three
+//! 3x3 conv + BN + ReLU blocks, FC1 as a 1x1 conv with ReLU, FC2 as a 1x1 conv; a state's reward
+//! and FC1 features are read at its cell. Parking: the 256x256 raster pooled to a 64x64 grid
+//! (blocked fraction, paint fraction, target bay, x and y coordinates), two blocks, FC1 with one
+//! group of features per heading, FC2 a grouped 1x1 conv giving four heading channels; a pose
+//! reads its heading's channel at its centre, bilinearly, so 2-px moves change the reward.
+
+use super::layers::{Conv, ConvBlock};
+use super::{NetError, NetKind, NetOutput, NetShape, RewardNet};
+use crate::world::{Layout, World};
+use candle_core::{Device, Tensor};
+use candle_nn::VarMap;
+
+/// Side of the pooled parking grid.
+pub const PARKING_GRID: usize = 64;
+
+/// How states read the output maps.
+enum Readout {
+    /// One output channel; state `s` reads flat cell `cells[s]`.
+    Cell { cells: Tensor },
+    /// Four heading channels; state `s` reads a bilinear mix of four `[heading, cell]` entries.
+    Bilinear { idx: [Tensor; 4], w: [Tensor; 4] },
+}
+
+/// The fully convolutional reward net.
+pub struct MapFcn {
+    varmap: VarMap,
+    input: Tensor,
+    blocks: Vec<ConvBlock>,
+    fc1: Conv,
+    fc2: Conv,
+    readout: Readout,
+    fc1_width: usize,
+    headings: usize,
+}
+
+impl MapFcn {
+    /// Build the net and its fixed input for `world` (weights are set by `init_weights`).
+    pub fn new(world: &World, shape: NetShape) -> Result<Self, NetError> {
+        let varmap = VarMap::new();
+        let c = shape.channels;
+        let k = shape.fc1;
+        let (input, n_blocks, headings, readout) = match &world.layout {
+            Layout::Grid(g) => {
+                let (h, w) = (g.rows, g.cols);
+                let mut data = vec![0f32; 4 * h * w];
+                for r in 0..h {
+                    for col in 0..w {
+                        let i = r * w + col;
+                        data[i] = if g.walls[i] { 1.0 } else { 0.0 };
+                        data[2 * h * w + i] = coord(r, h);
+                        data[3 * h * w + i] = coord(col, w);
+                    }
+                }
+                for &goal in &world.mdp.goals {
+                    let (r, col) = g.cell_of(goal);
+                    data[h * w + r as usize * w + col as usize] = 1.0;
+                }
+                let cells: Vec<u32> = g.cells.iter().map(|&(r, col)| r * w as u32 + col).collect();
+                let n = cells.len();
+                let readout = Readout::Cell {
+                    cells: Tensor::from_vec(cells, n, &Device::Cpu)?,
+                };
+                (Tensor::from_vec(data, (1, 4, h, w), &Device::Cpu)?, 3, 1, readout)
+            }
+            Layout::Parking(p) => {
+                let g = PARKING_GRID;
+                let planes = super::state_cnn::parking_planes(p, g);
+                let mut data = Vec::with_capacity(5 * g * g);
+                data.extend_from_slice(&planes.blocked);
+                data.extend_from_slice(&planes.paint);
+                data.extend_from_slice(&planes.target);
+                for r in 0..g {
+                    for _ in 0..g {
+                        data.push(coord(r, g));
+                    }
+                }
+                for _ in 0..g {
+                    for col in 0..g {
+                        data.push(coord(col, g));
+                    }
+                }
+                let readout = bilinear_readout(p, g)?;
+                (Tensor::from_vec(data, (1, 5, g, g), &Device::Cpu)?, 2, 4, readout)
+            }
+        };
+        let cin = input.dims4()?.1;
+        let mut blocks = Vec::with_capacity(n_blocks);
+        for i in 0..n_blocks {
+            let from = if i == 0 { cin } else { c };
+            blocks.push(ConvBlock::new(&varmap, &format!("block{i}"), from, c, 3, 1)?);
+        }
+        let fc1 = Conv::new(&varmap, "fc1", c, k * headings, 1, 1, 1)?;
+        let fc2 = Conv::new(&varmap, "fc2", k * headings, headings, 1, 1, headings)?;
+        Ok(MapFcn {
+            varmap,
+            input,
+            blocks,
+            fc1,
+            fc2,
+            readout,
+            fc1_width: k,
+            headings,
+        })
+    }
+}
+
+/// Position `i` of `n` mapped to [-1, 1].
+fn coord(i: usize, n: usize) -> f32 {
+    if n <= 1 {
+        0.0
+    } else {
+        2.0 * i as f32 / (n - 1) as f32 - 1.0
+    }
+}
+
+/// Bilinear read-out indices and weights of every parking pose's centre on the pooled grid.
+fn bilinear_readout(p: &crate::world::ParkingLayout, g: usize) -> Result<Readout, NetError> {
+    let n = p.poses.len();
+    let mut idx: [Vec<u32>; 4] = Default::default();
+    let mut w: [Vec<f32>; 4] = Default::default();
+    let scale_x = p.width as f32 / g as f32;
+    let scale_y = p.height as f32 / g as f32;
+    for pose in &p.poses {
+        let (cx, cy) = super::state_cnn::pose_centre(p, pose);
+        let u = (cx / scale_x - 0.5).clamp(0.0, (g - 1) as f32);
+        let v = (cy / scale_y - 0.5).clamp(0.0, (g - 1) as f32);
+        let (u0, v0) = (u.floor() as usize, v.floor() as usize);
+        let (u1, v1) = ((u0 + 1).min(g - 1), (v0 + 1).min(g - 1));
+        let (fu, fv) = (u - u0 as f32, v - v0 as f32);
+        let base = pose.heading as usize * g * g;
+        let corners = [
+            (v0, u0, (1.0 - fu) * (1.0 - fv)),
+            (v0, u1, fu * (1.0 - fv)),
+            (v1, u0, (1.0 - fu) * fv),
+            (v1, u1, fu * fv),
+        ];
+        for (k, &(row, col, weight)) in corners.iter().enumerate() {
+            idx[k].push((base + row * g + col) as u32);
+            w[k].push(weight);
+        }
+    }
+    let t = |v: &Vec<u32>| Tensor::from_vec(v.clone(), n, &Device::Cpu);
+    let f = |v: &Vec<f32>| Tensor::from_vec(v.clone(), n, &Device::Cpu);
+    Ok(Readout::Bilinear {
+        idx: [t(&idx[0])?, t(&idx[1])?, t(&idx[2])?, t(&idx[3])?],
+        w: [f(&w[0])?, f(&w[1])?, f(&w[2])?, f(&w[3])?],
+    })
+}
+
+impl RewardNet for MapFcn {
+    fn forward(&self) -> Result<NetOutput, NetError> {
+        let mut x = self.input.clone();
+        for b in &self.blocks {
+            x = b.forward(&x)?;
+        }
+        let feats = self.fc1.forward(&x)?.relu()?; // [1, headings * k, h, w]
+        let out = self.fc2.forward(&feats)?; // [1, headings, h, w]
+        let (_, _, h, w) = out.dims4()?;
+        let k = self.fc1_width;
+        let hd = self.headings;
+        // [headings * h * w] rewards and [headings * h * w, k] features, heading-major.
+        let reward_map = out.flatten_all()?;
+        let feat_map = feats
+            .reshape((hd, k, h * w))?
+            .transpose(1, 2)?
+            .reshape((hd * h * w, k))?
+            .contiguous()?;
+        match &self.readout {
+            Readout::Cell { cells } => Ok(NetOutput {
+                reward: reward_map.index_select(cells, 0)?,
+                fc1: feat_map.index_select(cells, 0)?,
+            }),
+            Readout::Bilinear { idx, w } => {
+                let mut reward: Option<Tensor> = None;
+                let mut fc1: Option<Tensor> = None;
+                for (i, wt) in idx.iter().zip(w) {
+                    let r = (reward_map.index_select(i, 0)? * wt)?;
+                    let f = feat_map.index_select(i, 0)?.broadcast_mul(&wt.unsqueeze(1)?)?;
+                    reward = Some(match reward {
+                        None => r,
+                        Some(acc) => (acc + r)?,
+                    });
+                    fc1 = Some(match fc1 {
+                        None => f,
+                        Some(acc) => (acc + f)?,
+                    });
+                }
+                Ok(NetOutput {
+                    reward: reward.expect("four corners"),
+                    fc1: fc1.expect("four corners"),
+                })
+            }
+        }
+    }
+
+    fn varmap(&self) -> &VarMap {
+        &self.varmap
+    }
+
+    fn kind(&self) -> NetKind {
+        NetKind::MapFcn
+    }
+
+    fn fc1_width(&self) -> usize {
+        self.fc1_width
+    }
+}

@@ -1,0 +1,211 @@
+//! Reward networks (candle): a CNN maps the world's images to a reward and FC1 features per state.
+//!
+//! Two architectures share one interface, [`RewardNet`]:
+//! - [`NetKind::StateCnn`], the paper's own: one image per state (walls, goal, the agent), three
+//!   conv + batch-norm + ReLU layers (two for parking), then FC1 and FC2.
+//! - [`NetKind::MapFcn`], the default for teaching: the same layers run fully convolutionally
+//!   over the map once, FC1 and FC2 as 1x1 convolutions, the reward read at each state's place.
+
+pub mod layers;
+pub mod map_fcn;
+pub mod state_cnn;
+
+use crate::world::World;
+use candle_core::{DType, Device, Tensor, Var};
+use candle_nn::VarMap;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Errors of building, running or persisting a reward net.
+#[derive(Debug, thiserror::Error)]
+pub enum NetError {
+    /// A tensor operation failed (shapes, allocation): candle's message, without its backtrace.
+    #[error("reward net: {0}")]
+    Candle(String),
+    /// The weights file does not fit this net.
+    #[error("weights file {path}: {msg}")]
+    Weights {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        msg: String,
+    },
+}
+
+impl From<candle_core::Error> for NetError {
+    fn from(e: candle_core::Error) -> Self {
+        // candle errors carry a backtrace under RUST_BACKTRACE=1: keep the first line only.
+        let text = e.to_string();
+        NetError::Candle(text.lines().next().unwrap_or("unknown error").to_string())
+    }
+}
+
+/// Which reward network architecture to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+pub enum NetKind {
+    /// The paper's per-state CNN: one image per state.
+    StateCnn,
+    /// A fully convolutional net over the map, read at each state's place (default).
+    #[default]
+    MapFcn,
+}
+
+impl NetKind {
+    /// The CLI / file name of the kind (`state-cnn`, `map-fcn`).
+    pub fn name(self) -> &'static str {
+        match self {
+            NetKind::StateCnn => "state-cnn",
+            NetKind::MapFcn => "map-fcn",
+        }
+    }
+
+    /// Parse `state-cnn` or `map-fcn`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "state-cnn" => Some(NetKind::StateCnn),
+            "map-fcn" => Some(NetKind::MapFcn),
+            _ => None,
+        }
+    }
+}
+
+/// Layer widths of a reward net.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct NetShape {
+    /// Channels of each convolution layer.
+    pub channels: usize,
+    /// Width of FC1, i.e. the size of the IRLFF features `g_fc1(s)`.
+    pub fc1: usize,
+}
+
+impl Default for NetShape {
+    fn default() -> Self {
+        NetShape {
+            channels: 16,
+            fc1: 32,
+        }
+    }
+}
+
+/// Output of one forward pass over all states.
+pub struct NetOutput {
+    /// Reward `g(theta_d, f)` per state, shape `[n_states]`.
+    pub reward: Tensor,
+    /// FC1 activations `g_fc1(theta_d, f)` per state, shape `[n_states, fc1]`.
+    pub fc1: Tensor,
+}
+
+/// A reward network bound to one world: its inputs are built once, `forward` evaluates every state.
+pub trait RewardNet: Send {
+    /// Reward and FC1 features of every state (batch statistics over the whole fixed input).
+    fn forward(&self) -> Result<NetOutput, NetError>;
+    /// The trainable variables (and nothing else) live here.
+    fn varmap(&self) -> &VarMap;
+    /// Which architecture this is.
+    fn kind(&self) -> NetKind;
+    /// Width of FC1.
+    fn fc1_width(&self) -> usize;
+}
+
+/// Build the reward net of `kind` for `world`, its weights drawn from `seed`.
+pub fn build_net(
+    kind: NetKind,
+    world: &World,
+    shape: NetShape,
+    seed: u64,
+) -> Result<Box<dyn RewardNet>, NetError> {
+    let net: Box<dyn RewardNet> = match kind {
+        NetKind::MapFcn => Box::new(map_fcn::MapFcn::new(world, shape)?),
+        NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape)?),
+    };
+    init_weights(net.varmap(), seed)?;
+    Ok(net)
+}
+
+/// Overwrite every variable from a seeded RNG (candle's CPU RNG cannot be seeded).
+///
+/// Names are visited in sorted order so the draw does not depend on the map's hash order.
+/// Weights (`*.w`) get Kaiming-normal values for their fan-in, biases (`*.b`) and batch-norm
+/// shifts (`*.beta`) zero, batch-norm scales (`*.gamma`) one.
+pub fn init_weights(varmap: &VarMap, seed: u64) -> Result<(), NetError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for (name, var) in sorted_vars(varmap) {
+        let dims = var.dims().to_vec();
+        let n: usize = dims.iter().product();
+        let values: Vec<f32> = if name.ends_with(".w") {
+            let fan_in: usize = dims.iter().skip(1).product::<usize>().max(1);
+            let std = (2.0 / fan_in as f64).sqrt();
+            (0..n).map(|_| (std * normal(&mut rng)) as f32).collect()
+        } else if name.ends_with(".gamma") {
+            vec![1.0; n]
+        } else {
+            vec![0.0; n]
+        };
+        var.set(&Tensor::from_vec(values, dims, &Device::Cpu)?)?;
+    }
+    Ok(())
+}
+
+/// The variables of `varmap`, sorted by name.
+pub fn sorted_vars(varmap: &VarMap) -> Vec<(String, Var)> {
+    let data = varmap.data().lock().expect("varmap lock poisoned");
+    let mut vars: Vec<(String, Var)> = data.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    vars.sort_by(|a, b| a.0.cmp(&b.0));
+    vars
+}
+
+/// A standard normal draw (Box-Muller), so initial weights depend only on the seed.
+fn normal(rng: &mut impl Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// A copy of every variable's value, to roll back a step that went wrong.
+pub fn snapshot(varmap: &VarMap) -> Result<Vec<(Var, Tensor)>, NetError> {
+    sorted_vars(varmap)
+        .into_iter()
+        .map(|(_, v)| {
+            let t = v.as_tensor().copy()?;
+            Ok((v, t))
+        })
+        .collect()
+}
+
+/// Restore a [`snapshot`].
+pub fn restore(snap: &[(Var, Tensor)]) -> Result<(), NetError> {
+    for (var, t) in snap {
+        var.set(t)?;
+    }
+    Ok(())
+}
+
+/// Save the weights as safetensors.
+pub fn save_weights(net: &dyn RewardNet, path: &Path) -> Result<(), NetError> {
+    net.varmap().save(path).map_err(|e| NetError::Weights {
+        path: path.display().to_string(),
+        msg: first_line(&e),
+    })
+}
+
+/// Load weights saved by [`save_weights`] into a net of the same kind and shape.
+pub fn load_weights(net: &mut dyn RewardNet, path: &Path) -> Result<(), NetError> {
+    let mut varmap = net.varmap().clone();
+    varmap.load(path).map_err(|e| NetError::Weights {
+        path: path.display().to_string(),
+        msg: first_line(&e),
+    })
+}
+
+fn first_line(e: &candle_core::Error) -> String {
+    e.to_string().lines().next().unwrap_or("").to_string()
+}
+
+/// Read a `[n]` or `[n, k]` f32 tensor into a flat `Vec<f64>`.
+pub fn to_f64(t: &Tensor) -> Result<Vec<f64>, NetError> {
+    Ok(t.flatten_all()?
+        .to_dtype(DType::F64)?
+        .to_vec1::<f64>()?)
+}
