@@ -4,5 +4,6 @@
 //! `irl` learns rewards from demonstrations (soft value iteration, visitation frequencies,
 //! linear and deep MaxEnt IRL, IRL from failure).
 
+pub mod bench;
 pub mod irl;
 pub mod world;

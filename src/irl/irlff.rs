@@ -18,6 +18,7 @@ use candle_core::{Device, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// Hyper-parameters of reward learning (the paper gives none; defaults chosen by measurement,
 /// see README "Reward nets").
@@ -89,6 +90,10 @@ pub struct IterReport {
     pub lambda: f64,
     /// Soft value iteration sweeps this step needed.
     pub sweeps: usize,
+    /// Time spent in the net (forward, backward, optimiser step).
+    pub net_time: Duration,
+    /// Time spent in the tabular passes (soft value iteration and visitation).
+    pub tabular_time: Duration,
 }
 
 /// A reward net with its planner and IRLFF state, trained round by round.
@@ -216,7 +221,9 @@ impl Trainer {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 break;
             }
+            let t_net = Instant::now();
             let (reward, phi, out) = self.full_reward()?;
+            let mut net_time = t_net.elapsed();
             if reward.iter().any(|r| !r.is_finite()) {
                 restore(&good)?;
                 self.reward = self.full_reward()?.0;
@@ -225,6 +232,7 @@ impl Trainer {
                     what: "reward",
                 });
             }
+            let t_tab = Instant::now();
             let plan = self.planner.plan(mdp, &reward);
             let nll = -log_likelihood(mdp, &pcfg, &plan.policy, demos);
             let d_pi = state_visitation(mdp, &plan.policy, &pcfg, &stats_d.p0, horizon);
@@ -239,6 +247,8 @@ impl Trainer {
                     what: "gradient",
                 });
             }
+            let mut tabular_time = t_tab.elapsed();
+            let t_net = Instant::now();
             let g = Tensor::from_vec(grad, mdp.n_states, &Device::Cpu).map_err(NetError::from)?;
             let loss = (&out.reward * &g)
                 .and_then(|t| t.sum_all())
@@ -246,7 +256,9 @@ impl Trainer {
             let grads = loss.backward().map_err(NetError::from)?;
             good = snapshot(self.net.varmap())?;
             opt.step(&grads).map_err(NetError::from)?;
+            net_time += t_net.elapsed();
             if !stats_f.is_empty() {
+                let t_tab = Instant::now();
                 let d_pi_f = state_visitation(mdp, &plan.policy, &pcfg, &stats_f.p0, horizon);
                 for j in 0..k {
                     let mut diff = 0.0;
@@ -258,6 +270,7 @@ impl Trainer {
                 if lambda > self.cfg.lambda_min {
                     lambda = (lambda * self.cfg.alpha_lambda).max(self.cfg.lambda_min);
                 }
+                tabular_time += t_tab.elapsed();
             }
             done = iter;
             progress(&IterReport {
@@ -266,6 +279,8 @@ impl Trainer {
                 nll,
                 lambda,
                 sweeps: plan.sweeps,
+                net_time,
+                tabular_time,
             });
         }
         let (reward, _, _) = self.full_reward()?;

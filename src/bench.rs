@@ -1,0 +1,146 @@
+//! Speed measurements behind `hiirl bench`: the tabular passes and full training steps per map.
+
+use crate::irl::irlff::{TrainConfig, TrainError, Trainer};
+use crate::irl::net::NetKind;
+use crate::irl::soft_vi::SoftPlanner;
+use crate::irl::{state_visitation, DemoStats};
+use crate::world::{paths, World};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// One measured figure.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchLine {
+    /// The map's name.
+    pub map: String,
+    /// What was measured.
+    pub what: String,
+    /// Median time of one repetition, in microseconds.
+    pub median_us: f64,
+    /// Repetitions measured.
+    pub reps: usize,
+    /// Extra facts (sweeps, split between net and tabular work).
+    pub note: String,
+}
+
+/// Median of `f`'s wall time over repetitions filling about `budget` (at least 5).
+fn median_time(budget: Duration, mut f: impl FnMut()) -> (Duration, usize) {
+    f(); // warm-up
+    let mut times = Vec::new();
+    let start = Instant::now();
+    while times.len() < 5 || (start.elapsed() < budget && times.len() < 10_000) {
+        let t = Instant::now();
+        f();
+        times.push(t.elapsed());
+    }
+    times.sort();
+    (times[times.len() / 2], times.len())
+}
+
+fn us(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}
+
+/// The tabular passes on `world`: cold soft VI, a warm soft VI after a small reward change,
+/// and one visitation pass, for the reward after a short training on one expert demonstration.
+pub fn bench_tabular(world: &World, cfg: &TrainConfig, budget: Duration) -> Result<Vec<BenchLine>, TrainError> {
+    let mdp = &world.mdp;
+    let demo = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+    let mut trainer = Trainer::new(world, TrainConfig { iters: 10, ..*cfg }, 1)?;
+    trainer.train_round(world, std::slice::from_ref(&demo), &[], None, |_| {})?;
+    let reward = trainer.reward().to_vec();
+    let pcfg = cfg.planner;
+    let mut lines = Vec::new();
+    let mut sweeps = 0;
+    let (cold, reps) = median_time(budget, || {
+        let mut p = SoftPlanner::new(mdp, pcfg);
+        sweeps = p.plan(mdp, &reward).sweeps;
+    });
+    lines.push(BenchLine {
+        map: world.name.clone(),
+        what: "soft VI, cold start".into(),
+        median_us: us(cold),
+        reps,
+        note: format!("{sweeps} sweeps, {:.1} us/sweep", us(cold) / sweeps.max(1) as f64),
+    });
+    let mut planner = SoftPlanner::new(mdp, pcfg);
+    planner.plan(mdp, &reward);
+    let mut flip = false;
+    let (warm, reps) = median_time(budget, || {
+        // Alternate between two rewards 1% apart, as consecutive training steps do.
+        flip = !flip;
+        let k = if flip { 1.01 } else { 1.0 };
+        let r: Vec<f64> = reward.iter().map(|x| x * k).collect();
+        sweeps = planner.plan(mdp, &r).sweeps;
+    });
+    lines.push(BenchLine {
+        map: world.name.clone(),
+        what: "soft VI, warm start (reward changed 1%)".into(),
+        median_us: us(warm),
+        reps,
+        note: format!("{sweeps} sweeps"),
+    });
+    let plan = planner.plan(mdp, &reward);
+    let stats = DemoStats::new(mdp, &pcfg, [&demo]);
+    let (svf, reps) = median_time(budget, || {
+        std::hint::black_box(state_visitation(mdp, &plan.policy, &pcfg, &stats.p0, pcfg.svf_horizon()));
+    });
+    lines.push(BenchLine {
+        map: world.name.clone(),
+        what: "visitation pass (one demonstration)".into(),
+        median_us: us(svf),
+        reps,
+        note: format!("horizon cap {}", pcfg.svf_horizon()),
+    });
+    Ok(lines)
+}
+
+/// Full IRLFF training steps on `world` with `net`: one expert demonstration and one failure
+/// (the start's first few greedy steps), median per step and the net / tabular split.
+pub fn bench_train_step(
+    world: &World,
+    net: NetKind,
+    cfg: &TrainConfig,
+    steps: usize,
+) -> Result<BenchLine, TrainError> {
+    let mdp = &world.mdp;
+    let demo = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+    let mut failure = crate::world::Trajectory::at(mdp.start);
+    for _ in 0..demo.len().min(10) {
+        failure.push(mdp, 0);
+    }
+    let cfg = TrainConfig {
+        net,
+        iters: steps,
+        ..*cfg
+    };
+    let t0 = Instant::now();
+    let mut trainer = Trainer::new(world, cfg, 1)?;
+    let build = t0.elapsed();
+    let mut totals = Vec::new();
+    let (mut net_t, mut tab_t) = (Duration::ZERO, Duration::ZERO);
+    let mut last = Instant::now();
+    trainer.train_round(world, &[demo], &[failure], None, |r| {
+        totals.push(last.elapsed());
+        last = Instant::now();
+        net_t += r.net_time;
+        tab_t += r.tabular_time;
+    })?;
+    // The first step pays for a cold value iteration: leave it out of the median.
+    let mut steady: Vec<Duration> = totals.iter().skip(1).copied().collect();
+    steady.sort();
+    let median = steady.get(steady.len() / 2).copied().unwrap_or_default();
+    let share = us(net_t) / (us(net_t) + us(tab_t)).max(1e-9);
+    Ok(BenchLine {
+        map: world.name.clone(),
+        what: format!("IRLFF training step, {}", net.name()),
+        median_us: us(median),
+        reps: steady.len(),
+        note: format!(
+            "net {:.0}% / tabular {:.0}% of the time; build {:.0} ms",
+            100.0 * share,
+            100.0 * (1.0 - share),
+            build.as_secs_f64() * 1e3
+        ),
+    })
+}

@@ -1,0 +1,16 @@
+//! The HI-IRL protocol (Algorithm 1 of the paper) and its baselines, as a state machine.
+//!
+//! [`Protocol`] never blocks and never draws: [`Protocol::need`] says what it wants next (a
+//! full demonstration, subgoals, a training round, a partial demonstration) and
+//! [`Protocol::answer`] takes it. The automated expert, the person at the TUI, a test and a
+//! saved session all drive the same code.
+
+pub mod eval;
+pub mod protocol;
+pub mod teacher;
+
+pub use eval::{evaluate, Evaluation};
+pub use protocol::{
+    Answer, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig, Request,
+};
+pub use teacher::{AutoExpert, Teacher};
