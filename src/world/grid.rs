@@ -1,9 +1,19 @@
 //! Grid worlds: walls and free cells, five actions, moves into walls stay put.
 
-use super::StateId;
+use super::{Mdp, StateId, N_ACTIONS};
 
 /// Names of the grid actions, indexed by action.
 pub const ACTION_NAMES: [&str; 5] = ["stay", "up", "down", "left", "right"];
+
+/// The wall character of a map file's `cells` rows; every other byte is a free cell.
+pub const WALL: u8 = b'#';
+/// The start character (a free cell).
+pub const START: u8 = b'S';
+/// The goal character (a free cell).
+pub const GOAL: u8 = b'G';
+
+/// Row and column offsets of the five actions (stay, up, down, left, right).
+const MOVES: [(i64, i64); N_ACTIONS] = [(0, 0), (-1, 0), (1, 0), (0, -1), (0, 1)];
 
 /// The geometry of a grid world.
 #[derive(Debug, Clone)]
@@ -24,5 +34,119 @@ impl GridLayout {
     /// The `(row, col)` of state `s`.
     pub fn cell_of(&self, s: StateId) -> (u32, u32) {
         self.cells[s as usize]
+    }
+
+    /// The state at cell `(r, c)`, or `None` for a wall or a cell off the grid.
+    pub fn state_at_cell(&self, r: usize, c: usize) -> Option<StateId> {
+        if r >= self.rows || c >= self.cols {
+            return None;
+        }
+        self.state_at.get(r * self.cols + c).copied().flatten()
+    }
+
+    /// Whether `(r, c)` is a wall; cells off the grid count as walls (nothing can enter them).
+    pub fn is_wall(&self, r: usize, c: usize) -> bool {
+        if r >= self.rows || c >= self.cols {
+            return true;
+        }
+        self.walls.get(r * self.cols + c).copied().unwrap_or(true)
+    }
+}
+
+/// Build the MDP and layout of a grid from its rows of cell bytes (`#` wall, anything else free).
+///
+/// States are the free cells in row-major order. Action `a` moves by `MOVES[a]`
+/// (stay, up, down, left, right); a move into a wall or off the grid stays put.
+/// The start is the first `S` cell and the goals are the `G` cells. The map loader validates
+/// the rows first (one start, one goal, equal lengths); for robustness this function never
+/// panics on other input: short rows are padded with walls, a missing start becomes state 0.
+pub fn build(rows: &[Vec<u8>]) -> (Mdp, GridLayout) {
+    let n_rows = rows.len();
+    let n_cols = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let mut walls = vec![true; n_rows * n_cols];
+    let mut cells = Vec::new();
+    let mut state_at = vec![None; n_rows * n_cols];
+    let mut start = None;
+    let mut goals = Vec::new();
+    for (r, row) in rows.iter().enumerate() {
+        for (c, &b) in row.iter().enumerate() {
+            if b == WALL {
+                continue;
+            }
+            let s = cells.len() as StateId;
+            walls[r * n_cols + c] = false;
+            state_at[r * n_cols + c] = Some(s);
+            cells.push((r as u32, c as u32));
+            if b == START && start.is_none() {
+                start = Some(s);
+            }
+            if b == GOAL {
+                goals.push(s);
+            }
+        }
+    }
+    let layout = GridLayout {
+        rows: n_rows,
+        cols: n_cols,
+        walls,
+        cells,
+        state_at,
+    };
+    let mut next = Vec::with_capacity(layout.cells.len() * N_ACTIONS);
+    for (s, &(r, c)) in layout.cells.iter().enumerate() {
+        for &(dr, dc) in &MOVES {
+            let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+            let target = if nr < 0 || nc < 0 {
+                None
+            } else {
+                layout.state_at_cell(nr as usize, nc as usize)
+            };
+            next.push(target.unwrap_or(s as StateId));
+        }
+    }
+    (Mdp::new(next, start.unwrap_or(0), goals), layout)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(src: &[&str]) -> Vec<Vec<u8>> {
+        src.iter().map(|r| r.as_bytes().to_vec()).collect()
+    }
+
+    #[test]
+    fn states_are_free_cells_row_major() {
+        let (mdp, g) = build(&rows(&["#S.", ".#G"]));
+        assert_eq!(mdp.n_states, 4);
+        assert_eq!(g.cells, vec![(0, 1), (0, 2), (1, 0), (1, 2)]);
+        assert_eq!(mdp.start, 0);
+        assert_eq!(mdp.goals, vec![3]);
+        assert_eq!(g.state_at_cell(1, 0), Some(2));
+        assert_eq!(g.state_at_cell(1, 1), None);
+        assert_eq!(g.state_at_cell(5, 0), None);
+        assert!(g.is_wall(0, 0));
+        assert!(!g.is_wall(0, 1));
+        assert!(g.is_wall(0, 3));
+    }
+
+    #[test]
+    fn moves_into_walls_or_off_grid_stay() {
+        let (mdp, _) = build(&rows(&["#S.", ".#G"]));
+        // State 0 is (0, 1): up is off the grid, down is a wall, left is a wall, right is (0, 2).
+        assert_eq!(mdp.successors(0), &[0, 0, 0, 0, 1]);
+        // State 1 is (0, 2): down is (1, 2), right is off the grid.
+        assert_eq!(mdp.successors(1), &[1, 1, 3, 0, 1]);
+        // State 2 is (1, 0) is isolated.
+        assert_eq!(mdp.successors(2), &[2, 2, 2, 2, 2]);
+    }
+
+    #[test]
+    fn ragged_or_empty_input_does_not_panic() {
+        let (mdp, g) = build(&rows(&["S..", "", "#G"]));
+        assert_eq!(g.cols, 3);
+        assert_eq!(mdp.n_states, 4);
+        let (mdp, _) = build(&[]);
+        assert_eq!(mdp.n_states, 0);
     }
 }

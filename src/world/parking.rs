@@ -40,3 +40,48 @@ pub struct ParkingLayout {
     /// Success tolerance on the summed corner differences.
     pub tolerance: i32,
 }
+
+// ---- Placeholder API (added by the map-file work; replaced by the real dynamics at merge) ----
+
+/// The car's size in pixels: `length` along its heading, `width` across it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CarSpec {
+    /// Length along the heading, in pixels.
+    pub length: i32,
+    /// Width across the heading, in pixels.
+    pub width: i32,
+}
+
+/// Why the parking lot could not be built (placeholder).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ParkingError(pub String);
+
+/// Build the parking MDP from a raster (placeholder: always fails until the real dynamics land).
+#[allow(clippy::too_many_arguments)]
+pub fn build(
+    raster: Vec<u8>,
+    width: usize,
+    height: usize,
+    car: CarSpec,
+    step: i32,
+    start: Pose,
+    target: Pose,
+    tolerance: i32,
+) -> Result<(super::Mdp, ParkingLayout), ParkingError> {
+    let _ = (raster, width, height, car, step, start, target, tolerance);
+    Err(ParkingError("parking not implemented yet".to_string()))
+}
+
+impl ParkingLayout {
+    /// Why `pose` is not a legal car pose, or `None` if it is (placeholder: always `None`).
+    pub fn collision_reason(&self, pose: Pose) -> Option<String> {
+        let _ = pose;
+        None
+    }
+
+    /// The state of a reachable pose.
+    pub fn state_of(&self, pose: Pose) -> Option<StateId> {
+        self.index.get(&pose).copied()
+    }
+}
