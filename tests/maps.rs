@@ -1,0 +1,278 @@
+//! Map files: the bundled grid maps load with the reference numbers, and every kind of bad
+//! map is refused with an exact `path:line:col: message`.
+
+use hiirl::world::map_file::{load_world, parse_world};
+use hiirl::world::paths::{self, Predecessors, UNREACHED};
+use hiirl::world::{grid, Layout, World, N_ACTIONS};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn load(path: &str) -> World {
+    load_world(Path::new(path)).unwrap_or_else(|e| panic!("{path} should load: {e}"))
+}
+
+fn grid_of(world: &World) -> &grid::GridLayout {
+    match &world.layout {
+        Layout::Grid(g) => g,
+        Layout::Parking(_) => panic!("{} is not a grid map", world.name),
+    }
+}
+
+/// Every bundled grid map against the reference numbers and the teaching-protocol rules.
+fn check_grid_map(path: &str, states: usize, optimal: u32) {
+    let w = load(path);
+    let mdp = &w.mdp;
+    assert_eq!(mdp.n_states, states, "{path}: states");
+    assert_eq!(mdp.goals.len(), 1, "{path}: one goal");
+    assert_eq!(
+        paths::step_min(mdp, mdp.start, &mdp.goals),
+        Some(optimal),
+        "{path}: optimal steps"
+    );
+
+    // Test and training starts.
+    assert!(w.test_starts.len() >= 5, "{path}: at least 5 test starts");
+    assert!(
+        w.train_starts.len() >= 5,
+        "{path}: the start plus at least 4 training starts"
+    );
+    assert_eq!(
+        w.train_starts[0], mdp.start,
+        "{path}: the start is the first training start"
+    );
+    for s in &w.test_starts {
+        assert!(
+            !w.train_starts.contains(s),
+            "{path}: test start {s} is also a training start"
+        );
+    }
+    let preds = Predecessors::new(mdp);
+    let to_goal = paths::distances_to(mdp, &preds, &mdp.goals);
+    for &s in w.test_starts.iter().chain(&w.train_starts) {
+        assert_ne!(
+            to_goal[s as usize], UNREACHED,
+            "{path}: the goal is reachable from {s}"
+        );
+    }
+
+    // Subgoals: on every shortest path from the start, in path order, and critical
+    // (exactly one cell at that distance lies on a shortest path).
+    let from_start = paths::distances_from(mdp, mdp.start);
+    let on_shortest =
+        |s: usize| from_start[s] != UNREACHED && from_start[s] + to_goal[s] == optimal;
+    let mut last = 0;
+    for &g in &w.subgoals {
+        let g = g as usize;
+        assert!(
+            on_shortest(g),
+            "{path}: subgoal {} is on a shortest path",
+            w.state_label(g as u32)
+        );
+        assert!(from_start[g] > last, "{path}: subgoals are in path order");
+        last = from_start[g];
+        let same_depth = (0..mdp.n_states)
+            .filter(|&s| on_shortest(s) && from_start[s] == from_start[g])
+            .count();
+        assert_eq!(
+            same_depth,
+            1,
+            "{path}: every shortest path passes {}",
+            w.state_label(g as u32)
+        );
+    }
+    let expert = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("a path");
+    let mut visits = expert.states.iter();
+    for g in &w.subgoals {
+        assert!(
+            visits.any(|s| s == g),
+            "{path}: the expert path meets the subgoals in order"
+        );
+    }
+}
+
+#[test]
+fn grid12_loads() {
+    check_grid_map("maps/grid12.ron", 76, 24);
+    let w = load("maps/grid12.ron");
+    let g = grid_of(&w);
+    assert_eq!((g.rows, g.cols), (12, 12));
+    assert_eq!(g.cell_of(w.mdp.start), (3, 2));
+    assert_eq!(g.cell_of(w.mdp.goals[0]), (8, 3));
+    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    assert_eq!(cells, vec![(3, 6), (6, 9), (9, 10)]);
+}
+
+#[test]
+fn grid16_loads() {
+    check_grid_map("maps/grid16.ron", 152, 37);
+    let w = load("maps/grid16.ron");
+    let g = grid_of(&w);
+    assert_eq!(g.cell_of(w.mdp.start), (2, 2));
+    assert_eq!(g.cell_of(w.mdp.goals[0]), (11, 4));
+}
+
+#[test]
+fn grid32_loads() {
+    check_grid_map("maps/grid32.ron", 909, 34);
+    let w = load("maps/grid32.ron");
+    let g = grid_of(&w);
+    assert_eq!(g.cell_of(w.mdp.start), (3, 6));
+    assert_eq!(g.cell_of(w.mdp.goals[0]), (16, 27));
+}
+
+#[test]
+fn grid_moves_into_walls_stay_and_table_is_consistent() {
+    let w = load("maps/grid12.ron");
+    let g = grid_of(&w);
+    let mdp = &w.mdp;
+    assert_eq!(mdp.next.len(), mdp.n_states * N_ACTIONS);
+    // (1, 1) is a corner: up and left are walls, down and right are free.
+    let s = g.state_at_cell(1, 1).expect("free");
+    assert_eq!(mdp.step(s, 0), s);
+    assert_eq!(mdp.step(s, 1), s);
+    assert_eq!(mdp.step(s, 3), s);
+    assert_eq!(mdp.step(s, 2), g.state_at_cell(2, 1).expect("free"));
+    assert_eq!(mdp.step(s, 4), g.state_at_cell(1, 2).expect("free"));
+    let offsets = [(0i64, 0i64), (-1, 0), (1, 0), (0, -1), (0, 1)];
+    for s in 0..mdp.n_states as u32 {
+        let (r, c) = g.cell_of(s);
+        assert!(!g.is_wall(r as usize, c as usize));
+        assert_eq!(g.state_at_cell(r as usize, c as usize), Some(s));
+        for (a, (dr, dc)) in offsets.iter().enumerate() {
+            let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+            let expected = if nr < 0 || nc < 0 || g.is_wall(nr as usize, nc as usize) {
+                s
+            } else {
+                g.state_at_cell(nr as usize, nc as usize)
+                    .expect("free neighbour")
+            };
+            assert_eq!(mdp.step(s, a), expected, "state {s} action {a}");
+        }
+    }
+}
+
+/// The error text of a bad fixture.
+fn error_of(name: &str) -> String {
+    let path = format!("tests/bad_maps/{name}.ron");
+    match load_world(Path::new(&path)) {
+        Ok(_) => panic!("{path} should be refused"),
+        Err(e) => e.to_string(),
+    }
+}
+
+macro_rules! bad_map {
+    ($($name:ident => $msg:expr,)*) => {
+        $(
+            #[test]
+            fn $name() {
+                assert_eq!(error_of(stringify!($name)), format!("tests/bad_maps/{}.ron{}", stringify!($name), $msg));
+            }
+        )*
+    };
+}
+
+bad_map! {
+    syntax_error => ":4:5: cannot parse the map: Expected comma",
+    bad_version => ":3:14: map format version 7 is not supported; this build reads version 1",
+    unknown_field => ":17:5: cannot parse the map: Unexpected field named `train_strats` in `MapFile`, expected one of `version`, `name`, `description`, `world`, `subgoals`, `test_starts`, or `train_starts` instead",
+    unknown_cell_char => ":9:17: unknown cell character 'x' in row 2, column 3; the legend is '#' wall, '.' free, 'S' start, 'G' goal",
+    ragged_rows => ":10:13: row 3 has 6 cells but row 0 has 7; all rows must have the same length",
+    no_rows => ":6:16: the grid has no rows; `cells` must list one string per row",
+    no_start => ": the grid has no start cell 'S' (legend: '#' wall, '.' free, 'S' start, 'G' goal)",
+    two_starts => ":11:19: a second start 'S' at Cell(4, 5); the first is at Cell(1, 1) and a map has exactly one start",
+    no_goal => ": the grid has no goal cell 'G' (legend: '#' wall, '.' free, 'S' start, 'G' goal)",
+    two_goals => ":11:17: a second goal 'G' at Cell(4, 3); the first is at Cell(3, 5) and a map has exactly one goal",
+    goal_unreachable_from_start => ":8:15: the goal is not reachable from the start Cell(1, 1)",
+    goal_unreachable_from_test_start => ":16:31: the goal is not reachable from test start Cell(1, 5)",
+    goal_unreachable_from_train_start => ":17:32: the goal is not reachable from train start Cell(1, 5)",
+    subgoal_unreachable => ":15:28: subgoal Cell(1, 5) is not reachable from the start Cell(1, 1)",
+    subgoal_in_wall => ":15:28: subgoal Cell(2, 4) is in a wall",
+    subgoal_off_grid => ":15:16: subgoal Cell(3, 7) is off the grid, which has 6 rows and 7 columns (0-based)",
+    test_train_overlap => ":17:32: train start Cell(2, 1) is also a test start; test and training starts must be disjoint",
+    test_start_is_start => ":16:31: test start Cell(1, 1) is the map's start, which is always a training start; test and training starts must be disjoint",
+    test_starts_empty => ":16:18: `test_starts` is empty; list at least one start for the test tasks",
+    duplicate_place => ":16:43: test start Cell(1, 2) is listed twice in `test_starts` (items 1 and 3, counting from 1)",
+    wrong_place_kind => ":17:32: train start Pose(x: 2, y: 2, heading: 0) is a car pose, but this is a grid map; write grid places as Cell(row, col)",
+    goal_as_test_start => ":16:31: test start Cell(4, 3) is already at the goal; a start must be away from it",
+    parking_start_collides => ":9:16: the start pose Pose(x: 18, y: 12, heading: 0) collides: its 8x5 rectangle covers a parked car 'C' at x 20, y 12",
+    parking_unknown_raster_char => ":16:21: unknown raster character 'x' at x 7, y 3; the legend is '.' free asphalt, 'y' centre-line paint, '#' white line or wall, 'C' parked car",
+}
+
+#[test]
+fn a_missing_file_is_an_io_error() {
+    let err = load_world(Path::new("tests/bad_maps/does_not_exist.ron"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("tests/bad_maps/does_not_exist.ron: cannot read the map file: "),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_start_is_prepended_to_train_starts() {
+    let src = std::fs::read_to_string("maps/grid12.ron").expect("read");
+    let src = src.replace(
+        "train_starts: [Cell(3, 2), Cell(2, 2),",
+        "train_starts: [Cell(2, 2),",
+    );
+    let w = parse_world(&src, "m").expect("valid");
+    let g = grid_of(&w);
+    let cells: Vec<_> = w.train_starts.iter().map(|&s| g.cell_of(s)).collect();
+    assert_eq!(cells, vec![(3, 2), (2, 2), (4, 2), (3, 1), (3, 3)]);
+    let src = src.replace(
+        "train_starts: [Cell(2, 2),",
+        "train_starts: [Cell(2, 2), Cell(3, 2),",
+    );
+    let w = parse_world(&src, "m").expect("valid");
+    let cells: Vec<_> = w.train_starts.iter().map(|&s| g.cell_of(s)).collect();
+    assert_eq!(cells, vec![(3, 2), (2, 2), (4, 2), (3, 1), (3, 3)]);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Any mutation of a valid map is loaded or refused, never a panic; a refusal names the path.
+    #[test]
+    fn mutated_maps_never_panic(edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<char>(), 0u8..3), 1..6)) {
+        let mut src: Vec<char> = std::fs::read_to_string("maps/grid12.ron").expect("read").chars().collect();
+        for (at, ch, op) in edits {
+            if src.is_empty() {
+                break;
+            }
+            let i = at.index(src.len());
+            match op {
+                0 => src[i] = ch,
+                1 => src.insert(i, ch),
+                _ => { src.remove(i); }
+            }
+        }
+        let src: String = src.into_iter().collect();
+        if let Err(e) = parse_world(&src, "fuzz.ron") {
+            prop_assert!(e.to_string().starts_with("fuzz.ron"));
+        }
+    }
+
+    /// Edits that keep the RON mostly valid (cell and digit characters) reach the semantic
+    /// checks; they too load or refuse, never panic.
+    #[test]
+    fn cell_and_digit_edits_never_panic(edits in proptest::collection::vec((any::<prop::sample::Index>(), prop::sample::select(vec!['#', '.', 'S', 'G', 'x', '0', '1', '2', '3', '9'])), 1..8)) {
+        let mut src: Vec<char> = std::fs::read_to_string("maps/grid12.ron").expect("read").chars().collect();
+        for (at, ch) in edits {
+            let i = at.index(src.len());
+            if src[i] == '#' || src[i] == '.' || src[i] == 'S' || src[i] == 'G' || src[i].is_ascii_digit() {
+                src[i] = ch;
+            }
+        }
+        let src: String = src.into_iter().collect();
+        if let Err(e) = parse_world(&src, "fuzz.ron") {
+            prop_assert!(e.to_string().starts_with("fuzz.ron"));
+        }
+    }
+
+    /// Arbitrary text never panics.
+    #[test]
+    fn arbitrary_text_never_panics(src in "[()\\[\\]:,\"#./*a-zSG0-9 \n]{0,200}") {
+        let _ = parse_world(&src, "fuzz.ron");
+    }
+}
