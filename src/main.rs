@@ -1,1 +1,208 @@
-fn main() {}
+//! The `hiirl` command line: inspect maps (and, later, teach, replay, run experiments).
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use hiirl::world::map_file::load_world;
+use hiirl::world::paths::{self, Predecessors, UNREACHED};
+use hiirl::world::{Layout, MapError, StateId, World};
+use mimalloc::MiMalloc;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[global_allocator]
+static GLOBAL: MiMalloc = MiMalloc;
+
+/// Exit code for a map file that cannot be loaded.
+const EXIT_BAD_MAP: u8 = 2;
+
+/// HI-IRL: human-interactive inverse reinforcement learning with subgoal supervision
+/// (Pan et al., AAMAS 2018), in the terminal.
+#[derive(Debug, Parser)]
+#[command(name = "hiirl", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands; each variant's fields are its arguments.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Load and validate a map file and summarise it: states, actions, start, goal, subgoals,
+    /// test and training starts, and the optimal number of steps from each start.
+    Info {
+        /// The map file (RON, format version 1), e.g. maps/grid12.ron.
+        map: PathBuf,
+        /// Print the summary as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            if let Some(map_err) = err.downcast_ref::<MapError>() {
+                eprintln!("error: {map_err}");
+                ExitCode::from(EXIT_BAD_MAP)
+            } else {
+                eprintln!("error: {err:#}");
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Info { map, json } => info(&map, json),
+    }
+}
+
+/// A place of the summary: its state id, a label, and its cell or pose.
+#[derive(Debug, Serialize)]
+struct PlaceInfo {
+    state: StateId,
+    label: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cell: Option<(u32, u32)>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pose: Option<hiirl::world::Pose>,
+}
+
+/// The goal of the summary: the goal states and, for the parking lot, the target pose.
+#[derive(Debug, Serialize)]
+struct GoalInfo {
+    count: usize,
+    states: Vec<PlaceInfo>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    target: Option<hiirl::world::Pose>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tolerance: Option<i32>,
+}
+
+/// Everything `hiirl info` reports about a map.
+#[derive(Debug, Serialize)]
+struct Info {
+    name: String,
+    description: String,
+    kind: String,
+    size: (usize, usize),
+    states: usize,
+    actions: Vec<&'static str>,
+    start: PlaceInfo,
+    goal: GoalInfo,
+    optimal_steps: Option<u32>,
+    subgoals: Vec<PlaceInfo>,
+    test_starts: Vec<PlaceInfo>,
+    train_starts: Vec<PlaceInfo>,
+    test_optimal_steps: Vec<Option<u32>>,
+}
+
+fn place_info(world: &World, s: StateId) -> PlaceInfo {
+    let (cell, pose) = match &world.layout {
+        Layout::Grid(g) => (Some(g.cell_of(s)), None),
+        Layout::Parking(p) => (None, p.poses.get(s as usize).copied()),
+    };
+    PlaceInfo {
+        state: s,
+        label: world.state_label(s),
+        cell,
+        pose,
+    }
+}
+
+fn summarise(world: &World) -> Info {
+    let mdp = &world.mdp;
+    let preds = Predecessors::new(mdp);
+    let to_goal = paths::distances_to(mdp, &preds, &mdp.goals);
+    let steps = |s: StateId| to_goal.get(s as usize).copied().filter(|&d| d != UNREACHED);
+    let places = |v: &[StateId]| v.iter().map(|&s| place_info(world, s)).collect::<Vec<_>>();
+    let (kind, size, target, tolerance) = match &world.layout {
+        Layout::Grid(g) => (
+            format!("grid {}x{}", g.rows, g.cols),
+            (g.rows, g.cols),
+            None,
+            None,
+        ),
+        Layout::Parking(p) => (
+            format!("parking {}x{}", p.width, p.height),
+            (p.width, p.height),
+            Some(p.target),
+            Some(p.tolerance),
+        ),
+    };
+    Info {
+        name: world.name.clone(),
+        description: world.description.clone(),
+        kind,
+        size,
+        states: mdp.n_states,
+        actions: world.action_names().to_vec(),
+        start: place_info(world, mdp.start),
+        goal: GoalInfo {
+            count: mdp.goals.len(),
+            states: places(&mdp.goals),
+            target,
+            tolerance,
+        },
+        optimal_steps: steps(mdp.start),
+        subgoals: places(&world.subgoals),
+        test_starts: places(&world.test_starts),
+        train_starts: places(&world.train_starts),
+        test_optimal_steps: world.test_starts.iter().map(|&s| steps(s)).collect(),
+    }
+}
+
+fn labels(places: &[PlaceInfo]) -> String {
+    if places.is_empty() {
+        return "(none)".to_string();
+    }
+    places
+        .iter()
+        .map(|p| p.label.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn steps_text(steps: Option<u32>) -> String {
+    steps.map_or_else(|| "unreachable".to_string(), |d| d.to_string())
+}
+
+fn info(map: &std::path::Path, json: bool) -> Result<()> {
+    let world = load_world(map)?;
+    let info = summarise(&world);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(());
+    }
+    println!("name:          {}", info.name);
+    if !info.description.is_empty() {
+        println!("description:   {}", info.description);
+    }
+    println!("kind:          {}", info.kind);
+    println!("states:        {}", info.states);
+    println!("actions:       {}", info.actions.join(", "));
+    println!("start:         {}", info.start.label);
+    match (info.goal.target, info.goal.tolerance) {
+        (Some(t), Some(tol)) => println!(
+            "goal:          {} goal states within tolerance {tol} of the target (x {}, y {}, h {})",
+            info.goal.count, t.x, t.y, t.heading
+        ),
+        _ => println!("goal:          {}", labels(&info.goal.states)),
+    }
+    println!("subgoals:      {}", labels(&info.subgoals));
+    println!("test starts:   {}", labels(&info.test_starts));
+    println!("train starts:  {}", labels(&info.train_starts));
+    println!(
+        "optimal steps: {} (from the start)",
+        steps_text(info.optimal_steps)
+    );
+    println!("test optimal steps:");
+    for (p, &d) in info.test_starts.iter().zip(&info.test_optimal_steps) {
+        println!("  {:<22} {}", p.label, steps_text(d));
+    }
+    Ok(())
+}
