@@ -28,8 +28,10 @@ struct Cli {
 /// The subcommands; each variant's fields are its arguments.
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Load and validate a map file and summarise it: states, actions, start, goal, subgoals,
-    /// test and training starts, and the optimal number of steps from each start.
+    /// Validate a map file and summarise it.
+    ///
+    /// Prints states, actions, start, goal, subgoals, test and training starts, and the
+    /// optimal number of steps from the start and from each test start.
     Info {
         /// The map file (RON, format version 1), e.g. maps/grid12.ron.
         map: PathBuf,
