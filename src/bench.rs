@@ -43,9 +43,14 @@ fn us(d: Duration) -> f64 {
 
 /// The tabular passes on `world`: cold soft VI, a warm soft VI after a small reward change,
 /// and one visitation pass, for the reward after a short training on one expert demonstration.
-pub fn bench_tabular(world: &World, cfg: &TrainConfig, budget: Duration) -> Result<Vec<BenchLine>, TrainError> {
+pub fn bench_tabular(
+    world: &World,
+    cfg: &TrainConfig,
+    budget: Duration,
+) -> Result<Vec<BenchLine>, TrainError> {
     let mdp = &world.mdp;
-    let demo = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+    let demo =
+        paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
     let mut trainer = Trainer::new(world, TrainConfig { iters: 10, ..*cfg }, 1)?;
     trainer.train_round(world, std::slice::from_ref(&demo), &[], None, |_| {})?;
     let reward = trainer.reward().to_vec();
@@ -61,7 +66,10 @@ pub fn bench_tabular(world: &World, cfg: &TrainConfig, budget: Duration) -> Resu
         what: "soft VI, cold start".into(),
         median_us: us(cold),
         reps,
-        note: format!("{sweeps} sweeps, {:.1} us/sweep", us(cold) / sweeps.max(1) as f64),
+        note: format!(
+            "{sweeps} sweeps, {:.1} us/sweep",
+            us(cold) / sweeps.max(1) as f64
+        ),
     });
     let mut planner = SoftPlanner::new(mdp, pcfg);
     planner.plan(mdp, &reward);
@@ -83,7 +91,13 @@ pub fn bench_tabular(world: &World, cfg: &TrainConfig, budget: Duration) -> Resu
     let plan = planner.plan(mdp, &reward);
     let stats = DemoStats::new(mdp, &pcfg, [&demo]);
     let (svf, reps) = median_time(budget, || {
-        std::hint::black_box(state_visitation(mdp, &plan.policy, &pcfg, &stats.p0, pcfg.svf_horizon()));
+        std::hint::black_box(state_visitation(
+            mdp,
+            &plan.policy,
+            &pcfg,
+            &stats.p0,
+            pcfg.svf_horizon(),
+        ));
     });
     lines.push(BenchLine {
         map: world.name.clone(),
@@ -104,7 +118,8 @@ pub fn bench_train_step(
     steps: usize,
 ) -> Result<BenchLine, TrainError> {
     let mdp = &world.mdp;
-    let demo = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+    let demo =
+        paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
     let mut failure = crate::world::Trajectory::at(mdp.start);
     for _ in 0..demo.len().min(10) {
         failure.push(mdp, 0);

@@ -6,4 +6,5 @@
 
 pub mod bench;
 pub mod irl;
+pub mod teach;
 pub mod world;

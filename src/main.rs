@@ -39,6 +39,25 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Measure the speed of the tabular passes and of full training steps (run it with --release).
+    Bench {
+        /// Map files, comma-separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "maps/grid12.ron,maps/grid16.ron,maps/grid32.ron,maps/parking.ron"
+        )]
+        maps: Vec<PathBuf>,
+        /// Reward nets to time, comma-separated (`map-fcn`, `state-cnn`).
+        #[arg(long, value_delimiter = ',', default_value = "map-fcn")]
+        nets: Vec<String>,
+        /// Training steps to time per map and net.
+        #[arg(long, default_value_t = 20)]
+        steps: usize,
+        /// Print the figures as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -60,7 +79,54 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info { map, json } => info(&map, json),
+        Command::Bench {
+            maps,
+            nets,
+            steps,
+            json,
+        } => bench(&maps, &nets, steps, json),
     }
+}
+
+/// `hiirl bench`: time the tabular passes and IRLFF training steps on each map.
+fn bench(maps: &[PathBuf], nets: &[String], steps: usize, json: bool) -> Result<()> {
+    use hiirl::irl::irlff::TrainConfig;
+    use hiirl::irl::net::NetKind;
+    let kinds = nets
+        .iter()
+        .map(|n| {
+            NetKind::parse(n)
+                .ok_or_else(|| anyhow::anyhow!("unknown net `{n}` (use map-fcn or state-cnn)"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if cfg!(debug_assertions) {
+        eprintln!(
+            "warning: this is a debug build; run `cargo run --release -- bench` for real figures"
+        );
+    }
+    let cfg = TrainConfig::default();
+    let mut lines = Vec::new();
+    for path in maps {
+        let world = load_world(path)?;
+        let mut found =
+            hiirl::bench::bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
+        for &kind in &kinds {
+            found.push(hiirl::bench::bench_train_step(&world, kind, &cfg, steps)?);
+        }
+        if !json {
+            for l in &found {
+                println!(
+                    "{:<8} {:<44} {:>10.1} us  ({} reps; {})",
+                    l.map, l.what, l.median_us, l.reps, l.note
+                );
+            }
+        }
+        lines.extend(found);
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&lines)?);
+    }
+    Ok(())
 }
 
 /// A place of the summary: its state id, a label, and its cell or pose.

@@ -31,8 +31,15 @@ fn tight(gamma: f64, absorbing: bool) -> PlannerConfig {
 }
 
 /// `sum over all action sequences` of the discounted visitation, by enumeration.
-fn brute_force_svf(mdp: &Mdp, policy: &[f64], cfg: &PlannerConfig, p0: &[f64], horizon: usize) -> Vec<f64> {
+fn brute_force_svf(
+    mdp: &Mdp,
+    policy: &[f64],
+    cfg: &PlannerConfig,
+    p0: &[f64],
+    horizon: usize,
+) -> Vec<f64> {
     let mut out = vec![0.0; mdp.n_states];
+    #[allow(clippy::too_many_arguments)]
     fn walk(
         mdp: &Mdp,
         policy: &[f64],
@@ -53,7 +60,16 @@ fn brute_force_svf(mdp: &Mdp, policy: &[f64], cfg: &PlannerConfig, p0: &[f64], h
             } else {
                 mdp.step(s as u32, a) as usize
             };
-            walk(mdp, policy, cfg, next, t + 1, prob * policy[s * N_ACTIONS + a], horizon, out);
+            walk(
+                mdp,
+                policy,
+                cfg,
+                next,
+                t + 1,
+                prob * policy[s * N_ACTIONS + a],
+                horizon,
+                out,
+            );
         }
     }
     for (s, &m) in p0.iter().enumerate() {
@@ -70,14 +86,19 @@ fn svf_equals_brute_force_enumeration() {
         let mdp = tiny_mdp(4, 7);
         let cfg = tight(0.9, absorbing);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let reward: Vec<f64> = (0..mdp.n_states).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let reward: Vec<f64> = (0..mdp.n_states)
+            .map(|_| rng.random_range(-2.0..2.0))
+            .collect();
         let plan = soft_value_iteration(&mdp, &reward, &cfg);
         let p0 = vec![0.5, 0.3, 0.2, 0.0];
         for horizon in [1, 2, 5, 7] {
             let fast = state_visitation(&mdp, &plan.policy, &cfg, &p0, horizon);
             let slow = brute_force_svf(&mdp, &plan.policy, &cfg, &p0, horizon);
             for (a, b) in fast.iter().zip(&slow) {
-                assert!((a - b).abs() < 1e-9, "horizon {horizon}: {fast:?} vs {slow:?}");
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "horizon {horizon}: {fast:?} vs {slow:?}"
+                );
             }
         }
     }
@@ -95,7 +116,10 @@ fn visitation_mass_matches_the_horizon() {
             let d = state_visitation(&mdp, &plan.policy, &cfg, &p0, horizon);
             let mass: f64 = d.iter().sum();
             let want = (1.0 - cfg.gamma.powi(horizon as i32)) / (1.0 - cfg.gamma);
-            assert!((mass - want).abs() < 1e-9, "horizon {horizon}: {mass} vs {want}");
+            assert!(
+                (mass - want).abs() < 1e-9,
+                "horizon {horizon}: {mass} vs {want}"
+            );
         }
     }
 }
@@ -107,7 +131,7 @@ fn policy_rows_are_distributions_and_satisfy_the_soft_bellman_equation() {
     let reward: Vec<f64> = (0..8).map(|i| (i as f64 * 0.7).sin()).collect();
     let plan = soft_value_iteration(&mdp, &reward, &cfg);
     assert!(plan.converged);
-    for s in 0..mdp.n_states {
+    for (s, &r) in reward.iter().enumerate() {
         let p = plan.action_probs(s as u32);
         assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         let lse: f64 = mdp
@@ -116,7 +140,7 @@ fn policy_rows_are_distributions_and_satisfy_the_soft_bellman_equation() {
             .map(|&t| (cfg.gamma * plan.v[t as usize]).exp())
             .sum::<f64>()
             .ln();
-        assert!((plan.v[s] - reward[s] - lse).abs() < 1e-10);
+        assert!((plan.v[s] - r - lse).abs() < 1e-10);
     }
 }
 
@@ -144,7 +168,14 @@ fn reward_gradient_matches_finite_differences_of_the_log_likelihood() {
         let reward = vec![0.2, -0.4, 1.1, 0.0, -0.9, 0.6];
         let plan = soft_value_iteration(&mdp, &reward, &cfg);
         let grad = reward_gradient(&mdp, &cfg, &plan, &stats);
-        let ll = |r: &[f64]| log_likelihood(&mdp, &cfg, &soft_value_iteration(&mdp, r, &cfg).policy, &trajs);
+        let ll = |r: &[f64]| {
+            log_likelihood(
+                &mdp,
+                &cfg,
+                &soft_value_iteration(&mdp, r, &cfg).policy,
+                &trajs,
+            )
+        };
         let h = 1e-5;
         for s in 0..mdp.n_states {
             let mut up = reward.clone();
@@ -152,7 +183,11 @@ fn reward_gradient_matches_finite_differences_of_the_log_likelihood() {
             let mut down = reward.clone();
             down[s] -= h;
             let fd = (ll(&up) - ll(&down)) / (2.0 * h);
-            assert!((fd - grad[s]).abs() < 1e-6, "absorbing {absorbing}, state {s}: fd {fd} vs analytic {}", grad[s]);
+            assert!(
+                (fd - grad[s]).abs() < 1e-6,
+                "absorbing {absorbing}, state {s}: fd {fd} vs analytic {}",
+                grad[s]
+            );
         }
     }
 }
@@ -162,9 +197,18 @@ fn soft_vi_is_stable_for_rewards_of_any_magnitude() {
     let mdp = tiny_mdp(6, 2);
     let cfg = PlannerConfig::default();
     for scale in [1e-8, 1.0, 1e3, 1e6, 1e12] {
-        let reward: Vec<f64> = (0..6).map(|i| scale * if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+        let reward: Vec<f64> = (0..6)
+            .map(|i| scale * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
         let plan = soft_value_iteration(&mdp, &reward, &cfg);
-        assert!(plan.v.iter().all(|v| v.is_finite()), "scale {scale}: {:?}", plan.v);
-        assert!(plan.policy.iter().all(|p| p.is_finite() && *p >= 0.0), "scale {scale}");
+        assert!(
+            plan.v.iter().all(|v| v.is_finite()),
+            "scale {scale}: {:?}",
+            plan.v
+        );
+        assert!(
+            plan.policy.iter().all(|p| p.is_finite() && *p >= 0.0),
+            "scale {scale}"
+        );
     }
 }

@@ -4,13 +4,17 @@ use hiirl::irl::irlff::{TrainConfig, TrainError, Trainer};
 use hiirl::irl::net::{build_net, load_weights, save_weights, to_f64, NetKind, NetShape};
 use hiirl::irl::rollout::rollout_greedy;
 use hiirl::irl::state_visitation;
-use hiirl::irl::DemoStats;
 use hiirl::world::map_file::load_world;
 use hiirl::world::{paths, Trajectory, World};
 use std::path::Path;
 
 fn world(name: &str) -> World {
-    load_world(&Path::new(env!("CARGO_MANIFEST_DIR")).join("maps").join(name)).expect("bundled map loads")
+    load_world(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("maps")
+            .join(name),
+    )
+    .expect("bundled map loads")
 }
 
 fn expert(world: &World) -> Trajectory {
@@ -29,11 +33,22 @@ fn one_expert_demo_teaches_the_shortest_path_on_grid12_with_each_net() {
             ..TrainConfig::default()
         };
         let mut t = Trainer::new(&w, cfg, 7).unwrap();
-        t.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {}).unwrap();
+        t.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+            .unwrap();
         let plan = t.plan(&w);
         let run = rollout_greedy(&w.mdp, &plan, w.mdp.start, 100);
-        assert!(w.mdp.is_goal(run.last()), "{}: greedy rollout did not reach the goal", net.name());
-        assert_eq!(run.len(), 24, "{}: greedy rollout took {} steps", net.name(), run.len());
+        assert!(
+            w.mdp.is_goal(run.last()),
+            "{}: greedy rollout did not reach the goal",
+            net.name()
+        );
+        assert_eq!(
+            run.len(),
+            24,
+            "{}: greedy rollout took {} steps",
+            net.name(),
+            run.len()
+        );
     }
 }
 
@@ -42,8 +57,17 @@ fn same_seed_gives_bit_identical_rewards() {
     let w = world("grid12.ron");
     let demo = expert(&w);
     let run = |seed| {
-        let mut t = Trainer::new(&w, TrainConfig { iters: 15, ..TrainConfig::default() }, seed).unwrap();
-        t.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {}).unwrap();
+        let mut t = Trainer::new(
+            &w,
+            TrainConfig {
+                iters: 15,
+                ..TrainConfig::default()
+            },
+            seed,
+        )
+        .unwrap();
+        t.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+            .unwrap();
         t.reward().to_vec()
     };
     let (a, b, c) = (run(3), run(3), run(4));
@@ -62,8 +86,18 @@ fn output_shapes_agree_with_every_bundled_map() {
             }
             let net = build_net(kind, &w, shape, 1).unwrap();
             let out = net.forward().unwrap();
-            assert_eq!(out.reward.dims(), &[w.mdp.n_states], "{name} {}", kind.name());
-            assert_eq!(out.fc1.dims(), &[w.mdp.n_states, shape.fc1], "{name} {}", kind.name());
+            assert_eq!(
+                out.reward.dims(),
+                &[w.mdp.n_states],
+                "{name} {}",
+                kind.name()
+            );
+            assert_eq!(
+                out.fc1.dims(),
+                &[w.mdp.n_states, shape.fc1],
+                "{name} {}",
+                kind.name()
+            );
             assert!(to_f64(&out.reward).unwrap().iter().all(|r| r.is_finite()));
         }
     }
@@ -83,7 +117,12 @@ fn weights_round_trip_through_safetensors() {
         let want = to_f64(&a.forward().unwrap().reward).unwrap();
         let got = to_f64(&b.forward().unwrap().reward).unwrap();
         assert_ne!(before, want);
-        assert_eq!(got, want, "{}: loaded weights give another reward", kind.name());
+        assert_eq!(
+            got,
+            want,
+            "{}: loaded weights give another reward",
+            kind.name()
+        );
     }
 }
 
@@ -97,14 +136,19 @@ fn a_non_finite_step_is_rolled_back_and_reported() {
         ..TrainConfig::default()
     };
     let mut t = Trainer::new(&w, cfg, 1).unwrap();
-    let err = t.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {}).unwrap_err();
+    let err = t
+        .train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+        .unwrap_err();
     assert!(matches!(err, TrainError::NonFinite { .. }), "{err}");
-    assert!(t.reward().iter().all(|r| r.is_finite()), "a non-finite value reached the reward");
+    assert!(
+        t.reward().iter().all(|r| r.is_finite()),
+        "a non-finite value reached the reward"
+    );
 }
 
 #[test]
 fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
-    // Failures that wander from the start into the left room's far corner and stop there.
+    // Failures that wander past the door into the top-right room's far corner and stop there.
     let w = world("grid12.ron");
     let mdp = &w.mdp;
     let demo = expert(&w);
@@ -112,7 +156,7 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
         hiirl::world::Layout::Grid(g) => g.clone(),
         _ => unreachable!(),
     };
-    let corner = grid.state_at[1 * grid.cols + 1].expect("(1, 1) is free");
+    let corner = grid.state_at[grid.cols + 10].expect("(1, 10) is free");
     let mut failures = Vec::new();
     for &start in &w.train_starts {
         if let Some(mut f) = paths::shortest_path(mdp, start, &[corner]) {
@@ -123,31 +167,61 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
         }
     }
     let on_demo: std::collections::HashSet<u32> = demo.states.iter().copied().collect();
+    let near_start = |s: u32| {
+        w.train_starts
+            .iter()
+            .any(|&t| paths::step_min(mdp, t, &[s]).is_some_and(|d| d < 3))
+    };
     let dead: Vec<u32> = failures
         .iter()
         .flat_map(|f| f.states.iter().copied())
-        .filter(|s| !on_demo.contains(s))
+        .filter(|&s| !on_demo.contains(&s) && !near_start(s))
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
     assert!(!dead.is_empty());
+    // A short round, so that the policy is still soft enough to visit the dead end without F.
+    let cfg = TrainConfig {
+        iters: 4,
+        ..TrainConfig::default()
+    };
     let train = |fails: &[Trajectory]| {
-        let mut t = Trainer::new(&w, TrainConfig::default(), 5).unwrap();
-        t.train_round(&w, std::slice::from_ref(&demo), fails, None, |_| {}).unwrap();
+        let mut t = Trainer::new(&w, cfg, 5).unwrap();
+        t.train_round(&w, std::slice::from_ref(&demo), fails, None, |_| {})
+            .unwrap();
         let r = t.reward().to_vec();
         let plan = t.plan(&w);
         let cfg = t.config().planner;
-        let starts: Vec<Trajectory> = w.train_starts.iter().map(|&s| Trajectory::at(s)).collect();
-        let p0 = DemoStats::new(mdp, &cfg, &starts).p0;
+        let mut p0 = vec![0.0; mdp.n_states];
+        for &s in &w.train_starts {
+            p0[s as usize] += 1.0 / w.train_starts.len() as f64;
+        }
         let d = state_visitation(mdp, &plan.policy, &cfg, &p0, cfg.svf_horizon());
-        let mean_r = r.iter().sum::<f64>() / r.len() as f64;
-        let dead_r = dead.iter().map(|&s| r[s as usize] - mean_r).sum::<f64>() / dead.len() as f64;
+        // The dead end's reward measured against the demonstrated path's.
+        let path_r =
+            demo.states.iter().map(|&s| r[s as usize]).sum::<f64>() / demo.states.len() as f64;
+        let dead_r = dead.iter().map(|&s| r[s as usize] - path_r).sum::<f64>() / dead.len() as f64;
         let dead_v: f64 = dead.iter().map(|&s| d[s as usize]).sum();
-        (dead_r, dead_v)
+        let run = rollout_greedy(mdp, &plan, mdp.start, 100);
+        (dead_r, dead_v, run.len(), mdp.is_goal(run.last()))
     };
-    let (r_without, v_without) = train(&[]);
-    let (r_with, v_with) = train(&failures);
-    eprintln!("dead-end reward (vs mean) {r_without:.4} -> {r_with:.4}, visitation {v_without:.5} -> {v_with:.5}");
-    assert!(r_with < r_without, "failures did not lower the dead-end reward: {r_without} -> {r_with}");
-    assert!(v_with < v_without, "failures did not lower dead-end visitation: {v_without} -> {v_with}");
+    let (r_without, v_without, _, _) = train(&[]);
+    let (r_with, v_with, steps, reached) = train(&failures);
+    eprintln!("dead-end reward (vs the path) {r_without:.4} -> {r_with:.4}, visitation {v_without:.3e} -> {v_with:.3e}");
+    assert!(
+        v_without > 1e-6,
+        "the dead end was not visited even without F: {v_without:e}"
+    );
+    assert!(
+        r_with < r_without,
+        "failures did not lower the dead-end reward: {r_without} -> {r_with}"
+    );
+    assert!(
+        v_with < 0.1 * v_without,
+        "failures did not cut dead-end visitation tenfold: {v_without:e} -> {v_with:e}"
+    );
+    assert!(
+        reached,
+        "with F the greedy policy no longer reaches the goal ({steps} steps)"
+    );
 }

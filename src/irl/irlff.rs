@@ -50,9 +50,9 @@ impl Default for TrainConfig {
             shape: NetShape::default(),
             lr: 0.01,
             iters: 60,
-            lambda: 10.0,
+            lambda: 100.0,
             alpha_lambda: 0.95,
-            lambda_min: 1.0,
+            lambda_min: 10.0,
             planner: PlannerConfig::default(),
         }
     }
@@ -65,7 +65,9 @@ pub enum TrainError {
     #[error(transparent)]
     Net(#[from] NetError),
     /// A step produced NaN or infinity; its update was undone, the reward is the last good one.
-    #[error("training step {step} of the round produced a non-finite {what}; its update was undone")]
+    #[error(
+        "training step {step} of the round produced a non-finite {what}; its update was undone"
+    )]
     NonFinite {
         /// The failing step (1-based, within the round).
         step: usize,

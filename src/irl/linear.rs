@@ -46,7 +46,12 @@ pub struct LinearFit {
 
 /// Gradient of the mean demonstration log-likelihood with respect to the per-state reward,
 /// `D_D - D_pi`, for the policy of `plan`.
-pub fn reward_gradient(mdp: &Mdp, cfg: &PlannerConfig, plan: &SoftPlan, stats: &DemoStats) -> Vec<f64> {
+pub fn reward_gradient(
+    mdp: &Mdp,
+    cfg: &PlannerConfig,
+    plan: &SoftPlan,
+    stats: &DemoStats,
+) -> Vec<f64> {
     let d_pi = state_visitation(mdp, &plan.policy, cfg, &stats.p0, cfg.svf_horizon());
     stats.counts.iter().zip(&d_pi).map(|(d, p)| d - p).collect()
 }

@@ -110,9 +110,9 @@ impl SoftPlanner {
         if !self.warm || self.v.iter().any(|v| !v.is_finite()) {
             self.v.iter_mut().for_each(|v| *v = 0.0);
         }
-        for s in 0..n {
-            if self.absorbing[s] {
-                self.v[s] = (reward[s] + ln_a) / (1.0 - gamma);
+        for ((v, &r), &absorbing) in self.v.iter_mut().zip(reward).zip(&self.absorbing) {
+            if absorbing {
+                *v = (r + ln_a) / (1.0 - gamma);
             }
         }
         let mut sweeps = 0;

@@ -20,7 +20,11 @@ pub fn state_visitation(
 ) -> Vec<f64> {
     let n = mdp.n_states;
     assert_eq!(p0.len(), n, "one initial mass per state");
-    assert_eq!(policy.len(), n * N_ACTIONS, "one probability per state and action");
+    assert_eq!(
+        policy.len(),
+        n * N_ACTIONS,
+        "one probability per state and action"
+    );
     let gamma = cfg.gamma;
     let mut total = p0.to_vec();
     let mut cur = p0.to_vec();

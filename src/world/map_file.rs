@@ -1113,7 +1113,10 @@ mod tests {
     fn unknown_fields_in_variants_are_refused() {
         let grid = SMALL.replace("cells: [", "rows: 3, cells: [");
         let err = parse_world(&grid, "t").unwrap_err().to_string();
-        assert!(err.starts_with("t:6:9: cannot parse the map: Unexpected field named `rows`"), "{err}");
+        assert!(
+            err.starts_with("t:6:9: cannot parse the map: Unexpected field named `rows`"),
+            "{err}"
+        );
         let pose = SMALL.replace("Cell(9, 9)", "Pose(x: 1, y: 2, heading: 0, z: 3)");
         let err = parse_world(&pose, "t").unwrap_err().to_string();
         assert!(err.contains("Unexpected field named `z`"), "{err}");

@@ -29,7 +29,11 @@ impl Mdp {
     /// Build an MDP from its table, start and goal set (goals are sorted and de-duplicated).
     pub fn new(next: Vec<StateId>, start: StateId, mut goals: Vec<StateId>) -> Self {
         let n_states = next.len() / N_ACTIONS;
-        assert_eq!(next.len(), n_states * N_ACTIONS, "next table is not [state][action]");
+        assert_eq!(
+            next.len(),
+            n_states * N_ACTIONS,
+            "next table is not [state][action]"
+        );
         goals.sort_unstable();
         goals.dedup();
         let mut is_goal = vec![false; n_states];

@@ -38,7 +38,10 @@ impl Trajectory {
 
     /// Last state.
     pub fn last(&self) -> StateId {
-        *self.states.last().expect("a trajectory has at least one state")
+        *self
+            .states
+            .last()
+            .expect("a trajectory has at least one state")
     }
 
     /// Take action `a` in `mdp`, appending the action and the state it leads to.
@@ -53,10 +56,9 @@ impl Trajectory {
     pub fn is_consistent(&self, mdp: &Mdp) -> bool {
         self.states.len() == self.actions.len() + 1
             && self.states.iter().all(|&s| (s as usize) < mdp.n_states)
-            && self
-                .actions
-                .iter()
-                .enumerate()
-                .all(|(i, &a)| (a as usize) < super::N_ACTIONS && mdp.step(self.states[i], a as usize) == self.states[i + 1])
+            && self.actions.iter().enumerate().all(|(i, &a)| {
+                (a as usize) < super::N_ACTIONS
+                    && mdp.step(self.states[i], a as usize) == self.states[i + 1]
+            })
     }
 }

@@ -63,7 +63,12 @@ impl MapFcn {
                 let readout = Readout::Cell {
                     cells: Tensor::from_vec(cells, n, &Device::Cpu)?,
                 };
-                (Tensor::from_vec(data, (1, 4, h, w), &Device::Cpu)?, 3, 1, readout)
+                (
+                    Tensor::from_vec(data, (1, 4, h, w), &Device::Cpu)?,
+                    3,
+                    1,
+                    readout,
+                )
             }
             Layout::Parking(p) => {
                 let g = PARKING_GRID;
@@ -83,14 +88,26 @@ impl MapFcn {
                     }
                 }
                 let readout = bilinear_readout(p, g)?;
-                (Tensor::from_vec(data, (1, 5, g, g), &Device::Cpu)?, 2, 4, readout)
+                (
+                    Tensor::from_vec(data, (1, 5, g, g), &Device::Cpu)?,
+                    2,
+                    4,
+                    readout,
+                )
             }
         };
         let cin = input.dims4()?.1;
         let mut blocks = Vec::with_capacity(n_blocks);
         for i in 0..n_blocks {
             let from = if i == 0 { cin } else { c };
-            blocks.push(ConvBlock::new(&varmap, &format!("block{i}"), from, c, 3, 1)?);
+            blocks.push(ConvBlock::new(
+                &varmap,
+                &format!("block{i}"),
+                from,
+                c,
+                3,
+                1,
+            )?);
         }
         let fc1 = Conv::new(&varmap, "fc1", c, k * headings, 1, 1, 1)?;
         let fc2 = Conv::new(&varmap, "fc2", k * headings, headings, 1, 1, headings)?;
@@ -178,7 +195,9 @@ impl RewardNet for MapFcn {
                 let mut fc1: Option<Tensor> = None;
                 for (i, wt) in idx.iter().zip(w) {
                     let r = (reward_map.index_select(i, 0)? * wt)?;
-                    let f = feat_map.index_select(i, 0)?.broadcast_mul(&wt.unsqueeze(1)?)?;
+                    let f = feat_map
+                        .index_select(i, 0)?
+                        .broadcast_mul(&wt.unsqueeze(1)?)?;
                     reward = Some(match reward {
                         None => r,
                         Some(acc) => (acc + r)?,

@@ -205,7 +205,5 @@ fn first_line(e: &candle_core::Error) -> String {
 
 /// Read a `[n]` or `[n, k]` f32 tensor into a flat `Vec<f64>`.
 pub fn to_f64(t: &Tensor) -> Result<Vec<f64>, NetError> {
-    Ok(t.flatten_all()?
-        .to_dtype(DType::F64)?
-        .to_vec1::<f64>()?)
+    Ok(t.flatten_all()?.to_dtype(DType::F64)?.to_vec1::<f64>()?)
 }

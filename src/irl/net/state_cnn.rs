@@ -35,8 +35,8 @@ impl StateCnn {
                 let (h, w) = (g.rows, g.cols);
                 let plane = h * w;
                 let mut base = vec![0f32; 3 * plane];
-                for i in 0..plane {
-                    base[i] = if g.walls[i] { 1.0 } else { 0.0 };
+                for (b, &wall) in base.iter_mut().zip(&g.walls) {
+                    *b = if wall { 1.0 } else { 0.0 };
                 }
                 for &goal in &world.mdp.goals {
                     let (r, c) = g.cell_of(goal);
@@ -49,7 +49,10 @@ impl StateCnn {
                     let (r, c) = g.cells[s];
                     data[start + 2 * plane + r as usize * w + c as usize] = 1.0;
                 }
-                (Tensor::from_vec(data, (n, 3, h, w), &Device::Cpu)?, &[1, 2, 2])
+                (
+                    Tensor::from_vec(data, (n, 3, h, w), &Device::Cpu)?,
+                    &[1, 2, 2],
+                )
             }
             Layout::Parking(p) => {
                 let g = PARKING_IMAGE;
@@ -71,7 +74,14 @@ impl StateCnn {
         let mut blocks = Vec::new();
         for (i, &stride) in strides.iter().enumerate() {
             let from = if i == 0 { cin } else { c };
-            blocks.push(ConvBlock::new(&varmap, &format!("block{i}"), from, c, 3, stride)?);
+            blocks.push(ConvBlock::new(
+                &varmap,
+                &format!("block{i}"),
+                from,
+                c,
+                3,
+                stride,
+            )?);
             h = (h + 2 - 3) / stride + 1;
             w = (w + 2 - 3) / stride + 1;
         }
@@ -160,7 +170,7 @@ fn cell_area(p: &ParkingLayout, g: usize) -> f32 {
 
 /// The car's pixel rectangle `(x0, y0, x1, y1)`, inclusive, for `pose`.
 pub fn pose_rect(p: &ParkingLayout, pose: &Pose) -> (i32, i32, i32, i32) {
-    let (w, h) = if pose.heading % 2 == 0 {
+    let (w, h) = if pose.heading.is_multiple_of(2) {
         (p.car_length, p.car_width)
     } else {
         (p.car_width, p.car_length)

@@ -1,0 +1,516 @@
+//! Algorithm 1 (HI-IRL) and the baselines MaxEntIRL, HI-IRLwos and HI-IRLwr as one state machine.
+
+use super::eval::{evaluate, Evaluation};
+use crate::irl::SoftPlan;
+use crate::world::{paths, StateId, Trajectory, World};
+use rand::seq::IndexedRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// The teaching method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Method {
+    /// Deep MaxEnt IRL on k full demonstrations from random starts, k = 1, 2, ...; no interaction.
+    MaxEnt,
+    /// HI-IRL: the map's critical subgoals, partial demonstrations where the agent struggles.
+    HiIrl,
+    /// HI-IRLwos: no subgoals; a full demonstration whenever the agent struggles.
+    Wos,
+    /// HI-IRLwr: as many subgoals as the map's, drawn at random from the first demonstration.
+    Wr,
+}
+
+impl Method {
+    /// Every method, in the paper's order.
+    pub const ALL: [Method; 4] = [Method::MaxEnt, Method::HiIrl, Method::Wos, Method::Wr];
+
+    /// CLI name: `maxent`, `hiirl`, `wos`, `wr`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::MaxEnt => "maxent",
+            Method::HiIrl => "hiirl",
+            Method::Wos => "wos",
+            Method::Wr => "wr",
+        }
+    }
+
+    /// The paper's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::MaxEnt => "MaxEntIRL",
+            Method::HiIrl => "HI-IRL",
+            Method::Wos => "HI-IRLwos",
+            Method::Wr => "HI-IRLwr",
+        }
+    }
+
+    /// Parse a CLI name.
+    pub fn parse(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// Settings of the protocol (the reward learning has its own, `TrainConfig`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ProtocolConfig {
+    /// Full demonstrations in Step 1 (the paper: 1 or 2).
+    pub initial_demos: usize,
+    /// Extra steps beyond `step_min` before the agent counts as struggling.
+    pub step_thr: u32,
+    /// Interaction rounds T after the initial training (for `maxent`: extra demonstrations).
+    pub rounds: usize,
+    /// Attempts (episodes from random training starts) per round.
+    pub attempts: usize,
+    /// Stop early once a round's attempts complete every subtask (not for `maxent`).
+    pub stop_when_solved: bool,
+}
+
+impl Default for ProtocolConfig {
+    fn default() -> Self {
+        ProtocolConfig {
+            initial_demos: 1,
+            step_thr: 4,
+            rounds: 10,
+            attempts: 1,
+            stop_when_solved: false,
+        }
+    }
+}
+
+/// Who gave a demonstration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Giver {
+    /// The automated expert (shortest paths).
+    Expert,
+    /// A person at the terminal.
+    Person,
+}
+
+/// A request for a (partial) demonstration: the agent struggled from `from` to `to`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// Where the demonstration must start.
+    pub from: StateId,
+    /// The subgoal it must reach (`None`: any goal state, i.e. a full demonstration).
+    pub to: Option<StateId>,
+    /// The agent's failed attempt (it became failure experience).
+    pub attempt: Trajectory,
+    /// The round in which the agent struggled.
+    pub round: usize,
+}
+
+/// A demonstration in D, with who gave it and what for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoRecord {
+    /// The path.
+    pub traj: Trajectory,
+    /// Who demonstrated it.
+    pub giver: Giver,
+    /// The request it answered (`None` for the initial full demonstrations and `maxent`'s).
+    pub request: Option<Request>,
+}
+
+/// What the protocol needs next.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Need {
+    /// A full demonstration from `from` to the goal.
+    FullDemo {
+        /// The start of the demonstration.
+        from: StateId,
+    },
+    /// The critical subgoal states (HI-IRL only).
+    Subgoals,
+    /// A training round on [`Protocol::demos`] and [`Protocol::failures`]; answer with the plan.
+    Train,
+    /// A partial demonstration for a subtask the agent struggled on.
+    PartialDemo(Request),
+    /// The protocol is finished.
+    Done,
+}
+
+/// An answer to a [`Need`].
+#[derive(Debug, Clone)]
+pub enum Answer {
+    /// A (full or partial) demonstration.
+    Demo(Trajectory, Giver),
+    /// The subgoals, in the order a path from the start meets them.
+    Subgoals(Vec<StateId>),
+    /// The policy after training.
+    Trained(SoftPlan),
+}
+
+/// Why an answer was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AnswerError {
+    /// The answer does not fit what was asked.
+    #[error("expected an answer to {expected}, got {got}")]
+    Unexpected {
+        /// What the protocol needed.
+        expected: &'static str,
+        /// What came.
+        got: &'static str,
+    },
+    /// A demonstration that breaks the world's rules or misses its endpoints.
+    #[error("{0}")]
+    BadDemo(String),
+}
+
+/// One point of the learning curve: after a training round.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    /// Round (0 = after the initial demonstrations).
+    pub round: usize,
+    /// Total demonstration steps given so far (the paper's x axis).
+    pub demo_steps: usize,
+    /// Test performance of the policy trained on them.
+    pub eval: Evaluation,
+}
+
+/// Where the protocol is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+enum Phase {
+    InitialDemos,
+    Subgoals,
+    Train,
+    Requests,
+    MaxEntDemo,
+    Done,
+}
+
+/// The HI-IRL protocol state: everything a session must save to go on later.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Protocol {
+    method: Method,
+    cfg: ProtocolConfig,
+    rng: ChaCha8Rng,
+    phase: Phase,
+    round: usize,
+    demos: Vec<DemoRecord>,
+    failures: Vec<Trajectory>,
+    subgoals: Vec<StateId>,
+    pending: VecDeque<Request>,
+    /// The start of the next `maxent` / initial demonstration.
+    next_from: StateId,
+    curve: Vec<CurvePoint>,
+    /// The latest attempts (for display): one trajectory per subtask tried.
+    last_attempts: Vec<(Trajectory, bool)>,
+}
+
+impl Protocol {
+    /// A new protocol for `world` with `method`, every random choice drawn from `seed`.
+    pub fn new(world: &World, method: Method, cfg: ProtocolConfig, seed: u64) -> Self {
+        Protocol {
+            method,
+            cfg,
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6869_6972_6c00),
+            phase: Phase::InitialDemos,
+            round: 0,
+            demos: Vec::new(),
+            failures: Vec::new(),
+            subgoals: Vec::new(),
+            pending: VecDeque::new(),
+            next_from: world.mdp.start,
+            curve: Vec::new(),
+            last_attempts: Vec::new(),
+        }
+    }
+
+    /// The method.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ProtocolConfig {
+        &self.cfg
+    }
+
+    /// The current round (0 until the first interaction round).
+    pub fn round(&self) -> usize {
+        self.round
+    }
+
+    /// The demonstrations D, in the order given.
+    pub fn demos(&self) -> &[DemoRecord] {
+        &self.demos
+    }
+
+    /// The demonstration paths (what training takes).
+    pub fn demo_trajs(&self) -> Vec<Trajectory> {
+        self.demos.iter().map(|d| d.traj.clone()).collect()
+    }
+
+    /// The failure experience F.
+    pub fn failures(&self) -> &[Trajectory] {
+        &self.failures
+    }
+
+    /// The subgoals in use (the map's for HI-IRL, random ones for HI-IRLwr, none otherwise).
+    pub fn subgoals(&self) -> &[StateId] {
+        &self.subgoals
+    }
+
+    /// The learning curve so far.
+    pub fn curve(&self) -> &[CurvePoint] {
+        &self.curve
+    }
+
+    /// The agent's latest attempts, one per subtask, with whether each succeeded.
+    pub fn last_attempts(&self) -> &[(Trajectory, bool)] {
+        &self.last_attempts
+    }
+
+    /// Total demonstration steps given so far.
+    pub fn demo_steps(&self) -> usize {
+        self.demos.iter().map(|d| d.traj.len()).sum()
+    }
+
+    /// What the protocol needs next.
+    pub fn need(&self) -> Need {
+        match self.phase {
+            Phase::InitialDemos | Phase::MaxEntDemo => Need::FullDemo {
+                from: self.next_from,
+            },
+            Phase::Subgoals => Need::Subgoals,
+            Phase::Train => Need::Train,
+            Phase::Requests => match self.pending.front() {
+                Some(r) => Need::PartialDemo(r.clone()),
+                None => Need::Train,
+            },
+            Phase::Done => Need::Done,
+        }
+    }
+
+    /// Take the answer to [`Protocol::need`].
+    pub fn answer(&mut self, world: &World, answer: Answer) -> Result<(), AnswerError> {
+        match (&self.phase, answer) {
+            (Phase::InitialDemos | Phase::MaxEntDemo, Answer::Demo(traj, giver)) => {
+                check_demo(world, &traj, self.next_from, None)?;
+                self.demos.push(DemoRecord {
+                    traj,
+                    giver,
+                    request: None,
+                });
+                if self.phase == Phase::MaxEntDemo {
+                    self.phase = Phase::Train;
+                } else if self.demos.len() < self.cfg.initial_demos.max(1) {
+                    self.next_from = self.random_train_start(world);
+                } else {
+                    self.phase = match self.method {
+                        Method::HiIrl => Phase::Subgoals,
+                        Method::Wr => {
+                            self.subgoals = self.random_subgoals(world);
+                            Phase::Train
+                        }
+                        _ => Phase::Train,
+                    };
+                }
+                Ok(())
+            }
+            (Phase::Subgoals, Answer::Subgoals(goals)) => {
+                if let Some(&bad) = goals.iter().find(|&&s| s as usize >= world.mdp.n_states) {
+                    return Err(AnswerError::BadDemo(format!(
+                        "subgoal {bad} is not a state"
+                    )));
+                }
+                self.subgoals = goals;
+                self.phase = Phase::Train;
+                Ok(())
+            }
+            (Phase::Requests, Answer::Demo(traj, giver)) if !self.pending.is_empty() => {
+                let req = self.pending.front().expect("checked non-empty").clone();
+                check_demo(world, &traj, req.from, req.to)?;
+                self.pending.pop_front();
+                self.demos.push(DemoRecord {
+                    traj,
+                    giver,
+                    request: Some(req),
+                });
+                if self.pending.is_empty() {
+                    self.phase = Phase::Train;
+                }
+                Ok(())
+            }
+            (Phase::Train | Phase::Requests, Answer::Trained(plan)) if self.pending.is_empty() => {
+                self.after_training(world, &plan);
+                Ok(())
+            }
+            (_, a) => Err(AnswerError::Unexpected {
+                expected: self.need_name(),
+                got: match a {
+                    Answer::Demo(..) => "a demonstration",
+                    Answer::Subgoals(_) => "subgoals",
+                    Answer::Trained(_) => "a trained policy",
+                },
+            }),
+        }
+    }
+
+    fn need_name(&self) -> &'static str {
+        match self.need() {
+            Need::FullDemo { .. } => "a full demonstration request",
+            Need::Subgoals => "a subgoal request",
+            Need::Train => "a training request",
+            Need::PartialDemo(_) => "a partial demonstration request",
+            Need::Done => "nothing (the protocol is done)",
+        }
+    }
+
+    /// Evaluate, record the curve point, then run this round's attempts (Step 2) and queue the
+    /// partial demonstrations they call for (Step 3), or finish.
+    fn after_training(&mut self, world: &World, plan: &SoftPlan) {
+        self.curve.push(CurvePoint {
+            round: self.round,
+            demo_steps: self.demo_steps(),
+            eval: evaluate(world, plan),
+        });
+        if self.round >= self.cfg.rounds {
+            self.phase = Phase::Done;
+            return;
+        }
+        self.round += 1;
+        if self.method == Method::MaxEnt {
+            self.next_from = self.random_train_start(world);
+            self.phase = Phase::MaxEntDemo;
+            return;
+        }
+        self.last_attempts.clear();
+        for _ in 0..self.cfg.attempts.max(1) {
+            let start = self.random_train_start(world);
+            self.attempt(world, plan, start);
+        }
+        if self.pending.is_empty() && self.cfg.stop_when_solved {
+            self.phase = Phase::Done;
+        } else if self.pending.is_empty() {
+            // Nothing to demonstrate this round: train again (the policy is unchanged, so the
+            // next round draws a new start).
+            self.phase = Phase::Train;
+        } else {
+            self.phase = Phase::Requests;
+        }
+    }
+
+    /// Step 2 from `start`: try each subtask in turn; a struggle becomes a failure and a request.
+    fn attempt(&mut self, world: &World, plan: &SoftPlan, start: StateId) {
+        let mdp = &world.mdp;
+        let mut chain: Vec<Option<StateId>> = self
+            .subgoals
+            .iter()
+            .filter(|&&g| g != start)
+            .map(|&g| Some(g))
+            .collect();
+        chain.push(None);
+        let mut from = start;
+        for target in chain {
+            let targets: Vec<StateId> = match target {
+                Some(g) => vec![g],
+                None => mdp.goals.clone(),
+            };
+            let Some(step_min) = paths::step_min(mdp, from, &targets) else {
+                continue;
+            };
+            let cap = (step_min + self.cfg.step_thr) as usize;
+            let reached = |s: StateId| targets.contains(&s);
+            let run = rollout_until(world, plan, from, cap, &reached);
+            let ok = reached(run.last());
+            self.last_attempts.push((run.clone(), ok));
+            if !ok {
+                self.failures.push(run.clone());
+                self.pending.push_back(Request {
+                    from,
+                    to: target,
+                    attempt: run,
+                    round: self.round,
+                });
+                if self.method == Method::Wos {
+                    break;
+                }
+            }
+            match target {
+                Some(g) => from = g,
+                None => break,
+            }
+        }
+    }
+
+    fn random_train_start(&mut self, world: &World) -> StateId {
+        *world
+            .train_starts
+            .choose(&mut self.rng)
+            .unwrap_or(&world.mdp.start)
+    }
+
+    /// HI-IRLwr: as many subgoals as the map has, drawn from the first demonstration's inner
+    /// states, kept in the demonstration's order.
+    fn random_subgoals(&mut self, world: &World) -> Vec<StateId> {
+        let Some(first) = self.demos.first() else {
+            return Vec::new();
+        };
+        let inner = &first.traj.states[1..first.traj.states.len().saturating_sub(1)];
+        let k = world.subgoals.len().min(inner.len());
+        let mut picks: Vec<usize> =
+            rand::seq::index::sample(&mut self.rng, inner.len(), k).into_vec();
+        picks.sort_unstable();
+        picks.into_iter().map(|i| inner[i]).collect()
+    }
+}
+
+/// Roll the greedy policy from `from` until `reached` or `cap` steps.
+fn rollout_until(
+    world: &World,
+    plan: &SoftPlan,
+    from: StateId,
+    cap: usize,
+    reached: &dyn Fn(StateId) -> bool,
+) -> Trajectory {
+    if reached(from) {
+        return Trajectory::at(from);
+    }
+    let mdp = &world.mdp;
+    let mut run = Trajectory::at(from);
+    while run.len() < cap && !reached(run.last()) {
+        let a = plan.greedy_action(run.last());
+        run.push(mdp, a);
+    }
+    run
+}
+
+/// A demonstration must follow the world's table, start at `from` and end at `to` (or a goal).
+fn check_demo(
+    world: &World,
+    traj: &Trajectory,
+    from: StateId,
+    to: Option<StateId>,
+) -> Result<(), AnswerError> {
+    if !traj.is_consistent(&world.mdp) {
+        return Err(AnswerError::BadDemo(
+            "the demonstration does not follow the world's moves".into(),
+        ));
+    }
+    if traj.first() != from {
+        return Err(AnswerError::BadDemo(format!(
+            "the demonstration starts at {} but was asked from {}",
+            world.state_label(traj.first()),
+            world.state_label(from)
+        )));
+    }
+    let end = traj.last();
+    let ok = match to {
+        Some(t) => end == t,
+        None => world.mdp.is_goal(end),
+    };
+    if !ok {
+        return Err(AnswerError::BadDemo(format!(
+            "the demonstration ends at {}, not at {}",
+            world.state_label(end),
+            match to {
+                Some(t) => world.state_label(t),
+                None => "the goal".into(),
+            }
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,35 @@
+//! The seam between the protocol and whoever answers it; the automated expert.
+
+use super::protocol::{Answer, Giver, Need};
+use crate::world::{paths, World};
+
+/// Whoever answers the protocol's demonstration and subgoal requests.
+pub trait Teacher {
+    /// Answer `need` now, or `None` if this teacher cannot (training is not a teacher's job).
+    fn answer(&mut self, world: &World, need: &Need) -> Option<Answer>;
+}
+
+/// The automated expert: shortest paths (lowest action first on ties) and the map's subgoals.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AutoExpert;
+
+impl Teacher for AutoExpert {
+    fn answer(&mut self, world: &World, need: &Need) -> Option<Answer> {
+        let mdp = &world.mdp;
+        match need {
+            Need::FullDemo { from } => {
+                paths::shortest_path(mdp, *from, &mdp.goals).map(|t| Answer::Demo(t, Giver::Expert))
+            }
+            Need::PartialDemo(req) => {
+                let targets = match req.to {
+                    Some(t) => vec![t],
+                    None => mdp.goals.clone(),
+                };
+                paths::shortest_path(mdp, req.from, &targets)
+                    .map(|t| Answer::Demo(t, Giver::Expert))
+            }
+            Need::Subgoals => Some(Answer::Subgoals(world.subgoals.clone())),
+            Need::Train | Need::Done => None,
+        }
+    }
+}
