@@ -101,10 +101,23 @@ pub fn bench_tabular(
     });
     lines.push(BenchLine {
         map: world.name.clone(),
-        what: "visitation pass (one demonstration)".into(),
+        what: "visitation, step-by-step forward pass".into(),
         median_us: us(svf),
         reps,
         note: format!("horizon cap {}", pcfg.svf_horizon()),
+    });
+    let (solve, reps) = median_time(budget, || {
+        std::hint::black_box(planner.visitation(mdp, &plan, &stats.p0));
+    });
+    lines.push(BenchLine {
+        map: world.name.clone(),
+        what: "visitation, Gauss-Seidel solve (used)".into(),
+        median_us: us(solve),
+        reps,
+        note: format!(
+            "{:.1}x faster than the forward pass",
+            us(svf) / us(solve).max(1e-9)
+        ),
     });
     Ok(lines)
 }

@@ -2,6 +2,7 @@
 
 use hiirl::irl::demos::{log_likelihood, DemoStats};
 use hiirl::irl::linear::reward_gradient;
+use hiirl::irl::soft_vi::SoftPlanner;
 use hiirl::irl::{soft_value_iteration, state_visitation, PlannerConfig};
 use hiirl::world::{Mdp, Trajectory, N_ACTIONS};
 use rand::{Rng, SeedableRng};
@@ -166,8 +167,9 @@ fn reward_gradient_matches_finite_differences_of_the_log_likelihood() {
         let trajs = random_trajs(&mdp, 5, 4);
         let stats = DemoStats::new(&mdp, &cfg, &trajs);
         let reward = vec![0.2, -0.4, 1.1, 0.0, -0.9, 0.6];
-        let plan = soft_value_iteration(&mdp, &reward, &cfg);
-        let grad = reward_gradient(&mdp, &cfg, &plan, &stats);
+        let mut planner = SoftPlanner::new(&mdp, cfg);
+        let plan = planner.plan(&mdp, &reward);
+        let grad = reward_gradient(&planner, &mdp, &plan, &stats);
         let ll = |r: &[f64]| {
             log_likelihood(
                 &mdp,
@@ -210,5 +212,26 @@ fn soft_vi_is_stable_for_rewards_of_any_magnitude() {
             plan.policy.iter().all(|p| p.is_finite() && *p >= 0.0),
             "scale {scale}"
         );
+    }
+}
+
+#[test]
+fn gauss_seidel_visitation_equals_the_long_forward_pass() {
+    for absorbing in [false, true] {
+        let mdp = tiny_mdp(9, 13);
+        let cfg = tight(0.9, absorbing);
+        let reward: Vec<f64> = (0..9).map(|i| (i as f64 * 1.3).cos()).collect();
+        let mut planner = SoftPlanner::new(&mdp, cfg);
+        let plan = planner.plan(&mdp, &reward);
+        // A signed initial mass, as demonstration windows give.
+        let p0 = vec![0.6, 0.0, -0.2, 0.4, 0.0, 0.0, -0.3, 0.0, 0.5];
+        let solved = planner.visitation(&mdp, &plan, &p0);
+        let stepped = state_visitation(&mdp, &plan.policy, &cfg, &p0, 2000);
+        for (a, b) in solved.iter().zip(&stepped) {
+            assert!(
+                (a - b).abs() < 1e-9,
+                "absorbing {absorbing}: {solved:?} vs {stepped:?}"
+            );
+        }
     }
 }

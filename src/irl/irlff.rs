@@ -11,7 +11,6 @@
 use super::demos::{log_likelihood, DemoStats};
 use super::net::{build_net, restore, snapshot, to_f64, NetError, NetKind, NetShape, RewardNet};
 use super::soft_vi::{SoftPlan, SoftPlanner};
-use super::svf::state_visitation;
 use super::PlannerConfig;
 use crate::world::{Trajectory, World};
 use candle_core::{Device, Tensor};
@@ -202,7 +201,6 @@ impl Trainer {
         }
         let mdp = &world.mdp;
         let pcfg = self.cfg.planner;
-        let horizon = pcfg.svf_horizon();
         let stats_d = DemoStats::new(mdp, &pcfg, demos);
         let stats_f = DemoStats::new(mdp, &pcfg, failures);
         let k = self.net.fc1_width();
@@ -237,7 +235,7 @@ impl Trainer {
             let t_tab = Instant::now();
             let plan = self.planner.plan(mdp, &reward);
             let nll = -log_likelihood(mdp, &pcfg, &plan.policy, demos);
-            let d_pi = state_visitation(mdp, &plan.policy, &pcfg, &stats_d.p0, horizon);
+            let d_pi = self.planner.visitation(mdp, &plan, &stats_d.p0);
             let grad: Vec<f32> = d_pi
                 .iter()
                 .zip(&stats_d.counts)
@@ -261,7 +259,7 @@ impl Trainer {
             net_time += t_net.elapsed();
             if !stats_f.is_empty() {
                 let t_tab = Instant::now();
-                let d_pi_f = state_visitation(mdp, &plan.policy, &pcfg, &stats_f.p0, horizon);
+                let d_pi_f = self.planner.visitation(mdp, &plan, &stats_f.p0);
                 for j in 0..k {
                     let mut diff = 0.0;
                     for s in 0..mdp.n_states {

@@ -5,7 +5,6 @@
 
 use super::demos::{log_likelihood, DemoStats};
 use super::soft_vi::{SoftPlan, SoftPlanner};
-use super::svf::state_visitation;
 use super::PlannerConfig;
 use crate::world::{Mdp, Trajectory};
 use nalgebra::{DMatrix, DVector};
@@ -45,14 +44,14 @@ pub struct LinearFit {
 }
 
 /// Gradient of the mean demonstration log-likelihood with respect to the per-state reward,
-/// `D_D - D_pi`, for the policy of `plan`.
+/// `D_D - D_pi`, for the policy of `plan` (which `planner` made).
 pub fn reward_gradient(
+    planner: &SoftPlanner,
     mdp: &Mdp,
-    cfg: &PlannerConfig,
     plan: &SoftPlan,
     stats: &DemoStats,
 ) -> Vec<f64> {
-    let d_pi = state_visitation(mdp, &plan.policy, cfg, &stats.p0, cfg.svf_horizon());
+    let d_pi = planner.visitation(mdp, plan, &stats.p0);
     stats.counts.iter().zip(&d_pi).map(|(d, p)| d - p).collect()
 }
 
@@ -76,7 +75,7 @@ pub fn fit_linear(
         let reward = (features * &theta).as_slice().to_vec();
         let plan = planner.plan(mdp, &reward);
         history.push(log_likelihood(mdp, cfg, &plan.policy, demos));
-        let g_r = DVector::from_vec(reward_gradient(mdp, cfg, &plan, &stats));
+        let g_r = DVector::from_vec(reward_gradient(&planner, mdp, &plan, &stats));
         // Ascent direction on the log-likelihood, minus the L2 penalty.
         let g = features.tr_mul(&g_r) - &theta * opts.l2;
         m = &m * b1 + &g * (1.0 - b1);

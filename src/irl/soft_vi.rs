@@ -46,6 +46,10 @@ pub struct SoftPlanner {
     succ: Vec<StateId>,
     mult: Vec<f64>,
     absorbing: Vec<bool>,
+    /// In-edges of each state from other states, `(source, action)`, for the visitation solve
+    /// (absorbing states have no out-edges here: all their mass stays).
+    in_offsets: Vec<u32>,
+    in_edges: Vec<(StateId, u8)>,
     v: Vec<f64>,
     /// Sweep order: states by decreasing value of the last plan, so that a state's best successor
     /// is usually updated before it (values flow downhill from high-value states).
@@ -78,8 +82,31 @@ impl SoftPlanner {
         } else {
             vec![false; mdp.n_states]
         };
+        let mut in_count = vec![0u32; mdp.n_states + 1];
+        for (s, _) in absorbing.iter().enumerate().filter(|(_, &a)| !a) {
+            for &t in mdp.successors(s as StateId) {
+                if t as usize != s {
+                    in_count[t as usize + 1] += 1;
+                }
+            }
+        }
+        for i in 1..in_count.len() {
+            in_count[i] += in_count[i - 1];
+        }
+        let mut fill = in_count.clone();
+        let mut in_edges = vec![(0, 0); in_count[mdp.n_states] as usize];
+        for (s, _) in absorbing.iter().enumerate().filter(|(_, &a)| !a) {
+            for (a, &t) in mdp.successors(s as StateId).iter().enumerate() {
+                if t as usize != s {
+                    in_edges[fill[t as usize] as usize] = (s as StateId, a as u8);
+                    fill[t as usize] += 1;
+                }
+            }
+        }
         SoftPlanner {
             cfg,
+            in_offsets: in_count,
+            in_edges,
             offsets,
             succ,
             mult,
@@ -125,7 +152,7 @@ impl SoftPlanner {
                 if self.absorbing[s] {
                     continue;
                 }
-                let new = reward[s] + self.soft_backup(s);
+                let new = self.newton_backup(s, reward[s]);
                 let d = (new - self.v[s]).abs();
                 if d > delta {
                     delta = d;
@@ -151,14 +178,77 @@ impl SoftPlanner {
         }
     }
 
-    /// `log sum_a exp(gamma V(next(s, a)))`, with the maximum subtracted so nothing overflows.
+    /// Infinite-horizon discounted visitation `d = sum_t gamma^t P_t` from the signed initial mass
+    /// `p0` under `plan`'s policy: the solution of `d = p0 + gamma P_pi^T d`.
+    ///
+    /// Solved by Gauss-Seidel sweeps in increasing order of value (the direction the policy
+    /// moves mass), each state's own stay-probability solved exactly: a near-greedy policy is
+    /// done in a sweep or two, where the step-by-step pass needs hundreds of steps. Stops when
+    /// no entry moves by more than `svf_tol * |p0|_1`.
+    pub fn visitation(&self, mdp: &Mdp, plan: &SoftPlan, p0: &[f64]) -> Vec<f64> {
+        let n = mdp.n_states;
+        assert_eq!(p0.len(), n, "one initial mass per state");
+        let gamma = self.cfg.gamma;
+        let policy = &plan.policy;
+        // 1 / (1 - gamma pi(s -> s)) per state.
+        let keep: Vec<f64> = (0..n)
+            .map(|s| {
+                let stay = if self.absorbing[s] {
+                    1.0
+                } else {
+                    mdp.successors(s as StateId)
+                        .iter()
+                        .zip(&policy[s * N_ACTIONS..(s + 1) * N_ACTIONS])
+                        .filter(|(&t, _)| t as usize == s)
+                        .map(|(_, &p)| p)
+                        .sum()
+                };
+                1.0 / (1.0 - gamma * stay)
+            })
+            .collect();
+        let tol = self.cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>();
+        let mut d = vec![0.0; n];
+        for sweep in 0..self.cfg.max_sweeps {
+            let ascending = sweep % 2 == 0;
+            let mut delta: f64 = 0.0;
+            for i in 0..n {
+                let s = self.order[if ascending { n - 1 - i } else { i }] as usize;
+                let lo = self.in_offsets[s] as usize;
+                let hi = self.in_offsets[s + 1] as usize;
+                let mut inflow = 0.0;
+                for &(u, a) in &self.in_edges[lo..hi] {
+                    inflow += d[u as usize] * policy[u as usize * N_ACTIONS + a as usize];
+                }
+                let new = (p0[s] + gamma * inflow) * keep[s];
+                let change = (new - d[s]).abs();
+                if change > delta {
+                    delta = change;
+                }
+                d[s] = new;
+            }
+            if delta <= tol || !delta.is_finite() {
+                break;
+            }
+        }
+        d
+    }
+
+    /// A Newton step on state `s`'s own soft Bellman equation `x = r + log sum_a exp(gamma V(s'_a))`,
+    /// with the other successors' values held fixed.
+    ///
+    /// Every state can stay put, so `x` appears on both sides; a plain backup then closes only a
+    /// `1 - gamma pi(stay)` fraction of the gap per sweep, which crawls wherever staying is
+    /// likely (reward peaks, dead ends). The left side minus the right is concave and increasing
+    /// in `x`, so Newton's step lands at or below the root and then climbs to it quadratically;
+    /// with the maximum subtracted inside the log-sum-exp nothing overflows.
     #[inline]
-    fn soft_backup(&self, s: usize) -> f64 {
+    fn newton_backup(&self, s: usize, r: f64) -> f64 {
         let gamma = self.cfg.gamma;
         let lo = self.offsets[s] as usize;
         let hi = self.offsets[s + 1] as usize;
         let succ = &self.succ[lo..hi];
         let mult = &self.mult[lo..hi];
+        let x = self.v[s];
         let mut m = f64::NEG_INFINITY;
         for &t in succ {
             let q = self.v[t as usize];
@@ -168,17 +258,23 @@ impl SoftPlanner {
         }
         // The maximum's own term is exp(0) = 1: skip its exponential.
         let mut sum = 0.0;
+        let mut own = 0.0;
         let mut seen_max = false;
         for (&t, &k) in succ.iter().zip(mult) {
-            let x = self.v[t as usize] - m;
-            if x == 0.0 && !seen_max {
+            let d = self.v[t as usize] - m;
+            let term = if d == 0.0 && !seen_max {
                 seen_max = true;
-                sum += k;
+                k
             } else {
-                sum += k * (gamma * x).exp();
+                k * (gamma * d).exp()
+            };
+            sum += term;
+            if t as usize == s {
+                own = term;
             }
         }
-        gamma * m + sum.ln()
+        let f = x - r - (gamma * m + sum.ln());
+        x - f / (1.0 - gamma * own / sum)
     }
 
     /// The soft-optimal policy `pi(a | s) = exp(gamma V(s'_a) - (V(s) - r(s)))` for the current values.

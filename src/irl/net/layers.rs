@@ -1,7 +1,7 @@
 //! The building blocks of the reward nets: convolution, batch normalisation, dense layers.
 
 use super::NetError;
-use candle_core::{DType, Device, Tensor, D};
+use candle_core::{DType, Device, Tensor};
 use candle_nn::{Init, VarMap};
 
 /// Create (or fetch) a variable of `shape` named `name`; values are set later by `init_weights`.
@@ -66,17 +66,21 @@ impl BatchNorm {
 
     /// Normalise `x` of shape `[batch, c, h, w]` per channel.
     pub fn forward(&self, x: &Tensor) -> Result<Tensor, NetError> {
-        let (b, c, h, w) = x.dims4()?;
-        // [c, b * h * w] view for per-channel statistics.
-        let flat = x.transpose(0, 1)?.reshape((c, b * h * w))?;
-        let mean = flat.mean_keepdim(D::Minus1)?;
-        let centred = flat.broadcast_sub(&mean)?;
-        let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
-        let normed = centred.broadcast_div(&(var + 1e-5)?.sqrt()?)?;
-        let y = normed
-            .broadcast_mul(&self.gamma.reshape((c, 1))?)?
-            .broadcast_add(&self.beta.reshape((c, 1))?)?;
-        Ok(y.reshape((c, b, h, w))?.transpose(0, 1)?.contiguous()?)
+        let c = x.dims4()?.1;
+        let mean = x.mean_keepdim(0)?.mean_keepdim(2)?.mean_keepdim(3)?;
+        let centred = x.broadcast_sub(&mean)?;
+        let var = centred
+            .sqr()?
+            .mean_keepdim(0)?
+            .mean_keepdim(2)?
+            .mean_keepdim(3)?;
+        let scale = (var + 1e-5)?
+            .sqrt()?
+            .recip()?
+            .broadcast_mul(&self.gamma.reshape((1, c, 1, 1))?)?;
+        Ok(centred
+            .broadcast_mul(&scale)?
+            .broadcast_add(&self.beta.reshape((1, c, 1, 1))?)?)
     }
 }
 
