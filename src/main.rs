@@ -2,9 +2,14 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use hiirl::irl::irlff::TrainConfig;
+use hiirl::irl::net::NetKind;
+use hiirl::teach::driver::{Event, Run};
+use hiirl::teach::{AutoExpert, Method, ProtocolConfig};
 use hiirl::world::map_file::load_world;
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{Layout, MapError, StateId, World};
+use indicatif::{ProgressBar, ProgressStyle};
 use mimalloc::MiMalloc;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -36,6 +41,42 @@ enum Command {
         /// The map file (RON, format version 1), e.g. maps/grid12.ron.
         map: PathBuf,
         /// Print the summary as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run the teaching protocol to the end with the automated expert answering (no TUI).
+    Replay {
+        /// The map file.
+        #[arg(long, default_value = "maps/grid16.ron")]
+        map: PathBuf,
+        /// The method: hiirl, wos (no subgoals), wr (random subgoals) or maxent (offline).
+        #[arg(long, default_value = "hiirl")]
+        method: String,
+        /// The reward net: map-fcn or state-cnn.
+        #[arg(long, default_value = "map-fcn")]
+        net: String,
+        /// The seed of every random choice.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Interaction rounds after the initial training (default: the protocol's).
+        #[arg(long)]
+        rounds: Option<usize>,
+        /// Extra steps beyond the shortest path before the agent counts as struggling.
+        #[arg(long)]
+        step_thr: Option<u32>,
+        /// Training iterations per round.
+        #[arg(long)]
+        iters: Option<usize>,
+        /// Initial IRLFF lambda (theta_f = feature difference / lambda).
+        #[arg(long)]
+        lambda: Option<f64>,
+        /// IRLFF lambda's floor.
+        #[arg(long)]
+        lambda_min: Option<f64>,
+        /// Adam learning rate of the reward net.
+        #[arg(long)]
+        lr: Option<f64>,
+        /// Print a machine summary as JSON on stdout.
         #[arg(long)]
         json: bool,
     },
@@ -79,6 +120,29 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info { map, json } => info(&map, json),
+        Command::Replay {
+            map,
+            method,
+            net,
+            seed,
+            rounds,
+            step_thr,
+            iters,
+            lambda,
+            lambda_min,
+            lr,
+            json,
+        } => {
+            let world = load_world(&map)?;
+            let (pcfg, mut tcfg) = configs(&world, &net, rounds, step_thr, iters)?;
+            tcfg.lambda = lambda.unwrap_or(tcfg.lambda);
+            tcfg.lambda_min = lambda_min.unwrap_or(tcfg.lambda_min);
+            tcfg.lr = lr.unwrap_or(tcfg.lr);
+            let method = Method::parse(&method).ok_or_else(|| {
+                anyhow::anyhow!("unknown method `{method}` (use hiirl, wos, wr or maxent)")
+            })?;
+            replay(&world, method, pcfg, tcfg, seed, json)
+        }
         Command::Bench {
             maps,
             nets,
@@ -88,10 +152,95 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// The protocol and training settings for `world`, with the command line's overrides.
+fn configs(
+    world: &World,
+    net: &str,
+    rounds: Option<usize>,
+    step_thr: Option<u32>,
+    iters: Option<usize>,
+) -> Result<(ProtocolConfig, TrainConfig)> {
+    let kind = NetKind::parse(net)
+        .ok_or_else(|| anyhow::anyhow!("unknown net `{net}` (use map-fcn or state-cnn)"))?;
+    let mut pcfg = ProtocolConfig::for_world(world);
+    if let Some(r) = rounds {
+        pcfg.rounds = r;
+    }
+    if let Some(t) = step_thr {
+        pcfg.step_thr = t;
+    }
+    let mut tcfg = TrainConfig::for_world(world);
+    tcfg.net = kind;
+    if let Some(i) = iters {
+        tcfg.iters = i;
+    }
+    Ok((pcfg, tcfg))
+}
+
+/// `hiirl replay`: one method to the end with the automated expert, a progress bar on stderr.
+fn replay(
+    world: &World,
+    method: Method,
+    pcfg: ProtocolConfig,
+    tcfg: TrainConfig,
+    seed: u64,
+    json: bool,
+) -> Result<()> {
+    let total = ((pcfg.rounds + 1) * tcfg.iters) as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template(
+            "{spinner} {msg:30} [{bar:30}] {pos}/{len} it  {elapsed_precise}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} on {}", method.label(), world.name));
+    let mut run = Run::new(world, method, pcfg, tcfg, seed)?;
+    let mut last = String::new();
+    run.run(world, &mut AutoExpert, None, &mut |e| match e {
+        Event::Iter { .. } => bar.inc(1),
+        Event::Round {
+            round,
+            demo_steps,
+            test_steps,
+        } => {
+            last = format!("round {round}: {demo_steps} demo steps, test {test_steps:.1}");
+            bar.set_message(last.clone());
+        }
+    })?;
+    bar.finish_and_clear();
+    let summary = run.summary(world);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "{} on {} ({} net, seed {}): {} rounds in {:.1} s",
+            method.label(),
+            world.name,
+            summary.net,
+            seed,
+            summary.rounds,
+            summary.seconds
+        );
+        println!(
+            "oracle: {:.1} steps (mean shortest path from the {} test starts)",
+            summary.oracle_steps,
+            world.test_starts.len()
+        );
+        println!("{:>6} {:>11} {:>11}", "round", "demo steps", "test steps");
+        for (i, (d, t)) in summary.curve.iter().enumerate() {
+            println!("{i:>6} {d:>11} {t:>11.1}");
+        }
+        match summary.demo_steps_to_oracle {
+            Some(d) => println!("reached the oracle (within 5%) after {d} demonstration steps"),
+            None => println!("did not reach the oracle (within 5%)"),
+        }
+    }
+    Ok(())
+}
+
 /// `hiirl bench`: time the tabular passes and IRLFF training steps on each map.
 fn bench(maps: &[PathBuf], nets: &[String], steps: usize, json: bool) -> Result<()> {
-    use hiirl::irl::irlff::TrainConfig;
-    use hiirl::irl::net::NetKind;
     let kinds = nets
         .iter()
         .map(|n| {

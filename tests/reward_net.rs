@@ -180,9 +180,13 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
         .into_iter()
         .collect();
     assert!(!dead.is_empty());
-    // A short round, so that the policy is still soft enough to visit the dead end without F.
+    // A short round, so that the policy is still soft enough to visit the dead end without F,
+    // and a lambda small enough for F to act within it (the default, 1000 down to 100, is set
+    // for parking's long failure windows, where 100 down to 10 swamped the reward).
     let cfg = TrainConfig {
         iters: 4,
+        lambda: 100.0,
+        lambda_min: 10.0,
         ..TrainConfig::default()
     };
     let train = |fails: &[Trajectory]| {

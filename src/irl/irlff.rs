@@ -49,11 +49,19 @@ impl Default for TrainConfig {
             shape: NetShape::default(),
             lr: 0.01,
             iters: 60,
-            lambda: 100.0,
+            lambda: 1000.0,
             alpha_lambda: 0.95,
-            lambda_min: 10.0,
+            lambda_min: 100.0,
             planner: PlannerConfig::default(),
         }
+    }
+}
+
+impl TrainConfig {
+    /// The defaults for `world` (the same for every map for now).
+    pub fn for_world(world: &World) -> Self {
+        let _ = world;
+        TrainConfig::default()
     }
 }
 

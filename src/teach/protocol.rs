@@ -80,6 +80,20 @@ impl Default for ProtocolConfig {
     }
 }
 
+impl ProtocolConfig {
+    /// The defaults for `world`: the parking lot's subtasks are longer (up to 60 steps), so it
+    /// gets a larger struggle threshold.
+    pub fn for_world(world: &World) -> Self {
+        match world.layout {
+            crate::world::Layout::Grid(_) => ProtocolConfig::default(),
+            crate::world::Layout::Parking(_) => ProtocolConfig {
+                step_thr: 10,
+                ..ProtocolConfig::default()
+            },
+        }
+    }
+}
+
 /// Who gave a demonstration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Giver {

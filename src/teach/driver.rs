@@ -1,0 +1,193 @@
+//! Running the protocol to the end with a teacher that answers at once (the automated expert,
+//! or a session's recorded answers): what `replay` and `experiment` do.
+
+use super::eval::oracle_mean;
+use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig};
+use super::teacher::Teacher;
+use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// What happened, for progress displays.
+#[derive(Debug, Clone)]
+pub enum Event<'a> {
+    /// A training iteration finished.
+    Iter {
+        /// The protocol's round.
+        round: usize,
+        /// The iteration's report.
+        report: &'a IterReport,
+    },
+    /// A round was trained and evaluated.
+    Round {
+        /// The round.
+        round: usize,
+        /// Demonstration steps so far.
+        demo_steps: usize,
+        /// Mean test steps after it.
+        test_steps: f64,
+    },
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Training failed.
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    /// The teacher could not answer a request (e.g. no path exists).
+    #[error("the teacher could not answer: {0}")]
+    Teacher(String),
+    /// The teacher's answer was refused.
+    #[error("the teacher's answer was refused: {0}")]
+    Answer(#[from] super::protocol::AnswerError),
+}
+
+/// The machine summary of one run (`replay --json`, `experiment`'s results).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RunSummary {
+    /// The map's name.
+    pub map: String,
+    /// The method's CLI name.
+    pub method: String,
+    /// The reward net's name.
+    pub net: String,
+    /// The seed.
+    pub seed: u64,
+    /// Mean shortest-path steps over the test starts.
+    pub oracle_steps: f64,
+    /// `[demonstration steps, mean test steps]` after each round.
+    pub curve: Vec<(usize, f64)>,
+    /// Demonstration steps at the first point within 5% of the oracle, if any.
+    pub demo_steps_to_oracle: Option<usize>,
+    /// Rounds trained (the initial training counts as round 0).
+    pub rounds: usize,
+    /// Partial or full demonstrations requested after the initial ones.
+    pub requests: usize,
+    /// Failure trajectories collected.
+    pub failures: usize,
+    /// Wall time of the run, in seconds.
+    pub seconds: f64,
+}
+
+/// A protocol and its trainer, driven together.
+pub struct Run {
+    /// The protocol state.
+    pub protocol: Protocol,
+    /// The reward learner.
+    pub trainer: Trainer,
+    seed: u64,
+    started: Instant,
+}
+
+impl Run {
+    /// A fresh run of `method` on `world` with everything random drawn from `seed`.
+    pub fn new(
+        world: &World,
+        method: Method,
+        pcfg: ProtocolConfig,
+        tcfg: TrainConfig,
+        seed: u64,
+    ) -> Result<Self, RunError> {
+        Ok(Run {
+            protocol: Protocol::new(world, method, pcfg, seed),
+            trainer: Trainer::new(world, tcfg, seed)?,
+            seed,
+            started: Instant::now(),
+        })
+    }
+
+    /// Drive the protocol until it is done (or `max_rounds` more rounds have been trained),
+    /// `teacher` answering every demonstration and subgoal request.
+    pub fn run(
+        &mut self,
+        world: &World,
+        teacher: &mut dyn Teacher,
+        max_rounds: Option<usize>,
+        on_event: &mut dyn FnMut(Event),
+    ) -> Result<(), RunError> {
+        let mut trained = 0;
+        loop {
+            let need = self.protocol.need();
+            match need {
+                Need::Done => return Ok(()),
+                Need::Train => {
+                    if max_rounds.is_some_and(|m| trained >= m) {
+                        return Ok(());
+                    }
+                    self.train(world, on_event)?;
+                    trained += 1;
+                }
+                other => {
+                    let answer = teacher
+                        .answer(world, &other)
+                        .ok_or_else(|| RunError::Teacher(format!("{other:?}")))?;
+                    self.protocol.answer(world, answer)?;
+                }
+            }
+        }
+    }
+
+    /// Train one round on the protocol's D and F and hand the policy back to it.
+    pub fn train(
+        &mut self,
+        world: &World,
+        on_event: &mut dyn FnMut(Event),
+    ) -> Result<(), RunError> {
+        let round = self.protocol.round();
+        let demos = self.protocol.demo_trajs();
+        let failures = if self.protocol.method() == Method::MaxEnt {
+            Vec::new()
+        } else {
+            self.protocol.failures().to_vec()
+        };
+        self.trainer
+            .train_round(world, &demos, &failures, None, |r| {
+                on_event(Event::Iter { round, report: r })
+            })?;
+        let plan = self.trainer.plan(world);
+        self.protocol.answer(world, Answer::Trained(plan))?;
+        if let Some(p) = self.protocol.curve().last() {
+            on_event(Event::Round {
+                round: p.round,
+                demo_steps: p.demo_steps,
+                test_steps: p.eval.mean_steps,
+            });
+        }
+        Ok(())
+    }
+
+    /// The run's summary.
+    pub fn summary(&self, world: &World) -> RunSummary {
+        let oracle = oracle_mean(world);
+        let curve: Vec<(usize, f64)> = self
+            .protocol
+            .curve()
+            .iter()
+            .map(|p| (p.demo_steps, p.eval.mean_steps))
+            .collect();
+        let demo_steps_to_oracle = curve
+            .iter()
+            .find(|(_, t)| *t <= oracle * 1.05)
+            .map(|(d, _)| *d);
+        RunSummary {
+            map: world.name.clone(),
+            method: self.protocol.method().name().to_string(),
+            net: self.trainer.config().net.name().to_string(),
+            seed: self.seed,
+            oracle_steps: oracle,
+            curve,
+            demo_steps_to_oracle,
+            rounds: self.protocol.curve().len(),
+            requests: self
+                .protocol
+                .demos()
+                .iter()
+                .filter(|d| d.request.is_some())
+                .count(),
+            failures: self.protocol.failures().len(),
+            seconds: self.started.elapsed().as_secs_f64(),
+        }
+    }
+}
