@@ -6,5 +6,6 @@
 
 pub mod bench;
 pub mod irl;
+pub mod report;
 pub mod teach;
 pub mod world;

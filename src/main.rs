@@ -80,6 +80,33 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run every map x method x seed with the automated expert and write the paper's Figure 3.
+    Experiment {
+        /// Map files, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "maps/grid12.ron,maps/grid16.ron,maps/grid32.ron,maps/parking.ron")]
+        maps: Vec<PathBuf>,
+        /// Methods, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "maxent,hiirl,wos,wr")]
+        methods: Vec<String>,
+        /// The reward net: map-fcn or state-cnn.
+        #[arg(long, default_value = "map-fcn")]
+        net: String,
+        /// Seeds 1..=N.
+        #[arg(long, default_value_t = 5)]
+        seeds: u64,
+        /// Interaction rounds per run (default: the protocol's).
+        #[arg(long)]
+        rounds: Option<usize>,
+        /// Training iterations per round.
+        #[arg(long)]
+        iters: Option<usize>,
+        /// Runs in parallel.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        /// Output folder (results.json, summary.md, one SVG and PNG per map).
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+    },
     /// Measure the speed of the tabular passes and of full training steps (run it with --release).
     Bench {
         /// Map files, comma-separated.
@@ -143,6 +170,16 @@ fn run(cli: Cli) -> Result<()> {
             })?;
             replay(&world, method, pcfg, tcfg, seed, json)
         }
+        Command::Experiment {
+            maps,
+            methods,
+            net,
+            seeds,
+            rounds,
+            iters,
+            jobs,
+            out,
+        } => experiment(&maps, &methods, &net, seeds, rounds, iters, jobs, &out),
         Command::Bench {
             maps,
             nets,
@@ -235,6 +272,104 @@ fn replay(
             Some(d) => println!("reached the oracle (within 5%) after {d} demonstration steps"),
             None => println!("did not reach the oracle (within 5%)"),
         }
+    }
+    Ok(())
+}
+
+/// `hiirl experiment`: every combination, in parallel, then results.json, figures and summary.md.
+#[allow(clippy::too_many_arguments)]
+fn experiment(
+    maps: &[PathBuf],
+    methods: &[String],
+    net: &str,
+    seeds: u64,
+    rounds: Option<usize>,
+    iters: Option<usize>,
+    jobs: usize,
+    out: &std::path::Path,
+) -> Result<()> {
+    use std::sync::Mutex;
+    let worlds = maps.iter().map(|p| load_world(p)).collect::<Result<Vec<_>, _>>()?;
+    let methods = methods
+        .iter()
+        .map(|m| Method::parse(m).ok_or_else(|| anyhow::anyhow!("unknown method `{m}`")))
+        .collect::<Result<Vec<_>>>()?;
+    let mut todo = Vec::new();
+    for (w, world) in worlds.iter().enumerate() {
+        let (pcfg, tcfg) = configs(world, net, rounds, None, iters)?;
+        for &m in &methods {
+            for seed in 1..=seeds {
+                todo.push((w, m, seed, pcfg, tcfg));
+            }
+        }
+    }
+    std::fs::create_dir_all(out)?;
+    let bar = ProgressBar::new(todo.len() as u64).with_style(
+        ProgressStyle::with_template("{spinner} runs [{bar:30}] {pos}/{len}  {elapsed_precise}  {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let started = std::time::Instant::now();
+    let queue = Mutex::new(todo.into_iter());
+    let results: Mutex<Vec<hiirl::teach::driver::RunSummary>> = Mutex::new(Vec::new());
+    let failed: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            scope.spawn(|| loop {
+                let Some((w, m, seed, pcfg, tcfg)) = queue.lock().expect("queue lock").next() else {
+                    break;
+                };
+                let world = &worlds[w];
+                let outcome = Run::new(world, m, pcfg, tcfg, seed).and_then(|mut run| {
+                    run.run(world, &mut AutoExpert, None, &mut |_| {})?;
+                    Ok(run.summary(world))
+                });
+                match outcome {
+                    Ok(s) => {
+                        bar.set_message(format!("{} {} seed {}: {:.0} s", s.map, m.name(), seed, s.seconds));
+                        results.lock().expect("results lock").push(s);
+                    }
+                    Err(e) => failed
+                        .lock()
+                        .expect("failed lock")
+                        .push(format!("{} {} seed {seed}: {e}", world.name, m.name())),
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let mut runs = results.into_inner().expect("results lock");
+    runs.sort_by_key(|r| {
+        (
+            worlds.iter().position(|w| w.name == r.map),
+            Method::ALL.iter().position(|m| m.name() == r.method),
+            r.seed,
+        )
+    });
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let total = started.elapsed().as_secs_f64();
+    let doc = serde_json::json!({ "command": command, "wall_seconds": total, "runs": runs });
+    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
+    for world in &worlds {
+        let mine: Vec<&hiirl::teach::driver::RunSummary> = runs.iter().filter(|r| r.map == world.name).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let bands = hiirl::report::bands(&mine);
+        let title = format!("{} ({} net, {} seeds)", world.name, net, seeds);
+        hiirl::report::write_figures(&out.join(&world.name), &title, &bands, mine[0].oracle_steps)?;
+    }
+    let mut md = hiirl::report::summary_markdown(&runs, &command);
+    md.push_str(&format!("Wall time of the whole experiment: {total:.0} s with {jobs} parallel runs.\n"));
+    std::fs::write(out.join("summary.md"), md)?;
+    let failed = failed.into_inner().expect("failed lock");
+    println!("{} runs in {total:.0} s; wrote {}", runs.len(), out.display());
+    if !failed.is_empty() {
+        for f in &failed {
+            eprintln!("failed: {f}");
+        }
+        anyhow::bail!("{} runs failed", failed.len());
     }
     Ok(())
 }
