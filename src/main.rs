@@ -83,7 +83,11 @@ enum Command {
     /// Run every map x method x seed with the automated expert and write the paper's Figure 3.
     Experiment {
         /// Map files, comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "maps/grid12.ron,maps/grid16.ron,maps/grid32.ron,maps/parking.ron")]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "maps/grid12.ron,maps/grid16.ron,maps/grid32.ron,maps/parking.ron"
+        )]
         maps: Vec<PathBuf>,
         /// Methods, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "maxent,hiirl,wos,wr")]
@@ -289,7 +293,10 @@ fn experiment(
     out: &std::path::Path,
 ) -> Result<()> {
     use std::sync::Mutex;
-    let worlds = maps.iter().map(|p| load_world(p)).collect::<Result<Vec<_>, _>>()?;
+    let worlds = maps
+        .iter()
+        .map(|p| load_world(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let methods = methods
         .iter()
         .map(|m| Method::parse(m).ok_or_else(|| anyhow::anyhow!("unknown method `{m}`")))
@@ -305,9 +312,11 @@ fn experiment(
     }
     std::fs::create_dir_all(out)?;
     let bar = ProgressBar::new(todo.len() as u64).with_style(
-        ProgressStyle::with_template("{spinner} runs [{bar:30}] {pos}/{len}  {elapsed_precise}  {msg}")
-            .expect("a valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{spinner} runs [{bar:30}] {pos}/{len}  {elapsed_precise}  {msg}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
     );
     let started = std::time::Instant::now();
     let queue = Mutex::new(todo.into_iter());
@@ -316,7 +325,8 @@ fn experiment(
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
             scope.spawn(|| loop {
-                let Some((w, m, seed, pcfg, tcfg)) = queue.lock().expect("queue lock").next() else {
+                let Some((w, m, seed, pcfg, tcfg)) = queue.lock().expect("queue lock").next()
+                else {
                     break;
                 };
                 let world = &worlds[w];
@@ -326,13 +336,20 @@ fn experiment(
                 });
                 match outcome {
                     Ok(s) => {
-                        bar.set_message(format!("{} {} seed {}: {:.0} s", s.map, m.name(), seed, s.seconds));
+                        bar.set_message(format!(
+                            "{} {} seed {}: {:.0} s",
+                            s.map,
+                            m.name(),
+                            seed,
+                            s.seconds
+                        ));
                         results.lock().expect("results lock").push(s);
                     }
-                    Err(e) => failed
-                        .lock()
-                        .expect("failed lock")
-                        .push(format!("{} {} seed {seed}: {e}", world.name, m.name())),
+                    Err(e) => failed.lock().expect("failed lock").push(format!(
+                        "{} {} seed {seed}: {e}",
+                        world.name,
+                        m.name()
+                    )),
                 }
                 bar.inc(1);
             });
@@ -350,9 +367,13 @@ fn experiment(
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let total = started.elapsed().as_secs_f64();
     let doc = serde_json::json!({ "command": command, "wall_seconds": total, "runs": runs });
-    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&doc)?)?;
+    std::fs::write(
+        out.join("results.json"),
+        serde_json::to_string_pretty(&doc)?,
+    )?;
     for world in &worlds {
-        let mine: Vec<&hiirl::teach::driver::RunSummary> = runs.iter().filter(|r| r.map == world.name).collect();
+        let mine: Vec<&hiirl::teach::driver::RunSummary> =
+            runs.iter().filter(|r| r.map == world.name).collect();
         if mine.is_empty() {
             continue;
         }
@@ -361,10 +382,16 @@ fn experiment(
         hiirl::report::write_figures(&out.join(&world.name), &title, &bands, mine[0].oracle_steps)?;
     }
     let mut md = hiirl::report::summary_markdown(&runs, &command);
-    md.push_str(&format!("Wall time of the whole experiment: {total:.0} s with {jobs} parallel runs.\n"));
+    md.push_str(&format!(
+        "Wall time of the whole experiment: {total:.0} s with {jobs} parallel runs.\n"
+    ));
     std::fs::write(out.join("summary.md"), md)?;
     let failed = failed.into_inner().expect("failed lock");
-    println!("{} runs in {total:.0} s; wrote {}", runs.len(), out.display());
+    println!(
+        "{} runs in {total:.0} s; wrote {}",
+        runs.len(),
+        out.display()
+    );
     if !failed.is_empty() {
         for f in &failed {
             eprintln!("failed: {f}");

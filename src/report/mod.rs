@@ -79,7 +79,12 @@ pub fn bands(runs: &[&RunSummary]) -> Vec<Band> {
             }
         })
         .collect();
-    out.sort_by_key(|b| order.iter().position(|m| *m == b.method).unwrap_or(order.len()));
+    out.sort_by_key(|b| {
+        order
+            .iter()
+            .position(|m| *m == b.method)
+            .unwrap_or(order.len())
+    });
     out
 }
 
@@ -149,7 +154,11 @@ pub fn draw_figure<DB: DrawingBackend>(
             .label(label(&b.method))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart
-            .draw_series(b.points.iter().map(|p| Circle::new((p.0, p.1), 3, c.filled())))
+            .draw_series(
+                b.points
+                    .iter()
+                    .map(|p| Circle::new((p.0, p.1), 3, c.filled())),
+            )
             .map_err(|e| e.to_string())?;
     }
     // The oracle, dashed.
@@ -165,7 +174,10 @@ pub fn draw_figure<DB: DrawingBackend>(
     }
     chart.draw_series(dashes).map_err(|e| e.to_string())?;
     chart
-        .draw_series(std::iter::once(PathElement::new(vec![(0.0, oracle), (0.0, oracle)], BLACK)))
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, oracle), (0.0, oracle)],
+            BLACK,
+        )))
         .map_err(|e| e.to_string())?
         .label(format!("oracle ({oracle:.1})"))
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
@@ -182,17 +194,32 @@ pub fn draw_figure<DB: DrawingBackend>(
 }
 
 /// Write `stem.svg` and `stem.png` for one map.
-pub fn write_figures(stem: &Path, title: &str, bands: &[Band], oracle: f64) -> Result<(), ReportError> {
+pub fn write_figures(
+    stem: &Path,
+    title: &str,
+    bands: &[Band],
+    oracle: f64,
+) -> Result<(), ReportError> {
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
     let err = |p: &Path, msg: String| ReportError::Draw {
         path: p.display().to_string(),
         msg,
     };
-    draw_figure(SVGBackend::new(&svg, (800, 520)).into_drawing_area(), title, bands, oracle)
-        .map_err(|m| err(&svg, m))?;
-    draw_figure(BitMapBackend::new(&png, (800, 520)).into_drawing_area(), title, bands, oracle)
-        .map_err(|m| err(&png, m))?;
+    draw_figure(
+        SVGBackend::new(&svg, (800, 520)).into_drawing_area(),
+        title,
+        bands,
+        oracle,
+    )
+    .map_err(|m| err(&svg, m))?;
+    draw_figure(
+        BitMapBackend::new(&png, (800, 520)).into_drawing_area(),
+        title,
+        bands,
+        oracle,
+    )
+    .map_err(|m| err(&png, m))?;
     Ok(())
 }
 
@@ -210,7 +237,9 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
         let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.map == map).collect();
         let oracle = rs.first().map_or(0.0, |r| r.oracle_steps);
         let net = rs.first().map_or("", |r| r.net.as_str());
-        out.push_str(&format!("## {map} (net {net}, oracle {oracle:.1} steps)\n\n"));
+        out.push_str(&format!(
+            "## {map} (net {net}, oracle {oracle:.1} steps)\n\n"
+        ));
         out.push_str("| method | demo steps to oracle | reached | final demo steps | final test steps | mean run time |\n|---|---|---|---|---|---|\n");
         for b in bands(&rs) {
             let mine: Vec<&&RunSummary> = rs.iter().filter(|r| r.method == b.method).collect();
@@ -225,8 +254,14 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
                 let hi = hit.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 format!("{} [{lo}, {hi}]", median(&mut hit))
             };
-            let mut fin_d: Vec<f64> = mine.iter().filter_map(|r| r.curve.last().map(|p| p.0 as f64)).collect();
-            let mut fin_t: Vec<f64> = mine.iter().filter_map(|r| r.curve.last().map(|p| p.1)).collect();
+            let mut fin_d: Vec<f64> = mine
+                .iter()
+                .filter_map(|r| r.curve.last().map(|p| p.0 as f64))
+                .collect();
+            let mut fin_t: Vec<f64> = mine
+                .iter()
+                .filter_map(|r| r.curve.last().map(|p| p.1))
+                .collect();
             let secs = mine.iter().map(|r| r.seconds).sum::<f64>() / mine.len().max(1) as f64;
             out.push_str(&format!(
                 "| {} | {} | {}/{} | {} | {:.1} | {:.1} s |\n",

@@ -1,0 +1,104 @@
+//! Smoke runs of `hiirl replay` and `hiirl experiment` on grid12: outputs exist, parse, and
+//! HI-IRL reaches the oracle.
+
+use std::process::Command;
+
+fn hiirl() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_hiirl"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+#[test]
+fn replay_json_has_the_summary_keys() {
+    let out = hiirl()
+        .args([
+            "replay",
+            "--map",
+            "maps/grid12.ron",
+            "--method",
+            "hiirl",
+            "--seed",
+            "1",
+            "--rounds",
+            "2",
+            "--iters",
+            "20",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "map",
+        "method",
+        "seed",
+        "oracle_steps",
+        "curve",
+        "demo_steps_to_oracle",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert_eq!(v["map"], "grid12");
+    assert_eq!(v["curve"].as_array().unwrap().len(), 3);
+    assert_eq!(v["oracle_steps"], 26.0);
+}
+
+#[test]
+fn a_small_experiment_writes_results_figures_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = hiirl()
+        .args([
+            "experiment",
+            "--maps",
+            "maps/grid12.ron",
+            "--methods",
+            "maxent,hiirl",
+            "--seeds",
+            "1",
+            "--rounds",
+            "2",
+            "--iters",
+            "20",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
+            .unwrap();
+    let runs = results["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    let hiirl = runs.iter().find(|r| r["method"] == "hiirl").unwrap();
+    assert!(
+        hiirl["demo_steps_to_oracle"].is_u64(),
+        "HI-IRL did not reach the oracle: {hiirl}"
+    );
+    let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(summary.contains("| HI-IRL |"), "{summary}");
+    let svg = std::fs::read_to_string(dir.path().join("grid12.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("HI-IRL"));
+    let png = std::fs::read(dir.path().join("grid12.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
+
+#[test]
+fn unknown_method_is_a_clear_error() {
+    let out = hiirl()
+        .args(["replay", "--map", "maps/grid12.ron", "--method", "dagger"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown method `dagger`"));
+}

@@ -1,0 +1,233 @@
+//! The HI-IRL protocol: subtask dissection, struggle detection, requests, counting, methods.
+
+use hiirl::irl::SoftPlan;
+use hiirl::teach::driver::Run;
+use hiirl::teach::protocol::AnswerError;
+use hiirl::teach::{Answer, AutoExpert, Giver, Method, Need, Protocol, ProtocolConfig, Teacher};
+use hiirl::world::map_file::load_world;
+use hiirl::world::{paths, World, N_ACTIONS};
+use std::path::Path;
+
+fn world(name: &str) -> World {
+    load_world(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("maps")
+            .join(name),
+    )
+    .expect("bundled map loads")
+}
+
+/// A deterministic policy: `choose(s)` with probability one.
+fn plan_from(world: &World, choose: impl Fn(u32) -> usize) -> SoftPlan {
+    let n = world.mdp.n_states;
+    let mut policy = vec![0.0; n * N_ACTIONS];
+    for s in 0..n {
+        policy[s * N_ACTIONS + choose(s as u32)] = 1.0;
+    }
+    SoftPlan {
+        v: vec![0.0; n],
+        policy,
+        sweeps: 0,
+        converged: true,
+    }
+}
+
+/// The policy that always stays put.
+fn stuck(world: &World) -> SoftPlan {
+    plan_from(world, |_| 0)
+}
+
+/// The policy that follows a shortest path to the goal (lowest action on ties).
+fn expert_plan(world: &World) -> SoftPlan {
+    let mdp = &world.mdp;
+    let preds = paths::Predecessors::new(mdp);
+    let dist = paths::distances_to(mdp, &preds, &mdp.goals);
+    plan_from(world, |s| {
+        (0..N_ACTIONS)
+            .find(|&a| dist[mdp.step(s, a) as usize] + 1 == dist[s as usize])
+            .unwrap_or(0)
+    })
+}
+
+/// Answer with the automated expert until the protocol asks for training.
+fn answer_until_train(world: &World, p: &mut Protocol) {
+    loop {
+        let need = p.need();
+        if matches!(need, Need::Train | Need::Done) {
+            return;
+        }
+        let a = AutoExpert.answer(world, &need).expect("the expert answers");
+        p.answer(world, a).expect("the expert's answer is accepted");
+    }
+}
+
+fn cfg(rounds: usize) -> ProtocolConfig {
+    ProtocolConfig {
+        rounds,
+        ..ProtocolConfig::default()
+    }
+}
+
+#[test]
+fn a_stuck_agent_struggles_on_every_subtask_and_asks_for_each_piece() {
+    let w = world("grid12.ron");
+    let mut p = Protocol::new(&w, Method::HiIrl, cfg(3), 1);
+    answer_until_train(&w, &mut p);
+    assert_eq!(p.demos().len(), 1);
+    assert_eq!(p.demo_steps(), 24);
+    assert_eq!(p.subgoals(), &w.subgoals[..]);
+    p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
+    // Step 2: every subtask failed; Step 3: one request per subtask, in order.
+    let attempts = p.last_attempts().to_vec();
+    assert_eq!(attempts.len(), w.subgoals.len() + 1);
+    assert!(attempts.iter().all(|(_, ok)| !ok));
+    assert_eq!(p.failures().len(), w.subgoals.len() + 1);
+    let mut froms = Vec::new();
+    while let Need::PartialDemo(req) = p.need() {
+        // The struggle lasted exactly step_min + step_thr steps.
+        let targets = req.to.map_or(w.mdp.goals.clone(), |t| vec![t]);
+        let step_min = paths::step_min(&w.mdp, req.from, &targets).unwrap();
+        assert_eq!(req.attempt.len() as u32, step_min + p.config().step_thr);
+        froms.push((req.from, req.to));
+        let a = AutoExpert.answer(&w, &Need::PartialDemo(req)).unwrap();
+        p.answer(&w, a).unwrap();
+    }
+    let start = attempts[0].0.first();
+    let mut want = vec![(start, Some(w.subgoals[0]))];
+    for i in 0..w.subgoals.len() {
+        want.push((w.subgoals[i], w.subgoals.get(i + 1).copied()));
+    }
+    assert_eq!(froms, want);
+    assert_eq!(p.need(), Need::Train);
+    // The partial demonstrations are shortest paths, so they add exactly step_min each.
+    let added: usize = p.demos()[1..].iter().map(|d| d.traj.len()).sum();
+    assert_eq!(p.demo_steps(), 24 + added);
+    assert!(p.demos()[1..]
+        .iter()
+        .all(|d| d.request.is_some() && d.giver == Giver::Expert));
+}
+
+#[test]
+fn a_capable_agent_asks_for_nothing() {
+    let w = world("grid12.ron");
+    for method in [Method::HiIrl, Method::Wos] {
+        let mut p = Protocol::new(&w, method, cfg(2), 3);
+        answer_until_train(&w, &mut p);
+        p.answer(&w, Answer::Trained(expert_plan(&w))).unwrap();
+        assert!(p.last_attempts().iter().all(|(_, ok)| *ok), "{method:?}");
+        assert!(p.failures().is_empty());
+        assert_eq!(
+            p.need(),
+            Need::Train,
+            "{method:?}: no request, so train again"
+        );
+        let point = &p.curve()[0];
+        assert_eq!(point.demo_steps, 24);
+        assert_eq!(point.eval.reached, w.test_starts.len());
+    }
+}
+
+#[test]
+fn wos_asks_for_one_full_demonstration_from_the_start_it_failed() {
+    let w = world("grid12.ron");
+    let mut p = Protocol::new(&w, Method::Wos, cfg(2), 5);
+    answer_until_train(&w, &mut p);
+    assert!(p.subgoals().is_empty());
+    p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
+    let Need::PartialDemo(req) = p.need() else {
+        panic!("expected a request, got {:?}", p.need())
+    };
+    assert_eq!(req.to, None, "wos demonstrates the whole task");
+    assert!(w.train_starts.contains(&req.from));
+    let a = AutoExpert.answer(&w, &Need::PartialDemo(req)).unwrap();
+    p.answer(&w, a).unwrap();
+    assert_eq!(p.need(), Need::Train);
+    assert!(w.mdp.is_goal(p.demos()[1].traj.last()));
+}
+
+#[test]
+fn wr_draws_as_many_subgoals_as_the_map_from_the_first_demonstration() {
+    let w = world("grid16.ron");
+    let draw = |seed| {
+        let mut p = Protocol::new(&w, Method::Wr, cfg(1), seed);
+        answer_until_train(&w, &mut p);
+        (p.subgoals().to_vec(), p.demos()[0].traj.clone())
+    };
+    let (a, demo) = draw(1);
+    assert_eq!(a.len(), w.subgoals.len());
+    let positions: Vec<usize> = a
+        .iter()
+        .map(|s| {
+            demo.states
+                .iter()
+                .position(|t| t == s)
+                .expect("drawn from the demonstration")
+        })
+        .collect();
+    assert!(
+        positions.windows(2).all(|p| p[0] < p[1]),
+        "kept in the demonstration's order"
+    );
+    assert_eq!(draw(1).0, a, "same seed, same subgoals");
+    assert!(
+        (2..6).any(|s| draw(s).0 != a),
+        "other seeds draw other subgoals"
+    );
+}
+
+#[test]
+fn maxent_adds_a_full_demonstration_per_round_and_never_collects_failures() {
+    let w = world("grid12.ron");
+    let mut p = Protocol::new(&w, Method::MaxEnt, cfg(3), 2);
+    for k in 1..=4 {
+        answer_until_train(&w, &mut p);
+        assert_eq!(p.demos().len(), k);
+        p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
+    }
+    assert_eq!(p.need(), Need::Done);
+    assert!(p.failures().is_empty());
+    assert_eq!(p.curve().len(), 4);
+    let steps: Vec<usize> = p.curve().iter().map(|c| c.demo_steps).collect();
+    assert!(steps.windows(2).all(|s| s[0] < s[1]), "{steps:?}");
+    // A stuck policy never reaches the goal: every test task costs the cap.
+    let cap = hiirl::teach::eval::eval_cap(&w) as f64;
+    assert!(p.curve().iter().all(|c| c.eval.mean_steps == cap));
+}
+
+#[test]
+fn wrong_answers_are_refused_and_change_nothing() {
+    let w = world("grid12.ron");
+    let mut p = Protocol::new(&w, Method::HiIrl, cfg(1), 1);
+    let err = p.answer(&w, Answer::Trained(stuck(&w))).unwrap_err();
+    assert!(matches!(err, AnswerError::Unexpected { .. }), "{err}");
+    // A demonstration from the wrong start.
+    let other = w.train_starts[1];
+    let bad = paths::shortest_path(&w.mdp, other, &w.mdp.goals).unwrap();
+    let err = p.answer(&w, Answer::Demo(bad, Giver::Person)).unwrap_err();
+    assert!(err.to_string().contains("starts at"), "{err}");
+    // A demonstration that stops short of the goal.
+    let mut short = paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals).unwrap();
+    short.actions.pop();
+    short.states.pop();
+    let err = p
+        .answer(&w, Answer::Demo(short, Giver::Person))
+        .unwrap_err();
+    assert!(err.to_string().contains("not at the goal"), "{err}");
+    assert!(p.demos().is_empty());
+    assert!(matches!(p.need(), Need::FullDemo { .. }));
+}
+
+#[test]
+fn a_replay_of_hiirl_on_grid12_reaches_the_oracle() {
+    let w = world("grid12.ron");
+    let tcfg = hiirl::irl::irlff::TrainConfig {
+        iters: 20,
+        ..Default::default()
+    };
+    let mut run = Run::new(&w, Method::HiIrl, cfg(2), tcfg, 1).unwrap();
+    run.run(&w, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    let s = run.summary(&w);
+    assert_eq!(s.curve.len(), 3);
+    assert!(s.demo_steps_to_oracle.is_some(), "{s:?}");
+    assert!(s.curve[0].0 == 24);
+}
