@@ -7,5 +7,6 @@
 pub mod bench;
 pub mod irl;
 pub mod report;
+pub mod store;
 pub mod teach;
 pub mod world;

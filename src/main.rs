@@ -58,9 +58,12 @@ enum Command {
         /// The seed of every random choice.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Interaction rounds after the initial training (default: the protocol's).
+        /// Stop after this many training rounds (save with --save, go on later with --load).
         #[arg(long)]
         rounds: Option<usize>,
+        /// The protocol's number of interaction rounds T (default 10).
+        #[arg(long)]
+        protocol_rounds: Option<usize>,
         /// Extra steps beyond the shortest path before the agent counts as struggling.
         #[arg(long)]
         step_thr: Option<u32>,
@@ -77,6 +80,25 @@ enum Command {
         #[arg(long)]
         lr: Option<f64>,
         /// Print a machine summary as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Save the run when it stops, to saves/NAME.ron (weights beside it).
+        #[arg(long, value_name = "NAME")]
+        save: Option<String>,
+        /// Go on from a saved session (its map, method and settings; saved back in place
+        /// unless --save names another).
+        #[arg(long, value_name = "PATH", conflicts_with = "session")]
+        load: Option<PathBuf>,
+        /// Re-run a saved session's recorded answers from the start, without a person.
+        #[arg(long, value_name = "PATH")]
+        session: Option<PathBuf>,
+    },
+    /// List the saved sessions in saves/, newest first (damaged ones with the reason).
+    Sessions {
+        /// The folder to list.
+        #[arg(long, default_value = "saves")]
+        dir: PathBuf,
+        /// Print as JSON.
         #[arg(long)]
         json: bool,
     },
@@ -157,23 +179,60 @@ fn run(cli: Cli) -> Result<()> {
             net,
             seed,
             rounds,
+            protocol_rounds,
             step_thr,
             iters,
             lambda,
             lambda_min,
             lr,
             json,
+            save,
+            load,
+            session,
         } => {
+            if let Some(path) = load {
+                let loaded = hiirl::store::load(&path)?;
+                let target = save.map(|n| hiirl::store::save_path(&n)).unwrap_or(path);
+                return replay(
+                    loaded.world,
+                    &loaded.map_path,
+                    loaded.run,
+                    &mut AutoExpert,
+                    rounds,
+                    json,
+                    Some(target),
+                );
+            }
+            if let Some(path) = session {
+                let loaded = hiirl::store::load(&path)?;
+                let file = hiirl::store::read_session_file(&path)?;
+                let (pcfg, tcfg) = hiirl::store::configs_of(&file);
+                let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?;
+                let mut teacher = hiirl::store::Recorded::new(&file);
+                let target = save.map(|n| hiirl::store::save_path(&n));
+                return replay(
+                    loaded.world,
+                    &loaded.map_path,
+                    run,
+                    &mut teacher,
+                    rounds,
+                    json,
+                    target,
+                );
+            }
             let world = load_world(&map)?;
-            let (pcfg, mut tcfg) = configs(&world, &net, rounds, step_thr, iters)?;
+            let (pcfg, mut tcfg) = configs(&world, &net, protocol_rounds, step_thr, iters)?;
             tcfg.lambda = lambda.unwrap_or(tcfg.lambda);
             tcfg.lambda_min = lambda_min.unwrap_or(tcfg.lambda_min);
             tcfg.lr = lr.unwrap_or(tcfg.lr);
             let method = Method::parse(&method).ok_or_else(|| {
                 anyhow::anyhow!("unknown method `{method}` (use hiirl, wos, wr or maxent)")
             })?;
-            replay(&world, method, pcfg, tcfg, seed, json)
+            let run = Run::new(&world, method, pcfg, tcfg, seed)?;
+            let target = save.map(|n| hiirl::store::save_path(&n));
+            replay(world, &map, run, &mut AutoExpert, rounds, json, target)
         }
+        Command::Sessions { dir, json } => sessions(&dir, json),
         Command::Experiment {
             maps,
             methods,
@@ -218,16 +277,22 @@ fn configs(
     Ok((pcfg, tcfg))
 }
 
-/// `hiirl replay`: one method to the end with the automated expert, a progress bar on stderr.
+/// `hiirl replay`: drive `run` with `teacher` to the end (or `rounds` more rounds), a progress
+/// bar on stderr, a summary on stdout; then save to `save` if given.
 fn replay(
-    world: &World,
-    method: Method,
-    pcfg: ProtocolConfig,
-    tcfg: TrainConfig,
-    seed: u64,
+    world: World,
+    map_path: &std::path::Path,
+    mut run: Run,
+    teacher: &mut dyn hiirl::teach::Teacher,
+    rounds: Option<usize>,
     json: bool,
+    save: Option<PathBuf>,
 ) -> Result<()> {
-    let total = ((pcfg.rounds + 1) * tcfg.iters) as u64;
+    let method = run.protocol.method();
+    let pcfg = *run.protocol.config();
+    let iters = run.trainer.config().iters;
+    let left = pcfg.rounds + 1 - run.protocol.curve().len().min(pcfg.rounds + 1);
+    let total = (rounds.unwrap_or(left).min(left) * iters) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template(
             "{spinner} {msg:30} [{bar:30}] {pos}/{len} it  {elapsed_precise}",
@@ -236,21 +301,37 @@ fn replay(
         .progress_chars("=> "),
     );
     bar.set_message(format!("{} on {}", method.label(), world.name));
-    let mut run = Run::new(world, method, pcfg, tcfg, seed)?;
-    let mut last = String::new();
-    run.run(world, &mut AutoExpert, None, &mut |e| match e {
+    let outcome = run.run(&world, teacher, rounds, &mut |e| match e {
         Event::Iter { .. } => bar.inc(1),
         Event::Round {
             round,
             demo_steps,
             test_steps,
         } => {
-            last = format!("round {round}: {demo_steps} demo steps, test {test_steps:.1}");
-            bar.set_message(last.clone());
+            bar.set_message(format!(
+                "round {round}: {demo_steps} demo steps, test {test_steps:.1}"
+            ));
         }
-    })?;
+    });
     bar.finish_and_clear();
-    let summary = run.summary(world);
+    match outcome {
+        Ok(()) => {}
+        // A recorded session ends when its answers do.
+        Err(hiirl::teach::driver::RunError::Teacher(_))
+            if !matches!(run.protocol.need(), hiirl::teach::Need::Train) =>
+        {
+            eprintln!(
+                "the recorded answers end here; the protocol now needs: {}",
+                describe(&world, &run.protocol.need())
+            );
+        }
+        Err(e) => return Err(e.into()),
+    }
+    if let Some(path) = &save {
+        hiirl::store::save(path, map_path, &run)?;
+        eprintln!("saved to {}", path.display());
+    }
+    let summary = run.summary(&world);
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
@@ -259,7 +340,7 @@ fn replay(
             method.label(),
             world.name,
             summary.net,
-            seed,
+            summary.seed,
             summary.rounds,
             summary.seconds
         );
@@ -278,6 +359,75 @@ fn replay(
         }
     }
     Ok(())
+}
+
+/// A short description of what the protocol needs.
+fn describe(world: &World, need: &hiirl::teach::Need) -> String {
+    use hiirl::teach::Need;
+    match need {
+        Need::FullDemo { from } => {
+            format!("a full demonstration from {}", world.state_label(*from))
+        }
+        Need::Subgoals => "the subgoals".into(),
+        Need::Train => "a training round".into(),
+        Need::PartialDemo(r) => format!(
+            "a partial demonstration from {} to {}",
+            world.state_label(r.from),
+            r.to.map_or("the goal".to_string(), |t| world.state_label(t))
+        ),
+        Need::Done => "nothing (done)".into(),
+    }
+}
+
+/// `hiirl sessions`: the saves, newest first.
+fn sessions(dir: &std::path::Path, json: bool) -> Result<()> {
+    let list = hiirl::store::list(dir)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&list)?);
+        return Ok(());
+    }
+    if list.is_empty() {
+        println!("no sessions in {}", dir.display());
+    }
+    for l in &list {
+        let when = format_time(l.saved_at);
+        match &l.state {
+            hiirl::store::ListingState::Ok {
+                map,
+                method,
+                round,
+                demo_steps,
+                last_test_steps,
+            } => println!(
+                "{when}  {:<40} {:<22} {:<7} round {round:>3}  {demo_steps:>5} demo steps  test {}",
+                l.path,
+                map,
+                method.name(),
+                last_test_steps.map_or("-".to_string(), |t| format!("{t:.1}"))
+            ),
+            hiirl::store::ListingState::Damaged(why) => {
+                println!("{when}  {:<40} DAMAGED: {why}", l.path)
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `YYYY-MM-DD HH:MM` (UTC) of a Unix time.
+fn format_time(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let (h, m) = ((secs % 86_400) / 3600, (secs % 3600) / 60);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let mo = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(mo <= 2);
+    format!("{y:04}-{mo:02}-{d:02} {h:02}:{m:02}")
 }
 
 /// `hiirl experiment`: every combination, in parallel, then results.json, figures and summary.md.

@@ -229,8 +229,16 @@ fn the_start_is_prepended_to_train_starts() {
     assert_eq!(cells, vec![(3, 2), (2, 2), (4, 2), (3, 1), (3, 3)]);
 }
 
+/// Fuzz cases per property: 300 by default, more in CI (`HIIRL_FUZZ_CASES`).
+fn fuzz_cases() -> u32 {
+    std::env::var("HIIRL_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig::with_cases(fuzz_cases()))]
 
     /// Any mutation of a valid map is loaded or refused, never a panic; a refusal names the path.
     #[test]

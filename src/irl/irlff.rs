@@ -10,7 +10,7 @@
 
 use super::demos::{log_likelihood, DemoStats};
 use super::net::{build_net, restore, snapshot, to_f64, NetError, NetKind, NetShape, RewardNet};
-use super::soft_vi::{SoftPlan, SoftPlanner};
+use super::soft_vi::{SoftPlan, SoftPlanner, WarmStart};
 use super::PlannerConfig;
 use crate::world::{Trajectory, World};
 use candle_core::{Device, Tensor};
@@ -105,6 +105,15 @@ pub struct IterReport {
     pub tabular_time: Duration,
 }
 
+/// What a trainer carries between rounds besides the net's weights (saved with a session).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainerState {
+    /// IRLFF's theta_f after the last round.
+    pub theta_f: Vec<f64>,
+    /// The planner's warm start.
+    pub planner: WarmStart,
+}
+
 /// A reward net with its planner and IRLFF state, trained round by round.
 pub struct Trainer {
     net: Box<dyn RewardNet>,
@@ -155,10 +164,28 @@ impl Trainer {
         &self.theta_f
     }
 
-    /// Set theta_f (when resuming a saved session) and recompute the reward.
-    pub fn set_theta_f(&mut self, theta_f: Vec<f64>) -> Result<(), TrainError> {
-        self.theta_f = theta_f;
-        self.refresh()
+    /// The state to save beside the weights.
+    pub fn state(&self) -> TrainerState {
+        TrainerState {
+            theta_f: self.theta_f.clone(),
+            planner: self.planner.warm_start(),
+        }
+    }
+
+    /// Restore a saved state (after loading the weights) and recompute the reward.
+    pub fn restore_state(&mut self, state: TrainerState) -> Result<(), String> {
+        if state.theta_f.len() != self.net.fc1_width()
+            || state.theta_f.iter().any(|x| !x.is_finite())
+        {
+            return Err(format!(
+                "the saved theta_f has {} finite values, but the net's FC1 has {}",
+                state.theta_f.iter().filter(|x| x.is_finite()).count(),
+                self.net.fc1_width()
+            ));
+        }
+        self.planner.set_warm_start(state.planner)?;
+        self.theta_f = state.theta_f;
+        self.refresh().map_err(|e| e.to_string())
     }
 
     /// Recompute the reward from the net (after loading weights).

@@ -2,6 +2,7 @@
 
 use super::PlannerConfig;
 use crate::world::{Mdp, StateId, N_ACTIONS};
+use serde::{Deserialize, Serialize};
 
 /// The result of soft value iteration for one reward.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,6 +35,18 @@ impl SoftPlan {
         }
         best
     }
+}
+
+/// The part of a [`SoftPlanner`] that carries over between calls: saved with a session so a
+/// resumed run plans exactly as an uninterrupted one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WarmStart {
+    /// The last values.
+    pub v: Vec<f64>,
+    /// The sweep order derived from them.
+    pub order: Vec<StateId>,
+    /// Whether the last call converged (otherwise the next starts from zero).
+    pub warm: bool,
 }
 
 /// Soft value iteration bound to one MDP: keeps the distinct successors of each state and the
@@ -120,6 +133,45 @@ impl SoftPlanner {
     /// The planner's configuration.
     pub fn config(&self) -> &PlannerConfig {
         &self.cfg
+    }
+
+    /// The warm-start state, to save.
+    pub fn warm_start(&self) -> WarmStart {
+        WarmStart {
+            v: self.v.clone(),
+            order: self.order.clone(),
+            warm: self.warm,
+        }
+    }
+
+    /// Restore a saved warm-start state; refused if it does not fit this MDP.
+    pub fn set_warm_start(&mut self, w: WarmStart) -> Result<(), String> {
+        let n = self.v.len();
+        if w.v.len() != n || w.order.len() != n {
+            return Err(format!(
+                "the saved planner state has {} values and {} order entries, but the map has {n} states",
+                w.v.len(),
+                w.order.len()
+            ));
+        }
+        let mut seen = vec![false; n];
+        for &s in &w.order {
+            match seen.get_mut(s as usize) {
+                Some(x) if !*x => *x = true,
+                _ => {
+                    return Err(format!(
+                        "the saved sweep order is not a permutation of the {n} states"
+                    ))
+                }
+            }
+        }
+        if w.v.iter().any(|v| !v.is_finite()) {
+            return Err("the saved planner values are not all finite".into());
+        }
+        self.v = w.v;
+        self.order = w.order;
+        self.warm = w.warm;
+        Ok(())
     }
 
     /// Forget the warm start (the next call starts from `V = 0`).

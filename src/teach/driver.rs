@@ -98,6 +98,21 @@ impl Run {
         })
     }
 
+    /// Reassemble a run from a saved protocol and a restored trainer.
+    pub fn from_parts(protocol: Protocol, trainer: Trainer, seed: u64) -> Self {
+        Run {
+            protocol,
+            trainer,
+            seed,
+            started: Instant::now(),
+        }
+    }
+
+    /// The seed of the run.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
     /// Drive the protocol until it is done (or `max_rounds` more rounds have been trained),
     /// `teacher` answering every demonstration and subgoal request.
     pub fn run(

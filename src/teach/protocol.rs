@@ -282,6 +282,45 @@ impl Protocol {
         self.demos.iter().map(|d| d.traj.len()).sum()
     }
 
+    /// Check that every state and path in a (loaded) protocol fits `world`, so that nothing a
+    /// hand-edited save says can make later steps index out of range.
+    pub fn check(&self, world: &World) -> Result<(), String> {
+        let mdp = &world.mdp;
+        let state_ok = |s: StateId| (s as usize) < mdp.n_states;
+        let traj_ok = |t: &Trajectory| !t.states.is_empty() && t.is_consistent(mdp);
+        let req_ok =
+            |r: &Request| state_ok(r.from) && r.to.is_none_or(state_ok) && traj_ok(&r.attempt);
+        for (i, d) in self.demos.iter().enumerate() {
+            if !traj_ok(&d.traj) || d.request.as_ref().is_some_and(|r| !req_ok(r)) {
+                return Err(format!(
+                    "demonstration {} does not follow the map's moves",
+                    i + 1
+                ));
+            }
+        }
+        if let Some(i) = self.failures.iter().position(|t| !traj_ok(t)) {
+            return Err(format!("failure {} does not follow the map's moves", i + 1));
+        }
+        if let Some(&s) = self.subgoals.iter().find(|&&s| !state_ok(s)) {
+            return Err(format!("subgoal {s} is not a state of the map"));
+        }
+        if self.pending.iter().any(|r| !req_ok(r))
+            || self.last_attempts.iter().any(|(t, _)| !traj_ok(t))
+        {
+            return Err("a pending request or attempt does not fit the map".into());
+        }
+        if !state_ok(self.next_from) {
+            return Err(format!(
+                "the next start {} is not a state of the map",
+                self.next_from
+            ));
+        }
+        if self.phase == Phase::Requests && self.pending.is_empty() {
+            return Err("the session waits for a partial demonstration but has no request".into());
+        }
+        Ok(())
+    }
+
     /// What the protocol needs next.
     pub fn need(&self) -> Need {
         match self.phase {
