@@ -231,3 +231,32 @@ fn a_replay_of_hiirl_on_grid12_reaches_the_oracle() {
     assert!(s.demo_steps_to_oracle.is_some(), "{s:?}");
     assert!(s.curve[0].0 == 24);
 }
+
+#[test]
+fn a_map_file_can_override_the_defaults() {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"))
+            .unwrap();
+    let end = text.rfind(')').unwrap();
+    let with = format!(
+        "{}    settings: (step_thr: Some(9), gamma: Some(0.9), iters: Some(7)),\n)",
+        &text[..end]
+    );
+    let w = hiirl::world::map_file::parse_world(&with, "grid12-settings.ron").unwrap();
+    assert_eq!(ProtocolConfig::for_world(&w).step_thr, 9);
+    let t = hiirl::irl::irlff::TrainConfig::for_world(&w);
+    assert_eq!((t.planner.gamma, t.iters), (0.9, 7));
+    let plain = world("grid12.ron");
+    assert_eq!(ProtocolConfig::for_world(&plain).step_thr, 4);
+    let typo = format!(
+        "{}    settings: (step_threshold: Some(9)),\n)",
+        &text[..end]
+    );
+    let err = hiirl::world::map_file::parse_world(&typo, "typo.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("typo.ron:") && err.contains("step_threshold"),
+        "{err}"
+    );
+}

@@ -58,10 +58,22 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The defaults for `world` (the same for every map for now).
+    /// The defaults, with the map file's `settings` applied.
     pub fn for_world(world: &World) -> Self {
-        let _ = world;
-        TrainConfig::default()
+        let s = world.settings;
+        let d = TrainConfig::default();
+        TrainConfig {
+            lr: s.lr.unwrap_or(d.lr),
+            iters: s.iters.unwrap_or(d.iters),
+            lambda: s.lambda.unwrap_or(d.lambda),
+            alpha_lambda: s.alpha_lambda.unwrap_or(d.alpha_lambda),
+            lambda_min: s.lambda_min.unwrap_or(d.lambda_min),
+            planner: PlannerConfig {
+                gamma: s.gamma.unwrap_or(d.planner.gamma),
+                ..d.planner
+            },
+            ..d
+        }
     }
 }
 

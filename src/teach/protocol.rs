@@ -81,15 +81,16 @@ impl Default for ProtocolConfig {
 }
 
 impl ProtocolConfig {
-    /// The defaults for `world`: the parking lot's subtasks are longer (up to 60 steps), so it
-    /// gets a larger struggle threshold.
+    /// The defaults for `world`: its map file's `settings.step_thr`, else 4 on grids and 10 on
+    /// the parking lot, whose subtasks are longer (up to 60 steps).
     pub fn for_world(world: &World) -> Self {
-        match world.layout {
-            crate::world::Layout::Grid(_) => ProtocolConfig::default(),
-            crate::world::Layout::Parking(_) => ProtocolConfig {
-                step_thr: 10,
-                ..ProtocolConfig::default()
-            },
+        let default_thr = match world.layout {
+            crate::world::Layout::Grid(_) => 4,
+            crate::world::Layout::Parking(_) => 10,
+        };
+        ProtocolConfig {
+            step_thr: world.settings.step_thr.unwrap_or(default_thr),
+            ..ProtocolConfig::default()
         }
     }
 }

@@ -56,6 +56,30 @@ pub struct MapFile {
     /// whether or not it is listed.
     #[serde(default)]
     pub train_starts: Vec<Place>,
+    /// Optional per-map overrides of the teaching and training defaults.
+    #[serde(default)]
+    pub settings: Settings,
+}
+
+/// Per-map overrides of the defaults (`settings: (step_thr: Some(10), gamma: Some(0.99))`);
+/// the command line overrides these in turn.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// Extra steps beyond `step_min` before the agent struggles.
+    pub step_thr: Option<u32>,
+    /// Discount factor of the planner.
+    pub gamma: Option<f64>,
+    /// Adam learning rate.
+    pub lr: Option<f64>,
+    /// Training iterations per round.
+    pub iters: Option<usize>,
+    /// IRLFF's initial lambda.
+    pub lambda: Option<f64>,
+    /// IRLFF's lambda annealing factor.
+    pub alpha_lambda: Option<f64>,
+    /// IRLFF's lambda floor.
+    pub lambda_min: Option<f64>,
 }
 
 /// The environment of a map file.
@@ -217,6 +241,7 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
         subgoals: places.subgoals,
         test_starts: places.test_starts,
         train_starts: places.train_starts,
+        settings: file.settings,
     })
 }
 

@@ -41,6 +41,8 @@ pub struct World {
     pub test_starts: Vec<StateId>,
     /// Start states for demonstrations and the agent's attempts (includes the map's start).
     pub train_starts: Vec<StateId>,
+    /// The map file's overrides of the teaching and training defaults.
+    pub settings: map_file::Settings,
 }
 
 impl World {
