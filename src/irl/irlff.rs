@@ -231,6 +231,25 @@ impl Trainer {
         Ok((reward, phi, out))
     }
 
+    /// Undo the last step (weights and theta_f) after it produced a non-finite `what`.
+    fn roll_back(
+        &mut self,
+        good: &[(candle_core::Var, Tensor)],
+        theta: Vec<f64>,
+        step: usize,
+        what: &'static str,
+    ) -> TrainError {
+        if let Err(e) = restore(good) {
+            return e.into();
+        }
+        self.theta_f = theta;
+        match self.full_reward() {
+            Ok((reward, _, _)) => self.reward = reward,
+            Err(e) => return e,
+        }
+        TrainError::NonFinite { step, what }
+    }
+
     /// One IRLFF round (Algorithm 2) on demonstrations `demos` and failures `failures`.
     ///
     /// `cancel` stops the round early between iterations (the weights stay at the last step);
@@ -263,6 +282,7 @@ impl Trainer {
         self.theta_f = vec![0.0; k];
         let mut lambda = self.cfg.lambda;
         let mut good = snapshot(self.net.varmap())?;
+        let mut good_theta = self.theta_f.clone();
         let mut done = 0;
         for iter in 1..=self.cfg.iters {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
@@ -272,12 +292,7 @@ impl Trainer {
             let (reward, phi, out) = self.full_reward()?;
             let mut net_time = t_net.elapsed();
             if reward.iter().any(|r| !r.is_finite()) {
-                restore(&good)?;
-                self.reward = self.full_reward()?.0;
-                return Err(TrainError::NonFinite {
-                    step: done,
-                    what: "reward",
-                });
+                return Err(self.roll_back(&good, good_theta, done, "reward"));
             }
             let t_tab = Instant::now();
             let plan = self.planner.plan(mdp, &reward);
@@ -302,6 +317,7 @@ impl Trainer {
                 .map_err(NetError::from)?;
             let grads = loss.backward().map_err(NetError::from)?;
             good = snapshot(self.net.varmap())?;
+            good_theta = self.theta_f.clone();
             opt.step(&grads).map_err(NetError::from)?;
             net_time += t_net.elapsed();
             if !stats_f.is_empty() {
@@ -313,6 +329,9 @@ impl Trainer {
                         diff += phi[s * k + j] * (d_pi_f[s] - stats_f.counts[s]);
                     }
                     self.theta_f[j] = diff / lambda;
+                }
+                if self.theta_f.iter().any(|t| !t.is_finite()) {
+                    return Err(self.roll_back(&good, good_theta, iter, "theta_f"));
                 }
                 if lambda > self.cfg.lambda_min {
                     lambda = (lambda * self.cfg.alpha_lambda).max(self.cfg.lambda_min);
@@ -332,12 +351,7 @@ impl Trainer {
         }
         let (reward, _, _) = self.full_reward()?;
         if reward.iter().any(|r| !r.is_finite()) {
-            restore(&good)?;
-            self.reward = self.full_reward()?.0;
-            return Err(TrainError::NonFinite {
-                step: done,
-                what: "reward",
-            });
+            return Err(self.roll_back(&good, good_theta, done, "reward"));
         }
         self.reward = reward;
         Ok(done)
