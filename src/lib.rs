@@ -7,4 +7,5 @@
 pub mod bench;
 pub mod irl;
 pub mod teach;
+pub mod tui;
 pub mod world;

@@ -1,0 +1,167 @@
+//! The interactive terminal teaching session (`hiirl teach`): a person draws demonstrations and
+//! marks subgoals while a training thread learns the reward, drawn with ratatui + crossterm.
+//!
+//! One [`app::App`] model takes one [`event::Event`] at a time in `update` (no I/O) and renders
+//! through `impl Widget for &App`; the [`worker::Worker`] owns the trainer on its own thread and
+//! reports over a channel; [`terminal::TerminalGuard`] restores the terminal on every way out.
+
+pub mod app;
+pub mod event;
+pub mod terminal;
+pub mod ui;
+pub mod worker;
+
+use crate::irl::irlff::TrainConfig;
+use crate::irl::net::NetKind;
+use crate::teach::Method;
+use crate::world::map_file::load_world;
+use crate::world::{MapError, World};
+use app::{App, Command};
+use event::{Event, WorkerMsg};
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event as ct;
+use ratatui::Terminal;
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, Receiver};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use worker::Worker;
+
+/// How often the App gets a [`Event::Tick`] (animations, watch-mode pace).
+pub const TICK: Duration = Duration::from_millis(50);
+
+/// The options of `hiirl teach`.
+#[derive(Debug, Clone)]
+pub struct TeachOptions {
+    /// The map file.
+    pub map: PathBuf,
+    /// The teaching method.
+    pub method: Method,
+    /// The reward net.
+    pub net: NetKind,
+    /// The seed of every random choice.
+    pub seed: u64,
+    /// Watch mode: the automated expert answers every request.
+    pub auto: bool,
+}
+
+/// Why the teaching session could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum TuiError {
+    /// The map could not be loaded.
+    #[error(transparent)]
+    Map(#[from] MapError),
+    /// The terminal could not be set up or drawn on.
+    #[error("terminal: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// Run a teaching session in the terminal until the person quits.
+pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
+    let world = Arc::new(load_world(&opts.map)?);
+    let mut tcfg = TrainConfig::for_world(&world);
+    tcfg.net = opts.net;
+    let mut app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
+    app.set_truecolor(truecolor_supported());
+    let (tx, rx) = channel();
+    let worker = Worker::spawn(Arc::clone(&world), tcfg, opts.seed, tx, Event::Worker)?;
+    let saved = {
+        let mut guard = terminal::TerminalGuard::enter()?;
+        event_loop(&mut guard.terminal, &mut app, &worker, &rx)?
+    };
+    worker.shutdown();
+    if saved {
+        eprintln!("{}", save(&app));
+    }
+    Ok(())
+}
+
+/// The save hook: saving sessions belongs to a later issue; for now it says so.
+///
+/// Returns the sentence to show the person once the terminal is restored.
+pub fn save(app: &App) -> String {
+    let _ = app;
+    "Saving sessions is not implemented yet (it comes with the session files); nothing was saved."
+        .to_string()
+}
+
+/// Whether the terminal advertises 24-bit colour (`COLORTERM=truecolor` or `24bit`).
+pub fn truecolor_supported() -> bool {
+    std::env::var("COLORTERM").is_ok_and(|v| v == "truecolor" || v == "24bit")
+}
+
+/// Draw, wait for input or the worker, update; returns whether the person asked to save.
+fn event_loop(
+    terminal: &mut terminal::Term,
+    app: &mut App,
+    worker: &Worker,
+    rx: &Receiver<Event>,
+) -> Result<bool, TuiError> {
+    let size = terminal.size()?;
+    let mut save_asked = false;
+    let mut pending = app.update(Event::Resize(size.width, size.height));
+    pending.extend(app.start());
+    let mut last_tick = Instant::now();
+    loop {
+        for cmd in pending.drain(..) {
+            match cmd {
+                Command::Train(job) => worker.train(job),
+                Command::CancelTraining => worker.cancel(),
+                Command::Save => save_asked = true,
+                Command::Quit => {}
+            }
+        }
+        if app.should_quit() {
+            return Ok(save_asked);
+        }
+        terminal.draw(|f| f.render_widget(&*app, f.area()))?;
+        // Worker messages first (all of them: progress can come faster than frames).
+        while let Ok(ev) = rx.try_recv() {
+            pending.extend(app.update(ev));
+        }
+        let wait = TICK.saturating_sub(last_tick.elapsed());
+        if ct::poll(wait)? {
+            let ev = match ct::read()? {
+                ct::Event::Key(k) => Some(Event::Key(k)),
+                ct::Event::Mouse(m) => Some(Event::Mouse(m)),
+                ct::Event::Resize(w, h) => Some(Event::Resize(w, h)),
+                _ => None,
+            };
+            if let Some(ev) = ev {
+                pending.extend(app.update(ev));
+            }
+        }
+        if last_tick.elapsed() >= TICK {
+            last_tick = Instant::now();
+            pending.extend(app.update(Event::Tick));
+        }
+    }
+}
+
+/// Median time to draw one full frame of `world` at `w` x `h` with the heatmap on (a TestBackend,
+/// so it measures the App's rendering, not the terminal's).
+pub fn bench_render(world: &World, w: u16, h: u16) -> Duration {
+    const N: usize = 31;
+    let world = Arc::new(world.clone());
+    let mut app = App::new(Arc::clone(&world), Method::HiIrl, 1, false);
+    let reward: Vec<f64> = (0..world.mdp.n_states).map(|s| (s % 97) as f64).collect();
+    app.set_reward(reward);
+    app.set_heatmap(true);
+    let _ = app.update(Event::Resize(w, h));
+    let _ = app.update(Event::Worker(WorkerMsg::Progress {
+        round: 0,
+        iter: 1,
+        iters: 60,
+        nll: 1.0,
+        lambda: 1000.0,
+    }));
+    let mut term = Terminal::new(TestBackend::new(w, h)).unwrap_or_else(|e| match e {});
+    let mut times = Vec::with_capacity(N);
+    for _ in 0..N {
+        let t = Instant::now();
+        let _ = term.draw(|f| f.render_widget(&app, f.area()));
+        times.push(t.elapsed());
+    }
+    times.sort_unstable();
+    times[N / 2]
+}

@@ -1,0 +1,356 @@
+//! The world view: grid cells two columns wide, or the parking lot in half-block pixels, with
+//! walls, start, goal, stars, demonstrations, the agent's attempts and the optional overlays.
+
+use super::geometry::{ViewGeom, ViewKind};
+use super::heatmap::{heat_color, Normaliser};
+use crate::irl::rollout::rollout_greedy;
+use crate::teach::eval::eval_cap;
+use crate::tui::app::{App, Screen};
+use crate::world::grid::GridLayout;
+use crate::world::{Layout, ParkingLayout, Pose, StateId, Trajectory};
+use ratatui::buffer::Buffer;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::Line;
+use ratatui::widgets::{Block, Widget};
+
+/// Wall colour.
+pub const WALL: Color = Color::Gray;
+/// Goal colour.
+pub const GOAL: Color = Color::Green;
+/// Star (subgoal) colour.
+pub const STAR: Color = Color::Red;
+/// Colour of the demonstrations already given.
+pub const DEMO: Color = Color::Cyan;
+/// Colour of the path being drawn and of the agent.
+pub const DRAFT: Color = Color::Yellow;
+/// Colour of a failed attempt.
+pub const FAILED: Color = Color::LightRed;
+/// Colour of a successful attempt.
+pub const REACHED: Color = Color::LightGreen;
+/// The marking cursor's background.
+pub const CURSOR: Color = Color::Magenta;
+/// Asphalt of the parking lot.
+pub const ASPHALT: Color = Color::Indexed(236);
+/// Parked cars.
+pub const PARKED: Color = Color::Blue;
+/// Yellow paint.
+pub const PAINT: Color = Color::Yellow;
+/// White lines.
+pub const LINE: Color = Color::White;
+/// The car.
+pub const CAR: Color = Color::Magenta;
+
+/// Paths to draw over the world, in drawing order.
+struct Paths<'a> {
+    list: Vec<(&'a [StateId], Color)>,
+}
+
+/// Gather the demonstrations, the animated attempts and the draft.
+fn paths_of(app: &App) -> Paths<'_> {
+    let mut list: Vec<(&[StateId], Color)> = Vec::new();
+    for d in app.protocol().demos() {
+        list.push((&d.traj.states, DEMO));
+    }
+    let mut budget = app.anim_steps();
+    for (t, ok) in app.protocol().last_attempts() {
+        if budget == 0 {
+            break;
+        }
+        let n = t.states.len().min(budget);
+        budget -= n;
+        list.push((&t.states[..n], if *ok { REACHED } else { FAILED }));
+    }
+    if let Some(d) = app.draft() {
+        list.push((&d.traj.states, DRAFT));
+    }
+    Paths { list }
+}
+
+/// The stars to draw: the marks while marking, the protocol's subgoals otherwise.
+fn stars_of(app: &App) -> &[StateId] {
+    if app.screen() == Screen::Marking {
+        app.marks()
+    } else {
+        app.protocol().subgoals()
+    }
+}
+
+/// Draw the world view (border included) for `app` at `geom`.
+pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
+    let world = app.world();
+    let title = format!(" {} ", world.name);
+    Block::bordered()
+        .title(Line::from(title))
+        .render(geom.panes.world, buf);
+    match (&world.layout, geom.kind) {
+        (Layout::Grid(g), ViewKind::Grid { .. }) => render_grid(app, g, geom, buf),
+        (Layout::Parking(p), ViewKind::Parking { scale, .. }) => {
+            render_parking(app, p, geom, scale, buf)
+        }
+        _ => {}
+    }
+}
+
+fn put2(buf: &mut Buffer, x: u16, y: u16, sym: [&str; 2], style: Style) {
+    for (i, s) in sym.iter().enumerate() {
+        if let Some(cell) = buf.cell_mut((x + i as u16, y)) {
+            cell.set_symbol(s);
+            if let Some(fg) = style.fg {
+                cell.set_fg(fg);
+            }
+            if let Some(bg) = style.bg {
+                cell.set_bg(bg);
+            }
+            cell.modifier.insert(style.add_modifier);
+        }
+    }
+}
+
+fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
+    let world = app.world();
+    let mdp = &world.mdp;
+    let heat = app
+        .reward()
+        .filter(|_| app.heatmap_on())
+        .map(|r| (r, Normaliser::new(r)));
+    let tc = app.truecolor();
+    for r in 0..g.rows {
+        for c in 0..g.cols {
+            let (x, y) = geom.screen_of_cell(r, c);
+            let style = match g.state_at_cell(r, c) {
+                None => Style::new().bg(WALL),
+                Some(s) if mdp.is_goal(s) => Style::new().bg(GOAL).fg(Color::Black),
+                Some(s) => match &heat {
+                    Some((rw, n)) => Style::new().bg(heat_color(
+                        n.at(rw.get(s as usize).copied().unwrap_or(0.0)),
+                        tc,
+                    )),
+                    None => Style::new().bg(Color::Reset),
+                },
+            };
+            put2(buf, x, y, [" ", " "], style);
+        }
+    }
+    if app.policy_on() {
+        if let Some(plan) = app.plan() {
+            for s in 0..mdp.n_states as StateId {
+                if mdp.is_goal(s) {
+                    continue;
+                }
+                let (r, c) = g.cell_of(s);
+                let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+                let arrow = ["·", "↑", "↓", "←", "→"][plan.greedy_action(s)];
+                put2(buf, x, y, [arrow, " "], Style::new().fg(Color::White));
+            }
+        }
+    }
+    for (states, color) in paths_of(app).list {
+        for &s in states {
+            let (r, c) = g.cell_of(s);
+            let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+            put2(buf, x, y, ["•", " "], Style::new().fg(color));
+        }
+    }
+    for (i, &s) in stars_of(app).iter().enumerate() {
+        let (r, c) = g.cell_of(s);
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        let n = if i < 9 {
+            char::from(b'1' + i as u8).to_string()
+        } else {
+            " ".into()
+        };
+        put2(
+            buf,
+            x,
+            y,
+            ["★", &n],
+            Style::new().fg(STAR).add_modifier(Modifier::BOLD),
+        );
+    }
+    let bold = Style::new().fg(Color::Black).add_modifier(Modifier::BOLD);
+    let (r, c) = g.cell_of(mdp.start);
+    let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+    put2(buf, x, y, ["S", " "], bold.fg(Color::White));
+    for &goal in &mdp.goals {
+        let (r, c) = g.cell_of(goal);
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        put2(buf, x, y, ["G", " "], bold);
+    }
+    if let Some(d) = app.draft() {
+        let (r, c) = g.cell_of(d.traj.last());
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        put2(
+            buf,
+            x,
+            y,
+            ["@", " "],
+            Style::new().fg(DRAFT).add_modifier(Modifier::BOLD),
+        );
+    }
+    if app.screen() == Screen::Marking {
+        let (r, c) = g.cell_of(app.cursor());
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        put2(buf, x, y, ["", ""], Style::new().bg(CURSOR));
+        if let Some(cell) = buf.cell_mut((x + 1, y)) {
+            cell.set_symbol("◂");
+            cell.set_fg(Color::White);
+        }
+    }
+}
+
+/// An RGBA-free pixel canvas at half-block resolution: `w` columns by `h` half rows.
+struct Canvas {
+    w: usize,
+    h: usize,
+    scale: usize,
+    px: Vec<Color>,
+}
+
+impl Canvas {
+    fn set(&mut self, x: usize, y: usize, c: Color) {
+        if x < self.w && y < self.h {
+            self.px[y * self.w + x] = c;
+        }
+    }
+
+    /// Colour the sub-pixel holding raster pixel `(px, py)`.
+    fn dot(&mut self, px: f32, py: f32, c: Color) {
+        if px >= 0.0 && py >= 0.0 {
+            let s = self.scale as f32;
+            self.set((px / s) as usize, (py / s) as usize, c);
+        }
+    }
+
+    /// Colour the sub-pixels covering the raster rectangle `[x0, x1] x [y0, y1]`.
+    fn rect(&mut self, x0: i32, y0: i32, x1: i32, y1: i32, c: Color, outline: bool) {
+        let s = self.scale as i32;
+        let (a, b, e, f) = (x0.max(0) / s, y0.max(0) / s, x1.max(0) / s, y1.max(0) / s);
+        for y in b..=f {
+            for x in a..=e {
+                if !outline || x == a || x == e || y == b || y == f {
+                    self.set(x as usize, y as usize, c);
+                }
+            }
+        }
+    }
+}
+
+fn car_rect(p: &ParkingLayout, pose: Pose) -> (i32, i32, i32, i32) {
+    let (dx, dy) = p.extent(pose.heading);
+    (pose.x, pose.y, pose.x + dx - 1, pose.y + dy - 1)
+}
+
+fn heading_arrow(h: u8) -> &'static str {
+    ["→", "↓", "←", "↑"][usize::from(h % 4)]
+}
+
+fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, buf: &mut Buffer) {
+    let world = app.world();
+    let (w, h) = (geom.inner.width as usize, geom.inner.height as usize * 2);
+    let mut cv = Canvas {
+        w,
+        h,
+        scale,
+        px: vec![ASPHALT; w * h],
+    };
+    let mut plain = vec![true; w * h];
+    // The raster, block by block: a line wins over a car, a car over paint.
+    for by in 0..h {
+        for bx in 0..w {
+            let mut best = 0u8;
+            for y in by * scale..((by + 1) * scale).min(p.height) {
+                let row = &p.raster[y * p.width..(y + 1) * p.width];
+                for &b in &row[(bx * scale).min(p.width)..((bx + 1) * scale).min(p.width)] {
+                    let rank = match b {
+                        b'#' => 3,
+                        b'C' => 2,
+                        b'y' => 1,
+                        _ => 0,
+                    };
+                    best = best.max(rank);
+                }
+            }
+            let c = match best {
+                3 => LINE,
+                2 => PARKED,
+                1 => PAINT,
+                _ => continue,
+            };
+            plain[by * w + bx] = false;
+            cv.px[by * w + bx] = c;
+        }
+    }
+    if let Some(reward) = app.reward().filter(|_| app.heatmap_on()) {
+        let n = Normaliser::new(reward);
+        let mut best = vec![f64::NEG_INFINITY; w * h];
+        for (s, pose) in p.poses.iter().enumerate() {
+            let (cx, cy) = p.center(*pose);
+            let (x, y) = ((cx / scale as f32) as usize, (cy / scale as f32) as usize);
+            if x < w && y < h {
+                let v = reward.get(s).copied().unwrap_or(f64::NEG_INFINITY);
+                let i = y * w + x;
+                best[i] = best[i].max(v);
+            }
+        }
+        let tc = app.truecolor();
+        for (i, &v) in best.iter().enumerate() {
+            if v.is_finite() && plain[i] {
+                cv.px[i] = heat_color(n.at(v), tc);
+            }
+        }
+    }
+    let (x0, y0, x1, y1) = car_rect(p, p.target);
+    cv.rect(x0, y0, x1, y1, GOAL, true);
+    let mut paths = paths_of(app).list;
+    let rollout: Option<Trajectory> = app
+        .plan()
+        .filter(|_| app.policy_on())
+        .map(|plan| rollout_greedy(&world.mdp, plan, world.mdp.start, eval_cap(world)));
+    if let Some(r) = &rollout {
+        paths.insert(0, (&r.states, Color::White));
+    }
+    for (states, color) in paths {
+        for &s in states {
+            if let Some(pose) = p.pose_of(s) {
+                let (cx, cy) = p.center(pose);
+                cv.dot(cx, cy, color);
+            }
+        }
+    }
+    let car = match app.screen() {
+        Screen::Marking => Some(app.cursor()),
+        _ => app.draft().map(|d| d.traj.last()),
+    };
+    if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
+        let (x0, y0, x1, y1) = car_rect(p, pose);
+        cv.rect(x0, y0, x1, y1, CAR, false);
+    }
+    // Half blocks: the upper sub-pixel is the foreground of '▀', the lower its background.
+    for cy in 0..geom.inner.height as usize {
+        for cx in 0..w {
+            if let Some(cell) = buf.cell_mut((geom.inner.x + cx as u16, geom.inner.y + cy as u16)) {
+                cell.set_symbol("▀");
+                cell.set_fg(cv.px[2 * cy * w + cx]);
+                cell.set_bg(cv.px[(2 * cy + 1) * w + cx]);
+            }
+        }
+    }
+    let mut arrow = |pose: Pose, color: Color| {
+        let (cx, cy) = p.center(pose);
+        if let Some((x, y, _)) = geom.screen_of_pixel(cx, cy) {
+            if let Some(cell) = buf.cell_mut((x, y)) {
+                cell.set_symbol(heading_arrow(pose.heading));
+                cell.set_fg(color);
+                cell.modifier.insert(Modifier::BOLD);
+            }
+        }
+    };
+    for &s in stars_of(app) {
+        if let Some(pose) = p.pose_of(s) {
+            arrow(pose, STAR);
+        }
+    }
+    if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
+        arrow(pose, Color::White);
+    }
+}

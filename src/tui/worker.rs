@@ -1,0 +1,191 @@
+//! The training thread: owns the [`Trainer`], trains one round per job, reports over a channel.
+//!
+//! The UI thread never trains. A job carries D and F; the thread answers with progress per
+//! iteration, then the reward and the plan (or an error). A panic inside training is caught and
+//! reported as [`WorkerMsg::Failed`]; the trainer is then considered broken and later jobs fail
+//! with the same message instead of running on half-updated weights.
+
+use super::event::WorkerMsg;
+use crate::irl::irlff::{TrainConfig, Trainer};
+use crate::world::{Trajectory, World};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+/// The name of the training thread (the panic hook leaves the terminal alone for it).
+pub const WORKER_THREAD: &str = "hiirl-train";
+
+/// One training round to run.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// The protocol's round (echoed in the reports).
+    pub round: usize,
+    /// The demonstrations D.
+    pub demos: Vec<Trajectory>,
+    /// The failure experience F.
+    pub failures: Vec<Trajectory>,
+}
+
+enum ToWorker {
+    Train(Job),
+    Quit,
+}
+
+/// The handle the UI keeps: send jobs, cancel the running one, stop the thread.
+pub struct Worker {
+    tx: Sender<ToWorker>,
+    cancel: Arc<AtomicBool>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Worker {
+    /// Start the training thread for `world`; it builds the trainer from `cfg` and `seed` and
+    /// reports on `out` (wrapped by `wrap`, so the caller can fold it into its own event type).
+    pub fn spawn<E: Send + 'static>(
+        world: Arc<World>,
+        cfg: TrainConfig,
+        seed: u64,
+        out: Sender<E>,
+        wrap: fn(WorkerMsg) -> E,
+    ) -> std::io::Result<Self> {
+        let (tx, rx) = channel();
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&cancel);
+        let handle = std::thread::Builder::new()
+            .name(WORKER_THREAD.into())
+            .spawn(move || {
+                worker_loop(&world, cfg, seed, &rx, &flag, &|m| {
+                    let _ = out.send(wrap(m));
+                })
+            })?;
+        Ok(Worker {
+            tx,
+            cancel,
+            handle: Some(handle),
+        })
+    }
+
+    /// Queue a training round.
+    pub fn train(&self, job: Job) {
+        self.cancel.store(false, Ordering::Relaxed);
+        let _ = self.tx.send(ToWorker::Train(job));
+    }
+
+    /// Ask the running round to stop after its current iteration (it still reports a result).
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// Cancel, stop the thread and wait for it.
+    pub fn shutdown(mut self) {
+        self.stop();
+    }
+
+    fn stop(&mut self) {
+        self.cancel.store(true, Ordering::Relaxed);
+        let _ = self.tx.send(ToWorker::Quit);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// The text of a panic payload.
+pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+fn worker_loop(
+    world: &World,
+    cfg: TrainConfig,
+    seed: u64,
+    rx: &Receiver<ToWorker>,
+    cancel: &AtomicBool,
+    send: &dyn Fn(WorkerMsg),
+) {
+    let built = catch_unwind(AssertUnwindSafe(|| Trainer::new(world, cfg, seed)));
+    let mut trainer = match built {
+        Ok(Ok(t)) => {
+            send(WorkerMsg::Ready {
+                reward: t.reward().to_vec(),
+            });
+            Some(t)
+        }
+        Ok(Err(e)) => {
+            send(WorkerMsg::Failed(format!(
+                "the reward net could not be built: {e}"
+            )));
+            None
+        }
+        Err(p) => {
+            send(WorkerMsg::Failed(format!(
+                "the training thread panicked while building the net: {}",
+                panic_text(p.as_ref())
+            )));
+            None
+        }
+    };
+    let mut broken: Option<String> = None;
+    while let Ok(msg) = rx.recv() {
+        let job = match msg {
+            ToWorker::Train(job) => job,
+            ToWorker::Quit => return,
+        };
+        let Some(t) = trainer.as_mut() else {
+            send(WorkerMsg::Failed(
+                "training is unavailable (the net was not built)".into(),
+            ));
+            continue;
+        };
+        if let Some(why) = &broken {
+            send(WorkerMsg::Failed(why.clone()));
+            continue;
+        }
+        let round = job.round;
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            let n = t.train_round(world, &job.demos, &job.failures, Some(cancel), |r| {
+                send(WorkerMsg::Progress {
+                    round,
+                    iter: r.iter,
+                    iters: r.iters,
+                    nll: r.nll,
+                    lambda: r.lambda,
+                })
+            })?;
+            Ok::<_, crate::irl::irlff::TrainError>((n, t.plan(world)))
+        }));
+        match result {
+            Ok(Ok((iters_run, plan))) => send(WorkerMsg::Trained {
+                round,
+                iters_run,
+                reward: t.reward().to_vec(),
+                plan,
+            }),
+            Ok(Err(e)) => send(WorkerMsg::Failed(format!(
+                "training round {round} failed: {e}"
+            ))),
+            Err(p) => {
+                let why = format!(
+                    "the training thread panicked in round {round}: {}",
+                    panic_text(p.as_ref())
+                );
+                broken = Some(why.clone());
+                send(WorkerMsg::Failed(why));
+            }
+        }
+    }
+}
