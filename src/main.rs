@@ -79,6 +79,27 @@ enum Command {
         /// Print a machine summary as JSON on stdout.
         #[arg(long)]
         json: bool,
+        /// Show the run live in the teaching TUI (the same as `hiirl teach --auto`).
+        #[arg(long)]
+        watch: bool,
+    },
+    /// Teach the agent interactively in the terminal (or watch the expert teach with --auto).
+    Teach {
+        /// The map file.
+        #[arg(long, default_value = "maps/grid12.ron")]
+        map: PathBuf,
+        /// The method: hiirl, wos (no subgoals), wr (random subgoals) or maxent (offline).
+        #[arg(long, default_value = "hiirl")]
+        method: String,
+        /// The reward net: map-fcn or state-cnn.
+        #[arg(long, default_value = "map-fcn")]
+        net: String,
+        /// The seed of every random choice.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Watch mode: the automated expert answers every request.
+        #[arg(long)]
+        auto: bool,
     },
     /// Measure the speed of the tabular passes and of full training steps (run it with --release).
     Bench {
@@ -132,7 +153,21 @@ fn run(cli: Cli) -> Result<()> {
             lambda_min,
             lr,
             json,
+            watch,
         } => {
+            if watch {
+                let tuned = rounds.is_some()
+                    || step_thr.is_some()
+                    || iters.is_some()
+                    || lambda.is_some()
+                    || lambda_min.is_some()
+                    || lr.is_some()
+                    || json;
+                if tuned {
+                    anyhow::bail!("--watch takes only --map, --method, --net and --seed");
+                }
+                return teach(map, &method, &net, seed, true);
+            }
             let world = load_world(&map)?;
             let (pcfg, mut tcfg) = configs(&world, &net, rounds, step_thr, iters)?;
             tcfg.lambda = lambda.unwrap_or(tcfg.lambda);
@@ -143,6 +178,13 @@ fn run(cli: Cli) -> Result<()> {
             })?;
             replay(&world, method, pcfg, tcfg, seed, json)
         }
+        Command::Teach {
+            map,
+            method,
+            net,
+            seed,
+            auto,
+        } => teach(map, &method, &net, seed, auto),
         Command::Bench {
             maps,
             nets,
@@ -150,6 +192,26 @@ fn run(cli: Cli) -> Result<()> {
             json,
         } => bench(&maps, &nets, steps, json),
     }
+}
+
+/// `hiirl teach` (and `hiirl replay --watch`): the interactive teaching session.
+fn teach(map: PathBuf, method: &str, net: &str, seed: u64, auto: bool) -> Result<()> {
+    let method = Method::parse(method).ok_or_else(|| {
+        anyhow::anyhow!("unknown method `{method}` (use hiirl, wos, wr or maxent)")
+    })?;
+    let net = NetKind::parse(net)
+        .ok_or_else(|| anyhow::anyhow!("unknown net `{net}` (use map-fcn or state-cnn)"))?;
+    hiirl::tui::run(hiirl::tui::TeachOptions {
+        map,
+        method,
+        net,
+        seed,
+        auto,
+    })
+    .map_err(|e| match e {
+        hiirl::tui::TuiError::Map(m) => anyhow::Error::new(m),
+        other => anyhow::Error::new(other),
+    })
 }
 
 /// The protocol and training settings for `world`, with the command line's overrides.
