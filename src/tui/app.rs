@@ -19,6 +19,9 @@ use std::sync::Arc;
 /// Ticks the automated expert waits before answering in watch mode (a tick is ~50 ms).
 pub const AUTO_PACE_TICKS: u32 = 6;
 
+/// Ticks the rollout animation of one round's attempts lasts (about 1.5 s).
+pub const ANIM_TICKS: usize = 30;
+
 /// What the App asks its runner to do (the only way `update` has effects outside the model).
 #[derive(Debug, Clone)]
 pub enum Command {
@@ -301,7 +304,9 @@ impl App {
             Need::Subgoals => self.draft = None,
             Need::Train => {
                 self.draft = None;
-                if !self.training.running && self.error.is_none() {
+                // The next round waits until the person has seen the agent's tries (Tab skips).
+                let seen = self.anim >= self.anim_total();
+                if !self.training.running && self.error.is_none() && seen {
                     self.start_training(cmds);
                 }
             }
@@ -441,8 +446,9 @@ impl App {
     }
 
     fn on_tick(&mut self) {
-        if self.anim < self.anim_total() {
-            self.anim += 1;
+        let total = self.anim_total();
+        if self.anim < total {
+            self.anim = self.anim.saturating_add((total / ANIM_TICKS).max(1));
         }
         if !self.auto || self.help || self.confirm_quit {
             return;
@@ -615,7 +621,7 @@ impl App {
         if let Some(d) = &mut self.draft {
             if d.traj.actions.pop().is_some() {
                 d.traj.states.pop();
-                self.message = format!("Undone; {} steps drawn.", d.traj.len());
+                self.message = format!("Undone; {} drawn.", steps(d.traj.len()));
             } else {
                 self.message = "Nothing to undo.".into();
             }
@@ -639,9 +645,9 @@ impl App {
             None => self.world.mdp.is_goal(next),
         };
         self.message = if at_end {
-            format!("{} steps; there: press Enter to give it.", d.traj.len())
+            format!("{}; there: press Enter to give it.", steps(d.traj.len()))
         } else {
-            format!("{} steps drawn.", d.traj.len())
+            format!("{} drawn.", steps(d.traj.len()))
         };
         true
     }
@@ -870,6 +876,15 @@ pub fn line_steps(a: (i64, i64), b: (i64, i64)) -> Vec<(i64, i64)> {
         }
     }
     out
+}
+
+/// "1 step", "5 steps".
+pub fn steps(n: usize) -> String {
+    if n == 1 {
+        "1 step".into()
+    } else {
+        format!("{n} steps")
+    }
 }
 
 /// Why action `a` from `s` is refused, as a status-bar sentence.

@@ -39,7 +39,12 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
             (
                 "Demonstrate",
                 vec![
-                    Line::from("Draw a full demonstration from S to the goal G."),
+                    Line::from(match app.world().layout {
+                        Layout::Grid(_) => "Draw a full demonstration from S to the goal G.",
+                        Layout::Parking(_) => {
+                            "Drive the car (magenta) into the empty bay (green outline)."
+                        }
+                    }),
                     Line::from(format!("Steps so far: {steps}").bold()),
                 ],
             )
@@ -138,19 +143,38 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
     let attempts = p.last_attempts();
     if !attempts.is_empty() {
         lines.push(Line::from("The agent's tries:".bold()));
+        // The targets in the protocol's order: the stars after the attempt's start, then the goal.
+        let start = attempts[0].0.first();
+        let mut targets: Vec<Option<crate::world::StateId>> = p
+            .subgoals()
+            .iter()
+            .filter(|&&g| g != start)
+            .map(|&g| Some(g))
+            .collect();
+        targets.push(None);
         for (i, (traj, ok)) in attempts.iter().enumerate() {
+            let to = match targets.get(i).copied().flatten() {
+                Some(g) => match p.subgoals().iter().position(|&s| s == g) {
+                    Some(k) => format!("★{}", k + 1),
+                    None => app.world().state_label(g),
+                },
+                None => "goal".into(),
+            };
             let mark = if *ok {
                 Span::styled("✓", Style::new().fg(Color::LightGreen))
             } else {
                 Span::styled("✗", Style::new().fg(Color::LightRed))
             };
             let what = if *ok {
-                format!(" subtask {}: reached in {} steps", i + 1, traj.len())
+                format!(
+                    " to {to}: reached in {}",
+                    crate::tui::app::steps(traj.len())
+                )
             } else {
                 format!(
-                    " subtask {}: stuck at {}",
-                    i + 1,
-                    app.world().state_label(traj.last())
+                    " to {to}: stuck at {} after {}",
+                    app.world().state_label(traj.last()),
+                    crate::tui::app::steps(traj.len())
                 )
             };
             lines.push(Line::from(vec![mark, Span::raw(what)]));
@@ -297,7 +321,7 @@ pub fn render_help(area: Rect, buf: &mut Buffer) {
             ])
         })
         .collect();
-    let rect = centered(area, 78, HELP.len() as u16 + 2);
+    let rect = centered(area, 84, HELP.len() as u16 + 2);
     Clear.render(rect, buf);
     Paragraph::new(lines)
         .block(Block::bordered().title(Line::from(" Keys (? closes) ")))

@@ -118,7 +118,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         for c in 0..g.cols {
             let (x, y) = geom.screen_of_cell(r, c);
             let style = match g.state_at_cell(r, c) {
-                None => Style::new().bg(WALL),
+                None => Style::new().fg(WALL).bg(Color::Reset),
                 Some(s) if mdp.is_goal(s) => Style::new().bg(GOAL).fg(Color::Black),
                 Some(s) => match &heat {
                     Some((rw, n)) => Style::new().bg(heat_color(
@@ -128,7 +128,12 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                     None => Style::new().bg(Color::Reset),
                 },
             };
-            put2(buf, x, y, [" ", " "], style);
+            let sym = if g.state_at_cell(r, c).is_none() {
+                ["█", "█"]
+            } else {
+                [" ", " "]
+            };
+            put2(buf, x, y, sym, style);
         }
     }
     if app.policy_on() {
@@ -190,10 +195,16 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     if app.screen() == Screen::Marking {
         let (r, c) = g.cell_of(app.cursor());
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        put2(buf, x, y, ["", ""], Style::new().bg(CURSOR));
+        for dx in 0..2 {
+            if let Some(cell) = buf.cell_mut((x + dx, y)) {
+                cell.set_bg(CURSOR);
+            }
+        }
         if let Some(cell) = buf.cell_mut((x + 1, y)) {
-            cell.set_symbol("◂");
-            cell.set_fg(Color::White);
+            if cell.symbol() == " " {
+                cell.set_symbol("◂");
+                cell.set_fg(Color::White);
+            }
         }
     }
 }

@@ -1,0 +1,549 @@
+//! The teaching TUI without a terminal: screens on ratatui's TestBackend (insta snapshots and
+//! cell colour asserts), the scripted grid12 session through `App::update`, and the worker.
+
+use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
+use hiirl::teach::{Giver, Method, Need};
+use hiirl::tui::app::{line_steps, App, Command, Screen};
+use hiirl::tui::event::{Event, WorkerMsg};
+use hiirl::tui::ui::heatmap::heat_color;
+use hiirl::tui::ui::world::{CAR, GOAL, PARKED, WALL};
+use hiirl::tui::worker::{Job, Worker};
+use hiirl::world::map_file::load_world;
+use hiirl::world::paths::{self, Predecessors, UNREACHED};
+use hiirl::world::{Layout, StateId, World};
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::{
+    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
+use ratatui::style::Color;
+use ratatui::Terminal;
+use std::path::Path;
+use std::sync::mpsc::channel;
+use std::sync::Arc;
+use std::time::Duration;
+
+fn world(name: &str) -> Arc<World> {
+    let path = format!("maps/{name}.ron");
+    Arc::new(load_world(Path::new(&path)).unwrap_or_else(|e| panic!("{path}: {e}")))
+}
+
+fn key(code: KeyCode) -> Event {
+    Event::Key(KeyEvent::new(code, KeyModifiers::NONE))
+}
+
+fn ch(c: char) -> Event {
+    key(KeyCode::Char(c))
+}
+
+fn mouse(kind: MouseEventKind, column: u16, row: u16) -> Event {
+    Event::Mouse(MouseEvent {
+        kind,
+        column,
+        row,
+        modifiers: KeyModifiers::NONE,
+    })
+}
+
+fn draw(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    t.draw(|f| f.render_widget(app, f.area())).expect("draw");
+    t
+}
+
+/// A new grid12 (or other) App at 100 x 30 with the given method.
+fn app_on(name: &str, method: Method, w: u16, h: u16) -> App {
+    let mut app = App::new(world(name), method, 1, false);
+    let _ = app.update(Event::Resize(w, h));
+    app
+}
+
+/// A policy that walks the shortest paths (reward = minus the distance to the goal): the
+/// automated expert standing in for a training result.
+fn expert_plan(world: &World) -> SoftPlan {
+    let mdp = &world.mdp;
+    let d = paths::distances_to(mdp, &Predecessors::new(mdp), &mdp.goals);
+    let reward: Vec<f64> = d
+        .iter()
+        .map(|&d| if d == UNREACHED { -1e3 } else { -f64::from(d) })
+        .collect();
+    soft_value_iteration(mdp, &reward, &PlannerConfig::default())
+}
+
+/// A policy that stays put everywhere (a flat reward): it fails every subtask.
+fn stuck_plan(world: &World) -> SoftPlan {
+    soft_value_iteration(
+        &world.mdp,
+        &vec![0.0; world.mdp.n_states],
+        &PlannerConfig::default(),
+    )
+}
+
+fn trained(world: &World, round: usize, plan: SoftPlan) -> Event {
+    Event::Worker(WorkerMsg::Trained {
+        round,
+        iters_run: 60,
+        reward: (0..world.mdp.n_states).map(|s| s as f64).collect(),
+        plan,
+    })
+}
+
+/// The arrow key of a grid action.
+fn arrow(a: u8) -> KeyCode {
+    match a {
+        1 => KeyCode::Up,
+        2 => KeyCode::Down,
+        3 => KeyCode::Left,
+        _ => KeyCode::Right,
+    }
+}
+
+fn cell_xy(app: &App, s: StateId) -> (u16, u16) {
+    let Layout::Grid(g) = &app.world().layout else {
+        panic!("grid map expected")
+    };
+    let (r, c) = g.cell_of(s);
+    app.geometry()
+        .expect("fits")
+        .screen_of_cell(r as usize, c as usize)
+}
+
+fn state_at(world: &World, r: usize, c: usize) -> StateId {
+    let Layout::Grid(g) = &world.layout else {
+        panic!("grid map expected")
+    };
+    g.state_at_cell(r, c).expect("free cell")
+}
+
+/// Draw the expert's path from the draft's start to `targets` with the arrow keys.
+fn key_in_expert_path(app: &mut App, targets: &[StateId]) {
+    let from = app.draft().expect("drawing").traj.last();
+    let path = paths::shortest_path(&app.world().mdp, from, targets).expect("reachable");
+    for &a in &path.actions {
+        let _ = app.update(key(arrow(a)));
+    }
+}
+
+#[test]
+fn line_steps_are_unit_and_reach_the_end() {
+    for (a, b) in [
+        ((0, 0), (2, 3)),
+        ((5, 5), (1, 2)),
+        ((3, 3), (3, 3)),
+        ((0, 0), (0, -4)),
+    ] {
+        let steps = line_steps(a, b);
+        assert!(steps
+            .iter()
+            .all(|&(r, c)| (r as i32).abs() + (c as i32).abs() == 1));
+        let end = steps
+            .iter()
+            .fold(a, |(r, c): (i64, i64), (dr, dc)| (r + dr, c + dc));
+        assert_eq!(end, b);
+    }
+}
+
+#[test]
+fn drawing_screen() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    for k in [KeyCode::Right, KeyCode::Up] {
+        let _ = app.update(key(k));
+    }
+    // (2, 4) is a wall: refused with a message, the path is unchanged.
+    let _ = app.update(key(KeyCode::Right));
+    assert!(app.message().starts_with("Refused"), "{}", app.message());
+    assert_eq!(app.draft().map(|d| d.traj.len()), Some(2));
+    let t = draw(&app, 100, 30);
+    insta::assert_snapshot!("drawing", t.backend());
+    // Backspace undoes; Enter before the goal is refused.
+    let _ = app.update(key(KeyCode::Backspace));
+    assert_eq!(app.draft().map(|d| d.traj.len()), Some(1));
+    let _ = app.update(key(KeyCode::Enter));
+    assert!(
+        app.message().starts_with("Not there yet"),
+        "{}",
+        app.message()
+    );
+    // Walls are drawn as full blocks in the wall colour.
+    let wall = t.backend().buffer()[(1, 2)].clone();
+    assert_eq!(wall.symbol(), "█");
+    assert_eq!(wall.fg, WALL);
+}
+
+#[test]
+fn marking_screen() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    let w = world("grid12");
+    let (x, y) = cell_xy(&app, state_at(&w, 3, 6));
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let _ = app.update(key(KeyCode::Right));
+    let _ = app.update(ch(' '));
+    assert_eq!(app.marks().len(), 2);
+    let t = draw(&app, 100, 30);
+    insta::assert_snapshot!("marking", t.backend());
+}
+
+#[test]
+fn training_screen() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let cmds = app.update(key(KeyCode::Enter));
+    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+    let _ = app.update(Event::Worker(WorkerMsg::Progress {
+        round: 0,
+        iter: 30,
+        iters: 60,
+        nll: 2.5,
+        lambda: 214.7,
+    }));
+    let t = draw(&app, 100, 30);
+    insta::assert_snapshot!("training", t.backend());
+}
+
+#[test]
+fn request_screen() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, stuck_plan(&w)));
+    let Screen::Drawing { request: Some(req) } = app.screen() else {
+        panic!("a request was expected, got {:?}", app.screen());
+    };
+    assert_eq!(req.from, w.mdp.start);
+    assert_eq!(req.to, Some(state_at(&w, 3, 6)));
+    let _ = app.update(key(KeyCode::Tab));
+    let _ = app.update(key(KeyCode::Right));
+    let t = draw(&app, 100, 30);
+    insta::assert_snapshot!("request", t.backend());
+}
+
+#[test]
+fn help_overlay() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('?'));
+    assert!(app.help_open());
+    let t = draw(&app, 100, 30);
+    insta::assert_snapshot!("help", t.backend());
+    let _ = app.update(key(KeyCode::Esc));
+    assert!(!app.help_open());
+}
+
+#[test]
+fn too_small_terminal() {
+    let app = app_on("grid32", Method::HiIrl, 60, 20);
+    assert!(app.geometry().is_none());
+    let t = draw(&app, 60, 20);
+    insta::assert_snapshot!("too_small", t.backend());
+}
+
+#[test]
+fn parking_drawing_screen() {
+    let mut app = app_on("parking", Method::HiIrl, 110, 40);
+    for k in [KeyCode::Up, KeyCode::Up, KeyCode::Up, KeyCode::Right] {
+        let _ = app.update(key(k));
+    }
+    assert_eq!(app.draft().map(|d| d.traj.len()), Some(4));
+    // Backing out of the frame at the start is refused.
+    let mut fresh = app_on("parking", Method::HiIrl, 110, 40);
+    for _ in 0..20 {
+        let _ = fresh.update(key(KeyCode::Down));
+    }
+    assert!(
+        fresh.message().starts_with("Refused"),
+        "{}",
+        fresh.message()
+    );
+    let t = draw(&app, 110, 40);
+    insta::assert_snapshot!("parking_drawing", t.backend());
+    // Colours: the bay's outline green, the car magenta, parked cars blue, all in half blocks.
+    let w = world("parking");
+    let Layout::Parking(p) = &w.layout else {
+        panic!("parking expected")
+    };
+    let geom = app.geometry().expect("fits");
+    let buf = t.backend().buffer();
+    let half = |px: f32, py: f32| {
+        let (x, y, top) = geom.screen_of_pixel(px, py).expect("on screen");
+        let c = &buf[(x, y)];
+        if top {
+            c.fg
+        } else {
+            c.bg
+        }
+    };
+    assert_eq!(half(p.target.x as f32, p.target.y as f32), GOAL);
+    let car = p
+        .pose_of(app.draft().expect("drawing").traj.last())
+        .expect("pose");
+    assert_eq!(half(car.x as f32 + 1.0, car.y as f32 + 1.0), CAR);
+    assert!(buf
+        .content()
+        .iter()
+        .any(|c| c.fg == PARKED || c.bg == PARKED));
+}
+
+#[test]
+fn quit_asks_whether_to_save() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('q'));
+    assert!(app.confirming_quit());
+    let t = draw(&app, 100, 30);
+    insta::assert_snapshot!("quit", t.backend());
+    let _ = app.update(key(KeyCode::Esc));
+    assert!(!app.confirming_quit() && !app.should_quit());
+    let _ = app.update(ch('q'));
+    let cmds = app.update(ch('y'));
+    assert!(app.should_quit());
+    assert!(cmds.iter().any(|c| matches!(c, Command::Save)));
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let cmds = app.update(Event::Key(KeyEvent::new(
+        KeyCode::Char('c'),
+        KeyModifiers::CONTROL,
+    )));
+    assert!(app.should_quit());
+    assert!(cmds.iter().any(|c| matches!(c, Command::Quit)));
+}
+
+#[test]
+fn heatmap_colours() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    // Reward = the state id: state 0 is the minimum, the last state the maximum.
+    let n = w.mdp.n_states;
+    app.set_reward((0..n).map(|s| s as f64).collect());
+    let _ = app.update(ch('h'));
+    assert!(app.heatmap_on());
+    let check = |app: &App, truecolor: bool| {
+        let t = draw(app, 100, 30);
+        let buf = t.backend().buffer();
+        for (s, want) in [
+            (0, 0.0),
+            (n as StateId - 1, 1.0),
+            (30, 30.0 / (n - 1) as f64),
+        ] {
+            if w.mdp.is_goal(s) {
+                continue;
+            }
+            let (x, y) = cell_xy(app, s);
+            // The second column of a cell holds no path or label here, only the colour.
+            assert_eq!(buf[(x + 1, y)].bg, heat_color(want, truecolor), "state {s}");
+        }
+    };
+    check(&app, true);
+    assert_eq!(heat_color(0.0, true), Color::Rgb(68, 1, 84));
+    app.set_truecolor(false);
+    check(&app, false);
+    assert!(matches!(heat_color(0.7, false), Color::Indexed(_)));
+    // Goal cells stay green under the heatmap.
+    let goal = w.mdp.goals[0];
+    let (x, y) = cell_xy(&app, goal);
+    assert_eq!(
+        draw(&app, 100, 30).backend().buffer()[(x, y)].bg,
+        Color::Green
+    );
+}
+
+#[test]
+fn parking_heatmap_is_drawn() {
+    let w = world("parking");
+    let mut app = app_on("parking", Method::HiIrl, 110, 40);
+    app.set_reward((0..w.mdp.n_states).map(|s| s as f64).collect());
+    app.set_heatmap(true);
+    let t = draw(&app, 110, 40);
+    let heat: usize = t
+        .backend()
+        .buffer()
+        .content()
+        .iter()
+        .filter(|c| matches!(c.fg, Color::Rgb(..)) || matches!(c.bg, Color::Rgb(..)))
+        .count();
+    assert!(heat > 200, "only {heat} heat cells");
+}
+
+/// A whole grid12 HI-IRL session through `App::update`: a person draws the first demonstration
+/// with keys (a refused step and an undo on the way), marks the stars with the mouse, answers
+/// the partial requests by a fast mouse drag, the expert key and keys; the expert's policy
+/// stands in for training results.
+#[test]
+fn scripted_grid12_session() {
+    let w = world("grid12");
+    let mdp = &w.mdp;
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    assert!(app.start().is_empty());
+    assert_eq!(app.screen(), Screen::Drawing { request: None });
+
+    // 1. The full demonstration, by keys, with a bump into a wall and an undo.
+    let _ = app.update(key(KeyCode::Up));
+    let _ = app.update(key(KeyCode::Up));
+    let _ = app.update(key(KeyCode::Up)); // (0, 2) is a wall
+    assert!(app.message().starts_with("Refused"));
+    let _ = app.update(key(KeyCode::Backspace));
+    let _ = app.update(key(KeyCode::Backspace));
+    assert_eq!(app.draft().map(|d| d.traj.len()), Some(0));
+    key_in_expert_path(&mut app, &mdp.goals);
+    let drawn = app.draft().expect("drawing").traj.clone();
+    let _ = app.update(key(KeyCode::Enter));
+    assert_eq!(app.screen(), Screen::Marking);
+
+    // 2. The stars, clicked (one clicked twice = removed), in any order.
+    let stars = [(9, 10), (3, 6), (2, 2), (6, 9)].map(|(r, c)| state_at(&w, r, c));
+    for &s in &stars {
+        let (x, y) = cell_xy(&app, s);
+        let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+        let _ = app.update(mouse(MouseEventKind::Up(MouseButton::Left), x, y));
+    }
+    let (x, y) = cell_xy(&app, stars[2]);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    assert_eq!(app.marks().len(), 3);
+    let cmds = app.update(key(KeyCode::Enter));
+    let Some(Command::Train(job)) = cmds.first() else {
+        panic!("training should start, got {cmds:?}");
+    };
+    assert_eq!(job.demos, vec![drawn.clone()]);
+    assert!(job.failures.is_empty());
+    assert_eq!(app.screen(), Screen::Training);
+
+    // 3. A policy that fails everywhere: four requests (start->1, 1->2, 2->3, 3->goal).
+    let _ = app.update(trained(&w, 0, stuck_plan(&w)));
+    let Screen::Drawing { request: Some(r1) } = app.screen() else {
+        panic!("request expected")
+    };
+    assert_eq!((r1.from, r1.to), (mdp.start, Some(stars[1])));
+    // A fast drag: down on the start, then straight onto star 1; the gap is filled.
+    let (x0, y0) = cell_xy(&app, mdp.start);
+    let (x1, y1) = cell_xy(&app, stars[1]);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x0, y0));
+    let _ = app.update(mouse(MouseEventKind::Drag(MouseButton::Left), x1, y1));
+    let _ = app.update(mouse(MouseEventKind::Up(MouseButton::Left), x1, y1));
+    assert_eq!(app.draft().map(|d| d.traj.len()), Some(4));
+    let mut givers = vec![Giver::Person];
+    let _ = app.update(key(KeyCode::Enter));
+    givers.push(Giver::Person);
+    // The second request: the expert answers it; any further ones: keys.
+    let Screen::Drawing { request: Some(r2) } = app.screen() else {
+        panic!("request expected: {:?} {}", app.screen(), app.message())
+    };
+    assert_eq!(r2.from, stars[1]);
+    let mut cmds = app.update(ch('e'));
+    givers.push(Giver::Expert);
+    while let Screen::Drawing { request: Some(r) } = app.screen() {
+        let targets = r.to.map_or(mdp.goals.clone(), |t| vec![t]);
+        key_in_expert_path(&mut app, &targets);
+        cmds = app.update(key(KeyCode::Enter));
+        givers.push(Giver::Person);
+        assert!(givers.len() < 10);
+    }
+    // Training waits for the agent's tries to be shown; Tab skips the animation.
+    let cmds = if cmds.is_empty() {
+        app.update(key(KeyCode::Tab))
+    } else {
+        cmds
+    };
+    let Some(Command::Train(job)) = cmds.first() else {
+        panic!("training should start again, got {cmds:?}");
+    };
+    assert_eq!(job.demos.len(), givers.len());
+    assert_eq!(job.failures.len(), givers.len() - 1);
+
+    // 4. From now on the expert's policy: every round succeeds until the protocol is done.
+    let mut round = 1;
+    while app.protocol().need() == Need::Train {
+        let _ = app.update(trained(&w, round, expert_plan(&w)));
+        round += 1;
+        for _ in 0..40 {
+            let _ = app.update(Event::Tick);
+        }
+        assert!(round < 20, "the protocol should finish");
+    }
+    assert_eq!(app.screen(), Screen::Done);
+
+    // What reached the protocol.
+    let p = app.protocol();
+    assert_eq!(p.subgoals(), &[stars[1], stars[3], stars[0]]);
+    let got: Vec<Giver> = p.demos().iter().map(|d| d.giver).collect();
+    assert_eq!(got, givers);
+    assert_eq!(p.demos()[0].traj, drawn);
+    assert_eq!(p.demos()[1].traj.states.len(), 5);
+    assert!(p.demos()[1..].iter().all(|d| d.request.is_some()));
+    assert_eq!(p.curve().len(), p.config().rounds + 1);
+    let last = p.curve().last().expect("a curve");
+    assert_eq!(last.eval.reached, w.test_starts.len());
+    let t = draw(&app, 100, 30);
+    insta::assert_snapshot!("done", t.backend());
+}
+
+/// Watch mode: the automated expert answers on ticks; only training needs the worker.
+#[test]
+fn watch_mode_answers_by_itself() {
+    let w = world("grid12");
+    let mut app = App::new(Arc::clone(&w), Method::HiIrl, 1, true);
+    let _ = app.update(Event::Resize(100, 30));
+    let mut trains = 0;
+    for _ in 0..400 {
+        let mut cmds = app.update(Event::Tick);
+        while let Some(c) = cmds.pop() {
+            if let Command::Train(job) = c {
+                trains += 1;
+                cmds.extend(app.update(trained(&w, job.round, expert_plan(&w))));
+            }
+        }
+        if app.screen() == Screen::Done {
+            break;
+        }
+    }
+    assert_eq!(app.screen(), Screen::Done);
+    assert!(trains > 0);
+    assert!(app
+        .protocol()
+        .demos()
+        .iter()
+        .all(|d| d.giver == Giver::Expert));
+    assert_eq!(app.protocol().subgoals(), w.subgoals.as_slice());
+}
+
+/// The real training thread trains a round and reports progress and the plan.
+#[test]
+fn worker_trains_a_round() {
+    let w = world("grid12");
+    let (tx, rx) = channel();
+    let cfg = hiirl::irl::irlff::TrainConfig {
+        iters: 5,
+        ..hiirl::irl::irlff::TrainConfig::for_world(&w)
+    };
+    let worker = Worker::spawn(Arc::clone(&w), cfg, 1, tx, Event::Worker).expect("spawn");
+    let demo = paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals).expect("path");
+    worker.train(Job {
+        round: 0,
+        demos: vec![demo],
+        failures: Vec::new(),
+    });
+    let mut progress = 0;
+    loop {
+        match rx.recv_timeout(Duration::from_secs(120)).expect("a report") {
+            Event::Worker(WorkerMsg::Ready { reward }) => assert_eq!(reward.len(), w.mdp.n_states),
+            Event::Worker(WorkerMsg::Progress { iter, .. }) => progress = iter,
+            Event::Worker(WorkerMsg::Trained { plan, reward, .. }) => {
+                assert_eq!(reward.len(), w.mdp.n_states);
+                assert_eq!(plan.policy.len(), w.mdp.n_states * 5);
+                break;
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+    assert_eq!(progress, 5);
+    // No demonstrations: an error message, not a crash.
+    worker.train(Job {
+        round: 1,
+        demos: Vec::new(),
+        failures: Vec::new(),
+    });
+    match rx.recv_timeout(Duration::from_secs(60)).expect("a report") {
+        Event::Worker(WorkerMsg::Failed(why)) => assert!(why.contains("no demonstrations")),
+        other => panic!("unexpected {other:?}"),
+    }
+    worker.shutdown();
+}
