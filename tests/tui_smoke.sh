@@ -1,0 +1,127 @@
+#!/usr/bin/env bash
+# Real-terminal smoke test of `hiirl teach`: run it under tmux, send keys, read the pane back and
+# check what a person would see; also that the terminal is restored (no alternate screen, no
+# mouse capture) after `q`, Ctrl-C and in watch mode. Exits non-zero on the first failure.
+#
+# Usage: bash tests/tui_smoke.sh   (HIIRL_BIN overrides the binary, default target/debug/hiirl)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN=${HIIRL_BIN:-target/debug/hiirl}
+
+if ! command -v tmux >/dev/null 2>&1; then
+    echo "tmux is missing; installing it"
+    if [ "$(id -u)" = 0 ]; then apt-get install -y tmux >/dev/null; else sudo apt-get install -y tmux >/dev/null; fi
+fi
+if [ ! -x "$BIN" ]; then
+    cargo build --quiet
+fi
+
+S="hiirl-smoke-$$"
+SESSIONS=()
+cleanup() { for s in "${SESSIONS[@]}"; do tmux kill-session -t "$s" 2>/dev/null || true; done; }
+trap cleanup EXIT
+
+pane() { tmux capture-pane -p -t "$1"; }
+fail() {
+    echo "FAIL: $2"
+    echo "----- pane -----"
+    pane "$1" || true
+    exit 1
+}
+# wait_for SESSION PATTERN [SECONDS]: poll the pane until it shows PATTERN (a fixed string).
+wait_for() {
+    local s=$1 pat=$2 t=${3:-15} i
+    for ((i = 0; i < t * 10; i++)); do
+        if pane "$s" | grep -qF -- "$pat"; then return 0; fi
+        sleep 0.1
+    done
+    fail "$s" "did not see '$pat' within ${t}s"
+}
+# start SESSION ARGS...: run `hiirl teach ARGS` in a 110x40 tmux pane; the shell reports the exit code.
+start() {
+    local s=$1
+    shift
+    SESSIONS+=("$s")
+    tmux new-session -d -s "$s" -x 110 -y 40 "$BIN teach $*; echo HIIRL-EXIT=\$?; sleep 120"
+}
+# restored SESSION: the program left the alternate screen and turned mouse reporting off.
+restored() {
+    local alt mouse
+    alt=$(tmux display -p -t "$1" '#{alternate_on}')
+    mouse=$(tmux display -p -t "$1" '#{mouse_any_flag}#{mouse_button_flag}#{mouse_standard_flag}')
+    [ "$alt" = 0 ] || fail "$1" "still on the alternate screen after exit"
+    [ "$mouse" = 000 ] || fail "$1" "mouse capture still on after exit ($mouse)"
+}
+
+# 1. An interactive session on grid12.
+A="$S-a"
+start "$A" --map maps/grid12.ron
+wait_for "$A" "Demonstrate"
+wait_for "$A" "Draw a full demonstration from S to the goal G."
+[ "$(tmux display -p -t "$A" '#{alternate_on}')" = 1 ] || fail "$A" "not on the alternate screen"
+tmux send-keys -t "$A" Right
+wait_for "$A" "1 step drawn."
+tmux send-keys -t "$A" Up Up Up Up
+wait_for "$A" "Refused: (0, 3) is a wall."
+tmux send-keys -t "$A" BSpace
+wait_for "$A" "Undone; 2 steps drawn."
+tmux send-keys -t "$A" '?'
+wait_for "$A" "Keys (? closes)"
+tmux send-keys -t "$A" Escape
+sleep 0.3
+pane "$A" | grep -qF "Keys (? closes)" && fail "$A" "help did not close"
+tmux send-keys -t "$A" e
+wait_for "$A" "Mark subgoals"
+tmux send-keys -t "$A" e
+wait_for "$A" "critical subgoals are marked"
+tmux send-keys -t "$A" Enter
+wait_for "$A" "3 subgoals given"
+wait_for "$A" "The agent's tries:" 120
+wait_for "$A" "reached in" 120
+# Too small, then big again: a message, then the picture.
+tmux resize-window -t "$A" -x 50 -y 15
+wait_for "$A" "Terminal too small"
+tmux resize-window -t "$A" -x 110 -y 40
+wait_for "$A" "hiirl teach"
+tmux send-keys -t "$A" q
+wait_for "$A" "Save the session before quitting?"
+tmux send-keys -t "$A" n
+wait_for "$A" "HIIRL-EXIT=0" 30
+restored "$A"
+
+# 2. Ctrl-C quits at once and restores the terminal.
+B="$S-b"
+start "$B" --map maps/grid16.ron
+wait_for "$B" "Demonstrate"
+tmux send-keys -t "$B" C-c
+wait_for "$B" "HIIRL-EXIT=0" 30
+restored "$B"
+
+# 3. Watch mode: the expert teaches by itself.
+C="$S-c"
+start "$C" --map maps/grid12.ron --auto
+wait_for "$C" "watch mode"
+wait_for "$C" "The automated expert gave" 30
+wait_for "$C" "Round 0 trained" 120
+tmux send-keys -t "$C" q y
+wait_for "$C" "nothing was saved" 30
+wait_for "$C" "HIIRL-EXIT=0" 30
+restored "$C"
+
+# 4. The parking lot draws, drives and refuses a collision.
+D="$S-d"
+start "$D" --map maps/parking.ron
+wait_for "$D" "Drive the car"
+tmux send-keys -t "$D" Up
+wait_for "$D" "1 step drawn."
+for _ in $(seq 20); do tmux send-keys -t "$D" Down; done
+wait_for "$D" "Refused: back would hit"
+tmux send-keys -t "$D" C-c
+wait_for "$D" "HIIRL-EXIT=0" 30
+restored "$D"
+
+# 5. A bad map: a clear error, exit code 2, no TUI.
+out=$("$BIN" teach --map maps/does-not-exist.ron 2>&1) && { echo "FAIL: a missing map was accepted"; exit 1; }
+echo "$out" | grep -q "does-not-exist" || { echo "FAIL: the error does not name the map: $out"; exit 1; }
+
+echo "tui smoke test: ok"
