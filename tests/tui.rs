@@ -547,3 +547,58 @@ fn worker_trains_a_round() {
     }
     worker.shutdown();
 }
+
+/// A panic inside training becomes a message (the thread survives and refuses later jobs), and
+/// the App shows it in the training panel instead of crashing.
+#[test]
+fn worker_panic_is_reported_not_fatal() {
+    fn boom(
+        _: &mut hiirl::irl::irlff::Trainer,
+        _: &World,
+        _: &Job,
+        _: &std::sync::atomic::AtomicBool,
+        _: &mut dyn FnMut(&hiirl::irl::irlff::IterReport),
+    ) -> Result<usize, hiirl::irl::irlff::TrainError> {
+        panic!("injected failure")
+    }
+    let w = world("grid12");
+    let (tx, rx) = channel();
+    let cfg = hiirl::irl::irlff::TrainConfig::for_world(&w);
+    let worker =
+        Worker::spawn_with(Arc::clone(&w), cfg, 1, tx, Event::Worker, boom).expect("spawn");
+    let job = Job {
+        round: 0,
+        demos: Vec::new(),
+        failures: Vec::new(),
+    };
+    worker.train(job.clone());
+    worker.train(job);
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let mut failures = 0;
+    while failures < 2 {
+        let ev = rx.recv_timeout(Duration::from_secs(60)).expect("a report");
+        if let Event::Worker(WorkerMsg::Failed(why)) = &ev {
+            assert!(
+                why.contains("panicked") && why.contains("injected failure"),
+                "{why}"
+            );
+            failures += 1;
+        }
+        let _ = app.update(ev);
+    }
+    worker.shutdown();
+    assert!(app.error().is_some_and(|e| e.contains("injected failure")));
+    assert!(!app.training().running);
+    let t = draw(&app, 100, 30);
+    let text = format!("{:?}", t.backend());
+    assert!(
+        text.contains("error: the training thread panicked"),
+        "{text}"
+    );
+    // r retries: a new training command.
+    let cmds = app.update(ch('r'));
+    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+}

@@ -6,7 +6,7 @@
 //! with the same message instead of running on half-updated weights.
 
 use super::event::WorkerMsg;
-use crate::irl::irlff::{TrainConfig, Trainer};
+use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
 use crate::world::{Trajectory, World};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -26,6 +26,26 @@ pub struct Job {
     pub demos: Vec<Trajectory>,
     /// The failure experience F.
     pub failures: Vec<Trajectory>,
+}
+
+/// How the worker trains one round: [`train_round`] normally; tests pass one that fails or panics.
+pub type RoundFn = fn(
+    &mut Trainer,
+    &World,
+    &Job,
+    &AtomicBool,
+    &mut dyn FnMut(&IterReport),
+) -> Result<usize, TrainError>;
+
+/// One IRLFF round on the job's D and F ([`Trainer::train_round`]).
+pub fn train_round(
+    trainer: &mut Trainer,
+    world: &World,
+    job: &Job,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&IterReport),
+) -> Result<usize, TrainError> {
+    trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
 }
 
 enum ToWorker {
@@ -50,13 +70,25 @@ impl Worker {
         out: Sender<E>,
         wrap: fn(WorkerMsg) -> E,
     ) -> std::io::Result<Self> {
+        Self::spawn_with(world, cfg, seed, out, wrap, train_round)
+    }
+
+    /// [`Worker::spawn`] with another way to train a round (tests inject failures and panics).
+    pub fn spawn_with<E: Send + 'static>(
+        world: Arc<World>,
+        cfg: TrainConfig,
+        seed: u64,
+        out: Sender<E>,
+        wrap: fn(WorkerMsg) -> E,
+        round_fn: RoundFn,
+    ) -> std::io::Result<Self> {
         let (tx, rx) = channel();
         let cancel = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&cancel);
         let handle = std::thread::Builder::new()
             .name(WORKER_THREAD.into())
             .spawn(move || {
-                worker_loop(&world, cfg, seed, &rx, &flag, &|m| {
+                worker_loop(&world, cfg, seed, round_fn, &rx, &flag, &|m| {
                     let _ = out.send(wrap(m));
                 })
             })?;
@@ -113,6 +145,7 @@ fn worker_loop(
     world: &World,
     cfg: TrainConfig,
     seed: u64,
+    round_fn: RoundFn,
     rx: &Receiver<ToWorker>,
     cancel: &AtomicBool,
     send: &dyn Fn(WorkerMsg),
@@ -157,7 +190,7 @@ fn worker_loop(
         }
         let round = job.round;
         let result = catch_unwind(AssertUnwindSafe(|| {
-            let n = t.train_round(world, &job.demos, &job.failures, Some(cancel), |r| {
+            let n = round_fn(t, world, &job, cancel, &mut |r| {
                 send(WorkerMsg::Progress {
                     round,
                     iter: r.iter,
@@ -166,7 +199,7 @@ fn worker_loop(
                     lambda: r.lambda,
                 })
             })?;
-            Ok::<_, crate::irl::irlff::TrainError>((n, t.plan(world)))
+            Ok::<_, TrainError>((n, t.plan(world)))
         }));
         match result {
             Ok(Ok((iters_run, plan))) => send(WorkerMsg::Trained {
