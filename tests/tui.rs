@@ -602,3 +602,21 @@ fn worker_panic_is_reported_not_fatal() {
     let cmds = app.update(ch('r'));
     assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
 }
+
+/// Frame rendering speed with the heatmap on (run in release:
+/// `cargo test --release --test tui -- --ignored render_benchmark --nocapture`).
+#[test]
+#[ignore = "a benchmark; run it in release"]
+fn render_benchmark() {
+    for name in ["grid32", "parking"] {
+        let w = world(name);
+        let t = hiirl::tui::bench_render(&w, 120, 45);
+        println!(
+            "render {name} 120x45 with heatmap: {:.3} ms",
+            t.as_secs_f64() * 1e3
+        );
+        if !cfg!(debug_assertions) {
+            assert!(t <= Duration::from_millis(5), "{name}: {t:?}");
+        }
+    }
+}

@@ -82,6 +82,8 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
             "Learning",
             vec![Line::from(if app.error().is_some() {
                 "Training failed; r retries."
+            } else if app.auto() {
+                "The agent is learning from the expert's demonstrations."
             } else {
                 "The agent is learning from your demonstrations."
             })],
@@ -129,11 +131,15 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
         .label(label)
         .gauge_style(Style::new().fg(Color::Cyan).bg(Color::DarkGray))
         .render(gauge, buf);
-    let fmt = |v: Option<f64>, p: usize| v.map_or("-".to_string(), |v| format!("{v:.p$}"));
+    let fmt = |v: Option<f64>| match v {
+        None => "-".to_string(),
+        Some(v) if v != 0.0 && v.abs() < 0.01 => format!("{v:.2e}"),
+        Some(v) => format!("{v:.3}"),
+    };
     let mut lines = vec![Line::from(format!(
-        "loss {}  lambda {}",
-        fmt(t.nll, 3),
-        fmt(t.lambda, 1)
+        "loss (NLL) {}  lambda {}",
+        fmt(t.nll),
+        fmt(t.lambda)
     ))];
     if let Some(e) = app.error() {
         lines.push(Line::from(format!("error: {e}")).fg(Color::LightRed));
