@@ -14,14 +14,14 @@ pub mod worker;
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::teach::Method;
-use crate::world::map_file::load_world;
+use crate::world::map_file::{load_world, parse_world};
 use crate::world::{MapError, World};
 use app::{App, Command};
 use event::{Event, WorkerMsg};
 use ratatui::backend::TestBackend;
 use ratatui::crossterm::event as ct;
 use ratatui::Terminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -45,6 +45,20 @@ pub struct TeachOptions {
     pub auto: bool,
 }
 
+/// The map `hiirl teach` opens without `--map`.
+pub const DEFAULT_MAP: &str = "maps/grid12.ron";
+
+/// A copy of the default map inside the binary, so `hiirl teach` works from any directory.
+pub const BUNDLED_GRID12: &str = include_str!("../../maps/grid12.ron");
+
+/// Load `path`; the default map falls back to the bundled copy when the file is not there.
+pub fn load_map(path: &Path) -> Result<World, MapError> {
+    if path == Path::new(DEFAULT_MAP) && !path.exists() {
+        return parse_world(BUNDLED_GRID12, "maps/grid12.ron (bundled)");
+    }
+    load_world(path)
+}
+
 /// Why the teaching session could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum TuiError {
@@ -58,7 +72,7 @@ pub enum TuiError {
 
 /// Run a teaching session in the terminal until the person quits.
 pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
-    let world = Arc::new(load_world(&opts.map)?);
+    let world = Arc::new(load_map(&opts.map)?);
     let mut tcfg = TrainConfig::for_world(&world);
     tcfg.net = opts.net;
     let mut app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
