@@ -479,8 +479,14 @@ fn scripted_grid12_session() {
 /// Watch mode: the automated expert answers on ticks; only training needs the worker.
 #[test]
 fn watch_mode_answers_by_itself() {
+    for method in [Method::HiIrl, Method::Wos, Method::Wr, Method::MaxEnt] {
+        watch_to_the_end(method);
+    }
+}
+
+fn watch_to_the_end(method: Method) {
     let w = world("grid12");
-    let mut app = App::new(Arc::clone(&w), Method::HiIrl, 1, true);
+    let mut app = App::new(Arc::clone(&w), method, 1, true);
     let _ = app.update(Event::Resize(100, 30));
     let mut trains = 0;
     for _ in 0..400 {
@@ -495,14 +501,77 @@ fn watch_mode_answers_by_itself() {
             break;
         }
     }
-    assert_eq!(app.screen(), Screen::Done);
+    assert_eq!(app.screen(), Screen::Done, "{method:?}");
     assert!(trains > 0);
     assert!(app
         .protocol()
         .demos()
         .iter()
         .all(|d| d.giver == Giver::Expert));
-    assert_eq!(app.protocol().subgoals(), w.subgoals.as_slice());
+    if method == Method::HiIrl {
+        assert_eq!(app.protocol().subgoals(), w.subgoals.as_slice());
+    }
+    assert_eq!(
+        app.protocol().curve().len(),
+        app.protocol().config().rounds + 1
+    );
+}
+
+/// Screen and world coordinates map both ways through the one geometry.
+#[test]
+fn geometry_round_trips() {
+    let app = app_on("grid32", Method::HiIrl, 120, 45);
+    let geom = app.geometry().expect("fits");
+    for (r, c) in [(0, 0), (31, 31), (16, 27), (5, 15)] {
+        let (x, y) = geom.screen_of_cell(r, c);
+        assert_eq!(geom.cell_at(x, y), Some((r, c)));
+        assert_eq!(geom.cell_at(x + 1, y), Some((r, c)));
+    }
+    assert_eq!(geom.cell_at(0, 0), None);
+    let app = app_on("parking", Method::HiIrl, 120, 45);
+    let geom = app.geometry().expect("fits");
+    for (px, py) in [(0.0, 0.0), (100.0, 37.0), (255.0, 255.0)] {
+        let (x, y, top) = geom.screen_of_pixel(px, py).expect("on screen");
+        let (qx, qy) = geom.pixel_at(x, y).expect("inside");
+        let scale = match geom.kind {
+            hiirl::tui::ui::geometry::ViewKind::Parking { scale, .. } => scale as f32,
+            _ => panic!("parking geometry expected"),
+        };
+        assert!((qx as f32 - px).abs() <= scale);
+        assert!((qy as f32 - py).abs() <= 2.0 * scale);
+        assert_eq!(top, ((py / scale) as u32).is_multiple_of(2));
+    }
+    // Clicking on the lot while marking picks the nearest pose with the cursor's heading.
+    let mut app = app_on("parking", Method::HiIrl, 120, 45);
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    let w = world("parking");
+    let target = w.subgoals[1];
+    let Layout::Parking(p) = &w.layout else {
+        panic!("parking")
+    };
+    let pose = p.pose_of(target).expect("pose");
+    let mut turns = 0;
+    while p.pose_of(app.cursor()).map(|q| q.heading) != Some(pose.heading) {
+        let _ = app.update(key(KeyCode::Right));
+        turns += 1;
+        assert!(turns < 4, "the cursor car cannot turn: {}", app.message());
+    }
+    let (cx, cy) = p.center(pose);
+    let (x, y, _) = app
+        .geometry()
+        .expect("fits")
+        .screen_of_pixel(cx, cy)
+        .expect("on");
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let got = p.pose_of(app.cursor()).expect("pose");
+    assert_eq!(got.heading, pose.heading);
+    assert!(
+        (got.x - pose.x).abs() <= 8 && (got.y - pose.y).abs() <= 16,
+        "{got:?} vs {pose:?}"
+    );
+    let _ = app.update(ch(' '));
+    assert_eq!(app.marks(), &[app.cursor()]);
 }
 
 /// The real training thread trains a round and reports progress and the plan.

@@ -120,7 +120,16 @@ tmux send-keys -t "$D" C-c
 wait_for "$D" "HIIRL-EXIT=0" 30
 restored "$D"
 
-# 5. A bad map: a clear error, exit code 2, no TUI.
+# 5. `hiirl replay --watch` is watch mode too.
+E="$S-e"
+SESSIONS+=("$E")
+tmux new-session -d -s "$E" -x 110 -y 40 "$BIN replay --watch --map maps/grid12.ron; echo HIIRL-EXIT=\$?; sleep 120"
+wait_for "$E" "watch mode"
+tmux send-keys -t "$E" q n
+wait_for "$E" "HIIRL-EXIT=0" 30
+restored "$E"
+
+# 6. A bad map: a clear error, exit code 2, no TUI.
 out=$("$BIN" teach --map maps/does-not-exist.ron 2>&1) && { echo "FAIL: a missing map was accepted"; exit 1; }
 echo "$out" | grep -q "does-not-exist" || { echo "FAIL: the error does not name the map: $out"; exit 1; }
 

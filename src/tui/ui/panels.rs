@@ -39,11 +39,17 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
             (
                 "Demonstrate",
                 vec![
-                    Line::from(match app.world().layout {
-                        Layout::Grid(_) => "Draw a full demonstration from S to the goal G.",
-                        Layout::Parking(_) => {
-                            "Drive the car (magenta) into the empty bay (green outline)."
+                    Line::from(match (&app.world().layout, app.draft()) {
+                        (Layout::Parking(_), _) => {
+                            "Drive the car (magenta) into the empty bay (green outline).".into()
                         }
+                        (Layout::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
+                            format!(
+                                "Draw a full demonstration from {} (@) to the goal G.",
+                                app.world().state_label(d.traj.first())
+                            )
+                        }
+                        _ => "Draw a full demonstration from S to the goal G.".to_string(),
                     }),
                     Line::from(format!("Steps so far: {steps}").bold()),
                 ],
