@@ -298,6 +298,9 @@ impl App {
 
     /// Bring the App's own state in line with what the protocol needs next.
     fn sync(&mut self, cmds: &mut Vec<Command>) {
+        if self.quit {
+            return;
+        }
         match self.protocol.need() {
             Need::FullDemo { from } => self.ensure_draft(from, None),
             Need::PartialDemo(r) => self.ensure_draft(r.from, r.to),
@@ -454,7 +457,8 @@ impl App {
             return;
         }
         self.auto_wait += 1;
-        if self.auto_wait < AUTO_PACE_TICKS {
+        // Let the watcher see the agent's tries before the expert answers what they asked for.
+        if self.auto_wait < AUTO_PACE_TICKS || self.anim < self.anim_total() {
             return;
         }
         let need = self.protocol.need();

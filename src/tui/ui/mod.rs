@@ -5,7 +5,7 @@ pub mod heatmap;
 pub mod panels;
 pub mod world;
 
-use super::app::App;
+use super::app::{App, Screen};
 use geometry::view_geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -19,8 +19,12 @@ impl Widget for &App {
         };
         panels::render_title(self, geom.panes.title, buf);
         world::render_world(self, &geom, buf);
+        let task_rows = match self.screen() {
+            Screen::Drawing { request: Some(_) } => 9,
+            _ => 7,
+        };
         let [task, training, chart] = Layout::vertical([
-            Constraint::Length(7),
+            Constraint::Length(task_rows),
             Constraint::Length(10),
             Constraint::Min(0),
         ])

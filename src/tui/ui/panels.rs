@@ -64,6 +64,7 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
             (
                 "The agent needs help",
                 vec![
+                    Line::from(format!("Steps so far: {steps}").bold()),
                     Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
                         .fg(Color::LightRed),
                     Line::from(format!(
@@ -72,7 +73,6 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
                         req.attempt.len()
                     )),
                     Line::from(format!("Draw the piece to {to}; e: let the expert.")),
-                    Line::from(format!("Steps so far: {steps}").bold()),
                 ],
             )
         }

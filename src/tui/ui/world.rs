@@ -153,7 +153,13 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         for &s in states {
             let (r, c) = g.cell_of(s);
             let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-            put2(buf, x, y, ["•", " "], Style::new().fg(color));
+            // Symbols as well as colours, so the paths stay apart without colour too.
+            let sym = match color {
+                FAILED => "×",
+                REACHED => "·",
+                _ => "•",
+            };
+            put2(buf, x, y, [sym, " "], Style::new().fg(color));
         }
     }
     for (i, &s) in stars_of(app).iter().enumerate() {
