@@ -700,3 +700,33 @@ fn bundled_map_loads() {
     let missing = dir.path().join("nope.ron");
     assert!(hiirl::tui::load_map(&missing).is_err());
 }
+
+/// After a round the agent's tries play back: the next round waits for them (Tab skips) and the
+/// agent ("@") walks along its path meanwhile.
+#[test]
+fn rollout_animation_plays_then_training_resumes() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let cmds = app.update(trained(&w, 0, expert_plan(&w)));
+    assert!(
+        cmds.is_empty(),
+        "training must wait for the animation: {cmds:?}"
+    );
+    assert_eq!(app.screen(), Screen::Training);
+    for _ in 0..3 {
+        assert!(app.update(Event::Tick).is_empty());
+    }
+    let shown = app.anim_steps();
+    let first = &app.protocol().last_attempts()[0].0;
+    assert!(shown > 0 && shown < first.states.len());
+    let at = first.states[shown - 1];
+    let (x, y) = cell_xy(&app, at);
+    let t = draw(&app, 100, 30);
+    let cell = &t.backend().buffer()[(x, y)];
+    assert_eq!((cell.symbol(), cell.fg), ("@", Color::White));
+    let cmds = app.update(key(KeyCode::Tab));
+    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+}

@@ -43,6 +43,8 @@ pub const CAR: Color = Color::Magenta;
 /// Paths to draw over the world, in drawing order.
 struct Paths<'a> {
     list: Vec<(&'a [StateId], Color)>,
+    /// Where the agent is in the rollout animation, while it runs.
+    agent: Option<StateId>,
 }
 
 /// Gather the demonstrations, the animated attempts and the draft.
@@ -52,6 +54,7 @@ fn paths_of(app: &App) -> Paths<'_> {
         list.push((&d.traj.states, DEMO));
     }
     let mut budget = app.anim_steps();
+    let mut agent = None;
     for (t, ok) in app.protocol().last_attempts() {
         if budget == 0 {
             break;
@@ -59,11 +62,23 @@ fn paths_of(app: &App) -> Paths<'_> {
         let n = t.states.len().min(budget);
         budget -= n;
         list.push((&t.states[..n], if *ok { REACHED } else { FAILED }));
+        if n < t.states.len() || budget == 0 {
+            agent = Some(t.states[n - 1]);
+        }
+    }
+    let total: usize = app
+        .protocol()
+        .last_attempts()
+        .iter()
+        .map(|(t, _)| t.states.len())
+        .sum();
+    if app.anim_steps() >= total {
+        agent = None;
     }
     if let Some(d) = app.draft() {
         list.push((&d.traj.states, DRAFT));
     }
-    Paths { list }
+    Paths { list, agent }
 }
 
 /// The stars to draw: the marks while marking, the protocol's subgoals otherwise.
@@ -149,7 +164,9 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             }
         }
     }
-    for (states, color) in paths_of(app).list {
+    let paths = paths_of(app);
+    let agent = paths.agent;
+    for (states, color) in paths.list {
         for &s in states {
             let (r, c) = g.cell_of(s);
             let (x, y) = geom.screen_of_cell(r as usize, c as usize);
@@ -187,15 +204,19 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
         put2(buf, x, y, ["G", " "], bold);
     }
-    if let Some(d) = app.draft() {
-        let (r, c) = g.cell_of(d.traj.last());
+    let head = match app.draft() {
+        Some(d) => Some((d.traj.last(), DRAFT)),
+        None => agent.map(|s| (s, Color::White)),
+    };
+    if let Some((s, color)) = head {
+        let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
         put2(
             buf,
             x,
             y,
             ["@", " "],
-            Style::new().fg(DRAFT).add_modifier(Modifier::BOLD),
+            Style::new().fg(color).add_modifier(Modifier::BOLD),
         );
     }
     if app.screen() == Screen::Marking {
@@ -318,7 +339,9 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     }
     let (x0, y0, x1, y1) = car_rect(p, p.target);
     cv.rect(x0, y0, x1, y1, GOAL, true);
-    let mut paths = paths_of(app).list;
+    let all = paths_of(app);
+    let agent = all.agent;
+    let mut paths = all.list;
     let rollout: Option<Trajectory> = app
         .plan()
         .filter(|_| app.policy_on())
@@ -336,7 +359,7 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     }
     let car = match app.screen() {
         Screen::Marking => Some(app.cursor()),
-        _ => app.draft().map(|d| d.traj.last()),
+        _ => app.draft().map(|d| d.traj.last()).or(agent),
     };
     if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
         let (x0, y0, x1, y1) = car_rect(p, pose);
