@@ -362,6 +362,25 @@ fn parking_heatmap_is_drawn() {
         .filter(|c| matches!(c.fg, Color::Rgb(..)) || matches!(c.bg, Color::Rgb(..)))
         .count();
     assert!(heat > 200, "only {heat} heat cells");
+    // Without truecolor not a single RGB colour is left, on any screen.
+    app.set_truecolor(false);
+    let mut grid = app_on("grid32", Method::HiIrl, 120, 45);
+    grid.set_reward(
+        (0..world("grid32").mdp.n_states)
+            .map(|s| s as f64)
+            .collect(),
+    );
+    grid.set_heatmap(true);
+    grid.set_truecolor(false);
+    for a in [&app, &grid] {
+        let t = draw(a, 120, 45);
+        assert!(t
+            .backend()
+            .buffer()
+            .content()
+            .iter()
+            .all(|c| !matches!(c.fg, Color::Rgb(..)) && !matches!(c.bg, Color::Rgb(..))));
+    }
 }
 
 /// A whole grid12 HI-IRL session through `App::update`: a person draws the first demonstration
