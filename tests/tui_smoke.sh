@@ -129,7 +129,19 @@ tmux send-keys -t "$E" q n
 wait_for "$E" "HIIRL-EXIT=0" 30
 restored "$E"
 
-# 6. A bad map: a clear error, exit code 2, no TUI.
+# 6. A panic on the UI thread: the hook restores the terminal, then the message is printed.
+PANIC_BIN=target/debug/examples/tui_panic
+[ -x "$PANIC_BIN" ] || cargo build --quiet --example tui_panic
+F="$S-f"
+SESSIONS+=("$F")
+tmux new-session -d -s "$F" -x 110 -y 40 "$PANIC_BIN; echo HIIRL-EXIT=\$?; sleep 120"
+wait_for "$F" "about to panic"
+[ "$(tmux display -p -t "$F" '#{alternate_on}')" = 1 ] || fail "$F" "not on the alternate screen"
+wait_for "$F" "HIIRL-EXIT=101" 30
+wait_for "$F" "deliberate panic on the UI thread"
+restored "$F"
+
+# 7. A bad map: a clear error, exit code 2, no TUI.
 out=$("$BIN" teach --map maps/does-not-exist.ron 2>&1) && { echo "FAIL: a missing map was accepted"; exit 1; }
 echo "$out" | grep -q "does-not-exist" || { echo "FAIL: the error does not name the map: $out"; exit 1; }
 
