@@ -12,8 +12,11 @@ if ! command -v tmux >/dev/null 2>&1; then
     echo "tmux is missing; installing it"
     if [ "$(id -u)" = 0 ]; then apt-get install -y tmux >/dev/null; else sudo apt-get install -y tmux >/dev/null; fi
 fi
-if [ ! -x "$BIN" ]; then
-    cargo build --quiet
+# Build what is tested (a no-op when up to date); HIIRL_BIN=... skips building the binary.
+if [ -z "${HIIRL_BIN:-}" ]; then
+    cargo build --quiet --bin hiirl --example tui_panic
+else
+    cargo build --quiet --example tui_panic
 fi
 
 S="hiirl-smoke-$$"
@@ -131,7 +134,6 @@ restored "$E"
 
 # 6. A panic on the UI thread: the hook restores the terminal, then the message is printed.
 PANIC_BIN=target/debug/examples/tui_panic
-[ -x "$PANIC_BIN" ] || cargo build --quiet --example tui_panic
 F="$S-f"
 SESSIONS+=("$F")
 tmux new-session -d -s "$F" -x 110 -y 40 "$PANIC_BIN; echo HIIRL-EXIT=\$?; sleep 120"
