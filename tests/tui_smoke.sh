@@ -81,6 +81,11 @@ tmux send-keys -t "$A" Enter
 wait_for "$A" "3 subgoals given"
 wait_for "$A" "The agent's tries:" 120
 wait_for "$A" "reached in" 120
+tmux send-keys -t "$A" Tab p
+wait_for "$A" "Policy overlay: on"
+pane "$A" | grep -qE "↓|←|↑" || fail "$A" "no policy arrows on the grid"
+tmux send-keys -t "$A" h
+wait_for "$A" "grid12 · heat"
 # Too small, then big again: a message, then the picture.
 tmux resize-window -t "$A" -x 50 -y 15
 wait_for "$A" "Terminal too small"

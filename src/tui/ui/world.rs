@@ -93,7 +93,11 @@ fn stars_of(app: &App) -> &[StateId] {
 /// Draw the world view (border included) for `app` at `geom`.
 pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     let world = app.world();
-    let title = format!(" {} ", world.name);
+    let title = if app.heatmap_on() && app.reward().is_some() {
+        format!(" {} · heat ", world.name)
+    } else {
+        format!(" {} ", world.name)
+    };
     Block::bordered()
         .title(Line::from(title))
         .render(geom.panes.world, buf);
