@@ -1,8 +1,11 @@
 //! Rendering: `impl Widget for &App`, one function per panel.
 
+pub mod chart;
 pub mod geometry;
 pub mod heatmap;
-pub mod panels;
+pub mod overlays;
+pub mod status;
+pub mod training;
 pub mod world;
 
 use super::app::{App, Screen};
@@ -14,10 +17,10 @@ use ratatui::widgets::Widget;
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let Some(geom) = view_geometry(self.world(), area) else {
-            panels::render_too_small(self, area, buf);
+            overlays::render_too_small(self, area, buf);
             return;
         };
-        panels::render_title(self, geom.panes.title, buf);
+        status::render_title(self, geom.panes.title, buf);
         world::render_world(self, &geom, buf);
         let task_rows = match self.screen() {
             Screen::Drawing { request: Some(_) } => 9,
@@ -29,17 +32,17 @@ impl Widget for &App {
             Constraint::Min(0),
         ])
         .areas(geom.panes.side);
-        panels::render_task(self, task, buf);
-        panels::render_training(self, training, buf);
+        training::render_task(self, task, buf);
+        training::render_training(self, training, buf);
         if chart.height >= 6 {
-            panels::render_chart(self, chart, buf);
+            chart::render_chart(self, chart, buf);
         }
-        panels::render_status(self, geom.panes.status, buf);
+        status::render_status(self, geom.panes.status, buf);
         if self.help_open() {
-            panels::render_help(area, buf);
+            overlays::render_help(area, buf);
         }
         if self.confirming_quit() {
-            panels::render_confirm(area, buf);
+            overlays::render_confirm(area, buf);
         }
     }
 }

@@ -1,0 +1,72 @@
+//! The title bar and the status bar (the latest message and the keys that matter now).
+
+use crate::tui::app::{App, Screen};
+use crate::world::Layout;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Widget};
+
+/// The top line: map, method, round, demonstration steps.
+pub fn render_title(app: &App, area: Rect, buf: &mut Buffer) {
+    let p = app.protocol();
+    let mode = if app.auto() { " · watch mode" } else { "" };
+    let line = Line::from(vec![
+        Span::styled(" hiirl teach ", Style::new().bold().reversed()),
+        Span::raw(format!(
+            " {} · {} · round {}/{} · demo steps {}{mode}",
+            app.world().name,
+            p.method().label(),
+            p.round(),
+            p.config().rounds,
+            p.demo_steps()
+        )),
+    ]);
+    Paragraph::new(line).render(area, buf);
+}
+
+/// The keys that matter on the current screen.
+pub fn keys_hint(app: &App) -> &'static str {
+    if app.confirming_quit() {
+        return "y save and quit · n quit without saving · Esc carry on";
+    }
+    if app.help_open() {
+        return "? or Esc closes the help";
+    }
+    let parking = matches!(app.world().layout, Layout::Parking(_));
+    match app.screen() {
+        Screen::Drawing { .. } if parking => {
+            "↑/w forward ↓/s back ←/a turn left →/d turn right · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
+        }
+        Screen::Drawing { .. } => {
+            "arrows/WASD or drag: draw · ⌫ undo · Enter done · e expert · h heat · p policy · ? help · q quit"
+        }
+        Screen::Marking if parking => {
+            "drive the cursor car (arrows) or click · Space star · Enter confirm · e map's stars · ? help · q quit"
+        }
+        Screen::Marking => {
+            "arrows/WASD move · Space or click: star · Enter confirm · e map's stars · ? help · q quit"
+        }
+        Screen::Training if app.error().is_some() => "r retry · h heat · p policy · ? help · q quit",
+        Screen::Training => "c stop round · Tab skip animation · h heat · p policy · ? help · q quit",
+        Screen::Done => "h heat · p policy · ? help · q quit",
+    }
+}
+
+/// The status bar: the latest message and the keys of this screen.
+pub fn render_status(app: &App, area: Rect, buf: &mut Buffer) {
+    let msg_style = if app.message().starts_with("Refused") || app.error().is_some() {
+        Style::new().fg(Color::LightRed)
+    } else {
+        Style::new().fg(Color::Yellow)
+    };
+    let lines = vec![
+        Line::from(Span::styled(app.message().to_string(), msg_style)),
+        Line::from(Span::styled(
+            keys_hint(app),
+            Style::new().add_modifier(Modifier::DIM),
+        )),
+    ];
+    Paragraph::new(lines).render(area, buf);
+}

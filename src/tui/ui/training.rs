@@ -1,0 +1,175 @@
+//! The side panel's task and training views: what the person is asked, the gauge, the loss, the tries.
+
+use crate::tui::app::{App, Screen};
+use crate::world::Layout;
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout as Split, Rect};
+use ratatui::style::{Color, Style, Stylize};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Gauge, Paragraph, Widget, Wrap};
+
+/// What the person is asked to do now (or what the agent is doing).
+pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
+    let (title, lines): (&str, Vec<Line>) = match app.screen() {
+        Screen::Drawing { request: None } => {
+            let steps = app.draft().map_or(0, |d| d.traj.len());
+            (
+                "Demonstrate",
+                vec![
+                    Line::from(match (&app.world().layout, app.draft()) {
+                        (Layout::Parking(_), _) => {
+                            "Drive the car (magenta) into the empty bay (green outline).".into()
+                        }
+                        (Layout::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
+                            format!(
+                                "Draw a full demonstration from {} (@) to the goal G.",
+                                app.world().state_label(d.traj.first())
+                            )
+                        }
+                        _ => "Draw a full demonstration from S to the goal G.".to_string(),
+                    }),
+                    Line::from(format!("Steps so far: {steps}").bold()),
+                ],
+            )
+        }
+        Screen::Drawing { request: Some(req) } => {
+            let steps = app.draft().map_or(0, |d| d.traj.len());
+            let to = match req.to {
+                Some(t) => app.place_name(t),
+                None => "the goal".into(),
+            };
+            (
+                "The agent needs help",
+                vec![
+                    Line::from(format!("Steps so far: {steps}").bold()),
+                    Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
+                        .fg(Color::LightRed),
+                    Line::from(format!(
+                        "It got stuck at {} after {} steps (red path).",
+                        app.world().state_label(req.attempt.last()),
+                        req.attempt.len()
+                    )),
+                    Line::from(format!("Draw the piece to {to}; e: let the expert.")),
+                ],
+            )
+        }
+        Screen::Marking => (
+            "Mark subgoals",
+            vec![
+                Line::from("Put a star on each critical subgoal"),
+                Line::from("(the doors every good path must pass)."),
+                Line::from(format!("Stars: {}", app.marks().len()).bold()),
+            ],
+        ),
+        Screen::Training => (
+            "Learning",
+            vec![Line::from(if app.error().is_some() {
+                "Training failed; r retries."
+            } else if app.auto() {
+                "The agent is learning from the expert's demonstrations."
+            } else {
+                "The agent is learning from your demonstrations."
+            })],
+        ),
+        Screen::Done => (
+            "Finished",
+            vec![Line::from(format!(
+                "Teaching is done after {} demonstration steps.",
+                app.protocol().demo_steps()
+            ))],
+        ),
+    };
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: true })
+        .block(Block::bordered().title(Line::from(format!(" {title} "))))
+        .render(area, buf);
+}
+
+/// The training panel: a gauge for round and iteration, the loss and lambda, the latest tries.
+pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
+    let t = app.training();
+    let p = app.protocol();
+    let block = Block::bordered().title(Line::from(" Training "));
+    let inner = block.inner(area);
+    block.render(area, buf);
+    if inner.height == 0 {
+        return;
+    }
+    let [gauge, rest] = Split::vertical([Constraint::Length(1), Constraint::Min(0)]).areas(inner);
+    let rounds = p.config().rounds + 1;
+    let done_rounds = p.curve().len();
+    let frac = if t.running && t.iters > 0 {
+        t.iter as f64 / t.iters as f64
+    } else {
+        0.0
+    };
+    let ratio = ((done_rounds as f64 + frac) / rounds as f64).clamp(0.0, 1.0);
+    let label = if t.running {
+        format!("round {} · iter {}/{}", t.round, t.iter, t.iters.max(1))
+    } else {
+        format!("{done_rounds}/{rounds} rounds")
+    };
+    Gauge::default()
+        .ratio(ratio)
+        .label(label)
+        .gauge_style(Style::new().fg(Color::Cyan).bg(Color::DarkGray))
+        .render(gauge, buf);
+    let fmt = |v: Option<f64>| match v {
+        None => "-".to_string(),
+        Some(v) if v != 0.0 && v.abs() < 0.01 => format!("{v:.2e}"),
+        Some(v) => format!("{v:.3}"),
+    };
+    let mut lines = vec![Line::from(format!(
+        "loss (NLL) {}  lambda {}",
+        fmt(t.nll),
+        fmt(t.lambda)
+    ))];
+    if let Some(e) = app.error() {
+        lines.push(Line::from(format!("error: {e}")).fg(Color::LightRed));
+    } else if t.running {
+        lines.push(Line::from("training… (c stops the round early)").fg(Color::Yellow));
+    }
+    let attempts = p.last_attempts();
+    if !attempts.is_empty() {
+        lines.push(Line::from("The agent's tries:".bold()));
+        // The targets in the protocol's order: the stars after the attempt's start, then the goal.
+        let start = attempts[0].0.first();
+        let mut targets: Vec<Option<crate::world::StateId>> = p
+            .subgoals()
+            .iter()
+            .filter(|&&g| g != start)
+            .map(|&g| Some(g))
+            .collect();
+        targets.push(None);
+        for (i, (traj, ok)) in attempts.iter().enumerate() {
+            let to = match targets.get(i).copied().flatten() {
+                Some(g) => match p.subgoals().iter().position(|&s| s == g) {
+                    Some(k) => format!("★{}", k + 1),
+                    None => app.world().state_label(g),
+                },
+                None => "goal".into(),
+            };
+            let mark = if *ok {
+                Span::styled("✓", Style::new().fg(Color::LightGreen))
+            } else {
+                Span::styled("✗", Style::new().fg(Color::LightRed))
+            };
+            let what = if *ok {
+                format!(
+                    " to {to}: reached in {}",
+                    crate::tui::app::steps(traj.len())
+                )
+            } else {
+                format!(
+                    " to {to}: stuck at {} after {}",
+                    app.world().state_label(traj.last()),
+                    crate::tui::app::steps(traj.len())
+                )
+            };
+            lines.push(Line::from(vec![mark, Span::raw(what)]));
+        }
+    }
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: true })
+        .render(rest, buf);
+}
