@@ -238,6 +238,11 @@ fn too_small_terminal() {
     assert!(app.geometry().is_none());
     let t = draw(&app, 60, 20);
     insta::assert_snapshot!("too_small", t.backend());
+    // q still asks, and the question is visible.
+    let mut app = app;
+    let _ = app.update(ch('q'));
+    let text = format!("{:?}", draw(&app, 60, 20).backend());
+    assert!(text.contains("Save the session before quitting?"), "{text}");
 }
 
 #[test]

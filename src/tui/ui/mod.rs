@@ -18,6 +18,9 @@ impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let Some(geom) = view_geometry(self.world(), area) else {
             overlays::render_too_small(self, area, buf);
+            if self.confirming_quit() {
+                overlays::render_confirm(area, buf);
+            }
             return;
         };
         status::render_title(self, geom.panes.title, buf);
