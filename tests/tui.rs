@@ -703,13 +703,15 @@ fn worker_panic_is_reported_not_fatal() {
 fn render_benchmark() {
     for name in ["grid32", "parking"] {
         let w = world(name);
-        let t = hiirl::tui::bench_render(&w, 120, 45);
-        println!(
-            "render {name} 120x45 with heatmap: {:.3} ms",
-            t.as_secs_f64() * 1e3
-        );
-        if !cfg!(debug_assertions) {
-            assert!(t <= Duration::from_millis(5), "{name}: {t:?}");
+        for (cols, rows) in [(120, 45), (200, 60)] {
+            let t = hiirl::tui::bench_render(&w, cols, rows);
+            println!(
+                "render {name} {cols}x{rows} with heatmap: {:.3} ms",
+                t.as_secs_f64() * 1e3
+            );
+            if !cfg!(debug_assertions) {
+                assert!(t <= Duration::from_millis(5), "{name}: {t:?}");
+            }
         }
     }
 }
