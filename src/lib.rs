@@ -9,4 +9,5 @@ pub mod irl;
 pub mod report;
 pub mod store;
 pub mod teach;
+pub mod tui;
 pub mod world;

@@ -44,6 +44,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Teach the agent interactively in the terminal (or watch the expert teach with --auto).
+    Teach {
+        /// The map file.
+        #[arg(long, default_value = "maps/grid12.ron")]
+        map: PathBuf,
+        /// The method: hiirl, wos (no subgoals), wr (random subgoals) or maxent (offline).
+        #[arg(long, default_value = "hiirl")]
+        method: String,
+        /// The reward net: map-fcn or state-cnn.
+        #[arg(long, default_value = "map-fcn")]
+        net: String,
+        /// The seed of every random choice.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Watch mode: the automated expert answers every request.
+        #[arg(long)]
+        auto: bool,
+    },
     /// Run the teaching protocol to the end with the automated expert answering (no TUI).
     Replay {
         /// The map file.
@@ -92,6 +110,9 @@ enum Command {
         /// Re-run a saved session's recorded answers from the start, without a person.
         #[arg(long, value_name = "PATH")]
         session: Option<PathBuf>,
+        /// Show the run live in the teaching TUI (the same as `hiirl teach --auto`).
+        #[arg(long)]
+        watch: bool,
     },
     /// List the saved sessions in saves/, newest first (damaged ones with the reason).
     Sessions {
@@ -189,7 +210,25 @@ fn run(cli: Cli) -> Result<()> {
             save,
             load,
             session,
+            watch,
         } => {
+            if watch {
+                let tuned = rounds.is_some()
+                    || protocol_rounds.is_some()
+                    || step_thr.is_some()
+                    || iters.is_some()
+                    || lambda.is_some()
+                    || lambda_min.is_some()
+                    || lr.is_some()
+                    || json
+                    || save.is_some()
+                    || load.is_some()
+                    || session.is_some();
+                if tuned {
+                    anyhow::bail!("--watch takes only --map, --method, --net and --seed");
+                }
+                return teach(map, &method, &net, seed, true);
+            }
             if let Some(path) = load {
                 let loaded = hiirl::store::load(&path)?;
                 let target = save.map(|n| hiirl::store::save_path(&n)).unwrap_or(path);
@@ -233,6 +272,13 @@ fn run(cli: Cli) -> Result<()> {
             replay(world, &map, run, &mut AutoExpert, rounds, json, target)
         }
         Command::Sessions { dir, json } => sessions(&dir, json),
+        Command::Teach {
+            map,
+            method,
+            net,
+            seed,
+            auto,
+        } => teach(map, &method, &net, seed, auto),
         Command::Experiment {
             maps,
             methods,
@@ -250,6 +296,27 @@ fn run(cli: Cli) -> Result<()> {
             json,
         } => bench(&maps, &nets, steps, json),
     }
+}
+
+/// `hiirl teach` (and `hiirl replay --watch`): the interactive teaching session.
+fn teach(map: PathBuf, method: &str, net: &str, seed: u64, auto: bool) -> Result<()> {
+    let method = Method::parse(method).ok_or_else(|| {
+        anyhow::anyhow!("unknown method `{method}` (use hiirl, wos, wr or maxent)")
+    })?;
+    let net = NetKind::parse(net)
+        .ok_or_else(|| anyhow::anyhow!("unknown net `{net}` (use map-fcn or state-cnn)"))?;
+    hiirl::tui::run(hiirl::tui::TeachOptions {
+        map,
+        method,
+        net,
+        seed,
+        auto,
+    })
+    .map_err(|e| match e {
+        // Keep exit code 2 for a bad map.
+        hiirl::tui::TuiError::Map(m) => anyhow::Error::new(m),
+        other => anyhow::Error::new(other),
+    })
 }
 
 /// The protocol and training settings for `world`, with the command line's overrides.
