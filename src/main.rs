@@ -61,6 +61,12 @@ enum Command {
         /// Watch mode: the automated expert answers every request.
         #[arg(long)]
         auto: bool,
+        /// Go on from a saved session.
+        #[arg(long, value_name = "PATH")]
+        load: Option<PathBuf>,
+        /// Save to saves/NAME.ron (default: the loaded file, or saves/<map>-<method>-<time>.ron).
+        #[arg(long, value_name = "NAME")]
+        save: Option<String>,
     },
     /// Run the teaching protocol to the end with the automated expert answering (no TUI).
     Replay {
@@ -227,7 +233,7 @@ fn run(cli: Cli) -> Result<()> {
                 if tuned {
                     anyhow::bail!("--watch takes only --map, --method, --net and --seed");
                 }
-                return teach(map, &method, &net, seed, true);
+                return teach(map, &method, &net, seed, true, None, None);
             }
             if let Some(path) = load {
                 let loaded = hiirl::store::load(&path)?;
@@ -278,7 +284,9 @@ fn run(cli: Cli) -> Result<()> {
             net,
             seed,
             auto,
-        } => teach(map, &method, &net, seed, auto),
+            load,
+            save,
+        } => teach(map, &method, &net, seed, auto, load, save),
         Command::Experiment {
             maps,
             methods,
@@ -299,7 +307,15 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 /// `hiirl teach` (and `hiirl replay --watch`): the interactive teaching session.
-fn teach(map: PathBuf, method: &str, net: &str, seed: u64, auto: bool) -> Result<()> {
+fn teach(
+    map: PathBuf,
+    method: &str,
+    net: &str,
+    seed: u64,
+    auto: bool,
+    load: Option<PathBuf>,
+    save: Option<String>,
+) -> Result<()> {
     let method = Method::parse(method).ok_or_else(|| {
         anyhow::anyhow!("unknown method `{method}` (use hiirl, wos, wr or maxent)")
     })?;
@@ -311,6 +327,8 @@ fn teach(map: PathBuf, method: &str, net: &str, seed: u64, auto: bool) -> Result
         net,
         seed,
         auto,
+        load,
+        save,
     })
     .map_err(|e| match e {
         // Keep exit code 2 for a bad map.

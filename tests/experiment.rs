@@ -45,7 +45,8 @@ fn replay_json_has_the_summary_keys() {
         assert!(v.get(key).is_some(), "missing {key} in {v}");
     }
     assert_eq!(v["map"], "grid12");
-    assert_eq!(v["curve"].as_array().unwrap().len(), 3);
+    // `--rounds 2` stops after two training rounds (the initial one and one interaction round).
+    assert_eq!(v["curve"].as_array().unwrap().len(), 2);
     assert_eq!(v["oracle_steps"], 26.0);
 }
 

@@ -174,7 +174,7 @@ macro_rules! bad_map {
 bad_map! {
     syntax_error => ":4:5: cannot parse the map: Expected comma",
     bad_version => ":3:14: map format version 7 is not supported; this build reads version 1",
-    unknown_field => ":17:5: cannot parse the map: Unexpected field named `train_strats` in `MapFile`, expected one of `version`, `name`, `description`, `world`, `subgoals`, `test_starts`, or `train_starts` instead",
+    unknown_field => ":17:5: cannot parse the map: Unexpected field named `train_strats` in `MapFile`, expected one of `version`, `name`, `description`, `world`, `subgoals`, `test_starts`, `train_starts`, or `settings` instead",
     unknown_cell_char => ":9:17: unknown cell character 'x' in row 2, column 3; the legend is '#' wall, '.' free, 'S' start, 'G' goal",
     ragged_rows => ":10:13: row 3 has 6 cells but row 0 has 7; all rows must have the same length",
     no_rows => ":6:16: the grid has no rows; `cells` must list one string per row",

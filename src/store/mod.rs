@@ -140,6 +140,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
 
 /// Save `run` (made on the map at `map_path`) to `path`; its weights go beside it.
 pub fn save(path: &Path, map_path: &Path, run: &Run) -> Result<(), StoreError> {
+    save_parts(path, map_path, &run.protocol, &run.trainer, run.seed())
+}
+
+/// Save a protocol and the trainer that goes with it (the TUI keeps them on two threads).
+pub fn save_parts(
+    path: &Path,
+    map_path: &Path,
+    protocol: &Protocol,
+    trainer: &Trainer,
+    seed: u64,
+) -> Result<(), StoreError> {
     let map_bytes = fs::read(map_path).map_err(|e| io_err(map_path, e))?;
     let dir = path
         .parent()
@@ -152,7 +163,7 @@ pub fn save(path: &Path, map_path: &Path, run: &Run) -> Result<(), StoreError> {
         .unwrap_or_else(|| "session".into());
     // Serialise the weights through a private temporary file, then place them by content hash.
     let tmp = dir.join(format!(".{stem}.weights-{}.tmp", std::process::id()));
-    save_weights(run.trainer.net(), &tmp).map_err(|e| io_err(&tmp, e))?;
+    save_weights(trainer.net(), &tmp).map_err(|e| io_err(&tmp, e))?;
     let bytes = fs::read(&tmp).map_err(|e| io_err(&tmp, e));
     let _ = fs::remove_file(&tmp);
     let bytes = bytes?;
@@ -166,10 +177,10 @@ pub fn save(path: &Path, map_path: &Path, run: &Run) -> Result<(), StoreError> {
             path: map_path.display().to_string(),
             sha256: sha256_hex(&map_bytes),
         },
-        seed: run.seed(),
-        train: *run.trainer.config(),
-        protocol: run.protocol.clone(),
-        trainer: run.trainer.state(),
+        seed,
+        train: *trainer.config(),
+        protocol: protocol.clone(),
+        trainer: trainer.state(),
         weights: WeightsRef {
             file: file.clone(),
             sha256: hash,

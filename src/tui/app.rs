@@ -108,6 +108,11 @@ impl App {
     pub fn new(world: Arc<World>, method: Method, seed: u64, auto: bool) -> Self {
         let cfg = ProtocolConfig::for_world(&world);
         let protocol = Protocol::new(&world, method, cfg, seed);
+        Self::resume(world, protocol, auto)
+    }
+
+    /// A session that goes on from `protocol` (a loaded save).
+    pub fn resume(world: Arc<World>, protocol: Protocol, auto: bool) -> Self {
         let oracle = oracle_mean(&world);
         let start = world.mdp.start;
         let mut app = App {
@@ -142,6 +147,11 @@ impl App {
             "Draw a demonstration from S to the goal G; press ? for keys.".into()
         };
         app
+    }
+
+    /// Replace the status-bar message.
+    pub fn set_message(&mut self, message: String) {
+        self.message = message;
     }
 
     /// The commands the session needs right after it starts (e.g. a first training round).
@@ -407,6 +417,14 @@ impl App {
                 self.message = format!("Training failed: {why} (press r to retry)");
                 self.error = Some(why);
             }
+            WorkerMsg::Saved { path, error } => {
+                self.message = match error {
+                    None => format!("Saved to {path}."),
+                    Some(e) => format!(
+                        "Saving failed: {e}. The session is still here: press Ctrl-S to retry."
+                    ),
+                };
+            }
         }
     }
 
@@ -497,6 +515,15 @@ impl App {
             self.quit = true;
             cmds.push(Command::CancelTraining);
             cmds.push(Command::Quit);
+            return;
+        }
+        if k.modifiers.contains(KeyModifiers::CONTROL) && k.code == KeyCode::Char('s') {
+            self.message = if self.training.running {
+                "Saving after this training round...".into()
+            } else {
+                "Saving...".into()
+            };
+            cmds.push(Command::Save);
             return;
         }
         if self.confirm_quit {

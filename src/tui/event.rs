@@ -52,4 +52,11 @@ pub enum WorkerMsg {
     },
     /// Training failed or panicked; the message says why. The session can go on watching.
     Failed(String),
+    /// A save finished: where, and the error if it failed (the session stays in memory).
+    Saved {
+        /// The session file.
+        path: String,
+        /// Why it failed, if it did.
+        error: Option<String>,
+    },
 }

@@ -43,6 +43,10 @@ pub struct TeachOptions {
     pub seed: u64,
     /// Watch mode: the automated expert answers every request.
     pub auto: bool,
+    /// Go on from this saved session (its map, method and settings win over the others).
+    pub load: Option<PathBuf>,
+    /// Save to `saves/NAME.ron` (default: the loaded file, or `saves/<map>-<method>-<time>.ron`).
+    pub save: Option<String>,
 }
 
 /// The map `hiirl teach` opens without `--map`.
@@ -71,32 +75,127 @@ pub enum TuiError {
 }
 
 /// Run a teaching session in the terminal until the person quits.
+///
+/// The session autosaves after every round and, if the person says so, on quit; Ctrl-S saves now.
 pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
-    let world = Arc::new(load_map(&opts.map)?);
-    let mut tcfg = TrainConfig::for_world(&world);
-    tcfg.net = opts.net;
-    let mut app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
-    app.set_truecolor(truecolor_supported());
     let (tx, rx) = channel();
-    let worker = Worker::spawn(Arc::clone(&world), tcfg, opts.seed, tx, Event::Worker)?;
-    let saved = {
-        let mut guard = terminal::TerminalGuard::enter()?;
-        event_loop(&mut guard.terminal, &mut app, &worker, &rx)?
+    let session = match &opts.load {
+        Some(path) => match crate::store::load(path) {
+            Ok(loaded) => {
+                let seed = loaded.run.seed();
+                let world = Arc::new(loaded.world);
+                let mut app = App::resume(Arc::clone(&world), loaded.run.protocol, opts.auto);
+                app.set_message(format!(
+                    "Resumed {} at round {}.",
+                    path.display(),
+                    app.protocol().round()
+                ));
+                let worker = Worker::spawn_resumed(
+                    Arc::clone(&world),
+                    loaded.run.trainer,
+                    tx,
+                    Event::Worker,
+                )?;
+                Session {
+                    app,
+                    worker,
+                    saver: Saver {
+                        path: path.clone(),
+                        map_path: loaded.map_path,
+                        seed,
+                    },
+                }
+            }
+            Err(e) => {
+                // Offer a fresh session; the bad file is left exactly as it is.
+                eprintln!("{e}");
+                eprint!(
+                    "The save was not loaded and was not touched. Start a fresh session on {} instead? [y/N] ",
+                    opts.map.display()
+                );
+                let mut answer = String::new();
+                let _ = std::io::stdin().read_line(&mut answer);
+                if !answer.trim().eq_ignore_ascii_case("y") {
+                    return Ok(());
+                }
+                fresh(&opts, tx)?
+            }
+        },
+        None => fresh(&opts, tx)?,
     };
+    let Session {
+        mut app,
+        worker,
+        mut saver,
+    } = session;
+    if let Some(name) = &opts.save {
+        saver.path = crate::store::save_path(name);
+    }
+    app.set_truecolor(truecolor_supported());
+    let quit_save = {
+        let mut guard = terminal::TerminalGuard::enter()?;
+        event_loop(&mut guard.terminal, &mut app, &worker, &rx, &saver)?
+    };
+    if quit_save {
+        saver.request(&worker, &app);
+    }
     worker.shutdown();
-    if saved {
-        eprintln!("{}", save(&app));
+    // Report the saves that finished after the screen closed.
+    while let Ok(ev) = rx.try_recv() {
+        if let Event::Worker(WorkerMsg::Saved { path, error }) = ev {
+            match error {
+                None if quit_save => eprintln!("saved to {path}"),
+                None => {}
+                Some(e) => eprintln!("saving to {path} failed: {e}"),
+            }
+        }
     }
     Ok(())
 }
 
-/// The save hook: saving sessions belongs to a later issue; for now it says so.
-///
-/// Returns the sentence to show the person once the terminal is restored.
-pub fn save(app: &App) -> String {
-    let _ = app;
-    "Saving sessions is not implemented yet (it comes with the session files); nothing was saved."
-        .to_string()
+/// A session ready to run: the model, the training thread, where it saves.
+struct Session {
+    app: App,
+    worker: Worker,
+    saver: Saver,
+}
+
+/// Where the session saves.
+struct Saver {
+    path: PathBuf,
+    map_path: PathBuf,
+    seed: u64,
+}
+
+impl Saver {
+    /// Queue a save of the App's protocol with the worker's trainer.
+    fn request(&self, worker: &Worker, app: &App) {
+        worker.save(worker::SaveJob {
+            path: self.path.clone(),
+            map_path: self.map_path.clone(),
+            protocol: app.protocol().clone(),
+            seed: self.seed,
+        });
+    }
+}
+
+/// A fresh session from the options.
+fn fresh(opts: &TeachOptions, tx: std::sync::mpsc::Sender<Event>) -> Result<Session, TuiError> {
+    let world = Arc::new(load_map(&opts.map)?);
+    let mut tcfg = TrainConfig::for_world(&world);
+    tcfg.net = opts.net;
+    let app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
+    let worker = Worker::spawn(Arc::clone(&world), tcfg, opts.seed, tx, Event::Worker)?;
+    let name = crate::store::default_name(&world, opts.method);
+    Ok(Session {
+        app,
+        worker,
+        saver: Saver {
+            path: crate::store::save_path(&name),
+            map_path: opts.map.clone(),
+            seed: opts.seed,
+        },
+    })
 }
 
 /// Whether the terminal advertises 24-bit colour (`COLORTERM=truecolor` or `24bit`).
@@ -110,9 +209,12 @@ fn event_loop(
     app: &mut App,
     worker: &Worker,
     rx: &Receiver<Event>,
+    saver: &Saver,
 ) -> Result<bool, TuiError> {
     let size = terminal.size()?;
     let mut save_asked = false;
+    let mut save_pending = false;
+    let mut rounds_seen = app.protocol().curve().len();
     let mut pending = app.update(Event::Resize(size.width, size.height));
     pending.extend(app.start());
     let mut last_tick = Instant::now();
@@ -121,12 +223,25 @@ fn event_loop(
             match cmd {
                 Command::Train(job) => worker.train(job),
                 Command::CancelTraining => worker.cancel(),
-                Command::Save => save_asked = true,
+                // On quit the caller saves; otherwise save now, or after the running round
+                // (so the protocol and the weights saved belong together).
+                Command::Save if app.should_quit() => save_asked = true,
+                Command::Save => save_pending = true,
                 Command::Quit => {}
             }
         }
         if app.should_quit() {
             return Ok(save_asked);
+        }
+        // Autosave after every trained round.
+        let rounds = app.protocol().curve().len();
+        if rounds > rounds_seen {
+            rounds_seen = rounds;
+            save_pending = true;
+        }
+        if save_pending && !app.training().running {
+            save_pending = false;
+            saver.request(worker, app);
         }
         terminal.draw(|f| f.render_widget(&*app, f.area()))?;
         // Worker messages first (all of them: progress can come faster than frames).

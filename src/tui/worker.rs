@@ -48,8 +48,22 @@ pub fn train_round(
     trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
 }
 
+/// A save to make with the worker's trainer: the protocol as the UI has it now.
+#[derive(Debug, Clone)]
+pub struct SaveJob {
+    /// The session file.
+    pub path: std::path::PathBuf,
+    /// The map the session runs on.
+    pub map_path: std::path::PathBuf,
+    /// The protocol to save.
+    pub protocol: crate::teach::Protocol,
+    /// The session's seed.
+    pub seed: u64,
+}
+
 enum ToWorker {
     Train(Job),
+    Save(Box<SaveJob>),
     Quit,
 }
 
@@ -73,11 +87,34 @@ impl Worker {
         Self::spawn_with(world, cfg, seed, out, wrap, train_round)
     }
 
+    /// Start the training thread with an existing trainer (a loaded session's).
+    pub fn spawn_resumed<E: Send + 'static>(
+        world: Arc<World>,
+        trainer: Trainer,
+        out: Sender<E>,
+        wrap: fn(WorkerMsg) -> E,
+    ) -> std::io::Result<Self> {
+        let cfg = *trainer.config();
+        Self::start(world, cfg, 0, Some(trainer), out, wrap, train_round)
+    }
+
     /// [`Worker::spawn`] with another way to train a round (tests inject failures and panics).
     pub fn spawn_with<E: Send + 'static>(
         world: Arc<World>,
         cfg: TrainConfig,
         seed: u64,
+        out: Sender<E>,
+        wrap: fn(WorkerMsg) -> E,
+        round_fn: RoundFn,
+    ) -> std::io::Result<Self> {
+        Self::start(world, cfg, seed, None, out, wrap, round_fn)
+    }
+
+    fn start<E: Send + 'static>(
+        world: Arc<World>,
+        cfg: TrainConfig,
+        seed: u64,
+        initial: Option<Trainer>,
         out: Sender<E>,
         wrap: fn(WorkerMsg) -> E,
         round_fn: RoundFn,
@@ -88,7 +125,7 @@ impl Worker {
         let handle = std::thread::Builder::new()
             .name(WORKER_THREAD.into())
             .spawn(move || {
-                worker_loop(&world, cfg, seed, round_fn, &rx, &flag, &|m| {
+                worker_loop(&world, cfg, seed, initial, round_fn, &rx, &flag, &|m| {
                     let _ = out.send(wrap(m));
                 })
             })?;
@@ -103,6 +140,11 @@ impl Worker {
     pub fn train(&self, job: Job) {
         self.cancel.store(false, Ordering::Relaxed);
         let _ = self.tx.send(ToWorker::Train(job));
+    }
+
+    /// Queue a save; it runs after any queued training, with the trainer as that leaves it.
+    pub fn save(&self, job: SaveJob) {
+        let _ = self.tx.send(ToWorker::Save(Box::new(job)));
     }
 
     /// Ask the running round to stop after its current iteration (it still reports a result).
@@ -141,16 +183,21 @@ pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn worker_loop(
     world: &World,
     cfg: TrainConfig,
     seed: u64,
+    initial: Option<Trainer>,
     round_fn: RoundFn,
     rx: &Receiver<ToWorker>,
     cancel: &AtomicBool,
     send: &dyn Fn(WorkerMsg),
 ) {
-    let built = catch_unwind(AssertUnwindSafe(|| Trainer::new(world, cfg, seed)));
+    let built = match initial {
+        Some(t) => Ok(Ok(t)),
+        None => catch_unwind(AssertUnwindSafe(|| Trainer::new(world, cfg, seed))),
+    };
     let mut trainer = match built {
         Ok(Ok(t)) => {
             send(WorkerMsg::Ready {
@@ -176,6 +223,21 @@ fn worker_loop(
     while let Ok(msg) = rx.recv() {
         let job = match msg {
             ToWorker::Train(job) => job,
+            ToWorker::Save(s) => {
+                let error = match trainer.as_ref() {
+                    Some(t) => {
+                        crate::store::save_parts(&s.path, &s.map_path, &s.protocol, t, s.seed)
+                            .err()
+                            .map(|e| e.to_string())
+                    }
+                    None => Some("there is no trained net to save".into()),
+                };
+                send(WorkerMsg::Saved {
+                    path: s.path.display().to_string(),
+                    error,
+                });
+                continue;
+            }
             ToWorker::Quit => return,
         };
         let Some(t) = trainer.as_mut() else {
