@@ -182,6 +182,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Die quietly when stdout is a closed pipe (`hiirl sessions | head`), like other Unix tools,
+    // instead of panicking in println!.
+    #[cfg(unix)]
+    // SAFETY: resetting SIGPIPE to its default action at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

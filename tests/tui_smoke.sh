@@ -10,7 +10,8 @@ BIN=${HIIRL_BIN:-target/debug/hiirl}
 
 if ! command -v tmux >/dev/null 2>&1; then
     echo "tmux is missing; installing it"
-    if [ "$(id -u)" = 0 ]; then apt-get install -y tmux >/dev/null; else sudo apt-get install -y tmux >/dev/null; fi
+    if [ "$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi
+    $SUDO apt-get update -qq >/dev/null && $SUDO apt-get install -y -qq tmux >/dev/null
 fi
 # Build what is tested (a no-op when up to date); HIIRL_BIN=... skips building the binary.
 if [ -z "${HIIRL_BIN:-}" ]; then
@@ -20,9 +21,11 @@ else
 fi
 
 S="hiirl-smoke-$$"
+# Sessions save here, not into the repository's saves/.
+SAVES=$(mktemp -d)
 SESSIONS=()
 cleanup() { for s in "${SESSIONS[@]}"; do tmux kill-session -t "$s" 2>/dev/null || true; done; }
-trap cleanup EXIT
+trap 'cleanup; rm -rf "$SAVES"' EXIT
 
 pane() { tmux capture-pane -p -t "$1"; }
 fail() {
@@ -58,7 +61,7 @@ restored() {
 
 # 1. An interactive session on grid12.
 A="$S-a"
-start "$A" --map maps/grid12.ron
+start "$A" --map maps/grid12.ron --save "$SAVES/a.ron"
 wait_for "$A" "Demonstrate"
 wait_for "$A" "Draw a full demonstration from S to the goal G."
 [ "$(tmux display -p -t "$A" '#{alternate_on}')" = 1 ] || fail "$A" "not on the alternate screen"
@@ -99,7 +102,7 @@ restored "$A"
 
 # 2. Ctrl-C quits at once and restores the terminal.
 B="$S-b"
-start "$B" --map maps/grid16.ron
+start "$B" --map maps/grid16.ron --save "$SAVES/b.ron"
 wait_for "$B" "Demonstrate"
 tmux send-keys -t "$B" C-c
 wait_for "$B" "HIIRL-EXIT=0" 30
@@ -107,18 +110,26 @@ restored "$B"
 
 # 3. Watch mode: the expert teaches by itself.
 C="$S-c"
-start "$C" --map maps/grid12.ron --auto
+start "$C" --map maps/grid12.ron --auto --save "$SAVES/c.ron"
 wait_for "$C" "watch mode"
 wait_for "$C" "The automated expert gave" 30
 wait_for "$C" "Round 0 trained" 120
 tmux send-keys -t "$C" q y
-wait_for "$C" "nothing was saved" 30
+wait_for "$C" "saved to $SAVES/c.ron" 30
 wait_for "$C" "HIIRL-EXIT=0" 30
 restored "$C"
+# The saved session lists, and loads back into the TUI at the round it reached.
+"$BIN" sessions --dir "$SAVES" | grep -q "c.ron" || fail "$C" "hiirl sessions does not list the save"
+R="$S-r"
+start "$R" --load "$SAVES/c.ron" --auto
+wait_for "$R" "Resumed $SAVES/c.ron" 30
+tmux send-keys -t "$R" C-c
+wait_for "$R" "HIIRL-EXIT=0" 30
+restored "$R"
 
 # 4. The parking lot draws, drives and refuses a collision.
 D="$S-d"
-start "$D" --map maps/parking.ron
+start "$D" --map maps/parking.ron --save "$SAVES/d.ron"
 wait_for "$D" "Drive the car"
 tmux send-keys -t "$D" Up
 wait_for "$D" "1 step drawn."
