@@ -666,6 +666,16 @@ fn bench(maps: &[PathBuf], nets: &[String], steps: usize, json: bool) -> Result<
         for &kind in &kinds {
             found.push(hiirl::bench::bench_train_step(&world, kind, &cfg, steps)?);
         }
+        for (w, h) in [(120u16, 45u16), (200, 60)] {
+            let t = hiirl::tui::bench_render(&world, w, h);
+            found.push(hiirl::bench::BenchLine {
+                map: world.name.clone(),
+                what: format!("TUI frame, heatmap on, {w}x{h}"),
+                median_us: t.as_secs_f64() * 1e6,
+                reps: 31,
+                note: "a full frame into a TestBackend".into(),
+            });
+        }
         if !json {
             for l in &found {
                 println!(
