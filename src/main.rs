@@ -10,11 +10,15 @@ use hiirl::world::map_file::load_world;
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{Layout, MapError, StateId, World};
 use indicatif::{ProgressBar, ProgressStyle};
+#[cfg(not(feature = "system-alloc"))]
 use mimalloc::MiMalloc;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// mimalloc: candle's CPU path allocates big temporaries all the time (see README for the
+/// measured difference; `--features system-alloc` builds with the system allocator instead).
+#[cfg(not(feature = "system-alloc"))]
 #[global_allocator]
 static GLOBAL: MiMalloc = MiMalloc;
 
