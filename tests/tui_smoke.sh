@@ -119,7 +119,8 @@ wait_for "$C" "saved to $SAVES/c.ron" 30
 wait_for "$C" "HIIRL-EXIT=0" 30
 restored "$C"
 # The saved session lists, and loads back into the TUI at the round it reached.
-"$BIN" sessions --dir "$SAVES" | grep -q "c.ron" || fail "$C" "hiirl sessions does not list the save"
+listing=$("$BIN" sessions --dir "$SAVES")
+grep -qF "c.ron" <<<"$listing" || fail "$C" "hiirl sessions does not list the save: $listing"
 R="$S-r"
 start "$R" --load "$SAVES/c.ron" --auto
 wait_for "$R" "Resumed $SAVES/c.ron" 30

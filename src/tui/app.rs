@@ -418,12 +418,20 @@ impl App {
                 self.error = Some(why);
             }
             WorkerMsg::Saved { path, error } => {
-                self.message = match error {
-                    None => format!("Saved to {path}."),
-                    Some(e) => format!(
-                        "Saving failed: {e}. The session is still here: press Ctrl-S to retry."
-                    ),
-                };
+                match error {
+                    // Keep what the message says (e.g. how the round went) and add the save.
+                    None => {
+                        let note = format!(" Saved to {path}.");
+                        if !self.message.ends_with(&note) {
+                            self.message.push_str(&note);
+                        }
+                    }
+                    Some(e) => {
+                        self.message = format!(
+                            "Saving failed: {e}. The session is still here: press Ctrl-S to retry."
+                        )
+                    }
+                }
             }
         }
     }
@@ -512,8 +520,10 @@ impl App {
             return;
         }
         if k.modifiers.contains(KeyModifiers::CONTROL) && k.code == KeyCode::Char('c') {
+            // Ctrl-C quits at once, and autosaves what the last round did not.
             self.quit = true;
             cmds.push(Command::CancelTraining);
+            cmds.push(Command::Save);
             cmds.push(Command::Quit);
             return;
         }

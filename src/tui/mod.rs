@@ -137,20 +137,46 @@ pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
         event_loop(&mut guard.terminal, &mut app, &worker, &rx, &saver)?
     };
     if quit_save {
-        saver.request(&worker, &app);
-    }
-    worker.shutdown();
-    // Report the saves that finished after the screen closed.
-    while let Ok(ev) = rx.try_recv() {
-        if let Event::Worker(WorkerMsg::Saved { path, error }) = ev {
-            match error {
-                None if quit_save => eprintln!("saved to {path}"),
-                None => {}
-                Some(e) => eprintln!("saving to {path} failed: {e}"),
+        // Save, and while it fails (a full disk, a read-only folder) offer another place: the
+        // session is still in memory until the person gives up.
+        loop {
+            saver.request(&worker, &app);
+            match wait_saved(&rx) {
+                Ok(path) => {
+                    eprintln!("saved to {path}");
+                    break;
+                }
+                Err(why) => {
+                    eprintln!("{why}");
+                    eprint!("Save elsewhere? Type a path (empty to quit without saving): ");
+                    let mut answer = String::new();
+                    let _ = std::io::stdin().read_line(&mut answer);
+                    let answer = answer.trim();
+                    if answer.is_empty() {
+                        break;
+                    }
+                    saver.path = crate::store::save_path(answer);
+                }
             }
         }
     }
+    worker.shutdown();
     Ok(())
+}
+
+/// Wait for the worker's next save report (other messages are dropped: the screen is closed).
+fn wait_saved(rx: &Receiver<Event>) -> Result<String, String> {
+    loop {
+        match rx.recv_timeout(Duration::from_secs(120)) {
+            Ok(Event::Worker(WorkerMsg::Saved { path, error: None })) => return Ok(path),
+            Ok(Event::Worker(WorkerMsg::Saved {
+                path,
+                error: Some(e),
+            })) => return Err(format!("saving to {path} failed: {e}")),
+            Ok(_) => continue,
+            Err(_) => return Err("the training thread did not answer the save".into()),
+        }
+    }
 }
 
 /// A session ready to run: the model, the training thread, where it saves.
