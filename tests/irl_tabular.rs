@@ -235,3 +235,35 @@ fn gauss_seidel_visitation_equals_the_long_forward_pass() {
         }
     }
 }
+
+#[test]
+fn linear_maxent_with_one_hot_features_learns_the_shortest_path_on_grid12() {
+    use hiirl::irl::linear::{fit_linear, one_hot_features, LinearOptions};
+    use hiirl::irl::rollout::rollout_greedy;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+    let world = hiirl::world::map_file::load_world(&path).unwrap();
+    let mdp = &world.mdp;
+    let demo = hiirl::world::paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
+    assert_eq!(demo.len(), 24);
+    let cfg = PlannerConfig::default();
+    let fit = fit_linear(
+        mdp,
+        &cfg,
+        &one_hot_features(mdp.n_states),
+        &[demo],
+        &LinearOptions::default(),
+    );
+    let ll = &fit.log_likelihood;
+    assert!(
+        ll[ll.len() - 1] > ll[0],
+        "the likelihood did not improve: {} -> {}",
+        ll[0],
+        ll[ll.len() - 1]
+    );
+    let run = rollout_greedy(mdp, &fit.plan, mdp.start, 100);
+    assert!(
+        mdp.is_goal(run.last()),
+        "the greedy policy did not reach the goal"
+    );
+    assert_eq!(run.len(), 24, "the greedy policy took {} steps", run.len());
+}
