@@ -36,10 +36,21 @@ pub fn rollout_with(
     mdp: &Mdp,
     from: StateId,
     cap: usize,
+    choose: impl FnMut(StateId) -> usize,
+) -> Trajectory {
+    rollout_until(mdp, from, cap, |s| mdp.is_goal(s), choose)
+}
+
+/// Roll out `choose` from `from` until `done` (e.g. a subgoal is reached) or `cap` steps.
+pub fn rollout_until(
+    mdp: &Mdp,
+    from: StateId,
+    cap: usize,
+    done: impl Fn(StateId) -> bool,
     mut choose: impl FnMut(StateId) -> usize,
 ) -> Trajectory {
     let mut traj = Trajectory::at(from);
-    while traj.len() < cap && !mdp.is_goal(traj.last()) {
+    while traj.len() < cap && !done(traj.last()) {
         let a = choose(traj.last());
         traj.push(mdp, a);
     }

@@ -1,6 +1,7 @@
 //! Algorithm 1 (HI-IRL) and the baselines MaxEntIRL, HI-IRLwos and HI-IRLwr as one state machine.
 
 use super::eval::{evaluate, Evaluation};
+use crate::irl::rollout::rollout_until;
 use crate::irl::SoftPlan;
 use crate::world::{paths, StateId, Trajectory, World};
 use rand::seq::IndexedRandom;
@@ -468,7 +469,7 @@ impl Protocol {
             };
             let cap = (step_min + self.cfg.step_thr) as usize;
             let reached = |s: StateId| targets.contains(&s);
-            let run = rollout_until(world, plan, from, cap, &reached);
+            let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
             let ok = reached(run.last());
             self.last_attempts.push((run.clone(), ok));
             if !ok {
@@ -510,26 +511,6 @@ impl Protocol {
         picks.sort_unstable();
         picks.into_iter().map(|i| inner[i]).collect()
     }
-}
-
-/// Roll the greedy policy from `from` until `reached` or `cap` steps.
-fn rollout_until(
-    world: &World,
-    plan: &SoftPlan,
-    from: StateId,
-    cap: usize,
-    reached: &dyn Fn(StateId) -> bool,
-) -> Trajectory {
-    if reached(from) {
-        return Trajectory::at(from);
-    }
-    let mdp = &world.mdp;
-    let mut run = Trajectory::at(from);
-    while run.len() < cap && !reached(run.last()) {
-        let a = plan.greedy_action(run.last());
-        run.push(mdp, a);
-    }
-    run
 }
 
 /// A demonstration must follow the world's table, start at `from` and end at `to` (or a goal).
