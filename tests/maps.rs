@@ -1,6 +1,7 @@
 //! Map files: the bundled grid maps load with the reference numbers, and every kind of bad
 //! map is refused with an exact `path:line:col: message`.
 
+mod support;
 use hiirl::world::map_file::{load_world, parse_world};
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{grid, Layout, World, N_ACTIONS};
@@ -229,16 +230,8 @@ fn the_start_is_prepended_to_train_starts() {
     assert_eq!(cells, vec![(3, 2), (2, 2), (4, 2), (3, 1), (3, 3)]);
 }
 
-/// Fuzz cases per property: 300 by default, more in CI (`HIIRL_FUZZ_CASES`).
-fn fuzz_cases() -> u32 {
-    std::env::var("HIIRL_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(300)
-}
-
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(fuzz_cases()))]
+    #![proptest_config(ProptestConfig::with_cases(support::fuzz_cases()))]
 
     /// Any mutation of a valid map is loaded or refused, never a panic; a refusal names the path.
     #[test]

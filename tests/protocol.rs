@@ -1,20 +1,15 @@
 //! The HI-IRL protocol: subtask dissection, struggle detection, requests, counting, methods.
 
+mod support;
 use hiirl::irl::SoftPlan;
 use hiirl::teach::driver::Run;
 use hiirl::teach::protocol::AnswerError;
 use hiirl::teach::{Answer, AutoExpert, Giver, Method, Need, Protocol, ProtocolConfig, Teacher};
-use hiirl::world::map_file::load_world;
 use hiirl::world::{paths, World, N_ACTIONS};
 use std::path::Path;
 
 fn world(name: &str) -> World {
-    load_world(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("maps")
-            .join(name),
-    )
-    .expect("bundled map loads")
+    support::bundled(name)
 }
 
 /// A deterministic policy: `choose(s)` with probability one.

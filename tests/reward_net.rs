@@ -1,20 +1,14 @@
 //! The deep reward nets and IRLFF on the bundled maps: learning, failures, determinism, persistence.
 
+mod support;
 use hiirl::irl::irlff::{TrainConfig, TrainError, Trainer};
 use hiirl::irl::net::{build_net, load_weights, save_weights, to_f64, NetKind, NetShape};
 use hiirl::irl::rollout::rollout_greedy;
 use hiirl::irl::state_visitation;
-use hiirl::world::map_file::load_world;
 use hiirl::world::{paths, Trajectory, World};
-use std::path::Path;
 
 fn world(name: &str) -> World {
-    load_world(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("maps")
-            .join(name),
-    )
-    .expect("bundled map loads")
+    support::bundled(name)
 }
 
 fn expert(world: &World) -> Trajectory {

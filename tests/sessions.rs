@@ -1,6 +1,7 @@
 //! Saved sessions: exact resume, byte-identical round trips, refusals that touch nothing,
 //! survival of kill -9 mid-save, and fuzzed loading.
 
+mod support;
 use hiirl::irl::irlff::{TrainConfig, Trainer};
 use hiirl::store::{self, StoreError};
 use hiirl::teach::driver::Run;
@@ -244,15 +245,8 @@ fn kill_9_mid_save_leaves_a_loadable_session() {
     }
 }
 
-fn fuzz_cases() -> u32 {
-    std::env::var("HIIRL_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(300)
-}
-
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(fuzz_cases()))]
+    #![proptest_config(ProptestConfig::with_cases(support::fuzz_cases()))]
 
     /// Any edit of a real session text is loaded or refused, never a panic.
     #[test]

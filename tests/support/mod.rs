@@ -1,0 +1,23 @@
+//! Helpers shared by the integration tests: the bundled maps and the fuzz budget.
+
+#![allow(dead_code)] // each test file uses only some of these
+
+use hiirl::world::map_file::load_world;
+use hiirl::world::World;
+use std::path::Path;
+
+/// A bundled map by file name (`grid12.ron`), loaded from the repository's `maps/`.
+pub fn bundled(name: &str) -> World {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("maps")
+        .join(name);
+    load_world(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Fuzz cases per property: 300 by default, more in CI (`HIIRL_FUZZ_CASES`).
+pub fn fuzz_cases() -> u32 {
+    std::env::var("HIIRL_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300)
+}
