@@ -1,7 +1,7 @@
 //! Map files: the bundled grid maps load with the reference numbers, and every kind of bad
 //! map is refused with an exact `path:line:col: message`.
 
-mod support;
+use crate::support;
 use hiirl::world::map_file::{load_world, parse_world};
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{grid, Layout, World, N_ACTIONS};

@@ -1,6 +1,6 @@
 //! The HI-IRL protocol: subtask dissection, struggle detection, requests, counting, methods.
 
-mod support;
+use crate::support;
 use hiirl::irl::SoftPlan;
 use hiirl::teach::driver::Run;
 use hiirl::teach::protocol::AnswerError;

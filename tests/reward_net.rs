@@ -1,6 +1,6 @@
 //! The deep reward nets and IRLFF on the bundled maps: learning, failures, determinism, persistence.
 
-mod support;
+use crate::support;
 use hiirl::irl::irlff::{TrainConfig, TrainError, Trainer};
 use hiirl::irl::net::{build_net, load_weights, save_weights, to_f64, NetKind, NetShape};
 use hiirl::irl::rollout::rollout_greedy;

@@ -1,7 +1,7 @@
 //! Saved sessions: exact resume, byte-identical round trips, refusals that touch nothing,
 //! survival of kill -9 mid-save, and fuzzed loading.
 
-mod support;
+use crate::support;
 use hiirl::irl::irlff::{TrainConfig, Trainer};
 use hiirl::store::{self, StoreError};
 use hiirl::teach::driver::Run;

@@ -1,0 +1,13 @@
+//! The integration tests, one binary: each module is one area of the product.
+
+mod support;
+
+mod cli;
+mod experiment;
+mod irl_tabular;
+mod maps;
+mod parking;
+mod protocol;
+mod reward_net;
+mod sessions;
+mod tui;
