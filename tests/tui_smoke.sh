@@ -164,4 +164,17 @@ restored "$F"
 out=$("$BIN" teach --map maps/does-not-exist.ron 2>&1) && { echo "FAIL: a missing map was accepted"; exit 1; }
 echo "$out" | grep -q "does-not-exist" || { echo "FAIL: the error does not name the map: $out"; exit 1; }
 
+# ---- 8. teach --load of a save made between rounds (by replay) trains the next round. ----
+REPLAYED="$SAVES/probe.ron"
+"$BIN" replay --map maps/grid12.ron --rounds 2 --save "$REPLAYED" >/dev/null 2>&1 \
+    || { echo "FAIL: replay could not make $REPLAYED"; exit 1; }
+P="$S-p"
+start "$P" --load "$REPLAYED"
+wait_for "$P" "Resumed $REPLAYED at round 2" 30
+wait_for "$P" "Round 2 trained" 120
+tmux send-keys -t "$P" C-c
+wait_for "$P" "HIIRL-EXIT=0" 30
+restored "$P"
+# ---- end of 8. ----
+
 echo "tui smoke test: ok"

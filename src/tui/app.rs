@@ -139,8 +139,13 @@ impl App {
             oracle,
             quit: false,
         };
+        // Line the draft up with the protocol; a round this would start (a save made between
+        // rounds) is not sent from here, so it must not count as running: `start` sends it.
         let mut ignored = Vec::new();
         app.sync(&mut ignored);
+        if ignored.iter().any(|c| matches!(c, Command::Train(_))) {
+            app.training = TrainView::default();
+        }
         app.message = if auto {
             "Watch mode: the automated expert teaches; press ? for keys.".into()
         } else {
