@@ -251,12 +251,15 @@ fn run(cli: Cli) -> Result<()> {
                 let target = save.map(|n| hiirl::store::save_path(&n)).unwrap_or(path);
                 return replay(
                     loaded.world,
-                    &loaded.map_path,
+                    Saving {
+                        map: &loaded.map,
+                        to: Some(target),
+                        lock: loaded.lock,
+                    },
                     loaded.run,
                     &mut AutoExpert,
                     rounds,
                     json,
-                    Some(target),
                 );
             }
             if let Some(path) = session {
@@ -266,17 +269,23 @@ fn run(cli: Cli) -> Result<()> {
                 let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?;
                 let mut teacher = hiirl::store::Recorded::new(&file);
                 let target = save.map(|n| hiirl::store::save_path(&n));
+                // Replaying from the start writes elsewhere (or nowhere): the source stays free.
+                drop(loaded.lock);
                 return replay(
                     loaded.world,
-                    &loaded.map_path,
+                    Saving {
+                        map: &loaded.map,
+                        to: target,
+                        lock: None,
+                    },
                     run,
                     &mut teacher,
                     rounds,
                     json,
-                    target,
                 );
             }
-            let world = load_world(&map)?;
+            let source = hiirl::store::MapSource::read(&map)?;
+            let world = source.world()?;
             let (pcfg, mut tcfg) = configs(&world, &net, protocol_rounds, step_thr, iters)?;
             tcfg.lambda = lambda.unwrap_or(tcfg.lambda);
             tcfg.lambda_min = lambda_min.unwrap_or(tcfg.lambda_min);
@@ -286,7 +295,12 @@ fn run(cli: Cli) -> Result<()> {
             })?;
             let run = Run::new(&world, method, pcfg, tcfg, seed)?;
             let target = save.map(|n| hiirl::store::save_path(&n));
-            replay(world, &map, run, &mut AutoExpert, rounds, json, target)
+            let saving = Saving {
+                map: &source,
+                to: target,
+                lock: None,
+            };
+            replay(world, saving, run, &mut AutoExpert, rounds, json)
         }
         Command::Sessions { dir, json } => sessions(&dir, json),
         Command::Teach {
@@ -373,16 +387,23 @@ fn configs(
     Ok((pcfg, tcfg))
 }
 
+/// Where `replay` saves: the map as read at the start, the target, the session lock held.
+struct Saving<'a> {
+    map: &'a hiirl::store::MapSource,
+    to: Option<PathBuf>,
+    lock: Option<hiirl::store::SessionLock>,
+}
+
 /// `hiirl replay`: drive `run` with `teacher` to the end (or `rounds` more rounds), a progress
-/// bar on stderr, a summary on stdout; then save to `save` if given.
+/// bar on stderr, a summary on stdout; then save if asked. A failed save still prints the
+/// summary first, then fails.
 fn replay(
     world: World,
-    map_path: &std::path::Path,
+    mut saving: Saving,
     mut run: Run,
     teacher: &mut dyn hiirl::teach::Teacher,
     rounds: Option<usize>,
     json: bool,
-    save: Option<PathBuf>,
 ) -> Result<()> {
     let method = run.protocol.method();
     let pcfg = *run.protocol.config();
@@ -423,10 +444,16 @@ fn replay(
         }
         Err(e) => return Err(e.into()),
     }
-    if let Some(path) = &save {
-        hiirl::store::save(path, map_path, &run)?;
-        eprintln!("saved to {}", path.display());
-    }
+    let saved = match &saving.to {
+        Some(path) => {
+            let r = hiirl::store::save(path, saving.map, &run, &mut saving.lock);
+            if r.is_ok() {
+                eprintln!("saved to {}", path.display());
+            }
+            r
+        }
+        None => Ok(()),
+    };
     let summary = run.summary(&world);
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -454,6 +481,7 @@ fn replay(
             None => println!("did not reach the oracle (within 5%)"),
         }
     }
+    saved?;
     Ok(())
 }
 

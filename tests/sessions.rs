@@ -3,7 +3,7 @@
 
 use crate::support;
 use hiirl::irl::irlff::{TrainConfig, Trainer};
-use hiirl::store::{self, StoreError};
+use hiirl::store::{self, MapSource, SessionLock, StoreError};
 use hiirl::teach::driver::Run;
 use hiirl::teach::{AutoExpert, Method, ProtocolConfig};
 use hiirl::world::map_file::load_world;
@@ -19,6 +19,11 @@ fn map_copy(dir: &Path) -> PathBuf {
     let p = dir.join("grid12.ron");
     std::fs::copy(repo().join("maps/grid12.ron"), &p).unwrap();
     p
+}
+
+/// The map at `path`, read and hashed now (as a session does when it opens its map).
+fn src(path: &Path) -> MapSource {
+    MapSource::read(path).unwrap()
 }
 
 fn small() -> (ProtocolConfig, TrainConfig) {
@@ -50,7 +55,7 @@ fn resume_is_exact() {
         .run(&world, &mut AutoExpert, Some(2), &mut |_| {})
         .unwrap();
     let path = dir.path().join("s.ron");
-    store::save(&path, &map, &first).unwrap();
+    store::save(&path, &src(&map), &first, &mut None).unwrap();
     drop(first);
     let mut loaded = store::load(&path).unwrap();
     loaded
@@ -78,10 +83,10 @@ fn save_load_save_gives_byte_identical_files() {
     run.run(&world, &mut AutoExpert, Some(2), &mut |_| {})
         .unwrap();
     let a = dir.path().join("a.ron");
-    store::save(&a, &map, &run).unwrap();
-    let loaded = store::load(&a).unwrap();
+    store::save(&a, &src(&map), &run, &mut None).unwrap();
+    let mut loaded = store::load(&a).unwrap();
     let b = dir.path().join("b.ron");
-    store::save(&b, &map, &loaded.run).unwrap();
+    store::save(&b, &loaded.map, &loaded.run, &mut None).unwrap();
     let (fa, fb) = (
         store::read_session_file(&a).unwrap(),
         store::read_session_file(&b).unwrap(),
@@ -100,7 +105,7 @@ fn save_load_save_gives_byte_identical_files() {
     );
     // Saving the loaded session over itself leaves both files byte-identical.
     let before = std::fs::read(&a).unwrap();
-    store::save(&a, &map, &loaded.run).unwrap();
+    store::save(&a, &loaded.map, &loaded.run, &mut loaded.lock).unwrap();
     assert_eq!(before, std::fs::read(&a).unwrap());
 }
 
@@ -112,7 +117,7 @@ fn saved(dir: &Path) -> (PathBuf, PathBuf) {
     run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
         .unwrap();
     let path = dir.join("s.ron");
-    store::save(&path, &map, &run).unwrap();
+    store::save(&path, &src(&map), &run, &mut None).unwrap();
     (path, map)
 }
 
@@ -213,7 +218,7 @@ fn a_read_only_folder_is_a_clear_error_and_the_old_save_survives() {
     // Saving to a path under a regular file cannot work anywhere, even as root.
     let blocker = dir.path().join("not-a-dir");
     std::fs::write(&blocker, "x").unwrap();
-    let err = store::save(&blocker.join("s.ron"), &map, &loaded.run).unwrap_err();
+    let err = store::save(&blocker.join("s.ron"), &src(&map), &loaded.run, &mut None).unwrap_err();
     assert!(matches!(err, StoreError::Io { .. }), "{err}");
     assert_eq!(before, std::fs::read(&path).unwrap());
 }
@@ -286,4 +291,327 @@ fn fixture() -> &'static (String, hiirl::world::World) {
             load_world(&map).unwrap(),
         )
     })
+}
+
+/// The `hiirl` binary in `dir`.
+fn hiirl_in(dir: &Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// A one-round session of `map` and the world it runs on.
+fn one_round(map: &MapSource) -> Run {
+    let world = map.world().unwrap();
+    let (pcfg, tcfg) = small();
+    let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 2).unwrap();
+    run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    run
+}
+
+/// Saving uses the map text read at the start: it works after the map is deleted, and a map
+/// edited during the run is not recorded as the map the run used (loading then refuses it).
+#[test]
+fn saving_never_rereads_the_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let source = src(&map);
+    let run = one_round(&source);
+    let original = std::fs::read_to_string(&map).unwrap();
+    std::fs::write(
+        &map,
+        original.replace("grid world of the HI-IRL paper", "edited"),
+    )
+    .unwrap();
+    let path = dir.path().join("s.ron");
+    store::save(&path, &source, &run, &mut None).unwrap();
+    refused(&path, "has changed since the session was saved");
+    std::fs::write(&map, &original).unwrap();
+    assert!(store::load(&path).is_ok());
+    std::fs::remove_file(&map).unwrap();
+    let gone = dir.path().join("gone.ron");
+    store::save(&gone, &source, &run, &mut None).unwrap();
+    let err = store::load(&gone).err().expect("its map is gone");
+    assert!(err.to_string().contains("cannot read its map"), "{err}");
+}
+
+/// A session of the built-in grid12 says so and loads without any map file.
+#[test]
+fn a_builtin_map_session_loads_without_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let label = dir.path().join("no-such-folder/grid12.ron");
+    let source = MapSource::builtin(&label, hiirl::tui::BUNDLED_GRID12);
+    let run = one_round(&source);
+    let path = dir.path().join("b.ron");
+    store::save(&path, &source, &run, &mut None).unwrap();
+    let file = store::read_session_file(&path).unwrap();
+    assert!(
+        file.map.builtin && file.map.text.is_none(),
+        "{:?}",
+        file.map
+    );
+    let loaded = store::load(&path).unwrap();
+    assert_eq!(loaded.run.protocol.curve(), run.protocol.curve());
+    assert!(loaded.map.builtin);
+    drop(loaded);
+    // A built-in map that differs from the recorded one is refused, untouched.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let edited = text.replacen(&file.map.sha256, &"0".repeat(64), 1);
+    std::fs::write(&path, edited).unwrap();
+    refused(&path, "built-in map");
+}
+
+/// `--map <(cat map)` (a pipe): the session keeps the map text and loads later without it.
+#[test]
+fn a_piped_map_is_kept_inside_the_session() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = repo().join("maps/grid12.ron");
+    let script = format!(
+        "{} replay --map <(cat {}) --rounds 1 --iters 5 --save p.ron",
+        env!("CARGO_BIN_EXE_hiirl"),
+        map.display()
+    );
+    let out = std::process::Command::new("bash")
+        .current_dir(dir.path())
+        .args(["-c", &script])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let file = store::read_session_file(&dir.path().join("p.ron")).unwrap();
+    let kept = file.map.text.as_deref().expect("the map text is kept");
+    assert_eq!(kept, std::fs::read_to_string(&map).unwrap());
+    assert_eq!(file.map.sha256, store::sha256_hex(kept.as_bytes()));
+    let out = hiirl_in(dir.path(), &["replay", "--load", "p.ron", "--rounds", "1"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// `replay --save` prints the curve it computed even when the save fails, then exits non-zero.
+#[test]
+fn replay_prints_its_curve_when_the_save_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("blocker"), "x").unwrap();
+    let map = repo().join("maps/grid12.ron");
+    let out = hiirl_in(
+        dir.path(),
+        &[
+            "replay",
+            "--map",
+            map.to_str().unwrap(),
+            "--rounds",
+            "1",
+            "--iters",
+            "5",
+            "--save",
+            "blocker/s.ron",
+        ],
+    );
+    assert!(!out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("demo steps") && stdout.contains("oracle"),
+        "{stdout}"
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("blocker"), "{stderr}");
+}
+
+/// `hiirl sessions` runs loading's checks: missing or mismatched weights, a changed map and a
+/// protocol that does not fit the map are DAMAGED with the reason; the good save stays listed.
+#[test]
+fn sessions_marks_saves_that_would_not_load_damaged() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, map) = saved(dir.path());
+    let good = std::fs::read_to_string(&path).unwrap();
+    let file = store::read_session_file(&path).unwrap();
+    let map_hash = file.map.sha256.clone();
+    let cases = [
+        (
+            "noweights",
+            good.replace(&file.weights.file, "gone.0123456789abcdef.safetensors"),
+            "cannot read its weights",
+        ),
+        (
+            "badhash",
+            good.replace(&file.weights.sha256, &"1".repeat(64)),
+            "does not match the hash",
+        ),
+        (
+            "badmap",
+            good.replace(&map_hash, &"2".repeat(64)),
+            "has changed",
+        ),
+        (
+            "badstates",
+            good.replacen("states: [", "states: [60000, ", 1),
+            "does not fit the map",
+        ),
+    ];
+    for (name, text, _) in &cases {
+        std::fs::write(dir.path().join(format!("{name}.ron")), text).unwrap();
+    }
+    let list = store::list(dir.path()).unwrap();
+    for (name, _, why) in &cases {
+        let l = list
+            .iter()
+            .find(|l| l.path.ends_with(&format!("{name}.ron")))
+            .unwrap();
+        assert!(
+            matches!(&l.state, store::ListingState::Damaged(w) if w.contains(why)),
+            "{name}: {:?}",
+            l.state
+        );
+    }
+    let ok = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
+    assert!(
+        matches!(ok.state, store::ListingState::Ok { .. }),
+        "{:?}",
+        ok.state
+    );
+    // A map edited after the save: the good session is damaged too, and says why.
+    let text = std::fs::read_to_string(&map)
+        .unwrap()
+        .replace("grid world", "grid, edited");
+    std::fs::write(&map, text).unwrap();
+    let list = store::list(dir.path()).unwrap();
+    let ok = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
+    assert!(
+        matches!(&ok.state, store::ListingState::Damaged(w) if w.contains("has changed")),
+        "{:?}",
+        ok.state
+    );
+}
+
+/// The names in `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    v.sort();
+    v
+}
+
+/// A save sweeps what a killed save of the same session left (temporary files of any PID, an
+/// unnamed weights file) and leaves other sessions' files alone.
+#[test]
+fn stale_temporary_files_of_the_session_are_swept() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let source = src(&map);
+    let run = one_round(&source);
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let dead = child.id();
+    child.wait().unwrap();
+    let stale = [
+        format!(".s.weights-{dead}.tmp"),
+        format!(".s.ron.tmp-{dead}"),
+        format!(".s.0123456789abcdef.safetensors.tmp-{}", std::process::id()),
+        "s.0123456789abcdef.safetensors".to_string(),
+    ];
+    let others = [
+        format!(".other.ron.tmp-{dead}"),
+        "other.0123456789abcdef.safetensors".into(),
+    ];
+    for n in stale.iter().chain(&others) {
+        std::fs::write(dir.path().join(n), "left over").unwrap();
+    }
+    let path = dir.path().join("s.ron");
+    store::save(&path, &source, &run, &mut None).unwrap();
+    let weights = store::read_session_file(&path).unwrap().weights.file;
+    let mut want = vec![
+        "grid12.ron".to_string(),
+        "s.ron".into(),
+        "s.ron.lock".into(),
+        weights,
+    ];
+    want.extend(others.iter().cloned());
+    want.sort();
+    assert_eq!(names(dir.path()), want);
+    assert!(store::load(&path).is_ok());
+}
+
+/// A save whose session file cannot be written (a folder in the way) leaves no new weights and
+/// no temporary file behind, and the next save works.
+#[test]
+fn a_failed_save_leaves_no_orphan_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let source = src(&map);
+    let run = one_round(&source);
+    let path = dir.path().join("s.ron");
+    std::fs::create_dir(&path).unwrap();
+    let err = store::save(&path, &source, &run, &mut None).unwrap_err();
+    assert!(matches!(err, StoreError::Io { .. }), "{err}");
+    assert_eq!(names(dir.path()), ["grid12.ron", "s.ron", "s.ron.lock"]);
+    std::fs::remove_dir(&path).unwrap();
+    store::save(&path, &source, &run, &mut None).unwrap();
+    assert_eq!(names(dir.path()).len(), 4, "{:?}", names(dir.path()));
+    assert!(store::load(&path).is_ok());
+}
+
+/// One holder per session: a second lock (another open file) is refused naming the file, so is
+/// a load; once the first is dropped both work. The refused load touched nothing.
+#[test]
+fn a_session_has_one_holder_at_a_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let first = SessionLock::acquire(&path)
+        .unwrap()
+        .expect("a lock file can be made");
+    let err = SessionLock::acquire(&path).unwrap_err();
+    assert!(matches!(err, StoreError::Busy { .. }), "{err}");
+    assert!(
+        err.to_string().contains(&path.display().to_string()),
+        "{err}"
+    );
+    let err = refused(&path, "in use by another hiirl process");
+    assert!(matches!(err, StoreError::Busy { .. }), "{err}");
+    drop(first);
+    let loaded = store::load(&path).unwrap();
+    assert!(matches!(store::load(&path), Err(StoreError::Busy { .. })));
+    drop(loaded);
+    assert!(SessionLock::acquire(&path).unwrap().is_some());
+}
+
+/// A second process on a session that one has loaded is refused with a message naming the
+/// file, and neither the session nor its weights change.
+#[test]
+fn replay_load_of_a_session_in_use_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let before: Vec<(String, Vec<u8>)> = names(dir.path())
+        .into_iter()
+        .map(|n| (n.clone(), std::fs::read(dir.path().join(&n)).unwrap()))
+        .collect();
+    let held = store::load(&path).unwrap();
+    let out = hiirl_in(dir.path(), &["replay", "--load", "s.ron", "--rounds", "1"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("s.ron is in use by another hiirl process"),
+        "{stderr}"
+    );
+    let after: Vec<(String, Vec<u8>)> = names(dir.path())
+        .into_iter()
+        .map(|n| (n.clone(), std::fs::read(dir.path().join(&n)).unwrap()))
+        .collect();
+    assert_eq!(before, after);
+    drop(held);
+    let out = hiirl_in(dir.path(), &["replay", "--load", "s.ron", "--rounds", "0"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

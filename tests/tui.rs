@@ -756,3 +756,130 @@ fn rollout_animation_plays_then_training_resumes() {
     let cmds = app.update(key(KeyCode::Tab));
     assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
 }
+
+/// Run `cmds` the way the TUI's event loop does (trainings and saves go to the worker).
+fn run_cmds(cmds: Vec<Command>, worker: &Worker, save: &hiirl::tui::worker::SaveJob, app: &App) {
+    for cmd in cmds {
+        match cmd {
+            Command::Train(job) => worker.train(job),
+            Command::CancelTraining => worker.cancel(),
+            Command::Save => worker.save(hiirl::tui::worker::SaveJob {
+                protocol: app.protocol().clone(),
+                ..save.clone()
+            }),
+            Command::Quit => {}
+        }
+    }
+}
+
+/// Drive a watch-mode App and its real worker until `rounds` rounds are on the curve: worker
+/// reports are fed to `update`, and a Tick whenever the worker is quiet.
+fn drive_until(
+    app: &mut App,
+    worker: &Worker,
+    rx: &std::sync::mpsc::Receiver<Event>,
+    save: &hiirl::tui::worker::SaveJob,
+    first: Vec<Command>,
+    rounds: usize,
+) {
+    run_cmds(first, worker, save, app);
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    while app.protocol().curve().len() < rounds {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no round finished: {:?} / {}",
+            app.screen(),
+            app.message()
+        );
+        let ev = rx
+            .recv_timeout(Duration::from_millis(5))
+            .unwrap_or(Event::Tick);
+        let cmds = app.update(ev);
+        run_cmds(cmds, worker, save, app);
+    }
+}
+
+/// Resume `path` in the TUI's App (watch mode) with the real worker, as `teach --load` does,
+/// and see the next round train and finish.
+fn resume_and_train_one_round(path: &Path) {
+    let loaded = hiirl::store::load(path).expect("the save loads");
+    let world = Arc::new(loaded.world);
+    let before = loaded.run.protocol.curve().len();
+    let (tx, rx) = channel();
+    let save = hiirl::tui::worker::SaveJob {
+        path: path.to_path_buf(),
+        map: Arc::new(loaded.map),
+        protocol: loaded.run.protocol.clone(),
+        seed: loaded.run.seed(),
+    };
+    let mut app = App::resume(Arc::clone(&world), loaded.run.protocol, true);
+    let worker = Worker::spawn_resumed(
+        Arc::clone(&world),
+        loaded.run.trainer,
+        loaded.lock,
+        tx,
+        Event::Worker,
+    )
+    .expect("spawn");
+    let mut first = app.update(Event::Resize(100, 30));
+    first.extend(app.start());
+    drive_until(&mut app, &worker, &rx, &save, first, before + 1);
+    assert_eq!(app.protocol().curve().len(), before + 1);
+    assert!(
+        app.message().contains(&format!("Round {before} trained")),
+        "{}",
+        app.message()
+    );
+    worker.shutdown();
+}
+
+/// `teach --load` of a save made between rounds trains on: a `replay`-made save (whose next
+/// step is a training round) and a TUI-made save (the worker's autosave after a round).
+#[test]
+fn teach_load_trains_the_next_round() {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let map = hiirl::store::MapSource::read(Path::new("maps/grid12.ron")).expect("map");
+    let w = Arc::new(map.world().expect("world"));
+    let tcfg = hiirl::irl::irlff::TrainConfig {
+        iters: 4,
+        ..hiirl::irl::irlff::TrainConfig::for_world(&w)
+    };
+    // As `hiirl replay --rounds 2 --save` makes it.
+    let pcfg = hiirl::teach::ProtocolConfig::for_world(&w);
+    let mut run = hiirl::teach::driver::Run::new(&w, Method::HiIrl, pcfg, tcfg, 3).expect("run");
+    run.run(&w, &mut hiirl::teach::AutoExpert, Some(2), &mut |_| {})
+        .expect("two rounds");
+    assert_eq!(run.protocol.need(), Need::Train, "saved between rounds");
+    let replayed = dir.path().join("replayed.ron");
+    hiirl::store::save(&replayed, &map, &run, &mut None).expect("save");
+    resume_and_train_one_round(&replayed);
+
+    // As the TUI makes it: a watch-mode session autosaved by its worker after round 0.
+    let made = dir.path().join("tui.ron");
+    let (tx, rx) = channel();
+    let mut app = App::new(Arc::clone(&w), Method::HiIrl, 3, true);
+    let worker = Worker::spawn(Arc::clone(&w), tcfg, 3, tx, Event::Worker).expect("spawn");
+    let save = hiirl::tui::worker::SaveJob {
+        path: made.clone(),
+        map: Arc::new(map.clone()),
+        protocol: app.protocol().clone(),
+        seed: 3,
+    };
+    let first = app.start();
+    drive_until(&mut app, &worker, &rx, &save, first, 1);
+    run_cmds(vec![Command::Save], &worker, &save, &app);
+    loop {
+        match rx
+            .recv_timeout(Duration::from_secs(60))
+            .expect("a save report")
+        {
+            Event::Worker(WorkerMsg::Saved { error, .. }) => {
+                assert_eq!(error, None);
+                break;
+            }
+            _ => continue,
+        }
+    }
+    worker.shutdown();
+    resume_and_train_one_round(&made);
+}

@@ -9,13 +9,18 @@ use crate::irl::irlff::{TrainConfig, Trainer, TrainerState};
 use crate::irl::net::{load_weights, save_weights};
 use crate::teach::driver::Run;
 use crate::teach::{Method, Protocol, ProtocolConfig};
-use crate::world::map_file::load_world;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+pub mod lock;
+pub mod source;
+
+pub use lock::SessionLock;
+pub use source::MapSource;
 
 /// The session format version this build writes and reads.
 pub const SESSION_VERSION: u32 = 1;
@@ -43,6 +48,14 @@ pub enum StoreError {
         /// What is wrong.
         msg: String,
     },
+    /// Another process has the session loaded or is saving it; nothing was touched.
+    #[error("{path} is in use by another hiirl process (it holds {lock}); finish that one first")]
+    Busy {
+        /// The session file.
+        path: String,
+        /// Its lock file.
+        lock: String,
+    },
     /// The session does not fit what it refers to (its map, its weights, this build).
     #[error("{path}: {msg}")]
     Invalid {
@@ -59,8 +72,64 @@ pub enum StoreError {
 pub struct MapRef {
     /// The map file's path, as given when the session started.
     pub path: String,
-    /// SHA-256 of the map file's bytes, to detect a changed map.
+    /// SHA-256 of the map's bytes as they were when the session started, to detect a changed map.
     pub sha256: String,
+    /// The map is the copy built into the binary (loads without the file).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub builtin: bool,
+    /// The map's text, kept inside the session when its path cannot be read again (a pipe).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+impl MapRef {
+    /// How a session records `map`.
+    pub fn of(map: &MapSource) -> Self {
+        MapRef {
+            path: map.path.display().to_string(),
+            sha256: map.sha256.clone(),
+            builtin: map.builtin,
+            text: map.embed.then(|| map.text.clone()),
+        }
+    }
+
+    /// The map text this reference names, checked against its hash; `Err` says why not.
+    pub fn source(&self) -> Result<MapSource, String> {
+        let path = PathBuf::from(&self.path);
+        let src = if self.builtin {
+            MapSource::builtin(&path, crate::tui::BUNDLED_GRID12)
+        } else if let Some(text) = &self.text {
+            MapSource {
+                path: path.clone(),
+                sha256: sha256_hex(text.as_bytes()),
+                text: text.clone(),
+                builtin: false,
+                embed: true,
+            }
+        } else {
+            MapSource::read(&path).map_err(|e| format!("cannot read its map: {e}"))?
+        };
+        if src.sha256 != self.sha256 {
+            return Err(if self.builtin {
+                format!(
+                    "it was made on the built-in map {}, which differs in this build (content hash differs); use the build that saved it",
+                    path.display()
+                )
+            } else if self.text.is_some() {
+                "the map text kept inside it does not match its recorded hash".to_string()
+            } else {
+                format!(
+                    "its map {} has changed since the session was saved (content hash differs); restore the map or start a new session",
+                    path.display()
+                )
+            });
+        }
+        Ok(src)
+    }
 }
 
 /// The weights file beside a session.
@@ -138,45 +207,57 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
     Ok(())
 }
 
-/// Save `run` (made on the map at `map_path`) to `path`; its weights go beside it.
-pub fn save(path: &Path, map_path: &Path, run: &Run) -> Result<(), StoreError> {
-    save_parts(path, map_path, &run.protocol, &run.trainer, run.seed())
+/// Save `run` (made on `map`) to `path`; its weights go beside it. `lock` is the session lock
+/// the caller holds: it is moved to `path`'s lock if it is not that one already (and then held
+/// until the caller drops it). A save never reads the map file.
+pub fn save(
+    path: &Path,
+    map: &MapSource,
+    run: &Run,
+    lock: &mut Option<SessionLock>,
+) -> Result<(), StoreError> {
+    save_parts(path, map, &run.protocol, &run.trainer, run.seed(), lock)
 }
 
 /// Save a protocol and the trainer that goes with it (the TUI keeps them on two threads).
+///
+/// On any error the files this save created are removed and the previous save is untouched;
+/// stale temporary files of the same session (a killed or failed earlier save) are swept first.
 pub fn save_parts(
     path: &Path,
-    map_path: &Path,
+    map: &MapSource,
     protocol: &Protocol,
     trainer: &Trainer,
     seed: u64,
+    lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
-    let map_bytes = fs::read(map_path).map_err(|e| io_err(map_path, e))?;
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    lock::ensure(lock, path)?;
+    let locked = lock.as_ref().is_some_and(|l| l.covers(path));
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| "session".into());
+    lock::sweep_temps(dir, &stem, locked);
     // Serialise the weights through a private temporary file, then place them by content hash.
     let tmp = dir.join(format!(".{stem}.weights-{}.tmp", std::process::id()));
-    save_weights(trainer.net(), &tmp).map_err(|e| io_err(&tmp, e))?;
-    let bytes = fs::read(&tmp).map_err(|e| io_err(&tmp, e));
+    let bytes = save_weights(trainer.net(), &tmp)
+        .map_err(|e| io_err(&tmp, e))
+        .and_then(|()| fs::read(&tmp).map_err(|e| io_err(&tmp, e)));
     let _ = fs::remove_file(&tmp);
     let bytes = bytes?;
     let hash = sha256_hex(&bytes);
     let file = format!("{stem}.{}.safetensors", &hash[..16]);
-    write_atomic(&dir.join(&file), &bytes)?;
+    let wpath = dir.join(&file);
+    let existed = wpath.exists();
     let previous = read_session_file(path).ok().map(|s| s.weights.file);
     let session = SessionFile {
         version: SESSION_VERSION,
-        map: MapRef {
-            path: map_path.display().to_string(),
-            sha256: sha256_hex(&map_bytes),
-        },
+        map: MapRef::of(map),
         seed,
         train: *trainer.config(),
         protocol: protocol.clone(),
@@ -186,11 +267,22 @@ pub fn save_parts(
             sha256: hash,
         },
     };
-    let text = to_ron(&session)?;
-    write_atomic(path, text.as_bytes())?;
+    let written = to_ron(&session)
+        .and_then(|text| write_atomic(&wpath, &bytes).map(|()| text))
+        .and_then(|text| write_atomic(path, text.as_bytes()));
+    if let Err(e) = written {
+        // New weights that no save names would only fill the disk and confuse the next save.
+        if !existed && previous.as_deref() != Some(file.as_str()) {
+            let _ = fs::remove_file(&wpath);
+        }
+        return Err(e);
+    }
     // The old weights are no longer named by any save of this name.
     if let Some(old) = previous.filter(|old| *old != file && is_plain_file_name(old)) {
         let _ = fs::remove_file(dir.join(old));
+    }
+    if locked && path.extension().is_some_and(|e| e == "ron") {
+        lock::sweep_weights(dir, &stem, &file);
     }
     Ok(())
 }
@@ -253,39 +345,38 @@ pub struct Loaded {
     pub world: World,
     /// The map's path.
     pub map_path: PathBuf,
+    /// The map's text and hash, as the session recorded them (what later saves record).
+    pub map: MapSource,
     /// The protocol and trainer as they were saved.
     pub run: Run,
+    /// The session's lock, held while this process has it (`None` where no lock file can be
+    /// made, e.g. a read-only folder).
+    pub lock: Option<SessionLock>,
 }
 
-/// Load the session at `path`: its map (refused if changed), its weights (refused if their hash
-/// differs), the protocol and the trainer state (refused if they do not fit the map).
-pub fn load(path: &Path) -> Result<Loaded, StoreError> {
-    let session = read_session_file(path)?;
-    let label = path.display().to_string();
-    let invalid = |msg: String| StoreError::Invalid {
-        path: label.clone(),
-        msg,
-    };
-    let map_path = PathBuf::from(&session.map.path);
-    let map_bytes = fs::read(&map_path)
-        .map_err(|e| invalid(format!("cannot read its map {}: {e}", map_path.display())))?;
-    if sha256_hex(&map_bytes) != session.map.sha256 {
-        return Err(invalid(format!(
-            "its map {} has changed since the session was saved (content hash differs); restore the map or start a new session",
-            map_path.display()
-        )));
-    }
-    let world =
-        load_world(&map_path).map_err(|e| invalid(format!("its map does not load: {e}")))?;
+/// What checking a session against its map and weights found, short of building the net.
+struct Checked {
+    world: World,
+    map: MapSource,
+    weights: PathBuf,
+}
+
+/// The checks of loading that need no net: the map (built in, kept inside, or a file whose hash
+/// must match), the protocol against the map, the weights file's name and hash.
+fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
+    let map = session.map.source()?;
+    let world = map
+        .world()
+        .map_err(|e| format!("its map does not load: {e}"))?;
     session
         .protocol
         .check(&world)
-        .map_err(|m| invalid(format!("the saved protocol does not fit the map: {m}")))?;
+        .map_err(|m| format!("the saved protocol does not fit the map: {m}"))?;
     if !is_plain_file_name(&session.weights.file) {
-        return Err(invalid(format!(
+        return Err(format!(
             "the weights file name `{}` is not a plain file name",
             session.weights.file
-        )));
+        ));
     }
     let dir = path
         .parent()
@@ -293,13 +384,36 @@ pub fn load(path: &Path) -> Result<Loaded, StoreError> {
         .unwrap_or(Path::new("."));
     let wpath = dir.join(&session.weights.file);
     let wbytes = fs::read(&wpath)
-        .map_err(|e| invalid(format!("cannot read its weights {}: {e}", wpath.display())))?;
+        .map_err(|e| format!("cannot read its weights {}: {e}", wpath.display()))?;
     if sha256_hex(&wbytes) != session.weights.sha256 {
-        return Err(invalid(format!(
+        return Err(format!(
             "its weights file {} does not match the hash the session records",
             wpath.display()
-        )));
+        ));
     }
+    Ok(Checked {
+        world,
+        map,
+        weights: wpath,
+    })
+}
+
+/// Load the session at `path`: its map (refused if changed), its weights (refused if their hash
+/// differs), the protocol and the trainer state (refused if they do not fit the map). The
+/// session's lock is taken first: a session another process has is refused, touching nothing.
+pub fn load(path: &Path) -> Result<Loaded, StoreError> {
+    let lock = SessionLock::acquire(path)?;
+    let session = read_session_file(path)?;
+    let label = path.display().to_string();
+    let invalid = |msg: String| StoreError::Invalid {
+        path: label.clone(),
+        msg,
+    };
+    let Checked {
+        world,
+        map,
+        weights: wpath,
+    } = check(path, &session).map_err(invalid)?;
     let mut trainer =
         Trainer::new(&world, session.train, session.seed).map_err(|e| invalid(e.to_string()))?;
     load_weights(trainer.net_mut(), &wpath).map_err(|e| invalid(e.to_string()))?;
@@ -309,8 +423,10 @@ pub fn load(path: &Path) -> Result<Loaded, StoreError> {
     let run = Run::from_parts(session.protocol, trainer, session.seed);
     Ok(Loaded {
         world,
-        map_path,
+        map_path: map.path.clone(),
+        map,
         run,
+        lock,
     })
 }
 
@@ -345,7 +461,8 @@ pub enum ListingState {
     Damaged(String),
 }
 
-/// The sessions in `dir` (`*.ron`), newest first; damaged files are listed with the reason.
+/// The sessions in `dir` (`*.ron`), newest first; damaged files (unreadable, or failing a check
+/// of loading: map, protocol, weights) are listed with the reason. No net is built.
 pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
     let mut out = Vec::new();
     let entries = match fs::read_dir(dir) {
@@ -364,7 +481,15 @@ pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
             .ok()
             .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
             .map_or(0, |d| d.as_secs());
-        let listing = match read_session_file(&path) {
+        let read = read_session_file(&path).and_then(|s| {
+            check(&path, &s)
+                .map(|_| s)
+                .map_err(|msg| StoreError::Invalid {
+                    path: path.display().to_string(),
+                    msg,
+                })
+        });
+        let listing = match read {
             Ok(s) => Listing {
                 path: path.display().to_string(),
                 saved_at: mtime,

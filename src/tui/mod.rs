@@ -13,8 +13,8 @@ pub mod worker;
 
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
+use crate::store::MapSource;
 use crate::teach::Method;
-use crate::world::map_file::{load_world, parse_world};
 use crate::world::{MapError, World};
 use app::{App, Command};
 use event::{Event, WorkerMsg};
@@ -57,10 +57,17 @@ pub const BUNDLED_GRID12: &str = include_str!("../../maps/grid12.ron");
 
 /// Load `path`; the default map falls back to the bundled copy when the file is not there.
 pub fn load_map(path: &Path) -> Result<World, MapError> {
-    if path == Path::new(DEFAULT_MAP) && !path.exists() {
-        return parse_world(BUNDLED_GRID12, "maps/grid12.ron (bundled)");
-    }
-    load_world(path)
+    load_map_source(path).map(|(world, _)| world)
+}
+
+/// [`load_map`], with the map's text and hash as read (what the session's saves record).
+pub fn load_map_source(path: &Path) -> Result<(World, MapSource), MapError> {
+    let source = if path == Path::new(DEFAULT_MAP) && !path.exists() {
+        MapSource::builtin(path, BUNDLED_GRID12)
+    } else {
+        MapSource::read(path)?
+    };
+    Ok((source.world()?, source))
 }
 
 /// Why the teaching session could not run.
@@ -93,6 +100,7 @@ pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
                 let worker = Worker::spawn_resumed(
                     Arc::clone(&world),
                     loaded.run.trainer,
+                    loaded.lock,
                     tx,
                     Event::Worker,
                 )?;
@@ -101,7 +109,7 @@ pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
                     worker,
                     saver: Saver {
                         path: path.clone(),
-                        map_path: loaded.map_path,
+                        map: Arc::new(loaded.map),
                         seed,
                     },
                 }
@@ -189,7 +197,7 @@ struct Session {
 /// Where the session saves.
 struct Saver {
     path: PathBuf,
-    map_path: PathBuf,
+    map: Arc<MapSource>,
     seed: u64,
 }
 
@@ -198,7 +206,7 @@ impl Saver {
     fn request(&self, worker: &Worker, app: &App) {
         worker.save(worker::SaveJob {
             path: self.path.clone(),
-            map_path: self.map_path.clone(),
+            map: Arc::clone(&self.map),
             protocol: app.protocol().clone(),
             seed: self.seed,
         });
@@ -207,7 +215,8 @@ impl Saver {
 
 /// A fresh session from the options.
 fn fresh(opts: &TeachOptions, tx: std::sync::mpsc::Sender<Event>) -> Result<Session, TuiError> {
-    let world = Arc::new(load_map(&opts.map)?);
+    let (world, map) = load_map_source(&opts.map)?;
+    let world = Arc::new(world);
     let mut tcfg = TrainConfig::for_world(&world);
     tcfg.net = opts.net;
     let app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
@@ -218,7 +227,7 @@ fn fresh(opts: &TeachOptions, tx: std::sync::mpsc::Sender<Event>) -> Result<Sess
         worker,
         saver: Saver {
             path: crate::store::save_path(&name),
-            map_path: opts.map.clone(),
+            map: Arc::new(map),
             seed: opts.seed,
         },
     })

@@ -7,6 +7,7 @@
 
 use super::event::WorkerMsg;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
+use crate::store::SessionLock;
 use crate::world::{Trajectory, World};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -53,8 +54,8 @@ pub fn train_round(
 pub struct SaveJob {
     /// The session file.
     pub path: std::path::PathBuf,
-    /// The map the session runs on.
-    pub map_path: std::path::PathBuf,
+    /// The map the session runs on, as read when it was opened (saving never re-reads it).
+    pub map: Arc<crate::store::MapSource>,
     /// The protocol to save.
     pub protocol: crate::teach::Protocol,
     /// The session's seed.
@@ -87,15 +88,17 @@ impl Worker {
         Self::spawn_with(world, cfg, seed, out, wrap, train_round)
     }
 
-    /// Start the training thread with an existing trainer (a loaded session's).
+    /// Start the training thread with an existing trainer (a loaded session's) and the lock of
+    /// its session file, which the thread holds (and moves to wherever it saves) until it ends.
     pub fn spawn_resumed<E: Send + 'static>(
         world: Arc<World>,
         trainer: Trainer,
+        lock: Option<SessionLock>,
         out: Sender<E>,
         wrap: fn(WorkerMsg) -> E,
     ) -> std::io::Result<Self> {
         let cfg = *trainer.config();
-        Self::start(world, cfg, 0, Some(trainer), out, wrap, train_round)
+        Self::start(world, cfg, 0, Some((trainer, lock)), out, wrap, train_round)
     }
 
     /// [`Worker::spawn`] with another way to train a round (tests inject failures and panics).
@@ -114,7 +117,7 @@ impl Worker {
         world: Arc<World>,
         cfg: TrainConfig,
         seed: u64,
-        initial: Option<Trainer>,
+        initial: Option<(Trainer, Option<SessionLock>)>,
         out: Sender<E>,
         wrap: fn(WorkerMsg) -> E,
         round_fn: RoundFn,
@@ -188,12 +191,16 @@ fn worker_loop(
     world: &World,
     cfg: TrainConfig,
     seed: u64,
-    initial: Option<Trainer>,
+    initial: Option<(Trainer, Option<SessionLock>)>,
     round_fn: RoundFn,
     rx: &Receiver<ToWorker>,
     cancel: &AtomicBool,
     send: &dyn Fn(WorkerMsg),
 ) {
+    let (initial, mut lock) = match initial {
+        Some((t, l)) => (Some(t), l),
+        None => (None, None),
+    };
     let built = match initial {
         Some(t) => Ok(Ok(t)),
         None => catch_unwind(AssertUnwindSafe(|| Trainer::new(world, cfg, seed))),
@@ -226,7 +233,7 @@ fn worker_loop(
             ToWorker::Save(s) => {
                 let error = match trainer.as_ref() {
                     Some(t) => {
-                        crate::store::save_parts(&s.path, &s.map_path, &s.protocol, t, s.seed)
+                        crate::store::save_parts(&s.path, &s.map, &s.protocol, t, s.seed, &mut lock)
                             .err()
                             .map(|e| e.to_string())
                     }
