@@ -40,7 +40,20 @@ impl SessionLock {
             Ok(f) => f,
             Err(_) => return Ok(None),
         };
-        match file.try_lock() {
+        // A few short retries: between fork and exec a child process of this one (a test
+        // harness, a shell-out) briefly shares every open file description, and with it a lock
+        // that this process has just released.
+        let mut tries = 0;
+        let locked = loop {
+            match file.try_lock() {
+                Err(fs::TryLockError::WouldBlock) if tries < 10 => {
+                    tries += 1;
+                    std::thread::sleep(std::time::Duration::from_millis(30));
+                }
+                other => break other,
+            }
+        };
+        match locked {
             Ok(()) => Ok(Some(SessionLock {
                 _file: file,
                 session: session.to_path_buf(),
