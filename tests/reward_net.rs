@@ -2,7 +2,9 @@
 
 use crate::support;
 use hiirl::irl::irlff::{TrainConfig, TrainError, Trainer};
-use hiirl::irl::net::{build_net, load_weights, save_weights, to_f64, NetKind, NetShape};
+use hiirl::irl::net::{
+    build_net, load_weights, save_weights, sorted_vars, to_f64, NetKind, NetShape,
+};
 use hiirl::irl::rollout::rollout_greedy;
 use hiirl::irl::state_visitation;
 use hiirl::world::{paths, Trajectory, World};
@@ -222,4 +224,118 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
         reached,
         "with F the greedy policy no longer reaches the goal ({steps} steps)"
     );
+}
+
+/// SHA-256 of the initial weights (each name, then its f32 values' little-endian bytes, in
+/// sorted-name order) and of the learned reward (f64 bytes) after 3 IRLFF steps on the expert's
+/// demonstration, with `failures` if given.
+fn fingerprint(
+    w: &World,
+    net: NetKind,
+    failures: impl Fn(&Trajectory) -> Vec<Trajectory>,
+) -> (String, String) {
+    use sha2::{Digest, Sha256};
+    let cfg = TrainConfig {
+        net,
+        iters: 3,
+        ..TrainConfig::for_world(w)
+    };
+    let mut t = Trainer::new(w, cfg, 7).unwrap();
+    let mut weights = Sha256::new();
+    for (name, var) in sorted_vars(t.net().varmap()) {
+        weights.update(name.as_bytes());
+        for x in var
+            .as_tensor()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap()
+        {
+            weights.update(x.to_le_bytes());
+        }
+    }
+    let demo = expert(w);
+    let fails = failures(&demo);
+    let done = t
+        .train_round(w, std::slice::from_ref(&demo), &fails, None, |_| {})
+        .unwrap();
+    assert_eq!(done, 3);
+    let mut reward = Sha256::new();
+    for r in t.reward() {
+        reward.update(r.to_le_bytes());
+    }
+    let hex = |d: Sha256| {
+        d.finalize()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
+    };
+    (hex(weights), hex(reward))
+}
+
+/// The first half of the expert's path: a partial run that stops short of the goal.
+fn half_of(demo: &Trajectory) -> Vec<Trajectory> {
+    let half = demo.len() / 2;
+    vec![Trajectory {
+        states: demo.states[..=half].to_vec(),
+        actions: demo.actions[..half].to_vec(),
+    }]
+}
+
+#[test]
+fn initial_weights_and_three_irlff_steps_are_pinned() {
+    // These hashes pin the behaviour of the reward nets as of commit 3e87e47, before the
+    // src/irl/ refactor of issue 10: the seeded initial weights (ChaCha8, Kaiming-normal, drawn
+    // in sorted variable-name order, names included) and the reward after three IRLFF steps.
+    // docs/results figures depend on both; a change here must be deliberate.
+    let grid = world("grid12.ron");
+    let parking = world("parking.ron");
+    let cases: [(&str, &World, NetKind, bool, &str, &str); 4] = [
+        (
+            "grid12 map-fcn",
+            &grid,
+            NetKind::MapFcn,
+            false,
+            "3a058b7512dd6db737fc656cd58d6a01c301897a0c377eb8a6f6f2ccafe61d48",
+            "8a7c0d0cfb38a3614c2ac68cbe7eb48028174d8bf2ab8f982d068735967749dd",
+        ),
+        (
+            "grid12 map-fcn + failure",
+            &grid,
+            NetKind::MapFcn,
+            true,
+            "3a058b7512dd6db737fc656cd58d6a01c301897a0c377eb8a6f6f2ccafe61d48",
+            "95cbbefbfddb24ca7df5118bcef33b7a0bb4097fcd56b15ba8da80610a01f163",
+        ),
+        (
+            "grid12 state-cnn",
+            &grid,
+            NetKind::StateCnn,
+            false,
+            "81f4a3fafb58acb881d0064bf57c8fd669e868fcd161e6f3b4fde6e0114662b1",
+            "35772a0cbd76e4f843420e97b32e3f0d076a3ebc29769e9465e316310c011411",
+        ),
+        (
+            "parking map-fcn",
+            &parking,
+            NetKind::MapFcn,
+            false,
+            "e2ad0723c49a01ea838b037eebfedc64d5ded912244ef81327965f5c7da50c06",
+            "f6038e557c6e40ac5888adf427da8ce459007fc6c4976d08e00eb02d571deb99",
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for (label, w, net, with_failure, want_w, want_r) in cases {
+        let (got_w, got_r) =
+            fingerprint(
+                w,
+                net,
+                |d| if with_failure { half_of(d) } else { Vec::new() },
+            );
+        eprintln!("{label}: weights {got_w} reward {got_r}");
+        if got_w != want_w || got_r != want_r {
+            wrong.push(label);
+        }
+    }
+    assert!(wrong.is_empty(), "changed: {wrong:?}");
 }
