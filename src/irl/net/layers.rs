@@ -1,71 +1,161 @@
-//! The building blocks of the reward nets: convolution, batch normalisation, dense layers.
+//! The building blocks of the reward nets: candle's convolution and linear layers, a batch norm
+//! over fixed statistics, and the registry that creates their variables and initial values.
 
 use super::NetError;
-use candle_core::{DType, Device, Tensor};
-use candle_nn::{Init, VarMap};
+use candle_core::{DType, Device, Module, Tensor};
+use candle_nn::{Conv2d, Conv2dConfig, Init, Linear, VarMap};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
 
-/// Create (or fetch) a variable of `shape` named `name`; values are set later by `init_weights`.
-fn var(varmap: &VarMap, name: &str, shape: &[usize]) -> Result<Tensor, NetError> {
-    Ok(varmap.get(shape, name, Init::Const(0.0), DType::F32, &Device::Cpu)?)
+/// How a variable starts (chosen by the layer that owns it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WeightInit {
+    /// Kaiming-normal: `N(0, 2 / fan_in)`.
+    KaimingNormal {
+        /// Inputs feeding one output.
+        fan_in: usize,
+    },
+    /// Every value the same.
+    Const(f32),
 }
 
-/// A 2-D convolution with bias: weights `[out, in / groups, k, k]`.
-pub struct Conv {
-    w: Tensor,
-    b: Tensor,
-    padding: usize,
+/// A net's trainable variables on one device, with the initial value each layer chose.
+///
+/// Layers register variables as they are built; [`Params::init`] then draws the values in
+/// sorted-name order, not in construction order, so the draws (and the weights of every saved
+/// session and `docs/results` figure) stay what they were when the init was keyed by name.
+pub struct Params {
+    varmap: VarMap,
+    inits: BTreeMap<String, WeightInit>,
+    device: Device,
+}
+
+impl Params {
+    /// An empty set of variables on `device`.
+    pub fn new(device: &Device) -> Self {
+        Params {
+            varmap: VarMap::new(),
+            inits: BTreeMap::new(),
+            device: device.clone(),
+        }
+    }
+
+    /// The device the variables (and the net's inputs) live on.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// The variables, by name (the names are the safetensors keys of saved sessions).
+    pub fn varmap(&self) -> &VarMap {
+        &self.varmap
+    }
+
+    /// Create a variable `name` of `shape` that [`Params::init`] will start at `init`.
+    pub fn var(
+        &mut self,
+        name: &str,
+        shape: &[usize],
+        init: WeightInit,
+    ) -> Result<Tensor, NetError> {
+        self.inits.insert(name.to_string(), init);
+        Ok(self
+            .varmap
+            .get(shape, name, Init::Const(0.0), DType::F32, &self.device)?)
+    }
+
+    /// Set every variable from a ChaCha8 stream seeded with `seed` (candle's CPU RNG cannot be
+    /// seeded), visiting names in sorted order so the draw does not depend on hash order.
+    pub fn init(&self, seed: u64) -> Result<(), NetError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let vars = self.varmap.data().lock().expect("varmap lock poisoned");
+        for (name, init) in &self.inits {
+            let var = &vars[name];
+            let dims = var.dims().to_vec();
+            let n: usize = dims.iter().product();
+            let values: Vec<f32> = match *init {
+                WeightInit::KaimingNormal { fan_in } => {
+                    let std = (2.0 / fan_in.max(1) as f64).sqrt();
+                    (0..n).map(|_| (std * normal(&mut rng)) as f32).collect()
+                }
+                WeightInit::Const(c) => vec![c; n],
+            };
+            var.set(&Tensor::from_vec(values, dims, var.device())?)?;
+        }
+        Ok(())
+    }
+}
+
+/// A standard normal draw (Box-Muller), so initial weights depend only on the seed.
+fn normal(rng: &mut impl Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// A `k x k` convolution from `cin` to `cout` channels with bias ("same" padding for odd `k`):
+/// variables `{name}.w` `[cout, cin / groups, k, k]` (Kaiming-normal) and `{name}.b` (zero).
+pub fn conv(
+    params: &mut Params,
+    name: &str,
+    (cin, cout): (usize, usize),
+    k: usize,
     stride: usize,
     groups: usize,
+) -> Result<Conv2d, NetError> {
+    let fan_in = cin / groups * k * k;
+    let w = params.var(
+        &format!("{name}.w"),
+        &[cout, cin / groups, k, k],
+        WeightInit::KaimingNormal { fan_in },
+    )?;
+    let b = params.var(&format!("{name}.b"), &[cout], WeightInit::Const(0.0))?;
+    let config = Conv2dConfig {
+        padding: k / 2,
+        stride,
+        dilation: 1,
+        groups,
+        cudnn_fwd_algo: None,
+    };
+    Ok(Conv2d::new(w, Some(b), config))
 }
 
-impl Conv {
-    /// A `k x k` convolution from `cin` to `cout` channels ("same" padding for odd `k`).
-    pub fn new(
-        varmap: &VarMap,
-        name: &str,
-        cin: usize,
-        cout: usize,
-        k: usize,
-        stride: usize,
-        groups: usize,
-    ) -> Result<Self, NetError> {
-        Ok(Conv {
-            w: var(varmap, &format!("{name}.w"), &[cout, cin / groups, k, k])?,
-            b: var(varmap, &format!("{name}.b"), &[cout])?,
-            padding: k / 2,
-            stride,
-            groups,
-        })
-    }
-
-    /// Apply to `x` of shape `[batch, cin, h, w]`.
-    pub fn forward(&self, x: &Tensor) -> Result<Tensor, NetError> {
-        let y = x.conv2d(&self.w, self.padding, self.stride, 1, self.groups)?;
-        Ok(y.broadcast_add(&self.b.reshape((1, (), 1, 1))?)?)
-    }
+/// A dense layer `y = x W^T + b` from `cin` to `cout` features: `{name}.w` `[cout, cin]`
+/// (Kaiming-normal) and `{name}.b` (zero).
+pub fn dense(params: &mut Params, name: &str, cin: usize, cout: usize) -> Result<Linear, NetError> {
+    let w = params.var(
+        &format!("{name}.w"),
+        &[cout, cin],
+        WeightInit::KaimingNormal { fan_in: cin },
+    )?;
+    let b = params.var(&format!("{name}.b"), &[cout], WeightInit::Const(0.0))?;
+    Ok(Linear::new(w, Some(b)))
 }
 
 /// Batch normalisation over batch and space with learned scale and shift.
 ///
 /// The nets always see the same complete input (the whole map, or every state's image), so the
 /// batch statistics are a fixed function of the weights: no running averages are needed, and
-/// training and evaluation compute the very same reward.
+/// training and evaluation compute the very same reward. (candle_nn's `BatchNorm` keeps running
+/// statistics, which would make the reward depend on how often it was evaluated.)
 pub struct BatchNorm {
     gamma: Tensor,
     beta: Tensor,
 }
 
 impl BatchNorm {
-    /// Batch norm for `c` channels.
-    pub fn new(varmap: &VarMap, name: &str, c: usize) -> Result<Self, NetError> {
+    /// Batch norm for `c` channels: `{name}.gamma` (one) and `{name}.beta` (zero).
+    pub fn new(params: &mut Params, name: &str, c: usize) -> Result<Self, NetError> {
         Ok(BatchNorm {
-            gamma: var(varmap, &format!("{name}.gamma"), &[c])?,
-            beta: var(varmap, &format!("{name}.beta"), &[c])?,
+            gamma: params.var(&format!("{name}.gamma"), &[c], WeightInit::Const(1.0))?,
+            beta: params.var(&format!("{name}.beta"), &[c], WeightInit::Const(0.0))?,
         })
     }
+}
 
+impl Module for BatchNorm {
     /// Normalise `x` of shape `[batch, c, h, w]` per channel.
-    pub fn forward(&self, x: &Tensor) -> Result<Tensor, NetError> {
+    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         let c = x.dims4()?.1;
         let mean = x.mean_keepdim(0)?.mean_keepdim(2)?.mean_keepdim(3)?;
         let centred = x.broadcast_sub(&mean)?;
@@ -78,57 +168,38 @@ impl BatchNorm {
             .sqrt()?
             .recip()?
             .broadcast_mul(&self.gamma.reshape((1, c, 1, 1))?)?;
-        Ok(centred
+        centred
             .broadcast_mul(&scale)?
-            .broadcast_add(&self.beta.reshape((1, c, 1, 1))?)?)
-    }
-}
-
-/// A dense layer `y = x W^T + b`, weights `[out, in]`.
-pub struct Dense {
-    w: Tensor,
-    b: Tensor,
-}
-
-impl Dense {
-    /// A dense layer from `cin` to `cout` features.
-    pub fn new(varmap: &VarMap, name: &str, cin: usize, cout: usize) -> Result<Self, NetError> {
-        Ok(Dense {
-            w: var(varmap, &format!("{name}.w"), &[cout, cin])?,
-            b: var(varmap, &format!("{name}.b"), &[cout])?,
-        })
-    }
-
-    /// Apply to `x` of shape `[batch, cin]`.
-    pub fn forward(&self, x: &Tensor) -> Result<Tensor, NetError> {
-        Ok(x.matmul(&self.w.t()?)?.broadcast_add(&self.b)?)
+            .broadcast_add(&self.beta.reshape((1, c, 1, 1))?)
     }
 }
 
 /// conv -> batch norm -> ReLU, the paper's block.
 pub struct ConvBlock {
-    conv: Conv,
+    conv: Conv2d,
     bn: BatchNorm,
 }
 
 impl ConvBlock {
-    /// A `k x k` block from `cin` to `cout` channels with the given stride.
+    /// A `k x k` block from `cin` to `cout` channels with the given stride: `{name}.conv.*`,
+    /// `{name}.bn.*`.
     pub fn new(
-        varmap: &VarMap,
+        params: &mut Params,
         name: &str,
-        cin: usize,
-        cout: usize,
+        (cin, cout): (usize, usize),
         k: usize,
         stride: usize,
     ) -> Result<Self, NetError> {
         Ok(ConvBlock {
-            conv: Conv::new(varmap, &format!("{name}.conv"), cin, cout, k, stride, 1)?,
-            bn: BatchNorm::new(varmap, &format!("{name}.bn"), cout)?,
+            conv: conv(params, &format!("{name}.conv"), (cin, cout), k, stride, 1)?,
+            bn: BatchNorm::new(params, &format!("{name}.bn"), cout)?,
         })
     }
+}
 
+impl Module for ConvBlock {
     /// Apply to `[batch, cin, h, w]`.
-    pub fn forward(&self, x: &Tensor) -> Result<Tensor, NetError> {
-        Ok(self.bn.forward(&self.conv.forward(x)?)?.relu()?)
+    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        x.apply(&self.conv)?.apply(&self.bn)?.relu()
     }
 }

@@ -7,11 +7,12 @@
 //! group of features per heading, FC2 a grouped 1x1 conv giving four heading channels; a pose
 //! reads its heading's channel at its centre, bilinearly, so 2-px moves change the reward.
 
-use super::layers::{Conv, ConvBlock};
+use super::features::{coord, grid_planes, parking_planes, pose_centre};
+use super::layers::{conv, ConvBlock, Params};
 use super::{NetError, NetKind, NetOutput, NetShape, RewardNet};
-use crate::world::{Layout, World};
+use crate::world::{Layout, ParkingLayout, World};
 use candle_core::{Device, Tensor};
-use candle_nn::VarMap;
+use candle_nn::Conv2d;
 
 /// Side of the pooled parking grid.
 pub const PARKING_GRID: usize = 64;
@@ -26,74 +27,74 @@ enum Readout {
 
 /// The fully convolutional reward net.
 pub struct MapFcn {
-    varmap: VarMap,
+    params: Params,
     input: Tensor,
     blocks: Vec<ConvBlock>,
-    fc1: Conv,
-    fc2: Conv,
+    fc1: Conv2d,
+    fc2: Conv2d,
     readout: Readout,
     fc1_width: usize,
     headings: usize,
 }
 
+/// What a world gives the net: its input image, how deep the net is, and how states read out.
+struct MapInput {
+    /// `[1, planes, h, w]`.
+    image: Tensor,
+    /// Conv blocks before FC1.
+    blocks: usize,
+    /// Output channels, one per heading (1 on a grid).
+    headings: usize,
+    readout: Readout,
+}
+
 impl MapFcn {
-    /// Build the net and its fixed input for `world` (weights are set by `init_weights`).
-    pub fn new(world: &World, shape: NetShape) -> Result<Self, NetError> {
-        let varmap = VarMap::new();
+    /// Build the net and its fixed input for `world` on `device` (weights are set by
+    /// [`Params::init`]).
+    pub fn new(world: &World, shape: NetShape, device: &Device) -> Result<Self, NetError> {
+        let mut params = Params::new(device);
         let c = shape.channels;
         let k = shape.fc1;
-        let (input, n_blocks, headings, readout) = match &world.layout {
+        let MapInput {
+            image: input,
+            blocks: n_blocks,
+            headings,
+            readout,
+        } = match &world.layout {
             Layout::Grid(g) => {
                 let (h, w) = (g.rows, g.cols);
-                let mut data = vec![0f32; 4 * h * w];
-                for r in 0..h {
-                    for col in 0..w {
-                        let i = r * w + col;
-                        data[i] = if g.walls[i] { 1.0 } else { 0.0 };
-                        data[2 * h * w + i] = coord(r, h);
-                        data[3 * h * w + i] = coord(col, w);
-                    }
-                }
-                for &goal in &world.mdp.goals {
-                    let (r, col) = g.cell_of(goal);
-                    data[h * w + r as usize * w + col as usize] = 1.0;
-                }
+                let planes = grid_planes(g, &world.mdp.goals);
+                let mut data = Vec::with_capacity(4 * h * w);
+                data.extend_from_slice(&planes.wall);
+                data.extend_from_slice(&planes.goal);
+                data.extend((0..h).flat_map(|r| (0..w).map(move |_| coord(r, h))));
+                data.extend((0..h).flat_map(|_| (0..w).map(|col| coord(col, w))));
                 let cells: Vec<u32> = g.cells.iter().map(|&(r, col)| r * w as u32 + col).collect();
                 let n = cells.len();
-                let readout = Readout::Cell {
-                    cells: Tensor::from_vec(cells, n, &Device::Cpu)?,
-                };
-                (
-                    Tensor::from_vec(data, (1, 4, h, w), &Device::Cpu)?,
-                    3,
-                    1,
-                    readout,
-                )
+                MapInput {
+                    image: Tensor::from_vec(data, (1, 4, h, w), device)?,
+                    blocks: 3,
+                    headings: 1,
+                    readout: Readout::Cell {
+                        cells: Tensor::from_vec(cells, n, device)?,
+                    },
+                }
             }
             Layout::Parking(p) => {
                 let g = PARKING_GRID;
-                let planes = super::state_cnn::parking_planes(p, g);
+                let planes = parking_planes(p, g);
                 let mut data = Vec::with_capacity(5 * g * g);
                 data.extend_from_slice(&planes.blocked);
                 data.extend_from_slice(&planes.paint);
                 data.extend_from_slice(&planes.target);
-                for r in 0..g {
-                    for _ in 0..g {
-                        data.push(coord(r, g));
-                    }
+                data.extend((0..g).flat_map(|r| (0..g).map(move |_| coord(r, g))));
+                data.extend((0..g).flat_map(|_| (0..g).map(|col| coord(col, g))));
+                MapInput {
+                    image: Tensor::from_vec(data, (1, 5, g, g), device)?,
+                    blocks: 2,
+                    headings: 4,
+                    readout: bilinear_readout(p, g, device)?,
                 }
-                for _ in 0..g {
-                    for col in 0..g {
-                        data.push(coord(col, g));
-                    }
-                }
-                let readout = bilinear_readout(p, g)?;
-                (
-                    Tensor::from_vec(data, (1, 5, g, g), &Device::Cpu)?,
-                    2,
-                    4,
-                    readout,
-                )
             }
         };
         let cin = input.dims4()?.1;
@@ -101,18 +102,17 @@ impl MapFcn {
         for i in 0..n_blocks {
             let from = if i == 0 { cin } else { c };
             blocks.push(ConvBlock::new(
-                &varmap,
+                &mut params,
                 &format!("block{i}"),
-                from,
-                c,
+                (from, c),
                 3,
                 1,
             )?);
         }
-        let fc1 = Conv::new(&varmap, "fc1", c, k * headings, 1, 1, 1)?;
-        let fc2 = Conv::new(&varmap, "fc2", k * headings, headings, 1, 1, headings)?;
+        let fc1 = conv(&mut params, "fc1", (c, k * headings), 1, 1, 1)?;
+        let fc2 = conv(&mut params, "fc2", (k * headings, headings), 1, 1, headings)?;
         Ok(MapFcn {
-            varmap,
+            params,
             input,
             blocks,
             fc1,
@@ -124,24 +124,15 @@ impl MapFcn {
     }
 }
 
-/// Position `i` of `n` mapped to [-1, 1].
-fn coord(i: usize, n: usize) -> f32 {
-    if n <= 1 {
-        0.0
-    } else {
-        2.0 * i as f32 / (n - 1) as f32 - 1.0
-    }
-}
-
 /// Bilinear read-out indices and weights of every parking pose's centre on the pooled grid.
-fn bilinear_readout(p: &crate::world::ParkingLayout, g: usize) -> Result<Readout, NetError> {
+fn bilinear_readout(p: &ParkingLayout, g: usize, device: &Device) -> Result<Readout, NetError> {
     let n = p.poses.len();
     let mut idx: [Vec<u32>; 4] = Default::default();
     let mut w: [Vec<f32>; 4] = Default::default();
     let scale_x = p.width as f32 / g as f32;
     let scale_y = p.height as f32 / g as f32;
     for pose in &p.poses {
-        let (cx, cy) = super::state_cnn::pose_centre(p, pose);
+        let (cx, cy) = pose_centre(p, *pose);
         let u = (cx / scale_x - 0.5).clamp(0.0, (g - 1) as f32);
         let v = (cy / scale_y - 0.5).clamp(0.0, (g - 1) as f32);
         let (u0, v0) = (u.floor() as usize, v.floor() as usize);
@@ -159,8 +150,8 @@ fn bilinear_readout(p: &crate::world::ParkingLayout, g: usize) -> Result<Readout
             w[k].push(weight);
         }
     }
-    let t = |v: &Vec<u32>| Tensor::from_vec(v.clone(), n, &Device::Cpu);
-    let f = |v: &Vec<f32>| Tensor::from_vec(v.clone(), n, &Device::Cpu);
+    let t = |v: &Vec<u32>| Tensor::from_vec(v.clone(), n, device);
+    let f = |v: &Vec<f32>| Tensor::from_vec(v.clone(), n, device);
     Ok(Readout::Bilinear {
         idx: [t(&idx[0])?, t(&idx[1])?, t(&idx[2])?, t(&idx[3])?],
         w: [f(&w[0])?, f(&w[1])?, f(&w[2])?, f(&w[3])?],
@@ -171,10 +162,10 @@ impl RewardNet for MapFcn {
     fn forward(&self) -> Result<NetOutput, NetError> {
         let mut x = self.input.clone();
         for b in &self.blocks {
-            x = b.forward(&x)?;
+            x = x.apply(b)?;
         }
-        let feats = self.fc1.forward(&x)?.relu()?; // [1, headings * k, h, w]
-        let out = self.fc2.forward(&feats)?; // [1, headings, h, w]
+        let feats = x.apply(&self.fc1)?.relu()?; // [1, headings * k, h, w]
+        let out = feats.apply(&self.fc2)?; // [1, headings, h, w]
         let (_, _, h, w) = out.dims4()?;
         let k = self.fc1_width;
         let hd = self.headings;
@@ -215,8 +206,8 @@ impl RewardNet for MapFcn {
         }
     }
 
-    fn varmap(&self) -> &VarMap {
-        &self.varmap
+    fn params(&self) -> &Params {
+        &self.params
     }
 
     fn kind(&self) -> NetKind {

@@ -5,16 +5,20 @@
 //!   conv + batch-norm + ReLU layers (two for parking), then FC1 and FC2.
 //! - [`NetKind::MapFcn`], the default for teaching: the same layers run fully convolutionally
 //!   over the map once, FC1 and FC2 as 1x1 convolutions, the reward read at each state's place.
+//!
+//! Both read their input planes from [`features`]; the nets run on whichever candle `Device`
+//! they are built for.
 
+pub mod features;
 pub mod layers;
 pub mod map_fcn;
 pub mod state_cnn;
 
+pub use layers::Params;
+
 use crate::world::World;
 use candle_core::{DType, Device, Tensor, Var};
 use candle_nn::VarMap;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -101,51 +105,43 @@ pub struct NetOutput {
 pub trait RewardNet: Send {
     /// Reward and FC1 features of every state (batch statistics over the whole fixed input).
     fn forward(&self) -> Result<NetOutput, NetError>;
+    /// The trainable variables and their initial values.
+    fn params(&self) -> &Params;
     /// The trainable variables (and nothing else) live here.
-    fn varmap(&self) -> &VarMap;
+    fn varmap(&self) -> &VarMap {
+        self.params().varmap()
+    }
     /// Which architecture this is.
     fn kind(&self) -> NetKind;
     /// Width of FC1.
     fn fc1_width(&self) -> usize;
 }
 
-/// Build the reward net of `kind` for `world`, its weights drawn from `seed`.
+/// Build the reward net of `kind` for `world` on the CPU, its weights drawn from `seed`.
 pub fn build_net(
     kind: NetKind,
     world: &World,
     shape: NetShape,
     seed: u64,
 ) -> Result<Box<dyn RewardNet>, NetError> {
-    let net: Box<dyn RewardNet> = match kind {
-        NetKind::MapFcn => Box::new(map_fcn::MapFcn::new(world, shape)?),
-        NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape)?),
-    };
-    init_weights(net.varmap(), seed)?;
-    Ok(net)
+    build_net_on(kind, world, shape, seed, &Device::Cpu)
 }
 
-/// Overwrite every variable from a seeded RNG (candle's CPU RNG cannot be seeded).
-///
-/// Names are visited in sorted order so the draw does not depend on the map's hash order.
-/// Weights (`*.w`) get Kaiming-normal values for their fan-in, biases (`*.b`) and batch-norm
-/// shifts (`*.beta`) zero, batch-norm scales (`*.gamma`) one.
-pub fn init_weights(varmap: &VarMap, seed: u64) -> Result<(), NetError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    for (name, var) in sorted_vars(varmap) {
-        let dims = var.dims().to_vec();
-        let n: usize = dims.iter().product();
-        let values: Vec<f32> = if name.ends_with(".w") {
-            let fan_in: usize = dims.iter().skip(1).product::<usize>().max(1);
-            let std = (2.0 / fan_in as f64).sqrt();
-            (0..n).map(|_| (std * normal(&mut rng)) as f32).collect()
-        } else if name.ends_with(".gamma") {
-            vec![1.0; n]
-        } else {
-            vec![0.0; n]
-        };
-        var.set(&Tensor::from_vec(values, dims, &Device::Cpu)?)?;
-    }
-    Ok(())
+/// Build the reward net of `kind` for `world` on `device`, its weights drawn from `seed`
+/// (see [`Params::init`]: the same seed gives the same weights on every device).
+pub fn build_net_on(
+    kind: NetKind,
+    world: &World,
+    shape: NetShape,
+    seed: u64,
+    device: &Device,
+) -> Result<Box<dyn RewardNet>, NetError> {
+    let net: Box<dyn RewardNet> = match kind {
+        NetKind::MapFcn => Box::new(map_fcn::MapFcn::new(world, shape, device)?),
+        NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape, device)?),
+    };
+    net.params().init(seed)?;
+    Ok(net)
 }
 
 /// The variables of `varmap`, sorted by name.
@@ -154,13 +150,6 @@ pub fn sorted_vars(varmap: &VarMap) -> Vec<(String, Var)> {
     let mut vars: Vec<(String, Var)> = data.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
     vars.sort_by(|a, b| a.0.cmp(&b.0));
     vars
-}
-
-/// A standard normal draw (Box-Muller), so initial weights depend only on the seed.
-fn normal(rng: &mut impl Rng) -> f64 {
-    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// A copy of every variable's value, to roll back a step that went wrong.
