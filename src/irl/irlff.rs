@@ -9,11 +9,13 @@
 //! a fresh optimiser, and warm-starts the net (and the value function) from the previous round.
 
 use super::demos::{log_likelihood, DemoStats};
-use super::net::{build_net, restore, snapshot, to_f64, NetError, NetKind, NetShape, RewardNet};
+use super::net::{
+    build_net, restore, snapshot, to_f64, NetError, NetKind, NetOutput, NetShape, RewardNet,
+};
 use super::soft_vi::{SoftPlan, SoftPlanner, WarmStart};
 use super::PlannerConfig;
 use crate::world::{Trajectory, World};
-use candle_core::{Device, Tensor};
+use candle_core::{Tensor, Var};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -98,6 +100,12 @@ pub enum TrainError {
     NoDemonstrations,
 }
 
+impl From<candle_core::Error> for TrainError {
+    fn from(e: candle_core::Error) -> Self {
+        TrainError::Net(e.into())
+    }
+}
+
 /// Progress of one training iteration, for progress bars and the TUI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IterReport {
@@ -147,7 +155,7 @@ impl Trainer {
             cfg,
             reward: Vec::new(),
         };
-        t.reward = t.full_reward()?.0;
+        t.reward = t.full_reward()?.reward;
         Ok(t)
     }
 
@@ -202,7 +210,7 @@ impl Trainer {
 
     /// Recompute the reward from the net (after loading weights).
     pub fn refresh(&mut self) -> Result<(), TrainError> {
-        self.reward = self.full_reward()?.0;
+        self.reward = self.full_reward()?.reward;
         Ok(())
     }
 
@@ -211,8 +219,8 @@ impl Trainer {
         self.planner.plan(&world.mdp, &self.reward)
     }
 
-    /// `(g + theta_f . phi, phi flat [n_states * k], the net's output)`.
-    fn full_reward(&self) -> Result<(Vec<f64>, Vec<f64>, super::net::NetOutput), TrainError> {
+    /// The net's output and the reward `g + theta_f . phi` it gives with the current theta_f.
+    fn full_reward(&self) -> Result<Evaluation, TrainError> {
         let out = self.net.forward()?;
         let g = to_f64(&out.reward)?;
         let phi = to_f64(&out.fc1)?;
@@ -228,23 +236,23 @@ impl Trainer {
                     .sum::<f64>()
             })
             .collect();
-        Ok((reward, phi, out))
+        Ok(Evaluation { reward, phi, out })
     }
 
     /// Undo the last step (weights and theta_f) after it produced a non-finite `what`.
     fn roll_back(
         &mut self,
-        good: &[(candle_core::Var, Tensor)],
-        theta: Vec<f64>,
+        good: &[(Var, Tensor)],
+        theta: &[f64],
         step: usize,
         what: &'static str,
     ) -> TrainError {
         if let Err(e) = restore(good) {
             return e.into();
         }
-        self.theta_f = theta;
+        self.theta_f = theta.to_vec();
         match self.full_reward() {
-            Ok((reward, _, _)) => self.reward = reward,
+            Ok(eval) => self.reward = eval.reward,
             Err(e) => return e,
         }
         TrainError::NonFinite { step, what }
@@ -265,95 +273,211 @@ impl Trainer {
         if demos.is_empty() {
             return Err(TrainError::NoDemonstrations);
         }
-        let mdp = &world.mdp;
+        let mut round = self.start_round(world, demos, failures)?;
+        let mut done = 0;
+        for iter in 1..=self.cfg.iters {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                break;
+            }
+            let step = self.step(world, &mut round, iter)?;
+            if !round.stats_f.is_empty() {
+                round.lambda = anneal(round.lambda, &self.cfg);
+            }
+            done = iter;
+            progress(&IterReport {
+                iter,
+                iters: self.cfg.iters,
+                nll: step.nll,
+                lambda: round.lambda,
+                sweeps: step.sweeps,
+                net_time: step.net_time,
+                tabular_time: step.tabular_time,
+            });
+        }
+        let eval = self.full_reward()?;
+        if eval.reward.iter().any(|r| !r.is_finite()) {
+            return Err(self.roll_back(&round.good, &round.good_theta, done, "reward"));
+        }
+        self.reward = eval.reward;
+        Ok(done)
+    }
+
+    /// A round's fixed statistics and fresh optimiser; theta_f starts at zero.
+    fn start_round<'a>(
+        &mut self,
+        world: &World,
+        demos: &'a [Trajectory],
+        failures: &'a [Trajectory],
+    ) -> Result<Round<'a>, TrainError> {
         let pcfg = self.cfg.planner;
-        let stats_d = DemoStats::new(mdp, &pcfg, demos);
-        let stats_f = DemoStats::new(mdp, &pcfg, failures);
-        let k = self.net.fc1_width();
-        let mut opt = AdamW::new(
+        let opt = AdamW::new(
             self.net.varmap().all_vars(),
             ParamsAdamW {
                 lr: self.cfg.lr,
                 weight_decay: 0.0,
                 ..Default::default()
             },
-        )
-        .map_err(NetError::from)?;
-        self.theta_f = vec![0.0; k];
-        let mut lambda = self.cfg.lambda;
-        let mut good = snapshot(self.net.varmap())?;
-        let mut good_theta = self.theta_f.clone();
-        let mut done = 0;
-        for iter in 1..=self.cfg.iters {
-            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                break;
-            }
-            let t_net = Instant::now();
-            let (reward, phi, out) = self.full_reward()?;
-            let mut net_time = t_net.elapsed();
-            if reward.iter().any(|r| !r.is_finite()) {
-                return Err(self.roll_back(&good, good_theta, done, "reward"));
-            }
-            let t_tab = Instant::now();
-            let plan = self.planner.plan(mdp, &reward);
-            let nll = -log_likelihood(mdp, &pcfg, &plan.policy, demos);
-            let d_pi = self.planner.visitation(mdp, &plan, &stats_d.p0);
-            let grad: Vec<f32> = d_pi
-                .iter()
-                .zip(&stats_d.counts)
-                .map(|(p, d)| (p - d) as f32)
-                .collect();
-            if grad.iter().any(|g| !g.is_finite()) {
-                return Err(TrainError::NonFinite {
-                    step: iter,
-                    what: "gradient",
-                });
-            }
-            let mut tabular_time = t_tab.elapsed();
-            let t_net = Instant::now();
-            let g = Tensor::from_vec(grad, mdp.n_states, &Device::Cpu).map_err(NetError::from)?;
-            let loss = (&out.reward * &g)
-                .and_then(|t| t.sum_all())
-                .map_err(NetError::from)?;
-            let grads = loss.backward().map_err(NetError::from)?;
-            good = snapshot(self.net.varmap())?;
-            good_theta = self.theta_f.clone();
-            opt.step(&grads).map_err(NetError::from)?;
-            net_time += t_net.elapsed();
-            if !stats_f.is_empty() {
-                let t_tab = Instant::now();
-                let d_pi_f = self.planner.visitation(mdp, &plan, &stats_f.p0);
-                for j in 0..k {
-                    let mut diff = 0.0;
-                    for s in 0..mdp.n_states {
-                        diff += phi[s * k + j] * (d_pi_f[s] - stats_f.counts[s]);
-                    }
-                    self.theta_f[j] = diff / lambda;
-                }
-                if self.theta_f.iter().any(|t| !t.is_finite()) {
-                    return Err(self.roll_back(&good, good_theta, iter, "theta_f"));
-                }
-                if lambda > self.cfg.lambda_min {
-                    lambda = (lambda * self.cfg.alpha_lambda).max(self.cfg.lambda_min);
-                }
-                tabular_time += t_tab.elapsed();
-            }
-            done = iter;
-            progress(&IterReport {
-                iter,
-                iters: self.cfg.iters,
-                nll,
-                lambda,
-                sweeps: plan.sweeps,
-                net_time,
-                tabular_time,
+        )?;
+        self.theta_f = vec![0.0; self.net.fc1_width()];
+        Ok(Round {
+            demos,
+            stats_d: DemoStats::new(&world.mdp, &pcfg, demos),
+            stats_f: DemoStats::new(&world.mdp, &pcfg, failures),
+            opt,
+            lambda: self.cfg.lambda,
+            good: snapshot(self.net.varmap())?,
+            good_theta: self.theta_f.clone(),
+        })
+    }
+
+    /// Gradient step `iter` of `round`: plan on the current reward, one Adam step of the net on
+    /// `D_pi - D_D`, and with failures the new theta_f (lambda is left to the caller). A step
+    /// that goes non-finite is undone and reported.
+    fn step(
+        &mut self,
+        world: &World,
+        round: &mut Round<'_>,
+        iter: usize,
+    ) -> Result<StepOutcome, TrainError> {
+        let mdp = &world.mdp;
+        let pcfg = self.cfg.planner;
+        let t_net = Instant::now();
+        let eval = self.full_reward()?;
+        let mut net_time = t_net.elapsed();
+        if eval.reward.iter().any(|r| !r.is_finite()) {
+            // The previous step's weights gave this reward: it is the one undone.
+            return Err(self.roll_back(&round.good, &round.good_theta, iter - 1, "reward"));
+        }
+        let t_tab = Instant::now();
+        let plan = self.planner.plan(mdp, &eval.reward);
+        let nll = -log_likelihood(mdp, &pcfg, &plan.policy, round.demos);
+        let d_pi = self.planner.visitation(mdp, &plan, &round.stats_d.p0);
+        let grad: Vec<f32> = d_pi
+            .iter()
+            .zip(&round.stats_d.counts)
+            .map(|(p, d)| (p - d) as f32)
+            .collect();
+        if grad.iter().any(|g| !g.is_finite()) {
+            return Err(TrainError::NonFinite {
+                step: iter,
+                what: "gradient",
             });
         }
-        let (reward, _, _) = self.full_reward()?;
-        if reward.iter().any(|r| !r.is_finite()) {
-            return Err(self.roll_back(&good, good_theta, done, "reward"));
+        let mut tabular_time = t_tab.elapsed();
+        let t_net = Instant::now();
+        let g = Tensor::from_vec(grad, mdp.n_states, eval.out.reward.device())?;
+        let loss = (&eval.out.reward * &g)?.sum_all()?;
+        let grads = loss.backward()?;
+        round.good = snapshot(self.net.varmap())?;
+        round.good_theta.clone_from(&self.theta_f);
+        round.opt.step(&grads)?;
+        net_time += t_net.elapsed();
+        if !round.stats_f.is_empty() {
+            let t_tab = Instant::now();
+            let d_pi_f = self.planner.visitation(mdp, &plan, &round.stats_f.p0);
+            self.theta_f = theta_f_update(
+                &eval.phi,
+                self.net.fc1_width(),
+                &d_pi_f,
+                &round.stats_f.counts,
+                round.lambda,
+            );
+            if self.theta_f.iter().any(|t| !t.is_finite()) {
+                return Err(self.roll_back(&round.good, &round.good_theta, iter, "theta_f"));
+            }
+            tabular_time += t_tab.elapsed();
         }
-        self.reward = reward;
-        Ok(done)
+        Ok(StepOutcome {
+            nll,
+            sweeps: plan.sweeps,
+            net_time,
+            tabular_time,
+        })
+    }
+}
+
+/// The net's output with the reward it implies.
+struct Evaluation {
+    /// `g + theta_f . phi` per state.
+    reward: Vec<f64>,
+    /// FC1 features, flat `[n_states * k]`.
+    phi: Vec<f64>,
+    /// The tensors, for the backward pass.
+    out: NetOutput,
+}
+
+/// What a round fixes at its start and carries from step to step.
+struct Round<'a> {
+    demos: &'a [Trajectory],
+    stats_d: DemoStats,
+    stats_f: DemoStats,
+    opt: AdamW,
+    lambda: f64,
+    /// The weights and theta_f before the last optimiser step, to roll back to.
+    good: Vec<(Var, Tensor)>,
+    good_theta: Vec<f64>,
+}
+
+/// What one gradient step measured.
+struct StepOutcome {
+    nll: f64,
+    sweeps: usize,
+    net_time: Duration,
+    tabular_time: Duration,
+}
+
+/// IRLFF's feature weights `theta_f = (phi^T D_pi^F - phi^T D_F) / lambda`.
+///
+/// `phi` is flat `[n_states * k]`; `d_pi_f` and `d_f` are the policy's and the failures'
+/// discounted visitation from the failures' starts, one value per state.
+pub fn theta_f_update(phi: &[f64], k: usize, d_pi_f: &[f64], d_f: &[f64], lambda: f64) -> Vec<f64> {
+    (0..k)
+        .map(|j| {
+            let mut diff = 0.0;
+            for (s, (p, f)) in d_pi_f.iter().zip(d_f).enumerate() {
+                diff += phi[s * k + j] * (p - f);
+            }
+            diff / lambda
+        })
+        .collect()
+}
+
+/// Lambda after one more iteration: times `alpha_lambda`, never below `lambda_min`.
+fn anneal(lambda: f64, cfg: &TrainConfig) -> f64 {
+    if lambda > cfg.lambda_min {
+        (lambda * cfg.alpha_lambda).max(cfg.lambda_min)
+    } else {
+        lambda
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn theta_f_is_the_feature_difference_over_lambda() {
+        // Two states, two features: phi(0) = (1, 2), phi(1) = (3, -1).
+        let phi = [1.0, 2.0, 3.0, -1.0];
+        let d_pi_f = [0.5, 2.0];
+        let d_f = [1.5, 1.0];
+        // Feature j: sum_s phi(s)_j (d_pi_f(s) - d_f(s)) = phi(0)_j * -1 + phi(1)_j * 1.
+        let theta = theta_f_update(&phi, 2, &d_pi_f, &d_f, 4.0);
+        assert_eq!(theta, vec![(-1.0 + 3.0) / 4.0, (-2.0 - 1.0) / 4.0]);
+        // Failures visited exactly as the policy does: nothing to push away from.
+        assert_eq!(theta_f_update(&phi, 2, &d_f, &d_f, 4.0), vec![0.0, 0.0]);
+    }
+
+    #[test]
+    fn lambda_anneals_to_its_floor_and_stays() {
+        let cfg = TrainConfig {
+            lambda: 1000.0,
+            alpha_lambda: 0.5,
+            lambda_min: 300.0,
+            ..TrainConfig::default()
+        };
+        assert_eq!(anneal(1000.0, &cfg), 500.0);
+        assert_eq!(anneal(500.0, &cfg), 300.0);
+        assert_eq!(anneal(300.0, &cfg), 300.0);
     }
 }
