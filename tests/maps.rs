@@ -2,7 +2,8 @@
 //! map is refused with an exact `path:line:col: message`.
 
 use crate::support;
-use hiirl::world::map_file::{load_world, parse_world};
+use hiirl::world::limits;
+use hiirl::world::map_file::{load_world, parse_world, parse_world_bytes};
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{grid, Layout, World, N_ACTIONS};
 use proptest::prelude::*;
@@ -197,6 +198,130 @@ bad_map! {
     goal_as_test_start => ":16:31: test start Cell(4, 3) is already at the goal; a start must be away from it",
     parking_start_collides => ":9:16: the start pose Pose(x: 18, y: 12, heading: 0) collides: its 8x5 rectangle covers a parked car 'C' at x 20, y 12",
     parking_unknown_raster_char => ":16:21: unknown raster character 'x' at x 7, y 3; the legend is '.' free asphalt, 'y' centre-line paint, '#' white line or wall, 'C' parked car",
+    grid_too_many_rows => ":264:13: the grid has 257 rows; the limit is 256",
+    grid_row_too_long => ":10:13: row 2 has 300 cells; the limit is 256",
+    too_many_subgoals => ":16:12304: `subgoals` lists 1025 places; the limit is 1024",
+    parking_raster_too_wide => ":12:13: raster row 0 has 300 pixels; the limit is 256",
+    parking_car_too_large => ":6:14: the car is 100000x1 pixels; the limit is 256 pixels each way (the raster's limit)",
+    name_control_char => ":4:14: the map name contains the control character U+001B; control characters (escapes, tabs, newlines) are not allowed in it",
+    description_control_char => ":5:30: the map description contains the control character U+009B; control characters (escapes, tabs, newlines) are not allowed in it",
+    name_too_long => ":4:11: the map name has 65 characters; the limit is 64",
+    subgoal_at_start => ":16:28: subgoal Cell(1, 1) is the map's start, which would make a subtask of zero steps; a subgoal lies between the start and the goal",
+    subgoal_at_goal => ":16:16: subgoal Cell(4, 3) is at the goal, which would make a subtask of zero steps; a subgoal lies between the start and the goal",
+    duplicate_subgoal => ":16:28: subgoal Cell(3, 4) is listed twice in `subgoals` (items 1 and 2, counting from 1)",
+    settings_gamma_one => ":19:42: setting gamma = 1 is out of range: it must be greater than 0 and less than 1",
+    settings_gamma_nan => ":19:23: setting gamma = NaN is out of range: it must be greater than 0 and less than 1",
+    settings_lr_inf => ":19:20: setting lr = inf is out of range: it must be a finite number greater than 0",
+    settings_lr_zero => ":19:20: setting lr = 0 is out of range: it must be a finite number greater than 0",
+    settings_iters_zero => ":19:23: setting iters = 0 is out of range: it must be from 1 to 100000",
+    settings_iters_huge => ":19:23: setting iters = 18446744073709551615 is out of range: it must be from 1 to 100000",
+    settings_step_thr_huge => ":19:26: setting step_thr = 4294967295 is out of range: it must be from 0 to 10000",
+    settings_lambda_negative => ":19:24: setting lambda = -5 is out of range: it must be a finite number greater than 0",
+    settings_alpha_lambda_two => ":19:30: setting alpha_lambda = 2 is out of range: it must be greater than 0 and at most 1",
+    settings_lambda_min_above_lambda => ":19:48: setting lambda_min = 60 is out of range: it must be at most lambda, which is 50",
+    invalid_utf8 => ":5:22: the map file is not valid UTF-8: byte 0xE9 at byte offset 128 starts no character; save the file as UTF-8",
+}
+
+/// grid12's text with its line endings and start changed must load as the same world.
+fn loads_like_grid12(src: &str) {
+    let w = parse_world(src, "m").unwrap_or_else(|e| panic!("{e}"));
+    let reference = load("maps/grid12.ron");
+    assert_eq!(w.name, reference.name);
+    assert_eq!(w.description, reference.description);
+    assert_eq!(w.mdp.next, reference.mdp.next);
+    assert_eq!(w.subgoals, reference.subgoals);
+    assert_eq!(w.test_starts, reference.test_starts);
+    assert_eq!(w.train_starts, reference.train_starts);
+}
+
+#[test]
+fn a_bom_crlf_and_cr_only_endings_are_accepted() {
+    let src = std::fs::read_to_string("maps/grid12.ron").expect("read");
+    assert!(src.contains('\n') && !src.contains('\r'));
+    loads_like_grid12(&format!("\u{feff}{src}"));
+    loads_like_grid12(&src.replace('\n', "\r\n"));
+    loads_like_grid12(&src.replace('\n', "\r"));
+    // Positions stay right: a bad cell on line 4 of a BOM + CR-only file is at 4:col.
+    let bad = "\u{feff}(\rversion: 1,\rname: \"t\",\rworld: Grid(cells: [\"#Sx#\"]),\rtest_starts: [],\r)";
+    let err = parse_world(bad, "t").unwrap_err().to_string();
+    assert!(
+        err.starts_with("t:4:24: unknown cell character 'x'"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_bom_is_skipped_in_file_bytes_too() {
+    let mut bytes = "\u{feff}".as_bytes().to_vec();
+    bytes.extend(std::fs::read("maps/grid12.ron").expect("read"));
+    let w = parse_world_bytes(&bytes, "m").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(w.mdp.n_states, load("maps/grid12.ron").mdp.n_states);
+}
+
+#[test]
+fn a_file_over_the_size_cap_is_refused_unread() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("huge.ron");
+    let file = std::fs::File::create(&path).expect("create");
+    // A sparse file: its length is over the cap, but nothing has to be written or read.
+    file.set_len(limits::MAX_MAP_BYTES + 1).expect("set_len");
+    let start = std::time::Instant::now();
+    let err = load_world(&path).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        format!(
+            "{}: the map file is larger than the limit of 4194304 bytes (4 MiB)",
+            path.display()
+        )
+    );
+    assert!(start.elapsed().as_secs() < 2, "{:?}", start.elapsed());
+    // Text over the cap handed to the parser directly is refused the same way.
+    let text = " ".repeat(limits::MAX_MAP_BYTES as usize + 1);
+    let err = parse_world(&text, "t").unwrap_err().to_string();
+    assert!(
+        err.starts_with("t: the map file is larger than the limit"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_directory_is_refused() {
+    let err = load_world(Path::new("tests/bad_maps"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        err,
+        "tests/bad_maps: the map path is a directory, not a map file; give a regular file or a pipe"
+    );
+}
+
+#[test]
+fn settings_within_range_load() {
+    let src = std::fs::read_to_string("maps/grid12.ron").expect("read");
+    let tail = src.rfind(')').expect("closing paren");
+    let with = |settings: &str| {
+        format!(
+            "{},\n    settings: ({settings}),\n)",
+            src[..tail].trim_end().trim_end_matches(',')
+        )
+    };
+    let w = parse_world(
+        &with("step_thr: Some(10000), gamma: Some(0.5), lr: Some(1e-4), iters: Some(100000), lambda: Some(200.0), alpha_lambda: Some(1.0), lambda_min: Some(200.0)"),
+        "m",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(w.settings.iters, Some(100_000));
+    assert_eq!(w.settings.alpha_lambda, Some(1.0));
+    // lambda_min is compared with the default lambda (1000) when the map gives none.
+    let err = parse_world(&with("lambda_min: Some(1000.5)"), "m")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.ends_with(
+            "setting lambda_min = 1000.5 is out of range: it must be at most lambda, which is 1000"
+        ),
+        "{err}"
+    );
 }
 
 #[test]

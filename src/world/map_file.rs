@@ -20,7 +20,7 @@
 use super::grid::{self, GridLayout};
 use super::parking::{self, CarSpec, ParkingLayout, Pose};
 use super::paths::{self, Predecessors, UNREACHED};
-use super::{Layout, MapError, Mdp, StateId, World};
+use super::{limits, Layout, MapError, Mdp, StateId, World};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
@@ -177,19 +177,166 @@ fn pose_label(p: Pose) -> String {
 }
 
 /// Read and validate the map file at `path`.
+///
+/// The file may be a regular file or a pipe (`--map <(cat map.ron)`); it is read with a cap of
+/// [`limits::MAX_MAP_BYTES`], and a named pipe with no writer gives an error instead of a hang.
+/// Directories and devices are refused before anything is read.
 pub fn load_world(path: &Path) -> Result<World, MapError> {
     let label = path.display().to_string();
-    let src = std::fs::read_to_string(path).map_err(|source| MapError::Io {
-        path: label.clone(),
+    let bytes = read_capped(path, &label)?;
+    parse_world_bytes(&bytes, &label)
+}
+
+/// Parse and validate map file bytes: a UTF-8 byte-order mark is skipped and invalid UTF-8 is
+/// refused at the `line:col` of its first bad byte.
+pub fn parse_world_bytes(bytes: &[u8], path_label: &str) -> Result<World, MapError> {
+    let bytes = bytes.strip_prefix(UTF8_BOM.as_bytes()).unwrap_or(bytes);
+    match std::str::from_utf8(bytes) {
+        Ok(src) => parse_world(src, path_label),
+        Err(e) => {
+            let good = e.valid_up_to();
+            // The prefix before the first bad byte is valid UTF-8 by definition.
+            let prefix = std::str::from_utf8(&bytes[..good]).unwrap_or("");
+            let (line, col) = line_col(prefix, prefix.len());
+            let bad = bytes.get(good).copied().unwrap_or(0);
+            Err(MapError::At {
+                path: path_label.to_string(),
+                line,
+                col,
+                msg: format!(
+                    "the map file is not valid UTF-8: byte 0x{bad:02X} at byte offset {good} starts no character; save the file as UTF-8"
+                ),
+            })
+        }
+    }
+}
+
+/// The UTF-8 byte-order mark some editors write at the start of a file.
+const UTF8_BOM: &str = "\u{feff}";
+
+/// Read at most [`limits::MAX_MAP_BYTES`] of a regular file or a pipe, refusing anything else.
+fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, MapError> {
+    use std::io::Read;
+    let io = |source| MapError::Io {
+        path: label.to_string(),
         source,
-    })?;
-    parse_world(&src, &label)
+    };
+    let invalid = |msg: String| MapError::Invalid {
+        path: label.to_string(),
+        msg,
+    };
+    let cap = limits::MAX_MAP_BYTES;
+    let too_big = || {
+        invalid(format!(
+            "the map file is larger than the limit of {cap} bytes (4 MiB)"
+        ))
+    };
+    let file = open_without_blocking(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    let pipe = is_pipe(&meta.file_type());
+    if !meta.is_file() && !pipe {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "a device or socket"
+        };
+        return Err(invalid(format!(
+            "the map path is {what}, not a map file; give a regular file or a pipe"
+        )));
+    }
+    if meta.is_file() && meta.len() > cap {
+        return Err(too_big());
+    }
+    restore_blocking(&file).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(cap + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > cap {
+        return Err(too_big());
+    }
+    if pipe && bytes.is_empty() {
+        return Err(invalid(
+            "the map path is a pipe that gave no data (a named pipe that nothing writes to?)"
+                .to_string(),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// Open for reading without waiting for a writer: opening a named pipe blocks until one
+/// appears, unless `O_NONBLOCK` is given.
+#[cfg(unix)]
+fn open_without_blocking(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+}
+
+#[cfg(not(unix))]
+fn open_without_blocking(path: &Path) -> std::io::Result<std::fs::File> {
+    std::fs::File::open(path)
+}
+
+/// Clear `O_NONBLOCK` again, so reads of a pipe whose writer is slow wait for its data (a pipe
+/// with no writer at all reads as end of file).
+#[cfg(unix)]
+fn restore_blocking(file: &std::fs::File) -> std::io::Result<()> {
+    use std::os::fd::AsRawFd;
+    let fd = file.as_raw_fd();
+    // SAFETY: `fd` is an open descriptor owned by `file` for the whole call; F_GETFL and
+    // F_SETFL only read and set its status flags.
+    let flags = unsafe { libc::fcntl(fd, libc::F_GETFL) };
+    if flags < 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    // SAFETY: as above.
+    if unsafe { libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK) } < 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn restore_blocking(_file: &std::fs::File) -> std::io::Result<()> {
+    Ok(())
+}
+
+#[cfg(unix)]
+fn is_pipe(ft: &std::fs::FileType) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    ft.is_fifo()
+}
+
+#[cfg(not(unix))]
+fn is_pipe(_ft: &std::fs::FileType) -> bool {
+    false
 }
 
 /// Parse and validate map source text; `path_label` is the path shown in error messages.
 ///
-/// Safe on any input: every problem is a [`MapError`], never a panic.
+/// Safe on any input: every problem is a [`MapError`], never a panic. A leading byte-order
+/// mark is skipped; CRLF line endings are accepted, and so are CR-only ones (read as LF).
 pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
+    if src.len() as u64 > limits::MAX_MAP_BYTES {
+        return Err(MapError::Invalid {
+            path: path_label.to_string(),
+            msg: format!(
+                "the map file is larger than the limit of {} bytes (4 MiB)",
+                limits::MAX_MAP_BYTES
+            ),
+        });
+    }
+    let src = src.strip_prefix(UTF8_BOM).unwrap_or(src);
+    // CR-only line endings (classic Mac): read each CR as a line feed, byte for byte, so
+    // positions stay right. A map with any LF is left as it is.
+    let owned;
+    let src = if src.contains('\r') && !src.contains('\n') {
+        owned = src.replace('\r', "\n");
+        owned.as_str()
+    } else {
+        src
+    };
     let ctx = Ctx {
         path: path_label,
         loc: Locator::new(src),
@@ -215,12 +362,8 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
     if file.version != FORMAT_VERSION {
         return Err(ctx.at(ctx.loc.top_value("version"), version_message(file.version)));
     }
-    if file.name.trim().is_empty() {
-        return Err(ctx.at(
-            ctx.loc.top_value("name"),
-            "the map name is empty".to_string(),
-        ));
-    }
+    check_text(&ctx, &file)?;
+    check_settings(&ctx, &file.settings)?;
     let built = match &file.world {
         WorldSpec::Grid { cells } => build_grid(&ctx, cells)?,
         WorldSpec::Parking {
@@ -232,6 +375,16 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
             raster,
         } => build_parking(&ctx, *car, *step, *start, *target, *tolerance, raster)?,
     };
+    if built.mdp.n_states > limits::MAX_STATES {
+        return Err(ctx.at(
+            ctx.loc.top_value("world"),
+            format!(
+                "the world has {} states; the limit is {}",
+                built.mdp.n_states,
+                limits::MAX_STATES
+            ),
+        ));
+    }
     let places = resolve_places(&ctx, &file, &built)?;
     Ok(World {
         name: file.name,
@@ -243,6 +396,70 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
         train_starts: places.train_starts,
         settings: file.settings,
     })
+}
+
+/// The `name` and `description`: not empty (name), not too long, and free of control
+/// characters, which would reach the terminal (escape sequences) and, for the name, file names.
+fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
+    let name_at = ctx.loc.top_value("name");
+    if file.name.trim().is_empty() {
+        return Err(ctx.at(name_at, "the map name is empty".to_string()));
+    }
+    for (key, text, at, max) in [
+        ("name", &file.name, name_at, limits::MAX_NAME_CHARS),
+        (
+            "description",
+            &file.description,
+            ctx.loc.top_value("description"),
+            limits::MAX_DESCRIPTION_CHARS,
+        ),
+    ] {
+        if let Some((i, ch)) = text.chars().enumerate().find(|(_, c)| c.is_control()) {
+            return Err(ctx.at(
+                ctx.loc.char_in_string(at, i).or(at),
+                format!(
+                    "the map {key} contains the control character U+{:04X}; control characters (escapes, tabs, newlines) are not allowed in it",
+                    u32::from(ch)
+                ),
+            ));
+        }
+        let n = text.chars().count();
+        if n > max {
+            return Err(ctx.at(
+                at,
+                format!("the map {key} has {n} characters; the limit is {max}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every setting the map gives, against its range in [`limits`], at the setting's place.
+fn check_settings(ctx: &Ctx, s: &Settings) -> Result<(), MapError> {
+    let defaults = crate::irl::irlff::TrainConfig::default();
+    let lambda = s.lambda.unwrap_or(defaults.lambda);
+    let checks: [(&str, Option<Result<(), String>>); 7] = [
+        ("step_thr", s.step_thr.map(limits::check_step_thr)),
+        ("gamma", s.gamma.map(limits::check_gamma)),
+        ("lr", s.lr.map(limits::check_lr)),
+        ("iters", s.iters.map(limits::check_iters)),
+        ("lambda", s.lambda.map(limits::check_lambda)),
+        (
+            "alpha_lambda",
+            s.alpha_lambda.map(limits::check_alpha_lambda),
+        ),
+        (
+            "lambda_min",
+            s.lambda_min.map(|v| limits::check_lambda_min(v, lambda)),
+        ),
+    ];
+    for (key, check) in checks {
+        if let Some(Err(why)) = check {
+            let at = ctx.loc.value_in(ctx.loc.top_value("settings"), key);
+            return Err(ctx.at(at, format!("setting {why}")));
+        }
+    }
+    Ok(())
 }
 
 fn version_message(v: i64) -> String {
@@ -257,6 +474,40 @@ struct Built {
     start_at: Option<usize>,
     /// Human label of the start place.
     start_label: String,
+}
+
+/// Refuse more than `max` rows, or a row of more than `max` characters, before any row is
+/// looked at cell by cell (`what`: "grid"; `rows`/`row`/`unit`: the words of its messages).
+#[allow(clippy::too_many_arguments)]
+fn check_side(
+    ctx: &Ctx,
+    list_at: Option<usize>,
+    rows: &[String],
+    what: &str,
+    rows_word: &str,
+    row_word: &str,
+    unit: &str,
+    max: usize,
+) -> Result<(), MapError> {
+    if rows.len() > max {
+        return Err(ctx.at(
+            ctx.loc.item(list_at, max).or(list_at),
+            format!(
+                "the {what} has {} {rows_word}; the limit is {max}",
+                rows.len()
+            ),
+        ));
+    }
+    for (r, row) in rows.iter().enumerate() {
+        let len = row.chars().count();
+        if len > max {
+            return Err(ctx.at(
+                ctx.loc.item(list_at, r),
+                format!("{row_word} {r} has {len} {unit}; the limit is {max}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError> {
@@ -274,6 +525,16 @@ fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError> {
             "row 0 is empty; every row needs at least one cell".to_string(),
         ));
     }
+    check_side(
+        ctx,
+        cells_at,
+        cells,
+        "grid",
+        "rows",
+        "row",
+        "cells",
+        limits::MAX_GRID_SIDE,
+    )?;
     let mut start: Option<(usize, usize)> = None;
     let mut goal: Option<(usize, usize)> = None;
     let mut start_at = None;
@@ -409,6 +670,30 @@ fn build_parking(
             ),
         ));
     }
+    let side = limits::MAX_RASTER_SIDE as i32;
+    if car.length > side || car.width > side {
+        return Err(ctx.at(
+            ctx.loc.world_value("car"),
+            format!(
+                "the car is {}x{} pixels; the limit is {side} pixels each way (the raster's limit)",
+                car.length, car.width
+            ),
+        ));
+    }
+    if step > side {
+        return Err(ctx.at(
+            ctx.loc.world_value("step"),
+            format!("the step is {step} pixels; the limit is {side}"),
+        ));
+    }
+    // Four corners, each at most a raster's width plus height away: larger is meaningless.
+    let max_tolerance = 8 * side;
+    if tolerance > max_tolerance {
+        return Err(ctx.at(
+            ctx.loc.world_value("tolerance"),
+            format!("the tolerance is {tolerance}; the limit is {max_tolerance}"),
+        ));
+    }
     if step < 1 {
         return Err(ctx.at(
             ctx.loc.world_value("step"),
@@ -446,6 +731,16 @@ fn build_parking(
             "raster row 0 is empty; every row needs at least one pixel".to_string(),
         ));
     }
+    check_side(
+        ctx,
+        raster_at,
+        raster,
+        "raster",
+        "pixel rows",
+        "raster row",
+        "pixels",
+        limits::MAX_RASTER_SIDE,
+    )?;
     let height = raster.len();
     let mut pixels = Vec::with_capacity(width * height);
     for (y, row) in raster.iter().enumerate() {
@@ -647,6 +942,25 @@ fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result<Places, Ma
         }
         Ok(out)
     };
+    for (list, places) in [
+        (List::Subgoals, &file.subgoals),
+        (List::TestStarts, &file.test_starts),
+        (List::TrainStarts, &file.train_starts),
+    ] {
+        if places.len() > limits::MAX_PLACES {
+            return Err(ctx.at(
+                ctx.loc
+                    .item(ctx.loc.top_value(list.key()), limits::MAX_PLACES)
+                    .or(ctx.loc.top_value(list.key())),
+                format!(
+                    "`{}` lists {} places; the limit is {}",
+                    list.key(),
+                    places.len(),
+                    limits::MAX_PLACES
+                ),
+            ));
+        }
+    }
     let subgoals = resolve(List::Subgoals, &file.subgoals)?;
     let test_starts = resolve(List::TestStarts, &file.test_starts)?;
     let train_listed = resolve(List::TrainStarts, &file.train_starts)?;
@@ -684,6 +998,21 @@ fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result<Places, Ma
     let unreached = |d: &[u32], s: StateId| d.get(s as usize).is_none_or(|&d| d == UNREACHED);
     for (i, &s) in subgoals.iter().enumerate() {
         let at = || ctx.loc.item(ctx.loc.top_value("subgoals"), i);
+        let at_goal = mdp.is_goal.get(s as usize).copied().unwrap_or(false);
+        if s == start || at_goal {
+            let what = if s == start {
+                "the map's start"
+            } else {
+                "at the goal"
+            };
+            return Err(ctx.at(
+                at(),
+                format!(
+                    "subgoal {} is {what}, which would make a subtask of zero steps; a subgoal lies between the start and the goal",
+                    file.subgoals[i]
+                ),
+            ));
+        }
         if unreached(&from_start, s) {
             return Err(ctx.at(
                 at(),
@@ -933,15 +1262,7 @@ impl<'a> Locator<'a> {
 
     /// 1-based line and column (in characters) of a byte offset.
     fn line_col(&self, off: usize) -> (usize, usize) {
-        let mut off = off.min(self.src.len());
-        while !self.src.is_char_boundary(off) {
-            off -= 1;
-        }
-        let before = &self.src[..off];
-        let line = 1 + before.matches('\n').count();
-        let line_start = before.rfind('\n').map_or(0, |p| p + 1);
-        let col = 1 + before[line_start..].chars().count();
-        (line, col)
+        line_col(self.src, off)
     }
 
     /// The index of the bracket closing the one opened at `open` (or `toks.len()`).
@@ -1070,6 +1391,19 @@ impl<'a> Locator<'a> {
         }
         None
     }
+}
+
+/// 1-based line and column (in characters) of byte offset `off` of `src`.
+fn line_col(src: &str, off: usize) -> (usize, usize) {
+    let mut off = off.min(src.len());
+    while !src.is_char_boundary(off) {
+        off -= 1;
+    }
+    let before = &src[..off];
+    let line = 1 + before.matches('\n').count();
+    let line_start = before.rfind('\n').map_or(0, |p| p + 1);
+    let col = 1 + before[line_start..].chars().count();
+    (line, col)
 }
 
 /// The number of `#` of a raw string starting at `b[i]` (after the `r`), if one starts there.
