@@ -1,4 +1,4 @@
-//! The `hiirl` binary: `info` on a good map (JSON) and on a bad map (exit code 2).
+//! The `hiirl` binary: `info` on a good map (JSON), on a bad map (exit code 2), and on map paths that are pipes, FIFOs or devices.
 
 use std::process::Command;
 
@@ -61,4 +61,113 @@ fn help_lists_info() {
     let out = hiirl(&["--help"]);
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("info"));
+}
+
+/// Run `cmd` (`hiirl`, or a shell that runs it) from the crate root; fail if it takes over 10 s.
+fn hiirl_promptly(mut cmd: Command) -> std::process::Output {
+    use std::time::{Duration, Instant};
+    let mut child = cmd
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let start = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > Duration::from_secs(10) {
+            let _ = child.kill();
+            panic!("hiirl did not answer within 10 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+#[test]
+fn info_on_a_fifo_with_no_writer_answers_at_once() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let fifo = dir.path().join("map.ron");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success());
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hiirl"));
+    cmd.arg("info").arg(&fifo);
+    let out = hiirl_promptly(cmd);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: {}: the map path is a pipe that gave no data (a named pipe that nothing writes to?)",
+            fifo.display()
+        )
+    );
+}
+
+#[test]
+fn info_reads_a_map_from_process_substitution() {
+    for map in ["maps/grid12.ron", "maps/parking.ron"] {
+        let mut cmd = Command::new("bash");
+        cmd.args(["-c", r#""$0" info --json <(cat "$1")"#])
+            .arg(env!("CARGO_BIN_EXE_hiirl"))
+            .arg(map);
+        let out = hiirl_promptly(cmd);
+        assert!(
+            out.status.success(),
+            "{map}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let name = std::path::Path::new(map)
+            .file_stem()
+            .and_then(|s| s.to_str());
+        assert_eq!(v["name"].as_str(), name);
+    }
+}
+
+#[test]
+fn info_refuses_an_endless_pipe_and_a_device_at_once() {
+    let mut cmd = Command::new("bash");
+    cmd.args(["-c", r#""$0" info <(cat /dev/zero)"#])
+        .arg(env!("CARGO_BIN_EXE_hiirl"));
+    let out = hiirl_promptly(cmd);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.ends_with(": the map file is larger than the limit of 4194304 bytes (4 MiB)\n"),
+        "{err}"
+    );
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hiirl"));
+    cmd.args(["info", "/dev/zero"]);
+    let out = hiirl_promptly(cmd);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "error: /dev/zero: the map path is a device or socket, not a map file; give a regular file or a pipe\n"
+    );
+}
+
+#[test]
+fn info_refuses_terminal_escapes_in_the_name_with_exit_2() {
+    let out = hiirl(&["info", "tests/bad_maps/name_control_char.ron"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+    assert!(
+        err.contains(
+            "name_control_char.ron:4:14: the map name contains the control character U+001B"
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn info_refuses_an_out_of_range_setting_with_exit_2() {
+    let out = hiirl(&["info", "tests/bad_maps/settings_gamma_one.ron"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("settings_gamma_one.ron:19:42: setting gamma = 1 is out of range"),
+        "{err}"
+    );
 }
