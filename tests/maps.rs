@@ -402,3 +402,142 @@ proptest! {
         let _ = parse_world(&src, "fuzz.ron");
     }
 }
+
+/// grid12's text with a `settings: (...)` entry added before its closing parenthesis.
+fn grid12_with_settings(settings: &str) -> String {
+    let src = std::fs::read_to_string("maps/grid12.ron").expect("read");
+    let tail = src.rfind(')').expect("closing paren");
+    let body = src[..tail].trim_end().trim_end_matches(',');
+    format!("{body},\n    settings: ({settings}),\n)\n")
+}
+
+/// A float as RON writes it (`NaN`, `inf`, `-inf`, `0.5`, `1e300`).
+fn ron_float(v: f64) -> String {
+    ron::to_string(&v).expect("a float serialises")
+}
+
+/// Values a hostile settings block might hold: non-finite, zero, negative, tiny, huge, normal.
+fn wild_float() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(0.0),
+        Just(-0.0),
+        Just(1.0),
+        Just(f64::MAX),
+        Just(f64::MIN_POSITIVE),
+        -1e6f64..1e6,
+        0.0f64..1.0,
+    ]
+}
+
+/// A small parking lot with the given car, step, start, target and tolerance.
+fn small_parking(
+    car: (i32, i32),
+    step: i32,
+    start: (i32, i32, u8),
+    target: (i32, i32, u8),
+    tolerance: i32,
+) -> String {
+    let rows: Vec<String> = (0..6).map(|_| "\"............\"".to_string()).collect();
+    format!(
+        "(version: 1, name: \"p\", world: Parking(car: (length: {}, width: {}), step: {step}, start: (x: {}, y: {}, heading: {}), target: (x: {}, y: {}, heading: {}), tolerance: {tolerance}, raster: [{}]), test_starts: [Pose(x: {}, y: {}, heading: 0)])",
+        car.0, car.1, start.0, start.1, start.2, target.0, target.1, target.2, rows.join(", "), start.0.wrapping_add(1), start.1
+    )
+}
+
+fn wild_i32() -> impl Strategy<Value = i32> {
+    prop_oneof![
+        Just(i32::MAX),
+        Just(i32::MIN),
+        Just(0),
+        Just(-1),
+        -3i32..20,
+        any::<i32>()
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(support::fuzz_cases()))]
+
+    /// A grid with more rows or longer rows than the limit is refused (never built, never a panic).
+    #[test]
+    fn oversized_grids_are_refused(big in (limits::MAX_GRID_SIDE + 1)..(2 * limits::MAX_GRID_SIDE), small in 1usize..4, tall in any::<bool>()) {
+        let (rows, cols) = if tall { (big, small) } else { (small, big) };
+        let mut cells: Vec<String> = (0..rows).map(|_| ".".repeat(cols)).collect();
+        cells[0].replace_range(0..1, "S");
+        let last = cells.len() - 1;
+        cells[last].replace_range(cols - 1.., "G");
+        let cells: Vec<String> = cells.iter().map(|r| format!("{r:?}")).collect();
+        let src = format!("(version: 1, name: \"big\", world: Grid(cells: [{}]), test_starts: [Cell(0, 0)])", cells.join(","));
+        let err = parse_world(&src, "fuzz.ron").map(|_| ()).unwrap_err().to_string();
+        prop_assert!(err.starts_with("fuzz.ron:") && err.ends_with("the limit is 256"), "{}", err);
+    }
+
+    /// Every float setting is accepted exactly when its range in `limits` allows it, and a
+    /// refusal names the setting; NaN, infinities and negatives never get through.
+    #[test]
+    fn float_settings_follow_the_limits(key in 0usize..5, v in wild_float()) {
+        let lambda = hiirl::irl::irlff::TrainConfig::default().lambda;
+        let (name, ok) = match key {
+            0 => ("gamma", limits::check_gamma(v)),
+            1 => ("lr", limits::check_lr(v)),
+            2 => ("lambda", limits::check_lambda(v)),
+            3 => ("alpha_lambda", limits::check_alpha_lambda(v)),
+            _ => ("lambda_min", limits::check_lambda_min(v, lambda)),
+        };
+        let src = grid12_with_settings(&format!("{name}: Some({})", ron_float(v)));
+        match (parse_world(&src, "fuzz.ron"), ok) {
+            (Ok(w), Ok(())) => prop_assert!(v.is_finite() && v > 0.0, "{} accepted {}", name, w.name),
+            (Err(e), Err(why)) => prop_assert!(e.to_string().ends_with(&format!("setting {why}")), "{}", e),
+            (Ok(_), Err(why)) => prop_assert!(false, "accepted although {}", why),
+            (Err(e), Ok(())) => prop_assert!(false, "{} = {} refused: {}", name, v, e),
+        }
+    }
+
+    /// Integer settings likewise, over their whole type.
+    #[test]
+    fn integer_settings_follow_the_limits(iters in prop_oneof![Just(0u64), Just(u64::MAX), 0u64..200_000, any::<u64>()], step_thr in prop_oneof![Just(u32::MAX), 0u32..20_000, any::<u32>()]) {
+        let src = grid12_with_settings(&format!("iters: Some({iters}), step_thr: Some({step_thr})"));
+        let ok = limits::check_iters(iters as usize).is_ok() && limits::check_step_thr(step_thr).is_ok();
+        let got = parse_world(&src, "fuzz.ron");
+        prop_assert_eq!(got.is_ok(), ok, "{:?}", got.err().map(|e| e.to_string()));
+    }
+
+    /// A name or description with a control character anywhere is refused; without one it loads.
+    #[test]
+    fn control_characters_in_text_are_refused(chars in proptest::collection::vec(prop::sample::select(vec!['a', 'Z', ' ', 'é', '→', '\u{1b}', '\u{7}', '\u{9b}', '\n', '\t', '\r', '\u{7f}', '\0']), 1..12), in_name in any::<bool>()) {
+        let text: String = chars.iter().collect();
+        let escaped: String = chars.iter().map(|c| format!("\\u{{{:x}}}", u32::from(*c))).collect();
+        let src = std::fs::read_to_string("maps/grid12.ron").expect("read");
+        let src = if in_name {
+            src.replacen("name: \"grid12\"", &format!("name: \"{escaped}\""), 1)
+        } else {
+            let start = src.find("description: \"").expect("description") + "description: \"".len();
+            let end = start + src[start..].find('"').expect("end quote");
+            format!("{}{escaped}{}", &src[..start], &src[end..])
+        };
+        let control = text.chars().any(char::is_control);
+        match parse_world(&src, "fuzz.ron") {
+            Ok(w) => {
+                prop_assert!(!control);
+                prop_assert!(!w.name.chars().chain(w.description.chars()).any(char::is_control));
+            }
+            Err(e) => {
+                let e = e.to_string();
+                prop_assert!(control || text.trim().is_empty(), "{}", e);
+            }
+        }
+    }
+
+    /// Extreme car sizes, steps, poses and tolerances in a parking map load or are refused,
+    /// never a panic or an overflow.
+    #[test]
+    fn extreme_parking_numbers_never_panic(car in (wild_i32(), wild_i32()), step in wild_i32(), start in (wild_i32(), wild_i32(), 0u8..6), target in (wild_i32(), wild_i32(), 0u8..6), tolerance in wild_i32()) {
+        let src = small_parking(car, step, start, target, tolerance);
+        if let Err(e) = parse_world(&src, "fuzz.ron") {
+            prop_assert!(e.to_string().starts_with("fuzz.ron"));
+        }
+    }
+}
