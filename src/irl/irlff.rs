@@ -77,6 +77,87 @@ impl TrainConfig {
     }
 }
 
+/// Allowed ranges of the training settings, shared by the command line, the map's `settings`
+/// and saved sessions, so that nothing out of range reaches the net or the planner.
+pub mod limits {
+    /// Discount factor: strictly between 0 and 1 (1 or more makes soft value iteration diverge).
+    pub const GAMMA: (f64, f64) = (0.0, 1.0);
+    /// Adam learning rate: greater than 0, at most 10.
+    pub const LR_MAX: f64 = 10.0;
+    /// Training iterations per round: 1 to 100 000 (more is hours per round on the CPU).
+    pub const ITERS: std::ops::RangeInclusive<usize> = 1..=100_000;
+    /// IRLFF lambda and its floor: greater than 0, at most 1e12.
+    pub const LAMBDA_MAX: f64 = 1e12;
+    /// Lambda's annealing factor: greater than 0, at most 1.
+    pub const ALPHA_LAMBDA_MAX: f64 = 1.0;
+    /// Convolution channels of the reward net: 1 to 256 (a save asking for more would build a
+    /// net of gigabytes before its weights are checked).
+    pub const CHANNELS: std::ops::RangeInclusive<usize> = 1..=256;
+    /// FC1 width (IRLFF's feature count): 1 to 1024.
+    pub const FC1: std::ops::RangeInclusive<usize> = 1..=1024;
+    /// Soft value iteration's sweep cap: 1 to 1 000 000.
+    pub const MAX_SWEEPS: std::ops::RangeInclusive<usize> = 1..=1_000_000;
+
+    /// `Ok` if `v` is a finite number with `0 < v <= hi`, else the message naming `what`.
+    pub fn positive_at_most(what: &str, v: f64, hi: f64) -> Result<(), String> {
+        if v.is_finite() && v > 0.0 && v <= hi {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} {v} is out of range: it must be > 0 and <= {hi}"
+            ))
+        }
+    }
+
+    /// `Ok` if `v` is a discount factor strictly between 0 and 1.
+    pub fn gamma(v: f64) -> Result<(), String> {
+        if v.is_finite() && v > GAMMA.0 && v < GAMMA.1 {
+            Ok(())
+        } else {
+            Err(format!("gamma {v} is out of range: it must be > 0 and < 1"))
+        }
+    }
+
+    /// `Ok` if `v` lies in `range`, else the message naming `what`.
+    pub fn count(
+        what: &str,
+        v: usize,
+        range: std::ops::RangeInclusive<usize>,
+    ) -> Result<(), String> {
+        if range.contains(&v) {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} {v} is out of range: it must be in {}..={}",
+                range.start(),
+                range.end()
+            ))
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Check every setting against [`limits`]; the message names the first one out of range.
+    pub fn validate(&self) -> Result<(), String> {
+        limits::positive_at_most("lr", self.lr, limits::LR_MAX)?;
+        limits::count("iters", self.iters, limits::ITERS)?;
+        limits::positive_at_most("lambda", self.lambda, limits::LAMBDA_MAX)?;
+        limits::positive_at_most("alpha_lambda", self.alpha_lambda, limits::ALPHA_LAMBDA_MAX)?;
+        limits::positive_at_most("lambda_min", self.lambda_min, limits::LAMBDA_MAX)?;
+        limits::count("net channels", self.shape.channels, limits::CHANNELS)?;
+        limits::count("net fc1 width", self.shape.fc1, limits::FC1)?;
+        limits::gamma(self.planner.gamma)?;
+        limits::positive_at_most("planner vi_tol", self.planner.vi_tol, 1.0)?;
+        limits::positive_at_most("planner svf_tol", self.planner.svf_tol, 1.0)?;
+        limits::count(
+            "planner max_sweeps",
+            self.planner.max_sweeps,
+            limits::MAX_SWEEPS,
+        )?;
+        Ok(())
+    }
+}
+
 /// Why training stopped with an error.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {

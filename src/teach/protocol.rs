@@ -96,6 +96,31 @@ impl ProtocolConfig {
     }
 }
 
+/// Largest `step_thr`: far beyond any subtask (the parking lot's longest is about 60 steps),
+/// and small enough that `step_min + step_thr` cannot overflow.
+pub const STEP_THR_MAX: u32 = 10_000;
+/// Allowed interaction rounds T: at least one (0 would be a run that asks nothing), at most 1000.
+pub const ROUNDS: std::ops::RangeInclusive<usize> = 1..=1000;
+/// Allowed initial full demonstrations and attempts per round.
+pub const PER_ROUND: std::ops::RangeInclusive<usize> = 1..=100;
+
+impl ProtocolConfig {
+    /// Check every setting against its allowed range; the message names the first one out of it.
+    pub fn validate(&self) -> Result<(), String> {
+        use crate::irl::irlff::limits::count;
+        if self.step_thr > STEP_THR_MAX {
+            return Err(format!(
+                "step_thr {} is out of range: it must be in 0..={STEP_THR_MAX}",
+                self.step_thr
+            ));
+        }
+        count("rounds", self.rounds, ROUNDS)?;
+        count("initial_demos", self.initial_demos, PER_ROUND)?;
+        count("attempts", self.attempts, PER_ROUND)?;
+        Ok(())
+    }
+}
+
 /// Who gave a demonstration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Giver {
@@ -467,7 +492,9 @@ impl Protocol {
             let Some(step_min) = paths::step_min(mdp, from, &targets) else {
                 continue;
             };
-            let cap = (step_min + self.cfg.step_thr) as usize;
+            // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
+            // a short cap nor allow billions of steps.
+            let cap = step_min.saturating_add(self.cfg.step_thr.min(STEP_THR_MAX)) as usize;
             let reached = |s: StateId| targets.contains(&s);
             let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
             let ok = reached(run.last());
@@ -548,4 +575,42 @@ fn check_demo(
         )));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::irl::irlff::TrainConfig;
+    use crate::teach::driver::Run;
+    use crate::teach::AutoExpert;
+
+    /// A `step_thr` of `u32::MAX` (never allowed in by the CLI or a save, but a library caller
+    /// can set it) neither overflows `step_min + step_thr` nor lets an attempt run unbounded.
+    #[test]
+    fn a_huge_step_thr_neither_overflows_nor_runs_unbounded() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+        let world = crate::world::map_file::load_world(&path).unwrap();
+        let pcfg = ProtocolConfig {
+            step_thr: u32::MAX,
+            rounds: 2,
+            ..ProtocolConfig::default()
+        };
+        let tcfg = TrainConfig {
+            iters: 2,
+            ..TrainConfig::default()
+        };
+        let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 3).unwrap();
+        run.run(&world, &mut AutoExpert, Some(2), &mut |_| {})
+            .unwrap();
+        assert_eq!(run.protocol.curve().len(), 2);
+        assert!(!run.protocol.last_attempts().is_empty());
+        let bound = world.mdp.n_states + STEP_THR_MAX as usize + 1;
+        for (t, _) in run.protocol.last_attempts() {
+            assert!(
+                t.states.len() <= bound,
+                "an attempt of {} states",
+                t.states.len()
+            );
+        }
+    }
 }
