@@ -287,3 +287,212 @@ fn fixture() -> &'static (String, hiirl::world::World) {
         )
     })
 }
+
+/// `edit` applied to a good save must be refused untouched with `want`, quickly, and nothing
+/// else in the folder may appear or change.
+fn edit_refused(path: &Path, good: &str, from: &str, to: &str, want: &str) {
+    let edited = good.replacen(from, to, 1);
+    assert_ne!(edited, good, "`{from}` is not in the save");
+    std::fs::write(path, &edited).unwrap();
+    let dir = path.parent().unwrap();
+    let listing = || {
+        let mut v: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| {
+                let p = e.unwrap().path();
+                let bytes = std::fs::read(&p).unwrap();
+                (p, bytes)
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let before = listing();
+    let started = std::time::Instant::now();
+    let err = store::load(path).err().expect("the load was refused");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(10),
+        "{to}: took {:?}",
+        started.elapsed()
+    );
+    assert!(err.to_string().contains(want), "{to}: {err}");
+    assert_eq!(before, listing(), "a refused load changed the folder");
+}
+
+#[test]
+fn out_of_range_settings_absurd_rounds_and_huge_nets_are_refused_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let good = std::fs::read_to_string(&path).unwrap();
+    let cases = [
+        // A net this wide took 4.8 GB and a minute to build before its weights were checked.
+        (
+            "channels: 16,",
+            "channels: 100000,",
+            "net channels 100000 is out of range: it must be in 1..=256",
+        ),
+        ("fc1: 32,", "fc1: 0,", "net fc1 width 0 is out of range"),
+        ("lr: 0.01,", "lr: inf,", "lr inf is out of range"),
+        ("lr: 0.01,", "lr: NaN,", "lr NaN is out of range"),
+        ("lr: 0.01,", "lr: -0.01,", "lr -0.01 is out of range"),
+        (
+            "gamma: 0.98,",
+            "gamma: 1.0,",
+            "gamma 1 is out of range: it must be > 0 and < 1",
+        ),
+        ("gamma: 0.98,", "gamma: 2.0,", "gamma 2 is out of range"),
+        ("gamma: 0.98,", "gamma: NaN,", "gamma NaN is out of range"),
+        (
+            "iters: 12,",
+            "iters: 0,",
+            "iters 0 is out of range: it must be in 1..=100000",
+        ),
+        (
+            "iters: 12,",
+            "iters: 18446744073709551615,",
+            "iters 18446744073709551615 is out of range",
+        ),
+        (
+            "lambda: 1000.0,",
+            "lambda: 0.0,",
+            "lambda 0 is out of range",
+        ),
+        (
+            "lambda_min: 100.0,",
+            "lambda_min: -1.0,",
+            "lambda_min -1 is out of range",
+        ),
+        (
+            "alpha_lambda: 0.95,",
+            "alpha_lambda: 1.5,",
+            "alpha_lambda 1.5 is out of range",
+        ),
+        (
+            "max_sweeps: 20000,",
+            "max_sweeps: 0,",
+            "planner max_sweeps 0 is out of range",
+        ),
+        (
+            "step_thr: 4,",
+            "step_thr: 4294967295,",
+            "step_thr 4294967295 is out of range: it must be in 0..=10000",
+        ),
+        (
+            "rounds: 3,",
+            "rounds: 0,",
+            "rounds 0 is out of range: it must be in 1..=1000",
+        ),
+        (
+            "\n        round: 1,",
+            "\n        round: 18446744073709551615,",
+            "round 18446744073709551615 is past the session's 3 rounds",
+        ),
+    ];
+    for (from, to, want) in cases {
+        edit_refused(&path, &good, from, to, want);
+    }
+    // `hiirl sessions` marks such a save damaged with the same reason.
+    std::fs::write(
+        &path,
+        good.replacen("channels: 16,", "channels: 100000,", 1),
+    )
+    .unwrap();
+    let list = store::list(dir.path()).unwrap();
+    let mine = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
+    assert!(
+        matches!(&mine.state, store::ListingState::Damaged(why) if why.contains("net channels 100000")),
+        "{:?}",
+        mine.state
+    );
+}
+
+#[test]
+fn invalid_utf8_and_a_byte_order_mark_are_refused_at_their_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let good = std::fs::read_to_string(&path).unwrap();
+    let label = path.display().to_string();
+
+    std::fs::write(&path, format!("\u{feff}{good}")).unwrap();
+    let err = refused(&path, &format!("{label}:1:1: "));
+    assert!(err.to_string().contains("byte-order mark"), "{err}");
+
+    // A 0xFF byte in place of the `s` of `    seed: ...`.
+    let at = good.find("\n    seed:").unwrap() + 1 + 4;
+    let line = good[..at].matches('\n').count() + 1;
+    let mut bytes = good.clone().into_bytes();
+    bytes[at] = 0xff;
+    std::fs::write(&path, bytes).unwrap();
+    let err = refused(&path, &format!("{label}:{line}:5: "));
+    assert!(err.to_string().contains("not valid UTF-8"), "{err}");
+}
+
+/// An out-of-range value for one setting (in the save's RON syntax) with the field it replaces.
+fn bad_setting() -> impl Strategy<Value = (&'static str, String)> {
+    let non_finite = prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)];
+    let float = move |field: &'static str, hi: f64| {
+        prop_oneof![
+            non_finite.clone(),
+            Just(0.0),
+            -1e300..0.0f64,
+            (hi * 1.000_001)..1e300
+        ]
+        .prop_map(move |v| (field, format!("{v:?}")))
+    };
+    let count = |field: &'static str, lo: u64, hi: u64| {
+        let low = if lo > 0 {
+            Just(0u64).boxed()
+        } else {
+            (hi + 1..=u64::MAX).boxed()
+        };
+        prop_oneof![low, hi + 1..=u64::MAX].prop_map(move |v| (field, v.to_string()))
+    };
+    prop_oneof![
+        float("lr", 10.0),
+        float("lambda", 1e12),
+        float("lambda_min", 1e12),
+        float("alpha_lambda", 1.0),
+        float("gamma", 1.0),
+        Just(("gamma", "1.0".to_string())),
+        float("vi_tol", 1.0),
+        float("svf_tol", 1.0),
+        count("iters", 1, 100_000),
+        count("channels", 1, 256),
+        count("fc1", 1, 1024),
+        count("max_sweeps", 1, 1_000_000),
+        count("initial_demos", 1, 100),
+        count("attempts", 1, 100),
+        count("rounds", 1, 1000),
+        (10_001..=u64::from(u32::MAX)).prop_map(|v| ("step_thr", v.to_string())),
+        // The fixture has 3 rounds; any round past them is absurd.
+        (4..=u64::MAX).prop_map(|v| ("round", v.to_string())),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(support::fuzz_cases()))]
+
+    /// A save with any out-of-range, non-finite or huge setting or count is refused, quickly,
+    /// touching nothing (never a panic, never a net built for it).
+    #[test]
+    fn out_of_range_settings_are_always_refused_untouched((field, value) in bad_setting()) {
+        let (good, _) = fixture();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.ron");
+        // Replace the field's first value at the protocol/train level (8 or more spaces deep).
+        let key = format!("\n        {field}: ");
+        let key = if good.contains(&key) { key } else { format!("\n            {field}: ") };
+        let at = good.find(&key).unwrap() + key.len();
+        let end = at + good[at..].find(',').unwrap();
+        let edited = format!("{}{value}{}", &good[..at], &good[end..]);
+        std::fs::write(&path, &edited).unwrap();
+        let started = std::time::Instant::now();
+        let err = store::load(&path).err();
+        prop_assert!(started.elapsed() < std::time::Duration::from_secs(10));
+        let err = err.expect("an out-of-range save was loaded");
+        // The weights file is absent here, so only the settings check can give this message.
+        prop_assert!(err.to_string().contains("out of range"), "{field}: {value}: {err}");
+        prop_assert_eq!(std::fs::read_to_string(&path).unwrap(), edited);
+        prop_assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}

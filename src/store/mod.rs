@@ -223,11 +223,67 @@ pub fn parse_session(text: &str, path_label: &str) -> Result<SessionFile, StoreE
             });
         }
     }
-    ron::from_str::<SessionFile>(text).map_err(|e| StoreError::At {
+    if text.starts_with('\u{feff}') {
+        return Err(StoreError::At {
+            path: path_label.into(),
+            line: 1,
+            col: 1,
+            msg: "not a valid session: the file starts with a UTF-8 byte-order mark (BOM); save it without one".into(),
+        });
+    }
+    let session = ron::from_str::<SessionFile>(text).map_err(|e| StoreError::At {
         path: path_label.into(),
         line: e.span.start.line,
         col: e.span.start.col,
         msg: format!("not a valid session: {}", e.code),
+    })?;
+    validate_session(&session, path_label)?;
+    Ok(session)
+}
+
+/// Refuse a parsed session whose settings or counts are out of range, before anything is built
+/// from it (a net of `channels: 100000` would take gigabytes; a round of `u64::MAX` is no round).
+fn validate_session(session: &SessionFile, path_label: &str) -> Result<(), StoreError> {
+    let invalid = |msg: String| StoreError::Invalid {
+        path: path_label.into(),
+        msg: format!("its settings are out of range: {msg}"),
+    };
+    session.train.validate().map_err(invalid)?;
+    let cfg = session.protocol.config();
+    cfg.validate().map_err(invalid)?;
+    let round = session.protocol.round();
+    if round > cfg.rounds {
+        return Err(invalid(format!(
+            "round {round} is past the session's {} rounds",
+            cfg.rounds
+        )));
+    }
+    let points = session.protocol.curve().len();
+    if points > cfg.rounds + 1 {
+        return Err(invalid(format!(
+            "{points} learning-curve points for {} rounds (at most {})",
+            cfg.rounds,
+            cfg.rounds + 1
+        )));
+    }
+    Ok(())
+}
+
+/// The text of a session file's bytes; invalid UTF-8 is refused at its line and column.
+fn session_text(bytes: Vec<u8>, path_label: &str) -> Result<String, StoreError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let good = &bytes[..e.utf8_error().valid_up_to()];
+        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+        let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        // valid_up_to ends on a character boundary, so this slice is valid UTF-8.
+        let col = std::str::from_utf8(&good[line_start..]).map_or(1, |s| s.chars().count() + 1);
+        StoreError::At {
+            path: path_label.into(),
+            line,
+            col,
+            msg: "not a valid session: the file is not valid UTF-8 text".into(),
+        }
     })
 }
 
@@ -243,8 +299,10 @@ fn find_version(text: &str) -> Option<i64> {
 
 /// Read and parse a session file.
 pub fn read_session_file(path: &Path) -> Result<SessionFile, StoreError> {
-    let text = fs::read_to_string(path).map_err(|e| io_err(path, e))?;
-    parse_session(&text, &path.display().to_string())
+    let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
+    let label = path.display().to_string();
+    let text = session_text(bytes, &label)?;
+    parse_session(&text, &label)
 }
 
 /// A loaded session, ready to go on.
