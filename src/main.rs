@@ -2,9 +2,10 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use hiirl::irl::irlff::TrainConfig;
+use hiirl::irl::irlff::{limits, TrainConfig};
 use hiirl::irl::net::NetKind;
 use hiirl::teach::driver::{Event, Run};
+use hiirl::teach::protocol::{ROUNDS, STEP_THR_MAX};
 use hiirl::teach::{AutoExpert, Method, ProtocolConfig};
 use hiirl::world::map_file::load_world;
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
@@ -54,11 +55,11 @@ enum Command {
         #[arg(long, default_value = "maps/grid12.ron")]
         map: PathBuf,
         /// The method: hiirl, wos (no subgoals), wr (random subgoals) or maxent (offline).
-        #[arg(long, default_value = "hiirl")]
-        method: String,
+        #[arg(long, default_value = "hiirl", value_parser = parse_method)]
+        method: Method,
         /// The reward net: map-fcn or state-cnn.
-        #[arg(long, default_value = "map-fcn")]
-        net: String,
+        #[arg(long, default_value = "map-fcn", value_parser = parse_net)]
+        net: NetKind,
         /// The seed of every random choice.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -78,34 +79,34 @@ enum Command {
         #[arg(long, default_value = "maps/grid16.ron")]
         map: PathBuf,
         /// The method: hiirl, wos (no subgoals), wr (random subgoals) or maxent (offline).
-        #[arg(long, default_value = "hiirl")]
-        method: String,
+        #[arg(long, default_value = "hiirl", value_parser = parse_method)]
+        method: Method,
         /// The reward net: map-fcn or state-cnn.
-        #[arg(long, default_value = "map-fcn")]
-        net: String,
+        #[arg(long, default_value = "map-fcn", value_parser = parse_net)]
+        net: NetKind,
         /// The seed of every random choice.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Stop after this many training rounds (save with --save, go on later with --load).
-        #[arg(long)]
+        #[arg(long, value_parser = ranged::<usize>(0, ROUNDS.end() + 1))]
         rounds: Option<usize>,
-        /// The protocol's number of interaction rounds T (default 10).
-        #[arg(long)]
+        /// The protocol's number of interaction rounds T (default 10; 0 is refused).
+        #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
         protocol_rounds: Option<usize>,
         /// Extra steps beyond the shortest path before the agent counts as struggling.
-        #[arg(long)]
+        #[arg(long, value_parser = ranged::<u32>(0, STEP_THR_MAX as usize))]
         step_thr: Option<u32>,
         /// Training iterations per round.
-        #[arg(long)]
+        #[arg(long, value_parser = ranged::<usize>(*limits::ITERS.start(), *limits::ITERS.end()))]
         iters: Option<usize>,
         /// Initial IRLFF lambda (theta_f = feature difference / lambda).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| positive_float(s, "lambda", limits::LAMBDA_MAX))]
         lambda: Option<f64>,
         /// IRLFF lambda's floor.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| positive_float(s, "lambda-min", limits::LAMBDA_MAX))]
         lambda_min: Option<f64>,
         /// Adam learning rate of the reward net.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| positive_float(s, "lr", limits::LR_MAX))]
         lr: Option<f64>,
         /// Print a machine summary as JSON on stdout.
         #[arg(long)]
@@ -143,22 +144,27 @@ enum Command {
         )]
         maps: Vec<PathBuf>,
         /// Methods, comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "maxent,hiirl,wos,wr")]
-        methods: Vec<String>,
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "maxent,hiirl,wos,wr",
+            value_parser = parse_method
+        )]
+        methods: Vec<Method>,
         /// The reward net: map-fcn or state-cnn.
-        #[arg(long, default_value = "map-fcn")]
-        net: String,
+        #[arg(long, default_value = "map-fcn", value_parser = parse_net)]
+        net: NetKind,
         /// Seeds 1..=N.
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = 5, value_parser = ranged::<u64>(1, SEEDS_MAX))]
         seeds: u64,
         /// Interaction rounds per run (default: the protocol's).
-        #[arg(long)]
+        #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
         rounds: Option<usize>,
         /// Training iterations per round.
-        #[arg(long)]
+        #[arg(long, value_parser = ranged::<usize>(*limits::ITERS.start(), *limits::ITERS.end()))]
         iters: Option<usize>,
         /// Runs in parallel.
-        #[arg(long, default_value_t = 2)]
+        #[arg(long, default_value_t = 2, value_parser = ranged::<usize>(1, JOBS_MAX))]
         jobs: usize,
         /// Output folder (results.json, summary.md, one SVG and PNG per map).
         #[arg(long, default_value = "results")]
@@ -174,15 +180,50 @@ enum Command {
         )]
         maps: Vec<PathBuf>,
         /// Reward nets to time, comma-separated (`map-fcn`, `state-cnn`).
-        #[arg(long, value_delimiter = ',', default_value = "map-fcn")]
-        nets: Vec<String>,
+        #[arg(long, value_delimiter = ',', default_value = "map-fcn", value_parser = parse_net)]
+        nets: Vec<NetKind>,
         /// Training steps to time per map and net.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, value_parser = ranged::<usize>(1, BENCH_STEPS_MAX))]
         steps: usize,
         /// Print the figures as JSON.
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Most seeds an experiment runs per map and method.
+const SEEDS_MAX: usize = 1000;
+/// Most parallel runs of an experiment.
+const JOBS_MAX: usize = 64;
+/// Most training steps `bench` times per map and net.
+const BENCH_STEPS_MAX: usize = 100_000;
+
+/// A clap parser of an integer flag in `lo..=hi`; clap's message gives the range.
+fn ranged<T>(lo: usize, hi: usize) -> clap::builder::RangedU64ValueParser<T>
+where
+    T: TryFrom<u64> + Clone + Send + Sync + 'static,
+    <T as TryFrom<u64>>::Error: std::fmt::Display,
+{
+    clap::builder::RangedU64ValueParser::<T>::new().range(lo as u64..=hi as u64)
+}
+
+/// Parse a float flag that must be finite, > 0 and <= `hi`.
+fn positive_float(s: &str, what: &str, hi: f64) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number (a {what} must be > 0 and <= {hi})"))?;
+    limits::positive_at_most(what, v, hi)?;
+    Ok(v)
+}
+
+/// Parse `--method` (the one message with the allowed values, for every subcommand).
+fn parse_method(s: &str) -> Result<Method, String> {
+    Method::parse(s).ok_or_else(|| format!("unknown method `{s}` (use hiirl, wos, wr or maxent)"))
+}
+
+/// Parse `--net`/`--nets` (the one message with the allowed values, for every subcommand).
+fn parse_net(s: &str) -> Result<NetKind, String> {
+    NetKind::parse(s).ok_or_else(|| format!("unknown net `{s}` (use map-fcn or state-cnn)"))
 }
 
 fn main() -> ExitCode {
@@ -244,7 +285,7 @@ fn run(cli: Cli) -> Result<()> {
                 if tuned {
                     anyhow::bail!("--watch takes only --map, --method, --net and --seed");
                 }
-                return teach(map, &method, &net, seed, true, None, None);
+                return teach(map, method, net, seed, true, None, None);
             }
             if let Some(path) = load {
                 let loaded = hiirl::store::load(&path)?;
@@ -277,13 +318,18 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
             let world = load_world(&map)?;
-            let (pcfg, mut tcfg) = configs(&world, &net, protocol_rounds, step_thr, iters)?;
-            tcfg.lambda = lambda.unwrap_or(tcfg.lambda);
-            tcfg.lambda_min = lambda_min.unwrap_or(tcfg.lambda_min);
-            tcfg.lr = lr.unwrap_or(tcfg.lr);
-            let method = Method::parse(&method).ok_or_else(|| {
-                anyhow::anyhow!("unknown method `{method}` (use hiirl, wos, wr or maxent)")
-            })?;
+            let (pcfg, tcfg) = configs(
+                &world,
+                net,
+                Overrides {
+                    rounds: protocol_rounds,
+                    step_thr,
+                    iters,
+                    lambda,
+                    lambda_min,
+                    lr,
+                },
+            )?;
             let run = Run::new(&world, method, pcfg, tcfg, seed)?;
             let target = save.map(|n| hiirl::store::save_path(&n));
             replay(world, &map, run, &mut AutoExpert, rounds, json, target)
@@ -297,7 +343,7 @@ fn run(cli: Cli) -> Result<()> {
             auto,
             load,
             save,
-        } => teach(map, &method, &net, seed, auto, load, save),
+        } => teach(map, method, net, seed, auto, load, save),
         Command::Experiment {
             maps,
             methods,
@@ -307,7 +353,7 @@ fn run(cli: Cli) -> Result<()> {
             iters,
             jobs,
             out,
-        } => experiment(&maps, &methods, &net, seeds, rounds, iters, jobs, &out),
+        } => experiment(&maps, &methods, net, seeds, rounds, iters, jobs, &out),
         Command::Bench {
             maps,
             nets,
@@ -320,18 +366,13 @@ fn run(cli: Cli) -> Result<()> {
 /// `hiirl teach` (and `hiirl replay --watch`): the interactive teaching session.
 fn teach(
     map: PathBuf,
-    method: &str,
-    net: &str,
+    method: Method,
+    net: NetKind,
     seed: u64,
     auto: bool,
     load: Option<PathBuf>,
     save: Option<String>,
 ) -> Result<()> {
-    let method = Method::parse(method).ok_or_else(|| {
-        anyhow::anyhow!("unknown method `{method}` (use hiirl, wos, wr or maxent)")
-    })?;
-    let net = NetKind::parse(net)
-        .ok_or_else(|| anyhow::anyhow!("unknown net `{net}` (use map-fcn or state-cnn)"))?;
     hiirl::tui::run(hiirl::tui::TeachOptions {
         map,
         method,
@@ -348,28 +389,32 @@ fn teach(
     })
 }
 
-/// The protocol and training settings for `world`, with the command line's overrides.
-fn configs(
-    world: &World,
-    net: &str,
+/// The command line's overrides of a map's settings (each already range-checked by clap).
+#[derive(Debug, Default, Clone, Copy)]
+struct Overrides {
     rounds: Option<usize>,
     step_thr: Option<u32>,
     iters: Option<usize>,
-) -> Result<(ProtocolConfig, TrainConfig)> {
-    let kind = NetKind::parse(net)
-        .ok_or_else(|| anyhow::anyhow!("unknown net `{net}` (use map-fcn or state-cnn)"))?;
+    lambda: Option<f64>,
+    lambda_min: Option<f64>,
+    lr: Option<f64>,
+}
+
+/// The protocol and training settings for `world`, with the command line's overrides, refused
+/// (before any run starts) if the map's own settings are out of range.
+fn configs(world: &World, net: NetKind, over: Overrides) -> Result<(ProtocolConfig, TrainConfig)> {
     let mut pcfg = ProtocolConfig::for_world(world);
-    if let Some(r) = rounds {
-        pcfg.rounds = r;
-    }
-    if let Some(t) = step_thr {
-        pcfg.step_thr = t;
-    }
+    pcfg.rounds = over.rounds.unwrap_or(pcfg.rounds);
+    pcfg.step_thr = over.step_thr.unwrap_or(pcfg.step_thr);
     let mut tcfg = TrainConfig::for_world(world);
-    tcfg.net = kind;
-    if let Some(i) = iters {
-        tcfg.iters = i;
-    }
+    tcfg.net = net;
+    tcfg.iters = over.iters.unwrap_or(tcfg.iters);
+    tcfg.lambda = over.lambda.unwrap_or(tcfg.lambda);
+    tcfg.lambda_min = over.lambda_min.unwrap_or(tcfg.lambda_min);
+    tcfg.lr = over.lr.unwrap_or(tcfg.lr);
+    pcfg.validate()
+        .and_then(|()| tcfg.validate())
+        .map_err(|m| anyhow::anyhow!("the settings of map `{}`: {m}", world.name))?;
     Ok((pcfg, tcfg))
 }
 
@@ -526,37 +571,81 @@ fn format_time(secs: u64) -> String {
     format!("{y:04}-{mo:02}-{d:02} {h:02}:{m:02}")
 }
 
+/// File stems for the figures of `names` (map names): a slug of `[A-Za-z0-9_-]` (anything else
+/// becomes `_`), so a name cannot reach outside `--out`, made unique (ignoring case, for
+/// case-insensitive file systems) by a `-2`, `-3`... suffix when two maps collide.
+fn figure_stems(names: &[&str]) -> Vec<String> {
+    let mut taken = std::collections::HashSet::new();
+    names
+        .iter()
+        .map(|name| {
+            let mut slug: String = name
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .take(64)
+                .collect();
+            if slug.is_empty() {
+                slug = "map".into();
+            }
+            let mut stem = slug.clone();
+            let mut n = 2;
+            while !taken.insert(stem.to_ascii_lowercase()) {
+                stem = format!("{slug}-{n}");
+                n += 1;
+            }
+            stem
+        })
+        .collect()
+}
+
 /// `hiirl experiment`: every combination, in parallel, then results.json, figures and summary.md.
+/// Everything that can be checked (maps, settings, figure names, the output folder) is checked
+/// before the first run starts.
 #[allow(clippy::too_many_arguments)]
 fn experiment(
     maps: &[PathBuf],
-    methods: &[String],
-    net: &str,
+    methods: &[Method],
+    net: NetKind,
     seeds: u64,
     rounds: Option<usize>,
     iters: Option<usize>,
     jobs: usize,
     out: &std::path::Path,
 ) -> Result<()> {
+    use anyhow::Context;
     use std::sync::Mutex;
     let worlds = maps
         .iter()
         .map(|p| load_world(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let methods = methods
-        .iter()
-        .map(|m| Method::parse(m).ok_or_else(|| anyhow::anyhow!("unknown method `{m}`")))
-        .collect::<Result<Vec<_>>>()?;
+    let stems = figure_stems(&worlds.iter().map(|w| w.name.as_str()).collect::<Vec<_>>());
     let mut todo = Vec::new();
     for (w, world) in worlds.iter().enumerate() {
-        let (pcfg, tcfg) = configs(world, net, rounds, None, iters)?;
-        for &m in &methods {
+        let over = Overrides {
+            rounds,
+            iters,
+            ..Overrides::default()
+        };
+        let (pcfg, tcfg) = configs(world, net, over)?;
+        for &m in methods {
             for seed in 1..=seeds {
                 todo.push((w, m, seed, pcfg, tcfg));
             }
         }
     }
-    std::fs::create_dir_all(out)?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    // Fail now, not after hours of runs, if nothing can be written there.
+    let probe = out.join(format!(".hiirl-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("cannot write to the output folder {}", out.display()))?;
+    let _ = std::fs::remove_file(&probe);
     let bar = ProgressBar::new(todo.len() as u64).with_style(
         ProgressStyle::with_template(
             "{spinner} runs [{bar:30}] {pos}/{len}  {elapsed_precise}  {msg}",
@@ -566,7 +655,8 @@ fn experiment(
     );
     let started = std::time::Instant::now();
     let queue = Mutex::new(todo.into_iter());
-    let results: Mutex<Vec<hiirl::teach::driver::RunSummary>> = Mutex::new(Vec::new());
+    // Each summary with the index of its map (two maps may share a name).
+    let results: Mutex<Vec<(usize, hiirl::teach::driver::RunSummary)>> = Mutex::new(Vec::new());
     let failed: Mutex<Vec<String>> = Mutex::new(Vec::new());
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
@@ -589,7 +679,7 @@ fn experiment(
                             seed,
                             s.seconds
                         ));
-                        results.lock().expect("results lock").push(s);
+                        results.lock().expect("results lock").push((w, s));
                     }
                     Err(e) => failed.lock().expect("failed lock").push(format!(
                         "{} {} seed {seed}: {e}",
@@ -602,36 +692,42 @@ fn experiment(
         }
     });
     bar.finish_and_clear();
-    let mut runs = results.into_inner().expect("results lock");
-    runs.sort_by_key(|r| {
+    let mut tagged = results.into_inner().expect("results lock");
+    tagged.sort_by_key(|(w, r)| {
         (
-            worlds.iter().position(|w| w.name == r.map),
+            *w,
             Method::ALL.iter().position(|m| m.name() == r.method),
             r.seed,
         )
     });
+    let runs: Vec<hiirl::teach::driver::RunSummary> =
+        tagged.iter().map(|(_, r)| r.clone()).collect();
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let total = started.elapsed().as_secs_f64();
     let doc = serde_json::json!({ "command": command, "wall_seconds": total, "runs": runs });
-    std::fs::write(
-        out.join("results.json"),
-        serde_json::to_string_pretty(&doc)?,
-    )?;
-    for world in &worlds {
-        let mine: Vec<&hiirl::teach::driver::RunSummary> =
-            runs.iter().filter(|r| r.map == world.name).collect();
+    let results_path = out.join("results.json");
+    std::fs::write(&results_path, serde_json::to_string_pretty(&doc)?)
+        .with_context(|| format!("cannot write {}", results_path.display()))?;
+    for (w, world) in worlds.iter().enumerate() {
+        let mine: Vec<&hiirl::teach::driver::RunSummary> = tagged
+            .iter()
+            .filter(|(i, _)| *i == w)
+            .map(|(_, r)| r)
+            .collect();
         if mine.is_empty() {
             continue;
         }
         let bands = hiirl::report::bands(&mine);
-        let title = format!("{} ({} net, {} seeds)", world.name, net, seeds);
-        hiirl::report::write_figures(&out.join(&world.name), &title, &bands, mine[0].oracle_steps)?;
+        let title = format!("{} ({} net, {} seeds)", world.name, net.name(), seeds);
+        hiirl::report::write_figures(&out.join(&stems[w]), &title, &bands, mine[0].oracle_steps)?;
     }
     let mut md = hiirl::report::summary_markdown(&runs, &command);
     md.push_str(&format!(
         "Wall time of the whole experiment: {total:.0} s with {jobs} parallel runs.\n"
     ));
-    std::fs::write(out.join("summary.md"), md)?;
+    let summary_path = out.join("summary.md");
+    std::fs::write(&summary_path, md)
+        .with_context(|| format!("cannot write {}", summary_path.display()))?;
     let failed = failed.into_inner().expect("failed lock");
     println!(
         "{} runs in {total:.0} s; wrote {}",
@@ -648,14 +744,7 @@ fn experiment(
 }
 
 /// `hiirl bench`: time the tabular passes and IRLFF training steps on each map.
-fn bench(maps: &[PathBuf], nets: &[String], steps: usize, json: bool) -> Result<()> {
-    let kinds = nets
-        .iter()
-        .map(|n| {
-            NetKind::parse(n)
-                .ok_or_else(|| anyhow::anyhow!("unknown net `{n}` (use map-fcn or state-cnn)"))
-        })
-        .collect::<Result<Vec<_>>>()?;
+fn bench(maps: &[PathBuf], kinds: &[NetKind], steps: usize, json: bool) -> Result<()> {
     if cfg!(debug_assertions) {
         eprintln!(
             "warning: this is a debug build; run `cargo run --release -- bench` for real figures"
@@ -667,7 +756,7 @@ fn bench(maps: &[PathBuf], nets: &[String], steps: usize, json: bool) -> Result<
         let world = load_world(path)?;
         let mut found =
             hiirl::bench::bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
-        for &kind in &kinds {
+        for &kind in kinds {
             found.push(hiirl::bench::bench_train_step(&world, kind, &cfg, steps)?);
         }
         for (w, h) in [(120u16, 45u16), (200, 60)] {

@@ -62,3 +62,109 @@ fn help_lists_info() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("info"));
 }
+
+/// `hiirl ARGS` must be refused by the command line itself: exit code 2, `want` in stderr,
+/// nothing on stdout (so no run started).
+fn refused(args: &[&str], want: &str) {
+    let out = hiirl(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(want), "{args:?}: {err}");
+    assert!(out.stdout.is_empty(), "{args:?} printed output");
+}
+
+#[test]
+fn numeric_flags_are_refused_with_their_range() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["replay", "--step-thr", "4294967295"],
+            "4294967295 is not in 0..=10000",
+        ),
+        (&["replay", "--iters", "0"], "0 is not in 1..=100000"),
+        (
+            &["replay", "--iters", "18446744073709551615"],
+            "is not in 1..=100000",
+        ),
+        (&["replay", "--rounds", "1002"], "1002 is not in 0..=1001"),
+        (
+            &["replay", "--lr", "0"],
+            "lr 0 is out of range: it must be > 0 and <= 10",
+        ),
+        (&["replay", "--lr", "inf"], "lr inf is out of range"),
+        (&["replay", "--lr", "NaN"], "lr NaN is out of range"),
+        (&["replay", "--lambda", "-1"], "lambda -1 is out of range"),
+        (&["replay", "--lambda", "nan"], "lambda NaN is out of range"),
+        (
+            &["replay", "--lambda-min", "0"],
+            "lambda-min 0 is out of range",
+        ),
+        (&["replay", "--lr", "fast"], "`fast` is not a number"),
+        (&["experiment", "--iters", "0"], "0 is not in 1..=100000"),
+        (&["experiment", "--rounds", "0"], "0 is not in 1..=1000"),
+        (&["experiment", "--jobs", "0"], "0 is not in 1..=64"),
+        (
+            &["experiment", "--seeds", "1001"],
+            "1001 is not in 1..=1000",
+        ),
+    ];
+    for (args, want) in cases {
+        refused(args, want);
+    }
+}
+
+#[test]
+fn zero_seeds_zero_bench_steps_and_zero_protocol_rounds_are_refused() {
+    refused(&["experiment", "--seeds", "0"], "0 is not in 1..=1000");
+    refused(&["bench", "--steps", "0"], "0 is not in 1..=100000");
+    // T = 0 would be a run that asks for nothing: refused rather than silently running a round.
+    refused(
+        &[
+            "replay",
+            "--map",
+            "maps/grid12.ron",
+            "--protocol-rounds",
+            "0",
+        ],
+        "0 is not in 1..=1000",
+    );
+}
+
+#[test]
+fn a_bad_method_or_net_gives_one_message_with_the_allowed_values_everywhere() {
+    let method = "unknown method `dagger` (use hiirl, wos, wr or maxent)";
+    refused(&["replay", "--method", "dagger"], method);
+    refused(&["teach", "--method", "dagger"], method);
+    refused(&["experiment", "--methods", "hiirl,dagger"], method);
+    let net = "unknown net `mlp` (use map-fcn or state-cnn)";
+    refused(&["replay", "--net", "mlp"], net);
+    refused(&["teach", "--net", "mlp"], net);
+    refused(&["experiment", "--net", "mlp"], net);
+    refused(&["bench", "--nets", "map-fcn,mlp"], net);
+}
+
+#[test]
+fn a_map_whose_settings_are_out_of_range_is_refused_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"),
+    )
+    .unwrap();
+    // grid12 has no settings of its own: add one with a discount of 1.
+    let map = dir.path().join("gamma1.ron");
+    let edited = text.replacen("name:", "settings: (gamma: Some(1.0)),\n    name:", 1);
+    assert_ne!(edited, text);
+    std::fs::write(&map, edited).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .current_dir(dir.path())
+        .args(["replay", "--iters", "1", "--map"])
+        .arg(&map)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("gamma 1 is out of range: it must be > 0 and < 1"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+}

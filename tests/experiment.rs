@@ -103,3 +103,101 @@ fn unknown_method_is_a_clear_error() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown method `dagger`"));
 }
+
+/// grid12 under another `name`, written to `path`.
+fn renamed_grid12(path: &std::path::Path, name: &str) {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"),
+    )
+    .unwrap();
+    let edited = text.replacen("name: \"grid12\"", &format!("name: {name:?}"), 1);
+    assert_ne!(edited, text);
+    std::fs::write(path, edited).unwrap();
+}
+
+#[test]
+fn figure_names_are_safe_unique_slugs_of_the_map_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a").join("b");
+    let maps = [
+        ("m1.ron", "../../escaped"),
+        ("m2.ron", "../../escaped"),
+        ("m3.ron", "with/slash"),
+    ];
+    for (file, name) in maps {
+        renamed_grid12(&dir.path().join(file), name);
+    }
+    let list = maps
+        .iter()
+        .map(|(f, _)| dir.path().join(f).display().to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let run = hiirl()
+        .args([
+            "experiment",
+            "--methods",
+            "hiirl",
+            "--seeds",
+            "1",
+            "--rounds",
+            "1",
+            "--iters",
+            "2",
+            "--maps",
+            &list,
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for stem in ["______escaped", "______escaped-2", "with_slash"] {
+        for ext in ["svg", "png"] {
+            let f = out.join(format!("{stem}.{ext}"));
+            assert!(f.is_file(), "missing {}", f.display());
+        }
+    }
+    // Nothing was written outside --out.
+    for outside in [
+        dir.path().join("escaped.svg"),
+        dir.path().join("escaped.png"),
+    ] {
+        assert!(!outside.exists(), "{} was written", outside.display());
+    }
+    let mut names: Vec<_> = std::fs::read_dir(dir.path().join("a"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["b"]);
+}
+
+#[test]
+fn an_unusable_out_folder_is_named_and_refused_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let out = blocker.join("results");
+    let started = std::time::Instant::now();
+    let run = hiirl()
+        .args(["experiment", "--maps", "maps/grid12.ron", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(
+        err.contains(&format!(
+            "cannot create the output folder {}",
+            out.display()
+        )),
+        "{err}"
+    );
+    // The default experiment is 80 runs of minutes each: refusing took no run at all.
+    assert!(started.elapsed() < std::time::Duration::from_secs(20));
+    assert!(run.stdout.is_empty());
+}
