@@ -2,6 +2,7 @@
 
 pub mod error;
 pub mod grid;
+pub mod limits;
 pub mod map_file;
 pub mod mdp;
 pub mod parking;

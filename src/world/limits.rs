@@ -1,0 +1,199 @@
+//! The allowed ranges of every teaching and training setting and the size limits of a map file,
+//! in one place, so the map loader, the command line and the save loader refuse the same values.
+//!
+//! Each `check_*` function returns `Ok(())` or a sentence naming the setting, the value and the
+//! allowed range, e.g. `gamma = 1 is out of range: it must be greater than 0 and less than 1`.
+//! The sentence has no path or flag in it, so each caller can put it after its own place
+//! (`path:line:col: `, clap's `invalid value` line, a save's path).
+
+/// Largest map file read, in bytes (4 MiB; the bundled 256x256 parking map is about 70 KiB).
+pub const MAX_MAP_BYTES: u64 = 4 * 1024 * 1024;
+/// Most rows and most columns of a grid.
+pub const MAX_GRID_SIDE: usize = 256;
+/// Most pixel rows and most pixel columns of a parking raster (the paper's lot is 256x256).
+pub const MAX_RASTER_SIDE: usize = 256;
+/// Most states of a world: four headings on every pixel of the largest raster.
+pub const MAX_STATES: usize = 4 * MAX_RASTER_SIDE * MAX_RASTER_SIDE;
+/// Most places in each of `subgoals`, `test_starts` and `train_starts`.
+pub const MAX_PLACES: usize = 1024;
+/// Most characters of a map's `name`.
+pub const MAX_NAME_CHARS: usize = 64;
+/// Most characters of a map's `description`.
+pub const MAX_DESCRIPTION_CHARS: usize = 1000;
+
+/// Largest `step_thr` (extra steps beyond the optimum before the agent struggles).
+pub const MAX_STEP_THR: u32 = 10_000;
+/// Fewest training iterations per round.
+pub const MIN_ITERS: usize = 1;
+/// Most training iterations per round.
+pub const MAX_ITERS: usize = 100_000;
+
+/// `step_thr` must be in `0..=MAX_STEP_THR`.
+pub fn check_step_thr(v: u32) -> Result<(), String> {
+    if v <= MAX_STEP_THR {
+        Ok(())
+    } else {
+        Err(format!(
+            "step_thr = {v} is out of range: it must be from 0 to {MAX_STEP_THR}"
+        ))
+    }
+}
+
+/// `iters` must be in `MIN_ITERS..=MAX_ITERS`.
+pub fn check_iters(v: usize) -> Result<(), String> {
+    if (MIN_ITERS..=MAX_ITERS).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!(
+            "iters = {v} is out of range: it must be from {MIN_ITERS} to {MAX_ITERS}"
+        ))
+    }
+}
+
+/// The discount `gamma` must be finite, greater than 0 and less than 1.
+pub fn check_gamma(v: f64) -> Result<(), String> {
+    open_unit("gamma", v, false)
+}
+
+/// The learning rate `lr` must be finite and greater than 0.
+pub fn check_lr(v: f64) -> Result<(), String> {
+    positive("lr", v)
+}
+
+/// IRLFF's initial `lambda` must be finite and greater than 0.
+pub fn check_lambda(v: f64) -> Result<(), String> {
+    positive("lambda", v)
+}
+
+/// The annealing factor `alpha_lambda` must be greater than 0 and at most 1.
+pub fn check_alpha_lambda(v: f64) -> Result<(), String> {
+    open_unit("alpha_lambda", v, true)
+}
+
+/// The floor `lambda_min` must be finite, greater than 0, and at most the initial `lambda` it
+/// is used with (the caller passes the lambda in effect, the default when none is given).
+pub fn check_lambda_min(v: f64, lambda: f64) -> Result<(), String> {
+    positive("lambda_min", v)?;
+    if v <= lambda {
+        Ok(())
+    } else {
+        Err(format!(
+            "lambda_min = {v} is out of range: it must be at most lambda, which is {lambda}"
+        ))
+    }
+}
+
+/// `name` in `(0, 1)`, or `(0, 1]` when `one_allowed`; NaN and infinities are refused.
+fn open_unit(name: &str, v: f64, one_allowed: bool) -> Result<(), String> {
+    let ok = v > 0.0 && (v < 1.0 || (one_allowed && v == 1.0));
+    if ok {
+        Ok(())
+    } else {
+        let upper = if one_allowed {
+            "at most 1"
+        } else {
+            "less than 1"
+        };
+        Err(format!(
+            "{name} = {v} is out of range: it must be greater than 0 and {upper}"
+        ))
+    }
+}
+
+/// `name` finite and greater than 0.
+fn positive(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} = {v} is out of range: it must be a finite number greater than 0"
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gamma_is_open_unit_interval() {
+        for ok in [1e-9, 0.5, 0.99, 0.999_999] {
+            assert_eq!(check_gamma(ok), Ok(()), "{ok}");
+        }
+        for bad in [
+            0.0,
+            -0.1,
+            1.0,
+            2.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            assert!(check_gamma(bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            check_gamma(1.0).unwrap_err(),
+            "gamma = 1 is out of range: it must be greater than 0 and less than 1"
+        );
+    }
+
+    #[test]
+    fn alpha_lambda_allows_one() {
+        assert_eq!(check_alpha_lambda(1.0), Ok(()));
+        assert_eq!(check_alpha_lambda(0.95), Ok(()));
+        for bad in [0.0, 1.000_001, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(check_alpha_lambda(bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            check_alpha_lambda(2.0).unwrap_err(),
+            "alpha_lambda = 2 is out of range: it must be greater than 0 and at most 1"
+        );
+    }
+
+    #[test]
+    fn lr_and_lambda_are_finite_positive() {
+        for check in [check_lr, check_lambda] {
+            assert_eq!(check(0.01), Ok(()));
+            assert_eq!(check(1e6), Ok(()));
+            for bad in [0.0, -0.01, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                assert!(check(bad).is_err(), "{bad}");
+            }
+        }
+        assert_eq!(
+            check_lr(f64::INFINITY).unwrap_err(),
+            "lr = inf is out of range: it must be a finite number greater than 0"
+        );
+        assert_eq!(
+            check_lambda(f64::NAN).unwrap_err(),
+            "lambda = NaN is out of range: it must be a finite number greater than 0"
+        );
+    }
+
+    #[test]
+    fn lambda_min_is_positive_and_at_most_lambda() {
+        assert_eq!(check_lambda_min(100.0, 1000.0), Ok(()));
+        assert_eq!(check_lambda_min(1000.0, 1000.0), Ok(()));
+        assert_eq!(
+            check_lambda_min(1000.5, 1000.0).unwrap_err(),
+            "lambda_min = 1000.5 is out of range: it must be at most lambda, which is 1000"
+        );
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(check_lambda_min(bad, f64::INFINITY).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn integer_settings_have_bounds() {
+        assert_eq!(check_step_thr(0), Ok(()));
+        assert_eq!(check_step_thr(MAX_STEP_THR), Ok(()));
+        assert_eq!(
+            check_step_thr(u32::MAX).unwrap_err(),
+            "step_thr = 4294967295 is out of range: it must be from 0 to 10000"
+        );
+        assert_eq!(check_iters(1), Ok(()));
+        assert_eq!(check_iters(MAX_ITERS), Ok(()));
+        assert!(check_iters(0).is_err());
+        assert!(check_iters(MAX_ITERS + 1).is_err());
+        assert!(check_iters(usize::MAX).is_err());
+    }
+}
