@@ -2,11 +2,12 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use hiirl::irl::irlff::{limits, TrainConfig};
+use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
 use hiirl::teach::driver::{Event, Run};
-use hiirl::teach::protocol::{ROUNDS, STEP_THR_MAX};
+use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::{AutoExpert, Method, ProtocolConfig};
+use hiirl::world::limits;
 use hiirl::world::map_file::load_world;
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{Layout, MapError, StateId, World};
@@ -94,19 +95,19 @@ enum Command {
         #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
         protocol_rounds: Option<usize>,
         /// Extra steps beyond the shortest path before the agent counts as struggling.
-        #[arg(long, value_parser = ranged::<u32>(0, STEP_THR_MAX as usize))]
+        #[arg(long, value_parser = ranged::<u32>(0, limits::MAX_STEP_THR as usize))]
         step_thr: Option<u32>,
         /// Training iterations per round.
-        #[arg(long, value_parser = ranged::<usize>(*limits::ITERS.start(), *limits::ITERS.end()))]
+        #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
         iters: Option<usize>,
         /// Initial IRLFF lambda (theta_f = feature difference / lambda).
-        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| positive_float(s, "lambda", limits::LAMBDA_MAX))]
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lambda))]
         lambda: Option<f64>,
         /// IRLFF lambda's floor.
-        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| positive_float(s, "lambda-min", limits::LAMBDA_MAX))]
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, |v| limits::check_lambda_min(v, f64::MAX)))]
         lambda_min: Option<f64>,
         /// Adam learning rate of the reward net.
-        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| positive_float(s, "lr", limits::LR_MAX))]
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lr))]
         lr: Option<f64>,
         /// Print a machine summary as JSON on stdout.
         #[arg(long)]
@@ -161,7 +162,7 @@ enum Command {
         #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
         rounds: Option<usize>,
         /// Training iterations per round.
-        #[arg(long, value_parser = ranged::<usize>(*limits::ITERS.start(), *limits::ITERS.end()))]
+        #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
         iters: Option<usize>,
         /// Runs in parallel.
         #[arg(long, default_value_t = 2, value_parser = ranged::<usize>(1, JOBS_MAX))]
@@ -207,12 +208,11 @@ where
     clap::builder::RangedU64ValueParser::<T>::new().range(lo as u64..=hi as u64)
 }
 
-/// Parse a float flag that must be finite, > 0 and <= `hi`.
-fn positive_float(s: &str, what: &str, hi: f64) -> Result<f64, String> {
-    let v: f64 = s
-        .parse()
-        .map_err(|_| format!("`{s}` is not a number (a {what} must be > 0 and <= {hi})"))?;
-    limits::positive_at_most(what, v, hi)?;
+/// Parse a float flag and check it with its `world::limits` check (the map's settings and the
+/// saves use the same ones); the lambda_min <= lambda check comes once both are known.
+fn float_flag(s: &str, check: impl Fn(f64) -> Result<(), String>) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    check(v)?;
     Ok(v)
 }
 
@@ -414,7 +414,12 @@ fn configs(world: &World, net: NetKind, over: Overrides) -> Result<(ProtocolConf
     tcfg.lr = over.lr.unwrap_or(tcfg.lr);
     pcfg.validate()
         .and_then(|()| tcfg.validate())
-        .map_err(|m| anyhow::anyhow!("the settings of map `{}`: {m}", world.name))?;
+        .map_err(|m| {
+            anyhow::anyhow!(
+                "the settings for map `{}` (its own and the flags): {m}",
+                world.name
+            )
+        })?;
     Ok((pcfg, tcfg))
 }
 

@@ -88,15 +88,18 @@ fn numeric_flags_are_refused_with_their_range() {
         (&["replay", "--rounds", "1002"], "1002 is not in 0..=1001"),
         (
             &["replay", "--lr", "0"],
-            "lr 0 is out of range: it must be > 0 and <= 10",
+            "lr = 0 is out of range: it must be a finite number greater than 0",
         ),
-        (&["replay", "--lr", "inf"], "lr inf is out of range"),
-        (&["replay", "--lr", "NaN"], "lr NaN is out of range"),
-        (&["replay", "--lambda", "-1"], "lambda -1 is out of range"),
-        (&["replay", "--lambda", "nan"], "lambda NaN is out of range"),
+        (&["replay", "--lr", "inf"], "lr = inf is out of range"),
+        (&["replay", "--lr", "NaN"], "lr = NaN is out of range"),
+        (&["replay", "--lambda", "-1"], "lambda = -1 is out of range"),
+        (
+            &["replay", "--lambda", "nan"],
+            "lambda = NaN is out of range",
+        ),
         (
             &["replay", "--lambda-min", "0"],
-            "lambda-min 0 is out of range",
+            "lambda_min = 0 is out of range",
         ),
         (&["replay", "--lr", "fast"], "`fast` is not a number"),
         (&["experiment", "--iters", "0"], "0 is not in 1..=100000"),
@@ -163,7 +166,7 @@ fn a_map_whose_settings_are_out_of_range_is_refused_before_any_run() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{err}");
     assert!(
-        err.contains("gamma 1 is out of range: it must be > 0 and < 1"),
+        err.contains("gamma = 1 is out of range: it must be greater than 0 and less than 1"),
         "{err}"
     );
     assert!(out.stdout.is_empty());

@@ -329,58 +329,58 @@ fn out_of_range_settings_absurd_rounds_and_huge_nets_are_refused_untouched() {
         (
             "channels: 16,",
             "channels: 100000,",
-            "net channels 100000 is out of range: it must be in 1..=256",
+            "net channels = 100000 is out of range: it must be from 1 to 256",
         ),
-        ("fc1: 32,", "fc1: 0,", "net fc1 width 0 is out of range"),
-        ("lr: 0.01,", "lr: inf,", "lr inf is out of range"),
-        ("lr: 0.01,", "lr: NaN,", "lr NaN is out of range"),
-        ("lr: 0.01,", "lr: -0.01,", "lr -0.01 is out of range"),
+        ("fc1: 32,", "fc1: 0,", "net fc1 = 0 is out of range"),
+        ("lr: 0.01,", "lr: inf,", "lr = inf is out of range"),
+        ("lr: 0.01,", "lr: NaN,", "lr = NaN is out of range"),
+        ("lr: 0.01,", "lr: -0.01,", "lr = -0.01 is out of range"),
         (
             "gamma: 0.98,",
             "gamma: 1.0,",
-            "gamma 1 is out of range: it must be > 0 and < 1",
+            "gamma = 1 is out of range: it must be greater than 0 and less than 1",
         ),
-        ("gamma: 0.98,", "gamma: 2.0,", "gamma 2 is out of range"),
-        ("gamma: 0.98,", "gamma: NaN,", "gamma NaN is out of range"),
+        ("gamma: 0.98,", "gamma: 2.0,", "gamma = 2 is out of range"),
+        ("gamma: 0.98,", "gamma: NaN,", "gamma = NaN is out of range"),
         (
             "iters: 12,",
             "iters: 0,",
-            "iters 0 is out of range: it must be in 1..=100000",
+            "iters = 0 is out of range: it must be from 1 to 100000",
         ),
         (
             "iters: 12,",
             "iters: 18446744073709551615,",
-            "iters 18446744073709551615 is out of range",
+            "iters = 18446744073709551615 is out of range",
         ),
         (
             "lambda: 1000.0,",
             "lambda: 0.0,",
-            "lambda 0 is out of range",
+            "lambda = 0 is out of range",
         ),
         (
             "lambda_min: 100.0,",
             "lambda_min: -1.0,",
-            "lambda_min -1 is out of range",
+            "lambda_min = -1 is out of range",
         ),
         (
             "alpha_lambda: 0.95,",
             "alpha_lambda: 1.5,",
-            "alpha_lambda 1.5 is out of range",
+            "alpha_lambda = 1.5 is out of range",
         ),
         (
             "max_sweeps: 20000,",
             "max_sweeps: 0,",
-            "planner max_sweeps 0 is out of range",
+            "planner max_sweeps = 0 is out of range",
         ),
         (
             "step_thr: 4,",
             "step_thr: 4294967295,",
-            "step_thr 4294967295 is out of range: it must be in 0..=10000",
+            "step_thr = 4294967295 is out of range: it must be from 0 to 10000",
         ),
         (
             "rounds: 3,",
             "rounds: 0,",
-            "rounds 0 is out of range: it must be in 1..=1000",
+            "rounds = 0 is out of range: it must be from 1 to 1000",
         ),
         (
             "\n        round: 1,",
@@ -400,7 +400,7 @@ fn out_of_range_settings_absurd_rounds_and_huge_nets_are_refused_untouched() {
     let list = store::list(dir.path()).unwrap();
     let mine = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
     assert!(
-        matches!(&mine.state, store::ListingState::Damaged(why) if why.contains("net channels 100000")),
+        matches!(&mine.state, store::ListingState::Damaged(why) if why.contains("net channels = 100000")),
         "{:?}",
         mine.state
     );
@@ -430,14 +430,14 @@ fn invalid_utf8_and_a_byte_order_mark_are_refused_at_their_place() {
 /// An out-of-range value for one setting (in the save's RON syntax) with the field it replaces.
 fn bad_setting() -> impl Strategy<Value = (&'static str, String)> {
     let non_finite = prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)];
-    let float = move |field: &'static str, hi: f64| {
-        prop_oneof![
-            non_finite.clone(),
-            Just(0.0),
-            -1e300..0.0f64,
-            (hi * 1.000_001)..1e300
-        ]
-        .prop_map(move |v| (field, format!("{v:?}")))
+    // Below or at 0, non-finite, or above `hi` where the setting has an upper bound.
+    let float = move |field: &'static str, hi: Option<f64>| {
+        let low = prop_oneof![non_finite.clone(), Just(0.0), -1e300..0.0f64];
+        let any = match hi {
+            Some(hi) => prop_oneof![low, (hi * 1.000_001)..1e300].boxed(),
+            None => low.boxed(),
+        };
+        any.prop_map(move |v| (field, format!("{v:?}")))
     };
     let count = |field: &'static str, lo: u64, hi: u64| {
         let low = if lo > 0 {
@@ -448,14 +448,15 @@ fn bad_setting() -> impl Strategy<Value = (&'static str, String)> {
         prop_oneof![low, hi + 1..=u64::MAX].prop_map(move |v| (field, v.to_string()))
     };
     prop_oneof![
-        float("lr", 10.0),
-        float("lambda", 1e12),
-        float("lambda_min", 1e12),
-        float("alpha_lambda", 1.0),
-        float("gamma", 1.0),
+        float("lr", None),
+        float("lambda", None),
+        // Above the fixture's lambda of 1000.
+        float("lambda_min", Some(1000.0)),
+        float("alpha_lambda", Some(1.0)),
+        float("gamma", Some(1.0)),
         Just(("gamma", "1.0".to_string())),
-        float("vi_tol", 1.0),
-        float("svf_tol", 1.0),
+        float("vi_tol", Some(1.0)),
+        float("svf_tol", Some(1.0)),
         count("iters", 1, 100_000),
         count("channels", 1, 256),
         count("fc1", 1, 1024),

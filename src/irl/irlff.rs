@@ -77,48 +77,19 @@ impl TrainConfig {
     }
 }
 
-/// Allowed ranges of the training settings, shared by the command line, the map's `settings`
-/// and saved sessions, so that nothing out of range reaches the net or the planner.
+/// Allowed ranges of the training settings beyond the map's own (those are in
+/// [`crate::world::limits`], shared with the map loader): the net's width and the planner's
+/// tolerances, which only a save can set. Messages follow `world::limits`' form.
 pub mod limits {
-    /// Discount factor: strictly between 0 and 1 (1 or more makes soft value iteration diverge).
-    pub const GAMMA: (f64, f64) = (0.0, 1.0);
-    /// Adam learning rate: greater than 0, at most 10.
-    pub const LR_MAX: f64 = 10.0;
-    /// Training iterations per round: 1 to 100 000 (more is hours per round on the CPU).
-    pub const ITERS: std::ops::RangeInclusive<usize> = 1..=100_000;
-    /// IRLFF lambda and its floor: greater than 0, at most 1e12.
-    pub const LAMBDA_MAX: f64 = 1e12;
-    /// Lambda's annealing factor: greater than 0, at most 1.
-    pub const ALPHA_LAMBDA_MAX: f64 = 1.0;
-    /// Convolution channels of the reward net: 1 to 256 (a save asking for more would build a
-    /// net of gigabytes before its weights are checked).
+    /// Convolution channels of the reward net: 1 to 256 (a save asking for 100 000 built a
+    /// net of 4.8 GB before its weights were checked).
     pub const CHANNELS: std::ops::RangeInclusive<usize> = 1..=256;
     /// FC1 width (IRLFF's feature count): 1 to 1024.
     pub const FC1: std::ops::RangeInclusive<usize> = 1..=1024;
     /// Soft value iteration's sweep cap: 1 to 1 000 000.
     pub const MAX_SWEEPS: std::ops::RangeInclusive<usize> = 1..=1_000_000;
 
-    /// `Ok` if `v` is a finite number with `0 < v <= hi`, else the message naming `what`.
-    pub fn positive_at_most(what: &str, v: f64, hi: f64) -> Result<(), String> {
-        if v.is_finite() && v > 0.0 && v <= hi {
-            Ok(())
-        } else {
-            Err(format!(
-                "{what} {v} is out of range: it must be > 0 and <= {hi}"
-            ))
-        }
-    }
-
-    /// `Ok` if `v` is a discount factor strictly between 0 and 1.
-    pub fn gamma(v: f64) -> Result<(), String> {
-        if v.is_finite() && v > GAMMA.0 && v < GAMMA.1 {
-            Ok(())
-        } else {
-            Err(format!("gamma {v} is out of range: it must be > 0 and < 1"))
-        }
-    }
-
-    /// `Ok` if `v` lies in `range`, else the message naming `what`.
+    /// `Ok` if `v` lies in `range`, else the sentence naming `what`, `v` and the range.
     pub fn count(
         what: &str,
         v: usize,
@@ -128,27 +99,40 @@ pub mod limits {
             Ok(())
         } else {
             Err(format!(
-                "{what} {v} is out of range: it must be in {}..={}",
+                "{what} = {v} is out of range: it must be from {} to {}",
                 range.start(),
                 range.end()
+            ))
+        }
+    }
+
+    /// `Ok` if the tolerance `v` is greater than 0 and less than 1 (NaN refused).
+    pub fn tolerance(what: &str, v: f64) -> Result<(), String> {
+        if v > 0.0 && v < 1.0 {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} = {v} is out of range: it must be greater than 0 and less than 1"
             ))
         }
     }
 }
 
 impl TrainConfig {
-    /// Check every setting against [`limits`]; the message names the first one out of range.
+    /// Check every setting (the map's through [`crate::world::limits`], the rest through
+    /// [`limits`]); the sentence names the first one out of range.
     pub fn validate(&self) -> Result<(), String> {
-        limits::positive_at_most("lr", self.lr, limits::LR_MAX)?;
-        limits::count("iters", self.iters, limits::ITERS)?;
-        limits::positive_at_most("lambda", self.lambda, limits::LAMBDA_MAX)?;
-        limits::positive_at_most("alpha_lambda", self.alpha_lambda, limits::ALPHA_LAMBDA_MAX)?;
-        limits::positive_at_most("lambda_min", self.lambda_min, limits::LAMBDA_MAX)?;
+        use crate::world::limits as map;
+        map::check_lr(self.lr)?;
+        map::check_iters(self.iters)?;
+        map::check_lambda(self.lambda)?;
+        map::check_alpha_lambda(self.alpha_lambda)?;
+        map::check_lambda_min(self.lambda_min, self.lambda)?;
+        map::check_gamma(self.planner.gamma)?;
         limits::count("net channels", self.shape.channels, limits::CHANNELS)?;
-        limits::count("net fc1 width", self.shape.fc1, limits::FC1)?;
-        limits::gamma(self.planner.gamma)?;
-        limits::positive_at_most("planner vi_tol", self.planner.vi_tol, 1.0)?;
-        limits::positive_at_most("planner svf_tol", self.planner.svf_tol, 1.0)?;
+        limits::count("net fc1", self.shape.fc1, limits::FC1)?;
+        limits::tolerance("planner vi_tol", self.planner.vi_tol)?;
+        limits::tolerance("planner svf_tol", self.planner.svf_tol)?;
         limits::count(
             "planner max_sweeps",
             self.planner.max_sweeps,

@@ -3,6 +3,7 @@
 use super::eval::{evaluate, Evaluation};
 use crate::irl::rollout::rollout_until;
 use crate::irl::SoftPlan;
+use crate::world::limits::MAX_STEP_THR;
 use crate::world::{paths, StateId, Trajectory, World};
 use rand::seq::IndexedRandom;
 use rand::SeedableRng;
@@ -96,24 +97,17 @@ impl ProtocolConfig {
     }
 }
 
-/// Largest `step_thr`: far beyond any subtask (the parking lot's longest is about 60 steps),
-/// and small enough that `step_min + step_thr` cannot overflow.
-pub const STEP_THR_MAX: u32 = 10_000;
 /// Allowed interaction rounds T: at least one (0 would be a run that asks nothing), at most 1000.
 pub const ROUNDS: std::ops::RangeInclusive<usize> = 1..=1000;
 /// Allowed initial full demonstrations and attempts per round.
 pub const PER_ROUND: std::ops::RangeInclusive<usize> = 1..=100;
 
 impl ProtocolConfig {
-    /// Check every setting against its allowed range; the message names the first one out of it.
+    /// Check every setting (`step_thr` through [`crate::world::limits`]); the sentence names the
+    /// first one out of range.
     pub fn validate(&self) -> Result<(), String> {
         use crate::irl::irlff::limits::count;
-        if self.step_thr > STEP_THR_MAX {
-            return Err(format!(
-                "step_thr {} is out of range: it must be in 0..={STEP_THR_MAX}",
-                self.step_thr
-            ));
-        }
+        crate::world::limits::check_step_thr(self.step_thr)?;
         count("rounds", self.rounds, ROUNDS)?;
         count("initial_demos", self.initial_demos, PER_ROUND)?;
         count("attempts", self.attempts, PER_ROUND)?;
@@ -494,7 +488,7 @@ impl Protocol {
             };
             // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
             // a short cap nor allow billions of steps.
-            let cap = step_min.saturating_add(self.cfg.step_thr.min(STEP_THR_MAX)) as usize;
+            let cap = step_min.saturating_add(self.cfg.step_thr.min(MAX_STEP_THR)) as usize;
             let reached = |s: StateId| targets.contains(&s);
             let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
             let ok = reached(run.last());
@@ -604,7 +598,7 @@ mod tests {
             .unwrap();
         assert_eq!(run.protocol.curve().len(), 2);
         assert!(!run.protocol.last_attempts().is_empty());
-        let bound = world.mdp.n_states + STEP_THR_MAX as usize + 1;
+        let bound = world.mdp.n_states + MAX_STEP_THR as usize + 1;
         for (t, _) in run.protocol.last_attempts() {
             assert!(
                 t.states.len() <= bound,
