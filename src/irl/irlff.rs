@@ -79,6 +79,71 @@ impl TrainConfig {
     }
 }
 
+/// Allowed ranges of the training settings beyond the map's own (those are in
+/// [`crate::world::limits`], shared with the map loader): the net's width and the planner's
+/// tolerances, which only a save can set. Messages follow `world::limits`' form.
+pub mod limits {
+    /// Convolution channels of the reward net: 1 to 256 (a save asking for 100 000 built a
+    /// net of 4.8 GB before its weights were checked).
+    pub const CHANNELS: std::ops::RangeInclusive<usize> = 1..=256;
+    /// FC1 width (IRLFF's feature count): 1 to 1024.
+    pub const FC1: std::ops::RangeInclusive<usize> = 1..=1024;
+    /// Soft value iteration's sweep cap: 1 to 1 000 000.
+    pub const MAX_SWEEPS: std::ops::RangeInclusive<usize> = 1..=1_000_000;
+
+    /// `Ok` if `v` lies in `range`, else the sentence naming `what`, `v` and the range.
+    pub fn count(
+        what: &str,
+        v: usize,
+        range: std::ops::RangeInclusive<usize>,
+    ) -> Result<(), String> {
+        if range.contains(&v) {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} = {v} is out of range: it must be from {} to {}",
+                range.start(),
+                range.end()
+            ))
+        }
+    }
+
+    /// `Ok` if the tolerance `v` is greater than 0 and less than 1 (NaN refused).
+    pub fn tolerance(what: &str, v: f64) -> Result<(), String> {
+        if v > 0.0 && v < 1.0 {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} = {v} is out of range: it must be greater than 0 and less than 1"
+            ))
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Check every setting (the map's through [`crate::world::limits`], the rest through
+    /// [`limits`]); the sentence names the first one out of range.
+    pub fn validate(&self) -> Result<(), String> {
+        use crate::world::limits as map;
+        map::check_lr(self.lr)?;
+        map::check_iters(self.iters)?;
+        map::check_lambda(self.lambda)?;
+        map::check_alpha_lambda(self.alpha_lambda)?;
+        map::check_lambda_min(self.lambda_min, self.lambda)?;
+        map::check_gamma(self.planner.gamma)?;
+        limits::count("net channels", self.shape.channels, limits::CHANNELS)?;
+        limits::count("net fc1", self.shape.fc1, limits::FC1)?;
+        limits::tolerance("planner vi_tol", self.planner.vi_tol)?;
+        limits::tolerance("planner svf_tol", self.planner.svf_tol)?;
+        limits::count(
+            "planner max_sweeps",
+            self.planner.max_sweeps,
+            limits::MAX_SWEEPS,
+        )?;
+        Ok(())
+    }
+}
+
 /// Why training stopped with an error.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {

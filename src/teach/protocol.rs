@@ -3,6 +3,7 @@
 use super::eval::{evaluate, Evaluation};
 use crate::irl::rollout::rollout_until;
 use crate::irl::SoftPlan;
+use crate::world::limits::MAX_STEP_THR;
 use crate::world::{paths, StateId, Trajectory, World};
 use rand::seq::IndexedRandom;
 use rand::SeedableRng;
@@ -93,6 +94,24 @@ impl ProtocolConfig {
             step_thr: world.settings.step_thr.unwrap_or(default_thr),
             ..ProtocolConfig::default()
         }
+    }
+}
+
+/// Allowed interaction rounds T: at least one (0 would be a run that asks nothing), at most 1000.
+pub const ROUNDS: std::ops::RangeInclusive<usize> = 1..=1000;
+/// Allowed initial full demonstrations and attempts per round.
+pub const PER_ROUND: std::ops::RangeInclusive<usize> = 1..=100;
+
+impl ProtocolConfig {
+    /// Check every setting (`step_thr` through [`crate::world::limits`]); the sentence names the
+    /// first one out of range.
+    pub fn validate(&self) -> Result<(), String> {
+        use crate::irl::irlff::limits::count;
+        crate::world::limits::check_step_thr(self.step_thr)?;
+        count("rounds", self.rounds, ROUNDS)?;
+        count("initial_demos", self.initial_demos, PER_ROUND)?;
+        count("attempts", self.attempts, PER_ROUND)?;
+        Ok(())
     }
 }
 
@@ -467,7 +486,9 @@ impl Protocol {
             let Some(step_min) = paths::step_min(mdp, from, &targets) else {
                 continue;
             };
-            let cap = (step_min + self.cfg.step_thr) as usize;
+            // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
+            // a short cap nor allow billions of steps.
+            let cap = step_min.saturating_add(self.cfg.step_thr.min(MAX_STEP_THR)) as usize;
             let reached = |s: StateId| targets.contains(&s);
             let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
             let ok = reached(run.last());
@@ -548,4 +569,42 @@ fn check_demo(
         )));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::irl::irlff::TrainConfig;
+    use crate::teach::driver::Run;
+    use crate::teach::AutoExpert;
+
+    /// A `step_thr` of `u32::MAX` (never allowed in by the CLI or a save, but a library caller
+    /// can set it) neither overflows `step_min + step_thr` nor lets an attempt run unbounded.
+    #[test]
+    fn a_huge_step_thr_neither_overflows_nor_runs_unbounded() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+        let world = crate::world::map_file::load_world(&path).unwrap();
+        let pcfg = ProtocolConfig {
+            step_thr: u32::MAX,
+            rounds: 2,
+            ..ProtocolConfig::default()
+        };
+        let tcfg = TrainConfig {
+            iters: 2,
+            ..TrainConfig::default()
+        };
+        let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 3).unwrap();
+        run.run(&world, &mut AutoExpert, Some(2), &mut |_| {})
+            .unwrap();
+        assert_eq!(run.protocol.curve().len(), 2);
+        assert!(!run.protocol.last_attempts().is_empty());
+        let bound = world.mdp.n_states + MAX_STEP_THR as usize + 1;
+        for (t, _) in run.protocol.last_attempts() {
+            assert!(
+                t.states.len() <= bound,
+                "an attempt of {} states",
+                t.states.len()
+            );
+        }
+    }
 }
