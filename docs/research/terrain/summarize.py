@@ -15,7 +15,8 @@ for path in sys.argv[1:]:
         r = json.loads(line)
         groups.setdefault((r["map"], r["label"]), OrderedDict()).setdefault(r["method"], []).append(r)
     for (m, label), methods in groups.items():
-        print(f"\n**{m}, {label}** (oracle {next(iter(methods.values()))[0]['oracle']:.2f})\n")
+        tag = f" {path.split('_')[-1].split('.')[0]}" if "draft" in path else ""
+        print(f"\n**{m}{tag}, {label}** (oracle {next(iter(methods.values()))[0]['oracle']:.2f})\n")
         print("| method | first-demo ratio | demo steps to oracle, median of all seeds | reached: median [min, max] (n) | requests | final cost |")
         print("|---|---|---|---|---|---|")
         for meth, rs in methods.items():
