@@ -313,6 +313,54 @@ fn quit_asks_whether_to_save() {
     assert!(cmds.iter().any(|c| matches!(c, Command::Quit)));
 }
 
+/// SIGTERM, SIGHUP and SIGINT give the commands Ctrl-C gives (stop the round, save, quit), on
+/// the drawing screen and during a training round, and the first signal is the one remembered.
+/// A round cut short still reports after its iteration: the quit App takes that result, so the
+/// protocol that is saved goes with the trained weights.
+#[test]
+fn signal_quits_and_saves_like_ctrl_c() {
+    use hiirl::tui::signals::{SIGHUP, SIGINT, SIGTERM};
+    let ctrl_c = Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL));
+    let names =
+        |cmds: &[Command]| -> Vec<String> { cmds.iter().map(|c| format!("{c:?}")).collect() };
+    for sig in [SIGTERM, SIGHUP, SIGINT] {
+        for training in [false, true] {
+            let at = |training: bool| {
+                let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+                if training {
+                    let _ = app.update(ch('e'));
+                    let _ = app.update(ch('e'));
+                    let cmds = app.update(key(KeyCode::Enter));
+                    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+                }
+                app
+            };
+            let mut by_key = at(training);
+            let want = names(&by_key.update(ctrl_c.clone()));
+            assert_eq!(want, ["CancelTraining", "Save", "Quit"]);
+            assert!(by_key.should_quit() && by_key.signal().is_none());
+            let mut by_signal = at(training);
+            assert_eq!(by_signal.signal(), None);
+            let got = names(&by_signal.update(Event::Signal(sig)));
+            assert_eq!(got, want, "signal {sig}, training {training}");
+            assert!(by_signal.should_quit());
+            assert_eq!(by_signal.signal(), Some(sig));
+            // A second signal while saving changes nothing that is saved.
+            let _ = by_signal.update(Event::Signal(if sig == SIGTERM { SIGINT } else { SIGTERM }));
+            assert_eq!(by_signal.signal(), Some(sig));
+            assert_eq!(by_signal.training().running, training);
+            if training {
+                let w = world("grid12");
+                let before = by_signal.protocol().curve().len();
+                let cmds = by_signal.update(trained(&w, 0, expert_plan(&w)));
+                assert!(cmds.is_empty(), "a quit App starts nothing: {cmds:?}");
+                assert!(!by_signal.training().running);
+                assert_eq!(by_signal.protocol().curve().len(), before + 1);
+            }
+        }
+    }
+}
+
 #[test]
 fn heatmap_colours() {
     let w = world("grid12");

@@ -101,6 +101,7 @@ pub struct App {
     auto_wait: u32,
     oracle: f64,
     quit: bool,
+    signal: Option<i32>,
 }
 
 impl App {
@@ -138,6 +139,7 @@ impl App {
             auto_wait: 0,
             oracle,
             quit: false,
+            signal: None,
         };
         let mut ignored = Vec::new();
         app.sync(&mut ignored);
@@ -276,6 +278,11 @@ impl App {
         self.quit
     }
 
+    /// The signal that ended the session, if one did (the first one: later ones change nothing).
+    pub fn signal(&self) -> Option<i32> {
+        self.signal
+    }
+
     /// The current screen.
     pub fn screen(&self) -> Screen {
         match self.protocol.need() {
@@ -301,6 +308,12 @@ impl App {
             Event::Resize(w, h) => self.size = Rect::new(0, 0, w, h),
             Event::Tick => self.on_tick(),
             Event::Worker(msg) => self.on_worker(msg),
+            Event::Signal(sig) => {
+                if self.signal.is_none() {
+                    self.signal = Some(sig);
+                }
+                self.quit_and_save(&mut cmds);
+            }
         }
         self.sync(&mut cmds);
         cmds
@@ -515,16 +528,21 @@ impl App {
         }
     }
 
+    /// Ctrl-C and a signal: quit at once, and autosave what the last round did not (the running
+    /// round stops after its current iteration).
+    fn quit_and_save(&mut self, cmds: &mut Vec<Command>) {
+        self.quit = true;
+        cmds.push(Command::CancelTraining);
+        cmds.push(Command::Save);
+        cmds.push(Command::Quit);
+    }
+
     fn on_key(&mut self, k: KeyEvent, cmds: &mut Vec<Command>) {
         if k.kind == KeyEventKind::Release {
             return;
         }
         if k.modifiers.contains(KeyModifiers::CONTROL) && k.code == KeyCode::Char('c') {
-            // Ctrl-C quits at once, and autosaves what the last round did not.
-            self.quit = true;
-            cmds.push(Command::CancelTraining);
-            cmds.push(Command::Save);
-            cmds.push(Command::Quit);
+            self.quit_and_save(cmds);
             return;
         }
         if k.modifiers.contains(KeyModifiers::CONTROL) && k.code == KeyCode::Char('s') {

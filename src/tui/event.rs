@@ -1,4 +1,5 @@
-//! The one event type the App's `update` takes: keys, mouse, resizes, ticks and worker messages.
+//! The one event type the App's `update` takes: keys, mouse, resizes, ticks, worker messages and
+//! signals.
 
 use crate::irl::SoftPlan;
 use ratatui::crossterm::event::{KeyEvent, MouseEvent};
@@ -16,6 +17,8 @@ pub enum Event {
     Tick,
     /// The training thread reported something.
     Worker(WorkerMsg),
+    /// The process got this signal (SIGTERM, SIGHUP or SIGINT): leave as Ctrl-C does.
+    Signal(i32),
 }
 
 /// What the training thread reports.

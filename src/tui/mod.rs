@@ -3,10 +3,12 @@
 //!
 //! One [`app::App`] model takes one [`event::Event`] at a time in `update` (no I/O) and renders
 //! through `impl Widget for &App`; the [`worker::Worker`] owns the trainer on its own thread and
-//! reports over a channel; [`terminal::TerminalGuard`] restores the terminal on every way out.
+//! reports over a channel; [`terminal::TerminalGuard`] restores the terminal on every way out;
+//! [`signals::SignalForwarder`] turns SIGTERM, SIGHUP and SIGINT into events on the same channel.
 
 pub mod app;
 pub mod event;
+pub mod signals;
 pub mod terminal;
 pub mod ui;
 pub mod worker;
