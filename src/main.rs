@@ -332,7 +332,7 @@ fn teach(
     })?;
     let net = NetKind::parse(net)
         .ok_or_else(|| anyhow::anyhow!("unknown net `{net}` (use map-fcn or state-cnn)"))?;
-    hiirl::tui::run(hiirl::tui::TeachOptions {
+    let ended = hiirl::tui::run(hiirl::tui::TeachOptions {
         map,
         method,
         net,
@@ -345,7 +345,12 @@ fn teach(
         // Keep exit code 2 for a bad map.
         hiirl::tui::TuiError::Map(m) => anyhow::Error::new(m),
         other => anyhow::Error::new(other),
-    })
+    })?;
+    // A signal ended the session (after its autosave): exit 128 + the signal, as the shell would.
+    if let Some(code) = ended.exit_code() {
+        std::process::exit(code);
+    }
+    Ok(())
 }
 
 /// The protocol and training settings for `world`, with the command line's overrides.

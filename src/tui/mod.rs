@@ -23,6 +23,7 @@ use event::{Event, WorkerMsg};
 use ratatui::backend::TestBackend;
 use ratatui::crossterm::event as ct;
 use ratatui::Terminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
@@ -76,11 +77,37 @@ pub enum TuiError {
     Io(#[from] std::io::Error),
 }
 
-/// Run a teaching session in the terminal until the person quits.
+/// How a teaching session ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// The person quit (`q`, Ctrl-C): exit code 0.
+    Quit,
+    /// A signal ended it, after the autosave: exit code 128 + the signal (143 for SIGTERM), so a
+    /// script or service manager sees why, as if the signal had killed it.
+    Signal(i32),
+}
+
+impl Ended {
+    /// The process exit code this ending asks for, if it is not a plain success.
+    pub fn exit_code(self) -> Option<i32> {
+        match self {
+            Ended::Quit => None,
+            Ended::Signal(sig) => Some(signals::exit_code(sig)),
+        }
+    }
+}
+
+/// How long the quit waits for a round it cut short to report (it stops after one iteration).
+const ROUND_WAIT: Duration = Duration::from_secs(60);
+
+/// Run a teaching session in the terminal until the person quits or a signal comes.
 ///
 /// The session autosaves after every round and, if the person says so, on quit; Ctrl-S saves now.
-pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
+/// SIGTERM, SIGHUP and SIGINT act as Ctrl-C: autosave, restore the terminal, return
+/// [`Ended::Signal`]. A hang-up never waits on the terminal (no drawing, no prompt).
+pub fn run(opts: TeachOptions) -> Result<Ended, TuiError> {
     let (tx, rx) = channel();
+    let signal_tx = tx.clone();
     let session = match &opts.load {
         Some(path) => match crate::store::load(path) {
             Ok(loaded) => {
@@ -118,7 +145,7 @@ pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
                 let mut answer = String::new();
                 let _ = std::io::stdin().read_line(&mut answer);
                 if !answer.trim().eq_ignore_ascii_case("y") {
-                    return Ok(());
+                    return Ok(Ended::Quit);
                 }
                 fresh(&opts, tx)?
             }
@@ -134,25 +161,77 @@ pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
         saver.path = crate::store::save_path(name);
     }
     app.set_truecolor(truecolor_supported());
-    let quit_save = {
+    let signals = signals::SignalForwarder::start(signal_tx)?;
+    // Whether a round was sent to the worker and has not reported yet.
+    let mut in_flight = false;
+    let looped = {
         let mut guard = terminal::TerminalGuard::enter()?;
-        event_loop(&mut guard.terminal, &mut app, &worker, &rx, &saver)?
+        event_loop(
+            &mut guard.terminal,
+            &mut app,
+            &worker,
+            &rx,
+            &saver,
+            &mut in_flight,
+        )
     };
+    let quit_save = match looped {
+        Ok(save) => save,
+        Err(e) => {
+            // A hang-up can fail the terminal just before its SIGHUP is read: if a signal
+            // follows the error, leave as the signal asks (save); otherwise report the error.
+            if terminal::hung_up() {
+                drop(app.update(Event::Signal(signals::SIGHUP)));
+            }
+            let until = Instant::now() + Duration::from_millis(300);
+            while app.signal().is_none() {
+                match rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
+                    Ok(ev) => {
+                        in_flight &= !ends_round(&ev);
+                        drop(app.update(ev));
+                    }
+                    Err(_) => break,
+                }
+            }
+            if app.signal().is_none() {
+                worker.shutdown();
+                return Err(e);
+            }
+            true
+        }
+    };
+    // After a hang-up there is no terminal: never wait on it (stderr may fail too: ignored).
+    let hung_up = app.signal() == Some(signals::SIGHUP);
     if quit_save {
+        if in_flight {
+            worker.cancel();
+            finish_round(&rx, &mut app);
+        }
         // Save, and while it fails (a full disk, a read-only folder) offer another place: the
         // session is still in memory until the person gives up.
         loop {
             saver.request(&worker, &app);
             match wait_saved(&rx) {
                 Ok(path) => {
-                    eprintln!("saved to {path}");
+                    say(format_args!("saved to {path}\n"));
                     break;
                 }
                 Err(why) => {
-                    eprintln!("{why}");
-                    eprint!("Save elsewhere? Type a path (empty to quit without saving): ");
+                    say(format_args!("{why}\n"));
+                    if hung_up || !std::io::stdin().is_terminal() {
+                        say(format_args!(
+                            "not saved: no terminal to ask for another place\n"
+                        ));
+                        break;
+                    }
+                    say(format_args!(
+                        "Save elsewhere? Type a path (empty to quit without saving): "
+                    ));
+                    // At this cooked prompt a signal (Ctrl-C) means "stop now".
+                    signals.exit_on_signal(true);
                     let mut answer = String::new();
                     let _ = std::io::stdin().read_line(&mut answer);
+                    signals.exit_on_signal(false);
                     let answer = answer.trim();
                     if answer.is_empty() {
                         break;
@@ -163,7 +242,42 @@ pub fn run(opts: TeachOptions) -> Result<(), TuiError> {
         }
     }
     worker.shutdown();
-    Ok(())
+    drop(signals);
+    Ok(match app.signal() {
+        Some(sig) => Ended::Signal(sig),
+        None => Ended::Quit,
+    })
+}
+
+/// Write to stderr, ignoring failure (after a hang-up it has no terminal; `eprint!` would panic).
+fn say(args: std::fmt::Arguments) {
+    let _ = std::io::stderr().write_fmt(args);
+}
+
+/// A round the quit cut short still reports after its current iteration: take its result, so
+/// the protocol saved goes with the weights saved (as Ctrl-S does by waiting for the round).
+fn finish_round(rx: &Receiver<Event>, app: &mut App) {
+    let until = Instant::now() + ROUND_WAIT;
+    loop {
+        match rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
+            Ok(ev) => {
+                let last = ends_round(&ev);
+                drop(app.update(ev));
+                if last {
+                    return;
+                }
+            }
+            Err(_) => return,
+        }
+    }
+}
+
+/// Whether `ev` is the worker's answer to a training round (its result or its failure).
+fn ends_round(ev: &Event) -> bool {
+    matches!(
+        ev,
+        Event::Worker(WorkerMsg::Trained { .. } | WorkerMsg::Failed(_))
+    )
 }
 
 /// Wait for the worker's next save report (other messages are dropped: the screen is closed).
@@ -238,6 +352,7 @@ fn event_loop(
     worker: &Worker,
     rx: &Receiver<Event>,
     saver: &Saver,
+    in_flight: &mut bool,
 ) -> Result<bool, TuiError> {
     let size = terminal.size()?;
     let mut save_asked = false;
@@ -247,9 +362,18 @@ fn event_loop(
     pending.extend(app.start());
     let mut last_tick = Instant::now();
     loop {
+        // Worker messages and signals first (all of them: progress can come faster than frames),
+        // so a quit is seen before the next draw (after a hang-up there is no terminal to draw on).
+        while let Ok(ev) = rx.try_recv() {
+            *in_flight &= !ends_round(&ev);
+            pending.extend(app.update(ev));
+        }
         for cmd in pending.drain(..) {
             match cmd {
-                Command::Train(job) => worker.train(job),
+                Command::Train(job) => {
+                    *in_flight = true;
+                    worker.train(job);
+                }
                 Command::CancelTraining => worker.cancel(),
                 // On quit the caller saves; otherwise save now, or after the running round
                 // (so the protocol and the weights saved belong together).
@@ -272,12 +396,14 @@ fn event_loop(
             saver.request(worker, app);
         }
         terminal.draw(|f| f.render_widget(&*app, f.area()))?;
-        // Worker messages first (all of them: progress can come faster than frames).
-        while let Ok(ev) = rx.try_recv() {
-            pending.extend(app.update(ev));
-        }
         let wait = TICK.saturating_sub(last_tick.elapsed());
-        if ct::poll(wait)? {
+        // A terminal that hangs up is a SIGHUP (the kernel may not send one once it is gone).
+        if terminal::wait_input(wait)? == terminal::Wait::HungUp {
+            pending.extend(app.update(Event::Signal(signals::SIGHUP)));
+            continue;
+        }
+        // Everything crossterm has (it buffers), and resizes, which it learns from SIGWINCH.
+        while ct::poll(Duration::ZERO)? {
             let ev = match ct::read()? {
                 ct::Event::Key(k) => Some(Event::Key(k)),
                 ct::Event::Mouse(m) => Some(Event::Mouse(m)),
@@ -286,6 +412,10 @@ fn event_loop(
             };
             if let Some(ev) = ev {
                 pending.extend(app.update(ev));
+            }
+            // Keys after a quit (a paste ending in Ctrl-C, say) must not change what is saved.
+            if app.should_quit() {
+                break;
             }
         }
         if last_tick.elapsed() >= TICK {

@@ -1,5 +1,6 @@
 //! Entering and leaving the terminal's interactive mode: a guard that restores it on drop and a
-//! panic hook that restores it before the panic message (raw mode, alternate screen, mouse).
+//! panic hook that restores it before the panic message (raw mode, alternate screen, mouse);
+//! and waiting for input in a way that notices when the terminal hangs up.
 
 use super::worker::WORKER_THREAD;
 use ratatui::backend::CrosstermBackend;
@@ -10,8 +11,10 @@ use ratatui::crossterm::terminal::{
 };
 use ratatui::Terminal;
 use std::io::{stdout, Stdout};
+use std::mem::ManuallyDrop;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
+use std::time::Duration;
 
 /// Whether the terminal is currently in interactive mode (so restoring twice is harmless).
 static ACTIVE: AtomicBool = AtomicBool::new(false);
@@ -22,8 +25,8 @@ pub type Term = Terminal<CrosstermBackend<Stdout>>;
 
 /// Puts the terminal in interactive mode; dropping it restores the terminal.
 pub struct TerminalGuard {
-    /// The ratatui terminal.
-    pub terminal: Term,
+    /// The ratatui terminal (dropped by the guard, unless the terminal is gone: see `drop`).
+    pub terminal: ManuallyDrop<Term>,
 }
 
 impl TerminalGuard {
@@ -37,7 +40,9 @@ impl TerminalGuard {
             return Err(e);
         }
         match Terminal::new(CrosstermBackend::new(stdout())) {
-            Ok(terminal) => Ok(TerminalGuard { terminal }),
+            Ok(terminal) => Ok(TerminalGuard {
+                terminal: ManuallyDrop::new(terminal),
+            }),
             Err(e) => {
                 restore();
                 Err(e)
@@ -48,7 +53,12 @@ impl TerminalGuard {
 
 impl Drop for TerminalGuard {
     fn drop(&mut self) {
-        let _ = self.terminal.show_cursor();
+        if self.terminal.show_cursor().is_ok() {
+            // SAFETY: dropped once, here, and never used again.
+            unsafe { ManuallyDrop::drop(&mut self.terminal) };
+        }
+        // Else the terminal hung up: ratatui's drop would retry and `eprintln!` the failure,
+        // which panics when stderr is that terminal; the process is leaving, so leak it.
         restore();
     }
 }
@@ -80,4 +90,57 @@ fn install_panic_hook() {
             previous(info);
         }));
     });
+}
+
+/// What waiting for the terminal's input found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wait {
+    /// Input may be ready (read it with crossterm).
+    Input,
+    /// Nothing came in time.
+    Timeout,
+    /// The terminal hung up (its window closed, the connection dropped): it will never answer.
+    HungUp,
+}
+
+/// Wait up to `timeout` for input on the terminal, and say so if it hung up.
+///
+/// Crossterm's own `poll` spins for ever on a hung-up tty (its reads return end of file), so the
+/// wait is a `poll(2)` on stdin, which reports the hang-up; crossterm then reads without waiting.
+pub fn wait_input(timeout: Duration) -> std::io::Result<Wait> {
+    #[cfg(unix)]
+    {
+        use std::io::IsTerminal;
+        use std::os::fd::AsRawFd;
+        let stdin = std::io::stdin();
+        if stdin.is_terminal() {
+            let mut fd = libc::pollfd {
+                fd: stdin.as_raw_fd(),
+                events: libc::POLLIN,
+                revents: 0,
+            };
+            let ms = i32::try_from(timeout.as_millis()).unwrap_or(i32::MAX);
+            // SAFETY: one valid pollfd, and the count says one.
+            let n = unsafe { libc::poll(&mut fd, 1, ms) };
+            if n < 0 {
+                let e = std::io::Error::last_os_error();
+                return if e.kind() == std::io::ErrorKind::Interrupted {
+                    Ok(Wait::Timeout)
+                } else {
+                    Err(e)
+                };
+            }
+            if fd.revents & (libc::POLLHUP | libc::POLLERR | libc::POLLNVAL) != 0 {
+                return Ok(Wait::HungUp);
+            }
+            return Ok(if n > 0 { Wait::Input } else { Wait::Timeout });
+        }
+    }
+    let ready = ratatui::crossterm::event::poll(timeout)?;
+    Ok(if ready { Wait::Input } else { Wait::Timeout })
+}
+
+/// Whether the terminal on stdin has hung up (a check that does not wait).
+pub fn hung_up() -> bool {
+    matches!(wait_input(Duration::ZERO), Ok(Wait::HungUp))
 }
