@@ -164,4 +164,58 @@ restored "$F"
 out=$("$BIN" teach --map maps/does-not-exist.ron 2>&1) && { echo "FAIL: a missing map was accepted"; exit 1; }
 echo "$out" | grep -q "does-not-exist" || { echo "FAIL: the error does not name the map: $out"; exit 1; }
 
+# ---- 8. Signals (issue 9, item 3) -------------------------------------------------------------
+# SIGTERM, SIGHUP and SIGINT sent to `teach` during a training round act as Ctrl-C: the session is
+# autosaved, the terminal restored (main screen, mouse off, tty cooked: icanon, echo, isig), and the
+# exit code is 128 + the signal. The pane runs a plain bash so its tty can be inspected afterwards.
+for sig in TERM HUP INT; do
+    G="$S-sig-$sig"
+    SESSIONS+=("$G")
+    save="$SAVES/sig-$sig.ron"
+    tmux new-session -d -s "$G" -x 110 -y 40 "bash --norc --noprofile"
+    tmux send-keys -t "$G" "$BIN teach --map maps/grid12.ron --save $save; echo HIIRL-EXIT=\$?" Enter
+    wait_for "$G" "Demonstrate"
+    tmux send-keys -t "$G" e
+    wait_for "$G" "Mark subgoals"
+    tmux send-keys -t "$G" e Enter
+    wait_for "$G" "3 subgoals given"
+    pid=$(pgrep -P "$(tmux display -p -t "$G" '#{pane_pid}')" | head -n1)
+    [ -n "$pid" ] || fail "$G" "no hiirl process under the pane"
+    kill -"$sig" "$pid"
+    wait_for "$G" "saved to $save" 60
+    wait_for "$G" "HIIRL-EXIT=$((128 + $(kill -l "$sig")))" 30
+    restored "$G"
+    # The tty is cooked again: each flag printed on its own line, without a leading '-'.
+    tmux send-keys -t "$G" "stty -a | tr ' ;' '\n\n' | grep -xE -- '-?(icanon|echo|isig)'; echo TTY-\$((6 * 7))-OK" Enter
+    wait_for "$G" "TTY-42-OK"
+    for flag in icanon echo isig; do
+        pane "$G" | grep -qx -- "$flag" || fail "$G" "tty lacks $flag after SIG$sig"
+    done
+    [ -s "$save" ] || fail "$G" "no save at $save after SIG$sig"
+    # The save loads (replayed 0 rounds into another file, so it stays as it was).
+    "$BIN" replay --load "$save" --rounds 0 --json --save "$SAVES/reloaded-$sig" >/dev/null ||
+        fail "$G" "the save after SIG$sig does not load"
+    tmux kill-session -t "$G"
+done
+# A real hang-up (the pane closes during a training round): the session is saved and the process
+# ends (the kernel may send no SIGHUP; the closed terminal counts as one).
+G="$S-sig-hangup"
+SESSIONS+=("$G")
+save="$SAVES/sig-hangup.ron"
+tmux new-session -d -s "$G" -x 110 -y 40 "$BIN teach --map maps/grid12.ron --save $save 2>$SAVES/hangup.err"
+wait_for "$G" "Demonstrate"
+tmux send-keys -t "$G" e
+wait_for "$G" "Mark subgoals"
+tmux send-keys -t "$G" e Enter
+wait_for "$G" "3 subgoals given"
+pid=$(pgrep -P "$(tmux display -p -t "$G" '#{pane_pid}')" | head -n1 || tmux display -p -t "$G" '#{pane_pid}')
+[ -n "$pid" ] || { echo "FAIL: no hiirl process for the hang-up case"; exit 1; }
+tmux kill-session -t "$G"
+for ((i = 0; i < 300; i++)); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$pid" 2>/dev/null && { echo "FAIL: hiirl still runs 30 s after its terminal hung up"; exit 1; }
+grep -qF "saved to $save" "$SAVES/hangup.err" || { echo "FAIL: no save after the hang-up: $(cat "$SAVES/hangup.err")"; exit 1; }
+"$BIN" replay --load "$save" --rounds 0 --json --save "$SAVES/reloaded-hangup" >/dev/null ||
+    { echo "FAIL: the save after the hang-up does not load"; exit 1; }
+# ---- end of 8 ---------------------------------------------------------------------------------
+
 echo "tui smoke test: ok"
