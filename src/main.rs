@@ -387,7 +387,7 @@ fn teach(
     load: Option<PathBuf>,
     save: Option<String>,
 ) -> Result<()> {
-    hiirl::tui::run(hiirl::tui::TeachOptions {
+    let ended = hiirl::tui::run(hiirl::tui::TeachOptions {
         map,
         method,
         net,
@@ -400,7 +400,12 @@ fn teach(
         // Keep exit code 2 for a bad map.
         hiirl::tui::TuiError::Map(m) => anyhow::Error::new(m),
         other => anyhow::Error::new(other),
-    })
+    })?;
+    // A signal ended the session (after its autosave): exit 128 + the signal, as the shell would.
+    if let Some(code) = ended.exit_code() {
+        std::process::exit(code);
+    }
+    Ok(())
 }
 
 /// The command line's overrides of a map's settings (each already range-checked by clap).
