@@ -458,9 +458,12 @@ fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
 
 /// Load the session at `path`: its map (refused if changed), its weights (refused if their hash
 /// differs), the protocol and the trainer state (refused if they do not fit the map). The
-/// session's lock is taken first: a session another process has is refused, touching nothing.
+/// session's lock is taken once the file parses: a session another process has is refused, and
+/// a file that is no session is refused without even a lock file made beside it.
 pub fn load(path: &Path) -> Result<Loaded, StoreError> {
+    read_session_file(path)?;
     let lock = SessionLock::acquire(path)?;
+    // Read again under the lock: another process may have saved in between.
     let session = read_session_file(path)?;
     let label = path.display().to_string();
     let invalid = |msg: String| StoreError::Invalid {
