@@ -38,7 +38,10 @@ pub const TURN_CCW: usize = 4;
 pub const N_HEADINGS: u8 = 4;
 
 /// A car pose: the top-left pixel of the car's bounding rectangle and its heading (h * 90 degrees, 0 faces +x).
+///
+/// Map files write it as `(x: 30, y: 30, heading: 0)`; unknown fields are refused there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Pose {
     /// Leftmost pixel column of the car.
     pub x: i32,
@@ -61,7 +64,11 @@ impl Pose {
 }
 
 /// The car's size: `length` along its heading (x at heading 0) and `width` across it, in pixels.
+///
+/// Map files write it as `(length: 80, width: 50)`; the serde name stays `CarFile`, the name
+/// map files may give it (`car: CarFile(..)`) and that their error messages have always shown.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "CarFile")]
 pub struct CarSpec {
     /// Length along the heading, in pixels (80 in the reference).
     pub length: i32,
@@ -221,7 +228,7 @@ fn sat_i32(v: i64) -> i32 {
 impl ParkingLayout {
     /// The lot's geometry without any states yet: validates the raster, the car, the step and the target.
     ///
-    /// [`build`] calls this and then enumerates the reachable poses into `poses` and `index`.
+    /// [`build`] takes the result and enumerates the reachable poses into `poses` and `index`.
     pub fn new(
         raster: Vec<u8>,
         width: usize,
@@ -557,23 +564,15 @@ impl ParkingLayout {
     }
 }
 
-/// Build the parking MDP: every pose reachable from `start` by breadth-first search is a state.
+/// Build the parking MDP on `layout` (from [`ParkingLayout::new`], which checks the raster, car,
+/// step and target): every pose reachable from `start` by breadth-first search is a state.
 ///
 /// State ids follow the order of (heading, y, x); `next[s * 5 + a]` applies the reference dynamics
 /// (a refused move stays); the goal set is every reachable pose satisfying
-/// [`ParkingLayout::is_success`]. `raster` is row-major, one byte per pixel (`.`, `y`, `#`, `C`).
-#[allow(clippy::too_many_arguments)]
-pub fn build(
-    raster: Vec<u8>,
-    width: usize,
-    height: usize,
-    car: CarSpec,
-    step: i32,
-    start: Pose,
-    target: Pose,
-    tolerance: i32,
-) -> Result<(Mdp, ParkingLayout), ParkingError> {
-    let mut layout = ParkingLayout::new(raster, width, height, car, step, target, tolerance)?;
+/// [`ParkingLayout::is_success`]. The returned layout is `layout` with `poses` and `index` filled.
+pub fn build(mut layout: ParkingLayout, start: Pose) -> Result<(Mdp, ParkingLayout), ParkingError> {
+    let (width, height) = (layout.width, layout.height);
+    let (target, tolerance) = (layout.target, layout.tolerance);
     if let Some(reason) = layout.collision_reason(start) {
         return Err(ParkingError::BadStart {
             pose: start,

@@ -1,0 +1,376 @@
+//! Building a checked world from the schema's `world` value: the grid or the parking lot.
+
+use super::schema::{pose_label, ParkingSpec, Place};
+use super::Ctx;
+use crate::world::grid;
+use crate::world::parking::{self, CarSpec, ParkingLayout, Pose};
+use crate::world::{limits, Layout, MapError, Mdp};
+
+/// The legend of grid `cells` rows, as written in error messages.
+const GRID_LEGEND: &str = "'#' wall, '.' free, 'S' start, 'G' goal";
+/// The legend of parking `raster` rows, as written in error messages.
+const RASTER_LEGEND: &str =
+    "'.' free asphalt, 'y' centre-line paint, '#' white line or wall, 'C' parked car";
+
+/// A built world before its places are resolved, with where its start is written.
+pub(super) struct Built {
+    pub(super) mdp: Mdp,
+    pub(super) layout: Layout,
+    /// Source offset of the start (the `S` character or the `start:` pose).
+    pub(super) start_at: Option<usize>,
+    /// Human label of the start place.
+    pub(super) start_label: String,
+}
+
+/// The words of one kind of row list (`cells` or `raster`) in its size messages.
+struct Side {
+    /// What the list draws ("grid").
+    what: &'static str,
+    /// Its rows ("rows").
+    rows: &'static str,
+    /// One row ("row").
+    row: &'static str,
+    /// What a row holds ("cells").
+    unit: &'static str,
+    /// The most rows, and the most characters in a row.
+    max: usize,
+}
+
+const GRID_SIDE: Side = Side {
+    what: "grid",
+    rows: "rows",
+    row: "row",
+    unit: "cells",
+    max: limits::MAX_GRID_SIDE,
+};
+
+const RASTER_SIDE: Side = Side {
+    what: "raster",
+    rows: "pixel rows",
+    row: "raster row",
+    unit: "pixels",
+    max: limits::MAX_RASTER_SIDE,
+};
+
+/// Refuse more than `side.max` rows, or a row of more than `side.max` characters, before any
+/// row is looked at cell by cell.
+fn check_side(
+    ctx: &Ctx,
+    list_at: Option<usize>,
+    rows: &[String],
+    side: &Side,
+) -> Result<(), MapError> {
+    let max = side.max;
+    if rows.len() > max {
+        return Err(ctx.at(
+            ctx.loc.item(list_at, max).or(list_at),
+            format!(
+                "the {} has {} {}; the limit is {max}",
+                side.what,
+                rows.len(),
+                side.rows
+            ),
+        ));
+    }
+    for (r, row) in rows.iter().enumerate() {
+        let len = row.chars().count();
+        if len > max {
+            return Err(ctx.at(
+                ctx.loc.item(list_at, r),
+                format!(
+                    "{} {r} has {len} {}; the limit is {max}",
+                    side.row, side.unit
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Build the grid world of `cells`: one `S`, one `G`, rectangular, known characters only.
+pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError> {
+    let cells_at = ctx.loc.world_value("cells");
+    let Some(first) = cells.first() else {
+        return Err(ctx.at(
+            cells_at,
+            "the grid has no rows; `cells` must list one string per row".to_string(),
+        ));
+    };
+    let width = first.chars().count();
+    if width == 0 {
+        return Err(ctx.at(
+            ctx.loc.item(cells_at, 0),
+            "row 0 is empty; every row needs at least one cell".to_string(),
+        ));
+    }
+    check_side(ctx, cells_at, cells, &GRID_SIDE)?;
+    let mut start: Option<(usize, usize)> = None;
+    let mut goal: Option<(usize, usize)> = None;
+    let mut start_at = None;
+    let mut rows = Vec::with_capacity(cells.len());
+    for (r, row) in cells.iter().enumerate() {
+        let row_at = ctx.loc.item(cells_at, r);
+        for (c, ch) in row.chars().enumerate() {
+            let here = || ctx.loc.char_in_string(row_at, c);
+            match ch {
+                '#' | '.' => {}
+                'S' => {
+                    if let Some((r0, c0)) = start {
+                        return Err(ctx.at(
+                            here(),
+                            format!(
+                                "a second start 'S' at Cell({r}, {c}); the first is at Cell({r0}, {c0}) and a map has exactly one start"
+                            ),
+                        ));
+                    }
+                    start = Some((r, c));
+                    start_at = here();
+                }
+                'G' => {
+                    if let Some((r0, c0)) = goal {
+                        return Err(ctx.at(
+                            here(),
+                            format!(
+                                "a second goal 'G' at Cell({r}, {c}); the first is at Cell({r0}, {c0}) and a map has exactly one goal"
+                            ),
+                        ));
+                    }
+                    goal = Some((r, c));
+                }
+                other => {
+                    return Err(ctx.at(
+                        here(),
+                        format!(
+                            "unknown cell character {other:?} in row {r}, column {c}; the legend is {GRID_LEGEND}"
+                        ),
+                    ));
+                }
+            }
+        }
+        let len = row.chars().count();
+        if len != width {
+            return Err(ctx.at(
+                row_at,
+                format!("row {r} has {len} cells but row 0 has {width}; all rows must have the same length"),
+            ));
+        }
+        rows.push(row.as_bytes().to_vec());
+    }
+    let Some((sr, sc)) = start else {
+        return Err(ctx.invalid(format!(
+            "the grid has no start cell 'S' (legend: {GRID_LEGEND})"
+        )));
+    };
+    if goal.is_none() {
+        return Err(ctx.invalid(format!(
+            "the grid has no goal cell 'G' (legend: {GRID_LEGEND})"
+        )));
+    }
+    let (mdp, layout) = grid::build(&rows);
+    Ok(Built {
+        mdp,
+        layout: Layout::Grid(layout),
+        start_at,
+        start_label: Place::Cell(sr as u32, sc as u32).to_string(),
+    })
+}
+
+/// Why the car's bounding rectangle at `pose` leaves the raster or covers a blocking pixel.
+///
+/// The rectangle is `length x width` pixels for headings 0 and 2 and `width x length` for
+/// 1 and 3, with `pose.x, pose.y` its top-left pixel (see [`Pose`]).
+fn rect_clash(
+    raster: &[u8],
+    width: usize,
+    height: usize,
+    car: CarSpec,
+    pose: Pose,
+) -> Option<String> {
+    let (w, h) = if pose.heading.is_multiple_of(2) {
+        (i64::from(car.length), i64::from(car.width))
+    } else {
+        (i64::from(car.width), i64::from(car.length))
+    };
+    let (x, y) = (i64::from(pose.x), i64::from(pose.y));
+    if x < 0 || y < 0 || x + w > width as i64 || y + h > height as i64 {
+        return Some(format!(
+            "its {w}x{h} rectangle at x {x}..{}, y {y}..{} leaves the {width}x{height} raster",
+            x + w - 1,
+            y + h - 1
+        ));
+    }
+    for py in y..y + h {
+        for px in x..x + w {
+            let b = raster
+                .get(py as usize * width + px as usize)
+                .copied()
+                .unwrap_or(b'#');
+            if b == b'#' || b == b'C' {
+                let what = if b == b'#' {
+                    "a wall or white line '#'"
+                } else {
+                    "a parked car 'C'"
+                };
+                return Some(format!(
+                    "its {w}x{h} rectangle covers {what} at x {px}, y {py}"
+                ));
+            }
+        }
+    }
+    None
+}
+
+/// Build the parking lot of `spec`: the car, step, tolerance and raster in range, the start
+/// and target poses free, and the target reachable from the start.
+pub(super) fn build_parking(ctx: &Ctx, spec: &ParkingSpec) -> Result<Built, MapError> {
+    let ParkingSpec {
+        car,
+        step,
+        start,
+        target,
+        tolerance,
+        ref raster,
+    } = *spec;
+    if car.length < 1 || car.width < 1 {
+        return Err(ctx.at(
+            ctx.loc.world_value("car"),
+            format!(
+                "the car must be at least 1 pixel long and wide; got length {}, width {}",
+                car.length, car.width
+            ),
+        ));
+    }
+    let side = limits::MAX_RASTER_SIDE as i32;
+    if car.length > side || car.width > side {
+        return Err(ctx.at(
+            ctx.loc.world_value("car"),
+            format!(
+                "the car is {}x{} pixels; the limit is {side} pixels each way (the raster's limit)",
+                car.length, car.width
+            ),
+        ));
+    }
+    if step > side {
+        return Err(ctx.at(
+            ctx.loc.world_value("step"),
+            format!("the step is {step} pixels; the limit is {side}"),
+        ));
+    }
+    // Four corners, each at most a raster's width plus height away: larger is meaningless.
+    let max_tolerance = 8 * side;
+    if tolerance > max_tolerance {
+        return Err(ctx.at(
+            ctx.loc.world_value("tolerance"),
+            format!("the tolerance is {tolerance}; the limit is {max_tolerance}"),
+        ));
+    }
+    if step < 1 {
+        return Err(ctx.at(
+            ctx.loc.world_value("step"),
+            format!("the step must be at least 1 pixel; got {step}"),
+        ));
+    }
+    if tolerance < 0 {
+        return Err(ctx.at(
+            ctx.loc.world_value("tolerance"),
+            format!("the tolerance must not be negative; got {tolerance}"),
+        ));
+    }
+    for (key, p) in [("start", start), ("target", target)] {
+        if p.heading > 3 {
+            return Err(ctx.at(
+                ctx.loc.world_value(key),
+                format!(
+                    "the {key} heading must be 0, 1, 2 or 3 (quarter turns); got {}",
+                    p.heading
+                ),
+            ));
+        }
+    }
+    let raster_at = ctx.loc.world_value("raster");
+    let Some(first) = raster.first() else {
+        return Err(ctx.at(
+            raster_at,
+            "the raster has no rows; `raster` must list one string per pixel row".to_string(),
+        ));
+    };
+    let width = first.chars().count();
+    if width == 0 {
+        return Err(ctx.at(
+            ctx.loc.item(raster_at, 0),
+            "raster row 0 is empty; every row needs at least one pixel".to_string(),
+        ));
+    }
+    check_side(ctx, raster_at, raster, &RASTER_SIDE)?;
+    let height = raster.len();
+    let mut pixels = Vec::with_capacity(width * height);
+    for (y, row) in raster.iter().enumerate() {
+        let row_at = ctx.loc.item(raster_at, y);
+        for (x, ch) in row.chars().enumerate() {
+            if !matches!(ch, '.' | 'y' | '#' | 'C') {
+                return Err(ctx.at(
+                    ctx.loc.char_in_string(row_at, x),
+                    format!("unknown raster character {ch:?} at x {x}, y {y}; the legend is {RASTER_LEGEND}"),
+                ));
+            }
+        }
+        let len = row.chars().count();
+        if len != width {
+            return Err(ctx.at(
+                row_at,
+                format!("raster row {y} has {len} pixels but row 0 has {width}; all rows must have the same length"),
+            ));
+        }
+        pixels.extend_from_slice(row.as_bytes());
+    }
+    let start_at = ctx.loc.world_value("start");
+    let target_at = ctx.loc.world_value("target");
+    for (key, p, at) in [("start", start, start_at), ("target", target, target_at)] {
+        if let Some(why) = rect_clash(&pixels, width, height, car, p) {
+            return Err(ctx.at(
+                at,
+                format!("the {key} pose {} collides: {why}", pose_label(p)),
+            ));
+        }
+    }
+    let (mdp, layout) = ParkingLayout::new(pixels, width, height, car, step, target, tolerance)
+        .and_then(|layout| parking::build(layout, start))
+        .map_err(|e| {
+            ctx.at(
+                ctx.loc.top_value("world"),
+                format!("the parking lot cannot be built: {e}"),
+            )
+        })?;
+    for (key, p, at) in [("start", start, start_at), ("target", target, target_at)] {
+        if let Some(why) = layout.collision_reason(p) {
+            return Err(ctx.at(
+                at,
+                format!("the {key} pose {} collides: {why}", pose_label(p)),
+            ));
+        }
+    }
+    if mdp.goals.is_empty() {
+        return Err(ctx.at(
+            target_at,
+            format!(
+                "no pose within tolerance {tolerance} of the target {} is reachable from the start",
+                pose_label(target)
+            ),
+        ));
+    }
+    if layout.state_of(target).is_none() {
+        return Err(ctx.at(
+            target_at,
+            format!(
+                "the target pose {} is not reachable from the start",
+                pose_label(target)
+            ),
+        ));
+    }
+    Ok(Built {
+        mdp,
+        layout: Layout::Parking(layout),
+        start_at,
+        start_label: pose_label(start),
+    })
+}

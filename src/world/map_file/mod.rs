@@ -1,0 +1,342 @@
+//! The RON map file format (version 1) and its loading into a validated `World`.
+//!
+//! A map file names a world (a grid of cells or a parking-lot raster with a car) and the
+//! teaching protocol's places: the critical subgoals, the test tasks' starts and the
+//! training starts. Loading never panics: every problem becomes a [`MapError`] whose
+//! message is one sentence, pointing at `path:line:col` whenever there is a place to point at.
+//!
+//! ```text
+//! (
+//!     version: 1,
+//!     name: "grid12",
+//!     description: "one sentence",
+//!     world: Grid(cells: ["#####", "#S.G#", "#####"]),
+//!     subgoals: [Cell(1, 2)],
+//!     test_starts: [Cell(1, 2)],
+//!     train_starts: [],
+//! )
+//! ```
+
+mod build;
+mod locate;
+mod places;
+mod read;
+mod schema;
+
+pub use schema::{MapFile, ParkingSpec, Place, Settings, WorldSpec, FORMAT_VERSION};
+
+use super::{limits, MapError, World};
+use build::{build_grid, build_parking};
+use locate::{line_col, Locator};
+use places::resolve_places;
+use read::read_capped;
+use std::path::Path;
+
+/// Read and validate the map file at `path`.
+///
+/// The file may be a regular file or a pipe (`--map <(cat map.ron)`); it is read with a cap of
+/// [`limits::MAX_MAP_BYTES`], and a named pipe with no writer gives an error instead of a hang.
+/// Directories and devices are refused before anything is read.
+pub fn load_world(path: &Path) -> Result<World, MapError> {
+    let label = path.display().to_string();
+    let bytes = read_capped(path, &label)?;
+    parse_world_bytes(&bytes, &label)
+}
+
+/// Parse and validate map file bytes: a UTF-8 byte-order mark is skipped and invalid UTF-8 is
+/// refused at the `line:col` of its first bad byte.
+pub fn parse_world_bytes(bytes: &[u8], path_label: &str) -> Result<World, MapError> {
+    let bytes = bytes.strip_prefix(UTF8_BOM.as_bytes()).unwrap_or(bytes);
+    match std::str::from_utf8(bytes) {
+        Ok(src) => parse_world(src, path_label),
+        Err(e) => {
+            let good = e.valid_up_to();
+            // The prefix before the first bad byte is valid UTF-8 by definition.
+            let prefix = std::str::from_utf8(&bytes[..good]).unwrap_or("");
+            let (line, col) = line_col(prefix, prefix.len());
+            let bad = bytes.get(good).copied().unwrap_or(0);
+            Err(MapError::At {
+                path: path_label.to_string(),
+                line,
+                col,
+                msg: format!(
+                    "the map file is not valid UTF-8: byte 0x{bad:02X} at byte offset {good} starts no character; save the file as UTF-8"
+                ),
+            })
+        }
+    }
+}
+
+/// The UTF-8 byte-order mark some editors write at the start of a file.
+const UTF8_BOM: &str = "\u{feff}";
+
+/// Parse and validate map source text; `path_label` is the path shown in error messages.
+///
+/// Safe on any input: every problem is a [`MapError`], never a panic. A leading byte-order
+/// mark is skipped; CRLF line endings are accepted, and so are CR-only ones (read as LF).
+pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
+    if src.len() as u64 > limits::MAX_MAP_BYTES {
+        return Err(MapError::Invalid {
+            path: path_label.to_string(),
+            msg: format!(
+                "the map file is larger than the limit of {} bytes (4 MiB)",
+                limits::MAX_MAP_BYTES
+            ),
+        });
+    }
+    let src = src.strip_prefix(UTF8_BOM).unwrap_or(src);
+    // CR-only line endings (classic Mac): read each CR as a line feed, byte for byte, so
+    // positions stay right. A map with any LF is left as it is.
+    let owned;
+    let src = if src.contains('\r') && !src.contains('\n') {
+        owned = src.replace('\r', "\n");
+        owned.as_str()
+    } else {
+        src
+    };
+    let ctx = Ctx {
+        path: path_label,
+        loc: Locator::new(src),
+    };
+    let file: MapFile = match schema::ron_options().from_str(src) {
+        Ok(file) => file,
+        Err(err) => {
+            // A newer format may not parse as version 1: report the version if it is not 1.
+            if let Some((v, at)) = ctx.loc.version_token() {
+                if v != FORMAT_VERSION {
+                    return Err(ctx.at(Some(at), version_message(v)));
+                }
+            }
+            let pos = err.span.start;
+            return Err(MapError::At {
+                path: path_label.to_string(),
+                line: pos.line.max(1),
+                col: pos.col.max(1),
+                msg: format!("cannot parse the map: {}", err.code),
+            });
+        }
+    };
+    if file.version != FORMAT_VERSION {
+        return Err(ctx.at(ctx.loc.top_value("version"), version_message(file.version)));
+    }
+    check_text(&ctx, &file)?;
+    check_settings(&ctx, &file.settings)?;
+    let built = match &file.world {
+        WorldSpec::Grid { cells } => build_grid(&ctx, cells)?,
+        WorldSpec::Parking(spec) => build_parking(&ctx, spec)?,
+    };
+    if built.mdp.n_states > limits::MAX_STATES {
+        return Err(ctx.at(
+            ctx.loc.top_value("world"),
+            format!(
+                "the world has {} states; the limit is {}",
+                built.mdp.n_states,
+                limits::MAX_STATES
+            ),
+        ));
+    }
+    let places = resolve_places(&ctx, &file, &built)?;
+    Ok(World {
+        name: file.name,
+        description: file.description,
+        mdp: built.mdp,
+        layout: built.layout,
+        subgoals: places.subgoals,
+        test_starts: places.test_starts,
+        train_starts: places.train_starts,
+        settings: file.settings,
+    })
+}
+
+/// The `name` and `description`: not empty (name), not too long, and free of control
+/// characters, which would reach the terminal (escape sequences) and, for the name, file names.
+fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
+    let name_at = ctx.loc.top_value("name");
+    if file.name.trim().is_empty() {
+        return Err(ctx.at(name_at, "the map name is empty".to_string()));
+    }
+    for (key, text, at, max) in [
+        ("name", &file.name, name_at, limits::MAX_NAME_CHARS),
+        (
+            "description",
+            &file.description,
+            ctx.loc.top_value("description"),
+            limits::MAX_DESCRIPTION_CHARS,
+        ),
+    ] {
+        if let Some((i, ch)) = text.chars().enumerate().find(|(_, c)| c.is_control()) {
+            return Err(ctx.at(
+                ctx.loc.char_in_string(at, i).or(at),
+                format!(
+                    "the map {key} contains the control character U+{:04X}; control characters (escapes, tabs, newlines) are not allowed in it",
+                    u32::from(ch)
+                ),
+            ));
+        }
+        let n = text.chars().count();
+        if n > max {
+            return Err(ctx.at(
+                at,
+                format!("the map {key} has {n} characters; the limit is {max}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every setting the map gives, against its range in [`limits`], at the setting's place.
+fn check_settings(ctx: &Ctx, s: &Settings) -> Result<(), MapError> {
+    let defaults = crate::irl::irlff::TrainConfig::default();
+    let lambda = s.lambda.unwrap_or(defaults.lambda);
+    let checks: [(&str, Option<Result<(), String>>); 7] = [
+        ("step_thr", s.step_thr.map(limits::check_step_thr)),
+        ("gamma", s.gamma.map(limits::check_gamma)),
+        ("lr", s.lr.map(limits::check_lr)),
+        ("iters", s.iters.map(limits::check_iters)),
+        ("lambda", s.lambda.map(limits::check_lambda)),
+        (
+            "alpha_lambda",
+            s.alpha_lambda.map(limits::check_alpha_lambda),
+        ),
+        (
+            "lambda_min",
+            s.lambda_min.map(|v| limits::check_lambda_min(v, lambda)),
+        ),
+    ];
+    for (key, check) in checks {
+        if let Some(Err(why)) = check {
+            let at = ctx.loc.value_in(ctx.loc.top_value("settings"), key);
+            return Err(ctx.at(at, format!("setting {why}")));
+        }
+    }
+    Ok(())
+}
+
+fn version_message(v: i64) -> String {
+    format!("map format version {v} is not supported; this build reads version {FORMAT_VERSION}")
+}
+
+/// The path label and the source locator, for building errors.
+struct Ctx<'a> {
+    path: &'a str,
+    loc: Locator<'a>,
+}
+
+impl Ctx<'_> {
+    /// An error at token `tok` (`path:line:col: msg`), or without a place if `tok` is `None`.
+    fn at(&self, tok: Option<usize>, msg: String) -> MapError {
+        match tok.and_then(|t| self.loc.offset(t)) {
+            Some(off) => {
+                let (line, col) = self.loc.line_col(off);
+                MapError::At {
+                    path: self.path.to_string(),
+                    line,
+                    col,
+                    msg,
+                }
+            }
+            None => self.invalid(msg),
+        }
+    }
+
+    fn invalid(&self, msg: String) -> MapError {
+        MapError::Invalid {
+            path: self.path.to_string(),
+            msg,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = "// a map\n(\n    version: 1,\n    name: \"t\",\n    world: Grid(\n        cells: [\n            \"#####\",\n            \"#S.G#\", // row 1\n            \"#####\",\n        ],\n    ),\n    subgoals: [Cell(1, 2)],\n    test_starts: [ /* x, */ Cell(1, 2), Cell(9, 9)],\n)\n";
+
+    fn pos(loc: &Locator, tok: Option<usize>) -> Option<(usize, usize)> {
+        tok.and_then(|t| loc.offset(t)).map(|o| loc.line_col(o))
+    }
+
+    #[test]
+    fn locator_finds_keys_items_and_chars() {
+        let loc = Locator::new(SMALL);
+        assert_eq!(pos(&loc, loc.top_value("version")), Some((3, 14)));
+        let cells = loc.world_value("cells");
+        assert_eq!(pos(&loc, cells), Some((6, 16)));
+        assert_eq!(pos(&loc, loc.item(cells, 1)), Some((8, 13)));
+        assert_eq!(pos(&loc, loc.item(cells, 3)), None);
+        assert_eq!(
+            pos(&loc, loc.char_in_string(loc.item(cells, 1), 3)),
+            Some((8, 17))
+        );
+        let tests = loc.top_value("test_starts");
+        assert_eq!(pos(&loc, loc.item(tests, 1)), Some((13, 41)));
+        assert_eq!(loc.version_token().map(|v| v.0), Some(1));
+    }
+
+    #[test]
+    fn small_map_loads() {
+        let src = SMALL.replace(", Cell(9, 9)", "");
+        let w = parse_world(&src, "t.ron").expect("valid");
+        assert_eq!(w.mdp.n_states, 3);
+        assert_eq!(w.subgoals, vec![1]);
+        assert_eq!(w.test_starts, vec![1]);
+        assert_eq!(w.train_starts, vec![0]);
+    }
+
+    #[test]
+    fn test_start_off_grid_points_at_it() {
+        let err = parse_world(SMALL, "t.ron").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "t.ron:13:41: test start Cell(9, 9) is off the grid, which has 3 rows and 5 columns (0-based)"
+        );
+    }
+
+    #[test]
+    fn escapes_and_raw_strings_are_located() {
+        let src = "(version: 1, name: \"t\", world: Grid(cells: [r#\"#S.G#\"#, \"#\\u{2e}x#\"]), test_starts: [])";
+        let err = parse_world(src, "t").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "t:1:65: unknown cell character 'x' in row 1, column 2; the legend is '#' wall, '.' free, 'S' start, 'G' goal"
+        );
+    }
+
+    #[test]
+    fn unknown_fields_in_variants_are_refused() {
+        let grid = SMALL.replace("cells: [", "rows: 3, cells: [");
+        let err = parse_world(&grid, "t").unwrap_err().to_string();
+        assert!(
+            err.starts_with("t:6:9: cannot parse the map: Unexpected field named `rows`"),
+            "{err}"
+        );
+        let pose = SMALL.replace("Cell(9, 9)", "Pose(x: 1, y: 2, heading: 0, z: 3)");
+        let err = parse_world(&pose, "t").unwrap_err().to_string();
+        assert!(err.contains("Unexpected field named `z`"), "{err}");
+    }
+
+    #[test]
+    fn garbage_never_panics() {
+        for src in [
+            "",
+            "(",
+            ")",
+            "\"",
+            "r#\"",
+            "/*",
+            "(version: 2",
+            "(version:",
+            "[[[",
+            "é(:",
+            "/",
+            "(world: Grid(cells: [\"\"]))",
+        ] {
+            let _ = parse_world(src, "g");
+            let loc = Locator::new(src);
+            let _ = loc.item(loc.world_value("cells"), 0);
+            let _ = loc.char_in_string(Some(0), 3);
+            let _ = loc.version_token();
+        }
+    }
+}

@@ -1,0 +1,264 @@
+//! Resolving the protocol's places (subgoals, test and training starts) to states, with checks.
+
+use super::build::Built;
+use super::schema::{MapFile, Place};
+use super::Ctx;
+use crate::world::grid::GridLayout;
+use crate::world::paths::{self, Predecessors, UNREACHED};
+use crate::world::{limits, Layout, MapError, ParkingLayout, Pose, StateId};
+use std::collections::HashMap;
+
+/// The three place lists of a map file.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum List {
+    Subgoals,
+    TestStarts,
+    TrainStarts,
+}
+
+impl List {
+    fn key(self) -> &'static str {
+        match self {
+            List::Subgoals => "subgoals",
+            List::TestStarts => "test_starts",
+            List::TrainStarts => "train_starts",
+        }
+    }
+
+    fn noun(self) -> &'static str {
+        match self {
+            List::Subgoals => "subgoal",
+            List::TestStarts => "test start",
+            List::TrainStarts => "train start",
+        }
+    }
+}
+
+/// The states of the three place lists; `train_starts` begins with the map's start.
+pub(super) struct Places {
+    pub(super) subgoals: Vec<StateId>,
+    pub(super) test_starts: Vec<StateId>,
+    pub(super) train_starts: Vec<StateId>,
+}
+
+/// The state of one place, or why it is not a usable state (a sentence naming the place).
+fn place_state(layout: &Layout, noun: &str, place: Place) -> Result<StateId, String> {
+    match (layout, place) {
+        (Layout::Grid(g), Place::Cell(r, c)) => grid_state(g, noun, place, r as usize, c as usize),
+        (Layout::Grid(_), Place::Pose(_)) => Err(format!(
+            "{noun} {place} is a car pose, but this is a grid map; write grid places as Cell(row, col)"
+        )),
+        (Layout::Parking(_), Place::Cell(..)) => Err(format!(
+            "{noun} {place} is a grid cell, but this is a parking map; write places as Pose(x: .., y: .., heading: ..)"
+        )),
+        (Layout::Parking(p), Place::Pose(pose)) => parking_state(p, noun, place, pose),
+    }
+}
+
+fn grid_state(
+    g: &GridLayout,
+    noun: &str,
+    place: Place,
+    r: usize,
+    c: usize,
+) -> Result<StateId, String> {
+    if r >= g.rows || c >= g.cols {
+        return Err(format!(
+            "{noun} {place} is off the grid, which has {} rows and {} columns (0-based)",
+            g.rows, g.cols
+        ));
+    }
+    g.state_at_cell(r, c)
+        .ok_or_else(|| format!("{noun} {place} is in a wall"))
+}
+
+fn parking_state(
+    p: &ParkingLayout,
+    noun: &str,
+    place: Place,
+    pose: Pose,
+) -> Result<StateId, String> {
+    if pose.heading > 3 {
+        return Err(format!(
+            "{noun} {place} has heading {}; headings are 0, 1, 2 or 3 (quarter turns)",
+            pose.heading
+        ));
+    }
+    if let Some(why) = p.collision_reason(pose) {
+        return Err(format!("{noun} {place} collides: {why}"));
+    }
+    p.state_of(pose)
+        .ok_or_else(|| format!("{noun} {place} is not reachable from the start"))
+}
+
+/// Resolve and check the map's place lists against the built world.
+pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result<Places, MapError> {
+    let mdp = &built.mdp;
+    let start = mdp.start;
+    let preds = Predecessors::new(mdp);
+    let to_goal = paths::distances_to(mdp, &preds, &mdp.goals);
+    let from_start = paths::distances_from(mdp, start);
+    if to_goal.get(start as usize).is_none_or(|&d| d == UNREACHED) {
+        return Err(ctx.at(
+            built.start_at,
+            format!(
+                "the goal is not reachable from the start {}",
+                built.start_label
+            ),
+        ));
+    }
+
+    // Resolve each list to states: kind, bounds, walls, collisions, duplicates.
+    let resolve = |list: List, places: &[Place]| -> Result<Vec<StateId>, MapError> {
+        let list_at = ctx.loc.top_value(list.key());
+        let mut seen: HashMap<StateId, usize> = HashMap::new();
+        let mut out = Vec::with_capacity(places.len());
+        for (i, &place) in places.iter().enumerate() {
+            let at = || ctx.loc.item(list_at, i);
+            let s =
+                place_state(&built.layout, list.noun(), place).map_err(|msg| ctx.at(at(), msg))?;
+            if let Some(&j) = seen.get(&s) {
+                return Err(ctx.at(
+                    at(),
+                    format!(
+                        "{} {place} is listed twice in `{}` (items {} and {}, counting from 1)",
+                        list.noun(),
+                        list.key(),
+                        j + 1,
+                        i + 1
+                    ),
+                ));
+            }
+            seen.insert(s, i);
+            out.push(s);
+        }
+        Ok(out)
+    };
+    for (list, places) in [
+        (List::Subgoals, &file.subgoals),
+        (List::TestStarts, &file.test_starts),
+        (List::TrainStarts, &file.train_starts),
+    ] {
+        if places.len() > limits::MAX_PLACES {
+            return Err(ctx.at(
+                ctx.loc
+                    .item(ctx.loc.top_value(list.key()), limits::MAX_PLACES)
+                    .or(ctx.loc.top_value(list.key())),
+                format!(
+                    "`{}` lists {} places; the limit is {}",
+                    list.key(),
+                    places.len(),
+                    limits::MAX_PLACES
+                ),
+            ));
+        }
+    }
+    let subgoals = resolve(List::Subgoals, &file.subgoals)?;
+    let test_starts = resolve(List::TestStarts, &file.test_starts)?;
+    let train_listed = resolve(List::TrainStarts, &file.train_starts)?;
+
+    if test_starts.is_empty() {
+        return Err(ctx.at(
+            ctx.loc.top_value("test_starts"),
+            "`test_starts` is empty; list at least one start for the test tasks".to_string(),
+        ));
+    }
+    for (i, &s) in test_starts.iter().enumerate() {
+        if s == start {
+            return Err(ctx.at(
+                ctx.loc.item(ctx.loc.top_value("test_starts"), i),
+                format!(
+                    "test start {} is the map's start, which is always a training start; test and training starts must be disjoint",
+                    file.test_starts[i]
+                ),
+            ));
+        }
+    }
+    for (i, &s) in train_listed.iter().enumerate() {
+        if test_starts.contains(&s) {
+            return Err(ctx.at(
+                ctx.loc.item(ctx.loc.top_value("train_starts"), i),
+                format!(
+                    "train start {} is also a test start; test and training starts must be disjoint",
+                    file.train_starts[i]
+                ),
+            ));
+        }
+    }
+
+    // Reachability: subgoals from the start, the goal from every subgoal and start.
+    let unreached = |d: &[u32], s: StateId| d.get(s as usize).is_none_or(|&d| d == UNREACHED);
+    for (i, &s) in subgoals.iter().enumerate() {
+        let at = || ctx.loc.item(ctx.loc.top_value("subgoals"), i);
+        let at_goal = mdp.is_goal.get(s as usize).copied().unwrap_or(false);
+        if s == start || at_goal {
+            let what = if s == start {
+                "the map's start"
+            } else {
+                "at the goal"
+            };
+            return Err(ctx.at(
+                at(),
+                format!(
+                    "subgoal {} is {what}, which would make a subtask of zero steps; a subgoal lies between the start and the goal",
+                    file.subgoals[i]
+                ),
+            ));
+        }
+        if unreached(&from_start, s) {
+            return Err(ctx.at(
+                at(),
+                format!(
+                    "subgoal {} is not reachable from the start {}",
+                    file.subgoals[i], built.start_label
+                ),
+            ));
+        }
+        if unreached(&to_goal, s) {
+            return Err(ctx.at(
+                at(),
+                format!(
+                    "the goal is not reachable from subgoal {}",
+                    file.subgoals[i]
+                ),
+            ));
+        }
+    }
+    for (list, states, places) in [
+        (List::TestStarts, &test_starts, &file.test_starts),
+        (List::TrainStarts, &train_listed, &file.train_starts),
+    ] {
+        for (i, &s) in states.iter().enumerate() {
+            let at = || ctx.loc.item(ctx.loc.top_value(list.key()), i);
+            if unreached(&to_goal, s) {
+                return Err(ctx.at(
+                    at(),
+                    format!(
+                        "the goal is not reachable from {} {}",
+                        list.noun(),
+                        places[i]
+                    ),
+                ));
+            }
+            if mdp.is_goal.get(s as usize).copied().unwrap_or(false) {
+                return Err(ctx.at(
+                    at(),
+                    format!(
+                        "{} {} is already at the goal; a start must be away from it",
+                        list.noun(),
+                        places[i]
+                    ),
+                ));
+            }
+        }
+    }
+
+    let mut train_starts = Vec::with_capacity(train_listed.len() + 1);
+    train_starts.push(start);
+    train_starts.extend(train_listed.into_iter().filter(|&s| s != start));
+    Ok(Places {
+        subgoals,
+        test_starts,
+        train_starts,
+    })
+}

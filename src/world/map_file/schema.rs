@@ -1,0 +1,122 @@
+//! The serde image of a map file: what the RON text says, before any checking.
+
+use crate::world::parking::{CarSpec, Pose};
+use serde::{Deserialize, Serialize};
+
+/// The only map format version this build reads.
+pub const FORMAT_VERSION: i64 = 1;
+
+/// A map file as written: the serde image of the RON text, before validation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapFile {
+    /// Format version; must be [`FORMAT_VERSION`].
+    pub version: i64,
+    /// Short name (e.g. `grid12`).
+    pub name: String,
+    /// One sentence about the map.
+    #[serde(default)]
+    pub description: String,
+    /// The environment itself.
+    pub world: WorldSpec,
+    /// Critical subgoals, in the order a path from the start meets them.
+    #[serde(default)]
+    pub subgoals: Vec<Place>,
+    /// Start places of the test tasks (non-empty, disjoint from the training starts).
+    pub test_starts: Vec<Place>,
+    /// Start places for demonstrations; the map's start is always the first one,
+    /// whether or not it is listed.
+    #[serde(default)]
+    pub train_starts: Vec<Place>,
+    /// Optional per-map overrides of the teaching and training defaults.
+    #[serde(default)]
+    pub settings: Settings,
+}
+
+/// Per-map overrides of the defaults (`settings: (step_thr: Some(10), gamma: Some(0.99))`);
+/// the command line overrides these in turn.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// Extra steps beyond `step_min` before the agent struggles.
+    pub step_thr: Option<u32>,
+    /// Discount factor of the planner.
+    pub gamma: Option<f64>,
+    /// Adam learning rate.
+    pub lr: Option<f64>,
+    /// Training iterations per round.
+    pub iters: Option<usize>,
+    /// IRLFF's initial lambda.
+    pub lambda: Option<f64>,
+    /// IRLFF's lambda annealing factor.
+    pub alpha_lambda: Option<f64>,
+    /// IRLFF's lambda floor.
+    pub lambda_min: Option<f64>,
+}
+
+/// The environment of a map file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum WorldSpec {
+    /// A grid world: one string per row, legend `#` wall, `.` free, `S` start, `G` goal.
+    Grid {
+        /// The rows, top to bottom.
+        cells: Vec<String>,
+    },
+    /// The parking lot: a raster and a car that drives on it.
+    Parking(ParkingSpec),
+}
+
+/// The parking lot of a map file, written `Parking(car: .., step: .., ..)` (the newtype is
+/// unwrapped, see [`ron_options`]; the serde name `Parking` keeps error messages as they were).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Parking")]
+pub struct ParkingSpec {
+    /// The car's size.
+    pub car: CarSpec,
+    /// Pixels moved by one forward or back action.
+    pub step: i32,
+    /// The car's start pose.
+    pub start: Pose,
+    /// The target pose (the empty bay).
+    pub target: Pose,
+    /// Success tolerance: summed absolute corner differences to the target.
+    pub tolerance: i32,
+    /// The raster rows, top to bottom (y grows downward); legend `.` `y` `#` `C`.
+    pub raster: Vec<String>,
+}
+
+/// A place of the teaching protocol: a grid cell `Cell(row, col)` (0-based) or a car pose
+/// `Pose(x: .., y: .., heading: ..)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Place {
+    /// A grid cell, `(row, col)`, 0-based.
+    Cell(u32, u32),
+    /// A car pose, written `Pose(x: .., y: .., heading: ..)` (the newtype is unwrapped, see
+    /// [`ron_options`]).
+    Pose(Pose),
+}
+
+impl std::fmt::Display for Place {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Place::Cell(r, c) => write!(f, "Cell({r}, {c})"),
+            Place::Pose(Pose { x, y, heading }) => {
+                write!(f, "Pose(x: {x}, y: {y}, heading: {heading})")
+            }
+        }
+    }
+}
+
+/// A pose as a map file writes it, for messages.
+pub(super) fn pose_label(p: Pose) -> String {
+    Place::Pose(p).to_string()
+}
+
+/// The RON options a map file is read with: `Place::Pose` and `WorldSpec::Parking` are
+/// newtypes written without their extra parentheses, as the format has always written them.
+pub(super) fn ron_options() -> ron::Options {
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
+}
