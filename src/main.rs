@@ -308,7 +308,7 @@ fn run(cli: Cli) -> Result<()> {
                 let file = hiirl::store::read_session_file(&path)?;
                 let (pcfg, tcfg) = hiirl::store::configs_of(&file);
                 let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?;
-                let mut teacher = hiirl::store::Recorded::new(&file);
+                let mut teacher = hiirl::teach::Recorded::new(&file);
                 let target = save.map(|n| hiirl::store::save_path(&n));
                 // Replaying from the start writes elsewhere (or nowhere): the source stays free.
                 drop(loaded.lock);

@@ -12,13 +12,16 @@ use crate::teach::{Method, Protocol, ProtocolConfig};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::fs::{self, File};
-use std::io::Write;
+use std::fs;
 use std::path::{Path, PathBuf};
 
+mod atomic;
+mod listing;
 pub mod lock;
 pub mod source;
 
+pub use atomic::write_atomic;
+pub use listing::{list, Listing, ListingState};
 pub use lock::SessionLock;
 pub use source::MapSource;
 
@@ -29,12 +32,13 @@ pub const SESSION_VERSION: u32 = 1;
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     /// Reading or writing failed (a full disk, a read-only folder...); nothing was replaced.
-    #[error("{path}: {msg}")]
+    #[error("{path}: {source}")]
     Io {
         /// The file concerned.
         path: String,
         /// What went wrong.
-        msg: String,
+        #[source]
+        source: std::io::Error,
     },
     /// The file is not a session this build can load, at a known place.
     #[error("{path}:{line}:{col}: {msg}")]
@@ -163,10 +167,11 @@ pub struct SessionFile {
     pub weights: WeightsRef,
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> StoreError {
+/// An I/O error about `path`, keeping the error as its source.
+fn io_err(path: &Path, source: std::io::Error) -> StoreError {
     StoreError::Io {
         path: path.display().to_string(),
-        msg: e.to_string(),
+        source,
     }
 }
 
@@ -176,35 +181,6 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
-}
-
-/// Write `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        fs::rename(&tmp, path)?;
-        if let Ok(d) = File::open(dir) {
-            let _ = d.sync_all();
-        }
-        Ok::<(), std::io::Error>(())
-    })();
-    if let Err(e) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(io_err(path, e));
-    }
-    Ok(())
 }
 
 /// Save `run` (made on `map`) to `path`; its weights go beside it. `lock` is the session lock
@@ -231,10 +207,7 @@ pub fn save_parts(
     seed: u64,
     lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let dir = atomic::parent_dir(path);
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
     lock::ensure(lock, path)?;
     let locked = lock.as_ref().is_some_and(|l| l.covers(path));
@@ -246,7 +219,7 @@ pub fn save_parts(
     // Serialise the weights through a private temporary file, then place them by content hash.
     let tmp = dir.join(format!(".{stem}.weights-{}.tmp", std::process::id()));
     let bytes = save_weights(trainer.net(), &tmp)
-        .map_err(|e| io_err(&tmp, e))
+        .map_err(|e| io_err(&tmp, std::io::Error::other(e)))
         .and_then(|()| fs::read(&tmp).map_err(|e| io_err(&tmp, e)));
     let _ = fs::remove_file(&tmp);
     let bytes = bytes?;
@@ -436,10 +409,7 @@ fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
             session.weights.file
         ));
     }
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let dir = atomic::parent_dir(path);
     let wpath = dir.join(&session.weights.file);
     let wbytes = fs::read(&wpath)
         .map_err(|e| format!("cannot read its weights {}: {e}", wpath.display()))?;
@@ -488,89 +458,6 @@ pub fn load(path: &Path) -> Result<Loaded, StoreError> {
     })
 }
 
-/// One line of `hiirl sessions`.
-#[derive(Debug, Clone, Serialize)]
-pub struct Listing {
-    /// The session file.
-    pub path: String,
-    /// Seconds since the epoch of the file's last write.
-    pub saved_at: u64,
-    /// What it holds, or why it is damaged.
-    pub state: ListingState,
-}
-
-/// A listed session's contents, or the reason it cannot be read.
-#[derive(Debug, Clone, Serialize)]
-pub enum ListingState {
-    /// A readable session.
-    Ok {
-        /// The map's path.
-        map: String,
-        /// The method.
-        method: Method,
-        /// The round reached.
-        round: usize,
-        /// Demonstration steps given.
-        demo_steps: usize,
-        /// Mean test steps after the last round, if any.
-        last_test_steps: Option<f64>,
-    },
-    /// A file that cannot be loaded, and why.
-    Damaged(String),
-}
-
-/// The sessions in `dir` (`*.ron`), newest first; damaged files (unreadable, or failing a check
-/// of loading: map, protocol, weights) are listed with the reason. No net is built.
-pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
-    let mut out = Vec::new();
-    let entries = match fs::read_dir(dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(out),
-        Err(e) => return Err(io_err(dir, e)),
-    };
-    for entry in entries.flatten() {
-        let path = entry.path();
-        if path.extension().is_none_or(|e| e != "ron") {
-            continue;
-        }
-        let mtime = entry
-            .metadata()
-            .and_then(|m| m.modified())
-            .ok()
-            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-            .map_or(0, |d| d.as_secs());
-        let read = read_session_file(&path).and_then(|s| {
-            check(&path, &s)
-                .map(|_| s)
-                .map_err(|msg| StoreError::Invalid {
-                    path: path.display().to_string(),
-                    msg,
-                })
-        });
-        let listing = match read {
-            Ok(s) => Listing {
-                path: path.display().to_string(),
-                saved_at: mtime,
-                state: ListingState::Ok {
-                    map: s.map.path.clone(),
-                    method: s.protocol.method(),
-                    round: s.protocol.round(),
-                    demo_steps: s.protocol.demo_steps(),
-                    last_test_steps: s.protocol.curve().last().map(|c| c.eval.mean_steps),
-                },
-            },
-            Err(e) => Listing {
-                path: path.display().to_string(),
-                saved_at: mtime,
-                state: ListingState::Damaged(e.to_string()),
-            },
-        };
-        out.push(listing);
-    }
-    out.sort_by(|a, b| b.saved_at.cmp(&a.saved_at).then(a.path.cmp(&b.path)));
-    Ok(out)
-}
-
 /// Where `--save NAME` writes: `saves/NAME.ron`, or NAME itself if it is a path to a `.ron` file.
 pub fn save_path(name: &str) -> PathBuf {
     let p = PathBuf::from(name);
@@ -594,45 +481,20 @@ pub fn configs_of(session: &SessionFile) -> (ProtocolConfig, TrainConfig) {
     (*session.protocol.config(), session.train)
 }
 
-/// A teacher that gives a saved session's recorded answers again, in order.
-pub struct Recorded {
-    demos: std::collections::VecDeque<(crate::world::Trajectory, crate::teach::Giver)>,
-    subgoals: Vec<crate::world::StateId>,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
 
-impl Recorded {
-    /// The answers recorded in `session`.
-    pub fn new(session: &SessionFile) -> Self {
-        Recorded {
-            demos: session
-                .protocol
-                .demos()
-                .iter()
-                .map(|d| (d.traj.clone(), d.giver))
-                .collect(),
-            subgoals: session.protocol.subgoals().to_vec(),
-        }
-    }
-
-    /// Recorded demonstrations not given yet.
-    pub fn remaining(&self) -> usize {
-        self.demos.len()
-    }
-}
-
-impl crate::teach::Teacher for Recorded {
-    fn answer(
-        &mut self,
-        _world: &World,
-        need: &crate::teach::Need,
-    ) -> Option<crate::teach::Answer> {
-        use crate::teach::{Answer, Need};
-        match need {
-            Need::FullDemo { .. } | Need::PartialDemo(_) => {
-                self.demos.pop_front().map(|(t, g)| Answer::Demo(t, g))
-            }
-            Need::Subgoals => Some(Answer::Subgoals(self.subgoals.clone())),
-            Need::Train | Need::Done => None,
-        }
+    #[test]
+    fn io_errors_keep_their_source() {
+        let path = Path::new("no-such-folder-hiirl/none.ron");
+        let err = read_session_file(path).err().expect("a missing file fails");
+        let source = err.source().expect("the I/O error is kept as the source");
+        let io = source
+            .downcast_ref::<std::io::Error>()
+            .expect("the source is an io::Error");
+        assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
+        assert_eq!(err.to_string(), format!("{}: {io}", path.display()));
     }
 }

@@ -8,10 +8,12 @@
 pub mod driver;
 pub mod eval;
 pub mod protocol;
+pub mod recorded;
 pub mod teacher;
 
 pub use eval::{evaluate, Evaluation};
 pub use protocol::{
     Answer, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig, Request,
 };
+pub use recorded::Recorded;
 pub use teacher::{AutoExpert, Teacher};

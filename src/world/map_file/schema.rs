@@ -120,3 +120,48 @@ pub(super) fn ron_options() -> ron::Options {
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse<T: serde::de::DeserializeOwned>(src: &str) -> Result<T, String> {
+        ron_options().from_str(src).map_err(|e| e.code.to_string())
+    }
+
+    #[test]
+    fn pose_places_are_written_without_newtype_parentheses() {
+        assert_eq!(
+            parse::<Place>("Pose(x: 1, y: 2, heading: 3)"),
+            Ok(Place::Pose(Pose::new(1, 2, 3)))
+        );
+        assert_eq!(parse::<Place>("Cell(4, 5)"), Ok(Place::Cell(4, 5)));
+        let err = parse::<Place>("Pose(x: 1, y: 2, heading: 3, z: 4)").unwrap_err();
+        assert!(
+            err.contains("Unexpected field named `z` in `Pose`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn parking_spec_keeps_its_written_form_and_names() {
+        let src = "Parking(car: (length: 2, width: 1), step: 1, start: (x: 0, y: 0, heading: 0), \
+                   target: (x: 1, y: 0, heading: 2), tolerance: 3, raster: [\"...\"])";
+        let Ok(WorldSpec::Parking(spec)) = parse::<WorldSpec>(src) else {
+            panic!("parking spec did not parse: {:?}", parse::<WorldSpec>(src));
+        };
+        assert_eq!(
+            spec.car,
+            CarSpec {
+                length: 2,
+                width: 1
+            }
+        );
+        assert_eq!(spec.target, Pose::new(1, 0, 2));
+        assert_eq!((spec.step, spec.tolerance), (1, 3));
+        let extra = parse::<WorldSpec>(&src.replace("step: 1,", "step: 1, steps: 2,")).unwrap_err();
+        assert!(extra.contains("`steps` in `Parking`"), "{extra}");
+        let car = parse::<WorldSpec>(&src.replace("width: 1)", "width: 1, h: 2)")).unwrap_err();
+        assert!(car.contains("`h` in `CarFile`"), "{car}");
+    }
+}
