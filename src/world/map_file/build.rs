@@ -24,33 +24,93 @@ pub(super) struct Built {
 
 /// The words of one kind of row list (`cells` or `raster`) in its size messages.
 struct Side {
+    /// The list's key inside `world` ("cells").
+    key: &'static str,
     /// What the list draws ("grid").
     what: &'static str,
     /// Its rows ("rows").
     rows: &'static str,
     /// One row ("row").
     row: &'static str,
+    /// What one string of the list is ("row").
+    line: &'static str,
     /// What a row holds ("cells").
     unit: &'static str,
+    /// One of what a row holds ("cell").
+    unit_one: &'static str,
     /// The most rows, and the most characters in a row.
     max: usize,
 }
 
 const GRID_SIDE: Side = Side {
+    key: "cells",
     what: "grid",
     rows: "rows",
     row: "row",
+    line: "row",
     unit: "cells",
+    unit_one: "cell",
     max: limits::MAX_GRID_SIDE,
 };
 
 const RASTER_SIDE: Side = Side {
+    key: "raster",
     what: "raster",
     rows: "pixel rows",
     row: "raster row",
+    line: "pixel row",
     unit: "pixels",
+    unit_one: "pixel",
     max: limits::MAX_RASTER_SIDE,
 };
+
+/// The list's place and the width of its row 0, after refusing an empty list, an empty row 0
+/// and a list over its size limits (see [`check_side`]).
+fn check_rows(ctx: &Ctx, rows: &[String], side: &Side) -> Result<(Option<usize>, usize), MapError> {
+    let list_at = ctx.loc.world_value(side.key);
+    let Some(first) = rows.first() else {
+        return Err(ctx.at(
+            list_at,
+            format!(
+                "the {} has no rows; `{}` must list one string per {}",
+                side.what, side.key, side.line
+            ),
+        ));
+    };
+    let width = first.chars().count();
+    if width == 0 {
+        return Err(ctx.at(
+            ctx.loc.item(list_at, 0),
+            format!(
+                "{} 0 is empty; every row needs at least one {}",
+                side.row, side.unit_one
+            ),
+        ));
+    }
+    check_side(ctx, list_at, rows, side)?;
+    Ok((list_at, width))
+}
+
+/// Refuse row `r` (at `row_at`) if its length differs from row 0's `width`.
+fn check_width(
+    ctx: &Ctx,
+    row_at: Option<usize>,
+    (r, row): (usize, &str),
+    width: usize,
+    side: &Side,
+) -> Result<(), MapError> {
+    let len = row.chars().count();
+    if len == width {
+        return Ok(());
+    }
+    Err(ctx.at(
+        row_at,
+        format!(
+            "{} {r} has {len} {} but row 0 has {width}; all rows must have the same length",
+            side.row, side.unit
+        ),
+    ))
+}
 
 /// Refuse more than `side.max` rows, or a row of more than `side.max` characters, before any
 /// row is looked at cell by cell.
@@ -87,23 +147,30 @@ fn check_side(
     Ok(())
 }
 
-/// Build the grid world of `cells`: one `S`, one `G`, rectangular, known characters only.
-pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError> {
-    let cells_at = ctx.loc.world_value("cells");
-    let Some(first) = cells.first() else {
+/// Record the map's one start or goal at `(r, c)`, refusing a second one (`what`: "start 'S'").
+fn mark_once(
+    ctx: &Ctx,
+    here: Option<usize>,
+    seen: &mut Option<(usize, usize)>,
+    (r, c): (usize, usize),
+    what: &str,
+    noun: &str,
+) -> Result<(), MapError> {
+    if let Some((r0, c0)) = *seen {
         return Err(ctx.at(
-            cells_at,
-            "the grid has no rows; `cells` must list one string per row".to_string(),
-        ));
-    };
-    let width = first.chars().count();
-    if width == 0 {
-        return Err(ctx.at(
-            ctx.loc.item(cells_at, 0),
-            "row 0 is empty; every row needs at least one cell".to_string(),
+            here,
+            format!(
+                "a second {what} at Cell({r}, {c}); the first is at Cell({r0}, {c0}) and a map has exactly one {noun}"
+            ),
         ));
     }
-    check_side(ctx, cells_at, cells, &GRID_SIDE)?;
+    *seen = Some((r, c));
+    Ok(())
+}
+
+/// Build the grid world of `cells`: one `S`, one `G`, rectangular, known characters only.
+pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError> {
+    let (cells_at, width) = check_rows(ctx, cells, &GRID_SIDE)?;
     let mut start: Option<(usize, usize)> = None;
     let mut goal: Option<(usize, usize)> = None;
     let mut start_at = None;
@@ -115,28 +182,10 @@ pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError>
             match ch {
                 '#' | '.' => {}
                 'S' => {
-                    if let Some((r0, c0)) = start {
-                        return Err(ctx.at(
-                            here(),
-                            format!(
-                                "a second start 'S' at Cell({r}, {c}); the first is at Cell({r0}, {c0}) and a map has exactly one start"
-                            ),
-                        ));
-                    }
-                    start = Some((r, c));
+                    mark_once(ctx, here(), &mut start, (r, c), "start 'S'", "start")?;
                     start_at = here();
                 }
-                'G' => {
-                    if let Some((r0, c0)) = goal {
-                        return Err(ctx.at(
-                            here(),
-                            format!(
-                                "a second goal 'G' at Cell({r}, {c}); the first is at Cell({r0}, {c0}) and a map has exactly one goal"
-                            ),
-                        ));
-                    }
-                    goal = Some((r, c));
-                }
+                'G' => mark_once(ctx, here(), &mut goal, (r, c), "goal 'G'", "goal")?,
                 other => {
                     return Err(ctx.at(
                         here(),
@@ -147,13 +196,7 @@ pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError>
                 }
             }
         }
-        let len = row.chars().count();
-        if len != width {
-            return Err(ctx.at(
-                row_at,
-                format!("row {r} has {len} cells but row 0 has {width}; all rows must have the same length"),
-            ));
-        }
+        check_width(ctx, row_at, (r, row), width, &GRID_SIDE)?;
         rows.push(row.as_bytes().to_vec());
     }
     let Some((sr, sc)) = start else {
@@ -287,21 +330,7 @@ pub(super) fn build_parking(ctx: &Ctx, spec: &ParkingSpec) -> Result<Built, MapE
             ));
         }
     }
-    let raster_at = ctx.loc.world_value("raster");
-    let Some(first) = raster.first() else {
-        return Err(ctx.at(
-            raster_at,
-            "the raster has no rows; `raster` must list one string per pixel row".to_string(),
-        ));
-    };
-    let width = first.chars().count();
-    if width == 0 {
-        return Err(ctx.at(
-            ctx.loc.item(raster_at, 0),
-            "raster row 0 is empty; every row needs at least one pixel".to_string(),
-        ));
-    }
-    check_side(ctx, raster_at, raster, &RASTER_SIDE)?;
+    let (raster_at, width) = check_rows(ctx, raster, &RASTER_SIDE)?;
     let height = raster.len();
     let mut pixels = Vec::with_capacity(width * height);
     for (y, row) in raster.iter().enumerate() {
@@ -314,13 +343,7 @@ pub(super) fn build_parking(ctx: &Ctx, spec: &ParkingSpec) -> Result<Built, MapE
                 ));
             }
         }
-        let len = row.chars().count();
-        if len != width {
-            return Err(ctx.at(
-                row_at,
-                format!("raster row {y} has {len} pixels but row 0 has {width}; all rows must have the same length"),
-            ));
-        }
+        check_width(ctx, row_at, (y, row), width, &RASTER_SIDE)?;
         pixels.extend_from_slice(row.as_bytes());
     }
     let start_at = ctx.loc.world_value("start");
