@@ -79,16 +79,16 @@ fn build_map(l: &Loaded) -> (Mdp, ParkingLayout) {
         tolerance,
         ..
     } = l.map.world;
-    build(
+    ParkingLayout::new(
         l.raster.clone(),
         l.width,
         l.height,
         car,
         step,
-        start,
         target,
         tolerance,
     )
+    .and_then(|lot| build(lot, start))
     .expect("the parking map builds")
 }
 
@@ -431,33 +431,17 @@ fn collisions_name_what_they_hit() {
         tolerance,
         ..
     } = l.map.world;
-    let err = build(
-        l.raster.clone(),
-        256,
-        256,
-        car,
-        step,
-        on_car,
-        target,
-        tolerance,
-    )
-    .unwrap_err();
+    let err = ParkingLayout::new(l.raster.clone(), 256, 256, car, step, target, tolerance)
+        .and_then(|lot| build(lot, on_car))
+        .unwrap_err();
     assert!(matches!(err, ParkingError::BadStart { .. }));
     assert_eq!(
         err.to_string(),
         "the start pose (x 150, y 40, heading 0) covers a parked car ('C') at x 219, y 45"
     );
-    let err = build(
-        l.raster.clone(),
-        256,
-        256,
-        car,
-        step,
-        Pose::new(30, 30, 0),
-        on_wall,
-        tolerance,
-    )
-    .unwrap_err();
+    let err = ParkingLayout::new(l.raster.clone(), 256, 256, car, step, on_wall, tolerance)
+        .and_then(|lot| build(lot, Pose::new(30, 30, 0)))
+        .unwrap_err();
     assert!(matches!(err, ParkingError::BadTarget { .. }), "{err}");
     assert!(err
         .to_string()
@@ -482,7 +466,11 @@ fn bad_inputs_are_errors_not_panics() {
                step: i32,
                s: Pose,
                t: Pose,
-               tol: i32| { build(raster, w, h, car, step, s, t, tol).unwrap_err() };
+               tol: i32| {
+        ParkingLayout::new(raster, w, h, car, step, t, tol)
+            .and_then(|lot| build(lot, s))
+            .unwrap_err()
+    };
     let r = || l.raster.clone();
     let e = run(
         r()[..1000].to_vec(),

@@ -489,7 +489,7 @@ mod tests {
     #[test]
     fn io_errors_keep_their_source() {
         let path = Path::new("no-such-folder-hiirl/none.ron");
-        let err = read_session_file(path).err().expect("a missing file fails");
+        let err = read_session_file(path).expect_err("a missing file fails");
         let source = err.source().expect("the I/O error is kept as the source");
         let io = source
             .downcast_ref::<std::io::Error>()
