@@ -122,8 +122,10 @@ pub fn bench_tabular(
     Ok(lines)
 }
 
-/// Full IRLFF training steps on `world` with `net`: one expert demonstration and one failure
-/// (the start's first few greedy steps), median per step and the net / tabular split.
+/// Full IRLFF training steps on `world` with `net` (any [`NetKind`], `tabular` included): one
+/// expert demonstration and one failure (the start's first few greedy steps), median per step
+/// and the net / tabular split. The learning rate is the map's, else the net's own
+/// ([`NetKind::default_lr`]); the other settings come from `cfg`.
 pub fn bench_train_step(
     world: &World,
     net: NetKind,
@@ -140,6 +142,7 @@ pub fn bench_train_step(
     let cfg = TrainConfig {
         net,
         iters: steps,
+        lr: world.settings.lr.unwrap_or(net.default_lr()),
         ..*cfg
     };
     let t0 = Instant::now();

@@ -339,3 +339,154 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
     }
     assert!(wrong.is_empty(), "changed: {wrong:?}");
 }
+
+/// The tabular model's training settings on `w` (its own learning rate, 0.05).
+fn tabular_cfg(w: &World) -> TrainConfig {
+    TrainConfig::for_world_net(w, NetKind::Tabular)
+}
+
+#[test]
+fn tabular_defaults_take_its_own_learning_rate_and_leave_the_nets_alone() {
+    let w = world("grid12.ron");
+    assert_eq!(tabular_cfg(&w).lr, 0.05);
+    assert_eq!(tabular_cfg(&w).net, NetKind::Tabular);
+    for net in [NetKind::MapFcn, NetKind::StateCnn] {
+        let cfg = TrainConfig::for_world_net(&w, net);
+        assert_eq!(cfg.lr, TrainConfig::for_world(&w).lr);
+        assert_eq!(cfg.lr, 0.01);
+    }
+    assert_eq!(NetKind::parse("tabular"), Some(NetKind::Tabular));
+    assert_eq!(NetKind::Tabular.name(), "tabular");
+}
+
+#[test]
+fn tabular_one_expert_demo_makes_the_greedy_policy_follow_it_on_grid12() {
+    let w = world("grid12.ron");
+    let demo = expert(&w);
+    let mut t = Trainer::new(&w, tabular_cfg(&w), 3).unwrap();
+    // Zero initial reward: the first greedy step is "stay" (lowest action), not the demonstration.
+    let before = rollout_greedy(&w.mdp, &t.plan(&w), w.mdp.start, 100);
+    assert_ne!(before.states, demo.states);
+    let mut nll = Vec::new();
+    t.train_round(&w, std::slice::from_ref(&demo), &[], None, |r| {
+        nll.push(r.nll)
+    })
+    .unwrap();
+    assert!(
+        nll.last().unwrap() < &(0.5 * nll[0]),
+        "NLL did not fall: {nll:?}"
+    );
+    let run = rollout_greedy(&w.mdp, &t.plan(&w), w.mdp.start, 100);
+    assert_eq!(
+        run.states, demo.states,
+        "greedy path differs from the demonstration"
+    );
+    // The gradient is D_pi - D_D per state: the demonstrated states gained reward over the rest.
+    let on: std::collections::HashSet<u32> = demo.states.iter().copied().collect();
+    let r = t.reward();
+    let mean = |pick: bool| {
+        let v: Vec<f64> = (0..w.mdp.n_states as u32)
+            .filter(|s| on.contains(s) == pick)
+            .map(|s| r[s as usize])
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    assert!(
+        mean(true) > mean(false),
+        "{} <= {}",
+        mean(true),
+        mean(false)
+    );
+}
+
+#[test]
+fn tabular_weights_and_state_round_trip_bit_exact() {
+    let w = world("grid16.ron");
+    let demo = expert(&w);
+    let failures = half_of(&demo);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tabular.safetensors");
+    let cfg = TrainConfig {
+        iters: 20,
+        ..tabular_cfg(&w)
+    };
+    let mut a = Trainer::new(&w, cfg, 5).unwrap();
+    a.train_round(&w, std::slice::from_ref(&demo), &failures, None, |_| {})
+        .unwrap();
+    save_weights(a.net(), &path).unwrap();
+    let mut b = Trainer::new(&w, cfg, 6).unwrap();
+    assert_ne!(b.reward(), a.reward());
+    load_weights(b.net_mut(), &path).unwrap();
+    b.restore_state(a.state()).unwrap();
+    let bits = |t: &Trainer| t.reward().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&b), bits(&a));
+    // Resuming gives the very same next round.
+    a.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+        .unwrap();
+    b.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+        .unwrap();
+    assert_eq!(bits(&b), bits(&a));
+    // A tabular file does not fit a net, nor a map of another size.
+    let mut net = build_net(NetKind::MapFcn, &w, NetShape::default(), 1).unwrap();
+    assert!(load_weights(net.as_mut(), &path).is_err());
+    let other = world("grid12.ron");
+    let mut small = build_net(NetKind::Tabular, &other, NetShape::default(), 1).unwrap();
+    assert!(load_weights(small.as_mut(), &path).is_err());
+}
+
+#[test]
+fn tabular_theta_f_is_the_dense_one_hot_formula() {
+    use hiirl::irl::irlff::theta_f_update;
+    use hiirl::irl::soft_vi::SoftPlanner;
+    use hiirl::irl::DemoStats;
+    let w = world("grid12.ron");
+    let n = w.mdp.n_states;
+    let demo = expert(&w);
+    let failures = half_of(&demo);
+    let cfg = TrainConfig {
+        iters: 1,
+        ..tabular_cfg(&w)
+    };
+    let mut t = Trainer::new(&w, cfg, 1).unwrap();
+    t.train_round(&w, std::slice::from_ref(&demo), &failures, None, |_| {})
+        .unwrap();
+    // The one step planned on the zero initial reward: redo it with a dense identity phi.
+    let mut planner = SoftPlanner::new(&w.mdp, cfg.planner);
+    let plan = planner.plan(&w.mdp, &vec![0.0; n]);
+    let stats = DemoStats::new(&w.mdp, &cfg.planner, &failures);
+    let d_pi_f = planner.visitation(&w.mdp, &plan, &stats.p0);
+    let mut phi = vec![0.0; n * n];
+    for s in 0..n {
+        phi[s * n + s] = 1.0;
+    }
+    let dense = theta_f_update(&phi, n, &d_pi_f, &stats.counts, cfg.lambda);
+    assert_eq!(t.theta_f().len(), n);
+    for (s, (a, b)) in t.theta_f().iter().zip(&dense).enumerate() {
+        assert!((a - b).abs() <= 1e-12, "state {s}: {a} vs {b}");
+    }
+    assert!(dense.iter().any(|x| x.abs() > 1e-6), "theta_f is all zero");
+    // And the reward is g + theta_f, state by state.
+    let g = to_f64(&t.net().forward().unwrap().reward).unwrap();
+    for s in 0..n {
+        assert_eq!(t.reward()[s], g[s] + t.theta_f()[s]);
+    }
+}
+
+#[test]
+fn tabular_training_is_deterministic_and_starts_at_zero() {
+    let w = world("grid12.ron");
+    let demo = expert(&w);
+    let failures = half_of(&demo);
+    let run = |seed| {
+        let mut t = Trainer::new(&w, tabular_cfg(&w), seed).unwrap();
+        assert!(t.reward().iter().all(|&r| r == 0.0));
+        t.train_round(&w, std::slice::from_ref(&demo), &failures, None, |_| {})
+            .unwrap();
+        t.reward().iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    };
+    let a = run(1);
+    assert_eq!(a, run(1));
+    // Zero initial weights: the seed does not enter the tabular model at all.
+    assert_eq!(a, run(2));
+    assert!(a.iter().any(|&b| f64::from_bits(b) != 0.0));
+}

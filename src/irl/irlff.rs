@@ -10,12 +10,13 @@
 
 use super::demos::{log_likelihood, DemoStats};
 use super::net::{
-    build_net, restore, snapshot, to_f64, NetError, NetKind, NetOutput, NetShape, RewardNet,
+    build_net, restore, snapshot, to_f64, Features, NetError, NetKind, NetOutput, NetShape,
+    RewardNet,
 };
 use super::soft_vi::{SoftPlan, SoftPlanner, WarmStart};
 use super::PlannerConfig;
 use crate::world::{Trajectory, World};
-use candle_core::{Tensor, Var};
+use candle_core::{DType, Tensor, Var};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -60,12 +61,20 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The defaults, with the map file's `settings` applied.
+    /// The defaults, with the map file's `settings` applied (for the default net).
     pub fn for_world(world: &World) -> Self {
+        TrainConfig::for_world_net(world, NetKind::default())
+    }
+
+    /// The defaults for `net` on `world`: the map file's `settings` where it sets them, else
+    /// the net's own learning rate ([`NetKind::default_lr`]: 0.05 for `tabular`, 0.01 for the
+    /// nets) and the shared defaults. Use this rather than setting `net` after [`Self::for_world`].
+    pub fn for_world_net(world: &World, net: NetKind) -> Self {
         let s = world.settings;
         let d = TrainConfig::default();
         TrainConfig {
-            lr: s.lr.unwrap_or(d.lr),
+            net,
+            lr: s.lr.unwrap_or(net.default_lr()),
             iters: s.iters.unwrap_or(d.iters),
             lambda: s.lambda.unwrap_or(d.lambda),
             alpha_lambda: s.alpha_lambda.unwrap_or(d.alpha_lambda),
@@ -288,6 +297,15 @@ impl Trainer {
     fn full_reward(&self) -> Result<Evaluation, TrainError> {
         let out = self.net.forward()?;
         let g = to_f64(&out.reward)?;
+        if self.net.features() == Features::OneHot {
+            // phi(s) = e_s: theta_f . phi(s) is theta_f[s].
+            let reward = g.iter().zip(&self.theta_f).map(|(g, t)| g + t).collect();
+            return Ok(Evaluation {
+                reward,
+                phi: Vec::new(),
+                out,
+            });
+        }
         let phi = to_f64(&out.fc1)?;
         let k = self.net.fc1_width();
         let reward = g
@@ -417,20 +435,15 @@ impl Trainer {
         let plan = self.planner.plan(mdp, &eval.reward);
         let nll = -log_likelihood(mdp, &pcfg, &plan.policy, round.demos);
         let d_pi = self.planner.visitation(mdp, &plan, &round.stats_d.p0);
-        let grad: Vec<f32> = d_pi
-            .iter()
-            .zip(&round.stats_d.counts)
-            .map(|(p, d)| (p - d) as f32)
-            .collect();
-        if grad.iter().any(|g| !g.is_finite()) {
-            return Err(TrainError::NonFinite {
+        let g = grad_tensor(&d_pi, &round.stats_d.counts, &eval.out.reward).ok_or(
+            TrainError::NonFinite {
                 step: iter,
                 what: "gradient",
-            });
-        }
+            },
+        )?;
         let mut tabular_time = t_tab.elapsed();
         let t_net = Instant::now();
-        let g = Tensor::from_vec(grad, mdp.n_states, eval.out.reward.device())?;
+        let g = g?;
         let loss = (&eval.out.reward * &g)?.sum_all()?;
         let grads = loss.backward()?;
         round.good = snapshot(self.net.varmap())?;
@@ -440,13 +453,18 @@ impl Trainer {
         if !round.stats_f.is_empty() {
             let t_tab = Instant::now();
             let d_pi_f = self.planner.visitation(mdp, &plan, &round.stats_f.p0);
-            self.theta_f = theta_f_update(
-                &eval.phi,
-                self.net.fc1_width(),
-                &d_pi_f,
-                &round.stats_f.counts,
-                round.lambda,
-            );
+            self.theta_f = match self.net.features() {
+                Features::Dense => theta_f_update(
+                    &eval.phi,
+                    self.net.fc1_width(),
+                    &d_pi_f,
+                    &round.stats_f.counts,
+                    round.lambda,
+                ),
+                Features::OneHot => {
+                    theta_f_update_one_hot(&d_pi_f, &round.stats_f.counts, round.lambda)
+                }
+            };
             if self.theta_f.iter().any(|t| !t.is_finite()) {
                 return Err(self.roll_back(&round.good, &round.good_theta, iter, "theta_f"));
             }
@@ -505,6 +523,39 @@ pub fn theta_f_update(phi: &[f64], k: usize, d_pi_f: &[f64], d_f: &[f64], lambda
             diff / lambda
         })
         .collect()
+}
+
+/// [`theta_f_update`] for one-hot features (`phi = I`): `theta_f[s] = (D_pi^F(s) - D_F(s)) /
+/// lambda`, in O(n) instead of building the identity.
+pub fn theta_f_update_one_hot(d_pi_f: &[f64], d_f: &[f64], lambda: f64) -> Vec<f64> {
+    d_pi_f
+        .iter()
+        .zip(d_f)
+        .map(|(p, f)| (p - f) / lambda)
+        .collect()
+}
+
+/// The loss weights `D_pi - D_D` as a tensor of the reward's dtype and device (f32 for the
+/// nets, f64 for `tabular`), or `None` if one is not finite in that dtype.
+fn grad_tensor(
+    d_pi: &[f64],
+    d_d: &[f64],
+    reward: &Tensor,
+) -> Option<Result<Tensor, candle_core::Error>> {
+    let n = d_pi.len();
+    if reward.dtype() == DType::F64 {
+        let grad: Vec<f64> = d_pi.iter().zip(d_d).map(|(p, d)| p - d).collect();
+        if grad.iter().any(|g| !g.is_finite()) {
+            return None;
+        }
+        Some(Tensor::from_vec(grad, n, reward.device()))
+    } else {
+        let grad: Vec<f32> = d_pi.iter().zip(d_d).map(|(p, d)| (p - d) as f32).collect();
+        if grad.iter().any(|g| !g.is_finite()) {
+            return None;
+        }
+        Some(Tensor::from_vec(grad, n, reward.device()))
+    }
 }
 
 /// Lambda after one more iteration: times `alpha_lambda`, never below `lambda_min`.

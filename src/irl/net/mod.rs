@@ -1,10 +1,12 @@
 //! Reward networks (candle): a CNN maps the world's images to a reward and FC1 features per state.
 //!
-//! Two architectures share one interface, [`RewardNet`]:
+//! Three models share one interface, [`RewardNet`]:
 //! - [`NetKind::StateCnn`], the paper's own: one image per state (walls, goal, the agent), three
 //!   conv + batch-norm + ReLU layers (two for parking), then FC1 and FC2.
 //! - [`NetKind::MapFcn`], the default for teaching: the same layers run fully convolutionally
 //!   over the map once, FC1 and FC2 as 1x1 convolutions, the reward read at each state's place.
+//! - [`NetKind::Tabular`], no net at all: one reward parameter per state (Ziebart et al. 2008),
+//!   its IRLFF features the one-hot state indicators ([`Features::OneHot`]).
 //!
 //! Both read their input planes from [`features`]; the nets run on whichever candle `Device`
 //! they are built for.
@@ -13,6 +15,7 @@ pub mod features;
 pub mod layers;
 pub mod map_fcn;
 pub mod state_cnn;
+pub mod tabular;
 
 pub use layers::Params;
 
@@ -54,25 +57,48 @@ pub enum NetKind {
     /// A fully convolutional net over the map, read at each state's place (default).
     #[default]
     MapFcn,
+    /// One reward parameter per state (classic MaxEnt IRL); learns only where demonstrations and
+    /// the policy's visits reach, so it needs teaching where the nets generalise.
+    Tabular,
 }
 
 impl NetKind {
-    /// The CLI / file name of the kind (`state-cnn`, `map-fcn`).
+    /// Every kind, in the order the CLI lists them.
+    pub const ALL: [NetKind; 3] = [NetKind::MapFcn, NetKind::StateCnn, NetKind::Tabular];
+
+    /// The CLI / file name of the kind (`state-cnn`, `map-fcn`, `tabular`).
     pub fn name(self) -> &'static str {
         match self {
             NetKind::StateCnn => "state-cnn",
             NetKind::MapFcn => "map-fcn",
+            NetKind::Tabular => "tabular",
         }
     }
 
-    /// Parse `state-cnn` or `map-fcn`.
+    /// Parse `state-cnn`, `map-fcn` or `tabular` (the inverse of [`NetKind::name`]).
     pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "state-cnn" => Some(NetKind::StateCnn),
-            "map-fcn" => Some(NetKind::MapFcn),
-            _ => None,
+        NetKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+
+    /// The Adam learning rate this kind trains with unless the map sets one: 0.01 for the nets
+    /// (README "Reward nets"); 0.05 for `tabular`, where docs/research/terrain measured 0.01
+    /// learning too slowly (demonstration NLL 14.4 after a 60-step round against 3.4 at 0.05).
+    pub fn default_lr(self) -> f64 {
+        match self {
+            NetKind::StateCnn | NetKind::MapFcn => 0.01,
+            NetKind::Tabular => 0.05,
         }
     }
+}
+
+/// How a model gives its IRLFF features `phi(s)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Features {
+    /// `NetOutput::fc1` holds them, `[n_states, fc1_width]`.
+    Dense,
+    /// `phi(s)` is the indicator of state `s` (`fc1_width = n_states`); `NetOutput::fc1` is an
+    /// empty `[n_states, 0]` tensor, so `theta_f . phi(s) = theta_f[s]`, all O(n).
+    OneHot,
 }
 
 /// Layer widths of a reward net.
@@ -115,6 +141,10 @@ pub trait RewardNet: Send {
     fn kind(&self) -> NetKind;
     /// Width of FC1.
     fn fc1_width(&self) -> usize;
+    /// How the IRLFF features are given (dense FC1 activations for the nets).
+    fn features(&self) -> Features {
+        Features::Dense
+    }
 }
 
 /// Build the reward net of `kind` for `world` on the CPU, its weights drawn from `seed`.
@@ -128,7 +158,8 @@ pub fn build_net(
 }
 
 /// Build the reward net of `kind` for `world` on `device`, its weights drawn from `seed`
-/// (see [`Params::init`]: the same seed gives the same weights on every device).
+/// (see [`Params::init`]: the same seed gives the same weights on every device; `tabular`
+/// starts at zero, see [`tabular`]). `shape` is ignored by `tabular`.
 pub fn build_net_on(
     kind: NetKind,
     world: &World,
@@ -139,6 +170,7 @@ pub fn build_net_on(
     let net: Box<dyn RewardNet> = match kind {
         NetKind::MapFcn => Box::new(map_fcn::MapFcn::new(world, shape, device)?),
         NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape, device)?),
+        NetKind::Tabular => Box::new(tabular::Tabular::new(world, device)?),
     };
     net.params().init(seed)?;
     Ok(net)
