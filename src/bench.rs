@@ -150,12 +150,14 @@ pub fn bench_train_step(
     let build = t0.elapsed();
     let mut totals = Vec::new();
     let (mut net_t, mut tab_t) = (Duration::ZERO, Duration::ZERO);
+    let mut sweeps = 0usize;
     let mut last = Instant::now();
     trainer.train_round(world, &[demo], &[failure], None, |r| {
         totals.push(last.elapsed());
         last = Instant::now();
         net_t += r.net_time;
         tab_t += r.tabular_time;
+        sweeps += r.sweeps;
     })?;
     // The first step pays for a cold value iteration: leave it out of the median.
     let mut steady: Vec<Duration> = totals.iter().skip(1).copied().collect();
@@ -168,9 +170,11 @@ pub fn bench_train_step(
         median_us: us(median),
         reps: steady.len(),
         note: format!(
-            "net {:.0}% / tabular {:.0}% of the time; build {:.0} ms",
+            "net {:.0}% ({:.0} us/step) / tabular {:.0}% of the time; {:.1} VI sweeps/step; build {:.0} ms",
             100.0 * share,
+            us(net_t) / totals.len().max(1) as f64,
             100.0 * (1.0 - share),
+            sweeps as f64 / totals.len().max(1) as f64,
             build.as_secs_f64() * 1e3
         ),
     })

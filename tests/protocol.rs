@@ -255,3 +255,154 @@ fn a_map_file_can_override_the_defaults() {
         "{err}"
     );
 }
+
+/// Every (from, targets) an automated teacher is asked for on `w`: full demonstrations from the
+/// start and every training and test start, partial ones from the start to each subgoal and from
+/// each subgoal to the goal.
+fn teaching_needs(w: &World) -> Vec<Need> {
+    use hiirl::teach::Request;
+    let mdp = &w.mdp;
+    let mut starts = vec![mdp.start];
+    starts.extend(&w.train_starts);
+    starts.extend(&w.test_starts);
+    let mut needs: Vec<Need> = starts.iter().map(|&from| Need::FullDemo { from }).collect();
+    let partial = |from, to| {
+        Need::PartialDemo(Request {
+            from,
+            to,
+            attempt: hiirl::world::Trajectory::at(from),
+            round: 1,
+        })
+    };
+    for &g in &w.subgoals {
+        needs.push(partial(mdp.start, Some(g)));
+        needs.push(partial(g, None));
+    }
+    needs
+}
+
+/// The demonstration a teacher gives for `need`, and the targets it must end at.
+fn demo_for(w: &World, t: &mut dyn Teacher, need: &Need) -> (hiirl::world::Trajectory, Vec<u32>) {
+    let targets = match need {
+        Need::FullDemo { .. } => w.mdp.goals.clone(),
+        Need::PartialDemo(r) => r.to.map_or_else(|| w.mdp.goals.clone(), |s| vec![s]),
+        other => panic!("not a demonstration: {other:?}"),
+    };
+    match t.answer(w, need) {
+        Some(Answer::Demo(d, Giver::Expert)) => (d, targets),
+        other => panic!("{need:?}: {other:?}"),
+    }
+}
+
+const MAPS: [&str; 4] = ["grid12.ron", "grid16.ron", "grid32.ron", "parking.ron"];
+
+#[test]
+fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
+    use hiirl::teach::imperfect::walk_cap;
+    use hiirl::teach::TeacherKind;
+    let kinds = [
+        TeacherKind::Noisy { eps: 0.3 },
+        TeacherKind::Noisy { eps: 1.0 },
+        TeacherKind::Boltzmann { beta: 0.5 },
+        TeacherKind::Boltzmann { beta: 3.0 },
+    ];
+    for name in MAPS {
+        let w = world(name);
+        let needs = teaching_needs(&w);
+        for kind in kinds {
+            let mut longer = 0;
+            for seed in 0..2 {
+                let mut t = kind.build(seed);
+                for need in &needs {
+                    let (d, targets) = demo_for(&w, &mut t, need);
+                    let (e, _) = demo_for(&w, &mut AutoExpert, need);
+                    let tag = format!("{name} {kind} seed {seed} {need:?}");
+                    assert!(d.is_consistent(&w.mdp), "{tag}: not an MDP path");
+                    assert_eq!(d.first(), e.first(), "{tag}");
+                    assert!(targets.contains(&d.last()), "{tag}: ends off target");
+                    assert!(
+                        d.states[..d.len()].iter().all(|s| !targets.contains(s)),
+                        "{tag}: passes its target before the end"
+                    );
+                    assert!(
+                        d.states[..d.len()].iter().all(|&s| !w.mdp.is_goal(s)),
+                        "{tag}: passes a goal before the end"
+                    );
+                    assert!(d.len() >= e.len(), "{tag}: shorter than the expert");
+                    assert!(
+                        d.len() <= 2 * walk_cap(e.len()) + e.len(),
+                        "{tag}: too long"
+                    );
+                    longer += usize::from(d.len() > e.len());
+                }
+                match t.answer(&w, &Need::Subgoals) {
+                    Some(Answer::Subgoals(g)) => assert_eq!(g, w.subgoals, "{name} {kind}"),
+                    other => panic!("{name} {kind}: subgoals answered with {other:?}"),
+                }
+            }
+            assert!(longer > 0, "{name} {kind}: never left the expert's path");
+        }
+    }
+}
+
+#[test]
+fn eps_zero_and_a_huge_beta_are_the_expert() {
+    use hiirl::teach::TeacherKind;
+    for name in MAPS {
+        let w = world(name);
+        for kind in [
+            TeacherKind::Expert,
+            TeacherKind::Noisy { eps: 0.0 },
+            TeacherKind::Boltzmann { beta: 1e9 },
+        ] {
+            let mut t = kind.build(7);
+            for need in teaching_needs(&w) {
+                assert_eq!(
+                    demo_for(&w, &mut t, &need),
+                    demo_for(&w, &mut AutoExpert, &need),
+                    "{name} {kind} {need:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_imperfect_demonstrations() {
+    use hiirl::teach::TeacherKind;
+    let w = world("grid16.ron");
+    let needs = teaching_needs(&w);
+    for kind in [
+        TeacherKind::Noisy { eps: 0.5 },
+        TeacherKind::Boltzmann { beta: 1.0 },
+    ] {
+        let demos = |seed| {
+            let mut t = kind.build(seed);
+            needs
+                .iter()
+                .map(|n| demo_for(&w, &mut t, n).0)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(demos(3), demos(3), "{kind}");
+        assert_ne!(demos(3), demos(4), "{kind}: the seed changed nothing");
+    }
+}
+
+#[test]
+fn a_noisy_teacher_drives_a_tabular_hiirl_run_to_its_end() {
+    use hiirl::irl::irlff::TrainConfig;
+    use hiirl::irl::net::NetKind;
+    use hiirl::teach::TeacherKind;
+    let w = world("grid12.ron");
+    let tcfg = TrainConfig {
+        iters: 20,
+        ..TrainConfig::for_world_net(&w, NetKind::Tabular)
+    };
+    let mut teacher = TeacherKind::parse("noisy:0.3").unwrap().build(1);
+    let mut run = Run::new(&w, Method::HiIrl, cfg(3), tcfg, 1).unwrap();
+    run.run(&w, &mut teacher, None, &mut |_| {}).unwrap();
+    let s = run.summary(&w);
+    assert_eq!(s.curve.len(), 4, "{s:?}");
+    // The first, noisy, demonstration is at least the expert's 24 steps.
+    assert!(s.curve[0].0 >= 24, "{s:?}");
+}

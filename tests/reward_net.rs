@@ -467,8 +467,8 @@ fn tabular_theta_f_is_the_dense_one_hot_formula() {
     assert!(dense.iter().any(|x| x.abs() > 1e-6), "theta_f is all zero");
     // And the reward is g + theta_f, state by state.
     let g = to_f64(&t.net().forward().unwrap().reward).unwrap();
-    for s in 0..n {
-        assert_eq!(t.reward()[s], g[s] + t.theta_f()[s]);
+    for (s, (&r, &gs)) in t.reward().iter().zip(&g).enumerate() {
+        assert_eq!(r, gs + t.theta_f()[s], "state {s}");
     }
 }
 

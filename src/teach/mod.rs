@@ -7,10 +7,12 @@
 
 pub mod driver;
 pub mod eval;
+pub mod imperfect;
 pub mod protocol;
 pub mod teacher;
 
 pub use eval::{evaluate, Evaluation};
+pub use imperfect::{SimulatedTeacher, TeacherKind};
 pub use protocol::{
     Answer, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig, Request,
 };

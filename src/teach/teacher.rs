@@ -1,4 +1,5 @@
-//! The seam between the protocol and whoever answers it; the automated expert.
+//! The seam between the protocol and whoever answers it; the automated expert (imperfect
+//! teachers are in [`super::imperfect`]).
 
 use super::protocol::{Answer, Giver, Need};
 use crate::world::{paths, World};
