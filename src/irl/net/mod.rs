@@ -228,3 +228,21 @@ fn first_line(e: &candle_core::Error) -> String {
 pub fn to_f64(t: &Tensor) -> Result<Vec<f64>, NetError> {
     Ok(t.flatten_all()?.to_dtype(DType::F64)?.to_vec1::<f64>()?)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_parses_back_from_its_name_and_nothing_else_does() {
+        for k in NetKind::ALL {
+            assert_eq!(NetKind::parse(k.name()), Some(k));
+        }
+        for bad in ["", "Tabular", "tabular ", "map_fcn", "cnn"] {
+            assert_eq!(NetKind::parse(bad), None, "{bad:?}");
+        }
+        assert_eq!(NetKind::Tabular.default_lr(), 0.05);
+        assert_eq!(NetKind::MapFcn.default_lr(), 0.01);
+        assert_eq!(NetKind::StateCnn.default_lr(), 0.01);
+    }
+}
