@@ -490,3 +490,29 @@ fn tabular_training_is_deterministic_and_starts_at_zero() {
     assert_eq!(a, run(2));
     assert!(a.iter().any(|&b| f64::from_bits(b) != 0.0));
 }
+
+#[test]
+fn a_tabular_step_that_overflows_is_rolled_back_and_reported() {
+    let w = world("grid12.ron");
+    let demo = expert(&w);
+    let cfg = TrainConfig {
+        lr: 1e308,
+        iters: 20,
+        ..tabular_cfg(&w)
+    };
+    let mut t = Trainer::new(&w, cfg, 1).unwrap();
+    let err = t
+        .train_round(
+            &w,
+            std::slice::from_ref(&demo),
+            &half_of(&demo),
+            None,
+            |_| {},
+        )
+        .unwrap_err();
+    assert!(matches!(err, TrainError::NonFinite { .. }), "{err}");
+    assert!(
+        t.reward().iter().all(|r| r.is_finite()),
+        "a non-finite value reached the reward"
+    );
+}
