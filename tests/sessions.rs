@@ -825,3 +825,34 @@ proptest! {
         prop_assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 }
+
+/// A session path that is a named pipe, or a file over the size cap, is refused at once (no
+/// waiting for a writer, no reading gigabytes), by `load` and by the listing alike.
+#[test]
+fn a_pipe_or_an_oversized_file_is_refused_at_once() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.ron");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let big = dir.path().join("big.ron");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(hiirl::world::limits::MAX_SESSION_BYTES + 1).unwrap();
+    drop(f);
+    let t = Instant::now();
+    let err = store::load(&fifo).err().expect("a pipe is no session");
+    assert!(err.to_string().contains("not a regular file"), "{err}");
+    let err = store::load(&big).err().expect("too big");
+    assert!(err.to_string().contains("larger than the limit"), "{err}");
+    let listed = store::list(dir.path()).unwrap();
+    assert_eq!(listed.len(), 2);
+    assert!(listed
+        .iter()
+        .all(|l| matches!(l.state, store::ListingState::Damaged(_))));
+    assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
+    // Nothing was made beside them (no lock file for a refused load).
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+}

@@ -9,10 +9,10 @@ use crate::irl::irlff::{TrainConfig, Trainer, TrainerState};
 use crate::irl::net::{load_weights, save_weights};
 use crate::teach::driver::Run;
 use crate::teach::{Method, Protocol, ProtocolConfig};
-use crate::world::World;
+use crate::world::{limits, World};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::fs;
+use std::fs::{self, File};
 use std::path::{Path, PathBuf};
 
 mod atomic;
@@ -364,10 +364,38 @@ fn find_version(text: &str) -> Option<i64> {
 
 /// Read and parse a session file.
 pub fn read_session_file(path: &Path) -> Result<SessionFile, StoreError> {
-    let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
     let label = path.display().to_string();
+    let bytes = read_capped(path, &label)?;
     let text = session_text(bytes, &label)?;
     parse_session(&text, &label)
+}
+
+/// The bytes of a session file: a regular file (a named pipe would block, a device never ends)
+/// of at most [`limits::MAX_SESSION_BYTES`].
+fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, StoreError> {
+    use std::io::Read;
+    let cap = limits::MAX_SESSION_BYTES;
+    let invalid = |msg: String| StoreError::Invalid {
+        path: label.to_string(),
+        msg,
+    };
+    // stat, not open: opening a named pipe waits for a writer.
+    let meta = fs::metadata(path).map_err(|e| io_err(path, e))?;
+    if !meta.is_file() {
+        return Err(invalid("not a session file: not a regular file".into()));
+    }
+    let too_big = || invalid(format!("the file is larger than the limit of {cap} bytes (64 MiB)"));
+    if meta.len() > cap {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    File::open(path)
+        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
+        .map_err(|e| io_err(path, e))?;
+    if bytes.len() as u64 > cap {
+        return Err(too_big());
+    }
+    Ok(bytes)
 }
 
 /// A loaded session, ready to go on.

@@ -8,6 +8,8 @@
 
 /// Largest map file read, in bytes (4 MiB; the bundled 256x256 parking map is about 70 KiB).
 pub const MAX_MAP_BYTES: u64 = 4 * 1024 * 1024;
+/// The largest saved-session file read (a parking session with its map inside is about 1 MiB).
+pub const MAX_SESSION_BYTES: u64 = 64 * 1024 * 1024;
 /// Most rows and most columns of a grid.
 pub const MAX_GRID_SIDE: usize = 256;
 /// Most pixel rows and most pixel columns of a parking raster (the paper's lot is 256x256).
