@@ -152,11 +152,7 @@ impl Run {
     ) -> Result<(), RunError> {
         let round = self.protocol.round();
         let demos = self.protocol.demo_trajs();
-        let failures = if self.protocol.method() == Method::MaxEnt {
-            Vec::new()
-        } else {
-            self.protocol.failures().to_vec()
-        };
+        let failures = self.protocol.training_failures();
         self.trainer
             .train_round(world, &demos, &failures, None, |r| {
                 on_event(Event::Iter { round, report: r })

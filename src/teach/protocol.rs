@@ -4,7 +4,7 @@ use super::eval::{evaluate, Evaluation};
 use crate::irl::rollout::rollout_until;
 use crate::irl::SoftPlan;
 use crate::world::limits::MAX_STEP_THR;
-use crate::world::{paths, StateId, Trajectory, World};
+use crate::world::{paths, StateId, Target, Trajectory, World};
 use rand::seq::IndexedRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -135,6 +135,13 @@ pub struct Request {
     pub attempt: Trajectory,
     /// The round in which the agent struggled.
     pub round: usize,
+}
+
+impl Request {
+    /// What the demonstration must reach (`to` as a [`Target`]).
+    pub fn target(&self) -> Target {
+        self.to.into()
+    }
 }
 
 /// A demonstration in D, with who gave it and what for.
@@ -281,6 +288,16 @@ impl Protocol {
     /// The failure experience F.
     pub fn failures(&self) -> &[Trajectory] {
         &self.failures
+    }
+
+    /// The failures a training round takes: all of F, except that MaxEnt IRL ignores failures
+    /// (it learns from demonstrations alone).
+    pub fn training_failures(&self) -> Vec<Trajectory> {
+        if self.method == Method::MaxEnt {
+            Vec::new()
+        } else {
+            self.failures.clone()
+        }
     }
 
     /// The subgoals in use (the map's for HI-IRL, random ones for HI-IRLwr, none otherwise).
@@ -479,10 +496,7 @@ impl Protocol {
         chain.push(None);
         let mut from = start;
         for target in chain {
-            let targets: Vec<StateId> = match target {
-                Some(g) => vec![g],
-                None => mdp.goals.clone(),
-            };
+            let targets = Target::from(target).states(mdp);
             let Some(step_min) = paths::step_min(mdp, from, &targets) else {
                 continue;
             };
@@ -554,18 +568,12 @@ fn check_demo(
         )));
     }
     let end = traj.last();
-    let ok = match to {
-        Some(t) => end == t,
-        None => world.mdp.is_goal(end),
-    };
-    if !ok {
+    let target = Target::from(to);
+    if !target.reached(&world.mdp, end) {
         return Err(AnswerError::BadDemo(format!(
             "the demonstration ends at {}, not at {}",
             world.state_label(end),
-            match to {
-                Some(t) => world.state_label(t),
-                None => "the goal".into(),
-            }
+            target.label(|t| world.state_label(t))
         )));
     }
     Ok(())

@@ -21,11 +21,7 @@ impl Teacher for AutoExpert {
                 paths::shortest_path(mdp, *from, &mdp.goals).map(|t| Answer::Demo(t, Giver::Expert))
             }
             Need::PartialDemo(req) => {
-                let targets = match req.to {
-                    Some(t) => vec![t],
-                    None => mdp.goals.clone(),
-                };
-                paths::shortest_path(mdp, req.from, &targets)
+                paths::shortest_path(mdp, req.from, &req.target().states(mdp))
                     .map(|t| Answer::Demo(t, Giver::Expert))
             }
             Need::Subgoals => Some(Answer::Subgoals(world.subgoals.clone())),

@@ -13,7 +13,62 @@ pub const START: u8 = b'S';
 pub const GOAL: u8 = b'G';
 
 /// Row and column offsets of the five actions (stay, up, down, left, right).
-const MOVES: [(i64, i64); N_ACTIONS] = [(0, 0), (-1, 0), (1, 0), (0, -1), (0, 1)];
+const MOVES: [(i64, i64); N_ACTIONS] = [
+    (0, 0),
+    Dir::Up.offset(),
+    Dir::Down.offset(),
+    Dir::Left.offset(),
+    Dir::Right.offset(),
+];
+
+/// A grid move: actions 1-4 (action 0 stays put), so code says `Dir::Up` rather than `1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dir {
+    /// One row up (action 1).
+    Up = 1,
+    /// One row down (action 2).
+    Down = 2,
+    /// One column left (action 3).
+    Left = 3,
+    /// One column right (action 4).
+    Right = 4,
+}
+
+impl Dir {
+    /// The four moves, in action order.
+    pub const ALL: [Dir; 4] = [Dir::Up, Dir::Down, Dir::Left, Dir::Right];
+
+    /// The action index of this move.
+    pub const fn action(self) -> usize {
+        self as usize
+    }
+
+    /// The move action `a` makes (`None` for stay or an action off the table).
+    pub fn from_action(a: usize) -> Option<Dir> {
+        Dir::ALL.into_iter().find(|d| d.action() == a)
+    }
+
+    /// Row and column offset of the move.
+    pub const fn offset(self) -> (i64, i64) {
+        match self {
+            Dir::Up => (-1, 0),
+            Dir::Down => (1, 0),
+            Dir::Left => (0, -1),
+            Dir::Right => (0, 1),
+        }
+    }
+
+    /// The move with this unit offset, if it is one.
+    pub fn from_offset(offset: (i64, i64)) -> Option<Dir> {
+        Dir::ALL.into_iter().find(|d| d.offset() == offset)
+    }
+
+    /// The cell one move from `(r, c)` (it may be off the grid: negative or too large).
+    pub fn from_cell(self, (r, c): (u32, u32)) -> (i64, i64) {
+        let (dr, dc) = self.offset();
+        (i64::from(r) + dr, i64::from(c) + dc)
+    }
+}
 
 /// The geometry of a grid world.
 #[derive(Debug, Clone)]
@@ -139,6 +194,22 @@ mod tests {
         assert_eq!(mdp.successors(1), &[1, 1, 3, 0, 1]);
         // State 2 is (1, 0) is isolated.
         assert_eq!(mdp.successors(2), &[2, 2, 2, 2, 2]);
+    }
+
+    #[test]
+    fn directions_agree_with_the_action_table() {
+        let (mdp, g) = build(&rows(&["...", "...", "..."]));
+        let centre = g.state_at_cell(1, 1).unwrap_or(0);
+        for d in Dir::ALL {
+            assert_eq!(Dir::from_action(d.action()), Some(d));
+            assert_eq!(Dir::from_offset(d.offset()), Some(d));
+            let (r, c) = d.from_cell(g.cell_of(centre));
+            let next = mdp.step(centre, d.action());
+            assert_eq!(g.cell_of(next), (r as u32, c as u32), "{d:?}");
+            assert_eq!(ACTION_NAMES[d.action()], format!("{d:?}").to_lowercase());
+        }
+        assert_eq!(Dir::from_action(0), None);
+        assert_eq!(Dir::from_offset((1, 1)), None);
     }
 
     #[test]

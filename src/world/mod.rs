@@ -7,11 +7,13 @@ pub mod map_file;
 pub mod mdp;
 pub mod parking;
 pub mod paths;
+pub mod target;
 pub mod trajectory;
 
 pub use error::MapError;
 pub use mdp::{Mdp, StateId, N_ACTIONS};
 pub use parking::{ParkingLayout, Pose};
+pub use target::Target;
 pub use trajectory::Trajectory;
 
 use grid::GridLayout;
