@@ -3,7 +3,7 @@
 
 use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
 use hiirl::teach::{Giver, Method, Need};
-use hiirl::tui::app::{line_steps, App, Command, Screen};
+use hiirl::tui::app::{line_steps, App, Command, Mode, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::ui::heatmap::heat_color;
 use hiirl::tui::ui::world::{CAR, GOAL, PARKED, WALL};
@@ -150,7 +150,11 @@ fn drawing_screen() {
     }
     // (2, 4) is a wall: refused with a message, the path is unchanged.
     let _ = app.update(key(KeyCode::Right));
-    assert!(app.message().starts_with("Refused"), "{}", app.message());
+    assert!(
+        app.status().message.starts_with("Refused"),
+        "{}",
+        app.status().message
+    );
     assert_eq!(app.draft().map(|d| d.traj.len()), Some(2));
     let t = draw(&app, 100, 30);
     insta::assert_snapshot!("drawing", t.backend());
@@ -159,9 +163,9 @@ fn drawing_screen() {
     assert_eq!(app.draft().map(|d| d.traj.len()), Some(1));
     let _ = app.update(key(KeyCode::Enter));
     assert!(
-        app.message().starts_with("Not there yet"),
+        app.status().message.starts_with("Not there yet"),
         "{}",
-        app.message()
+        app.status().message
     );
     // Walls are drawn as full blocks in the wall colour.
     let wall = t.backend().buffer()[(1, 2)].clone();
@@ -179,7 +183,7 @@ fn marking_screen() {
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     let _ = app.update(key(KeyCode::Right));
     let _ = app.update(ch(' '));
-    assert_eq!(app.marks().len(), 2);
+    assert_eq!(app.marking().marks.len(), 2);
     let t = draw(&app, 100, 30);
     insta::assert_snapshot!("marking", t.backend());
 }
@@ -225,11 +229,11 @@ fn request_screen() {
 fn help_overlay() {
     let mut app = app_on("grid12", Method::HiIrl, 100, 30);
     let _ = app.update(ch('?'));
-    assert!(app.help_open());
+    assert_eq!(app.mode(), Mode::Help);
     let t = draw(&app, 100, 30);
     insta::assert_snapshot!("help", t.backend());
     let _ = app.update(key(KeyCode::Esc));
-    assert!(!app.help_open());
+    assert!(app.mode() != Mode::Help);
 }
 
 #[test]
@@ -258,9 +262,9 @@ fn parking_drawing_screen() {
         let _ = fresh.update(key(KeyCode::Down));
     }
     assert!(
-        fresh.message().starts_with("Refused"),
+        fresh.status().message.starts_with("Refused"),
         "{}",
-        fresh.message()
+        fresh.status().message
     );
     let t = draw(&app, 110, 40);
     insta::assert_snapshot!("parking_drawing", t.backend());
@@ -295,11 +299,11 @@ fn parking_drawing_screen() {
 fn quit_asks_whether_to_save() {
     let mut app = app_on("grid12", Method::HiIrl, 100, 30);
     let _ = app.update(ch('q'));
-    assert!(app.confirming_quit());
+    assert_eq!(app.mode(), Mode::ConfirmQuit);
     let t = draw(&app, 100, 30);
     insta::assert_snapshot!("quit", t.backend());
     let _ = app.update(key(KeyCode::Esc));
-    assert!(!app.confirming_quit() && !app.should_quit());
+    assert!(app.mode() != Mode::ConfirmQuit && !app.should_quit());
     let _ = app.update(ch('q'));
     let cmds = app.update(ch('y'));
     assert!(app.should_quit());
@@ -369,7 +373,7 @@ fn heatmap_colours() {
     let n = w.mdp.n_states;
     app.set_reward((0..n).map(|s| s as f64).collect());
     let _ = app.update(ch('h'));
-    assert!(app.heatmap_on());
+    assert!(app.view().heatmap);
     let check = |app: &App, truecolor: bool| {
         let t = draw(app, 100, 30);
         let buf = t.backend().buffer();
@@ -452,7 +456,7 @@ fn scripted_grid12_session() {
     let _ = app.update(key(KeyCode::Up));
     let _ = app.update(key(KeyCode::Up));
     let _ = app.update(key(KeyCode::Up)); // (0, 2) is a wall
-    assert!(app.message().starts_with("Refused"));
+    assert!(app.status().message.starts_with("Refused"));
     let _ = app.update(key(KeyCode::Backspace));
     let _ = app.update(key(KeyCode::Backspace));
     assert_eq!(app.draft().map(|d| d.traj.len()), Some(0));
@@ -470,7 +474,7 @@ fn scripted_grid12_session() {
     }
     let (x, y) = cell_xy(&app, stars[2]);
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
-    assert_eq!(app.marks().len(), 3);
+    assert_eq!(app.marking().marks.len(), 3);
     let cmds = app.update(key(KeyCode::Enter));
     let Some(Command::Train(job)) = cmds.first() else {
         panic!("training should start, got {cmds:?}");
@@ -497,7 +501,11 @@ fn scripted_grid12_session() {
     givers.push(Giver::Person);
     // The second request: the expert answers it; any further ones: keys.
     let Screen::Drawing { request: Some(r2) } = app.screen() else {
-        panic!("request expected: {:?} {}", app.screen(), app.message())
+        panic!(
+            "request expected: {:?} {}",
+            app.screen(),
+            app.status().message
+        )
     };
     assert_eq!(r2.from, stars[1]);
     let mut cmds = app.update(ch('e'));
@@ -624,10 +632,14 @@ fn geometry_round_trips() {
     };
     let pose = p.pose_of(target).expect("pose");
     let mut turns = 0;
-    while p.pose_of(app.cursor()).map(|q| q.heading) != Some(pose.heading) {
+    while p.pose_of(app.marking().cursor).map(|q| q.heading) != Some(pose.heading) {
         let _ = app.update(key(KeyCode::Right));
         turns += 1;
-        assert!(turns < 4, "the cursor car cannot turn: {}", app.message());
+        assert!(
+            turns < 4,
+            "the cursor car cannot turn: {}",
+            app.status().message
+        );
     }
     let (cx, cy) = p.center(pose);
     let (x, y, _) = app
@@ -636,14 +648,14 @@ fn geometry_round_trips() {
         .screen_of_pixel(cx, cy)
         .expect("on");
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
-    let got = p.pose_of(app.cursor()).expect("pose");
+    let got = p.pose_of(app.marking().cursor).expect("pose");
     assert_eq!(got.heading, pose.heading);
     assert!(
         (got.x - pose.x).abs() <= 8 && (got.y - pose.y).abs() <= 16,
         "{got:?} vs {pose:?}"
     );
     let _ = app.update(ch(' '));
-    assert_eq!(app.marks(), &[app.cursor()]);
+    assert_eq!(app.marking().marks, &[app.marking().cursor]);
 }
 
 /// The real training thread trains a round and reports progress and the plan.
@@ -731,7 +743,11 @@ fn worker_panic_is_reported_not_fatal() {
         let _ = app.update(ev);
     }
     worker.shutdown();
-    assert!(app.error().is_some_and(|e| e.contains("injected failure")));
+    assert!(app
+        .status()
+        .error
+        .as_deref()
+        .is_some_and(|e| e.contains("injected failure")));
     assert!(!app.training().running);
     let t = draw(&app, 100, 30);
     let text = format!("{:?}", t.backend());
@@ -793,7 +809,7 @@ fn rollout_animation_plays_then_training_resumes() {
     for _ in 0..3 {
         assert!(app.update(Event::Tick).is_empty());
     }
-    let shown = app.anim_steps();
+    let shown = app.view().anim;
     let first = &app.protocol().last_attempts()[0].0;
     assert!(shown > 0 && shown < first.states.len());
     let at = first.states[shown - 1];
@@ -837,7 +853,7 @@ fn drive_until(
             std::time::Instant::now() < deadline,
             "no round finished: {:?} / {}",
             app.screen(),
-            app.message()
+            app.status().message
         );
         let ev = rx
             .recv_timeout(Duration::from_millis(5))
@@ -874,9 +890,11 @@ fn resume_and_train_one_round(path: &Path) {
     drive_until(&mut app, &worker, &rx, &save, first, before + 1);
     assert_eq!(app.protocol().curve().len(), before + 1);
     assert!(
-        app.message().contains(&format!("Round {before} trained")),
+        app.status()
+            .message
+            .contains(&format!("Round {before} trained")),
         "{}",
-        app.message()
+        app.status().message
     );
     worker.shutdown();
 }

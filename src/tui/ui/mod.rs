@@ -8,7 +8,7 @@ pub mod status;
 pub mod training;
 pub mod world;
 
-use super::app::{App, Screen};
+use super::app::{App, Mode, Screen};
 use geometry::view_geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -18,7 +18,7 @@ impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let Some(geom) = view_geometry(self.world(), area) else {
             overlays::render_too_small(self, area, buf);
-            if self.confirming_quit() {
+            if self.mode() == Mode::ConfirmQuit {
                 overlays::render_confirm(area, buf);
             }
             return;
@@ -41,10 +41,10 @@ impl Widget for &App {
             chart::render_chart(self, chart, buf);
         }
         status::render_status(self, geom.panes.status, buf);
-        if self.help_open() {
+        if self.mode() == Mode::Help {
             overlays::render_help(area, buf);
         }
-        if self.confirming_quit() {
+        if self.mode() == Mode::ConfirmQuit {
             overlays::render_confirm(area, buf);
         }
     }

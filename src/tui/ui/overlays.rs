@@ -1,35 +1,13 @@
 //! The help overlay, the quit question and the too-small message.
 
 use super::geometry::min_size;
+use crate::tui::app::keys::help_rows;
 use crate::tui::app::App;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{HorizontalAlignment, Rect};
 use ratatui::style::{Color, Style, Stylize};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
-
-/// Every key, for the help overlay.
-pub const HELP: &[(&str, &str)] = &[
-    ("arrows / WASD", "draw a step (grid: up, down, left, right)"),
-    (
-        "",
-        "parking: ↑ w forward, ↓ s back, ← a turn left, → d turn right",
-    ),
-    ("mouse drag", "draw across cells (grid); gaps are filled"),
-    ("Backspace", "undo the last step"),
-    ("Esc", "clear the demonstration being drawn"),
-    ("Enter", "give the demonstration / confirm the stars"),
-    ("Space / click", "toggle a star at the cursor (marking)"),
-    ("e", "let the automated expert answer this request"),
-    ("h", "reward heatmap on / off"),
-    ("p", "policy arrows (grid) / latest rollout (parking)"),
-    ("Tab", "skip the agent's rollout animation"),
-    ("c", "stop the training round early"),
-    ("r", "retry training after an error"),
-    ("?", "this help"),
-    ("q", "quit (asks whether to save)"),
-    ("Ctrl-C", "quit at once"),
-];
 
 /// A rectangle of `w` x `h` centred in `area` (clipped).
 pub fn centered(area: Rect, w: u16, h: u16) -> Rect {
@@ -43,18 +21,17 @@ pub fn centered(area: Rect, w: u16, h: u16) -> Rect {
     )
 }
 
-/// The help overlay.
+/// The help overlay: the rows of the key table ([`crate::tui::app::keys::KEYS`]).
 pub fn render_help(area: Rect, buf: &mut Buffer) {
-    let lines: Vec<Line> = HELP
-        .iter()
+    let lines: Vec<Line> = help_rows()
         .map(|(k, what)| {
             Line::from(vec![
                 Span::styled(format!("{k:>14}  "), Style::new().bold().fg(Color::Cyan)),
-                Span::raw(*what),
+                Span::raw(what),
             ])
         })
         .collect();
-    let rect = centered(area, 84, HELP.len() as u16 + 2);
+    let rect = centered(area, 84, lines.len() as u16 + 2);
     Clear.render(rect, buf);
     Paragraph::new(lines)
         .block(Block::bordered().title(Line::from(" Keys (? closes) ")))

@@ -1,6 +1,6 @@
 //! The title bar and the status bar (the latest message and the keys that matter now).
 
-use crate::tui::app::{App, Screen};
+use crate::tui::app::{App, Mode, Screen};
 use crate::world::Layout;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -11,7 +11,11 @@ use ratatui::widgets::{Paragraph, Widget};
 /// The top line: map, method, round, demonstration steps.
 pub fn render_title(app: &App, area: Rect, buf: &mut Buffer) {
     let p = app.protocol();
-    let mode = if app.auto() { " · watch mode" } else { "" };
+    let mode = if app.watch().auto {
+        " · watch mode"
+    } else {
+        ""
+    };
     let line = Line::from(vec![
         Span::styled(" hiirl teach ", Style::new().bold().reversed()),
         Span::raw(format!(
@@ -28,10 +32,10 @@ pub fn render_title(app: &App, area: Rect, buf: &mut Buffer) {
 
 /// The keys that matter on the current screen.
 pub fn keys_hint(app: &App) -> &'static str {
-    if app.confirming_quit() {
+    if app.mode() == Mode::ConfirmQuit {
         return "y save and quit · n quit without saving · Esc carry on";
     }
-    if app.help_open() {
+    if app.mode() == Mode::Help {
         return "? or Esc closes the help";
     }
     let parking = matches!(app.world().layout, Layout::Parking(_));
@@ -48,7 +52,7 @@ pub fn keys_hint(app: &App) -> &'static str {
         Screen::Marking => {
             "arrows/WASD move · Space or click: star · Enter confirm · e map's stars · ? help · q quit"
         }
-        Screen::Training if app.error().is_some() => "r retry · h heat · p policy · ? help · q quit",
+        Screen::Training if app.status().error.as_deref().is_some() => "r retry · h heat · p policy · ? help · q quit",
         Screen::Training => "c stop round · Tab skip animation · h heat · p policy · ? help · q quit",
         Screen::Done => "h heat · p policy · ? help · q quit",
     }
@@ -56,13 +60,14 @@ pub fn keys_hint(app: &App) -> &'static str {
 
 /// The status bar: the latest message and the keys of this screen.
 pub fn render_status(app: &App, area: Rect, buf: &mut Buffer) {
-    let msg_style = if app.message().starts_with("Refused") || app.error().is_some() {
-        Style::new().fg(Color::LightRed)
-    } else {
-        Style::new().fg(Color::Yellow)
-    };
+    let msg_style =
+        if app.status().message.starts_with("Refused") || app.status().error.as_deref().is_some() {
+            Style::new().fg(Color::LightRed)
+        } else {
+            Style::new().fg(Color::Yellow)
+        };
     let lines = vec![
-        Line::from(Span::styled(app.message().to_string(), msg_style)),
+        Line::from(Span::styled(app.status().message.to_string(), msg_style)),
         Line::from(Span::styled(
             keys_hint(app),
             Style::new().add_modifier(Modifier::DIM),

@@ -58,14 +58,14 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
             vec![
                 Line::from("Put a star on each critical subgoal"),
                 Line::from("(the doors every good path must pass)."),
-                Line::from(format!("Stars: {}", app.marks().len()).bold()),
+                Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
             ],
         ),
         Screen::Training => (
             "Learning",
-            vec![Line::from(if app.error().is_some() {
+            vec![Line::from(if app.status().error.as_deref().is_some() {
                 "Training failed; r retries."
-            } else if app.auto() {
+            } else if app.watch().auto {
                 "The agent is learning from the expert's demonstrations."
             } else {
                 "The agent is learning from your demonstrations."
@@ -124,7 +124,7 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
         fmt(t.nll),
         fmt(t.lambda)
     ))];
-    if let Some(e) = app.error() {
+    if let Some(e) = app.status().error.as_deref() {
         lines.push(Line::from(format!("error: {e}")).fg(Color::LightRed));
     } else if t.running {
         lines.push(Line::from("training… (c stops the round early)").fg(Color::Yellow));

@@ -53,7 +53,7 @@ fn paths_of(app: &App) -> Paths<'_> {
     for d in app.protocol().demos() {
         list.push((&d.traj.states, DEMO));
     }
-    let mut budget = app.anim_steps();
+    let mut budget = app.view().anim;
     let mut agent = None;
     for (t, ok) in app.protocol().last_attempts() {
         if budget == 0 {
@@ -72,7 +72,7 @@ fn paths_of(app: &App) -> Paths<'_> {
         .iter()
         .map(|(t, _)| t.states.len())
         .sum();
-    if app.anim_steps() >= total {
+    if app.view().anim >= total {
         agent = None;
     }
     if let Some(d) = app.draft() {
@@ -84,7 +84,7 @@ fn paths_of(app: &App) -> Paths<'_> {
 /// The stars to draw: the marks while marking, the protocol's subgoals otherwise.
 fn stars_of(app: &App) -> &[StateId] {
     if app.screen() == Screen::Marking {
-        app.marks()
+        &app.marking().marks
     } else {
         app.protocol().subgoals()
     }
@@ -93,7 +93,7 @@ fn stars_of(app: &App) -> &[StateId] {
 /// Draw the world view (border included) for `app` at `geom`.
 pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     let world = app.world();
-    let title = if app.heatmap_on() && app.reward().is_some() {
+    let title = if app.view().heatmap && app.learned().reward.as_deref().is_some() {
         format!(" {} · heat ", world.name)
     } else {
         format!(" {} ", world.name)
@@ -129,10 +129,12 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     let world = app.world();
     let mdp = &world.mdp;
     let heat = app
-        .reward()
-        .filter(|_| app.heatmap_on())
+        .learned()
+        .reward
+        .as_deref()
+        .filter(|_| app.view().heatmap)
         .map(|r| (r, Normaliser::new(r)));
-    let tc = app.truecolor();
+    let tc = app.view().truecolor;
     for r in 0..g.rows {
         for c in 0..g.cols {
             let (x, y) = geom.screen_of_cell(r, c);
@@ -155,8 +157,8 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             put2(buf, x, y, sym, style);
         }
     }
-    if app.policy_on() {
-        if let Some(plan) = app.plan() {
+    if app.view().policy {
+        if let Some(plan) = app.learned().plan.as_ref() {
             for s in 0..mdp.n_states as StateId {
                 if mdp.is_goal(s) {
                     continue;
@@ -224,7 +226,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         );
     }
     if app.screen() == Screen::Marking {
-        let (r, c) = g.cell_of(app.cursor());
+        let (r, c) = g.cell_of(app.marking().cursor);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
         for dx in 0..2 {
             if let Some(cell) = buf.cell_mut((x + dx, y)) {
@@ -322,7 +324,12 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
             cv.px[by * w + bx] = c;
         }
     }
-    if let Some(reward) = app.reward().filter(|_| app.heatmap_on()) {
+    if let Some(reward) = app
+        .learned()
+        .reward
+        .as_deref()
+        .filter(|_| app.view().heatmap)
+    {
         let n = Normaliser::new(reward);
         let mut best = vec![f64::NEG_INFINITY; w * h];
         for (s, pose) in p.poses.iter().enumerate() {
@@ -334,7 +341,7 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
                 best[i] = best[i].max(v);
             }
         }
-        let tc = app.truecolor();
+        let tc = app.view().truecolor;
         for (i, &v) in best.iter().enumerate() {
             if v.is_finite() && plain[i] {
                 cv.px[i] = heat_color(n.at(v), tc);
@@ -347,8 +354,10 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     let agent = all.agent;
     let mut paths = all.list;
     let rollout: Option<Trajectory> = app
-        .plan()
-        .filter(|_| app.policy_on())
+        .learned()
+        .plan
+        .as_ref()
+        .filter(|_| app.view().policy)
         .map(|plan| rollout_greedy(&world.mdp, plan, world.mdp.start, eval_cap(world)));
     if let Some(r) = &rollout {
         paths.insert(0, (&r.states, Color::White));
@@ -362,7 +371,7 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
         }
     }
     let car = match app.screen() {
-        Screen::Marking => Some(app.cursor()),
+        Screen::Marking => Some(app.marking().cursor),
         _ => app.draft().map(|d| d.traj.last()).or(agent),
     };
     if let Some(pose) = car.and_then(|s| p.pose_of(s)) {

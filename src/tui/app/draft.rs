@@ -1,0 +1,327 @@
+//! Drawing a demonstration (keys, mouse drags) and marking the subgoal stars.
+
+use super::keys::Action;
+use super::{App, Draft, Mode, Screen};
+use crate::teach::protocol::{Answer, Giver, Need};
+use crate::world::grid::Dir;
+use crate::world::parking::{BACK, FORWARD, TURN_CCW, TURN_CW};
+use crate::world::{paths, Layout, StateId, Trajectory, World};
+use ratatui::crossterm::event::{MouseButton, MouseEvent, MouseEventKind};
+use std::sync::Arc;
+
+/// What the drawing screens keep besides the draft: whether a mouse drag is drawing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Drawing {
+    /// The demonstration being drawn, if any.
+    pub draft: Option<Draft>,
+    /// Whether the left button is held down on a drawing screen.
+    pub dragging: bool,
+}
+
+/// The marking screen's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marking {
+    /// The stars marked so far.
+    pub marks: Vec<StateId>,
+    /// The cursor's state.
+    pub cursor: StateId,
+}
+
+impl App {
+    /// The action a movement key means in this world.
+    fn move_action(&self, d: Dir) -> usize {
+        match self.world.layout {
+            Layout::Grid(_) => d.action(),
+            Layout::Parking(_) => match d {
+                Dir::Up => FORWARD,
+                Dir::Down => BACK,
+                Dir::Left => TURN_CCW,
+                Dir::Right => TURN_CW,
+            },
+        }
+    }
+
+    pub(super) fn drawing_action(&mut self, action: Action) {
+        match action {
+            Action::Move(d) => {
+                self.step_draft(self.move_action(d));
+            }
+            Action::Undo => self.undo(),
+            Action::Clear => {
+                if let Some(d) = &mut self.drawing.draft {
+                    d.traj = Trajectory::at(d.traj.first());
+                    self.status.message = "Demonstration cleared; start again.".into();
+                }
+            }
+            Action::Confirm => self.finish_draft(),
+            Action::Expert => {
+                let need = self.protocol.need();
+                self.expert_answers(&need);
+            }
+            _ => {}
+        }
+    }
+
+    fn undo(&mut self) {
+        if let Some(d) = &mut self.drawing.draft {
+            if d.traj.actions.pop().is_some() {
+                d.traj.states.pop();
+                self.status.message = format!("Undone; {} drawn.", steps(d.traj.len()));
+            } else {
+                self.status.message = "Nothing to undo.".into();
+            }
+        }
+    }
+
+    /// Try one step of the draft; a refused move leaves it unchanged and says why.
+    fn step_draft(&mut self, a: usize) -> bool {
+        let Some(d) = &mut self.drawing.draft else {
+            return false;
+        };
+        let s = d.traj.last();
+        let next = self.world.mdp.step(s, a);
+        if next == s {
+            self.status.message = refusal(&self.world, s, a);
+            return false;
+        }
+        d.traj.push(&self.world.mdp, a);
+        self.status.message = if d.to.reached(&self.world.mdp, next) {
+            format!("{}; there: press Enter to give it.", steps(d.traj.len()))
+        } else {
+            format!("{} drawn.", steps(d.traj.len()))
+        };
+        true
+    }
+
+    fn finish_draft(&mut self) {
+        let Some(d) = self.drawing.draft.clone() else {
+            return;
+        };
+        let end = d.traj.last();
+        if !d.to.reached(&self.world.mdp, end) {
+            self.status.message = format!(
+                "Not there yet: the path ends at {}, it must reach {}.",
+                self.world.state_label(end),
+                d.to.label(|t| self.place_name(t))
+            );
+            return;
+        }
+        let steps = d.traj.len();
+        match self
+            .protocol
+            .answer(&self.world, Answer::Demo(d.traj, Giver::Person))
+        {
+            Ok(()) => {
+                self.drawing.draft = None;
+                self.status.message = format!("Thank you: {steps} demonstration steps given.");
+                if self.protocol.need() == Need::Subgoals {
+                    self.status.message = format!(
+                        "{} Now mark the critical subgoals (Space on a cell, or click), then Enter.",
+                        self.status.message
+                    );
+                    self.marking.cursor = self.world.mdp.start;
+                }
+            }
+            Err(e) => self.status.message = format!("Refused: {e}"),
+        }
+    }
+
+    pub(super) fn marking_action(&mut self, action: Action) {
+        match action {
+            Action::Star => self.toggle_mark(self.marking.cursor),
+            Action::Confirm => {
+                let dist = paths::distances_from(&self.world.mdp, self.world.mdp.start);
+                let mut goals = self.marking.marks.clone();
+                goals.sort_by_key(|&s| dist.get(s as usize).copied().unwrap_or(u32::MAX));
+                let n = goals.len();
+                match self.protocol.answer(&self.world, Answer::Subgoals(goals)) {
+                    Ok(()) => {
+                        self.marking.marks.clear();
+                        self.status.message = format!("{n} subgoals given; training starts.");
+                    }
+                    Err(e) => self.status.message = format!("Refused: {e}"),
+                }
+            }
+            Action::Expert => {
+                self.marking.marks = self.world.subgoals.clone();
+                self.status.message =
+                    "The map's critical subgoals are marked; Enter confirms.".into();
+            }
+            Action::Move(d) => self.move_cursor(d),
+            _ => {}
+        }
+    }
+
+    fn move_cursor(&mut self, d: Dir) {
+        let cursor = self.marking.cursor;
+        match &self.world.layout {
+            Layout::Grid(g) => {
+                // The cursor walks over walls too (it is not the agent), skipping to the next free cell.
+                let (dr, dc) = d.offset();
+                let (mut r, mut c) = d.from_cell(g.cell_of(cursor));
+                while r >= 0 && c >= 0 && r < g.rows as i64 && c < g.cols as i64 {
+                    if let Some(s) = g.state_at_cell(r as usize, c as usize) {
+                        self.marking.cursor = s;
+                        return;
+                    }
+                    r += dr;
+                    c += dc;
+                }
+            }
+            Layout::Parking(_) => {
+                let a = self.move_action(d);
+                let next = self.world.mdp.step(cursor, a);
+                if next == cursor {
+                    self.status.message = refusal(&self.world, cursor, a);
+                } else {
+                    self.marking.cursor = next;
+                }
+            }
+        }
+    }
+
+    fn toggle_mark(&mut self, s: StateId) {
+        let marks = &mut self.marking.marks;
+        if let Some(i) = marks.iter().position(|&m| m == s) {
+            marks.remove(i);
+            self.status.message = format!("Star removed at {}.", self.world.state_label(s));
+        } else {
+            marks.push(s);
+            self.status.message = format!(
+                "Star at {} ({} marked).",
+                self.world.state_label(s),
+                marks.len()
+            );
+        }
+    }
+
+    pub(super) fn on_mouse(&mut self, m: MouseEvent) {
+        if self.mode != Mode::Normal {
+            return;
+        }
+        let Some(geom) = self.geometry() else {
+            return;
+        };
+        let cursor = self.marking.cursor;
+        match m.kind {
+            MouseEventKind::Down(MouseButton::Left) => {
+                let Some(s) = geom.state_at(&self.world, m.column, m.row, cursor) else {
+                    return;
+                };
+                let grid = matches!(self.world.layout, Layout::Grid(_));
+                match self.screen() {
+                    Screen::Marking => {
+                        self.marking.cursor = s;
+                        if grid {
+                            self.toggle_mark(s);
+                        }
+                    }
+                    Screen::Drawing { .. } if grid => {
+                        self.drawing.dragging = true;
+                        self.drag_to(s);
+                    }
+                    _ => {}
+                }
+            }
+            MouseEventKind::Drag(MouseButton::Left) if self.drawing.dragging => {
+                if let Some(s) = geom.state_at(&self.world, m.column, m.row, cursor) {
+                    self.drag_to(s);
+                } else if let Some((r, c)) = geom.cell_at(m.column, m.row) {
+                    // Dragged onto a wall: walk towards it to report the refusal.
+                    self.drag_to_cell(r, c);
+                }
+            }
+            MouseEventKind::Up(MouseButton::Left) => self.drawing.dragging = false,
+            _ => {}
+        }
+    }
+
+    fn drag_to(&mut self, s: StateId) {
+        let Layout::Grid(g) = &self.world.layout else {
+            return;
+        };
+        let (r, c) = g.cell_of(s);
+        self.drag_to_cell(r as usize, c as usize);
+    }
+
+    /// Extend the draft towards grid cell `(r, c)` along a 4-connected line (filling the gaps of
+    /// a fast drag); stepping back onto the previous cell undoes instead.
+    fn drag_to_cell(&mut self, r: usize, c: usize) {
+        let world = Arc::clone(&self.world);
+        let Layout::Grid(g) = &world.layout else {
+            return;
+        };
+        let Some(d) = &self.drawing.draft else {
+            return;
+        };
+        let (r0, c0) = g.cell_of(d.traj.last());
+        for step in line_steps((r0 as i64, c0 as i64), (r as i64, c as i64)) {
+            let Some(d) = &self.drawing.draft else {
+                return;
+            };
+            let Some(dir) = Dir::from_offset(step) else {
+                return;
+            };
+            let next = dir.from_cell(g.cell_of(d.traj.last()));
+            let prev = d
+                .traj
+                .states
+                .len()
+                .checked_sub(2)
+                .map(|i| g.cell_of(d.traj.states[i]));
+            if prev.is_some_and(|p| (i64::from(p.0), i64::from(p.1)) == next) {
+                self.undo();
+                continue;
+            }
+            if !self.step_draft(dir.action()) {
+                return;
+            }
+        }
+    }
+}
+
+/// The unit steps of a 4-connected line from `a` to `b` (diagonal moves split in two).
+pub fn line_steps(a: (i64, i64), b: (i64, i64)) -> Vec<(i64, i64)> {
+    let (dr, dc) = (b.0 - a.0, b.1 - a.1);
+    let (nr, nc) = (dr.abs(), dc.abs());
+    let (sr, sc) = (dr.signum(), dc.signum());
+    let mut out = Vec::with_capacity((nr + nc) as usize);
+    let (mut ir, mut ic) = (0, 0);
+    while ir < nr || ic < nc {
+        // Step along the axis that lags behind the straight line from a to b.
+        if ic >= nc || (ir < nr && (2 * ir + 1) * nc < (2 * ic + 1) * nr) {
+            out.push((sr, 0));
+            ir += 1;
+        } else {
+            out.push((0, sc));
+            ic += 1;
+        }
+    }
+    out
+}
+
+/// "1 step", "5 steps".
+pub fn steps(n: usize) -> String {
+    if n == 1 {
+        "1 step".into()
+    } else {
+        format!("{n} steps")
+    }
+}
+
+/// Why action `a` from `s` is refused, as a status-bar sentence.
+fn refusal(world: &World, s: StateId, a: usize) -> String {
+    match &world.layout {
+        Layout::Grid(g) => {
+            // Action 0 (stay) is never refused; treat anything else off the table as "right".
+            let (tr, tc) = Dir::from_action(a)
+                .unwrap_or(Dir::Right)
+                .from_cell(g.cell_of(s));
+            format!("Refused: ({tr}, {tc}) is a wall.")
+        }
+        Layout::Parking(_) => format!(
+            "Refused: {} would hit a line, a parked car or the edge of the lot.",
+            world.action_names()[a]
+        ),
+    }
+}

@@ -1,0 +1,347 @@
+//! The key bindings as data: one table that both [`App`]'s key handling and the help overlay
+//! read, so the help cannot drift from the keys (as gitui's `KeysList` does).
+
+use super::{App, Command, Mode, Screen};
+use crate::world::grid::Dir;
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
+
+/// What a key asks for; what it does may depend on the screen (Enter gives a demonstration or
+/// confirms the stars).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// A step of the demonstration, or a move of the marking cursor.
+    Move(Dir),
+    /// Undo the last step drawn.
+    Undo,
+    /// Clear the demonstration being drawn.
+    Clear,
+    /// Give the demonstration, or confirm the stars.
+    Confirm,
+    /// Toggle a star at the cursor.
+    Star,
+    /// Let the automated expert answer.
+    Expert,
+    /// Reward heatmap on / off.
+    Heatmap,
+    /// Policy overlay on / off.
+    Policy,
+    /// Skip the rollout animation.
+    SkipAnimation,
+    /// Stop the training round early.
+    CancelRound,
+    /// Retry training after an error.
+    Retry,
+    /// Open the help.
+    Help,
+    /// Ask whether to save, then quit.
+    Quit,
+    /// Quit at once (autosaving).
+    QuitNow,
+    /// Save now (or after the running round).
+    Save,
+}
+
+/// One key: a code, with or without Ctrl.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Key {
+    /// The key's code.
+    pub code: KeyCode,
+    /// Whether Ctrl must be held (keys without it match whatever modifiers are held).
+    pub ctrl: bool,
+}
+
+/// A row group of the help and the keys it describes.
+#[derive(Debug, Clone, Copy)]
+pub struct Binding {
+    /// How the help names the keys.
+    pub label: &'static str,
+    /// The help's lines for them (the first beside the label); none: not listed.
+    pub help: &'static [&'static str],
+    /// Each key and its action (none: a mouse gesture the help explains).
+    pub keys: &'static [(Key, Action)],
+}
+
+const fn key(c: char) -> Key {
+    Key {
+        code: KeyCode::Char(c),
+        ctrl: false,
+    }
+}
+
+const fn code(code: KeyCode) -> Key {
+    Key { code, ctrl: false }
+}
+
+const fn ctrl(c: char) -> Key {
+    Key {
+        code: KeyCode::Char(c),
+        ctrl: true,
+    }
+}
+
+/// Every key of the teaching screen, in the help's order.
+pub const KEYS: &[Binding] = &[
+    Binding {
+        label: "arrows / WASD",
+        help: &[
+            "draw a step (grid: up, down, left, right)",
+            "parking: ↑ w forward, ↓ s back, ← a turn left, → d turn right",
+        ],
+        keys: &[
+            (code(KeyCode::Up), Action::Move(Dir::Up)),
+            (key('w'), Action::Move(Dir::Up)),
+            (code(KeyCode::Down), Action::Move(Dir::Down)),
+            (key('s'), Action::Move(Dir::Down)),
+            (code(KeyCode::Left), Action::Move(Dir::Left)),
+            (key('a'), Action::Move(Dir::Left)),
+            (code(KeyCode::Right), Action::Move(Dir::Right)),
+            (key('d'), Action::Move(Dir::Right)),
+        ],
+    },
+    Binding {
+        label: "mouse drag",
+        help: &["draw across cells (grid); gaps are filled"],
+        keys: &[],
+    },
+    Binding {
+        label: "Backspace",
+        help: &["undo the last step"],
+        keys: &[(code(KeyCode::Backspace), Action::Undo)],
+    },
+    Binding {
+        label: "Esc",
+        help: &["clear the demonstration being drawn"],
+        keys: &[(code(KeyCode::Esc), Action::Clear)],
+    },
+    Binding {
+        label: "Enter",
+        help: &["give the demonstration / confirm the stars"],
+        keys: &[(code(KeyCode::Enter), Action::Confirm)],
+    },
+    Binding {
+        label: "Space / click",
+        help: &["toggle a star at the cursor (marking)"],
+        keys: &[(key(' '), Action::Star)],
+    },
+    Binding {
+        label: "e",
+        help: &["let the automated expert answer this request"],
+        keys: &[(key('e'), Action::Expert)],
+    },
+    Binding {
+        label: "h",
+        help: &["reward heatmap on / off"],
+        keys: &[(key('h'), Action::Heatmap)],
+    },
+    Binding {
+        label: "p",
+        help: &["policy arrows (grid) / latest rollout (parking)"],
+        keys: &[(key('p'), Action::Policy)],
+    },
+    Binding {
+        label: "Tab",
+        help: &["skip the agent's rollout animation"],
+        keys: &[(code(KeyCode::Tab), Action::SkipAnimation)],
+    },
+    Binding {
+        label: "c",
+        help: &["stop the training round early"],
+        keys: &[(key('c'), Action::CancelRound)],
+    },
+    Binding {
+        label: "r",
+        help: &["retry training after an error"],
+        keys: &[(key('r'), Action::Retry)],
+    },
+    Binding {
+        label: "?",
+        help: &["this help"],
+        keys: &[(key('?'), Action::Help)],
+    },
+    Binding {
+        label: "q",
+        help: &["quit (asks whether to save)"],
+        keys: &[(key('q'), Action::Quit)],
+    },
+    Binding {
+        label: "Ctrl-C",
+        help: &["quit at once"],
+        keys: &[(ctrl('c'), Action::QuitNow)],
+    },
+    // Not in the help yet: issue 10 keeps the help's content as it was.
+    Binding {
+        label: "Ctrl-S",
+        help: &[],
+        keys: &[(ctrl('s'), Action::Save)],
+    },
+];
+
+/// The help's rows: each binding's label beside its first line, then its further lines.
+pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
+    KEYS.iter().flat_map(|b| {
+        b.help
+            .iter()
+            .enumerate()
+            .map(move |(i, line)| (if i == 0 { b.label } else { "" }, *line))
+    })
+}
+
+/// The action key `k` means: Ctrl chords first, then plain keys (whatever modifiers are held).
+pub fn action_for(k: &KeyEvent) -> Option<Action> {
+    let held = k.modifiers.contains(KeyModifiers::CONTROL);
+    let all = || KEYS.iter().flat_map(|b| b.keys.iter());
+    all()
+        .find(|(key, _)| key.ctrl && held && key.code == k.code)
+        .or_else(|| all().find(|(key, _)| !key.ctrl && key.code == k.code))
+        .map(|&(_, action)| action)
+}
+
+impl App {
+    /// A key press: the open overlay's keys first, then the table's.
+    pub(super) fn on_key(&mut self, k: KeyEvent, cmds: &mut Vec<Command>) {
+        if k.kind == KeyEventKind::Release {
+            return;
+        }
+        let action = action_for(&k);
+        match action {
+            Some(Action::QuitNow) => return self.quit_and_save(cmds),
+            Some(Action::Save) => return self.save(cmds),
+            _ => {}
+        }
+        match self.mode {
+            Mode::ConfirmQuit => return self.confirm_key(k.code, cmds),
+            Mode::Help => {
+                if matches!(
+                    k.code,
+                    KeyCode::Char('?') | KeyCode::Esc | KeyCode::Char('q')
+                ) {
+                    self.mode = Mode::Normal;
+                }
+                return;
+            }
+            Mode::Normal | Mode::Quit => {}
+        }
+        if let Some(action) = action {
+            self.act(action, cmds);
+        }
+    }
+
+    /// The quit question's keys: y saves, n does not, Esc or c carries on.
+    fn confirm_key(&mut self, code: KeyCode, cmds: &mut Vec<Command>) {
+        match code {
+            KeyCode::Char('y' | 'Y' | 'n' | 'N') => {
+                self.mode = Mode::Quit;
+                cmds.push(Command::CancelTraining);
+                if matches!(code, KeyCode::Char('y' | 'Y')) {
+                    cmds.push(Command::Save);
+                }
+                cmds.push(Command::Quit);
+            }
+            KeyCode::Esc | KeyCode::Char('c') => {
+                self.mode = Mode::Normal;
+                self.status.message = "Carry on.".into();
+            }
+            _ => {}
+        }
+    }
+
+    fn save(&mut self, cmds: &mut Vec<Command>) {
+        self.status.message = if self.training.running {
+            "Saving after this training round...".into()
+        } else {
+            "Saving...".into()
+        };
+        cmds.push(Command::Save);
+    }
+
+    /// Do `action` on the current screen (a key that means nothing there is ignored).
+    fn act(&mut self, action: Action, cmds: &mut Vec<Command>) {
+        match action {
+            Action::Help => return self.mode = Mode::Help,
+            Action::Quit => return self.mode = Mode::ConfirmQuit,
+            Action::Heatmap => return self.toggle_heatmap(),
+            Action::Policy => return self.toggle_policy(),
+            Action::SkipAnimation => return self.view.anim = usize::MAX,
+            _ => {}
+        }
+        match self.screen() {
+            Screen::Drawing { .. } => self.drawing_action(action),
+            Screen::Marking => self.marking_action(action),
+            Screen::Training => match action {
+                Action::CancelRound if self.training.running => {
+                    cmds.push(Command::CancelTraining);
+                    self.status.message = "Stopping this round after the current iteration.".into();
+                }
+                Action::Retry if self.status.error.is_some() => {
+                    self.status.error = None;
+                    self.status.message = "Retrying the training round.".into();
+                }
+                _ => {}
+            },
+            Screen::Done => {}
+        }
+    }
+
+    fn toggle_heatmap(&mut self) {
+        self.view.heatmap = !self.view.heatmap;
+        self.status.message = if self.learned.reward.is_none() {
+            "No reward yet: the heatmap appears once the net is built.".into()
+        } else if self.view.heatmap {
+            "Heatmap of the learned reward: on (bright = high reward).".into()
+        } else {
+            "Heatmap: off.".into()
+        };
+    }
+
+    fn toggle_policy(&mut self) {
+        self.view.policy = !self.view.policy;
+        self.status.message = if self.learned.plan.is_none() {
+            "No policy yet: it appears after the first training round.".into()
+        } else if self.view.policy {
+            "Policy overlay: on (arrows = the agent's most likely move).".into()
+        } else {
+            "Policy overlay: off.".into()
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_key_in_the_table_means_its_own_action() {
+        for b in KEYS {
+            for &(key, action) in b.keys {
+                let mods = if key.ctrl {
+                    KeyModifiers::CONTROL
+                } else {
+                    KeyModifiers::NONE
+                };
+                let ev = KeyEvent::new(key.code, mods);
+                assert_eq!(action_for(&ev), Some(action), "{} {key:?}", b.label);
+            }
+        }
+        assert_eq!(action_for(&KeyEvent::from(KeyCode::Char('z'))), None);
+    }
+
+    #[test]
+    fn plain_keys_match_with_other_modifiers_and_ctrl_chords_win() {
+        let shifted = KeyEvent::new(KeyCode::Char('?'), KeyModifiers::SHIFT);
+        assert_eq!(action_for(&shifted), Some(Action::Help));
+        let ctrl_c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
+        assert_eq!(action_for(&ctrl_c), Some(Action::QuitNow));
+        let plain_c = KeyEvent::from(KeyCode::Char('c'));
+        assert_eq!(action_for(&plain_c), Some(Action::CancelRound));
+    }
+
+    #[test]
+    fn help_rows_list_every_described_binding_once() {
+        let rows: Vec<_> = help_rows().collect();
+        let lines: usize = KEYS.iter().map(|b| b.help.len()).sum();
+        assert_eq!(rows.len(), lines);
+        for b in KEYS.iter().filter(|b| !b.help.is_empty()) {
+            assert_eq!(rows.iter().filter(|(l, _)| *l == b.label).count(), 1);
+        }
+    }
+}

@@ -1,0 +1,544 @@
+//! The App model: the protocol, the demonstration being drawn, the stars, the training view, and
+//! [`App::update`], which turns one [`Event`] into state changes and [`Command`]s without any I/O.
+//! Drawing and marking live in [`draft`], the key table and its handling in [`keys`].
+
+pub mod draft;
+pub mod keys;
+
+use super::event::{Event, WorkerMsg};
+use super::ui::geometry::{view_geometry, ViewGeom};
+use super::worker::Job;
+use crate::irl::SoftPlan;
+use crate::teach::eval::oracle_mean;
+use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
+use crate::teach::{AutoExpert, Teacher};
+use crate::world::{StateId, Target, Trajectory, World};
+use ratatui::layout::Rect;
+use std::sync::Arc;
+
+pub use draft::{line_steps, steps, Drawing, Marking};
+
+/// Ticks the automated expert waits before answering in watch mode (a tick is ~50 ms).
+pub const AUTO_PACE_TICKS: u32 = 6;
+
+/// Ticks the rollout animation of one round's attempts lasts (about 1.5 s).
+pub const ANIM_TICKS: usize = 30;
+
+/// What the App asks its runner to do (the only way `update` has effects outside the model).
+#[derive(Debug, Clone)]
+pub enum Command {
+    /// Train one round on the worker thread.
+    Train(Job),
+    /// Stop the running round after its current iteration.
+    CancelTraining,
+    /// Save the session (the hook a later issue fills).
+    Save,
+    /// Leave the TUI.
+    Quit,
+}
+
+/// The screen the person is on, derived from the protocol and the App's own state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Screen {
+    /// Drawing a full demonstration (`request` is `None`) or a requested partial one.
+    Drawing {
+        /// The request being answered, if this is a partial demonstration.
+        request: Option<Request>,
+    },
+    /// Marking the critical subgoals.
+    Marking,
+    /// A training round runs (or failed and waits for `r`).
+    Training,
+    /// The protocol is finished.
+    Done,
+}
+
+/// The demonstration being drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Draft {
+    /// The path so far (starts at the requested state).
+    pub traj: Trajectory,
+    /// What it must reach: a goal state or a subgoal.
+    pub to: Target,
+}
+
+/// Which overlay has the keys (they cannot be open together), or that the App has finished.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// No overlay: keys act on the screen.
+    Normal,
+    /// The help overlay is open.
+    Help,
+    /// The quit question is open.
+    ConfirmQuit,
+    /// The App has finished; the runner leaves.
+    Quit,
+}
+
+/// The status bar: the latest message and the training thread's last error.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Status {
+    /// The status bar's message.
+    pub message: String,
+    /// The training thread's last error, if any (training waits for `r`).
+    pub error: Option<String>,
+}
+
+/// How the world is shown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct View {
+    /// Whether the reward heatmap is on.
+    pub heatmap: bool,
+    /// Whether the policy overlay is on.
+    pub policy: bool,
+    /// Whether colours are RGB (else the 256-colour fallback).
+    pub truecolor: bool,
+    /// Steps of the agent's latest attempts shown so far (the rollout animation).
+    pub anim: usize,
+    /// The terminal size the App believes in.
+    pub size: Rect,
+}
+
+/// Watch mode: the automated expert answers every request, at a pace a person can follow.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Watch {
+    /// Whether the automated expert answers (watch mode).
+    pub auto: bool,
+    /// Ticks waited since its last answer.
+    wait: u32,
+}
+
+/// What the worker has learned so far.
+#[derive(Debug, Clone, Default)]
+pub struct Learned {
+    /// The learned reward, once the worker has one.
+    pub reward: Option<Vec<f64>>,
+    /// The latest policy.
+    pub plan: Option<SoftPlan>,
+}
+
+/// What the training panel shows.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TrainView {
+    /// Whether a round is running on the worker.
+    pub running: bool,
+    /// The round being (or last) trained.
+    pub round: usize,
+    /// Iteration within the round.
+    pub iter: usize,
+    /// Iterations per round.
+    pub iters: usize,
+    /// Latest negative log-likelihood of D.
+    pub nll: Option<f64>,
+    /// Latest IRLFF lambda.
+    pub lambda: Option<f64>,
+}
+
+/// The whole state of a teaching session's screen.
+pub struct App {
+    world: Arc<World>,
+    protocol: Protocol,
+    mode: Mode,
+    drawing: Drawing,
+    marking: Marking,
+    training: TrainView,
+    learned: Learned,
+    view: View,
+    status: Status,
+    watch: Watch,
+    oracle: f64,
+    signal: Option<i32>,
+}
+
+impl App {
+    /// A session on `world` with `method`; `auto` lets the automated expert answer everything.
+    pub fn new(world: Arc<World>, method: Method, seed: u64, auto: bool) -> Self {
+        let cfg = ProtocolConfig::for_world(&world);
+        let protocol = Protocol::new(&world, method, cfg, seed);
+        Self::resume(world, protocol, auto)
+    }
+
+    /// A session that goes on from `protocol` (a loaded save).
+    pub fn resume(world: Arc<World>, protocol: Protocol, auto: bool) -> Self {
+        let oracle = oracle_mean(&world);
+        let start = world.mdp.start;
+        let mut app = App {
+            world,
+            protocol,
+            mode: Mode::Normal,
+            drawing: Drawing::default(),
+            marking: Marking {
+                marks: Vec::new(),
+                cursor: start,
+            },
+            training: TrainView::default(),
+            learned: Learned::default(),
+            view: View {
+                heatmap: false,
+                policy: false,
+                truecolor: true,
+                anim: usize::MAX,
+                size: Rect::new(0, 0, 80, 24),
+            },
+            status: Status::default(),
+            watch: Watch { auto, wait: 0 },
+            oracle,
+            signal: None,
+        };
+        // Line the draft up with the protocol; a round this would start (a save made between
+        // rounds) is not sent from here, so it must not count as running: `start` sends it.
+        let mut ignored = Vec::new();
+        app.sync(&mut ignored);
+        if ignored.iter().any(|c| matches!(c, Command::Train(_))) {
+            app.training = TrainView::default();
+        }
+        app.status.message = if auto {
+            "Watch mode: the automated expert teaches; press ? for keys.".into()
+        } else {
+            "Draw a demonstration from S to the goal G; press ? for keys.".into()
+        };
+        app
+    }
+
+    /// Replace the status-bar message.
+    pub fn set_message(&mut self, message: String) {
+        self.status.message = message;
+    }
+
+    /// The commands the session needs right after it starts (e.g. a first training round).
+    pub fn start(&mut self) -> Vec<Command> {
+        let mut cmds = Vec::new();
+        self.sync(&mut cmds);
+        cmds
+    }
+
+    /// Use 256-colour palettes instead of RGB (terminals without truecolor).
+    pub fn set_truecolor(&mut self, on: bool) {
+        self.view.truecolor = on;
+    }
+
+    /// Turn the reward heatmap on or off.
+    pub fn set_heatmap(&mut self, on: bool) {
+        self.view.heatmap = on;
+    }
+
+    /// Set the learned reward directly (tests and benchmarks).
+    pub fn set_reward(&mut self, reward: Vec<f64>) {
+        self.learned.reward = Some(reward);
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The protocol (what has reached it: demonstrations, subgoals, the curve).
+    pub fn protocol(&self) -> &Protocol {
+        &self.protocol
+    }
+
+    /// The demonstration being drawn, if any.
+    pub fn draft(&self) -> Option<&Draft> {
+        self.drawing.draft.as_ref()
+    }
+
+    /// Which overlay is open, or whether the App has finished.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The stars marked so far and the marking cursor.
+    pub fn marking(&self) -> &Marking {
+        &self.marking
+    }
+
+    /// The training panel's state.
+    pub fn training(&self) -> &TrainView {
+        &self.training
+    }
+
+    /// The learned reward and policy.
+    pub fn learned(&self) -> &Learned {
+        &self.learned
+    }
+
+    /// How the world is shown (overlays, colours, animation, size).
+    pub fn view(&self) -> &View {
+        &self.view
+    }
+
+    /// The status bar's message and the training error.
+    pub fn status(&self) -> &Status {
+        &self.status
+    }
+
+    /// Watch mode's state.
+    pub fn watch(&self) -> &Watch {
+        &self.watch
+    }
+
+    /// Mean shortest-path steps of the test tasks (the chart's oracle line).
+    pub fn oracle(&self) -> f64 {
+        self.oracle
+    }
+
+    /// Whether the App has finished.
+    pub fn should_quit(&self) -> bool {
+        self.mode == Mode::Quit
+    }
+
+    /// The signal that ended the session, if one did (the first one: later ones change nothing).
+    pub fn signal(&self) -> Option<i32> {
+        self.signal
+    }
+
+    /// The current screen.
+    pub fn screen(&self) -> Screen {
+        match self.protocol.need() {
+            Need::FullDemo { .. } => Screen::Drawing { request: None },
+            Need::PartialDemo(r) => Screen::Drawing { request: Some(r) },
+            Need::Subgoals => Screen::Marking,
+            Need::Train => Screen::Training,
+            Need::Done => Screen::Done,
+        }
+    }
+
+    /// Where the world is drawn for the current terminal size (`None`: the terminal is too small).
+    pub fn geometry(&self) -> Option<ViewGeom> {
+        view_geometry(&self.world, self.view.size)
+    }
+
+    /// Take one event; return what the runner must do. Never blocks, never does I/O.
+    pub fn update(&mut self, event: Event) -> Vec<Command> {
+        let mut cmds = Vec::new();
+        match event {
+            Event::Key(k) => self.on_key(k, &mut cmds),
+            Event::Mouse(m) => self.on_mouse(m),
+            Event::Resize(w, h) => self.view.size = Rect::new(0, 0, w, h),
+            Event::Tick => self.on_tick(),
+            Event::Worker(msg) => self.on_worker(msg),
+            Event::Signal(sig) => {
+                if self.signal.is_none() {
+                    self.signal = Some(sig);
+                }
+                self.quit_and_save(&mut cmds);
+            }
+        }
+        self.sync(&mut cmds);
+        cmds
+    }
+
+    /// Bring the App's own state in line with what the protocol needs next.
+    fn sync(&mut self, cmds: &mut Vec<Command>) {
+        if self.should_quit() {
+            return;
+        }
+        match self.protocol.need() {
+            Need::FullDemo { from } => self.ensure_draft(from, None),
+            Need::PartialDemo(r) => self.ensure_draft(r.from, r.to),
+            Need::Subgoals => self.drawing.draft = None,
+            Need::Train => {
+                self.drawing.draft = None;
+                // The next round waits until the person has seen the agent's tries (Tab skips).
+                let seen = self.view.anim >= self.anim_total();
+                if !self.training.running && self.status.error.is_none() && seen {
+                    self.start_training(cmds);
+                }
+            }
+            Need::Done => self.drawing.draft = None,
+        }
+    }
+
+    fn ensure_draft(&mut self, from: StateId, to: Option<StateId>) {
+        let to = Target::from(to);
+        let fits = self
+            .drawing
+            .draft
+            .as_ref()
+            .is_some_and(|d| d.traj.first() == from && d.to == to);
+        if !fits {
+            self.drawing.draft = Some(Draft {
+                traj: Trajectory::at(from),
+                to,
+            });
+        }
+    }
+
+    fn start_training(&mut self, cmds: &mut Vec<Command>) {
+        let round = self.protocol.round();
+        let failures = self.protocol.training_failures();
+        self.training.running = true;
+        self.training.round = round;
+        self.training.iter = 0;
+        cmds.push(Command::Train(Job {
+            round,
+            demos: self.protocol.demo_trajs(),
+            failures,
+        }));
+    }
+
+    fn on_worker(&mut self, msg: WorkerMsg) {
+        match msg {
+            WorkerMsg::Ready { reward } => {
+                if self.learned.reward.is_none() {
+                    self.learned.reward = Some(reward);
+                }
+            }
+            WorkerMsg::Progress {
+                round,
+                iter,
+                iters,
+                nll,
+                lambda,
+            } => {
+                self.training.round = round;
+                self.training.iter = iter;
+                self.training.iters = iters;
+                self.training.nll = Some(nll);
+                self.training.lambda = Some(lambda);
+            }
+            WorkerMsg::Trained {
+                round,
+                iters_run,
+                reward,
+                plan,
+            } => {
+                self.training.running = false;
+                if self.protocol.need() != Need::Train {
+                    self.status.message = format!("ignored a training result for round {round}");
+                    return;
+                }
+                match self
+                    .protocol
+                    .answer(&self.world, Answer::Trained(plan.clone()))
+                {
+                    Ok(()) => {
+                        self.learned.reward = Some(reward);
+                        self.learned.plan = Some(plan);
+                        self.view.anim = 0;
+                        let mean = self
+                            .protocol
+                            .curve()
+                            .last()
+                            .map_or(f64::NAN, |p| p.eval.mean_steps);
+                        self.status.message = format!(
+                            "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps (oracle {:.1}).",
+                            self.oracle
+                        );
+                        if let Need::PartialDemo(r) = self.protocol.need() {
+                            self.status.message =
+                                format!("{} {}", self.status.message, self.request_text(&r));
+                        }
+                    }
+                    Err(e) => self.status.message = format!("the training result was refused: {e}"),
+                }
+            }
+            WorkerMsg::Failed(why) => {
+                self.training.running = false;
+                self.status.message = format!("Training failed: {why} (press r to retry)");
+                self.status.error = Some(why);
+            }
+            WorkerMsg::Saved { path, error } => {
+                match error {
+                    // Keep what the message says (e.g. how the round went) and add the save.
+                    None => {
+                        let note = format!(" Saved to {path}.");
+                        if !self.status.message.ends_with(&note) {
+                            self.status.message.push_str(&note);
+                        }
+                    }
+                    Some(e) => {
+                        self.status.message = format!(
+                            "Saving failed: {e}. The session is still here: press Ctrl-S to retry."
+                        )
+                    }
+                }
+            }
+        }
+    }
+
+    /// One plain sentence about a partial-demonstration request.
+    pub fn request_text(&self, r: &Request) -> String {
+        let w = &self.world;
+        let to = r.target().label(|t| self.place_name(t));
+        format!(
+            "The agent got stuck going from {} to {}: it ended at {} after {} steps. Draw the path from {} to {}.",
+            self.place_name(r.from),
+            to,
+            w.state_label(r.attempt.last()),
+            r.attempt.len(),
+            self.place_name(r.from),
+            to
+        )
+    }
+
+    /// "star 2 (6, 9)", "the start (3, 2)" or a bare label.
+    pub fn place_name(&self, s: StateId) -> String {
+        let label = self.world.state_label(s);
+        if let Some(i) = self.protocol.subgoals().iter().position(|&g| g == s) {
+            format!("star {} {label}", i + 1)
+        } else if s == self.world.mdp.start {
+            format!("the start {label}")
+        } else {
+            label
+        }
+    }
+
+    fn anim_total(&self) -> usize {
+        self.protocol
+            .last_attempts()
+            .iter()
+            .map(|(t, _)| t.len() + 1)
+            .sum()
+    }
+
+    fn on_tick(&mut self) {
+        let total = self.anim_total();
+        if self.view.anim < total {
+            self.view.anim = self.view.anim.saturating_add((total / ANIM_TICKS).max(1));
+        }
+        if !self.watch.auto || self.mode != Mode::Normal {
+            return;
+        }
+        self.watch.wait += 1;
+        // Let the watcher see the agent's tries before the expert answers what they asked for.
+        if self.watch.wait < AUTO_PACE_TICKS || self.view.anim < self.anim_total() {
+            return;
+        }
+        let need = self.protocol.need();
+        if matches!(need, Need::Train | Need::Done) {
+            return;
+        }
+        self.watch.wait = 0;
+        self.expert_answers(&need);
+    }
+
+    pub(super) fn expert_answers(&mut self, need: &Need) {
+        match AutoExpert.answer(&self.world, need) {
+            Some(answer) => {
+                let what = match &answer {
+                    Answer::Demo(t, _) => format!("a {}-step demonstration", t.len()),
+                    Answer::Subgoals(g) => format!("{} subgoals", g.len()),
+                    Answer::Trained(_) => "a plan".into(),
+                };
+                match self.protocol.answer(&self.world, answer) {
+                    Ok(()) => {
+                        self.drawing.draft = None;
+                        self.status.message = format!("The automated expert gave {what}.");
+                    }
+                    Err(e) => self.status.message = format!("the expert's answer was refused: {e}"),
+                }
+            }
+            None => self.status.message = "The automated expert has no answer here.".into(),
+        }
+    }
+
+    /// Ctrl-C and a signal: quit at once, and autosave what the last round did not (the running
+    /// round stops after its current iteration).
+    pub(super) fn quit_and_save(&mut self, cmds: &mut Vec<Command>) {
+        self.mode = Mode::Quit;
+        cmds.push(Command::CancelTraining);
+        cmds.push(Command::Save);
+        cmds.push(Command::Quit);
+    }
+}
