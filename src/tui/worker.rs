@@ -62,6 +62,17 @@ pub struct SaveJob {
     pub seed: u64,
 }
 
+/// What the training thread starts from: the world, how to build or resume the trainer, and
+/// how to train a round.
+struct Setup {
+    world: Arc<World>,
+    cfg: TrainConfig,
+    seed: u64,
+    /// A loaded session's trainer and the lock of its file (`None`: build from `cfg`, `seed`).
+    initial: Option<(Trainer, Option<SessionLock>)>,
+    round_fn: RoundFn,
+}
+
 enum ToWorker {
     Train(Job),
     Save(Box<SaveJob>),
@@ -97,8 +108,14 @@ impl Worker {
         out: Sender<E>,
         wrap: fn(WorkerMsg) -> E,
     ) -> std::io::Result<Self> {
-        let cfg = *trainer.config();
-        Self::start(world, cfg, 0, Some((trainer, lock)), out, wrap, train_round)
+        let setup = Setup {
+            world,
+            cfg: *trainer.config(),
+            seed: 0,
+            initial: Some((trainer, lock)),
+            round_fn: train_round,
+        };
+        Self::start(setup, out, wrap)
     }
 
     /// [`Worker::spawn`] with another way to train a round (tests inject failures and panics).
@@ -110,17 +127,20 @@ impl Worker {
         wrap: fn(WorkerMsg) -> E,
         round_fn: RoundFn,
     ) -> std::io::Result<Self> {
-        Self::start(world, cfg, seed, None, out, wrap, round_fn)
+        let setup = Setup {
+            world,
+            cfg,
+            seed,
+            initial: None,
+            round_fn,
+        };
+        Self::start(setup, out, wrap)
     }
 
     fn start<E: Send + 'static>(
-        world: Arc<World>,
-        cfg: TrainConfig,
-        seed: u64,
-        initial: Option<(Trainer, Option<SessionLock>)>,
+        setup: Setup,
         out: Sender<E>,
         wrap: fn(WorkerMsg) -> E,
-        round_fn: RoundFn,
     ) -> std::io::Result<Self> {
         let (tx, rx) = channel();
         let cancel = Arc::new(AtomicBool::new(false));
@@ -128,7 +148,7 @@ impl Worker {
         let handle = std::thread::Builder::new()
             .name(WORKER_THREAD.into())
             .spawn(move || {
-                worker_loop(&world, cfg, seed, initial, round_fn, &rx, &flag, &|m| {
+                worker_loop(setup, &rx, &flag, &|m| {
                     let _ = out.send(wrap(m));
                 })
             })?;
@@ -186,17 +206,21 @@ pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The training thread: build (or take) the trainer, then answer jobs until told to quit.
 fn worker_loop(
-    world: &World,
-    cfg: TrainConfig,
-    seed: u64,
-    initial: Option<(Trainer, Option<SessionLock>)>,
-    round_fn: RoundFn,
+    setup: Setup,
     rx: &Receiver<ToWorker>,
     cancel: &AtomicBool,
     send: &dyn Fn(WorkerMsg),
 ) {
+    let Setup {
+        world,
+        cfg,
+        seed,
+        initial,
+        round_fn,
+    } = setup;
+    let world = world.as_ref();
     let (initial, mut lock) = match initial {
         Some((t, l)) => (Some(t), l),
         None => (None, None),
