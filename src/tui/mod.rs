@@ -4,10 +4,12 @@
 //! One [`app::App`] model takes one [`event::Event`] at a time in `update` (no I/O) and renders
 //! through `impl Widget for &App`; the [`worker::Worker`] owns the trainer on its own thread and
 //! reports over a channel; [`terminal::TerminalGuard`] restores the terminal on every way out;
-//! [`signals::SignalForwarder`] turns SIGTERM, SIGHUP and SIGINT into events on the same channel.
+//! [`signals::SignalForwarder`] turns SIGTERM, SIGHUP and SIGINT into events on the same channel,
+//! and [`input::InputForwarder`] does so for the terminal's keys, mouse and resizes.
 
 pub mod app;
 pub mod event;
+pub mod input;
 pub mod signals;
 pub mod terminal;
 pub mod ui;
@@ -21,11 +23,10 @@ use crate::world::{MapError, World};
 use app::{App, Command};
 use event::{Event, WorkerMsg};
 use ratatui::backend::TestBackend;
-use ratatui::crossterm::event as ct;
 use ratatui::Terminal;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{channel, Receiver};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use worker::Worker;
@@ -115,6 +116,7 @@ const ROUND_WAIT: Duration = Duration::from_secs(60);
 pub fn run(opts: TeachOptions) -> Result<Ended, TuiError> {
     let (tx, rx) = channel();
     let signal_tx = tx.clone();
+    let input_tx = tx.clone();
     let session = match &opts.load {
         Some(path) => match crate::store::load(path) {
             Ok(loaded) => {
@@ -174,11 +176,14 @@ pub fn run(opts: TeachOptions) -> Result<Ended, TuiError> {
     let mut in_flight = false;
     let looped = {
         let mut guard = terminal::TerminalGuard::enter()?;
+        // Stopped (dropped) before the terminal is restored: nothing reads stdin after the loop.
+        let input = input::InputForwarder::start(input_tx)?;
         event_loop(
             &mut guard.terminal,
             &mut app,
             &worker,
             &rx,
+            &input,
             &saver,
             &mut in_flight,
         )
@@ -194,6 +199,8 @@ pub fn run(opts: TeachOptions) -> Result<Ended, TuiError> {
             let until = Instant::now() + Duration::from_millis(300);
             while app.signal().is_none() {
                 match rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
+                    // The screen is gone: what the person typed before the failure is dropped.
+                    Ok(Event::Key(_) | Event::Mouse(_) | Event::Resize(..)) => {}
                     Ok(ev) => {
                         in_flight &= !ends_round(&ev);
                         drop(app.update(ev));
@@ -330,7 +337,7 @@ impl Saver {
 }
 
 /// A fresh session from the options.
-fn fresh(opts: &TeachOptions, tx: std::sync::mpsc::Sender<Event>) -> Result<Session, TuiError> {
+fn fresh(opts: &TeachOptions, tx: Sender<Event>) -> Result<Session, TuiError> {
     let (world, map) = load_map_source(&opts.map)?;
     let world = Arc::new(world);
     let mut tcfg = TrainConfig::for_world(&world);
@@ -354,12 +361,14 @@ pub fn truecolor_supported() -> bool {
     std::env::var("COLORTERM").is_ok_and(|v| v == "truecolor" || v == "24bit")
 }
 
-/// Draw, wait for input or the worker, update; returns whether the person asked to save.
+/// Draw, block on the one channel (keys, mouse, resizes, the worker, signals) until an event or
+/// the next tick, update; returns whether the person asked to save.
 fn event_loop(
     terminal: &mut terminal::Term,
     app: &mut App,
     worker: &Worker,
     rx: &Receiver<Event>,
+    input: &input::InputForwarder,
     saver: &Saver,
     in_flight: &mut bool,
 ) -> Result<bool, TuiError> {
@@ -371,12 +380,6 @@ fn event_loop(
     pending.extend(app.start());
     let mut last_tick = Instant::now();
     loop {
-        // Worker messages and signals first (all of them: progress can come faster than frames),
-        // so a quit is seen before the next draw (after a hang-up there is no terminal to draw on).
-        while let Ok(ev) = rx.try_recv() {
-            *in_flight &= !ends_round(&ev);
-            pending.extend(app.update(ev));
-        }
         for cmd in pending.drain(..) {
             match cmd {
                 Command::Train(job) => {
@@ -391,6 +394,7 @@ fn event_loop(
                 Command::Quit => {}
             }
         }
+        // A quit is seen before the next draw (after a hang-up there is no terminal to draw on).
         if app.should_quit() {
             return Ok(save_asked);
         }
@@ -406,26 +410,30 @@ fn event_loop(
         }
         terminal.draw(|f| f.render_widget(&*app, f.area()))?;
         let wait = TICK.saturating_sub(last_tick.elapsed());
-        // A terminal that hangs up is a SIGHUP (the kernel may not send one once it is gone).
-        if terminal::wait_input(wait)? == terminal::Wait::HungUp {
-            pending.extend(app.update(Event::Signal(signals::SIGHUP)));
-            continue;
+        match rx.recv_timeout(wait) {
+            Ok(ev) => {
+                // Then everything else already queued (progress can come faster than frames),
+                // but nothing after a quit (a paste ending in Ctrl-C must not change the save).
+                let mut next = Some(ev);
+                while let Some(ev) = next {
+                    *in_flight &= !ends_round(&ev);
+                    pending.extend(app.update(ev));
+                    next = if app.should_quit() {
+                        None
+                    } else {
+                        rx.try_recv().ok()
+                    };
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(TuiError::Io(std::io::Error::other(
+                    "the event channel closed",
+                )))
+            }
         }
-        // Everything crossterm has (it buffers), and resizes, which it learns from SIGWINCH.
-        while ct::poll(Duration::ZERO)? {
-            let ev = match ct::read()? {
-                ct::Event::Key(k) => Some(Event::Key(k)),
-                ct::Event::Mouse(m) => Some(Event::Mouse(m)),
-                ct::Event::Resize(w, h) => Some(Event::Resize(w, h)),
-                _ => None,
-            };
-            if let Some(ev) = ev {
-                pending.extend(app.update(ev));
-            }
-            // Keys after a quit (a paste ending in Ctrl-C, say) must not change what is saved.
-            if app.should_quit() {
-                break;
-            }
+        if let Some(e) = input.take_error() {
+            return Err(TuiError::Io(e));
         }
         if last_tick.elapsed() >= TICK {
             last_tick = Instant::now();

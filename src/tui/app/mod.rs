@@ -312,6 +312,8 @@ impl App {
     pub fn update(&mut self, event: Event) -> Vec<Command> {
         let mut cmds = Vec::new();
         match event {
+            // Input after a quit (a paste ending in Ctrl-C, say) must not change what is saved.
+            Event::Key(_) | Event::Mouse(_) if self.should_quit() => {}
             Event::Key(k) => self.on_key(k, &mut cmds),
             Event::Mouse(m) => self.on_mouse(m),
             Event::Resize(w, h) => self.view.size = Rect::new(0, 0, w, h),
