@@ -3,6 +3,7 @@
 
 use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
 use hiirl::teach::{Giver, Method, Need};
+use hiirl::tui::app::keys::KEYS;
 use hiirl::tui::app::{line_steps, App, Command, Mode, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::ui::heatmap::heat_color;
@@ -10,7 +11,7 @@ use hiirl::tui::ui::world::{CAR, GOAL, PARKED, WALL};
 use hiirl::tui::worker::{Job, Worker};
 use hiirl::world::map_file::load_world;
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
-use hiirl::world::{Layout, StateId, World};
+use hiirl::world::{Layout, StateId, Target, World};
 use ratatui::backend::TestBackend;
 use ratatui::crossterm::event::{
     KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
@@ -234,6 +235,80 @@ fn help_overlay() {
     insta::assert_snapshot!("help", t.backend());
     let _ = app.update(key(KeyCode::Esc));
     assert!(app.mode() != Mode::Help);
+}
+
+/// The help overlay is drawn from the key table: every described binding's label and every
+/// line of its help appear, and every key of the table does something the help names.
+#[test]
+fn help_lists_the_key_table() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('?'));
+    let t = draw(&app, 100, 30);
+    let screen: String = t
+        .backend()
+        .buffer()
+        .content()
+        .iter()
+        .map(|c| c.symbol())
+        .collect();
+    for b in KEYS.iter() {
+        for line in b.help {
+            assert!(screen.contains(line), "help lacks {line:?}");
+        }
+        if !b.help.is_empty() {
+            assert!(screen.contains(b.label), "help lacks {:?}", b.label);
+        }
+    }
+    let described: usize = KEYS.iter().filter(|b| !b.help.is_empty()).count();
+    assert!(described >= 15, "only {described} bindings described");
+}
+
+/// Keys and clicks after a quit (a paste that ends in Ctrl-C) leave the protocol and the draft
+/// as they were: what the quit saves is what the person saw.
+#[test]
+fn input_after_a_quit_changes_nothing() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(Event::Key(KeyEvent::new(
+        KeyCode::Char('c'),
+        KeyModifiers::CONTROL,
+    )));
+    assert!(app.should_quit());
+    let demos = app.protocol().demos().len();
+    let draft = app.draft().cloned();
+    for ev in [
+        ch('e'),
+        key(KeyCode::Up),
+        ch('?'),
+        ch('q'),
+        key(KeyCode::Enter),
+    ] {
+        let cmds = app.update(ev);
+        assert!(cmds.is_empty(), "{cmds:?}");
+    }
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), 5, 5));
+    assert_eq!(app.protocol().demos().len(), demos);
+    assert_eq!(app.draft().cloned(), draft);
+    assert_eq!(app.mode(), Mode::Quit);
+}
+
+/// The draft's target: a full demonstration must reach the goal; Enter short of it is refused
+/// with the target's label, and the automated expert's path there is accepted.
+#[test]
+fn draft_must_reach_its_target() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    assert_eq!(app.draft().map(|d| d.to), Some(Target::Goal));
+    let _ = app.update(key(KeyCode::Enter));
+    assert!(
+        app.status().message.contains("it must reach the goal"),
+        "{}",
+        app.status().message
+    );
+    assert!(app.protocol().demos().is_empty());
+    let goals = app.world().mdp.goals.clone();
+    key_in_expert_path(&mut app, &goals);
+    assert!(app.status().message.contains("there: press Enter"));
+    let _ = app.update(key(KeyCode::Enter));
+    assert_eq!(app.protocol().demos().len(), 1);
 }
 
 #[test]

@@ -137,13 +137,6 @@ pub struct Request {
     pub round: usize,
 }
 
-impl Request {
-    /// What the demonstration must reach (`to` as a [`Target`]).
-    pub fn target(&self) -> Target {
-        self.to.into()
-    }
-}
-
 /// A demonstration in D, with who gave it and what for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DemoRecord {

@@ -1,7 +1,7 @@
 //! The seam between the protocol and whoever answers it; the automated expert.
 
 use super::protocol::{Answer, Giver, Need};
-use crate::world::{paths, World};
+use crate::world::{paths, Target, World};
 
 /// Whoever answers the protocol's demonstration and subgoal requests.
 pub trait Teacher {
@@ -21,7 +21,7 @@ impl Teacher for AutoExpert {
                 paths::shortest_path(mdp, *from, &mdp.goals).map(|t| Answer::Demo(t, Giver::Expert))
             }
             Need::PartialDemo(req) => {
-                paths::shortest_path(mdp, req.from, &req.target().states(mdp))
+                paths::shortest_path(mdp, req.from, &Target::from(req.to).states(mdp))
                     .map(|t| Answer::Demo(t, Giver::Expert))
             }
             Need::Subgoals => Some(Answer::Subgoals(world.subgoals.clone())),

@@ -79,6 +79,17 @@ const fn ctrl(c: char) -> Key {
     }
 }
 
+/// A binding of one key with a one-line help.
+macro_rules! one {
+    ($label:expr, $help:expr, $key:expr, $action:expr) => {
+        Binding {
+            label: $label,
+            help: &[$help],
+            keys: &[($key, $action)],
+        }
+    };
+}
+
 /// Every key of the teaching screen, in the help's order.
 pub const KEYS: &[Binding] = &[
     Binding {
@@ -103,71 +114,64 @@ pub const KEYS: &[Binding] = &[
         help: &["draw across cells (grid); gaps are filled"],
         keys: &[],
     },
-    Binding {
-        label: "Backspace",
-        help: &["undo the last step"],
-        keys: &[(code(KeyCode::Backspace), Action::Undo)],
-    },
-    Binding {
-        label: "Esc",
-        help: &["clear the demonstration being drawn"],
-        keys: &[(code(KeyCode::Esc), Action::Clear)],
-    },
-    Binding {
-        label: "Enter",
-        help: &["give the demonstration / confirm the stars"],
-        keys: &[(code(KeyCode::Enter), Action::Confirm)],
-    },
-    Binding {
-        label: "Space / click",
-        help: &["toggle a star at the cursor (marking)"],
-        keys: &[(key(' '), Action::Star)],
-    },
-    Binding {
-        label: "e",
-        help: &["let the automated expert answer this request"],
-        keys: &[(key('e'), Action::Expert)],
-    },
-    Binding {
-        label: "h",
-        help: &["reward heatmap on / off"],
-        keys: &[(key('h'), Action::Heatmap)],
-    },
-    Binding {
-        label: "p",
-        help: &["policy arrows (grid) / latest rollout (parking)"],
-        keys: &[(key('p'), Action::Policy)],
-    },
-    Binding {
-        label: "Tab",
-        help: &["skip the agent's rollout animation"],
-        keys: &[(code(KeyCode::Tab), Action::SkipAnimation)],
-    },
-    Binding {
-        label: "c",
-        help: &["stop the training round early"],
-        keys: &[(key('c'), Action::CancelRound)],
-    },
-    Binding {
-        label: "r",
-        help: &["retry training after an error"],
-        keys: &[(key('r'), Action::Retry)],
-    },
-    Binding {
-        label: "?",
-        help: &["this help"],
-        keys: &[(key('?'), Action::Help)],
-    },
-    Binding {
-        label: "q",
-        help: &["quit (asks whether to save)"],
-        keys: &[(key('q'), Action::Quit)],
-    },
-    Binding {
-        label: "Ctrl-C",
-        help: &["quit at once"],
-        keys: &[(ctrl('c'), Action::QuitNow)],
-    },
+    one!(
+        "Backspace",
+        "undo the last step",
+        code(KeyCode::Backspace),
+        Action::Undo
+    ),
+    one!(
+        "Esc",
+        "clear the demonstration being drawn",
+        code(KeyCode::Esc),
+        Action::Clear
+    ),
+    one!(
+        "Enter",
+        "give the demonstration / confirm the stars",
+        code(KeyCode::Enter),
+        Action::Confirm
+    ),
+    one!(
+        "Space / click",
+        "toggle a star at the cursor (marking)",
+        key(' '),
+        Action::Star
+    ),
+    one!(
+        "e",
+        "let the automated expert answer this request",
+        key('e'),
+        Action::Expert
+    ),
+    one!("h", "reward heatmap on / off", key('h'), Action::Heatmap),
+    one!(
+        "p",
+        "policy arrows (grid) / latest rollout (parking)",
+        key('p'),
+        Action::Policy
+    ),
+    one!(
+        "Tab",
+        "skip the agent's rollout animation",
+        code(KeyCode::Tab),
+        Action::SkipAnimation
+    ),
+    one!(
+        "c",
+        "stop the training round early",
+        key('c'),
+        Action::CancelRound
+    ),
+    one!(
+        "r",
+        "retry training after an error",
+        key('r'),
+        Action::Retry
+    ),
+    one!("?", "this help", key('?'), Action::Help),
+    one!("q", "quit (asks whether to save)", key('q'), Action::Quit),
+    one!("Ctrl-C", "quit at once", ctrl('c'), Action::QuitNow),
     // Not in the help yet: issue 10 keeps the help's content as it was.
     Binding {
         label: "Ctrl-S",

@@ -462,7 +462,7 @@ impl App {
     /// One plain sentence about a partial-demonstration request.
     pub fn request_text(&self, r: &Request) -> String {
         let w = &self.world;
-        let to = r.target().label(|t| self.place_name(t));
+        let to = Target::from(r.to).label(|t| self.place_name(t));
         format!(
             "The agent got stuck going from {} to {}: it ended at {} after {} steps. Draw the path from {} to {}.",
             self.place_name(r.from),
