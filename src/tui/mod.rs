@@ -379,6 +379,9 @@ fn event_loop(
     let mut pending = app.update(Event::Resize(size.width, size.height));
     pending.extend(app.start());
     let mut last_tick = Instant::now();
+    // Drawn after input and on every tick, as the terminal shows it; worker progress alone
+    // waits for the next tick, so a fast round does not cost a frame per iteration.
+    let mut redraw = true;
     loop {
         for cmd in pending.drain(..) {
             match cmd {
@@ -408,7 +411,10 @@ fn event_loop(
             save_pending = false;
             saver.request(worker, app);
         }
-        terminal.draw(|f| f.render_widget(&*app, f.area()))?;
+        if redraw {
+            redraw = false;
+            terminal.draw(|f| f.render_widget(&*app, f.area()))?;
+        }
         let wait = TICK.saturating_sub(last_tick.elapsed());
         match rx.recv_timeout(wait) {
             Ok(ev) => {
@@ -416,6 +422,7 @@ fn event_loop(
                 // but nothing after a quit (a paste ending in Ctrl-C must not change the save).
                 let mut next = Some(ev);
                 while let Some(ev) = next {
+                    redraw |= !matches!(ev, Event::Worker(_));
                     *in_flight &= !ends_round(&ev);
                     pending.extend(app.update(ev));
                     next = if app.should_quit() {
@@ -437,6 +444,7 @@ fn event_loop(
         }
         if last_tick.elapsed() >= TICK {
             last_tick = Instant::now();
+            redraw = true;
             pending.extend(app.update(Event::Tick));
         }
     }
