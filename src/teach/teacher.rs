@@ -2,7 +2,7 @@
 //! teachers are in [`super::imperfect`]).
 
 use super::protocol::{Answer, Giver, Need};
-use crate::world::{paths, World};
+use crate::world::{paths, Target, World};
 
 /// Whoever answers the protocol's demonstration and subgoal requests.
 pub trait Teacher {
@@ -22,11 +22,7 @@ impl Teacher for AutoExpert {
                 paths::shortest_path(mdp, *from, &mdp.goals).map(|t| Answer::Demo(t, Giver::Expert))
             }
             Need::PartialDemo(req) => {
-                let targets = match req.to {
-                    Some(t) => vec![t],
-                    None => mdp.goals.clone(),
-                };
-                paths::shortest_path(mdp, req.from, &targets)
+                paths::shortest_path(mdp, req.from, &Target::from(req.to).states(mdp))
                     .map(|t| Answer::Demo(t, Giver::Expert))
             }
             Need::Subgoals => Some(Answer::Subgoals(world.subgoals.clone())),
