@@ -43,6 +43,15 @@ wait_for() {
     done
     fail "$s" "did not see '$pat' within ${t}s"
 }
+# wait_for_re SESSION REGEX [SECONDS]: as wait_for, for an extended regular expression.
+wait_for_re() {
+    local s=$1 pat=$2 t=${3:-15} i
+    for ((i = 0; i < t * 10; i++)); do
+        if pane "$s" | grep -qE -- "$pat"; then return 0; fi
+        sleep 0.1
+    done
+    fail "$s" "did not see /$pat/ within ${t}s"
+}
 # start SESSION ARGS...: run `hiirl teach ARGS` in a 110x40 tmux pane; the shell reports the exit code.
 start() {
     local s=$1
@@ -123,7 +132,9 @@ listing=$("$BIN" sessions --dir "$SAVES")
 grep -qF "c.ron" <<<"$listing" || fail "$C" "hiirl sessions does not list the save: $listing"
 R="$S-r"
 start "$R" --load "$SAVES/c.ron" --auto
-wait_for "$R" "Resumed $SAVES/c.ron" 30
+# Not the "Resumed" message: in watch mode the next round replaces it within a fraction of a
+# second. The header shows the round, which a fresh session would give as 0.
+wait_for_re "$R" "HI-IRL · round ([1-9]|10)/10" 30
 tmux send-keys -t "$R" C-c
 wait_for "$R" "HIIRL-EXIT=0" 30
 restored "$R"
