@@ -840,7 +840,8 @@ fn a_pipe_or_an_oversized_file_is_refused_at_once() {
     assert!(made.success());
     let big = dir.path().join("big.ron");
     let f = std::fs::File::create(&big).unwrap();
-    f.set_len(hiirl::world::limits::MAX_SESSION_BYTES + 1).unwrap();
+    f.set_len(hiirl::world::limits::MAX_SESSION_BYTES + 1)
+        .unwrap();
     drop(f);
     let t = Instant::now();
     let err = store::load(&fifo).err().expect("a pipe is no session");

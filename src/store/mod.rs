@@ -384,7 +384,11 @@ fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, StoreError> {
     if !meta.is_file() {
         return Err(invalid("not a session file: not a regular file".into()));
     }
-    let too_big = || invalid(format!("the file is larger than the limit of {cap} bytes (64 MiB)"));
+    let too_big = || {
+        invalid(format!(
+            "the file is larger than the limit of {cap} bytes (64 MiB)"
+        ))
+    };
     if meta.len() > cap {
         return Err(too_big());
     }
