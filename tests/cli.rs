@@ -243,15 +243,49 @@ fn zero_seeds_zero_bench_steps_and_zero_protocol_rounds_are_refused() {
 
 #[test]
 fn a_bad_method_or_net_gives_one_message_with_the_allowed_values_everywhere() {
-    let method = "unknown method `dagger` (use hiirl, wos, wr or maxent)";
-    refused(&["replay", "--method", "dagger"], method);
-    refused(&["teach", "--method", "dagger"], method);
-    refused(&["experiment", "--methods", "hiirl,dagger"], method);
-    let net = "unknown net `mlp` (use map-fcn or state-cnn)";
-    refused(&["replay", "--net", "mlp"], net);
-    refused(&["teach", "--net", "mlp"], net);
-    refused(&["experiment", "--net", "mlp"], net);
-    refused(&["bench", "--nets", "map-fcn,mlp"], net);
+    // clap's message for a typed option: the bad value, the flag, and every allowed value.
+    for (args, flag) in [
+        (&["replay", "--method", "dagger"][..], "--method <METHOD>"),
+        (&["teach", "--method", "dagger"], "--method <METHOD>"),
+        (
+            &["experiment", "--methods", "hiirl,dagger"],
+            "--methods <METHODS>",
+        ),
+    ] {
+        refused(args, &format!("invalid value 'dagger' for '{flag}'"));
+        refused(args, "[possible values: maxent, hiirl, wos, wr]");
+    }
+    for (args, flag) in [
+        (&["replay", "--net", "mlp"][..], "--net <NET>"),
+        (&["teach", "--net", "mlp"], "--net <NET>"),
+        (&["experiment", "--net", "mlp"], "--net <NET>"),
+        (&["bench", "--nets", "map-fcn,mlp"], "--nets <NETS>"),
+    ] {
+        refused(args, &format!("invalid value 'mlp' for '{flag}'"));
+        for net in ["map-fcn", "state-cnn"] {
+            refused(args, net);
+        }
+    }
+}
+
+#[test]
+fn watch_refuses_every_flag_but_the_run_args_and_names_it() {
+    for flag in [
+        &["--iters", "3"][..],
+        &["--rounds", "1"],
+        &["--lr", "0.1"],
+        &["--json"],
+        &["--save", "x"],
+        &["--load", "x.ron"],
+        &["--session", "x.ron"],
+    ] {
+        let mut args = vec!["replay", "--watch"];
+        args.extend_from_slice(flag);
+        refused(
+            &args,
+            &format!("the argument '--watch' cannot be used with '{}", flag[0]),
+        );
+    }
 }
 
 #[test]

@@ -101,7 +101,11 @@ fn unknown_method_is_a_clear_error() {
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown method `dagger`"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("invalid value 'dagger' for '--method"),
+        "{err}"
+    );
 }
 
 /// grid12 under another `name`, written to `path`.

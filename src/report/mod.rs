@@ -1,9 +1,9 @@
 //! Curves and tables from runs: the paper's Figure 3 (SVG and PNG) and a Markdown summary.
 
 use crate::teach::driver::RunSummary;
+use crate::teach::Method;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Once;
 
@@ -35,8 +35,8 @@ fn register_font() {
 /// One method's curve on one map, aggregated over seeds round by round.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Band {
-    /// The method's CLI name.
-    pub method: String,
+    /// The method.
+    pub method: Method,
     /// Per round: median demonstration steps, median / min / max test steps.
     pub points: Vec<(f64, f64, f64, f64)>,
 }
@@ -53,17 +53,18 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Aggregate the runs of one map into one band per method (rounds present in every seed).
+/// Aggregate the runs of one map into one band per method (rounds present in every seed), in
+/// the paper's order of methods.
 pub fn bands(runs: &[&RunSummary]) -> Vec<Band> {
-    let mut by_method: BTreeMap<&str, Vec<&RunSummary>> = BTreeMap::new();
-    for r in runs {
-        by_method.entry(r.method.as_str()).or_default().push(r);
-    }
-    let order = ["maxent", "hiirl", "wos", "wr"];
-    let mut out: Vec<Band> = by_method
+    Method::ALL
         .into_iter()
-        .map(|(method, rs)| {
-            let rounds = rs.iter().map(|r| r.curve.len()).min().unwrap_or(0);
+        .filter_map(|method| {
+            let rs: Vec<&RunSummary> = runs
+                .iter()
+                .copied()
+                .filter(|r| r.method == method)
+                .collect();
+            let rounds = rs.iter().map(|r| r.curve.len()).min()?;
             let points = (0..rounds)
                 .map(|i| {
                     let mut xs: Vec<f64> = rs.iter().map(|r| r.curve[i].0 as f64).collect();
@@ -73,32 +74,18 @@ pub fn bands(runs: &[&RunSummary]) -> Vec<Band> {
                     (median(&mut xs), median(&mut ys), lo, hi)
                 })
                 .collect();
-            Band {
-                method: method.to_string(),
-                points,
-            }
+            Some(Band { method, points })
         })
-        .collect();
-    out.sort_by_key(|b| {
-        order
-            .iter()
-            .position(|m| *m == b.method)
-            .unwrap_or(order.len())
-    });
-    out
+        .collect()
 }
 
-fn label(method: &str) -> &str {
-    crate::teach::Method::parse(method).map_or(method, |m| m.label())
-}
-
-fn colour(method: &str) -> RGBColor {
+/// The method's colour in the figures.
+fn colour(method: Method) -> RGBColor {
     match method {
-        "maxent" => RGBColor(31, 119, 180),
-        "hiirl" => RGBColor(214, 39, 40),
-        "wos" => RGBColor(44, 160, 44),
-        "wr" => RGBColor(148, 103, 189),
-        _ => RGBColor(100, 100, 100),
+        Method::MaxEnt => RGBColor(31, 119, 180),
+        Method::HiIrl => RGBColor(214, 39, 40),
+        Method::Wos => RGBColor(44, 160, 44),
+        Method::Wr => RGBColor(148, 103, 189),
     }
 }
 
@@ -137,7 +124,7 @@ pub fn draw_figure<DB: DrawingBackend>(
         .draw()
         .map_err(|e| e.to_string())?;
     for b in bands {
-        let c = colour(&b.method);
+        let c = colour(b.method);
         let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, p.3)).collect();
         poly.extend(b.points.iter().rev().map(|p| (p.0, p.2)));
         if poly.len() >= 3 {
@@ -151,7 +138,7 @@ pub fn draw_figure<DB: DrawingBackend>(
                 c.stroke_width(2),
             ))
             .map_err(|e| e.to_string())?
-            .label(label(&b.method))
+            .label(b.method.label())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart
             .draw_series(
@@ -236,7 +223,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
     for map in maps {
         let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.map == map).collect();
         let oracle = rs.first().map_or(0.0, |r| r.oracle_steps);
-        let net = rs.first().map_or("", |r| r.net.as_str());
+        let net = rs.first().map_or("", |r| r.net.name());
         out.push_str(&format!(
             "## {map} (net {net}, oracle {oracle:.1} steps)\n\n"
         ));
@@ -265,7 +252,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
             let secs = mine.iter().map(|r| r.seconds).sum::<f64>() / mine.len().max(1) as f64;
             out.push_str(&format!(
                 "| {} | {} | {}/{} | {} | {:.1} | {:.1} s |\n",
-                label(&b.method),
+                b.method.label(),
                 cell,
                 hit.len(),
                 mine.len(),
@@ -277,4 +264,139 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
         out.push('\n');
     }
     out
+}
+
+/// File stems for the figures of `names` (map names): a slug of `[A-Za-z0-9_-]` (anything else
+/// becomes `_`), so a name cannot reach outside the output folder, made unique (ignoring case,
+/// for case-insensitive file systems) by a `-2`, `-3`... suffix when two maps collide.
+pub fn figure_stems(names: &[&str]) -> Vec<String> {
+    let mut taken = std::collections::HashSet::new();
+    names
+        .iter()
+        .map(|name| {
+            let mut slug: String = name
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .take(64)
+                .collect();
+            if slug.is_empty() {
+                slug = "map".into();
+            }
+            let mut stem = slug.clone();
+            let mut n = 2;
+            while !taken.insert(stem.to_ascii_lowercase()) {
+                stem = format!("{slug}-{n}");
+                n += 1;
+            }
+            stem
+        })
+        .collect()
+}
+
+/// `YYYY-MM-DD HH:MM` (UTC) of a Unix time in seconds.
+pub fn utc_minute(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let (h, m) = ((secs % 86_400) / 3600, (secs % 3600) / 60);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's `civil_from_days`).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let mo = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(mo <= 2);
+    format!("{y:04}-{mo:02}-{d:02} {h:02}:{m:02}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_minute_counts_days_across_leap_days_and_centuries() {
+        // Checked against `date -u -d @SECS '+%F %H:%M'`.
+        assert_eq!(utc_minute(0), "1970-01-01 00:00");
+        assert_eq!(utc_minute(951_782_400), "2000-02-29 00:00");
+        assert_eq!(utc_minute(951_868_799), "2000-02-29 23:59");
+        assert_eq!(utc_minute(4_107_542_400), "2100-03-01 00:00");
+        assert_eq!(utc_minute(1_797_272_459), "2026-12-14 18:20");
+    }
+
+    #[test]
+    fn utc_minute_agrees_with_a_day_by_day_count() {
+        // Walk a day at a time from 1970, counting months by hand.
+        let (mut y, mut mo, mut d) = (1970i64, 1, 1);
+        for day in 0..150_000u64 {
+            assert_eq!(
+                utc_minute(day * 86_400 + 3_599),
+                format!("{y:04}-{mo:02}-{d:02} 00:59")
+            );
+            let leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+            let len = [
+                31,
+                if leap { 29 } else { 28 },
+                31,
+                30,
+                31,
+                30,
+                31,
+                31,
+                30,
+                31,
+                30,
+                31,
+            ];
+            d += 1;
+            if d > len[mo as usize - 1] {
+                (d, mo) = (1, mo + 1);
+                if mo > 12 {
+                    (mo, y) = (1, y + 1);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn figure_stems_are_safe_and_unique_ignoring_case() {
+        let stems = figure_stems(&["grid12", "../etc", "Grid12", "grid12", ""]);
+        assert_eq!(stems, ["grid12", "___etc", "Grid12-2", "grid12-3", "map"]);
+    }
+
+    #[test]
+    fn bands_follow_the_papers_order_of_methods() {
+        let run = |method, seed| RunSummary {
+            map: "m".into(),
+            method,
+            net: crate::irl::net::NetKind::MapFcn,
+            seed,
+            oracle_steps: 1.0,
+            curve: vec![(1, 3.0), (2, 1.0 + seed as f64)],
+            demo_steps_to_oracle: None,
+            rounds: 2,
+            requests: 0,
+            failures: 0,
+            seconds: 0.0,
+        };
+        let runs = [
+            run(Method::Wr, 1),
+            run(Method::HiIrl, 1),
+            run(Method::HiIrl, 2),
+        ];
+        let refs: Vec<&RunSummary> = runs.iter().collect();
+        let b = bands(&refs);
+        assert_eq!(
+            b.iter().map(|b| b.method).collect::<Vec<_>>(),
+            [Method::HiIrl, Method::Wr]
+        );
+        // HI-IRL's second round: median of 2 and 3, spread 2..3.
+        assert_eq!(b[0].points[1], (2.0, 2.5, 2.0, 3.0));
+    }
 }

@@ -5,6 +5,7 @@ use super::eval::oracle_mean;
 use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig};
 use super::teacher::Teacher;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
+use crate::irl::net::NetKind;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -49,10 +50,12 @@ pub enum RunError {
 pub struct RunSummary {
     /// The map's name.
     pub map: String,
-    /// The method's CLI name.
-    pub method: String,
-    /// The reward net's name.
-    pub net: String,
+    /// The method (written by its CLI name, as results.json always had it).
+    #[serde(with = "by_name")]
+    pub method: Method,
+    /// The reward net (written by its CLI name).
+    #[serde(with = "by_name")]
+    pub net: NetKind,
     /// The seed.
     pub seed: u64,
     /// Mean shortest-path steps over the test starts.
@@ -69,6 +72,27 @@ pub struct RunSummary {
     pub failures: usize,
     /// Wall time of the run, in seconds.
     pub seconds: f64,
+}
+
+/// Serde by CLI name for the options of [`RunSummary`]: results.json reads `"hiirl"` and
+/// `"map-fcn"` (the names a person types), while saved sessions keep the variant names.
+mod by_name {
+    use clap::ValueEnum;
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    /// Write `v` as its CLI name.
+    pub fn serialize<T: ValueEnum, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+        let name = v
+            .to_possible_value()
+            .ok_or_else(|| serde::ser::Error::custom("a hidden value has no name"))?;
+        s.serialize_str(name.get_name())
+    }
+
+    /// Read a CLI name.
+    pub fn deserialize<'de, T: ValueEnum, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
+        let name = String::deserialize(d)?;
+        T::from_str(&name, false).map_err(D::Error::custom)
+    }
 }
 
 /// A protocol and its trainer, driven together.
@@ -188,8 +212,8 @@ impl Run {
             .map(|(d, _)| *d);
         RunSummary {
             map: world.name.clone(),
-            method: self.protocol.method().name().to_string(),
-            net: self.trainer.config().net.name().to_string(),
+            method: self.protocol.method(),
+            net: self.trainer.config().net,
             seed: self.seed,
             oracle_steps: oracle,
             curve,

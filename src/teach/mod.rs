@@ -7,6 +7,7 @@
 
 pub mod driver;
 pub mod eval;
+pub mod experiment;
 pub mod protocol;
 pub mod teacher;
 

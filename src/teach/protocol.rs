@@ -11,12 +11,14 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
-/// The teaching method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// The teaching method (`--method`: the `value` names are the CLI names of [`Method::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 pub enum Method {
     /// Deep MaxEnt IRL on k full demonstrations from random starts, k = 1, 2, ...; no interaction.
+    #[value(name = "maxent")]
     MaxEnt,
     /// HI-IRL: the map's critical subgoals, partial demonstrations where the agent struggles.
+    #[value(name = "hiirl")]
     HiIrl,
     /// HI-IRLwos: no subgoals; a full demonstration whenever the agent struggles.
     Wos,
@@ -46,11 +48,6 @@ impl Method {
             Method::Wos => "HI-IRLwos",
             Method::Wr => "HI-IRLwr",
         }
-    }
-
-    /// Parse a CLI name.
-    pub fn parse(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
     }
 }
 

@@ -107,12 +107,88 @@ impl Ended {
 /// How long the quit waits for a round it cut short to report (it stops after one iteration).
 const ROUND_WAIT: Duration = Duration::from_secs(60);
 
+/// How [`run`] came back: the library never asks on stdin, the command does (`src/cli/teach.rs`).
+#[derive(Debug)]
+pub enum Outcome {
+    /// The session ended (saved on quit if the person asked and the save worked).
+    Ended(Ended),
+    /// The save given in [`TeachOptions::load`] could not be read; the file was not touched.
+    /// The command may offer a fresh session: [`run`] again without `load`.
+    BadSave(crate::store::StoreError),
+    /// Saving on quit failed: the session is still in memory, to save elsewhere or give up.
+    Unsaved(Box<Unsaved>),
+}
+
+/// A session whose save on quit failed, held until the command has saved it elsewhere
+/// ([`Unsaved::save_to`]) or given up ([`Unsaved::finish`]).
+pub struct Unsaved {
+    why: String,
+    app: App,
+    worker: Worker,
+    saver: Saver,
+    rx: Receiver<Event>,
+    signals: signals::SignalForwarder,
+}
+
+impl std::fmt::Debug for Unsaved {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Unsaved")
+            .field("why", &self.why)
+            .field("path", &self.saver.path)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Unsaved {
+    /// Why the last save failed.
+    pub fn why(&self) -> &str {
+        &self.why
+    }
+
+    /// Whether there is a person to ask: not after a hang-up, and only with stdin a terminal.
+    pub fn can_ask(&self) -> bool {
+        self.app.signal() != Some(signals::SIGHUP) && std::io::stdin().is_terminal()
+    }
+
+    /// Run `ask` (a prompt at the cooked terminal) with signals ending the process at once, as a
+    /// person at a prompt means Ctrl-C ("stop now").
+    pub fn prompt<T>(&self, ask: impl FnOnce() -> T) -> T {
+        self.signals.exit_on_signal(true);
+        let answer = ask();
+        self.signals.exit_on_signal(false);
+        answer
+    }
+
+    /// Save the session to `path` instead; on failure [`Unsaved::why`] says why.
+    pub fn save_to(&mut self, path: PathBuf) -> Result<String, String> {
+        self.saver.path = path;
+        self.saver.request(&self.worker, &self.app);
+        wait_saved(&self.rx).inspect_err(|why| self.why.clone_from(why))
+    }
+
+    /// Stop the training thread and say how the session ended.
+    pub fn finish(self) -> Ended {
+        self.worker.shutdown();
+        drop(self.signals);
+        ended(&self.app)
+    }
+}
+
+/// How the App's session ended: by a signal, or by the person.
+fn ended(app: &App) -> Ended {
+    match app.signal() {
+        Some(sig) => Ended::Signal(sig),
+        None => Ended::Quit,
+    }
+}
+
 /// Run a teaching session in the terminal until the person quits or a signal comes.
 ///
 /// The session autosaves after every round and, if the person says so, on quit; Ctrl-S saves now.
-/// SIGTERM, SIGHUP and SIGINT act as Ctrl-C: autosave, restore the terminal, return
-/// [`Ended::Signal`]. A hang-up never waits on the terminal (no drawing, no prompt).
-pub fn run(opts: TeachOptions) -> Result<Ended, TuiError> {
+/// SIGTERM, SIGHUP and SIGINT act as Ctrl-C: autosave, restore the terminal, end with
+/// [`Ended::Signal`]. A hang-up never waits on the terminal (no drawing). What needs a person's
+/// answer (a save that cannot be read, a save that fails) comes back as an [`Outcome`].
+pub fn run(opts: &TeachOptions) -> Result<Outcome, TuiError> {
     let (tx, rx) = channel();
     let signal_tx = tx.clone();
     let session = match &opts.load {
@@ -143,22 +219,9 @@ pub fn run(opts: TeachOptions) -> Result<Ended, TuiError> {
                     },
                 }
             }
-            Err(e) => {
-                // Offer a fresh session; the bad file is left exactly as it is.
-                eprintln!("{e}");
-                eprint!(
-                    "The save was not loaded and was not touched. Start a fresh session on {} instead? [y/N] ",
-                    opts.map.display()
-                );
-                let mut answer = String::new();
-                let _ = std::io::stdin().read_line(&mut answer);
-                if !answer.trim().eq_ignore_ascii_case("y") {
-                    return Ok(Ended::Quit);
-                }
-                fresh(&opts, tx)?
-            }
+            Err(e) => return Ok(Outcome::BadSave(e)),
         },
-        None => fresh(&opts, tx)?,
+        None => fresh(opts, tx)?,
     };
     let Session {
         mut app,
@@ -208,57 +271,36 @@ pub fn run(opts: TeachOptions) -> Result<Ended, TuiError> {
             true
         }
     };
-    // After a hang-up there is no terminal: never wait on it (stderr may fail too: ignored).
-    let hung_up = app.signal() == Some(signals::SIGHUP);
     if quit_save {
         if in_flight {
             worker.cancel();
             finish_round(&rx, &mut app);
         }
-        // Save, and while it fails (a full disk, a read-only folder) offer another place: the
-        // session is still in memory until the person gives up.
-        loop {
-            saver.request(&worker, &app);
-            match wait_saved(&rx) {
-                Ok(path) => {
-                    say(format_args!("saved to {path}\n"));
-                    break;
-                }
-                Err(why) => {
-                    say(format_args!("{why}\n"));
-                    if hung_up || !std::io::stdin().is_terminal() {
-                        say(format_args!(
-                            "not saved: no terminal to ask for another place\n"
-                        ));
-                        break;
-                    }
-                    say(format_args!(
-                        "Save elsewhere? Type a path (empty to quit without saving): "
-                    ));
-                    // At this cooked prompt a signal (Ctrl-C) means "stop now".
-                    signals.exit_on_signal(true);
-                    let mut answer = String::new();
-                    let _ = std::io::stdin().read_line(&mut answer);
-                    signals.exit_on_signal(false);
-                    let answer = answer.trim();
-                    if answer.is_empty() {
-                        break;
-                    }
-                    saver.path = crate::store::save_path(answer);
-                }
+        saver.request(&worker, &app);
+        match wait_saved(&rx) {
+            // After a hang-up stderr may fail too: `say` ignores that.
+            Ok(path) => say(format_args!("saved to {path}\n")),
+            Err(why) => {
+                // A full disk, a read-only folder: the session stays in memory for the command
+                // to save elsewhere.
+                return Ok(Outcome::Unsaved(Box::new(Unsaved {
+                    why,
+                    app,
+                    worker,
+                    saver,
+                    rx,
+                    signals,
+                })));
             }
         }
     }
     worker.shutdown();
     drop(signals);
-    Ok(match app.signal() {
-        Some(sig) => Ended::Signal(sig),
-        None => Ended::Quit,
-    })
+    Ok(Outcome::Ended(ended(&app)))
 }
 
 /// Write to stderr, ignoring failure (after a hang-up it has no terminal; `eprint!` would panic).
-fn say(args: std::fmt::Arguments) {
+pub fn say(args: std::fmt::Arguments) {
     let _ = std::io::stderr().write_fmt(args);
 }
 

@@ -47,7 +47,9 @@ impl From<candle_core::Error> for NetError {
 }
 
 /// Which reward network architecture to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default, clap::ValueEnum,
+)]
 pub enum NetKind {
     /// The paper's per-state CNN: one image per state.
     StateCnn,

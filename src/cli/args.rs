@@ -1,0 +1,55 @@
+//! The arguments more than one command shares, and the value parsers behind the range checks.
+
+use clap::Args;
+use hiirl::irl::net::NetKind;
+use hiirl::teach::Method;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+/// What a run is: the map, the method, the reward net and the seed (`teach` and `replay`).
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// The map file.
+    #[arg(long, default_value = hiirl::tui::DEFAULT_MAP)]
+    pub map: PathBuf,
+    /// The teaching method.
+    #[arg(long, default_value = "hiirl")]
+    pub method: Method,
+    /// The reward net.
+    #[arg(long, default_value = "map-fcn")]
+    pub net: NetKind,
+    /// The seed of every random choice.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// The maps `experiment` and `bench` use when none are given.
+pub const ALL_MAPS: &str = "maps/grid12.ron,maps/grid16.ron,maps/grid32.ron,maps/parking.ron";
+
+/// A clap parser of an integer flag in `lo..=hi`; clap's message gives the range.
+pub fn ranged<T>(lo: usize, hi: usize) -> clap::builder::RangedU64ValueParser<T>
+where
+    T: TryFrom<u64> + Clone + Send + Sync + 'static,
+    <T as TryFrom<u64>>::Error: std::fmt::Display,
+{
+    clap::builder::RangedU64ValueParser::<T>::new().range(lo as u64..=hi as u64)
+}
+
+/// Parse a float flag and check it with its `world::limits` check (the map's settings and the
+/// saves use the same ones); the lambda_min <= lambda check comes once both are known.
+pub fn float_flag(s: &str, check: impl Fn(f64) -> Result<(), String>) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    check(v)?;
+    Ok(v)
+}
+
+/// The one progress bar style (on stderr; hidden when stderr is not a terminal): `len` steps
+/// counted in `unit`s, with a message.
+pub fn progress(len: u64, unit: &str) -> ProgressBar {
+    let template =
+        format!("{{spinner}} {{msg:40}} [{{bar:30}}] {{pos}}/{{len}} {unit}  {{elapsed_precise}}");
+    let style = ProgressStyle::with_template(&template)
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    ProgressBar::new(len).with_style(style)
+}

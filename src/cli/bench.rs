@@ -1,0 +1,71 @@
+//! `hiirl bench`: time the tabular passes, IRLFF training steps and TUI frames on each map.
+
+use super::args::{ranged, ALL_MAPS};
+use anyhow::Result;
+use clap::Args;
+use hiirl::bench::{bench_tabular, bench_train_step, BenchLine};
+use hiirl::irl::irlff::TrainConfig;
+use hiirl::irl::net::NetKind;
+use hiirl::world::map_file::load_world;
+use std::path::PathBuf;
+
+/// Most training steps `bench` times per map and net.
+const BENCH_STEPS_MAX: usize = 100_000;
+
+/// Measure the speed of the tabular passes and of full training steps (run it with --release).
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Map files, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = ALL_MAPS)]
+    maps: Vec<PathBuf>,
+    /// Reward nets to time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "map-fcn")]
+    nets: Vec<NetKind>,
+    /// Training steps to time per map and net.
+    #[arg(long, default_value_t = 20, value_parser = ranged::<usize>(1, BENCH_STEPS_MAX))]
+    steps: usize,
+    /// Print the figures as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Time everything and print the figures.
+pub fn run(args: BenchArgs) -> Result<()> {
+    if cfg!(debug_assertions) {
+        eprintln!(
+            "warning: this is a debug build; run `cargo run --release -- bench` for real figures"
+        );
+    }
+    let cfg = TrainConfig::default();
+    let mut lines = Vec::new();
+    for path in &args.maps {
+        let world = load_world(path)?;
+        let mut found = bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
+        for &kind in &args.nets {
+            found.push(bench_train_step(&world, kind, &cfg, args.steps)?);
+        }
+        for (w, h) in [(120u16, 45u16), (200, 60)] {
+            let t = hiirl::tui::bench_render(&world, w, h);
+            found.push(BenchLine {
+                map: world.name.clone(),
+                what: format!("TUI frame, heatmap on, {w}x{h}"),
+                median_us: t.as_secs_f64() * 1e6,
+                reps: 31,
+                note: "a full frame into a TestBackend".into(),
+            });
+        }
+        if !args.json {
+            for l in &found {
+                println!(
+                    "{:<8} {:<44} {:>10.1} us  ({} reps; {})",
+                    l.map, l.what, l.median_us, l.reps, l.note
+                );
+            }
+        }
+        lines.extend(found);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&lines)?);
+    }
+    Ok(())
+}

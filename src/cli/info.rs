@@ -1,0 +1,74 @@
+//! `hiirl info`: validate a map file and summarise it (text or JSON).
+
+use anyhow::Result;
+use clap::Args;
+use hiirl::world::map_file::load_world;
+use hiirl::world::summary::{summarise, PlaceInfo};
+use std::path::PathBuf;
+
+/// Validate a map file and summarise it.
+///
+/// Prints states, actions, start, goal, subgoals, test and training starts, and the
+/// optimal number of steps from the start and from each test start.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The map file (RON, format version 1), e.g. maps/grid12.ron.
+    map: PathBuf,
+    /// Print the summary as JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The labels of `places`, comma-separated.
+fn labels(places: &[PlaceInfo]) -> String {
+    if places.is_empty() {
+        return "(none)".to_string();
+    }
+    places
+        .iter()
+        .map(|p| p.label.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A step count, or `unreachable`.
+fn steps_text(steps: Option<u32>) -> String {
+    steps.map_or_else(|| "unreachable".to_string(), |d| d.to_string())
+}
+
+/// Print the summary of the map.
+pub fn run(args: InfoArgs) -> Result<()> {
+    let world = load_world(&args.map)?;
+    let info = summarise(&world);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(());
+    }
+    println!("name:          {}", info.name);
+    if !info.description.is_empty() {
+        println!("description:   {}", info.description);
+    }
+    println!("kind:          {}", info.kind);
+    println!("states:        {}", info.states);
+    println!("actions:       {}", info.actions.join(", "));
+    println!("start:         {}", info.start.label);
+    match (info.goal.target, info.goal.tolerance) {
+        (Some(t), Some(tol)) => println!(
+            "goal:          {} goal states within tolerance {tol} of the target (x {}, y {}, h {})",
+            info.goal.count, t.x, t.y, t.heading
+        ),
+        _ => println!("goal:          {}", labels(&info.goal.states)),
+    }
+    println!("subgoals:      {}", labels(&info.subgoals));
+    println!("test starts:   {}", labels(&info.test_starts));
+    println!("train starts:  {}", labels(&info.train_starts));
+    println!(
+        "optimal steps: {} (from the start)",
+        steps_text(info.optimal_steps)
+    );
+    println!("test optimal steps:");
+    for (p, &d) in info.test_starts.iter().zip(&info.test_optimal_steps) {
+        println!("  {:<22} {}", p.label, steps_text(d));
+    }
+    Ok(())
+}

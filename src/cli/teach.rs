@@ -1,0 +1,129 @@
+//! `hiirl teach` (and `replay --watch`): the interactive session, and the questions it needs a
+//! person's answer to (a save that cannot be read, a save that fails on quit), asked here on
+//! stdin rather than inside the library.
+
+use super::args::RunArgs;
+use anyhow::Result;
+use clap::Args;
+use hiirl::tui::{self, say, Ended, Outcome, TeachOptions, TuiError, Unsaved};
+
+use std::io::BufRead;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Teach the agent interactively in the terminal (or watch the expert teach with --auto).
+#[derive(Debug, Args)]
+pub struct TeachArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Watch mode: the automated expert answers every request.
+    #[arg(long)]
+    auto: bool,
+    /// Go on from a saved session.
+    #[arg(long, value_name = "PATH")]
+    load: Option<PathBuf>,
+    /// Save to saves/NAME.ron (default: the loaded file, or saves/<map>-<method>-<time>.ron).
+    #[arg(long, value_name = "NAME")]
+    save: Option<String>,
+}
+
+/// Run the session; a signal that ended it (after its autosave) gives exit code 128 + the
+/// signal, as the shell would.
+pub fn run(args: TeachArgs) -> Result<ExitCode> {
+    let opts = TeachOptions {
+        map: args.run.map,
+        method: args.run.method,
+        net: args.run.net,
+        seed: args.run.seed,
+        auto: args.auto,
+        load: args.load,
+        save: args.save,
+    };
+    Ok(exit_code(session(opts)?))
+}
+
+/// Watch the automated expert teach (`replay --watch`).
+pub fn watch(run: RunArgs) -> Result<ExitCode> {
+    self::run(TeachArgs {
+        run,
+        auto: true,
+        load: None,
+        save: None,
+    })
+}
+
+/// The process exit code of how a session ended.
+fn exit_code(ended: Ended) -> ExitCode {
+    match ended.exit_code() {
+        Some(code) => ExitCode::from(u8::try_from(code).unwrap_or(1)),
+        None => ExitCode::SUCCESS,
+    }
+}
+
+/// Run the session, offer a fresh one if the save cannot be read, and offer other places while
+/// the save on quit fails.
+fn session(mut opts: TeachOptions) -> Result<Ended> {
+    let outcome = match teach(&opts)? {
+        Outcome::BadSave(e) => {
+            // The bad file is left exactly as it is.
+            say(format_args!("{e}\n"));
+            say(format_args!(
+                "The save was not loaded and was not touched. Start a fresh session on {} instead? [y/N] ",
+                opts.map.display()
+            ));
+            if !read_answer().eq_ignore_ascii_case("y") {
+                return Ok(Ended::Quit);
+            }
+            opts.load = None;
+            teach(&opts)?
+        }
+        other => other,
+    };
+    Ok(match outcome {
+        Outcome::Ended(ended) => ended,
+        // Only a loaded save can be bad, and the fresh session loads none.
+        Outcome::BadSave(e) => return Err(e.into()),
+        Outcome::Unsaved(unsaved) => save_elsewhere(unsaved),
+    })
+}
+
+/// [`tui::run`], with a bad map kept a [`hiirl::world::MapError`] (exit code 2).
+fn teach(opts: &TeachOptions) -> Result<Outcome> {
+    tui::run(opts).map_err(|e| match e {
+        TuiError::Map(m) => anyhow::Error::new(m),
+        other => anyhow::Error::new(other),
+    })
+}
+
+/// While saving fails (a full disk, a read-only folder), ask for another place: the session is
+/// still in memory until the person gives up. No asking after a hang-up or without a terminal.
+fn save_elsewhere(mut unsaved: Box<Unsaved>) -> Ended {
+    loop {
+        say(format_args!("{}\n", unsaved.why()));
+        if !unsaved.can_ask() {
+            say(format_args!(
+                "not saved: no terminal to ask for another place\n"
+            ));
+            break;
+        }
+        say(format_args!(
+            "Save elsewhere? Type a path (empty to quit without saving): "
+        ));
+        let answer = unsaved.prompt(read_answer);
+        if answer.is_empty() {
+            break;
+        }
+        if let Ok(path) = unsaved.save_to(hiirl::store::save_path(&answer)) {
+            say(format_args!("saved to {path}\n"));
+            break;
+        }
+    }
+    unsaved.finish()
+}
+
+/// One line from stdin, trimmed (empty at the end of input or on a read error).
+fn read_answer() -> String {
+    let mut answer = String::new();
+    let _ = std::io::stdin().lock().read_line(&mut answer);
+    answer.trim().to_string()
+}

@@ -1,0 +1,280 @@
+//! Many runs at once (`hiirl experiment`): the command line's overrides of a map's settings,
+//! the map x method x seed plan, and a queue that worker threads drain in parallel.
+
+use super::driver::{Run, RunSummary};
+use super::protocol::{Method, ProtocolConfig};
+use super::teacher::AutoExpert;
+use crate::irl::irlff::TrainConfig;
+use crate::irl::net::NetKind;
+use crate::world::World;
+use std::sync::Mutex;
+
+/// The command line's overrides of a map's settings (each already range-checked by clap): the
+/// one place where flags meet the map's own protocol and training settings.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct Overrides {
+    /// The protocol's interaction rounds T.
+    pub rounds: Option<usize>,
+    /// Extra steps beyond the shortest path before the agent counts as struggling.
+    pub step_thr: Option<u32>,
+    /// Training iterations per round.
+    pub iters: Option<usize>,
+    /// Initial IRLFF lambda.
+    pub lambda: Option<f64>,
+    /// IRLFF lambda's floor.
+    pub lambda_min: Option<f64>,
+    /// Adam learning rate of the reward net.
+    pub lr: Option<f64>,
+}
+
+/// The map's settings with the flags over them are out of range.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the settings for map `{map}` (its own and the flags): {why}")]
+pub struct SettingsError {
+    /// The map's name.
+    pub map: String,
+    /// Which setting, and its range.
+    pub why: String,
+}
+
+impl Overrides {
+    /// The protocol and training settings for `world` and `net` with these overrides, refused
+    /// (before any run starts) if the result is out of range.
+    pub fn configs(
+        &self,
+        world: &World,
+        net: NetKind,
+    ) -> Result<(ProtocolConfig, TrainConfig), SettingsError> {
+        let mut pcfg = ProtocolConfig::for_world(world);
+        pcfg.rounds = self.rounds.unwrap_or(pcfg.rounds);
+        pcfg.step_thr = self.step_thr.unwrap_or(pcfg.step_thr);
+        let mut tcfg = TrainConfig::for_world(world);
+        tcfg.net = net;
+        tcfg.iters = self.iters.unwrap_or(tcfg.iters);
+        tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);
+        tcfg.lambda_min = self.lambda_min.unwrap_or(tcfg.lambda_min);
+        tcfg.lr = self.lr.unwrap_or(tcfg.lr);
+        pcfg.validate()
+            .and_then(|()| tcfg.validate())
+            .map_err(|why| SettingsError {
+                map: world.name.clone(),
+                why,
+            })?;
+        Ok((pcfg, tcfg))
+    }
+}
+
+/// One run of an experiment: which world (an index into the experiment's worlds), method and
+/// seed, with its settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Job {
+    /// Index of the world.
+    pub world: usize,
+    /// The method.
+    pub method: Method,
+    /// The seed.
+    pub seed: u64,
+    /// The protocol's settings.
+    pub protocol: ProtocolConfig,
+    /// The training settings.
+    pub train: TrainConfig,
+}
+
+/// Every world x method x seed `1..=seeds`, in that order; each world's settings checked first.
+pub fn plan(
+    worlds: &[World],
+    methods: &[Method],
+    net: NetKind,
+    seeds: u64,
+    over: Overrides,
+) -> Result<Vec<Job>, SettingsError> {
+    let mut jobs = Vec::new();
+    for (w, world) in worlds.iter().enumerate() {
+        let (protocol, train) = over.configs(world, net)?;
+        for &method in methods {
+            for seed in 1..=seeds {
+                jobs.push(Job {
+                    world: w,
+                    method,
+                    seed,
+                    protocol,
+                    train,
+                });
+            }
+        }
+    }
+    Ok(jobs)
+}
+
+/// What an experiment's runs gave.
+#[derive(Debug, Clone, Default)]
+pub struct Finished {
+    /// Each summary with the index of its world (two maps may share a name), sorted by world,
+    /// method (in the paper's order) and seed.
+    pub runs: Vec<(usize, RunSummary)>,
+    /// The runs that failed, as `map method seed N: why`.
+    pub failed: Vec<String>,
+}
+
+/// Run `jobs` on `threads` worker threads with the automated expert; `on_each` sees every run
+/// as it ends (its summary, or `None` when it failed), e.g. to move a progress bar.
+pub fn run_all(
+    worlds: &[World],
+    jobs: Vec<Job>,
+    threads: usize,
+    on_each: &(dyn Fn(Option<&RunSummary>) + Sync),
+) -> Finished {
+    let queue = Mutex::new(jobs.into_iter());
+    let done = Mutex::new(Finished::default());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.max(1) {
+            // A poisoned lock means another worker panicked: the scope re-raises that panic.
+            // (The queue's guard is dropped inside `and_then`, before the run.)
+            scope.spawn(|| {
+                while let Some(job) = queue.lock().ok().and_then(|mut q| q.next()) {
+                    let world = &worlds[job.world];
+                    let outcome = Run::new(world, job.method, job.protocol, job.train, job.seed)
+                        .and_then(|mut run| {
+                            run.run(world, &mut AutoExpert, None, &mut |_| {})?;
+                            Ok(run.summary(world))
+                        });
+                    on_each(outcome.as_ref().ok());
+                    let Ok(mut done) = done.lock() else { break };
+                    match outcome {
+                        Ok(s) => done.runs.push((job.world, s)),
+                        Err(e) => done.failed.push(format!(
+                            "{} {} seed {}: {e}",
+                            world.name,
+                            job.method.name(),
+                            job.seed
+                        )),
+                    }
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap_or_else(|p| p.into_inner());
+    done.runs
+        .sort_by_key(|(w, r)| (*w, Method::ALL.iter().position(|&m| m == r.method), r.seed));
+    done
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::map_file::load_world;
+    use std::path::Path;
+
+    fn grid12() -> World {
+        load_world(&Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron")).unwrap()
+    }
+
+    #[test]
+    fn overrides_win_over_the_map_and_bad_values_name_the_map() {
+        let world = grid12();
+        let over = Overrides {
+            rounds: Some(3),
+            iters: Some(7),
+            lr: Some(0.5),
+            ..Overrides::default()
+        };
+        let (p, t) = over.configs(&world, NetKind::StateCnn).unwrap();
+        assert_eq!(
+            (p.rounds, t.iters, t.lr, t.net),
+            (3, 7, 0.5, NetKind::StateCnn)
+        );
+        let (p0, t0) = Overrides::default()
+            .configs(&world, NetKind::MapFcn)
+            .unwrap();
+        assert_eq!(p0, ProtocolConfig::for_world(&world));
+        assert_eq!(t0.lambda, TrainConfig::for_world(&world).lambda);
+        // lambda_min above lambda passes clap's per-flag checks but not the pair's.
+        let bad = Overrides {
+            lambda: Some(1.0),
+            lambda_min: Some(2.0),
+            ..Overrides::default()
+        };
+        let err = bad.configs(&world, NetKind::MapFcn).unwrap_err();
+        assert!(err.to_string().contains("map `grid12`"), "{err}");
+    }
+
+    #[test]
+    fn a_plan_has_every_world_method_and_seed_once() {
+        let worlds = [grid12(), grid12()];
+        let jobs = plan(
+            &worlds,
+            &[Method::Wos, Method::HiIrl],
+            NetKind::MapFcn,
+            3,
+            Overrides::default(),
+        )
+        .unwrap();
+        assert_eq!(jobs.len(), 2 * 2 * 3);
+        let mut keys: Vec<_> = jobs
+            .iter()
+            .map(|j| (j.world, j.method.name(), j.seed))
+            .collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), jobs.len());
+    }
+
+    #[test]
+    fn run_all_reports_every_run_once_in_the_papers_order() {
+        let worlds = [grid12()];
+        let over = Overrides {
+            rounds: Some(1),
+            iters: Some(1),
+            ..Overrides::default()
+        };
+        // Wr before MaxEnt in the plan: the result is sorted into the paper's order anyway.
+        let jobs = plan(
+            &worlds,
+            &[Method::Wr, Method::MaxEnt],
+            NetKind::MapFcn,
+            2,
+            over,
+        )
+        .unwrap();
+        let seen = Mutex::new(0);
+        let done = run_all(&worlds, jobs, 2, &|s| {
+            assert!(s.is_some());
+            *seen.lock().unwrap() += 1;
+        });
+        assert!(done.failed.is_empty(), "{:?}", done.failed);
+        assert_eq!(*seen.lock().unwrap(), 4);
+        let order: Vec<_> = done.runs.iter().map(|(_, r)| (r.method, r.seed)).collect();
+        assert_eq!(
+            order,
+            [
+                (Method::MaxEnt, 1),
+                (Method::MaxEnt, 2),
+                (Method::Wr, 1),
+                (Method::Wr, 2)
+            ]
+        );
+        // results.json names the method and net as a person types them, and reads back.
+        let (_, first) = &done.runs[0];
+        let json = serde_json::to_value(first).unwrap();
+        assert_eq!(
+            (&json["method"], &json["net"]),
+            (&"maxent".into(), &"map-fcn".into())
+        );
+        let back: RunSummary = serde_json::from_value(json).unwrap();
+        assert_eq!(&back, first);
+    }
+
+    #[test]
+    fn the_cli_names_of_methods_and_nets_are_their_names() {
+        use clap::ValueEnum;
+        for m in Method::value_variants() {
+            let v = m.to_possible_value().unwrap();
+            assert_eq!(v.get_name(), m.name());
+        }
+        assert_eq!(Method::value_variants(), Method::ALL);
+        for n in NetKind::value_variants() {
+            let v = n.to_possible_value().unwrap();
+            assert_eq!(v.get_name(), n.name());
+        }
+    }
+}
