@@ -2,7 +2,8 @@
 
 mod cli;
 
-use clap::Parser;
+use anyhow::Result;
+use clap::{Parser, Subcommand};
 use hiirl::world::MapError;
 #[cfg(not(feature = "system-alloc"))]
 use mimalloc::MiMalloc;
@@ -17,6 +18,39 @@ static GLOBAL: MiMalloc = MiMalloc;
 /// Exit code for a map file that cannot be loaded.
 const EXIT_BAD_MAP: u8 = 2;
 
+/// HI-IRL: human-interactive inverse reinforcement learning with subgoal supervision
+/// (Pan et al., AAMAS 2018), in the terminal.
+#[derive(Debug, Parser)]
+#[command(name = "hiirl", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands (each one's help is its arguments' doc comment, in `src/cli/`).
+#[derive(Debug, Subcommand)]
+enum Command {
+    Info(cli::info::InfoArgs),
+    Teach(cli::teach::TeachArgs),
+    Replay(cli::replay::ReplayArgs),
+    Sessions(cli::sessions::SessionsArgs),
+    Experiment(cli::experiment::ExperimentArgs),
+    Bench(cli::bench::BenchArgs),
+}
+
+/// Run the command; the exit code is other than success only when a signal ended a session.
+fn run(cli: Cli) -> Result<ExitCode> {
+    let done = |r: Result<()>| r.map(|()| ExitCode::SUCCESS);
+    match cli.command {
+        Command::Info(a) => done(cli::info::run(a)),
+        Command::Teach(a) => cli::teach::run(a),
+        Command::Replay(a) => cli::replay::run(a),
+        Command::Sessions(a) => done(cli::sessions::run(a)),
+        Command::Experiment(a) => done(cli::experiment::run(a)),
+        Command::Bench(a) => done(cli::bench::run(a)),
+    }
+}
+
 fn main() -> ExitCode {
     // Die quietly when stdout is a closed pipe (`hiirl sessions | head`), like other Unix tools,
     // instead of panicking in println!.
@@ -25,7 +59,7 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    match cli::run(cli::Cli::parse()) {
+    match run(Cli::parse()) {
         Ok(code) => code,
         Err(err) => {
             if let Some(map_err) = err.downcast_ref::<MapError>() {
