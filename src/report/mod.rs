@@ -365,6 +365,32 @@ mod tests {
     }
 
     #[test]
+    fn the_committed_results_read_back_and_give_the_committed_summaries() {
+        // docs/results/<net>/results.json (method and net by CLI name) still reads as
+        // RunSummary, writes back the same, and gives the same summary.md tables.
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/results");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(&root).unwrap() {
+            let dir = entry.unwrap().path();
+            let Ok(text) = std::fs::read_to_string(dir.join("results.json")) else {
+                continue;
+            };
+            let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let runs: Vec<RunSummary> = serde_json::from_value(doc["runs"].clone()).unwrap();
+            assert_eq!(serde_json::to_value(&runs).unwrap(), doc["runs"]);
+            let command = doc["command"].as_str().unwrap();
+            let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+            assert!(
+                md.starts_with(&summary_markdown(&runs, command)),
+                "{}",
+                dir.display()
+            );
+            seen += 1;
+        }
+        assert!(seen > 0, "no results under {}", root.display());
+    }
+
+    #[test]
     fn figure_stems_are_safe_and_unique_ignoring_case() {
         let stems = figure_stems(&["grid12", "../etc", "Grid12", "grid12", ""]);
         assert_eq!(stems, ["grid12", "___etc", "Grid12-2", "grid12-3", "map"]);
