@@ -1,4 +1,4 @@
-//! The `hiirl` binary: `info` on a good map (JSON), on a bad map (exit code 2), and on map paths that are pipes, FIFOs or devices.
+//! The `hiirl` binary: `info` on a good map (JSON), on a bad map (exit code 2), and on map paths that are pipes, FIFOs or devices; flag checks (ranges, typed options, `replay --watch`); `teach`'s question after a bad save.
 
 use std::process::Command;
 
@@ -313,4 +313,40 @@ fn a_map_whose_settings_are_out_of_range_is_refused_before_any_run() {
         "{err}"
     );
     assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn teach_asks_before_a_fresh_session_when_the_save_is_bad_and_leaves_it_untouched() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, "not a session").unwrap();
+    // The command asks on stdin (the library returns the bad save): "n", or no answer at all,
+    // quits with success and nothing written.
+    for answer in ["n\n", ""] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .current_dir(dir.path())
+            .args(["teach", "--load"])
+            .arg(&bad)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        stdin.write_all(answer.as_bytes()).unwrap();
+        drop(stdin);
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{answer:?}: {err}");
+        assert!(err.contains("not a valid session"), "{err}");
+        assert!(
+            err.contains(
+                "was not touched. Start a fresh session on maps/grid12.ron instead? [y/N]"
+            ),
+            "{err}"
+        );
+        assert_eq!(std::fs::read_to_string(&bad).unwrap(), "not a session");
+        assert!(!dir.path().join("saves").exists(), "a session was started");
+    }
 }
