@@ -5,6 +5,7 @@
 //! through `impl Widget for &App`; the [`worker::Worker`] owns the trainer on its own thread and
 //! reports over a channel; [`terminal::TerminalGuard`] restores the terminal on every way out;
 //! [`signals::SignalForwarder`] turns SIGTERM, SIGHUP and SIGINT into events on the same channel.
+//! [`run`] never asks on stdin: what needs a person's answer comes back as an [`Outcome`].
 
 pub mod app;
 pub mod event;
