@@ -1,4 +1,4 @@
-//! The `hiirl` binary: `info` on a good map (JSON), on a bad map (exit code 2), and on map paths that are pipes, FIFOs or devices.
+//! The `hiirl` binary: `info` on a good map (JSON), on a bad map (exit code 2), and on map paths that are pipes, FIFOs or devices; flag checks (ranges, typed options, `replay --watch`); `teach`'s question after a bad save.
 
 use std::process::Command;
 
@@ -243,15 +243,49 @@ fn zero_seeds_zero_bench_steps_and_zero_protocol_rounds_are_refused() {
 
 #[test]
 fn a_bad_method_or_net_gives_one_message_with_the_allowed_values_everywhere() {
-    let method = "unknown method `dagger` (use hiirl, wos, wr or maxent)";
-    refused(&["replay", "--method", "dagger"], method);
-    refused(&["teach", "--method", "dagger"], method);
-    refused(&["experiment", "--methods", "hiirl,dagger"], method);
-    let net = "unknown net `mlp` (use map-fcn or state-cnn)";
-    refused(&["replay", "--net", "mlp"], net);
-    refused(&["teach", "--net", "mlp"], net);
-    refused(&["experiment", "--net", "mlp"], net);
-    refused(&["bench", "--nets", "map-fcn,mlp"], net);
+    // clap's message for a typed option: the bad value, the flag, and every allowed value.
+    for (args, flag) in [
+        (&["replay", "--method", "dagger"][..], "--method <METHOD>"),
+        (&["teach", "--method", "dagger"], "--method <METHOD>"),
+        (
+            &["experiment", "--methods", "hiirl,dagger"],
+            "--methods <METHODS>",
+        ),
+    ] {
+        refused(args, &format!("invalid value 'dagger' for '{flag}'"));
+        refused(args, "[possible values: maxent, hiirl, wos, wr]");
+    }
+    for (args, flag) in [
+        (&["replay", "--net", "mlp"][..], "--net <NET>"),
+        (&["teach", "--net", "mlp"], "--net <NET>"),
+        (&["experiment", "--net", "mlp"], "--net <NET>"),
+        (&["bench", "--nets", "map-fcn,mlp"], "--nets <NETS>"),
+    ] {
+        refused(args, &format!("invalid value 'mlp' for '{flag}'"));
+        for net in ["map-fcn", "state-cnn"] {
+            refused(args, net);
+        }
+    }
+}
+
+#[test]
+fn watch_refuses_every_flag_but_the_run_args_and_names_it() {
+    for flag in [
+        &["--iters", "3"][..],
+        &["--rounds", "1"],
+        &["--lr", "0.1"],
+        &["--json"],
+        &["--save", "x"],
+        &["--load", "x.ron"],
+        &["--session", "x.ron"],
+    ] {
+        let mut args = vec!["replay", "--watch"];
+        args.extend_from_slice(flag);
+        refused(
+            &args,
+            &format!("the argument '--watch' cannot be used with '{}", flag[0]),
+        );
+    }
 }
 
 #[test]
@@ -279,4 +313,40 @@ fn a_map_whose_settings_are_out_of_range_is_refused_before_any_run() {
         "{err}"
     );
     assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn teach_asks_before_a_fresh_session_when_the_save_is_bad_and_leaves_it_untouched() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, "not a session").unwrap();
+    // The command asks on stdin (the library returns the bad save): "n", or no answer at all,
+    // quits with success and nothing written.
+    for answer in ["n\n", ""] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .current_dir(dir.path())
+            .args(["teach", "--load"])
+            .arg(&bad)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        stdin.write_all(answer.as_bytes()).unwrap();
+        drop(stdin);
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{answer:?}: {err}");
+        assert!(err.contains("not a valid session"), "{err}");
+        assert!(
+            err.contains(
+                "was not touched. Start a fresh session on maps/grid12.ron instead? [y/N]"
+            ),
+            "{err}"
+        );
+        assert_eq!(std::fs::read_to_string(&bad).unwrap(), "not a session");
+        assert!(!dir.path().join("saves").exists(), "a session was started");
+    }
 }
