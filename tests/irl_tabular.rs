@@ -39,43 +39,39 @@ fn brute_force_svf(
     p0: &[f64],
     horizon: usize,
 ) -> Vec<f64> {
-    let mut out = vec![0.0; mdp.n_states];
-    #[allow(clippy::too_many_arguments)]
-    fn walk(
-        mdp: &Mdp,
-        policy: &[f64],
-        cfg: &PlannerConfig,
-        s: usize,
-        t: usize,
-        prob: f64,
+    /// What every step of the enumeration shares.
+    struct Walk<'a> {
+        mdp: &'a Mdp,
+        policy: &'a [f64],
+        cfg: &'a PlannerConfig,
         horizon: usize,
-        out: &mut [f64],
-    ) {
-        out[s] += prob * cfg.gamma.powi(t as i32);
-        if t + 1 == horizon {
-            return;
-        }
-        for a in 0..N_ACTIONS {
-            let next = if cfg.absorbing_goals && mdp.is_goal[s] {
-                s
-            } else {
-                mdp.step(s as u32, a) as usize
-            };
-            walk(
-                mdp,
-                policy,
-                cfg,
-                next,
-                t + 1,
-                prob * policy[s * N_ACTIONS + a],
-                horizon,
-                out,
-            );
+    }
+    impl Walk<'_> {
+        fn from(&self, s: usize, t: usize, prob: f64, out: &mut [f64]) {
+            out[s] += prob * self.cfg.gamma.powi(t as i32);
+            if t + 1 == self.horizon {
+                return;
+            }
+            for a in 0..N_ACTIONS {
+                let next = if self.cfg.absorbing_goals && self.mdp.is_goal[s] {
+                    s
+                } else {
+                    self.mdp.step(s as u32, a) as usize
+                };
+                self.from(next, t + 1, prob * self.policy[s * N_ACTIONS + a], out);
+            }
         }
     }
+    let walk = Walk {
+        mdp,
+        policy,
+        cfg,
+        horizon,
+    };
+    let mut out = vec![0.0; mdp.n_states];
     for (s, &m) in p0.iter().enumerate() {
         if m != 0.0 {
-            walk(mdp, policy, cfg, s, 0, m, horizon, &mut out);
+            walk.from(s, 0, m, &mut out);
         }
     }
     out
