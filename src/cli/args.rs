@@ -2,6 +2,7 @@
 
 use clap::Args;
 use hiirl::irl::net::NetKind;
+use hiirl::teach::imperfect::TeacherKind;
 use hiirl::teach::Method;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -21,6 +22,15 @@ pub struct RunArgs {
     /// The seed of every random choice.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The automated teacher (replay, and teach with --auto): expert, noisy:EPS (a random move
+    /// with probability EPS) or boltzmann:BETA (moves weighed by exp(-BETA x cost-to-go)).
+    #[arg(long, default_value = "expert", value_parser = teacher_flag)]
+    pub teacher: TeacherKind,
+}
+
+/// Parse `--teacher` with [`TeacherKind::parse`]; its message names the allowed forms.
+pub fn teacher_flag(s: &str) -> Result<TeacherKind, String> {
+    TeacherKind::parse(s).map_err(|e| e.to_string())
 }
 
 /// The maps `experiment` and `bench` use when none are given.

@@ -1,13 +1,14 @@
 //! `hiirl experiment`: every map x method x seed with the automated expert, in parallel (the
 //! scheduler is `hiirl::teach::experiment`), then results.json, one figure per map and summary.md.
 
-use super::args::{progress, ranged, ALL_MAPS};
+use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
 use anyhow::{Context, Result};
 use clap::Args;
 use hiirl::irl::net::NetKind;
 use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
-use hiirl::teach::experiment::{plan, run_all, Overrides};
+use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
+use hiirl::teach::imperfect::TeacherKind;
 use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::Method;
 use hiirl::world::limits;
@@ -31,6 +32,9 @@ pub struct ExperimentArgs {
     /// The reward net.
     #[arg(long, default_value = "map-fcn")]
     net: NetKind,
+    /// The automated teacher of every run: expert, noisy:EPS or boltzmann:BETA.
+    #[arg(long, default_value = "expert", value_parser = teacher_flag)]
+    teacher: TeacherKind,
     /// Seeds 1..=N.
     #[arg(long, default_value_t = 5, value_parser = ranged::<u64>(1, SEEDS_MAX))]
     seeds: u64,
@@ -62,7 +66,13 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         iters: args.iters,
         ..Overrides::default()
     };
-    let jobs = plan(&worlds, &args.methods, args.net, args.seeds, over)?;
+    let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?
+        .into_iter()
+        .map(|j| Job {
+            teacher: args.teacher,
+            ..j
+        })
+        .collect();
     let out = &args.out;
     writable(out)?;
     let bar = progress(jobs.len() as u64, "runs");
@@ -96,8 +106,13 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             .map(|(_, r)| r)
             .collect();
         let Some(first) = mine.first() else { continue };
+        let teacher = if args.teacher.is_expert() {
+            String::new()
+        } else {
+            format!(", teacher {}", args.teacher)
+        };
         let title = format!(
-            "{} ({} net, {} seeds)",
+            "{} ({} net{teacher}, {} seeds)",
             world.name,
             args.net.name(),
             args.seeds

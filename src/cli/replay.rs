@@ -11,7 +11,7 @@ use hiirl::store::{MapSource, SessionLock};
 use hiirl::teach::driver::{Event, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
-use hiirl::teach::{AutoExpert, Need, Teacher};
+use hiirl::teach::{Need, Teacher};
 use hiirl::world::{limits, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -41,7 +41,7 @@ pub struct ReplayArgs {
     #[arg(long, value_name = "PATH")]
     session: Option<PathBuf>,
     /// Show the run live in the teaching TUI (the same as `hiirl teach --auto`); takes only
-    /// --map, --method, --net and --seed.
+    /// --map, --method, --net, --seed and --teacher.
     #[arg(long, conflicts_with_all = WATCH_CONFLICTS)]
     watch: bool,
 }
@@ -142,11 +142,12 @@ impl ReplayArgs {
     }
 }
 
-/// A replay ready to go: the world, the run and its teacher, and where it saves.
+/// A replay ready to go: the world, the run and its teacher (`None`: the run's own automated
+/// teacher, whose stream a save records), and where it saves.
 struct Prepared {
     world: World,
     run: Run,
-    teacher: Box<dyn Teacher>,
+    teacher: Option<Box<dyn Teacher>>,
     map: MapSource,
     to: Option<PathBuf>,
     lock: Option<SessionLock>,
@@ -160,11 +161,12 @@ impl Start {
                 let map = MapSource::read(&args.map)?;
                 let world = map.world()?;
                 let (pcfg, tcfg) = over.configs(&world, args.net)?;
-                let run = Run::new(&world, args.method, pcfg, tcfg, args.seed)?;
+                let run = Run::new(&world, args.method, pcfg, tcfg, args.seed)?
+                    .with_teacher(args.teacher);
                 Prepared {
                     world,
                     run,
-                    teacher: Box::new(AutoExpert),
+                    teacher: None,
                     map,
                     to: save,
                     lock: None,
@@ -175,7 +177,7 @@ impl Start {
                 Prepared {
                     world: loaded.world,
                     run: loaded.run,
-                    teacher: Box::new(AutoExpert),
+                    teacher: None,
                     map: loaded.map,
                     to: Some(save.unwrap_or(path)),
                     lock: loaded.lock,
@@ -185,13 +187,14 @@ impl Start {
                 let loaded = hiirl::store::load(&path)?;
                 let file = hiirl::store::read_session_file(&path)?;
                 let (pcfg, tcfg) = hiirl::store::configs_of(&file);
-                let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?;
+                let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?
+                    .with_teacher(file.teacher);
                 // Replaying from the start writes elsewhere (or nowhere): the source stays free.
                 drop(loaded.lock);
                 Prepared {
                     world: loaded.world,
                     run,
-                    teacher: Box::new(hiirl::teach::Recorded::new(&file)),
+                    teacher: Some(Box::new(hiirl::teach::Recorded::new(&file))),
                     map: loaded.map,
                     to: save,
                     lock: None,
@@ -228,20 +231,22 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     let left = pcfg.rounds + 1 - p.run.protocol.curve().len().min(pcfg.rounds + 1);
     let bar = progress((rounds.unwrap_or(left).min(left) * iters) as u64, "it");
     bar.set_message(format!("{} on {}", method.label(), world.name));
-    let outcome = p
-        .run
-        .run(world, p.teacher.as_mut(), rounds, &mut |e| match e {
-            Event::Iter { .. } => bar.inc(1),
-            Event::Round {
-                round,
-                demo_steps,
-                test_steps,
-            } => {
-                bar.set_message(format!(
-                    "round {round}: {demo_steps} demo steps, test {test_steps:.1}"
-                ));
-            }
-        });
+    let mut on_event = |e: Event| match e {
+        Event::Iter { .. } => bar.inc(1),
+        Event::Round {
+            round,
+            demo_steps,
+            test_steps,
+        } => {
+            bar.set_message(format!(
+                "round {round}: {demo_steps} demo steps, test {test_steps:.1}"
+            ));
+        }
+    };
+    let outcome = match p.teacher.as_mut() {
+        Some(t) => p.run.run(world, t.as_mut(), rounds, &mut on_event),
+        None => p.run.run_own(world, rounds, &mut on_event),
+    };
     bar.finish_and_clear();
     match outcome {
         Ok(()) => {}
@@ -268,8 +273,13 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
+        let teacher = if summary.teacher.is_expert() {
+            String::new()
+        } else {
+            format!(", teacher {}", summary.teacher)
+        };
         println!(
-            "{} on {} ({} net, seed {}): {} rounds in {:.1} s",
+            "{} on {} ({} net, seed {}{teacher}): {} rounds in {:.1} s",
             method.label(),
             world.name,
             summary.net.name(),

@@ -13,6 +13,7 @@ use std::process::ExitCode;
 
 /// Teach the agent interactively in the terminal (or watch the expert teach with --auto).
 #[derive(Debug, Args)]
+#[command(mut_arg("teacher", |a| a.requires("auto")))]
 pub struct TeachArgs {
     #[command(flatten)]
     run: RunArgs,
@@ -35,6 +36,7 @@ pub fn run(args: TeachArgs) -> Result<ExitCode> {
         method: args.run.method,
         net: args.run.net,
         seed: args.run.seed,
+        teacher: args.run.teacher,
         auto: args.auto,
         load: args.load,
         save: args.save,

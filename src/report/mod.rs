@@ -219,6 +219,12 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
     let mut out = String::new();
     out.push_str("# hiirl experiment: demonstration steps to reach the oracle\n\n");
     out.push_str(&format!("Command: `{command}`\n\n"));
+    // One teacher per invocation: named when it is not the expert (expert summaries unchanged).
+    if let Some(t) = runs.iter().map(|r| r.teacher).find(|t| !t.is_expert()) {
+        out.push_str(&format!(
+            "Teacher: `{t}` (an imperfect automated teacher; README \"Imperfect teachers\").\n\n"
+        ));
+    }
     out.push_str("A run reaches the oracle at the first round whose mean test steps are within 5% of the mean shortest path from the test starts. Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");
     for map in maps {
         let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.map == map).collect();
@@ -403,6 +409,7 @@ mod tests {
             method,
             net: crate::irl::net::NetKind::MapFcn,
             seed,
+            teacher: Default::default(),
             oracle_steps: 1.0,
             curve: vec![(1, 3.0), (2, 1.0 + seed as f64)],
             demo_steps_to_oracle: None,

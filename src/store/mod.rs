@@ -8,6 +8,7 @@
 use crate::irl::irlff::{TrainConfig, Trainer, TrainerState};
 use crate::irl::net::{load_weights, save_weights};
 use crate::teach::driver::Run;
+use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::{Method, Protocol, ProtocolConfig};
 use crate::world::{limits, World};
 use serde::{Deserialize, Serialize};
@@ -165,6 +166,24 @@ pub struct SessionFile {
     pub trainer: TrainerState,
     /// The reward net's weights.
     pub weights: WeightsRef,
+    /// The automated teacher of the run (`expert` when absent, and then not written, so expert
+    /// sessions read and write as before).
+    #[serde(default, skip_serializing_if = "TeacherKind::is_expert")]
+    pub teacher: TeacherKind,
+    /// The imperfect teacher's random stream as it stood, so a resumed run goes on with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_rng: Option<rand_chacha::ChaCha8Rng>,
+}
+
+impl SessionFile {
+    /// The session's teacher, its stream where it was saved (else fresh from the seed).
+    pub fn teacher(&self) -> SimulatedTeacher {
+        let mut t = self.teacher.build(teacher_seed(self.seed));
+        if let Some(rng) = &self.teacher_rng {
+            t.set_rng(rng.clone());
+        }
+        t
+    }
 }
 
 /// An I/O error about `path`, keeping the error as its source.
@@ -192,10 +211,19 @@ pub fn save(
     run: &Run,
     lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
-    save_parts(path, map, &run.protocol, &run.trainer, run.seed(), lock)
+    save_parts(
+        path,
+        map,
+        &run.protocol,
+        &run.trainer,
+        run.seed(),
+        run.teacher(),
+        lock,
+    )
 }
 
-/// Save a protocol and the trainer that goes with it (the TUI keeps them on two threads).
+/// Save a protocol, the trainer that goes with it (the TUI keeps them on two threads) and the
+/// run's automated teacher (its kind, and its random stream unless it is the expert).
 ///
 /// On any error the files this save created are removed and the previous save is untouched;
 /// stale temporary files of the same session (a killed or failed earlier save) are swept first.
@@ -205,6 +233,7 @@ pub fn save_parts(
     protocol: &Protocol,
     trainer: &Trainer,
     seed: u64,
+    teacher: &SimulatedTeacher,
     lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
     let dir = atomic::parent_dir(path);
@@ -239,6 +268,8 @@ pub fn save_parts(
             file: file.clone(),
             sha256: hash,
         },
+        teacher: teacher.kind(),
+        teacher_rng: (!teacher.kind().is_expert()).then(|| teacher.rng().clone()),
     };
     let written = to_ron(&session)
         .and_then(|text| write_atomic(&wpath, &bytes).map(|()| text))
@@ -477,13 +508,14 @@ pub fn load(path: &Path) -> Result<Loaded, StoreError> {
         map,
         weights: wpath,
     } = check(path, &session).map_err(invalid)?;
+    let teacher = session.teacher();
     let mut trainer =
         Trainer::new(&world, session.train, session.seed).map_err(|e| invalid(e.to_string()))?;
     load_weights(trainer.net_mut(), &wpath).map_err(|e| invalid(e.to_string()))?;
     trainer
         .restore_state(session.trainer)
         .map_err(|m| invalid(format!("the saved trainer state does not fit: {m}")))?;
-    let run = Run::from_parts(session.protocol, trainer, session.seed);
+    let run = Run::from_parts(session.protocol, trainer, session.seed, teacher);
     Ok(Loaded {
         world,
         map_path: map.path.clone(),

@@ -2,6 +2,7 @@
 //! or a session's recorded answers): what `replay` and `experiment` do.
 
 use super::eval::oracle_mean;
+use super::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig};
 use super::teacher::Teacher;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
@@ -58,6 +59,10 @@ pub struct RunSummary {
     pub net: NetKind,
     /// The seed.
     pub seed: u64,
+    /// The automated teacher (written only when it is not `expert`, so the results of expert
+    /// runs read and write back byte-identical).
+    #[serde(default, skip_serializing_if = "TeacherKind::is_expert")]
+    pub teacher: TeacherKind,
     /// Mean shortest-path steps over the test starts.
     pub oracle_steps: f64,
     /// `[demonstration steps, mean test steps]` after each round.
@@ -95,7 +100,8 @@ mod by_name {
     }
 }
 
-/// A protocol and its trainer, driven together.
+/// A protocol and its trainer, driven together, with the automated teacher of the run (what
+/// [`Run::run_own`] asks, what a save records; `expert` unless [`Run::with_teacher`] says).
 pub struct Run {
     /// The protocol state.
     pub protocol: Protocol,
@@ -103,6 +109,7 @@ pub struct Run {
     pub trainer: Trainer,
     seed: u64,
     started: Instant,
+    teacher: SimulatedTeacher,
 }
 
 impl Run {
@@ -119,16 +126,58 @@ impl Run {
             trainer: Trainer::new(world, tcfg, seed)?,
             seed,
             started: Instant::now(),
+            teacher: TeacherKind::Expert.build(teacher_seed(seed)),
         })
     }
 
-    /// Reassemble a run from a saved protocol and a restored trainer.
-    pub fn from_parts(protocol: Protocol, trainer: Trainer, seed: u64) -> Self {
+    /// This run with `kind` as its teacher, seeded from the run's seed ([`teacher_seed`]).
+    pub fn with_teacher(mut self, kind: TeacherKind) -> Self {
+        self.teacher = kind.build(teacher_seed(self.seed));
+        self
+    }
+
+    /// The run's automated teacher (its kind and random stream, for saves).
+    pub fn teacher(&self) -> &SimulatedTeacher {
+        &self.teacher
+    }
+
+    /// The run's automated teacher, to restore its saved random stream.
+    pub fn teacher_mut(&mut self) -> &mut SimulatedTeacher {
+        &mut self.teacher
+    }
+
+    /// Take the run's teacher out (the expert is left in its place), for a UI that drives the
+    /// protocol itself.
+    pub fn take_teacher(&mut self) -> SimulatedTeacher {
+        std::mem::replace(&mut self.teacher, TeacherKind::Expert.build(0))
+    }
+
+    /// [`Run::run`] with the run's own teacher answering.
+    pub fn run_own(
+        &mut self,
+        world: &World,
+        max_rounds: Option<usize>,
+        on_event: &mut dyn FnMut(Event),
+    ) -> Result<(), RunError> {
+        let mut teacher = self.take_teacher();
+        let out = self.run(world, &mut teacher, max_rounds, on_event);
+        self.teacher = teacher;
+        out
+    }
+
+    /// Reassemble a run from a saved protocol, a restored trainer and its teacher.
+    pub fn from_parts(
+        protocol: Protocol,
+        trainer: Trainer,
+        seed: u64,
+        teacher: SimulatedTeacher,
+    ) -> Self {
         Run {
             protocol,
             trainer,
             seed,
             started: Instant::now(),
+            teacher,
         }
     }
 
@@ -211,6 +260,7 @@ impl Run {
             method: self.protocol.method(),
             net: self.trainer.config().net,
             seed: self.seed,
+            teacher: self.teacher.kind(),
             oracle_steps: oracle,
             curve,
             demo_steps_to_oracle,

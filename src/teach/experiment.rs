@@ -2,8 +2,8 @@
 //! the map x method x seed plan, and a queue that worker threads drain in parallel.
 
 use super::driver::{Run, RunSummary};
+use super::imperfect::TeacherKind;
 use super::protocol::{Method, ProtocolConfig};
-use super::teacher::AutoExpert;
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::world::World;
@@ -39,7 +39,10 @@ pub struct SettingsError {
 
 impl Overrides {
     /// The protocol and training settings for `world` and `net` with these overrides, refused
-    /// (before any run starts) if the result is out of range.
+    /// (before any run starts) if the result is out of range. The net's own learning rate
+    /// applies unless the map or `--lr` sets one; `--lambda` alone lowers the default floor to
+    /// it (annealing then stays at lambda), while a floor the flag or the map sets is kept and
+    /// refused if above lambda.
     pub fn configs(
         &self,
         world: &World,
@@ -48,11 +51,15 @@ impl Overrides {
         let mut pcfg = ProtocolConfig::for_world(world);
         pcfg.rounds = self.rounds.unwrap_or(pcfg.rounds);
         pcfg.step_thr = self.step_thr.unwrap_or(pcfg.step_thr);
-        let mut tcfg = TrainConfig::for_world(world);
-        tcfg.net = net;
+        let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);
-        tcfg.lambda_min = self.lambda_min.unwrap_or(tcfg.lambda_min);
+        tcfg.lambda_min = match (self.lambda_min, world.settings.lambda_min, self.lambda) {
+            (Some(floor), _, _) => floor,
+            (None, Some(floor), _) => floor,
+            (None, None, Some(lambda)) => tcfg.lambda_min.min(lambda),
+            (None, None, None) => tcfg.lambda_min,
+        };
         tcfg.lr = self.lr.unwrap_or(tcfg.lr);
         pcfg.validate()
             .and_then(|()| tcfg.validate())
@@ -78,6 +85,8 @@ pub struct Job {
     pub protocol: ProtocolConfig,
     /// The training settings.
     pub train: TrainConfig,
+    /// The automated teacher (`expert` from [`plan`]; one per experiment).
+    pub teacher: TeacherKind,
 }
 
 /// Every world x method x seed `1..=seeds`, in that order; each world's settings checked first.
@@ -99,6 +108,7 @@ pub fn plan(
                     seed,
                     protocol,
                     train,
+                    teacher: TeacherKind::Expert,
                 });
             }
         }
@@ -116,7 +126,7 @@ pub struct Finished {
     pub failed: Vec<String>,
 }
 
-/// Run `jobs` on `threads` worker threads with the automated expert; `on_each` sees every run
+/// Run `jobs` on `threads` worker threads, each with its job's automated teacher; `on_each` sees every run
 /// as it ends (its summary, or `None` when it failed), e.g. to move a progress bar.
 pub fn run_all(
     worlds: &[World],
@@ -135,7 +145,8 @@ pub fn run_all(
                     let world = &worlds[job.world];
                     let outcome = Run::new(world, job.method, job.protocol, job.train, job.seed)
                         .and_then(|mut run| {
-                            run.run(world, &mut AutoExpert, None, &mut |_| {})?;
+                            run = run.with_teacher(job.teacher);
+                            run.run_own(world, None, &mut |_| {})?;
                             Ok(run.summary(world))
                         });
                     on_each(outcome.as_ref().ok());
@@ -196,6 +207,68 @@ mod tests {
         };
         let err = bad.configs(&world, NetKind::MapFcn).unwrap_err();
         assert!(err.to_string().contains("map `grid12`"), "{err}");
+    }
+
+    #[test]
+    fn lambda_alone_lowers_the_default_floor_but_an_explicit_floor_is_kept() {
+        let world = grid12();
+        assert_eq!(world.settings.lambda_min, None, "grid12 sets no floor");
+        let default_floor = TrainConfig::for_world(&world).lambda_min;
+        let alone = Overrides {
+            lambda: Some(default_floor / 10.0),
+            ..Overrides::default()
+        };
+        let (_, t) = alone.configs(&world, NetKind::MapFcn).unwrap();
+        assert_eq!(
+            (t.lambda, t.lambda_min),
+            (default_floor / 10.0, default_floor / 10.0)
+        );
+        // A lambda above the default floor leaves the floor where it was.
+        let high = Overrides {
+            lambda: Some(default_floor * 3.0),
+            ..Overrides::default()
+        };
+        let (_, t) = high.configs(&world, NetKind::MapFcn).unwrap();
+        assert_eq!(t.lambda_min, default_floor);
+        // An explicit floor above lambda is still refused, naming lambda_min.
+        let both = Overrides {
+            lambda_min: Some(default_floor),
+            ..alone
+        };
+        let err = both.configs(&world, NetKind::MapFcn).unwrap_err();
+        assert!(err.to_string().contains("lambda_min"), "{err}");
+        // A floor the map sets is the map's: --lambda below it is refused.
+        let mut strict = grid12();
+        strict.settings.lambda_min = Some(default_floor);
+        assert!(alone.configs(&strict, NetKind::MapFcn).is_err());
+    }
+
+    #[test]
+    fn the_net_trains_at_its_own_rate_unless_the_map_or_the_flag_says_otherwise() {
+        let world = grid12();
+        assert_eq!(world.settings.lr, None, "grid12 sets no lr");
+        let (_, t) = Overrides::default()
+            .configs(&world, NetKind::Tabular)
+            .unwrap();
+        assert_eq!(
+            (t.net, t.lr),
+            (NetKind::Tabular, NetKind::Tabular.default_lr())
+        );
+        let (_, t) = Overrides::default()
+            .configs(&world, NetKind::MapFcn)
+            .unwrap();
+        assert_eq!(t.lr, NetKind::MapFcn.default_lr());
+        let flag = Overrides {
+            lr: Some(0.2),
+            ..Overrides::default()
+        };
+        assert_eq!(flag.configs(&world, NetKind::Tabular).unwrap().1.lr, 0.2);
+        let mut set = grid12();
+        set.settings.lr = Some(0.003);
+        let (_, t) = Overrides::default()
+            .configs(&set, NetKind::Tabular)
+            .unwrap();
+        assert_eq!(t.lr, 0.003);
     }
 
     #[test]

@@ -177,6 +177,23 @@ pub fn walk_cap(expert_steps: usize) -> usize {
     2 * expert_steps + 16
 }
 
+/// What a run's seed is XORed with to seed its teacher's stream ([`teacher_seed`]): a stream
+/// apart from the protocol's and the trainer's, so choosing a teacher changes none of their
+/// draws and an `expert` run (which draws nothing) stays bit-identical to one without teachers.
+pub const TEACHER_STREAM: u64 = 0x7465_6163_6865_7273; // "teachers"
+
+/// The seed of the teacher of a run seeded with `seed`.
+pub fn teacher_seed(seed: u64) -> u64 {
+    seed ^ TEACHER_STREAM
+}
+
+impl TeacherKind {
+    /// Whether this is today's expert (results.json and saves leave the field out then).
+    pub fn is_expert(&self) -> bool {
+        *self == TeacherKind::Expert
+    }
+}
+
 /// An automated teacher of any [`TeacherKind`]; the map's subgoals whatever its kind.
 pub struct SimulatedTeacher {
     kind: TeacherKind,

@@ -46,6 +46,9 @@ pub struct TeachOptions {
     pub net: NetKind,
     /// The seed of every random choice.
     pub seed: u64,
+    /// The automated teacher of watch mode (seeded from the seed, see
+    /// [`crate::teach::imperfect::teacher_seed`]).
+    pub teacher: crate::teach::imperfect::TeacherKind,
     /// Watch mode: the automated expert answers every request.
     pub auto: bool,
     /// Go on from this saved session (its map, method and settings win over the others).
@@ -199,7 +202,10 @@ pub fn run(opts: &TeachOptions) -> Result<Outcome, TuiError> {
             Ok(loaded) => {
                 let seed = loaded.run.seed();
                 let world = Arc::new(loaded.world);
-                let mut app = App::resume(Arc::clone(&world), loaded.run.protocol, opts.auto);
+                let mut run = loaded.run;
+                let teacher = run.take_teacher();
+                let mut app = App::resume(Arc::clone(&world), run.protocol, opts.auto);
+                app.set_teacher(teacher);
                 app.set_message(format!(
                     "Resumed {} at round {}.",
                     path.display(),
@@ -207,7 +213,7 @@ pub fn run(opts: &TeachOptions) -> Result<Outcome, TuiError> {
                 ));
                 let worker = Worker::spawn_resumed(
                     Arc::clone(&world),
-                    loaded.run.trainer,
+                    run.trainer,
                     loaded.lock,
                     tx,
                     Event::Worker,
@@ -370,6 +376,7 @@ struct Saver {
 impl Saver {
     /// Queue a save of the App's protocol with the worker's trainer.
     fn request(&self, worker: &Worker, app: &App) {
+        worker.set_teacher(app.teacher());
         worker.save(worker::SaveJob {
             path: self.path.clone(),
             map: Arc::clone(&self.map),
@@ -383,9 +390,12 @@ impl Saver {
 fn fresh(opts: &TeachOptions, tx: Sender<Event>) -> Result<Session, TuiError> {
     let (world, map) = load_map_source(&opts.map)?;
     let world = Arc::new(world);
-    let mut tcfg = TrainConfig::for_world(&world);
-    tcfg.net = opts.net;
-    let app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
+    let tcfg = TrainConfig::for_world_net(&world, opts.net);
+    let mut app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
+    app.set_teacher(
+        opts.teacher
+            .build(crate::teach::imperfect::teacher_seed(opts.seed)),
+    );
     let worker = Worker::spawn(Arc::clone(&world), tcfg, opts.seed, tx, Event::Worker)?;
     let name = crate::store::default_name(&world, opts.method);
     Ok(Session {

@@ -8,7 +8,9 @@
 use super::event::WorkerMsg;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
 use crate::store::SessionLock;
+use crate::teach::imperfect::{SimulatedTeacher, TeacherKind};
 use crate::world::{Trajectory, World};
+use rand_chacha::ChaCha8Rng;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -76,6 +78,8 @@ struct Setup {
 enum ToWorker {
     Train(Job),
     Save(Box<SaveJob>),
+    /// The watch mode's teacher as it stands: later saves record it (kind and stream).
+    Teacher(TeacherKind, Box<ChaCha8Rng>),
     Quit,
 }
 
@@ -170,6 +174,15 @@ impl Worker {
         let _ = self.tx.send(ToWorker::Save(Box::new(job)));
     }
 
+    /// Record the session's automated teacher for the saves queued after this (the expert
+    /// until told otherwise): the UI thread owns the teacher, the saves happen here.
+    pub fn set_teacher(&self, teacher: &SimulatedTeacher) {
+        let _ = self.tx.send(ToWorker::Teacher(
+            teacher.kind(),
+            Box::new(teacher.rng().clone()),
+        ));
+    }
+
     /// Ask the running round to stop after its current iteration (it still reports a result).
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
@@ -251,16 +264,29 @@ fn worker_loop(
         }
     };
     let mut broken: Option<String> = None;
+    // The teacher the next save records (its seed does not matter: `Teacher` sets the stream).
+    let mut teacher = TeacherKind::Expert.build(0);
     while let Ok(msg) = rx.recv() {
         let job = match msg {
             ToWorker::Train(job) => job,
+            ToWorker::Teacher(kind, rng) => {
+                teacher = kind.build(0);
+                teacher.set_rng(*rng);
+                continue;
+            }
             ToWorker::Save(s) => {
                 let error = match trainer.as_ref() {
-                    Some(t) => {
-                        crate::store::save_parts(&s.path, &s.map, &s.protocol, t, s.seed, &mut lock)
-                            .err()
-                            .map(|e| e.to_string())
-                    }
+                    Some(t) => crate::store::save_parts(
+                        &s.path,
+                        &s.map,
+                        &s.protocol,
+                        t,
+                        s.seed,
+                        &teacher,
+                        &mut lock,
+                    )
+                    .err()
+                    .map(|e| e.to_string()),
                     None => Some("there is no trained net to save".into()),
                 };
                 send(WorkerMsg::Saved {

@@ -10,8 +10,9 @@ use super::ui::geometry::{view_geometry, ViewGeom};
 use super::worker::Job;
 use crate::irl::SoftPlan;
 use crate::teach::eval::oracle_mean;
+use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
-use crate::teach::{AutoExpert, Teacher};
+use crate::teach::Teacher;
 use crate::world::{StateId, Target, Trajectory, World};
 use ratatui::layout::Rect;
 use std::sync::Arc;
@@ -148,6 +149,8 @@ pub struct App {
     watch: Watch,
     oracle: f64,
     signal: Option<i32>,
+    /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
+    teacher: SimulatedTeacher,
 }
 
 impl App {
@@ -184,6 +187,7 @@ impl App {
             watch: Watch { auto, wait: 0 },
             oracle,
             signal: None,
+            teacher: TeacherKind::Expert.build(teacher_seed(0)),
         };
         // Line the draft up with the protocol; a round this would start (a save made between
         // rounds) is not sent from here, so it must not count as running: `start` sends it.
@@ -515,8 +519,24 @@ impl App {
         self.expert_answers(&need);
     }
 
+    /// Let watch mode's answers come from `teacher` (a save records its kind and stream).
+    pub fn set_teacher(&mut self, teacher: SimulatedTeacher) {
+        if self.watch.auto && !teacher.kind().is_expert() {
+            self.status.message = format!(
+                "Watch mode: the automated teacher {} teaches; press ? for keys.",
+                teacher.kind()
+            );
+        }
+        self.teacher = teacher;
+    }
+
+    /// Watch mode's automated teacher.
+    pub fn teacher(&self) -> &SimulatedTeacher {
+        &self.teacher
+    }
+
     pub(super) fn expert_answers(&mut self, need: &Need) {
-        match AutoExpert.answer(&self.world, need) {
+        match self.teacher.answer(&self.world, need) {
             Some(answer) => {
                 let what = match &answer {
                     Answer::Demo(t, _) => format!("a {}-step demonstration", t.len()),
@@ -526,7 +546,11 @@ impl App {
                 match self.protocol.answer(&self.world, answer) {
                     Ok(()) => {
                         self.drawing.draft = None;
-                        self.status.message = format!("The automated expert gave {what}.");
+                        self.status.message = if self.teacher.kind().is_expert() {
+                            format!("The automated expert gave {what}.")
+                        } else {
+                            format!("The automated teacher {} gave {what}.", self.teacher.kind())
+                        };
                     }
                     Err(e) => self.status.message = format!("the expert's answer was refused: {e}"),
                 }
