@@ -350,3 +350,101 @@ fn teach_asks_before_a_fresh_session_when_the_save_is_bad_and_leaves_it_untouche
         assert!(!dir.path().join("saves").exists(), "a session was started");
     }
 }
+
+#[test]
+fn a_bad_teacher_is_refused_everywhere_with_the_allowed_forms() {
+    for args in [
+        &["replay", "--teacher", "noisy:1.5"][..],
+        &["replay", "--watch", "--teacher", "noisy:1.5"],
+        &["teach", "--auto", "--teacher", "noisy:1.5"],
+        &["experiment", "--teacher", "noisy:1.5"],
+    ] {
+        refused(args, "invalid value 'noisy:1.5' for '--teacher <TEACHER>'");
+        refused(args, "EPS must be from 0 to 1");
+        refused(args, "expert, noisy:EPS (0 <= EPS <= 1) or boltzmann:BETA");
+    }
+    refused(
+        &["replay", "--teacher", "greedy"],
+        "unknown teacher `greedy`",
+    );
+    // A person teaches unless --auto: an automated teacher without it is refused.
+    refused(
+        &["teach", "--teacher", "noisy:0.2"],
+        "the following required arguments were not provided",
+    );
+}
+
+#[test]
+fn replay_with_the_tabular_net_and_a_noisy_teacher_records_both() {
+    let out = hiirl(&[
+        "replay",
+        "--map",
+        "maps/grid12.ron",
+        "--net",
+        "tabular",
+        "--teacher",
+        "noisy:0.3",
+        "--rounds",
+        "2",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["teacher"], "noisy:0.3");
+    assert_eq!(v["net"], "tabular");
+    assert_eq!(v["curve"].as_array().map(Vec::len), Some(2));
+    // The expert's runs leave the field out, as results.json always had them.
+    let expert = hiirl(&[
+        "replay",
+        "--map",
+        "maps/grid12.ron",
+        "--rounds",
+        "0",
+        "--json",
+    ]);
+    let e: serde_json::Value = serde_json::from_slice(&expert.stdout).expect("JSON");
+    assert!(e.get("teacher").is_none(), "{e}");
+    assert!(e.get("map").is_some(), "{e}");
+}
+
+#[test]
+fn lambda_alone_is_accepted_but_a_floor_above_it_is_not() {
+    let out = hiirl(&[
+        "replay",
+        "--map",
+        "maps/grid12.ron",
+        "--lambda",
+        "10",
+        "--rounds",
+        "0",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The pair is checked once the map is read, as a map's own out-of-range settings are.
+    let both = hiirl(&[
+        "replay",
+        "--map",
+        "maps/grid12.ron",
+        "--lambda",
+        "10",
+        "--lambda-min",
+        "20",
+        "--rounds",
+        "0",
+    ]);
+    let err = String::from_utf8_lossy(&both.stderr);
+    assert!(!both.status.success(), "{err}");
+    assert!(
+        err.contains("lambda_min = 20 is out of range: it must be at most lambda, which is 10"),
+        "{err}"
+    );
+    assert!(both.stdout.is_empty());
+}

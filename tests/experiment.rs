@@ -205,3 +205,44 @@ fn an_unusable_out_folder_is_named_and_refused_before_any_run() {
     assert!(started.elapsed() < std::time::Duration::from_secs(20));
     assert!(run.stdout.is_empty());
 }
+
+#[test]
+fn an_experiment_with_a_noisy_teacher_records_it_in_results_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = hiirl()
+        .args([
+            "experiment",
+            "--maps",
+            "maps/grid12.ron",
+            "--methods",
+            "hiirl",
+            "--net",
+            "tabular",
+            "--teacher",
+            "boltzmann:2",
+            "--seeds",
+            "1",
+            "--rounds",
+            "2",
+            "--iters",
+            "10",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
+            .unwrap();
+    let runs = results["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 1);
+    assert_eq!(runs[0]["teacher"], "boltzmann:2");
+    assert_eq!(runs[0]["net"], "tabular");
+    let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(summary.contains("Teacher: `boltzmann:2`"), "{summary}");
+}

@@ -74,6 +74,68 @@ fn resume_is_exact() {
 }
 
 #[test]
+fn a_noisy_teachers_run_resumes_with_its_own_stream() {
+    use hiirl::irl::net::NetKind;
+    use hiirl::teach::imperfect::TeacherKind;
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let world = load_world(&map).unwrap();
+    let (pcfg, _) = small();
+    let tcfg = TrainConfig {
+        iters: 12,
+        ..TrainConfig::for_world_net(&world, NetKind::Tabular)
+    };
+    let noisy = TeacherKind::Noisy { eps: 0.3 };
+    let fresh = || {
+        Run::new(&world, Method::HiIrl, pcfg, tcfg, 1)
+            .unwrap()
+            .with_teacher(noisy)
+    };
+    let mut straight = fresh();
+    straight.run_own(&world, Some(3), &mut |_| {}).unwrap();
+
+    let mut first = fresh();
+    first.run_own(&world, Some(1), &mut |_| {}).unwrap();
+    let path = dir.path().join("noisy.ron");
+    store::save(&path, &src(&map), &first, &mut None).unwrap();
+    drop(first);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("teacher: \"noisy:0.3\""), "{text}");
+    assert!(text.contains("teacher_rng:"), "{text}");
+    let mut loaded = store::load(&path).unwrap();
+    assert_eq!(loaded.run.teacher().kind(), noisy);
+    loaded
+        .run
+        .run_own(&loaded.world, Some(2), &mut |_| {})
+        .unwrap();
+
+    assert_eq!(straight.protocol.curve().len(), 3);
+    assert_eq!(straight.protocol.curve(), loaded.run.protocol.curve());
+    assert_eq!(straight.protocol.demos(), loaded.run.protocol.demos());
+    // The teacher was noisy (some demonstration is longer than the shortest path) and was
+    // asked again after the resume (seed 1 struggles in round 1), so the equality above needed
+    // its restored stream.
+    assert!(
+        loaded
+            .run
+            .protocol
+            .demos()
+            .iter()
+            .any(|d| d.request.is_some()),
+        "no request after the resume"
+    );
+    let shortest =
+        hiirl::world::paths::shortest_path(&world.mdp, world.mdp.start, &world.mdp.goals)
+            .unwrap()
+            .len();
+    assert!(
+        straight.protocol.demos()[0].traj.len() > shortest,
+        "the first noisy demonstration took the shortest path"
+    );
+    assert_eq!(loaded.run.summary(&loaded.world).teacher, noisy);
+}
+
+#[test]
 fn save_load_save_gives_byte_identical_files() {
     let dir = tempfile::tempdir().unwrap();
     let map = map_copy(dir.path());
