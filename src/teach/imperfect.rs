@@ -333,6 +333,10 @@ fn boltzmann_move(
     moves.iter().find(|m| m.1 == cost).map_or(expert, |m| m.0)
 }
 
+/// Demonstrations are recorded as [`Giver::Expert`] whatever the kind: the giver says whether a
+/// person or the automated teacher drew it (what the TUI and the sessions list show), and one
+/// run has one teacher, whose kind its session and summary record; a new `Giver` variant would
+/// change every saved session's schema for a fact the session already holds.
 impl Teacher for SimulatedTeacher {
     fn answer(&mut self, world: &World, need: &Need) -> Option<Answer> {
         let mdp = &world.mdp;
