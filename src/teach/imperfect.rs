@@ -177,6 +177,23 @@ pub fn walk_cap(expert_steps: usize) -> usize {
     2 * expert_steps + 16
 }
 
+/// What a run's seed is XORed with to seed its teacher's stream ([`teacher_seed`]): a stream
+/// apart from the protocol's and the trainer's, so choosing a teacher changes none of their
+/// draws and an `expert` run (which draws nothing) stays bit-identical to one without teachers.
+pub const TEACHER_STREAM: u64 = 0x7465_6163_6865_7273; // "teachers"
+
+/// The seed of the teacher of a run seeded with `seed`.
+pub fn teacher_seed(seed: u64) -> u64 {
+    seed ^ TEACHER_STREAM
+}
+
+impl TeacherKind {
+    /// Whether this is today's expert (results.json and saves leave the field out then).
+    pub fn is_expert(&self) -> bool {
+        *self == TeacherKind::Expert
+    }
+}
+
 /// An automated teacher of any [`TeacherKind`]; the map's subgoals whatever its kind.
 pub struct SimulatedTeacher {
     kind: TeacherKind,
@@ -316,6 +333,10 @@ fn boltzmann_move(
     moves.iter().find(|m| m.1 == cost).map_or(expert, |m| m.0)
 }
 
+/// Demonstrations are recorded as [`Giver::Expert`] whatever the kind: the giver says whether a
+/// person or the automated teacher drew it (what the TUI and the sessions list show), and one
+/// run has one teacher, whose kind its session and summary record; a new `Giver` variant would
+/// change every saved session's schema for a fact the session already holds.
 impl Teacher for SimulatedTeacher {
     fn answer(&mut self, world: &World, need: &Need) -> Option<Answer> {
         let mdp = &world.mdp;

@@ -10,8 +10,9 @@ use super::ui::geometry::{view_geometry, ViewGeom};
 use super::worker::Job;
 use crate::irl::SoftPlan;
 use crate::teach::eval::oracle_mean;
+use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
-use crate::teach::{AutoExpert, Teacher};
+use crate::teach::Teacher;
 use crate::world::{StateId, Target, Trajectory, World};
 use ratatui::layout::Rect;
 use std::sync::Arc;
@@ -148,6 +149,8 @@ pub struct App {
     watch: Watch,
     oracle: f64,
     signal: Option<i32>,
+    /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
+    teacher: SimulatedTeacher,
 }
 
 impl App {
@@ -184,6 +187,7 @@ impl App {
             watch: Watch { auto, wait: 0 },
             oracle,
             signal: None,
+            teacher: TeacherKind::Expert.build(teacher_seed(0)),
         };
         // Line the draft up with the protocol; a round this would start (a save made between
         // rounds) is not sent from here, so it must not count as running: `start` sends it.
@@ -515,8 +519,24 @@ impl App {
         self.expert_answers(&need);
     }
 
+    /// Let watch mode's answers come from `teacher` (a save records its kind and stream).
+    pub fn set_teacher(&mut self, teacher: SimulatedTeacher) {
+        if self.watch.auto && !teacher.kind().is_expert() {
+            self.status.message = format!(
+                "Watch mode: the automated teacher {} teaches; press ? for keys.",
+                teacher.kind()
+            );
+        }
+        self.teacher = teacher;
+    }
+
+    /// Watch mode's automated teacher.
+    pub fn teacher(&self) -> &SimulatedTeacher {
+        &self.teacher
+    }
+
     pub(super) fn expert_answers(&mut self, need: &Need) {
-        match AutoExpert.answer(&self.world, need) {
+        match self.teacher.answer(&self.world, need) {
             Some(answer) => {
                 let what = match &answer {
                     Answer::Demo(t, _) => format!("a {}-step demonstration", t.len()),
@@ -526,7 +546,11 @@ impl App {
                 match self.protocol.answer(&self.world, answer) {
                     Ok(()) => {
                         self.drawing.draft = None;
-                        self.status.message = format!("The automated expert gave {what}.");
+                        self.status.message = if self.teacher.kind().is_expert() {
+                            format!("The automated expert gave {what}.")
+                        } else {
+                            format!("The automated teacher {} gave {what}.", self.teacher.kind())
+                        };
                     }
                     Err(e) => self.status.message = format!("the expert's answer was refused: {e}"),
                 }
@@ -542,5 +566,44 @@ impl App {
         cmds.push(Command::CancelTraining);
         cmds.push(Command::Save);
         cmds.push(Command::Quit);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::map_file::load_world;
+    use crate::world::paths;
+
+    /// Watch mode asks the teacher it was given, not the expert: its first demonstration is the
+    /// noisy teacher's from the run's teacher seed, and the teacher's stream moved on.
+    #[test]
+    fn watch_mode_answers_with_the_teacher_it_was_given() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+        let world = Arc::new(load_world(&path).unwrap());
+        let kind = TeacherKind::Noisy { eps: 0.3 };
+        let mut app = App::new(Arc::clone(&world), Method::HiIrl, 1, true);
+        app.set_teacher(kind.build(teacher_seed(1)));
+        let _ = app.update(Event::Resize(100, 30));
+        for _ in 0..4 * AUTO_PACE_TICKS {
+            let _ = app.update(Event::Tick);
+            if !app.protocol().demos().is_empty() {
+                break;
+            }
+        }
+        let demos = app.protocol().demos();
+        assert_eq!(demos.len(), 1, "watch mode gave no demonstration");
+        let mdp = &world.mdp;
+        let want = kind
+            .build(teacher_seed(1))
+            .demonstrate(mdp, mdp.start, &mdp.goals)
+            .unwrap();
+        assert_eq!(demos[0].traj, want);
+        let shortest = paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
+        assert_ne!(
+            demos[0].traj, shortest,
+            "the noisy teacher took the expert's path"
+        );
+        assert_ne!(app.teacher().rng(), kind.build(teacher_seed(1)).rng());
     }
 }
