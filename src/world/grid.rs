@@ -15,6 +15,20 @@ pub const GOAL: u8 = b'G';
 /// Row and column offsets of the five actions (stay, up, down, left, right).
 const MOVES: [(i64, i64); N_ACTIONS] = [(0, 0), (-1, 0), (1, 0), (0, -1), (0, 1)];
 
+/// A terrain class of a grid map: its cell character, its name and the cost of entering it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Terrain {
+    /// The cell character that draws it (never `#`, `.`, `S` or `G`).
+    pub ch: char,
+    /// Its name (e.g. `mud`).
+    pub name: String,
+    /// The cost of entering one of its cells (finite, greater than 0).
+    pub cost: f64,
+}
+
+/// The entry cost of a plain cell (`.`, `S`, `G`): costs are then steps.
+pub const PLAIN_COST: f64 = 1.0;
+
 /// The geometry of a grid world.
 #[derive(Debug, Clone)]
 pub struct GridLayout {
@@ -28,6 +42,10 @@ pub struct GridLayout {
     pub cells: Vec<(u32, u32)>,
     /// State id of each cell, `None` for walls.
     pub state_at: Vec<Option<StateId>>,
+    /// The map's terrain classes, in the order it lists them (empty on a plain map).
+    pub terrains: Vec<Terrain>,
+    /// Terrain of each state: `None` for plain, else an index into `terrains`.
+    pub terrain: Vec<Option<u8>>,
 }
 
 impl GridLayout {
@@ -51,6 +69,12 @@ impl GridLayout {
         }
         self.walls.get(r * self.cols + c).copied().unwrap_or(true)
     }
+
+    /// The terrain class of state `s`, `None` for a plain cell.
+    pub fn terrain_of(&self, s: StateId) -> Option<&Terrain> {
+        let k = self.terrain.get(s as usize).copied().flatten()?;
+        self.terrains.get(usize::from(k))
+    }
 }
 
 /// Build the MDP and layout of a grid from its rows of cell bytes (`#` wall, anything else free).
@@ -61,6 +85,21 @@ impl GridLayout {
 /// the rows first (one start, one goal, equal lengths); for robustness this function never
 /// panics on other input: short rows are padded with walls, a missing start becomes state 0.
 pub fn build(rows: &[Vec<u8>]) -> (Mdp, GridLayout) {
+    build_terrain(rows, &[])
+}
+
+/// As [`build`], with terrain classes: a cell whose byte is a class's character (ASCII) has
+/// that class and its entry cost; every other free cell is plain ([`PLAIN_COST`]). The map
+/// loader refuses classes that shadow `#`, `.`, `S`, `G` or each other; here the first wins.
+pub fn build_terrain(rows: &[Vec<u8>], terrains: &[Terrain]) -> (Mdp, GridLayout) {
+    let class_of = |b: u8| {
+        terrains
+            .iter()
+            .position(|t| t.ch.is_ascii() && t.ch as u32 == u32::from(b))
+            .and_then(|k| u8::try_from(k).ok())
+    };
+    let mut terrain = Vec::new();
+    let mut cost = Vec::new();
     let n_rows = rows.len();
     let n_cols = rows.iter().map(Vec::len).max().unwrap_or(0);
     let mut walls = vec![true; n_rows * n_cols];
@@ -77,6 +116,13 @@ pub fn build(rows: &[Vec<u8>]) -> (Mdp, GridLayout) {
             walls[r * n_cols + c] = false;
             state_at[r * n_cols + c] = Some(s);
             cells.push((r as u32, c as u32));
+            let k = if b == START || b == GOAL {
+                None
+            } else {
+                class_of(b)
+            };
+            terrain.push(k);
+            cost.push(k.map_or(PLAIN_COST, |k| terrains[usize::from(k)].cost));
             if b == START && start.is_none() {
                 start = Some(s);
             }
@@ -91,6 +137,8 @@ pub fn build(rows: &[Vec<u8>]) -> (Mdp, GridLayout) {
         walls,
         cells,
         state_at,
+        terrains: terrains.to_vec(),
+        terrain,
     };
     let mut next = Vec::with_capacity(layout.cells.len() * N_ACTIONS);
     for (s, &(r, c)) in layout.cells.iter().enumerate() {
@@ -104,7 +152,8 @@ pub fn build(rows: &[Vec<u8>]) -> (Mdp, GridLayout) {
             next.push(target.unwrap_or(s as StateId));
         }
     }
-    (Mdp::new(next, start.unwrap_or(0), goals), layout)
+    let mdp = Mdp::new(next, start.unwrap_or(0), goals).with_costs(cost);
+    (mdp, layout)
 }
 
 #[cfg(test)]
@@ -139,6 +188,24 @@ mod tests {
         assert_eq!(mdp.successors(1), &[1, 1, 3, 0, 1]);
         // State 2 is (1, 0) is isolated.
         assert_eq!(mdp.successors(2), &[2, 2, 2, 2, 2]);
+    }
+
+    #[test]
+    fn terrain_cells_carry_their_class_and_cost() {
+        let mud = Terrain {
+            ch: 'm',
+            name: "mud".into(),
+            cost: 4.0,
+        };
+        let (mdp, g) = build_terrain(&rows(&["Sm.", "#mG"]), &[mud]);
+        assert_eq!(mdp.cost, vec![1.0, 4.0, 1.0, 4.0, 1.0]);
+        assert_eq!(g.terrain_of(1).map(|t| t.name.as_str()), Some("mud"));
+        assert_eq!(g.terrain_of(0), None);
+        // Moving right from S enters mud; a stay on mud re-enters it.
+        assert_eq!(mdp.step_cost(0, 4), 4.0);
+        assert_eq!(mdp.step_cost(1, 0), 4.0);
+        let (plain, _) = build(&rows(&["Sm.", "#mG"]));
+        assert!(plain.unit_costs());
     }
 
     #[test]

@@ -28,6 +28,36 @@ pub const MIN_ITERS: usize = 1;
 /// Most training iterations per round.
 pub const MAX_ITERS: usize = 100_000;
 
+/// Most terrain classes of a grid map.
+pub const MAX_TERRAIN_CLASSES: usize = 32;
+/// Largest entry cost of a terrain class (and largest `cost_thr`): sums of a few thousand
+/// such costs stay exact in `f64`.
+pub const MAX_COST: f64 = 1e6;
+/// The default `cost_thr`: extra cost beyond the optimum before a subtask attempt struggles.
+pub const DEFAULT_COST_THR: f64 = 3.0;
+
+/// A terrain class's entry cost must be finite, greater than 0 and at most [`MAX_COST`].
+pub fn check_terrain_cost(v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 && v <= MAX_COST {
+        Ok(())
+    } else {
+        Err(format!(
+            "cost = {v} is out of range: it must be a finite number greater than 0 and at most {MAX_COST}"
+        ))
+    }
+}
+
+/// `cost_thr` must be finite, from 0 to [`MAX_COST`].
+pub fn check_cost_thr(v: f64) -> Result<(), String> {
+    if v.is_finite() && (0.0..=MAX_COST).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!(
+            "cost_thr = {v} is out of range: it must be a finite number from 0 to {MAX_COST}"
+        ))
+    }
+}
+
 /// `step_thr` must be in `0..=MAX_STEP_THR`.
 pub fn check_step_thr(v: u32) -> Result<(), String> {
     if v <= MAX_STEP_THR {

@@ -23,6 +23,9 @@ pub struct Mdp {
     pub goals: Vec<StateId>,
     /// `is_goal[s]` is true when `s` is in `goals`.
     pub is_goal: Vec<bool>,
+    /// The true cost of entering each state (a stay re-enters its own): 1.0 everywhere except on
+    /// terrain maps. Only the expert, the oracle and the evaluation read it; no learner does.
+    pub cost: Vec<f64>,
 }
 
 impl Mdp {
@@ -46,7 +49,32 @@ impl Mdp {
             start,
             goals,
             is_goal,
+            cost: vec![1.0; n_states],
         }
+    }
+
+    /// The same MDP with entry costs `cost` (one per state); ignored unless it has one per state.
+    pub fn with_costs(mut self, cost: Vec<f64>) -> Self {
+        if cost.len() == self.n_states {
+            self.cost = cost;
+        }
+        self
+    }
+
+    /// Whether every entry cost is 1 (then cost equals steps).
+    pub fn unit_costs(&self) -> bool {
+        self.cost.iter().all(|&c| c == 1.0)
+    }
+
+    /// The true cost of taking action `a` in `s`: the entry cost of the state it leads to.
+    #[inline]
+    pub fn step_cost(&self, s: StateId, a: usize) -> f64 {
+        self.cost[self.step(s, a) as usize]
+    }
+
+    /// The true cost of a state sequence: the entry cost of every state after the first.
+    pub fn path_cost(&self, states: &[StateId]) -> f64 {
+        states.iter().skip(1).map(|&s| self.cost[s as usize]).sum()
     }
 
     /// The state reached from `s` by action `a`.

@@ -1,6 +1,6 @@
 //! Building a checked world from the schema's `world` value: the grid or the parking lot.
 
-use super::schema::{pose_label, ParkingSpec, Place};
+use super::schema::{pose_label, ParkingSpec, Place, TerrainSpec};
 use super::Ctx;
 use crate::world::grid;
 use crate::world::parking::{self, CarSpec, ParkingLayout, Pose};
@@ -168,8 +168,114 @@ fn mark_once(
     Ok(())
 }
 
-/// Build the grid world of `cells`: one `S`, one `G`, rectangular, known characters only.
-pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError> {
+/// Check the map's terrain classes: a printable ASCII character that is none of `#`, `.`,
+/// `S`, `G` and no other class's, a name (non-empty, no control characters, at most
+/// [`limits::MAX_NAME_CHARS`], unique), and a cost in range (see [`limits::check_terrain_cost`]).
+fn check_terrain(ctx: &Ctx, specs: &[TerrainSpec]) -> Result<Vec<grid::Terrain>, MapError> {
+    let list_at = ctx.loc.world_value("terrain");
+    if specs.len() > limits::MAX_TERRAIN_CLASSES {
+        return Err(ctx.at(
+            ctx.loc
+                .item(list_at, limits::MAX_TERRAIN_CLASSES)
+                .or(list_at),
+            format!(
+                "the map has {} terrain classes; the limit is {}",
+                specs.len(),
+                limits::MAX_TERRAIN_CLASSES
+            ),
+        ));
+    }
+    let mut out: Vec<grid::Terrain> = Vec::with_capacity(specs.len());
+    for (i, spec) in specs.iter().enumerate() {
+        let item = ctx.loc.item(list_at, i);
+        let at = |key: &str| ctx.loc.value_in(item, key).or(item);
+        let ch = spec.char;
+        if matches!(ch, '#' | '.' | 'S' | 'G') {
+            return Err(ctx.at(
+                at("char"),
+                format!(
+                    "terrain class {i} uses the character {ch:?}, which the legend keeps for itself ({GRID_LEGEND}); choose another"
+                ),
+            ));
+        }
+        if !ch.is_ascii_graphic() {
+            return Err(ctx.at(
+                at("char"),
+                format!(
+                    "terrain class {i} uses the character {ch:?}; a class character must be a printable ASCII character other than a space"
+                ),
+            ));
+        }
+        if let Some(j) = out.iter().position(|t| t.ch == ch) {
+            return Err(ctx.at(
+                at("char"),
+                format!("terrain class {i} uses the character {ch:?}, as terrain class {j} does; each class needs its own"),
+            ));
+        }
+        let name = spec.name.as_str();
+        if name.trim().is_empty() {
+            return Err(ctx.at(at("name"), format!("terrain class {i} has an empty name")));
+        }
+        if let Some(c) = name.chars().find(|c| c.is_control()) {
+            return Err(ctx.at(
+                at("name"),
+                format!(
+                    "the name of terrain class {i} contains the control character U+{:04X}; control characters are not allowed in it",
+                    u32::from(c)
+                ),
+            ));
+        }
+        let n = name.chars().count();
+        if n > limits::MAX_NAME_CHARS {
+            return Err(ctx.at(
+                at("name"),
+                format!(
+                    "the name of terrain class {i} has {n} characters; the limit is {}",
+                    limits::MAX_NAME_CHARS
+                ),
+            ));
+        }
+        if let Some(j) = out.iter().position(|t| t.name == name) {
+            return Err(ctx.at(
+                at("name"),
+                format!("terrain class {i} is named {name:?}, as terrain class {j} is; names must differ"),
+            ));
+        }
+        let Some(cost) = spec.cost else {
+            return Err(ctx.at(
+                item,
+                format!("terrain class {i} ({name:?}) has no cost; write `cost: 4.0`, the cost of entering one of its cells"),
+            ));
+        };
+        if let Err(why) = limits::check_terrain_cost(cost) {
+            return Err(ctx.at(at("cost"), format!("terrain class {i} ({name:?}): {why}")));
+        }
+        out.push(grid::Terrain {
+            ch,
+            name: name.to_string(),
+            cost,
+        });
+    }
+    Ok(out)
+}
+
+/// The legend of a grid's cells with its terrain classes, as written in error messages.
+fn legend(terrains: &[grid::Terrain]) -> String {
+    let mut out = GRID_LEGEND.to_string();
+    for t in terrains {
+        out.push_str(&format!(", {:?} {}", t.ch, t.name));
+    }
+    out
+}
+
+/// Build the grid world of `cells`: one `S`, one `G`, rectangular, known characters only
+/// (the legend's and the terrain classes').
+pub(super) fn build_grid(
+    ctx: &Ctx,
+    cells: &[String],
+    terrain: &[TerrainSpec],
+) -> Result<Built, MapError> {
+    let terrains = check_terrain(ctx, terrain)?;
     let (cells_at, width) = check_rows(ctx, cells, &GRID_SIDE)?;
     let mut start: Option<(usize, usize)> = None;
     let mut goal: Option<(usize, usize)> = None;
@@ -181,6 +287,7 @@ pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError>
             let here = || ctx.loc.char_in_string(row_at, c);
             match ch {
                 '#' | '.' => {}
+                class if terrains.iter().any(|t| t.ch == class) => {}
                 'S' => {
                     mark_once(ctx, here(), &mut start, (r, c), "start 'S'", "start")?;
                     start_at = here();
@@ -190,7 +297,8 @@ pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError>
                     return Err(ctx.at(
                         here(),
                         format!(
-                            "unknown cell character {other:?} in row {r}, column {c}; the legend is {GRID_LEGEND}"
+                            "unknown cell character {other:?} in row {r}, column {c}; the legend is {}",
+                            legend(&terrains)
                         ),
                     ));
                 }
@@ -209,7 +317,7 @@ pub(super) fn build_grid(ctx: &Ctx, cells: &[String]) -> Result<Built, MapError>
             "the grid has no goal cell 'G' (legend: {GRID_LEGEND})"
         )));
     }
-    let (mdp, layout) = grid::build(&rows);
+    let (mdp, layout) = grid::build_terrain(&rows, &terrains);
     Ok(Built {
         mdp,
         layout: Layout::Grid(layout),

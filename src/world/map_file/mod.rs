@@ -23,7 +23,7 @@ mod places;
 mod read;
 mod schema;
 
-pub use schema::{MapFile, ParkingSpec, Place, Settings, WorldSpec, FORMAT_VERSION};
+pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, FORMAT_VERSION};
 
 use super::{limits, MapError, World};
 use build::{build_grid, build_parking};
@@ -122,7 +122,7 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
     check_text(&ctx, &file)?;
     check_settings(&ctx, &file.settings)?;
     let built = match &file.world {
-        WorldSpec::Grid { cells } => build_grid(&ctx, cells)?,
+        WorldSpec::Grid { cells, terrain } => build_grid(&ctx, cells, terrain)?,
         WorldSpec::Parking(spec) => build_parking(&ctx, spec)?,
     };
     if built.mdp.n_states > limits::MAX_STATES {
@@ -188,8 +188,9 @@ fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
 fn check_settings(ctx: &Ctx, s: &Settings) -> Result<(), MapError> {
     let defaults = crate::irl::irlff::TrainConfig::default();
     let lambda = s.lambda.unwrap_or(defaults.lambda);
-    let checks: [(&str, Option<Result<(), String>>); 7] = [
+    let checks: [(&str, Option<Result<(), String>>); 8] = [
         ("step_thr", s.step_thr.map(limits::check_step_thr)),
+        ("cost_thr", s.cost_thr.map(limits::check_cost_thr)),
         ("gamma", s.gamma.map(limits::check_gamma)),
         ("lr", s.lr.map(limits::check_lr)),
         ("iters", s.iters.map(limits::check_iters)),

@@ -40,6 +40,8 @@ pub struct MapFile {
 pub struct Settings {
     /// Extra steps beyond `step_min` before the agent struggles.
     pub step_thr: Option<u32>,
+    /// Extra cost beyond the optimal cost before a subtask attempt struggles (default 3).
+    pub cost_thr: Option<f64>,
     /// Discount factor of the planner.
     pub gamma: Option<f64>,
     /// Adam learning rate.
@@ -58,13 +60,38 @@ pub struct Settings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum WorldSpec {
-    /// A grid world: one string per row, legend `#` wall, `.` free, `S` start, `G` goal.
+    /// A grid world: one string per row, legend `#` wall, `.` free, `S` start, `G` goal, plus
+    /// the map's terrain classes.
     Grid {
         /// The rows, top to bottom.
         cells: Vec<String>,
+        /// Terrain classes (`terrain: [(char: 'm', name: "mud", cost: 4.0)]`): a cell drawn with
+        /// a class's character costs its `cost` to enter. `.`, `S` and `G` are always plain,
+        /// cost 1, and no class may use them or `#`. Empty on the unit-cost maps.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        terrain: Vec<TerrainSpec>,
     },
     /// The parking lot: a raster and a car that drives on it.
     Parking(ParkingSpec),
+}
+
+/// One terrain class as a map file writes it: `(char: 'm', name: "mud", cost: 4.0)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainSpec {
+    /// The cell character that draws the class.
+    pub char: char,
+    /// Its name, shown by `info` and the legend.
+    pub name: String,
+    /// The cost of entering one of its cells; optional in the syntax so that a missing cost is
+    /// refused at the class with a sentence rather than a parse error.
+    #[serde(default, deserialize_with = "plain_some")]
+    pub cost: Option<f64>,
+}
+
+/// A number written plainly (`cost: 4.0`, not `Some(4.0)`), read as `Some`.
+fn plain_some<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    f64::deserialize(d).map(Some)
 }
 
 /// The parking lot of a map file, written `Parking(car: .., step: .., ..)` (the newtype is
