@@ -551,3 +551,133 @@ proptest! {
         }
     }
 }
+
+/// The expert's least-cost paths on a unit-cost map are exactly the breadth-first paths of
+/// before (lowest action first), from every start to the goal and to every subgoal.
+fn check_dijkstra_matches_bfs(path: &str) {
+    let w = load(path);
+    let mdp = &w.mdp;
+    assert!(mdp.unit_costs(), "{path}: a unit-cost map");
+    let preds = Predecessors::new(mdp);
+    let mut target_sets = vec![mdp.goals.clone()];
+    target_sets.extend(w.subgoals.iter().map(|&g| vec![g]));
+    for targets in &target_sets {
+        let bfs = paths::distances_to(mdp, &preds, targets);
+        let cost = paths::costs_to(mdp, &preds, targets);
+        for s in 0..mdp.n_states {
+            let d = bfs[s];
+            let expected = if d == UNREACHED {
+                f64::INFINITY
+            } else {
+                f64::from(d)
+            };
+            assert_eq!(cost[s], expected, "{path}: cost-to-go of state {s}");
+        }
+        for &s in w
+            .test_starts
+            .iter()
+            .chain(&w.train_starts)
+            .chain(&w.subgoals)
+        {
+            let old = paths::path_along(mdp, &bfs, s);
+            let new = paths::shortest_path(mdp, s, targets);
+            assert_eq!(new, old, "{path}: the expert's path from state {s}");
+            if let Some(p) = &new {
+                assert_eq!(mdp.path_cost(&p.states), p.len() as f64);
+            }
+        }
+    }
+}
+
+#[test]
+fn dijkstra_paths_equal_bfs_paths_on_every_unit_cost_map() {
+    for map in [
+        "maps/grid12.ron",
+        "maps/grid16.ron",
+        "maps/grid32.ron",
+        "maps/parking.ron",
+    ] {
+        check_dijkstra_matches_bfs(map);
+    }
+}
+
+/// A bundled terrain map: its states, classes, least costs from the start and the test starts,
+/// and the place rules (starts reach the goal, test and training starts disjoint, the expert
+/// path from the start meets the subgoals in order).
+fn check_terrain_map(path: &str, states: usize, start_cost: f64, test_costs: &[f64]) -> World {
+    let w = load(path);
+    let mdp = &w.mdp;
+    let g = grid_of(&w);
+    assert_eq!(mdp.n_states, states, "{path}: states");
+    let names: Vec<(char, &str, f64)> = g
+        .terrains
+        .iter()
+        .map(|t| (t.ch, t.name.as_str(), t.cost))
+        .collect();
+    assert_eq!(
+        names,
+        vec![
+            ('m', "mud", 4.0),
+            ('r', "river", 20.0),
+            ('=', "bridge", 1.0)
+        ]
+    );
+    assert!(!mdp.unit_costs(), "{path}: has costs");
+    assert_eq!(
+        paths::cost_min(mdp, mdp.start, &mdp.goals),
+        Some(start_cost),
+        "{path}: optimal cost from the start"
+    );
+    let oracle = hiirl::teach::eval::oracle_cost(&w);
+    assert_eq!(oracle, test_costs, "{path}: optimal test costs");
+    assert_eq!(w.train_starts[0], mdp.start);
+    assert!(w.train_starts.len() >= 5 && w.test_starts.len() >= 5);
+    for s in &w.test_starts {
+        assert!(!w.train_starts.contains(s), "{path}: {s} is both");
+    }
+    for &s in w.test_starts.iter().chain(&w.train_starts) {
+        assert!(paths::cost_min(mdp, s, &mdp.goals).is_some());
+    }
+    let expert = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("a path");
+    assert_eq!(mdp.path_cost(&expert.states), start_cost);
+    let mut visits = expert.states.iter();
+    for sg in &w.subgoals {
+        assert!(visits.any(|s| s == sg), "{path}: subgoals in path order");
+    }
+    // The learners' costs are hidden, but the nets see the class of each cell.
+    let river = g.terrain.iter().filter(|k| **k == Some(1)).count();
+    assert!(river > 0, "{path}: has river cells");
+    w
+}
+
+#[test]
+fn terrain16_loads_with_the_research_costs() {
+    let w = check_terrain_map(
+        "maps/terrain16.ron",
+        211,
+        45.0,
+        &[40.0, 38.0, 37.0, 46.0, 44.0, 40.0],
+    );
+    let mean = hiirl::teach::eval::oracle_cost_mean(&w);
+    assert!((mean - 40.83).abs() < 0.005, "oracle mean cost {mean}");
+    assert_eq!(hiirl::teach::eval::eval_cost_cap(&w), 138.0);
+    let g = grid_of(&w);
+    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    assert_eq!(cells, vec![(10, 7)]);
+}
+
+#[test]
+fn terrain32_loads_with_the_research_costs() {
+    let w = check_terrain_map(
+        "maps/terrain32.ron",
+        962,
+        89.0,
+        &[76.0, 74.0, 76.0, 89.0, 88.0, 85.0],
+    );
+    let mean = hiirl::teach::eval::oracle_cost_mean(&w);
+    assert!((mean - 81.33).abs() < 0.005, "oracle mean cost {mean}");
+    assert_eq!(hiirl::teach::eval::eval_cost_cap(&w), 267.0);
+    let g = grid_of(&w);
+    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    assert_eq!(cells, vec![(17, 16), (20, 31)]);
+}

@@ -1,7 +1,7 @@
 //! Running the protocol to the end with a teacher that answers at once (the automated expert,
 //! or a session's recorded answers): what `replay` and `experiment` do.
 
-use super::eval::oracle_mean;
+use super::eval::{oracle_cost_mean, oracle_mean};
 use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig};
 use super::teacher::Teacher;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
@@ -44,6 +44,15 @@ pub enum RunError {
     Answer(#[from] super::protocol::AnswerError),
 }
 
+/// Demonstration steps at the first `[demo steps, mean test cost]` point within 5% of the
+/// oracle's mean cost, if any.
+pub fn steps_to_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<usize> {
+    cost_curve
+        .iter()
+        .find(|(_, c)| *c <= oracle_cost * 1.05)
+        .map(|(d, _)| *d)
+}
+
 /// The machine summary of one run (`replay --json`, `experiment`'s results).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RunSummary {
@@ -59,7 +68,16 @@ pub struct RunSummary {
     pub oracle_steps: f64,
     /// `[demonstration steps, mean test steps]` after each round.
     pub curve: Vec<(usize, f64)>,
-    /// Demonstration steps at the first point within 5% of the oracle, if any.
+    /// Mean least cost over the test starts (equal to `oracle_steps` on a unit-cost map;
+    /// summaries saved before costs existed read it as 0).
+    #[serde(default)]
+    pub oracle_cost: f64,
+    /// `[demonstration steps, mean test cost]` after each round (equal to `curve` on a
+    /// unit-cost map).
+    #[serde(default)]
+    pub cost_curve: Vec<(usize, f64)>,
+    /// Demonstration steps at the first point whose mean test cost is within 5% of the
+    /// oracle's, if any (on a unit-cost map: steps within 5% of the shortest paths).
     pub demo_steps_to_oracle: Option<usize>,
     /// Rounds trained (the initial training counts as round 0).
     pub rounds: usize,
@@ -182,10 +200,14 @@ impl Run {
             .iter()
             .map(|p| (p.demo_steps, p.eval.mean_steps))
             .collect();
-        let demo_steps_to_oracle = curve
+        let oracle_cost = oracle_cost_mean(world);
+        let cost_curve: Vec<(usize, f64)> = self
+            .protocol
+            .curve()
             .iter()
-            .find(|(_, t)| *t <= oracle * 1.05)
-            .map(|(d, _)| *d);
+            .map(|p| (p.demo_steps, p.eval.mean_cost))
+            .collect();
+        let demo_steps_to_oracle = steps_to_oracle(&cost_curve, oracle_cost);
         RunSummary {
             map: world.name.clone(),
             method: self.protocol.method().name().to_string(),
@@ -193,6 +215,8 @@ impl Run {
             seed: self.seed,
             oracle_steps: oracle,
             curve,
+            oracle_cost,
+            cost_curve,
             demo_steps_to_oracle,
             rounds: self.protocol.curve().len(),
             requests: self

@@ -4,8 +4,8 @@
 //! command line, in saves and in results.json) and [`TeacherKind::build`] makes a [`Teacher`] of
 //! it from a seed. Every demonstration moves through the MDP's next-state table (never through a
 //! wall) and ends at its target; a walk that wanders too long finishes on the expert's path (see
-//! [`walk_cap`]). The cost-to-go the teachers follow is a [`CostToGo`]: today the step distance,
-//! so a terrain cost can be plugged in without touching the teachers.
+//! [`walk_cap`]). The cost-to-go the teachers follow is a [`CostToGo`]: by default the MDP's
+//! entry costs ([`EntryCost`], Dijkstra), which on a unit-cost map is the step distance.
 
 use super::protocol::{Answer, Giver, Need};
 use super::teacher::{AutoExpert, Teacher};
@@ -92,12 +92,12 @@ impl TeacherKind {
     }
 
     /// The teacher this names, its random choices drawn from a ChaCha8 stream seeded with `seed`
-    /// (the expert draws nothing), following the step distance.
+    /// (the expert draws nothing), following the MDP's entry costs ([`EntryCost`]).
     pub fn build(self, seed: u64) -> SimulatedTeacher {
-        self.build_with(seed, Box::new(StepCost))
+        self.build_with(seed, Box::new(EntryCost))
     }
 
-    /// As [`TeacherKind::build`], following `cost` instead of the step distance.
+    /// As [`TeacherKind::build`], following `cost` instead of the entry costs.
     pub fn build_with(self, seed: u64, cost: Box<dyn CostToGo>) -> SimulatedTeacher {
         SimulatedTeacher {
             kind: self,
@@ -170,6 +170,23 @@ impl CostToGo for StepCost {
     }
 }
 
+/// The MDP's entry costs (Dijkstra, [`paths::costs_to`]), with the expert's tie-break: the
+/// lowest action on a least-cost path, exactly as [`paths::shortest_path`] walks. On a
+/// unit-cost map this is [`StepCost`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EntryCost;
+
+impl CostToGo for EntryCost {
+    fn field(&self, mdp: &Mdp, targets: &[StateId]) -> Vec<f64> {
+        let preds = paths::Predecessors::new(mdp);
+        paths::costs_to(mdp, &preds, targets)
+    }
+
+    fn expert_action(&self, mdp: &Mdp, field: &[f64], s: StateId) -> Option<usize> {
+        paths::downhill_action(mdp, field, s)
+    }
+}
+
 /// How many of its own moves an imperfect teacher makes before it finishes on the expert's path
 /// from where it is: twice the expert's steps plus 16 (a noisy walk is otherwise unbounded; the
 /// bound keeps a demonstration at most about three times the expert's).
@@ -236,12 +253,14 @@ impl SimulatedTeacher {
     /// would lose its end); the expert's move is always one.
     fn choose(&mut self, mdp: &Mdp, field: &[f64], s: StateId) -> Option<usize> {
         let expert = self.cost.expert_action(mdp, field, s)?;
+        // Each move is weighed by what it costs from here: its entry cost plus the cost-to-go
+        // (on a unit-cost map the cost-to-go plus 1, which draws the same moves).
         let moves: Vec<(usize, f64)> = (0..N_ACTIONS)
             .filter_map(|a| {
                 let t = mdp.step(s, a);
                 let c = field[t as usize];
                 let allowed = t != s && c.is_finite() && (c == 0.0 || !mdp.is_goal(t));
-                (allowed || a == expert).then_some((a, c))
+                (allowed || a == expert).then_some((a, c + mdp.cost[t as usize]))
             })
             .collect();
         match self.kind {
@@ -256,7 +275,7 @@ impl SimulatedTeacher {
             TeacherKind::Boltzmann { beta } => Some(boltzmann_move(
                 &moves,
                 expert,
-                field[mdp.step(s, expert) as usize],
+                field[mdp.step(s, expert) as usize] + mdp.step_cost(s, expert),
                 beta,
                 self.rng.random::<f64>(),
             )),

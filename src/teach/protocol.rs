@@ -62,6 +62,9 @@ pub struct ProtocolConfig {
     pub initial_demos: usize,
     /// Extra steps beyond `step_min` before the agent counts as struggling.
     pub step_thr: u32,
+    /// Extra cost beyond the optimal cost before an attempt counts as struggling (judged only
+    /// on maps with terrain costs; on a unit-cost map the step budget already bounds the cost).
+    pub cost_thr: f64,
     /// Interaction rounds T after the initial training (for `maxent`: extra demonstrations).
     pub rounds: usize,
     /// Attempts (episodes from random training starts) per round.
@@ -75,6 +78,7 @@ impl Default for ProtocolConfig {
         ProtocolConfig {
             initial_demos: 1,
             step_thr: 4,
+            cost_thr: crate::world::limits::DEFAULT_COST_THR,
             rounds: 10,
             attempts: 1,
             stop_when_solved: false,
@@ -92,6 +96,10 @@ impl ProtocolConfig {
         };
         ProtocolConfig {
             step_thr: world.settings.step_thr.unwrap_or(default_thr),
+            cost_thr: world
+                .settings
+                .cost_thr
+                .unwrap_or(crate::world::limits::DEFAULT_COST_THR),
             ..ProtocolConfig::default()
         }
     }
@@ -108,6 +116,7 @@ impl ProtocolConfig {
     pub fn validate(&self) -> Result<(), String> {
         use crate::irl::irlff::limits::count;
         crate::world::limits::check_step_thr(self.step_thr)?;
+        crate::world::limits::check_cost_thr(self.cost_thr)?;
         count("rounds", self.rounds, ROUNDS)?;
         count("initial_demos", self.initial_demos, PER_ROUND)?;
         count("attempts", self.attempts, PER_ROUND)?;
@@ -483,15 +492,20 @@ impl Protocol {
                 Some(g) => vec![g],
                 None => mdp.goals.clone(),
             };
-            let Some(step_min) = paths::step_min(mdp, from, &targets) else {
+            // The expert's path: its steps are the budget's base (`step_min` on a unit-cost
+            // map), its cost the optimal cost.
+            let Some(expert) = paths::shortest_path(mdp, from, &targets) else {
                 continue;
             };
+            let step_min = u32::try_from(expert.len()).unwrap_or(u32::MAX);
             // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
             // a short cap nor allow billions of steps.
             let cap = step_min.saturating_add(self.cfg.step_thr.min(MAX_STEP_THR)) as usize;
             let reached = |s: StateId| targets.contains(&s);
             let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
-            let ok = reached(run.last());
+            let too_costly = !mdp.unit_costs()
+                && mdp.path_cost(&run.states) > mdp.path_cost(&expert.states) + self.cfg.cost_thr;
+            let ok = reached(run.last()) && !too_costly;
             self.last_attempts.push((run.clone(), ok));
             if !ok {
                 self.failures.push(run.clone());

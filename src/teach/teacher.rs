@@ -10,7 +10,8 @@ pub trait Teacher {
     fn answer(&mut self, world: &World, need: &Need) -> Option<Answer>;
 }
 
-/// The automated expert: shortest paths (lowest action first on ties) and the map's subgoals.
+/// The automated expert: least-cost paths (Dijkstra on the hidden entry costs, shortest paths on
+/// a unit-cost map; lowest action first on ties) and the map's subgoals.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct AutoExpert;
 

@@ -1,7 +1,11 @@
 //! Shortest paths over the next-state table: the automated expert, `step_min` and the oracle.
+//!
+//! Distances in steps are breadth-first; costs (the MDP's hidden entry costs) are Dijkstra's.
+//! On a unit-cost map the two agree exactly, and so do the expert's paths.
 
 use super::{Mdp, StateId, Trajectory, N_ACTIONS};
-use std::collections::VecDeque;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, VecDeque};
 
 /// Marks a state that a search did not reach.
 pub const UNREACHED: u32 = u32::MAX;
@@ -84,13 +88,98 @@ pub fn distances_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec
     dist
 }
 
-/// A shortest path from `from` to the nearest of `targets`, or `None` if none is reachable.
+/// A total order on non-negative finite costs, for Dijkstra's heap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cost(f64);
+
+impl Eq for Cost {}
+
+impl PartialOrd for Cost {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Cost {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+/// Dijkstra's least cost from every state *to* the nearest of `targets`, where an action costs
+/// the entry cost of the state it leads to; `f64::INFINITY` where none is reachable.
+pub fn costs_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec<f64> {
+    let mut cost = vec![f64::INFINITY; mdp.n_states];
+    let mut done = vec![false; mdp.n_states];
+    let mut heap = BinaryHeap::new();
+    for &t in targets {
+        if cost[t as usize] != 0.0 {
+            cost[t as usize] = 0.0;
+            heap.push(Reverse((Cost(0.0), t)));
+        }
+    }
+    while let Some(Reverse((Cost(c), s))) = heap.pop() {
+        if done[s as usize] {
+            continue;
+        }
+        done[s as usize] = true;
+        // Every predecessor pays the cost of entering `s`.
+        let d = c + mdp.cost[s as usize];
+        for &(p, _) in preds.of(s) {
+            if d < cost[p as usize] {
+                cost[p as usize] = d;
+                heap.push(Reverse((Cost(d), p)));
+            }
+        }
+    }
+    cost
+}
+
+/// A least-cost path from `from` to the nearest of `targets` (by the MDP's entry costs; on a
+/// unit-cost map a shortest path), or `None` if none is reachable.
 ///
 /// Ties are broken by the lowest action index at every step, so the expert is deterministic.
 pub fn shortest_path(mdp: &Mdp, from: StateId, targets: &[StateId]) -> Option<Trajectory> {
     let preds = Predecessors::new(mdp);
-    let dist = distances_to(mdp, &preds, targets);
-    path_along(mdp, &dist, from)
+    let cost = costs_to(mdp, &preds, targets);
+    path_along_cost(mdp, &cost, from)
+}
+
+/// The expert's action at `s` on a cost-to-target field: the lowest action whose successor's
+/// cost-to-go plus its entry cost is `field[s]`; `None` at a target or where nothing leads on.
+pub fn downhill_action(mdp: &Mdp, field: &[f64], s: StateId) -> Option<usize> {
+    let here = field[s as usize];
+    if here == 0.0 || !here.is_finite() {
+        return None;
+    }
+    (0..N_ACTIONS).find(|&a| {
+        let t = mdp.step(s, a);
+        t != s && field[t as usize] + mdp.cost[t as usize] == here
+    })
+}
+
+/// Follow a cost-to-target field (from [`costs_to`]) downhill from `from`, lowest action first.
+pub fn path_along_cost(mdp: &Mdp, field: &[f64], from: StateId) -> Option<Trajectory> {
+    if !field[from as usize].is_finite() {
+        return None;
+    }
+    let mut traj = Trajectory::at(from);
+    // A strictly downhill walk visits each state at most once.
+    for _ in 0..=mdp.n_states {
+        let s = traj.last();
+        if field[s as usize] == 0.0 {
+            return Some(traj);
+        }
+        traj.push(mdp, downhill_action(mdp, field, s)?);
+    }
+    None
+}
+
+/// The least cost from `from` to the nearest of `targets`, or `None` if none is reachable.
+pub fn cost_min(mdp: &Mdp, from: StateId, targets: &[StateId]) -> Option<f64> {
+    let preds = Predecessors::new(mdp);
+    let c = costs_to(mdp, &preds, targets)[from as usize];
+    c.is_finite().then_some(c)
 }
 
 /// Follow a distance-to-target field downhill from `from`, lowest action first on ties.
@@ -118,4 +207,34 @@ pub fn step_min(mdp: &Mdp, from: StateId, targets: &[StateId]) -> Option<u32> {
         .map(|&t| d[t as usize])
         .filter(|&d| d != UNREACHED)
         .min()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::grid;
+
+    fn rows(src: &[&str]) -> Vec<Vec<u8>> {
+        src.iter().map(|r| r.as_bytes().to_vec()).collect()
+    }
+
+    #[test]
+    fn dijkstra_goes_round_the_mud_and_bfs_through_it() {
+        let mud = grid::Terrain {
+            ch: 'm',
+            name: "mud".into(),
+            cost: 4.0,
+        };
+        let map = rows(&["SmG", "..."]);
+        let (mdp, _) = grid::build_terrain(&map, &[mud]);
+        let p = shortest_path(&mdp, mdp.start, &mdp.goals).expect("reachable");
+        // Through the mud: 2 steps costing 5; round it: 4 steps costing 4.
+        assert_eq!(p.len(), 4);
+        assert_eq!(mdp.path_cost(&p.states), 4.0);
+        assert_eq!(cost_min(&mdp, mdp.start, &mdp.goals), Some(4.0));
+        assert_eq!(step_min(&mdp, mdp.start, &mdp.goals), Some(2));
+        let (plain, _) = grid::build(&map);
+        let q = shortest_path(&plain, plain.start, &plain.goals).expect("reachable");
+        assert_eq!(q.len(), 2);
+    }
 }

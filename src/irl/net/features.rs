@@ -10,9 +10,13 @@ pub struct GridPlanes {
     pub wall: Vec<f32>,
     /// Goal cells.
     pub goal: Vec<f32>,
+    /// One plane per terrain class of the map, in its order (none on a plain map, so the
+    /// plain maps' nets are unchanged): 1 on that class's cells. The class is visible to the
+    /// nets; its cost is not.
+    pub terrain: Vec<Vec<f32>>,
 }
 
-/// The wall and goal planes of grid `g` whose goal states are `goals`.
+/// The wall, goal and terrain planes of grid `g` whose goal states are `goals`.
 pub fn grid_planes(g: &GridLayout, goals: &[StateId]) -> GridPlanes {
     let wall = g.walls.iter().map(|&w| if w { 1.0 } else { 0.0 }).collect();
     let mut goal = vec![0f32; g.rows * g.cols];
@@ -20,7 +24,18 @@ pub fn grid_planes(g: &GridLayout, goals: &[StateId]) -> GridPlanes {
         let (r, c) = g.cell_of(s);
         goal[r as usize * g.cols + c as usize] = 1.0;
     }
-    GridPlanes { wall, goal }
+    let mut terrain = vec![vec![0f32; g.rows * g.cols]; g.terrains.len()];
+    for (s, k) in g.terrain.iter().enumerate() {
+        if let Some(plane) = k.and_then(|k| terrain.get_mut(usize::from(k))) {
+            let (r, c) = g.cells[s];
+            plane[r as usize * g.cols + c as usize] = 1.0;
+        }
+    }
+    GridPlanes {
+        wall,
+        goal,
+        terrain,
+    }
 }
 
 /// Position `i` of `n` mapped to [-1, 1] (0 when there is one position).

@@ -1,6 +1,7 @@
 //! `map-fcn`: the paper's layers run fully convolutionally over the map, once per forward pass.
 //!
-//! Grid: input `[1, 4, H, W]` (wall, goal, row and column coordinates in [-1, 1]), three
+//! Grid: input `[1, 4 + K, H, W]` (wall, goal, row and column coordinates in [-1, 1], one plane
+//! per terrain class, K = 0 on a plain map), three
 //! 3x3 conv + BN + ReLU blocks, FC1 as a 1x1 conv with ReLU, FC2 as a 1x1 conv; a state's reward
 //! and FC1 features are read at its cell. Parking: the 256x256 raster pooled to a 64x64 grid
 //! (blocked fraction, paint fraction, target bay, x and y coordinates), two blocks, FC1 with one
@@ -64,15 +65,20 @@ impl MapFcn {
             Layout::Grid(g) => {
                 let (h, w) = (g.rows, g.cols);
                 let planes = grid_planes(g, &world.mdp.goals);
-                let mut data = Vec::with_capacity(4 * h * w);
+                let n_planes = 4 + planes.terrain.len();
+                let mut data = Vec::with_capacity(n_planes * h * w);
                 data.extend_from_slice(&planes.wall);
                 data.extend_from_slice(&planes.goal);
                 data.extend((0..h).flat_map(|r| (0..w).map(move |_| coord(r, h))));
                 data.extend((0..h).flat_map(|_| (0..w).map(|col| coord(col, w))));
+                // One plane per terrain class after the four of a plain map.
+                for plane in &planes.terrain {
+                    data.extend_from_slice(plane);
+                }
                 let cells: Vec<u32> = g.cells.iter().map(|&(r, col)| r * w as u32 + col).collect();
                 let n = cells.len();
                 MapInput {
-                    image: Tensor::from_vec(data, (1, 4, h, w), device)?,
+                    image: Tensor::from_vec(data, (1, n_planes, h, w), device)?,
                     blocks: 3,
                     headings: 1,
                     readout: Readout::Cell {

@@ -1,6 +1,7 @@
 //! `state-cnn`: the paper's reward net, fed one image per state.
 //!
-//! Grid: each state is a `[3, H, W]` image (walls, goal, the agent's cell), as in the paper's
+//! Grid: each state is a `[3 + K, H, W]` image (walls, goal, the agent's cell, then one plane per
+//! terrain class, K = 0 on a plain map), as in the paper's
 //! figures; three 3x3 conv + BN + ReLU blocks (strides 1, 2, 2 keep the cost down), then FC1
 //! (ReLU) and FC2 to a scalar. Parking: the lot pooled to 32x32 with four planes (blocked,
 //! target bay, the car's footprint, its front third so heading 0 and 2 differ), two blocks
@@ -37,7 +38,9 @@ impl StateCnn {
                 let (h, w) = (g.rows, g.cols);
                 let plane = h * w;
                 let planes = grid_planes(g, &world.mdp.goals);
-                let mut data = Vec::with_capacity(n * 3 * plane);
+                // Wall, goal and agent planes, then one per terrain class (none on a plain map).
+                let n_planes = 3 + planes.terrain.len();
+                let mut data = Vec::with_capacity(n * n_planes * plane);
                 for s in 0..n {
                     data.extend_from_slice(&planes.wall);
                     data.extend_from_slice(&planes.goal);
@@ -45,8 +48,14 @@ impl StateCnn {
                     data.resize(start + plane, 0.0);
                     let (r, c) = g.cells[s];
                     data[start + r as usize * w + c as usize] = 1.0;
+                    for t in &planes.terrain {
+                        data.extend_from_slice(t);
+                    }
                 }
-                (Tensor::from_vec(data, (n, 3, h, w), device)?, &[1, 2, 2])
+                (
+                    Tensor::from_vec(data, (n, n_planes, h, w), device)?,
+                    &[1, 2, 2],
+                )
             }
             Layout::Parking(p) => {
                 let g = PARKING_IMAGE;
