@@ -406,3 +406,137 @@ fn a_noisy_teacher_drives_a_tabular_hiirl_run_to_its_end() {
     // The first, noisy, demonstration is at least the expert's 24 steps.
     assert!(s.curve[0].0 >= 24, "{s:?}");
 }
+
+#[test]
+fn on_a_unit_cost_map_costs_equal_steps() {
+    let w = world("grid12.ron");
+    let eval = hiirl::teach::eval::oracle_cost(&w);
+    let steps: Vec<f64> = hiirl::teach::eval::oracle_steps(&w)
+        .into_iter()
+        .map(|s| s as f64)
+        .collect();
+    assert_eq!(eval, steps);
+    assert_eq!(
+        hiirl::teach::eval::eval_cost_cap(&w),
+        hiirl::teach::eval::eval_cap(&w) as f64
+    );
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    let mut run = Run::new(&w, Method::HiIrl, cfg(3), tcfg, 2).unwrap();
+    run.run(&w, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    for p in run.protocol.curve() {
+        let steps: Vec<f64> = p.eval.steps.iter().map(|&s| s as f64).collect();
+        assert_eq!(p.eval.costs, steps, "round {}", p.round);
+        assert_eq!(p.eval.mean_cost, p.eval.mean_steps, "round {}", p.round);
+    }
+    let s = run.summary(&w);
+    assert_eq!(s.oracle_cost, s.oracle_steps);
+    assert_eq!(s.cost_curve, s.curve);
+    let by_steps = s
+        .curve
+        .iter()
+        .find(|(_, t)| *t <= s.oracle_steps * 1.05)
+        .map(|(d, _)| *d);
+    assert_eq!(s.demo_steps_to_oracle, by_steps);
+    // The policy that stays put costs the cap from every start.
+    let mut p = Protocol::new(&w, Method::HiIrl, cfg(1), 1);
+    answer_until_train(&w, &mut p);
+    p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
+    let e = &p.curve()[0].eval;
+    assert_eq!(e.mean_cost, hiirl::teach::eval::eval_cost_cap(&w));
+    assert_eq!(e.reached, 0);
+}
+
+/// An evaluation saved before costs existed reads its steps as its costs.
+#[test]
+fn an_evaluation_without_costs_reads_its_steps_as_costs() {
+    let e: hiirl::teach::eval::Evaluation =
+        serde_json::from_str(r#"{"mean_steps": 5.5, "steps": [5, 6], "reached": 2}"#).unwrap();
+    assert_eq!(e.costs, vec![5.0, 6.0]);
+    assert_eq!(e.mean_cost, 5.5);
+}
+
+/// The policy that follows a fewest-steps path (lowest action on ties), blind to the costs.
+fn fewest_steps_plan(world: &World, targets: &[u32]) -> SoftPlan {
+    let mdp = &world.mdp;
+    let preds = paths::Predecessors::new(mdp);
+    let dist = paths::distances_to(mdp, &preds, targets);
+    plan_from(world, |s| {
+        (0..N_ACTIONS)
+            .find(|&a| dist[mdp.step(s, a) as usize] + 1 == dist[s as usize])
+            .unwrap_or(0)
+    })
+}
+
+#[test]
+fn on_terrain_an_attempt_within_its_step_budget_struggles_on_cost() {
+    let w = world("terrain16.ron");
+    let j = w.subgoals[0];
+    // Fewest steps to the wall gap J (through mud and river), then the serpentine to the goal.
+    let to_j = fewest_steps_plan(&w, &[j]);
+    let to_goal = expert_plan(&w);
+    let dist_j = {
+        let preds = paths::Predecessors::new(&w.mdp);
+        paths::distances_to(&w.mdp, &preds, &[j])
+    };
+    let mixed = plan_from(&w, |s| {
+        // Above the belt row 10 (cells J can reach without passing it) head for J.
+        let (r, _) = match &w.layout {
+            hiirl::world::Layout::Grid(g) => g.cell_of(s),
+            hiirl::world::Layout::Parking(_) => unreachable!(),
+        };
+        if r < 10 && dist_j[s as usize] != paths::UNREACHED {
+            to_j.greedy_action(s)
+        } else {
+            to_goal.greedy_action(s)
+        }
+    });
+    let attempts = |cost_thr: f64| {
+        let pcfg = ProtocolConfig {
+            rounds: 1,
+            attempts: 20,
+            cost_thr,
+            ..ProtocolConfig::for_world(&w)
+        };
+        let mut p = Protocol::new(&w, Method::HiIrl, pcfg, 3);
+        answer_until_train(&w, &mut p);
+        p.answer(&w, Answer::Trained(mixed.clone())).unwrap();
+        p.last_attempts().to_vec()
+    };
+    let runs = attempts(3.0);
+    let mut by_cost = 0;
+    for (run, ok) in &runs {
+        let from = run.states[0];
+        let reached = run.last() == j || w.mdp.is_goal(run.last());
+        assert!(reached, "the blind policy reaches every subtask's end");
+        let targets = if run.last() == j {
+            vec![j]
+        } else {
+            w.mdp.goals.clone()
+        };
+        let expert = paths::shortest_path(&w.mdp, from, &targets).unwrap();
+        assert!(run.len() <= expert.len() + 4, "within the step budget");
+        let excess = w.mdp.path_cost(&run.states) - w.mdp.path_cost(&expert.states);
+        assert_eq!(*ok, excess <= 3.0, "from {from}: excess cost {excess}");
+        by_cost += usize::from(!*ok);
+    }
+    assert!(by_cost > 0, "some attempt struggled on cost alone");
+    // With a cost threshold too large to matter, the same attempts all pass.
+    assert!(attempts(1e6).iter().all(|(_, ok)| *ok));
+}
+
+#[test]
+fn tabular_maxent_on_terrain16_needs_teaching_after_the_first_demonstration() {
+    let w = world("terrain16.ron");
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    let mut run = Run::new(&w, Method::MaxEnt, cfg(1), tcfg, 0).unwrap();
+    run.run(&w, &mut AutoExpert, Some(1), &mut |_| {}).unwrap();
+    let first = &run.protocol.curve()[0];
+    assert_eq!(first.demo_steps, 45, "one demonstration from the start");
+    let oracle = hiirl::teach::eval::oracle_cost_mean(&w);
+    let ratio = first.eval.mean_cost / oracle;
+    eprintln!(
+        "terrain16 tabular maxent: first-demonstration test cost {:.2} / oracle {oracle:.2} = {ratio:.3}; costs {:?}",
+        first.eval.mean_cost, first.eval.costs
+    );
+    assert!(ratio >= 1.2, "first-demonstration cost ratio {ratio}");
+}
