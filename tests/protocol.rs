@@ -294,7 +294,14 @@ fn demo_for(w: &World, t: &mut dyn Teacher, need: &Need) -> (hiirl::world::Traje
     }
 }
 
-const MAPS: [&str; 4] = ["grid12.ron", "grid16.ron", "grid32.ron", "parking.ron"];
+const MAPS: [&str; 6] = [
+    "grid12.ron",
+    "grid16.ron",
+    "grid32.ron",
+    "parking.ron",
+    "terrain16.ron",
+    "terrain32.ron",
+];
 
 #[test]
 fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
@@ -310,7 +317,7 @@ fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
         let w = world(name);
         let needs = teaching_needs(&w);
         for kind in kinds {
-            let mut longer = 0;
+            let mut left = 0;
             for seed in 0..2 {
                 let mut t = kind.build(seed);
                 for need in &needs {
@@ -328,19 +335,22 @@ fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
                         d.states[..d.len()].iter().all(|&s| !w.mdp.is_goal(s)),
                         "{tag}: passes a goal before the end"
                     );
-                    assert!(d.len() >= e.len(), "{tag}: shorter than the expert");
+                    assert!(
+                        w.mdp.path_cost(&d.states) >= w.mdp.path_cost(&e.states),
+                        "{tag}: cheaper than the expert"
+                    );
                     assert!(
                         d.len() <= 2 * walk_cap(e.len()) + e.len(),
                         "{tag}: too long"
                     );
-                    longer += usize::from(d.len() > e.len());
+                    left += usize::from(d != e);
                 }
                 match t.answer(&w, &Need::Subgoals) {
                     Some(Answer::Subgoals(g)) => assert_eq!(g, w.subgoals, "{name} {kind}"),
                     other => panic!("{name} {kind}: subgoals answered with {other:?}"),
                 }
             }
-            assert!(longer > 0, "{name} {kind}: never left the expert's path");
+            assert!(left > 0, "{name} {kind}: never left the expert's path");
         }
     }
 }

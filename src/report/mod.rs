@@ -232,7 +232,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
     let mut out = String::new();
     out.push_str("# hiirl experiment: demonstration steps to reach the oracle\n\n");
     out.push_str(&format!("Command: `{command}`\n\n"));
-    out.push_str("A run reaches the oracle at the first round whose mean test steps are within 5% of the mean shortest path from the test starts. Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");
+    out.push_str("A run reaches the oracle at the first round whose mean test cost is within 5% of the mean least cost from the test starts (on maps without terrain, cost is steps: within 5% of the mean shortest path). Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");
     for map in maps {
         let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.map == map).collect();
         let oracle = rs.first().map_or(0.0, |r| r.oracle_steps);

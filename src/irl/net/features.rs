@@ -188,4 +188,54 @@ mod tests {
         assert_eq!(coord(4, 5), 1.0);
         assert_eq!(coord(0, 1), 0.0);
     }
+
+    #[test]
+    fn one_plane_per_terrain_class_and_none_on_a_plain_grid() {
+        use crate::world::grid::{build, build_terrain, Terrain};
+        let rows: Vec<Vec<u8>> = ["Sm~", "#mG"]
+            .iter()
+            .map(|r| r.as_bytes().to_vec())
+            .collect();
+        let class = |ch, name: &str, cost| Terrain {
+            ch,
+            name: name.into(),
+            cost,
+        };
+        let terrains = [class('m', "mud", 4.0), class('~', "water", 20.0)];
+        let (mdp, g) = build_terrain(&rows, &terrains);
+        let p = grid_planes(&g, &mdp.goals);
+        assert_eq!(p.terrain.len(), 2);
+        assert_eq!(p.terrain[0], vec![0.0, 1.0, 0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(p.terrain[1], vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        let (mdp, g) = build(&rows);
+        assert!(grid_planes(&g, &mdp.goals).terrain.is_empty());
+    }
+
+    /// Both nets read the terrain planes: their first convolution takes K more input channels.
+    #[test]
+    fn the_nets_take_the_terrain_planes_as_inputs() {
+        use crate::irl::net::{build_net, sorted_vars, NetKind, NetShape};
+        let load = |name: &str| {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("maps")
+                .join(name);
+            crate::world::map_file::load_world(&path).expect("a bundled map")
+        };
+        let first_conv_inputs = |kind, world: &crate::world::World| {
+            let net = build_net(kind, world, NetShape::default(), 1).expect("net");
+            let out = net.forward().expect("forward");
+            assert_eq!(out.reward.dims(), &[world.mdp.n_states]);
+            sorted_vars(net.varmap())
+                .into_iter()
+                .find(|(name, v)| name.starts_with("block0") && v.as_tensor().rank() == 4)
+                .map(|(_, v)| v.as_tensor().dims()[1])
+                .expect("a first convolution")
+        };
+        let terrain = load("terrain16.ron");
+        let plain = load("grid16.ron");
+        assert_eq!(first_conv_inputs(NetKind::MapFcn, &plain), 4);
+        assert_eq!(first_conv_inputs(NetKind::MapFcn, &terrain), 7);
+        assert_eq!(first_conv_inputs(NetKind::StateCnn, &plain), 3);
+        assert_eq!(first_conv_inputs(NetKind::StateCnn, &terrain), 6);
+    }
 }
