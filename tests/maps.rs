@@ -223,6 +223,7 @@ bad_map! {
     settings_gamma_nan => ":19:23: setting gamma = NaN is out of range: it must be greater than 0 and less than 1",
     settings_lr_inf => ":19:20: setting lr = inf is out of range: it must be a finite number greater than 0",
     settings_lr_zero => ":19:20: setting lr = 0 is out of range: it must be a finite number greater than 0",
+    settings_cost_thr_negative => ":19:26: setting cost_thr = -1 is out of range: it must be a finite number from 0 to 1000000",
     settings_iters_zero => ":19:23: setting iters = 0 is out of range: it must be from 1 to 100000",
     settings_iters_huge => ":19:23: setting iters = 18446744073709551615 is out of range: it must be from 1 to 100000",
     settings_step_thr_huge => ":19:26: setting step_thr = 4294967295 is out of range: it must be from 0 to 10000",
@@ -680,4 +681,29 @@ fn terrain32_loads_with_the_research_costs() {
     let g = grid_of(&w);
     let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
     assert_eq!(cells, vec![(17, 16), (20, 31)]);
+}
+
+proptest! {
+    /// A terrain class's cost and the `cost_thr` setting load exactly when the limits allow
+    /// them, and are refused otherwise at their place with the limit's sentence.
+    #[test]
+    fn terrain_costs_and_cost_thr_follow_the_limits(cost in wild_float(), thr in wild_float()) {
+        let text = std::fs::read_to_string("tests/bad_maps/terrain_no_cost.ron").unwrap();
+        let src = text
+            .replace("name: \"water\")", &format!("name: \"water\", cost: {})", ron_float(cost)))
+            .replace("    test_starts:", &format!("    settings: (cost_thr: Some({})),\n    test_starts:", ron_float(thr)));
+        let cost_ok = limits::check_terrain_cost(cost);
+        let thr_ok = limits::check_cost_thr(thr);
+        match parse_world(&src, "fuzz.ron") {
+            Ok(w) => {
+                prop_assert!(cost_ok.is_ok() && thr_ok.is_ok(), "accepted {} {}", cost, thr);
+                prop_assert_eq!(w.settings.cost_thr, Some(thr));
+            }
+            Err(e) => {
+                let e = e.to_string();
+                let why = thr_ok.err().map(|w| format!("setting {w}")).or(cost_ok.err());
+                prop_assert!(why.is_some_and(|w| e.ends_with(&w)), "{}", e);
+            }
+        }
+    }
 }

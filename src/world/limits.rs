@@ -146,6 +146,26 @@ mod tests {
     use super::*;
 
     #[test]
+    fn terrain_costs_are_positive_finite_and_bounded() {
+        for ok in [1e-3, 1.0, 4.0, MAX_COST] {
+            assert_eq!(check_terrain_cost(ok), Ok(()), "{ok}");
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, MAX_COST * 2.0] {
+            let e = check_terrain_cost(bad).unwrap_err();
+            assert!(
+                e.starts_with(&format!("cost = {bad} is out of range")),
+                "{e}"
+            );
+        }
+        for ok in [0.0, 3.0, MAX_COST] {
+            assert_eq!(check_cost_thr(ok), Ok(()), "{ok}");
+        }
+        for bad in [-0.5, f64::NAN, f64::NEG_INFINITY, MAX_COST + 1.0] {
+            assert!(check_cost_thr(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
     fn gamma_is_open_unit_interval() {
         for ok in [1e-9, 0.5, 0.99, 0.999_999] {
             assert_eq!(check_gamma(ok), Ok(()), "{ok}");
