@@ -463,6 +463,18 @@ fn an_evaluation_without_costs_reads_its_steps_as_costs() {
         serde_json::from_str(r#"{"mean_steps": 5.5, "steps": [5, 6], "reached": 2}"#).unwrap();
     assert_eq!(e.costs, vec![5.0, 6.0]);
     assert_eq!(e.mean_cost, 5.5);
+    // Sessions are RON: an old one reads the same, and a new one keeps its costs.
+    let old: hiirl::teach::eval::Evaluation =
+        ron::from_str("(mean_steps: 5.5, steps: [5, 6], reached: 2)").unwrap();
+    assert_eq!(old, e);
+    let new = hiirl::teach::eval::Evaluation {
+        costs: vec![9.0, 20.0],
+        mean_cost: 14.5,
+        ..e
+    };
+    let back: hiirl::teach::eval::Evaluation =
+        ron::from_str(&ron::to_string(&new).unwrap()).unwrap();
+    assert_eq!(back, new);
 }
 
 /// The policy that follows a fewest-steps path (lowest action on ties), blind to the costs.

@@ -31,10 +31,19 @@ struct EvaluationFile {
     mean_steps: f64,
     steps: Vec<usize>,
     reached: usize,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "plain_some")]
     costs: Option<Vec<f64>>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "plain_some")]
     mean_cost: Option<f64>,
+}
+
+/// A value written plainly (as [`Evaluation`] serialises it, not `Some(..)`), read as `Some`.
+fn plain_some<'de, D, T>(d: D) -> Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    T::deserialize(d).map(Some)
 }
 
 impl From<EvaluationFile> for Evaluation {
