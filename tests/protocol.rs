@@ -562,3 +562,40 @@ fn tabular_maxent_on_terrain16_needs_teaching_after_the_first_demonstration() {
     );
     assert!(ratio >= 1.2, "first-demonstration cost ratio {ratio}");
 }
+
+/// The costs are hidden from the learners: on the same demonstrations and failures, a world
+/// whose costs are all 1 gives every net the same reward and plan as the terrain world.
+#[test]
+fn the_learners_never_see_the_costs() {
+    use hiirl::irl::irlff::{TrainConfig, Trainer};
+    use hiirl::irl::net::NetKind;
+    let w = world("terrain16.ron");
+    let mut blind = w.clone();
+    blind.mdp.cost = vec![1.0; blind.mdp.n_states];
+    assert_ne!(blind.mdp.cost, w.mdp.cost);
+    let demo = paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals).unwrap();
+    let failure = {
+        let mut t = hiirl::world::Trajectory::at(w.train_starts[1]);
+        for _ in 0..6 {
+            t.push(&w.mdp, 2);
+        }
+        t
+    };
+    for net in [NetKind::Tabular, NetKind::MapFcn] {
+        let cfg = TrainConfig {
+            iters: 5,
+            ..TrainConfig::for_world_net(&w, net)
+        };
+        let plans: Vec<SoftPlan> = [&w, &blind]
+            .into_iter()
+            .map(|world| {
+                let mut t = Trainer::new(world, cfg, 4).unwrap();
+                t.train_round(world, &[demo.clone()], &[failure.clone()], None, |_| {})
+                    .unwrap();
+                t.plan(world)
+            })
+            .collect();
+        assert_eq!(plans[0].policy, plans[1].policy, "{net:?}");
+        assert_eq!(plans[0].v, plans[1].v, "{net:?}");
+    }
+}

@@ -5,6 +5,12 @@
 //! training starts. Loading never panics: every problem becomes a [`MapError`] whose
 //! message is one sentence, pointing at `path:line:col` whenever there is a place to point at.
 //!
+//! A grid may name terrain classes, `terrain: [(char: 'm', name: "mud", cost: 4.0)]` inside
+//! `Grid(..)`: entering a cell of that character costs `cost` (a stay re-enters its own cell),
+//! while `.`, `S` and `G` are always plain, cost 1, and no class may use them or `#`. The costs
+//! are the world's hidden truth: the expert, the oracle and the evaluation read them, no
+//! learner does. `settings: (cost_thr: Some(3.0))` sets the extra cost a subtask may take.
+//!
 //! ```text
 //! (
 //!     version: 1,
