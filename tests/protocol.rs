@@ -590,8 +590,14 @@ fn the_learners_never_see_the_costs() {
             .into_iter()
             .map(|world| {
                 let mut t = Trainer::new(world, cfg, 4).unwrap();
-                t.train_round(world, &[demo.clone()], &[failure.clone()], None, |_| {})
-                    .unwrap();
+                t.train_round(
+                    world,
+                    std::slice::from_ref(&demo),
+                    std::slice::from_ref(&failure),
+                    None,
+                    |_| {},
+                )
+                .unwrap();
                 t.plan(world)
             })
             .collect();
