@@ -564,7 +564,8 @@ fn check_dijkstra_matches_bfs(path: &str) {
     target_sets.extend(w.subgoals.iter().map(|&g| vec![g]));
     for targets in &target_sets {
         let bfs = paths::distances_to(mdp, &preds, targets);
-        let cost = paths::costs_to(mdp, &preds, targets);
+        let cost = paths::dijkstra_to(mdp, &preds, targets);
+        assert_eq!(paths::costs_to(mdp, &preds, targets), cost);
         for s in 0..mdp.n_states {
             let d = bfs[s];
             let expected = if d == UNREACHED {

@@ -108,7 +108,27 @@ impl Ord for Cost {
 
 /// Dijkstra's least cost from every state *to* the nearest of `targets`, where an action costs
 /// the entry cost of the state it leads to; `f64::INFINITY` where none is reachable.
+///
+/// On a unit-cost map this is the breadth-first distance (computed as such, which is cheaper).
 pub fn costs_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec<f64> {
+    if mdp.unit_costs() {
+        return distances_to(mdp, preds, targets)
+            .into_iter()
+            .map(|d| {
+                if d == UNREACHED {
+                    f64::INFINITY
+                } else {
+                    f64::from(d)
+                }
+            })
+            .collect();
+    }
+    dijkstra_to(mdp, preds, targets)
+}
+
+/// Dijkstra's least cost to the nearest of `targets`, whatever the costs (see [`costs_to`],
+/// which takes the breadth-first shortcut on a unit-cost map).
+pub fn dijkstra_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec<f64> {
     let mut cost = vec![f64::INFINITY; mdp.n_states];
     let mut done = vec![false; mdp.n_states];
     let mut heap = BinaryHeap::new();
@@ -216,6 +236,22 @@ mod tests {
 
     fn rows(src: &[&str]) -> Vec<Vec<u8>> {
         src.iter().map(|r| r.as_bytes().to_vec()).collect()
+    }
+
+    #[test]
+    fn dijkstra_on_unit_costs_is_the_bfs_distance() {
+        let (mdp, _) = grid::build(&rows(&["S..#", ".#.G", "...#", "#..."]));
+        let preds = Predecessors::new(&mdp);
+        let bfs = distances_to(&mdp, &preds, &mdp.goals);
+        let dij = dijkstra_to(&mdp, &preds, &mdp.goals);
+        for (d, c) in bfs.iter().zip(&dij) {
+            let want = if *d == UNREACHED {
+                f64::INFINITY
+            } else {
+                f64::from(*d)
+            };
+            assert_eq!(*c, want);
+        }
     }
 
     #[test]
