@@ -605,3 +605,22 @@ fn the_learners_never_see_the_costs() {
         assert_eq!(plans[0].v, plans[1].v, "{net:?}");
     }
 }
+
+/// On terrain16 with the tabular reward, HI-IRL given the expert's first demonstration and the
+/// map's subgoal asks for help within three rounds, whatever the seed; and judged in steps the
+/// first policy would already look optimal, which is why the oracle is judged on cost.
+#[test]
+fn tabular_hiirl_on_terrain16_asks_within_three_rounds() {
+    let w = world("terrain16.ron");
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    for seed in 0..3 {
+        let mut run = Run::new(&w, Method::HiIrl, cfg(3), tcfg, seed).unwrap();
+        run.run(&w, &mut AutoExpert, None, &mut |_| {}).unwrap();
+        let s = run.summary(&w);
+        assert!(s.requests >= 1, "seed {seed}: {s:?}");
+        let (_, steps) = s.curve[0];
+        let (_, cost) = s.cost_curve[0];
+        assert!(steps <= s.oracle_steps * 1.05, "seed {seed}: steps {steps}");
+        assert!(cost > s.oracle_cost * 1.05, "seed {seed}: cost {cost}");
+    }
+}
