@@ -178,6 +178,16 @@ bad_map! {
     bad_version => ":3:14: map format version 7 is not supported; this build reads version 1",
     unknown_field => ":17:5: cannot parse the map: Unexpected field named `train_strats` in `MapFile`, expected one of `version`, `name`, `description`, `world`, `subgoals`, `test_starts`, `train_starts`, or `settings` instead",
     unknown_cell_char => ":9:17: unknown cell character 'x' in row 2, column 3; the legend is '#' wall, '.' free, 'S' start, 'G' goal",
+    terrain_unknown_char => ":10:16: unknown cell character 'x' in row 3, column 2; the legend is '#' wall, '.' free, 'S' start, 'G' goal, 'm' mud, '~' water",
+    terrain_no_cost => ":16:13: terrain class 1 (\"water\") has no cost; write `cost: 4.0`, the cost of entering one of its cells",
+    terrain_negative_cost => ":16:46: terrain class 1 (\"water\"): cost = -2 is out of range: it must be a finite number greater than 0 and at most 1000000",
+    terrain_zero_cost => ":16:46: terrain class 1 (\"water\"): cost = 0 is out of range: it must be a finite number greater than 0 and at most 1000000",
+    terrain_inf_cost => ":16:46: terrain class 1 (\"water\"): cost = inf is out of range: it must be a finite number greater than 0 and at most 1000000",
+    terrain_shadows_wall => ":16:20: terrain class 1 uses the character '#', which the legend keeps for itself ('#' wall, '.' free, 'S' start, 'G' goal); choose another",
+    terrain_shadows_plain => ":16:20: terrain class 1 uses the character '.', which the legend keeps for itself ('#' wall, '.' free, 'S' start, 'G' goal); choose another",
+    terrain_shadows_start => ":16:20: terrain class 1 uses the character 'S', which the legend keeps for itself ('#' wall, '.' free, 'S' start, 'G' goal); choose another",
+    terrain_duplicate_char => ":16:20: terrain class 1 uses the character 'm', as terrain class 0 does; each class needs its own",
+    terrain_duplicate_name => ":16:31: terrain class 1 is named \"mud\", as terrain class 0 is; names must differ",
     ragged_rows => ":10:13: row 3 has 6 cells but row 0 has 7; all rows must have the same length",
     no_rows => ":6:16: the grid has no rows; `cells` must list one string per row",
     no_start => ": the grid has no start cell 'S' (legend: '#' wall, '.' free, 'S' start, 'G' goal)",
@@ -213,6 +223,7 @@ bad_map! {
     settings_gamma_nan => ":19:23: setting gamma = NaN is out of range: it must be greater than 0 and less than 1",
     settings_lr_inf => ":19:20: setting lr = inf is out of range: it must be a finite number greater than 0",
     settings_lr_zero => ":19:20: setting lr = 0 is out of range: it must be a finite number greater than 0",
+    settings_cost_thr_negative => ":19:26: setting cost_thr = -1 is out of range: it must be a finite number from 0 to 1000000",
     settings_iters_zero => ":19:23: setting iters = 0 is out of range: it must be from 1 to 100000",
     settings_iters_huge => ":19:23: setting iters = 18446744073709551615 is out of range: it must be from 1 to 100000",
     settings_step_thr_huge => ":19:26: setting step_thr = 4294967295 is out of range: it must be from 0 to 10000",
@@ -538,6 +549,162 @@ proptest! {
         let src = small_parking(car, step, start, target, tolerance);
         if let Err(e) = parse_world(&src, "fuzz.ron") {
             prop_assert!(e.to_string().starts_with("fuzz.ron"));
+        }
+    }
+}
+
+/// The expert's least-cost paths on a unit-cost map are exactly the breadth-first paths of
+/// before (lowest action first), from every start to the goal and to every subgoal.
+fn check_dijkstra_matches_bfs(path: &str) {
+    let w = load(path);
+    let mdp = &w.mdp;
+    assert!(mdp.unit_costs(), "{path}: a unit-cost map");
+    let preds = Predecessors::new(mdp);
+    let mut target_sets = vec![mdp.goals.clone()];
+    target_sets.extend(w.subgoals.iter().map(|&g| vec![g]));
+    for targets in &target_sets {
+        let bfs = paths::distances_to(mdp, &preds, targets);
+        let cost = paths::dijkstra_to(mdp, &preds, targets);
+        assert_eq!(paths::costs_to(mdp, &preds, targets), cost);
+        for s in 0..mdp.n_states {
+            let d = bfs[s];
+            let expected = if d == UNREACHED {
+                f64::INFINITY
+            } else {
+                f64::from(d)
+            };
+            assert_eq!(cost[s], expected, "{path}: cost-to-go of state {s}");
+        }
+        for &s in w
+            .test_starts
+            .iter()
+            .chain(&w.train_starts)
+            .chain(&w.subgoals)
+        {
+            let old = paths::path_along(mdp, &bfs, s);
+            let new = paths::shortest_path(mdp, s, targets);
+            assert_eq!(new, old, "{path}: the expert's path from state {s}");
+            if let Some(p) = &new {
+                assert_eq!(mdp.path_cost(&p.states), p.len() as f64);
+            }
+        }
+    }
+}
+
+#[test]
+fn dijkstra_paths_equal_bfs_paths_on_every_unit_cost_map() {
+    for map in [
+        "maps/grid12.ron",
+        "maps/grid16.ron",
+        "maps/grid32.ron",
+        "maps/parking.ron",
+    ] {
+        check_dijkstra_matches_bfs(map);
+    }
+}
+
+/// A bundled terrain map: its states, classes, least costs from the start and the test starts,
+/// and the place rules (starts reach the goal, test and training starts disjoint, the expert
+/// path from the start meets the subgoals in order).
+fn check_terrain_map(path: &str, states: usize, start_cost: f64, test_costs: &[f64]) -> World {
+    let w = load(path);
+    let mdp = &w.mdp;
+    let g = grid_of(&w);
+    assert_eq!(mdp.n_states, states, "{path}: states");
+    let names: Vec<(char, &str, f64)> = g
+        .terrains
+        .iter()
+        .map(|t| (t.ch, t.name.as_str(), t.cost))
+        .collect();
+    assert_eq!(
+        names,
+        vec![
+            ('m', "mud", 4.0),
+            ('r', "river", 20.0),
+            ('=', "bridge", 1.0)
+        ]
+    );
+    assert!(!mdp.unit_costs(), "{path}: has costs");
+    assert_eq!(
+        paths::cost_min(mdp, mdp.start, &mdp.goals),
+        Some(start_cost),
+        "{path}: optimal cost from the start"
+    );
+    let oracle = hiirl::teach::eval::oracle_cost(&w);
+    assert_eq!(oracle, test_costs, "{path}: optimal test costs");
+    assert_eq!(w.train_starts[0], mdp.start);
+    assert!(w.train_starts.len() >= 5 && w.test_starts.len() >= 5);
+    for s in &w.test_starts {
+        assert!(!w.train_starts.contains(s), "{path}: {s} is both");
+    }
+    for &s in w.test_starts.iter().chain(&w.train_starts) {
+        assert!(paths::cost_min(mdp, s, &mdp.goals).is_some());
+    }
+    let expert = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("a path");
+    assert_eq!(mdp.path_cost(&expert.states), start_cost);
+    let mut visits = expert.states.iter();
+    for sg in &w.subgoals {
+        assert!(visits.any(|s| s == sg), "{path}: subgoals in path order");
+    }
+    // The learners' costs are hidden, but the nets see the class of each cell.
+    let river = g.terrain.iter().filter(|k| **k == Some(1)).count();
+    assert!(river > 0, "{path}: has river cells");
+    w
+}
+
+#[test]
+fn terrain16_loads_with_the_research_costs() {
+    let w = check_terrain_map(
+        "maps/terrain16.ron",
+        211,
+        45.0,
+        &[40.0, 38.0, 37.0, 46.0, 44.0, 40.0],
+    );
+    let mean = hiirl::teach::eval::oracle_cost_mean(&w);
+    assert!((mean - 40.83).abs() < 0.005, "oracle mean cost {mean}");
+    assert_eq!(hiirl::teach::eval::eval_cost_cap(&w), 138.0);
+    let g = grid_of(&w);
+    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    assert_eq!(cells, vec![(10, 7)]);
+}
+
+#[test]
+fn terrain32_loads_with_the_research_costs() {
+    let w = check_terrain_map(
+        "maps/terrain32.ron",
+        962,
+        89.0,
+        &[76.0, 74.0, 76.0, 89.0, 88.0, 85.0],
+    );
+    let mean = hiirl::teach::eval::oracle_cost_mean(&w);
+    assert!((mean - 81.33).abs() < 0.005, "oracle mean cost {mean}");
+    assert_eq!(hiirl::teach::eval::eval_cost_cap(&w), 267.0);
+    let g = grid_of(&w);
+    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    assert_eq!(cells, vec![(17, 16), (20, 31)]);
+}
+
+proptest! {
+    /// A terrain class's cost and the `cost_thr` setting load exactly when the limits allow
+    /// them, and are refused otherwise at their place with the limit's sentence.
+    #[test]
+    fn terrain_costs_and_cost_thr_follow_the_limits(cost in wild_float(), thr in wild_float()) {
+        let text = std::fs::read_to_string("tests/bad_maps/terrain_no_cost.ron").unwrap();
+        let src = text
+            .replace("name: \"water\")", &format!("name: \"water\", cost: {})", ron_float(cost)))
+            .replace("    test_starts:", &format!("    settings: (cost_thr: Some({})),\n    test_starts:", ron_float(thr)));
+        let cost_ok = limits::check_terrain_cost(cost);
+        let thr_ok = limits::check_cost_thr(thr);
+        match parse_world(&src, "fuzz.ron") {
+            Ok(w) => {
+                prop_assert!(cost_ok.is_ok() && thr_ok.is_ok(), "accepted {} {}", cost, thr);
+                prop_assert_eq!(w.settings.cost_thr, Some(thr));
+            }
+            Err(e) => {
+                let e = e.to_string();
+                let why = thr_ok.err().map(|w| format!("setting {w}")).or(cost_ok.err());
+                prop_assert!(why.is_some_and(|w| e.ends_with(&w)), "{}", e);
+            }
         }
     }
 }

@@ -294,7 +294,14 @@ fn demo_for(w: &World, t: &mut dyn Teacher, need: &Need) -> (hiirl::world::Traje
     }
 }
 
-const MAPS: [&str; 4] = ["grid12.ron", "grid16.ron", "grid32.ron", "parking.ron"];
+const MAPS: [&str; 6] = [
+    "grid12.ron",
+    "grid16.ron",
+    "grid32.ron",
+    "parking.ron",
+    "terrain16.ron",
+    "terrain32.ron",
+];
 
 #[test]
 fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
@@ -310,7 +317,7 @@ fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
         let w = world(name);
         let needs = teaching_needs(&w);
         for kind in kinds {
-            let mut longer = 0;
+            let mut left = 0;
             for seed in 0..2 {
                 let mut t = kind.build(seed);
                 for need in &needs {
@@ -328,19 +335,22 @@ fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
                         d.states[..d.len()].iter().all(|&s| !w.mdp.is_goal(s)),
                         "{tag}: passes a goal before the end"
                     );
-                    assert!(d.len() >= e.len(), "{tag}: shorter than the expert");
+                    assert!(
+                        w.mdp.path_cost(&d.states) >= w.mdp.path_cost(&e.states),
+                        "{tag}: cheaper than the expert"
+                    );
                     assert!(
                         d.len() <= 2 * walk_cap(e.len()) + e.len(),
                         "{tag}: too long"
                     );
-                    longer += usize::from(d.len() > e.len());
+                    left += usize::from(d != e);
                 }
                 match t.answer(&w, &Need::Subgoals) {
                     Some(Answer::Subgoals(g)) => assert_eq!(g, w.subgoals, "{name} {kind}"),
                     other => panic!("{name} {kind}: subgoals answered with {other:?}"),
                 }
             }
-            assert!(longer > 0, "{name} {kind}: never left the expert's path");
+            assert!(left > 0, "{name} {kind}: never left the expert's path");
         }
     }
 }
@@ -405,4 +415,212 @@ fn a_noisy_teacher_drives_a_tabular_hiirl_run_to_its_end() {
     assert_eq!(s.curve.len(), 4, "{s:?}");
     // The first, noisy, demonstration is at least the expert's 24 steps.
     assert!(s.curve[0].0 >= 24, "{s:?}");
+}
+
+#[test]
+fn on_a_unit_cost_map_costs_equal_steps() {
+    let w = world("grid12.ron");
+    let eval = hiirl::teach::eval::oracle_cost(&w);
+    let steps: Vec<f64> = hiirl::teach::eval::oracle_steps(&w)
+        .into_iter()
+        .map(|s| s as f64)
+        .collect();
+    assert_eq!(eval, steps);
+    assert_eq!(
+        hiirl::teach::eval::eval_cost_cap(&w),
+        hiirl::teach::eval::eval_cap(&w) as f64
+    );
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    let mut run = Run::new(&w, Method::HiIrl, cfg(3), tcfg, 2).unwrap();
+    run.run(&w, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    for p in run.protocol.curve() {
+        let steps: Vec<f64> = p.eval.steps.iter().map(|&s| s as f64).collect();
+        assert_eq!(p.eval.costs, steps, "round {}", p.round);
+        assert_eq!(p.eval.mean_cost, p.eval.mean_steps, "round {}", p.round);
+    }
+    let s = run.summary(&w);
+    assert_eq!(s.oracle_cost, s.oracle_steps);
+    assert_eq!(s.cost_curve, s.curve);
+    let by_steps = s
+        .curve
+        .iter()
+        .find(|(_, t)| *t <= s.oracle_steps * 1.05)
+        .map(|(d, _)| *d);
+    assert_eq!(s.demo_steps_to_oracle, by_steps);
+    // The policy that stays put costs the cap from every start.
+    let mut p = Protocol::new(&w, Method::HiIrl, cfg(1), 1);
+    answer_until_train(&w, &mut p);
+    p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
+    let e = &p.curve()[0].eval;
+    assert_eq!(e.mean_cost, hiirl::teach::eval::eval_cost_cap(&w));
+    assert_eq!(e.reached, 0);
+}
+
+/// An evaluation saved before costs existed reads its steps as its costs.
+#[test]
+fn an_evaluation_without_costs_reads_its_steps_as_costs() {
+    let e: hiirl::teach::eval::Evaluation =
+        serde_json::from_str(r#"{"mean_steps": 5.5, "steps": [5, 6], "reached": 2}"#).unwrap();
+    assert_eq!(e.costs, vec![5.0, 6.0]);
+    assert_eq!(e.mean_cost, 5.5);
+    // Sessions are RON: an old one reads the same, and a new one keeps its costs.
+    let old: hiirl::teach::eval::Evaluation =
+        ron::from_str("(mean_steps: 5.5, steps: [5, 6], reached: 2)").unwrap();
+    assert_eq!(old, e);
+    let new = hiirl::teach::eval::Evaluation {
+        costs: vec![9.0, 20.0],
+        mean_cost: 14.5,
+        ..e
+    };
+    let back: hiirl::teach::eval::Evaluation =
+        ron::from_str(&ron::to_string(&new).unwrap()).unwrap();
+    assert_eq!(back, new);
+}
+
+/// The policy that follows a fewest-steps path (lowest action on ties), blind to the costs.
+fn fewest_steps_plan(world: &World, targets: &[u32]) -> SoftPlan {
+    let mdp = &world.mdp;
+    let preds = paths::Predecessors::new(mdp);
+    let dist = paths::distances_to(mdp, &preds, targets);
+    plan_from(world, |s| {
+        (0..N_ACTIONS)
+            .find(|&a| dist[mdp.step(s, a) as usize] + 1 == dist[s as usize])
+            .unwrap_or(0)
+    })
+}
+
+#[test]
+fn on_terrain_an_attempt_within_its_step_budget_struggles_on_cost() {
+    let w = world("terrain16.ron");
+    let j = w.subgoals[0];
+    // Fewest steps to the wall gap J (through mud and river), then the serpentine to the goal.
+    let to_j = fewest_steps_plan(&w, &[j]);
+    let to_goal = expert_plan(&w);
+    let dist_j = {
+        let preds = paths::Predecessors::new(&w.mdp);
+        paths::distances_to(&w.mdp, &preds, &[j])
+    };
+    let mixed = plan_from(&w, |s| {
+        // Above the belt row 10 (cells J can reach without passing it) head for J.
+        let (r, _) = match &w.layout {
+            hiirl::world::Layout::Grid(g) => g.cell_of(s),
+            hiirl::world::Layout::Parking(_) => unreachable!(),
+        };
+        if r < 10 && dist_j[s as usize] != paths::UNREACHED {
+            to_j.greedy_action(s)
+        } else {
+            to_goal.greedy_action(s)
+        }
+    });
+    let attempts = |cost_thr: f64| {
+        let pcfg = ProtocolConfig {
+            rounds: 1,
+            attempts: 20,
+            cost_thr,
+            ..ProtocolConfig::for_world(&w)
+        };
+        let mut p = Protocol::new(&w, Method::HiIrl, pcfg, 3);
+        answer_until_train(&w, &mut p);
+        p.answer(&w, Answer::Trained(mixed.clone())).unwrap();
+        p.last_attempts().to_vec()
+    };
+    let runs = attempts(3.0);
+    let mut by_cost = 0;
+    for (run, ok) in &runs {
+        let from = run.states[0];
+        let reached = run.last() == j || w.mdp.is_goal(run.last());
+        assert!(reached, "the blind policy reaches every subtask's end");
+        let targets = if run.last() == j {
+            vec![j]
+        } else {
+            w.mdp.goals.clone()
+        };
+        let expert = paths::shortest_path(&w.mdp, from, &targets).unwrap();
+        assert!(run.len() <= expert.len() + 4, "within the step budget");
+        let excess = w.mdp.path_cost(&run.states) - w.mdp.path_cost(&expert.states);
+        assert_eq!(*ok, excess <= 3.0, "from {from}: excess cost {excess}");
+        by_cost += usize::from(!*ok);
+    }
+    assert!(by_cost > 0, "some attempt struggled on cost alone");
+    // With a cost threshold too large to matter, the same attempts all pass.
+    assert!(attempts(1e6).iter().all(|(_, ok)| *ok));
+}
+
+#[test]
+fn tabular_maxent_on_terrain16_needs_teaching_after_the_first_demonstration() {
+    let w = world("terrain16.ron");
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    let mut run = Run::new(&w, Method::MaxEnt, cfg(1), tcfg, 0).unwrap();
+    run.run(&w, &mut AutoExpert, Some(1), &mut |_| {}).unwrap();
+    let first = &run.protocol.curve()[0];
+    assert_eq!(first.demo_steps, 45, "one demonstration from the start");
+    let oracle = hiirl::teach::eval::oracle_cost_mean(&w);
+    let ratio = first.eval.mean_cost / oracle;
+    eprintln!(
+        "terrain16 tabular maxent: first-demonstration test cost {:.2} / oracle {oracle:.2} = {ratio:.3}; costs {:?}",
+        first.eval.mean_cost, first.eval.costs
+    );
+    assert!(ratio >= 1.2, "first-demonstration cost ratio {ratio}");
+}
+
+/// The costs are hidden from the learners: on the same demonstrations and failures, a world
+/// whose costs are all 1 gives every net the same reward and plan as the terrain world.
+#[test]
+fn the_learners_never_see_the_costs() {
+    use hiirl::irl::irlff::{TrainConfig, Trainer};
+    use hiirl::irl::net::NetKind;
+    let w = world("terrain16.ron");
+    let mut blind = w.clone();
+    blind.mdp.cost = vec![1.0; blind.mdp.n_states];
+    assert_ne!(blind.mdp.cost, w.mdp.cost);
+    let demo = paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals).unwrap();
+    let failure = {
+        let mut t = hiirl::world::Trajectory::at(w.train_starts[1]);
+        for _ in 0..6 {
+            t.push(&w.mdp, 2);
+        }
+        t
+    };
+    for net in [NetKind::Tabular, NetKind::MapFcn] {
+        let cfg = TrainConfig {
+            iters: 5,
+            ..TrainConfig::for_world_net(&w, net)
+        };
+        let plans: Vec<SoftPlan> = [&w, &blind]
+            .into_iter()
+            .map(|world| {
+                let mut t = Trainer::new(world, cfg, 4).unwrap();
+                t.train_round(
+                    world,
+                    std::slice::from_ref(&demo),
+                    std::slice::from_ref(&failure),
+                    None,
+                    |_| {},
+                )
+                .unwrap();
+                t.plan(world)
+            })
+            .collect();
+        assert_eq!(plans[0].policy, plans[1].policy, "{net:?}");
+        assert_eq!(plans[0].v, plans[1].v, "{net:?}");
+    }
+}
+
+/// On terrain16 with the tabular reward, HI-IRL given the expert's first demonstration and the
+/// map's subgoal asks for help within three rounds, whatever the seed; and judged in steps the
+/// first policy would already look optimal, which is why the oracle is judged on cost.
+#[test]
+fn tabular_hiirl_on_terrain16_asks_within_three_rounds() {
+    let w = world("terrain16.ron");
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    for seed in 0..3 {
+        let mut run = Run::new(&w, Method::HiIrl, cfg(3), tcfg, seed).unwrap();
+        run.run(&w, &mut AutoExpert, None, &mut |_| {}).unwrap();
+        let s = run.summary(&w);
+        assert!(s.requests >= 1, "seed {seed}: {s:?}");
+        let (_, steps) = s.curve[0];
+        let (_, cost) = s.cost_curve[0];
+        assert!(steps <= s.oracle_steps * 1.05, "seed {seed}: steps {steps}");
+        assert!(cost > s.oracle_cost * 1.05, "seed {seed}: cost {cost}");
+    }
 }

@@ -225,7 +225,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
             "Teacher: `{t}` (an imperfect automated teacher; README \"Imperfect teachers\").\n\n"
         ));
     }
-    out.push_str("A run reaches the oracle at the first round whose mean test steps are within 5% of the mean shortest path from the test starts. Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");
+    out.push_str("A run reaches the oracle at the first round whose mean test cost is within 5% of the mean least cost from the test starts (on maps without terrain, cost is steps: within 5% of the mean shortest path). Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");
     for map in maps {
         let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.map == map).collect();
         let oracle = rs.first().map_or(0.0, |r| r.oracle_steps);
@@ -412,6 +412,8 @@ mod tests {
             teacher: Default::default(),
             oracle_steps: 1.0,
             curve: vec![(1, 3.0), (2, 1.0 + seed as f64)],
+            oracle_cost: 1.0,
+            cost_curve: vec![(1, 3.0), (2, 1.0 + seed as f64)],
             demo_steps_to_oracle: None,
             rounds: 2,
             requests: 0,

@@ -1,7 +1,7 @@
 //! Running the protocol to the end with a teacher that answers at once (the automated expert,
 //! or a session's recorded answers): what `replay` and `experiment` do.
 
-use super::eval::oracle_mean;
+use super::eval::{oracle_cost_mean, oracle_mean};
 use super::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig};
 use super::teacher::Teacher;
@@ -46,6 +46,15 @@ pub enum RunError {
     Answer(#[from] super::protocol::AnswerError),
 }
 
+/// Demonstration steps at the first `[demo steps, mean test cost]` point within 5% of the
+/// oracle's mean cost, if any.
+pub fn steps_to_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<usize> {
+    cost_curve
+        .iter()
+        .find(|(_, c)| *c <= oracle_cost * 1.05)
+        .map(|(d, _)| *d)
+}
+
 /// The machine summary of one run (`replay --json`, `experiment`'s results).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RunSummary {
@@ -67,7 +76,16 @@ pub struct RunSummary {
     pub oracle_steps: f64,
     /// `[demonstration steps, mean test steps]` after each round.
     pub curve: Vec<(usize, f64)>,
-    /// Demonstration steps at the first point within 5% of the oracle, if any.
+    /// Mean least cost over the test starts (equal to `oracle_steps` on a unit-cost map;
+    /// summaries saved before costs existed read it as 0, and write it back absent).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub oracle_cost: f64,
+    /// `[demonstration steps, mean test cost]` after each round (equal to `curve` on a
+    /// unit-cost map; absent from summaries saved before costs existed, and written back so).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cost_curve: Vec<(usize, f64)>,
+    /// Demonstration steps at the first point whose mean test cost is within 5% of the
+    /// oracle's, if any (on a unit-cost map: steps within 5% of the shortest paths).
     pub demo_steps_to_oracle: Option<usize>,
     /// Rounds trained (the initial training counts as round 0).
     pub rounds: usize,
@@ -251,10 +269,14 @@ impl Run {
             .iter()
             .map(|p| (p.demo_steps, p.eval.mean_steps))
             .collect();
-        let demo_steps_to_oracle = curve
+        let oracle_cost = oracle_cost_mean(world);
+        let cost_curve: Vec<(usize, f64)> = self
+            .protocol
+            .curve()
             .iter()
-            .find(|(_, t)| *t <= oracle * 1.05)
-            .map(|(d, _)| *d);
+            .map(|p| (p.demo_steps, p.eval.mean_cost))
+            .collect();
+        let demo_steps_to_oracle = steps_to_oracle(&cost_curve, oracle_cost);
         RunSummary {
             map: world.name.clone(),
             method: self.protocol.method(),
@@ -263,6 +285,8 @@ impl Run {
             teacher: self.teacher.kind(),
             oracle_steps: oracle,
             curve,
+            oracle_cost,
+            cost_curve,
             demo_steps_to_oracle,
             rounds: self.protocol.curve().len(),
             requests: self
@@ -275,4 +299,9 @@ impl Run {
             seconds: self.started.elapsed().as_secs_f64(),
         }
     }
+}
+
+/// Whether a cost field was absent (see [`RunSummary::oracle_cost`]).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }

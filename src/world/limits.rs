@@ -30,6 +30,36 @@ pub const MIN_ITERS: usize = 1;
 /// Most training iterations per round.
 pub const MAX_ITERS: usize = 100_000;
 
+/// Most terrain classes of a grid map.
+pub const MAX_TERRAIN_CLASSES: usize = 32;
+/// Largest entry cost of a terrain class (and largest `cost_thr`): sums of a few thousand
+/// such costs stay exact in `f64`.
+pub const MAX_COST: f64 = 1e6;
+/// The default `cost_thr`: extra cost beyond the optimum before a subtask attempt struggles.
+pub const DEFAULT_COST_THR: f64 = 3.0;
+
+/// A terrain class's entry cost must be finite, greater than 0 and at most [`MAX_COST`].
+pub fn check_terrain_cost(v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 && v <= MAX_COST {
+        Ok(())
+    } else {
+        Err(format!(
+            "cost = {v} is out of range: it must be a finite number greater than 0 and at most {MAX_COST}"
+        ))
+    }
+}
+
+/// `cost_thr` must be finite, from 0 to [`MAX_COST`].
+pub fn check_cost_thr(v: f64) -> Result<(), String> {
+    if v.is_finite() && (0.0..=MAX_COST).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!(
+            "cost_thr = {v} is out of range: it must be a finite number from 0 to {MAX_COST}"
+        ))
+    }
+}
+
 /// `step_thr` must be in `0..=MAX_STEP_THR`.
 pub fn check_step_thr(v: u32) -> Result<(), String> {
     if v <= MAX_STEP_THR {
@@ -116,6 +146,26 @@ fn positive(name: &str, v: f64) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn terrain_costs_are_positive_finite_and_bounded() {
+        for ok in [1e-3, 1.0, 4.0, MAX_COST] {
+            assert_eq!(check_terrain_cost(ok), Ok(()), "{ok}");
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, MAX_COST * 2.0] {
+            let e = check_terrain_cost(bad).unwrap_err();
+            assert!(
+                e.starts_with(&format!("cost = {bad} is out of range")),
+                "{e}"
+            );
+        }
+        for ok in [0.0, 3.0, MAX_COST] {
+            assert_eq!(check_cost_thr(ok), Ok(()), "{ok}");
+        }
+        for bad in [-0.5, f64::NAN, f64::NEG_INFINITY, MAX_COST + 1.0] {
+            assert!(check_cost_thr(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn gamma_is_open_unit_interval() {

@@ -10,9 +10,13 @@ pub struct GridPlanes {
     pub wall: Vec<f32>,
     /// Goal cells.
     pub goal: Vec<f32>,
+    /// One plane per terrain class of the map, in its order (none on a plain map, so the
+    /// plain maps' nets are unchanged): 1 on that class's cells. The class is visible to the
+    /// nets; its cost is not.
+    pub terrain: Vec<Vec<f32>>,
 }
 
-/// The wall and goal planes of grid `g` whose goal states are `goals`.
+/// The wall, goal and terrain planes of grid `g` whose goal states are `goals`.
 pub fn grid_planes(g: &GridLayout, goals: &[StateId]) -> GridPlanes {
     let wall = g.walls.iter().map(|&w| if w { 1.0 } else { 0.0 }).collect();
     let mut goal = vec![0f32; g.rows * g.cols];
@@ -20,7 +24,18 @@ pub fn grid_planes(g: &GridLayout, goals: &[StateId]) -> GridPlanes {
         let (r, c) = g.cell_of(s);
         goal[r as usize * g.cols + c as usize] = 1.0;
     }
-    GridPlanes { wall, goal }
+    let mut terrain = vec![vec![0f32; g.rows * g.cols]; g.terrains.len()];
+    for (s, k) in g.terrain.iter().enumerate() {
+        if let Some(plane) = k.and_then(|k| terrain.get_mut(usize::from(k))) {
+            let (r, c) = g.cells[s];
+            plane[r as usize * g.cols + c as usize] = 1.0;
+        }
+    }
+    GridPlanes {
+        wall,
+        goal,
+        terrain,
+    }
 }
 
 /// Position `i` of `n` mapped to [-1, 1] (0 when there is one position).
@@ -172,5 +187,55 @@ mod tests {
         assert_eq!(coord(2, 5), 0.0);
         assert_eq!(coord(4, 5), 1.0);
         assert_eq!(coord(0, 1), 0.0);
+    }
+
+    #[test]
+    fn one_plane_per_terrain_class_and_none_on_a_plain_grid() {
+        use crate::world::grid::{build, build_terrain, Terrain};
+        let rows: Vec<Vec<u8>> = ["Sm~", "#mG"]
+            .iter()
+            .map(|r| r.as_bytes().to_vec())
+            .collect();
+        let class = |ch, name: &str, cost| Terrain {
+            ch,
+            name: name.into(),
+            cost,
+        };
+        let terrains = [class('m', "mud", 4.0), class('~', "water", 20.0)];
+        let (mdp, g) = build_terrain(&rows, &terrains);
+        let p = grid_planes(&g, &mdp.goals);
+        assert_eq!(p.terrain.len(), 2);
+        assert_eq!(p.terrain[0], vec![0.0, 1.0, 0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(p.terrain[1], vec![0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        let (mdp, g) = build(&rows);
+        assert!(grid_planes(&g, &mdp.goals).terrain.is_empty());
+    }
+
+    /// Both nets read the terrain planes: their first convolution takes K more input channels.
+    #[test]
+    fn the_nets_take_the_terrain_planes_as_inputs() {
+        use crate::irl::net::{build_net, sorted_vars, NetKind, NetShape};
+        let load = |name: &str| {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("maps")
+                .join(name);
+            crate::world::map_file::load_world(&path).expect("a bundled map")
+        };
+        let first_conv_inputs = |kind, world: &crate::world::World| {
+            let net = build_net(kind, world, NetShape::default(), 1).expect("net");
+            let out = net.forward().expect("forward");
+            assert_eq!(out.reward.dims(), &[world.mdp.n_states]);
+            sorted_vars(net.varmap())
+                .into_iter()
+                .find(|(name, v)| name.starts_with("block0") && v.as_tensor().rank() == 4)
+                .map(|(_, v)| v.as_tensor().dims()[1])
+                .expect("a first convolution")
+        };
+        let terrain = load("terrain16.ron");
+        let plain = load("grid16.ron");
+        assert_eq!(first_conv_inputs(NetKind::MapFcn, &plain), 4);
+        assert_eq!(first_conv_inputs(NetKind::MapFcn, &terrain), 7);
+        assert_eq!(first_conv_inputs(NetKind::StateCnn, &plain), 3);
+        assert_eq!(first_conv_inputs(NetKind::StateCnn, &terrain), 6);
     }
 }

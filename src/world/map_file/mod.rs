@@ -5,6 +5,12 @@
 //! training starts. Loading never panics: every problem becomes a [`MapError`] whose
 //! message is one sentence, pointing at `path:line:col` whenever there is a place to point at.
 //!
+//! A grid may name terrain classes, `terrain: [(char: 'm', name: "mud", cost: 4.0)]` inside
+//! `Grid(..)`: entering a cell of that character costs `cost` (a stay re-enters its own cell),
+//! while `.`, `S` and `G` are always plain, cost 1, and no class may use them or `#`. The costs
+//! are the world's hidden truth: the expert, the oracle and the evaluation read them, no
+//! learner does. `settings: (cost_thr: Some(3.0))` sets the extra cost a subtask may take.
+//!
 //! ```text
 //! (
 //!     version: 1,
@@ -23,7 +29,7 @@ mod places;
 mod read;
 mod schema;
 
-pub use schema::{MapFile, ParkingSpec, Place, Settings, WorldSpec, FORMAT_VERSION};
+pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, FORMAT_VERSION};
 
 use super::{limits, MapError, World};
 use build::{build_grid, build_parking};
@@ -122,7 +128,7 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
     check_text(&ctx, &file)?;
     check_settings(&ctx, &file.settings)?;
     let built = match &file.world {
-        WorldSpec::Grid { cells } => build_grid(&ctx, cells)?,
+        WorldSpec::Grid { cells, terrain } => build_grid(&ctx, cells, terrain)?,
         WorldSpec::Parking(spec) => build_parking(&ctx, spec)?,
     };
     if built.mdp.n_states > limits::MAX_STATES {
@@ -188,8 +194,9 @@ fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
 fn check_settings(ctx: &Ctx, s: &Settings) -> Result<(), MapError> {
     let defaults = crate::irl::irlff::TrainConfig::default();
     let lambda = s.lambda.unwrap_or(defaults.lambda);
-    let checks: [(&str, Option<Result<(), String>>); 7] = [
+    let checks: [(&str, Option<Result<(), String>>); 8] = [
         ("step_thr", s.step_thr.map(limits::check_step_thr)),
+        ("cost_thr", s.cost_thr.map(limits::check_cost_thr)),
         ("gamma", s.gamma.map(limits::check_gamma)),
         ("lr", s.lr.map(limits::check_lr)),
         ("iters", s.iters.map(limits::check_iters)),
