@@ -9,7 +9,7 @@ use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
-use hiirl::teach::protocol::ROUNDS;
+use hiirl::teach::protocol::{AttemptStarts, ROUNDS};
 use hiirl::teach::Method;
 use hiirl::world::limits;
 use hiirl::world::map_file::load_world;
@@ -44,6 +44,10 @@ pub struct ExperimentArgs {
     /// Training iterations per round.
     #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
     iters: Option<usize>,
+    /// Where each round's attempts start: `draw` (random training starts, the paper's) or
+    /// `all` (every training start each round).
+    #[arg(long, value_enum)]
+    attempt_starts: Option<AttemptStarts>,
     /// Runs in parallel.
     #[arg(long, default_value_t = 2, value_parser = ranged::<usize>(1, JOBS_MAX))]
     jobs: usize,
@@ -64,6 +68,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     let over = Overrides {
         rounds: args.rounds,
         iters: args.iters,
+        attempt_starts: args.attempt_starts,
         ..Overrides::default()
     };
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?

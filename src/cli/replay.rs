@@ -11,7 +11,7 @@ use hiirl::store::{MapSource, SessionLock};
 use hiirl::teach::driver::{Event, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
-use hiirl::teach::{Need, Teacher};
+use hiirl::teach::{AttemptStarts, Need, Teacher};
 use hiirl::world::{limits, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,7 +47,7 @@ pub struct ReplayArgs {
 }
 
 /// Every flag of `replay` but the [`RunArgs`]: `--watch` takes none of them.
-const WATCH_CONFLICTS: [&str; 11] = [
+const WATCH_CONFLICTS: [&str; 12] = [
     "rounds",
     "protocol_rounds",
     "step_thr",
@@ -55,6 +55,7 @@ const WATCH_CONFLICTS: [&str; 11] = [
     "lambda",
     "lambda_min",
     "lr",
+    "attempt_starts",
     "json",
     "save",
     "load",
@@ -82,6 +83,10 @@ pub struct Tuning {
     /// Adam learning rate of the reward net.
     #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lr))]
     lr: Option<f64>,
+    /// Where each round's attempts start: `draw` (random training starts, the paper's) or
+    /// `all` (every training start each round).
+    #[arg(long, value_enum)]
+    attempt_starts: Option<AttemptStarts>,
 }
 
 impl From<Tuning> for Overrides {
@@ -93,6 +98,7 @@ impl From<Tuning> for Overrides {
             lambda: t.lambda,
             lambda_min: t.lambda_min,
             lr: t.lr,
+            attempt_starts: t.attempt_starts,
         }
     }
 }

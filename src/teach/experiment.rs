@@ -3,7 +3,7 @@
 
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
-use super::protocol::{Method, ProtocolConfig};
+use super::protocol::{AttemptStarts, Method, ProtocolConfig};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::world::World;
@@ -25,6 +25,8 @@ pub struct Overrides {
     pub lambda_min: Option<f64>,
     /// Adam learning rate of the reward net.
     pub lr: Option<f64>,
+    /// Where each round's attempts start.
+    pub attempt_starts: Option<AttemptStarts>,
 }
 
 /// The map's settings with the flags over them are out of range.
@@ -51,6 +53,7 @@ impl Overrides {
         let mut pcfg = ProtocolConfig::for_world(world);
         pcfg.rounds = self.rounds.unwrap_or(pcfg.rounds);
         pcfg.step_thr = self.step_thr.unwrap_or(pcfg.step_thr);
+        pcfg.attempt_starts = self.attempt_starts.unwrap_or(pcfg.attempt_starts);
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);

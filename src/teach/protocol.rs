@@ -51,6 +51,19 @@ impl Method {
     }
 }
 
+/// Where a round's attempts (Algorithm 1's Step 2) start.
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum,
+)]
+pub enum AttemptStarts {
+    /// `attempts` training starts drawn at random from the seed each round (the paper's).
+    #[default]
+    Draw,
+    /// Every training start, in the map's order, each round: a struggle anywhere the agent
+    /// will be tested near is found in the round it appears, not when its start is drawn.
+    All,
+}
+
 /// Settings of the protocol (the reward learning has its own, `TrainConfig`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -66,6 +79,9 @@ pub struct ProtocolConfig {
     pub rounds: usize,
     /// Attempts (episodes from random training starts) per round.
     pub attempts: usize,
+    /// Where a round's attempts start: `attempts` random training starts (the paper), or
+    /// every training start in turn (the `all` variant; see README "The protocol").
+    pub attempt_starts: AttemptStarts,
     /// Stop early once a round's attempts complete every subtask (not for `maxent`).
     pub stop_when_solved: bool,
 }
@@ -78,6 +94,7 @@ impl Default for ProtocolConfig {
             cost_thr: crate::world::limits::DEFAULT_COST_THR,
             rounds: 10,
             attempts: 1,
+            attempt_starts: AttemptStarts::Draw,
             stop_when_solved: false,
         }
     }
@@ -468,8 +485,13 @@ impl Protocol {
             return;
         }
         self.last_attempts.clear();
-        for _ in 0..self.cfg.attempts.max(1) {
-            let start = self.random_train_start(world);
+        let starts: Vec<StateId> = match self.cfg.attempt_starts {
+            AttemptStarts::Draw => (0..self.cfg.attempts.max(1))
+                .map(|_| self.random_train_start(world))
+                .collect(),
+            AttemptStarts::All => world.train_starts.clone(),
+        };
+        for start in starts {
             self.attempt(world, plan, start);
         }
         if self.pending.is_empty() && self.cfg.stop_when_solved {
