@@ -36,6 +36,73 @@ fn info_json_on_grid12() {
 }
 
 #[test]
+fn info_on_terrain16_lists_the_classes_and_the_optimal_costs_in_text_and_json() {
+    let out = hiirl(&["info", "maps/terrain16.ron", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    // The classes as the map file names them, each with cells on the map.
+    let terrain = v["terrain"].as_array().expect("terrain");
+    let classes: Vec<(&str, &str, f64)> = terrain
+        .iter()
+        .map(|t| {
+            (
+                t["char"].as_str().unwrap_or(""),
+                t["name"].as_str().unwrap_or(""),
+                t["cost"].as_f64().unwrap_or(f64::NAN),
+            )
+        })
+        .collect();
+    assert_eq!(
+        classes,
+        [
+            ("m", "mud", 4.0),
+            ("r", "river", 20.0),
+            ("=", "bridge", 1.0)
+        ]
+    );
+    let cells: u64 = terrain
+        .iter()
+        .map(|t| t["cells"].as_u64().unwrap_or(0))
+        .sum();
+    assert!(terrain.iter().all(|t| t["cells"].as_u64() > Some(0)));
+    assert!(cells < v["states"].as_u64().expect("states"));
+    // A cost is never below the steps (every entry costs at least 1), and the oracle mean is
+    // the mean of the test costs.
+    let steps = v["optimal_steps"].as_f64().expect("steps");
+    let cost = v["optimal_cost"].as_f64().expect("cost");
+    assert!(cost >= steps);
+    let test_costs: Vec<f64> = v["test_optimal_cost"]
+        .as_array()
+        .expect("test costs")
+        .iter()
+        .map(|c| c.as_f64().expect("reachable"))
+        .collect();
+    let test_steps = v["test_optimal_steps"].as_array().expect("test steps");
+    assert_eq!(test_costs.len(), test_steps.len());
+    for (c, d) in test_costs.iter().zip(test_steps) {
+        assert!(*c >= d.as_f64().expect("reachable"));
+    }
+    assert!(test_costs
+        .iter()
+        .zip(test_steps)
+        .any(|(c, d)| Some(*c) > d.as_f64()));
+    let mean = test_costs.iter().sum::<f64>() / test_costs.len() as f64;
+    let oracle = v["oracle_cost_mean"].as_f64().expect("oracle mean");
+    assert!((oracle - mean).abs() < 1e-9);
+
+    let out = hiirl(&["info", "maps/terrain16.ron"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("'m' mud, cost 4"), "{text}");
+    assert!(text.contains("'r' river, cost 20"), "{text}");
+    assert!(text.contains(&format!("optimal cost:  {cost} ")), "{text}");
+    assert!(
+        text.contains(&format!("oracle mean cost: {oracle:.2}")),
+        "{text}"
+    );
+}
+
+#[test]
 fn info_text_on_grid16() {
     let out = hiirl(&["info", "maps/grid16.ron"]);
     assert!(out.status.success());

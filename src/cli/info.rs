@@ -9,7 +9,8 @@ use std::path::PathBuf;
 /// Validate a map file and summarise it.
 ///
 /// Prints states, actions, start, goal, subgoals, test and training starts, and the
-/// optimal number of steps from the start and from each test start.
+/// optimal number of steps from the start and from each test start; on a terrain map also
+/// the terrain classes (character, name, cost, cells) and the optimal costs.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
     /// The map file (RON, format version 1), e.g. maps/grid12.ron.
@@ -34,6 +35,11 @@ fn labels(places: &[PlaceInfo]) -> String {
 /// A step count, or `unreachable`.
 fn steps_text(steps: Option<u32>) -> String {
     steps.map_or_else(|| "unreachable".to_string(), |d| d.to_string())
+}
+
+/// A cost, or `unreachable`.
+fn cost_text(cost: Option<f64>) -> String {
+    cost.map_or_else(|| "unreachable".to_string(), |c| format!("{c}"))
 }
 
 /// Print the summary of the map.
@@ -66,9 +72,39 @@ pub fn run(args: InfoArgs) -> Result<()> {
         "optimal steps: {} (from the start)",
         steps_text(info.optimal_steps)
     );
-    println!("test optimal steps:");
-    for (p, &d) in info.test_starts.iter().zip(&info.test_optimal_steps) {
-        println!("  {:<22} {}", p.label, steps_text(d));
+    if info.terrain.is_empty() {
+        println!("test optimal steps:");
+        for (p, &d) in info.test_starts.iter().zip(&info.test_optimal_steps) {
+            println!("  {:<22} {}", p.label, steps_text(d));
+        }
+        return Ok(());
     }
+    // A terrain map: the classes, and the least cost beside the fewest steps.
+    println!(
+        "optimal cost:  {} (from the start)",
+        cost_text(info.optimal_cost)
+    );
+    println!("terrain:       '.' plain, cost 1 (also S and G)");
+    for t in &info.terrain {
+        println!(
+            "               '{}' {}, cost {}, {} cells",
+            t.char, t.name, t.cost, t.cells
+        );
+    }
+    println!("test optimal steps and cost:");
+    for ((p, &d), &c) in info
+        .test_starts
+        .iter()
+        .zip(&info.test_optimal_steps)
+        .zip(&info.test_optimal_cost)
+    {
+        println!(
+            "  {:<22} {:>4} steps, cost {}",
+            p.label,
+            steps_text(d),
+            cost_text(c)
+        );
+    }
+    println!("oracle mean cost: {:.2}", info.oracle_cost_mean);
     Ok(())
 }

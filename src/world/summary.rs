@@ -1,5 +1,6 @@
 //! What `hiirl info` reports about a map: its places, its goal, and the optimal steps, as data
-//! (serialisable to JSON) so tests can read it without spawning the binary.
+//! (serialisable to JSON) so tests can read it without spawning the binary. On terrain maps it
+//! also lists the terrain classes and the optimal costs (on unit-cost maps cost equals steps).
 
 use super::paths::{self, Predecessors, UNREACHED};
 use super::{Layout, Pose, StateId, World};
@@ -35,6 +36,19 @@ pub struct GoalInfo {
     pub tolerance: Option<i32>,
 }
 
+/// A terrain class of the summary: its character, name, entry cost and how many cells it has.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TerrainInfo {
+    /// The cell character that draws it in the map file.
+    pub char: char,
+    /// Its name.
+    pub name: String,
+    /// The cost of entering one of its cells.
+    pub cost: f64,
+    /// How many cells of the map are of this class.
+    pub cells: usize,
+}
+
 /// Everything `hiirl info` reports about a map.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Info {
@@ -64,6 +78,14 @@ pub struct Info {
     pub train_starts: Vec<PlaceInfo>,
     /// Shortest steps from each test start (`None`: unreachable).
     pub test_optimal_steps: Vec<Option<u32>>,
+    /// The terrain classes, in the map's order (empty on a plain map or the parking lot).
+    pub terrain: Vec<TerrainInfo>,
+    /// Least cost from the start to a goal (`None`: unreachable); the steps on a unit-cost map.
+    pub optimal_cost: Option<f64>,
+    /// Least cost from each test start (`None`: unreachable).
+    pub test_optimal_cost: Vec<Option<f64>>,
+    /// The oracle's mean cost over the test starts (what evaluation compares against).
+    pub oracle_cost_mean: f64,
 }
 
 /// The summary place of state `s`.
@@ -86,7 +108,45 @@ pub fn summarise(world: &World) -> Info {
     let preds = Predecessors::new(mdp);
     let to_goal = paths::distances_to(mdp, &preds, &mdp.goals);
     let steps = |s: StateId| to_goal.get(s as usize).copied().filter(|&d| d != UNREACHED);
+    let to_goal_cost = paths::costs_to(mdp, &preds, &mdp.goals);
+    let cost = |s: StateId| {
+        to_goal_cost
+            .get(s as usize)
+            .copied()
+            .filter(|c| c.is_finite())
+    };
     let places = |v: &[StateId]| v.iter().map(|&s| place_info(world, s)).collect::<Vec<_>>();
+    let terrain = match &world.layout {
+        Layout::Grid(g) => g
+            .terrains
+            .iter()
+            .enumerate()
+            .map(|(k, t)| TerrainInfo {
+                char: t.ch,
+                name: t.name.clone(),
+                cost: t.cost,
+                cells: g
+                    .terrain
+                    .iter()
+                    .filter(|&&x| x.map(usize::from) == Some(k))
+                    .count(),
+            })
+            .collect(),
+        Layout::Parking(_) => Vec::new(),
+    };
+    let test_optimal_cost: Vec<Option<f64>> = world.test_starts.iter().map(|&s| cost(s)).collect();
+    // As `teach::eval::oracle_cost_mean` computes it (an unreachable test start makes it infinite).
+    let oracle_cost_mean = world
+        .test_starts
+        .iter()
+        .map(|&s| {
+            to_goal_cost
+                .get(s as usize)
+                .copied()
+                .unwrap_or(f64::INFINITY)
+        })
+        .sum::<f64>()
+        / world.test_starts.len().max(1) as f64;
     let (kind, size, target, tolerance) = match &world.layout {
         Layout::Grid(g) => (
             format!("grid {}x{}", g.rows, g.cols),
@@ -120,6 +180,10 @@ pub fn summarise(world: &World) -> Info {
         test_starts: places(&world.test_starts),
         train_starts: places(&world.train_starts),
         test_optimal_steps: world.test_starts.iter().map(|&s| steps(s)).collect(),
+        terrain,
+        optimal_cost: cost(mdp.start),
+        test_optimal_cost,
+        oracle_cost_mean,
     }
 }
 
@@ -150,6 +214,39 @@ mod tests {
         let forward = crate::world::paths::step_min(&world.mdp, world.mdp.start, &world.mdp.goals);
         assert!(forward.is_some());
         assert_eq!(info.optimal_steps, forward);
+    }
+
+    #[test]
+    fn a_terrain_summary_counts_the_classes_and_its_costs_exceed_its_steps() {
+        let world = map("terrain16.ron");
+        let info = summarise(&world);
+        let Layout::Grid(g) = &world.layout else {
+            panic!("terrain16 is a grid")
+        };
+        assert_eq!(info.terrain.len(), g.terrains.len());
+        let counted: usize = info.terrain.iter().map(|t| t.cells).sum();
+        let non_plain = (0..world.mdp.n_states as StateId)
+            .filter(|&s| g.terrain_of(s).is_some())
+            .count();
+        assert_eq!(counted, non_plain);
+        let mud = info.terrain.iter().find(|t| t.name == "mud").expect("mud");
+        assert_eq!((mud.char, mud.cost), ('m', 4.0));
+        let forward = crate::world::paths::cost_min(&world.mdp, world.mdp.start, &world.mdp.goals);
+        assert_eq!(info.optimal_cost, forward);
+        assert_eq!(
+            info.oracle_cost_mean,
+            crate::teach::eval::oracle_cost_mean(&world)
+        );
+        for (c, d) in info.test_optimal_cost.iter().zip(&info.test_optimal_steps) {
+            assert!(c.expect("reachable") >= f64::from(d.expect("reachable")));
+        }
+    }
+
+    #[test]
+    fn a_plain_summary_has_no_terrain_and_costs_equal_to_steps() {
+        let info = summarise(&map("grid12.ron"));
+        assert!(info.terrain.is_empty());
+        assert_eq!(info.optimal_cost, info.optimal_steps.map(f64::from));
     }
 
     #[test]
