@@ -1024,3 +1024,165 @@ fn teach_load_trains_the_next_round() {
     worker.shutdown();
     resume_and_train_one_round(&made);
 }
+
+/// A terrain map draws each class in its own background (RGB and 256-colour), walls and the
+/// goal as before, and the legend in the world's bottom border names each class with its cost.
+#[test]
+fn terrain16_cells_have_their_class_colour_and_the_legend_names_them() {
+    use hiirl::tui::ui::terrain::terrain_color;
+    let w = world("terrain16");
+    let Layout::Grid(g) = &w.layout else {
+        panic!("terrain16 is a grid")
+    };
+    let class = |name: &str| {
+        let k = g
+            .terrains
+            .iter()
+            .position(|t| t.name == name)
+            .unwrap_or_else(|| panic!("{name} in terrain16"));
+        (k, &g.terrains[k])
+    };
+    // A mud cell, a river cell and a plain cell, found from the layout (not assumed).
+    let of_class = |k: usize| {
+        (0..w.mdp.n_states as StateId)
+            .find(|&s| {
+                g.terrain
+                    .get(s as usize)
+                    .copied()
+                    .flatten()
+                    .map(usize::from)
+                    == Some(k)
+            })
+            .expect("a cell of the class")
+    };
+    let (mud_k, mud) = class("mud");
+    let (river_k, river) = class("river");
+    let plain = (0..w.mdp.n_states as StateId)
+        .find(|&s| g.terrain_of(s).is_none() && !w.mdp.is_goal(s) && s != w.mdp.start)
+        .expect("a plain cell");
+    let mut app = app_on("terrain16", Method::HiIrl, 100, 30);
+    let _ = app.start();
+    for truecolor in [true, false] {
+        app.set_truecolor(truecolor);
+        let t = draw(&app, 100, 30);
+        let buf = t.backend().buffer();
+        let bg = |s: StateId| {
+            let (x, y) = cell_xy(&app, s);
+            buf[(x + 1, y)].bg
+        };
+        let mud_bg = terrain_color(mud, mud_k, truecolor);
+        let river_bg = terrain_color(river, river_k, truecolor);
+        assert_ne!(mud_bg, river_bg);
+        assert_eq!(bg(of_class(mud_k)), mud_bg, "truecolor {truecolor}");
+        assert_eq!(bg(of_class(river_k)), river_bg, "truecolor {truecolor}");
+        assert_eq!(bg(plain), Color::Reset);
+        // The world pane's bottom border: a swatch of each class's colour, then its name and cost.
+        let geom = app.geometry().expect("fits");
+        let pane = geom.panes.world;
+        let y = pane.y + pane.height - 1;
+        let row: String = (pane.x..pane.x + pane.width)
+            .map(|x| buf[(x, y)].symbol().to_string())
+            .collect();
+        for (k, t) in g.terrains.iter().enumerate() {
+            let label = format!(" {} {}", t.name, t.cost);
+            let at = row
+                .find(&label)
+                .unwrap_or_else(|| panic!("legend lists {label:?}: {row:?}"));
+            // The two swatch columns just before the label (ASCII so far: bytes are columns).
+            let x = pane.x + row[..at].chars().count() as u16;
+            assert_eq!(
+                buf[(x - 1, y)].bg,
+                terrain_color(t, k, truecolor),
+                "{row:?}"
+            );
+        }
+        assert!(
+            row.contains(" mud 4 ") && row.contains(" river 20 "),
+            "{row:?}"
+        );
+        assert!(row.ends_with('┘'), "{row:?}");
+    }
+    // The heatmap still wins where it is on.
+    app.set_truecolor(true);
+    app.set_reward((0..w.mdp.n_states).map(|s| s as f64).collect());
+    let _ = app.update(ch('h'));
+    let t = draw(&app, 100, 30);
+    let s = of_class(mud_k);
+    let (x, y) = cell_xy(&app, s);
+    let want = heat_color(s as f64 / (w.mdp.n_states - 1) as f64, true);
+    assert_eq!(t.backend().buffer()[(x + 1, y)].bg, want);
+}
+
+/// Issue 11's `teach` target: on terrain16 with the tabular reward model, a person who gives
+/// the expert's first demonstration (`e`) and the map's stars (`e`, Enter) gets a request for
+/// a partial demonstration within three rounds, through `App::update` and the real worker.
+#[test]
+fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
+    let w = world("terrain16");
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    let map = hiirl::store::MapSource::read(Path::new("maps/terrain16.ron")).expect("map");
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let mut app = App::new(Arc::clone(&w), Method::HiIrl, 0, false);
+    let _ = app.update(Event::Resize(100, 30));
+    let (tx, rx) = channel();
+    let worker = Worker::spawn(Arc::clone(&w), tcfg, 0, tx, Event::Worker).expect("spawn");
+    let save = hiirl::tui::worker::SaveJob {
+        path: dir.path().join("t.ron"),
+        map: Arc::new(map),
+        protocol: app.protocol().clone(),
+        seed: 0,
+    };
+    run_cmds(app.start(), &worker, &save, &app);
+    assert_eq!(app.screen(), Screen::Drawing { request: None });
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking, "{}", app.status().message);
+    let _ = app.update(ch('e'));
+    assert_eq!(app.marking().marks, w.subgoals);
+    let cmds = app.update(key(KeyCode::Enter));
+    assert!(matches!(cmds.first(), Some(Command::Train(_))), "{cmds:?}");
+    run_cmds(cmds, &worker, &save, &app);
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    let request = loop {
+        if let Screen::Drawing { request: Some(r) } = app.screen() {
+            break r;
+        }
+        assert!(
+            app.protocol().curve().len() <= 3 && app.screen() != Screen::Done,
+            "no request in three rounds: {:?}",
+            app.status().message
+        );
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{}",
+            app.status().message
+        );
+        let ev = rx
+            .recv_timeout(Duration::from_millis(5))
+            .unwrap_or(Event::Tick);
+        // A further full demonstration (if one is asked for) is the expert's too.
+        let cmds = match (app.screen(), &ev) {
+            (Screen::Drawing { request: None }, Event::Tick) => app.update(ch('e')),
+            _ => app.update(ev),
+        };
+        run_cmds(cmds, &worker, &save, &app);
+    };
+    worker.shutdown();
+    eprintln!(
+        "terrain16 tabular: request after {} rounds: {}",
+        app.protocol().curve().len(),
+        app.status().message
+    );
+    assert!(app.protocol().curve().len() <= 3);
+    assert!(!app.protocol().curve().is_empty());
+    assert!(matches!(app.protocol().need(), Need::PartialDemo(_)));
+    assert!(!request.attempt.is_empty());
+    // The status gives the cost beside the steps, and the task panel asks for the piece.
+    assert!(
+        app.status().message.contains(", cost "),
+        "{}",
+        app.status().message
+    );
+    let t = draw(&app, 100, 30);
+    let screen = format!("{:?}", t.backend());
+    assert!(screen.contains("The agent needs help"), "{screen}");
+}

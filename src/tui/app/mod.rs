@@ -9,7 +9,7 @@ use super::event::{Event, WorkerMsg};
 use super::ui::geometry::{view_geometry, ViewGeom};
 use super::worker::Job;
 use crate::irl::SoftPlan;
-use crate::teach::eval::oracle_mean;
+use crate::teach::eval::{oracle_cost_mean, oracle_mean};
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
 use crate::teach::Teacher;
@@ -148,6 +148,8 @@ pub struct App {
     status: Status,
     watch: Watch,
     oracle: f64,
+    /// Mean least cost of the test tasks (the oracle's steps on a unit-cost map).
+    oracle_cost: f64,
     signal: Option<i32>,
     /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
     teacher: SimulatedTeacher,
@@ -164,6 +166,7 @@ impl App {
     /// A session that goes on from `protocol` (a loaded save).
     pub fn resume(world: Arc<World>, protocol: Protocol, auto: bool) -> Self {
         let oracle = oracle_mean(&world);
+        let oracle_cost = oracle_cost_mean(&world);
         let start = world.mdp.start;
         let mut app = App {
             world,
@@ -186,6 +189,7 @@ impl App {
             status: Status::default(),
             watch: Watch { auto, wait: 0 },
             oracle,
+            oracle_cost,
             signal: None,
             teacher: TeacherKind::Expert.build(teacher_seed(0)),
         };
@@ -422,15 +426,21 @@ impl App {
                         self.learned.reward = Some(reward);
                         self.learned.plan = Some(plan);
                         self.view.anim = 0;
-                        let mean = self
-                            .protocol
-                            .curve()
-                            .last()
-                            .map_or(f64::NAN, |p| p.eval.mean_steps);
-                        self.status.message = format!(
-                            "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps (oracle {:.1}).",
-                            self.oracle
-                        );
+                        let last = self.protocol.curve().last();
+                        let mean = last.map_or(f64::NAN, |p| p.eval.mean_steps);
+                        self.status.message = if self.world.mdp.unit_costs() {
+                            format!(
+                                "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps (oracle {:.1}).",
+                                self.oracle
+                            )
+                        } else {
+                            // On a terrain map the true cost is what counts, beside the steps.
+                            let cost = last.map_or(f64::NAN, |p| p.eval.mean_cost);
+                            format!(
+                                "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps, cost {cost:.1} (oracle {:.1}).",
+                                self.oracle_cost
+                            )
+                        };
                         if let Need::PartialDemo(r) = self.protocol.need() {
                             self.status.message =
                                 format!("{} {}", self.status.message, self.request_text(&r));

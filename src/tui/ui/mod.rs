@@ -5,6 +5,7 @@ pub mod geometry;
 pub mod heatmap;
 pub mod overlays;
 pub mod status;
+pub mod terrain;
 pub mod training;
 pub mod world;
 

@@ -1,8 +1,10 @@
 //! The world view: grid cells two columns wide, or the parking lot in half-block pixels, with
-//! walls, start, goal, stars, demonstrations, the agent's attempts and the optional overlays.
+//! walls, start, goal, stars, demonstrations, the agent's attempts and the optional overlays;
+//! terrain classes as quiet backgrounds, named with their costs in the bottom border's legend.
 
 use super::geometry::{ViewGeom, ViewKind};
 use super::heatmap::{heat_color, Normaliser};
+use super::terrain::terrain_color;
 use crate::irl::rollout::rollout_greedy;
 use crate::teach::eval::eval_cap;
 use crate::tui::app::{App, Screen};
@@ -10,7 +12,7 @@ use crate::world::grid::GridLayout;
 use crate::world::{Layout, ParkingLayout, Pose, StateId, Trajectory};
 use ratatui::buffer::Buffer;
 use ratatui::style::{Color, Modifier, Style};
-use ratatui::text::Line;
+use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Widget};
 
 /// Wall colour.
@@ -98,9 +100,11 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     } else {
         format!(" {} ", world.name)
     };
-    Block::bordered()
-        .title(Line::from(title))
-        .render(geom.panes.world, buf);
+    let mut block = Block::bordered().title(Line::from(title));
+    if let Some(legend) = terrain_legend(app) {
+        block = block.title_bottom(legend);
+    }
+    block.render(geom.panes.world, buf);
     match (&world.layout, geom.kind) {
         (Layout::Grid(g), ViewKind::Grid { .. }) => render_grid(app, g, geom, buf),
         (Layout::Parking(p), ViewKind::Parking { scale, .. }) => {
@@ -108,6 +112,27 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
         }
         _ => {}
     }
+}
+
+/// The legend of a terrain map: a swatch, the name and the entry cost of each class (the
+/// person teaching sees the costs, the learners never do); `None` on a plain map.
+fn terrain_legend(app: &App) -> Option<Line<'static>> {
+    let Layout::Grid(g) = &app.world().layout else {
+        return None;
+    };
+    if g.terrains.is_empty() {
+        return None;
+    }
+    let tc = app.view().truecolor;
+    let mut spans = Vec::new();
+    for (k, t) in g.terrains.iter().enumerate() {
+        if k > 0 {
+            spans.push(Span::raw(" "));
+        }
+        spans.push(Span::styled("  ", Style::new().bg(terrain_color(t, k, tc))));
+        spans.push(Span::raw(format!(" {} {}", t.name, t.cost)));
+    }
+    Some(Line::from(spans))
 }
 
 fn put2(buf: &mut Buffer, x: u16, y: u16, sym: [&str; 2], style: Style) {
@@ -122,6 +147,20 @@ fn put2(buf: &mut Buffer, x: u16, y: u16, sym: [&str; 2], style: Style) {
             }
             cell.modifier.insert(style.add_modifier);
         }
+    }
+}
+
+/// The background of free cell `s`: its terrain class's colour, the terminal's own on plain.
+fn terrain_bg(g: &GridLayout, s: StateId, truecolor: bool) -> Color {
+    let k = g
+        .terrain
+        .get(s as usize)
+        .copied()
+        .flatten()
+        .map(usize::from);
+    match k.and_then(|k| g.terrains.get(k).map(|t| (k, t))) {
+        Some((k, t)) => terrain_color(t, k, truecolor),
+        None => Color::Reset,
     }
 }
 
@@ -146,7 +185,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                         n.at(rw.get(s as usize).copied().unwrap_or(0.0)),
                         tc,
                     )),
-                    None => Style::new().bg(Color::Reset),
+                    None => Style::new().bg(terrain_bg(g, s, tc)),
                 },
             };
             let sym = if g.state_at_cell(r, c).is_none() {
