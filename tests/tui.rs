@@ -1185,4 +1185,28 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
     let t = draw(&app, 100, 30);
     let screen = format!("{:?}", t.backend());
     assert!(screen.contains("The agent needs help"), "{screen}");
+    // The request names the attempt's true cost and the subtask's least cost, which it exceeds
+    // (or it missed its target).
+    let mdp = &w.mdp;
+    let targets = request.to.map_or_else(|| mdp.goals.clone(), |t| vec![t]);
+    let best = paths::cost_min(mdp, request.from, &targets).expect("reachable");
+    let cost = mdp.path_cost(&request.attempt.states);
+    assert!(cost > best || !targets.contains(&request.attempt.last()));
+    let said = format!(
+        "cost {} (best {})",
+        hiirl::tui::app::cost_text(cost),
+        hiirl::tui::app::cost_text(best)
+    );
+    assert!(
+        app.status().message.contains(&said),
+        "{}",
+        app.status().message
+    );
+}
+
+#[test]
+fn costs_are_shown_to_one_decimal_without_a_trailing_zero() {
+    assert_eq!(hiirl::tui::app::cost_text(41.0), "41");
+    assert_eq!(hiirl::tui::app::cost_text(40.8333), "40.8");
+    assert_eq!(hiirl::tui::app::cost_text(0.1 + 0.2), "0.3");
 }

@@ -155,6 +155,13 @@ pub struct App {
     teacher: SimulatedTeacher,
 }
 
+/// A cost to one decimal, without a trailing `.0` (`41`, `40.8`).
+pub fn cost_text(c: f64) -> String {
+    let t = format!("{c:.1}");
+    t.strip_suffix(".0")
+        .map_or_else(|| t.clone(), str::to_string)
+}
+
 impl App {
     /// A session on `world` with `method`; `auto` lets the automated expert answer everything.
     pub fn new(world: Arc<World>, method: Method, seed: u64, auto: bool) -> Self {
@@ -477,8 +484,12 @@ impl App {
     pub fn request_text(&self, r: &Request) -> String {
         let w = &self.world;
         let to = Target::from(r.to).label(|t| self.place_name(t));
+        // On a terrain map an attempt may reach its target and still struggle on cost: say it.
+        let cost = self.attempt_cost(r).map_or(String::new(), |(c, best)| {
+            format!(", cost {} (best {})", cost_text(c), cost_text(best))
+        });
         format!(
-            "The agent got stuck going from {} to {}: it ended at {} after {} steps. Draw the path from {} to {}.",
+            "The agent got stuck going from {} to {}: it ended at {} after {} steps{cost}. Draw the path from {} to {}.",
             self.place_name(r.from),
             to,
             w.state_label(r.attempt.last()),
@@ -486,6 +497,18 @@ impl App {
             self.place_name(r.from),
             to
         )
+    }
+
+    /// On a terrain map, the true cost of the request's failed attempt and the least cost of
+    /// its subtask (what the person teaching should beat); `None` on a unit-cost map.
+    pub fn attempt_cost(&self, r: &Request) -> Option<(f64, f64)> {
+        let mdp = &self.world.mdp;
+        if mdp.unit_costs() {
+            return None;
+        }
+        let targets = r.to.map_or_else(|| mdp.goals.clone(), |t| vec![t]);
+        let best = crate::world::paths::cost_min(mdp, r.from, &targets)?;
+        Some((mdp.path_cost(&r.attempt.states), best))
     }
 
     /// "star 2 (6, 9)", "the start (3, 2)" or a bare label.

@@ -44,11 +44,20 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
                     Line::from(format!("Steps so far: {steps}").bold()),
                     Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
                         .fg(Color::LightRed),
-                    Line::from(format!(
-                        "It got stuck at {} after {} steps (red path).",
-                        app.world().state_label(req.attempt.last()),
-                        req.attempt.len()
-                    )),
+                    Line::from(match app.attempt_cost(&req) {
+                        None => format!(
+                            "It got stuck at {} after {} steps (red path).",
+                            app.world().state_label(req.attempt.last()),
+                            req.attempt.len()
+                        ),
+                        Some((c, best)) => format!(
+                            "It ended at {} after {} steps, cost {} (best {}; red path).",
+                            app.world().state_label(req.attempt.last()),
+                            req.attempt.len(),
+                            crate::tui::app::cost_text(c),
+                            crate::tui::app::cost_text(best)
+                        ),
+                    }),
                     Line::from(format!("Draw the piece to {to}; e: let the expert.")),
                 ],
             )
