@@ -9,7 +9,7 @@ use super::event::{Event, WorkerMsg};
 use super::ui::geometry::{view_geometry, ViewGeom};
 use super::worker::Job;
 use crate::irl::SoftPlan;
-use crate::teach::eval::oracle_mean;
+use crate::teach::eval::{oracle_cost_mean, oracle_mean};
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
 use crate::teach::Teacher;
@@ -148,9 +148,18 @@ pub struct App {
     status: Status,
     watch: Watch,
     oracle: f64,
+    /// Mean least cost of the test tasks (the oracle's steps on a unit-cost map).
+    oracle_cost: f64,
     signal: Option<i32>,
     /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
     teacher: SimulatedTeacher,
+}
+
+/// A cost to one decimal, without a trailing `.0` (`41`, `40.8`).
+pub fn cost_text(c: f64) -> String {
+    let t = format!("{c:.1}");
+    t.strip_suffix(".0")
+        .map_or_else(|| t.clone(), str::to_string)
 }
 
 impl App {
@@ -164,6 +173,7 @@ impl App {
     /// A session that goes on from `protocol` (a loaded save).
     pub fn resume(world: Arc<World>, protocol: Protocol, auto: bool) -> Self {
         let oracle = oracle_mean(&world);
+        let oracle_cost = oracle_cost_mean(&world);
         let start = world.mdp.start;
         let mut app = App {
             world,
@@ -186,6 +196,7 @@ impl App {
             status: Status::default(),
             watch: Watch { auto, wait: 0 },
             oracle,
+            oracle_cost,
             signal: None,
             teacher: TeacherKind::Expert.build(teacher_seed(0)),
         };
@@ -422,15 +433,21 @@ impl App {
                         self.learned.reward = Some(reward);
                         self.learned.plan = Some(plan);
                         self.view.anim = 0;
-                        let mean = self
-                            .protocol
-                            .curve()
-                            .last()
-                            .map_or(f64::NAN, |p| p.eval.mean_steps);
-                        self.status.message = format!(
-                            "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps (oracle {:.1}).",
-                            self.oracle
-                        );
+                        let last = self.protocol.curve().last();
+                        let mean = last.map_or(f64::NAN, |p| p.eval.mean_steps);
+                        self.status.message = if self.world.mdp.unit_costs() {
+                            format!(
+                                "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps (oracle {:.1}).",
+                                self.oracle
+                            )
+                        } else {
+                            // On a terrain map the true cost is what counts, beside the steps.
+                            let cost = last.map_or(f64::NAN, |p| p.eval.mean_cost);
+                            format!(
+                                "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps, cost {cost:.1} (oracle {:.1}).",
+                                self.oracle_cost
+                            )
+                        };
                         if let Need::PartialDemo(r) = self.protocol.need() {
                             self.status.message =
                                 format!("{} {}", self.status.message, self.request_text(&r));
@@ -467,8 +484,12 @@ impl App {
     pub fn request_text(&self, r: &Request) -> String {
         let w = &self.world;
         let to = Target::from(r.to).label(|t| self.place_name(t));
+        // On a terrain map an attempt may reach its target and still struggle on cost: say it.
+        let cost = self.attempt_cost(r).map_or(String::new(), |(c, best)| {
+            format!(", cost {} (best {})", cost_text(c), cost_text(best))
+        });
         format!(
-            "The agent got stuck going from {} to {}: it ended at {} after {} steps. Draw the path from {} to {}.",
+            "The agent got stuck going from {} to {}: it ended at {} after {} steps{cost}. Draw the path from {} to {}.",
             self.place_name(r.from),
             to,
             w.state_label(r.attempt.last()),
@@ -476,6 +497,18 @@ impl App {
             self.place_name(r.from),
             to
         )
+    }
+
+    /// On a terrain map, the true cost of the request's failed attempt and the least cost of
+    /// its subtask (what the person teaching should beat); `None` on a unit-cost map.
+    pub fn attempt_cost(&self, r: &Request) -> Option<(f64, f64)> {
+        let mdp = &self.world.mdp;
+        if mdp.unit_costs() {
+            return None;
+        }
+        let targets = r.to.map_or_else(|| mdp.goals.clone(), |t| vec![t]);
+        let best = crate::world::paths::cost_min(mdp, r.from, &targets)?;
+        Some((mdp.path_cost(&r.attempt.states), best))
     }
 
     /// "star 2 (6, 9)", "the start (3, 2)" or a bare label.
