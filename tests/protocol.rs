@@ -624,3 +624,37 @@ fn tabular_hiirl_on_terrain16_asks_within_three_rounds() {
         assert!(cost > s.oracle_cost * 1.05, "seed {seed}: cost {cost}");
     }
 }
+
+/// `--attempt-starts all`: a round's attempts start from every training start, in the map's
+/// order; the default draws one at random (so the paper's runs are unchanged).
+#[test]
+fn attempts_from_all_training_starts_try_each_one_every_round() {
+    use hiirl::teach::AttemptStarts;
+    let w = world("terrain16.ron");
+    let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
+    let mut pcfg = cfg(1);
+    pcfg.attempt_starts = AttemptStarts::All;
+    let mut run = Run::new(&w, Method::HiIrl, pcfg, tcfg, 0).unwrap();
+    // Train round 0; its attempts follow at once.
+    run.run(&w, &mut AutoExpert, Some(1), &mut |_| {}).unwrap();
+    let firsts: std::collections::BTreeSet<_> = run
+        .protocol
+        .last_attempts()
+        .iter()
+        .map(|(t, _)| t.states[0])
+        .collect();
+    for s in &w.train_starts {
+        assert!(firsts.contains(s), "no attempt from {}", w.state_label(*s));
+    }
+    let mut drawn = Run::new(&w, Method::HiIrl, cfg(1), tcfg, 0).unwrap();
+    drawn
+        .run(&w, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    let drawn_firsts: std::collections::BTreeSet<_> = drawn
+        .protocol
+        .last_attempts()
+        .iter()
+        .map(|(t, _)| t.states[0])
+        .collect();
+    assert!(drawn_firsts.len() < w.train_starts.len());
+}

@@ -126,7 +126,12 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             &out.join(&stems[w]),
             &title,
             &bands(&mine),
-            first.oracle_steps,
+            first.judged_oracle(),
+            if first.judged_on_cost() {
+                "cost to complete the test tasks"
+            } else {
+                "steps to complete the test tasks"
+            },
         )?;
     }
     let mut md = summary_markdown(&runs, &command);

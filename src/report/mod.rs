@@ -64,11 +64,12 @@ pub fn bands(runs: &[&RunSummary]) -> Vec<Band> {
                 .copied()
                 .filter(|r| r.method == method)
                 .collect();
-            let rounds = rs.iter().map(|r| r.curve.len()).min()?;
+            let rounds = rs.iter().map(|r| r.judged_curve().len()).min()?;
             let points = (0..rounds)
                 .map(|i| {
-                    let mut xs: Vec<f64> = rs.iter().map(|r| r.curve[i].0 as f64).collect();
-                    let mut ys: Vec<f64> = rs.iter().map(|r| r.curve[i].1).collect();
+                    let mut xs: Vec<f64> =
+                        rs.iter().map(|r| r.judged_curve()[i].0 as f64).collect();
+                    let mut ys: Vec<f64> = rs.iter().map(|r| r.judged_curve()[i].1).collect();
                     let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
                     let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                     (median(&mut xs), median(&mut ys), lo, hi)
@@ -96,6 +97,7 @@ pub fn draw_figure<DB: DrawingBackend>(
     title: &str,
     bands: &[Band],
     oracle: f64,
+    y_desc: &str,
 ) -> Result<(), String> {
     register_font();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -119,7 +121,7 @@ pub fn draw_figure<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc("demonstration steps")
-        .y_desc("steps to complete the test tasks")
+        .y_desc(y_desc)
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| e.to_string())?;
@@ -180,12 +182,14 @@ pub fn draw_figure<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Write `stem.svg` and `stem.png` for one map.
+/// Write `stem.svg` and `stem.png` for one map (`y_desc` names the y axis: test steps, or test
+/// cost on terrain).
 pub fn write_figures(
     stem: &Path,
     title: &str,
     bands: &[Band],
     oracle: f64,
+    y_desc: &str,
 ) -> Result<(), ReportError> {
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
@@ -198,6 +202,7 @@ pub fn write_figures(
         title,
         bands,
         oracle,
+        y_desc,
     )
     .map_err(|m| err(&svg, m))?;
     draw_figure(
@@ -205,6 +210,7 @@ pub fn write_figures(
         title,
         bands,
         oracle,
+        y_desc,
     )
     .map_err(|m| err(&png, m))?;
     Ok(())
@@ -228,12 +234,18 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
     out.push_str("A run reaches the oracle at the first round whose mean test cost is within 5% of the mean least cost from the test starts (on maps without terrain, cost is steps: within 5% of the mean shortest path). Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");
     for map in maps {
         let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.map == map).collect();
-        let oracle = rs.first().map_or(0.0, |r| r.oracle_steps);
+        let oracle = rs.first().map_or(0.0, |r| r.judged_oracle());
         let net = rs.first().map_or("", |r| r.net.name());
+        // On terrain the runs are judged on cost, and the table says so.
+        let unit = if rs.first().is_some_and(|r| r.judged_on_cost()) {
+            "cost"
+        } else {
+            "steps"
+        };
         out.push_str(&format!(
-            "## {map} (net {net}, oracle {oracle:.1} steps)\n\n"
+            "## {map} (net {net}, oracle {oracle:.1} {unit})\n\n"
         ));
-        out.push_str("| method | demo steps to oracle | reached | final demo steps | final test steps | mean run time |\n|---|---|---|---|---|---|\n");
+        out.push_str(&format!("| method | demo steps to oracle | reached | final demo steps | final test {unit} | mean run time |\n|---|---|---|---|---|---|\n"));
         for b in bands(&rs) {
             let mine: Vec<&&RunSummary> = rs.iter().filter(|r| r.method == b.method).collect();
             let mut hit: Vec<f64> = mine
@@ -253,7 +265,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
                 .collect();
             let mut fin_t: Vec<f64> = mine
                 .iter()
-                .filter_map(|r| r.curve.last().map(|p| p.1))
+                .filter_map(|r| r.judged_curve().last().map(|p| p.1))
                 .collect();
             let secs = mine.iter().map(|r| r.seconds).sum::<f64>() / mine.len().max(1) as f64;
             out.push_str(&format!(

@@ -305,3 +305,29 @@ impl Run {
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
+
+impl RunSummary {
+    /// Whether the map has terrain costs, so runs are judged on cost rather than steps.
+    pub fn judged_on_cost(&self) -> bool {
+        !self.cost_curve.is_empty() && self.oracle_cost != self.oracle_steps
+    }
+
+    /// The oracle the run is judged against: the mean least cost on terrain, else the mean
+    /// shortest path (the two agree on unit-cost maps).
+    pub fn judged_oracle(&self) -> f64 {
+        if self.judged_on_cost() {
+            self.oracle_cost
+        } else {
+            self.oracle_steps
+        }
+    }
+
+    /// `[demonstration steps, mean test cost]` on terrain, else `[.., mean test steps]`.
+    pub fn judged_curve(&self) -> &[(usize, f64)] {
+        if self.judged_on_cost() {
+            &self.cost_curve
+        } else {
+            &self.curve
+        }
+    }
+}

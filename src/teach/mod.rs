@@ -16,7 +16,8 @@ pub mod teacher;
 pub use eval::{evaluate, Evaluation};
 pub use imperfect::{SimulatedTeacher, TeacherKind};
 pub use protocol::{
-    Answer, AttemptStarts, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig, Request,
+    Answer, AttemptStarts, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig,
+    Request,
 };
 pub use recorded::Recorded;
 pub use teacher::{AutoExpert, Teacher};

@@ -52,9 +52,7 @@ impl Method {
 }
 
 /// Where a round's attempts (Algorithm 1's Step 2) start.
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 pub enum AttemptStarts {
     /// `attempts` training starts drawn at random from the seed each round (the paper's).
     #[default]
