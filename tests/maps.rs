@@ -5,7 +5,7 @@ use crate::support;
 use hiirl::world::limits;
 use hiirl::world::map_file::{load_world, parse_world, parse_world_bytes};
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
-use hiirl::world::{grid, Layout, World, N_ACTIONS};
+use hiirl::world::{grid, Geometry, World, N_ACTIONS};
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -15,8 +15,8 @@ fn load(path: &str) -> World {
 
 fn grid_of(world: &World) -> &grid::GridLayout {
     match &world.layout {
-        Layout::Grid(g) => g,
-        Layout::Parking(_) => panic!("{} is not a grid map", world.name),
+        Geometry::Grid(g) => g,
+        Geometry::Parking(_) => panic!("{} is not a grid map", world.name),
     }
 }
 

@@ -503,8 +503,8 @@ fn on_terrain_an_attempt_within_its_step_budget_struggles_on_cost() {
     let mixed = plan_from(&w, |s| {
         // Above the belt row 10 (cells J can reach without passing it) head for J.
         let (r, _) = match &w.layout {
-            hiirl::world::Layout::Grid(g) => g.cell_of(s),
-            hiirl::world::Layout::Parking(_) => unreachable!(),
+            hiirl::world::Geometry::Grid(g) => g.cell_of(s),
+            hiirl::world::Geometry::Parking(_) => unreachable!(),
         };
         if r < 10 && dist_j[s as usize] != paths::UNREACHED {
             to_j.greedy_action(s)

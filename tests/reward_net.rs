@@ -149,7 +149,7 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
     let mdp = &w.mdp;
     let demo = expert(&w);
     let grid = match &w.layout {
-        hiirl::world::Layout::Grid(g) => g.clone(),
+        hiirl::world::Geometry::Grid(g) => g.clone(),
         _ => unreachable!(),
     };
     let corner = grid.state_at[grid.cols + 10].expect("(1, 10) is free");

@@ -4,14 +4,14 @@
 use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
 use hiirl::teach::{Giver, Method, Need};
 use hiirl::tui::app::keys::KEYS;
-use hiirl::tui::app::{line_steps, App, Command, Mode, Screen};
+use hiirl::tui::app::{line_steps, App, Effect, Mode, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::ui::heatmap::heat_color;
 use hiirl::tui::ui::world::{CAR, GOAL, PARKED, WALL};
 use hiirl::tui::worker::{Job, Worker};
 use hiirl::world::map_file::load_world;
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
-use hiirl::world::{Layout, StateId, Target, World};
+use hiirl::world::{Geometry, StateId, Target, World};
 use ratatui::backend::TestBackend;
 use ratatui::crossterm::event::{
     KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
@@ -99,7 +99,7 @@ fn arrow(a: u8) -> KeyCode {
 }
 
 fn cell_xy(app: &App, s: StateId) -> (u16, u16) {
-    let Layout::Grid(g) = &app.world().layout else {
+    let Geometry::Grid(g) = &app.world().layout else {
         panic!("grid map expected")
     };
     let (r, c) = g.cell_of(s);
@@ -109,7 +109,7 @@ fn cell_xy(app: &App, s: StateId) -> (u16, u16) {
 }
 
 fn state_at(world: &World, r: usize, c: usize) -> StateId {
-    let Layout::Grid(g) = &world.layout else {
+    let Geometry::Grid(g) = &world.layout else {
         panic!("grid map expected")
     };
     g.state_at_cell(r, c).expect("free cell")
@@ -195,7 +195,7 @@ fn training_screen() {
     let _ = app.update(ch('e'));
     let _ = app.update(ch('e'));
     let cmds = app.update(key(KeyCode::Enter));
-    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+    assert!(matches!(cmds.as_slice(), [Effect::Train(_)]), "{cmds:?}");
     let _ = app.update(Event::Worker(WorkerMsg::Progress {
         round: 0,
         iter: 30,
@@ -345,7 +345,7 @@ fn parking_drawing_screen() {
     insta::assert_snapshot!("parking_drawing", t.backend());
     // Colours: the bay's outline green, the car magenta, parked cars blue, all in half blocks.
     let w = world("parking");
-    let Layout::Parking(p) = &w.layout else {
+    let Geometry::Parking(p) = &w.layout else {
         panic!("parking expected")
     };
     let geom = app.geometry().expect("fits");
@@ -382,14 +382,14 @@ fn quit_asks_whether_to_save() {
     let _ = app.update(ch('q'));
     let cmds = app.update(ch('y'));
     assert!(app.should_quit());
-    assert!(cmds.iter().any(|c| matches!(c, Command::Save)));
+    assert!(cmds.iter().any(|c| matches!(c, Effect::Save)));
     let mut app = app_on("grid12", Method::HiIrl, 100, 30);
     let cmds = app.update(Event::Key(KeyEvent::new(
         KeyCode::Char('c'),
         KeyModifiers::CONTROL,
     )));
     assert!(app.should_quit());
-    assert!(cmds.iter().any(|c| matches!(c, Command::Quit)));
+    assert!(cmds.iter().any(|c| matches!(c, Effect::Quit)));
 }
 
 /// SIGTERM, SIGHUP and SIGINT give the commands Ctrl-C gives (stop the round, save, quit), on
@@ -401,7 +401,7 @@ fn signal_quits_and_saves_like_ctrl_c() {
     use hiirl::tui::signals::{SIGHUP, SIGINT, SIGTERM};
     let ctrl_c = Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL));
     let names =
-        |cmds: &[Command]| -> Vec<String> { cmds.iter().map(|c| format!("{c:?}")).collect() };
+        |cmds: &[Effect]| -> Vec<String> { cmds.iter().map(|c| format!("{c:?}")).collect() };
     for sig in [SIGTERM, SIGHUP, SIGINT] {
         for training in [false, true] {
             let at = |training: bool| {
@@ -410,7 +410,7 @@ fn signal_quits_and_saves_like_ctrl_c() {
                     let _ = app.update(ch('e'));
                     let _ = app.update(ch('e'));
                     let cmds = app.update(key(KeyCode::Enter));
-                    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+                    assert!(matches!(cmds.as_slice(), [Effect::Train(_)]), "{cmds:?}");
                 }
                 app
             };
@@ -551,7 +551,7 @@ fn scripted_grid12_session() {
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     assert_eq!(app.marking().marks.len(), 3);
     let cmds = app.update(key(KeyCode::Enter));
-    let Some(Command::Train(job)) = cmds.first() else {
+    let Some(Effect::Train(job)) = cmds.first() else {
         panic!("training should start, got {cmds:?}");
     };
     assert_eq!(job.demos, vec![drawn.clone()]);
@@ -598,7 +598,7 @@ fn scripted_grid12_session() {
     } else {
         cmds
     };
-    let Some(Command::Train(job)) = cmds.first() else {
+    let Some(Effect::Train(job)) = cmds.first() else {
         panic!("training should start again, got {cmds:?}");
     };
     assert_eq!(job.demos.len(), givers.len());
@@ -647,7 +647,7 @@ fn watch_to_the_end(method: Method) {
     for _ in 0..400 {
         let mut cmds = app.update(Event::Tick);
         while let Some(c) = cmds.pop() {
-            if let Command::Train(job) = c {
+            if let Effect::Train(job) = c {
                 trains += 1;
                 cmds.extend(app.update(trained(&w, job.round, expert_plan(&w))));
             }
@@ -702,7 +702,7 @@ fn geometry_round_trips() {
     assert_eq!(app.screen(), Screen::Marking);
     let w = world("parking");
     let target = w.subgoals[1];
-    let Layout::Parking(p) = &w.layout else {
+    let Geometry::Parking(p) = &w.layout else {
         panic!("parking")
     };
     let pose = p.pose_of(target).expect("pose");
@@ -832,7 +832,7 @@ fn worker_panic_is_reported_not_fatal() {
     );
     // r retries: a new training command.
     let cmds = app.update(ch('r'));
-    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+    assert!(matches!(cmds.as_slice(), [Effect::Train(_)]), "{cmds:?}");
 }
 
 /// Frame rendering speed with the heatmap on (run in release:
@@ -893,20 +893,20 @@ fn rollout_animation_plays_then_training_resumes() {
     let cell = &t.backend().buffer()[(x, y)];
     assert_eq!((cell.symbol(), cell.fg), ("@", Color::White));
     let cmds = app.update(key(KeyCode::Tab));
-    assert!(matches!(cmds.as_slice(), [Command::Train(_)]), "{cmds:?}");
+    assert!(matches!(cmds.as_slice(), [Effect::Train(_)]), "{cmds:?}");
 }
 
 /// Run `cmds` the way the TUI's event loop does (trainings and saves go to the worker).
-fn run_cmds(cmds: Vec<Command>, worker: &Worker, save: &hiirl::tui::worker::SaveJob, app: &App) {
+fn run_cmds(cmds: Vec<Effect>, worker: &Worker, save: &hiirl::tui::worker::SaveJob, app: &App) {
     for cmd in cmds {
         match cmd {
-            Command::Train(job) => worker.train(job),
-            Command::CancelTraining => worker.cancel(),
-            Command::Save => worker.save(hiirl::tui::worker::SaveJob {
+            Effect::Train(job) => worker.train(job),
+            Effect::CancelTraining => worker.cancel(),
+            Effect::Save => worker.save(hiirl::tui::worker::SaveJob {
                 protocol: app.protocol().clone(),
                 ..save.clone()
             }),
-            Command::Quit => {}
+            Effect::Quit => {}
         }
     }
 }
@@ -918,7 +918,7 @@ fn drive_until(
     worker: &Worker,
     rx: &std::sync::mpsc::Receiver<Event>,
     save: &hiirl::tui::worker::SaveJob,
-    first: Vec<Command>,
+    first: Vec<Effect>,
     rounds: usize,
 ) {
     run_cmds(first, worker, save, app);
@@ -1008,7 +1008,7 @@ fn teach_load_trains_the_next_round() {
     };
     let first = app.start();
     drive_until(&mut app, &worker, &rx, &save, first, 1);
-    run_cmds(vec![Command::Save], &worker, &save, &app);
+    run_cmds(vec![Effect::Save], &worker, &save, &app);
     loop {
         match rx
             .recv_timeout(Duration::from_secs(60))
@@ -1031,7 +1031,7 @@ fn teach_load_trains_the_next_round() {
 fn terrain16_cells_have_their_class_colour_and_the_legend_names_them() {
     use hiirl::tui::ui::terrain::terrain_color;
     let w = world("terrain16");
-    let Layout::Grid(g) = &w.layout else {
+    let Geometry::Grid(g) = &w.layout else {
         panic!("terrain16 is a grid")
     };
     let class = |name: &str| {
@@ -1139,7 +1139,7 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
     let _ = app.update(ch('e'));
     assert_eq!(app.marking().marks, w.subgoals);
     let cmds = app.update(key(KeyCode::Enter));
-    assert!(matches!(cmds.first(), Some(Command::Train(_))), "{cmds:?}");
+    assert!(matches!(cmds.first(), Some(Effect::Train(_))), "{cmds:?}");
     run_cmds(cmds, &worker, &save, &app);
     let deadline = std::time::Instant::now() + Duration::from_secs(60);
     let request = loop {

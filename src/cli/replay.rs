@@ -8,7 +8,7 @@ use super::args::{float_flag, progress, ranged, RunArgs};
 use anyhow::Result;
 use clap::Args;
 use hiirl::store::{MapSource, SessionLock};
-use hiirl::teach::driver::{Event, Run, RunError};
+use hiirl::teach::driver::{Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::{AttemptStarts, Need, Teacher};
@@ -237,9 +237,9 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     let left = pcfg.rounds + 1 - p.run.protocol.curve().len().min(pcfg.rounds + 1);
     let bar = progress((rounds.unwrap_or(left).min(left) * iters) as u64, "it");
     bar.set_message(format!("{} on {}", method.label(), world.name));
-    let mut on_event = |e: Event| match e {
-        Event::Iter { .. } => bar.inc(1),
-        Event::Round {
+    let mut on_event = |e: Progress| match e {
+        Progress::Iter { .. } => bar.inc(1),
+        Progress::Round {
             round,
             demo_steps,
             test_steps,

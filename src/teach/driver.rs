@@ -13,7 +13,7 @@ use std::time::Instant;
 
 /// What happened, for progress displays.
 #[derive(Debug, Clone)]
-pub enum Event<'a> {
+pub enum Progress<'a> {
     /// A training iteration finished.
     Iter {
         /// The protocol's round.
@@ -175,7 +175,7 @@ impl Run {
         &mut self,
         world: &World,
         max_rounds: Option<usize>,
-        on_event: &mut dyn FnMut(Event),
+        on_event: &mut dyn FnMut(Progress),
     ) -> Result<(), RunError> {
         let mut teacher = self.take_teacher();
         let out = self.run(world, &mut teacher, max_rounds, on_event);
@@ -211,7 +211,7 @@ impl Run {
         world: &World,
         teacher: &mut dyn Teacher,
         max_rounds: Option<usize>,
-        on_event: &mut dyn FnMut(Event),
+        on_event: &mut dyn FnMut(Progress),
     ) -> Result<(), RunError> {
         let mut trained = 0;
         loop {
@@ -239,19 +239,19 @@ impl Run {
     pub fn train(
         &mut self,
         world: &World,
-        on_event: &mut dyn FnMut(Event),
+        on_event: &mut dyn FnMut(Progress),
     ) -> Result<(), RunError> {
         let round = self.protocol.round();
         let demos = self.protocol.demo_trajs();
         let failures = self.protocol.training_failures();
         self.trainer
             .train_round(world, &demos, &failures, None, |r| {
-                on_event(Event::Iter { round, report: r })
+                on_event(Progress::Iter { round, report: r })
             })?;
         let plan = self.trainer.plan(world);
         self.protocol.answer(world, Answer::Trained(plan))?;
         if let Some(p) = self.protocol.curve().last() {
-            on_event(Event::Round {
+            on_event(Progress::Round {
                 round: p.round,
                 demo_steps: p.demo_steps,
                 test_steps: p.eval.mean_steps,

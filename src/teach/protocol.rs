@@ -103,8 +103,8 @@ impl ProtocolConfig {
     /// the parking lot, whose subtasks are longer (up to 60 steps).
     pub fn for_world(world: &World) -> Self {
         let default_thr = match world.layout {
-            crate::world::Layout::Grid(_) => 4,
-            crate::world::Layout::Parking(_) => 10,
+            crate::world::Geometry::Grid(_) => 4,
+            crate::world::Geometry::Parking(_) => 10,
         };
         ProtocolConfig {
             step_thr: world.settings.step_thr.unwrap_or(default_thr),

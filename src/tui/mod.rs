@@ -21,7 +21,7 @@ use crate::irl::net::NetKind;
 use crate::store::MapSource;
 use crate::teach::Method;
 use crate::world::{MapError, World};
-use app::{App, Command};
+use app::{App, Effect};
 use event::{Event, WorkerMsg};
 use ratatui::backend::TestBackend;
 use ratatui::Terminal;
@@ -438,16 +438,16 @@ fn event_loop(
     loop {
         for cmd in pending.drain(..) {
             match cmd {
-                Command::Train(job) => {
+                Effect::Train(job) => {
                     *in_flight = true;
                     worker.train(job);
                 }
-                Command::CancelTraining => worker.cancel(),
+                Effect::CancelTraining => worker.cancel(),
                 // On quit the caller saves; otherwise save now, or after the running round
                 // (so the protocol and the weights saved belong together).
-                Command::Save if app.should_quit() => save_asked = true,
-                Command::Save => save_pending = true,
-                Command::Quit => {}
+                Effect::Save if app.should_quit() => save_asked = true,
+                Effect::Save => save_pending = true,
+                Effect::Quit => {}
             }
         }
         // A quit is seen before the next draw (after a hang-up there is no terminal to draw on).

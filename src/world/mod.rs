@@ -21,7 +21,7 @@ use grid::GridLayout;
 
 /// What a renderer and the reward net need to know about a world beyond its MDP.
 #[derive(Debug, Clone)]
-pub enum Layout {
+pub enum Geometry {
     /// A grid world: cells, walls, and the cell of each state.
     Grid(GridLayout),
     /// The parking lot: the raster, the car, and the pose of each state.
@@ -38,7 +38,7 @@ pub struct World {
     /// The tabular MDP.
     pub mdp: Mdp,
     /// Geometry for rendering and for the reward net's inputs.
-    pub layout: Layout,
+    pub layout: Geometry,
     /// The human-specified critical subgoals, in the order a path from the start meets them.
     pub subgoals: Vec<StateId>,
     /// Start states of the test tasks (disjoint from `train_starts`).
@@ -53,19 +53,19 @@ impl World {
     /// Names of the five actions in this world, indexed by action.
     pub fn action_names(&self) -> [&'static str; N_ACTIONS] {
         match self.layout {
-            Layout::Grid(_) => grid::ACTION_NAMES,
-            Layout::Parking(_) => parking::ACTION_NAMES,
+            Geometry::Grid(_) => grid::ACTION_NAMES,
+            Geometry::Parking(_) => parking::ACTION_NAMES,
         }
     }
 
     /// A short human-readable label of a state: `(row, col)` on a grid, `x,y,heading` for a car pose.
     pub fn state_label(&self, s: StateId) -> String {
         match &self.layout {
-            Layout::Grid(g) => {
+            Geometry::Grid(g) => {
                 let (r, c) = g.cell_of(s);
                 format!("({r}, {c})")
             }
-            Layout::Parking(p) => {
+            Geometry::Parking(p) => {
                 let pose = p.poses[s as usize];
                 format!("(x {}, y {}, h {})", pose.x, pose.y, pose.heading)
             }

@@ -3,7 +3,7 @@
 //! also lists the terrain classes and the optimal costs (on unit-cost maps cost equals steps).
 
 use super::paths::{self, Predecessors, UNREACHED};
-use super::{Layout, Pose, StateId, World};
+use super::{Geometry, Pose, StateId, World};
 use serde::Serialize;
 
 /// A place of the summary: its state id, a label, and its cell or pose.
@@ -91,8 +91,8 @@ pub struct Info {
 /// The summary place of state `s`.
 fn place_info(world: &World, s: StateId) -> PlaceInfo {
     let (cell, pose) = match &world.layout {
-        Layout::Grid(g) => (Some(g.cell_of(s)), None),
-        Layout::Parking(p) => (None, p.poses.get(s as usize).copied()),
+        Geometry::Grid(g) => (Some(g.cell_of(s)), None),
+        Geometry::Parking(p) => (None, p.poses.get(s as usize).copied()),
     };
     PlaceInfo {
         state: s,
@@ -117,7 +117,7 @@ pub fn summarise(world: &World) -> Info {
     };
     let places = |v: &[StateId]| v.iter().map(|&s| place_info(world, s)).collect::<Vec<_>>();
     let terrain = match &world.layout {
-        Layout::Grid(g) => g
+        Geometry::Grid(g) => g
             .terrains
             .iter()
             .enumerate()
@@ -132,7 +132,7 @@ pub fn summarise(world: &World) -> Info {
                     .count(),
             })
             .collect(),
-        Layout::Parking(_) => Vec::new(),
+        Geometry::Parking(_) => Vec::new(),
     };
     let test_optimal_cost: Vec<Option<f64>> = world.test_starts.iter().map(|&s| cost(s)).collect();
     // As `teach::eval::oracle_cost_mean` computes it (an unreachable test start makes it infinite).
@@ -148,13 +148,13 @@ pub fn summarise(world: &World) -> Info {
         .sum::<f64>()
         / world.test_starts.len().max(1) as f64;
     let (kind, size, target, tolerance) = match &world.layout {
-        Layout::Grid(g) => (
+        Geometry::Grid(g) => (
             format!("grid {}x{}", g.rows, g.cols),
             (g.rows, g.cols),
             None,
             None,
         ),
-        Layout::Parking(p) => (
+        Geometry::Parking(p) => (
             format!("parking {}x{}", p.width, p.height),
             (p.width, p.height),
             Some(p.target),
@@ -220,7 +220,7 @@ mod tests {
     fn a_terrain_summary_counts_the_classes_and_its_costs_exceed_its_steps() {
         let world = map("terrain16.ron");
         let info = summarise(&world);
-        let Layout::Grid(g) = &world.layout else {
+        let Geometry::Grid(g) = &world.layout else {
             panic!("terrain16 is a grid")
         };
         assert_eq!(info.terrain.len(), g.terrains.len());

@@ -11,7 +11,7 @@
 use super::features::{coord, grid_planes, parking_planes, pose_centre};
 use super::layers::{conv, ConvBlock, Params};
 use super::{NetError, NetKind, NetOutput, NetShape, RewardNet};
-use crate::world::{Layout, ParkingLayout, World};
+use crate::world::{Geometry, ParkingLayout, World};
 use candle_core::{Device, Tensor};
 use candle_nn::Conv2d;
 
@@ -62,7 +62,7 @@ impl MapFcn {
             headings,
             readout,
         } = match &world.layout {
-            Layout::Grid(g) => {
+            Geometry::Grid(g) => {
                 let (h, w) = (g.rows, g.cols);
                 let planes = grid_planes(g, &world.mdp.goals);
                 let n_planes = 4 + planes.terrain.len();
@@ -86,7 +86,7 @@ impl MapFcn {
                     },
                 }
             }
-            Layout::Parking(p) => {
+            Geometry::Parking(p) => {
                 let g = PARKING_GRID;
                 let planes = parking_planes(p, g);
                 let mut data = Vec::with_capacity(5 * g * g);

@@ -10,7 +10,7 @@
 use super::features::{car_planes, grid_planes, parking_planes};
 use super::layers::{dense, ConvBlock, Params};
 use super::{NetError, NetKind, NetOutput, NetShape, RewardNet};
-use crate::world::{Layout, World};
+use crate::world::{Geometry, World};
 use candle_core::{Device, Tensor};
 use candle_nn::Linear;
 
@@ -34,7 +34,7 @@ impl StateCnn {
         let mut params = Params::new(device);
         let n = world.mdp.n_states;
         let (images, strides): (Tensor, &[usize]) = match &world.layout {
-            Layout::Grid(g) => {
+            Geometry::Grid(g) => {
                 let (h, w) = (g.rows, g.cols);
                 let plane = h * w;
                 let planes = grid_planes(g, &world.mdp.goals);
@@ -57,7 +57,7 @@ impl StateCnn {
                     &[1, 2, 2],
                 )
             }
-            Layout::Parking(p) => {
+            Geometry::Parking(p) => {
                 let g = PARKING_IMAGE;
                 let planes = parking_planes(p, g);
                 let plane = g * g;

@@ -5,7 +5,7 @@ use super::{App, Draft, Mode, Screen};
 use crate::teach::protocol::{Answer, Giver, Need};
 use crate::world::grid::Dir;
 use crate::world::parking::{BACK, FORWARD, TURN_CCW, TURN_CW};
-use crate::world::{paths, Layout, StateId, Trajectory, World};
+use crate::world::{paths, Geometry, StateId, Trajectory, World};
 use ratatui::crossterm::event::{MouseButton, MouseEvent, MouseEventKind};
 use std::sync::Arc;
 
@@ -31,8 +31,8 @@ impl App {
     /// The action a movement key means in this world.
     fn move_action(&self, d: Dir) -> usize {
         match self.world.layout {
-            Layout::Grid(_) => d.action(),
-            Layout::Parking(_) => match d {
+            Geometry::Grid(_) => d.action(),
+            Geometry::Parking(_) => match d {
                 Dir::Up => FORWARD,
                 Dir::Down => BACK,
                 Dir::Left => TURN_CCW,
@@ -155,7 +155,7 @@ impl App {
     fn move_cursor(&mut self, d: Dir) {
         let cursor = self.marking.cursor;
         match &self.world.layout {
-            Layout::Grid(g) => {
+            Geometry::Grid(g) => {
                 // The cursor walks over walls too (it is not the agent), skipping to the next free cell.
                 let (dr, dc) = d.offset();
                 let (mut r, mut c) = d.from_cell(g.cell_of(cursor));
@@ -168,7 +168,7 @@ impl App {
                     c += dc;
                 }
             }
-            Layout::Parking(_) => {
+            Geometry::Parking(_) => {
                 let a = self.move_action(d);
                 let next = self.world.mdp.step(cursor, a);
                 if next == cursor {
@@ -208,7 +208,7 @@ impl App {
                 let Some(s) = geom.state_at(&self.world, m.column, m.row, cursor) else {
                     return;
                 };
-                let grid = matches!(self.world.layout, Layout::Grid(_));
+                let grid = matches!(self.world.layout, Geometry::Grid(_));
                 match self.screen() {
                     Screen::Marking => {
                         self.marking.cursor = s;
@@ -237,7 +237,7 @@ impl App {
     }
 
     fn drag_to(&mut self, s: StateId) {
-        let Layout::Grid(g) = &self.world.layout else {
+        let Geometry::Grid(g) = &self.world.layout else {
             return;
         };
         let (r, c) = g.cell_of(s);
@@ -248,7 +248,7 @@ impl App {
     /// a fast drag); stepping back onto the previous cell undoes instead.
     fn drag_to_cell(&mut self, r: usize, c: usize) {
         let world = Arc::clone(&self.world);
-        let Layout::Grid(g) = &world.layout else {
+        let Geometry::Grid(g) = &world.layout else {
             return;
         };
         let Some(d) = &self.drawing.draft else {
@@ -312,14 +312,14 @@ pub fn steps(n: usize) -> String {
 /// Why action `a` from `s` is refused, as a status-bar sentence.
 fn refusal(world: &World, s: StateId, a: usize) -> String {
     match &world.layout {
-        Layout::Grid(g) => {
+        Geometry::Grid(g) => {
             // Action 0 (stay) is never refused; treat anything else off the table as "right".
             let (tr, tc) = Dir::from_action(a)
                 .unwrap_or(Dir::Right)
                 .from_cell(g.cell_of(s));
             format!("Refused: ({tr}, {tc}) is a wall.")
         }
-        Layout::Parking(_) => format!(
+        Geometry::Parking(_) => format!(
             "Refused: {} would hit a line, a parked car or the edge of the lot.",
             world.action_names()[a]
         ),

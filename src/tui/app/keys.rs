@@ -1,7 +1,7 @@
 //! The key bindings as data: one table that both [`App`]'s key handling and the help overlay
 //! read, so the help cannot drift from the keys (as gitui's `KeysList` does).
 
-use super::{App, Command, Mode, Screen};
+use super::{App, Effect, Mode, Screen};
 use crate::world::grid::Dir;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
@@ -202,7 +202,7 @@ pub fn action_for(k: &KeyEvent) -> Option<Action> {
 
 impl App {
     /// A key press: the open overlay's keys first, then the table's.
-    pub(super) fn on_key(&mut self, k: KeyEvent, cmds: &mut Vec<Command>) {
+    pub(super) fn on_key(&mut self, k: KeyEvent, cmds: &mut Vec<Effect>) {
         if k.kind == KeyEventKind::Release {
             return;
         }
@@ -231,15 +231,15 @@ impl App {
     }
 
     /// The quit question's keys: y saves, n does not, Esc or c carries on.
-    fn confirm_key(&mut self, code: KeyCode, cmds: &mut Vec<Command>) {
+    fn confirm_key(&mut self, code: KeyCode, cmds: &mut Vec<Effect>) {
         match code {
             KeyCode::Char('y' | 'Y' | 'n' | 'N') => {
                 self.mode = Mode::Quit;
-                cmds.push(Command::CancelTraining);
+                cmds.push(Effect::CancelTraining);
                 if matches!(code, KeyCode::Char('y' | 'Y')) {
-                    cmds.push(Command::Save);
+                    cmds.push(Effect::Save);
                 }
-                cmds.push(Command::Quit);
+                cmds.push(Effect::Quit);
             }
             KeyCode::Esc | KeyCode::Char('c') => {
                 self.mode = Mode::Normal;
@@ -249,17 +249,17 @@ impl App {
         }
     }
 
-    fn save(&mut self, cmds: &mut Vec<Command>) {
+    fn save(&mut self, cmds: &mut Vec<Effect>) {
         self.status.message = if self.training.running {
             "Saving after this training round...".into()
         } else {
             "Saving...".into()
         };
-        cmds.push(Command::Save);
+        cmds.push(Effect::Save);
     }
 
     /// Do `action` on the current screen (a key that means nothing there is ignored).
-    fn act(&mut self, action: Action, cmds: &mut Vec<Command>) {
+    fn act(&mut self, action: Action, cmds: &mut Vec<Effect>) {
         match action {
             Action::Help => return self.mode = Mode::Help,
             Action::Quit => return self.mode = Mode::ConfirmQuit,
@@ -273,7 +273,7 @@ impl App {
             Screen::Marking => self.marking_action(action),
             Screen::Training => match action {
                 Action::CancelRound if self.training.running => {
-                    cmds.push(Command::CancelTraining);
+                    cmds.push(Effect::CancelTraining);
                     self.status.message = "Stopping this round after the current iteration.".into();
                 }
                 Action::Retry if self.status.error.is_some() => {

@@ -1,5 +1,5 @@
 //! The App model: the protocol, the demonstration being drawn, the stars, the training view, and
-//! [`App::update`], which turns one [`Event`] into state changes and [`Command`]s without any I/O.
+//! [`App::update`], which turns one [`Event`] into state changes and [`Effect`]s without any I/O.
 //! Drawing and marking live in [`draft`], the key table and its handling in [`keys`].
 
 pub mod draft;
@@ -27,7 +27,7 @@ pub const ANIM_TICKS: usize = 30;
 
 /// What the App asks its runner to do (the only way `update` has effects outside the model).
 #[derive(Debug, Clone)]
-pub enum Command {
+pub enum Effect {
     /// Train one round on the worker thread.
     Train(Job),
     /// Stop the running round after its current iteration.
@@ -204,7 +204,7 @@ impl App {
         // rounds) is not sent from here, so it must not count as running: `start` sends it.
         let mut ignored = Vec::new();
         app.sync(&mut ignored);
-        if ignored.iter().any(|c| matches!(c, Command::Train(_))) {
+        if ignored.iter().any(|c| matches!(c, Effect::Train(_))) {
             app.training = TrainView::default();
         }
         app.status.message = if auto {
@@ -221,7 +221,7 @@ impl App {
     }
 
     /// The commands the session needs right after it starts (e.g. a first training round).
-    pub fn start(&mut self) -> Vec<Command> {
+    pub fn start(&mut self) -> Vec<Effect> {
         let mut cmds = Vec::new();
         self.sync(&mut cmds);
         cmds
@@ -324,7 +324,7 @@ impl App {
     }
 
     /// Take one event; return what the runner must do. Never blocks, never does I/O.
-    pub fn update(&mut self, event: Event) -> Vec<Command> {
+    pub fn update(&mut self, event: Event) -> Vec<Effect> {
         let mut cmds = Vec::new();
         match event {
             // Input after a quit (a paste ending in Ctrl-C, say) must not change what is saved.
@@ -346,7 +346,7 @@ impl App {
     }
 
     /// Bring the App's own state in line with what the protocol needs next.
-    fn sync(&mut self, cmds: &mut Vec<Command>) {
+    fn sync(&mut self, cmds: &mut Vec<Effect>) {
         if self.should_quit() {
             return;
         }
@@ -381,13 +381,13 @@ impl App {
         }
     }
 
-    fn start_training(&mut self, cmds: &mut Vec<Command>) {
+    fn start_training(&mut self, cmds: &mut Vec<Effect>) {
         let round = self.protocol.round();
         let failures = self.protocol.training_failures();
         self.training.running = true;
         self.training.round = round;
         self.training.iter = 0;
-        cmds.push(Command::Train(Job {
+        cmds.push(Effect::Train(Job {
             round,
             demos: self.protocol.demo_trajs(),
             failures,
@@ -594,11 +594,11 @@ impl App {
 
     /// Ctrl-C and a signal: quit at once, and autosave what the last round did not (the running
     /// round stops after its current iteration).
-    pub(super) fn quit_and_save(&mut self, cmds: &mut Vec<Command>) {
+    pub(super) fn quit_and_save(&mut self, cmds: &mut Vec<Effect>) {
         self.mode = Mode::Quit;
-        cmds.push(Command::CancelTraining);
-        cmds.push(Command::Save);
-        cmds.push(Command::Quit);
+        cmds.push(Effect::CancelTraining);
+        cmds.push(Effect::Save);
+        cmds.push(Effect::Quit);
     }
 }
 

@@ -1,7 +1,7 @@
 //! Screen layout and the one mapping between terminal cells and world cells or pixels, used by
 //! rendering and by mouse input alike.
 
-use crate::world::{Layout, StateId, World};
+use crate::world::{Geometry, StateId, World};
 use ratatui::layout::Rect;
 
 /// Rows of the title bar.
@@ -62,16 +62,16 @@ pub struct ViewGeom {
 /// The size (columns, rows) the world needs at `scale` (1 for grids), without border.
 fn world_size(world: &World, scale: usize) -> (usize, usize) {
     match &world.layout {
-        Layout::Grid(g) => (2 * g.cols, g.rows),
-        Layout::Parking(p) => (p.width.div_ceil(scale), p.height.div_ceil(2 * scale)),
+        Geometry::Grid(g) => (2 * g.cols, g.rows),
+        Geometry::Parking(p) => (p.width.div_ceil(scale), p.height.div_ceil(2 * scale)),
     }
 }
 
 /// The smallest terminal (columns, rows) that shows `world` at all.
 pub fn min_size(world: &World) -> (u16, u16) {
     let scale = match world.layout {
-        Layout::Grid(_) => 1,
-        Layout::Parking(_) => MAX_PARKING_SCALE,
+        Geometry::Grid(_) => 1,
+        Geometry::Parking(_) => MAX_PARKING_SCALE,
     };
     let (w, h) = world_size(world, scale);
     (
@@ -90,14 +90,14 @@ pub fn view_geometry(world: &World, area: Rect) -> Option<ViewGeom> {
     let avail_w = (area.width - SIDE_COLS - 2) as usize;
     let avail_h = (main_h - 2) as usize;
     let (kind, (w, h)) = match &world.layout {
-        Layout::Grid(g) => (
+        Geometry::Grid(g) => (
             ViewKind::Grid {
                 rows: g.rows,
                 cols: g.cols,
             },
             world_size(world, 1),
         ),
-        Layout::Parking(p) => {
+        Geometry::Parking(p) => {
             let scale = (1..=MAX_PARKING_SCALE).find(|&s| {
                 let (w, h) = world_size(world, s);
                 w <= avail_w && h <= avail_h
@@ -177,11 +177,11 @@ impl ViewGeom {
     /// the pose with the heading of `like` whose car centre is nearest the pixel there.
     pub fn state_at(&self, world: &World, x: u16, y: u16, like: StateId) -> Option<StateId> {
         match &world.layout {
-            Layout::Grid(g) => {
+            Geometry::Grid(g) => {
                 let (r, c) = self.cell_at(x, y)?;
                 g.state_at_cell(r, c)
             }
-            Layout::Parking(p) => {
+            Geometry::Parking(p) => {
                 let (px, py) = self.pixel_at(x, y)?;
                 let heading = p.pose_of(like)?.heading;
                 let mut best: Option<(f32, StateId)> = None;

@@ -1,7 +1,7 @@
 //! The title bar and the status bar (the latest message and the keys that matter now).
 
 use crate::tui::app::{App, Mode, Screen};
-use crate::world::Layout;
+use crate::world::Geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
@@ -38,7 +38,7 @@ pub fn keys_hint(app: &App) -> &'static str {
     if app.mode() == Mode::Help {
         return "? or Esc closes the help";
     }
-    let parking = matches!(app.world().layout, Layout::Parking(_));
+    let parking = matches!(app.world().layout, Geometry::Parking(_));
     match app.screen() {
         Screen::Drawing { .. } if parking => {
             "↑/w forward ↓/s back ←/a turn left →/d turn right · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"

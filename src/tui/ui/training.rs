@@ -1,7 +1,7 @@
 //! The side panel's task and training views: what the person is asked, the gauge, the loss, the tries.
 
 use crate::tui::app::{App, Screen};
-use crate::world::Layout;
+use crate::world::Geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout as Split, Rect};
 use ratatui::style::{Color, Style, Stylize};
@@ -17,10 +17,10 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
                 "Demonstrate",
                 vec![
                     Line::from(match (&app.world().layout, app.draft()) {
-                        (Layout::Parking(_), _) => {
+                        (Geometry::Parking(_), _) => {
                             "Drive the car (magenta) into the empty bay (green outline).".into()
                         }
-                        (Layout::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
+                        (Geometry::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
                             format!(
                                 "Draw a full demonstration from {} (@) to the goal G.",
                                 app.world().state_label(d.traj.first())

@@ -9,7 +9,7 @@ use crate::irl::rollout::rollout_greedy;
 use crate::teach::eval::eval_cap;
 use crate::tui::app::{App, Screen};
 use crate::world::grid::GridLayout;
-use crate::world::{Layout, ParkingLayout, Pose, StateId, Trajectory};
+use crate::world::{Geometry, ParkingLayout, Pose, StateId, Trajectory};
 use ratatui::buffer::Buffer;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -106,8 +106,8 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     }
     block.render(geom.panes.world, buf);
     match (&world.layout, geom.kind) {
-        (Layout::Grid(g), ViewKind::Grid { .. }) => render_grid(app, g, geom, buf),
-        (Layout::Parking(p), ViewKind::Parking { scale, .. }) => {
+        (Geometry::Grid(g), ViewKind::Grid { .. }) => render_grid(app, g, geom, buf),
+        (Geometry::Parking(p), ViewKind::Parking { scale, .. }) => {
             render_parking(app, p, geom, scale, buf)
         }
         _ => {}
@@ -117,7 +117,7 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
 /// The legend of a terrain map: a swatch, the name and the entry cost of each class (the
 /// person teaching sees the costs, the learners never do); `None` on a plain map.
 fn terrain_legend(app: &App) -> Option<Line<'static>> {
-    let Layout::Grid(g) = &app.world().layout else {
+    let Geometry::Grid(g) = &app.world().layout else {
         return None;
     };
     if g.terrains.is_empty() {

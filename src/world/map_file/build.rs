@@ -4,7 +4,7 @@ use super::schema::{pose_label, ParkingSpec, Place, TerrainSpec};
 use super::Ctx;
 use crate::world::grid;
 use crate::world::parking::{self, CarSpec, ParkingLayout, Pose};
-use crate::world::{limits, Layout, MapError, Mdp};
+use crate::world::{limits, Geometry, MapError, Mdp};
 
 /// The legend of grid `cells` rows, as written in error messages.
 const GRID_LEGEND: &str = "'#' wall, '.' free, 'S' start, 'G' goal";
@@ -15,7 +15,7 @@ const RASTER_LEGEND: &str =
 /// A built world before its places are resolved, with where its start is written.
 pub(super) struct Built {
     pub(super) mdp: Mdp,
-    pub(super) layout: Layout,
+    pub(super) layout: Geometry,
     /// Source offset of the start (the `S` character or the `start:` pose).
     pub(super) start_at: Option<usize>,
     /// Human label of the start place.
@@ -320,7 +320,7 @@ pub(super) fn build_grid(
     let (mdp, layout) = grid::build_terrain(&rows, &terrains);
     Ok(Built {
         mdp,
-        layout: Layout::Grid(layout),
+        layout: Geometry::Grid(layout),
         start_at,
         start_label: Place::Cell(sr as u32, sc as u32).to_string(),
     })
@@ -500,7 +500,7 @@ pub(super) fn build_parking(ctx: &Ctx, spec: &ParkingSpec) -> Result<Built, MapE
     }
     Ok(Built {
         mdp,
-        layout: Layout::Parking(layout),
+        layout: Geometry::Parking(layout),
         start_at,
         start_label: pose_label(start),
     })

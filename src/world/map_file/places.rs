@@ -5,7 +5,7 @@ use super::schema::{MapFile, Place};
 use super::Ctx;
 use crate::world::grid::GridLayout;
 use crate::world::paths::{self, Predecessors, UNREACHED};
-use crate::world::{limits, Layout, MapError, ParkingLayout, Pose, StateId};
+use crate::world::{limits, Geometry, MapError, ParkingLayout, Pose, StateId};
 use std::collections::HashMap;
 
 /// The three place lists of a map file.
@@ -42,16 +42,16 @@ pub(super) struct Places {
 }
 
 /// The state of one place, or why it is not a usable state (a sentence naming the place).
-fn place_state(layout: &Layout, noun: &str, place: Place) -> Result<StateId, String> {
+fn place_state(layout: &Geometry, noun: &str, place: Place) -> Result<StateId, String> {
     match (layout, place) {
-        (Layout::Grid(g), Place::Cell(r, c)) => grid_state(g, noun, place, r as usize, c as usize),
-        (Layout::Grid(_), Place::Pose(_)) => Err(format!(
+        (Geometry::Grid(g), Place::Cell(r, c)) => grid_state(g, noun, place, r as usize, c as usize),
+        (Geometry::Grid(_), Place::Pose(_)) => Err(format!(
             "{noun} {place} is a car pose, but this is a grid map; write grid places as Cell(row, col)"
         )),
-        (Layout::Parking(_), Place::Cell(..)) => Err(format!(
+        (Geometry::Parking(_), Place::Cell(..)) => Err(format!(
             "{noun} {place} is a grid cell, but this is a parking map; write places as Pose(x: .., y: .., heading: ..)"
         )),
-        (Layout::Parking(p), Place::Pose(pose)) => parking_state(p, noun, place, pose),
+        (Geometry::Parking(p), Place::Pose(pose)) => parking_state(p, noun, place, pose),
     }
 }
 
