@@ -5,6 +5,7 @@
 //! [`Protocol::answer`] takes it. The automated expert, the person at the TUI, a test and a
 //! saved session all drive the same code.
 
+pub mod config;
 pub mod driver;
 pub mod eval;
 pub mod experiment;

@@ -13,6 +13,7 @@ use crate::teach::eval::{oracle_cost_mean, oracle_mean};
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
 use crate::teach::Teacher;
+pub use crate::tui::ui::terrain::cost_text;
 use crate::world::{StateId, Target, Trajectory, World};
 use ratatui::layout::Rect;
 use std::sync::Arc;
@@ -153,13 +154,6 @@ pub struct App {
     signal: Option<i32>,
     /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
     teacher: SimulatedTeacher,
-}
-
-/// A cost to one decimal, without a trailing `.0` (`41`, `40.8`).
-pub fn cost_text(c: f64) -> String {
-    let t = format!("{c:.1}");
-    t.strip_suffix(".0")
-        .map_or_else(|| t.clone(), str::to_string)
 }
 
 impl App {
@@ -603,40 +597,4 @@ impl App {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::world::map_file::load_world;
-    use crate::world::paths;
-
-    /// Watch mode asks the teacher it was given, not the expert: its first demonstration is the
-    /// noisy teacher's from the run's teacher seed, and the teacher's stream moved on.
-    #[test]
-    fn watch_mode_answers_with_the_teacher_it_was_given() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
-        let world = Arc::new(load_world(&path).unwrap());
-        let kind = TeacherKind::Noisy { eps: 0.3 };
-        let mut app = App::new(Arc::clone(&world), Method::HiIrl, 1, true);
-        app.set_teacher(kind.build(teacher_seed(1)));
-        let _ = app.update(Event::Resize(100, 30));
-        for _ in 0..4 * AUTO_PACE_TICKS {
-            let _ = app.update(Event::Tick);
-            if !app.protocol().demos().is_empty() {
-                break;
-            }
-        }
-        let demos = app.protocol().demos();
-        assert_eq!(demos.len(), 1, "watch mode gave no demonstration");
-        let mdp = &world.mdp;
-        let want = kind
-            .build(teacher_seed(1))
-            .demonstrate(mdp, mdp.start, &mdp.goals)
-            .unwrap();
-        assert_eq!(demos[0].traj, want);
-        let shortest = paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
-        assert_ne!(
-            demos[0].traj, shortest,
-            "the noisy teacher took the expert's path"
-        );
-        assert_ne!(app.teacher().rng(), kind.build(teacher_seed(1)).rng());
-    }
-}
+mod tests;

@@ -43,6 +43,13 @@ pub fn terrain_color(t: &Terrain, k: usize, truecolor: bool) -> Color {
     }
 }
 
+/// A cost to one decimal, without a trailing `.0` (`41`, `40.8`).
+pub fn cost_text(c: f64) -> String {
+    let t = format!("{c:.1}");
+    t.strip_suffix(".0")
+        .map_or_else(|| t.clone(), str::to_string)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,129 @@
+//! The teaching method and the protocol's settings: what Algorithm 1 is asked to do.
+
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// The teaching method (`--method`: the `value` names are the CLI names of [`Method::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+pub enum Method {
+    /// Deep MaxEnt IRL on k full demonstrations from random starts, k = 1, 2, ...; no interaction.
+    #[value(name = "maxent")]
+    MaxEnt,
+    /// HI-IRL: the map's critical subgoals, partial demonstrations where the agent struggles.
+    #[value(name = "hiirl")]
+    HiIrl,
+    /// HI-IRLwos: no subgoals; a full demonstration whenever the agent struggles.
+    Wos,
+    /// HI-IRLwr: as many subgoals as the map's, drawn at random from the first demonstration.
+    Wr,
+}
+
+impl Method {
+    /// Every method, in the paper's order.
+    pub const ALL: [Method; 4] = [Method::MaxEnt, Method::HiIrl, Method::Wos, Method::Wr];
+
+    /// CLI name: `maxent`, `hiirl`, `wos`, `wr`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::MaxEnt => "maxent",
+            Method::HiIrl => "hiirl",
+            Method::Wos => "wos",
+            Method::Wr => "wr",
+        }
+    }
+
+    /// The paper's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::MaxEnt => "MaxEntIRL",
+            Method::HiIrl => "HI-IRL",
+            Method::Wos => "HI-IRLwos",
+            Method::Wr => "HI-IRLwr",
+        }
+    }
+}
+
+/// Where a round's attempts (Algorithm 1's Step 2) start.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum AttemptStarts {
+    /// `attempts` training starts drawn at random from the seed each round (the paper's).
+    #[default]
+    Draw,
+    /// Every training start, in the map's order, each round: a struggle anywhere the agent
+    /// will be tested near is found in the round it appears, not when its start is drawn.
+    All,
+}
+
+/// Settings of the protocol (the reward learning has its own, `TrainConfig`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ProtocolConfig {
+    /// Full demonstrations in Step 1 (the paper: 1 or 2).
+    pub initial_demos: usize,
+    /// Extra steps beyond `step_min` before the agent counts as struggling.
+    pub step_thr: u32,
+    /// Extra cost beyond the optimal cost before an attempt counts as struggling (judged only
+    /// on maps with terrain costs; on a unit-cost map the step budget already bounds the cost).
+    pub cost_thr: f64,
+    /// Interaction rounds T after the initial training (for `maxent`: extra demonstrations).
+    pub rounds: usize,
+    /// Attempts (episodes from random training starts) per round.
+    pub attempts: usize,
+    /// Where a round's attempts start: `attempts` random training starts (the paper), or
+    /// every training start in turn (the `all` variant; see README "The protocol").
+    pub attempt_starts: AttemptStarts,
+    /// Stop early once a round's attempts complete every subtask (not for `maxent`).
+    pub stop_when_solved: bool,
+}
+
+impl Default for ProtocolConfig {
+    fn default() -> Self {
+        ProtocolConfig {
+            initial_demos: 1,
+            step_thr: 4,
+            cost_thr: crate::world::limits::DEFAULT_COST_THR,
+            rounds: 10,
+            attempts: 1,
+            attempt_starts: AttemptStarts::Draw,
+            stop_when_solved: false,
+        }
+    }
+}
+
+impl ProtocolConfig {
+    /// The defaults for `world`: its map file's `settings.step_thr`, else 4 on grids and 10 on
+    /// the parking lot, whose subtasks are longer (up to 60 steps).
+    pub fn for_world(world: &World) -> Self {
+        let default_thr = match world.layout {
+            crate::world::Geometry::Grid(_) => 4,
+            crate::world::Geometry::Parking(_) => 10,
+        };
+        ProtocolConfig {
+            step_thr: world.settings.step_thr.unwrap_or(default_thr),
+            cost_thr: world
+                .settings
+                .cost_thr
+                .unwrap_or(crate::world::limits::DEFAULT_COST_THR),
+            ..ProtocolConfig::default()
+        }
+    }
+}
+
+/// Allowed interaction rounds T: at least one (0 would be a run that asks nothing), at most 1000.
+pub const ROUNDS: std::ops::RangeInclusive<usize> = 1..=1000;
+/// Allowed initial full demonstrations and attempts per round.
+pub const PER_ROUND: std::ops::RangeInclusive<usize> = 1..=100;
+
+impl ProtocolConfig {
+    /// Check every setting (`step_thr` through [`crate::world::limits`]); the sentence names the
+    /// first one out of range.
+    pub fn validate(&self) -> Result<(), String> {
+        use crate::irl::irlff::limits::count;
+        crate::world::limits::check_step_thr(self.step_thr)?;
+        crate::world::limits::check_cost_thr(self.cost_thr)?;
+        count("rounds", self.rounds, ROUNDS)?;
+        count("initial_demos", self.initial_demos, PER_ROUND)?;
+        count("attempts", self.attempts, PER_ROUND)?;
+        Ok(())
+    }
+}
