@@ -1,5 +1,6 @@
 //! The `hiirl` binary: `info` on a good map (JSON), on a bad map (exit code 2), and on map paths that are pipes, FIFOs or devices; flag checks (ranges, typed options, `replay --watch`); `teach`'s question after a bad save.
 
+use crate::support;
 use std::process::Command;
 
 fn hiirl(args: &[&str]) -> std::process::Output {
@@ -455,11 +456,7 @@ fn replay_with_the_tabular_net_and_a_noisy_teacher_records_both() {
         "2",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::assert_ok(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert_eq!(v["teacher"], "noisy:0.3");
     assert_eq!(v["net"], "tabular");
@@ -490,11 +487,7 @@ fn lambda_alone_is_accepted_but_a_floor_above_it_is_not() {
         "0",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::assert_ok(&out);
     // The pair is checked once the map is read, as a map's own out-of-range settings are.
     let both = hiirl(&[
         "replay",

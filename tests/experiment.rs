@@ -1,6 +1,7 @@
 //! Smoke runs of `hiirl replay` and `hiirl experiment` on grid12: outputs exist, parse, and
 //! HI-IRL reaches the oracle.
 
+use crate::support;
 use std::process::Command;
 
 fn hiirl() -> Command {
@@ -28,11 +29,7 @@ fn replay_json_has_the_summary_keys() {
         ])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::assert_ok(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
         "map",
@@ -71,14 +68,8 @@ fn a_small_experiment_writes_results_figures_and_summary() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let results: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
-            .unwrap();
+    support::assert_ok(&out);
+    let results = support::results_json(dir.path());
     let runs = results["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     let hiirl = runs.iter().find(|r| r["method"] == "hiirl").unwrap();
@@ -154,11 +145,7 @@ fn figure_names_are_safe_unique_slugs_of_the_map_names() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    support::assert_ok(&run);
     for stem in ["______escaped", "______escaped-2", "with_slash"] {
         for ext in ["svg", "png"] {
             let f = out.join(format!("{stem}.{ext}"));
@@ -231,14 +218,8 @@ fn an_experiment_with_a_noisy_teacher_records_it_in_results_and_summary() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let results: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
-            .unwrap();
+    support::assert_ok(&out);
+    let results = support::results_json(dir.path());
     let runs = results["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 1);
     assert_eq!(runs[0]["teacher"], "boltzmann:2");

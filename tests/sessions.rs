@@ -441,21 +441,13 @@ fn a_piped_map_is_kept_inside_the_session() {
         .args(["-c", &script])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::assert_ok(&out);
     let file = store::read_session_file(&dir.path().join("p.ron")).unwrap();
     let kept = file.map.text.as_deref().expect("the map text is kept");
     assert_eq!(kept, std::fs::read_to_string(&map).unwrap());
     assert_eq!(file.map.sha256, store::sha256_hex(kept.as_bytes()));
     let out = hiirl_in(dir.path(), &["replay", "--load", "p.ron", "--rounds", "1"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::assert_ok(&out);
 }
 
 /// `replay --save` prints the curve it computed even when the save fails, then exits non-zero.
@@ -671,11 +663,7 @@ fn replay_load_of_a_session_in_use_is_refused() {
     assert_eq!(before, after);
     drop(held);
     let out = hiirl_in(dir.path(), &["replay", "--load", "s.ron", "--rounds", "0"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::assert_ok(&out);
 }
 
 /// `edit` applied to a good save must be refused untouched with `want`, quickly, and nothing

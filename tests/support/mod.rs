@@ -21,3 +21,18 @@ pub fn fuzz_cases() -> u32 {
         .and_then(|v| v.parse().ok())
         .unwrap_or(300)
 }
+
+/// Assert that a command exited 0, showing what it said on stderr otherwise.
+pub fn assert_ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The `results.json` that `hiirl experiment` wrote into `dir`.
+pub fn results_json(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("results.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
