@@ -294,13 +294,13 @@ impl Trainer {
     }
 
     /// The net's output and the reward `g + theta_f . phi` it gives with the current theta_f.
-    fn full_reward(&self) -> Result<Evaluation, TrainError> {
+    fn full_reward(&self) -> Result<NetReward, TrainError> {
         let out = self.net.forward()?;
         let g = to_f64(&out.reward)?;
         if self.net.features() == Features::OneHot {
             // phi(s) = e_s: theta_f . phi(s) is theta_f[s].
             let reward = g.iter().zip(&self.theta_f).map(|(g, t)| g + t).collect();
-            return Ok(Evaluation {
+            return Ok(NetReward {
                 reward,
                 phi: Vec::new(),
                 out,
@@ -319,7 +319,7 @@ impl Trainer {
                     .sum::<f64>()
             })
             .collect();
-        Ok(Evaluation { reward, phi, out })
+        Ok(NetReward { reward, phi, out })
     }
 
     /// Undo the last step (weights and theta_f) after it produced a non-finite `what`.
@@ -480,7 +480,7 @@ impl Trainer {
 }
 
 /// The net's output with the reward it implies.
-struct Evaluation {
+struct NetReward {
     /// `g + theta_f . phi` per state.
     reward: Vec<f64>,
     /// FC1 features, flat `[n_states * k]`.

@@ -4,7 +4,7 @@
 //! instead of re-reading the map file, so a session can always be saved, and a map edited or
 //! moved during a run never passes for the map the run used.
 
-use crate::world::map_file::parse_world;
+use crate::world::map_file::{map_text, parse_world, read_map_bytes};
 use crate::world::{MapError, World};
 use std::path::{Path, PathBuf};
 
@@ -25,16 +25,17 @@ pub struct MapSource {
 }
 
 impl MapSource {
-    /// Read the map file at `path` once and hash it.
+    /// Read the map file at `path` once and hash it, as [`crate::world::map_file::load_world`]
+    /// reads a map: capped, a pipe without a writer refused, bad UTF-8 named at its `line:col`.
     pub fn read(path: &Path) -> Result<Self, MapError> {
-        let io = |source| MapError::Io {
-            path: path.display().to_string(),
-            source,
-        };
-        let regular = std::fs::metadata(path).map_err(io)?.is_file();
-        let bytes = std::fs::read(path).map_err(io)?;
-        let text = String::from_utf8(bytes)
-            .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+        let regular = std::fs::metadata(path)
+            .map_err(|source| MapError::Io {
+                path: path.display().to_string(),
+                source,
+            })?
+            .is_file();
+        let bytes = read_map_bytes(path)?;
+        let text = map_text(&bytes, &path.display().to_string())?.to_string();
         Ok(MapSource {
             path: path.to_path_buf(),
             sha256: super::sha256_hex(text.as_bytes()),

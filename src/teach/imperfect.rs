@@ -9,7 +9,7 @@
 
 use super::protocol::{Answer, Giver, Need};
 use super::teacher::{AutoExpert, Teacher};
-use crate::world::{paths, Mdp, StateId, Trajectory, World, N_ACTIONS};
+use crate::world::{paths, Mdp, StateId, Target, Trajectory, World, N_ACTIONS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -367,10 +367,7 @@ impl Teacher for SimulatedTeacher {
                 .demonstrate(mdp, *from, &mdp.goals)
                 .map(|t| Answer::Demo(t, Giver::Expert)),
             Need::PartialDemo(req) => {
-                let targets = match req.to {
-                    Some(t) => vec![t],
-                    None => mdp.goals.clone(),
-                };
+                let targets = Target::from(req.to).states(mdp);
                 self.demonstrate(mdp, req.from, &targets)
                     .map(|t| Answer::Demo(t, Giver::Expert))
             }

@@ -4,6 +4,7 @@
 
 pub mod draft;
 pub mod keys;
+mod request;
 
 use super::event::{Event, WorkerMsg};
 use super::ui::geometry::{view_geometry, ViewGeom};
@@ -136,6 +137,9 @@ pub struct TrainView {
     pub lambda: Option<f64>,
 }
 
+/// A subtask by its ends: where it starts, and its star (`None`: the goal).
+type Subtask = (StateId, Option<StateId>);
+
 /// The whole state of a teaching session's screen.
 pub struct App {
     world: Arc<World>,
@@ -154,6 +158,8 @@ pub struct App {
     signal: Option<i32>,
     /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
     teacher: SimulatedTeacher,
+    /// The last subtask's least cost, `((from, to), cost)`: the request panel asks every frame.
+    least_cost: std::cell::Cell<Option<(Subtask, f64)>>,
 }
 
 impl App {
@@ -193,6 +199,7 @@ impl App {
             oracle_cost,
             signal: None,
             teacher: TeacherKind::Expert.build(teacher_seed(0)),
+            least_cost: std::cell::Cell::new(None),
         };
         // Line the draft up with the protocol; a round this would start (a save made between
         // rounds) is not sent from here, so it must not count as running: `start` sends it.
@@ -472,37 +479,6 @@ impl App {
                 }
             }
         }
-    }
-
-    /// One plain sentence about a partial-demonstration request.
-    pub fn request_text(&self, r: &Request) -> String {
-        let w = &self.world;
-        let to = Target::from(r.to).label(|t| self.place_name(t));
-        // On a terrain map an attempt may reach its target and still struggle on cost: say it.
-        let cost = self.attempt_cost(r).map_or(String::new(), |(c, best)| {
-            format!(", cost {} (best {})", cost_text(c), cost_text(best))
-        });
-        format!(
-            "The agent got stuck going from {} to {}: it ended at {} after {} steps{cost}. Draw the path from {} to {}.",
-            self.place_name(r.from),
-            to,
-            w.state_label(r.attempt.last()),
-            r.attempt.len(),
-            self.place_name(r.from),
-            to
-        )
-    }
-
-    /// On a terrain map, the true cost of the request's failed attempt and the least cost of
-    /// its subtask (what the person teaching should beat); `None` on a unit-cost map.
-    pub fn attempt_cost(&self, r: &Request) -> Option<(f64, f64)> {
-        let mdp = &self.world.mdp;
-        if mdp.unit_costs() {
-            return None;
-        }
-        let targets = r.to.map_or_else(|| mdp.goals.clone(), |t| vec![t]);
-        let best = crate::world::paths::cost_min(mdp, r.from, &targets)?;
-        Some((mdp.path_cost(&r.attempt.states), best))
     }
 
     /// "star 2 (6, 9)", "the start (3, 2)" or a bare label.

@@ -150,18 +150,15 @@ fn put2(buf: &mut Buffer, x: u16, y: u16, sym: [&str; 2], style: Style) {
     }
 }
 
-/// The background of free cell `s`: its terrain class's colour, the terminal's own on plain.
-fn terrain_bg(g: &GridLayout, s: StateId, truecolor: bool) -> Color {
-    let k = g
-        .terrain
+/// The background of free cell `s`: its terrain class's colour from `palette` (one colour per
+/// class, made once per frame), the terminal's own on plain.
+fn terrain_bg(g: &GridLayout, palette: &[Color], s: StateId) -> Color {
+    g.terrain
         .get(s as usize)
         .copied()
         .flatten()
-        .map(usize::from);
-    match k.and_then(|k| g.terrains.get(k).map(|t| (k, t))) {
-        Some((k, t)) => terrain_color(t, k, truecolor),
-        None => Color::Reset,
-    }
+        .and_then(|k| palette.get(usize::from(k)).copied())
+        .unwrap_or(Color::Reset)
 }
 
 fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
@@ -174,6 +171,12 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .filter(|_| app.view().heatmap)
         .map(|r| (r, Normaliser::new(r)));
     let tc = app.view().truecolor;
+    let palette: Vec<Color> = g
+        .terrains
+        .iter()
+        .enumerate()
+        .map(|(k, t)| terrain_color(t, k, tc))
+        .collect();
     for r in 0..g.rows {
         for c in 0..g.cols {
             let (x, y) = geom.screen_of_cell(r, c);
@@ -185,7 +188,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                         n.at(rw.get(s as usize).copied().unwrap_or(0.0)),
                         tc,
                     )),
-                    None => Style::new().bg(terrain_bg(g, s, tc)),
+                    None => Style::new().bg(terrain_bg(g, &palette, s)),
                 },
             };
             let sym = if g.state_at_cell(r, c).is_none() {

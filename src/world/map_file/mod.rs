@@ -52,25 +52,34 @@ pub fn load_world(path: &Path) -> Result<World, MapError> {
 /// Parse and validate map file bytes: a UTF-8 byte-order mark is skipped and invalid UTF-8 is
 /// refused at the `line:col` of its first bad byte.
 pub fn parse_world_bytes(bytes: &[u8], path_label: &str) -> Result<World, MapError> {
-    let bytes = bytes.strip_prefix(UTF8_BOM.as_bytes()).unwrap_or(bytes);
-    match std::str::from_utf8(bytes) {
-        Ok(src) => parse_world(src, path_label),
-        Err(e) => {
-            let good = e.valid_up_to();
-            // The prefix before the first bad byte is valid UTF-8 by definition.
-            let prefix = std::str::from_utf8(&bytes[..good]).unwrap_or("");
-            let (line, col) = line_col(prefix, prefix.len());
-            let bad = bytes.get(good).copied().unwrap_or(0);
-            Err(MapError::At {
-                path: path_label.to_string(),
-                line,
-                col,
-                msg: format!(
-                    "the map file is not valid UTF-8: byte 0x{bad:02X} at byte offset {good} starts no character; save the file as UTF-8"
-                ),
-            })
+    parse_world(map_text(bytes, path_label)?, path_label)
+}
+
+/// Read a map file's bytes as [`load_world`] does (capped, pipe-safe), without parsing them.
+pub fn read_map_bytes(path: &Path) -> Result<Vec<u8>, MapError> {
+    read_capped(path, &path.display().to_string())
+}
+
+/// Map file bytes as text, byte-order mark kept; invalid UTF-8 is refused at the `line:col`
+/// (counted after a byte-order mark) of its first bad byte.
+pub fn map_text<'a>(bytes: &'a [u8], path_label: &str) -> Result<&'a str, MapError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let body = bytes.strip_prefix(UTF8_BOM.as_bytes()).unwrap_or(bytes);
+        let skipped = bytes.len() - body.len();
+        let good = e.valid_up_to() - skipped;
+        // The prefix before the first bad byte is valid UTF-8 by definition.
+        let prefix = std::str::from_utf8(&body[..good]).unwrap_or("");
+        let (line, col) = line_col(prefix, prefix.len());
+        let bad = body.get(good).copied().unwrap_or(0);
+        MapError::At {
+            path: path_label.to_string(),
+            line,
+            col,
+            msg: format!(
+                "the map file is not valid UTF-8: byte 0x{bad:02X} at byte offset {good} starts no character; save the file as UTF-8"
+            ),
         }
-    }
+    })
 }
 
 /// The UTF-8 byte-order mark some editors write at the start of a file.
