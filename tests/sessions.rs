@@ -907,3 +907,28 @@ fn a_pipe_or_an_oversized_file_is_refused_at_once() {
     // Nothing was made beside them (no lock file for a refused load).
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
 }
+
+/// The map read that `teach` and `replay` save from is the loader's: a named pipe with no
+/// writer is refused at once (not waited on), and a file over the map cap is refused unread.
+#[test]
+fn the_session_map_read_is_capped_and_pipe_safe() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("map.ron");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let big = dir.path().join("big.ron");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(hiirl::world::limits::MAX_MAP_BYTES + 1)
+        .unwrap();
+    let t = Instant::now();
+    let err = store::MapSource::read(&fifo).expect_err("a pipe nothing writes to");
+    assert!(err.to_string().contains("pipe"), "{err}");
+    let err = store::MapSource::read(&big).expect_err("too big");
+    assert!(err.to_string().contains("larger than the limit"), "{err}");
+    assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
+}
