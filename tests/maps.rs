@@ -220,6 +220,7 @@ bad_map! {
     subgoal_at_goal => ":16:16: subgoal Cell(4, 3) is at the goal, which would make a subtask of zero steps; a subgoal lies between the start and the goal",
     duplicate_subgoal => ":16:28: subgoal Cell(3, 4) is listed twice in `subgoals` (items 1 and 2, counting from 1)",
     settings_gamma_one => ":19:42: setting gamma = 1 is out of range: it must be greater than 0 and less than 1",
+    settings_subgoal_tolerance_too_wide => ":19:54: setting subgoal_tolerance = 5 is out of range: it must be from 0 to 4 cells on a grid",
     settings_gamma_nan => ":19:23: setting gamma = NaN is out of range: it must be greater than 0 and less than 1",
     settings_lr_inf => ":19:20: setting lr = inf is out of range: it must be a finite number greater than 0",
     settings_lr_zero => ":19:20: setting lr = 0 is out of range: it must be a finite number greater than 0",
@@ -707,4 +708,70 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn grid_subgoals_are_exact_unless_the_map_sets_a_radius() {
+    for name in ["grid12", "grid16", "grid32", "terrain16", "terrain32"] {
+        let w = load_world(Path::new(&format!("maps/{name}.ron"))).unwrap();
+        assert!(w.mdp.near.is_empty(), "{name}");
+        for &g in &w.subgoals {
+            assert_eq!(w.mdp.region(g), vec![g], "{name}");
+        }
+    }
+    let text = std::fs::read_to_string("maps/grid12.ron").unwrap();
+    let end = text
+        .trim_end()
+        .strip_suffix(')')
+        .expect("a map ends with ')'");
+    let text = format!("{end}    settings: (subgoal_tolerance: Some(1)),\n)\n");
+    let w = parse_world(&text, "grid12-wide.ron").unwrap();
+    let Geometry::Grid(g) = &w.layout else {
+        panic!("grid12 is a grid")
+    };
+    for s in 0..w.mdp.n_states as u32 {
+        let (r, c) = g.cell_of(s);
+        let mut want: Vec<u32> = (0..w.mdp.n_states as u32)
+            .filter(|&t| {
+                let (tr, tc) = g.cell_of(t);
+                t != s && tr.abs_diff(r) <= 1 && tc.abs_diff(c) <= 1
+            })
+            .collect();
+        want.sort_unstable();
+        assert_eq!(w.mdp.near[s as usize], want, "state {s}");
+    }
+}
+
+#[test]
+fn parking_subgoals_are_reached_within_the_success_tolerance() {
+    let w = load_world(Path::new("maps/parking.ron")).unwrap();
+    let Geometry::Parking(p) = &w.layout else {
+        panic!("parking is a parking lot")
+    };
+    let brute = |t: u32| -> Vec<u32> {
+        let pt = p.poses[t as usize];
+        let mut v: Vec<u32> = (0..w.mdp.n_states as u32)
+            .filter(|&s| {
+                let ps = p.poses[s as usize];
+                ps.heading == pt.heading && p.corner_distance(ps, pt) <= i64::from(p.tolerance)
+            })
+            .collect();
+        v.sort_unstable();
+        v
+    };
+    for &g in &w.subgoals {
+        let mut region = w.mdp.region(g);
+        assert_eq!(region[0], g);
+        region.sort_unstable();
+        assert_eq!(region, brute(g));
+        assert!(
+            region.len() > 1,
+            "a subgoal pose has neighbours within tolerance"
+        );
+    }
+    // The goal is the same rule around the target pose.
+    let target = p.state_of(p.target).expect("the target pose is a state");
+    let mut region = w.mdp.region(target);
+    region.sort_unstable();
+    assert_eq!(region, w.mdp.goals);
 }

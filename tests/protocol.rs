@@ -285,7 +285,9 @@ fn teaching_needs(w: &World) -> Vec<Need> {
 fn demo_for(w: &World, t: &mut dyn Teacher, need: &Need) -> (hiirl::world::Trajectory, Vec<u32>) {
     let targets = match need {
         Need::FullDemo { .. } => w.mdp.goals.clone(),
-        Need::PartialDemo(r) => r.to.map_or_else(|| w.mdp.goals.clone(), |s| vec![s]),
+        Need::PartialDemo(r) => {
+            r.to.map_or_else(|| w.mdp.goals.clone(), |s| w.mdp.region(s))
+        }
         other => panic!("not a demonstration: {other:?}"),
     };
     match t.answer(w, need) {
@@ -657,4 +659,50 @@ fn attempts_from_all_training_starts_try_each_one_every_round() {
         .map(|(t, _)| t.states[0])
         .collect();
     assert!(drawn_firsts.len() < w.train_starts.len());
+}
+
+/// A 3x5 room whose subgoal (2, 3) lies beside the lowest-action shortest path from S to G (down
+/// first, then right along row 3), with the given `subgoal_tolerance`.
+fn room_with_tolerance(tolerance: u32) -> World {
+    let rows = ["#######", "#S....#", "#.....#", "#....G#", "#######"];
+    let cells: Vec<String> = rows.iter().map(|r| format!("{r:?}")).collect();
+    let text = format!(
+        "(version: 1, name: \"room\", world: Grid(cells: [{}]), subgoals: [Cell(2, 3)], \
+         test_starts: [Cell(1, 5)], train_starts: [], \
+         settings: (subgoal_tolerance: Some({tolerance})))",
+        cells.join(", ")
+    );
+    hiirl::world::map_file::parse_world(&text, "room.ron").expect("the room loads")
+}
+
+#[test]
+fn an_agent_passing_beside_a_subgoal_reaches_it_within_the_maps_tolerance() {
+    for (tolerance, asks) in [(0, true), (1, false)] {
+        let w = room_with_tolerance(tolerance);
+        let mut p = Protocol::new(&w, Method::HiIrl, cfg(2), 1);
+        answer_until_train(&w, &mut p);
+        let plan = fewest_steps_plan(&w, &w.mdp.goals);
+        p.answer(&w, Answer::Trained(plan)).unwrap();
+        let attempts = p.last_attempts().to_vec();
+        let first = &attempts[0].0;
+        assert!(
+            !first.states.contains(&w.subgoals[0]),
+            "the path passes beside the subgoal"
+        );
+        assert_eq!(
+            matches!(p.need(), Need::PartialDemo(_)),
+            asks,
+            "tolerance {tolerance}: {attempts:?}"
+        );
+        if !asks {
+            // Reached one cell short of the subgoal, the next subtask starts there.
+            let grid = match &w.layout {
+                hiirl::world::Geometry::Grid(g) => g,
+                _ => unreachable!(),
+            };
+            assert_eq!(grid.cell_of(first.last()), (3, 2));
+            assert_eq!(attempts[1].0.first(), first.last());
+            assert!(attempts.iter().all(|(_, ok)| *ok));
+        }
+    }
 }

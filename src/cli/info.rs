@@ -66,6 +66,17 @@ pub fn run(args: InfoArgs) -> Result<()> {
         _ => println!("goal:          {}", labels(&info.goal.states)),
     }
     println!("subgoals:      {}", labels(&info.subgoals));
+    if info.subgoal_region_sizes.iter().any(|&n| n > 1) {
+        let sizes: Vec<String> = info
+            .subgoal_region_sizes
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
+        println!(
+            "subgoal regions: {} states reach each subgoal (within its tolerance)",
+            sizes.join(", ")
+        );
+    }
     println!("test starts:   {}", labels(&info.test_starts));
     println!("train starts:  {}", labels(&info.train_starts));
     println!(

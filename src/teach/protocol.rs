@@ -386,7 +386,7 @@ impl Protocol {
         let mut chain: Vec<Option<StateId>> = self
             .subgoals
             .iter()
-            .filter(|&&g| g != start)
+            .filter(|&&g| !Target::State(g).reached(mdp, start))
             .map(|&g| Some(g))
             .collect();
         chain.push(None);
@@ -406,7 +406,8 @@ impl Protocol {
             let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
             let too_costly = !mdp.unit_costs()
                 && mdp.path_cost(&run.states) > mdp.path_cost(&expert.states) + self.cfg.cost_thr;
-            let ok = reached(run.last()) && !too_costly;
+            let end = run.last();
+            let ok = reached(end) && !too_costly;
             self.last_attempts.push((run.clone(), ok));
             if !ok {
                 self.failures.push(run.clone());
@@ -420,7 +421,10 @@ impl Protocol {
                     break;
                 }
             }
+            // The next subtask starts where this one ended when it was reached (a state of the
+            // subgoal's region, the subgoal itself on exact maps), at the subgoal otherwise.
             match target {
+                Some(_) if ok => from = end,
                 Some(g) => from = g,
                 None => break,
             }

@@ -60,6 +60,28 @@ pub fn check_cost_thr(v: f64) -> Result<(), String> {
     }
 }
 
+/// Largest `subgoal_tolerance` on a grid, in cells (a radius of 4 is a 9x9 square).
+pub const MAX_GRID_SUBGOAL_TOLERANCE: u32 = 4;
+/// Largest `subgoal_tolerance` on the parking lot, in summed corner px.
+pub const MAX_PARKING_SUBGOAL_TOLERANCE: u32 = 100;
+
+/// `subgoal_tolerance` must be at most [`MAX_GRID_SUBGOAL_TOLERANCE`] cells on a grid and
+/// [`MAX_PARKING_SUBGOAL_TOLERANCE`] px on the parking lot (each region is kept per state).
+pub fn check_subgoal_tolerance(v: u32, parking: bool) -> Result<(), String> {
+    let (max, unit) = if parking {
+        (MAX_PARKING_SUBGOAL_TOLERANCE, "px on the parking lot")
+    } else {
+        (MAX_GRID_SUBGOAL_TOLERANCE, "cells on a grid")
+    };
+    if v <= max {
+        Ok(())
+    } else {
+        Err(format!(
+            "subgoal_tolerance = {v} is out of range: it must be from 0 to {max} {unit}"
+        ))
+    }
+}
+
 /// `step_thr` must be in `0..=MAX_STEP_THR`.
 pub fn check_step_thr(v: u32) -> Result<(), String> {
     if v <= MAX_STEP_THR {
@@ -165,6 +187,14 @@ mod tests {
         for bad in [-0.5, f64::NAN, f64::NEG_INFINITY, MAX_COST + 1.0] {
             assert!(check_cost_thr(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn subgoal_tolerance_is_bounded_per_world_kind() {
+        assert_eq!(check_subgoal_tolerance(4, false), Ok(()));
+        assert!(check_subgoal_tolerance(5, false).is_err());
+        assert_eq!(check_subgoal_tolerance(100, true), Ok(()));
+        assert!(check_subgoal_tolerance(101, true).is_err());
     }
 
     #[test]

@@ -26,6 +26,9 @@ pub struct Mdp {
     /// The true cost of entering each state (a stay re-enters its own): 1.0 everywhere except on
     /// terrain maps. Only the expert, the oracle and the evaluation read it; no learner does.
     pub cost: Vec<f64>,
+    /// `near[s]`: the other states that count as reaching `s` when `s` is a subgoal (see
+    /// `world::region`); empty when every subgoal is exactly its own state.
+    pub near: Vec<Vec<StateId>>,
 }
 
 impl Mdp {
@@ -50,7 +53,35 @@ impl Mdp {
             goals,
             is_goal,
             cost: vec![1.0; n_states],
+            near: Vec::new(),
         }
+    }
+
+    /// The same MDP with subgoal regions `near` (one list per state); ignored unless it has one
+    /// list per state.
+    pub fn with_near(mut self, near: Vec<Vec<StateId>>) -> Self {
+        if near.len() == self.n_states {
+            self.near = near;
+        }
+        self
+    }
+
+    /// The states that count as reaching subgoal `t`: `t` and the states near it, `t` first.
+    pub fn region(&self, t: StateId) -> Vec<StateId> {
+        let mut states = vec![t];
+        if let Some(near) = self.near.get(t as usize) {
+            states.extend_from_slice(near);
+        }
+        states
+    }
+
+    /// Whether state `s` counts as reaching subgoal `t`.
+    pub fn in_region(&self, t: StateId, s: StateId) -> bool {
+        s == t
+            || self
+                .near
+                .get(t as usize)
+                .is_some_and(|near| near.binary_search(&s).is_ok())
     }
 
     /// The same MDP with entry costs `cost` (one per state); ignored unless it has one per state.

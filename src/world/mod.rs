@@ -7,6 +7,7 @@ pub mod map_file;
 pub mod mdp;
 pub mod parking;
 pub mod paths;
+pub mod region;
 pub mod summary;
 pub mod target;
 pub mod trajectory;

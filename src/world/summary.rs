@@ -72,6 +72,8 @@ pub struct Info {
     pub optimal_steps: Option<u32>,
     /// The critical subgoals.
     pub subgoals: Vec<PlaceInfo>,
+    /// How many states count as reaching each subgoal (1 when subgoals are exact).
+    pub subgoal_region_sizes: Vec<usize>,
     /// The test starts.
     pub test_starts: Vec<PlaceInfo>,
     /// The training starts.
@@ -177,6 +179,11 @@ pub fn summarise(world: &World) -> Info {
         },
         optimal_steps: steps(mdp.start),
         subgoals: places(&world.subgoals),
+        subgoal_region_sizes: world
+            .subgoals
+            .iter()
+            .map(|&g| mdp.region(g).len())
+            .collect(),
         test_starts: places(&world.test_starts),
         train_starts: places(&world.train_starts),
         test_optimal_steps: world.test_starts.iter().map(|&s| steps(s)).collect(),

@@ -19,11 +19,12 @@ impl From<Option<StateId>> for Target {
 }
 
 impl Target {
-    /// Whether state `s` is the target.
+    /// Whether state `s` reaches the target: a goal state, or a state of the subgoal's region
+    /// (the subgoal itself unless the world sets a tolerance, see `world::region`).
     pub fn reached(self, mdp: &Mdp, s: StateId) -> bool {
         match self {
             Target::Goal => mdp.is_goal(s),
-            Target::State(t) => s == t,
+            Target::State(t) => mdp.in_region(t, s),
         }
     }
 
@@ -31,7 +32,7 @@ impl Target {
     pub fn states(self, mdp: &Mdp) -> Vec<StateId> {
         match self {
             Target::Goal => mdp.goals.clone(),
-            Target::State(t) => vec![t],
+            Target::State(t) => mdp.region(t),
         }
     }
 
@@ -62,6 +63,16 @@ mod tests {
         assert!(!Target::State(1).reached(&mdp, 2));
         assert_eq!(Target::Goal.states(&mdp), vec![2]);
         assert_eq!(Target::State(1).states(&mdp), vec![1]);
+    }
+
+    #[test]
+    fn a_subgoal_region_counts_its_near_states() {
+        let mdp = line().with_near(vec![vec![], vec![0, 2], vec![]]);
+        assert!(Target::State(1).reached(&mdp, 0));
+        assert!(Target::State(1).reached(&mdp, 2));
+        assert!(!Target::State(0).reached(&mdp, 1));
+        assert_eq!(Target::State(1).states(&mdp), vec![1, 0, 2]);
+        assert_eq!(Target::State(2).states(&mdp), vec![2]);
     }
 
     #[test]

@@ -31,7 +31,7 @@ mod schema;
 
 pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, FORMAT_VERSION};
 
-use super::{limits, MapError, World};
+use super::{limits, Geometry, MapError, World};
 use build::{build_grid, build_parking};
 use locate::{line_col, Locator};
 use places::resolve_places;
@@ -135,7 +135,8 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
         return Err(ctx.at(ctx.loc.top_value("version"), version_message(file.version)));
     }
     check_text(&ctx, &file)?;
-    check_settings(&ctx, &file.settings)?;
+    let parking = matches!(file.world, WorldSpec::Parking(_));
+    check_settings(&ctx, &file.settings, parking)?;
     let built = match &file.world {
         WorldSpec::Grid { cells, terrain } => build_grid(&ctx, cells, terrain)?,
         WorldSpec::Parking(spec) => build_parking(&ctx, spec)?,
@@ -151,10 +152,18 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
         ));
     }
     let places = resolve_places(&ctx, &file, &built)?;
+    let tolerance = file
+        .settings
+        .subgoal_tolerance
+        .unwrap_or(match &built.layout {
+            Geometry::Grid(_) => 0,
+            Geometry::Parking(p) => u32::try_from(p.tolerance).unwrap_or(0),
+        });
+    let near = super::region::near_lists(&built.layout, tolerance);
     Ok(World {
         name: file.name,
         description: file.description,
-        mdp: built.mdp,
+        mdp: built.mdp.with_near(near),
         layout: built.layout,
         subgoals: places.subgoals,
         test_starts: places.test_starts,
@@ -200,12 +209,17 @@ fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
 }
 
 /// Every setting the map gives, against its range in [`limits`], at the setting's place.
-fn check_settings(ctx: &Ctx, s: &Settings) -> Result<(), MapError> {
+fn check_settings(ctx: &Ctx, s: &Settings, parking: bool) -> Result<(), MapError> {
     let defaults = crate::irl::irlff::TrainConfig::default();
     let lambda = s.lambda.unwrap_or(defaults.lambda);
-    let checks: [(&str, Option<Result<(), String>>); 8] = [
+    let checks: [(&str, Option<Result<(), String>>); 9] = [
         ("step_thr", s.step_thr.map(limits::check_step_thr)),
         ("cost_thr", s.cost_thr.map(limits::check_cost_thr)),
+        (
+            "subgoal_tolerance",
+            s.subgoal_tolerance
+                .map(|v| limits::check_subgoal_tolerance(v, parking)),
+        ),
         ("gamma", s.gamma.map(limits::check_gamma)),
         ("lr", s.lr.map(limits::check_lr)),
         ("iters", s.iters.map(limits::check_iters)),

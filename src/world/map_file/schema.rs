@@ -42,6 +42,10 @@ pub struct Settings {
     pub step_thr: Option<u32>,
     /// Extra cost beyond the optimal cost before a subtask attempt struggles (default 3).
     pub cost_thr: Option<f64>,
+    /// How near a subgoal counts as reaching it: on grids a radius in cells (default 0, the cell
+    /// itself); on the parking lot the summed corner distance in px (default: the success
+    /// tolerance, as for the goal).
+    pub subgoal_tolerance: Option<u32>,
     /// Discount factor of the planner.
     pub gamma: Option<f64>,
     /// Adam learning rate.
