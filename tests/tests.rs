@@ -11,3 +11,4 @@ mod protocol;
 mod reward_net;
 mod sessions;
 mod tui;
+mod tui_screens;

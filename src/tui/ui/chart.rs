@@ -8,6 +8,9 @@ use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Widget};
 
+/// Fewest rows the chart is drawn in (border included).
+pub const MIN_ROWS: u16 = 6;
+
 /// The learning curve: demonstration steps against mean test steps, with the oracle line.
 pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
     let curve: Vec<(f64, f64)> = app

@@ -1,5 +1,7 @@
 //! Screen layout and the one mapping between terminal cells and world cells or pixels, used by
-//! rendering and by mouse input alike.
+//! rendering and by mouse input alike. The world takes the space it can: grid cells as large as
+//! the terminal allows while looking square (2x1, 4x2, 6x3 ... characters), the parking lot's
+//! half-block pixels scaled to fit, with the panels beside or below at the size they need.
 
 use crate::world::{Geometry, StateId, World};
 use ratatui::layout::Rect;
@@ -8,10 +10,14 @@ use ratatui::layout::Rect;
 pub const TITLE_ROWS: u16 = 1;
 /// Rows of the status bar.
 pub const STATUS_ROWS: u16 = 2;
-/// Columns of the side panel (task, training, chart).
+/// Columns of the side panel (task, training, chart) when it stands beside the world.
 pub const SIDE_COLS: u16 = 36;
+/// Rows of the panels when they stand below the world (task, training and chart side by side).
+pub const BELOW_ROWS: u16 = 14;
 /// The coarsest parking-lot scale (pixels per terminal column) still readable.
 pub const MAX_PARKING_SCALE: usize = 8;
+/// The largest grid cell scale tried: `2k x k` characters per cell.
+pub const MAX_GRID_SCALE: usize = 12;
 
 /// Where each panel goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,8 +26,10 @@ pub struct Panes {
     pub title: Rect,
     /// The world view, with its border.
     pub world: Rect,
-    /// The side panel.
+    /// The panels' area (task, training, chart).
     pub side: Rect,
+    /// Whether the panels stand below the world (side by side) rather than beside it (stacked).
+    pub below: bool,
     /// The status bar.
     pub status: Rect,
 }
@@ -29,12 +37,14 @@ pub struct Panes {
 /// How the world is drawn inside the world view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ViewKind {
-    /// A grid: two terminal columns and one row per cell.
+    /// A grid: `2 * scale` terminal columns and `scale` rows per cell.
     Grid {
         /// Grid rows.
         rows: usize,
         /// Grid columns.
         cols: usize,
+        /// Terminal rows per cell (columns: twice as many).
+        scale: usize,
     },
     /// The parking lot: `scale` pixels per terminal column and two half-block rows of `scale`
     /// pixels per terminal row.
@@ -59,15 +69,35 @@ pub struct ViewGeom {
     pub kind: ViewKind,
 }
 
-/// The size (columns, rows) the world needs at `scale` (1 for grids), without border.
+/// The size (columns, rows) the world needs at `scale`, without border: grids grow with it,
+/// the parking lot shrinks (pixels per column).
 fn world_size(world: &World, scale: usize) -> (usize, usize) {
     match &world.layout {
-        Geometry::Grid(g) => (2 * g.cols, g.rows),
+        Geometry::Grid(g) => (2 * scale * g.cols, scale * g.rows),
         Geometry::Parking(p) => (p.width.div_ceil(scale), p.height.div_ceil(2 * scale)),
     }
 }
 
-/// The smallest terminal (columns, rows) that shows `world` at all.
+/// The best scale for `world` in `avail` (columns, rows): the largest grid cells, or the finest
+/// parking pixels, that fit; `None` if even the smallest picture does not.
+fn best_scale(world: &World, avail: (usize, usize)) -> Option<usize> {
+    let fits = |s: usize| {
+        let (w, h) = world_size(world, s);
+        w <= avail.0 && h <= avail.1
+    };
+    match world.layout {
+        Geometry::Grid(_) => (1..=MAX_GRID_SCALE).rev().find(|&s| fits(s)),
+        Geometry::Parking(_) => (1..=MAX_PARKING_SCALE).find(|&s| fits(s)),
+    }
+}
+
+/// How much bigger the picture is at `scale` (to compare layouts: larger is better).
+fn picture_area(world: &World, scale: usize) -> usize {
+    let (w, h) = world_size(world, scale);
+    w * h
+}
+
+/// The smallest terminal (columns, rows) that shows `world` at all (with the panels beside).
 pub fn min_size(world: &World) -> (u16, u16) {
     let scale = match world.layout {
         Geometry::Grid(_) => 1,
@@ -81,43 +111,69 @@ pub fn min_size(world: &World) -> (u16, u16) {
 }
 
 /// Lay out the screen for `world` in `area`, or `None` if it is too small for the map.
+///
+/// Both placements of the panels are tried (beside the world, below it); the one that shows
+/// the world larger wins, beside on a tie. The panels get what the world leaves.
 pub fn view_geometry(world: &World, area: Rect) -> Option<ViewGeom> {
-    let (min_w, min_h) = min_size(world);
-    if area.width < min_w || area.height < min_h {
+    if area.width < 4 || area.height < TITLE_ROWS + STATUS_ROWS + 2 {
         return None;
     }
     let main_h = area.height - TITLE_ROWS - STATUS_ROWS;
-    let avail_w = (area.width - SIDE_COLS - 2) as usize;
-    let avail_h = (main_h - 2) as usize;
-    let (kind, (w, h)) = match &world.layout {
-        Geometry::Grid(g) => (
-            ViewKind::Grid {
-                rows: g.rows,
-                cols: g.cols,
-            },
-            world_size(world, 1),
-        ),
-        Geometry::Parking(p) => {
-            let scale = (1..=MAX_PARKING_SCALE).find(|&s| {
-                let (w, h) = world_size(world, s);
-                w <= avail_w && h <= avail_h
-            })?;
-            (
-                ViewKind::Parking {
-                    scale,
-                    width: p.width,
-                    height: p.height,
-                },
-                world_size(world, scale),
-            )
-        }
+    let beside = (area.width > SIDE_COLS + 2)
+        .then(|| {
+            let avail = ((area.width - SIDE_COLS - 2) as usize, (main_h - 2) as usize);
+            best_scale(world, avail)
+        })
+        .flatten();
+    let below = (main_h > BELOW_ROWS + 2)
+        .then(|| {
+            let avail = (
+                (area.width - 2) as usize,
+                (main_h - BELOW_ROWS - 2) as usize,
+            );
+            best_scale(world, avail)
+        })
+        .flatten();
+    let (scale, below) = match (beside, below) {
+        (Some(a), Some(b)) if picture_area(world, b) > picture_area(world, a) => (b, true),
+        (Some(a), _) => (a, false),
+        (None, Some(b)) => (b, true),
+        (None, None) => return None,
     };
-    let world_rect = Rect::new(area.x, area.y + TITLE_ROWS, w as u16 + 2, h as u16 + 2);
-    let side_x = world_rect.right();
+    let (w, h) = world_size(world, scale);
+    let kind = match &world.layout {
+        Geometry::Grid(g) => ViewKind::Grid {
+            rows: g.rows,
+            cols: g.cols,
+            scale,
+        },
+        Geometry::Parking(p) => ViewKind::Parking {
+            scale,
+            width: p.width,
+            height: p.height,
+        },
+    };
+    let top = area.y + TITLE_ROWS;
+    let (world_rect, side) = if below {
+        // Centred across the width, the panels take every row the world leaves.
+        let x = area.x + (area.width - w as u16 - 2) / 2;
+        let world_rect = Rect::new(x, top, w as u16 + 2, h as u16 + 2);
+        let side_y = world_rect.bottom();
+        let side = Rect::new(area.x, side_y, area.width, top + main_h - side_y);
+        (world_rect, side)
+    } else {
+        let world_rect = Rect::new(area.x, top, w as u16 + 2, h as u16 + 2);
+        let side_x = world_rect.right();
+        (
+            world_rect,
+            Rect::new(side_x, top, area.right() - side_x, main_h),
+        )
+    };
     let panes = Panes {
         title: Rect::new(area.x, area.y, area.width, TITLE_ROWS),
         world: world_rect,
-        side: Rect::new(side_x, area.y + TITLE_ROWS, area.right() - side_x, main_h),
+        side,
+        below,
         status: Rect::new(area.x, area.bottom() - STATUS_ROWS, area.width, STATUS_ROWS),
     };
     let inner = Rect::new(world_rect.x + 1, world_rect.y + 1, w as u16, h as u16);
@@ -125,24 +181,49 @@ pub fn view_geometry(world: &World, area: Rect) -> Option<ViewGeom> {
 }
 
 impl ViewGeom {
+    /// Terminal (columns, rows) per grid cell; `None` on the parking lot.
+    pub fn cell_size(&self) -> Option<(u16, u16)> {
+        match self.kind {
+            ViewKind::Grid { scale, .. } => Some((2 * scale as u16, scale as u16)),
+            ViewKind::Parking { .. } => None,
+        }
+    }
+
     /// The grid cell `(row, col)` under terminal cell `(x, y)`.
     pub fn cell_at(&self, x: u16, y: u16) -> Option<(usize, usize)> {
-        let ViewKind::Grid { rows, cols } = self.kind else {
+        let ViewKind::Grid { rows, cols, .. } = self.kind else {
             return None;
         };
+        let (cw, ch) = self.cell_size()?;
         if !self.inner.contains((x, y).into()) {
             return None;
         }
         let (r, c) = (
-            (y - self.inner.y) as usize,
-            ((x - self.inner.x) / 2) as usize,
+            ((y - self.inner.y) / ch) as usize,
+            ((x - self.inner.x) / cw) as usize,
         );
         (r < rows && c < cols).then_some((r, c))
     }
 
-    /// The terminal cell of the left half of grid cell `(row, col)`.
+    /// The terminal cells grid cell `(row, col)` covers.
+    pub fn cell_rect(&self, r: usize, c: usize) -> Rect {
+        let (cw, ch) = self.cell_size().unwrap_or((2, 1));
+        Rect::new(
+            self.inner.x + cw * c as u16,
+            self.inner.y + ch * r as u16,
+            cw,
+            ch,
+        )
+    }
+
+    /// Where grid cell `(row, col)`'s two-character label goes: the middle of its cell (the
+    /// left of the pair; the right one is the next column).
     pub fn screen_of_cell(&self, r: usize, c: usize) -> (u16, u16) {
-        (self.inner.x + 2 * c as u16, self.inner.y + r as u16)
+        let rect = self.cell_rect(r, c);
+        (
+            rect.x + (rect.width - 2) / 2,
+            rect.y + (rect.height - 1) / 2,
+        )
     }
 
     /// The raster pixel at the middle of terminal cell `(x, y)` (parking).

@@ -9,7 +9,7 @@ pub mod terrain;
 pub mod training;
 pub mod world;
 
-use super::app::{App, Mode, Screen};
+use super::app::{App, Mode};
 use geometry::view_geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -26,21 +26,7 @@ impl Widget for &App {
         };
         status::render_title(self, geom.panes.title, buf);
         world::render_world(self, &geom, buf);
-        let task_rows = match self.screen() {
-            Screen::Drawing { request: Some(_) } => 9,
-            _ => 7,
-        };
-        let [task, training, chart] = Layout::vertical([
-            Constraint::Length(task_rows),
-            Constraint::Length(10),
-            Constraint::Min(0),
-        ])
-        .areas(geom.panes.side);
-        training::render_task(self, task, buf);
-        training::render_training(self, training, buf);
-        if chart.height >= 6 {
-            chart::render_chart(self, chart, buf);
-        }
+        render_panels(self, geom.panes.side, geom.panes.below, buf);
         status::render_status(self, geom.panes.status, buf);
         if self.mode() == Mode::Help {
             overlays::render_help(area, buf);
@@ -48,5 +34,44 @@ impl Widget for &App {
         if self.mode() == Mode::ConfirmQuit {
             overlays::render_confirm(area, buf);
         }
+    }
+}
+
+/// The task, training and chart panels: stacked beside the world at the rows their content
+/// needs (the chart takes the rest), or side by side below it.
+fn render_panels(app: &App, area: Rect, below: bool, buf: &mut Buffer) {
+    if below {
+        let [task, training, chart] = Layout::horizontal([
+            Constraint::Ratio(1, 3),
+            Constraint::Ratio(1, 3),
+            Constraint::Ratio(1, 3),
+        ])
+        .areas(area);
+        training::render_task(app, task, buf);
+        training::render_training(app, training, buf);
+        chart::render_chart(app, chart, buf);
+        return;
+    }
+    let task_h = training::task_rows(app, area.width).min(area.height);
+    let train_h = training::training_rows(app, area.width).max(4);
+    let [task, training, chart] = Layout::vertical([
+        Constraint::Length(task_h),
+        Constraint::Length(train_h),
+        Constraint::Min(0),
+    ])
+    .areas(area);
+    training::render_task(app, task, buf);
+    if chart.height >= chart::MIN_ROWS {
+        training::render_training(app, training, buf);
+        chart::render_chart(app, chart, buf);
+    } else {
+        // No room for a chart: the training panel keeps the rows.
+        let rest = Rect::new(
+            training.x,
+            training.y,
+            training.width,
+            training.height + chart.height,
+        );
+        training::render_training(app, rest, buf);
     }
 }

@@ -8,9 +8,43 @@ use ratatui::style::{Color, Style, Stylize};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Gauge, Paragraph, Widget, Wrap};
 
+/// The rows `lines` take wrapped at `width` columns (a word-wrapped line may need one more).
+pub fn rows_needed(lines: &[Line], width: u16) -> u16 {
+    let w = usize::from(width.max(1));
+    lines
+        .iter()
+        .map(|l| match l.width() {
+            0 => 1,
+            n if n <= w => 1,
+            n => n.div_ceil(w) + 1,
+        })
+        .sum::<usize>()
+        .try_into()
+        .unwrap_or(u16::MAX)
+}
+
+/// The rows the task panel needs at `width` columns, border included.
+pub fn task_rows(app: &App, width: u16) -> u16 {
+    rows_needed(&task_content(app).1, width.saturating_sub(2)) + 2
+}
+
+/// The rows the training panel needs at `width` columns, border and gauge included.
+pub fn training_rows(app: &App, width: u16) -> u16 {
+    rows_needed(&training_lines(app), width.saturating_sub(2)) + 3
+}
+
 /// What the person is asked to do now (or what the agent is doing).
 pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
-    let (title, lines): (&str, Vec<Line>) = match app.screen() {
+    let (title, lines) = task_content(app);
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: true })
+        .block(Block::bordered().title(Line::from(format!(" {title} "))))
+        .render(area, buf);
+}
+
+/// The task panel's title and lines.
+fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
+    match app.screen() {
         Screen::Drawing { request: None } => {
             let steps = app.draft().map_or(0, |d| d.traj.len());
             (
@@ -87,11 +121,7 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
                 app.protocol().demo_steps()
             ))],
         ),
-    };
-    Paragraph::new(lines)
-        .wrap(Wrap { trim: true })
-        .block(Block::bordered().title(Line::from(format!(" {title} "))))
-        .render(area, buf);
+    }
 }
 
 /// The training panel: a gauge for round and iteration, the loss and lambda, the latest tries.
@@ -123,6 +153,15 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
         .label(label)
         .gauge_style(Style::new().fg(Color::Cyan).bg(Color::DarkGray))
         .render(gauge, buf);
+    Paragraph::new(training_lines(app))
+        .wrap(Wrap { trim: true })
+        .render(rest, buf);
+}
+
+/// The training panel's lines below the gauge: loss and lambda, the state, the latest tries.
+fn training_lines(app: &App) -> Vec<Line<'static>> {
+    let t = app.training();
+    let p = app.protocol();
     let fmt = |v: Option<f64>| match v {
         None => "-".to_string(),
         Some(v) if v != 0.0 && v.abs() < 0.01 => format!("{v:.2e}"),
@@ -178,7 +217,5 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
             lines.push(Line::from(vec![mark, Span::raw(what)]));
         }
     }
-    Paragraph::new(lines)
-        .wrap(Wrap { trim: true })
-        .render(rest, buf);
+    lines
 }

@@ -1,4 +1,4 @@
-//! The world view: grid cells two columns wide, or the parking lot in half-block pixels, with
+//! The world view: grid cells as large as the terminal allows (2x1, 4x2, ... characters), or the parking lot in half-block pixels, with
 //! walls, start, goal, stars, demonstrations, the agent's attempts and the optional overlays;
 //! terrain classes as quiet backgrounds, named with their costs in the bottom border's legend.
 
@@ -11,6 +11,7 @@ use crate::tui::app::{App, Screen};
 use crate::world::grid::GridLayout;
 use crate::world::{Geometry, ParkingLayout, Pose, StateId, Trajectory};
 use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Widget};
@@ -135,6 +136,18 @@ fn terrain_legend(app: &App) -> Option<Line<'static>> {
     Some(Line::from(spans))
 }
 
+/// Fill every terminal cell of `rect` with `sym` in `style` (a grid cell's background layer).
+fn fill(buf: &mut Buffer, rect: Rect, sym: &str, style: Style) {
+    for y in rect.top()..rect.bottom() {
+        for x in rect.left()..rect.right() {
+            if let Some(cell) = buf.cell_mut((x, y)) {
+                cell.set_symbol(sym);
+                cell.set_style(style);
+            }
+        }
+    }
+}
+
 fn put2(buf: &mut Buffer, x: u16, y: u16, sym: [&str; 2], style: Style) {
     for (i, s) in sym.iter().enumerate() {
         if let Some(cell) = buf.cell_mut((x + i as u16, y)) {
@@ -179,8 +192,8 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .collect();
     for r in 0..g.rows {
         for c in 0..g.cols {
-            let (x, y) = geom.screen_of_cell(r, c);
-            let style = match g.state_at_cell(r, c) {
+            let cell = g.state_at_cell(r, c);
+            let style = match cell {
                 None => Style::new().fg(WALL).bg(Color::Reset),
                 Some(s) if mdp.is_goal(s) => Style::new().bg(GOAL).fg(Color::Black),
                 Some(s) => match &heat {
@@ -191,12 +204,8 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                     None => Style::new().bg(terrain_bg(g, &palette, s)),
                 },
             };
-            let sym = if g.state_at_cell(r, c).is_none() {
-                ["█", "█"]
-            } else {
-                [" ", " "]
-            };
-            put2(buf, x, y, sym, style);
+            let sym = if cell.is_none() { "█" } else { " " };
+            fill(buf, geom.cell_rect(r, c), sym, style);
         }
     }
     if app.view().policy {
@@ -270,9 +279,12 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     if app.screen() == Screen::Marking {
         let (r, c) = g.cell_of(app.marking().cursor);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        for dx in 0..2 {
-            if let Some(cell) = buf.cell_mut((x + dx, y)) {
-                cell.set_bg(CURSOR);
+        let rect = geom.cell_rect(r as usize, c as usize);
+        for cy in rect.top()..rect.bottom() {
+            for cx in rect.left()..rect.right() {
+                if let Some(cell) = buf.cell_mut((cx, cy)) {
+                    cell.set_bg(CURSOR);
+                }
             }
         }
         if let Some(cell) = buf.cell_mut((x + 1, y)) {
