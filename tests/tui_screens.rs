@@ -2,17 +2,21 @@
 //! scaled to fit, the mouse following the scale, the chart, the counters, the test rollouts,
 //! the finish offer, the summary and click-to-drive on the parking lot.
 
-use hiirl::teach::Method;
-use hiirl::tui::app::App;
-use hiirl::tui::event::Event;
+use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
+use hiirl::teach::{Method, Need};
+use hiirl::tui::app::{App, Screen};
+use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::ui::geometry::ViewKind;
 use hiirl::tui::ui::world::WALL;
 use hiirl::world::map_file::load_world;
-use hiirl::world::paths;
+use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{Geometry, StateId, World};
 use ratatui::backend::TestBackend;
 use ratatui::buffer::Buffer;
-use ratatui::crossterm::event::{KeyModifiers, MouseButton, MouseEvent, MouseEventKind};
+use ratatui::crossterm::event::{
+    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
+use ratatui::layout::Rect;
 use ratatui::Terminal;
 use std::path::Path;
 use std::sync::Arc;
@@ -159,4 +163,122 @@ fn drag_drawing_follows_the_scale() {
             assert_eq!(drawn.states, path.states, "{name} at {w}x{h}");
         }
     }
+}
+
+fn key(code: KeyCode) -> Event {
+    Event::Key(KeyEvent::new(code, KeyModifiers::NONE))
+}
+
+fn ch(c: char) -> Event {
+    key(KeyCode::Char(c))
+}
+
+/// A policy that walks the shortest paths: the automated expert standing in for training.
+fn expert_plan(world: &World) -> SoftPlan {
+    let mdp = &world.mdp;
+    let d = paths::distances_to(mdp, &Predecessors::new(mdp), &mdp.goals);
+    let reward: Vec<f64> = d
+        .iter()
+        .map(|&d| if d == UNREACHED { -1e3 } else { -f64::from(d) })
+        .collect();
+    soft_value_iteration(mdp, &reward, &PlannerConfig::default())
+}
+
+/// A policy that stays put everywhere: it fails every subtask.
+fn stuck_plan(world: &World) -> SoftPlan {
+    let zeros = vec![0.0; world.mdp.n_states];
+    soft_value_iteration(&world.mdp, &zeros, &PlannerConfig::default())
+}
+
+fn trained(world: &World, round: usize, plan: SoftPlan) -> Event {
+    Event::Worker(WorkerMsg::Trained {
+        round,
+        iters_run: 60,
+        reward: (0..world.mdp.n_states).map(|s| s as f64).collect(),
+        plan,
+    })
+}
+
+/// An App on `name` past its first round: the expert's demonstration and stars, then the
+/// given plans as training results (requests in between answered by the expert key).
+fn after_rounds(name: &str, plans: &[SoftPlan], w: u16, h: u16) -> App {
+    let world = world(name);
+    let mut app = app_at(name, w, h);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    for (round, plan) in plans.iter().enumerate() {
+        assert_eq!(app.protocol().need(), Need::Train, "round {round}");
+        let _ = app.update(trained(&world, round, plan.clone()));
+        while let Screen::Drawing { request: Some(_) } = app.screen() {
+            let _ = app.update(ch('e'));
+        }
+        let _ = app.update(key(KeyCode::Tab));
+    }
+    app
+}
+
+/// The text of the rows of `area` in `buf`.
+fn text_of(buf: &Buffer, area: Rect) -> String {
+    let mut s = String::new();
+    for y in area.top()..area.bottom() {
+        for x in area.left()..area.right() {
+            s.push_str(buf[(x, y)].symbol());
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Round markers ("•") in the panels' area.
+fn markers(app: &App, buf: &Buffer) -> usize {
+    let side = app.geometry().expect("fits").panes.side;
+    side.positions().filter(|&p| buf[p].symbol() == "•").count()
+}
+
+/// One round: one marker, and the title says the round's steps against the oracle.
+#[test]
+fn chart_with_one_point() {
+    let w = world("grid12");
+    let app = after_rounds("grid12", &[expert_plan(&w)], 120, 45);
+    assert_eq!(app.protocol().curve().len(), 1);
+    let t = draw(&app, 120, 45);
+    insta::assert_snapshot!("chart_one_point", t.backend());
+    let buf = t.backend().buffer();
+    let side = text_of(buf, app.geometry().expect("fits").panes.side);
+    let steps = app.protocol().curve()[0].eval.mean_steps;
+    let want = format!("{steps:.1} steps, oracle {:.1}", app.oracle());
+    assert!(side.contains(&want), "no {want:?} in\n{side}");
+    assert_eq!(markers(&app, buf), 1, "{side}");
+    // Tick labels on both axes: rounds 0 and 10 at least, and the y axis' 0.
+    assert!(side.contains("round") && side.contains("10"), "{side}");
+}
+
+/// Several rounds: a marker for each, and the title follows the latest.
+#[test]
+fn chart_with_several_points() {
+    let w = world("grid12");
+    let plans = [stuck_plan(&w), expert_plan(&w), expert_plan(&w)];
+    let app = after_rounds("grid12", &plans, 120, 45);
+    let curve = app.protocol().curve();
+    assert_eq!(curve.len(), 3);
+    assert!(curve[0].eval.mean_steps > curve[2].eval.mean_steps);
+    let t = draw(&app, 120, 45);
+    insta::assert_snapshot!("chart_several_points", t.backend());
+    let buf = t.backend().buffer();
+    assert_eq!(markers(&app, buf), 3);
+    let side = text_of(buf, app.geometry().expect("fits").panes.side);
+    let want = format!("{:.1} steps, oracle", curve[2].eval.mean_steps);
+    assert!(side.contains(&want), "{side}");
+    // On a terrain map the chart plots and prints the cost.
+    let tw = world("terrain16");
+    let app = after_rounds("terrain16", &[expert_plan(&tw)], 120, 45);
+    let t = draw(&app, 120, 45);
+    let side = text_of(
+        t.backend().buffer(),
+        app.geometry().expect("fits").panes.side,
+    );
+    let cost = app.protocol().curve()[0].eval.mean_cost;
+    let want = format!("cost {cost:.1}, oracle {:.1}", app.oracle_cost());
+    assert!(side.contains(&want), "no {want:?} in\n{side}");
 }

@@ -298,6 +298,11 @@ impl App {
         self.oracle
     }
 
+    /// Mean least cost of the test tasks (the oracle on a terrain map; its steps on unit costs).
+    pub fn oracle_cost(&self) -> f64 {
+        self.oracle_cost
+    }
+
     /// Whether the App has finished.
     pub fn should_quit(&self) -> bool {
         self.mode == Mode::Quit
