@@ -282,3 +282,55 @@ fn chart_with_several_points() {
     let want = format!("cost {cost:.1}, oracle {:.1}", app.oracle_cost());
     assert!(side.contains(&want), "no {want:?} in\n{side}");
 }
+
+/// The title bar and the gauge count rounds the same way ("round r/N", r the round the session
+/// is at, N the protocol's limit), before training, during a round and after several.
+#[test]
+fn round_counters_agree() {
+    let w = world("grid12");
+    let rounds = App::new(Arc::clone(&w), Method::HiIrl, 1, false)
+        .protocol()
+        .config()
+        .rounds;
+    let plans = [stuck_plan(&w), expert_plan(&w), expert_plan(&w)];
+    for n in 0..=plans.len() {
+        let app = after_rounds("grid12", &plans[..n], 120, 45);
+        let t = draw(&app, 120, 45);
+        let screen = text_of(t.backend().buffer(), Rect::new(0, 0, 120, 45));
+        let r = app.protocol().round();
+        let want = format!("round {r}/{rounds}");
+        assert_eq!(
+            screen.matches(&want).count(),
+            2,
+            "{want:?} twice in\n{screen}"
+        );
+        assert!(
+            !screen.contains(&format!("/{} rounds", rounds + 1)),
+            "{screen}"
+        );
+    }
+}
+
+/// Before the first step the start's S is drawn, with the agent beside it; on the parking lot
+/// (no S, no G drawn) no prompt names them.
+#[test]
+fn the_start_is_visible() {
+    for (w, h) in SIZES {
+        let app = app_at("grid12", w, h);
+        let geom = app.geometry().expect("fits");
+        let Geometry::Grid(g) = &app.world().layout else {
+            panic!("grid")
+        };
+        let (r, c) = g.cell_of(app.world().mdp.start);
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        let t = draw(&app, w, h);
+        let buf = t.backend().buffer();
+        assert_eq!(buf[(x, y)].symbol(), "S", "{w}x{h}");
+        assert_eq!(buf[(x + 1, y)].symbol(), "@", "{w}x{h}");
+        let app = app_at("parking", w, h);
+        let t = draw(&app, w, h);
+        let screen = text_of(t.backend().buffer(), Rect::new(0, 0, w, h));
+        assert!(!screen.contains("from S"), "{screen}");
+        assert!(!app.status().message.contains("from S"));
+    }
+}

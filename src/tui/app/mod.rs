@@ -208,8 +208,12 @@ impl App {
         if ignored.iter().any(|c| matches!(c, Effect::Train(_))) {
             app.training = TrainView::default();
         }
+        let parking = matches!(app.world.layout, crate::world::Geometry::Parking(_));
         app.status.message = if auto {
             "Watch mode: the automated expert teaches; press ? for keys.".into()
+        } else if parking {
+            // The lot draws no S and no G: name what it does draw.
+            "Drive the car (magenta) into the empty bay (green outline); press ? for keys.".into()
         } else {
             "Draw a demonstration from S to the goal G; press ? for keys.".into()
         };

@@ -143,10 +143,19 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
         0.0
     };
     let ratio = ((done_rounds as f64 + frac) / rounds as f64).clamp(0.0, 1.0);
-    let label = if t.running {
-        format!("round {} · iter {}/{}", t.round, t.iter, t.iters.max(1))
+    // The same round as the title bar's: the round the session is at, of the protocol's limit.
+    let label = if t.running && t.iters > 0 {
+        format!(
+            "round {}/{} · iter {}/{}",
+            t.round,
+            p.config().rounds,
+            t.iter,
+            t.iters
+        )
+    } else if t.running {
+        format!("round {}/{} · starting", t.round, p.config().rounds)
     } else {
-        format!("{done_rounds}/{rounds} rounds")
+        format!("round {}/{}", p.round(), p.config().rounds)
     };
     Gauge::default()
         .ratio(ratio)

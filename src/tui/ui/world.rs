@@ -148,18 +148,24 @@ fn fill(buf: &mut Buffer, rect: Rect, sym: &str, style: Style) {
     }
 }
 
+/// Write `sym` at `(x, y)` with the colours `style` has (the others stay).
+fn put1(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: Style) {
+    if let Some(cell) = buf.cell_mut((x, y)) {
+        cell.set_symbol(sym);
+        if let Some(fg) = style.fg {
+            cell.set_fg(fg);
+        }
+        if let Some(bg) = style.bg {
+            cell.set_bg(bg);
+        }
+        cell.modifier.insert(style.add_modifier);
+    }
+}
+
+/// A grid cell's two-character label at `(x, y)`.
 fn put2(buf: &mut Buffer, x: u16, y: u16, sym: [&str; 2], style: Style) {
     for (i, s) in sym.iter().enumerate() {
-        if let Some(cell) = buf.cell_mut((x + i as u16, y)) {
-            cell.set_symbol(s);
-            if let Some(fg) = style.fg {
-                cell.set_fg(fg);
-            }
-            if let Some(bg) = style.bg {
-                cell.set_bg(bg);
-            }
-            cell.modifier.insert(style.add_modifier);
-        }
+        put1(buf, x + i as u16, y, s, style);
     }
 }
 
@@ -268,13 +274,13 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     if let Some((s, color)) = head {
         let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        put2(
-            buf,
-            x,
-            y,
-            ["@", " "],
-            Style::new().fg(color).add_modifier(Modifier::BOLD),
-        );
+        let style = Style::new().fg(color).add_modifier(Modifier::BOLD);
+        if s == mdp.start {
+            // Beside the S, not over it: the start stays visible before the first step.
+            put1(buf, x + 1, y, "@", style);
+        } else {
+            put2(buf, x, y, ["@", " "], style);
+        }
     }
     if app.screen() == Screen::Marking {
         let (r, c) = g.cell_of(app.marking().cursor);
