@@ -334,3 +334,72 @@ fn the_start_is_visible() {
         assert!(!app.status().message.contains("from S"));
     }
 }
+
+/// `t` draws every test start in grey; after a round `n` walks through the latest evaluation's
+/// rollouts, one at a time (each the one the evaluation judged), then hides them.
+#[test]
+fn test_starts_and_rollouts_in_view() {
+    let w = world("grid12");
+    let mut app = after_rounds("grid12", &[expert_plan(&w)], 120, 45);
+    let _ = app.update(ch('t'));
+    assert!(app.view().test_starts);
+    let t = draw(&app, 120, 45);
+    let buf = t.backend().buffer();
+    let Geometry::Grid(g) = &w.layout else {
+        panic!("grid")
+    };
+    let geom = app.geometry().expect("fits");
+    let at = |s: StateId| {
+        let (r, c) = g.cell_of(s);
+        geom.screen_of_cell(r as usize, c as usize)
+    };
+    let special: Vec<StateId> = [w.mdp.start]
+        .into_iter()
+        .chain(w.mdp.goals.iter().copied())
+        .chain(app.protocol().subgoals().iter().copied())
+        .collect();
+    for &s in w.test_starts.iter().filter(|s| !special.contains(s)) {
+        let (x, y) = at(s);
+        assert_eq!(
+            (buf[(x, y)].symbol(), buf[(x, y)].fg),
+            ("○", hiirl::tui::ui::world::TEST_START)
+        );
+    }
+    let eval = app.protocol().curve().last().expect("a round").eval.clone();
+    assert_eq!(app.learned().tests.len(), w.test_starts.len());
+    for i in 0..w.test_starts.len() {
+        let _ = app.update(ch('n'));
+        assert_eq!(app.view().test_rollout, Some(i));
+        let run = &app.learned().tests[i];
+        assert_eq!(run.first(), w.test_starts[i]);
+        assert_eq!(
+            run.len(),
+            eval.steps[i],
+            "the rollout the evaluation judged"
+        );
+        let msg = &app.status().message;
+        assert!(
+            msg.starts_with(&format!("Test {}/{} from", i + 1, w.test_starts.len())),
+            "{msg}"
+        );
+        let t = draw(&app, 120, 45);
+        let buf = t.backend().buffer();
+        let (x, y) = at(run.first());
+        assert_eq!(buf[(x, y)].symbol(), "T");
+        let mid = run.states[run.len() / 2];
+        if !special.contains(&mid) {
+            let (x, y) = at(mid);
+            assert_eq!(buf[(x, y)].symbol(), "◦", "state {mid} of test {i}");
+        }
+        if i == 1 {
+            insta::assert_snapshot!("test_rollout", t.backend());
+        }
+    }
+    let _ = app.update(ch('n'));
+    assert_eq!(app.view().test_rollout, None);
+    // Before any round there is nothing to show, and the message says so.
+    let mut fresh = app_at("grid12", 120, 45);
+    let _ = fresh.update(ch('n'));
+    assert_eq!(fresh.view().test_rollout, None);
+    assert!(fresh.status().message.starts_with("No test rollouts yet"));
+}

@@ -5,7 +5,7 @@
 
 use crate::irl::rollout::rollout_greedy;
 use crate::irl::SoftPlan;
-use crate::world::{paths, World};
+use crate::world::{paths, Trajectory, World};
 use serde::{Deserialize, Serialize};
 
 /// Test performance of one policy.
@@ -112,12 +112,9 @@ pub fn oracle_cost_mean(world: &World) -> f64 {
 /// Most steps a cost-capped rollout may take, whatever the entry costs.
 const MAX_EVAL_STEPS: f64 = 1e6;
 
-/// Roll out `plan` greedily from every test start: in steps up to [`eval_cap`], in cost up to
-/// [`eval_cost_cap`] (a rollout that misses the goal within either counts as that cap).
-///
-/// Greedy rollouts are deterministic, so the paper's five evaluation runs per test task would
-/// all agree; one is enough, and every method is evaluated the same way.
-pub fn evaluate(world: &World, plan: &SoftPlan) -> Evaluation {
+/// The greedy rollout of `plan` from each test start, in the map's order, as [`evaluate`] judges
+/// them (long enough for both caps; the TUI draws them).
+pub fn test_rollouts(world: &World, plan: &SoftPlan) -> Vec<Trajectory> {
     let mdp = &world.mdp;
     let cap = eval_cap(world);
     let cost_cap = eval_cost_cap(world);
@@ -130,11 +127,26 @@ pub fn evaluate(world: &World, plan: &SoftPlan) -> Evaluation {
     } else {
         cap
     });
+    world
+        .test_starts
+        .iter()
+        .map(|&s| rollout_greedy(mdp, plan, s, horizon))
+        .collect()
+}
+
+/// Roll out `plan` greedily from every test start: in steps up to [`eval_cap`], in cost up to
+/// [`eval_cost_cap`] (a rollout that misses the goal within either counts as that cap).
+///
+/// Greedy rollouts are deterministic, so the paper's five evaluation runs per test task would
+/// all agree; one is enough, and every method is evaluated the same way.
+pub fn evaluate(world: &World, plan: &SoftPlan) -> Evaluation {
+    let mdp = &world.mdp;
+    let cap = eval_cap(world);
+    let cost_cap = eval_cost_cap(world);
     let mut steps = Vec::with_capacity(world.test_starts.len());
     let mut costs = Vec::with_capacity(world.test_starts.len());
     let mut reached = 0;
-    for &s in &world.test_starts {
-        let run = rollout_greedy(mdp, plan, s, horizon);
+    for run in test_rollouts(world, plan) {
         let at_goal = mdp.is_goal(run.last());
         if at_goal && run.len() <= cap {
             reached += 1;

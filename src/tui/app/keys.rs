@@ -39,6 +39,10 @@ pub enum Action {
     QuitNow,
     /// Save now (or after the running round).
     Save,
+    /// Test starts on / off.
+    TestStarts,
+    /// The next test rollout of the latest evaluation.
+    NextTest,
 }
 
 /// One key: a code, with or without Ctrl.
@@ -150,6 +154,18 @@ pub const KEYS: &[Binding] = &[
         "policy arrows (grid) / latest rollout (parking)",
         key('p'),
         Action::Policy
+    ),
+    one!(
+        "t",
+        "test starts on / off (grey; the chart's figures come from them)",
+        key('t'),
+        Action::TestStarts
+    ),
+    one!(
+        "n",
+        "next test rollout of the latest round (after the last: none)",
+        key('n'),
+        Action::NextTest
     ),
     one!(
         "Tab",
@@ -266,6 +282,8 @@ impl App {
             Action::Heatmap => return self.toggle_heatmap(),
             Action::Policy => return self.toggle_policy(),
             Action::SkipAnimation => return self.view.anim = usize::MAX,
+            Action::TestStarts => return self.toggle_test_starts(),
+            Action::NextTest => return self.next_test_rollout(),
             _ => {}
         }
         match self.screen() {

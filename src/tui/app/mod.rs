@@ -5,12 +5,13 @@
 pub mod draft;
 pub mod keys;
 mod request;
+mod tests_view;
 
 use super::event::{Event, WorkerMsg};
 use super::ui::geometry::{view_geometry, ViewGeom};
 use super::worker::Job;
 use crate::irl::SoftPlan;
-use crate::teach::eval::{oracle_cost_mean, oracle_mean};
+use crate::teach::eval::{oracle_cost_mean, oracle_mean, oracle_steps, test_rollouts};
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
 use crate::teach::Teacher;
@@ -100,6 +101,10 @@ pub struct View {
     pub anim: usize,
     /// The terminal size the App believes in.
     pub size: Rect,
+    /// Whether the test starts are drawn (in a quiet colour).
+    pub test_starts: bool,
+    /// Which test rollout of the latest evaluation is drawn, if one is.
+    pub test_rollout: Option<usize>,
 }
 
 /// Watch mode: the automated expert answers every request, at a pace a person can follow.
@@ -118,6 +123,9 @@ pub struct Learned {
     pub reward: Option<Vec<f64>>,
     /// The latest policy.
     pub plan: Option<SoftPlan>,
+    /// The latest policy's greedy rollout from each test start (what the latest evaluation
+    /// judged), to draw on demand.
+    pub tests: Vec<Trajectory>,
 }
 
 /// What the training panel shows.
@@ -155,6 +163,8 @@ pub struct App {
     oracle: f64,
     /// Mean least cost of the test tasks (the oracle's steps on a unit-cost map).
     oracle_cost: f64,
+    /// Each test task's least steps and least cost (the test rollouts are told against them).
+    oracle_each: (Vec<usize>, Vec<f64>),
     signal: Option<i32>,
     /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
     teacher: SimulatedTeacher,
@@ -174,6 +184,10 @@ impl App {
     pub fn resume(world: Arc<World>, protocol: Protocol, auto: bool) -> Self {
         let oracle = oracle_mean(&world);
         let oracle_cost = oracle_cost_mean(&world);
+        let oracle_each = (
+            oracle_steps(&world),
+            crate::teach::eval::oracle_cost(&world),
+        );
         let start = world.mdp.start;
         let mut app = App {
             world,
@@ -192,11 +206,14 @@ impl App {
                 truecolor: true,
                 anim: usize::MAX,
                 size: Rect::new(0, 0, 80, 24),
+                test_starts: false,
+                test_rollout: None,
             },
             status: Status::default(),
             watch: Watch { auto, wait: 0 },
             oracle,
             oracle_cost,
+            oracle_each,
             signal: None,
             teacher: TeacherKind::Expert.build(teacher_seed(0)),
             least_cost: std::cell::Cell::new(None),
@@ -440,6 +457,7 @@ impl App {
                     .answer(&self.world, Answer::Trained(plan.clone()))
                 {
                     Ok(()) => {
+                        self.learned.tests = test_rollouts(&self.world, &plan);
                         self.learned.reward = Some(reward);
                         self.learned.plan = Some(plan);
                         self.view.anim = 0;

@@ -42,6 +42,16 @@ pub const PAINT: Color = Color::Yellow;
 pub const LINE: Color = Color::White;
 /// The car.
 pub const CAR: Color = Color::Magenta;
+/// The test starts (quiet: they are context, not a task).
+pub const TEST_START: Color = Color::DarkGray;
+/// The test rollout on show.
+pub const TEST_RUN: Color = Color::LightBlue;
+
+/// The test rollout on show, if one is.
+fn test_run(app: &App) -> Option<&[StateId]> {
+    let i = app.view().test_rollout?;
+    app.learned().tests.get(i).map(|t| t.states.as_slice())
+}
 
 /// Paths to draw over the world, in drawing order.
 struct Paths<'a> {
@@ -227,9 +237,17 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             }
         }
     }
+    if app.view().test_starts {
+        for &s in &world.test_starts {
+            let (r, c) = g.cell_of(s);
+            let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+            put1(buf, x, y, "○", Style::new().fg(TEST_START));
+        }
+    }
     let paths = paths_of(app);
     let agent = paths.agent;
-    for (states, color) in paths.list {
+    let run = test_run(app).map(|states| (states, TEST_RUN));
+    for (states, color) in paths.list.into_iter().chain(run) {
         for &s in states {
             let (r, c) = g.cell_of(s);
             let (x, y) = geom.screen_of_cell(r as usize, c as usize);
@@ -237,10 +255,22 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             let sym = match color {
                 FAILED => "×",
                 REACHED => "·",
+                TEST_RUN => "◦",
                 _ => "•",
             };
             put2(buf, x, y, [sym, " "], Style::new().fg(color));
         }
+    }
+    if let Some(&first) = test_run(app).and_then(|t| t.first()) {
+        let (r, c) = g.cell_of(first);
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        put1(
+            buf,
+            x,
+            y,
+            "T",
+            Style::new().fg(TEST_RUN).add_modifier(Modifier::BOLD),
+        );
     }
     for (i, &s) in stars_of(app).iter().enumerate() {
         let (r, c) = g.cell_of(s);
@@ -422,6 +452,9 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     if let Some(r) = &rollout {
         paths.insert(0, (&r.states, Color::White));
     }
+    if let Some(run) = test_run(app) {
+        paths.push((run, TEST_RUN));
+    }
     for (states, color) in paths {
         for &s in states {
             if let Some(pose) = p.pose_of(s) {
@@ -458,6 +491,19 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
             }
         }
     };
+    if app.view().test_starts {
+        for &s in &world.test_starts {
+            if let Some(pose) = p.pose_of(s) {
+                arrow(pose, TEST_START);
+            }
+        }
+    }
+    if let Some(pose) = test_run(app)
+        .and_then(|t| t.first())
+        .and_then(|&s| p.pose_of(s))
+    {
+        arrow(pose, TEST_RUN);
+    }
     for &s in stars_of(app) {
         if let Some(pose) = p.pose_of(s) {
             arrow(pose, STAR);

@@ -1,0 +1,73 @@
+//! The test tasks in view: the test starts on and off, and the latest evaluation's rollout from
+//! each test start, one at a time, told against the oracle.
+
+use super::{cost_text, steps, App};
+
+impl App {
+    /// Toggle the test starts (drawn in a quiet colour).
+    pub(super) fn toggle_test_starts(&mut self) {
+        self.view.test_starts = !self.view.test_starts;
+        self.status.message = if self.view.test_starts {
+            format!(
+                "Test starts: on ({} grey rings; the chart's figures are measured from them).",
+                self.world.test_starts.len()
+            )
+        } else {
+            "Test starts: off.".into()
+        };
+    }
+
+    /// Show the next test rollout of the latest evaluation (after the last: none).
+    pub(super) fn next_test_rollout(&mut self) {
+        let n = self.learned.tests.len();
+        if n == 0 {
+            self.view.test_rollout = None;
+            self.status.message =
+                "No test rollouts yet: they come with the first training round.".into();
+            return;
+        }
+        self.view.test_rollout = match self.view.test_rollout {
+            None => Some(0),
+            Some(i) if i + 1 < n => Some(i + 1),
+            Some(_) => None,
+        };
+        self.status.message = match self.view.test_rollout {
+            Some(i) => self.test_rollout_text(i),
+            None => "Test rollouts: hidden (n shows them again).".into(),
+        };
+    }
+
+    /// "Test 2/5 from (1, 3): reached the goal in 12 steps (oracle 10)."
+    pub fn test_rollout_text(&self, i: usize) -> String {
+        let Some(run) = self.learned.tests.get(i) else {
+            return String::new();
+        };
+        let mdp = &self.world.mdp;
+        let n = self.learned.tests.len();
+        let from = self.world.state_label(run.first());
+        let oracle = self.oracle_each.0.get(i).copied().unwrap_or(0);
+        let cost = if mdp.unit_costs() {
+            String::new()
+        } else {
+            let best = self.oracle_each.1.get(i).copied().unwrap_or(0.0);
+            format!(
+                ", cost {} (least {})",
+                cost_text(mdp.path_cost(&run.states)),
+                cost_text(best)
+            )
+        };
+        let what = if mdp.is_goal(run.last()) {
+            format!(
+                "reached the goal in {}{cost} (oracle {oracle})",
+                steps(run.len())
+            )
+        } else {
+            format!(
+                "stopped at {} after {}{cost} without reaching the goal (oracle {oracle})",
+                self.world.state_label(run.last()),
+                steps(run.len())
+            )
+        };
+        format!("Test {}/{n} from {from}: {what}; n: next.", i + 1)
+    }
+}
