@@ -4,7 +4,7 @@
 
 use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
 use hiirl::teach::{Method, Need};
-use hiirl::tui::app::{App, Screen};
+use hiirl::tui::app::{App, Effect, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::ui::geometry::ViewKind;
 use hiirl::tui::ui::world::WALL;
@@ -402,4 +402,104 @@ fn test_starts_and_rollouts_in_view() {
     let _ = fresh.update(ch('n'));
     assert_eq!(fresh.view().test_rollout, None);
     assert!(fresh.status().message.starts_with("No test rollouts yet"));
+}
+
+/// A round that asks for nothing offers to finish; `f` during the next round stops it, and its
+/// result ends the session on the summary; the round limit stays what it was.
+#[test]
+fn finish_offer_ends_the_session_on_the_summary() {
+    let w = world("grid12");
+    let plans = [stuck_plan(&w), expert_plan(&w)];
+    let mut app = after_rounds("grid12", &plans, 120, 45);
+    assert!(app.finish_offered());
+    assert!(app.training().running, "the next round runs meanwhile");
+    assert!(
+        app.status().message.contains("f finishes now"),
+        "{}",
+        app.status().message
+    );
+    let t = draw(&app, 120, 45);
+    insta::assert_snapshot!("finish_offer", t.backend());
+    let side = text_of(
+        t.backend().buffer(),
+        app.geometry().expect("fits").panes.side,
+    );
+    assert!(side.contains("asked for nothing: f finishes"), "{side}");
+    let cmds = app.update(ch('f'));
+    assert!(
+        cmds.iter().any(|c| matches!(c, Effect::CancelTraining)),
+        "{cmds:?}"
+    );
+    assert_eq!(app.screen(), Screen::Training, "the round reports first");
+    let _ = app.update(trained(&w, 2, expert_plan(&w)));
+    assert_eq!(app.screen(), Screen::Done);
+    assert_eq!(app.protocol().curve().len(), 3);
+    // The summary: what was given and asked, the test figure, the time, the save.
+    app.set_elapsed(std::time::Duration::from_secs(192));
+    let _ = app.update(Event::Worker(WorkerMsg::Saved {
+        path: "saves/summary.ron".into(),
+        error: None,
+    }));
+    let t = draw(&app, 120, 45);
+    insta::assert_snapshot!("summary", t.backend());
+    let screen = text_of(t.backend().buffer(), Rect::new(0, 0, 120, 45));
+    let p = app.protocol();
+    let partial: Vec<_> = p.demos().iter().filter(|d| d.request.is_some()).collect();
+    let partial_steps: usize = partial.iter().map(|d| d.traj.len()).sum();
+    let full_steps = p.demos()[0].traj.len();
+    for want in [
+        "Session summary".to_string(),
+        format!("1 ({full_steps} steps)"),
+        format!("{} ({partial_steps} steps)", partial.len()),
+        format!(
+            "{} (0 by you, {} by the expert)",
+            partial.len(),
+            partial.len()
+        ),
+        format!(
+            "{:.1} steps, oracle {:.1}",
+            p.curve()[2].eval.mean_steps,
+            app.oracle()
+        ),
+        "3 min 12 s".into(),
+        "saves/summary.ron".into(),
+    ] {
+        assert!(screen.contains(&want), "no {want:?} in\n{screen}");
+    }
+    // Esc hides the summary to show the map, and shows it again.
+    let _ = app.update(key(KeyCode::Esc));
+    let hidden = text_of(
+        draw(&app, 120, 45).backend().buffer(),
+        Rect::new(0, 0, 120, 45),
+    );
+    assert!(!hidden.contains("Session summary"));
+    let _ = app.update(key(KeyCode::Esc));
+    assert!(!app.view().summary_hidden);
+}
+
+/// `f` between rounds (the tries still animating) finishes at once and asks for a save; `f`
+/// when the round asked for help does nothing but say so.
+#[test]
+fn finish_now_between_rounds_and_not_when_help_is_needed() {
+    let w = world("grid12");
+    let mut app = app_at("grid12", 120, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, expert_plan(&w)));
+    assert!(app.finish_offered() && !app.training().running);
+    let cmds = app.update(ch('f'));
+    assert!(cmds.iter().any(|c| matches!(c, Effect::Save)), "{cmds:?}");
+    assert_eq!(app.screen(), Screen::Done);
+    assert_eq!(app.protocol().curve().len(), 1);
+    let mut app = app_at("grid12", 120, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, stuck_plan(&w)));
+    assert!(!app.finish_offered());
+    let cmds = app.update(ch('f'));
+    assert!(cmds.is_empty(), "{cmds:?}");
+    assert!(matches!(app.screen(), Screen::Drawing { request: Some(_) }));
+    assert!(app.status().message.contains("still needs you"));
 }

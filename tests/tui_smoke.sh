@@ -123,6 +123,11 @@ start "$C" --map maps/grid12.ron --auto --save "$SAVES/c.ron"
 wait_for "$C" "watch mode"
 wait_for "$C" "The automated expert gave" 30
 wait_for "$C" "Round 0 trained" 120
+# A round that asks for nothing offers to finish; f ends on the summary screen.
+wait_for "$C" "asked for nothing" 300
+tmux send-keys -t "$C" f
+wait_for "$C" "Session summary" 120
+wait_for "$C" "Requests answered"
 tmux send-keys -t "$C" q y
 wait_for "$C" "saved to $SAVES/c.ron" 30
 wait_for "$C" "HIIRL-EXIT=0" 30

@@ -250,6 +250,13 @@ impl Protocol {
         Ok(())
     }
 
+    /// End the session now, before the round limit (the person saw a round ask for nothing):
+    /// any requests still pending are dropped, and nothing more is needed.
+    pub fn finish(&mut self) {
+        self.pending.clear();
+        self.phase = Phase::Done;
+    }
+
     /// What the protocol needs next.
     pub fn need(&self) -> Need {
         match self.phase {

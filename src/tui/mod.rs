@@ -432,6 +432,7 @@ fn event_loop(
     let mut pending = app.update(Event::Resize(size.width, size.height));
     pending.extend(app.start());
     let mut last_tick = Instant::now();
+    let started = last_tick;
     // Drawn after input and on every tick, as the terminal shows it; worker progress alone
     // waits for the next tick, so a fast round does not cost a frame per iteration.
     let mut redraw = true;
@@ -466,6 +467,7 @@ fn event_loop(
         }
         if redraw {
             redraw = false;
+            app.set_elapsed(started.elapsed());
             terminal.draw(|f| f.render_widget(&*app, f.area()))?;
         }
         let wait = TICK.saturating_sub(last_tick.elapsed());

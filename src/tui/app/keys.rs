@@ -43,6 +43,8 @@ pub enum Action {
     TestStarts,
     /// The next test rollout of the latest evaluation.
     NextTest,
+    /// Finish now (offered when a round asks for nothing).
+    Finish,
 }
 
 /// One key: a code, with or without Ctrl.
@@ -126,7 +128,7 @@ pub const KEYS: &[Binding] = &[
     ),
     one!(
         "Esc",
-        "clear the demonstration being drawn",
+        "clear the demonstration being drawn / hide the summary",
         code(KeyCode::Esc),
         Action::Clear
     ),
@@ -166,6 +168,12 @@ pub const KEYS: &[Binding] = &[
         "next test rollout of the latest round (after the last: none)",
         key('n'),
         Action::NextTest
+    ),
+    one!(
+        "f",
+        "finish now (offered when a round asks for nothing)",
+        key('f'),
+        Action::Finish
     ),
     one!(
         "Tab",
@@ -284,6 +292,7 @@ impl App {
             Action::SkipAnimation => return self.view.anim = usize::MAX,
             Action::TestStarts => return self.toggle_test_starts(),
             Action::NextTest => return self.next_test_rollout(),
+            Action::Finish => return self.finish(cmds),
             _ => {}
         }
         match self.screen() {
@@ -300,7 +309,11 @@ impl App {
                 }
                 _ => {}
             },
-            Screen::Done => {}
+            Screen::Done => {
+                if action == Action::Clear {
+                    self.view.summary_hidden = !self.view.summary_hidden;
+                }
+            }
         }
     }
 

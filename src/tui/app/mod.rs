@@ -105,6 +105,8 @@ pub struct View {
     pub test_starts: bool,
     /// Which test rollout of the latest evaluation is drawn, if one is.
     pub test_rollout: Option<usize>,
+    /// Whether the person hid the summary at the end (Esc) to look at the map.
+    pub summary_hidden: bool,
 }
 
 /// Watch mode: the automated expert answers every request, at a pace a person can follow.
@@ -166,6 +168,12 @@ pub struct App {
     /// Each test task's least steps and least cost (the test rollouts are told against them).
     oracle_each: (Vec<usize>, Vec<f64>),
     signal: Option<i32>,
+    /// Whether the person asked to finish while a round ran: it ends the session when it reports.
+    finish_after: bool,
+    /// Time spent in this sitting, as the runner measures it (the summary shows it).
+    elapsed: std::time::Duration,
+    /// Where the session was last saved.
+    saved_to: Option<String>,
     /// Who answers in watch mode (the expert unless [`App::set_teacher`] says).
     teacher: SimulatedTeacher,
     /// The last subtask's least cost, `((from, to), cost)`: the request panel asks every frame.
@@ -208,6 +216,7 @@ impl App {
                 size: Rect::new(0, 0, 80, 24),
                 test_starts: false,
                 test_rollout: None,
+                summary_hidden: false,
             },
             status: Status::default(),
             watch: Watch { auto, wait: 0 },
@@ -215,6 +224,9 @@ impl App {
             oracle_cost,
             oracle_each,
             signal: None,
+            finish_after: false,
+            elapsed: std::time::Duration::ZERO,
+            saved_to: None,
             teacher: TeacherKind::Expert.build(teacher_seed(0)),
             least_cost: std::cell::Cell::new(None),
         };
@@ -360,7 +372,7 @@ impl App {
             Event::Mouse(m) => self.on_mouse(m),
             Event::Resize(w, h) => self.view.size = Rect::new(0, 0, w, h),
             Event::Tick => self.on_tick(),
-            Event::Worker(msg) => self.on_worker(msg),
+            Event::Worker(msg) => self.on_worker(msg, &mut cmds),
             Event::Signal(sig) => {
                 if self.signal.is_none() {
                     self.signal = Some(sig);
@@ -421,7 +433,7 @@ impl App {
         }));
     }
 
-    fn on_worker(&mut self, msg: WorkerMsg) {
+    fn on_worker(&mut self, msg: WorkerMsg, cmds: &mut Vec<Effect>) {
         match msg {
             WorkerMsg::Ready { reward } => {
                 if self.learned.reward.is_none() {
@@ -480,6 +492,15 @@ impl App {
                             self.status.message =
                                 format!("{} {}", self.status.message, self.request_text(&r));
                         }
+                        if self.finish_after {
+                            self.finish_now(cmds);
+                        } else if self.finish_offered() {
+                            self.status.message = format!(
+                                "{} Nothing to ask: f finishes now, or training goes on to round {}.",
+                                self.status.message,
+                                self.protocol.config().rounds
+                            );
+                        }
                     }
                     Err(e) => self.status.message = format!("the training result was refused: {e}"),
                 }
@@ -493,6 +514,7 @@ impl App {
                 match error {
                     // Keep what the message says (e.g. how the round went) and add the save.
                     None => {
+                        self.saved_to = Some(path.clone());
                         let note = format!(" Saved to {path}.");
                         if !self.status.message.ends_with(&note) {
                             self.status.message.push_str(&note);
@@ -506,6 +528,66 @@ impl App {
                 }
             }
         }
+    }
+
+    /// Whether finishing is offered: the latest round asked for nothing (every try reached its
+    /// target) and the next one is still to train.
+    pub fn finish_offered(&self) -> bool {
+        let tries = self.protocol.last_attempts();
+        !self.should_quit()
+            && self.protocol.need() == Need::Train
+            && !self.protocol.curve().is_empty()
+            && !tries.is_empty()
+            && tries.iter().all(|(_, ok)| *ok)
+    }
+
+    /// `f`: finish now if that is offered; a running round stops first and its result ends
+    /// the session (so what is saved goes with the weights saved).
+    pub(super) fn finish(&mut self, cmds: &mut Vec<Effect>) {
+        if !self.finish_offered() {
+            self.status.message = if self.protocol.need() == Need::Done {
+                "The session is finished.".into()
+            } else {
+                "f finishes once a round asks for nothing; this one still needs you.".into()
+            };
+            return;
+        }
+        if self.training.running {
+            self.finish_after = true;
+            cmds.push(Effect::CancelTraining);
+            self.status.message =
+                "Finishing: the running round stops after its current iteration.".into();
+        } else {
+            self.finish_now(cmds);
+        }
+    }
+
+    fn finish_now(&mut self, cmds: &mut Vec<Effect>) {
+        self.finish_after = false;
+        if self.protocol.need() != Need::Done {
+            self.protocol.finish();
+        }
+        self.status.message = format!(
+            "Finished at round {} of {}.",
+            self.protocol.round(),
+            self.protocol.config().rounds
+        );
+        cmds.push(Effect::Save);
+    }
+
+    /// Tell the App how long this sitting has lasted (the runner measures; the summary shows).
+    pub fn set_elapsed(&mut self, elapsed: std::time::Duration) {
+        self.elapsed = elapsed;
+    }
+
+    /// How long this sitting has lasted.
+    pub fn elapsed(&self) -> std::time::Duration {
+        self.elapsed
+    }
+
+    /// Where the session was last saved, if it was.
+    pub fn saved_to(&self) -> Option<&str> {
+        self.saved_to.as_deref()
     }
 
     /// "star 2 (6, 9)", "the start (3, 2)" or a bare label.

@@ -9,7 +9,7 @@ pub mod terrain;
 pub mod training;
 pub mod world;
 
-use super::app::{App, Mode};
+use super::app::{App, Mode, Screen};
 use geometry::view_geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -28,6 +28,9 @@ impl Widget for &App {
         world::render_world(self, &geom, buf);
         render_panels(self, geom.panes.side, geom.panes.below, buf);
         status::render_status(self, geom.panes.status, buf);
+        if self.screen() == Screen::Done && !self.view().summary_hidden {
+            overlays::render_summary(self, area, buf);
+        }
         if self.mode() == Mode::Help {
             overlays::render_help(area, buf);
         }

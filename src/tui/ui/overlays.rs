@@ -38,6 +38,95 @@ pub fn render_help(area: Rect, buf: &mut Buffer) {
         .render(rect, buf);
 }
 
+/// "42 s", "3 min 12 s", "1 h 05 min".
+pub fn duration_text(d: std::time::Duration) -> String {
+    let s = d.as_secs();
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {} s", s / 60, s % 60),
+        _ => format!("{} h {:02} min", s / 3600, s % 3600 / 60),
+    }
+}
+
+/// The summary's lines: what was given, what was asked, how the agent does, time and save.
+pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
+    let p = app.protocol();
+    let (full, partial): (Vec<_>, Vec<_>) = p.demos().iter().partition(|d| d.request.is_none());
+    let steps = |ds: &[&crate::teach::protocol::DemoRecord]| -> usize {
+        ds.iter().map(|d| d.traj.len()).sum()
+    };
+    let by_you = partial
+        .iter()
+        .filter(|d| d.giver == crate::teach::Giver::Person)
+        .count();
+    let test = match super::chart::latest_text(app) {
+        Some(t) => {
+            let reached = p.curve().last().map_or(0, |c| c.eval.reached);
+            format!(
+                "{t} ({reached}/{} test tasks reached)",
+                app.world().test_starts.len()
+            )
+        }
+        None => "no round trained".into(),
+    };
+    let saved = match app.saved_to() {
+        Some(path) => path.to_string(),
+        None => "not saved yet (Ctrl-S saves)".into(),
+    };
+    let row = |k: &str, v: String| {
+        Line::from(vec![
+            Span::styled(format!("{k:>20}  "), Style::new().bold().fg(Color::Cyan)),
+            Span::raw(v),
+        ])
+    };
+    vec![
+        row(
+            "Rounds trained",
+            format!("{} of {}", p.curve().len(), p.config().rounds + 1),
+        ),
+        row(
+            "Full demonstrations",
+            format!("{} ({} steps)", full.len(), steps(&full)),
+        ),
+        row(
+            "Partial ones",
+            format!("{} ({} steps)", partial.len(), steps(&partial)),
+        ),
+        row(
+            "Requests answered",
+            format!(
+                "{} ({by_you} by you, {} by the expert)",
+                partial.len(),
+                partial.len() - by_you
+            ),
+        ),
+        row("Test tasks", test),
+        row(
+            "Wall time",
+            format!("{} (this sitting)", duration_text(app.elapsed())),
+        ),
+        row("Saved to", saved),
+        Line::from(""),
+        Line::from("q quits · Esc shows the map · n test rollouts · t test starts".bold()),
+    ]
+}
+
+/// The summary at the end of a session, over the screen (Esc hides it to show the map).
+pub fn render_summary(app: &App, area: Rect, buf: &mut Buffer) {
+    let lines = summary_lines(app);
+    let w = lines.iter().map(Line::width).max().unwrap_or(0) as u16 + 4;
+    let rect = centered(area, w.max(50), lines.len() as u16 + 2);
+    Clear.render(rect, buf);
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .block(Block::bordered().title(Line::from(format!(
+            " Session summary · {} · {} ",
+            app.world().name,
+            app.protocol().method().label()
+        ))))
+        .render(rect, buf);
+}
+
 /// The quit question.
 pub fn render_confirm(area: Rect, buf: &mut Buffer) {
     let rect = centered(area, 44, 4);

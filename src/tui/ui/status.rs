@@ -53,8 +53,9 @@ pub fn keys_hint(app: &App) -> &'static str {
             "arrows/WASD move · Space or click: star · Enter confirm · e map's stars · ? help · q quit"
         }
         Screen::Training if app.status().error.as_deref().is_some() => "r retry · h heat · p policy · ? help · q quit",
+        Screen::Training if app.finish_offered() => "f finish now · c stop round · Tab skip animation · t test starts · n test rollout · h heat · ? help · q quit",
         Screen::Training => "c stop round · Tab skip animation · t test starts · n test rollout · h heat · p policy · ? help · q quit",
-        Screen::Done => "t test starts · n test rollout · h heat · p policy · ? help · q quit",
+        Screen::Done => "Esc summary / map · t test starts · n test rollout · h heat · p policy · ? help · q quit",
     }
 }
 

@@ -104,16 +104,25 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                 Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
             ],
         ),
-        Screen::Training => (
-            "Learning",
-            vec![Line::from(if app.status().error.as_deref().is_some() {
+        Screen::Training => {
+            let mut lines = vec![Line::from(if app.status().error.as_deref().is_some() {
                 "Training failed; r retries."
             } else if app.watch().auto {
                 "The agent is learning from the expert's demonstrations."
             } else {
                 "The agent is learning from your demonstrations."
-            })],
-        ),
+            })];
+            if app.finish_offered() {
+                lines.push(
+                    Line::from(format!(
+                        "The last round asked for nothing: f finishes now (or training goes on to round {}).",
+                        app.protocol().config().rounds
+                    ))
+                    .fg(Color::LightGreen),
+                );
+            }
+            ("Learning", lines)
+        }
         Screen::Done => (
             "Finished",
             vec![Line::from(format!(
