@@ -503,3 +503,85 @@ fn finish_now_between_rounds_and_not_when_help_is_needed() {
     assert!(matches!(app.screen(), Screen::Drawing { request: Some(_) }));
     assert!(app.status().message.contains("still needs you"));
 }
+
+/// A click on the lot drives the car from where it is to the nearest pose at the clicked place
+/// by the expert's shortest path, at every size; one Backspace undoes the drive, and a step
+/// after it accepts it.
+#[test]
+fn parking_click_drives_the_car() {
+    let w = world("parking");
+    let Geometry::Parking(p) = &w.layout else {
+        panic!("parking")
+    };
+    let mdp = &w.mdp;
+    for (sw, sh) in SIZES {
+        let mut app = app_at("parking", sw, sh);
+        let geom = app.geometry().expect("fits");
+        let (cx, cy) = p.center(p.target);
+        let (x, y, _) = geom.screen_of_pixel(cx, cy).expect("the bay is on screen");
+        let near = geom.poses_near(&w, x, y);
+        assert!(!near.is_empty());
+        let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+        let _ = app.update(mouse(MouseEventKind::Up(MouseButton::Left), x, y));
+        // The bay's pose is among the poses at the click: the car parks there.
+        assert!(near.iter().any(|&s| mdp.is_goal(s)), "{sw}x{sh}");
+        let goals: Vec<StateId> = near.iter().copied().filter(|&s| mdp.is_goal(s)).collect();
+        let want = paths::shortest_path(mdp, mdp.start, &goals).expect("reachable");
+        let drawn = app.draft().expect("drawing").traj.clone();
+        assert_eq!(drawn, want, "{sw}x{sh}");
+        assert!(near.contains(&drawn.last()));
+        // The car ends within a terminal cell or so of the click.
+        let end = p.pose_of(drawn.last()).expect("pose");
+        let (ex, ey) = p.center(end);
+        let ViewKind::Parking { scale, .. } = geom.kind else {
+            panic!("parking geometry")
+        };
+        let d = ((ex - cx).powi(2) + (ey - cy).powi(2)).sqrt();
+        assert!(
+            d <= 3.0 * scale as f32,
+            "{d} px from the click at {sw}x{sh}"
+        );
+        let msg = &app.status().message;
+        assert!(
+            msg.starts_with("Drove to") && msg.contains("Enter gives it"),
+            "{msg}"
+        );
+        if (sw, sh) == (120, 45) {
+            let t = draw(&app, sw, sh);
+            insta::assert_snapshot!("parking_click_drive", t.backend());
+        }
+        let _ = app.update(key(KeyCode::Backspace));
+        assert_eq!(
+            app.draft().map(|d| d.traj.len()),
+            Some(0),
+            "the drive is undone"
+        );
+        // A click on open asphalt: the car goes to the nearest pose there (any heading).
+        let mut ahead = mdp.start;
+        for _ in 0..4 {
+            ahead = mdp.step(ahead, hiirl::world::parking::FORWARD);
+        }
+        let (ax, ay) = p.center(p.pose_of(ahead).expect("pose"));
+        let (x2, y2, _) = geom.screen_of_pixel(ax, ay).expect("on screen");
+        let near2 = geom.poses_near(&w, x2, y2);
+        let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x2, y2));
+        let there = app.draft().expect("drawing").traj.clone();
+        assert!(
+            near2.contains(&there.last()) && !there.is_empty(),
+            "{sw}x{sh}"
+        );
+        assert_eq!(
+            there,
+            paths::shortest_path(mdp, mdp.start, &near2).expect("path")
+        );
+        let _ = app.update(key(KeyCode::Backspace));
+        // Drive, then a key step: Backspace now undoes the step only.
+        let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+        let driven = app.draft().map_or(0, |d| d.traj.len());
+        let _ = app.update(key(KeyCode::Up));
+        let after = app.draft().map_or(0, |d| d.traj.len());
+        let _ = app.update(key(KeyCode::Backspace));
+        assert_eq!(app.draft().map(|d| d.traj.len()), Some(after - 1));
+        assert!(driven > 0 && after >= driven);
+    }
+}

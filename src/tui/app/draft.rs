@@ -16,6 +16,9 @@ pub struct Drawing {
     pub draft: Option<Draft>,
     /// Whether the left button is held down on a drawing screen.
     pub dragging: bool,
+    /// Steps the last click on the parking lot drove, while they are the draft's last (one
+    /// Backspace undoes them together).
+    pub drive: Option<usize>,
 }
 
 /// The marking screen's state.
@@ -63,6 +66,16 @@ impl App {
     }
 
     fn undo(&mut self) {
+        if let (Some(n), Some(d)) = (self.drawing.drive.take(), &mut self.drawing.draft) {
+            if n <= d.traj.len() {
+                for _ in 0..n {
+                    d.traj.actions.pop();
+                    d.traj.states.pop();
+                }
+                self.status.message = format!("Drive undone; {} drawn.", steps(d.traj.len()));
+                return;
+            }
+        }
         if let Some(d) = &mut self.drawing.draft {
             if d.traj.actions.pop().is_some() {
                 d.traj.states.pop();
@@ -78,6 +91,7 @@ impl App {
         let Some(d) = &mut self.drawing.draft else {
             return false;
         };
+        self.drawing.drive = None;
         let s = d.traj.last();
         let next = self.world.mdp.step(s, a);
         if next == s {
@@ -220,6 +234,10 @@ impl App {
                         self.drawing.dragging = true;
                         self.drag_to(s);
                     }
+                    Screen::Drawing { .. } => {
+                        let near = geom.poses_near(&self.world, m.column, m.row);
+                        self.drive_to(&near);
+                    }
                     _ => {}
                 }
             }
@@ -234,6 +252,56 @@ impl App {
             MouseEventKind::Up(MouseButton::Left) => self.drawing.dragging = false,
             _ => {}
         }
+    }
+
+    /// A click on the parking lot: drive the car from the draft's end to the nearest of
+    /// `targets` by the automated expert's shortest path, drawn as the draft's next steps
+    /// (Backspace undoes them together; any other step or Enter accepts them).
+    fn drive_to(&mut self, targets: &[StateId]) {
+        let Some(from) = self.drawing.draft.as_ref().map(|d| d.traj.last()) else {
+            return;
+        };
+        if targets.is_empty() || targets.contains(&from) {
+            self.status.message = "The car is already there.".into();
+            return;
+        }
+        // A click on the bay (or the star) asked for means "park there": its pose wins.
+        let wanted: Vec<StateId> = match &self.drawing.draft {
+            Some(d) => {
+                d.to.states(&self.world.mdp)
+                    .into_iter()
+                    .filter(|s| targets.contains(s))
+                    .collect()
+            }
+            None => Vec::new(),
+        };
+        let targets = if wanted.is_empty() { targets } else { &wanted };
+        let Some(path) = paths::shortest_path(&self.world.mdp, from, targets) else {
+            self.status.message = format!(
+                "Refused: the car cannot get from {} to there.",
+                self.world.state_label(from)
+            );
+            return;
+        };
+        for &a in &path.actions {
+            if !self.step_draft(usize::from(a)) {
+                return;
+            }
+        }
+        self.drawing.drive = Some(path.len());
+        let total = self.drawing.draft.as_ref().map_or(0, |d| d.traj.len());
+        let there = self
+            .drawing
+            .draft
+            .as_ref()
+            .is_some_and(|d| d.to.reached(&self.world.mdp, path.last()));
+        self.status.message = format!(
+            "Drove to {} in {} by the shortest way ({} in all){}; ⌫ undoes the drive.",
+            self.world.state_label(path.last()),
+            steps(path.len()),
+            steps(total),
+            if there { "; there: Enter gives it" } else { "" }
+        );
     }
 
     fn drag_to(&mut self, s: StateId) {

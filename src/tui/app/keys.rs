@@ -116,8 +116,11 @@ pub const KEYS: &[Binding] = &[
         ],
     },
     Binding {
-        label: "mouse drag",
-        help: &["draw across cells (grid); gaps are filled"],
+        label: "mouse drag / click",
+        help: &[
+            "draw across cells (grid); gaps are filled",
+            "parking: a click drives the car there (⌫ undoes the drive)",
+        ],
         keys: &[],
     },
     one!(

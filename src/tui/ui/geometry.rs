@@ -254,6 +254,34 @@ impl ViewGeom {
         (x < self.inner.right() && y < self.inner.bottom()).then_some((x, y, sub % 2 == 0))
     }
 
+    /// The parking poses (any heading) whose car centre is nearest the pixel under terminal
+    /// cell `(x, y)`: the nearest, and every other within one terminal column's pixels of it.
+    pub fn poses_near(&self, world: &World, x: u16, y: u16) -> Vec<StateId> {
+        let (Geometry::Parking(p), ViewKind::Parking { scale, .. }) = (&world.layout, self.kind)
+        else {
+            return Vec::new();
+        };
+        let Some((px, py)) = self.pixel_at(x, y) else {
+            return Vec::new();
+        };
+        let dist: Vec<f32> = p
+            .poses
+            .iter()
+            .map(|&pose| {
+                let (cx, cy) = p.center(pose);
+                ((cx - px as f32).powi(2) + (cy - py as f32).powi(2)).sqrt()
+            })
+            .collect();
+        let Some(best) = dist.iter().copied().reduce(f32::min) else {
+            return Vec::new();
+        };
+        let reach = best + scale as f32;
+        (0..dist.len())
+            .filter(|&s| dist[s] <= reach)
+            .map(|s| s as StateId)
+            .collect()
+    }
+
     /// The state under terminal cell `(x, y)`: the free grid cell there, or for the parking lot
     /// the pose with the heading of `like` whose car centre is nearest the pixel there.
     pub fn state_at(&self, world: &World, x: u16, y: u16, like: StateId) -> Option<StateId> {

@@ -41,7 +41,7 @@ pub fn keys_hint(app: &App) -> &'static str {
     let parking = matches!(app.world().layout, Geometry::Parking(_));
     match app.screen() {
         Screen::Drawing { .. } if parking => {
-            "↑/w forward ↓/s back ←/a turn left →/d turn right · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
+            "↑/w forward ↓/s back ←/a turn left →/d turn right · click: drive there · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
         }
         Screen::Drawing { .. } => {
             "arrows/WASD or drag: draw · ⌫ undo · Enter done · e expert · h heat · p policy · ? help · q quit"
