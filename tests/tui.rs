@@ -840,9 +840,16 @@ fn worker_panic_is_reported_not_fatal() {
 #[test]
 #[ignore = "a benchmark; run it in release"]
 fn render_benchmark() {
-    for name in ["grid32", "parking"] {
+    for name in [
+        "grid12",
+        "grid16",
+        "grid32",
+        "terrain16",
+        "terrain32",
+        "parking",
+    ] {
         let w = world(name);
-        for (cols, rows) in [(120, 45), (200, 60)] {
+        for (cols, rows) in [(80, 24), (120, 45), (200, 60)] {
             let t = hiirl::tui::bench_render(&w, cols, rows);
             println!(
                 "render {name} {cols}x{rows} with heatmap: {:.3} ms",

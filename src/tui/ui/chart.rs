@@ -63,7 +63,9 @@ fn y_axis(max: f64, rows: u16) -> (f64, Vec<String>) {
     let n = ((max * 1.1 / step).ceil() as usize).max(1);
     let top = step * n as f64;
     // Fewer labels than steps when the rows are few: every k-th step, k dividing n.
-    let k = (1..=n).find(|k| n % k == 0 && n / k <= ticks).unwrap_or(n);
+    let k = (1..=n)
+        .find(|&k| n.is_multiple_of(k) && n / k <= ticks)
+        .unwrap_or(n);
     let labels = (0..=n / k)
         .map(|i| format!("{}", step * (i * k) as f64))
         .collect();
@@ -74,7 +76,9 @@ fn y_axis(max: f64, rows: u16) -> (f64, Vec<String>) {
 fn x_labels(n: usize, cols: u16) -> Vec<String> {
     let fit = usize::from(cols / 4).max(2);
     let n = n.max(1);
-    let k = (1..=n).find(|k| n % k == 0 && n / k < fit).unwrap_or(n);
+    let k = (1..=n)
+        .find(|&k| n.is_multiple_of(k) && n / k < fit)
+        .unwrap_or(n);
     (0..=n / k).map(|i| (i * k).to_string()).collect()
 }
 
