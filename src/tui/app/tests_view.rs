@@ -9,7 +9,7 @@ impl App {
         self.view.test_starts = !self.view.test_starts;
         self.status.message = if self.view.test_starts {
             format!(
-                "Test starts: on ({} grey rings; the chart's figures are measured from them).",
+                "Test starts: on ({} in grey; the chart's figures are measured from them).",
                 self.world.test_starts.len()
             )
         } else {
