@@ -585,3 +585,30 @@ fn parking_click_drives_the_car() {
         assert!(driven > 0 && after >= driven);
     }
 }
+
+/// A tall, narrow terminal puts the panels below the world (side by side) when that shows the
+/// world larger: grid12 at 100x60 gets 6x3 cells below against 4x2 beside.
+#[test]
+fn panels_go_below_when_that_shows_the_world_larger() {
+    let app = app_at("grid12", 100, 60);
+    let geom = app.geometry().expect("fits");
+    assert!(geom.panes.below);
+    assert_eq!(geom.cell_size(), Some((6, 3)));
+    assert!(geom.panes.side.top() >= geom.panes.world.bottom());
+    assert_eq!(geom.panes.side.width, 100);
+    let t = draw(&app, 100, 60);
+    insta::assert_snapshot!("layout_grid12_100x60_below", t.backend());
+    let below = text_of(t.backend().buffer(), geom.panes.side);
+    for panel in ["Demonstrate", "Training", "Test steps"] {
+        assert!(below.contains(panel), "no {panel} in\n{below}");
+    }
+    // The mouse follows: the start's cell maps back from each of its terminal cells.
+    let Geometry::Grid(g) = &app.world().layout else {
+        panic!("grid")
+    };
+    let (r, c) = g.cell_of(app.world().mdp.start);
+    let rect = geom.cell_rect(r as usize, c as usize);
+    assert!(rect
+        .positions()
+        .all(|p| geom.cell_at(p.x, p.y) == Some((r as usize, c as usize))));
+}
