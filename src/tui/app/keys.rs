@@ -39,6 +39,12 @@ pub enum Action {
     QuitNow,
     /// Save now (or after the running round).
     Save,
+    /// Test starts on / off.
+    TestStarts,
+    /// The next test rollout of the latest evaluation.
+    NextTest,
+    /// Finish now (offered when a round asks for nothing).
+    Finish,
 }
 
 /// One key: a code, with or without Ctrl.
@@ -110,8 +116,11 @@ pub const KEYS: &[Binding] = &[
         ],
     },
     Binding {
-        label: "mouse drag",
-        help: &["draw across cells (grid); gaps are filled"],
+        label: "mouse drag / click",
+        help: &[
+            "draw across cells (grid); gaps are filled",
+            "parking: a click drives the car there (⌫ undoes the drive)",
+        ],
         keys: &[],
     },
     one!(
@@ -122,7 +131,7 @@ pub const KEYS: &[Binding] = &[
     ),
     one!(
         "Esc",
-        "clear the demonstration being drawn",
+        "clear the demonstration being drawn / hide the summary",
         code(KeyCode::Esc),
         Action::Clear
     ),
@@ -150,6 +159,24 @@ pub const KEYS: &[Binding] = &[
         "policy arrows (grid) / latest rollout (parking)",
         key('p'),
         Action::Policy
+    ),
+    one!(
+        "t",
+        "test starts on / off (grey; the chart's figures come from them)",
+        key('t'),
+        Action::TestStarts
+    ),
+    one!(
+        "n",
+        "next test rollout of the latest round (after the last: none)",
+        key('n'),
+        Action::NextTest
+    ),
+    one!(
+        "f",
+        "finish now (offered when a round asks for nothing)",
+        key('f'),
+        Action::Finish
     ),
     one!(
         "Tab",
@@ -266,6 +293,9 @@ impl App {
             Action::Heatmap => return self.toggle_heatmap(),
             Action::Policy => return self.toggle_policy(),
             Action::SkipAnimation => return self.view.anim = usize::MAX,
+            Action::TestStarts => return self.toggle_test_starts(),
+            Action::NextTest => return self.next_test_rollout(),
+            Action::Finish => return self.finish(cmds),
             _ => {}
         }
         match self.screen() {
@@ -282,7 +312,11 @@ impl App {
                 }
                 _ => {}
             },
-            Screen::Done => {}
+            Screen::Done => {
+                if action == Action::Clear {
+                    self.view.summary_hidden = !self.view.summary_hidden;
+                }
+            }
         }
     }
 

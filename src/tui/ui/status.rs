@@ -41,7 +41,7 @@ pub fn keys_hint(app: &App) -> &'static str {
     let parking = matches!(app.world().layout, Geometry::Parking(_));
     match app.screen() {
         Screen::Drawing { .. } if parking => {
-            "↑/w forward ↓/s back ←/a turn left →/d turn right · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
+            "↑/w forward ↓/s back ←/a turn left →/d turn right · click: drive there · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
         }
         Screen::Drawing { .. } => {
             "arrows/WASD or drag: draw · ⌫ undo · Enter done · e expert · h heat · p policy · ? help · q quit"
@@ -53,8 +53,9 @@ pub fn keys_hint(app: &App) -> &'static str {
             "arrows/WASD move · Space or click: star · Enter confirm · e map's stars · ? help · q quit"
         }
         Screen::Training if app.status().error.as_deref().is_some() => "r retry · h heat · p policy · ? help · q quit",
-        Screen::Training => "c stop round · Tab skip animation · h heat · p policy · ? help · q quit",
-        Screen::Done => "h heat · p policy · ? help · q quit",
+        Screen::Training if app.finish_offered() => "f finish now · c stop round · Tab skip animation · t test starts · n test rollout · h heat · ? help · q quit",
+        Screen::Training => "c stop round · Tab skip animation · t test starts · n test rollout · h heat · p policy · ? help · q quit",
+        Screen::Done => "Esc summary / map · t test starts · n test rollout · h heat · p policy · ? help · q quit",
     }
 }
 

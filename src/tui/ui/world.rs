@@ -1,4 +1,4 @@
-//! The world view: grid cells two columns wide, or the parking lot in half-block pixels, with
+//! The world view: grid cells as large as the terminal allows (2x1, 4x2, ... characters), or the parking lot in half-block pixels, with
 //! walls, start, goal, stars, demonstrations, the agent's attempts and the optional overlays;
 //! terrain classes as quiet backgrounds, named with their costs in the bottom border's legend.
 
@@ -11,6 +11,7 @@ use crate::tui::app::{App, Screen};
 use crate::world::grid::GridLayout;
 use crate::world::{Geometry, ParkingLayout, Pose, StateId, Trajectory};
 use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Widget};
@@ -41,6 +42,16 @@ pub const PAINT: Color = Color::Yellow;
 pub const LINE: Color = Color::White;
 /// The car.
 pub const CAR: Color = Color::Magenta;
+/// The test starts (quiet: they are context, not a task).
+pub const TEST_START: Color = Color::DarkGray;
+/// The test rollout on show.
+pub const TEST_RUN: Color = Color::LightBlue;
+
+/// The test rollout on show, if one is.
+fn test_run(app: &App) -> Option<&[StateId]> {
+    let i = app.view().test_rollout?;
+    app.learned().tests.get(i).map(|t| t.states.as_slice())
+}
 
 /// Paths to draw over the world, in drawing order.
 struct Paths<'a> {
@@ -135,18 +146,36 @@ fn terrain_legend(app: &App) -> Option<Line<'static>> {
     Some(Line::from(spans))
 }
 
+/// Fill every terminal cell of `rect` with `sym` in `style` (a grid cell's background layer).
+fn fill(buf: &mut Buffer, rect: Rect, sym: &str, style: Style) {
+    for y in rect.top()..rect.bottom() {
+        for x in rect.left()..rect.right() {
+            if let Some(cell) = buf.cell_mut((x, y)) {
+                cell.set_symbol(sym);
+                cell.set_style(style);
+            }
+        }
+    }
+}
+
+/// Write `sym` at `(x, y)` with the colours `style` has (the others stay).
+fn put1(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: Style) {
+    if let Some(cell) = buf.cell_mut((x, y)) {
+        cell.set_symbol(sym);
+        if let Some(fg) = style.fg {
+            cell.set_fg(fg);
+        }
+        if let Some(bg) = style.bg {
+            cell.set_bg(bg);
+        }
+        cell.modifier.insert(style.add_modifier);
+    }
+}
+
+/// A grid cell's two-character label at `(x, y)`.
 fn put2(buf: &mut Buffer, x: u16, y: u16, sym: [&str; 2], style: Style) {
     for (i, s) in sym.iter().enumerate() {
-        if let Some(cell) = buf.cell_mut((x + i as u16, y)) {
-            cell.set_symbol(s);
-            if let Some(fg) = style.fg {
-                cell.set_fg(fg);
-            }
-            if let Some(bg) = style.bg {
-                cell.set_bg(bg);
-            }
-            cell.modifier.insert(style.add_modifier);
-        }
+        put1(buf, x + i as u16, y, s, style);
     }
 }
 
@@ -179,8 +208,8 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .collect();
     for r in 0..g.rows {
         for c in 0..g.cols {
-            let (x, y) = geom.screen_of_cell(r, c);
-            let style = match g.state_at_cell(r, c) {
+            let cell = g.state_at_cell(r, c);
+            let style = match cell {
                 None => Style::new().fg(WALL).bg(Color::Reset),
                 Some(s) if mdp.is_goal(s) => Style::new().bg(GOAL).fg(Color::Black),
                 Some(s) => match &heat {
@@ -191,12 +220,8 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                     None => Style::new().bg(terrain_bg(g, &palette, s)),
                 },
             };
-            let sym = if g.state_at_cell(r, c).is_none() {
-                ["█", "█"]
-            } else {
-                [" ", " "]
-            };
-            put2(buf, x, y, sym, style);
+            let sym = if cell.is_none() { "█" } else { " " };
+            fill(buf, geom.cell_rect(r, c), sym, style);
         }
     }
     if app.view().policy {
@@ -212,9 +237,17 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             }
         }
     }
+    if app.view().test_starts {
+        for &s in &world.test_starts {
+            let (r, c) = g.cell_of(s);
+            let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+            put1(buf, x, y, "○", Style::new().fg(TEST_START));
+        }
+    }
     let paths = paths_of(app);
     let agent = paths.agent;
-    for (states, color) in paths.list {
+    let run = test_run(app).map(|states| (states, TEST_RUN));
+    for (states, color) in paths.list.into_iter().chain(run) {
         for &s in states {
             let (r, c) = g.cell_of(s);
             let (x, y) = geom.screen_of_cell(r as usize, c as usize);
@@ -222,10 +255,22 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             let sym = match color {
                 FAILED => "×",
                 REACHED => "·",
+                TEST_RUN => "◦",
                 _ => "•",
             };
             put2(buf, x, y, [sym, " "], Style::new().fg(color));
         }
+    }
+    if let Some(&first) = test_run(app).and_then(|t| t.first()) {
+        let (r, c) = g.cell_of(first);
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        put1(
+            buf,
+            x,
+            y,
+            "T",
+            Style::new().fg(TEST_RUN).add_modifier(Modifier::BOLD),
+        );
     }
     for (i, &s) in stars_of(app).iter().enumerate() {
         let (r, c) = g.cell_of(s);
@@ -259,20 +304,23 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     if let Some((s, color)) = head {
         let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        put2(
-            buf,
-            x,
-            y,
-            ["@", " "],
-            Style::new().fg(color).add_modifier(Modifier::BOLD),
-        );
+        let style = Style::new().fg(color).add_modifier(Modifier::BOLD);
+        if s == mdp.start {
+            // Beside the S, not over it: the start stays visible before the first step.
+            put1(buf, x + 1, y, "@", style);
+        } else {
+            put2(buf, x, y, ["@", " "], style);
+        }
     }
     if app.screen() == Screen::Marking {
         let (r, c) = g.cell_of(app.marking().cursor);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        for dx in 0..2 {
-            if let Some(cell) = buf.cell_mut((x + dx, y)) {
-                cell.set_bg(CURSOR);
+        let rect = geom.cell_rect(r as usize, c as usize);
+        for cy in rect.top()..rect.bottom() {
+            for cx in rect.left()..rect.right() {
+                if let Some(cell) = buf.cell_mut((cx, cy)) {
+                    cell.set_bg(CURSOR);
+                }
             }
         }
         if let Some(cell) = buf.cell_mut((x + 1, y)) {
@@ -404,6 +452,9 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     if let Some(r) = &rollout {
         paths.insert(0, (&r.states, Color::White));
     }
+    if let Some(run) = test_run(app) {
+        paths.push((run, TEST_RUN));
+    }
     for (states, color) in paths {
         for &s in states {
             if let Some(pose) = p.pose_of(s) {
@@ -440,6 +491,19 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
             }
         }
     };
+    if app.view().test_starts {
+        for &s in &world.test_starts {
+            if let Some(pose) = p.pose_of(s) {
+                arrow(pose, TEST_START);
+            }
+        }
+    }
+    if let Some(pose) = test_run(app)
+        .and_then(|t| t.first())
+        .and_then(|&s| p.pose_of(s))
+    {
+        arrow(pose, TEST_RUN);
+    }
     for &s in stars_of(app) {
         if let Some(pose) = p.pose_of(s) {
             arrow(pose, STAR);
