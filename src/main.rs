@@ -32,6 +32,7 @@ struct Cli {
 enum Command {
     Info(cli::info::InfoArgs),
     Teach(cli::teach::TeachArgs),
+    Edit(cli::edit::EditArgs),
     Replay(cli::replay::ReplayArgs),
     Sessions(cli::sessions::SessionsArgs),
     Experiment(cli::experiment::ExperimentArgs),
@@ -44,6 +45,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Info(a) => done(cli::info::run(a)),
         Command::Teach(a) => cli::teach::run(a),
+        Command::Edit(a) => cli::edit::run(a),
         Command::Replay(a) => cli::replay::run(a),
         Command::Sessions(a) => done(cli::sessions::run(a)),
         Command::Experiment(a) => done(cli::experiment::run(a)),

@@ -3,6 +3,7 @@
 mod support;
 
 mod cli;
+mod editor;
 mod experiment;
 mod irl_tabular;
 mod maps;

@@ -8,6 +8,7 @@
 
 mod args;
 pub mod bench;
+pub mod edit;
 pub mod experiment;
 pub mod info;
 pub mod replay;

@@ -44,6 +44,19 @@ pub fn run(args: TeachArgs) -> Result<ExitCode> {
     Ok(exit_code(session(opts)?))
 }
 
+/// Teach on `map` with every other option at its default (`t` in `hiirl edit`): the defaults
+/// come from the same clap arguments as `hiirl teach --map MAP`.
+pub fn run_on_map(map: &std::path::Path) -> Result<ExitCode> {
+    use clap::{Args as _, FromArgMatches};
+    let cmd = TeachArgs::augment_args(clap::Command::new("teach"));
+    let matches = cmd.try_get_matches_from([
+        std::ffi::OsStr::new("teach"),
+        std::ffi::OsStr::new("--map"),
+        map.as_os_str(),
+    ])?;
+    run(TeachArgs::from_arg_matches(&matches)?)
+}
+
 /// Watch the automated expert teach (`replay --watch`).
 pub fn watch(run: RunArgs) -> Result<ExitCode> {
     self::run(TeachArgs {

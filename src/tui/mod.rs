@@ -9,6 +9,7 @@
 //! asks on stdin: what needs a person's answer comes back as an [`Outcome`].
 
 pub mod app;
+pub mod editor;
 pub mod event;
 pub mod input;
 pub mod signals;

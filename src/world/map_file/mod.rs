@@ -163,6 +163,30 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
     })
 }
 
+/// Parse map source text into its [`MapFile`] without validating it, so that `hiirl edit` can
+/// open a map the loader refuses and fix it; text that does not parse as a version-1 map file is
+/// refused with [`parse_world`]'s message.
+pub fn parse_map_file(src: &str, path_label: &str) -> Result<MapFile, MapError> {
+    let body = src.strip_prefix(UTF8_BOM).unwrap_or(src);
+    let owned;
+    let body = if body.contains('\r') && !body.contains('\n') {
+        owned = body.replace('\r', "\n");
+        owned.as_str()
+    } else {
+        body
+    };
+    match schema::ron_options().from_str::<MapFile>(body) {
+        Ok(file) if file.version == FORMAT_VERSION => Ok(file),
+        _ => Err(match parse_world(src, path_label) {
+            Err(e) => e,
+            Ok(_) => MapError::Invalid {
+                path: path_label.to_string(),
+                msg: "the map file cannot be read for editing".to_string(),
+            },
+        }),
+    }
+}
+
 /// The `name` and `description`: not empty (name), not too long, and free of control
 /// characters, which would reach the terminal (escape sequences) and, for the name, file names.
 fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {

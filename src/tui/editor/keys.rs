@@ -1,0 +1,218 @@
+//! The map editor's key bindings as data: one table that both the editor's key handling and its
+//! help overlay read, so the help cannot drift from the keys.
+
+use crate::tui::app::keys::Key;
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+/// What a key asks the editor for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// Move the cursor up (parking: by the car's step).
+    Up,
+    /// Move the cursor down.
+    Down,
+    /// Move the cursor left.
+    Left,
+    /// Move the cursor right.
+    Right,
+    /// Turn the parking cursor a quarter turn anticlockwise.
+    TurnLeft,
+    /// Turn the parking cursor a quarter turn clockwise.
+    TurnRight,
+    /// Paint the brush at the cursor.
+    Paint,
+    /// Pick brush `n`: 0 wall, 1 free, 2 + k the map's terrain class k.
+    Brush(u8),
+    /// Put the start `S` at the cursor.
+    Start,
+    /// Put the goal `G` at the cursor.
+    Goal,
+    /// Toggle a star (critical subgoal) at the cursor.
+    Star,
+    /// Toggle a test start at the cursor.
+    TestStart,
+    /// Toggle a training start at the cursor.
+    TrainStart,
+    /// Edit the map's name.
+    Name,
+    /// Write the map file (only a map that loads).
+    Save,
+    /// Save if needed, then teach on the map.
+    Teach,
+    /// Open the help.
+    Help,
+    /// Quit (asks when there are unsaved changes).
+    Quit,
+}
+
+/// A group of keys and the help's line for them.
+#[derive(Debug, Clone, Copy)]
+pub struct Binding {
+    /// How the help names the keys.
+    pub label: &'static str,
+    /// The help's line.
+    pub help: &'static str,
+    /// Each key and its action (none: a mouse gesture or a rule the help explains).
+    pub keys: &'static [(Key, Action)],
+}
+
+const fn key(c: char) -> Key {
+    Key {
+        code: KeyCode::Char(c),
+        ctrl: false,
+    }
+}
+
+const fn code(code: KeyCode) -> Key {
+    Key { code, ctrl: false }
+}
+
+const fn ctrl(c: char) -> Key {
+    Key {
+        code: KeyCode::Char(c),
+        ctrl: true,
+    }
+}
+
+/// Every key of the editor, in the help's order.
+pub const KEYS: &[Binding] = &[
+    Binding {
+        label: "arrows / hjkl",
+        help: "move the cursor (parking: by the car's step)",
+        keys: &[
+            (code(KeyCode::Up), Action::Up),
+            (key('k'), Action::Up),
+            (code(KeyCode::Down), Action::Down),
+            (key('j'), Action::Down),
+            (code(KeyCode::Left), Action::Left),
+            (key('h'), Action::Left),
+            (code(KeyCode::Right), Action::Right),
+            (key('l'), Action::Right),
+        ],
+    },
+    Binding {
+        label: "Space / Enter",
+        help: "paint the brush at the cursor",
+        keys: &[
+            (key(' '), Action::Paint),
+            (code(KeyCode::Enter), Action::Paint),
+        ],
+    },
+    Binding {
+        label: "mouse",
+        help: "click or drag: paint cells (grid) / move the cursor car (parking)",
+        keys: &[],
+    },
+    Binding {
+        label: "1 or #",
+        help: "brush: wall",
+        keys: &[(key('1'), Action::Brush(0)), (key('#'), Action::Brush(0))],
+    },
+    Binding {
+        label: "2 or .",
+        help: "brush: free (plain) cell",
+        keys: &[(key('2'), Action::Brush(1)), (key('.'), Action::Brush(1))],
+    },
+    Binding {
+        label: "3-9",
+        help: "brush: the map's terrain classes in order (or a class's own character)",
+        keys: &[
+            (key('3'), Action::Brush(2)),
+            (key('4'), Action::Brush(3)),
+            (key('5'), Action::Brush(4)),
+            (key('6'), Action::Brush(5)),
+            (key('7'), Action::Brush(6)),
+            (key('8'), Action::Brush(7)),
+            (key('9'), Action::Brush(8)),
+        ],
+    },
+    Binding {
+        label: "S / G",
+        help: "put the start / the goal at the cursor",
+        keys: &[(key('S'), Action::Start), (key('G'), Action::Goal)],
+    },
+    Binding {
+        label: "*",
+        help: "star (critical subgoal) at the cursor: on / off",
+        keys: &[(key('*'), Action::Star)],
+    },
+    Binding {
+        label: "T",
+        help: "test start at the cursor: on / off",
+        keys: &[(key('T'), Action::TestStart)],
+    },
+    Binding {
+        label: "D",
+        help: "training (demonstration) start at the cursor: on / off",
+        keys: &[(key('D'), Action::TrainStart)],
+    },
+    Binding {
+        label: "[ / ]",
+        help: "turn the cursor car left / right (parking)",
+        keys: &[(key('['), Action::TurnLeft), (key(']'), Action::TurnRight)],
+    },
+    Binding {
+        label: "n",
+        help: "edit the map's name (Enter keeps it, Esc cancels)",
+        keys: &[(key('n'), Action::Name)],
+    },
+    Binding {
+        label: "Ctrl-S",
+        help: "save (only a map that loads is written)",
+        keys: &[(ctrl('s'), Action::Save)],
+    },
+    Binding {
+        label: "t",
+        help: "teach on this map (saves first)",
+        keys: &[(key('t'), Action::Teach)],
+    },
+    Binding {
+        label: "?",
+        help: "this help",
+        keys: &[(key('?'), Action::Help)],
+    },
+    Binding {
+        label: "q / Ctrl-C",
+        help: "quit (asks when there are unsaved changes)",
+        keys: &[(key('q'), Action::Quit), (ctrl('c'), Action::Quit)],
+    },
+];
+
+/// The help's rows: (keys, what they do).
+pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
+    KEYS.iter().map(|b| (b.label, b.help))
+}
+
+/// The action key `k` means: Ctrl chords when Ctrl is held, plain keys otherwise.
+pub fn action_for(k: &KeyEvent) -> Option<Action> {
+    let held = k.modifiers.contains(KeyModifiers::CONTROL);
+    KEYS.iter()
+        .flat_map(|b| b.keys.iter())
+        .find(|(key, _)| key.ctrl == held && key.code == k.code)
+        .map(|&(_, action)| action)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_key_means_its_own_action_and_keys_are_not_shared() {
+        let mut seen: Vec<Key> = Vec::new();
+        for b in KEYS {
+            for &(key, action) in b.keys {
+                let mods = if key.ctrl {
+                    KeyModifiers::CONTROL
+                } else {
+                    KeyModifiers::NONE
+                };
+                assert_eq!(action_for(&KeyEvent::new(key.code, mods)), Some(action));
+                assert!(!seen.contains(&key), "{key:?} is bound twice");
+                seen.push(key);
+            }
+        }
+        let shifted = KeyEvent::new(KeyCode::Char('S'), KeyModifiers::SHIFT);
+        assert_eq!(action_for(&shifted), Some(Action::Start));
+        assert_eq!(action_for(&KeyEvent::from(KeyCode::Char('z'))), None);
+    }
+}

@@ -1,0 +1,119 @@
+//! The map editor (`hiirl edit MAP`): paint a grid's walls, free cells and terrain, place the
+//! start, the goal, stars, test and training starts, with the real loader checking the map live.
+//!
+//! [`model::Editor`] takes one [`Event`] at a time in `update` (no I/O) and returns
+//! [`model::Effect`]s, which [`perform`] carries out (the atomic write of the map file); it draws
+//! through `impl Widget for &Editor` ([`render`]); its keys are a table ([`keys::KEYS`]) that the
+//! help overlay reads. [`run`] drives it in the terminal with the teaching session's terminal
+//! guard, signal forwarder and input thread.
+
+pub mod doc;
+pub mod keys;
+pub mod model;
+pub mod render;
+
+pub use model::{Check, EditOutcome, Editor, Effect, Mode};
+
+use super::event::Event;
+use super::{input, signals, terminal, TuiError};
+use crate::store::write_atomic;
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
+use std::time::Duration;
+
+/// The options of `hiirl edit`.
+#[derive(Debug, Clone)]
+pub struct EditOptions {
+    /// The map file to edit (created on the first save when it does not exist).
+    pub path: PathBuf,
+    /// The (columns, rows) of a new map.
+    pub size: (usize, usize),
+}
+
+/// Carry out the editor's effects: write the map atomically (and report back), or keep unsaved
+/// work in the recovery file when a signal ends the editor.
+pub fn perform(ed: &mut Editor, effects: Vec<Effect>) {
+    for effect in effects {
+        match effect {
+            Effect::Save(text) => {
+                let result = write_atomic(ed.path(), text.as_bytes()).map_err(|e| e.to_string());
+                ed.saved(result);
+            }
+            Effect::Recover(text) => {
+                let path = ed.recovery_path();
+                let note = match write_atomic(&path, text.as_bytes()) {
+                    Ok(()) => format!("unsaved changes kept in {}", path.display()),
+                    Err(e) => format!("unsaved changes lost: {e}"),
+                };
+                ed.set_recovered(note);
+            }
+        }
+    }
+}
+
+/// Run the editor in the terminal until the person quits, asks to teach, or a signal comes.
+pub fn run(opts: &EditOptions) -> Result<EditOutcome, TuiError> {
+    let mut ed = Editor::open(&opts.path, opts.size)?;
+    let (tx, rx) = channel();
+    let signals = signals::SignalForwarder::start(tx.clone())?;
+    let looped = {
+        let mut guard = terminal::TerminalGuard::enter()?;
+        let input = input::InputForwarder::start(tx)?;
+        event_loop(&mut guard.terminal, &mut ed, &rx, &input)
+    };
+    if let Err(e) = looped {
+        // A hang-up can fail the terminal before its SIGHUP is read: leave as the signal asks.
+        if !terminal::hung_up() {
+            return Err(e);
+        }
+        let fx = ed.update(Event::Signal(signals::SIGHUP));
+        perform(&mut ed, fx);
+    }
+    drop(signals);
+    if let Some(note) = ed.recovered() {
+        super::say(format_args!("{note}\n"));
+    }
+    Ok(ed.outcome().cloned().unwrap_or(EditOutcome::Quit))
+}
+
+/// Draw, wait for the next event on the one channel (keys, mouse, resizes, signals), update.
+fn event_loop(
+    term: &mut terminal::Term,
+    ed: &mut Editor,
+    rx: &Receiver<Event>,
+    input: &input::InputForwarder,
+) -> Result<(), TuiError> {
+    let size = term.size()?;
+    let fx = ed.update(Event::Resize(size.width, size.height));
+    perform(ed, fx);
+    loop {
+        // Seen before drawing: after a hang-up there is no terminal to draw on.
+        if ed.outcome().is_some() {
+            return Ok(());
+        }
+        term.draw(|f| f.render_widget(&*ed, f.area()))?;
+        match rx.recv_timeout(Duration::from_millis(250)) {
+            Ok(ev) => {
+                let mut next = Some(ev);
+                while let Some(ev) = next {
+                    let fx = ed.update(ev);
+                    perform(ed, fx);
+                    next = if ed.outcome().is_some() {
+                        None
+                    } else {
+                        rx.try_recv().ok()
+                    };
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(TuiError::Io(std::io::Error::other(
+                    "the event channel closed",
+                )))
+            }
+        }
+        if let Some(e) = input.take_error() {
+            return Err(TuiError::Io(e));
+        }
+    }
+}

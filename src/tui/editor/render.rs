@@ -1,0 +1,616 @@
+//! Drawing the editor: the map (grid cells scaled to fit, or the parking lot in half blocks),
+//! the side panel (brush, legend, the live check), the status bar and the overlays; and the one
+//! screen layout that rendering and mouse input share.
+
+use super::doc::{car_extent, DocWorld, MapDoc, PlaceList, FREE, GOAL, START, WALL};
+use super::keys::help_rows;
+use super::model::{Check, Editor, Mode};
+use crate::tui::ui::overlays::centered;
+use crate::tui::ui::terrain::{cost_text, terrain_color};
+use crate::tui::ui::world::{
+    ASPHALT, CAR, CURSOR, GOAL as GOAL_COLOR, LINE, PAINT, PARKED, STAR, WALL as WALL_COLOR,
+};
+use crate::world::grid::Terrain;
+use crate::world::map_file::{ParkingSpec, Place, TerrainSpec};
+use crate::world::Pose;
+use ratatui::buffer::Buffer;
+use ratatui::layout::{HorizontalAlignment, Rect};
+use ratatui::style::{Color, Modifier, Style, Stylize};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
+
+/// Columns of the side panel.
+const SIDE_COLS: u16 = 34;
+/// Rows of the title bar.
+const TITLE_ROWS: u16 = 1;
+/// Rows of the status bar.
+const STATUS_ROWS: u16 = 2;
+/// The largest grid cell, in terminal rows (its width is twice that).
+const MAX_CELL_ROWS: u16 = 3;
+/// The coarsest parking scale (raster pixels per terminal column).
+const MAX_SCALE: usize = 16;
+/// Colour of test starts.
+const TEST: Color = Color::LightBlue;
+/// Colour of training starts.
+const TRAIN: Color = Color::Cyan;
+
+/// How the map is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A grid: each cell `cw` columns by `ch` rows.
+    Grid {
+        /// Grid rows.
+        rows: usize,
+        /// Grid columns (the longest row).
+        cols: usize,
+        /// Terminal columns per cell.
+        cw: u16,
+        /// Terminal rows per cell.
+        ch: u16,
+    },
+    /// The parking lot: `scale` raster pixels per column and per half row.
+    Parking {
+        /// Pixels per terminal column.
+        scale: usize,
+    },
+}
+
+/// Where everything goes on one terminal size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Geom {
+    /// The title bar.
+    pub title: Rect,
+    /// The map with its border.
+    pub map: Rect,
+    /// The drawing area inside the border.
+    pub inner: Rect,
+    /// The side panel.
+    pub side: Rect,
+    /// The status bar.
+    pub status: Rect,
+    /// Grid or parking.
+    pub kind: Kind,
+}
+
+/// The raster's (width, height) in pixels.
+fn raster_size(raster: &[String]) -> (usize, usize) {
+    (raster.first().map_or(0, String::len), raster.len())
+}
+
+/// The terminal size below which the editor shows only a "too small" message.
+pub fn min_size(doc: &MapDoc) -> (u16, u16) {
+    let (w, h) = match &doc.world {
+        DocWorld::Grid { .. } => {
+            let (rows, cols) = doc.grid_size();
+            (cols, rows)
+        }
+        DocWorld::Parking(spec) => {
+            let (w, h) = raster_size(&spec.raster);
+            (w.div_ceil(MAX_SCALE), h.div_ceil(2 * MAX_SCALE))
+        }
+    };
+    let w = u16::try_from(w.max(8)).unwrap_or(u16::MAX);
+    let h = u16::try_from(h.max(8)).unwrap_or(u16::MAX);
+    (
+        w.saturating_add(2 + SIDE_COLS),
+        h.saturating_add(2 + TITLE_ROWS + STATUS_ROWS),
+    )
+}
+
+/// Lay out the editor for `doc` in `area`, or `None` when the area is too small for it.
+pub fn layout(area: Rect, doc: &MapDoc) -> Option<Geom> {
+    let (min_w, min_h) = min_size(doc);
+    if area.width < min_w || area.height < min_h {
+        return None;
+    }
+    let avail_w = usize::from(area.width - SIDE_COLS - 2);
+    let avail_h = usize::from(area.height - TITLE_ROWS - STATUS_ROWS - 2);
+    let (kind, w, h) = match &doc.world {
+        DocWorld::Grid { .. } => {
+            let (rows, cols) = doc.grid_size();
+            let fits = |cw: usize, ch: usize| cw * cols <= avail_w && ch * rows <= avail_h;
+            let (cw, ch) = (1..=MAX_CELL_ROWS as usize)
+                .rev()
+                .map(|k| (2 * k, k))
+                .chain([(1, 1)])
+                .find(|&(cw, ch)| fits(cw, ch))?;
+            (
+                Kind::Grid {
+                    rows,
+                    cols,
+                    cw: cw as u16,
+                    ch: ch as u16,
+                },
+                cw * cols,
+                ch * rows,
+            )
+        }
+        DocWorld::Parking(spec) => {
+            let (pw, ph) = raster_size(&spec.raster);
+            let scale = (1..=MAX_SCALE)
+                .find(|&s| pw.div_ceil(s) <= avail_w && ph.div_ceil(2 * s) <= avail_h)?;
+            (
+                Kind::Parking { scale },
+                pw.div_ceil(scale),
+                ph.div_ceil(2 * scale),
+            )
+        }
+    };
+    // Fit by construction; the conversions cannot fail, but never panic if they did.
+    let (w, h) = (u16::try_from(w).ok()?, u16::try_from(h).ok()?);
+    let main_h = area.height - TITLE_ROWS - STATUS_ROWS;
+    let map = Rect::new(area.x, area.y + TITLE_ROWS, w + 2, h + 2);
+    Some(Geom {
+        title: Rect::new(area.x, area.y, area.width, TITLE_ROWS),
+        map,
+        inner: Rect::new(map.x + 1, map.y + 1, w, h),
+        side: Rect::new(map.right(), map.y, area.right() - map.right(), main_h),
+        status: Rect::new(area.x, area.bottom() - STATUS_ROWS, area.width, STATUS_ROWS),
+        kind,
+    })
+}
+
+impl Geom {
+    /// The grid cell `(row, col)` under terminal cell `(x, y)`.
+    pub fn cell_at(&self, x: u16, y: u16) -> Option<(usize, usize)> {
+        let Kind::Grid { rows, cols, cw, ch } = self.kind else {
+            return None;
+        };
+        if !self.inner.contains((x, y).into()) {
+            return None;
+        }
+        let r = usize::from((y - self.inner.y) / ch.max(1));
+        let c = usize::from((x - self.inner.x) / cw.max(1));
+        (r < rows && c < cols).then_some((r, c))
+    }
+
+    /// The raster pixel at the middle of terminal cell `(x, y)` (parking).
+    pub fn pixel_at(&self, x: u16, y: u16) -> Option<(i32, i32)> {
+        let Kind::Parking { scale } = self.kind else {
+            return None;
+        };
+        if !self.inner.contains((x, y).into()) {
+            return None;
+        }
+        let s = scale as i32;
+        let (cx, cy) = (i32::from(x - self.inner.x), i32::from(y - self.inner.y));
+        Some((cx * s + s / 2, cy * 2 * s + s))
+    }
+
+    /// The top-left terminal cell of grid cell `(r, c)`.
+    fn screen_of_cell(&self, r: usize, c: usize) -> Option<(u16, u16)> {
+        let Kind::Grid { cw, ch, .. } = self.kind else {
+            return None;
+        };
+        let x = u16::try_from(c)
+            .ok()?
+            .checked_mul(cw)?
+            .checked_add(self.inner.x)?;
+        let y = u16::try_from(r)
+            .ok()?
+            .checked_mul(ch)?
+            .checked_add(self.inner.y)?;
+        Some((x, y))
+    }
+}
+
+/// A grid terrain class as the colour palette reads it.
+fn terrain_of(t: &TerrainSpec) -> Terrain {
+    Terrain {
+        ch: t.char,
+        name: t.name.clone(),
+        cost: t.cost.unwrap_or(1.0),
+    }
+}
+
+impl Widget for &Editor {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let Some(geom) = layout(area, self.doc()) else {
+            render_too_small(self, area, buf);
+            if *self.mode() == Mode::ConfirmQuit {
+                render_confirm(area, buf);
+            }
+            return;
+        };
+        render_title(self, geom.title, buf);
+        let title = format!(" {} ", self.doc().name);
+        Block::bordered()
+            .title(Line::from(title))
+            .render(geom.map, buf);
+        match &self.doc().world {
+            DocWorld::Grid { .. } => render_grid(self, &geom, buf),
+            DocWorld::Parking(_) => render_parking(self, &geom, buf),
+        }
+        render_side(self, geom.side, buf);
+        render_status(self, geom.status, buf);
+        match self.mode() {
+            Mode::Help => render_help(area, buf),
+            Mode::ConfirmQuit => render_confirm(area, buf),
+            Mode::Normal | Mode::Name(_) => {}
+        }
+    }
+}
+
+fn render_title(ed: &Editor, area: Rect, buf: &mut Buffer) {
+    let doc = ed.doc();
+    let size = match &doc.world {
+        DocWorld::Grid { .. } => {
+            let (rows, cols) = doc.grid_size();
+            format!("{cols}x{rows} grid")
+        }
+        DocWorld::Parking(spec) => {
+            let (w, h) = raster_size(&spec.raster);
+            format!("{w}x{h} parking lot (read-only but for its places)")
+        }
+    };
+    let modified = if ed.dirty() { " · modified" } else { "" };
+    Paragraph::new(Line::from(vec![
+        Span::styled(" hiirl edit ", Style::new().bold().reversed()),
+        Span::raw(format!(" {} · {size}{modified}", ed.path().display())),
+    ]))
+    .render(area, buf);
+}
+
+/// Fill the `cw` x `ch` block at `(x, y)` with `sym` in `style`.
+fn fill(buf: &mut Buffer, (x, y): (u16, u16), (cw, ch): (u16, u16), sym: &str, style: Style) {
+    for dy in 0..ch {
+        for dx in 0..cw {
+            if let Some(cell) = buf.cell_mut((x.saturating_add(dx), y.saturating_add(dy))) {
+                cell.set_symbol(sym);
+                cell.set_style(style);
+            }
+        }
+    }
+}
+
+/// Put `sym` at `(x, y)` in `fg`, bold, keeping the background.
+fn mark(buf: &mut Buffer, x: u16, y: u16, sym: &str, fg: Color) {
+    if let Some(cell) = buf.cell_mut((x, y)) {
+        cell.set_symbol(sym);
+        cell.set_fg(fg);
+        cell.modifier.insert(Modifier::BOLD);
+    }
+}
+
+fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
+    let Kind::Grid { rows, cols, cw, ch } = geom.kind else {
+        return;
+    };
+    let doc = ed.doc();
+    let palette: Vec<(char, Color)> = doc
+        .terrain()
+        .iter()
+        .enumerate()
+        .map(|(k, t)| (t.char, terrain_color(&terrain_of(t), k, false)))
+        .collect();
+    for r in 0..rows {
+        for c in 0..cols {
+            let Some(at) = geom.screen_of_cell(r, c) else {
+                continue;
+            };
+            let (sym, style) = match doc.cell(r, c) {
+                Some(WALL) => ("█", Style::new().fg(WALL_COLOR)),
+                Some(FREE) | Some(START) => (" ", Style::new()),
+                Some(GOAL) => (" ", Style::new().bg(GOAL_COLOR)),
+                Some(x) => match palette.iter().find(|(c, _)| *c == x) {
+                    Some(&(_, bg)) => (" ", Style::new().bg(bg).fg(Color::Gray)),
+                    // A character the legend does not know: shown, and the check names it.
+                    None => ("?", Style::new().fg(Color::LightRed)),
+                },
+                None => ("·", Style::new().fg(Color::DarkGray)),
+            };
+            fill(buf, at, (cw, ch), sym, style);
+            let mut marks: Vec<(String, Color)> = Vec::new();
+            match doc.cell(r, c) {
+                Some(START) => marks.push(("S".into(), Color::White)),
+                Some(GOAL) => marks.push(("G".into(), Color::Black)),
+                _ => {}
+            }
+            let place = Place::Cell(r as u32, c as u32);
+            for (list, sym, color) in [
+                (PlaceList::Subgoals, "★", STAR),
+                (PlaceList::TestStarts, "◆", TEST),
+                (PlaceList::TrainStarts, "●", TRAIN),
+            ] {
+                if doc.list(list).contains(&place) {
+                    marks.push((sym.into(), color));
+                }
+            }
+            let class = doc
+                .cell(r, c)
+                .filter(|x| palette.iter().any(|(c, _)| c == x));
+            for (i, (sym, color)) in marks.iter().take(usize::from(cw)).enumerate() {
+                mark(buf, at.0 + i as u16, at.1, sym, *color);
+            }
+            // The class's character, quietly, so a terrain reads without colour too.
+            if let (Some(x), true) = (class, marks.is_empty()) {
+                if let Some(cell) = buf.cell_mut(at) {
+                    cell.set_symbol(x.encode_utf8(&mut [0; 4]));
+                    cell.modifier.insert(Modifier::DIM);
+                }
+            }
+        }
+    }
+    let (r, c) = ed.cursor();
+    if let Some((x, y)) = geom.screen_of_cell(r, c) {
+        for dy in 0..ch {
+            for dx in 0..cw {
+                if let Some(cell) = buf.cell_mut((x + dx, y + dy)) {
+                    cell.set_bg(CURSOR);
+                }
+            }
+        }
+        // A mark that shows without colour, in the cell's last column when it is blank.
+        if let Some(cell) = buf.cell_mut((x + cw - 1, y)) {
+            if cell.symbol() == " " {
+                cell.set_symbol("◂");
+                cell.set_fg(Color::White);
+            }
+        }
+    }
+}
+
+/// The car's rectangle at `pose`, in pixels: (x0, y0, x1, y1) inclusive.
+fn car_rect(spec: &ParkingSpec, pose: Pose) -> (i32, i32, i32, i32) {
+    let (w, h) = car_extent(spec, pose.heading);
+    (pose.x, pose.y, pose.x + w - 1, pose.y + h - 1)
+}
+
+fn render_parking(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
+    let (Kind::Parking { scale }, DocWorld::Parking(spec)) = (geom.kind, &ed.doc().world) else {
+        return;
+    };
+    let (w, h) = (
+        usize::from(geom.inner.width),
+        2 * usize::from(geom.inner.height),
+    );
+    let mut px = vec![ASPHALT; w * h];
+    let rows: Vec<&[u8]> = spec.raster.iter().map(|r| r.as_bytes()).collect();
+    for by in 0..h {
+        for bx in 0..w {
+            let mut best = 0u8;
+            for row in rows.iter().skip(by * scale).take(scale) {
+                for &b in row.iter().skip(bx * scale).take(scale) {
+                    best = best.max(match b {
+                        b'#' => 3,
+                        b'C' => 2,
+                        b'y' => 1,
+                        _ => 0,
+                    });
+                }
+            }
+            px[by * w + bx] = match best {
+                3 => LINE,
+                2 => PARKED,
+                1 => PAINT,
+                _ => ASPHALT,
+            };
+        }
+    }
+    let s = scale as i32;
+    let mut outline = |(x0, y0, x1, y1): (i32, i32, i32, i32), color: Color| {
+        let (a, b, e, f) = (x0.max(0) / s, y0.max(0) / s, x1.max(0) / s, y1.max(0) / s);
+        for y in b..=f {
+            for x in a..=e {
+                if x == a || x == e || y == b || y == f {
+                    if let Some(p) = px.get_mut(y as usize * w + x as usize) {
+                        if (x as usize) < w {
+                            *p = color;
+                        }
+                    }
+                }
+            }
+        }
+    };
+    outline(car_rect(spec, spec.target), GOAL_COLOR);
+    outline(car_rect(spec, spec.start), Color::White);
+    outline(car_rect(spec, ed.cursor_pose()), CAR);
+    for cy in 0..usize::from(geom.inner.height) {
+        for cx in 0..w {
+            if let Some(cell) = buf.cell_mut((geom.inner.x + cx as u16, geom.inner.y + cy as u16)) {
+                cell.set_symbol("▀");
+                cell.set_fg(px[2 * cy * w + cx]);
+                cell.set_bg(px[(2 * cy + 1) * w + cx]);
+            }
+        }
+    }
+    let centre = |p: Pose| {
+        let (x0, y0, x1, y1) = car_rect(spec, p);
+        let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
+        if cx < 0 || cy < 0 {
+            return None;
+        }
+        let x = geom.inner.x.checked_add(u16::try_from(cx / s).ok()?)?;
+        let y = geom
+            .inner
+            .y
+            .checked_add(u16::try_from(cy / (2 * s)).ok()?)?;
+        (x < geom.inner.right() && y < geom.inner.bottom()).then_some((x, y))
+    };
+    let arrow = |h: u8| ["→", "↓", "←", "↑"][usize::from(h % 4)];
+    let doc = ed.doc();
+    for (list, color) in [
+        (PlaceList::TrainStarts, TRAIN),
+        (PlaceList::TestStarts, TEST),
+        (PlaceList::Subgoals, STAR),
+    ] {
+        for place in doc.list(list) {
+            if let Place::Pose(p) = *place {
+                if let Some((x, y)) = centre(p) {
+                    mark(buf, x, y, arrow(p.heading), color);
+                }
+            }
+        }
+    }
+    if let Some((x, y)) = centre(ed.cursor_pose()) {
+        mark(buf, x, y, arrow(ed.cursor_pose().heading), Color::White);
+    }
+}
+
+fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
+    let doc = ed.doc();
+    let dim = Style::new().add_modifier(Modifier::DIM);
+    let mut lines: Vec<Line> = Vec::new();
+    if doc.is_parking() {
+        lines.push(Line::from("Raster read-only; places editable."));
+    } else {
+        lines.push(Line::from(vec![
+            Span::raw("Brush: "),
+            Span::styled(ed.brush_label(), Style::new().bold()),
+        ]));
+        let mut brushes = vec![
+            ("1".to_string(), "█".to_string(), "wall".to_string(), None),
+            (
+                "2".to_string(),
+                " ".to_string(),
+                "free, cost 1".to_string(),
+                None,
+            ),
+        ];
+        for (k, t) in doc.terrain().iter().enumerate().take(7) {
+            let cost = t.cost.map_or_else(|| "no cost".into(), cost_text);
+            brushes.push((
+                (k + 3).to_string(),
+                t.char.to_string(),
+                format!("{}, cost {cost}", t.name),
+                Some(terrain_color(&terrain_of(t), k, false)),
+            ));
+        }
+        for (i, (key, sym, what, bg)) in brushes.into_iter().enumerate() {
+            let chosen = usize::from(ed.brush()) == i;
+            let swatch = match bg {
+                Some(bg) => Style::new().bg(bg),
+                None if i == 0 => Style::new().fg(WALL_COLOR),
+                None => Style::new(),
+            };
+            let pick = if chosen { "▸" } else { " " };
+            lines.push(Line::from(vec![
+                Span::raw(format!("{pick}{key} ")),
+                Span::styled(format!("{sym}{sym}"), swatch),
+                Span::raw(format!(" {what}")),
+            ]));
+        }
+    }
+    lines.push(Line::from(""));
+    lines.push(Line::from(vec![
+        Span::styled("S", Style::new().bold()),
+        Span::raw(" start  "),
+        Span::styled("G", Style::new().bold().fg(GOAL_COLOR)),
+        Span::raw(" goal  "),
+        Span::styled("★", Style::new().fg(STAR)),
+        Span::raw(format!(" stars {}", doc.subgoals.len())),
+    ]));
+    lines.push(Line::from(vec![
+        Span::styled("◆", Style::new().fg(TEST)),
+        Span::raw(format!(" test starts {}  ", doc.test_starts.len())),
+        Span::styled("●", Style::new().fg(TRAIN)),
+        Span::raw(format!(" training {}", doc.train_starts.len())),
+    ]));
+    let cursor = match &doc.world {
+        DocWorld::Grid { .. } => {
+            let (r, c) = ed.cursor();
+            let here = doc
+                .cell(r, c)
+                .map_or_else(String::new, |ch| format!(" {ch:?}"));
+            format!("Cursor Cell({r}, {c}){here}")
+        }
+        DocWorld::Parking(_) => format!("Cursor {}", Place::Pose(ed.cursor_pose())),
+    };
+    lines.push(Line::styled(cursor, dim));
+    lines.push(Line::from(""));
+    match ed.check() {
+        Check::Loads { states, .. } => lines.push(Line::styled(
+            format!("✓ The map loads: {states} states."),
+            Style::new().fg(Color::LightGreen),
+        )),
+        Check::Refused(why) => {
+            lines.push(Line::styled(
+                "✗ The map would not load:",
+                Style::new().fg(Color::LightRed).bold(),
+            ));
+            lines.push(Line::styled(why.clone(), Style::new().fg(Color::LightRed)));
+        }
+    }
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .block(Block::bordered().title(Line::from(" Map ")))
+        .render(area, buf);
+}
+
+fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
+    let (first, style) = match ed.mode() {
+        Mode::Name(text) => (
+            format!("Name: {text}▏"),
+            Style::new().fg(Color::White).bold(),
+        ),
+        _ => {
+            let msg = ed.message();
+            let bad = ["Not saved", "Cannot", "Saving failed", "The parking lot"]
+                .iter()
+                .any(|p| msg.starts_with(p));
+            let color = if bad { Color::LightRed } else { Color::Yellow };
+            (msg.to_string(), Style::new().fg(color))
+        }
+    };
+    let hint = match ed.mode() {
+        Mode::Name(_) => "type the name · ⌫ erase · Enter keep · Esc cancel",
+        Mode::Help => "? or Esc closes the help",
+        Mode::ConfirmQuit => "y save and quit · n quit without saving · Esc carry on",
+        Mode::Normal if ed.doc().is_parking() => {
+            "arrows/hjkl move · [ ] turn · click: cursor · * T D places · n name · ^S save · t teach · ? help · q quit"
+        }
+        Mode::Normal => {
+            "arrows/hjkl move · Space/drag paint · 1-9 brush · S G · * T D places · n name · ^S save · t teach · ? help · q quit"
+        }
+    };
+    Paragraph::new(vec![
+        Line::styled(first, style),
+        Line::styled(hint, Style::new().add_modifier(Modifier::DIM)),
+    ])
+    .render(area, buf);
+}
+
+/// The help overlay: the rows of the editor's key table ([`super::keys::KEYS`]).
+fn render_help(area: Rect, buf: &mut Buffer) {
+    let lines: Vec<Line> = help_rows()
+        .map(|(k, what)| {
+            Line::from(vec![
+                Span::styled(format!("{k:>14}  "), Style::new().bold().fg(Color::Cyan)),
+                Span::raw(what),
+            ])
+        })
+        .collect();
+    let rect = centered(area, 90, lines.len() as u16 + 2);
+    Clear.render(rect, buf);
+    Paragraph::new(lines)
+        .block(Block::bordered().title(Line::from(" Editor keys (? closes) ")))
+        .render(rect, buf);
+}
+
+fn render_confirm(area: Rect, buf: &mut Buffer) {
+    let rect = centered(area, 48, 4);
+    Clear.render(rect, buf);
+    Paragraph::new(vec![
+        Line::from("The map has unsaved changes. Save them?"),
+        Line::from("y save and quit · n quit without saving · Esc carry on".bold()),
+    ])
+    .alignment(HorizontalAlignment::Center)
+    .block(Block::bordered().title(Line::from(" Quit ")))
+    .render(rect, buf);
+}
+
+fn render_too_small(ed: &Editor, area: Rect, buf: &mut Buffer) {
+    let (w, h) = min_size(ed.doc());
+    Paragraph::new(vec![
+        Line::from("Terminal too small".bold()),
+        Line::from(format!(
+            "The editor needs at least {w} x {h} for this map; this one is {} x {}.",
+            area.width, area.height
+        )),
+        Line::from("Enlarge the window (or use a smaller font)."),
+        Line::from("q quits"),
+    ])
+    .wrap(Wrap { trim: true })
+    .alignment(HorizontalAlignment::Center)
+    .render(area, buf);
+}

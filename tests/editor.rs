@@ -1,0 +1,487 @@
+//! The map editor (`hiirl edit`) without a terminal: scripted sessions through `Editor::update`,
+//! saves through `editor::perform` loaded back with the real loader, and its screen on
+//! ratatui's TestBackend.
+
+use hiirl::tui::editor::doc::{DocWorld, PlaceList};
+use hiirl::tui::editor::keys::KEYS;
+use hiirl::tui::editor::model::PARKING_READ_ONLY;
+use hiirl::tui::editor::render::{layout, Kind};
+use hiirl::tui::editor::{perform, Check, EditOutcome, Editor, Effect, Mode};
+use hiirl::tui::event::Event;
+use hiirl::world::map_file::{load_world, Place};
+use hiirl::world::{Geometry, StateId, World};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::{
+    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
+use ratatui::layout::Rect;
+use ratatui::Terminal;
+use std::path::Path;
+
+fn key(code: KeyCode) -> Event {
+    Event::Key(KeyEvent::new(code, KeyModifiers::NONE))
+}
+
+fn ch(c: char) -> Event {
+    key(KeyCode::Char(c))
+}
+
+fn ctrl(c: char) -> Event {
+    Event::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::CONTROL))
+}
+
+fn mouse(kind: MouseEventKind, column: u16, row: u16) -> Event {
+    Event::Mouse(MouseEvent {
+        kind,
+        column,
+        row,
+        modifiers: KeyModifiers::NONE,
+    })
+}
+
+/// Send `events`, carrying out what the editor asks (the saves), as the terminal loop does.
+fn send(ed: &mut Editor, events: impl IntoIterator<Item = Event>) {
+    for ev in events {
+        let fx = ed.update(ev);
+        perform(ed, fx);
+    }
+}
+
+/// `n` presses of `code`.
+fn times(code: KeyCode, n: usize) -> Vec<Event> {
+    vec![key(code); n]
+}
+
+/// The terminal cell at the middle of grid cell `(r, c)` on the editor's current screen.
+fn screen_of(ed: &Editor, r: usize, c: usize) -> (u16, u16) {
+    let (w, h) = ed.size();
+    let geom = layout(Rect::new(0, 0, w, h), ed.doc()).expect("the map fits");
+    let Kind::Grid { cw, ch, .. } = geom.kind else {
+        panic!("not a grid");
+    };
+    (
+        geom.inner.x + c as u16 * cw + cw / 2,
+        geom.inner.y + r as u16 * ch + ch / 2,
+    )
+}
+
+fn draw(ed: &Editor, w: u16, h: u16) -> Terminal<TestBackend> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    t.draw(|f| f.render_widget(ed, f.area())).expect("draw");
+    t
+}
+
+fn state(world: &World, r: usize, c: usize) -> StateId {
+    let Geometry::Grid(g) = &world.layout else {
+        panic!("not a grid");
+    };
+    g.state_at_cell(r, c)
+        .unwrap_or_else(|| panic!("({r}, {c}) is not a free cell"))
+}
+
+/// A new 6x5 map drawn and placed by keys and the mouse, saved, and loaded back.
+#[test]
+fn scripted_session_draws_places_saves_and_loads() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("new.ron");
+    let mut ed = Editor::open(&path, (6, 5)).expect("a new map");
+    assert!(ed.dirty(), "a new map is unsaved");
+    send(&mut ed, [Event::Resize(120, 45), ch('1')]);
+    assert_eq!(ed.brush_label(), "wall #");
+    // A wall down column 2 from row 0 to row 3, dragged with the mouse: the gap is (4, 2).
+    let (x0, y0) = screen_of(&ed, 0, 2);
+    let (x1, y1) = screen_of(&ed, 3, 2);
+    send(
+        &mut ed,
+        [
+            mouse(MouseEventKind::Down(MouseButton::Left), x0, y0),
+            mouse(MouseEventKind::Drag(MouseButton::Left), x1, y1),
+            mouse(MouseEventKind::Up(MouseButton::Left), x1, y1),
+        ],
+    );
+    let walls = (0..4).filter(|&r| ed.doc().cell(r, 2) == Some('#')).count();
+    assert_eq!(walls, 4, "the drag painted every cell between its ends");
+    // One more wall by the keys, then painted free again with brush 2.
+    send(&mut ed, [ch('j'), ch('l'), key(KeyCode::Char(' '))]);
+    assert_eq!(ed.cursor(), (4, 3));
+    assert_eq!(ed.doc().cell(4, 3), Some('#'));
+    send(&mut ed, [ch('2'), key(KeyCode::Char(' '))]);
+    assert_eq!(ed.doc().cell(4, 3), Some('.'));
+    // The start moves to (1, 0); the goal to (4, 5) is where it was made. A star in the gap,
+    // a test start at (0, 4), a training start at (1, 1).
+    send(&mut ed, [ch('h'), ch('h'), ch('h')]);
+    send(&mut ed, times(KeyCode::Up, 3));
+    assert_eq!(ed.cursor(), (1, 0));
+    send(&mut ed, [ch('S')]);
+    send(&mut ed, times(KeyCode::Down, 3));
+    send(&mut ed, times(KeyCode::Right, 2));
+    send(&mut ed, [ch('*')]);
+    send(&mut ed, times(KeyCode::Up, 4));
+    send(&mut ed, times(KeyCode::Right, 2));
+    send(&mut ed, [ch('T')]);
+    send(&mut ed, times(KeyCode::Left, 3));
+    send(&mut ed, [ch('j'), ch('D')]);
+    assert_eq!(ed.doc().cell(0, 0), Some('.'), "the old start is free");
+    let free = 6 * 5 - walls;
+    assert!(
+        matches!(ed.check(), Check::Loads { states, .. } if *states == free),
+        "{:?}",
+        ed.check()
+    );
+    assert!(!path.exists(), "nothing is written before Ctrl-S");
+    send(&mut ed, [ctrl('s')]);
+    assert!(!ed.dirty());
+    assert!(ed.message().starts_with("Saved "), "{}", ed.message());
+    let world = load_world(&path).unwrap_or_else(|e| panic!("the saved map does not load: {e}"));
+    assert_eq!(world.mdp.n_states, free);
+    assert_eq!(world.name, "new");
+    assert_eq!(world.mdp.start, state(&world, 1, 0));
+    assert_eq!(world.mdp.goals, vec![state(&world, 4, 5)]);
+    assert_eq!(world.subgoals, vec![state(&world, 4, 2)]);
+    assert_eq!(world.test_starts, vec![state(&world, 0, 4)]);
+    assert_eq!(
+        world.train_starts,
+        vec![state(&world, 1, 0), state(&world, 1, 1)]
+    );
+    let text = std::fs::read_to_string(&path).expect("read back");
+    assert!(
+        text.starts_with("// Map new (hiirl map format version 1)."),
+        "{text}"
+    );
+    assert!(text.contains("\"S.#...\", // 1"), "{text}");
+    // The name, edited: typed, erased and kept; saved again and loaded.
+    send(&mut ed, [ch('n'), key(KeyCode::Backspace)]);
+    send(&mut ed, "ws".chars().map(ch));
+    send(&mut ed, [key(KeyCode::Enter), ctrl('s')]);
+    assert_eq!(load_world(&path).expect("loads").name, "news");
+}
+
+/// A map the loader refuses is never written: the message is the loader's, the file stays.
+#[test]
+fn an_invalid_map_cannot_be_saved() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("bad.ron");
+    let mut ed = Editor::open(&path, (5, 4)).expect("a new map");
+    send(&mut ed, [Event::Resize(100, 30), ctrl('s')]);
+    assert_eq!(
+        ed.message(),
+        "Not saved: `test_starts` is empty; list at least one start for the test tasks"
+    );
+    assert!(!path.exists(), "a refused map must not create the file");
+    // Valid once it has a test start at (0, 2); saved.
+    send(&mut ed, [ch('l'), ch('l'), ch('T'), ctrl('s')]);
+    let saved = std::fs::read(&path).expect("saved");
+    // A training start on the test start: refused, and the check says why.
+    send(&mut ed, [ch('D')]);
+    let overlap =
+        "train start Cell(0, 2) is also a test start; test and training starts must be disjoint";
+    assert_eq!(ed.check(), &Check::Refused(overlap.to_string()));
+    send(&mut ed, [ctrl('s')]);
+    assert_eq!(ed.message(), format!("Not saved: {overlap}"));
+    send(&mut ed, [ch('D')]);
+    // Walls around the goal at (3, 4): unreachable.
+    send(
+        &mut ed,
+        [ch('1'), ch('j'), ch('j'), ch('l'), ch('l'), ch(' ')],
+    );
+    send(&mut ed, [ch('j'), ch('h'), ch(' ')]);
+    assert_eq!(ed.cursor(), (3, 3));
+    send(&mut ed, [ctrl('s')]);
+    assert_eq!(
+        ed.message(),
+        "Not saved: the goal is not reachable from the start Cell(0, 0)"
+    );
+    assert_eq!(
+        std::fs::read(&path).expect("still there"),
+        saved,
+        "the file changed"
+    );
+    // Nor can it be taught on.
+    send(&mut ed, [ch('t')]);
+    assert!(ed.outcome().is_none());
+    assert!(ed
+        .message()
+        .starts_with("Cannot teach on this map: the goal is not reachable"));
+}
+
+/// Compare two worlds as the teaching engine sees them.
+fn assert_same_world(a: &World, b: &World, what: &str) {
+    assert_eq!(a.name, b.name, "{what}");
+    assert_eq!(a.description, b.description, "{what}");
+    assert_eq!(a.mdp.n_states, b.mdp.n_states, "{what}");
+    assert_eq!(a.mdp.next, b.mdp.next, "{what}");
+    assert_eq!(a.mdp.start, b.mdp.start, "{what}");
+    assert_eq!(a.mdp.goals, b.mdp.goals, "{what}");
+    assert_eq!(a.mdp.cost, b.mdp.cost, "{what}");
+    assert_eq!(a.subgoals, b.subgoals, "{what}");
+    assert_eq!(a.test_starts, b.test_starts, "{what}");
+    assert_eq!(a.train_starts, b.train_starts, "{what}");
+    assert_eq!(a.settings, b.settings, "{what}");
+    match (&a.layout, &b.layout) {
+        (Geometry::Grid(x), Geometry::Grid(y)) => {
+            assert_eq!(
+                (x.rows, x.cols, &x.walls),
+                (y.rows, y.cols, &y.walls),
+                "{what}"
+            );
+            assert_eq!(x.terrain, y.terrain, "{what}");
+        }
+        (Geometry::Parking(x), Geometry::Parking(y)) => {
+            assert_eq!(x.raster, y.raster, "{what}");
+            assert_eq!(x.poses, y.poses, "{what}");
+        }
+        _ => panic!("{what}: the world changed kind"),
+    }
+}
+
+/// Every bundled map, opened and saved without a change, loads to the same world.
+#[test]
+fn bundled_maps_saved_unchanged_load_to_the_same_world() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for name in [
+        "grid12",
+        "grid16",
+        "grid32",
+        "terrain16",
+        "terrain32",
+        "parking",
+    ] {
+        let original = format!("maps/{name}.ron");
+        let copy = dir.path().join(format!("{name}.ron"));
+        std::fs::copy(&original, &copy).expect("copy");
+        let mut ed = Editor::open(&copy, (16, 16)).expect("opens");
+        assert!(!ed.dirty(), "{name}: opened maps start clean");
+        assert!(
+            matches!(ed.check(), Check::Loads { .. }),
+            "{name}: {:?}",
+            ed.check()
+        );
+        send(&mut ed, [ctrl('s')]);
+        assert!(
+            ed.message().starts_with("Saved"),
+            "{name}: {}",
+            ed.message()
+        );
+        let before = load_world(Path::new(&original)).expect("bundled loads");
+        let after = load_world(&copy).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_same_world(&before, &after, name);
+        // The header comments are kept.
+        let head = std::fs::read_to_string(&original).expect("read");
+        let saved = std::fs::read_to_string(&copy).expect("read");
+        assert_eq!(head.lines().next(), saved.lines().next(), "{name}");
+    }
+}
+
+/// The editor's screen on terrain16 at 120x45: scaled cells, terrain colours in the side panel.
+#[test]
+fn editor_screen_snapshot() {
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    send(
+        &mut ed,
+        [Event::Resize(120, 45), ch('3'), ch('j'), ch('l'), ch('l')],
+    );
+    let t = draw(&ed, 120, 45);
+    insta::assert_snapshot!("editor_terrain16", t.backend());
+}
+
+/// The parking lot's raster is read-only; stars and starts are placed at the cursor car.
+#[test]
+fn parking_is_read_only_but_for_its_places() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let copy = dir.path().join("parking.ron");
+    std::fs::copy("maps/parking.ron", &copy).expect("copy");
+    let mut ed = Editor::open(&copy, (16, 16)).expect("opens");
+    let raster = |ed: &Editor| match &ed.doc().world {
+        DocWorld::Parking(spec) => spec.raster.clone(),
+        DocWorld::Grid { .. } => panic!("not parking"),
+    };
+    let before = raster(&ed);
+    send(&mut ed, [Event::Resize(120, 45), ch('1'), ch(' '), ch('S')]);
+    assert_eq!(ed.message(), PARKING_READ_ONLY);
+    assert_eq!(raster(&ed), before);
+    assert!(!ed.dirty());
+    // The cursor car starts at the map's start; two steps right gives a free pose.
+    let start = ed.cursor_pose();
+    send(&mut ed, [ch('l'), ch('l'), ch('*')]);
+    let pose = ed.cursor_pose();
+    assert_eq!(pose.x, start.x + 4, "the map's step is 2 pixels");
+    assert!(ed
+        .doc()
+        .list(PlaceList::Subgoals)
+        .contains(&Place::Pose(pose)));
+    assert!(ed.dirty());
+    send(&mut ed, [ctrl('s')]);
+    let world = load_world(&copy).unwrap_or_else(|e| panic!("{e}"));
+    let Geometry::Parking(p) = &world.layout else {
+        panic!("not parking");
+    };
+    assert_eq!(world.subgoals.last().copied(), p.state_of(pose));
+    // A click on the lot moves the cursor car; nothing panics on the lot's edges.
+    send(
+        &mut ed,
+        [mouse(MouseEventKind::Down(MouseButton::Left), 5, 5)],
+    );
+    send(&mut ed, times(KeyCode::Left, 300));
+    send(&mut ed, times(KeyCode::Up, 300));
+    assert_eq!((ed.cursor_pose().x, ed.cursor_pose().y), (0, 0));
+    send(&mut ed, [ch(']')]);
+    assert_eq!(ed.cursor_pose().heading, 1);
+}
+
+/// `q` with unsaved changes asks; Esc carries on, `n` quits without writing.
+#[test]
+fn quit_with_unsaved_changes_asks() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("q.ron");
+    let mut ed = Editor::open(&path, (4, 4)).expect("new");
+    send(&mut ed, [Event::Resize(100, 30), ch('q')]);
+    assert_eq!(ed.mode(), &Mode::ConfirmQuit);
+    let t = draw(&ed, 100, 30);
+    let screen = format!("{:?}", t.backend());
+    assert!(screen.contains("The map has unsaved changes. Save them?"));
+    send(&mut ed, [key(KeyCode::Esc)]);
+    assert_eq!(ed.mode(), &Mode::Normal);
+    // y on a map that does not load (no test start): not saved, still editing.
+    send(&mut ed, [ch('q'), ch('y')]);
+    assert!(ed.outcome().is_none());
+    assert!(ed.message().starts_with("Not saved:"), "{}", ed.message());
+    send(&mut ed, [ch('q'), ch('n')]);
+    assert_eq!(ed.outcome(), Some(&EditOutcome::Quit));
+    assert!(!path.exists());
+    // A clean map quits at once.
+    let mut clean = Editor::open(Path::new("maps/grid12.ron"), (4, 4)).expect("opens");
+    send(&mut clean, [ch('q')]);
+    assert_eq!(clean.outcome(), Some(&EditOutcome::Quit));
+}
+
+/// `t` saves a changed map first, then ends the editor asking for teach on it.
+#[test]
+fn teach_saves_first() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("t.ron");
+    let mut ed = Editor::open(&path, (4, 3)).expect("new");
+    send(&mut ed, [ch('l'), ch('T'), ch('t')]);
+    assert_eq!(ed.outcome(), Some(&EditOutcome::Teach(path.clone())));
+    assert_eq!(
+        load_world(&path).expect("saved before teach").mdp.n_states,
+        12
+    );
+}
+
+/// A signal ends the editor; unsaved work goes to the recovery file, the map file is untouched.
+#[test]
+fn a_signal_keeps_unsaved_work_beside_the_map() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("s.ron");
+    let mut ed = Editor::open(&path, (4, 3)).expect("new");
+    send(&mut ed, [ch('1'), ch('l'), ch(' '), Event::Signal(15)]);
+    assert_eq!(ed.outcome(), Some(&EditOutcome::Signal(15)));
+    assert!(!path.exists());
+    let kept = std::fs::read_to_string(ed.recovery_path()).expect("recovery file");
+    assert!(kept.contains("\"S#..\", // 0"), "{kept}");
+    assert!(ed
+        .recovered()
+        .is_some_and(|n| n.starts_with("unsaved changes kept in")));
+    // After the end, input changes nothing.
+    send(&mut ed, [ch('l'), ch(' ')]);
+    assert_eq!(ed.doc().cell(0, 2), Some('.'));
+}
+
+/// The help overlay shows every binding of the key table.
+#[test]
+fn help_lists_the_key_table() {
+    let mut ed = Editor::open(Path::new("maps/grid12.ron"), (4, 4)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45), ch('?')]);
+    assert_eq!(ed.mode(), &Mode::Help);
+    let t = draw(&ed, 120, 45);
+    let screen = format!("{:?}", t.backend());
+    for b in KEYS {
+        assert!(screen.contains(b.help), "help lacks {:?}", b.help);
+        assert!(screen.contains(b.label), "help lacks {:?}", b.label);
+    }
+    send(&mut ed, [key(KeyCode::Esc)]);
+    assert_eq!(ed.mode(), &Mode::Normal);
+}
+
+/// Random keys, clicks, drags and resizes (tiny terminals included), drawn after each: no panic,
+/// and the check always agrees with the loader on the text a save would write.
+#[test]
+fn no_input_panics() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let keys: Vec<KeyCode> = [
+        KeyCode::Up,
+        KeyCode::Down,
+        KeyCode::Left,
+        KeyCode::Right,
+        KeyCode::Enter,
+        KeyCode::Esc,
+        KeyCode::Backspace,
+        KeyCode::Tab,
+    ]
+    .into_iter()
+    .chain("hjkl 123456789#.SG*TD[]n?xm=r".chars().map(KeyCode::Char))
+    .collect();
+    for name in ["grid12", "terrain16", "parking"] {
+        let copy = dir.path().join(format!("{name}.ron"));
+        std::fs::copy(format!("maps/{name}.ron"), &copy).expect("copy");
+        let mut ed = Editor::open(&copy, (16, 16)).expect("opens");
+        let mut size = (120u16, 45u16);
+        for i in 0..400 {
+            let ev = match rng.random_range(0..10) {
+                0 => {
+                    size = (rng.random_range(0..160), rng.random_range(0..60));
+                    Event::Resize(size.0, size.1)
+                }
+                1..=3 => {
+                    let kind = [
+                        MouseEventKind::Down(MouseButton::Left),
+                        MouseEventKind::Drag(MouseButton::Left),
+                        MouseEventKind::Up(MouseButton::Left),
+                    ][rng.random_range(0..3)];
+                    mouse(
+                        kind,
+                        rng.random_range(0..size.0.max(1) + 5),
+                        rng.random_range(0..size.1.max(1) + 5),
+                    )
+                }
+                _ => key(keys[rng.random_range(0..keys.len())]),
+            };
+            // Never the quit or save keys: the session must go on (and write nothing).
+            let _ = ed.update(ev);
+            if i % 8 == 0 {
+                let _ = draw(&ed, size.0.max(1), size.1.max(1));
+            }
+        }
+        let text = ed.doc().to_ron();
+        let loads = hiirl::world::map_file::parse_world(&text, "x").is_ok();
+        assert_eq!(matches!(ed.check(), Check::Loads { .. }), loads, "{name}");
+    }
+    for (w, h) in [(1, 1), (10, 5), (40, 12), (60, 20)] {
+        let ed = Editor::open(Path::new("maps/grid32.ron"), (16, 16)).expect("opens");
+        let t = draw(&ed, w, h);
+        let screen = format!("{:?}", t.backend());
+        if w >= 60 {
+            assert!(screen.contains("Terminal too small"), "{w}x{h}");
+        }
+    }
+}
+
+/// Saving fails on a folder that does not exist: the message says so and the editor stays.
+#[test]
+fn a_failed_write_is_reported() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("missing").join("m.ron");
+    let mut ed = Editor::open(&path, (4, 3)).expect("new");
+    send(&mut ed, [ch('l'), ch('T'), ctrl('s')]);
+    assert!(
+        ed.message().starts_with("Saving failed:"),
+        "{}",
+        ed.message()
+    );
+    assert!(ed.dirty());
+    let fx = ed.update(ctrl('s'));
+    assert!(matches!(fx.as_slice(), [Effect::Save(_)]));
+}
