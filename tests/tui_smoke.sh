@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Real-terminal smoke test of `hiirl teach`: run it under tmux, send keys, read the pane back and
+# Real-terminal smoke test of `hiirl teach` (and `hiirl edit`, section 10): run it under tmux, send keys, read the pane back and
 # check what a person would see; also that the terminal is restored (no alternate screen, no
 # mouse capture) after `q`, Ctrl-C and in watch mode. Exits non-zero on the first failure.
 #
@@ -241,5 +241,35 @@ grep -qF "saved to $save" "$SAVES/hangup.err" || { echo "FAIL: no save after the
 "$BIN" replay --load "$save" --rounds 0 --json --save "$SAVES/reloaded-hangup" >/dev/null ||
     { echo "FAIL: the save after the hang-up does not load"; exit 1; }
 # ---- end of 9 ---------------------------------------------------------------------------------
+
+# ---- 10. The map editor (issue 12): a new map, painted, saved with Ctrl-S, quit, loaded by info. --
+# The first save is refused (no test start yet) and leaves no file; the second writes one that
+# `hiirl info` loads with the state count the painting gives (8x6 cells, one wall: 47 states).
+M="$S-edit"
+SESSIONS+=("$M")
+NEWMAP="$SAVES/drawn.ron"
+tmux new-session -d -s "$M" -x 120 -y 40 "$BIN edit $NEWMAP --size 8x6; echo HIIRL-EXIT=\$?; sleep 120"
+wait_for "$M" "hiirl edit"
+wait_for "$M" "The map would not load:"
+[ "$(tmux display -p -t "$M" '#{alternate_on}')" = 1 ] || fail "$M" "not on the alternate screen"
+tmux send-keys -t "$M" C-s
+wait_for "$M" "Not saved: \`test_starts\` is empty"
+[ -e "$NEWMAP" ] && fail "$M" "a map that does not load was written"
+tmux send-keys -t "$M" l l Space
+wait_for "$M" "Painted 1 cell: wall #."
+tmux send-keys -t "$M" j j T
+wait_for "$M" "The map loads: 47 states."
+tmux send-keys -t "$M" '?'
+wait_for "$M" "Editor keys (? closes)"
+tmux send-keys -t "$M" Escape
+tmux send-keys -t "$M" C-s
+wait_for "$M" "Saved $NEWMAP (47 states)."
+tmux send-keys -t "$M" q
+wait_for "$M" "HIIRL-EXIT=0" 30
+restored "$M"
+info=$("$BIN" info "$NEWMAP") || fail "$M" "hiirl info does not load the saved map"
+grep -qE "^states: +47$" <<<"$info" || fail "$M" "the saved map has other states than painted: $info"
+grep -qE "^test starts: +\(2, 2\)$" <<<"$info" || fail "$M" "the test start was not saved: $info"
+# ---- end of 10. -------------------------------------------------------------------------------
 
 echo "tui smoke test: ok"

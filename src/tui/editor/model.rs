@@ -544,7 +544,7 @@ impl Editor {
         if n > 0 {
             self.changed();
             self.message = format!(
-                "Painted {n} cell{} {}.",
+                "Painted {n} cell{}: {}.",
                 if n == 1 { "" } else { "s" },
                 self.brush_label()
             );
