@@ -485,3 +485,40 @@ fn a_failed_write_is_reported() {
     let fx = ed.update(ctrl('s'));
     assert!(matches!(fx.as_slice(), [Effect::Save(_)]));
 }
+
+/// `u` undoes one change at a time, a whole drag stroke at once, back to the map as opened.
+#[test]
+fn undo_steps_back_through_changes_and_strokes() {
+    let mut ed = Editor::open(Path::new("maps/grid12.ron"), (16, 16)).expect("opens");
+    let opened = ed.doc().clone();
+    send(&mut ed, [Event::Resize(120, 45)]);
+    let (x0, y0) = screen_of(&ed, 1, 1);
+    let (x1, y1) = screen_of(&ed, 1, 4);
+    send(
+        &mut ed,
+        [
+            mouse(MouseEventKind::Down(MouseButton::Left), x0, y0),
+            mouse(MouseEventKind::Drag(MouseButton::Left), x1, y0),
+            mouse(MouseEventKind::Drag(MouseButton::Left), x1, y1 + 1),
+            mouse(MouseEventKind::Up(MouseButton::Left), x1, y1 + 1),
+        ],
+    );
+    let stroke = ed.doc().clone();
+    assert_ne!(stroke, opened, "the stroke painted walls");
+    assert_eq!(ed.doc().cell(1, 2), Some('#'));
+    send(&mut ed, [ch('*')]);
+    assert_ne!(ed.doc(), &stroke);
+    send(&mut ed, [ch('u')]);
+    assert_eq!(ed.doc(), &stroke, "the star is undone");
+    send(&mut ed, [ch('u')]);
+    assert_eq!(ed.doc(), &opened, "the whole stroke is undone at once");
+    assert_eq!(
+        ed.check(),
+        &Editor::open(Path::new("maps/grid12.ron"), (16, 16))
+            .expect("opens")
+            .check()
+            .clone()
+    );
+    send(&mut ed, [ch('u')]);
+    assert_eq!(ed.message(), "Nothing to undo.");
+}

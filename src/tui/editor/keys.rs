@@ -33,6 +33,8 @@ pub enum Action {
     TestStart,
     /// Toggle a training start at the cursor.
     TrainStart,
+    /// Undo the last change.
+    Undo,
     /// Edit the map's name.
     Name,
     /// Write the map file (only a map that loads).
@@ -150,6 +152,11 @@ pub const KEYS: &[Binding] = &[
         label: "[ / ]",
         help: "turn the cursor car left / right (parking)",
         keys: &[(key('['), Action::TurnLeft), (key(']'), Action::TurnRight)],
+    },
+    Binding {
+        label: "u",
+        help: "undo the last change (a drag stroke is one)",
+        keys: &[(key('u'), Action::Undo)],
     },
     Binding {
         label: "n",

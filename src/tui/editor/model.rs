@@ -71,7 +71,10 @@ enum After {
 /// Shown when a parking map is asked to change what it keeps read-only.
 pub const PARKING_READ_ONLY: &str = "The parking lot is read-only here (its raster comes from docs/tools/convert_parking.py): stars and starts can be placed.";
 
-/// The smallest and largest side of a new grid.
+/// How many changes `u` can undo.
+pub const UNDO_DEPTH: usize = 200;
+
+/// The smallest side of a new grid.
 pub const MIN_SIDE: usize = 2;
 
 /// The map editor.
@@ -91,6 +94,8 @@ pub struct Editor {
     after: Option<After>,
     outcome: Option<EditOutcome>,
     recovered: Option<String>,
+    /// The map before each change (a drag stroke is one change), newest last.
+    undo: Vec<MapDoc>,
 }
 
 /// The loader's sentence of `e`, without the path and position (they name a file not yet written).
@@ -173,6 +178,7 @@ impl Editor {
             after: None,
             outcome: None,
             recovered: None,
+            undo: Vec::new(),
         };
         ed.recheck();
         ed
@@ -294,6 +300,10 @@ impl Editor {
         if self.outcome.is_some() {
             return fx;
         }
+        // A drag continues the stroke its press began: one undo step for the whole stroke.
+        let stroke = matches!(&ev, Event::Mouse(m) if matches!(m.kind, MouseEventKind::Drag(_)));
+        let before = (!stroke).then(|| self.doc.clone());
+        let depth = self.undo.len();
         match ev {
             Event::Key(k) => self.on_key(k, &mut fx),
             Event::Mouse(m) => self.on_mouse(m),
@@ -306,7 +316,27 @@ impl Editor {
             }
             Event::Tick | Event::Worker(_) => {}
         }
+        // An undo (the stack shrank) is not itself a change to undo.
+        let undone = self.undo.len() < depth;
+        if let Some(before) = before.filter(|b| !undone && *b != self.doc) {
+            if self.undo.len() == UNDO_DEPTH {
+                self.undo.remove(0);
+            }
+            self.undo.push(before);
+        }
         fx
+    }
+
+    /// Go back to the map before the last change.
+    fn undo(&mut self) {
+        match self.undo.pop() {
+            Some(doc) => {
+                self.doc = doc;
+                self.changed();
+                self.message = format!("Undone; {} more to undo.", self.undo.len());
+            }
+            None => self.message = "Nothing to undo.".into(),
+        }
     }
 
     /// The runner's report of a save: on success the map is clean and a waiting quit or teach
@@ -471,6 +501,7 @@ impl Editor {
                     self.outcome = Some(EditOutcome::Teach(self.path.clone()));
                 }
             }
+            Action::Undo => self.undo(),
             Action::Help => self.mode = Mode::Help,
             Action::Quit => {
                 if self.dirty {

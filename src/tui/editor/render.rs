@@ -557,10 +557,10 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
         Mode::Help => "? or Esc closes the help",
         Mode::ConfirmQuit => "y save and quit · n quit without saving · Esc carry on",
         Mode::Normal if ed.doc().is_parking() => {
-            "arrows/hjkl move · [ ] turn · click: cursor · * T D places · n name · ^S save · t teach · ? help · q quit"
+            "arrows/hjkl move · [ ] turn · click: cursor · * T D places · u undo · ^S save · t teach · ? help · q quit"
         }
         Mode::Normal => {
-            "arrows/hjkl move · Space/drag paint · 1-9 brush · S G · * T D places · n name · ^S save · t teach · ? help · q quit"
+            "arrows/hjkl move · Space/drag paint · 1-9 brush · S G · * T D places · u undo · ^S save · t teach · ? help · q quit"
         }
     };
     Paragraph::new(vec![
