@@ -270,6 +270,23 @@ restored "$M"
 info=$("$BIN" info "$NEWMAP") || fail "$M" "hiirl info does not load the saved map"
 grep -qE "^states: +47$" <<<"$info" || fail "$M" "the saved map has other states than painted: $info"
 grep -qE "^test starts: +\(2, 2\)$" <<<"$info" || fail "$M" "the test start was not saved: $info"
+# SIGTERM with unsaved changes: the terminal is restored, exit code 143, the map file is not
+# written, and the changes are kept beside it in MAP.unsaved.
+N="$S-edit-term"
+SESSIONS+=("$N")
+TERMMAP="$SAVES/term.ron"
+tmux new-session -d -s "$N" -x 120 -y 40 "$BIN edit $TERMMAP --size 6x4; echo HIIRL-EXIT=\$?; sleep 120"
+wait_for "$N" "hiirl edit"
+tmux send-keys -t "$N" l Space
+wait_for "$N" "Painted 1 cell: wall #."
+pid=$(pgrep -P "$(tmux display -p -t "$N" '#{pane_pid}')" | head -n1)
+[ -n "$pid" ] || fail "$N" "no hiirl process under the pane"
+kill -TERM "$pid"
+wait_for "$N" "unsaved changes kept in $TERMMAP.unsaved" 30
+wait_for "$N" "HIIRL-EXIT=143" 30
+restored "$N"
+[ -e "$TERMMAP" ] && fail "$N" "SIGTERM wrote the map file"
+grep -qF '"S#....", // 0' "$TERMMAP.unsaved" || fail "$N" "the recovery file lacks the painted wall"
 # ---- end of 10. -------------------------------------------------------------------------------
 
 echo "tui smoke test: ok"

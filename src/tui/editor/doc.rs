@@ -53,12 +53,12 @@ pub enum PlaceList {
 }
 
 impl PlaceList {
-    /// The list's name in messages.
-    pub fn noun(self) -> &'static str {
+    /// The list's name at the start of a message.
+    pub fn label(self) -> &'static str {
         match self {
-            PlaceList::Subgoals => "star",
-            PlaceList::TestStarts => "test start",
-            PlaceList::TrainStarts => "training start",
+            PlaceList::Subgoals => "Star",
+            PlaceList::TestStarts => "Test start",
+            PlaceList::TrainStarts => "Training start",
         }
     }
 }

@@ -540,22 +540,12 @@ impl Editor {
         let place = self.cursor_place();
         let on = self.doc.toggle(which, place);
         self.changed();
-        let noun = which.noun();
-        self.message = if on {
-            format!(
-                "{noun} at {place}: on ({} in all).",
-                self.doc.list(which).len()
-            )
-        } else {
-            format!(
-                "{noun} at {place}: off ({} in all).",
-                self.doc.list(which).len()
-            )
-        };
-        // Sentence case for the message.
-        if let Some(first) = self.message.get(..1) {
-            self.message = first.to_uppercase() + &self.message[1..];
-        }
+        let state = if on { "on" } else { "off" };
+        self.message = format!(
+            "{} at {place}: {state} ({} in all).",
+            which.label(),
+            self.doc.list(which).len()
+        );
     }
 
     /// Paint the brush on `cells` (S and G are left alone); how many cells changed.
