@@ -346,7 +346,10 @@ fn quit_with_unsaved_changes_asks() {
     // y on a map that does not load (no test start): not saved, still editing.
     send(&mut ed, [ch('q'), ch('y')]);
     assert!(ed.outcome().is_none());
-    assert!(ed.message().starts_with("Not saved:"), "{}", ed.message());
+    assert_eq!(
+        ed.message(),
+        "Not saved: `test_starts` is empty; list at least one start for the test tasks (q, then n, quits without saving)"
+    );
     send(&mut ed, [ch('q'), ch('n')]);
     assert_eq!(ed.outcome(), Some(&EditOutcome::Quit));
     assert!(!path.exists());

@@ -521,6 +521,9 @@ impl Editor {
                 self.after = after;
                 fx.push(Effect::Save(text.clone()));
             }
+            Check::Refused(why) if after == Some(After::Quit) => {
+                self.message = format!("Not saved: {why} (q, then n, quits without saving)");
+            }
             Check::Refused(why) => {
                 self.message = format!("Not saved: {why}");
             }
