@@ -525,3 +525,52 @@ fn undo_steps_back_through_changes_and_strokes() {
     send(&mut ed, [ch('u')]);
     assert_eq!(ed.message(), "Nothing to undo.");
 }
+
+/// `hiirl edit` on a file that is no map, or with a size out of range, stops before the
+/// terminal is touched: the loader's or the flag's message, exit code 2.
+#[test]
+fn edit_refuses_a_file_that_is_no_map_and_a_size_out_of_range() {
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .arg("edit")
+            .args(args)
+            .stdin(std::process::Stdio::null())
+            .output()
+            .expect("run hiirl")
+    };
+    let out = run(&["Cargo.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("Cargo.toml:1:1: cannot parse the map"),
+        "{err}"
+    );
+    let out = run(&["new.ron", "--size", "1x300"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("size 1x300 is out of range: each side must be from 2 to 256"),
+        "{err}"
+    );
+    assert!(!Path::new("new.ron").exists());
+}
+
+/// A map the loader refuses but that parses opens, to be fixed: the check is the loader's own
+/// sentence for the same file.
+#[test]
+fn a_refused_map_opens_with_the_loaders_sentence() {
+    for name in [
+        "goal_unreachable_from_start",
+        "duplicate_place",
+        "goal_as_test_start",
+    ] {
+        let path = format!("tests/bad_maps/{name}.ron");
+        let ed = Editor::open(Path::new(&path), (16, 16)).unwrap_or_else(|e| panic!("{e}"));
+        let err = load_world(Path::new(&path)).expect_err("a bad map");
+        assert_eq!(
+            ed.check(),
+            &Check::Refused(hiirl::tui::editor::model::sentence(&err)),
+            "{name}"
+        );
+    }
+}
