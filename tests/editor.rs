@@ -57,14 +57,12 @@ fn times(code: KeyCode, n: usize) -> Vec<Event> {
 /// The terminal cell at the middle of grid cell `(r, c)` on the editor's current screen.
 fn screen_of(ed: &Editor, r: usize, c: usize) -> (u16, u16) {
     let (w, h) = ed.size();
-    let geom = layout(Rect::new(0, 0, w, h), ed.doc()).expect("the map fits");
+    let geom = layout(Rect::new(0, 0, w, h), ed.doc(), ed.offset()).expect("the map fits");
     let Kind::Grid { cw, ch, .. } = geom.kind else {
         panic!("not a grid");
     };
-    (
-        geom.inner.x + c as u16 * cw + cw / 2,
-        geom.inner.y + r as u16 * ch + ch / 2,
-    )
+    let (x, y) = geom.screen_of_cell(r, c).expect("the cell is in view");
+    (x + cw / 2, y + ch / 2)
 }
 
 fn draw(ed: &Editor, w: u16, h: u16) -> Terminal<TestBackend> {
@@ -466,8 +464,12 @@ fn no_input_panics() {
         let ed = Editor::open(Path::new("maps/grid32.ron"), (16, 16)).expect("opens");
         let t = draw(&ed, w, h);
         let screen = format!("{:?}", t.backend());
-        if w >= 60 {
+        // 40x12 cannot hold a window of 8x8 cells beside the panel; 60x20 shows a window.
+        if w == 40 {
             assert!(screen.contains("Terminal too small"), "{w}x{h}");
+        }
+        if w == 60 {
+            assert!(screen.contains("grid32 · rows 0-"), "{w}x{h}: {screen}");
         }
     }
 }
@@ -573,4 +575,47 @@ fn a_refused_map_opens_with_the_loaders_sentence() {
             "{name}"
         );
     }
+}
+
+/// A grid larger than the terminal shows a window that follows the cursor; clicks land on the
+/// cell drawn under the mouse, wherever the window is.
+#[test]
+fn a_grid_larger_than_the_terminal_scrolls_with_the_cursor() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut ed = Editor::open(&dir.path().join("big.ron"), (100, 80)).expect("new");
+    send(&mut ed, [Event::Resize(120, 45)]);
+    let geom = |ed: &Editor| layout(Rect::new(0, 0, 120, 45), ed.doc(), ed.offset()).expect("fits");
+    let Kind::Grid {
+        vis_rows, vis_cols, ..
+    } = geom(&ed).kind
+    else {
+        panic!("not a grid");
+    };
+    assert!(vis_rows < 80 && vis_cols < 100, "{vis_rows}x{vis_cols}");
+    assert_eq!(ed.offset(), (0, 0));
+    send(&mut ed, times(KeyCode::Down, 79));
+    send(&mut ed, times(KeyCode::Right, 99));
+    assert_eq!(ed.cursor(), (79, 99));
+    assert_eq!(ed.offset(), (80 - vis_rows, 100 - vis_cols));
+    // The goal is drawn in the bottom-right corner of the window.
+    let (x, y) = geom(&ed).screen_of_cell(79, 99).expect("in view");
+    let t = draw(&ed, 120, 45);
+    assert_eq!(t.backend().buffer()[(x, y)].symbol(), "G");
+    // A click two cells up and left paints there.
+    send(&mut ed, [ch('1')]);
+    let (x, y) = screen_of(&ed, 77, 97);
+    send(
+        &mut ed,
+        [mouse(MouseEventKind::Down(MouseButton::Left), x, y)],
+    );
+    assert_eq!(ed.doc().cell(77, 97), Some('#'));
+    assert_eq!(
+        ed.offset(),
+        (80 - vis_rows, 100 - vis_cols),
+        "a click in view does not scroll"
+    );
+    // Back to the top-left corner: the window follows.
+    send(&mut ed, times(KeyCode::Up, 79));
+    send(&mut ed, times(KeyCode::Left, 99));
+    assert_eq!(ed.offset(), (0, 0));
 }

@@ -3,7 +3,7 @@
 
 use super::doc::{car_extent, DocWorld, MapDoc, PlaceList, FREE, GOAL, START, WALL};
 use super::keys::{action_for, Action};
-use super::render::layout;
+use super::render::{follow, layout};
 use crate::tui::app::line_steps;
 use crate::tui::event::Event;
 use crate::world::map_file::{map_text, parse_map_file, parse_world, read_map_bytes, Place};
@@ -94,6 +94,8 @@ pub struct Editor {
     after: Option<After>,
     outcome: Option<EditOutcome>,
     recovered: Option<String>,
+    /// The top-left cell of the window onto a grid larger than the terminal.
+    offset: (usize, usize),
     /// The map before each change (a drag stroke is one change), newest last.
     undo: Vec<MapDoc>,
 }
@@ -179,6 +181,7 @@ impl Editor {
             outcome: None,
             recovered: None,
             undo: Vec::new(),
+            offset: (0, 0),
         };
         ed.recheck();
         ed
@@ -261,6 +264,11 @@ impl Editor {
         &self.message
     }
 
+    /// The top-left cell of the window onto a grid larger than the terminal.
+    pub fn offset(&self) -> (usize, usize) {
+        self.offset
+    }
+
     /// The terminal size last seen.
     pub fn size(&self) -> (u16, u16) {
         self.size
@@ -316,6 +324,9 @@ impl Editor {
             }
             Event::Tick | Event::Worker(_) => {}
         }
+        // The window onto a large grid follows the cursor.
+        let area = Rect::new(0, 0, self.size.0, self.size.1);
+        self.offset = follow(area, &self.doc, self.offset, self.cell);
         // An undo (the stack shrank) is not itself a change to undo.
         let undone = self.undo.len() < depth;
         if let Some(before) = before.filter(|b| !undone && *b != self.doc) {
@@ -611,7 +622,7 @@ impl Editor {
             return;
         }
         let area = Rect::new(0, 0, self.size.0, self.size.1);
-        let Some(geom) = layout(area, &self.doc) else {
+        let Some(geom) = layout(area, &self.doc, self.offset) else {
             return;
         };
         match m.kind {

@@ -37,7 +37,8 @@ const TRAIN: Color = Color::Cyan;
 /// How the map is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
-    /// A grid: each cell `cw` columns by `ch` rows.
+    /// A grid: each cell `cw` columns by `ch` rows; a grid larger than the terminal shows the
+    /// window of `vis_rows` x `vis_cols` cells from `(r0, c0)`.
     Grid {
         /// Grid rows.
         rows: usize,
@@ -47,6 +48,14 @@ pub enum Kind {
         cw: u16,
         /// Terminal rows per cell.
         ch: u16,
+        /// The first row shown.
+        r0: usize,
+        /// The first column shown.
+        c0: usize,
+        /// Rows shown.
+        vis_rows: usize,
+        /// Columns shown.
+        vis_cols: usize,
     },
     /// The parking lot: `scale` raster pixels per column and per half row.
     Parking {
@@ -77,28 +86,38 @@ fn raster_size(raster: &[String]) -> (usize, usize) {
     (raster.first().map_or(0, String::len), raster.len())
 }
 
-/// The terminal size below which the editor shows only a "too small" message.
+/// The fewest grid cells each way the window onto a large grid shows.
+const MIN_WINDOW: usize = 8;
+
+/// The terminal size below which the editor shows only a "too small" message (a grid larger
+/// than the terminal scrolls, so it needs room for a window of [`MIN_WINDOW`] cells).
 pub fn min_size(doc: &MapDoc) -> (u16, u16) {
     let (w, h) = match &doc.world {
         DocWorld::Grid { .. } => {
             let (rows, cols) = doc.grid_size();
-            (cols, rows)
+            (cols.min(MIN_WINDOW), rows.min(MIN_WINDOW))
         }
         DocWorld::Parking(spec) => {
             let (w, h) = raster_size(&spec.raster);
             (w.div_ceil(MAX_SCALE), h.div_ceil(2 * MAX_SCALE))
         }
     };
-    let w = u16::try_from(w.max(8)).unwrap_or(u16::MAX);
-    let h = u16::try_from(h.max(8)).unwrap_or(u16::MAX);
+    let w = u16::try_from(w.max(MIN_WINDOW)).unwrap_or(u16::MAX);
+    let h = u16::try_from(h.max(MIN_WINDOW)).unwrap_or(u16::MAX);
     (
         w.saturating_add(2 + SIDE_COLS),
         h.saturating_add(2 + TITLE_ROWS + STATUS_ROWS),
     )
 }
 
-/// Lay out the editor for `doc` in `area`, or `None` when the area is too small for it.
-pub fn layout(area: Rect, doc: &MapDoc) -> Option<Geom> {
+/// The first cell of a window of `vis` cells onto `n`, as near `want` as fits.
+fn window_start(want: usize, vis: usize, n: usize) -> usize {
+    want.min(n.saturating_sub(vis))
+}
+
+/// Lay out the editor for `doc` in `area`, or `None` when the area is too small for it; a grid
+/// larger than the area shows a window whose top-left cell is as near `offset` as fits.
+pub fn layout(area: Rect, doc: &MapDoc, offset: (usize, usize)) -> Option<Geom> {
     let (min_w, min_h) = min_size(doc);
     if area.width < min_w || area.height < min_h {
         return None;
@@ -109,20 +128,36 @@ pub fn layout(area: Rect, doc: &MapDoc) -> Option<Geom> {
         DocWorld::Grid { .. } => {
             let (rows, cols) = doc.grid_size();
             let fits = |cw: usize, ch: usize| cw * cols <= avail_w && ch * rows <= avail_h;
-            let (cw, ch) = (1..=MAX_CELL_ROWS as usize)
+            let whole = (1..=MAX_CELL_ROWS as usize)
                 .rev()
                 .map(|k| (2 * k, k))
                 .chain([(1, 1)])
-                .find(|&(cw, ch)| fits(cw, ch))?;
+                .find(|&(cw, ch)| fits(cw, ch));
+            let (cw, ch, vis_rows, vis_cols) = match whole {
+                Some((cw, ch)) => (cw, ch, rows, cols),
+                // Too large: a window of square-looking cells (narrow ones in a narrow area).
+                None => {
+                    let cw = if avail_w / 2 >= MIN_WINDOW.min(cols) {
+                        2
+                    } else {
+                        1
+                    };
+                    (cw, 1, rows.min(avail_h), cols.min(avail_w / cw))
+                }
+            };
             (
                 Kind::Grid {
                     rows,
                     cols,
                     cw: cw as u16,
                     ch: ch as u16,
+                    r0: window_start(offset.0, vis_rows, rows),
+                    c0: window_start(offset.1, vis_cols, cols),
+                    vis_rows,
+                    vis_cols,
                 },
-                cw * cols,
-                ch * rows,
+                cw * vis_cols,
+                ch * vis_rows,
             )
         }
         DocWorld::Parking(spec) => {
@@ -150,17 +185,60 @@ pub fn layout(area: Rect, doc: &MapDoc) -> Option<Geom> {
     })
 }
 
+/// The window offset that keeps `cursor` in view, moving `offset` as little as it can (so a
+/// drag does not scroll under the mouse); `offset` itself when the whole grid is shown.
+pub fn follow(
+    area: Rect,
+    doc: &MapDoc,
+    offset: (usize, usize),
+    cursor: (usize, usize),
+) -> (usize, usize) {
+    let Some(Geom {
+        kind:
+            Kind::Grid {
+                r0,
+                c0,
+                vis_rows,
+                vis_cols,
+                ..
+            },
+        ..
+    }) = layout(area, doc, offset)
+    else {
+        return offset;
+    };
+    let keep = |start: usize, vis: usize, at: usize| {
+        if at < start {
+            at
+        } else if at >= start + vis {
+            at + 1 - vis.max(1)
+        } else {
+            start
+        }
+    };
+    (keep(r0, vis_rows, cursor.0), keep(c0, vis_cols, cursor.1))
+}
+
 impl Geom {
     /// The grid cell `(row, col)` under terminal cell `(x, y)`.
     pub fn cell_at(&self, x: u16, y: u16) -> Option<(usize, usize)> {
-        let Kind::Grid { rows, cols, cw, ch } = self.kind else {
+        let Kind::Grid {
+            rows,
+            cols,
+            cw,
+            ch,
+            r0,
+            c0,
+            ..
+        } = self.kind
+        else {
             return None;
         };
         if !self.inner.contains((x, y).into()) {
             return None;
         }
-        let r = usize::from((y - self.inner.y) / ch.max(1));
-        let c = usize::from((x - self.inner.x) / cw.max(1));
+        let r = r0 + usize::from((y - self.inner.y) / ch.max(1));
+        let c = c0 + usize::from((x - self.inner.x) / cw.max(1));
         (r < rows && c < cols).then_some((r, c))
     }
 
@@ -177,11 +255,24 @@ impl Geom {
         Some((cx * s + s / 2, cy * 2 * s + s))
     }
 
-    /// The top-left terminal cell of grid cell `(r, c)`.
-    fn screen_of_cell(&self, r: usize, c: usize) -> Option<(u16, u16)> {
-        let Kind::Grid { cw, ch, .. } = self.kind else {
+    /// The top-left terminal cell of grid cell `(r, c)`, if it is in the window shown.
+    pub fn screen_of_cell(&self, r: usize, c: usize) -> Option<(u16, u16)> {
+        let Kind::Grid {
+            cw,
+            ch,
+            r0,
+            c0,
+            vis_rows,
+            vis_cols,
+            ..
+        } = self.kind
+        else {
             return None;
         };
+        let (r, c) = (r.checked_sub(r0)?, c.checked_sub(c0)?);
+        if r >= vis_rows || c >= vis_cols {
+            return None;
+        }
         let x = u16::try_from(c)
             .ok()?
             .checked_mul(cw)?
@@ -205,7 +296,7 @@ fn terrain_of(t: &TerrainSpec) -> Terrain {
 
 impl Widget for &Editor {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let Some(geom) = layout(area, self.doc()) else {
+        let Some(geom) = layout(area, self.doc(), self.offset()) else {
             render_too_small(self, area, buf);
             if *self.mode() == Mode::ConfirmQuit {
                 render_confirm(area, buf);
@@ -213,7 +304,23 @@ impl Widget for &Editor {
             return;
         };
         render_title(self, geom.title, buf);
-        let title = format!(" {} ", self.doc().name);
+        let title = match geom.kind {
+            Kind::Grid {
+                rows,
+                cols,
+                r0,
+                c0,
+                vis_rows,
+                vis_cols,
+                ..
+            } if vis_rows < rows || vis_cols < cols => format!(
+                " {} · rows {r0}-{} cols {c0}-{} of {rows}x{cols} ",
+                self.doc().name,
+                r0 + vis_rows - 1,
+                c0 + vis_cols - 1
+            ),
+            _ => format!(" {} ", self.doc().name),
+        };
         Block::bordered()
             .title(Line::from(title))
             .render(geom.map, buf);
@@ -273,7 +380,16 @@ fn mark(buf: &mut Buffer, x: u16, y: u16, sym: &str, fg: Color) {
 }
 
 fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
-    let Kind::Grid { rows, cols, cw, ch } = geom.kind else {
+    let Kind::Grid {
+        cw,
+        ch,
+        r0,
+        c0,
+        vis_rows,
+        vis_cols,
+        ..
+    } = geom.kind
+    else {
         return;
     };
     let doc = ed.doc();
@@ -283,8 +399,8 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         .enumerate()
         .map(|(k, t)| (t.char, terrain_color(&terrain_of(t), k, false)))
         .collect();
-    for r in 0..rows {
-        for c in 0..cols {
+    for r in r0..r0 + vis_rows {
+        for c in c0..c0 + vis_cols {
             let Some(at) = geom.screen_of_cell(r, c) else {
                 continue;
             };
