@@ -9,7 +9,7 @@ use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
-use hiirl::teach::protocol::{AttemptStarts, ROUNDS};
+use hiirl::teach::protocol::{AttemptStarts, SubgoalSource, ROUNDS};
 use hiirl::teach::Method;
 use hiirl::world::limits;
 use hiirl::world::map_file::load_world;
@@ -48,6 +48,11 @@ pub struct ExperimentArgs {
     /// `all` (every training start each round).
     #[arg(long, value_enum)]
     attempt_starts: Option<AttemptStarts>,
+    /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
+    /// `wr` draws them), `suggested` (the agent's bottlenecks) or `suggested-changes`; `wr`
+    /// always draws random ones, `maxent` and `wos` use none.
+    #[arg(long, value_enum)]
+    subgoals: Option<SubgoalSource>,
     /// Runs in parallel.
     #[arg(long, default_value_t = 2, value_parser = ranged::<usize>(1, JOBS_MAX))]
     jobs: usize,
@@ -69,6 +74,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         rounds: args.rounds,
         iters: args.iters,
         attempt_starts: args.attempt_starts,
+        subgoals: args.subgoals,
         ..Overrides::default()
     };
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?

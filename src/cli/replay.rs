@@ -11,7 +11,7 @@ use hiirl::store::{MapSource, SessionLock};
 use hiirl::teach::driver::{Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
-use hiirl::teach::{AttemptStarts, Need, Teacher};
+use hiirl::teach::{AttemptStarts, Need, SubgoalSource, Teacher};
 use hiirl::world::{limits, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,7 +47,7 @@ pub struct ReplayArgs {
 }
 
 /// Every flag of `replay` but the [`RunArgs`]: `--watch` takes none of them.
-const WATCH_CONFLICTS: [&str; 12] = [
+const WATCH_CONFLICTS: [&str; 13] = [
     "rounds",
     "protocol_rounds",
     "step_thr",
@@ -56,6 +56,7 @@ const WATCH_CONFLICTS: [&str; 12] = [
     "lambda_min",
     "lr",
     "attempt_starts",
+    "subgoals",
     "json",
     "save",
     "load",
@@ -87,6 +88,10 @@ pub struct Tuning {
     /// `all` (every training start each round).
     #[arg(long, value_enum)]
     attempt_starts: Option<AttemptStarts>,
+    /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
+    /// `wr` draws them), `suggested` (the agent's bottlenecks) or `suggested-changes`.
+    #[arg(long, value_enum)]
+    subgoals: Option<SubgoalSource>,
 }
 
 impl From<Tuning> for Overrides {
@@ -99,6 +104,7 @@ impl From<Tuning> for Overrides {
             lambda_min: t.lambda_min,
             lr: t.lr,
             attempt_starts: t.attempt_starts,
+            subgoals: t.subgoals,
         }
     }
 }

@@ -422,6 +422,7 @@ mod tests {
             net: crate::irl::net::NetKind::MapFcn,
             seed,
             teacher: Default::default(),
+            subgoals: Default::default(),
             oracle_steps: 1.0,
             curve: vec![(1, 3.0), (2, 1.0 + seed as f64)],
             oracle_cost: 1.0,

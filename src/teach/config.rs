@@ -54,6 +54,49 @@ pub enum AttemptStarts {
     All,
 }
 
+/// Where HI-IRL's subgoals come from (`--subgoals`; `wr` always draws random ones, `maxent`
+/// and `wos` use none).
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
+pub enum SubgoalSource {
+    /// The map's stars (the person's, or the automated expert's: the map file's), as asked.
+    #[default]
+    Map,
+    /// As many states as the map has stars, drawn from the first demonstration (what `wr` does).
+    Random,
+    /// The agent's suggestion from the demonstrations: the bottleneck rule.
+    Suggested,
+    /// The agent's suggestion by the change-point rule (terrain changes and turns).
+    SuggestedChanges,
+}
+
+impl SubgoalSource {
+    /// Whether this is the map's stars (the default, written nowhere so old files stay as they were).
+    pub fn is_map(&self) -> bool {
+        *self == SubgoalSource::Map
+    }
+
+    /// The CLI name: `map`, `random`, `suggested`, `suggested-changes`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SubgoalSource::Map => "map",
+            SubgoalSource::Random => "random",
+            SubgoalSource::Suggested => "suggested",
+            SubgoalSource::SuggestedChanges => "suggested-changes",
+        }
+    }
+
+    /// The suggestion rule, for the suggested sources.
+    pub fn rule(self) -> Option<super::suggest::SuggestRule> {
+        match self {
+            SubgoalSource::Suggested => Some(super::suggest::SuggestRule::Bottleneck),
+            SubgoalSource::SuggestedChanges => Some(super::suggest::SuggestRule::Changes),
+            SubgoalSource::Map | SubgoalSource::Random => None,
+        }
+    }
+}
+
 /// Settings of the protocol (the reward learning has its own, `TrainConfig`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -74,6 +117,10 @@ pub struct ProtocolConfig {
     pub attempt_starts: AttemptStarts,
     /// Stop early once a round's attempts complete every subtask (not for `maxent`).
     pub stop_when_solved: bool,
+    /// Where HI-IRL's subgoals come from (absent from saves when the map's, so saves made
+    /// before it existed read and write back byte-identical).
+    #[serde(skip_serializing_if = "SubgoalSource::is_map")]
+    pub subgoals: SubgoalSource,
 }
 
 impl Default for ProtocolConfig {
@@ -86,6 +133,7 @@ impl Default for ProtocolConfig {
             attempts: 1,
             attempt_starts: AttemptStarts::Draw,
             stop_when_solved: false,
+            subgoals: SubgoalSource::Map,
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use super::eval::{oracle_cost_mean, oracle_mean};
 use super::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
-use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig};
+use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, SubgoalSource};
 use super::teacher::Teacher;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
 use crate::irl::net::NetKind;
@@ -72,6 +72,15 @@ pub struct RunSummary {
     /// runs read and write back byte-identical).
     #[serde(default, skip_serializing_if = "TeacherKind::is_expert")]
     pub teacher: TeacherKind,
+    /// Where an HI-IRL run's subgoals came from (written by its CLI name, and only when not the
+    /// map's, so results without `--subgoals` read and write back byte-identical; `map` for the
+    /// other methods, whose stars the flag does not choose).
+    #[serde(
+        default,
+        with = "by_name",
+        skip_serializing_if = "SubgoalSource::is_map"
+    )]
+    pub subgoals: SubgoalSource,
     /// Mean shortest-path steps over the test starts.
     pub oracle_steps: f64,
     /// `[demonstration steps, mean test steps]` after each round.
@@ -283,6 +292,10 @@ impl Run {
             net: self.trainer.config().net,
             seed: self.seed,
             teacher: self.teacher.kind(),
+            subgoals: match self.protocol.method() {
+                Method::HiIrl => self.protocol.config().subgoals,
+                _ => SubgoalSource::Map,
+            },
             oracle_steps: oracle,
             curve,
             oracle_cost,

@@ -3,7 +3,7 @@
 
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
-use super::protocol::{AttemptStarts, Method, ProtocolConfig};
+use super::protocol::{AttemptStarts, Method, ProtocolConfig, SubgoalSource};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::world::World;
@@ -27,6 +27,8 @@ pub struct Overrides {
     pub lr: Option<f64>,
     /// Where each round's attempts start.
     pub attempt_starts: Option<AttemptStarts>,
+    /// Where HI-IRL's subgoals come from.
+    pub subgoals: Option<SubgoalSource>,
 }
 
 /// The map's settings with the flags over them are out of range.
@@ -54,6 +56,7 @@ impl Overrides {
         pcfg.rounds = self.rounds.unwrap_or(pcfg.rounds);
         pcfg.step_thr = self.step_thr.unwrap_or(pcfg.step_thr);
         pcfg.attempt_starts = self.attempt_starts.unwrap_or(pcfg.attempt_starts);
+        pcfg.subgoals = self.subgoals.unwrap_or(pcfg.subgoals);
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);

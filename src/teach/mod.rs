@@ -12,13 +12,15 @@ pub mod experiment;
 pub mod imperfect;
 pub mod protocol;
 pub mod recorded;
+pub mod suggest;
 pub mod teacher;
 
 pub use eval::{evaluate, Evaluation};
 pub use imperfect::{SimulatedTeacher, TeacherKind};
 pub use protocol::{
     Answer, AttemptStarts, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig,
-    Request,
+    Request, SubgoalSource,
 };
 pub use recorded::Recorded;
+pub use suggest::{suggest_subgoals, SuggestRule};
 pub use teacher::{AutoExpert, Teacher};

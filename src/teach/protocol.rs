@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
-pub use super::config::{AttemptStarts, Method, ProtocolConfig, PER_ROUND, ROUNDS};
+pub use super::config::{AttemptStarts, Method, ProtocolConfig, SubgoalSource, PER_ROUND, ROUNDS};
 
 /// Who gave a demonstration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -191,7 +191,8 @@ impl Protocol {
         }
     }
 
-    /// The subgoals in use (the map's for HI-IRL, random ones for HI-IRLwr, none otherwise).
+    /// The subgoals in use (for HI-IRL those of its [`SubgoalSource`], by default the map's;
+    /// random ones for HI-IRLwr; none otherwise).
     pub fn subgoals(&self) -> &[StateId] {
         &self.subgoals
     }
@@ -281,9 +282,18 @@ impl Protocol {
                 } else if self.demos.len() < self.cfg.initial_demos.max(1) {
                     self.next_from = self.random_train_start(world);
                 } else {
-                    self.phase = match self.method {
-                        Method::HiIrl => Phase::Subgoals,
-                        Method::Wr => {
+                    self.phase = match (self.method, self.cfg.subgoals) {
+                        (Method::HiIrl, SubgoalSource::Map) => Phase::Subgoals,
+                        (
+                            Method::HiIrl,
+                            source @ (SubgoalSource::Suggested | SubgoalSource::SuggestedChanges),
+                        ) => {
+                            let rule = source.rule().unwrap_or_default();
+                            self.subgoals =
+                                super::suggest::suggest_subgoals(world, &self.demo_trajs(), rule);
+                            Phase::Train
+                        }
+                        (Method::HiIrl, SubgoalSource::Random) | (Method::Wr, _) => {
                             self.subgoals = self.random_subgoals(world);
                             Phase::Train
                         }

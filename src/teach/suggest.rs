@@ -1,0 +1,328 @@
+//! Subgoals the agent suggests from the demonstrations (the paper's future work): the states of
+//! the first demonstration that a person would star, found from what the agent can see.
+//!
+//! The agent sees the map's moves, the terrain classes and the demonstrations, never the entry
+//! costs. A terrain class that no demonstration enters is taken as one the teacher avoids, so
+//! the searches below walk only the classes the demonstrations enter.
+
+use crate::world::{Geometry, StateId, Trajectory, World};
+use std::collections::VecDeque;
+
+/// How the suggested subgoals are found (see README "Subgoals the agent suggests").
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SuggestRule {
+    /// Bottlenecks: the demonstration's states whose removal (as a wall) lengthens the shortest
+    /// path from its start to the goal, one per run of consecutive such states (the narrowest,
+    /// most lengthening one), spaced along the demonstration.
+    #[default]
+    Bottleneck,
+    /// Change points: where the demonstration enters another terrain class or turns.
+    Changes,
+}
+
+/// The knobs of the suggestion (the defaults are what `--subgoals suggested` uses).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SuggestConfig {
+    /// The rule.
+    pub rule: SuggestRule,
+    /// Least lengthening, in steps, for a bottleneck to count.
+    pub min_gain: u32,
+    /// Least distance, in demonstration steps, between two suggested subgoals.
+    pub spacing: usize,
+    /// Most subgoals suggested (the highest ranked are kept).
+    pub max: usize,
+}
+
+impl Default for SuggestConfig {
+    fn default() -> Self {
+        SuggestConfig {
+            rule: SuggestRule::Bottleneck,
+            min_gain: 1,
+            spacing: 3,
+            max: 8,
+        }
+    }
+}
+
+/// Marks a removal that disconnects the start from the goal (an infinite lengthening).
+const CUT: u32 = u32::MAX;
+
+/// The subgoals `rule` suggests from `demos` (with the default knobs), ordered along the first
+/// demonstration; none without a demonstration.
+pub fn suggest_subgoals(world: &World, demos: &[Trajectory], rule: SuggestRule) -> Vec<StateId> {
+    suggest_with(
+        world,
+        demos,
+        &SuggestConfig {
+            rule,
+            ..SuggestConfig::default()
+        },
+    )
+}
+
+/// [`suggest_subgoals`] with every knob given.
+pub fn suggest_with(world: &World, demos: &[Trajectory], cfg: &SuggestConfig) -> Vec<StateId> {
+    let Some(first) = demos.first() else {
+        return Vec::new();
+    };
+    let walk = moving_states(first);
+    if walk.len() < 3 {
+        return Vec::new();
+    }
+    let allowed = entered_classes(world, demos);
+    // (position along the walk, score): higher scores are kept first.
+    let picks: Vec<(usize, (u32, u32))> = match cfg.rule {
+        SuggestRule::Bottleneck => bottlenecks(world, &walk, &allowed, cfg.min_gain),
+        SuggestRule::Changes => changes(world, &walk),
+    };
+    thin(picks, cfg.spacing, cfg.max)
+        .into_iter()
+        .map(|i| walk[i])
+        .collect()
+}
+
+/// The demonstration's states without its stays (a stay re-enters the same state).
+fn moving_states(t: &Trajectory) -> Vec<StateId> {
+    let mut out: Vec<StateId> = Vec::with_capacity(t.states.len());
+    for &s in &t.states {
+        if out.last() != Some(&s) {
+            out.push(s);
+        }
+    }
+    out
+}
+
+/// The terrain class of `s` (`None`: plain, and every state of the parking lot).
+fn class_of(world: &World, s: StateId) -> Option<u8> {
+    match &world.layout {
+        Geometry::Grid(g) => g.terrain.get(s as usize).copied().flatten(),
+        Geometry::Parking(_) => None,
+    }
+}
+
+/// Per state: whether its terrain class is one some demonstration enters.
+fn entered_classes(world: &World, demos: &[Trajectory]) -> Vec<bool> {
+    let n = world.mdp.n_states;
+    let mut seen: Vec<Option<u8>> = Vec::new();
+    for d in demos {
+        for &s in &d.states {
+            let c = class_of(world, s);
+            if !seen.contains(&c) {
+                seen.push(c);
+            }
+        }
+    }
+    (0..n as StateId)
+        .map(|s| seen.contains(&class_of(world, s)))
+        .collect()
+}
+
+/// Breadth-first steps from `from` over `allowed` states, never entering `banned`.
+fn steps_from(world: &World, allowed: &[bool], from: StateId, banned: Option<StateId>) -> Vec<u32> {
+    let mdp = &world.mdp;
+    let mut dist = vec![CUT; mdp.n_states];
+    let mut queue = VecDeque::new();
+    dist[from as usize] = 0;
+    queue.push_back(from);
+    while let Some(s) = queue.pop_front() {
+        let d = dist[s as usize] + 1;
+        for &t in mdp.successors(s) {
+            if allowed[t as usize] && Some(t) != banned && dist[t as usize] == CUT {
+                dist[t as usize] = d;
+                queue.push_back(t);
+            }
+        }
+    }
+    dist
+}
+
+/// The fewest steps from `from` to a goal over `allowed` states avoiding `banned` (`CUT`: none).
+fn steps_to_goal(world: &World, allowed: &[bool], from: StateId, banned: Option<StateId>) -> u32 {
+    let d = steps_from(world, allowed, from, banned);
+    world
+        .mdp
+        .goals
+        .iter()
+        .map(|&g| d[g as usize])
+        .min()
+        .unwrap_or(CUT)
+}
+
+/// Rule (a): the bottlenecks of the walk, one per run of consecutive ones, scored by
+/// (lengthening, narrowness).
+fn bottlenecks(
+    world: &World,
+    walk: &[StateId],
+    allowed: &[bool],
+    min_gain: u32,
+) -> Vec<(usize, (u32, u32))> {
+    let mdp = &world.mdp;
+    let start = walk[0];
+    let from_start = steps_from(world, allowed, start, None);
+    let base = steps_to_goal(world, allowed, start, None);
+    if base == CUT {
+        return Vec::new();
+    }
+    // Only a state alone in its layer of the shortest paths lies on every one of them, so
+    // only such a state can lengthen the path when removed: the removal search runs for those.
+    let preds = crate::world::paths::Predecessors::new(mdp);
+    let to_goal = steps_to_goal_field(world, allowed, &preds);
+    let mut layer = vec![0u32; base as usize + 1];
+    for s in 0..mdp.n_states {
+        let (f, b) = (from_start[s], to_goal[s]);
+        if f != CUT && b != CUT && f.saturating_add(b) == base {
+            layer[f as usize] += 1;
+        }
+    }
+    let gain = |i: usize| -> u32 {
+        let s = walk[i] as usize;
+        let (f, b) = (from_start[s], to_goal[s]);
+        if mdp.is_goal(walk[i]) || f == CUT || b == CUT || f + b != base || layer[f as usize] != 1 {
+            return 0;
+        }
+        match steps_to_goal(world, allowed, start, Some(walk[i])) {
+            CUT => CUT,
+            d => d - base,
+        }
+    };
+    let mut picks = Vec::new();
+    let mut run: Option<(usize, (u32, u32))> = None;
+    for i in 1..walk.len() - 1 {
+        let g = gain(i);
+        if g >= min_gain.max(1) {
+            let score = (g, u32::from(narrow(world, allowed, walk, i)));
+            if run.is_none_or(|(_, best)| score > best) {
+                run = Some((i, score));
+            }
+        } else if let Some(best) = run.take() {
+            picks.push(best);
+        }
+    }
+    picks.extend(run);
+    picks
+}
+
+/// Breadth-first steps from every state to the nearest goal over `allowed` states.
+fn steps_to_goal_field(
+    world: &World,
+    allowed: &[bool],
+    preds: &crate::world::paths::Predecessors,
+) -> Vec<u32> {
+    let mdp = &world.mdp;
+    let mut dist = vec![CUT; mdp.n_states];
+    let mut queue = VecDeque::new();
+    for &g in &mdp.goals {
+        if allowed[g as usize] && dist[g as usize] == CUT {
+            dist[g as usize] = 0;
+            queue.push_back(g);
+        }
+    }
+    while let Some(s) = queue.pop_front() {
+        let d = dist[s as usize] + 1;
+        for &(p, _) in preds.of(s) {
+            if allowed[p as usize] && dist[p as usize] == CUT {
+                dist[p as usize] = d;
+                queue.push_back(p);
+            }
+        }
+    }
+    dist
+}
+
+/// Whether the walk's state `i` is narrow: every move from it other than back or on along the
+/// walk is blocked or enters a class the demonstrations avoid (a door in a wall, a bridge).
+fn narrow(world: &World, allowed: &[bool], walk: &[StateId], i: usize) -> bool {
+    let (p, s, n) = (walk[i - 1], walk[i], walk[i + 1]);
+    world
+        .mdp
+        .successors(s)
+        .iter()
+        .all(|&t| t == s || t == p || t == n || !allowed[t as usize])
+}
+
+/// Rule (b): where the walk enters another terrain class (score 2) or turns (score 1).
+fn changes(world: &World, walk: &[StateId]) -> Vec<(usize, (u32, u32))> {
+    let mdp = &world.mdp;
+    let action =
+        |a: StateId, b: StateId| (0..crate::world::N_ACTIONS).find(|&k| mdp.step(a, k) == b);
+    (1..walk.len() - 1)
+        .filter_map(|i| {
+            let class = class_of(world, walk[i]) != class_of(world, walk[i - 1]);
+            let turn = action(walk[i - 1], walk[i]) != action(walk[i], walk[i + 1]);
+            match (class, turn) {
+                (true, _) => Some((i, (2, 0))),
+                (false, true) => Some((i, (1, 0))),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+/// Keep the best-scored picks (earlier on ties) at least `spacing` walk steps apart, at most
+/// `max` of them, and return their positions in walk order.
+fn thin(mut picks: Vec<(usize, (u32, u32))>, spacing: usize, max: usize) -> Vec<usize> {
+    picks.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let mut kept: Vec<usize> = Vec::new();
+    for (i, _) in picks {
+        if kept.len() >= max {
+            break;
+        }
+        if kept.iter().all(|&k| k.abs_diff(i) >= spacing.max(1)) {
+            kept.push(i);
+        }
+    }
+    kept.sort_unstable();
+    kept
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{map_file::load_world, paths};
+    use std::path::Path;
+
+    fn world(name: &str) -> World {
+        load_world(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("maps/{name}.ron"))).unwrap()
+    }
+
+    fn expert_demo(w: &World) -> Trajectory {
+        paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals).unwrap()
+    }
+
+    #[test]
+    fn the_bottlenecks_of_grid12_are_its_three_doors() {
+        let w = world("grid12");
+        let got = suggest_subgoals(&w, &[expert_demo(&w)], SuggestRule::Bottleneck);
+        assert_eq!(got, w.subgoals);
+    }
+
+    #[test]
+    fn no_demonstration_no_suggestion_and_the_picks_lie_on_the_first_in_order() {
+        let w = world("terrain16");
+        assert!(suggest_subgoals(&w, &[], SuggestRule::Bottleneck).is_empty());
+        let demo = expert_demo(&w);
+        for rule in [SuggestRule::Bottleneck, SuggestRule::Changes] {
+            let got = suggest_subgoals(&w, std::slice::from_ref(&demo), rule);
+            assert!(!got.is_empty(), "{rule:?}");
+            let pos: Vec<usize> = got
+                .iter()
+                .map(|g| demo.states.iter().position(|s| s == g).unwrap())
+                .collect();
+            assert!(pos.windows(2).all(|p| p[0] < p[1]), "{rule:?}: {pos:?}");
+            assert!(!got.contains(&demo.first()) && !got.contains(&demo.last()));
+        }
+    }
+
+    #[test]
+    fn thinning_keeps_the_best_apart_and_caps_the_count() {
+        let picks = vec![
+            (2, (1, 0)),
+            (3, (5, 1)),
+            (4, (5, 0)),
+            (9, (2, 0)),
+            (20, (1, 0)),
+        ];
+        assert_eq!(thin(picks.clone(), 3, 8), vec![3, 9, 20]);
+        assert_eq!(thin(picks, 3, 2), vec![3, 9]);
+    }
+}
