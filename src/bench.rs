@@ -41,6 +41,31 @@ fn us(d: Duration) -> f64 {
     d.as_secs_f64() * 1e6
 }
 
+/// The agent's subgoal suggestion (the bottleneck rule) after the expert's first
+/// demonstration from the start: what `--subgoals suggested` adds to a run, once.
+pub fn bench_suggest(world: &World, budget: Duration) -> BenchLine {
+    let mdp = &world.mdp;
+    let demo =
+        paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+    let demos = [demo];
+    let mut found = 0;
+    let (t, reps) = median_time(budget, || {
+        found =
+            crate::teach::suggest_subgoals(world, &demos, crate::teach::SuggestRule::Bottleneck)
+                .len();
+    });
+    BenchLine {
+        map: world.name.clone(),
+        what: "suggest subgoals (bottleneck rule)".into(),
+        median_us: us(t),
+        reps,
+        note: format!(
+            "{found} suggested along a {}-step demonstration",
+            demos[0].len()
+        ),
+    }
+}
+
 /// The tabular passes on `world`: cold soft VI, a warm soft VI after a small reward change,
 /// and one visitation pass, for the reward after a short training on one expert demonstration.
 pub fn bench_tabular(

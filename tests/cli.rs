@@ -508,3 +508,35 @@ fn lambda_alone_is_accepted_but_a_floor_above_it_is_not() {
     );
     assert!(both.stdout.is_empty());
 }
+
+/// `replay --subgoals suggested` records the source in its JSON; without the flag the key is
+/// absent, as before; `wr` ignores the flag (its stars are random by definition).
+#[test]
+fn replay_records_the_subgoal_source_only_when_given() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "replay",
+            "--map",
+            "maps/terrain16.ron",
+            "--net",
+            "tabular",
+            "--rounds",
+            "1",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let out = hiirl(&args);
+        support::assert_ok(&out);
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("JSON")
+    };
+    let suggested = run(&["--subgoals", "suggested"]);
+    assert_eq!(suggested["subgoals"], "suggested");
+    let plain = run(&[]);
+    assert!(plain.get("subgoals").is_none(), "{plain}");
+    let wr = run(&["--method", "wr", "--subgoals", "suggested"]);
+    assert!(wr.get("subgoals").is_none(), "{wr}");
+    refused(
+        &["replay", "--subgoals", "mine"],
+        "possible values: map, random, suggested, suggested-start, suggested-changes",
+    );
+}

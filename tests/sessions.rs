@@ -5,7 +5,7 @@ use crate::support;
 use hiirl::irl::irlff::{TrainConfig, Trainer};
 use hiirl::store::{self, MapSource, SessionLock, StoreError};
 use hiirl::teach::driver::Run;
-use hiirl::teach::{AutoExpert, Method, ProtocolConfig};
+use hiirl::teach::{AutoExpert, Method, ProtocolConfig, SubgoalSource};
 use hiirl::world::map_file::load_world;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
@@ -931,4 +931,33 @@ fn the_session_map_read_is_capped_and_pipe_safe() {
     let err = store::MapSource::read(&big).expect_err("too big");
     assert!(err.to_string().contains("larger than the limit"), "{err}");
     assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
+}
+
+/// A session of HI-IRL with suggested stars saves its source and resumes with it; one with the
+/// map's stars writes no source at all (the files of older versions had none).
+#[test]
+fn the_subgoal_source_is_saved_only_when_not_the_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let world = load_world(&map).unwrap();
+    let (pcfg, tcfg) = small();
+    let mut texts = Vec::new();
+    for source in [SubgoalSource::Map, SubgoalSource::Suggested] {
+        let cfg = ProtocolConfig {
+            subgoals: source,
+            ..pcfg
+        };
+        let mut run = Run::new(&world, Method::HiIrl, cfg, tcfg, 2).unwrap();
+        run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+            .unwrap();
+        let path = dir.path().join(format!("{}.ron", source.name()));
+        store::save(&path, &src(&map), &run, &mut None).unwrap();
+        let loaded = store::load(&path).unwrap();
+        assert_eq!(loaded.run.protocol.config().subgoals, source);
+        assert_eq!(loaded.run.protocol.subgoals(), run.protocol.subgoals());
+        assert_eq!(loaded.run.summary(&world).subgoals, source);
+        texts.push(std::fs::read_to_string(&path).unwrap());
+    }
+    assert!(!texts[0].contains("subgoals: Map"), "{}", texts[0]);
+    assert!(texts[1].contains("subgoals: Suggested"), "{}", texts[1]);
 }

@@ -2,7 +2,10 @@
 //! map's stars that is a door or a bridge, and number at most twice the map's stars.
 
 use crate::support;
-use hiirl::teach::{suggest_subgoals, SuggestRule};
+use hiirl::teach::{
+    suggest_subgoals, Answer, AutoExpert, Method, Need, Protocol, ProtocolConfig, SubgoalSource,
+    SuggestRule, Teacher,
+};
 use hiirl::world::{paths, Mdp, StateId, World, N_ACTIONS};
 
 /// `mdp` with `s` made a wall: every move into it stays put.
@@ -50,6 +53,10 @@ fn check(name: &str, least_doors: usize) {
         world.subgoals
     );
     let got = suggested(&world);
+    eprintln!(got
+        .iter()
+        .map(|&s| world.state_label(s))
+        .collect::<Vec<_>>());
     let label = |v: &[StateId]| v.iter().map(|&s| world.state_label(s)).collect::<Vec<_>>();
     for d in &doors {
         assert!(
@@ -96,4 +103,53 @@ fn terrain16_suggests_its_wall_gap() {
 #[test]
 fn terrain32_suggests_its_wall_gaps() {
     check("terrain32", 2);
+}
+
+/// A protocol of `method` with `source`, after the expert's first demonstration.
+fn after_first_demo(world: &World, method: Method, source: SubgoalSource, seed: u64) -> Protocol {
+    let cfg = ProtocolConfig {
+        subgoals: source,
+        ..ProtocolConfig::for_world(world)
+    };
+    let mut p = Protocol::new(world, method, cfg, seed);
+    let need = p.need();
+    let demo = AutoExpert
+        .answer(world, &need)
+        .expect("a full demonstration");
+    p.answer(world, demo).expect("accepted");
+    p
+}
+
+#[test]
+fn the_subgoal_source_decides_where_hiirls_stars_come_from() {
+    let world = support::bundled("terrain16.ron");
+    // The map's: asked of the teacher, as always.
+    let map = after_first_demo(&world, Method::HiIrl, SubgoalSource::Map, 1);
+    assert_eq!(map.need(), Need::Subgoals);
+    // Suggested: the protocol takes the suggestion itself and goes on to train.
+    for (source, rule) in [
+        (SubgoalSource::Suggested, SuggestRule::Bottleneck),
+        (SubgoalSource::SuggestedStart, SuggestRule::StartBottleneck),
+        (SubgoalSource::SuggestedChanges, SuggestRule::Changes),
+    ] {
+        let p = after_first_demo(&world, Method::HiIrl, source, 1);
+        assert_eq!(p.need(), Need::Train, "{source:?}");
+        let want = suggest_subgoals(&world, &p.demo_trajs(), rule);
+        assert!(!want.is_empty());
+        assert_eq!(p.subgoals(), want.as_slice(), "{source:?}");
+    }
+    // Random: what wr draws with the same seed; wr itself ignores the source.
+    for seed in 1..4 {
+        let random = after_first_demo(&world, Method::HiIrl, SubgoalSource::Random, seed);
+        let wr = after_first_demo(&world, Method::Wr, SubgoalSource::Map, seed);
+        let wr_suggested = after_first_demo(&world, Method::Wr, SubgoalSource::Suggested, seed);
+        assert_eq!(random.subgoals(), wr.subgoals());
+        assert_eq!(wr_suggested.subgoals(), wr.subgoals());
+        assert_eq!(random.subgoals().len(), world.subgoals.len());
+    }
+    // The map's stars answered: the protocol keeps them.
+    let mut p = map;
+    p.answer(&world, Answer::Subgoals(world.subgoals.clone()))
+        .unwrap();
+    assert_eq!(p.subgoals(), world.subgoals.as_slice());
 }

@@ -6,13 +6,19 @@ Per map x net x teacher (one folder each): the first-demonstration cost ratio (M
 cost after one demonstration / the oracle's, median over seeds), and per method the demonstration
 steps to the oracle (median [min, max] over the seeds that reached it, and how many did), the
 requests (median) and the final mean test cost (median). Costs are steps on unit-cost maps.
+HI-IRL's runs with `--subgoals suggested` (or `suggested-changes`) fill their own columns; folders
+with the same map, net, teacher and attempts make one row (the first run of each method, stars
+and seed is kept).
 """
 import json
 import statistics
 import sys
 from pathlib import Path
 
-METHODS = [("maxent", "MaxEnt"), ("hiirl", "HI-IRL"), ("wos", "wos"), ("wr", "wr")]
+# (method, subgoal source or None for the map's stars, column label)
+METHODS = [("maxent", None, "MaxEnt"), ("hiirl", None, "HI-IRL"), ("wos", None, "wos"),
+           ("wr", None, "wr"), ("hiirl", "suggested", "HI-IRL suggested"),
+           ("hiirl", "suggested-changes", "HI-IRL change points")]
 
 
 def judged(run):
@@ -30,29 +36,33 @@ def cell(runs):
 
 
 def main(folders):
-    print("| map | net | teacher | attempts | 1st-demo ratio | " +
-          " | ".join(f"{label}: steps to oracle; requests; final cost" for _, label in METHODS) + " |")
-    print("|---" * (5 + len(METHODS)) + "|")
+    rows = {}
     for folder in folders:
         doc = json.loads((Path(folder) / "results.json").read_text())
-        runs = doc["runs"]
         command = doc.get("command", "")
         attempts = "all starts" if "--attempt-starts all" in command else "drawn"
-        for m in dict.fromkeys(r["map"] for r in runs):
-            rs = [r for r in runs if r["map"] == m]
-            first = [judged(r)[0][0][1] / judged(r)[1] for r in rs if r["method"] == "maxent"]
-            ratio = f"{statistics.median(first):.2f}" if first else "-"
-            cols = []
-            for key, _ in METHODS:
-                mine = [r for r in rs if r["method"] == key]
-                if not mine:
-                    cols.append("-")
-                    continue
-                req = statistics.median(r["requests"] for r in mine)
-                fin = statistics.median(judged(r)[0][-1][1] for r in mine)
-                cols.append(f"{cell(mine)}; {req:g}; {fin:.1f}")
-            teacher = rs[0].get("teacher", "expert")
-            print(f"| {m} | {rs[0]['net']} | {teacher} | {attempts} | {ratio} | " + " | ".join(cols) + " |")
+        for r in doc["runs"]:
+            key = (r["map"], r["net"], r.get("teacher", "expert"), attempts)
+            runs = rows.setdefault(key, {})
+            runs.setdefault((r["method"], r.get("subgoals"), r["seed"]), r)
+    cols = [label for _, _, label in METHODS]
+    print("| map | net | teacher | attempts | 1st-demo ratio | " +
+          " | ".join(f"{label}: steps to oracle; requests; final cost" for label in cols) + " |")
+    print("|---" * (5 + len(METHODS)) + "|")
+    for (m, net, teacher, attempts), runs in rows.items():
+        rs = list(runs.values())
+        first = [judged(r)[0][0][1] / judged(r)[1] for r in rs if r["method"] == "maxent"]
+        ratio = f"{statistics.median(first):.2f}" if first else "-"
+        cells = []
+        for key, source, _ in METHODS:
+            mine = [r for r in rs if r["method"] == key and r.get("subgoals") == source]
+            if not mine:
+                cells.append("-")
+                continue
+            req = statistics.median(r["requests"] for r in mine)
+            fin = statistics.median(judged(r)[0][-1][1] for r in mine)
+            cells.append(f"{cell(mine)}; {req:g}; {fin:.1f}")
+        print(f"| {m} | {net} | {teacher} | {attempts} | {ratio} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
-//! `hiirl bench`: time the tabular passes, IRLFF training steps and TUI frames on each map.
+//! `hiirl bench`: time the tabular passes, IRLFF training steps, the subgoal suggestion and
+//! TUI frames on each map.
 
 use super::args::{ranged, ALL_MAPS};
 use anyhow::Result;
 use clap::Args;
-use hiirl::bench::{bench_tabular, bench_train_step, BenchLine};
+use hiirl::bench::{bench_suggest, bench_tabular, bench_train_step, BenchLine};
 use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
 use hiirl::world::map_file::load_world;
@@ -44,6 +45,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         for &kind in &args.nets {
             found.push(bench_train_step(&world, kind, &cfg, args.steps)?);
         }
+        found.push(bench_suggest(&world, std::time::Duration::from_millis(300)));
         for (w, h) in [(120u16, 45u16), (200, 60)] {
             let t = hiirl::tui::bench_render(&world, w, h);
             found.push(BenchLine {

@@ -49,8 +49,8 @@ pub struct ExperimentArgs {
     #[arg(long, value_enum)]
     attempt_starts: Option<AttemptStarts>,
     /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
-    /// `wr` draws them), `suggested` (the agent's bottlenecks) or `suggested-changes`; `wr`
-    /// always draws random ones, `maxent` and `wos` use none.
+    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
+    /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
     #[arg(long, value_enum)]
     subgoals: Option<SubgoalSource>,
     /// Runs in parallel.

@@ -89,7 +89,8 @@ pub struct Tuning {
     #[arg(long, value_enum)]
     attempt_starts: Option<AttemptStarts>,
     /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
-    /// `wr` draws them), `suggested` (the agent's bottlenecks) or `suggested-changes`.
+    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
+    /// `suggested-changes`.
     #[arg(long, value_enum)]
     subgoals: Option<SubgoalSource>,
 }

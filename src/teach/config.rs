@@ -65,8 +65,10 @@ pub enum SubgoalSource {
     Map,
     /// As many states as the map has stars, drawn from the first demonstration (what `wr` does).
     Random,
-    /// The agent's suggestion from the demonstrations: the bottleneck rule.
+    /// The agent's suggestion from the demonstrations: the shared-bottleneck rule.
     Suggested,
+    /// The agent's suggestion by the bottlenecks of the demonstration's start alone.
+    SuggestedStart,
     /// The agent's suggestion by the change-point rule (terrain changes and turns).
     SuggestedChanges,
 }
@@ -77,12 +79,13 @@ impl SubgoalSource {
         *self == SubgoalSource::Map
     }
 
-    /// The CLI name: `map`, `random`, `suggested`, `suggested-changes`.
+    /// The CLI name: `map`, `random`, `suggested`, `suggested-start`, `suggested-changes`.
     pub fn name(self) -> &'static str {
         match self {
             SubgoalSource::Map => "map",
             SubgoalSource::Random => "random",
             SubgoalSource::Suggested => "suggested",
+            SubgoalSource::SuggestedStart => "suggested-start",
             SubgoalSource::SuggestedChanges => "suggested-changes",
         }
     }
@@ -91,6 +94,7 @@ impl SubgoalSource {
     pub fn rule(self) -> Option<super::suggest::SuggestRule> {
         match self {
             SubgoalSource::Suggested => Some(super::suggest::SuggestRule::Bottleneck),
+            SubgoalSource::SuggestedStart => Some(super::suggest::SuggestRule::StartBottleneck),
             SubgoalSource::SuggestedChanges => Some(super::suggest::SuggestRule::Changes),
             SubgoalSource::Map | SubgoalSource::Random => None,
         }

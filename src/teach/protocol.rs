@@ -284,17 +284,15 @@ impl Protocol {
                 } else {
                     self.phase = match (self.method, self.cfg.subgoals) {
                         (Method::HiIrl, SubgoalSource::Map) => Phase::Subgoals,
-                        (
-                            Method::HiIrl,
-                            source @ (SubgoalSource::Suggested | SubgoalSource::SuggestedChanges),
-                        ) => {
+                        (Method::HiIrl, SubgoalSource::Random) | (Method::Wr, _) => {
+                            self.subgoals = self.random_subgoals(world);
+                            Phase::Train
+                        }
+                        // The suggested sources: the agent chooses its own stars.
+                        (Method::HiIrl, source) => {
                             let rule = source.rule().unwrap_or_default();
                             self.subgoals =
                                 super::suggest::suggest_subgoals(world, &self.demo_trajs(), rule);
-                            Phase::Train
-                        }
-                        (Method::HiIrl, SubgoalSource::Random) | (Method::Wr, _) => {
-                            self.subgoals = self.random_subgoals(world);
                             Phase::Train
                         }
                         _ => Phase::Train,

@@ -11,11 +11,16 @@ use std::collections::VecDeque;
 /// How the suggested subgoals are found (see README "Subgoals the agent suggests").
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum SuggestRule {
-    /// Bottlenecks: the demonstration's states whose removal (as a wall) lengthens the shortest
-    /// path from its start to the goal, one per run of consecutive such states (the narrowest,
-    /// most lengthening one), spaced along the demonstration.
+    /// Shared bottlenecks: the demonstration's states whose removal (as a wall) lengthens the
+    /// shortest path to the goal from its start and from every training start, one per run of
+    /// consecutive such states (the most lengthening, narrowest one), spaced along it. Shared,
+    /// because the protocol chains the same stars from every start: a star off another start's
+    /// route sends that start astray.
     #[default]
     Bottleneck,
+    /// Bottlenecks of the demonstration's own start only (as [`SuggestRule::Bottleneck`]
+    /// without the training starts).
+    StartBottleneck,
     /// Change points: where the demonstration enters another terrain class or turns.
     Changes,
 }
@@ -72,7 +77,9 @@ pub fn suggest_with(world: &World, demos: &[Trajectory], cfg: &SuggestConfig) ->
     let allowed = entered_classes(world, demos);
     // (position along the walk, score): higher scores are kept first.
     let picks: Vec<(usize, (u32, u32))> = match cfg.rule {
-        SuggestRule::Bottleneck => bottlenecks(world, &walk, &allowed, cfg.min_gain),
+        SuggestRule::Bottleneck | SuggestRule::StartBottleneck => {
+            bottlenecks(world, &walk, &allowed, cfg)
+        }
         SuggestRule::Changes => changes(world, &walk),
     };
     thin(picks, cfg.spacing, cfg.max)
@@ -117,8 +124,8 @@ fn entered_classes(world: &World, demos: &[Trajectory]) -> Vec<bool> {
         .collect()
 }
 
-/// Breadth-first steps from `from` over `allowed` states, never entering `banned`.
-fn steps_from(world: &World, allowed: &[bool], from: StateId, banned: Option<StateId>) -> Vec<u32> {
+/// Breadth-first steps from `from` to every state over `allowed` states.
+fn steps_from(world: &World, allowed: &[bool], from: StateId) -> Vec<u32> {
     let mdp = &world.mdp;
     let mut dist = vec![CUT; mdp.n_states];
     let mut queue = VecDeque::new();
@@ -127,7 +134,7 @@ fn steps_from(world: &World, allowed: &[bool], from: StateId, banned: Option<Sta
     while let Some(s) = queue.pop_front() {
         let d = dist[s as usize] + 1;
         for &t in mdp.successors(s) {
-            if allowed[t as usize] && Some(t) != banned && dist[t as usize] == CUT {
+            if allowed[t as usize] && dist[t as usize] == CUT {
                 dist[t as usize] = d;
                 queue.push_back(t);
             }
@@ -136,37 +143,37 @@ fn steps_from(world: &World, allowed: &[bool], from: StateId, banned: Option<Sta
     dist
 }
 
-/// The fewest steps from `from` to a goal over `allowed` states avoiding `banned` (`CUT`: none).
-fn steps_to_goal(world: &World, allowed: &[bool], from: StateId, banned: Option<StateId>) -> u32 {
-    let d = steps_from(world, allowed, from, banned);
-    world
-        .mdp
-        .goals
-        .iter()
-        .map(|&g| d[g as usize])
-        .min()
-        .unwrap_or(CUT)
-}
-
 /// Rule (a): the bottlenecks of the walk, one per run of consecutive ones, scored by
 /// (lengthening, narrowness).
 fn bottlenecks(
     world: &World,
     walk: &[StateId],
     allowed: &[bool],
-    min_gain: u32,
+    cfg: &SuggestConfig,
 ) -> Vec<(usize, (u32, u32))> {
     let mdp = &world.mdp;
     let start = walk[0];
-    let from_start = steps_from(world, allowed, start, None);
-    let base = steps_to_goal(world, allowed, start, None);
+    let preds = crate::world::paths::Predecessors::new(mdp);
+    let to_goal = steps_to_goal_field(world, allowed, &preds, None);
+    let base = to_goal[start as usize];
     if base == CUT {
         return Vec::new();
     }
+    // The starts whose paths a bottleneck must lengthen: the demonstration's, and for the
+    // shared rule every training start that reaches the goal over the entered classes.
+    let mut starts = vec![start];
+    if cfg.rule == SuggestRule::Bottleneck {
+        starts.extend(
+            world
+                .train_starts
+                .iter()
+                .copied()
+                .filter(|&t| t != start && to_goal[t as usize] != CUT),
+        );
+    }
     // Only a state alone in its layer of the shortest paths lies on every one of them, so
     // only such a state can lengthen the path when removed: the removal search runs for those.
-    let preds = crate::world::paths::Predecessors::new(mdp);
-    let to_goal = steps_to_goal_field(world, allowed, &preds);
+    let from_start = steps_from(world, allowed, start);
     let mut layer = vec![0u32; base as usize + 1];
     for s in 0..mdp.n_states {
         let (f, b) = (from_start[s], to_goal[s]);
@@ -180,16 +187,22 @@ fn bottlenecks(
         if mdp.is_goal(walk[i]) || f == CUT || b == CUT || f + b != base || layer[f as usize] != 1 {
             return 0;
         }
-        match steps_to_goal(world, allowed, start, Some(walk[i])) {
-            CUT => CUT,
-            d => d - base,
-        }
+        let without = steps_to_goal_field(world, allowed, &preds, Some(walk[i]));
+        starts
+            .iter()
+            .filter(|&&t| t != walk[i])
+            .map(|&t| match without[t as usize] {
+                CUT => CUT,
+                d => d.saturating_sub(to_goal[t as usize]),
+            })
+            .min()
+            .unwrap_or(0)
     };
     let mut picks = Vec::new();
     let mut run: Option<(usize, (u32, u32))> = None;
     for i in 1..walk.len() - 1 {
         let g = gain(i);
-        if g >= min_gain.max(1) {
+        if g >= cfg.min_gain.max(1) {
             let score = (g, u32::from(narrow(world, allowed, walk, i)));
             if run.is_none_or(|(_, best)| score > best) {
                 run = Some((i, score));
@@ -202,11 +215,13 @@ fn bottlenecks(
     picks
 }
 
-/// Breadth-first steps from every state to the nearest goal over `allowed` states.
+/// Breadth-first steps from every state to the nearest goal over `allowed` states, never
+/// through `banned`.
 fn steps_to_goal_field(
     world: &World,
     allowed: &[bool],
     preds: &crate::world::paths::Predecessors,
+    banned: Option<StateId>,
 ) -> Vec<u32> {
     let mdp = &world.mdp;
     let mut dist = vec![CUT; mdp.n_states];
@@ -220,7 +235,7 @@ fn steps_to_goal_field(
     while let Some(s) = queue.pop_front() {
         let d = dist[s as usize] + 1;
         for &(p, _) in preds.of(s) {
-            if allowed[p as usize] && dist[p as usize] == CUT {
+            if allowed[p as usize] && Some(p) != banned && dist[p as usize] == CUT {
                 dist[p as usize] = d;
                 queue.push_back(p);
             }
@@ -297,11 +312,28 @@ mod tests {
     }
 
     #[test]
+    fn the_start_only_rule_adds_the_starts_own_bridge_and_the_shared_rule_does_not() {
+        let w = world("terrain16");
+        let demo = [expert_demo(&w)];
+        let shared = suggest_subgoals(&w, &demo, SuggestRule::Bottleneck);
+        let own = suggest_subgoals(&w, &demo, SuggestRule::StartBottleneck);
+        let Geometry::Grid(g) = &w.layout else {
+            panic!("terrain16 is a grid")
+        };
+        let bridge = g.state_at_cell(6, 1).unwrap();
+        assert!(
+            own.contains(&bridge) && !shared.contains(&bridge),
+            "{own:?} {shared:?}"
+        );
+        assert!(shared.iter().all(|s| own.contains(s)));
+    }
+
+    #[test]
     fn no_demonstration_no_suggestion_and_the_picks_lie_on_the_first_in_order() {
         let w = world("terrain16");
         assert!(suggest_subgoals(&w, &[], SuggestRule::Bottleneck).is_empty());
         let demo = expert_demo(&w);
-        for rule in [SuggestRule::Bottleneck, SuggestRule::Changes] {
+        for rule in [SuggestRule::StartBottleneck, SuggestRule::Changes] {
             let got = suggest_subgoals(&w, std::slice::from_ref(&demo), rule);
             assert!(!got.is_empty(), "{rule:?}");
             let pos: Vec<usize> = got
