@@ -53,10 +53,6 @@ fn check(name: &str, least_doors: usize) {
         world.subgoals
     );
     let got = suggested(&world);
-    eprintln!(got
-        .iter()
-        .map(|&s| world.state_label(s))
-        .collect::<Vec<_>>());
     let label = |v: &[StateId]| v.iter().map(|&s| world.state_label(s)).collect::<Vec<_>>();
     for d in &doors {
         assert!(
