@@ -1210,3 +1210,62 @@ fn costs_are_shown_to_one_decimal_without_a_trailing_zero() {
     assert_eq!(hiirl::tui::app::cost_text(40.8333), "40.8");
     assert_eq!(hiirl::tui::app::cost_text(0.1 + 0.2), "0.3");
 }
+
+/// After the first demonstration the agent's suggested stars are drawn dimmed; `g` marks them
+/// all, and a star can still be removed or added one by one before Enter gives them.
+#[test]
+fn suggested_stars_are_dimmed_accepted_with_g_and_still_editable() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    let demos: Vec<_> = app
+        .protocol()
+        .demos()
+        .iter()
+        .map(|d| d.traj.clone())
+        .collect();
+    let want = hiirl::teach::suggest_subgoals(&w, &demos, hiirl::teach::SuggestRule::default());
+    assert!(!want.is_empty());
+    assert_eq!(app.marking().suggested, want);
+    assert!(app.marking().marks.is_empty());
+    assert!(
+        app.status().message.contains("g marks them"),
+        "{}",
+        app.status().message
+    );
+    let symbol_at = |app: &App, s: StateId| {
+        let (x, y) = cell_xy(app, s);
+        let t = draw(app, 100, 30);
+        let cell = t.backend().buffer()[(x, y)].clone();
+        (
+            cell.symbol().to_string(),
+            cell.modifier.contains(ratatui::style::Modifier::DIM),
+        )
+    };
+    for &s in &want {
+        assert_eq!(symbol_at(&app, s), ("☆".into(), true));
+    }
+    // g marks them all.
+    let _ = app.update(ch('g'));
+    assert_eq!(app.marking().marks, want);
+    for &s in &want {
+        assert_eq!(symbol_at(&app, s).0, "★");
+    }
+    // One removed by a click (dimmed again), one added with Space.
+    let (x, y) = cell_xy(&app, want[0]);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    assert_eq!(app.marking().marks, &want[1..]);
+    assert_eq!(symbol_at(&app, want[0]), ("☆".into(), true));
+    let extra = state_at(&w, 8, 9);
+    let (x, y) = cell_xy(&app, extra);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    assert_eq!(app.marking().marks.len(), want.len());
+    let cmds = app.update(key(KeyCode::Enter));
+    assert!(matches!(cmds.first(), Some(Effect::Train(_))), "{cmds:?}");
+    let mut given = app.protocol().subgoals().to_vec();
+    given.sort_unstable();
+    let mut expected: Vec<StateId> = want[1..].iter().copied().chain([extra]).collect();
+    expected.sort_unstable();
+    assert_eq!(given, expected);
+}

@@ -23,6 +23,10 @@ pub struct Drawing {
 pub struct Marking {
     /// The stars marked so far.
     pub marks: Vec<StateId>,
+    /// The stars the agent suggests after the first demonstration (drawn dimmed until marked).
+    pub suggested: Vec<StateId>,
+    /// How many demonstrations `suggested` was made from (0: not made yet).
+    pub suggested_for: usize,
     /// The cursor's state.
     pub cursor: StateId,
 }
@@ -126,6 +130,28 @@ impl App {
         }
     }
 
+    /// Make the agent's suggestion once the stars are asked for (from the demonstrations so
+    /// far), and say how to accept it.
+    pub(super) fn suggest_stars(&mut self) {
+        let demos = self.protocol.demo_trajs();
+        if self.marking.suggested_for == demos.len() {
+            return;
+        }
+        self.marking.suggested_for = demos.len();
+        self.marking.suggested = crate::teach::suggest_subgoals(
+            &self.world,
+            &demos,
+            crate::teach::SuggestRule::default(),
+        );
+        if !self.marking.suggested.is_empty() {
+            self.status.message = format!(
+                "{} The agent suggests {} (dimmed): g marks them.",
+                self.status.message,
+                self.marking.suggested.len()
+            );
+        }
+    }
+
     pub(super) fn marking_action(&mut self, action: Action) {
         match action {
             Action::Star => self.toggle_mark(self.marking.cursor),
@@ -137,6 +163,7 @@ impl App {
                 match self.protocol.answer(&self.world, Answer::Subgoals(goals)) {
                     Ok(()) => {
                         self.marking.marks.clear();
+                        self.marking.suggested.clear();
                         self.status.message = format!("{n} subgoals given; training starts.");
                     }
                     Err(e) => self.status.message = format!("Refused: {e}"),
@@ -146,6 +173,17 @@ impl App {
                 self.marking.marks = self.world.subgoals.clone();
                 self.status.message =
                     "The map's critical subgoals are marked; Enter confirms.".into();
+            }
+            Action::AcceptSuggested => {
+                let new: Vec<StateId> = (self.marking.suggested.iter())
+                    .filter(|s| !self.marking.marks.contains(s))
+                    .copied()
+                    .collect();
+                self.status.message = format!(
+                    "{} suggested subgoals marked; Space removes one, Enter confirms.",
+                    new.len()
+                );
+                self.marking.marks.extend(new);
             }
             Action::Move(d) => self.move_cursor(d),
             _ => {}

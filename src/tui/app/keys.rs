@@ -21,6 +21,8 @@ pub enum Action {
     Star,
     /// Let the automated expert answer.
     Expert,
+    /// Mark every star the agent suggests.
+    AcceptSuggested,
     /// Reward heatmap on / off.
     Heatmap,
     /// Policy overlay on / off.
@@ -143,6 +145,12 @@ pub const KEYS: &[Binding] = &[
         "let the automated expert answer this request",
         key('e'),
         Action::Expert
+    ),
+    one!(
+        "g",
+        "mark the agent's suggested stars (marking)",
+        key('g'),
+        Action::AcceptSuggested
     ),
     one!("h", "reward heatmap on / off", key('h'), Action::Heatmap),
     one!(

@@ -182,6 +182,8 @@ impl App {
             drawing: Drawing::default(),
             marking: Marking {
                 marks: Vec::new(),
+                suggested: Vec::new(),
+                suggested_for: 0,
                 cursor: start,
             },
             training: TrainView::default(),
@@ -354,7 +356,10 @@ impl App {
         match self.protocol.need() {
             Need::FullDemo { from } => self.ensure_draft(from, None),
             Need::PartialDemo(r) => self.ensure_draft(r.from, r.to),
-            Need::Subgoals => self.drawing.draft = None,
+            Need::Subgoals => {
+                self.drawing.draft = None;
+                self.suggest_stars();
+            }
             Need::Train => {
                 self.drawing.draft = None;
                 // The next round waits until the person has seen the agent's tries (Tab skips).

@@ -92,6 +92,18 @@ fn stars_of(app: &App) -> &[StateId] {
     }
 }
 
+/// The agent's suggested stars not yet marked, drawn dimmed while marking.
+fn suggested_of(app: &App) -> Vec<StateId> {
+    if app.screen() != Screen::Marking {
+        return Vec::new();
+    }
+    let m = app.marking();
+    (m.suggested.iter())
+        .filter(|s| !m.marks.contains(s))
+        .copied()
+        .collect()
+}
+
 /// Draw the world view (border included) for `app` at `geom`.
 pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     let world = app.world();
@@ -226,6 +238,17 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             };
             put2(buf, x, y, [sym, " "], Style::new().fg(color));
         }
+    }
+    for s in suggested_of(app) {
+        let (r, c) = g.cell_of(s);
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        put2(
+            buf,
+            x,
+            y,
+            ["☆", " "],
+            Style::new().fg(STAR).add_modifier(Modifier::DIM),
+        );
     }
     for (i, &s) in stars_of(app).iter().enumerate() {
         let (r, c) = g.cell_of(s);
@@ -440,6 +463,11 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
             }
         }
     };
+    for s in suggested_of(app) {
+        if let Some(pose) = p.pose_of(s) {
+            arrow(pose, Color::DarkGray);
+        }
+    }
     for &s in stars_of(app) {
         if let Some(pose) = p.pose_of(s) {
             arrow(pose, STAR);
