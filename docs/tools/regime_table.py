@@ -2,13 +2,13 @@
 """The regime table of docs/results/regimes/README.md, from the experiments' results.json files.
 
 Usage: python3 docs/tools/regime_table.py docs/results/regimes/*/
-Per map x net x teacher (one folder each): the first-demonstration cost ratio (MaxEnt's mean test
+Per map x net x teacher x attempts (one row each): the first-demonstration cost ratio (MaxEnt's mean test
 cost after one demonstration / the oracle's, median over seeds), and per method the demonstration
 steps to the oracle (median [min, max] over the seeds that reached it, and how many did), the
 requests (median) and the final mean test cost (median). Costs are steps on unit-cost maps.
-HI-IRL's runs with `--subgoals suggested` (or `suggested-changes`) fill their own columns; folders
-with the same map, net, teacher and attempts make one row (the first run of each method, stars
-and seed is kept).
+HI-IRL's runs with `--subgoals suggested` (`suggested-start`, `suggested-changes`) fill their own
+columns; folders with the same map, net, teacher and attempts make one row (the first run of each
+method, stars and seed is kept).
 """
 import json
 import statistics
@@ -18,6 +18,7 @@ from pathlib import Path
 # (method, subgoal source or None for the map's stars, column label)
 METHODS = [("maxent", None, "MaxEnt"), ("hiirl", None, "HI-IRL"), ("wos", None, "wos"),
            ("wr", None, "wr"), ("hiirl", "suggested", "HI-IRL suggested"),
+           ("hiirl", "suggested-start", "HI-IRL start's bottlenecks"),
            ("hiirl", "suggested-changes", "HI-IRL change points")]
 
 
