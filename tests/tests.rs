@@ -11,5 +11,6 @@ mod parking;
 mod protocol;
 mod reward_net;
 mod sessions;
+mod suggest;
 mod tui;
 mod tui_screens;
