@@ -7,11 +7,13 @@ use super::protocol::{AttemptStarts, Method, ProtocolConfig};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::world::World;
+use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
 /// The command line's overrides of a map's settings (each already range-checked by clap): the
 /// one place where flags meet the map's own protocol and training settings.
-#[derive(Debug, Default, Clone, Copy, PartialEq)]
+#[derive(Debug, Default, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Overrides {
     /// The protocol's interaction rounds T.
     pub rounds: Option<usize>,
@@ -168,9 +170,14 @@ pub fn run_all(
         }
     });
     let mut done = done.into_inner().unwrap_or_else(|p| p.into_inner());
-    done.runs
-        .sort_by_key(|(w, r)| (*w, Method::ALL.iter().position(|&m| m == r.method), r.seed));
+    paper_order(&mut done.runs);
     done
+}
+
+/// Sort runs (each with its world's index) as results.json lists them: by world, method in the
+/// paper's order, and seed.
+pub fn paper_order(runs: &mut [(usize, RunSummary)]) {
+    runs.sort_by_key(|(w, r)| (*w, Method::ALL.iter().position(|&m| m == r.method), r.seed));
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ pub mod experiment;
 pub mod imperfect;
 pub mod protocol;
 pub mod recorded;
+pub mod shard;
 pub mod teacher;
 
 pub use eval::{evaluate, Evaluation};
