@@ -227,3 +227,285 @@ fn an_experiment_with_a_noisy_teacher_records_it_in_results_and_summary() {
     let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
     assert!(summary.contains("Teacher: `boltzmann:2`"), "{summary}");
 }
+
+/// The flags of the small experiments that shard tests split: grid12, tabular, one round.
+const SMALL: [&str; 10] = [
+    "--net",
+    "tabular",
+    "--methods",
+    "hiirl",
+    "--seeds",
+    "2",
+    "--rounds",
+    "1",
+    "--iters",
+    "1",
+];
+
+/// Run `hiirl experiment --maps MAP FLAGS --shard K/N --out OUT` and check that it succeeded.
+fn shard(map: &std::path::Path, flags: &[&str], slice: &str, out: &std::path::Path) {
+    let run = hiirl()
+        .arg("experiment")
+        .arg("--maps")
+        .arg(map)
+        .args(flags)
+        .args(["--shard", slice, "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    support::assert_ok(&run);
+}
+
+/// `hiirl experiment merge DIRS --out OUT`, expected to be refused with `message` on stderr and
+/// nothing written; the whole message.
+fn refused_merge(dirs: &[std::path::PathBuf], message: &str) -> String {
+    let out = dirs[0].parent().unwrap().join("merged");
+    let run = hiirl()
+        .args(["experiment", "merge"])
+        .args(dirs)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "merge succeeded");
+    assert!(err.contains(message), "{err}");
+    assert!(!out.exists(), "a refused merge wrote {}", out.display());
+    err.into_owned()
+}
+
+/// grid12 copied to `dir` (so a test can edit it), and its path.
+fn own_grid12(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("grid12.ron");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"),
+        &path,
+    )
+    .unwrap();
+    path
+}
+
+/// Append a comment to a map file: the same map, other bytes.
+fn touch_map(path: &std::path::Path) {
+    let mut text = std::fs::read_to_string(path).unwrap();
+    text.push_str("// edited\n");
+    std::fs::write(path, text).unwrap();
+}
+
+/// results.json's runs without their wall times, as text (floats printed exactly, so equal text
+/// is bit-identical values).
+fn runs_without_seconds(dir: &std::path::Path) -> String {
+    let mut runs = support::results_json(dir)["runs"].clone();
+    for r in runs.as_array_mut().unwrap() {
+        assert!(r["seconds"].is_f64(), "{r}");
+        r.as_object_mut().unwrap().remove("seconds");
+    }
+    serde_json::to_string_pretty(&runs).unwrap()
+}
+
+/// summary.md without what differs between a run and a merge by design: the command line,
+/// the wall-time line and the mean run time column.
+fn summary_tables(dir: &std::path::Path) -> String {
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    md.lines()
+        .filter(|l| {
+            !l.starts_with("Command: ")
+                && !l.starts_with("Wall time")
+                && !l.starts_with("Merged from")
+        })
+        .map(|l| match l.strip_suffix(" s |") {
+            Some(row) => row.rsplit_once('|').map_or(l, |(cells, _)| cells),
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn three_shards_merged_equal_one_unsharded_run() {
+    // terrain16 with a tabular reward: curves that differ between methods and seeds, so a run
+    // put in the wrong place or run with the wrong seed shows.
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/terrain16.ron");
+    let flags = [
+        "--net",
+        "tabular",
+        "--methods",
+        "hiirl,wr",
+        "--seeds",
+        "2",
+        "--rounds",
+        "3",
+        "--iters",
+        "10",
+    ];
+    let full = dir.path().join("full");
+    let run = hiirl()
+        .args(["experiment", "--maps", "maps/terrain16.ron"])
+        .args(flags)
+        .arg("--out")
+        .arg(&full)
+        .output()
+        .unwrap();
+    support::assert_ok(&run);
+    // Shards 0 and 1 share a folder, shard 2 has its own.
+    let (ab, c) = (dir.path().join("ab"), dir.path().join("c"));
+    shard(map, &flags, "0/3", &ab);
+    shard(map, &flags, "1/3", &ab);
+    shard(map, &flags, "2/3", &c);
+    let held = |path: std::path::PathBuf| {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        v["indices"].clone()
+    };
+    // Round-robin: runs i with i % 3 == K.
+    assert_eq!(
+        held(ab.join("shard-0-of-3.json")),
+        serde_json::json!([0, 3])
+    );
+    assert_eq!(held(ab.join("shard-1-of-3.json")), serde_json::json!([1]));
+    assert_eq!(held(c.join("shard-2-of-3.json")), serde_json::json!([2]));
+    let merged = dir.path().join("merged");
+    let run = hiirl()
+        .args(["experiment", "merge"])
+        .arg(&ab)
+        .arg(&c)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    support::assert_ok(&run);
+    let runs = support::results_json(&full)["runs"].clone();
+    let curves: Vec<_> = runs
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["cost_curve"].clone())
+        .collect();
+    assert_eq!(curves.len(), 4);
+    assert!(
+        curves.iter().any(|c| c != &curves[0]),
+        "every run has the same curve: the comparison would prove little"
+    );
+    assert_eq!(runs_without_seconds(&merged), runs_without_seconds(&full));
+    assert_eq!(summary_tables(&merged), summary_tables(&full));
+    for fig in ["terrain16.svg", "terrain16.png"] {
+        assert_eq!(
+            std::fs::read(merged.join(fig)).unwrap(),
+            std::fs::read(full.join(fig)).unwrap(),
+            "{fig}"
+        );
+    }
+    let doc = support::results_json(&merged);
+    assert_eq!(doc["merged_from"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        doc["command"],
+        format!(
+            "hiirl experiment --maps maps/terrain16.ron --methods hiirl,wr --net tabular --seeds 2 --rounds 3 --iters 10 --out {}",
+            merged.display()
+        )
+    );
+}
+
+#[test]
+fn merging_with_a_shard_missing_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/grid12.ron");
+    let (a, c) = (dir.path().join("a"), dir.path().join("c"));
+    shard(map, &SMALL, "0/3", &a);
+    shard(map, &SMALL, "2/3", &c);
+    refused_merge(
+        &[a, c],
+        "shards missing: 1/3 (a merge needs all 3 slices; given: 0/3, 2/3)",
+    );
+}
+
+#[test]
+fn merging_a_shard_twice_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/grid12.ron");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    shard(map, &SMALL, "0/2", &a);
+    shard(map, &SMALL, "1/2", &b);
+    // Shard 0/2 in a second folder too, as a rerun would leave it.
+    let again = dir.path().join("again");
+    shard(map, &SMALL, "0/2", &again);
+    refused_merge(&[a, b, again], "shard 0/2 is given twice: ");
+}
+
+#[test]
+fn merging_shards_of_different_commands_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/grid12.ron");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    shard(map, &SMALL, "0/2", &a);
+    let mut three = SMALL;
+    three[5] = "3";
+    shard(map, &three, "1/2", &b);
+    let err = refused_merge(&[a, b], "shards of different commands: ");
+    assert!(
+        err.contains("ran --seeds 2, but") && err.contains("ran --seeds 3"),
+        "{err}"
+    );
+}
+
+#[test]
+fn merging_shards_of_different_n_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/grid12.ron");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    shard(map, &SMALL, "0/2", &a);
+    shard(map, &SMALL, "1/3", &b);
+    refused_merge(&[a, b], "(N mismatch): ");
+}
+
+#[test]
+fn merging_after_a_map_changed_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = own_grid12(dir.path());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    shard(&map, &SMALL, "0/2", &a);
+    shard(&map, &SMALL, "1/2", &b);
+    touch_map(&map);
+    refused_merge(
+        &[a, b],
+        &format!(
+            "map `grid12` ({}) has changed since the shards ran",
+            map.display()
+        ),
+    );
+}
+
+#[test]
+fn merging_shards_that_ran_on_different_maps_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = own_grid12(dir.path());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    shard(&map, &SMALL, "0/2", &a);
+    touch_map(&map);
+    shard(&map, &SMALL, "1/2", &b);
+    refused_merge(
+        &[a, b],
+        &format!("map `grid12` ({}) differs between shards: ", map.display()),
+    );
+}
+
+#[test]
+fn merging_a_shard_with_runs_missing_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/grid12.ron");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    shard(map, &SMALL, "0/2", &a);
+    shard(map, &SMALL, "1/2", &b);
+    // A shard whose run failed holds fewer runs than its slice lists.
+    let file = b.join("shard-1-of-2.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    v["runs"] = serde_json::json!([]);
+    v["failed"] = serde_json::json!(["grid12 hiirl seed 2: out of memory"]);
+    std::fs::write(&file, v.to_string()).unwrap();
+    refused_merge(
+        &[a, b],
+        "is incomplete: runs 1 of its slice are missing (failed: grid12 hiirl seed 2: out of memory)",
+    );
+}

@@ -10,6 +10,7 @@ mod args;
 pub mod bench;
 pub mod experiment;
 pub mod info;
+pub mod merge;
 pub mod replay;
 pub mod sessions;
 pub mod teach;

@@ -1,0 +1,82 @@
+//! `hiirl experiment merge`: the shard files of a `--shard K/N` experiment into the
+//! results.json, figures and summary.md of the unsharded run (checks in `hiirl::teach::shard`).
+
+use super::experiment::{writable, write_results, Report};
+use anyhow::Result;
+use clap::Args;
+use hiirl::teach::driver::RunSummary;
+use hiirl::teach::shard::{merge, read_shards};
+use std::path::PathBuf;
+
+/// Combine the shards of `hiirl experiment --shard K/N` into one experiment's results.
+///
+/// Refused, writing nothing, unless they are every slice, once, of one command on maps
+/// unchanged since (run it where the shards ran: the maps are read again by their paths).
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard folders (each the --out of one or more shards) or shard files.
+    #[arg(required = true, value_name = "SHARD_DIR")]
+    shards: Vec<PathBuf>,
+    /// Output folder (results.json, summary.md, one SVG and PNG per map).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Read and check every shard, then write the results as an unsharded run would.
+pub fn run(args: MergeArgs) -> Result<()> {
+    let merged = merge(read_shards(&args.shards)?)?;
+    writable(&args.out)?;
+    let id = &merged.identity;
+    let command = id.command(&args.out);
+    let runs: Vec<&RunSummary> = merged.runs.iter().map(|(_, r)| r).collect();
+    let longest = merged
+        .shards
+        .iter()
+        .map(|(_, s)| s.wall_seconds)
+        .fold(0.0, f64::max);
+    let from: Vec<serde_json::Value> = merged
+        .shards
+        .iter()
+        .map(|(path, s)| {
+            serde_json::json!({
+                "shard": s.shard.to_string(),
+                "file": path.display().to_string(),
+                "command": s.command,
+                "jobs": s.jobs,
+                "wall_seconds": s.wall_seconds,
+            })
+        })
+        .collect();
+    let doc = serde_json::json!({
+        "command": command,
+        "wall_seconds": longest,
+        "merged_from": from,
+        "runs": runs,
+    });
+    let each: Vec<String> = merged
+        .shards
+        .iter()
+        .map(|(_, s)| format!("{:.0} s ({} parallel runs)", s.wall_seconds, s.jobs))
+        .collect();
+    let report = Report {
+        worlds: &merged.worlds,
+        net: id.net,
+        teacher: id.teacher,
+        seeds: id.seeds,
+        command: &command,
+        doc,
+        wall_line: format!(
+            "Merged from {} shards; wall time of each: {} (the longest {longest:.0} s).\n",
+            merged.shards.len(),
+            each.join(", ")
+        ),
+    };
+    write_results(&args.out, &report, &merged.runs)?;
+    println!(
+        "{} runs from {} shards; wrote {}",
+        runs.len(),
+        merged.shards.len(),
+        args.out.display()
+    );
+    Ok(())
+}
