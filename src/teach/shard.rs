@@ -636,6 +636,20 @@ mod tests {
     }
 
     #[test]
+    fn a_shard_files_floats_read_back_bit_identical() {
+        // serde_json's default float parsing is off by an ulp now and then (it was for
+        // 100.83333333333333 in a terrain16 run): shards must read back exactly.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        let mut xs: Vec<f64> = vec![100.83333333333333, 53.666666666666664, 0.1 + 0.2];
+        xs.extend((0..2000).map(|_| rng.random::<f64>() * 10f64.powi(rng.random_range(-5..6))));
+        let text = serde_json::to_string(&xs).unwrap();
+        let back: Vec<f64> = serde_json::from_str(&text).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&back), bits(&xs));
+    }
+
+    #[test]
     fn slices_cover_every_run_once_and_share_each_maps_runs_to_within_one() {
         // 4 maps x 4 methods x 5 seeds, map-major as `plan` orders them.
         let (maps, per_map) = (4, 20);
