@@ -11,6 +11,7 @@ pub mod bench;
 pub mod edit;
 pub mod experiment;
 pub mod info;
+pub mod merge;
 pub mod replay;
 pub mod sessions;
 pub mod teach;
