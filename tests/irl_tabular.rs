@@ -1,8 +1,9 @@
 //! Tabular MaxEnt IRL checked against brute force: visitation, gradients, mass, stability.
 
+use crate::support;
 use hiirl::irl::demos::{log_likelihood, DemoStats};
 use hiirl::irl::linear::reward_gradient;
-use hiirl::irl::soft_vi::SoftPlanner;
+use hiirl::irl::soft_vi::{SoftPlanner, Solver};
 use hiirl::irl::{soft_value_iteration, state_visitation, PlannerConfig};
 use hiirl::world::{Mdp, Trajectory, N_ACTIONS};
 use rand::{Rng, SeedableRng};
@@ -28,6 +29,7 @@ fn tight(gamma: f64, absorbing: bool) -> PlannerConfig {
         vi_tol: 1e-13,
         max_sweeps: 100_000,
         svf_tol: 1e-14,
+        solver: Solver::Reference,
     }
 }
 
@@ -262,4 +264,111 @@ fn linear_maxent_with_one_hot_features_learns_the_shortest_path_on_grid12() {
         "the greedy policy did not reach the goal"
     );
     assert_eq!(run.len(), 24, "the greedy policy took {} steps", run.len());
+}
+
+/// Every map under `maps/`, by file name.
+fn bundled_maps() -> Vec<String> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps");
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".ron"))
+        .collect();
+    names.sort();
+    names
+}
+
+fn policy_gap(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_fast_solver_reaches_the_reference_policy_on_every_bundled_map() {
+    // Both solved far below the default tolerance, cold and then warm from a nearby reward, as
+    // training steps do: the f32 exponentials must not move the policy by more than 1e-6.
+    let maps = bundled_maps();
+    assert!(maps.len() >= 6, "{maps:?}");
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for name in &maps {
+        let world = support::bundled(name);
+        let mdp = &world.mdp;
+        let cfg = PlannerConfig {
+            vi_tol: 1e-10,
+            ..PlannerConfig::default()
+        };
+        let mut reference = SoftPlanner::new(mdp, cfg);
+        let mut fast = SoftPlanner::new(mdp, cfg);
+        fast.set_solver(Solver::Fast);
+        assert_eq!(
+            (reference.solver(), fast.solver()),
+            (Solver::Reference, Solver::Fast)
+        );
+        let reward: Vec<f64> = (0..mdp.n_states)
+            .map(|_| rng.random_range(-1.0..0.0))
+            .collect();
+        for step in 0..2 {
+            let r: Vec<f64> = reward
+                .iter()
+                .map(|x| x * (1.0 + 0.05 * step as f64))
+                .collect();
+            let want = reference.plan(mdp, &r);
+            let got = fast.plan(mdp, &r);
+            assert!(want.converged && got.converged, "{name} step {step}");
+            let gap = policy_gap(&got.policy, &want.policy);
+            assert!(gap <= 1e-6, "{name} step {step}: policy off by {gap:e}");
+            for row in got.policy.chunks(N_ACTIONS) {
+                assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{name}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_fast_solver_passes_the_reference_checks_on_random_mdps() {
+    // The soft Bellman equation (to the f32 exponentials' precision) and any reward magnitude.
+    for seed in 0..20 {
+        let mdp = tiny_mdp(9, seed);
+        let cfg = tight(0.9, seed % 2 == 0);
+        let reward: Vec<f64> = (0..9)
+            .map(|i| (i as f64 * 0.7 + seed as f64).sin())
+            .collect();
+        let mut fast = SoftPlanner::new(&mdp, cfg);
+        fast.set_solver(Solver::Fast);
+        let plan = fast.plan(&mdp, &reward);
+        assert!(plan.converged, "seed {seed}");
+        let want = soft_value_iteration(&mdp, &reward, &cfg);
+        assert!(
+            policy_gap(&plan.policy, &want.policy) <= 1e-6,
+            "seed {seed}"
+        );
+        for (s, &r) in reward.iter().enumerate() {
+            if cfg.absorbing_goals && mdp.is_goal(s as u32) {
+                continue;
+            }
+            let lse: f64 = mdp
+                .successors(s as u32)
+                .iter()
+                .map(|&t| (cfg.gamma * plan.v[t as usize]).exp())
+                .sum::<f64>()
+                .ln();
+            assert!((plan.v[s] - r - lse).abs() < 1e-6, "seed {seed} state {s}");
+        }
+    }
+    let mdp = tiny_mdp(6, 2);
+    for scale in [1e-8, 1.0, 1e3, 1e6, 1e12] {
+        let reward: Vec<f64> = (0..6)
+            .map(|i| scale * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let mut fast = SoftPlanner::new(&mdp, PlannerConfig::default());
+        fast.set_solver(Solver::Fast);
+        let plan = fast.plan(&mdp, &reward);
+        assert!(plan.v.iter().all(|v| v.is_finite()), "scale {scale}");
+        assert!(
+            plan.policy.iter().all(|p| p.is_finite() && *p >= 0.0),
+            "scale {scale}"
+        );
+    }
 }

@@ -15,7 +15,7 @@ pub mod soft_vi;
 pub mod svf;
 
 pub use demos::DemoStats;
-pub use soft_vi::{soft_value_iteration, SoftPlan};
+pub use soft_vi::{soft_value_iteration, SoftPlan, Solver};
 pub use svf::state_visitation;
 
 use serde::{Deserialize, Serialize};
@@ -33,6 +33,10 @@ pub struct PlannerConfig {
     pub max_sweeps: usize,
     /// The visitation pass stops once the remaining discounted mass is below this fraction.
     pub svf_tol: f64,
+    /// The arithmetic of the value-iteration sweeps (left out of saves while it is the
+    /// reference, so those read and write exactly as before it existed).
+    #[serde(default, skip_serializing_if = "Solver::is_reference")]
+    pub solver: Solver,
 }
 
 impl Default for PlannerConfig {
@@ -43,6 +47,7 @@ impl Default for PlannerConfig {
             vi_tol: 1e-4,
             max_sweeps: 20_000,
             svf_tol: 1e-6,
+            solver: Solver::Reference,
         }
     }
 }

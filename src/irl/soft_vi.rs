@@ -49,6 +49,39 @@ pub struct WarmStart {
     pub warm: bool,
 }
 
+/// The arithmetic of soft value iteration's sweeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Solver {
+    /// f64 throughout with libm's `exp` and `ln`: bit for bit the values every saved session
+    /// and `docs/results` figure was made with.
+    #[default]
+    Reference,
+    /// The same Gauss-Seidel Newton sweeps with each state's successor exponentials computed
+    /// together in f32 lanes (a polynomial the compiler vectorises; one libm `ln` per state),
+    /// the values still f64, and f64 sweeps to finish a tolerance below 1e-6: faster per
+    /// sweep, the same fixed point, but not bit for bit the reference's path, so opt-in.
+    Fast,
+}
+
+impl Solver {
+    /// Whether this is [`Solver::Reference`] (the default, which saves leave out).
+    pub fn is_reference(&self) -> bool {
+        *self == Solver::Reference
+    }
+}
+
+/// Each state's distinct successors padded to [`N_ACTIONS`] lanes, for [`Solver::Fast`]: a
+/// padding lane repeats the first successor with multiplicity 0.
+#[derive(Debug, Clone)]
+struct Lanes {
+    succ: Vec<[StateId; N_ACTIONS]>,
+    /// Multiplicity of each lane's successor.
+    mult: Vec<[f32; N_ACTIONS]>,
+    /// Multiplicity of the lane if its successor is the state itself, else 0.
+    own: Vec<[f32; N_ACTIONS]>,
+}
+
 /// Soft value iteration bound to one MDP: keeps the distinct successors of each state and the
 /// last values, so that repeated calls with a slowly changing reward start warm.
 #[derive(Debug, Clone)]
@@ -68,6 +101,8 @@ pub struct SoftPlanner {
     /// is usually updated before it (values flow downhill from high-value states).
     order: Vec<StateId>,
     warm: bool,
+    /// The padded successor table, built when [`Solver::Fast`] is chosen.
+    lanes: Option<Lanes>,
 }
 
 impl SoftPlanner {
@@ -116,7 +151,7 @@ impl SoftPlanner {
                 }
             }
         }
-        SoftPlanner {
+        let mut planner = SoftPlanner {
             cfg,
             in_offsets: in_count,
             in_edges,
@@ -127,7 +162,49 @@ impl SoftPlanner {
             v: vec![0.0; mdp.n_states],
             order: (0..mdp.n_states as StateId).collect(),
             warm: false,
+            lanes: None,
+        };
+        planner.set_solver(cfg.solver);
+        planner
+    }
+
+    /// Sweep with `solver` from now on (the reference unless told otherwise).
+    pub fn set_solver(&mut self, solver: Solver) {
+        self.cfg.solver = solver;
+        self.lanes = match solver {
+            Solver::Reference => None,
+            Solver::Fast => Some(self.lanes()),
+        };
+    }
+
+    /// The solver the sweeps use.
+    pub fn solver(&self) -> Solver {
+        self.cfg.solver
+    }
+
+    /// The distinct-successor table padded to lanes.
+    fn lanes(&self) -> Lanes {
+        let n = self.v.len();
+        let mut lanes = Lanes {
+            succ: vec![[0; N_ACTIONS]; n],
+            mult: vec![[0.0; N_ACTIONS]; n],
+            own: vec![[0.0; N_ACTIONS]; n],
+        };
+        for s in 0..n {
+            let lo = self.offsets[s] as usize;
+            let hi = self.offsets[s + 1] as usize;
+            for (k, i) in (lo..hi).enumerate() {
+                lanes.succ[s][k] = self.succ[i];
+                lanes.mult[s][k] = self.mult[i] as f32;
+                if self.succ[i] as usize == s {
+                    lanes.own[s][k] = self.mult[i] as f32;
+                }
+            }
+            for k in hi - lo..N_ACTIONS {
+                lanes.succ[s][k] = self.succ[lo];
+            }
         }
+        lanes
     }
 
     /// The planner's configuration.
@@ -196,6 +273,11 @@ impl SoftPlanner {
         }
         let mut sweeps = 0;
         let mut converged = false;
+        // The fast solver's lanes, while its f32 exponentials still resolve the changes.
+        let lanes = self.lanes.take();
+        let mut active = lanes.as_ref();
+        // The least change of a sweep so far, and the sweeps since it last fell.
+        let (mut best, mut stalled) = (f64::INFINITY, 0);
         while sweeps < self.cfg.max_sweeps {
             let forward = sweeps % 2 == 0;
             let mut delta: f64 = 0.0;
@@ -204,7 +286,10 @@ impl SoftPlanner {
                 if self.absorbing[s] {
                     continue;
                 }
-                let new = self.newton_backup(s, reward[s]);
+                let new = match active {
+                    None => self.newton_backup(s, reward[s]),
+                    Some(lanes) => self.newton_backup_lanes(lanes, s, reward[s]),
+                };
                 let d = (new - self.v[s]).abs();
                 if d > delta {
                     delta = d;
@@ -216,7 +301,17 @@ impl SoftPlanner {
                 converged = delta.is_finite();
                 break;
             }
+            if delta < best {
+                (best, stalled) = (delta, 0);
+            } else {
+                stalled += 1;
+            }
+            if delta <= LANES_RESOLVE || stalled >= LANES_STALL {
+                // A tolerance finer than the f32 exponentials resolve: finish in f64.
+                active = None;
+            }
         }
+        self.lanes = lanes;
         self.warm = converged;
         let v = &self.v;
         self.order
@@ -329,6 +424,32 @@ impl SoftPlanner {
         x - f / (1.0 - gamma * own / sum)
     }
 
+    /// [`Self::newton_backup`] with the exponentials in f32 lanes ([`Solver::Fast`]): the
+    /// differences `gamma (V(s') - max)` are formed in f64, only their exponentials (each in
+    /// (0, 1], the maximum's exactly 1) are f32, and the sums and the Newton step are f64.
+    #[inline]
+    fn newton_backup_lanes(&self, lanes: &Lanes, s: usize, r: f64) -> f64 {
+        let gamma = self.cfg.gamma;
+        let succ = &lanes.succ[s];
+        let q: [f64; N_ACTIONS] = std::array::from_fn(|k| self.v[succ[k] as usize]);
+        let m = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut d = [EXP_FLOOR; 8];
+        for k in 0..N_ACTIONS {
+            d[k] = ((gamma * (q[k] - m)) as f32).max(EXP_FLOOR);
+        }
+        let e = exp_lanes(d);
+        let (mut sum, mut own) = (0.0f32, 0.0f32);
+        for ((&x, &k), &o) in e.iter().zip(&lanes.mult[s]).zip(&lanes.own[s]) {
+            sum += k * x;
+            own += o * x;
+        }
+        let (sum, own) = (f64::from(sum), f64::from(own));
+        let x = self.v[s];
+        let f = x - r - (gamma * m + sum.ln());
+        // The reference's step with one division: f / (1 - gamma own / sum).
+        x - f * sum / (sum - gamma * own)
+    }
+
     /// The soft-optimal policy `pi(a | s) = exp(gamma V(s'_a) - (V(s) - r(s)))` for the current values.
     fn policy(&self, mdp: &Mdp) -> Vec<f64> {
         let gamma = self.cfg.gamma;
@@ -359,6 +480,36 @@ impl SoftPlanner {
     pub fn is_absorbing(&self, s: StateId) -> bool {
         self.absorbing[s as usize]
     }
+}
+
+/// The smallest sweep change [`Solver::Fast`]'s f32 exponentials surely resolve (their rounding
+/// moves a value by about 1e-7, more where staying is likely): below it, or once the changes
+/// stop falling for [`LANES_STALL`] sweeps, the sweeps go on in f64, so any tolerance is met.
+const LANES_RESOLVE: f64 = 1e-6;
+/// Sweeps without a new least change after which [`Solver::Fast`] goes on in f64.
+const LANES_STALL: usize = 8;
+
+/// The lowest exponent [`exp_lanes`] takes: `exp(-87)` is still a normal f32.
+const EXP_FLOOR: f32 = -87.0;
+
+/// `exp(x)` for eight `x` in `[-87, 0]`, to about 2 f32 ulps, as `2^n * p(f)` with `n` the
+/// nearest integer to `x / ln 2` and `p` the degree-6 Taylor polynomial of `exp` on
+/// `|f| <= ln 2 / 2`: branch-free and without libm, so the loop compiles to SIMD.
+#[inline]
+fn exp_lanes(x: [f32; 8]) -> [f32; 8] {
+    // Adding and subtracting 1.5 * 2^23 rounds to the nearest integer (|x / ln 2| < 2^22).
+    const ROUND: f32 = 12_582_912.0;
+    std::array::from_fn(|i| {
+        let y = x[i] * std::f32::consts::LOG2_E;
+        let n = (y + ROUND) - ROUND;
+        let f = (y - n) * std::f32::consts::LN_2;
+        let p = 1.0
+            + f * (1.0
+                + f * (0.5
+                    + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0))))));
+        // 2^n for n in [-126, 0] as an f32's exponent bits.
+        p * f32::from_bits(((n as i32 + 127) as u32) << 23)
+    })
 }
 
 /// One-shot soft value iteration from `V = 0` (see [`SoftPlanner`] for the warm-started form).
