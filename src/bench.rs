@@ -2,7 +2,7 @@
 
 use crate::irl::irlff::{TrainConfig, TrainError, Trainer};
 use crate::irl::net::NetKind;
-use crate::irl::soft_vi::SoftPlanner;
+use crate::irl::soft_vi::{SoftPlanner, Solver};
 use crate::irl::{state_visitation, DemoStats};
 use crate::world::{paths, World};
 use serde::Serialize;
@@ -21,6 +21,8 @@ pub struct BenchLine {
     pub reps: usize,
     /// Extra facts (sweeps, split between net and tabular work).
     pub note: String,
+    /// Threads of the rayon pool it ran on (candle's kernels split into at most these).
+    pub threads: usize,
 }
 
 /// Median of `f`'s wall time over repetitions filling about `budget` (at least 5).
@@ -66,6 +68,7 @@ pub fn bench_tabular(
         what: "soft VI, cold start".into(),
         median_us: us(cold),
         reps,
+        threads: rayon::current_num_threads(),
         note: format!(
             "{sweeps} sweeps, {:.1} us/sweep",
             us(cold) / sweeps.max(1) as f64
@@ -86,7 +89,52 @@ pub fn bench_tabular(
         what: "soft VI, warm start (reward changed 1%)".into(),
         median_us: us(warm),
         reps,
+        threads: rayon::current_num_threads(),
         note: format!("{sweeps} sweeps"),
+    });
+    // The opt-in fast solver on the same rewards, and how far its policy is from the reference's.
+    let (cold, reps) = median_time(budget, || {
+        let mut p = SoftPlanner::new(mdp, pcfg);
+        p.set_solver(Solver::Fast);
+        sweeps = p.plan(mdp, &reward).sweeps;
+    });
+    lines.push(BenchLine {
+        map: world.name.clone(),
+        what: "soft VI, cold start, fast solver (opt-in)".into(),
+        median_us: us(cold),
+        reps,
+        threads: rayon::current_num_threads(),
+        note: format!(
+            "{sweeps} sweeps, {:.1} us/sweep",
+            us(cold) / sweeps.max(1) as f64
+        ),
+    });
+    let mut fast = SoftPlanner::new(mdp, pcfg);
+    fast.set_solver(Solver::Fast);
+    fast.plan(mdp, &reward);
+    let (warm_fast, reps) = median_time(budget, || {
+        flip = !flip;
+        let k = if flip { 1.01 } else { 1.0 };
+        let r: Vec<f64> = reward.iter().map(|x| x * k).collect();
+        sweeps = fast.plan(mdp, &r).sweeps;
+    });
+    let gap = fast
+        .plan(mdp, &reward)
+        .policy
+        .iter()
+        .zip(&planner.plan(mdp, &reward).policy)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    lines.push(BenchLine {
+        map: world.name.clone(),
+        what: "soft VI, warm start, fast solver (opt-in)".into(),
+        median_us: us(warm_fast),
+        reps,
+        threads: rayon::current_num_threads(),
+        note: format!(
+            "{sweeps} sweeps; {:.1}x the reference; policy within {gap:.1e} of its",
+            us(warm) / us(warm_fast).max(1e-9)
+        ),
     });
     let plan = planner.plan(mdp, &reward);
     let stats = DemoStats::new(mdp, &pcfg, [&demo]);
@@ -104,6 +152,7 @@ pub fn bench_tabular(
         what: "visitation, step-by-step forward pass".into(),
         median_us: us(svf),
         reps,
+        threads: rayon::current_num_threads(),
         note: format!("horizon cap {}", pcfg.svf_horizon()),
     });
     let (solve, reps) = median_time(budget, || {
@@ -114,6 +163,7 @@ pub fn bench_tabular(
         what: "visitation, Gauss-Seidel solve (used)".into(),
         median_us: us(solve),
         reps,
+        threads: rayon::current_num_threads(),
         note: format!(
             "{:.1}x faster than the forward pass",
             us(svf) / us(solve).max(1e-9)
@@ -169,6 +219,7 @@ pub fn bench_train_step(
         what: format!("IRLFF training step, {}", net.name()),
         median_us: us(median),
         reps: steady.len(),
+        threads: rayon::current_num_threads(),
         note: format!(
             "net {:.0}% ({:.0} us/step) / tabular {:.0}% of the time; {:.1} VI sweeps/step; build {:.0} ms",
             100.0 * share,

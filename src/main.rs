@@ -51,6 +51,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
     }
 }
 
+/// The threads candle gets for `command` (see [`hiirl::threads`]): a share per parallel run for
+/// an experiment, all cores but the UI's for the TUI, all of them otherwise.
+fn threads_for(command: &Command) -> usize {
+    use hiirl::threads::{choose, Use};
+    match command {
+        Command::Experiment(a) => choose(Use::Experiment { jobs: a.jobs() }),
+        Command::Teach(_) => choose(Use::Teach),
+        Command::Replay(a) if a.watches() => choose(Use::Teach),
+        Command::Bench(a) => a.threads(),
+        _ => choose(Use::Whole),
+    }
+}
+
 fn main() -> ExitCode {
     // Die quietly when stdout is a closed pipe (`hiirl sessions | head`), like other Unix tools,
     // instead of panicking in println!.
@@ -59,7 +72,10 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    // Before any other thread exists: candle's pools read these once.
+    hiirl::threads::set_process_threads(threads_for(&cli.command));
+    match run(cli) {
         Ok(code) => code,
         Err(err) => {
             if let Some(map_err) = err.downcast_ref::<MapError>() {

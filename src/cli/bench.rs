@@ -6,11 +6,14 @@ use clap::Args;
 use hiirl::bench::{bench_tabular, bench_train_step, BenchLine};
 use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
+use hiirl::threads::{choose, cores, Use};
 use hiirl::world::map_file::load_world;
 use std::path::PathBuf;
 
 /// Most training steps `bench` times per map and net.
 const BENCH_STEPS_MAX: usize = 100_000;
+/// Most threads `bench --threads` takes.
+const THREADS_MAX: usize = 1024;
 
 /// Measure the speed of the tabular passes and of full training steps (run it with --release).
 #[derive(Debug, Args)]
@@ -24,9 +27,19 @@ pub struct BenchArgs {
     /// Training steps to time per map and net.
     #[arg(long, default_value_t = 20, value_parser = ranged::<usize>(1, BENCH_STEPS_MAX))]
     steps: usize,
+    /// Threads for candle's kernels (default: every core, or HIIRL_THREADS).
+    #[arg(long, value_parser = ranged::<usize>(1, THREADS_MAX))]
+    threads: Option<usize>,
     /// Print the figures as JSON.
     #[arg(long)]
     json: bool,
+}
+
+impl BenchArgs {
+    /// The threads it measures with.
+    pub fn threads(&self) -> usize {
+        self.threads.unwrap_or_else(|| choose(Use::Whole))
+    }
 }
 
 /// Time everything and print the figures.
@@ -36,6 +49,21 @@ pub fn run(args: BenchArgs) -> Result<()> {
             "warning: this is a debug build; run `cargo run --release -- bench` for real figures"
         );
     }
+    // main sized candle's pools from `threads()`; this pool holds the measurements to it too.
+    let threads = args.threads();
+    if !args.json {
+        println!("threads: {threads} (of {} cores)", cores());
+    }
+    let pool = hiirl::threads::pool(threads, "hiirl-bench")?;
+    let lines = pool.install(|| measure(&args))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&lines)?);
+    }
+    Ok(())
+}
+
+/// Every figure, printed map by map unless the output is JSON.
+fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
     let cfg = TrainConfig::default();
     let mut lines = Vec::new();
     for path in &args.maps {
@@ -51,6 +79,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 what: format!("TUI frame, heatmap on, {w}x{h}"),
                 median_us: t.as_secs_f64() * 1e6,
                 reps: 31,
+                threads: rayon::current_num_threads(),
                 note: "a full frame into a TestBackend".into(),
             });
         }
@@ -64,8 +93,5 @@ pub fn run(args: BenchArgs) -> Result<()> {
         }
         lines.extend(found);
     }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&lines)?);
-    }
-    Ok(())
+    Ok(lines)
 }

@@ -5,6 +5,7 @@ use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
 use anyhow::{Context, Result};
 use clap::Args;
 use hiirl::irl::net::NetKind;
+use hiirl::irl::Solver;
 use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
@@ -48,12 +49,23 @@ pub struct ExperimentArgs {
     /// `all` (every training start each round).
     #[arg(long, value_enum)]
     attempt_starts: Option<AttemptStarts>,
-    /// Runs in parallel.
-    #[arg(long, default_value_t = 2, value_parser = ranged::<usize>(1, JOBS_MAX))]
-    jobs: usize,
+    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
+    #[arg(long, value_enum)]
+    solver: Option<Solver>,
+    /// Runs in parallel (default: one per core); each run's candle kernels get cores/jobs
+    /// threads.
+    #[arg(long, value_parser = ranged::<usize>(1, JOBS_MAX))]
+    jobs: Option<usize>,
     /// Output folder (results.json, summary.md, one SVG and PNG per map).
     #[arg(long, default_value = "results")]
     out: PathBuf,
+}
+
+impl ExperimentArgs {
+    /// Runs in parallel.
+    pub fn jobs(&self) -> usize {
+        self.jobs.unwrap_or_else(hiirl::threads::cores)
+    }
 }
 
 /// Check everything that can be checked (maps, settings, figure names, the output folder)
@@ -69,6 +81,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         rounds: args.rounds,
         iters: args.iters,
         attempt_starts: args.attempt_starts,
+        solver: args.solver,
         ..Overrides::default()
     };
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?
@@ -82,7 +95,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     writable(out)?;
     let bar = progress(jobs.len() as u64, "runs");
     let started = std::time::Instant::now();
-    let finished = run_all(&worlds, jobs, args.jobs, &|s| {
+    let finished = run_all(&worlds, jobs, args.jobs(), &|s| {
         if let Some(s) = s {
             bar.set_message(format!(
                 "{} {} seed {}: {:.0} s",
@@ -137,7 +150,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     let mut md = summary_markdown(&runs, &command);
     md.push_str(&format!(
         "Wall time of the whole experiment: {total:.0} s with {} parallel runs.\n",
-        args.jobs
+        args.jobs()
     ));
     write(&out.join("summary.md"), md)?;
     println!(

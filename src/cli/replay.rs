@@ -7,6 +7,7 @@
 use super::args::{float_flag, progress, ranged, RunArgs};
 use anyhow::Result;
 use clap::Args;
+use hiirl::irl::Solver;
 use hiirl::store::{MapSource, SessionLock};
 use hiirl::teach::driver::{Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
@@ -46,8 +47,15 @@ pub struct ReplayArgs {
     watch: bool,
 }
 
+impl ReplayArgs {
+    /// Whether it shows the run in the TUI (`--watch`).
+    pub fn watches(&self) -> bool {
+        self.watch
+    }
+}
+
 /// Every flag of `replay` but the [`RunArgs`]: `--watch` takes none of them.
-const WATCH_CONFLICTS: [&str; 12] = [
+const WATCH_CONFLICTS: [&str; 13] = [
     "rounds",
     "protocol_rounds",
     "step_thr",
@@ -56,6 +64,7 @@ const WATCH_CONFLICTS: [&str; 12] = [
     "lambda_min",
     "lr",
     "attempt_starts",
+    "solver",
     "json",
     "save",
     "load",
@@ -87,6 +96,9 @@ pub struct Tuning {
     /// `all` (every training start each round).
     #[arg(long, value_enum)]
     attempt_starts: Option<AttemptStarts>,
+    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
+    #[arg(long, value_enum)]
+    solver: Option<Solver>,
 }
 
 impl From<Tuning> for Overrides {
@@ -99,6 +111,7 @@ impl From<Tuning> for Overrides {
             lambda_min: t.lambda_min,
             lr: t.lr,
             attempt_starts: t.attempt_starts,
+            solver: t.solver,
         }
     }
 }

@@ -6,6 +6,7 @@ use super::imperfect::TeacherKind;
 use super::protocol::{AttemptStarts, Method, ProtocolConfig};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
+use crate::irl::Solver;
 use crate::world::World;
 use std::sync::Mutex;
 
@@ -27,6 +28,8 @@ pub struct Overrides {
     pub lr: Option<f64>,
     /// Where each round's attempts start.
     pub attempt_starts: Option<AttemptStarts>,
+    /// The soft value iteration's arithmetic.
+    pub solver: Option<Solver>,
 }
 
 /// The map's settings with the flags over them are out of range.
@@ -64,6 +67,7 @@ impl Overrides {
             (None, None, None) => tcfg.lambda_min,
         };
         tcfg.lr = self.lr.unwrap_or(tcfg.lr);
+        tcfg.planner.solver = self.solver.unwrap_or(tcfg.planner.solver);
         pcfg.validate()
             .and_then(|()| tcfg.validate())
             .map_err(|why| SettingsError {
@@ -139,31 +143,36 @@ pub fn run_all(
 ) -> Finished {
     let queue = Mutex::new(jobs.into_iter());
     let done = Mutex::new(Finished::default());
+    // Each run's candle kernels get their share of the cores, not all of them each.
+    let per_run = crate::threads::choose(crate::threads::Use::Experiment { jobs: threads });
     std::thread::scope(|scope| {
         for _ in 0..threads.max(1) {
             // A poisoned lock means another worker panicked: the scope re-raises that panic.
             // (The queue's guard is dropped inside `and_then`, before the run.)
             scope.spawn(|| {
-                while let Some(job) = queue.lock().ok().and_then(|mut q| q.next()) {
-                    let world = &worlds[job.world];
-                    let outcome = Run::new(world, job.method, job.protocol, job.train, job.seed)
-                        .and_then(|mut run| {
-                            run = run.with_teacher(job.teacher);
-                            run.run_own(world, None, &mut |_| {})?;
-                            Ok(run.summary(world))
-                        });
-                    on_each(outcome.as_ref().ok());
-                    let Ok(mut done) = done.lock() else { break };
-                    match outcome {
-                        Ok(s) => done.runs.push((job.world, s)),
-                        Err(e) => done.failed.push(format!(
-                            "{} {} seed {}: {e}",
-                            world.name,
-                            job.method.name(),
-                            job.seed
-                        )),
+                crate::threads::run_on(per_run, "hiirl-run", || {
+                    while let Some(job) = queue.lock().ok().and_then(|mut q| q.next()) {
+                        let world = &worlds[job.world];
+                        let outcome =
+                            Run::new(world, job.method, job.protocol, job.train, job.seed)
+                                .and_then(|mut run| {
+                                    run = run.with_teacher(job.teacher);
+                                    run.run_own(world, None, &mut |_| {})?;
+                                    Ok(run.summary(world))
+                                });
+                        on_each(outcome.as_ref().ok());
+                        let Ok(mut done) = done.lock() else { break };
+                        match outcome {
+                            Ok(s) => done.runs.push((job.world, s)),
+                            Err(e) => done.failed.push(format!(
+                                "{} {} seed {}: {e}",
+                                world.name,
+                                job.method.name(),
+                                job.seed
+                            )),
+                        }
                     }
-                }
+                })
             });
         }
     });

@@ -152,8 +152,12 @@ impl Worker {
         let handle = std::thread::Builder::new()
             .name(WORKER_THREAD.into())
             .spawn(move || {
-                worker_loop(setup, &rx, &flag, &|m| {
-                    let _ = out.send(wrap(m));
+                // The training's candle kernels leave the UI thread a core.
+                let threads = crate::threads::choose(crate::threads::Use::Teach);
+                crate::threads::run_on(threads, WORKER_THREAD, move || {
+                    worker_loop(setup, &rx, &flag, &|m| {
+                        let _ = out.send(wrap(m));
+                    })
                 })
             })?;
         Ok(Worker {

@@ -1,0 +1,144 @@
+//! How many threads candle's CPU kernels get, chosen per command instead of inherited.
+//!
+//! candle 0.11 splits its work three ways: convolutions `par_iter` on the current rayon pool,
+//! matmuls ask gemm for `RAYON_NUM_THREADS` (default: the physical cores) parts, and large
+//! element-wise ops use a spinning "barrier pool" sized once from `CANDLE_NUM_THREADS` (else
+//! `RAYON_NUM_THREADS`). Left alone, every parallel run of an experiment asks for all the cores
+//! at once, and on a busy machine the spinning workers fight the other processes for them.
+//! [`set_process_threads`] fixes the two environment variables before anything starts, and
+//! [`run_on`] runs a computation on its own rayon pool of the chosen size.
+
+use std::num::NonZeroUsize;
+
+/// The environment variable that overrides every choice here (a positive thread count).
+pub const THREADS_ENV: &str = "HIIRL_THREADS";
+
+/// The cores this process may use (1 if the system does not say).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, NonZeroUsize::get)
+}
+
+/// `HIIRL_THREADS`, if it holds a positive integer.
+pub fn env_override() -> Option<usize> {
+    std::env::var(THREADS_ENV)
+        .ok()
+        .and_then(|s| s.trim().parse::<usize>().ok())
+        .filter(|&n| n > 0)
+}
+
+/// What the threads are for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Use {
+    /// Each of `jobs` runs of an experiment at once: an equal share of the cores, at least one.
+    Experiment {
+        /// Runs in parallel.
+        jobs: usize,
+    },
+    /// Training behind the teaching TUI: every core but one, which the UI thread keeps (so a
+    /// frame never waits for a convolution), and at least one.
+    Teach,
+    /// One run with the machine to itself (`replay`, `bench`): every core.
+    Whole,
+}
+
+/// The threads for `use_` on `cores` cores.
+pub fn share(use_: Use, cores: usize) -> usize {
+    let cores = cores.max(1);
+    match use_ {
+        Use::Experiment { jobs } => (cores / jobs.max(1)).max(1),
+        Use::Teach => cores.saturating_sub(1).max(1),
+        Use::Whole => cores,
+    }
+}
+
+/// The threads for `use_` on this machine: `HIIRL_THREADS` if set, else [`share`] of [`cores`].
+pub fn choose(use_: Use) -> usize {
+    env_override().unwrap_or_else(|| share(use_, cores()))
+}
+
+/// Tell candle's matmul split and its element-wise barrier pool to use `n` threads, by setting
+/// `RAYON_NUM_THREADS` and `CANDLE_NUM_THREADS` (the pool reads them once, at its first use).
+///
+/// Call it at the start of `main`, before any other thread exists: changing the environment
+/// while another thread reads it is a data race.
+pub fn set_process_threads(n: usize) {
+    let n = n.max(1).to_string();
+    std::env::set_var("RAYON_NUM_THREADS", &n);
+    std::env::set_var("CANDLE_NUM_THREADS", &n);
+}
+
+/// A thread pool could not be started (the system refused a thread).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot start {threads} worker threads: {source}")]
+pub struct ThreadsError {
+    /// The threads asked for.
+    pub threads: usize,
+    /// rayon's reason.
+    #[source]
+    pub source: rayon::ThreadPoolBuildError,
+}
+
+/// A rayon pool of `n` threads (at least one) named `name`: candle's parallel loops inside its
+/// [`rayon::ThreadPool::install`] use at most those threads.
+pub fn pool(n: usize, name: &str) -> Result<rayon::ThreadPool, ThreadsError> {
+    let threads = n.max(1);
+    let name = name.to_string();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(move |_| name.clone())
+        .build()
+        .map_err(|source| ThreadsError { threads, source })
+}
+
+/// Run `f` on a [`pool`] of `n` threads named `name` (the caller waits; a panic in `f` is
+/// re-raised here), or on the calling thread with candle's own pools if the system refuses
+/// the threads, so the work still gets done.
+pub fn run_on<R: Send>(n: usize, name: &str, f: impl FnOnce() -> R + Send) -> R {
+    match pool(n, name) {
+        Ok(pool) => pool.install(f),
+        Err(_) => f(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shares_are_positive_and_never_exceed_the_cores() {
+        for cores in 1..=16 {
+            for jobs in 1..=20 {
+                let t = share(Use::Experiment { jobs }, cores);
+                assert!(t >= 1);
+                assert!(
+                    t * jobs <= cores.max(jobs),
+                    "{cores} cores, {jobs} jobs: {t}"
+                );
+            }
+            assert_eq!(share(Use::Experiment { jobs: cores }, cores), 1);
+            assert_eq!(share(Use::Experiment { jobs: 1 }, cores), cores);
+            assert_eq!(share(Use::Teach, cores), (cores - 1).max(1));
+            assert_eq!(share(Use::Whole, cores), cores);
+        }
+        assert_eq!(
+            share(Use::Experiment { jobs: 0 }, 4),
+            4,
+            "zero jobs counts as one"
+        );
+        assert_eq!(share(Use::Teach, 0), 1, "zero cores counts as one");
+    }
+
+    #[test]
+    fn run_on_runs_on_a_pool_of_that_size_with_that_name() {
+        let (n, name) = run_on(3, "hiirl-test-pool", || {
+            (
+                rayon::current_num_threads(),
+                std::thread::current().name().map(str::to_string),
+            )
+        });
+        assert_eq!(n, 3);
+        assert_eq!(name.as_deref(), Some("hiirl-test-pool"));
+        let one = run_on(0, "hiirl-test-pool", rayon::current_num_threads);
+        assert_eq!(one, 1, "zero threads asks for one");
+    }
+}
