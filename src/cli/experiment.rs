@@ -6,6 +6,7 @@ use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hiirl::irl::net::NetKind;
+use hiirl::irl::Solver;
 use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
@@ -60,9 +61,13 @@ pub struct ExperimentArgs {
     /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
     #[arg(long, value_enum)]
     subgoals: Option<SubgoalSource>,
-    /// Runs in parallel.
-    #[arg(long, default_value_t = 2, value_parser = ranged::<usize>(1, JOBS_MAX))]
-    jobs: usize,
+    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
+    #[arg(long, value_enum)]
+    solver: Option<Solver>,
+    /// Runs in parallel (default: one per core); each run's candle kernels get cores/jobs
+    /// threads.
+    #[arg(long, value_parser = ranged::<usize>(1, JOBS_MAX))]
+    jobs: Option<usize>,
     /// Output folder (results.json, summary.md, one SVG and PNG per map; with --shard, only
     /// shard-K-of-N.json).
     #[arg(long, default_value = "results")]
@@ -77,6 +82,13 @@ pub struct ExperimentArgs {
 #[derive(Debug, Subcommand)]
 enum ExperimentCommand {
     Merge(super::merge::MergeArgs),
+}
+
+impl ExperimentArgs {
+    /// Runs in parallel.
+    pub fn jobs(&self) -> usize {
+        self.jobs.unwrap_or_else(hiirl::threads::cores)
+    }
 }
 
 /// Check everything that can be checked (maps, settings, figure names, the output folder)
@@ -97,6 +109,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         iters: args.iters,
         attempt_starts: args.attempt_starts,
         subgoals: args.subgoals,
+        solver: args.solver,
         ..Overrides::default()
     };
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?
@@ -130,7 +143,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     writable(out)?;
     let bar = progress(jobs.len() as u64, "runs");
     let started = std::time::Instant::now();
-    let finished = run_all(&worlds, jobs, args.jobs, &|s| {
+    let finished = run_all(&worlds, jobs, args.jobs(), &|s| {
         if let Some(s) = s {
             bar.set_message(format!(
                 "{} {} seed {}: {:.0} s",
@@ -152,7 +165,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             shard: slice,
             identity,
             command,
-            jobs: args.jobs,
+            jobs: args.jobs(),
             wall_seconds: total,
             indices,
             runs: finished
@@ -185,7 +198,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             doc,
             wall_line: format!(
                 "Wall time of the whole experiment: {total:.0} s with {} parallel runs.\n",
-                args.jobs
+                args.jobs()
             ),
         };
         write_results(out, &report, &finished.runs)?;

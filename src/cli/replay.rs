@@ -7,6 +7,7 @@
 use super::args::{float_flag, progress, ranged, RunArgs};
 use anyhow::Result;
 use clap::Args;
+use hiirl::irl::Solver;
 use hiirl::store::{MapSource, SessionLock};
 use hiirl::teach::driver::{Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
@@ -46,8 +47,15 @@ pub struct ReplayArgs {
     watch: bool,
 }
 
+impl ReplayArgs {
+    /// Whether it shows the run in the TUI (`--watch`).
+    pub fn watches(&self) -> bool {
+        self.watch
+    }
+}
+
 /// Every flag of `replay` but the [`RunArgs`]: `--watch` takes none of them.
-const WATCH_CONFLICTS: [&str; 13] = [
+const WATCH_CONFLICTS: [&str; 14] = [
     "rounds",
     "protocol_rounds",
     "step_thr",
@@ -57,6 +65,7 @@ const WATCH_CONFLICTS: [&str; 13] = [
     "lr",
     "attempt_starts",
     "subgoals",
+    "solver",
     "json",
     "save",
     "load",
@@ -93,6 +102,9 @@ pub struct Tuning {
     /// `suggested-changes`.
     #[arg(long, value_enum)]
     subgoals: Option<SubgoalSource>,
+    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
+    #[arg(long, value_enum)]
+    solver: Option<Solver>,
 }
 
 impl From<Tuning> for Overrides {
@@ -106,6 +118,7 @@ impl From<Tuning> for Overrides {
             lr: t.lr,
             attempt_starts: t.attempt_starts,
             subgoals: t.subgoals,
+            solver: t.solver,
         }
     }
 }
