@@ -10,4 +10,5 @@ mod parking;
 mod protocol;
 mod reward_net;
 mod sessions;
+mod state_cnn;
 mod tui;

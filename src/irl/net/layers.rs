@@ -122,6 +122,14 @@ pub fn conv(
 
 /// A dense layer `y = x W^T + b` from `cin` to `cout` features: `{name}.w` `[cout, cin]`
 /// (Kaiming-normal) and `{name}.b` (zero).
+/// `layer` computing in `dtype`: its weights cast, so gradients still reach them.
+pub fn linear_to_dtype(layer: &Linear, dtype: DType) -> candle_core::Result<Linear> {
+    let bias = layer.bias().map(|b| b.to_dtype(dtype)).transpose()?;
+    Ok(Linear::new(layer.weight().to_dtype(dtype)?, bias))
+}
+
+/// A dense layer `y = x W^T + b` from `cin` to `cout` features: `{name}.w` `[cout, cin]`
+/// (Kaiming-normal) and `{name}.b` (zero).
 pub fn dense(params: &mut Params, name: &str, cin: usize, cout: usize) -> Result<Linear, NetError> {
     let w = params.var(
         &format!("{name}.w"),
@@ -151,7 +159,21 @@ impl BatchNorm {
             beta: params.var(&format!("{name}.beta"), &[c], WeightInit::Const(0.0))?,
         })
     }
+
+    /// The per-channel scale `gamma / sqrt(var + eps)` and shift `beta`, both `[1, c, 1, 1]`,
+    /// for batch variance `var` (`[1, c, 1, 1]`): `bn(x) = (x - mean) * scale + shift`, as in
+    /// [`BatchNorm::forward`], for callers that compute the statistics themselves.
+    pub fn scale_shift(&self, var: &Tensor, c: usize) -> candle_core::Result<(Tensor, Tensor)> {
+        let scale = (var + BN_EPS)?
+            .sqrt()?
+            .recip()?
+            .broadcast_mul(&self.gamma.reshape((1, c, 1, 1))?)?;
+        Ok((scale, self.beta.reshape((1, c, 1, 1))?))
+    }
 }
+
+/// Batch norm's variance floor.
+const BN_EPS: f64 = 1e-5;
 
 impl Module for BatchNorm {
     /// Normalise `x` of shape `[batch, c, h, w]` per channel.
@@ -164,7 +186,7 @@ impl Module for BatchNorm {
             .mean_keepdim(0)?
             .mean_keepdim(2)?
             .mean_keepdim(3)?;
-        let scale = (var + 1e-5)?
+        let scale = (var + BN_EPS)?
             .sqrt()?
             .recip()?
             .broadcast_mul(&self.gamma.reshape((1, c, 1, 1))?)?;
@@ -193,6 +215,34 @@ impl ConvBlock {
         Ok(ConvBlock {
             conv: conv(params, &format!("{name}.conv"), (cin, cout), k, stride, 1)?,
             bn: BatchNorm::new(params, &format!("{name}.bn"), cout)?,
+        })
+    }
+}
+
+impl ConvBlock {
+    /// The block's convolution.
+    pub fn conv(&self) -> &Conv2d {
+        &self.conv
+    }
+
+    /// The block's batch norm.
+    pub fn bn(&self) -> &BatchNorm {
+        &self.bn
+    }
+
+    /// The same block computing in `dtype`: its weights cast, so gradients still reach them.
+    pub fn to_dtype(&self, dtype: DType) -> candle_core::Result<Self> {
+        let bias = self.conv.bias().map(|b| b.to_dtype(dtype)).transpose()?;
+        Ok(ConvBlock {
+            conv: Conv2d::new(
+                self.conv.weight().to_dtype(dtype)?,
+                bias,
+                *self.conv.config(),
+            ),
+            bn: BatchNorm {
+                gamma: self.bn.gamma.to_dtype(dtype)?,
+                beta: self.bn.beta.to_dtype(dtype)?,
+            },
         })
     }
 }

@@ -16,6 +16,7 @@ pub mod layers;
 pub mod map_fcn;
 pub mod state_cnn;
 pub mod tabular;
+pub mod window;
 
 pub use layers::Params;
 
