@@ -1,7 +1,7 @@
 //! Speed measurements behind `hiirl bench`: the tabular passes and full training steps per map.
 
 use crate::irl::irlff::{TrainConfig, TrainError, Trainer};
-use crate::irl::net::NetKind;
+use crate::irl::net::{NetError, NetKind};
 use crate::irl::soft_vi::SoftPlanner;
 use crate::irl::{state_visitation, DemoStats};
 use crate::world::{paths, World};
@@ -178,4 +178,98 @@ pub fn bench_train_step(
             build.as_secs_f64() * 1e3
         ),
     })
+}
+
+/// Process CPU time so far (user + system), the measure that a busy machine disturbs least.
+#[cfg(unix)]
+fn cpu_time() -> Duration {
+    // SAFETY: getrusage only writes the struct it is given, which is zero-initialised here.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: a valid pointer to a rusage for the calling process.
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
+        return Duration::ZERO;
+    }
+    let tv = |t: libc::timeval| Duration::new(t.tv_sec as u64, t.tv_usec as u32 * 1000);
+    tv(usage.ru_utime) + tv(usage.ru_stime)
+}
+
+#[cfg(not(unix))]
+fn cpu_time() -> Duration {
+    Duration::ZERO
+}
+
+/// The state-cnn's net work in one training step (the forward over every state, then the
+/// backward of `sum_s r(s) g(s)`), in its windowed form and in the reference form
+/// ([`StateCnn::forward_reference`]), alternated `reps` times: one line per form (median wall
+/// time, median CPU time in the note), the windowed one with the speed-up and its largest
+/// reward difference from the reference.
+pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine>, NetError> {
+    use crate::irl::net::state_cnn::StateCnn;
+    use crate::irl::net::{to_f64, NetOutput, NetShape, RewardNet};
+    let device = candle_core::Device::Cpu;
+    let net = StateCnn::new(world, NetShape::default(), &device)?;
+    net.params().init(1)?;
+    let n = world.mdp.n_states;
+    let g: Vec<f32> = (0..n).map(|s| (s % 7) as f32 / 7.0 - 0.5).collect();
+    let g = candle_core::Tensor::from_vec(g, n, &device)?;
+    let step = |out: &NetOutput| -> Result<(), NetError> {
+        (&out.reward * &g)?.sum_all()?.backward()?;
+        Ok(())
+    };
+    let mut times = [Vec::new(), Vec::new()];
+    let mut diff = 0f64;
+    for _ in 0..reps.max(1) {
+        for (form, t) in times.iter_mut().enumerate() {
+            let (wall, cpu) = (Instant::now(), cpu_time());
+            let out = if form == 0 {
+                net.forward_reference(world, candle_core::DType::F32)?
+            } else {
+                net.forward()?
+            };
+            step(&out)?;
+            t.push((wall.elapsed(), cpu_time().saturating_sub(cpu)));
+            if form == 1 && diff == 0.0 {
+                let want = to_f64(
+                    &net.forward_reference(world, candle_core::DType::F32)?
+                        .reward,
+                )?;
+                let got = to_f64(&out.reward)?;
+                diff = got
+                    .iter()
+                    .zip(&want)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+            }
+        }
+    }
+    let median = |v: &[(Duration, Duration)]| {
+        let mut wall: Vec<Duration> = v.iter().map(|x| x.0).collect();
+        let mut cpu: Vec<Duration> = v.iter().map(|x| x.1).collect();
+        wall.sort();
+        cpu.sort();
+        (wall[wall.len() / 2], cpu[cpu.len() / 2])
+    };
+    let (ref_wall, ref_cpu) = median(&times[0]);
+    let (win_wall, win_cpu) = median(&times[1]);
+    Ok(vec![
+        BenchLine {
+            map: world.name.clone(),
+            what: "state-cnn net fwd+bwd, reference form".into(),
+            median_us: us(ref_wall),
+            reps: times[0].len(),
+            note: format!("cpu {:.0} us", us(ref_cpu)),
+        },
+        BenchLine {
+            map: world.name.clone(),
+            what: "state-cnn net fwd+bwd, windowed (used)".into(),
+            median_us: us(win_wall),
+            reps: times[1].len(),
+            note: format!(
+                "cpu {:.0} us; {:.1}x wall, {:.1}x cpu faster; max |reward - reference| {diff:.1e}",
+                us(win_cpu),
+                us(ref_wall) / us(win_wall).max(1e-9),
+                us(ref_cpu) / us(win_cpu).max(1e-9)
+            ),
+        },
+    ])
 }

@@ -3,7 +3,7 @@
 use super::args::{ranged, ALL_MAPS};
 use anyhow::Result;
 use clap::Args;
-use hiirl::bench::{bench_tabular, bench_train_step, BenchLine};
+use hiirl::bench::{bench_state_cnn_forms, bench_tabular, bench_train_step, BenchLine};
 use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
 use hiirl::world::map_file::load_world;
@@ -43,6 +43,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
         let mut found = bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
         for &kind in &args.nets {
             found.push(bench_train_step(&world, kind, &cfg, args.steps)?);
+            if kind == NetKind::StateCnn {
+                found.extend(bench_state_cnn_forms(&world, args.steps)?);
+            }
         }
         for (w, h) in [(120u16, 45u16), (200, 60)] {
             let t = hiirl::tui::bench_render(&world, w, h);

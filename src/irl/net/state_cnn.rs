@@ -177,13 +177,6 @@ impl StateCnn {
         })
     }
 
-    /// FC1 (ReLU) and FC2 on the flattened final activations `[n, features]`.
-    fn head(&self, x: &Tensor) -> Result<NetOutput, NetError> {
-        let fc1 = x.apply(&self.fc1)?.relu()?;
-        let reward = fc1.apply(&self.fc2)?.flatten_all()?;
-        Ok(NetOutput { reward, fc1 })
-    }
-
     /// The net as it was first written: every state's full image of `world` (the world the
     /// net was built for) through the conv blocks as one batch, computed in `dtype` (`F32` is
     /// the original; `F64` shows how far f32 rounding takes either form from the exact
@@ -207,8 +200,9 @@ impl StateCnn {
 
 impl RewardNet for StateCnn {
     fn forward(&self) -> Result<NetOutput, NetError> {
-        let x = self.windowed.forward(&self.blocks)?;
-        self.head(&x)
+        let fc1 = self.windowed.forward(&self.blocks, &self.fc1)?.relu()?;
+        let reward = fc1.apply(&self.fc2)?.flatten_all()?;
+        Ok(NetOutput { reward, fc1 })
     }
 
     fn params(&self) -> &Params {

@@ -19,6 +19,8 @@
 use super::layers::ConvBlock;
 use super::NetError;
 use candle_core::{Device, Tensor};
+use candle_nn::Linear;
+use std::collections::HashMap;
 use std::ops::Range;
 
 /// Where one state's image differs from the background: `(channel, row, col, value)`, the
@@ -44,11 +46,12 @@ pub struct SparseInputs {
 /// One conv block's window geometry: the crop convolution's padding, the mask of positions
 /// inside the image and the indices that read each state's window of the background.
 struct LayerPlan {
-    stride: usize,
-    /// Zeros appended after each crop (before: 2) so the valid crop conv yields the output window.
-    pad_after: usize,
-    /// `[n, 1, k, k]`: 1 where the output window lies inside the image.
-    mask: Tensor,
+    /// `[9 * m * k * k]` u32: for each of the 3x3 taps, each of the `m` input crops and each
+    /// output position, where the tap reads in the crops flattened to `[c, m * k_in^2 + 1]`
+    /// (the last column a zero, read outside the crop): the conv's im2col as one gather.
+    taps: Tensor,
+    /// `[1, n, k, k]`: 1 where the output window lies inside the image (none if it always does).
+    mask: Option<Tensor>,
     /// Zero padding of the background canvas (top, bottom, left, right).
     canvas: [usize; 4],
     /// `[n * k * k]` u32: each window position in the padded background, flattened.
@@ -61,9 +64,14 @@ struct LayerPlan {
 pub struct Windowed {
     n: usize,
     background: Tensor,
+    /// `[delta channels, patterns * k * k]`: the distinct input crops, channel-major.
     delta: Tensor,
+    /// `[n]` u32: each state's crop in `delta`.
+    pattern: Tensor,
     delta_channels: Range<usize>,
     layers: Vec<LayerPlan>,
+    /// Distinct input crops.
+    n_patterns: usize,
     /// `[n * rows_L * cols_L]` u32 into the final deltas flattened to `[c, n * k * k + 1]`
     /// (the last column a zero): places each state's window on the full final map.
     scatter: Tensor,
@@ -125,34 +133,47 @@ impl Windowed {
             .max()
             .unwrap_or(1)
             .max(1) as usize;
-        // The input deltas, cropped to each state's window.
-        let mut delta = vec![0f32; n * dc * k0 * k0];
+        // The input deltas, cropped to each state's window; states whose crops are equal (the
+        // same agent footprint at the same phase of the window) share one.
+        let crop = dc * k0 * k0;
+        let mut delta = Vec::new();
+        let mut seen: HashMap<Vec<u32>, u32> = HashMap::new();
+        let mut pattern = Vec::with_capacity(n);
         for (s, entries) in inputs.states.iter().enumerate() {
+            let mut one = vec![0f32; crop];
             for &(ch, r, c, v) in entries {
                 let i = (r as i64 - rows[s]) as usize;
                 let j = (c as i64 - cols[s]) as usize;
-                delta[((s * dc + ch) * k0 + i) * k0 + j] = v;
+                one[(ch * k0 + i) * k0 + j] = v;
+            }
+            let key: Vec<u32> = one.iter().map(|x| x.to_bits()).collect();
+            let next = seen.len() as u32;
+            let id = *seen.entry(key).or_insert_with(|| {
+                delta.push(one);
+                next
+            });
+            pattern.push(id);
+        }
+        let n_patterns = delta.len();
+        // Channel-major, `[dc, patterns * k0 * k0]`, as every windowed activation is kept.
+        let mut delta_cm = Vec::with_capacity(n_patterns * crop);
+        for ch in 0..dc {
+            for one in &delta {
+                delta_cm.extend_from_slice(&one[ch * k0 * k0..(ch + 1) * k0 * k0]);
             }
         }
         let (mut h, mut w, mut k) = (inputs.rows, inputs.cols, k0);
         let mut layers = Vec::new();
-        for &s in strides {
+        for (l, &s) in strides.iter().enumerate() {
             let k_out = (k + 1) / s + 1;
-            let pad_after = s * (k_out - 1) + 1 - k;
+            // The first conv runs on the distinct crops only.
+            let taps = conv_taps(if l == 0 { n_patterns } else { n }, k, k_out, s);
             h = (h - 1) / s + 1;
             w = (w - 1) / s + 1;
             for o in rows.iter_mut().chain(cols.iter_mut()) {
                 *o = (*o - 1).div_euclid(s as i64);
             }
-            layers.push(Self::plan_layer(
-                &rows,
-                &cols,
-                (h, w),
-                k_out,
-                s,
-                pad_after,
-                device,
-            )?);
+            layers.push(Self::plan_layer(&rows, &cols, (h, w), k_out, taps, device)?);
             k = k_out;
         }
         // Scatter indices of the final windows onto the full final map.
@@ -178,7 +199,9 @@ impl Windowed {
                 (1, inputs.channels, inputs.rows, inputs.cols),
                 device,
             )?,
-            delta: Tensor::from_vec(delta, (n, dc, k0, k0), device)?,
+            delta: Tensor::from_vec(delta_cm, (dc, n_patterns * k0 * k0), device)?,
+            pattern: Tensor::from_vec(pattern, n, device)?,
+            n_patterns,
             delta_channels: inputs.delta_channels.clone(),
             layers,
             scatter: Tensor::from_vec(scatter, n * h * w, device)?,
@@ -192,8 +215,7 @@ impl Windowed {
         cols: &[i64],
         (h, w): (usize, usize),
         k: usize,
-        stride: usize,
-        pad_after: usize,
+        taps: Vec<u32>,
         device: &Device,
     ) -> Result<LayerPlan, NetError> {
         let n = rows.len();
@@ -211,6 +233,7 @@ impl Windowed {
         let (left, right) = over(cols, w);
         let wc = (w + left + right) as i64;
         let mut mask = Vec::with_capacity(n * k * k);
+        let mut overhang = false;
         let mut gather = Vec::with_capacity(n * k * k);
         for s in 0..n {
             for i in 0..ki {
@@ -218,25 +241,31 @@ impl Windowed {
                     let (y, x) = (rows[s] + i, cols[s] + j);
                     let inside = (0..h as i64).contains(&y) && (0..w as i64).contains(&x);
                     mask.push(if inside { 1f32 } else { 0.0 });
+                    overhang |= !inside;
                     gather.push(((y + top as i64) * wc + x + left as i64) as u32);
                 }
             }
         }
+        let n_taps = taps.len();
         Ok(LayerPlan {
-            stride,
-            pad_after,
-            mask: Tensor::from_vec(mask, (n, 1, k, k), device)?,
+            taps: Tensor::from_vec(taps, n_taps, device)?,
+            mask: if overhang {
+                Some(Tensor::from_vec(mask, (1, n, k, k), device)?)
+            } else {
+                None
+            },
             canvas: [top, bottom, left, right],
             gather: Tensor::from_vec(gather, n * k * k, device)?,
             k,
         })
     }
 
-    /// Run `blocks` (one per planned stride) and return every state's flattened final
-    /// activation `[n, c * rows_L * cols_L]`, equal to the reference's per-state batch.
-    pub fn forward(&self, blocks: &[ConvBlock]) -> candle_core::Result<Tensor> {
+    /// Run `blocks` (one per planned stride) and FC1's linear part `fc1`: every state's FC1
+    /// input `W x_s + b` `[n, fc1]` (before the ReLU), equal to the reference's per-state batch.
+    pub fn forward(&self, blocks: &[ConvBlock], fc1: &Linear) -> candle_core::Result<Tensor> {
         let n = self.n;
         let mut bg = self.background.clone();
+        // Deltas channel-major, `[c, m * k * k]` (m = the distinct crops at the input, then n).
         let mut d = self.delta.clone();
         for (l, (block, plan)) in blocks.iter().zip(&self.layers).enumerate() {
             let conv = block.conv();
@@ -248,51 +277,95 @@ impl Windowed {
             } else {
                 conv.weight().clone()
             };
-            let (p, s) = (plan.pad_after, plan.stride);
-            let dz = d
-                .pad_with_zeros(2, 2, p)?
-                .pad_with_zeros(3, 2, p)?
-                .conv2d(&weight, 0, s, 1, 1)?
-                .broadcast_mul(&plan.mask)?;
+            let cin = weight.dim(1)?;
+            let cols = with_zero(&d)?
+                .index_select(&plan.taps, 1)?
+                .reshape((cin * 9, ()))?;
+            let mut dz = weight.reshape((c, cin * 9))?.matmul(&cols)?;
+            if l == 0 {
+                // The distinct input crops went through the conv: give each state its own.
+                dz = dz
+                    .reshape((c, self.n_patterns, ()))?
+                    .index_select(&self.pattern, 1)?;
+            }
+            let k = plan.k;
+            let mut dz = dz.reshape((c, n, k, k))?;
+            if let Some(mask) = &plan.mask {
+                dz = dz.broadcast_mul(mask)?;
+            }
             let zc = gather(&z, plan)?;
             // Batch statistics over n states x all positions, from the background and windows.
             let count = (n * h * w) as f64;
-            let sum = ((z.sum_keepdim((0, 2, 3))? * n as f64)? + channel_sum(&dz)?)?;
+            let per_channel = |t: Tensor| t.reshape((c, 1, 1, 1));
+            let sum = ((per_channel(z.sum_keepdim((0, 2, 3))?)? * n as f64)? + channel_sum(&dz)?)?;
             let mean = (sum / count)?;
-            let z_cen = z.broadcast_sub(&mean)?;
+            let mean_bg = mean.reshape((1, c, 1, 1))?;
+            let z_cen = z.broadcast_sub(&mean_bg)?;
             let zc_cen = zc.broadcast_sub(&mean)?;
-            let bg_sq = (z_cen.sqr()?.sum_keepdim((0, 2, 3))? * n as f64)?;
+            let bg_sq = (per_channel(z_cen.sqr()?.sum_keepdim((0, 2, 3))?)? * n as f64)?;
             let cross = channel_sum(&(((&zc_cen * 2.0)? + &dz)? * &dz)?)?;
             let var = ((bg_sq + cross)? / count)?;
-            let (scale, beta) = block.bn().scale_shift(&var, c)?;
+            let (scale, beta) = block.bn().scale_shift(&var.reshape((1, c, 1, 1))?, c)?;
+            bg = z_cen.broadcast_mul(&scale)?.broadcast_add(&beta)?.relu()?;
+            let (scale, beta) = (per_channel(scale)?, per_channel(beta)?);
             let affine = |x: &Tensor| x.broadcast_mul(&scale)?.broadcast_add(&beta)?.relu();
             let base = affine(&zc_cen)?;
             let full = affine(&(&zc_cen + &dz)?)?;
-            bg = affine(&z_cen)?;
-            d = (full - base)?;
+            d = (full - base)?.reshape((c, ()))?;
         }
-        // FC1's input: the background plus each state's window placed on the full final map.
-        let (_, c, k, _) = d.dims4()?;
-        let flat = d.transpose(0, 1)?.contiguous()?.reshape((c, n * k * k))?;
-        let flat = Tensor::cat(&[flat, Tensor::zeros((c, 1), d.dtype(), d.device())?], 1)?;
+        // FC1: W (b + delta_s) = W b + W delta_s, the deltas placed on the full final map.
+        let c = d.dim(0)?;
         let plane = self.final_plane;
-        let placed = flat
+        let placed = with_zero(&d)?
             .index_select(&self.scatter, 1)?
-            .reshape((c, n, plane))?
-            .transpose(0, 1)?
-            .contiguous()?
-            .reshape((n, c * plane))?;
-        placed.broadcast_add(&bg.reshape((1, c * plane))?)
+            .reshape((c, n, plane))?;
+        let w = fc1.weight();
+        let f = w.dim(0)?;
+        let w_cm = w.reshape((f, c, plane))?.permute((1, 2, 0))?.contiguous()?;
+        let windows = placed.matmul(&w_cm)?.sum(0)?;
+        let background = bg.reshape((1, c * plane))?.apply(fc1)?;
+        windows.broadcast_add(&background)
     }
 }
 
-/// Per-channel sum of `[n, c, k, k]` as `[1, c, 1, 1]`: each window first, then over states, so
-/// f32 rounding grows with `k * k + n` rather than `n * k * k` terms in a row.
-fn channel_sum(x: &Tensor) -> candle_core::Result<Tensor> {
-    x.sum_keepdim((2, 3))?.sum_keepdim(0)
+/// The im2col gather of a 3x3 conv with `stride` (zero padding 1 in the image) from `m`
+/// input windows of side `k` to output windows of side `k_out`, their starts aligned as
+/// [`aligned`] requires: output `(i, j)` of tap `(di, dj)` reads crop position
+/// `(stride * i + di - 2, stride * j + dj - 2)`, or the zero column outside the crop.
+fn conv_taps(m: usize, k: usize, k_out: usize, stride: usize) -> Vec<u32> {
+    let zero = (m * k * k) as u32;
+    let mut taps = Vec::with_capacity(9 * m * k_out * k_out);
+    let at = |o: usize, d: usize| (stride * o + d).checked_sub(2).filter(|&x| x < k);
+    for di in 0..3 {
+        for dj in 0..3 {
+            for s in 0..m {
+                for i in 0..k_out {
+                    for j in 0..k_out {
+                        taps.push(match (at(i, di), at(j, dj)) {
+                            (Some(r), Some(c)) => (s * k * k + r * k + c) as u32,
+                            _ => zero,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    taps
 }
 
-/// Each state's output window of the background `z` `[1, c, h, w]`, as `[n, c, k, k]`
+/// `x` `[c, m * k * k]` with a zero column appended, for gathers that read zeros outside.
+fn with_zero(x: &Tensor) -> candle_core::Result<Tensor> {
+    let c = x.dim(0)?;
+    Tensor::cat(&[x, &Tensor::zeros((c, 1), x.dtype(), x.device())?], 1)
+}
+
+/// Per-channel sum of `[c, n, k, k]` as `[1, c, 1, 1]`: each window first, then over states, so
+/// f32 rounding grows with `k * k + n` rather than `n * k * k` terms in a row.
+fn channel_sum(x: &Tensor) -> candle_core::Result<Tensor> {
+    x.sum_keepdim((2, 3))?.sum_keepdim(1)
+}
+
+/// Each state's output window of the background `z` `[1, c, h, w]`, as `[c, n, k, k]`
 /// (zero where the window overhangs the image).
 fn gather(z: &Tensor, plan: &LayerPlan) -> candle_core::Result<Tensor> {
     let [top, bottom, left, right] = plan.canvas;
@@ -306,7 +379,5 @@ fn gather(z: &Tensor, plan: &LayerPlan) -> candle_core::Result<Tensor> {
     canvas
         .reshape((c, hc * wc))?
         .index_select(&plan.gather, 1)?
-        .reshape((c, n, k, k))?
-        .transpose(0, 1)?
-        .contiguous()
+        .reshape((c, n, k, k))
 }
