@@ -313,7 +313,9 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
             NetKind::StateCnn,
             false,
             "81f4a3fafb58acb881d0064bf57c8fd669e868fcd161e6f3b4fde6e0114662b1",
-            "35772a0cbd76e4f843420e97b32e3f0d076a3ebc29769e9465e316310c011411",
+            // Since issue 13 the per-state net runs as background plus windows: the same
+            // function to f32 rounding (tests/state_cnn.rs), not the same bits.
+            "fca6fe910cf33671af9bfb7d9124ebd7ca1c5fa5245001e2747d8bdb1c1bfa82",
         ),
         (
             "parking map-fcn",

@@ -73,6 +73,41 @@ fn resume_is_exact() {
     );
 }
 
+/// A state-cnn session loads with its weights unchanged and the reward it was saved with
+/// (the loaded trainer recomputes it from the net).
+#[test]
+fn a_state_cnn_session_loads_with_the_same_weights_and_reward() {
+    use hiirl::irl::net::{sorted_vars, NetKind};
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let world = load_world(&map).unwrap();
+    let (pcfg, _) = small();
+    let tcfg = TrainConfig {
+        iters: 4,
+        ..TrainConfig::for_world_net(&world, NetKind::StateCnn)
+    };
+    let mut first = Run::new(&world, Method::HiIrl, pcfg, tcfg, 5).unwrap();
+    first
+        .run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    let path = dir.path().join("cnn.ron");
+    store::save(&path, &src(&map), &first, &mut None).unwrap();
+    let loaded = store::load(&path).unwrap();
+    assert_eq!(loaded.run.trainer.net().kind(), NetKind::StateCnn);
+    let values = |t: &Trainer| -> Vec<(String, Vec<f32>)> {
+        sorted_vars(t.net().varmap())
+            .into_iter()
+            .map(|(name, v)| {
+                let x = v.as_tensor().flatten_all().unwrap().to_vec1().unwrap();
+                (name, x)
+            })
+            .collect()
+    };
+    assert_eq!(values(&first.trainer), values(&loaded.run.trainer));
+    assert_eq!(first.trainer.reward(), loaded.run.trainer.reward());
+    assert!(first.trainer.reward().iter().any(|r| *r != 0.0));
+}
+
 #[test]
 fn a_noisy_teachers_run_resumes_with_its_own_stream() {
     use hiirl::irl::net::NetKind;
