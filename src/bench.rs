@@ -202,7 +202,7 @@ fn cpu_time() -> Duration {
 /// backward of `sum_s r(s) g(s)`), in its windowed form and in the reference form
 /// ([`StateCnn::forward_reference`]), alternated `reps` times: one line per form (median wall
 /// time, median CPU time in the note), the windowed one with the speed-up and its largest
-/// reward difference from the reference.
+/// reward difference from the reference over the reference's scale (as tests/state_cnn.rs).
 pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine>, NetError> {
     use crate::irl::net::state_cnn::StateCnn;
     use crate::irl::net::{to_f64, NetOutput, NetShape, RewardNet};
@@ -234,11 +234,13 @@ pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine
                         .reward,
                 )?;
                 let got = to_f64(&out.reward)?;
+                let scale = want.iter().fold(1f64, |m, x| m.max(x.abs()));
                 diff = got
                     .iter()
                     .zip(&want)
                     .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
+                    .fold(0.0, f64::max)
+                    / scale;
             }
         }
     }
@@ -265,7 +267,7 @@ pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine
             median_us: us(win_wall),
             reps: times[1].len(),
             note: format!(
-                "cpu {:.0} us; {:.1}x wall, {:.1}x cpu faster; max |reward - reference| {diff:.1e}",
+                "cpu {:.0} us; {:.1}x wall, {:.1}x cpu faster; max |reward - reference| / max(1, |reference|) {diff:.1e}",
                 us(win_cpu),
                 us(ref_wall) / us(win_wall).max(1e-9),
                 us(ref_cpu) / us(win_cpu).max(1e-9)
