@@ -11,6 +11,7 @@ mod parking;
 mod protocol;
 mod reward_net;
 mod sessions;
+mod state_cnn;
 mod suggest;
 mod tui;
 mod tui_screens;

@@ -4,7 +4,9 @@
 use super::args::{ranged, ALL_MAPS};
 use anyhow::Result;
 use clap::Args;
-use hiirl::bench::{bench_suggest, bench_tabular, bench_train_step, BenchLine};
+use hiirl::bench::{
+    bench_state_cnn_forms, bench_suggest, bench_tabular, bench_train_step, BenchLine,
+};
 use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
 use hiirl::threads::{choose, cores, Use};
@@ -72,6 +74,9 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
         let mut found = bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
         for &kind in &args.nets {
             found.push(bench_train_step(&world, kind, &cfg, args.steps)?);
+            if kind == NetKind::StateCnn {
+                found.extend(bench_state_cnn_forms(&world, args.steps)?);
+            }
         }
         found.push(bench_suggest(&world, std::time::Duration::from_millis(300)));
         for (w, h) in [(120u16, 45u16), (200, 60)] {
