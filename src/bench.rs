@@ -25,6 +25,27 @@ pub struct BenchLine {
     pub threads: usize,
 }
 
+impl BenchLine {
+    /// A line for `world`: the median time of `reps` repetitions, measured on the current rayon
+    /// pool (whose thread count it records).
+    pub fn new(
+        world: &World,
+        what: impl Into<String>,
+        median: Duration,
+        reps: usize,
+        note: String,
+    ) -> Self {
+        BenchLine {
+            map: world.name.clone(),
+            what: what.into(),
+            median_us: us(median),
+            reps,
+            note,
+            threads: rayon::current_num_threads(),
+        }
+    }
+}
+
 /// Median of `f`'s wall time over repetitions filling about `budget` (at least 5).
 fn median_time(budget: Duration, mut f: impl FnMut()) -> (Duration, usize) {
     f(); // warm-up
@@ -56,17 +77,16 @@ pub fn bench_suggest(world: &World, budget: Duration) -> BenchLine {
             crate::teach::suggest_subgoals(world, &demos, crate::teach::SuggestRule::Bottleneck)
                 .len();
     });
-    BenchLine {
-        map: world.name.clone(),
-        what: "suggest subgoals (bottleneck rule)".into(),
-        median_us: us(t),
+    BenchLine::new(
+        world,
+        "suggest subgoals (bottleneck rule)",
+        t,
         reps,
-        threads: rayon::current_num_threads(),
-        note: format!(
+        format!(
             "{found} suggested along a {}-step demonstration",
             demos[0].len()
         ),
-    }
+    )
 }
 
 /// The tabular passes on `world`: cold soft VI, a warm soft VI after a small reward change,
@@ -89,17 +109,16 @@ pub fn bench_tabular(
         let mut p = SoftPlanner::new(mdp, pcfg);
         sweeps = p.plan(mdp, &reward).sweeps;
     });
-    lines.push(BenchLine {
-        map: world.name.clone(),
-        what: "soft VI, cold start".into(),
-        median_us: us(cold),
+    lines.push(BenchLine::new(
+        world,
+        "soft VI, cold start",
+        cold,
         reps,
-        threads: rayon::current_num_threads(),
-        note: format!(
+        format!(
             "{sweeps} sweeps, {:.1} us/sweep",
             us(cold) / sweeps.max(1) as f64
         ),
-    });
+    ));
     let mut planner = SoftPlanner::new(mdp, pcfg);
     planner.plan(mdp, &reward);
     let mut flip = false;
@@ -110,31 +129,29 @@ pub fn bench_tabular(
         let r: Vec<f64> = reward.iter().map(|x| x * k).collect();
         sweeps = planner.plan(mdp, &r).sweeps;
     });
-    lines.push(BenchLine {
-        map: world.name.clone(),
-        what: "soft VI, warm start (reward changed 1%)".into(),
-        median_us: us(warm),
+    lines.push(BenchLine::new(
+        world,
+        "soft VI, warm start (reward changed 1%)",
+        warm,
         reps,
-        threads: rayon::current_num_threads(),
-        note: format!("{sweeps} sweeps"),
-    });
+        format!("{sweeps} sweeps"),
+    ));
     // The opt-in fast solver on the same rewards, and how far its policy is from the reference's.
     let (cold, reps) = median_time(budget, || {
         let mut p = SoftPlanner::new(mdp, pcfg);
         p.set_solver(Solver::Fast);
         sweeps = p.plan(mdp, &reward).sweeps;
     });
-    lines.push(BenchLine {
-        map: world.name.clone(),
-        what: "soft VI, cold start, fast solver (opt-in)".into(),
-        median_us: us(cold),
+    lines.push(BenchLine::new(
+        world,
+        "soft VI, cold start, fast solver (opt-in)",
+        cold,
         reps,
-        threads: rayon::current_num_threads(),
-        note: format!(
+        format!(
             "{sweeps} sweeps, {:.1} us/sweep",
             us(cold) / sweeps.max(1) as f64
         ),
-    });
+    ));
     let mut fast = SoftPlanner::new(mdp, pcfg);
     fast.set_solver(Solver::Fast);
     fast.plan(mdp, &reward);
@@ -151,17 +168,16 @@ pub fn bench_tabular(
         .zip(&planner.plan(mdp, &reward).policy)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
-    lines.push(BenchLine {
-        map: world.name.clone(),
-        what: "soft VI, warm start, fast solver (opt-in)".into(),
-        median_us: us(warm_fast),
+    lines.push(BenchLine::new(
+        world,
+        "soft VI, warm start, fast solver (opt-in)",
+        warm_fast,
         reps,
-        threads: rayon::current_num_threads(),
-        note: format!(
+        format!(
             "{sweeps} sweeps; {:.1}x the reference; policy within {gap:.1e} of its",
             us(warm) / us(warm_fast).max(1e-9)
         ),
-    });
+    ));
     let plan = planner.plan(mdp, &reward);
     let stats = DemoStats::new(mdp, &pcfg, [&demo]);
     let (svf, reps) = median_time(budget, || {
@@ -173,28 +189,26 @@ pub fn bench_tabular(
             pcfg.svf_horizon(),
         ));
     });
-    lines.push(BenchLine {
-        map: world.name.clone(),
-        what: "visitation, step-by-step forward pass".into(),
-        median_us: us(svf),
+    lines.push(BenchLine::new(
+        world,
+        "visitation, step-by-step forward pass",
+        svf,
         reps,
-        threads: rayon::current_num_threads(),
-        note: format!("horizon cap {}", pcfg.svf_horizon()),
-    });
+        format!("horizon cap {}", pcfg.svf_horizon()),
+    ));
     let (solve, reps) = median_time(budget, || {
         std::hint::black_box(planner.visitation(mdp, &plan, &stats.p0));
     });
-    lines.push(BenchLine {
-        map: world.name.clone(),
-        what: "visitation, Gauss-Seidel solve (used)".into(),
-        median_us: us(solve),
+    lines.push(BenchLine::new(
+        world,
+        "visitation, Gauss-Seidel solve (used)",
+        solve,
         reps,
-        threads: rayon::current_num_threads(),
-        note: format!(
+        format!(
             "{:.1}x faster than the forward pass",
             us(svf) / us(solve).max(1e-9)
         ),
-    });
+    ));
     Ok(lines)
 }
 
@@ -240,21 +254,14 @@ pub fn bench_train_step(
     steady.sort();
     let median = steady.get(steady.len() / 2).copied().unwrap_or_default();
     let share = us(net_t) / (us(net_t) + us(tab_t)).max(1e-9);
-    Ok(BenchLine {
-        map: world.name.clone(),
-        what: format!("IRLFF training step, {}", net.name()),
-        median_us: us(median),
-        reps: steady.len(),
-        threads: rayon::current_num_threads(),
-        note: format!(
+    Ok(BenchLine::new(world, format!("IRLFF training step, {}", net.name()), median, steady.len(), format!(
             "net {:.0}% ({:.0} us/step) / tabular {:.0}% of the time; {:.1} VI sweeps/step; build {:.0} ms",
             100.0 * share,
             us(net_t) / totals.len().max(1) as f64,
             100.0 * (1.0 - share),
             sweeps as f64 / totals.len().max(1) as f64,
             build.as_secs_f64() * 1e3
-        ),
-    })
+        )))
 }
 
 /// Process CPU time so far (user + system), the measure that a busy machine disturbs least.
@@ -331,26 +338,12 @@ pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine
     let (ref_wall, ref_cpu) = median(&times[0]);
     let (win_wall, win_cpu) = median(&times[1]);
     Ok(vec![
-        BenchLine {
-            map: world.name.clone(),
-            what: "state-cnn net fwd+bwd, reference form".into(),
-            median_us: us(ref_wall),
-            reps: times[0].len(),
-            threads: rayon::current_num_threads(),
-            note: format!("cpu {:.0} us", us(ref_cpu)),
-        },
-        BenchLine {
-            map: world.name.clone(),
-            what: "state-cnn net fwd+bwd, windowed (used)".into(),
-            median_us: us(win_wall),
-            reps: times[1].len(),
-            threads: rayon::current_num_threads(),
-            note: format!(
+        BenchLine::new(world, "state-cnn net fwd+bwd, reference form", ref_wall, times[0].len(), format!("cpu {:.0} us", us(ref_cpu))),
+        BenchLine::new(world, "state-cnn net fwd+bwd, windowed (used)", win_wall, times[1].len(), format!(
                 "cpu {:.0} us; {:.1}x wall, {:.1}x cpu faster; max |reward - reference| / max(1, |reference|) {diff:.1e}",
                 us(win_cpu),
                 us(ref_wall) / us(win_wall).max(1e-9),
                 us(ref_cpu) / us(win_cpu).max(1e-9)
-            ),
-        },
+            )),
     ])
 }

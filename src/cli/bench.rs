@@ -81,14 +81,13 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
         found.push(bench_suggest(&world, std::time::Duration::from_millis(300)));
         for (w, h) in [(120u16, 45u16), (200, 60)] {
             let t = hiirl::tui::bench_render(&world, w, h);
-            found.push(BenchLine {
-                map: world.name.clone(),
-                what: format!("TUI frame, heatmap on, {w}x{h}"),
-                median_us: t.as_secs_f64() * 1e6,
-                reps: 31,
-                threads: rayon::current_num_threads(),
-                note: "a full frame into a TestBackend".into(),
-            });
+            found.push(BenchLine::new(
+                &world,
+                format!("TUI frame, heatmap on, {w}x{h}"),
+                t,
+                31,
+                "a full frame into a TestBackend".into(),
+            ));
         }
         if !args.json {
             for l in &found {

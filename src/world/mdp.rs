@@ -57,8 +57,9 @@ impl Mdp {
         }
     }
 
-    /// The same MDP with subgoal regions `near` (one list per state); ignored unless it has one
-    /// list per state.
+    /// The same MDP with subgoal regions `near` (one sorted list per state, as
+    /// `world::region::near_lists` makes them: [`Mdp::in_region`] searches them); ignored unless
+    /// it has one list per state.
     pub fn with_near(mut self, near: Vec<Vec<StateId>>) -> Self {
         if near.len() == self.n_states {
             self.near = near;

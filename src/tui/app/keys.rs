@@ -69,18 +69,21 @@ pub struct Binding {
     pub keys: &'static [(Key, Action)],
 }
 
-const fn key(c: char) -> Key {
+/// The plain key `c` (the key tables of teach and of the editor are built from these three).
+pub(crate) const fn key(c: char) -> Key {
     Key {
         code: KeyCode::Char(c),
         ctrl: false,
     }
 }
 
-const fn code(code: KeyCode) -> Key {
+/// The plain key `code` (arrows, Enter, ...).
+pub(crate) const fn code(code: KeyCode) -> Key {
     Key { code, ctrl: false }
 }
 
-const fn ctrl(c: char) -> Key {
+/// Ctrl held with `c`.
+pub(crate) const fn ctrl(c: char) -> Key {
     Key {
         code: KeyCode::Char(c),
         ctrl: true,

@@ -1,7 +1,7 @@
 //! The map editor's key bindings as data: one table that both the editor's key handling and its
 //! help overlay read, so the help cannot drift from the keys.
 
-use crate::tui::app::keys::Key;
+use crate::tui::app::keys::{code, ctrl, key, Key};
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 /// What a key asks the editor for.
@@ -56,24 +56,6 @@ pub struct Binding {
     pub help: &'static str,
     /// Each key and its action (none: a mouse gesture or a rule the help explains).
     pub keys: &'static [(Key, Action)],
-}
-
-const fn key(c: char) -> Key {
-    Key {
-        code: KeyCode::Char(c),
-        ctrl: false,
-    }
-}
-
-const fn code(code: KeyCode) -> Key {
-    Key { code, ctrl: false }
-}
-
-const fn ctrl(c: char) -> Key {
-    Key {
-        code: KeyCode::Char(c),
-        ctrl: true,
-    }
 }
 
 /// Every key of the editor, in the help's order.

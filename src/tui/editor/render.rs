@@ -5,7 +5,7 @@
 use super::doc::{car_extent, DocWorld, MapDoc, PlaceList, FREE, GOAL, START, WALL};
 use super::keys::help_rows;
 use super::model::{Check, Editor, Mode};
-use crate::tui::ui::overlays::centered;
+use crate::tui::ui::overlays::{centered, render_key_help};
 use crate::tui::ui::terrain::{cost_text, terrain_color};
 use crate::tui::ui::world::{
     ASPHALT, CAR, CURSOR, GOAL as GOAL_COLOR, LINE, PAINT, PARKED, STAR, WALL as WALL_COLOR,
@@ -688,19 +688,7 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
 
 /// The help overlay: the rows of the editor's key table ([`super::keys::KEYS`]).
 fn render_help(area: Rect, buf: &mut Buffer) {
-    let lines: Vec<Line> = help_rows()
-        .map(|(k, what)| {
-            Line::from(vec![
-                Span::styled(format!("{k:>14}  "), Style::new().bold().fg(Color::Cyan)),
-                Span::raw(what),
-            ])
-        })
-        .collect();
-    let rect = centered(area, 90, lines.len() as u16 + 2);
-    Clear.render(rect, buf);
-    Paragraph::new(lines)
-        .block(Block::bordered().title(Line::from(" Editor keys (? closes) ")))
-        .render(rect, buf);
+    render_key_help(area, buf, help_rows(), " Editor keys (? closes) ", 90);
 }
 
 fn render_confirm(area: Rect, buf: &mut Buffer) {

@@ -23,7 +23,19 @@ pub fn centered(area: Rect, w: u16, h: u16) -> Rect {
 
 /// The help overlay: the rows of the key table ([`crate::tui::app::keys::KEYS`]).
 pub fn render_help(area: Rect, buf: &mut Buffer) {
-    let lines: Vec<Line> = help_rows()
+    render_key_help(area, buf, help_rows(), " Keys (? closes) ", 84);
+}
+
+/// A centred overlay of `(keys, what they do)` rows under `title`, `width` columns wide: the help
+/// of teach and of the editor, each from its own key table.
+pub fn render_key_help<'a>(
+    area: Rect,
+    buf: &mut Buffer,
+    rows: impl Iterator<Item = (&'a str, &'a str)>,
+    title: &str,
+    width: u16,
+) {
+    let lines: Vec<Line> = rows
         .map(|(k, what)| {
             Line::from(vec![
                 Span::styled(format!("{k:>14}  "), Style::new().bold().fg(Color::Cyan)),
@@ -31,10 +43,10 @@ pub fn render_help(area: Rect, buf: &mut Buffer) {
             ])
         })
         .collect();
-    let rect = centered(area, 84, lines.len() as u16 + 2);
+    let rect = centered(area, width, lines.len() as u16 + 2);
     Clear.render(rect, buf);
     Paragraph::new(lines)
-        .block(Block::bordered().title(Line::from(" Keys (? closes) ")))
+        .block(Block::bordered().title(Line::from(title.to_string())))
         .render(rect, buf);
 }
 
