@@ -2,10 +2,30 @@
 
 use clap::Args;
 use hiirl::irl::net::NetKind;
+use hiirl::irl::Solver;
 use hiirl::teach::imperfect::TeacherKind;
+use hiirl::teach::protocol::{AttemptStarts, SubgoalSource};
 use hiirl::teach::Method;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
+
+/// The protocol's variants that `replay` and `experiment` both take: where attempts start, where
+/// HI-IRL's stars come from, and the soft value iteration's arithmetic.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct Variants {
+    /// Where each round's attempts start: `draw` (random training starts, the paper's) or
+    /// `all` (every training start each round).
+    #[arg(long, value_enum)]
+    pub attempt_starts: Option<AttemptStarts>,
+    /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
+    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
+    /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
+    #[arg(long, value_enum)]
+    pub subgoals: Option<SubgoalSource>,
+    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
+    #[arg(long, value_enum)]
+    pub solver: Option<Solver>,
+}
 
 /// What a run is: the map, the method, the reward net and the seed (`teach` and `replay`).
 #[derive(Debug, Clone, Args)]

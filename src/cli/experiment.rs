@@ -2,16 +2,15 @@
 //! scheduler is `hiirl::teach::experiment`), then results.json, one figure per map and summary.md;
 //! or one slice of the runs (`--shard K/N`, `hiirl::teach::shard`) into a shard file.
 
-use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
+use super::args::{progress, ranged, teacher_flag, Variants, ALL_MAPS};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hiirl::irl::net::NetKind;
-use hiirl::irl::Solver;
 use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
-use hiirl::teach::protocol::{AttemptStarts, SubgoalSource, ROUNDS};
+use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::shard::{load_map, Identity, ShardFile, ShardRun, Slice};
 use hiirl::teach::shard::{SHARD_FORMAT, SHARD_VERSION};
 use hiirl::teach::Method;
@@ -52,18 +51,8 @@ pub struct ExperimentArgs {
     /// Training iterations per round.
     #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
     iters: Option<usize>,
-    /// Where each round's attempts start: `draw` (random training starts, the paper's) or
-    /// `all` (every training start each round).
-    #[arg(long, value_enum)]
-    attempt_starts: Option<AttemptStarts>,
-    /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
-    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
-    /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
-    #[arg(long, value_enum)]
-    subgoals: Option<SubgoalSource>,
-    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
-    #[arg(long, value_enum)]
-    solver: Option<Solver>,
+    #[command(flatten)]
+    variants: Variants,
     /// Runs in parallel (default: one per core); each run's candle kernels get cores/jobs
     /// threads.
     #[arg(long, value_parser = ranged::<usize>(1, JOBS_MAX))]
@@ -107,9 +96,9 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     let over = Overrides {
         rounds: args.rounds,
         iters: args.iters,
-        attempt_starts: args.attempt_starts,
-        subgoals: args.subgoals,
-        solver: args.solver,
+        attempt_starts: args.variants.attempt_starts,
+        subgoals: args.variants.subgoals,
+        solver: args.variants.solver,
         ..Overrides::default()
     };
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?

@@ -4,15 +4,14 @@
 //! As ripgrep splits low-level from high-level arguments, [`ReplayArgs`] is what clap checked
 //! and [`Plan`] what to do, decided once: watch, or replay from a fresh, resumed or re-run start.
 
-use super::args::{float_flag, progress, ranged, RunArgs};
+use super::args::{float_flag, progress, ranged, RunArgs, Variants};
 use anyhow::Result;
 use clap::Args;
-use hiirl::irl::Solver;
 use hiirl::store::{MapSource, SessionLock};
 use hiirl::teach::driver::{Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
-use hiirl::teach::{AttemptStarts, Need, SubgoalSource, Teacher};
+use hiirl::teach::{Need, Teacher};
 use hiirl::world::{limits, World};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -93,18 +92,8 @@ pub struct Tuning {
     /// Adam learning rate of the reward net.
     #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lr))]
     lr: Option<f64>,
-    /// Where each round's attempts start: `draw` (random training starts, the paper's) or
-    /// `all` (every training start each round).
-    #[arg(long, value_enum)]
-    attempt_starts: Option<AttemptStarts>,
-    /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
-    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
-    /// `suggested-changes`.
-    #[arg(long, value_enum)]
-    subgoals: Option<SubgoalSource>,
-    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
-    #[arg(long, value_enum)]
-    solver: Option<Solver>,
+    #[command(flatten)]
+    variants: Variants,
 }
 
 impl From<Tuning> for Overrides {
@@ -116,9 +105,9 @@ impl From<Tuning> for Overrides {
             lambda: t.lambda,
             lambda_min: t.lambda_min,
             lr: t.lr,
-            attempt_starts: t.attempt_starts,
-            subgoals: t.subgoals,
-            solver: t.solver,
+            attempt_starts: t.variants.attempt_starts,
+            subgoals: t.variants.subgoals,
+            solver: t.variants.solver,
         }
     }
 }
