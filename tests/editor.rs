@@ -2,6 +2,7 @@
 //! saves through `editor::perform` loaded back with the real loader, and its screen on
 //! ratatui's TestBackend.
 
+use crate::support::tui::{ch, ctrl, key, mouse};
 use hiirl::tui::editor::doc::{DocWorld, PlaceList};
 use hiirl::tui::editor::keys::KEYS;
 use hiirl::tui::editor::model::PARKING_READ_ONLY;
@@ -13,33 +14,10 @@ use hiirl::world::{Geometry, StateId, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use ratatui::backend::TestBackend;
-use ratatui::crossterm::event::{
-    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
-};
+use ratatui::crossterm::event::{KeyCode, MouseButton, MouseEventKind};
 use ratatui::layout::Rect;
 use ratatui::Terminal;
 use std::path::Path;
-
-fn key(code: KeyCode) -> Event {
-    Event::Key(KeyEvent::new(code, KeyModifiers::NONE))
-}
-
-fn ch(c: char) -> Event {
-    key(KeyCode::Char(c))
-}
-
-fn ctrl(c: char) -> Event {
-    Event::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::CONTROL))
-}
-
-fn mouse(kind: MouseEventKind, column: u16, row: u16) -> Event {
-    Event::Mouse(MouseEvent {
-        kind,
-        column,
-        row,
-        modifiers: KeyModifiers::NONE,
-    })
-}
 
 /// Send `events`, carrying out what the editor asks (the saves), as the terminal loop does.
 fn send(ed: &mut Editor, events: impl IntoIterator<Item = Event>) {

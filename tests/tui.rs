@@ -1,7 +1,7 @@
 //! The teaching TUI without a terminal: screens on ratatui's TestBackend (insta snapshots and
 //! cell colour asserts), the scripted grid12 session through `App::update`, and the worker.
 
-use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
+use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};
 use hiirl::teach::{Giver, Method, Need};
 use hiirl::tui::app::keys::KEYS;
 use hiirl::tui::app::{line_steps, App, Effect, Mode, Screen};
@@ -9,83 +9,20 @@ use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::ui::heatmap::heat_color;
 use hiirl::tui::ui::world::{CAR, GOAL, PARKED, WALL};
 use hiirl::tui::worker::{Job, Worker};
-use hiirl::world::map_file::load_world;
-use hiirl::world::paths::{self, Predecessors, UNREACHED};
+use hiirl::world::paths::{self};
 use hiirl::world::{Geometry, StateId, Target, World};
-use ratatui::backend::TestBackend;
-use ratatui::crossterm::event::{
-    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
-};
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEventKind};
 use ratatui::style::Color;
-use ratatui::Terminal;
 use std::path::Path;
 use std::sync::mpsc::channel;
 use std::sync::Arc;
 use std::time::Duration;
-
-fn world(name: &str) -> Arc<World> {
-    let path = format!("maps/{name}.ron");
-    Arc::new(load_world(Path::new(&path)).unwrap_or_else(|e| panic!("{path}: {e}")))
-}
-
-fn key(code: KeyCode) -> Event {
-    Event::Key(KeyEvent::new(code, KeyModifiers::NONE))
-}
-
-fn ch(c: char) -> Event {
-    key(KeyCode::Char(c))
-}
-
-fn mouse(kind: MouseEventKind, column: u16, row: u16) -> Event {
-    Event::Mouse(MouseEvent {
-        kind,
-        column,
-        row,
-        modifiers: KeyModifiers::NONE,
-    })
-}
-
-fn draw(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
-    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
-    t.draw(|f| f.render_widget(app, f.area())).expect("draw");
-    t
-}
 
 /// A new grid12 (or other) App at 100 x 30 with the given method.
 fn app_on(name: &str, method: Method, w: u16, h: u16) -> App {
     let mut app = App::new(world(name), method, 1, false);
     let _ = app.update(Event::Resize(w, h));
     app
-}
-
-/// A policy that walks the shortest paths (reward = minus the distance to the goal): the
-/// automated expert standing in for a training result.
-fn expert_plan(world: &World) -> SoftPlan {
-    let mdp = &world.mdp;
-    let d = paths::distances_to(mdp, &Predecessors::new(mdp), &mdp.goals);
-    let reward: Vec<f64> = d
-        .iter()
-        .map(|&d| if d == UNREACHED { -1e3 } else { -f64::from(d) })
-        .collect();
-    soft_value_iteration(mdp, &reward, &PlannerConfig::default())
-}
-
-/// A policy that stays put everywhere (a flat reward): it fails every subtask.
-fn stuck_plan(world: &World) -> SoftPlan {
-    soft_value_iteration(
-        &world.mdp,
-        &vec![0.0; world.mdp.n_states],
-        &PlannerConfig::default(),
-    )
-}
-
-fn trained(world: &World, round: usize, plan: SoftPlan) -> Event {
-    Event::Worker(WorkerMsg::Trained {
-        round,
-        iters_run: 60,
-        reward: (0..world.mdp.n_states).map(|s| s as f64).collect(),
-        plan,
-    })
 }
 
 /// The arrow key of a grid action.

@@ -2,52 +2,27 @@
 //! scaled to fit, the mouse following the scale, the chart, the counters, the test rollouts,
 //! the finish offer, the summary and click-to-drive on the parking lot.
 
-use hiirl::irl::{soft_value_iteration, PlannerConfig, SoftPlan};
+use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};
+use hiirl::irl::SoftPlan;
 use hiirl::teach::{Method, Need};
 use hiirl::tui::app::{App, Effect, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::ui::geometry::ViewKind;
 use hiirl::tui::ui::world::WALL;
-use hiirl::world::map_file::load_world;
-use hiirl::world::paths::{self, Predecessors, UNREACHED};
+use hiirl::world::paths::{self};
 use hiirl::world::{Geometry, StateId, World};
-use ratatui::backend::TestBackend;
 use ratatui::buffer::Buffer;
-use ratatui::crossterm::event::{
-    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
-};
+use ratatui::crossterm::event::{KeyCode, MouseButton, MouseEventKind};
 use ratatui::layout::Rect;
-use ratatui::Terminal;
-use std::path::Path;
 use std::sync::Arc;
 
 /// The sizes every screen is checked at.
 const SIZES: [(u16, u16); 3] = [(80, 24), (120, 45), (200, 60)];
 
-fn world(name: &str) -> Arc<World> {
-    let path = format!("maps/{name}.ron");
-    Arc::new(load_world(Path::new(&path)).unwrap_or_else(|e| panic!("{path}: {e}")))
-}
-
 fn app_at(name: &str, w: u16, h: u16) -> App {
     let mut app = App::new(world(name), Method::HiIrl, 1, false);
     let _ = app.update(Event::Resize(w, h));
     app
-}
-
-fn draw(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
-    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
-    t.draw(|f| f.render_widget(app, f.area())).expect("draw");
-    t
-}
-
-fn mouse(kind: MouseEventKind, column: u16, row: u16) -> Event {
-    Event::Mouse(MouseEvent {
-        kind,
-        column,
-        row,
-        modifiers: KeyModifiers::NONE,
-    })
 }
 
 fn grid_state(world: &World, r: usize, c: usize) -> Option<StateId> {
@@ -163,40 +138,6 @@ fn drag_drawing_follows_the_scale() {
             assert_eq!(drawn.states, path.states, "{name} at {w}x{h}");
         }
     }
-}
-
-fn key(code: KeyCode) -> Event {
-    Event::Key(KeyEvent::new(code, KeyModifiers::NONE))
-}
-
-fn ch(c: char) -> Event {
-    key(KeyCode::Char(c))
-}
-
-/// A policy that walks the shortest paths: the automated expert standing in for training.
-fn expert_plan(world: &World) -> SoftPlan {
-    let mdp = &world.mdp;
-    let d = paths::distances_to(mdp, &Predecessors::new(mdp), &mdp.goals);
-    let reward: Vec<f64> = d
-        .iter()
-        .map(|&d| if d == UNREACHED { -1e3 } else { -f64::from(d) })
-        .collect();
-    soft_value_iteration(mdp, &reward, &PlannerConfig::default())
-}
-
-/// A policy that stays put everywhere: it fails every subtask.
-fn stuck_plan(world: &World) -> SoftPlan {
-    let zeros = vec![0.0; world.mdp.n_states];
-    soft_value_iteration(&world.mdp, &zeros, &PlannerConfig::default())
-}
-
-fn trained(world: &World, round: usize, plan: SoftPlan) -> Event {
-    Event::Worker(WorkerMsg::Trained {
-        round,
-        iters_run: 60,
-        reward: (0..world.mdp.n_states).map(|s| s as f64).collect(),
-        plan,
-    })
 }
 
 /// An App on `name` past its first round: the expert's demonstration and stars, then the

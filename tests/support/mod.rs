@@ -2,6 +2,8 @@
 
 #![allow(dead_code)] // each test file uses only some of these
 
+pub mod tui;
+
 use hiirl::world::map_file::load_world;
 use hiirl::world::World;
 use std::path::Path;
