@@ -227,24 +227,35 @@ for sig in TERM HUP INT; do
     tmux kill-session -t "$G"
 done
 # A real hang-up (the pane closes during a training round): the session is saved and the process
-# ends (the kernel may send no SIGHUP; the closed terminal counts as one).
-G="$S-sig-hangup"
-SESSIONS+=("$G")
-save="$SAVES/sig-hangup.ron"
-tmux new-session -d -s "$G" -x 110 -y 40 "$BIN teach --map maps/grid12.ron --save $save 2>$SAVES/hangup.err"
-wait_for "$G" "Demonstrate"
-tmux send-keys -t "$G" e
-wait_for "$G" "Mark subgoals"
-tmux send-keys -t "$G" e Enter
-wait_for "$G" "3 subgoals given"
-pid=$(pgrep -P "$(tmux display -p -t "$G" '#{pane_pid}')" | head -n1 || tmux display -p -t "$G" '#{pane_pid}')
-[ -n "$pid" ] || { echo "FAIL: no hiirl process for the hang-up case"; exit 1; }
-tmux kill-session -t "$G"
-for ((i = 0; i < 300; i++)); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-kill -0 "$pid" 2>/dev/null && { echo "FAIL: hiirl still runs 30 s after its terminal hung up"; exit 1; }
-grep -qF "saved to $save" "$SAVES/hangup.err" || { echo "FAIL: no save after the hang-up: $(cat "$SAVES/hangup.err")"; exit 1; }
-"$BIN" replay --load "$save" --rounds 0 --json --save "$SAVES/reloaded-hangup" >/dev/null ||
-    { echo "FAIL: the save after the hang-up does not load"; exit 1; }
+# ends. hangup NAME DELAY SHELL_IGNORES_HUP: close the pane DELAY seconds into the round. When the
+# pane's shell ignores SIGHUP (as under nohup) the kernel sends hiirl none: the closed terminal
+# must count as one. The delays vary where the hang-up meets the input thread (a hang-up between
+# its poll(2) and crossterm's read once left the process spinning, and the CI waited in vain).
+hangup() {
+    local name=$1 delay=$2 ignore=$3 G="$S-sig-hangup-$1" save="$SAVES/sig-hangup-$1.ron"
+    local err="$SAVES/hangup-$1.err" cmd pid
+    SESSIONS+=("$G")
+    cmd="$BIN teach --map maps/grid12.ron --save $save 2>$err"
+    [ "$ignore" = 1 ] && cmd="trap '' HUP; $cmd"
+    tmux new-session -d -s "$G" -x 110 -y 40 "$cmd"
+    wait_for "$G" "Demonstrate"
+    tmux send-keys -t "$G" e
+    wait_for "$G" "Mark subgoals"
+    tmux send-keys -t "$G" e Enter
+    wait_for "$G" "3 subgoals given"
+    pid=$(pgrep -P "$(tmux display -p -t "$G" '#{pane_pid}')" | head -n1 || tmux display -p -t "$G" '#{pane_pid}')
+    [ -n "$pid" ] || { echo "FAIL: no hiirl process for the hang-up case $name"; exit 1; }
+    sleep "$delay"
+    tmux kill-session -t "$G"
+    for ((i = 0; i < 300; i++)); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    kill -0 "$pid" 2>/dev/null && { echo "FAIL: hiirl still runs 30 s after its terminal hung up ($name)"; exit 1; }
+    grep -qF "saved to $save" "$err" || { echo "FAIL: no save after the hang-up ($name): $(cat "$err")"; exit 1; }
+    "$BIN" replay --load "$save" --rounds 0 --json --save "$SAVES/reloaded-hangup-$name" >/dev/null ||
+        { echo "FAIL: the save after the hang-up ($name) does not load"; exit 1; }
+}
+hangup at-once 0 0
+hangup mid-round 0.3 0
+hangup nohup 0.1 1
 # ---- end of 9 ---------------------------------------------------------------------------------
 
 # ---- 10. The map editor (issue 12): a new map, painted, saved with Ctrl-S, quit, loaded by info. --

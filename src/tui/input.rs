@@ -10,13 +10,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// How long the thread waits for input before it looks whether it should stop.
 const POLL: Duration = Duration::from_millis(25);
 
-/// Reads the terminal while it lives; dropping it stops the thread (and waits for it), so
-/// nothing reads stdin after it is gone (a cooked prompt then has stdin to itself).
+/// Reads the terminal while it lives; dropping it stops the thread (and waits for it, see the
+/// `Drop`), so nothing reads stdin after it is gone (a cooked prompt then has stdin to itself).
 pub struct InputForwarder {
     stop: Arc<AtomicBool>,
     error: Arc<Mutex<Option<std::io::Error>>>,
@@ -52,11 +52,23 @@ impl InputForwarder {
     }
 }
 
+/// How long dropping the forwarder waits for its thread (it looks at the stop flag every [`POLL`]).
+const STOP_WAIT: Duration = Duration::from_secs(1);
+
 impl Drop for InputForwarder {
+    /// Stop the thread and wait for it, but not for ever: a terminal that hangs up between the
+    /// thread's `poll(2)` and crossterm's read leaves crossterm spinning on end of file, and the
+    /// session must still save and end. Such a thread is left behind; the process exit ends it.
     fn drop(&mut self) {
         self.stop.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {
-            let _ = t.join();
+            let until = Instant::now() + STOP_WAIT;
+            while !t.is_finished() && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            if t.is_finished() {
+                let _ = t.join();
+            }
         }
     }
 }

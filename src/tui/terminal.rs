@@ -13,7 +13,7 @@ use ratatui::Terminal;
 use std::io::{stdout, Stdout};
 use std::mem::ManuallyDrop;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Once;
+use std::sync::{Once, OnceLock};
 use std::time::Duration;
 
 /// Whether the terminal is currently in interactive mode (so restoring twice is harmless).
@@ -33,6 +33,8 @@ impl TerminalGuard {
     /// Enter raw mode, the alternate screen and mouse capture, and install the panic hook.
     pub fn enter() -> std::io::Result<Self> {
         install_panic_hook();
+        // Asked now, while the terminal is alive: see `stdin_is_terminal`.
+        stdin_is_terminal();
         enable_raw_mode()?;
         ACTIVE.store(true, Ordering::SeqCst);
         if let Err(e) = execute!(stdout(), EnterAlternateScreen, EnableMouseCapture) {
@@ -103,44 +105,96 @@ pub enum Wait {
     HungUp,
 }
 
+/// Whether stdin is a terminal, as it was the first time anyone asked (the guard asks on entry).
+///
+/// Asked once because the answer changes: after a hang-up `isatty(0)` fails (the tty's ioctls
+/// return EIO), and a fresh check would send [`wait_input`] to crossterm's `poll`, which spins
+/// for ever on that tty.
+pub fn stdin_is_terminal() -> bool {
+    use std::io::IsTerminal;
+    static STDIN_TTY: OnceLock<bool> = OnceLock::new();
+    *STDIN_TTY.get_or_init(|| std::io::stdin().is_terminal())
+}
+
 /// Wait up to `timeout` for input on the terminal, and say so if it hung up.
 ///
 /// Crossterm's own `poll` spins for ever on a hung-up tty (its reads return end of file), so the
 /// wait is a `poll(2)` on stdin, which reports the hang-up; crossterm then reads without waiting.
 pub fn wait_input(timeout: Duration) -> std::io::Result<Wait> {
     #[cfg(unix)]
-    {
-        use std::io::IsTerminal;
+    if stdin_is_terminal() {
         use std::os::fd::AsRawFd;
-        let stdin = std::io::stdin();
-        if stdin.is_terminal() {
-            let mut fd = libc::pollfd {
-                fd: stdin.as_raw_fd(),
-                events: libc::POLLIN,
-                revents: 0,
-            };
-            let ms = i32::try_from(timeout.as_millis()).unwrap_or(i32::MAX);
-            // SAFETY: one valid pollfd, and the count says one.
-            let n = unsafe { libc::poll(&mut fd, 1, ms) };
-            if n < 0 {
-                let e = std::io::Error::last_os_error();
-                return if e.kind() == std::io::ErrorKind::Interrupted {
-                    Ok(Wait::Timeout)
-                } else {
-                    Err(e)
-                };
-            }
-            if fd.revents & (libc::POLLHUP | libc::POLLERR | libc::POLLNVAL) != 0 {
-                return Ok(Wait::HungUp);
-            }
-            return Ok(if n > 0 { Wait::Input } else { Wait::Timeout });
-        }
+        return wait_fd(std::io::stdin().as_raw_fd(), timeout);
     }
     let ready = ratatui::crossterm::event::poll(timeout)?;
     Ok(if ready { Wait::Input } else { Wait::Timeout })
 }
 
+/// `poll(2)` one terminal descriptor for input, reporting a hang-up (or a closed descriptor) as
+/// [`Wait::HungUp`] and an interrupted wait as [`Wait::Timeout`].
+#[cfg(unix)]
+pub fn wait_fd(fd: std::os::fd::RawFd, timeout: Duration) -> std::io::Result<Wait> {
+    let mut pfd = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ms = i32::try_from(timeout.as_millis()).unwrap_or(i32::MAX);
+    // SAFETY: one valid pollfd, and the count says one.
+    let n = unsafe { libc::poll(&mut pfd, 1, ms) };
+    if n < 0 {
+        let e = std::io::Error::last_os_error();
+        return if e.kind() == std::io::ErrorKind::Interrupted {
+            Ok(Wait::Timeout)
+        } else {
+            Err(e)
+        };
+    }
+    if pfd.revents & (libc::POLLHUP | libc::POLLERR | libc::POLLNVAL) != 0 {
+        return Ok(Wait::HungUp);
+    }
+    Ok(if n > 0 { Wait::Input } else { Wait::Timeout })
+}
+
 /// Whether the terminal on stdin has hung up (a check that does not wait).
 pub fn hung_up() -> bool {
     matches!(wait_input(Duration::ZERO), Ok(Wait::HungUp))
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    /// A pty whose master closes hangs its slave up: `wait_fd` says so at once, and `isatty`
+    /// on the slave then fails, which is why `stdin_is_terminal` answers once.
+    #[test]
+    fn a_hung_up_pty_is_reported_and_is_no_longer_a_tty() {
+        let (mut master, mut slave) = (-1, -1);
+        // SAFETY: two out-pointers to c_int; the name, termios and winsize may be null.
+        let rc = unsafe {
+            libc::openpty(
+                &mut master,
+                &mut slave,
+                std::ptr::null_mut(),
+                std::ptr::null(),
+                std::ptr::null(),
+            )
+        };
+        assert_eq!(rc, 0, "openpty: {}", std::io::Error::last_os_error());
+        assert_eq!(wait_fd(slave, Duration::ZERO).unwrap(), Wait::Timeout);
+        // SAFETY: a valid descriptor and a two-byte buffer.
+        assert_eq!(unsafe { libc::write(master, b"x\r".as_ptr().cast(), 2) }, 2);
+        assert_eq!(wait_fd(slave, Duration::from_secs(5)).unwrap(), Wait::Input);
+        // SAFETY: both descriptors are ours and closed once.
+        unsafe {
+            assert_eq!(libc::isatty(slave), 1);
+            libc::close(master);
+        }
+        assert_eq!(wait_fd(slave, Duration::ZERO).unwrap(), Wait::HungUp);
+        // SAFETY: as above.
+        unsafe {
+            assert_eq!(libc::isatty(slave), 0, "a hung-up tty still answers isatty");
+            libc::close(slave);
+        }
+    }
 }
