@@ -90,7 +90,7 @@ wait_for "$A" "Mark subgoals"
 tmux send-keys -t "$A" e
 wait_for "$A" "critical subgoals are marked"
 tmux send-keys -t "$A" Enter
-wait_for "$A" "3 subgoals given"
+wait_for_re "$A" "3 subgoals given|Round [0-9]+ trained"
 wait_for "$A" "The agent's tries:" 120
 wait_for "$A" "reached in" 120
 tmux send-keys -t "$A" Tab p
@@ -207,7 +207,7 @@ for sig in TERM HUP INT; do
     tmux send-keys -t "$G" e
     wait_for "$G" "Mark subgoals"
     tmux send-keys -t "$G" e Enter
-    wait_for "$G" "3 subgoals given"
+    wait_for_re "$G" "3 subgoals given|Round [0-9]+ trained"
     pid=$(pgrep -P "$(tmux display -p -t "$G" '#{pane_pid}')" | head -n1)
     [ -n "$pid" ] || fail "$G" "no hiirl process under the pane"
     kill -"$sig" "$pid"
@@ -242,7 +242,7 @@ hangup() {
     tmux send-keys -t "$G" e
     wait_for "$G" "Mark subgoals"
     tmux send-keys -t "$G" e Enter
-    wait_for "$G" "3 subgoals given"
+    wait_for_re "$G" "3 subgoals given|Round [0-9]+ trained"
     pid=$(pgrep -P "$(tmux display -p -t "$G" '#{pane_pid}')" | head -n1 || tmux display -p -t "$G" '#{pane_pid}')
     [ -n "$pid" ] || { echo "FAIL: no hiirl process for the hang-up case $name"; exit 1; }
     sleep "$delay"
