@@ -6,6 +6,7 @@ mod cli;
 mod editor;
 mod experiment;
 mod irl_tabular;
+mod map_fcn;
 mod maps;
 mod parking;
 mod protocol;

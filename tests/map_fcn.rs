@@ -1,0 +1,160 @@
+//! The fast map-fcn forward (channels-last gather + matmul) against its reference form
+//! (candle's `conv2d` layers): same rewards, FC1 features and parameter gradients on the maps.
+
+use crate::support;
+use candle_core::{Device, Tensor};
+use hiirl::irl::net::map_fcn::MapFcn;
+use hiirl::irl::net::{sorted_vars, to_f64, NetOutput, NetShape, RewardNet};
+use hiirl::world::World;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The net for `w` with its initial weights from `seed`, then (if `perturb`) every weight moved
+/// by seeded noise, so no layer sits at a special point such as `beta = 0` or a zero bias.
+fn net(w: &World, seed: u64, perturb: bool) -> MapFcn {
+    let net = MapFcn::new(w, NetShape::default(), &Device::Cpu).unwrap();
+    net.params().init(seed).unwrap();
+    if perturb {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for (_, var) in sorted_vars(net.params().varmap()) {
+            let t = var.as_tensor();
+            let noise: Vec<f32> = (0..t.elem_count())
+                .map(|_| rng.random_range(-0.2f32..0.2))
+                .collect();
+            let noise = Tensor::from_vec(noise, t.dims(), t.device()).unwrap();
+            var.set(&(t + noise).unwrap()).unwrap();
+        }
+    }
+    net
+}
+
+/// What one form computed: rewards, FC1 features and every parameter's gradient (sorted by
+/// name) of `sum_s r(s) a(s) + sum_{s,j} fc1(s, j) b(s, j)` for seeded `a`, `b`.
+struct Computed {
+    reward: Vec<f64>,
+    fc1: Vec<f64>,
+    grads: Vec<(String, Vec<f64>)>,
+}
+
+fn computed(net: &MapFcn, out: NetOutput, seed: u64) -> Computed {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut vector = |t: &Tensor| {
+        let v: Vec<f32> = (0..t.elem_count())
+            .map(|_| rng.random_range(-1f32..1.0))
+            .collect();
+        Tensor::from_vec(v, t.dims(), t.device()).unwrap()
+    };
+    let (a, b) = (vector(&out.reward), vector(&out.fc1));
+    let loss = ((&out.reward * &a).unwrap().sum_all().unwrap()
+        + (&out.fc1 * &b).unwrap().sum_all().unwrap())
+    .unwrap();
+    let grads = loss.backward().unwrap();
+    let grads = sorted_vars(net.params().varmap())
+        .into_iter()
+        .map(|(name, var)| {
+            let grad = grads
+                .get(var.as_tensor())
+                .unwrap_or_else(|| panic!("no gradient for {name}"));
+            (name, to_f64(grad).unwrap())
+        })
+        .collect();
+    Computed {
+        reward: to_f64(&out.reward).unwrap(),
+        fc1: to_f64(&out.fc1).unwrap(),
+        grads,
+    }
+}
+
+fn max_abs(a: &[f64]) -> f64 {
+    a.iter().fold(0f64, |m, x| m.max(x.abs()))
+}
+
+/// Largest difference of `got` from `want` over `scale`.
+fn err(got: &[f64], want: &[f64], scale: f64) -> f64 {
+    assert_eq!(got.len(), want.len());
+    got.iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+/// The conv biases feed batch norm, which removes any constant: their exact gradient is zero
+/// and both forms compute only f32 rounding noise for them, so they are measured against the
+/// net's largest gradient instead of their own.
+fn is_conv_bias(name: &str) -> bool {
+    name.ends_with(".conv.b")
+}
+
+/// The fast form equals the reference on `name` to `1e-5` of the largest magnitude: reward,
+/// FC1, and each parameter's gradient (over its own largest entry; conv biases see above).
+fn assert_matches(name: &str, seed: u64, perturb: bool) {
+    let w = support::bundled(name);
+    let net = net(&w, seed, perturb);
+    let fast = net.forward().unwrap();
+    let reference = net.forward_reference().unwrap();
+    assert_eq!(fast.reward.dims(), reference.reward.dims());
+    assert_eq!(fast.fc1.dims(), reference.fc1.dims());
+    assert_eq!(fast.reward.dims(), &[w.mdp.n_states]);
+    let fast = computed(&net, fast, seed);
+    let reference = computed(&net, reference, seed);
+    let reward = err(&fast.reward, &reference.reward, max_abs(&reference.reward));
+    let fc1 = err(&fast.fc1, &reference.fc1, max_abs(&reference.fc1));
+    let largest = reference
+        .grads
+        .iter()
+        .fold(0f64, |m, g| m.max(max_abs(&g.1)));
+    let mut worst = (0f64, String::new());
+    for ((n, g), (m, want)) in fast.grads.iter().zip(&reference.grads) {
+        assert_eq!(n, m);
+        let scale = if is_conv_bias(n) {
+            largest
+        } else {
+            max_abs(want)
+        };
+        assert!(scale > 0.0, "{name}: {n} has a zero reference gradient");
+        let e = err(g, want, scale);
+        if e > worst.0 {
+            worst = (e, n.clone());
+        }
+    }
+    eprintln!(
+        "{name} seed {seed} perturbed {perturb}: reward {reward:.1e}, fc1 {fc1:.1e}, worst \
+         gradient {:.1e} ({})",
+        worst.0, worst.1
+    );
+    assert!(reward <= 1e-5, "{name}: reward off by {reward:.1e}");
+    assert!(fc1 <= 1e-5, "{name}: fc1 off by {fc1:.1e}");
+    assert!(
+        worst.0 <= 1e-5,
+        "{name}: gradient of {} off by {:.1e}",
+        worst.1,
+        worst.0
+    );
+}
+
+#[test]
+fn fast_forward_matches_the_reference_with_initial_weights() {
+    for name in [
+        "grid12.ron",
+        "grid16.ron",
+        "grid32.ron",
+        "terrain16.ron",
+        "parking.ron",
+    ] {
+        assert_matches(name, 7, false);
+    }
+}
+
+#[test]
+fn fast_forward_matches_the_reference_with_perturbed_weights() {
+    for name in [
+        "grid12.ron",
+        "grid16.ron",
+        "grid32.ron",
+        "terrain16.ron",
+        "parking.ron",
+    ] {
+        assert_matches(name, 11, true);
+    }
+}
