@@ -347,3 +347,83 @@ pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine
             )),
     ])
 }
+
+/// The map-fcn's net work in one training step, split into forward, backward (of
+/// `sum_s r(s) g(s)`) and the Adam step, for the used (gather + matmul) form and the reference
+/// ([`MapFcn::forward_reference`], candle's `conv2d`), alternated `reps` times: one line per
+/// form, median of the whole in `median_us`, the parts' medians and CPU time in the note.
+pub fn bench_map_fcn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine>, NetError> {
+    use crate::irl::net::map_fcn::MapFcn;
+    use crate::irl::net::{NetShape, RewardNet};
+    use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+    let device = candle_core::Device::Cpu;
+    let net = MapFcn::new(world, NetShape::default(), &device)?;
+    net.params().init(1)?;
+    let n = world.mdp.n_states;
+    let g: Vec<f32> = (0..n).map(|s| (s % 7) as f32 / 7.0 - 0.5).collect();
+    let g = candle_core::Tensor::from_vec(g, n, &device)?;
+    let mut opt = AdamW::new(
+        net.params().varmap().all_vars(),
+        ParamsAdamW {
+            lr: 1e-4,
+            weight_decay: 0.0,
+            ..Default::default()
+        },
+    )?;
+    // Per form: [forward, backward, optimiser, cpu of all three].
+    let mut times: [Vec<[Duration; 4]>; 2] = [Vec::new(), Vec::new()];
+    for rep in 0..=reps.max(1) {
+        for (form, t) in times.iter_mut().enumerate() {
+            let (start, cpu) = (Instant::now(), cpu_time());
+            let out = if form == 0 {
+                net.forward_reference()?
+            } else {
+                net.forward()?
+            };
+            let fwd = start.elapsed();
+            let grads = (&out.reward * &g)?.sum_all()?.backward()?;
+            let bwd = start.elapsed() - fwd;
+            opt.step(&grads)?;
+            let step = start.elapsed() - fwd - bwd;
+            if rep > 0 {
+                // The first repetition warms the allocator and caches.
+                t.push([fwd, bwd, step, cpu_time().saturating_sub(cpu)]);
+            }
+        }
+    }
+    let median = |v: &[[Duration; 4]], i: usize| {
+        let mut x: Vec<Duration> = v.iter().map(|a| a[i]).collect();
+        x.sort();
+        x[x.len() / 2]
+    };
+    let total = |v: &[[Duration; 4]]| {
+        let mut x: Vec<Duration> = v.iter().map(|a| a[0] + a[1] + a[2]).collect();
+        x.sort();
+        x[x.len() / 2]
+    };
+    let line = |form: usize, what: &str, extra: String| {
+        let v = &times[form];
+        BenchLine::new(
+            world,
+            what,
+            total(v),
+            v.len(),
+            format!(
+                "forward {:.0} / backward {:.0} / Adam {:.0} us; cpu {:.0} us{extra}",
+                us(median(v, 0)),
+                us(median(v, 1)),
+                us(median(v, 2)),
+                us(median(v, 3))
+            ),
+        )
+    };
+    let speedup = us(total(&times[0])) / us(total(&times[1])).max(1e-9);
+    Ok(vec![
+        line(0, "map-fcn net fwd+bwd+Adam, reference form", String::new()),
+        line(
+            1,
+            "map-fcn net fwd+bwd+Adam, gather+matmul (used)",
+            format!("; {speedup:.1}x faster"),
+        ),
+    ])
+}

@@ -158,3 +158,32 @@ fn fast_forward_matches_the_reference_with_perturbed_weights() {
         assert_matches(name, 11, true);
     }
 }
+
+/// Timing harness for profiling (`perf record` on the test binary): 200 forward + backward
+/// passes of the used form on `HIIRL_PROFILE_MAP` (default grid32.ron).
+#[test]
+#[ignore]
+fn profile_fast_forward_and_backward() {
+    let name = std::env::var("HIIRL_PROFILE_MAP").unwrap_or_else(|_| "grid32.ron".into());
+    let w = support::bundled(&name);
+    let net = net(&w, 1, false);
+    let n = w.mdp.n_states;
+    let g = Tensor::from_vec(vec![0.5f32; n], n, &Device::Cpu).unwrap();
+    let start = std::time::Instant::now();
+    for _ in 0..200 {
+        let out = net.forward().unwrap();
+        let grads = (&out.reward * &g)
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .backward()
+            .unwrap();
+        assert!(grads
+            .get(net.params().varmap().all_vars()[0].as_tensor())
+            .is_some());
+    }
+    eprintln!(
+        "{name}: {:.0} us per pass",
+        start.elapsed().as_secs_f64() * 1e6 / 200.0
+    );
+}

@@ -5,7 +5,8 @@ use super::args::{ranged, ALL_MAPS};
 use anyhow::Result;
 use clap::Args;
 use hiirl::bench::{
-    bench_state_cnn_forms, bench_suggest, bench_tabular, bench_train_step, BenchLine,
+    bench_map_fcn_forms, bench_state_cnn_forms, bench_suggest, bench_tabular, bench_train_step,
+    BenchLine,
 };
 use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
@@ -76,6 +77,9 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
             found.push(bench_train_step(&world, kind, &cfg, args.steps)?);
             if kind == NetKind::StateCnn {
                 found.extend(bench_state_cnn_forms(&world, args.steps)?);
+            }
+            if kind == NetKind::MapFcn {
+                found.extend(bench_map_fcn_forms(&world, args.steps)?);
             }
         }
         found.push(bench_suggest(&world, std::time::Duration::from_millis(300)));

@@ -160,6 +160,16 @@ impl BatchNorm {
         })
     }
 
+    /// The learned per-channel scale `[c]`.
+    pub fn gamma(&self) -> &Tensor {
+        &self.gamma
+    }
+
+    /// The learned per-channel shift `[c]`.
+    pub fn beta(&self) -> &Tensor {
+        &self.beta
+    }
+
     /// The per-channel scale `gamma / sqrt(var + eps)` and shift `beta`, both `[1, c, 1, 1]`,
     /// for batch variance `var` (`[1, c, 1, 1]`): `bn(x) = (x - mean) * scale + shift`, as in
     /// [`BatchNorm::forward`], for callers that compute the statistics themselves.
@@ -173,7 +183,7 @@ impl BatchNorm {
 }
 
 /// Batch norm's variance floor.
-const BN_EPS: f64 = 1e-5;
+pub const BN_EPS: f64 = 1e-5;
 
 impl Module for BatchNorm {
     /// Normalise `x` of shape `[batch, c, h, w]` per channel.

@@ -8,14 +8,18 @@
 //! group of features per heading, FC2 a grouped 1x1 conv giving four heading channels; a pose
 //! reads its heading's channel at its centre, bilinearly, so 2-px moves change the reward.
 //!
-//! [`RewardNet::forward`] computes the same function channels-last (`[h * w, channels]`
-//! matrices): each 3x3 convolution as a gather of its nine neighbours (a precomputed index,
-//! `index_select`) and one `matmul`, so forward and backward are gemm plus a scatter-add, where
-//! candle's CPU `conv2d` backward runs a naive `conv_transpose2d`; the first block's gathered
-//! input is constant and built once. [`MapFcn::forward_reference`] keeps candle's `conv2d` form.
+//! [`RewardNet::forward`] computes the same function as plain matrix products: each 3x3
+//! convolution as a gather of its nine neighbours ([`super::ops::Im2col`], the first
+//! block's gathered input built once) and one `matmul`, channels-first (`[c, h * w]`), batch
+//! norm and ReLU fused ([`super::ops::BnRelu`]); FC1 gives
+//! channels-last features, read out per state ([`super::ops::RowMix`] for the bilinear
+//! poses), and FC2 runs on the read-out features only. candle's CPU `conv2d` backward is a
+//! naive `conv_transpose2d`; [`MapFcn::forward_reference`] keeps that form for tests and bench.
 
 use super::features::{coord, grid_planes, parking_planes, pose_centre};
+use super::layers::BN_EPS;
 use super::layers::{conv, ConvBlock, Params};
+use super::ops::{BnRelu, Im2col, RowMix};
 use super::{NetError, NetKind, NetOutput, NetShape, RewardNet};
 use crate::world::{Geometry, ParkingLayout, World};
 use candle_core::{Device, Tensor};
@@ -32,13 +36,13 @@ enum Readout {
     /// One output channel; state `s` reads flat cell `cells[s]`.
     Cell { cells: Tensor },
     /// Four heading channels; state `s` reads a bilinear mix of four `[heading, cell]` entries.
-    /// `idx_cl` and `w_cl` (`[4 * n]`, corner-major) are the same corners channels-last: entry
-    /// `cell * headings + heading`.
+    /// `mix` reads the same corners from channels-last features (row `cell * headings +
+    /// heading`); `heading` is each state's heading `[n]`.
     Bilinear {
         idx: [Tensor; 4],
         w: [Tensor; 4],
-        idx_cl: Tensor,
-        w_cl: Tensor,
+        mix: RowMix,
+        heading: Tensor,
     },
 }
 
@@ -54,10 +58,9 @@ pub struct MapFcn {
     headings: usize,
     /// Map height and width.
     hw: (usize, usize),
-    /// `[h * w * 9]`: for cell `p` and offset `o` (row-major over the 3x3 window), the row of
-    /// the zero-padded `[h * w + 1, c]` activations it reads (`h * w`, the zero row, off the map).
-    gather: Tensor,
-    /// The first block's gathered input `[h * w, 9 * planes]` (the input never changes).
+    /// The 3x3 neighbourhoods of a map's activations.
+    im2col: Im2col,
+    /// The first block's gathered input `[9 * planes, h * w]` (the input never changes).
     cols0: Tensor,
 }
 
@@ -141,9 +144,8 @@ impl MapFcn {
         let fc1 = conv(&mut params, "fc1", (c, k * headings), 1, 1, 1)?;
         let fc2 = conv(&mut params, "fc2", (k * headings, headings), 1, 1, headings)?;
         let (_, _, h, w) = input.dims4()?;
-        let index = gather_index(h, w);
-        let gather = Tensor::from_vec(index, h * w * 9, device)?;
-        let cols0 = gather_cols(&channels_last(&input)?, &gather, h * w)?;
+        let im2col = Im2col { h, w };
+        let cols0 = im2col.apply(&input.reshape((cin, h * w))?)?.detach();
         Ok(MapFcn {
             params,
             input,
@@ -154,7 +156,7 @@ impl MapFcn {
             fc1_width: k,
             headings,
             hw: (h, w),
-            gather,
+            im2col,
             cols0,
         })
     }
@@ -209,64 +211,13 @@ impl MapFcn {
     }
 }
 
-/// For every cell `p` of an `h x w` map and offset `o = 3 * (dy + 1) + (dx + 1)`, the row
-/// `p' = (r + dy) * w + (c + dx)` it reads, or `h * w` (the zero row) off the map: 3x3 "same"
-/// padding as a gather.
-fn gather_index(h: usize, w: usize) -> Vec<u32> {
-    let zero = (h * w) as u32;
-    let mut index = Vec::with_capacity(h * w * 9);
-    for r in 0..h as isize {
-        for c in 0..w as isize {
-            for dy in -1..=1isize {
-                for dx in -1..=1isize {
-                    let (rr, cc) = (r + dy, c + dx);
-                    let inside = (0..h as isize).contains(&rr) && (0..w as isize).contains(&cc);
-                    index.push(if inside {
-                        (rr * w as isize + cc) as u32
-                    } else {
-                        zero
-                    });
-                }
-            }
-        }
-    }
-    index
-}
-
-/// `[1, c, h, w]` as the channels-last matrix `[h * w, c]`.
-fn channels_last(x: &Tensor) -> candle_core::Result<Tensor> {
-    let (_, c, h, w) = x.dims4()?;
-    x.reshape((c, h * w))?.t()?.contiguous()
-}
-
-/// The 3x3 neighbourhoods of channels-last `x` (`[hw, c]`): `[hw, 9 * c]`, column `o * c + ci`.
-fn gather_cols(x: &Tensor, gather: &Tensor, hw: usize) -> candle_core::Result<Tensor> {
-    let c = x.dim(1)?;
-    let zero = Tensor::zeros((1, c), x.dtype(), x.device())?;
-    Tensor::cat(&[x, &zero], 0)?
-        .index_select(gather, 0)?
-        .reshape((hw, 9 * c))
-}
-
-/// A convolution's weight `[cout, cin, kh, kw]` as the matrix `[kh * kw * cin, cout]` that
-/// multiplies gathered columns (row `o * cin + ci`).
-fn weight_matrix(w: &Tensor) -> candle_core::Result<Tensor> {
-    let (cout, cin, kh, kw) = w.dims4()?;
-    w.permute((2, 3, 1, 0))?
-        .contiguous()?
-        .reshape((kh * kw * cin, cout))
-}
-
-/// Batch norm of channels-last `x` (`[hw, c]`) over its rows, as [`super::layers::BatchNorm`].
-fn batch_norm_rows(x: &Tensor, bn: &super::layers::BatchNorm) -> candle_core::Result<Tensor> {
-    let c = x.dim(1)?;
-    let mean = x.mean_keepdim(0)?;
-    let centred = x.broadcast_sub(&mean)?;
-    let var = centred.sqr()?.mean_keepdim(0)?.reshape((1, c, 1, 1))?;
-    let (scale, shift) = bn.scale_shift(&var, c)?;
-    centred
-        .broadcast_mul(&scale.reshape((1, c))?)?
-        .broadcast_add(&shift.reshape((1, c))?)
+/// A conv or 1x1 layer's weight `[cout, cin, kh, kw]` as `[cout, cin * kh * kw]` and its bias
+/// as a `[cout, 1]` column.
+fn as_matrix(layer: &Conv2d) -> candle_core::Result<(Tensor, Option<Tensor>)> {
+    let w = layer.weight();
+    let cout = w.dim(0)?;
+    let bias = layer.bias().map(|b| b.reshape((cout, 1))).transpose()?;
+    Ok((w.reshape((cout, w.elem_count() / cout))?, bias))
 }
 
 /// Bilinear read-out indices and weights of every parking pose's centre on the pooled grid.
@@ -274,7 +225,10 @@ fn bilinear_readout(p: &ParkingLayout, g: usize, device: &Device) -> Result<Read
     let n = p.poses.len();
     let mut idx: [Vec<u32>; 4] = Default::default();
     let mut w: [Vec<f32>; 4] = Default::default();
-    let mut idx_cl: [Vec<u32>; 4] = Default::default();
+    // Pose-major corners of channels-last rows, for the row mix.
+    let mut mix_idx = Vec::with_capacity(4 * n);
+    let mut mix_w = Vec::with_capacity(4 * n);
+    let mut heading_of = Vec::with_capacity(n);
     let scale_x = p.width as f32 / g as f32;
     let scale_y = p.height as f32 / g as f32;
     for pose in &p.poses {
@@ -294,17 +248,20 @@ fn bilinear_readout(p: &ParkingLayout, g: usize, device: &Device) -> Result<Read
         ];
         for (k, &(row, col, weight)) in corners.iter().enumerate() {
             idx[k].push((base + row * g + col) as u32);
-            idx_cl[k].push(((row * g + col) * HEADINGS + heading) as u32);
+            mix_idx.push(((row * g + col) * HEADINGS + heading) as u32);
+            mix_w.push(weight);
             w[k].push(weight);
         }
+        heading_of.push(heading as u32);
     }
     let t = |v: &Vec<u32>| Tensor::from_vec(v.clone(), n, device);
     let f = |v: &Vec<f32>| Tensor::from_vec(v.clone(), n, device);
     Ok(Readout::Bilinear {
         idx: [t(&idx[0])?, t(&idx[1])?, t(&idx[2])?, t(&idx[3])?],
         w: [f(&w[0])?, f(&w[1])?, f(&w[2])?, f(&w[3])?],
-        idx_cl: Tensor::from_vec(idx_cl.concat(), 4 * n, device)?,
-        w_cl: Tensor::from_vec(w.concat(), (4 * n, 1), device)?,
+        mix: RowMix::new(mix_idx, mix_w, 4, g * g * HEADINGS)
+            .ok_or_else(|| NetError::Candle("parking read-out: a corner off the grid".into()))?,
+        heading: Tensor::from_vec(heading_of, n, device)?,
     })
 }
 
@@ -312,66 +269,52 @@ impl RewardNet for MapFcn {
     fn forward(&self) -> Result<NetOutput, NetError> {
         let (h, w) = self.hw;
         let hw = h * w;
-        let mut x: Option<Tensor> = None; // channels-last activations [hw, c]
+        let mut x: Option<Tensor> = None; // channels-first activations [c, hw]
         for b in &self.blocks {
             let cols = match &x {
                 None => self.cols0.clone(),
-                Some(x) => gather_cols(x, &self.gather, hw)?,
+                Some(x) => self.im2col.apply(x)?,
             };
-            let conv = b.conv();
-            let y = cols.matmul(&weight_matrix(conv.weight())?)?;
-            let y = match conv.bias() {
-                Some(bias) => y.broadcast_add(&bias.unsqueeze(0)?)?,
-                None => y,
-            };
-            x = Some(batch_norm_rows(&y, b.bn())?.relu()?);
+            let (wm, bias) = as_matrix(b.conv())?;
+            let mut y = wm.matmul(&cols)?;
+            if let Some(bias) = bias {
+                y = y.broadcast_add(&bias)?;
+            }
+            x = Some(BnRelu { eps: BN_EPS }.apply(&y, b.bn().gamma(), b.bn().beta())?);
         }
         let x = x.expect("at least one block");
         let k = self.fc1_width;
         let hd = self.headings;
-        let dense = |layer: &Conv2d, x: &Tensor| -> candle_core::Result<Tensor> {
-            let wt = layer.weight();
-            let (cout, cin) = (wt.dim(0)?, wt.dim(1)?);
-            let y = x.matmul(&wt.reshape((cout, cin))?.t()?)?;
-            match layer.bias() {
-                Some(bias) => y.broadcast_add(&bias.unsqueeze(0)?),
-                None => Ok(y),
-            }
+        // FC1 channels-last, [hw, headings * k], its bias as a weight on a row of ones (a
+        // broadcast bias would be differentiated by a strided sum over the rows).
+        let (w1, b1) = as_matrix(&self.fc1)?;
+        let (x, w1) = match b1 {
+            Some(b1) => (
+                Tensor::cat(&[&x, &Tensor::ones((1, hw), x.dtype(), x.device())?], 0)?,
+                Tensor::cat(&[&w1, &b1], 1)?,
+            ),
+            None => (x, w1),
         };
-        let feats = dense(&self.fc1, &x)?.relu()?; // [hw, headings * k]
-                                                   // FC2 groups FC1 by heading: channel `j` reads features `j * k .. (j + 1) * k`.
-        let w2 = self.fc2.weight().reshape((hd, k))?;
-        let mut reward_map = if hd == 1 {
-            feats.matmul(&w2.t()?)? // [hw, 1]
-        } else {
-            feats
-                .reshape((hw, hd, k))?
-                .broadcast_mul(&w2.unsqueeze(0)?)?
-                .sum(2)? // [hw, headings]
-        };
-        if let Some(b2) = self.fc2.bias() {
-            reward_map = reward_map.broadcast_add(&b2.unsqueeze(0)?)?;
-        }
-        // Entry `cell * headings + heading`.
-        let reward_map = reward_map.flatten_all()?;
+        let feats = x.t()?.matmul(&w1.t()?)?.relu()?;
+        // Row `cell * headings + heading`.
         let feat_map = feats.reshape((hw * hd, k))?;
+        let (w2, b2) = as_matrix(&self.fc2)?; // [headings, k], [headings, 1]
+                                              // FC2 groups FC1 by heading: a state's reward is its features times its heading's row.
         match &self.readout {
-            Readout::Cell { cells } => Ok(NetOutput {
-                reward: reward_map.index_select(cells, 0)?,
-                fc1: feat_map.index_select(cells, 0)?,
-            }),
-            Readout::Bilinear { idx_cl, w_cl, .. } => {
-                let n = idx_cl.dim(0)? / 4;
-                let reward = reward_map
-                    .index_select(idx_cl, 0)?
-                    .mul(&w_cl.flatten_all()?)?
-                    .reshape((4, n))?
-                    .sum(0)?;
-                let fc1 = feat_map
-                    .index_select(idx_cl, 0)?
-                    .broadcast_mul(w_cl)?
-                    .reshape((4, n, k))?
-                    .sum(0)?;
+            Readout::Cell { cells } => {
+                let fc1 = feat_map.index_select(cells, 0)?;
+                let mut reward = fc1.matmul(&w2.t()?)?.squeeze(1)?;
+                if let Some(b2) = b2 {
+                    reward = reward.broadcast_add(&b2.squeeze(1)?)?;
+                }
+                Ok(NetOutput { reward, fc1 })
+            }
+            Readout::Bilinear { mix, heading, .. } => {
+                let fc1 = mix.apply(&feat_map)?;
+                let mut reward = (&fc1 * w2.index_select(heading, 0)?)?.sum(1)?;
+                if let Some(b2) = b2 {
+                    reward = (reward + b2.squeeze(1)?.index_select(heading, 0)?)?;
+                }
                 Ok(NetOutput { reward, fc1 })
             }
         }

@@ -14,6 +14,7 @@
 pub mod features;
 pub mod layers;
 pub mod map_fcn;
+pub mod ops;
 pub mod state_cnn;
 pub mod tabular;
 pub mod window;
