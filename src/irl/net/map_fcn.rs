@@ -19,7 +19,7 @@
 use super::features::{coord, grid_planes, parking_planes, pose_centre};
 use super::layers::BN_EPS;
 use super::layers::{conv, ConvBlock, Params};
-use super::ops::{BnRelu, Im2col, RowMix};
+use super::ops::{BnRelu, Im2col, Relu, RowMix};
 use super::{NetError, NetKind, NetOutput, NetShape, RewardNet};
 use crate::world::{Geometry, ParkingLayout, World};
 use candle_core::{Device, Tensor};
@@ -295,7 +295,7 @@ impl RewardNet for MapFcn {
             ),
             None => (x, w1),
         };
-        let feats = x.t()?.matmul(&w1.t()?)?.relu()?;
+        let feats = Relu::apply(&x.t()?.matmul(&w1.t()?)?)?;
         // Row `cell * headings + heading`.
         let feat_map = feats.reshape((hw * hd, k))?;
         let (w2, b2) = as_matrix(&self.fc2)?; // [headings, k], [headings, 1]

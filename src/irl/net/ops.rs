@@ -1,7 +1,7 @@
 //! The map-fcn's fused steps as candle custom ops with their own backward, one pass each way:
 //! [`Im2col`], a 3x3 convolution's neighbourhoods as shifted row copies; [`BnRelu`], batch norm
 //! and ReLU of a channels-first map; [`RowMix`], the weighted row gather `out[i] = sum_c w[i, c]
-//! * src[idx[i, c]]` of the bilinear read-out.
+//! * src[idx[i, c]]` of the bilinear read-out; [`Relu`], whose backward is one masked copy.
 //!
 //! Built from `index_select` and `broadcast_mul`, candle copies one element at a time, its
 //! backward allocates and adds a zero gradient per operand (the constant weights included) and
@@ -170,6 +170,50 @@ impl candle_core::CustomOp3 for BnRelu {
             Some(Tensor::from_vec(dgamma, c, dev)?),
             Some(Tensor::from_vec(dbeta, c, dev)?),
         ))
+    }
+}
+
+/// `max(0, x)` elementwise; its gradient passes where `x >= 0`, as candle's `relu` does, in one
+/// pass (candle's backward builds a zero tensor, a comparison, a cast and a product).
+#[derive(Debug, Clone, Copy)]
+pub struct Relu;
+
+impl Relu {
+    /// Apply to `x` (f32, any shape), differentiable in `x`.
+    pub fn apply(x: &Tensor) -> candle_core::Result<Tensor> {
+        x.contiguous()?.apply_op1(Relu)
+    }
+}
+
+impl CustomOp1 for Relu {
+    fn name(&self) -> &'static str {
+        "relu"
+    }
+
+    fn cpu_fwd(
+        &self,
+        storage: &CpuStorage,
+        layout: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let x = f32_slice(storage, layout)?;
+        let out = x.iter().map(|&v| v.max(0.0)).collect();
+        Ok((CpuStorage::F32(out), layout.shape().clone()))
+    }
+
+    fn bwd(
+        &self,
+        arg: &Tensor,
+        _res: &Tensor,
+        grad_res: &Tensor,
+    ) -> candle_core::Result<Option<Tensor>> {
+        let x = arg.flatten_all()?.to_vec1::<f32>()?;
+        let g = grad_res.flatten_all()?.to_vec1::<f32>()?;
+        let out: Vec<f32> = x
+            .iter()
+            .zip(&g)
+            .map(|(&v, &d)| if v >= 0.0 { d } else { 0.0 })
+            .collect();
+        Ok(Some(Tensor::from_vec(out, arg.dims(), arg.device())?))
     }
 }
 
