@@ -288,6 +288,10 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
     // src/irl/ refactor of issue 10: the seeded initial weights (ChaCha8, Kaiming-normal, drawn
     // in sorted variable-name order, names included) and the reward after three IRLFF steps.
     // docs/results figures depend on both; a change here must be deliberate.
+    // Since issue 13 map-fcn runs as matrix products with fused custom ops
+    // (src/irl/net/ops.rs): the same function to f32 rounding (tests/map_fcn.rs), not the same
+    // bits; the three-step rewards moved by at most 2.5e-5 (grid12, of |r| <= 4.7) and 2.9e-6
+    // (parking), the initial weights not at all.
     let grid = world("grid12.ron");
     let parking = world("parking.ron");
     let cases: [(&str, &World, NetKind, bool, &str, &str); 4] = [
@@ -297,7 +301,7 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
             NetKind::MapFcn,
             false,
             "3a058b7512dd6db737fc656cd58d6a01c301897a0c377eb8a6f6f2ccafe61d48",
-            "8a7c0d0cfb38a3614c2ac68cbe7eb48028174d8bf2ab8f982d068735967749dd",
+            "11c90c3618f89d8d1959ad30cf382e8d2d0c94f98179be378e408211587e1dbf",
         ),
         (
             "grid12 map-fcn + failure",
@@ -305,7 +309,7 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
             NetKind::MapFcn,
             true,
             "3a058b7512dd6db737fc656cd58d6a01c301897a0c377eb8a6f6f2ccafe61d48",
-            "95cbbefbfddb24ca7df5118bcef33b7a0bb4097fcd56b15ba8da80610a01f163",
+            "7e6cefeb8f124db78412c59034772f53c69be816d2212213f86df40eb10530a0",
         ),
         (
             "grid12 state-cnn",
@@ -323,7 +327,7 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
             NetKind::MapFcn,
             false,
             "e2ad0723c49a01ea838b037eebfedc64d5ded912244ef81327965f5c7da50c06",
-            "f6038e557c6e40ac5888adf427da8ce459007fc6c4976d08e00eb02d571deb99",
+            "d06bee8e328d99fa5e86773385265c9ffa461f5d6bcee946730b4aed97eb026e",
         ),
     ];
     let mut wrong = Vec::new();
