@@ -187,3 +187,29 @@ fn profile_fast_forward_and_backward() {
         start.elapsed().as_secs_f64() * 1e6 / 200.0
     );
 }
+
+#[test]
+fn saved_weights_load_into_a_fresh_net_with_the_reference_reward() {
+    // A session saves the weights (safetensors by variable name): the fast form of a fresh net
+    // that loads them gives the reference form's reward of the net that saved them.
+    use hiirl::irl::net::{load_weights, save_weights};
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["grid16.ron", "parking.ron"] {
+        let w = support::bundled(name);
+        let saved = net(&w, 3, true);
+        let path = dir.path().join(format!("{name}.safetensors"));
+        save_weights(&saved, &path).unwrap();
+        let mut fresh = net(&w, 4, false);
+        let before = to_f64(&fresh.forward().unwrap().reward).unwrap();
+        load_weights(&mut fresh, &path).unwrap();
+        let got = to_f64(&fresh.forward().unwrap().reward).unwrap();
+        let want = to_f64(&saved.forward_reference().unwrap().reward).unwrap();
+        let scale = max_abs(&want);
+        assert!(
+            err(&before, &want, scale) > 1e-2,
+            "{name}: seeds 3 and 4 gave one reward"
+        );
+        let e = err(&got, &want, scale);
+        assert!(e <= 1e-5, "{name}: loaded reward off by {e:.1e}");
+    }
+}
