@@ -30,7 +30,7 @@ impl RowMix {
     pub fn new(idx: Vec<u32>, w: Vec<f32>, m: usize, rows: usize) -> Option<Self> {
         let fits = m > 0
             && idx.len() == w.len()
-            && idx.len() % m == 0
+            && idx.len().is_multiple_of(m)
             && idx.iter().all(|&i| (i as usize) < rows);
         fits.then(|| RowMix {
             idx: Arc::new(idx),
@@ -406,7 +406,7 @@ impl CustomOp1 for Col2im {
         layout: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
         let (c9, hw) = layout.shape().dims2()?;
-        if hw != self.0.h * self.0.w || c9 % 9 != 0 {
+        if hw != self.0.h * self.0.w || !c9.is_multiple_of(9) {
             candle_core::bail!("col2im: shape [{c9}, {hw}] does not fit the map");
         }
         let c = c9 / 9;
@@ -459,7 +459,7 @@ mod tests {
         for ci in 0..c {
             for o in 0..9 {
                 let (dy, dx) = (o as isize / 3 - 1, o as isize % 3 - 1);
-                for p in 0..h * w {
+                for (p, &value) in got[ci * 9 + o].iter().enumerate() {
                     let (r, col) = ((p / w) as isize + dy, (p % w) as isize + dx);
                     let inside = (0..h as isize).contains(&r) && (0..w as isize).contains(&col);
                     let want = if inside {
@@ -467,7 +467,7 @@ mod tests {
                     } else {
                         0.0
                     };
-                    assert_eq!(got[ci * 9 + o][p], want, "channel {ci} offset {o} cell {p}");
+                    assert_eq!(value, want, "channel {ci} offset {o} cell {p}");
                 }
             }
         }
