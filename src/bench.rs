@@ -109,6 +109,7 @@ pub fn bench_tabular(
         let mut p = SoftPlanner::new(mdp, pcfg);
         sweeps = p.plan(mdp, &reward).sweeps;
     });
+    let cold_reference = cold;
     lines.push(BenchLine::new(
         world,
         "soft VI, cold start",
@@ -137,10 +138,12 @@ pub fn bench_tabular(
         format!("{sweeps} sweeps"),
     ));
     // The opt-in fast solver on the same rewards, and how far its policy is from the reference's.
+    let mut backups = 0;
     let (cold, reps) = median_time(budget, || {
         let mut p = SoftPlanner::new(mdp, pcfg);
         p.set_solver(Solver::Fast);
         sweeps = p.plan(mdp, &reward).sweeps;
+        backups = p.backup_sweeps();
     });
     lines.push(BenchLine::new(
         world,
@@ -148,8 +151,9 @@ pub fn bench_tabular(
         cold,
         reps,
         format!(
-            "{sweeps} sweeps, {:.1} us/sweep",
-            us(cold) / sweeps.max(1) as f64
+            "{sweeps} sweeps ({backups} with exponentials), {:.1} us/sweep; {:.1}x the reference",
+            us(cold) / sweeps.max(1) as f64,
+            us(cold_reference) / us(cold).max(1e-9)
         ),
     ));
     let mut fast = SoftPlanner::new(mdp, pcfg);
@@ -160,6 +164,7 @@ pub fn bench_tabular(
         let k = if flip { 1.01 } else { 1.0 };
         let r: Vec<f64> = reward.iter().map(|x| x * k).collect();
         sweeps = fast.plan(mdp, &r).sweeps;
+        backups = fast.backup_sweeps();
     });
     let gap = fast
         .plan(mdp, &reward)
@@ -174,7 +179,7 @@ pub fn bench_tabular(
         warm_fast,
         reps,
         format!(
-            "{sweeps} sweeps; {:.1}x the reference; policy within {gap:.1e} of its",
+            "{sweeps} sweeps ({backups} with exponentials); {:.1}x the reference; policy within {gap:.1e} of its",
             us(warm) / us(warm_fast).max(1e-9)
         ),
     ));
@@ -207,6 +212,30 @@ pub fn bench_tabular(
         format!(
             "{:.1}x faster than the forward pass",
             us(svf) / us(solve).max(1e-9)
+        ),
+    ));
+    // The fast solver's visitation solve of the same policy (from the same sweep order).
+    fast.plan(mdp, &reward);
+    let d = planner.visitation(mdp, &plan, &stats.p0);
+    let (solve_fast, reps) = median_time(budget, || {
+        std::hint::black_box(fast.visitation(mdp, &plan, &stats.p0));
+    });
+    let gap = fast
+        .visitation(mdp, &plan, &stats.p0)
+        .iter()
+        .zip(&d)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    lines.push(BenchLine::new(
+        world,
+        "visitation, accelerated solve, fast solver (opt-in)",
+        solve_fast,
+        reps,
+        format!(
+            "{:.1}x the Gauss-Seidel solve; within {:.1e} of it (tolerance {:.1e} a sweep)",
+            us(solve) / us(solve_fast).max(1e-9),
+            gap,
+            pcfg.svf_tol * stats.p0.iter().map(|x| x.abs()).sum::<f64>()
         ),
     ));
     Ok(lines)

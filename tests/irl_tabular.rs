@@ -288,7 +288,8 @@ fn policy_gap(a: &[f64], b: &[f64]) -> f64 {
 #[test]
 fn the_fast_solver_reaches_the_reference_policy_on_every_bundled_map() {
     // Both solved far below the default tolerance, cold and then warm from a nearby reward, as
-    // training steps do: the f32 exponentials must not move the policy by more than 1e-6.
+    // training steps do: policy iteration's linear sweeps must not move the fixed point, so the
+    // policies agree to 1e-6.
     let maps = bundled_maps();
     assert!(maps.len() >= 6, "{maps:?}");
     let mut rng = ChaCha8Rng::seed_from_u64(13);
@@ -370,5 +371,105 @@ fn the_fast_solver_passes_the_reference_checks_on_random_mdps() {
             plan.policy.iter().all(|p| p.is_finite() && *p >= 0.0),
             "scale {scale}"
         );
+    }
+}
+
+/// A reward in [-1, 0) per state from `seed`.
+fn random_reward(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| rng.random_range(-1.0..0.0)).collect()
+}
+
+#[test]
+fn the_fast_visitation_solve_matches_the_reference_on_every_bundled_map() {
+    // The same policy and initial mass (the expert's path), both solved far below the default
+    // tolerance: the accelerated solve must reach the reference's solution.
+    for name in &bundled_maps() {
+        let world = support::bundled(name);
+        let mdp = &world.mdp;
+        let cfg = PlannerConfig {
+            vi_tol: 1e-8,
+            svf_tol: 1e-13,
+            ..PlannerConfig::default()
+        };
+        let mut reference = SoftPlanner::new(mdp, cfg);
+        let mut fast = SoftPlanner::new(mdp, cfg);
+        fast.set_solver(Solver::Fast);
+        let reward = random_reward(mdp.n_states, 7);
+        let plan = reference.plan(mdp, &reward);
+        fast.plan(mdp, &reward);
+        let demo = hiirl::world::paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
+        let stats = DemoStats::new(mdp, &cfg, [&demo]);
+        let want = reference.visitation(mdp, &plan, &stats.p0);
+        let got = fast.visitation(mdp, &plan, &stats.p0);
+        let scale = want.iter().map(|x| x.abs()).sum::<f64>();
+        let gap = policy_gap(&got, &want);
+        assert!(gap <= 1e-9 * scale, "{name}: off by {gap:e} of {scale}");
+    }
+}
+
+#[test]
+fn the_fast_solver_needs_a_fraction_of_the_exponential_sweeps_on_parking() {
+    // The lever of issue 13: cold and warm (reward changed 1%), its sweeps with exponentials
+    // must be at most a quarter of the reference's at the default tolerance.
+    let world = support::bundled("parking.ron");
+    let mdp = &world.mdp;
+    let cfg = PlannerConfig::default();
+    let mut reference = SoftPlanner::new(mdp, cfg);
+    let mut fast = SoftPlanner::new(mdp, cfg);
+    fast.set_solver(Solver::Fast);
+    let reward = random_reward(mdp.n_states, 3);
+    for step in 0..2 {
+        let k = 1.0 + 0.01 * step as f64;
+        let r: Vec<f64> = reward.iter().map(|x| x * k).collect();
+        let want = reference.plan(mdp, &r);
+        let got = fast.plan(mdp, &r);
+        assert!(want.converged && got.converged, "step {step}");
+        assert_eq!(reference.backup_sweeps(), want.sweeps, "step {step}");
+        assert!(
+            4 * fast.backup_sweeps() <= want.sweeps,
+            "step {step}: {} sweeps with exponentials against the reference's {}",
+            fast.backup_sweeps(),
+            want.sweeps
+        );
+    }
+}
+
+#[test]
+fn a_fast_planner_resumed_from_its_warm_start_plans_as_the_uninterrupted_one() {
+    // Saved sessions resume from the warm start alone: the fast solver keeps no other state.
+    let world = support::bundled("grid16.ron");
+    let mdp = &world.mdp;
+    let cfg = PlannerConfig {
+        solver: Solver::Fast,
+        ..PlannerConfig::default()
+    };
+    let mut first = SoftPlanner::new(mdp, cfg);
+    assert_eq!(first.solver(), Solver::Fast);
+    let reward = random_reward(mdp.n_states, 11);
+    first.plan(mdp, &reward);
+    let mut resumed = SoftPlanner::new(mdp, cfg);
+    resumed.set_warm_start(first.warm_start()).unwrap();
+    let r: Vec<f64> = reward.iter().map(|x| x * 1.02).collect();
+    assert_eq!(first.plan(mdp, &r), resumed.plan(mdp, &r));
+}
+
+#[test]
+fn the_fast_solver_stops_at_max_sweeps_with_finite_values() {
+    let world = support::bundled("grid32.ron");
+    let mdp = &world.mdp;
+    for max_sweeps in [1, 2, 3, 7] {
+        let cfg = PlannerConfig {
+            max_sweeps,
+            solver: Solver::Fast,
+            ..PlannerConfig::default()
+        };
+        let mut fast = SoftPlanner::new(mdp, cfg);
+        let plan = fast.plan(mdp, &random_reward(mdp.n_states, 5));
+        assert!(!plan.converged, "{max_sweeps}");
+        assert_eq!(plan.sweeps, max_sweeps);
+        assert!(plan.v.iter().all(|v| v.is_finite()), "{max_sweeps}");
+        let d = fast.visitation(mdp, &plan, &vec![1.0 / mdp.n_states as f64; mdp.n_states]);
+        assert!(d.iter().all(|x| x.is_finite()), "{max_sweeps}");
     }
 }

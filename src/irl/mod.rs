@@ -6,6 +6,7 @@
 //! reward is exactly `D_D - D_pi` (see [`demos`]), which is the paper's `f_D - f_pi` with discounted
 //! counts, extended so that partial demonstrations (ending at a subgoal) stay exact.
 
+mod anderson;
 pub mod demos;
 pub mod irlff;
 pub mod linear;

@@ -1,5 +1,6 @@
 //! Soft (maximum-causal-entropy) value iteration in log space, and the soft-optimal policy.
 
+use super::anderson::Anderson;
 use super::PlannerConfig;
 use crate::world::{Mdp, StateId, N_ACTIONS};
 use serde::{Deserialize, Serialize};
@@ -57,10 +58,13 @@ pub enum Solver {
     /// and `docs/results` figure was made with.
     #[default]
     Reference,
-    /// The same Gauss-Seidel Newton sweeps with each state's successor exponentials computed
-    /// together in f32 lanes (a polynomial the compiler vectorises; one libm `ln` per state),
-    /// the values still f64, and f64 sweeps to finish a tolerance below 1e-6: faster per
-    /// sweep, the same fixed point, but not bit for bit the reference's path, so opt-in.
+    /// Soft modified policy iteration: each reference sweep also records the soft Bellman
+    /// equation linearised at the values it read (the current soft policy's evaluation), and
+    /// cheap linear Gauss-Seidel sweeps without exponentials then solve that to a tenth of the
+    /// sweep's change before the next reference sweep. It stops, like the reference, at the
+    /// first reference sweep that changes no value by more than `vi_tol`, so it has the same
+    /// fixed point and tolerance; the visitation solve is Anderson-accelerated. Not bit for bit
+    /// the reference's path, so opt-in.
     Fast,
 }
 
@@ -69,17 +73,6 @@ impl Solver {
     pub fn is_reference(&self) -> bool {
         *self == Solver::Reference
     }
-}
-
-/// Each state's distinct successors padded to [`N_ACTIONS`] lanes, for [`Solver::Fast`]: a
-/// padding lane repeats the first successor with multiplicity 0.
-#[derive(Debug, Clone)]
-struct Lanes {
-    succ: Vec<[StateId; N_ACTIONS]>,
-    /// Multiplicity of each lane's successor.
-    mult: Vec<[f32; N_ACTIONS]>,
-    /// Multiplicity of the lane if its successor is the state itself, else 0.
-    own: Vec<[f32; N_ACTIONS]>,
 }
 
 /// Soft value iteration bound to one MDP: keeps the distinct successors of each state and the
@@ -101,8 +94,10 @@ pub struct SoftPlanner {
     /// is usually updated before it (values flow downhill from high-value states).
     order: Vec<StateId>,
     warm: bool,
-    /// The padded successor table, built when [`Solver::Fast`] is chosen.
-    lanes: Option<Lanes>,
+    /// [`Solver::Fast`]'s linearised equations, one coefficient per entry of `succ`.
+    linear: Linear,
+    /// Reference (exponential) sweeps of the last plan; the rest of its sweeps were linear.
+    backup_sweeps: usize,
 }
 
 impl SoftPlanner {
@@ -162,7 +157,8 @@ impl SoftPlanner {
             v: vec![0.0; mdp.n_states],
             order: (0..mdp.n_states as StateId).collect(),
             warm: false,
-            lanes: None,
+            linear: Linear::default(),
+            backup_sweeps: 0,
         };
         planner.set_solver(cfg.solver);
         planner
@@ -171,10 +167,7 @@ impl SoftPlanner {
     /// Sweep with `solver` from now on (the reference unless told otherwise).
     pub fn set_solver(&mut self, solver: Solver) {
         self.cfg.solver = solver;
-        self.lanes = match solver {
-            Solver::Reference => None,
-            Solver::Fast => Some(self.lanes()),
-        };
+        self.linear = Linear::default();
     }
 
     /// The solver the sweeps use.
@@ -182,29 +175,11 @@ impl SoftPlanner {
         self.cfg.solver
     }
 
-    /// The distinct-successor table padded to lanes.
-    fn lanes(&self) -> Lanes {
-        let n = self.v.len();
-        let mut lanes = Lanes {
-            succ: vec![[0; N_ACTIONS]; n],
-            mult: vec![[0.0; N_ACTIONS]; n],
-            own: vec![[0.0; N_ACTIONS]; n],
-        };
-        for s in 0..n {
-            let lo = self.offsets[s] as usize;
-            let hi = self.offsets[s + 1] as usize;
-            for (k, i) in (lo..hi).enumerate() {
-                lanes.succ[s][k] = self.succ[i];
-                lanes.mult[s][k] = self.mult[i] as f32;
-                if self.succ[i] as usize == s {
-                    lanes.own[s][k] = self.mult[i] as f32;
-                }
-            }
-            for k in hi - lo..N_ACTIONS {
-                lanes.succ[s][k] = self.succ[lo];
-            }
-        }
-        lanes
+    /// Sweeps of the last [`Self::plan`] that evaluated exponentials (the reference's
+    /// backups): all of them for [`Solver::Reference`], the rest were [`Solver::Fast`]'s
+    /// linear sweeps.
+    pub fn backup_sweeps(&self) -> usize {
+        self.backup_sweeps
     }
 
     /// The planner's configuration.
@@ -261,7 +236,6 @@ impl SoftPlanner {
     pub fn plan(&mut self, mdp: &Mdp, reward: &[f64]) -> SoftPlan {
         assert_eq!(reward.len(), mdp.n_states, "one reward per state");
         let gamma = self.cfg.gamma;
-        let n = mdp.n_states;
         let ln_a = (N_ACTIONS as f64).ln();
         if !self.warm || self.v.iter().any(|v| !v.is_finite()) {
             self.v.iter_mut().for_each(|v| *v = 0.0);
@@ -271,47 +245,10 @@ impl SoftPlanner {
                 *v = (r + ln_a) / (1.0 - gamma);
             }
         }
-        let mut sweeps = 0;
-        let mut converged = false;
-        // The fast solver's lanes, while its f32 exponentials still resolve the changes.
-        let lanes = self.lanes.take();
-        let mut active = lanes.as_ref();
-        // The least change of a sweep so far, and the sweeps since it last fell.
-        let (mut best, mut stalled) = (f64::INFINITY, 0);
-        while sweeps < self.cfg.max_sweeps {
-            let forward = sweeps % 2 == 0;
-            let mut delta: f64 = 0.0;
-            for i in 0..n {
-                let s = self.order[if forward { i } else { n - 1 - i }] as usize;
-                if self.absorbing[s] {
-                    continue;
-                }
-                let new = match active {
-                    None => self.newton_backup(s, reward[s]),
-                    Some(lanes) => self.newton_backup_lanes(lanes, s, reward[s]),
-                };
-                let d = (new - self.v[s]).abs();
-                if d > delta {
-                    delta = d;
-                }
-                self.v[s] = new;
-            }
-            sweeps += 1;
-            if delta <= self.cfg.vi_tol || !delta.is_finite() {
-                converged = delta.is_finite();
-                break;
-            }
-            if delta < best {
-                (best, stalled) = (delta, 0);
-            } else {
-                stalled += 1;
-            }
-            if delta <= LANES_RESOLVE || stalled >= LANES_STALL {
-                // A tolerance finer than the f32 exponentials resolve: finish in f64.
-                active = None;
-            }
-        }
-        self.lanes = lanes;
+        let (sweeps, converged) = match self.cfg.solver {
+            Solver::Reference => self.solve_reference(reward),
+            Solver::Fast => self.solve_mpi(reward),
+        };
         self.warm = converged;
         let v = &self.v;
         self.order
@@ -325,13 +262,196 @@ impl SoftPlanner {
         }
     }
 
+    /// The reference: Gauss-Seidel Newton sweeps ([`Self::newton_backup`]) in value order,
+    /// alternately forward and backward, until one changes no value by more than `vi_tol`.
+    fn solve_reference(&mut self, reward: &[f64]) -> (usize, bool) {
+        let n = self.v.len();
+        let mut sweeps = 0;
+        let mut converged = false;
+        while sweeps < self.cfg.max_sweeps {
+            let forward = sweeps % 2 == 0;
+            let mut delta: f64 = 0.0;
+            for i in 0..n {
+                let s = self.order[if forward { i } else { n - 1 - i }] as usize;
+                if self.absorbing[s] {
+                    continue;
+                }
+                let new = self.newton_backup(s, reward[s]);
+                let d = (new - self.v[s]).abs();
+                if d > delta {
+                    delta = d;
+                }
+                self.v[s] = new;
+            }
+            sweeps += 1;
+            if delta <= self.cfg.vi_tol || !delta.is_finite() {
+                converged = delta.is_finite();
+                break;
+            }
+        }
+        self.backup_sweeps = sweeps;
+        (sweeps, converged)
+    }
+
+    /// [`Solver::Fast`]: soft modified policy iteration.
+    ///
+    /// A reference sweep ([`Self::linearising_sweep`]) also records each state's equation
+    /// under the soft policy of the values it read, `V(s) = r(s) + H(pi_s) + gamma sum pi V(s')`
+    /// (soft policy evaluation, which is the soft Bellman equation's Newton linearisation);
+    /// linear Gauss-Seidel sweeps then solve those until one changes no value by more than a
+    /// tenth of the reference sweep's change (a fifth of a plain sweep's cost each: five
+    /// multiply-adds instead of five `exp`, one `ln` and a division). On parking the slow
+    /// modes that make the reference take ~110 sweeps are the linear ones, so nearly all of
+    /// them become linear sweeps and 6-12 reference sweeps remain.
+    ///
+    /// The linear sweeps only choose where the next reference sweep starts; the run ends at
+    /// the first reference sweep that changes no value by more than `vi_tol`, so the values
+    /// satisfy the same soft Bellman equation to the same tolerance as the reference's, whose
+    /// fixed point is unique (the soft backup is a `gamma`-contraction). Each policy's
+    /// evaluation converges too: its Gauss-Seidel sweeps contract by at most `gamma`.
+    fn solve_mpi(&mut self, reward: &[f64]) -> (usize, bool) {
+        let tol = self.cfg.vi_tol;
+        let mut lin = std::mem::take(&mut self.linear);
+        self.lay_out(&mut lin);
+        let mut anderson = Anderson::new(ANDERSON_DEPTH, self.v.len());
+        let (mut sweeps, mut backups) = (0, 0);
+        let mut converged = false;
+        while sweeps < self.cfg.max_sweeps {
+            let delta = self.linearising_sweep(&mut lin, reward, backups % 2 == 0);
+            sweeps += 1;
+            backups += 1;
+            if delta <= tol || !delta.is_finite() {
+                converged = delta.is_finite();
+                break;
+            }
+            // Solve the linear equations in sweep order, where they lie contiguous.
+            let mut w = std::mem::take(&mut lin.w);
+            for (w, &s) in w.iter_mut().zip(&self.order) {
+                *w = self.v[s as usize];
+            }
+            let inner_tol = (MPI_INNER * delta).max(0.5 * tol);
+            anderson.reset();
+            sweeps += anderson.solve(
+                &mut w,
+                inner_tol,
+                self.cfg.max_sweeps - sweeps,
+                |w, first| lin.sweep(w, !first),
+            );
+            for (&w, &s) in w.iter().zip(&self.order) {
+                self.v[s as usize] = w;
+            }
+            lin.w = w;
+        }
+        self.linear = lin;
+        self.backup_sweeps = backups;
+        (sweeps, converged)
+    }
+
+    /// Lay out `lin` for the current sweep order: each state's non-self successors by their
+    /// place in the order (absorbing states have none and a constant equal to their value).
+    fn lay_out(&self, lin: &mut Linear) {
+        let n = self.v.len();
+        lin.pos.resize(n, 0);
+        for (i, &s) in self.order.iter().enumerate() {
+            lin.pos[s as usize] = i as u32;
+        }
+        lin.off.clear();
+        lin.col.clear();
+        lin.off.push(0);
+        for &s in &self.order {
+            let s = s as usize;
+            if !self.absorbing[s] {
+                let lo = self.offsets[s] as usize;
+                let hi = self.offsets[s + 1] as usize;
+                for &t in &self.succ[lo..hi] {
+                    if t as usize != s {
+                        lin.col.push(lin.pos[t as usize]);
+                    }
+                }
+            }
+            lin.off.push(lin.col.len() as u32);
+        }
+        lin.coef.resize(lin.col.len(), 0.0);
+        lin.cst.resize(n, 0.0);
+        lin.w.resize(n, 0.0);
+    }
+
+    /// [`Self::newton_backup`] over every state in sweep order (or its reverse), recording
+    /// each state's linearised equation in `lin` (solved for `V(s)`, the own successor's term
+    /// moved to the left); returns the largest change.
+    fn linearising_sweep(&mut self, lin: &mut Linear, reward: &[f64], forward: bool) -> f64 {
+        let n = self.v.len();
+        let gamma = self.cfg.gamma;
+        let mut delta: f64 = 0.0;
+        let mut terms = [0.0; N_ACTIONS];
+        for k in 0..n {
+            let i = if forward { k } else { n - 1 - k };
+            let s = self.order[i] as usize;
+            if self.absorbing[s] {
+                lin.cst[i] = self.v[s];
+                continue;
+            }
+            let lo = self.offsets[s] as usize;
+            let hi = self.offsets[s + 1] as usize;
+            let x = self.v[s];
+            let mut m = f64::NEG_INFINITY;
+            for &t in &self.succ[lo..hi] {
+                let q = self.v[t as usize];
+                if q > m {
+                    m = q;
+                }
+            }
+            // As newton_backup, keeping each successor's term and sum term * (V(s') - max).
+            let (mut sum, mut own, mut spread) = (0.0, 0.0, 0.0);
+            let mut seen_max = false;
+            for (j, term_out) in (lo..hi).zip(terms.iter_mut()) {
+                let t = self.succ[j] as usize;
+                let d = self.v[t] - m;
+                let term = if d == 0.0 && !seen_max {
+                    seen_max = true;
+                    self.mult[j]
+                } else {
+                    self.mult[j] * (gamma * d).exp()
+                };
+                *term_out = term;
+                sum += term;
+                spread += term * d;
+                if t == s {
+                    own = term;
+                }
+            }
+            let ln_sum = sum.ln();
+            let f = x - reward[s] - (gamma * m + ln_sum);
+            let stay = 1.0 - gamma * own / sum;
+            let new = x - f / stay;
+            // pi(s') = term / sum; the entropy of pi over the actions is
+            // ln sum - gamma sum pi(s') (V(s') - max).
+            let scale = gamma / (sum * stay);
+            let mut out = lin.off[i] as usize;
+            for (&t, &term) in self.succ[lo..hi].iter().zip(&terms) {
+                if t as usize != s {
+                    lin.coef[out] = term * scale;
+                    out += 1;
+                }
+            }
+            lin.cst[i] = (reward[s] + ln_sum - gamma * spread / sum) / stay;
+            let d = (new - x).abs();
+            if d > delta {
+                delta = d;
+            }
+            self.v[s] = new;
+        }
+        delta
+    }
+
     /// Infinite-horizon discounted visitation `d = sum_t gamma^t P_t` from the signed initial mass
     /// `p0` under `plan`'s policy: the solution of `d = p0 + gamma P_pi^T d`.
     ///
     /// Solved by Gauss-Seidel sweeps in increasing order of value (the direction the policy
     /// moves mass), each state's own stay-probability solved exactly: a near-greedy policy is
     /// done in a sweep or two, where the step-by-step pass needs hundreds of steps. Stops when
-    /// no entry moves by more than `svf_tol * |p0|_1`.
+    /// no entry moves by more than `svf_tol * |p0|_1`. [`Solver::Fast`] extrapolates from the
+    /// last pairs of sweeps ([`Anderson`]) and stops by the same rule.
     pub fn visitation(&self, mdp: &Mdp, plan: &SoftPlan, p0: &[f64]) -> Vec<f64> {
         let n = mdp.n_states;
         assert_eq!(p0.len(), n, "one initial mass per state");
@@ -355,8 +475,7 @@ impl SoftPlanner {
             .collect();
         let tol = self.cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>();
         let mut d = vec![0.0; n];
-        for sweep in 0..self.cfg.max_sweeps {
-            let ascending = sweep % 2 == 0;
+        let sweep = |d: &mut [f64], ascending: bool| {
             let mut delta: f64 = 0.0;
             for i in 0..n {
                 let s = self.order[if ascending { n - 1 - i } else { i }] as usize;
@@ -373,6 +492,14 @@ impl SoftPlanner {
                 }
                 d[s] = new;
             }
+            delta
+        };
+        if self.cfg.solver == Solver::Fast {
+            Anderson::new(ANDERSON_DEPTH, n).solve(&mut d, tol, self.cfg.max_sweeps, sweep);
+            return d;
+        }
+        for k in 0..self.cfg.max_sweeps {
+            let delta = sweep(&mut d, k % 2 == 0);
             if delta <= tol || !delta.is_finite() {
                 break;
             }
@@ -424,32 +551,6 @@ impl SoftPlanner {
         x - f / (1.0 - gamma * own / sum)
     }
 
-    /// [`Self::newton_backup`] with the exponentials in f32 lanes ([`Solver::Fast`]): the
-    /// differences `gamma (V(s') - max)` are formed in f64, only their exponentials (each in
-    /// (0, 1], the maximum's exactly 1) are f32, and the sums and the Newton step are f64.
-    #[inline]
-    fn newton_backup_lanes(&self, lanes: &Lanes, s: usize, r: f64) -> f64 {
-        let gamma = self.cfg.gamma;
-        let succ = &lanes.succ[s];
-        let q: [f64; N_ACTIONS] = std::array::from_fn(|k| self.v[succ[k] as usize]);
-        let m = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut d = [EXP_FLOOR; 8];
-        for k in 0..N_ACTIONS {
-            d[k] = ((gamma * (q[k] - m)) as f32).max(EXP_FLOOR);
-        }
-        let e = exp_lanes(d);
-        let (mut sum, mut own) = (0.0f32, 0.0f32);
-        for ((&x, &k), &o) in e.iter().zip(&lanes.mult[s]).zip(&lanes.own[s]) {
-            sum += k * x;
-            own += o * x;
-        }
-        let (sum, own) = (f64::from(sum), f64::from(own));
-        let x = self.v[s];
-        let f = x - r - (gamma * m + sum.ln());
-        // The reference's step with one division: f / (1 - gamma own / sum).
-        x - f * sum / (sum - gamma * own)
-    }
-
     /// The soft-optimal policy `pi(a | s) = exp(gamma V(s'_a) - (V(s) - r(s)))` for the current values.
     fn policy(&self, mdp: &Mdp) -> Vec<f64> {
         let gamma = self.cfg.gamma;
@@ -482,34 +583,50 @@ impl SoftPlanner {
     }
 }
 
-/// The smallest sweep change [`Solver::Fast`]'s f32 exponentials surely resolve (their rounding
-/// moves a value by about 1e-7, more where staying is likely): below it, or once the changes
-/// stop falling for [`LANES_STALL`] sweeps, the sweeps go on in f64, so any tolerance is met.
-const LANES_RESOLVE: f64 = 1e-6;
-/// Sweeps without a new least change after which [`Solver::Fast`] goes on in f64.
-const LANES_STALL: usize = 8;
+/// How far [`Solver::Fast`]'s linear sweeps solve each policy's evaluation: until a sweep
+/// changes no value by more than this fraction of the last reference sweep's change (0.03 and
+/// 0.3 took as long or longer on parking; an exact solve leaves as many reference sweeps).
+const MPI_INNER: f64 = 0.1;
 
-/// The lowest exponent [`exp_lanes`] takes: `exp(-87)` is still a normal f32.
-const EXP_FLOOR: f32 = -87.0;
+/// Past differences [`Solver::Fast`]'s visitation solve extrapolates from (3 to 10 needed 35
+/// to 27 sweeps on parking, against 120-160 plain).
+const ANDERSON_DEPTH: usize = 6;
 
-/// `exp(x)` for eight `x` in `[-87, 0]`, to about 2 f32 ulps, as `2^n * p(f)` with `n` the
-/// nearest integer to `x / ln 2` and `p` the degree-6 Taylor polynomial of `exp` on
-/// `|f| <= ln 2 / 2`: branch-free and without libm, so the loop compiles to SIMD.
-#[inline]
-fn exp_lanes(x: [f32; 8]) -> [f32; 8] {
-    // Adding and subtracting 1.5 * 2^23 rounds to the nearest integer (|x / ln 2| < 2^22).
-    const ROUND: f32 = 12_582_912.0;
-    std::array::from_fn(|i| {
-        let y = x[i] * std::f32::consts::LOG2_E;
-        let n = (y + ROUND) - ROUND;
-        let f = (y - n) * std::f32::consts::LN_2;
-        let p = 1.0
-            + f * (1.0
-                + f * (0.5
-                    + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0))))));
-        // 2^n for n in [-126, 0] as an f32's exponent bits.
-        p * f32::from_bits(((n as i32 + 127) as u32) << 23)
-    })
+/// [`Solver::Fast`]'s linearised soft Bellman equations in sweep order: the state at place
+/// `i` of the order has `V = cst[i] + sum_j coef[j] w[col[j]]` over `j` in `off[i]..off[i + 1]`,
+/// `w` the values by place (contiguous, so the linear sweeps read memory in order).
+#[derive(Debug, Clone, Default)]
+struct Linear {
+    off: Vec<u32>,
+    col: Vec<u32>,
+    coef: Vec<f64>,
+    cst: Vec<f64>,
+    /// Place of each state in the order.
+    pos: Vec<u32>,
+    /// The values by place, during the linear sweeps.
+    w: Vec<f64>,
+}
+
+impl Linear {
+    /// One Gauss-Seidel pass over the places (or in reverse); returns the largest change.
+    fn sweep(&self, w: &mut [f64], forward: bool) -> f64 {
+        let n = w.len();
+        let mut delta: f64 = 0.0;
+        for k in 0..n {
+            let i = if forward { k } else { n - 1 - k };
+            let (lo, hi) = (self.off[i] as usize, self.off[i + 1] as usize);
+            let mut new = self.cst[i];
+            for (&c, &j) in self.coef[lo..hi].iter().zip(&self.col[lo..hi]) {
+                new += c * w[j as usize];
+            }
+            let d = (new - w[i]).abs();
+            if d > delta {
+                delta = d;
+            }
+            w[i] = new;
+        }
+        delta
+    }
 }
 
 /// One-shot soft value iteration from `V = 0` (see [`SoftPlanner`] for the warm-started form).

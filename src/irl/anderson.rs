@@ -1,0 +1,209 @@
+//! Anderson acceleration of Gauss-Seidel sweeps for the linear systems of the planner.
+
+/// Anderson acceleration (type II, Walker and Ni 2011) of a fixed-point map `x -> g(x)`, here
+/// a forward and a backward Gauss-Seidel sweep: the next input is the output minus the
+/// combination of the last `depth` output differences whose residual differences best cancel
+/// the current residual `g(x) - x` (least squares). On a linear map this is GMRES in disguise,
+/// so slowly decaying modes that take plain sweeps hundreds of passes are gone in tens.
+#[derive(Debug, Clone)]
+pub(crate) struct Anderson {
+    depth: usize,
+    /// Residual differences `f_k - f_{k-1}` and output differences, ring buffers of `depth`.
+    df: Vec<Vec<f64>>,
+    dg: Vec<Vec<f64>>,
+    /// `df_i . df_j`, kept up to date one new column at a time.
+    gram: Vec<Vec<f64>>,
+    head: usize,
+    len: usize,
+    f: Vec<f64>,
+    f_prev: Vec<f64>,
+    g_prev: Vec<f64>,
+    have_prev: bool,
+}
+
+impl Anderson {
+    /// An accelerator for vectors of length `n` remembering `depth` (at least 1) differences.
+    pub(crate) fn new(depth: usize, n: usize) -> Self {
+        let depth = depth.max(1);
+        Anderson {
+            depth,
+            df: vec![vec![0.0; n]; depth],
+            dg: vec![vec![0.0; n]; depth],
+            gram: vec![vec![0.0; depth]; depth],
+            head: 0,
+            len: 0,
+            f: vec![0.0; n],
+            f_prev: vec![0.0; n],
+            g_prev: vec![0.0; n],
+            have_prev: false,
+        }
+    }
+
+    /// Forget the history (the map changed).
+    pub(crate) fn reset(&mut self) {
+        (self.head, self.len, self.have_prev) = (0, 0, false);
+    }
+
+    /// Sweep `x` in place (`sweep(x, first_of_pair)` returns the largest change it made),
+    /// extrapolating after each pair, until a sweep changes nothing by more than `tol`, a
+    /// change is not finite, or `max_sweeps` sweeps are done; returns the sweeps made. The
+    /// stopping rule is the plain sweeps', applied to a plain sweep: the result is as close
+    /// to the fixed point as theirs.
+    pub(crate) fn solve(
+        &mut self,
+        x: &mut [f64],
+        tol: f64,
+        max_sweeps: usize,
+        mut sweep: impl FnMut(&mut [f64], bool) -> f64,
+    ) -> usize {
+        let mut input = x.to_vec();
+        let mut sweeps = 0;
+        while sweeps < max_sweeps {
+            input.copy_from_slice(x);
+            for first in [true, false] {
+                let change = sweep(x, first);
+                sweeps += 1;
+                if change <= tol || !change.is_finite() || sweeps >= max_sweeps {
+                    return sweeps;
+                }
+            }
+            self.extrapolate(&input, x);
+        }
+        sweeps
+    }
+
+    /// Given the map's input `x` and output `g`, replace `g` by the accelerated next input.
+    fn extrapolate(&mut self, x: &[f64], g: &mut [f64]) {
+        for ((f, &gi), &xi) in self.f.iter_mut().zip(g.iter()).zip(x) {
+            *f = gi - xi;
+        }
+        if self.have_prev {
+            let h = self.head;
+            for (((df, dg), (&f, &fp)), (&gi, &gp)) in self.df[h]
+                .iter_mut()
+                .zip(self.dg[h].iter_mut())
+                .zip(self.f.iter().zip(&self.f_prev))
+                .zip(g.iter().zip(&self.g_prev))
+            {
+                *df = f - fp;
+                *dg = gi - gp;
+            }
+            self.len = (self.len + 1).min(self.depth);
+            for j in 0..self.len {
+                let d = dot(&self.df[h], &self.df[j]);
+                self.gram[h][j] = d;
+                self.gram[j][h] = d;
+            }
+            self.head = (h + 1) % self.depth;
+        }
+        self.f_prev.copy_from_slice(&self.f);
+        self.g_prev.copy_from_slice(g);
+        self.have_prev = true;
+        let k = self.len;
+        if k == 0 {
+            return;
+        }
+        // The normal equations, lightly regularised so that nearly parallel columns stay solvable.
+        let trace: f64 = (0..k).map(|j| self.gram[j][j]).sum();
+        let mut a = vec![vec![0.0; k + 1]; k];
+        for (i, row) in a.iter_mut().enumerate() {
+            row[..k].copy_from_slice(&self.gram[i][..k]);
+            row[i] += 1e-12 * trace + f64::MIN_POSITIVE;
+            row[k] = dot(&self.df[i], &self.f);
+        }
+        let Some(theta) = solve_small(a) else {
+            return; // the plain sweep's output stands
+        };
+        for (t, dg) in theta.iter().zip(&self.dg) {
+            for (gi, &d) in g.iter_mut().zip(dg) {
+                *gi -= t * d;
+            }
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Gaussian elimination with partial pivoting on an augmented `k x (k + 1)` system; `None`
+/// if it is singular or anything is not finite.
+fn solve_small(mut a: Vec<Vec<f64>>) -> Option<Vec<f64>> {
+    let k = a.len();
+    for c in 0..k {
+        let p = (c..k).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c] == 0.0 || !a[p][c].is_finite() {
+            return None;
+        }
+        a.swap(c, p);
+        let (top, rest) = a.split_at_mut(c + 1);
+        let pivot = &top[c];
+        for row in rest {
+            let f = row[c] / pivot[c];
+            for (x, &p) in row[c..].iter_mut().zip(&pivot[c..]) {
+                *x -= f * p;
+            }
+        }
+    }
+    let mut x = vec![0.0; k];
+    for r in (0..k).rev() {
+        let mut v = a[r][k];
+        for j in r + 1..k {
+            v -= a[r][j] * x[j];
+        }
+        x[r] = v / a[r][r];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn anderson_solves_a_slow_linear_fixed_point_in_far_fewer_sweeps() {
+        // x = 0.99 * (average of the neighbours on a ring) + b: plain Jacobi-like sweeps
+        // contract by about 0.99 per sweep; the accelerated solve must reach the same point.
+        let n = 64;
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7) % 5) as f64 - 2.0).collect();
+        let sweep = |x: &mut [f64], _: bool| {
+            let old = x.to_vec();
+            let mut change: f64 = 0.0;
+            for i in 0..n {
+                let new = 0.99 * 0.5 * (old[(i + n - 1) % n] + old[(i + 1) % n]) + b[i];
+                change = change.max((new - x[i]).abs());
+                x[i] = new;
+            }
+            change
+        };
+        let mut plain = vec![0.0; n];
+        let mut plain_sweeps = 0;
+        while plain_sweeps < 100_000 {
+            plain_sweeps += 1;
+            if sweep(&mut plain, true) <= 1e-12 {
+                break;
+            }
+        }
+        let mut fast = vec![0.0; n];
+        let fast_sweeps = Anderson::new(6, n).solve(&mut fast, 1e-12, 100_000, sweep);
+        let gap = plain
+            .iter()
+            .zip(&fast)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(gap < 1e-8, "gap {gap:e}");
+        assert!(
+            fast_sweeps * 5 < plain_sweeps,
+            "{fast_sweeps} against {plain_sweeps}"
+        );
+    }
+
+    #[test]
+    fn a_singular_system_is_refused() {
+        assert_eq!(
+            solve_small(vec![vec![0.0, 0.0, 1.0], vec![0.0, 0.0, 1.0]]),
+            None
+        );
+        assert_eq!(solve_small(vec![vec![2.0, 4.0]]), Some(vec![2.0]));
+    }
+}
