@@ -298,11 +298,13 @@ impl SoftPlanner {
     /// A reference sweep ([`Self::linearising_sweep`]) also records each state's equation
     /// under the soft policy of the values it read, `V(s) = r(s) + H(pi_s) + gamma sum pi V(s')`
     /// (soft policy evaluation, which is the soft Bellman equation's Newton linearisation);
-    /// linear Gauss-Seidel sweeps then solve those until one changes no value by more than a
-    /// tenth of the reference sweep's change (a fifth of a plain sweep's cost each: five
-    /// multiply-adds instead of five `exp`, one `ln` and a division). On parking the slow
-    /// modes that make the reference take ~110 sweeps are the linear ones, so nearly all of
-    /// them become linear sweeps and 6-12 reference sweeps remain.
+    /// linear Gauss-Seidel sweeps, laid out in sweep order and Anderson-accelerated, then solve
+    /// those until one changes no value by more than a tenth of the reference sweep's change
+    /// (each a fraction of a plain sweep's cost: five multiply-adds instead of five `exp`, one
+    /// `ln` and a division). On parking the slow modes that make the reference take ~110
+    /// sweeps are the linear ones: a warm solve keeps 7-12 sweeps with exponentials and some
+    /// 40-70 linear ones (plain linear sweeps needed ~115; Anderson on the nonlinear sweeps
+    /// alone, measured first, only halved the sweeps and was erratic).
     ///
     /// The linear sweeps only choose where the next reference sweep starts; the run ends at
     /// the first reference sweep that changes no value by more than `vi_tol`, so the values
