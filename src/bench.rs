@@ -241,6 +241,15 @@ pub fn bench_tabular(
     Ok(lines)
 }
 
+/// The training-step line's name: the net, and the solver when it is not the reference.
+fn step_label(net: NetKind, solver: Solver) -> String {
+    if solver.is_reference() {
+        format!("IRLFF training step, {}", net.name())
+    } else {
+        format!("IRLFF training step, {}, fast solver", net.name())
+    }
+}
+
 /// Full IRLFF training steps on `world` with `net` (any [`NetKind`], `tabular` included): one
 /// expert demonstration and one failure (the start's first few greedy steps), median per step
 /// and the net / tabular split. The learning rate is the map's, else the net's own
@@ -283,7 +292,7 @@ pub fn bench_train_step(
     steady.sort();
     let median = steady.get(steady.len() / 2).copied().unwrap_or_default();
     let share = us(net_t) / (us(net_t) + us(tab_t)).max(1e-9);
-    Ok(BenchLine::new(world, format!("IRLFF training step, {}", net.name()), median, steady.len(), format!(
+    Ok(BenchLine::new(world, step_label(net, cfg.planner.solver), median, steady.len(), format!(
             "net {:.0}% ({:.0} us/step) / tabular {:.0}% of the time; {:.1} VI sweeps/step; build {:.0} ms",
             100.0 * share,
             us(net_t) / totals.len().max(1) as f64,

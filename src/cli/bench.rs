@@ -10,6 +10,7 @@ use hiirl::bench::{
 };
 use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
+use hiirl::irl::soft_vi::Solver;
 use hiirl::threads::{choose, cores, Use};
 use hiirl::world::map_file::load_world;
 use std::path::PathBuf;
@@ -34,6 +35,10 @@ pub struct BenchArgs {
     /// Threads for candle's kernels (default: every core, or HIIRL_THREADS).
     #[arg(long, value_parser = ranged::<usize>(1, THREADS_MAX))]
     threads: Option<usize>,
+    /// The soft value iteration the training steps use (`fast` is the opt-in solver; the
+    /// soft-VI lines time both either way).
+    #[arg(long, value_enum)]
+    solver: Option<Solver>,
     /// Print the figures as JSON.
     #[arg(long)]
     json: bool,
@@ -68,7 +73,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
 
 /// Every figure, printed map by map unless the output is JSON.
 fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
-    let cfg = TrainConfig::default();
+    let mut cfg = TrainConfig::default();
+    if let Some(solver) = args.solver {
+        cfg.planner.solver = solver;
+    }
     let mut lines = Vec::new();
     for path in &args.maps {
         let world = load_world(path)?;
