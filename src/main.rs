@@ -15,6 +15,23 @@ use std::process::ExitCode;
 #[global_allocator]
 static GLOBAL: MiMalloc = MiMalloc;
 
+/// mimalloc's `mi_option_purge_delay` in the v3 sources libmimalloc-sys builds (the crate's own
+/// constants follow an older numbering; `tests::the_purge_delay_option_has_its_index` checks it).
+#[cfg(not(feature = "system-alloc"))]
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// Keep freed memory for reuse instead of returning it to the system a second later (mimalloc's
+/// default): a state-cnn step on the parking lot frees and reallocates gigabytes of tensors, and
+/// with the default each reallocation faults and zeroes its pages again (a third of the step's
+/// CPU time went to the kernel). `MIMALLOC_PURGE_DELAY` in the environment still wins.
+#[cfg(not(feature = "system-alloc"))]
+fn keep_freed_memory() {
+    if std::env::var_os("MIMALLOC_PURGE_DELAY").is_none() {
+        // SAFETY: sets one option's value; mimalloc reads its options atomically.
+        unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1) };
+    }
+}
+
 /// Exit code for a map file that cannot be loaded.
 const EXIT_BAD_MAP: u8 = 2;
 
@@ -74,6 +91,8 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    #[cfg(not(feature = "system-alloc"))]
+    keep_freed_memory();
     let cli = Cli::parse();
     // Before any other thread exists: candle's pools read these once.
     hiirl::threads::set_process_threads(threads_for(&cli.command));
@@ -87,6 +106,28 @@ fn main() -> ExitCode {
                 eprintln!("error: {err:#}");
                 ExitCode::FAILURE
             }
+        }
+    }
+}
+
+#[cfg(all(test, not(feature = "system-alloc")))]
+mod tests {
+    use super::*;
+
+    /// The index names the purge delay: its default (src/options.c of mimalloc v3) is 1000 ms,
+    /// and it takes -1.
+    #[test]
+    fn the_purge_delay_option_has_its_index() {
+        use libmimalloc_sys::{mi_option_get, mi_option_set};
+        if std::env::var_os("MIMALLOC_PURGE_DELAY").is_some() {
+            return;
+        }
+        // SAFETY: reads and sets one option; nothing else in this test binary sets it.
+        unsafe {
+            assert_eq!(mi_option_get(MI_OPTION_PURGE_DELAY), 1000);
+            mi_option_set(MI_OPTION_PURGE_DELAY, -1);
+            assert_eq!(mi_option_get(MI_OPTION_PURGE_DELAY), -1);
+            mi_option_set(MI_OPTION_PURGE_DELAY, 1000);
         }
     }
 }
