@@ -73,16 +73,19 @@ pub fn run(args: BenchArgs) -> Result<()> {
 
 /// Every figure, printed map by map unless the output is JSON.
 fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
-    let mut cfg = TrainConfig::default();
+    // The soft-VI lines compare both solvers on the reference's own configuration; `--solver`
+    // is for the training steps.
+    let cfg = TrainConfig::default();
+    let mut step_cfg = cfg;
     if let Some(solver) = args.solver {
-        cfg.planner.solver = solver;
+        step_cfg.planner.solver = solver;
     }
     let mut lines = Vec::new();
     for path in &args.maps {
         let world = load_world(path)?;
         let mut found = bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
         for &kind in &args.nets {
-            found.push(bench_train_step(&world, kind, &cfg, args.steps)?);
+            found.push(bench_train_step(&world, kind, &step_cfg, args.steps)?);
             if kind == NetKind::StateCnn {
                 found.extend(bench_state_cnn_forms(&world, args.steps)?);
             }
