@@ -26,15 +26,7 @@ fn rel_err(got: &[f64], want: &[f64]) -> f64 {
 fn perturbed_net(w: &World, seed: u64) -> StateCnn {
     let net = StateCnn::new(w, NetShape::default(), &Device::Cpu).unwrap();
     net.params().init(seed).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    for (_, var) in sorted_vars(net.params().varmap()) {
-        let t = var.as_tensor();
-        let noise: Vec<f32> = (0..t.elem_count())
-            .map(|_| rng.random_range(-0.2f32..0.2))
-            .collect();
-        let noise = Tensor::from_vec(noise, t.dims(), t.device()).unwrap();
-        var.set(&(t + noise).unwrap()).unwrap();
-    }
+    support::perturb_weights(net.params(), seed);
     net
 }
 

@@ -1,4 +1,5 @@
-//! Helpers shared by the integration tests: the bundled maps and the fuzz budget.
+//! Helpers shared by the integration tests: the bundled maps, the fuzz budget and perturbed
+//! reward-net weights.
 
 #![allow(dead_code)] // each test file uses only some of these
 
@@ -37,4 +38,19 @@ pub fn assert_ok(out: &std::process::Output) {
 pub fn results_json(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("results.json")).unwrap();
     serde_json::from_str(&text).unwrap()
+}
+
+/// Move every weight of `params` (batch-norm scales and shifts included) off its value by
+/// seeded noise in [-0.2, 0.2), so no layer sits at a special point such as `beta = 0`.
+pub fn perturb_weights(params: &hiirl::irl::net::layers::Params, seed: u64) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    for (_, var) in hiirl::irl::net::sorted_vars(params.varmap()) {
+        let t = var.as_tensor();
+        let noise: Vec<f32> = (0..t.elem_count())
+            .map(|_| rng.random_range(-0.2f32..0.2))
+            .collect();
+        let noise = candle_core::Tensor::from_vec(noise, t.dims(), t.device()).unwrap();
+        var.set(&(t + noise).unwrap()).unwrap();
+    }
 }
