@@ -1,10 +1,10 @@
 //! The fast map-fcn forward (channels-last gather + matmul) against its reference form
 //! (candle's `conv2d` layers): same rewards, FC1 features and parameter gradients on the maps.
 
-use crate::support;
+use crate::support::{self, Computed};
 use candle_core::{Device, Tensor};
 use hiirl::irl::net::map_fcn::MapFcn;
-use hiirl::irl::net::{sorted_vars, to_f64, NetOutput, NetShape, RewardNet};
+use hiirl::irl::net::{to_f64, NetOutput, NetShape, RewardNet};
 use hiirl::world::World;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -20,14 +20,7 @@ fn net(w: &World, seed: u64, perturb: bool) -> MapFcn {
     net
 }
 
-/// What one form computed: rewards, FC1 features and every parameter's gradient (sorted by
-/// name) of `sum_s r(s) a(s) + sum_{s,j} fc1(s, j) b(s, j)` for seeded `a`, `b`.
-struct Computed {
-    reward: Vec<f64>,
-    fc1: Vec<f64>,
-    grads: Vec<(String, Vec<f64>)>,
-}
-
+/// What `out` gives for `sum_s r(s) a(s) + sum_{s,j} fc1(s, j) b(s, j)` with seeded `a`, `b`.
 fn computed(net: &MapFcn, out: NetOutput, seed: u64) -> Computed {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut vector = |t: &Tensor| {
@@ -40,21 +33,7 @@ fn computed(net: &MapFcn, out: NetOutput, seed: u64) -> Computed {
     let loss = ((&out.reward * &a).unwrap().sum_all().unwrap()
         + (&out.fc1 * &b).unwrap().sum_all().unwrap())
     .unwrap();
-    let grads = loss.backward().unwrap();
-    let grads = sorted_vars(net.params().varmap())
-        .into_iter()
-        .map(|(name, var)| {
-            let grad = grads
-                .get(var.as_tensor())
-                .unwrap_or_else(|| panic!("no gradient for {name}"));
-            (name, to_f64(grad).unwrap())
-        })
-        .collect();
-    Computed {
-        reward: to_f64(&out.reward).unwrap(),
-        fc1: to_f64(&out.fc1).unwrap(),
-        grads,
-    }
+    support::computed(net.params(), &out, &loss)
 }
 
 fn max_abs(a: &[f64]) -> f64 {
@@ -125,28 +104,25 @@ fn assert_matches(name: &str, seed: u64, perturb: bool) {
     );
 }
 
+/// The maps both forms are compared on: the grids, a terrain map and the parking lot.
+const MAPS: [&str; 5] = [
+    "grid12.ron",
+    "grid16.ron",
+    "grid32.ron",
+    "terrain16.ron",
+    "parking.ron",
+];
+
 #[test]
 fn fast_forward_matches_the_reference_with_initial_weights() {
-    for name in [
-        "grid12.ron",
-        "grid16.ron",
-        "grid32.ron",
-        "terrain16.ron",
-        "parking.ron",
-    ] {
+    for name in MAPS {
         assert_matches(name, 7, false);
     }
 }
 
 #[test]
 fn fast_forward_matches_the_reference_with_perturbed_weights() {
-    for name in [
-        "grid12.ron",
-        "grid16.ron",
-        "grid32.ron",
-        "terrain16.ron",
-        "parking.ron",
-    ] {
+    for name in MAPS {
         assert_matches(name, 11, true);
     }
 }

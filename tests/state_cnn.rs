@@ -1,10 +1,10 @@
 //! The windowed per-state CNN against its reference form (every state's full image as a batch):
 //! same rewards, FC1 features and parameter gradients on every bundled map.
 
-use crate::support;
+use crate::support::{self, Computed};
 use candle_core::{DType, Device, Tensor};
 use hiirl::irl::net::state_cnn::StateCnn;
-use hiirl::irl::net::{sorted_vars, to_f64, NetOutput, NetShape, RewardNet};
+use hiirl::irl::net::{NetOutput, NetShape, RewardNet};
 use hiirl::world::map_file::parse_world;
 use hiirl::world::World;
 use rand::{Rng, SeedableRng};
@@ -30,39 +30,14 @@ fn perturbed_net(w: &World, seed: u64) -> StateCnn {
     net
 }
 
-/// What one form computed: rewards, FC1 features and every parameter's gradient (sorted by
-/// name) for the loss `sum_s r(s) g(s)`, the form IRLFF differentiates.
-struct Computed {
-    reward: Vec<f64>,
-    fc1: Vec<f64>,
-    grads: Vec<(String, Vec<f64>)>,
-}
-
+/// What `out` gives for the loss `sum_s r(s) g(s)`, the form IRLFF differentiates.
 fn computed(net: &StateCnn, out: NetOutput, g: &[f64]) -> Computed {
     let g = Tensor::new(g, &Device::Cpu)
         .unwrap()
         .to_dtype(out.reward.dtype())
         .unwrap();
-    let grads = (&out.reward * &g)
-        .unwrap()
-        .sum_all()
-        .unwrap()
-        .backward()
-        .unwrap();
-    let grads = sorted_vars(net.params().varmap())
-        .into_iter()
-        .map(|(name, var)| {
-            let grad = grads
-                .get(var.as_tensor())
-                .unwrap_or_else(|| panic!("no gradient for {name}"));
-            (name, to_f64(grad).unwrap())
-        })
-        .collect();
-    Computed {
-        reward: to_f64(&out.reward).unwrap(),
-        fc1: to_f64(&out.fc1).unwrap(),
-        grads,
-    }
+    let loss = (&out.reward * &g).unwrap().sum_all().unwrap();
+    support::computed(net.params(), &out, &loss)
 }
 
 /// The largest differences of `a` from `b`: reward and FC1 each over `max(1, max |b|)`, the

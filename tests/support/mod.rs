@@ -54,3 +54,35 @@ pub fn perturb_weights(params: &hiirl::irl::net::layers::Params, seed: u64) {
         var.set(&(t + noise).unwrap()).unwrap();
     }
 }
+
+/// What one form of a reward net computed: rewards, FC1 features and every parameter's gradient
+/// of a scalar loss, sorted by variable name.
+pub struct Computed {
+    pub reward: Vec<f64>,
+    pub fc1: Vec<f64>,
+    pub grads: Vec<(String, Vec<f64>)>,
+}
+
+/// [`Computed`] for `out` of the net whose variables are `params`, by back-propagating `loss`.
+pub fn computed(
+    params: &hiirl::irl::net::layers::Params,
+    out: &hiirl::irl::net::NetOutput,
+    loss: &candle_core::Tensor,
+) -> Computed {
+    use hiirl::irl::net::to_f64;
+    let grads = loss.backward().unwrap();
+    let grads = hiirl::irl::net::sorted_vars(params.varmap())
+        .into_iter()
+        .map(|(name, var)| {
+            let grad = grads
+                .get(var.as_tensor())
+                .unwrap_or_else(|| panic!("no gradient for {name}"));
+            (name, to_f64(grad).unwrap())
+        })
+        .collect();
+    Computed {
+        reward: to_f64(&out.reward).unwrap(),
+        fc1: to_f64(&out.fc1).unwrap(),
+        grads,
+    }
+}
