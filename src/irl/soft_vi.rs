@@ -278,9 +278,7 @@ impl SoftPlanner {
                 }
                 let new = self.newton_backup(s, reward[s]);
                 let d = (new - self.v[s]).abs();
-                if d > delta {
-                    delta = d;
-                }
+                delta = larger_change(delta, d);
                 self.v[s] = new;
             }
             sweeps += 1;
@@ -438,9 +436,7 @@ impl SoftPlanner {
             }
             lin.cst[i] = (reward[s] + ln_sum - gamma * spread / sum) / stay;
             let d = (new - x).abs();
-            if d > delta {
-                delta = d;
-            }
+            delta = larger_change(delta, d);
             self.v[s] = new;
         }
         delta
@@ -489,9 +485,7 @@ impl SoftPlanner {
                 }
                 let new = (p0[s] + gamma * inflow) * keep[s];
                 let change = (new - d[s]).abs();
-                if change > delta {
-                    delta = change;
-                }
+                delta = larger_change(delta, change);
                 d[s] = new;
             }
             delta
@@ -622,9 +616,7 @@ impl Linear {
                 new += c * w[j as usize];
             }
             let d = (new - w[i]).abs();
-            if d > delta {
-                delta = d;
-            }
+            delta = larger_change(delta, d);
             w[i] = new;
         }
         delta
@@ -634,4 +626,28 @@ impl Linear {
 /// One-shot soft value iteration from `V = 0` (see [`SoftPlanner`] for the warm-started form).
 pub fn soft_value_iteration(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan {
     SoftPlanner::new(mdp, *cfg).plan(mdp, reward)
+}
+
+/// The larger of a sweep's change so far and one more, a NaN counting as the largest: a sweep
+/// that produced a NaN must never look converged (`d > delta` alone ignores it).
+fn larger_change(delta: f64, d: f64) -> f64 {
+    if d.is_nan() || d > delta {
+        d
+    } else {
+        delta
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::larger_change;
+
+    #[test]
+    fn a_nan_change_is_the_largest_so_the_sweep_is_not_converged() {
+        assert_eq!(larger_change(1.0, 0.5), 1.0);
+        assert_eq!(larger_change(0.5, 1.0), 1.0);
+        assert!(larger_change(1.0, f64::NAN).is_nan());
+        // Once NaN, it stays: a later finite change does not hide it.
+        assert!(larger_change(f64::NAN, 2.0).is_nan());
+    }
 }

@@ -52,25 +52,43 @@ impl InputForwarder {
     }
 }
 
-/// How long dropping the forwarder waits for its thread (it looks at the stop flag every [`POLL`]).
+/// How long dropping the forwarder waits for its thread on a terminal that hung up (it looks at
+/// the stop flag every [`POLL`]).
 const STOP_WAIT: Duration = Duration::from_secs(1);
 
 impl Drop for InputForwarder {
-    /// Stop the thread and wait for it, but not for ever: a terminal that hangs up between the
-    /// thread's `poll(2)` and crossterm's read leaves crossterm spinning on end of file, and the
-    /// session must still save and end. Such a thread is left behind; the process exit ends it.
+    /// Stop the thread and wait for it, so nothing reads the terminal afterwards (a cooked
+    /// prompt may follow). One exception: a terminal that hangs up between the thread's
+    /// `poll(2)` and crossterm's read leaves crossterm spinning on end of file for ever, and the
+    /// session must still save and end; once the terminal has hung up, the thread is waited for
+    /// [`STOP_WAIT`] and then left behind (it reads nothing more; the process exit ends it).
     fn drop(&mut self) {
         self.stop.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {
-            let until = Instant::now() + STOP_WAIT;
-            while !t.is_finished() && Instant::now() < until {
+            let started = Instant::now();
+            while !t.is_finished() {
+                if started.elapsed() >= STOP_WAIT && terminal_hung_up() {
+                    return;
+                }
                 std::thread::sleep(Duration::from_millis(5));
             }
-            if t.is_finished() {
-                let _ = t.join();
-            }
+            let _ = t.join();
         }
     }
+}
+
+/// Whether stdin is a terminal that hung up, asked without crossterm (whose lock the spinning
+/// thread may hold).
+fn terminal_hung_up() -> bool {
+    #[cfg(unix)]
+    if super::terminal::stdin_is_terminal() {
+        use std::os::fd::AsRawFd;
+        return matches!(
+            super::terminal::wait_fd(std::io::stdin().as_raw_fd(), Duration::ZERO),
+            Ok(Wait::HungUp)
+        );
+    }
+    false
 }
 
 /// Send every terminal event until told to stop, the channel closes or the terminal hangs up.
