@@ -216,14 +216,7 @@ fn assert_same_world(a: &World, b: &World, what: &str) {
 #[test]
 fn bundled_maps_saved_unchanged_load_to_the_same_world() {
     let dir = tempfile::tempdir().expect("temp dir");
-    for name in [
-        "grid12",
-        "grid16",
-        "grid32",
-        "terrain16",
-        "terrain32",
-        "parking",
-    ] {
+    for name in crate::support::BUNDLED {
         let original = format!("maps/{name}.ron");
         let copy = dir.path().join(format!("{name}.ron"));
         std::fs::copy(&original, &copy).expect("copy");

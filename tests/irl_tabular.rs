@@ -3,7 +3,7 @@
 use crate::support;
 use hiirl::irl::demos::{log_likelihood, DemoStats};
 use hiirl::irl::linear::reward_gradient;
-use hiirl::irl::soft_vi::{SoftPlanner, Solver};
+use hiirl::irl::soft_vi::{SoftPlan, SoftPlanner, Solver};
 use hiirl::irl::{soft_value_iteration, state_visitation, PlannerConfig};
 use hiirl::world::{Mdp, Trajectory, N_ACTIONS};
 use rand::{Rng, SeedableRng};
@@ -123,6 +123,24 @@ fn visitation_mass_matches_the_horizon() {
     }
 }
 
+/// `|V(s) - r(s) - log sum_a exp(gamma V(next(s, a)))|`: how far `plan` is from the soft Bellman
+/// equation at `s`.
+fn bellman_residual(
+    mdp: &Mdp,
+    cfg: &PlannerConfig,
+    plan: &SoftPlan,
+    reward: &[f64],
+    s: usize,
+) -> f64 {
+    let lse: f64 = mdp
+        .successors(s as u32)
+        .iter()
+        .map(|&t| (cfg.gamma * plan.v[t as usize]).exp())
+        .sum::<f64>()
+        .ln();
+    (plan.v[s] - reward[s] - lse).abs()
+}
+
 #[test]
 fn policy_rows_are_distributions_and_satisfy_the_soft_bellman_equation() {
     let mdp = tiny_mdp(8, 5);
@@ -130,16 +148,10 @@ fn policy_rows_are_distributions_and_satisfy_the_soft_bellman_equation() {
     let reward: Vec<f64> = (0..8).map(|i| (i as f64 * 0.7).sin()).collect();
     let plan = soft_value_iteration(&mdp, &reward, &cfg);
     assert!(plan.converged);
-    for (s, &r) in reward.iter().enumerate() {
+    for s in 0..reward.len() {
         let p = plan.action_probs(s as u32);
         assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
-        let lse: f64 = mdp
-            .successors(s as u32)
-            .iter()
-            .map(|&t| (cfg.gamma * plan.v[t as usize]).exp())
-            .sum::<f64>()
-            .ln();
-        assert!((plan.v[s] - r - lse).abs() < 1e-10);
+        assert!(bellman_residual(&mdp, &cfg, &plan, &reward, s) < 1e-10);
     }
 }
 
@@ -345,17 +357,14 @@ fn the_fast_solver_passes_the_reference_checks_on_random_mdps() {
             policy_gap(&plan.policy, &want.policy) <= 1e-6,
             "seed {seed}"
         );
-        for (s, &r) in reward.iter().enumerate() {
+        for s in 0..reward.len() {
             if cfg.absorbing_goals && mdp.is_goal(s as u32) {
                 continue;
             }
-            let lse: f64 = mdp
-                .successors(s as u32)
-                .iter()
-                .map(|&t| (cfg.gamma * plan.v[t as usize]).exp())
-                .sum::<f64>()
-                .ln();
-            assert!((plan.v[s] - r - lse).abs() < 1e-6, "seed {seed} state {s}");
+            assert!(
+                bellman_residual(&mdp, &cfg, &plan, &reward, s) < 1e-6,
+                "seed {seed} state {s}"
+            );
         }
     }
     let mdp = tiny_mdp(6, 2);

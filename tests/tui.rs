@@ -777,14 +777,7 @@ fn worker_panic_is_reported_not_fatal() {
 #[test]
 #[ignore = "a benchmark; run it in release"]
 fn render_benchmark() {
-    for name in [
-        "grid12",
-        "grid16",
-        "grid32",
-        "terrain16",
-        "terrain32",
-        "parking",
-    ] {
+    for name in crate::support::BUNDLED {
         let w = world(name);
         for (cols, rows) in [(80, 24), (120, 45), (200, 60)] {
             let t = hiirl::tui::bench_render(&w, cols, rows);

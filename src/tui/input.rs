@@ -4,7 +4,7 @@
 
 use super::event::Event;
 use super::signals::SIGHUP;
-use super::terminal::{wait_input, Wait};
+use super::terminal::{hung_up, wait_input, Wait};
 use ratatui::crossterm::event as ct;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
@@ -67,7 +67,7 @@ impl Drop for InputForwarder {
         if let Some(t) = self.thread.take() {
             let started = Instant::now();
             while !t.is_finished() {
-                if started.elapsed() >= STOP_WAIT && terminal_hung_up() {
+                if started.elapsed() >= STOP_WAIT && hung_up() {
                     return;
                 }
                 std::thread::sleep(Duration::from_millis(5));
@@ -75,20 +75,6 @@ impl Drop for InputForwarder {
             let _ = t.join();
         }
     }
-}
-
-/// Whether stdin is a terminal that hung up, asked without crossterm (whose lock the spinning
-/// thread may hold).
-fn terminal_hung_up() -> bool {
-    #[cfg(unix)]
-    if super::terminal::stdin_is_terminal() {
-        use std::os::fd::AsRawFd;
-        return matches!(
-            super::terminal::wait_fd(std::io::stdin().as_raw_fd(), Duration::ZERO),
-            Ok(Wait::HungUp)
-        );
-    }
-    false
 }
 
 /// Send every terminal event until told to stop, the channel closes or the terminal hangs up.

@@ -472,37 +472,49 @@ fn event_loop(
             terminal.draw(|f| f.render_widget(&*app, f.area()))?;
         }
         let wait = TICK.saturating_sub(last_tick.elapsed());
-        match rx.recv_timeout(wait) {
-            Ok(ev) => {
-                // Then everything else already queued (progress can come faster than frames),
-                // but nothing after a quit (a paste ending in Ctrl-C must not change the save).
-                let mut next = Some(ev);
-                while let Some(ev) = next {
-                    redraw |= !matches!(ev, Event::Worker(_));
-                    *in_flight &= !ends_round(&ev);
-                    pending.extend(app.update(ev));
-                    next = if app.should_quit() {
-                        None
-                    } else {
-                        rx.try_recv().ok()
-                    };
-                }
-            }
-            Err(RecvTimeoutError::Timeout) => {}
-            Err(RecvTimeoutError::Disconnected) => {
-                return Err(TuiError::Io(std::io::Error::other(
-                    "the event channel closed",
-                )))
-            }
-        }
-        if let Some(e) = input.take_error() {
-            return Err(TuiError::Io(e));
-        }
+        // Then everything else already queued (progress can come faster than frames), but
+        // nothing after a quit (a paste ending in Ctrl-C must not change the save).
+        pump(rx, wait, input, |ev| {
+            redraw |= !matches!(ev, Event::Worker(_));
+            *in_flight &= !ends_round(&ev);
+            pending.extend(app.update(ev));
+            app.should_quit()
+        })?;
         if last_tick.elapsed() >= TICK {
             last_tick = Instant::now();
             redraw = true;
             pending.extend(app.update(Event::Tick));
         }
+    }
+}
+
+/// Wait up to `wait` for the UI's next event, then give it and every event already queued to
+/// `handle`, which says whether to stop taking more (after a quit nothing more may change what is
+/// saved). A closed channel, or a failed read of the terminal, is an error. Teach and the editor
+/// both loop on it.
+fn pump(
+    rx: &Receiver<Event>,
+    wait: Duration,
+    input: &input::InputForwarder,
+    mut handle: impl FnMut(Event) -> bool,
+) -> Result<(), TuiError> {
+    match rx.recv_timeout(wait) {
+        Ok(ev) => {
+            let mut next = Some(ev);
+            while let Some(ev) = next {
+                next = if handle(ev) { None } else { rx.try_recv().ok() };
+            }
+        }
+        Err(RecvTimeoutError::Timeout) => {}
+        Err(RecvTimeoutError::Disconnected) => {
+            return Err(TuiError::Io(std::io::Error::other(
+                "the event channel closed",
+            )))
+        }
+    }
+    match input.take_error() {
+        Some(e) => Err(TuiError::Io(e)),
+        None => Ok(()),
     }
 }
 

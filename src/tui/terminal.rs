@@ -156,9 +156,19 @@ pub fn wait_fd(fd: std::os::fd::RawFd, timeout: Duration) -> std::io::Result<Wai
     Ok(if n > 0 { Wait::Input } else { Wait::Timeout })
 }
 
-/// Whether the terminal on stdin has hung up (a check that does not wait).
+/// Whether the terminal on stdin has hung up (a check that does not wait). Asked by `poll(2)`
+/// only, never through crossterm, whose lock a thread spinning on the dead terminal may hold;
+/// a stdin that is not a terminal never reports a hang-up (crossterm's poll cannot either).
 pub fn hung_up() -> bool {
-    matches!(wait_input(Duration::ZERO), Ok(Wait::HungUp))
+    #[cfg(unix)]
+    if stdin_is_terminal() {
+        use std::os::fd::AsRawFd;
+        return matches!(
+            wait_fd(std::io::stdin().as_raw_fd(), Duration::ZERO),
+            Ok(Wait::HungUp)
+        );
+    }
+    false
 }
 
 #[cfg(all(test, target_os = "linux"))]

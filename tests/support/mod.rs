@@ -9,6 +9,16 @@ use hiirl::world::map_file::load_world;
 use hiirl::world::World;
 use std::path::Path;
 
+/// The bundled maps' names (`maps/NAME.ron`).
+pub const BUNDLED: [&str; 6] = [
+    "grid12",
+    "grid16",
+    "grid32",
+    "terrain16",
+    "terrain32",
+    "parking",
+];
+
 /// A bundled map by file name (`grid12.ron`), loaded from the repository's `maps/`.
 pub fn bundled(name: &str) -> World {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -58,6 +58,18 @@ pub struct Key {
     pub ctrl: bool,
 }
 
+impl Key {
+    /// The key press this key is: its code, with Ctrl if it needs it.
+    pub fn event(self) -> KeyEvent {
+        let mods = if self.ctrl {
+            KeyModifiers::CONTROL
+        } else {
+            KeyModifiers::NONE
+        };
+        KeyEvent::new(self.code, mods)
+    }
+}
+
 /// A row group of the help and the keys it describes.
 #[derive(Debug, Clone, Copy)]
 pub struct Binding {
@@ -362,13 +374,12 @@ mod tests {
     fn every_key_in_the_table_means_its_own_action() {
         for b in KEYS {
             for &(key, action) in b.keys {
-                let mods = if key.ctrl {
-                    KeyModifiers::CONTROL
-                } else {
-                    KeyModifiers::NONE
-                };
-                let ev = KeyEvent::new(key.code, mods);
-                assert_eq!(action_for(&ev), Some(action), "{} {key:?}", b.label);
+                assert_eq!(
+                    action_for(&key.event()),
+                    Some(action),
+                    "{} {key:?}",
+                    b.label
+                );
             }
         }
         assert_eq!(action_for(&KeyEvent::from(KeyCode::Char('z'))), None);

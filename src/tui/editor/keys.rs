@@ -190,12 +190,7 @@ mod tests {
         let mut seen: Vec<Key> = Vec::new();
         for b in KEYS {
             for &(key, action) in b.keys {
-                let mods = if key.ctrl {
-                    KeyModifiers::CONTROL
-                } else {
-                    KeyModifiers::NONE
-                };
-                assert_eq!(action_for(&KeyEvent::new(key.code, mods)), Some(action));
+                assert_eq!(action_for(&key.event()), Some(action));
                 assert!(!seen.contains(&key), "{key:?} is bound twice");
                 seen.push(key);
             }

@@ -18,7 +18,7 @@ use super::event::Event;
 use super::{input, signals, terminal, TuiError};
 use crate::store::write_atomic;
 use std::path::PathBuf;
-use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
+use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
 
 /// The options of `hiirl edit`.
@@ -92,28 +92,10 @@ fn event_loop(
             return Ok(());
         }
         term.draw(|f| f.render_widget(&*ed, f.area()))?;
-        match rx.recv_timeout(Duration::from_millis(250)) {
-            Ok(ev) => {
-                let mut next = Some(ev);
-                while let Some(ev) = next {
-                    let fx = ed.update(ev);
-                    perform(ed, fx);
-                    next = if ed.outcome().is_some() {
-                        None
-                    } else {
-                        rx.try_recv().ok()
-                    };
-                }
-            }
-            Err(RecvTimeoutError::Timeout) => {}
-            Err(RecvTimeoutError::Disconnected) => {
-                return Err(TuiError::Io(std::io::Error::other(
-                    "the event channel closed",
-                )))
-            }
-        }
-        if let Some(e) = input.take_error() {
-            return Err(TuiError::Io(e));
-        }
+        super::pump(rx, Duration::from_millis(250), input, |ev| {
+            let fx = ed.update(ev);
+            perform(ed, fx);
+            ed.outcome().is_some()
+        })?;
     }
 }
