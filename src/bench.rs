@@ -3,7 +3,7 @@
 use crate::irl::irlff::{TrainConfig, TrainError, Trainer};
 use crate::irl::net::{NetError, NetKind};
 use crate::irl::soft_vi::{SoftPlanner, Solver};
-use crate::irl::{state_visitation, DemoStats};
+use crate::irl::{state_visitation, DemoStats, PlannerConfig};
 use crate::world::{paths, World};
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -102,7 +102,11 @@ pub fn bench_tabular(
     let mut trainer = Trainer::new(world, TrainConfig { iters: 10, ..*cfg }, 1)?;
     trainer.train_round(world, std::slice::from_ref(&demo), &[], None, |_| {})?;
     let reward = trainer.reward().to_vec();
-    let pcfg = cfg.planner;
+    // The first lines time the reference solver, the next the fast one on the same rewards.
+    let pcfg = PlannerConfig {
+        solver: Solver::Reference,
+        ..cfg.planner
+    };
     let mut lines = Vec::new();
     let mut sweeps = 0;
     let (cold, reps) = median_time(budget, || {
@@ -112,7 +116,7 @@ pub fn bench_tabular(
     let cold_reference = cold;
     lines.push(BenchLine::new(
         world,
-        "soft VI, cold start",
+        "soft VI, cold start, reference solver",
         cold,
         reps,
         format!(
@@ -132,12 +136,13 @@ pub fn bench_tabular(
     });
     lines.push(BenchLine::new(
         world,
-        "soft VI, warm start (reward changed 1%)",
+        "soft VI, warm start (reward changed 1%), reference solver",
         warm,
         reps,
         format!("{sweeps} sweeps"),
     ));
-    // The opt-in fast solver on the same rewards, and how far its policy is from the reference's.
+    // The fast solver (the default) on the same rewards, and how far its policy is from the
+    // reference's.
     let mut backups = 0;
     let (cold, reps) = median_time(budget, || {
         let mut p = SoftPlanner::new(mdp, pcfg);
@@ -147,7 +152,7 @@ pub fn bench_tabular(
     });
     lines.push(BenchLine::new(
         world,
-        "soft VI, cold start, fast solver (opt-in)",
+        "soft VI, cold start, fast solver",
         cold,
         reps,
         format!(
@@ -175,7 +180,7 @@ pub fn bench_tabular(
         .fold(0.0, f64::max);
     lines.push(BenchLine::new(
         world,
-        "soft VI, warm start, fast solver (opt-in)",
+        "soft VI, warm start, fast solver",
         warm_fast,
         reps,
         format!(
@@ -206,7 +211,7 @@ pub fn bench_tabular(
     });
     lines.push(BenchLine::new(
         world,
-        "visitation, Gauss-Seidel solve (used)",
+        "visitation, Gauss-Seidel solve, reference solver",
         solve,
         reps,
         format!(
@@ -228,7 +233,7 @@ pub fn bench_tabular(
         .fold(0.0, f64::max);
     lines.push(BenchLine::new(
         world,
-        "visitation, accelerated solve, fast solver (opt-in)",
+        "visitation, accelerated solve, fast solver",
         solve_fast,
         reps,
         format!(
@@ -241,12 +246,12 @@ pub fn bench_tabular(
     Ok(lines)
 }
 
-/// The training-step line's name: the net, and the solver when it is not the reference.
+/// The training-step line's name: the net, and the solver when it is not the default.
 fn step_label(net: NetKind, solver: Solver) -> String {
     if solver.is_reference() {
-        format!("IRLFF training step, {}", net.name())
+        format!("IRLFF training step, {}, reference solver", net.name())
     } else {
-        format!("IRLFF training step, {}, fast solver", net.name())
+        format!("IRLFF training step, {}", net.name())
     }
 }
 

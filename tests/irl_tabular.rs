@@ -310,6 +310,7 @@ fn the_fast_solver_reaches_the_reference_policy_on_every_bundled_map() {
         let mdp = &world.mdp;
         let cfg = PlannerConfig {
             vi_tol: 1e-10,
+            solver: Solver::Reference,
             ..PlannerConfig::default()
         };
         let mut reference = SoftPlanner::new(mdp, cfg);
@@ -399,6 +400,7 @@ fn the_fast_visitation_solve_matches_the_reference_on_every_bundled_map() {
         let cfg = PlannerConfig {
             vi_tol: 1e-8,
             svf_tol: 1e-13,
+            solver: Solver::Reference,
             ..PlannerConfig::default()
         };
         let mut reference = SoftPlanner::new(mdp, cfg);
@@ -423,7 +425,10 @@ fn the_fast_solver_needs_a_fraction_of_the_exponential_sweeps_on_parking() {
     // must be at most a quarter of the reference's at the default tolerance.
     let world = support::bundled("parking.ron");
     let mdp = &world.mdp;
-    let cfg = PlannerConfig::default();
+    let cfg = PlannerConfig {
+        solver: Solver::Reference,
+        ..PlannerConfig::default()
+    };
     let mut reference = SoftPlanner::new(mdp, cfg);
     let mut fast = SoftPlanner::new(mdp, cfg);
     fast.set_solver(Solver::Fast);

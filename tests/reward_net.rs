@@ -235,11 +235,14 @@ fn fingerprint(
     failures: impl Fn(&Trajectory) -> Vec<Trajectory>,
 ) -> (String, String) {
     use sha2::{Digest, Sha256};
-    let cfg = TrainConfig {
+    // On the reference solver, whose bits are those of sessions saved before the fast solver
+    // became the default (a save that names no solver resumes with it); this pins the nets.
+    let mut cfg = TrainConfig {
         net,
         iters: 3,
         ..TrainConfig::for_world(w)
     };
+    cfg.planner.solver = hiirl::irl::Solver::Reference;
     let mut t = Trainer::new(w, cfg, 7).unwrap();
     let mut weights = Sha256::new();
     for (name, var) in sorted_vars(t.net().varmap()) {

@@ -3,6 +3,7 @@
 
 use crate::support;
 use hiirl::irl::irlff::{TrainConfig, Trainer};
+use hiirl::irl::Solver;
 use hiirl::store::{self, MapSource, SessionLock, StoreError};
 use hiirl::teach::driver::Run;
 use hiirl::teach::{AutoExpert, Method, ProtocolConfig, SubgoalSource};
@@ -995,4 +996,44 @@ fn the_subgoal_source_is_saved_only_when_not_the_maps() {
     }
     assert!(!texts[0].contains("subgoals: Map"), "{}", texts[0]);
     assert!(texts[1].contains("subgoals: Suggested"), "{}", texts[1]);
+}
+
+#[test]
+fn a_save_that_names_no_solver_resumes_with_the_reference_solver() {
+    // Sessions saved before the fast solver became the default name no solver: they must go
+    // on with the reference's arithmetic, as they were made; new sessions name theirs.
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let world = load_world(&map).unwrap();
+    let (pcfg, tcfg) = small();
+    assert_eq!(
+        tcfg.planner.solver,
+        Solver::Fast,
+        "the default for new runs"
+    );
+    for solver in [Solver::Reference, Solver::Fast] {
+        let mut cfg = tcfg;
+        cfg.planner.solver = solver;
+        let mut run = Run::new(&world, Method::HiIrl, pcfg, cfg, 4).unwrap();
+        run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+            .unwrap();
+        let path = dir.path().join(format!("{solver:?}.ron"));
+        store::save(&path, &src(&map), &run, &mut None).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.contains("solver:"), solver == Solver::Fast, "{text}");
+        let mut loaded = store::load(&path).unwrap();
+        assert_eq!(loaded.run.trainer.config().planner.solver, solver);
+        // And it goes on as the uninterrupted run does.
+        run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+            .unwrap();
+        loaded
+            .run
+            .run(&loaded.world, &mut AutoExpert, Some(1), &mut |_| {})
+            .unwrap();
+        assert_eq!(
+            run.trainer.reward(),
+            loaded.run.trainer.reward(),
+            "{solver:?}"
+        );
+    }
 }

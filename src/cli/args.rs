@@ -22,7 +22,8 @@ pub struct Variants {
     /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
     #[arg(long, value_enum)]
     pub subgoals: Option<SubgoalSource>,
-    /// The soft value iteration's arithmetic (`fast` is not bit-identical to the reference).
+    /// The soft value iteration's arithmetic: `fast` (the default) or `reference` (bit for bit
+    /// the runs and figures made before `fast` became the default).
     #[arg(long, value_enum)]
     pub solver: Option<Solver>,
 }

@@ -35,8 +35,8 @@ pub struct BenchArgs {
     /// Threads for candle's kernels (default: every core, or HIIRL_THREADS).
     #[arg(long, value_parser = ranged::<usize>(1, THREADS_MAX))]
     threads: Option<usize>,
-    /// The soft value iteration the training steps use (`fast` is the opt-in solver; the
-    /// soft-VI lines time both either way).
+    /// The soft value iteration the training steps use (default `fast`; `reference` for the
+    /// solver of sessions saved before it; the soft-VI lines time both either way).
     #[arg(long, value_enum)]
     solver: Option<Solver>,
     /// Print the figures as JSON.
@@ -73,8 +73,8 @@ pub fn run(args: BenchArgs) -> Result<()> {
 
 /// Every figure, printed map by map unless the output is JSON.
 fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
-    // The soft-VI lines compare both solvers on the reference's own configuration; `--solver`
-    // is for the training steps.
+    // The soft-VI lines compare both solvers on the same configuration; `--solver` is for the
+    // training steps.
     let cfg = TrainConfig::default();
     let mut step_cfg = cfg;
     if let Some(solver) = args.solver {

@@ -34,8 +34,9 @@ pub struct PlannerConfig {
     pub max_sweeps: usize,
     /// The visitation pass stops once the remaining discounted mass is below this fraction.
     pub svf_tol: f64,
-    /// The arithmetic of the value-iteration sweeps (left out of saves while it is the
-    /// reference, so those read and write exactly as before it existed).
+    /// The arithmetic of the value-iteration sweeps: [`Solver::Fast`] for new runs. Left out of
+    /// saves while it is the reference, and read as the reference where a save leaves it out, so
+    /// sessions saved before the fast solver existed read, resume and write exactly as before.
     #[serde(default, skip_serializing_if = "Solver::is_reference")]
     pub solver: Solver,
 }
@@ -48,7 +49,7 @@ impl Default for PlannerConfig {
             vi_tol: 1e-4,
             max_sweeps: 20_000,
             svf_tol: 1e-6,
-            solver: Solver::Reference,
+            solver: Solver::Fast,
         }
     }
 }

@@ -50,12 +50,14 @@ pub struct WarmStart {
     pub warm: bool,
 }
 
-/// The arithmetic of soft value iteration's sweeps.
+/// The arithmetic of soft value iteration's sweeps. New runs use [`Solver::Fast`]
+/// ([`PlannerConfig::default`](super::PlannerConfig)); a save that names no solver was made
+/// before it existed and resumes with [`Solver::Reference`], the serde default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Solver {
-    /// f64 throughout with libm's `exp` and `ln`: bit for bit the values every saved session
-    /// and `docs/results` figure was made with.
+    /// f64 throughout with libm's `exp` and `ln`, one exponential sweep after another: bit for
+    /// bit the values of every session saved before the fast solver became the default.
     #[default]
     Reference,
     /// Soft modified policy iteration: each reference sweep also records the soft Bellman
@@ -63,13 +65,14 @@ pub enum Solver {
     /// cheap linear Gauss-Seidel sweeps without exponentials then solve that to a tenth of the
     /// sweep's change before the next reference sweep. It stops, like the reference, at the
     /// first reference sweep that changes no value by more than `vi_tol`, so it has the same
-    /// fixed point and tolerance; the visitation solve is Anderson-accelerated. Not bit for bit
-    /// the reference's path, so opt-in.
+    /// fixed point and tolerance; the visitation solve is Anderson-accelerated. The default for
+    /// new runs: 4.4x the reference's warm solve on parking (README "Measured cost").
     Fast,
 }
 
 impl Solver {
-    /// Whether this is [`Solver::Reference`] (the default, which saves leave out).
+    /// Whether this is [`Solver::Reference`] (which saves leave out, as those made before the
+    /// fast solver existed did).
     pub fn is_reference(&self) -> bool {
         *self == Solver::Reference
     }
