@@ -75,7 +75,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
 }
 
 /// The threads candle gets for `command` (see [`hiirl::threads`]): a share per parallel run for
-/// an experiment, all cores but the UI's for the TUI, all of them otherwise.
+/// an experiment, all cores but the UI's for the TUI, one otherwise.
 fn threads_for(command: &Command) -> usize {
     use hiirl::threads::{choose, Use};
     match command {
@@ -83,7 +83,7 @@ fn threads_for(command: &Command) -> usize {
         Command::Teach(_) => choose(Use::Teach),
         Command::Replay(a) if a.watches() => choose(Use::Teach),
         Command::Bench(a) => a.threads(),
-        _ => choose(Use::Whole),
+        _ => choose(Use::Single),
     }
 }
 

@@ -37,8 +37,10 @@ pub enum Use {
     /// Training behind the teaching TUI: every core but one, which the UI thread keeps (so a
     /// frame never waits for a convolution), and at least one.
     Teach,
-    /// One run with the machine to itself (`replay`, `bench`): every core.
-    Whole,
+    /// One run (`replay`, `bench`): one thread. The nets are small enough that more threads
+    /// gained at most 1.4x on an idle 2-core machine and lost 2-3x beside one other busy
+    /// process (README "Threads"); `HIIRL_THREADS` gives a run more.
+    Single,
 }
 
 /// The threads for `use_` on `cores` cores.
@@ -47,7 +49,7 @@ pub fn share(use_: Use, cores: usize) -> usize {
     match use_ {
         Use::Experiment { jobs } => (cores / jobs.max(1)).max(1),
         Use::Teach => cores.saturating_sub(1).max(1),
-        Use::Whole => cores,
+        Use::Single => 1,
     }
 }
 
@@ -118,7 +120,7 @@ mod tests {
             assert_eq!(share(Use::Experiment { jobs: cores }, cores), 1);
             assert_eq!(share(Use::Experiment { jobs: 1 }, cores), cores);
             assert_eq!(share(Use::Teach, cores), (cores - 1).max(1));
-            assert_eq!(share(Use::Whole, cores), cores);
+            assert_eq!(share(Use::Single, cores), 1);
         }
         assert_eq!(
             share(Use::Experiment { jobs: 0 }, 4),

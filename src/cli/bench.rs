@@ -32,7 +32,7 @@ pub struct BenchArgs {
     /// Training steps to time per map and net.
     #[arg(long, default_value_t = 20, value_parser = ranged::<usize>(1, BENCH_STEPS_MAX))]
     steps: usize,
-    /// Threads for candle's kernels (default: every core, or HIIRL_THREADS).
+    /// Threads for candle's kernels (default: one, or HIIRL_THREADS).
     #[arg(long, value_parser = ranged::<usize>(1, THREADS_MAX))]
     threads: Option<usize>,
     /// The soft value iteration the training steps use (default `fast`; `reference` for the
@@ -47,7 +47,7 @@ pub struct BenchArgs {
 impl BenchArgs {
     /// The threads it measures with.
     pub fn threads(&self) -> usize {
-        self.threads.unwrap_or_else(|| choose(Use::Whole))
+        self.threads.unwrap_or_else(|| choose(Use::Single))
     }
 }
 
