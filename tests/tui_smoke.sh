@@ -227,15 +227,17 @@ for sig in TERM HUP INT; do
     tmux kill-session -t "$G"
 done
 # A real hang-up (the pane closes during a training round): the session is saved and the process
-# ends. hangup NAME DELAY SHELL_IGNORES_HUP: close the pane DELAY seconds into the round. When the
-# pane's shell ignores SIGHUP (as under nohup) the kernel sends hiirl none: the closed terminal
-# must count as one. The delays vary where the hang-up meets the input thread (a hang-up between
+# ends. hangup NAME DELAY SHELL_IGNORES_HUP [STDIN_REDIRECTED]: close the pane DELAY seconds into
+# the round. When the pane's shell ignores SIGHUP (as under nohup) the kernel sends hiirl none:
+# the closed terminal must count as one. With stdin redirected the TUI reads the controlling
+# terminal, whose hang-up must end it too (crossterm's poll once spun on it for ever). The delays vary where the hang-up meets the input thread (a hang-up between
 # its poll(2) and crossterm's read once left the process spinning, and the CI waited in vain).
 hangup() {
     local name=$1 delay=$2 ignore=$3 G="$S-sig-hangup-$1" save="$SAVES/sig-hangup-$1.ron"
     local err="$SAVES/hangup-$1.err" cmd pid
     SESSIONS+=("$G")
     cmd="$BIN teach --map maps/grid12.ron --save $save 2>$err"
+    [ "${4:-0}" = 1 ] && cmd="$cmd </dev/null"
     [ "$ignore" = 1 ] && cmd="trap '' HUP; $cmd"
     tmux new-session -d -s "$G" -x 110 -y 40 "$cmd"
     wait_for "$G" "Demonstrate"
@@ -256,6 +258,7 @@ hangup() {
 hangup at-once 0 0
 hangup mid-round 0.3 0
 hangup nohup 0.1 1
+hangup stdin-redirected 0.3 0 1
 # ---- end of 9 ---------------------------------------------------------------------------------
 
 # ---- 10. The map editor (issue 12): a new map, painted, saved with Ctrl-S, quit, loaded by info. --

@@ -33,8 +33,10 @@ impl TerminalGuard {
     /// Enter raw mode, the alternate screen and mouse capture, and install the panic hook.
     pub fn enter() -> std::io::Result<Self> {
         install_panic_hook();
-        // Asked now, while the terminal is alive: see `stdin_is_terminal`.
+        // Asked now, while the terminal is alive: see `stdin_is_terminal` and `input_fd`.
         stdin_is_terminal();
+        #[cfg(unix)]
+        input_fd();
         enable_raw_mode()?;
         ACTIVE.store(true, Ordering::SeqCst);
         if let Err(e) = execute!(stdout(), EnterAlternateScreen, EnableMouseCapture) {
@@ -116,15 +118,37 @@ pub fn stdin_is_terminal() -> bool {
     *STDIN_TTY.get_or_init(|| std::io::stdin().is_terminal())
 }
 
+/// The descriptor of the terminal the TUI reads, to `poll(2)`: stdin when it is a terminal,
+/// else the controlling terminal, which crossterm reads then (`hiirl teach < file`). That one is
+/// opened once, when the guard enters, and kept; `None` without a controlling terminal.
+#[cfg(unix)]
+fn input_fd() -> Option<std::os::fd::RawFd> {
+    use std::os::fd::AsRawFd;
+    use std::os::unix::fs::OpenOptionsExt;
+    static TTY: OnceLock<Option<std::fs::File>> = OnceLock::new();
+    if stdin_is_terminal() {
+        return Some(std::io::stdin().as_raw_fd());
+    }
+    TTY.get_or_init(|| {
+        std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NOCTTY)
+            .open("/dev/tty")
+            .ok()
+    })
+    .as_ref()
+    .map(AsRawFd::as_raw_fd)
+}
+
 /// Wait up to `timeout` for input on the terminal, and say so if it hung up.
 ///
 /// Crossterm's own `poll` spins for ever on a hung-up tty (its reads return end of file), so the
-/// wait is a `poll(2)` on stdin, which reports the hang-up; crossterm then reads without waiting.
+/// wait is a `poll(2)` on the terminal's descriptor ([`input_fd`]), which reports the hang-up;
+/// crossterm then reads without waiting.
 pub fn wait_input(timeout: Duration) -> std::io::Result<Wait> {
     #[cfg(unix)]
-    if stdin_is_terminal() {
-        use std::os::fd::AsRawFd;
-        return wait_fd(std::io::stdin().as_raw_fd(), timeout);
+    if let Some(fd) = input_fd() {
+        return wait_fd(fd, timeout);
     }
     let ready = ratatui::crossterm::event::poll(timeout)?;
     Ok(if ready { Wait::Input } else { Wait::Timeout })
@@ -156,17 +180,13 @@ pub fn wait_fd(fd: std::os::fd::RawFd, timeout: Duration) -> std::io::Result<Wai
     Ok(if n > 0 { Wait::Input } else { Wait::Timeout })
 }
 
-/// Whether the terminal on stdin has hung up (a check that does not wait). Asked by `poll(2)`
-/// only, never through crossterm, whose lock a thread spinning on the dead terminal may hold;
-/// a stdin that is not a terminal never reports a hang-up (crossterm's poll cannot either).
+/// Whether the terminal the TUI reads has hung up (a check that does not wait). Asked by
+/// `poll(2)` only, never through crossterm, whose lock a thread spinning on the dead terminal
+/// may hold; without a terminal descriptor it never reports one (crossterm's poll cannot either).
 pub fn hung_up() -> bool {
     #[cfg(unix)]
-    if stdin_is_terminal() {
-        use std::os::fd::AsRawFd;
-        return matches!(
-            wait_fd(std::io::stdin().as_raw_fd(), Duration::ZERO),
-            Ok(Wait::HungUp)
-        );
+    if let Some(fd) = input_fd() {
+        return matches!(wait_fd(fd, Duration::ZERO), Ok(Wait::HungUp));
     }
     false
 }
