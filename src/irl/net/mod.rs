@@ -18,6 +18,7 @@ pub mod ops;
 pub mod state_cnn;
 pub mod tabular;
 pub mod window;
+pub mod window_ops;
 
 pub use layers::Params;
 

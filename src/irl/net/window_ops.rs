@@ -1,0 +1,735 @@
+//! The windowed per-state CNN's steps ([`super::window`]) as candle custom ops with their own
+//! backward, each one pass over the windows each way: [`WindowConv`], a strided 3x3 conv inside
+//! each window; [`WindowMoments`], batch norm's mean and variance over
+//! every state and position from the background and the windows; [`WindowTail`], a window's
+//! change of `relu(bn(x))`; [`WindowFc`], FC1 of the windows, each read against the slice of
+//! FC1's weight at its place on the map.
+//!
+//! Windows are kept position-major, `[states * k * k, channels]`, and the background map
+//! `[h * w, channels]`, so a row of a window and the stretch of map under it are one contiguous
+//! run of memory. Built from candle ops, the same steps gathered through index lists, expanded
+//! every window to the full map at FC1 and allocated a zero gradient per operand: most of a
+//! parking step was memory traffic, not arithmetic.
+
+use candle_core::{CpuStorage, CustomOp2, CustomOp3, Layout, Shape, Storage, Tensor};
+use std::sync::Arc;
+
+/// One stretch of a window row inside the map: window position `q`, map position `p`, `len`
+/// cells.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    q: usize,
+    p: usize,
+    len: usize,
+}
+
+/// Where each state's `k x k` window lies on one layer's `h x w` output map, and which row of a
+/// delta tensor holds it.
+#[derive(Debug)]
+pub struct Windows {
+    h: usize,
+    w: usize,
+    k: usize,
+    /// The runs of every state, state `s`'s at `starts[s]..starts[s + 1]`.
+    runs: Vec<Run>,
+    starts: Vec<usize>,
+    /// Each state's window in the delta (`None`: state `s` reads window `s`).
+    source: Option<Vec<u32>>,
+    /// Windows in the delta.
+    sources: usize,
+}
+
+impl Windows {
+    /// Windows of side `k` starting at `origins` (row, column; they may overhang the map) on an
+    /// `h x w` map; state `s` reads delta window `source[s]` of `sources` (or `s` of
+    /// `origins.len()`). `None` if a source is out of range or the lengths disagree.
+    pub fn new(
+        (h, w): (usize, usize),
+        k: usize,
+        origins: &[(i64, i64)],
+        source: Option<(Vec<u32>, usize)>,
+    ) -> Option<Self> {
+        let n = origins.len();
+        if let Some((src, m)) = &source {
+            if src.len() != n || src.iter().any(|&r| r as usize >= *m) {
+                return None;
+            }
+        }
+        let mut runs = Vec::new();
+        let mut starts = Vec::with_capacity(n + 1);
+        starts.push(0);
+        let (hi, wi, ki) = (h as i64, w as i64, k as i64);
+        for &(r0, c0) in origins {
+            // Columns j with 0 <= c0 + j < w.
+            let (j0, j1) = ((-c0).max(0), (wi - c0).min(ki));
+            for i in 0..ki {
+                let y = r0 + i;
+                if j1 > j0 && (0..hi).contains(&y) {
+                    runs.push(Run {
+                        q: (i * ki + j0) as usize,
+                        p: (y * wi + c0 + j0) as usize,
+                        len: (j1 - j0) as usize,
+                    });
+                }
+            }
+            starts.push(runs.len());
+        }
+        let (source, sources) = match source {
+            Some((s, m)) => (Some(s), m),
+            None => (None, n),
+        };
+        Some(Windows {
+            h,
+            w,
+            k,
+            runs,
+            starts,
+            source,
+            sources,
+        })
+    }
+
+    /// States.
+    pub fn n(&self) -> usize {
+        self.starts.len() - 1
+    }
+
+    /// Window side.
+    pub fn k(&self) -> usize {
+        self.k
+    }
+
+    /// Cells of the map.
+    fn plane(&self) -> usize {
+        self.h * self.w
+    }
+
+    /// State `s`'s runs.
+    fn runs(&self, s: usize) -> &[Run] {
+        &self.runs[self.starts[s]..self.starts[s + 1]]
+    }
+
+    /// The delta window state `s` reads.
+    fn src(&self, s: usize) -> usize {
+        self.source.as_ref().map_or(s, |v| v[s] as usize)
+    }
+
+    /// Check `map` `[h * w, c]` and a delta `[sources * k * k, c]`; give `c`.
+    fn check(&self, map: &Layout, delta: &Layout, what: &str) -> candle_core::Result<usize> {
+        let (p, c) = map.shape().dims2()?;
+        let (r, c2) = delta.shape().dims2()?;
+        if p != self.plane() || c2 != c || r != self.sources * self.k * self.k {
+            candle_core::bail!(
+                "{what}: map [{p}, {c}] and delta [{r}, {c2}] do not fit {} windows of {} on {}x{}",
+                self.sources,
+                self.k,
+                self.h,
+                self.w
+            );
+        }
+        Ok(c)
+    }
+}
+
+/// The slice of a contiguous f32 CPU storage.
+fn f32_slice<'a>(storage: &'a CpuStorage, layout: &Layout) -> candle_core::Result<&'a [f32]> {
+    let CpuStorage::F32(v) = storage else {
+        candle_core::bail!("window ops: f32 tensors only")
+    };
+    match layout.contiguous_offsets() {
+        Some((a, b)) => Ok(&v[a..b]),
+        None => candle_core::bail!("window ops: tensors must be contiguous"),
+    }
+}
+
+/// A tensor's storage held for reading (the backward passes read their arguments in place).
+struct View<'a>(candle_core::StorageRef<'a>, &'a Layout);
+
+impl<'a> View<'a> {
+    fn of(t: &'a Tensor) -> Self {
+        let (s, l) = t.storage_and_layout();
+        View(s, l)
+    }
+
+    fn f32(&self) -> candle_core::Result<&[f32]> {
+        match &*self.0 {
+            Storage::Cpu(c) => f32_slice(c, self.1),
+            _ => candle_core::bail!("window ops: CPU tensors only"),
+        }
+    }
+}
+
+fn tensor(v: Vec<f32>, shape: &[usize], like: &Tensor) -> candle_core::Result<Tensor> {
+    Tensor::from_vec(v, shape, like.device())
+}
+
+/// A 3x3 conv with `stride` and no bias from `m` input windows of side `k_in` (`[m * k_in^2,
+/// cin]`) to output windows of side `k_out` (`[m * k_out^2, cout]`) with a weight `[9 * cin,
+/// cout]` (row `3 * di + dj` tap-major, then input channel: a `[cout, cin, 3, 3]` weight permuted
+/// to `[3, 3, cin, cout]`): output `(i, j)` of tap `(di, dj)` reads window position
+/// `(stride * i + di - 2, stride * j + dj - 2)`, zero outside the window. Window starts must be
+/// aligned so every state's conv sees its window at the same phase (see `super::window`).
+///
+/// The im2col is built and multiplied a few windows at a time, each way, so that no
+/// `[m * k_out^2, 9 * cin]` matrix (nor its gradient) is ever held whole.
+#[derive(Debug, Clone, Copy)]
+pub struct WindowConv {
+    /// Windows.
+    pub m: usize,
+    /// Input window side.
+    pub k_in: usize,
+    /// Output window side.
+    pub k_out: usize,
+    /// The conv's stride.
+    pub stride: usize,
+}
+
+/// Output rows of the im2col built at a time: `[4096, 9 * 16]` is 2.4 MB.
+const CHUNK_ROWS: usize = 4096;
+
+impl WindowConv {
+    /// Apply to `x` `[m * k_in^2, cin]` and `weight` `[9 * cin, cout]` (f32), differentiable
+    /// in both.
+    pub fn apply(&self, x: &Tensor, weight: &Tensor) -> candle_core::Result<Tensor> {
+        x.contiguous()?.apply_op2(&weight.contiguous()?, *self)
+    }
+
+    /// For each output position and tap, the input position it reads (within one window).
+    fn reads(&self) -> Vec<Option<usize>> {
+        let at = |o: usize, d: usize| {
+            (self.stride * o + d)
+                .checked_sub(2)
+                .filter(|&x| x < self.k_in)
+        };
+        let mut reads = Vec::with_capacity(self.k_out * self.k_out * 9);
+        for i in 0..self.k_out {
+            for j in 0..self.k_out {
+                for di in 0..3 {
+                    for dj in 0..3 {
+                        reads.push(match (at(i, di), at(j, dj)) {
+                            (Some(r), Some(c)) => Some(r * self.k_in + c),
+                            _ => None,
+                        });
+                    }
+                }
+            }
+        }
+        reads
+    }
+
+    /// Check `x` `[m * k_in^2, cin]` and `weight` `[9 * cin, cout]`; give `(cin, cout)`.
+    fn dims(&self, lx: &Layout, lw: &Layout) -> candle_core::Result<(usize, usize)> {
+        let (r, cin) = lx.shape().dims2()?;
+        let (r9, cout) = lw.shape().dims2()?;
+        if r != self.m * self.k_in * self.k_in || r9 != 9 * cin {
+            candle_core::bail!(
+                "window conv: input [{r}, {cin}] and weight [{r9}, {cout}] do not fit {} windows of {}",
+                self.m,
+                self.k_in
+            );
+        }
+        Ok((cin, cout))
+    }
+
+    /// The windows handled together, and each chunk's range of windows.
+    fn chunks(&self) -> impl Iterator<Item = std::ops::Range<usize>> {
+        let per = (CHUNK_ROWS / (self.k_out * self.k_out).max(1)).max(1);
+        let m = self.m;
+        (0..m.div_ceil(per)).map(move |i| i * per..((i + 1) * per).min(m))
+    }
+
+    /// The im2col `[windows * k_out^2, 9 * cin]` of `windows` of `x`.
+    fn im2col(
+        &self,
+        x: &[f32],
+        cin: usize,
+        windows: std::ops::Range<usize>,
+        reads: &[Option<usize>],
+    ) -> candle_core::Result<Tensor> {
+        let (ki, ko) = (self.k_in * self.k_in, self.k_out * self.k_out);
+        let rows = windows.len() * ko;
+        let mut cols = vec![0f32; rows * 9 * cin];
+        for (win, dst) in windows.zip(cols.chunks_exact_mut((ko * 9 * cin).max(1))) {
+            let src = &x[win * ki * cin..(win + 1) * ki * cin];
+            for (d, r) in dst.chunks_exact_mut(cin.max(1)).zip(reads) {
+                if let Some(r) = r {
+                    d.copy_from_slice(&src[r * cin..(r + 1) * cin]);
+                }
+            }
+        }
+        Tensor::from_vec(cols, (rows, 9 * cin), &candle_core::Device::Cpu)
+    }
+}
+
+impl CustomOp2 for WindowConv {
+    fn name(&self) -> &'static str {
+        "window-conv"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let (cin, cout) = self.dims(l1, l2)?;
+        let (x, wt) = (f32_slice(s1, l1)?, f32_slice(s2, l2)?);
+        let weight = Tensor::from_slice(wt, (9 * cin, cout), &candle_core::Device::Cpu)?;
+        let ko = self.k_out * self.k_out;
+        let reads = self.reads();
+        let mut out = vec![0f32; self.m * ko * cout];
+        for windows in self.chunks() {
+            let span = windows.start * ko * cout..windows.end * ko * cout;
+            let y = self.im2col(x, cin, windows, &reads)?.matmul(&weight)?;
+            out[span].copy_from_slice(View::of(&y).f32()?);
+        }
+        Ok((CpuStorage::F32(out), Shape::from((self.m * ko, cout))))
+    }
+
+    fn bwd(
+        &self,
+        x: &Tensor,
+        weight: &Tensor,
+        _res: &Tensor,
+        grad: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+        let grad = grad.contiguous()?;
+        let (vx, vg) = (View::of(x), View::of(&grad));
+        let (xs, g) = (vx.f32()?, vg.f32()?);
+        let (cin, cout) = self.dims(vx.1, weight.layout())?;
+        let (ki, ko) = (self.k_in * self.k_in, self.k_out * self.k_out);
+        let reads = self.reads();
+        let weight_t = weight.t()?;
+        let mut gx = vec![0f32; xs.len()];
+        let mut gw = vec![0f32; 9 * cin * cout];
+        for windows in self.chunks() {
+            let rows = windows.len() * ko;
+            let gy = &g[windows.start * ko * cout..windows.end * ko * cout];
+            let gy = Tensor::from_slice(gy, (rows, cout), &candle_core::Device::Cpu)?;
+            let cols = self.im2col(xs, cin, windows.clone(), &reads)?;
+            let gw_part = cols.t()?.matmul(&gy)?;
+            for (a, b) in gw.iter_mut().zip(View::of(&gw_part.contiguous()?).f32()?) {
+                *a += b;
+            }
+            // The columns' gradient added back where each column was read.
+            let gcols = gy.matmul(&weight_t)?;
+            let view = View::of(&gcols);
+            let gc = view.f32()?;
+            for (win, src) in windows.zip(gc.chunks_exact((ko * 9 * cin).max(1))) {
+                let dst = &mut gx[win * ki * cin..(win + 1) * ki * cin];
+                for (gs, r) in src.chunks_exact(cin.max(1)).zip(&reads) {
+                    if let Some(r) = r {
+                        for (a, b) in dst[r * cin..(r + 1) * cin].iter_mut().zip(gs) {
+                            *a += b;
+                        }
+                    }
+                }
+            }
+        }
+        Ok((
+            Some(tensor(gx, x.dims(), x)?),
+            Some(tensor(gw, weight.dims(), weight)?),
+        ))
+    }
+}
+
+/// Batch norm's per-channel mean and biased variance `[2, c]` over every state's activation
+/// `x_s = z + delta_s` at every map position, from the background `z` `[h * w, c]` and the
+/// window deltas `[sources * k * k, c]` (zero outside the windows; window cells off the map are
+/// not positions and are ignored). Sums in f64, the variance centred at the mean:
+/// `n sum (z - mean)^2 + sum_windows (2 (z - mean) + delta) delta`.
+#[derive(Debug, Clone)]
+pub struct WindowMoments(pub Arc<Windows>);
+
+impl WindowMoments {
+    /// Apply to `z` and `delta` (f32), differentiable in both.
+    pub fn apply(&self, z: &Tensor, delta: &Tensor) -> candle_core::Result<Tensor> {
+        z.contiguous()?
+            .apply_op2(&delta.contiguous()?, self.clone())
+    }
+
+    /// Per channel `(mean, var)` in f64.
+    fn moments(&self, z: &[f32], dz: &[f32], c: usize) -> (Vec<f64>, Vec<f64>) {
+        let win = &self.0;
+        let (n, kk) = (win.n(), win.k * win.k);
+        let count = (n * win.plane()) as f64;
+        let mut sum = vec![0f64; c];
+        for row in z.chunks_exact(c) {
+            for (a, &v) in sum.iter_mut().zip(row) {
+                *a += v as f64;
+            }
+        }
+        for a in &mut sum {
+            *a *= n as f64;
+        }
+        let mut wsum = vec![0f64; c];
+        for s in 0..n {
+            let base = win.src(s) * kk;
+            for r in win.runs(s) {
+                let d = &dz[(base + r.q) * c..(base + r.q + r.len) * c];
+                for row in d.chunks_exact(c) {
+                    for (a, &v) in wsum.iter_mut().zip(row) {
+                        *a += v as f64;
+                    }
+                }
+            }
+        }
+        let mean: Vec<f64> = sum
+            .iter()
+            .zip(&wsum)
+            .map(|(a, b)| (a + b) / count)
+            .collect();
+        let mut sq = vec![0f64; c];
+        for row in z.chunks_exact(c) {
+            for ((a, &v), m) in sq.iter_mut().zip(row).zip(&mean) {
+                *a += (v as f64 - m).powi(2);
+            }
+        }
+        for a in &mut sq {
+            *a *= n as f64;
+        }
+        let mut cross = vec![0f64; c];
+        for s in 0..n {
+            let base = win.src(s) * kk;
+            for r in win.runs(s) {
+                let d = &dz[(base + r.q) * c..(base + r.q + r.len) * c];
+                let zc = &z[r.p * c..(r.p + r.len) * c];
+                for (drow, zrow) in d.chunks_exact(c).zip(zc.chunks_exact(c)) {
+                    for (((a, &dv), &zv), m) in cross.iter_mut().zip(drow).zip(zrow).zip(&mean) {
+                        let dv = dv as f64;
+                        *a += (2.0 * (zv as f64 - m) + dv) * dv;
+                    }
+                }
+            }
+        }
+        let var = sq
+            .iter()
+            .zip(&cross)
+            .map(|(a, b)| (a + b) / count)
+            .collect();
+        (mean, var)
+    }
+}
+
+impl CustomOp2 for WindowMoments {
+    fn name(&self) -> &'static str {
+        "window-moments"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let c = self.0.check(l1, l2, "window moments")?;
+        let (mean, var) = self.moments(f32_slice(s1, l1)?, f32_slice(s2, l2)?, c);
+        let out = mean.iter().chain(&var).map(|&v| v as f32).collect();
+        Ok((CpuStorage::F32(out), Shape::from((2, c))))
+    }
+
+    /// `d mean / d x = 1 / N` and `d var / d x = 2 (x - mean) / N` for every activation `x`;
+    /// the background `z` at `p` is in all `n` states' activations there.
+    fn bwd(
+        &self,
+        z: &Tensor,
+        delta: &Tensor,
+        _res: &Tensor,
+        grad: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+        let win = &self.0;
+        let grad = grad.contiguous()?;
+        let (vz, vd, vg) = (View::of(z), View::of(delta), View::of(&grad));
+        let (zs, dz, g) = (vz.f32()?, vd.f32()?, vg.f32()?);
+        let c = win.check(vz.1, vd.1, "window moments backward")?;
+        let (mean, _) = self.moments(zs, dz, c);
+        let (n, kk) = (win.n(), win.k * win.k);
+        let count = (n * win.plane()) as f64;
+        let gm: Vec<f64> = g[..c].iter().map(|&v| v as f64 / count).collect();
+        let gv: Vec<f64> = g[c..2 * c]
+            .iter()
+            .map(|&v| 2.0 * v as f64 / count)
+            .collect();
+        // The windows' deltas summed over the states covering each position, and their gradient.
+        let mut covered = vec![0f32; zs.len()];
+        let mut gdz = vec![0f32; dz.len()];
+        for s in 0..n {
+            let base = win.src(s) * kk;
+            for r in win.runs(s) {
+                let span = (base + r.q) * c..(base + r.q + r.len) * c;
+                let zspan = r.p * c..(r.p + r.len) * c;
+                for (a, &v) in covered[zspan.clone()].iter_mut().zip(&dz[span.clone()]) {
+                    *a += v;
+                }
+                let rows = gdz[span.clone()]
+                    .chunks_exact_mut(c)
+                    .zip(dz[span].chunks_exact(c))
+                    .zip(zs[zspan].chunks_exact(c));
+                for ((grow, drow), zrow) in rows {
+                    for ch in 0..c {
+                        let x = zrow[ch] as f64 + drow[ch] as f64 - mean[ch];
+                        grow[ch] += (gm[ch] + gv[ch] * x) as f32;
+                    }
+                }
+            }
+        }
+        let mut gz = vec![0f32; zs.len()];
+        for ((grow, zrow), crow) in gz
+            .chunks_exact_mut(c)
+            .zip(zs.chunks_exact(c))
+            .zip(covered.chunks_exact(c))
+        {
+            for ch in 0..c {
+                let x = n as f64 * (zrow[ch] as f64 - mean[ch]) + crow[ch] as f64;
+                grow[ch] = (n as f64 * gm[ch] + gv[ch] * x) as f32;
+            }
+        }
+        Ok((
+            Some(tensor(gz, z.dims(), z)?),
+            Some(tensor(gdz, delta.dims(), delta)?),
+        ))
+    }
+}
+
+/// A window's change of `relu(bn(x))`: from the background `z` `[h * w, c]`, the window deltas
+/// `[sources * k * k, c]` and the batch norm `[3, c]` (mean, scale, shift), each state's
+/// `relu(a (z - mean + delta) + b) - relu(a (z - mean) + b)` as `[n * k * k, c]`, zero at window
+/// cells off the map. Outside its window a state's activation is the background's, so this is
+/// all that differs.
+#[derive(Debug, Clone)]
+pub struct WindowTail(pub Arc<Windows>);
+
+impl WindowTail {
+    /// Apply to `z`, `delta` and `bn` (f32), differentiable in all three.
+    pub fn apply(&self, z: &Tensor, delta: &Tensor, bn: &Tensor) -> candle_core::Result<Tensor> {
+        z.contiguous()?
+            .apply_op3(&delta.contiguous()?, &bn.contiguous()?, self.clone())
+    }
+}
+
+/// The `[3, c]` batch norm as (mean, scale, shift) rows.
+fn bn_rows(bn: &[f32], c: usize) -> candle_core::Result<(&[f32], &[f32], &[f32])> {
+    if bn.len() != 3 * c {
+        candle_core::bail!(
+            "window tail: {} batch-norm values for {c} channels",
+            bn.len()
+        );
+    }
+    Ok((&bn[..c], &bn[c..2 * c], &bn[2 * c..]))
+}
+
+impl CustomOp3 for WindowTail {
+    fn name(&self) -> &'static str {
+        "window-tail"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+        s3: &CpuStorage,
+        l3: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let win = &self.0;
+        let c = win.check(l1, l2, "window tail")?;
+        let (z, dz) = (f32_slice(s1, l1)?, f32_slice(s2, l2)?);
+        let (mean, scale, shift) = bn_rows(f32_slice(s3, l3)?, c)?;
+        let (n, kk) = (win.n(), win.k * win.k);
+        let mut out = vec![0f32; n * kk * c];
+        for s in 0..n {
+            let base = win.src(s) * kk;
+            for r in win.runs(s) {
+                let dst = &mut out[(s * kk + r.q) * c..(s * kk + r.q + r.len) * c];
+                let d = &dz[(base + r.q) * c..(base + r.q + r.len) * c];
+                let zc = &z[r.p * c..(r.p + r.len) * c];
+                for ((orow, drow), zrow) in dst
+                    .chunks_exact_mut(c)
+                    .zip(d.chunks_exact(c))
+                    .zip(zc.chunks_exact(c))
+                {
+                    for ch in 0..c {
+                        let u0 = (zrow[ch] - mean[ch]) * scale[ch] + shift[ch];
+                        let u1 = (zrow[ch] - mean[ch] + drow[ch]) * scale[ch] + shift[ch];
+                        orow[ch] = u1.max(0.0) - u0.max(0.0);
+                    }
+                }
+            }
+        }
+        Ok((CpuStorage::F32(out), Shape::from((n * kk, c))))
+    }
+
+    /// The ReLUs pass the gradient where their input is `>= 0`, as candle's `relu` does.
+    fn bwd(
+        &self,
+        z: &Tensor,
+        delta: &Tensor,
+        bn: &Tensor,
+        _res: &Tensor,
+        grad: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let win = &self.0;
+        let grad = grad.contiguous()?;
+        let (vz, vd, vb, vg) = (View::of(z), View::of(delta), View::of(bn), View::of(&grad));
+        let (zs, dz, g) = (vz.f32()?, vd.f32()?, vg.f32()?);
+        let c = win.check(vz.1, vd.1, "window tail backward")?;
+        let (mean, scale, shift) = bn_rows(vb.f32()?, c)?;
+        let (n, kk) = (win.n(), win.k * win.k);
+        let mut gz = vec![0f32; zs.len()];
+        let mut gdz = vec![0f32; dz.len()];
+        // Per channel: d/d mean, d/d scale, d/d shift.
+        let mut gmean = vec![0f64; c];
+        let mut gscale = vec![0f64; c];
+        let mut gshift = vec![0f64; c];
+        for s in 0..n {
+            let base = win.src(s) * kk;
+            for r in win.runs(s) {
+                let span = (base + r.q) * c..(base + r.q + r.len) * c;
+                let zspan = r.p * c..(r.p + r.len) * c;
+                let gs = &g[(s * kk + r.q) * c..(s * kk + r.q + r.len) * c];
+                let rows = gdz[span.clone()]
+                    .chunks_exact_mut(c)
+                    .zip(gz[zspan.clone()].chunks_exact_mut(c))
+                    .zip(dz[span].chunks_exact(c))
+                    .zip(zs[zspan].chunks_exact(c))
+                    .zip(gs.chunks_exact(c));
+                for ((((gd, gzr), drow), zrow), grow) in rows {
+                    for ch in 0..c {
+                        let x0 = zrow[ch] - mean[ch];
+                        let x1 = x0 + drow[ch];
+                        let e0 = if x0 * scale[ch] + shift[ch] >= 0.0 {
+                            grow[ch]
+                        } else {
+                            0.0
+                        };
+                        let e1 = if x1 * scale[ch] + shift[ch] >= 0.0 {
+                            grow[ch]
+                        } else {
+                            0.0
+                        };
+                        gd[ch] += scale[ch] * e1;
+                        gzr[ch] += scale[ch] * (e1 - e0);
+                        gmean[ch] -= (scale[ch] * (e1 - e0)) as f64;
+                        gscale[ch] += (e1 * x1 - e0 * x0) as f64;
+                        gshift[ch] += (e1 - e0) as f64;
+                    }
+                }
+            }
+        }
+        let gbn = gmean
+            .iter()
+            .chain(&gscale)
+            .chain(&gshift)
+            .map(|&v| v as f32)
+            .collect();
+        Ok((
+            Some(tensor(gz, z.dims(), z)?),
+            Some(tensor(gdz, delta.dims(), delta)?),
+            Some(tensor(gbn, bn.dims(), bn)?),
+        ))
+    }
+}
+
+/// FC1 of the windows: from each state's window `[n * k * k, c]` of the final map (one window
+/// per state) and FC1's weight laid out by map position `[h * w * c, f]` (row `p * c + ch`),
+/// `out[s] = sum_{q, ch} window_s[q, ch] weight[p_s(q) * c + ch]` `[n, f]`, window cells off the
+/// map skipped: the product with the window placed on the full map, without placing it.
+#[derive(Debug, Clone)]
+pub struct WindowFc(pub Arc<Windows>);
+
+impl WindowFc {
+    /// Apply to `windows` and `weight` (f32), differentiable in both.
+    pub fn apply(&self, windows: &Tensor, weight: &Tensor) -> candle_core::Result<Tensor> {
+        windows
+            .contiguous()?
+            .apply_op2(&weight.contiguous()?, self.clone())
+    }
+
+    /// Check `windows` `[n * k * k, c]` and `weight` `[h * w * c, f]`; give `(c, f)`.
+    fn dims(&self, lw: &Layout, lf: &Layout) -> candle_core::Result<(usize, usize)> {
+        let win = &self.0;
+        let (r, c) = lw.shape().dims2()?;
+        let (p, f) = lf.shape().dims2()?;
+        if r != win.n() * win.k * win.k || p != win.plane() * c {
+            candle_core::bail!("window fc: windows [{r}, {c}] and weight [{p}, {f}] do not fit");
+        }
+        Ok((c, f))
+    }
+}
+
+impl CustomOp2 for WindowFc {
+    fn name(&self) -> &'static str {
+        "window-fc"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let win = &self.0;
+        let (c, f) = self.dims(l1, l2)?;
+        let (x, wt) = (f32_slice(s1, l1)?, f32_slice(s2, l2)?);
+        let (n, kk) = (win.n(), win.k * win.k);
+        let mut out = vec![0f32; n * f];
+        for (s, o) in out.chunks_exact_mut(f.max(1)).enumerate() {
+            for r in win.runs(s) {
+                let xs = &x[(s * kk + r.q) * c..(s * kk + r.q + r.len) * c];
+                let ws = &wt[r.p * c * f..(r.p + r.len) * c * f];
+                for (&v, wrow) in xs.iter().zip(ws.chunks_exact(f)) {
+                    if v != 0.0 {
+                        for (a, &b) in o.iter_mut().zip(wrow) {
+                            *a += v * b;
+                        }
+                    }
+                }
+            }
+        }
+        Ok((CpuStorage::F32(out), Shape::from((n, f))))
+    }
+
+    fn bwd(
+        &self,
+        windows: &Tensor,
+        weight: &Tensor,
+        _res: &Tensor,
+        grad: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+        let win = &self.0;
+        let grad = grad.contiguous()?;
+        let (vx, vw, vg) = (View::of(windows), View::of(weight), View::of(&grad));
+        let (x, wt, g) = (vx.f32()?, vw.f32()?, vg.f32()?);
+        let (c, f) = self.dims(vx.1, vw.1)?;
+        let kk = win.k * win.k;
+        let mut gx = vec![0f32; x.len()];
+        let mut gw = vec![0f32; wt.len()];
+        for (s, gs) in g.chunks_exact(f.max(1)).enumerate() {
+            for r in win.runs(s) {
+                let span = (s * kk + r.q) * c..(s * kk + r.q + r.len) * c;
+                let wspan = r.p * c * f..(r.p + r.len) * c * f;
+                let rows = gx[span.clone()]
+                    .iter_mut()
+                    .zip(&x[span])
+                    .zip(wt[wspan.clone()].chunks_exact(f))
+                    .zip(gw[wspan].chunks_exact_mut(f));
+                for (((gxv, &v), wrow), gwrow) in rows {
+                    *gxv = wrow.iter().zip(gs).map(|(a, b)| a * b).sum();
+                    if v != 0.0 {
+                        for (a, &b) in gwrow.iter_mut().zip(gs) {
+                            *a += v * b;
+                        }
+                    }
+                }
+            }
+        }
+        Ok((
+            Some(tensor(gx, windows.dims(), windows)?),
+            Some(tensor(gw, weight.dims(), weight)?),
+        ))
+    }
+}
