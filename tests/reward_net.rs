@@ -321,8 +321,10 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
             false,
             "81f4a3fafb58acb881d0064bf57c8fd669e868fcd161e6f3b4fde6e0114662b1",
             // Since issue 13 the per-state net runs as background plus windows: the same
-            // function to f32 rounding (tests/state_cnn.rs), not the same bits.
-            "fca6fe910cf33671af9bfb7d9124ebd7ca1c5fa5245001e2747d8bdb1c1bfa82",
+            // function to f32 rounding (tests/state_cnn.rs), not the same bits. Re-pinned when
+            // the windows became custom ops (src/irl/net/window_ops.rs): the three-step reward
+            // moved by at most 1.7e-5 (of |r| <= 2.3).
+            "57be79672df0e1c7941cbe30ec4b90ceb0238a8af1fbe63789ea92b4ebbc573d",
         ),
         (
             "parking map-fcn",
