@@ -18,7 +18,7 @@
 //! aligned so that every strided convolution sees its crop at the same phase for every state.
 
 use super::layers::ConvBlock;
-use super::window_ops::{WindowConv, WindowFc, WindowMoments, WindowTail, Windows};
+use super::window_ops::{WindowConv, WindowFc, WindowMoments, WindowTail, WindowTailConv, Windows};
 use super::NetError;
 use candle_core::{Device, Tensor};
 use candle_nn::Linear;
@@ -192,8 +192,10 @@ impl Windowed {
     /// input `W x_s + b` `[n, fc1]` (before the ReLU), equal to the reference's per-state batch.
     pub fn forward(&self, blocks: &[ConvBlock], fc1: &Linear) -> candle_core::Result<Tensor> {
         let mut bg = self.background.clone();
-        // Deltas position-major, `[m * k * k, c]` (m = the distinct crops at the input, then n).
-        let mut d = self.delta.clone();
+        // The previous layer's background map `[h * w, c]`, conv deltas `[m * k * k, c]` (m =
+        // the distinct crops at the first layer, then n), batch norm `[3, c]` and windows: its
+        // tail is computed inside this layer's conv, never held whole.
+        let mut prev: Option<(Tensor, Tensor, Tensor, &LayerPlan)> = None;
         for (l, (block, plan)) in blocks.iter().zip(&self.layers).enumerate() {
             let conv = block.conv();
             let z = bg.apply(conv)?;
@@ -210,7 +212,14 @@ impl Windowed {
                 .permute((2, 3, 1, 0))?
                 .contiguous()?
                 .reshape((9 * cin, c))?;
-            let dz = plan.conv.apply(&d, &weight)?;
+            let dz = match &prev {
+                None => plan.conv.apply(&self.delta, &weight)?,
+                Some((zm, dz, bn, before)) => WindowTailConv {
+                    tail: before.windows.clone(),
+                    conv: plan.conv,
+                }
+                .apply(&Tensor::cat(&[zm, bn], 0)?, dz, &weight)?,
+            };
             let zm = z
                 .squeeze(0)?
                 .permute((1, 2, 0))?
@@ -226,16 +235,16 @@ impl Windowed {
                 .broadcast_add(&beta)?
                 .relu()?;
             let bn = Tensor::cat(&[mean, scale.reshape((1, c))?, beta.reshape((1, c))?], 0)?;
-            d = WindowTail(plan.windows.clone()).apply(&zm, &dz, &bn)?;
+            prev = Some((zm, dz, bn, plan));
         }
+        let Some((zm, dz, bn, last)) = prev else {
+            candle_core::bail!("windowed net without conv blocks");
+        };
+        let d = WindowTail(last.windows.clone()).apply(&zm, &dz, &bn)?;
         // FC1: W (b + delta_s) = W b + W delta_s, each window against the weight at its place.
-        let last = self.layers.last().map(|p| p.windows.clone());
         let (_, c, h, w) = bg.dims4()?;
         let plane = h * w;
         let background = bg.reshape((1, c * plane))?.apply(fc1)?;
-        let Some(windows) = last else {
-            candle_core::bail!("windowed net without conv blocks");
-        };
         let weight = fc1.weight();
         let f = weight.dim(0)?;
         let by_place = weight
@@ -243,7 +252,7 @@ impl Windowed {
             .permute((2, 1, 0))?
             .contiguous()?
             .reshape((plane * c, f))?;
-        WindowFc(windows)
+        WindowFc(last.windows.clone())
             .apply(&d, &by_place)?
             .broadcast_add(&background)
     }

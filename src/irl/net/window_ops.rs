@@ -240,19 +240,21 @@ impl WindowConv {
         (0..m.div_ceil(per)).map(move |i| i * per..((i + 1) * per).min(m))
     }
 
-    /// The im2col `[windows * k_out^2, 9 * cin]` of `windows` of `x`.
+    /// The im2col `[windows * k_out^2, 9 * cin]` of the `windows` windows at the start of `x`.
     fn im2col(
         &self,
         x: &[f32],
         cin: usize,
-        windows: std::ops::Range<usize>,
+        windows: usize,
         reads: &[Option<usize>],
     ) -> candle_core::Result<Tensor> {
         let (ki, ko) = (self.k_in * self.k_in, self.k_out * self.k_out);
-        let rows = windows.len() * ko;
+        let rows = windows * ko;
         let mut cols = vec![0f32; rows * 9 * cin];
-        for (win, dst) in windows.zip(cols.chunks_exact_mut((ko * 9 * cin).max(1))) {
-            let src = &x[win * ki * cin..(win + 1) * ki * cin];
+        for (src, dst) in x
+            .chunks_exact((ki * cin).max(1))
+            .zip(cols.chunks_exact_mut((ko * 9 * cin).max(1)))
+        {
             for (d, r) in dst.chunks_exact_mut(cin.max(1)).zip(reads) {
                 if let Some(r) = r {
                     d.copy_from_slice(&src[r * cin..(r + 1) * cin]);
@@ -260,6 +262,62 @@ impl WindowConv {
             }
         }
         Tensor::from_vec(cols, (rows, 9 * cin), &candle_core::Device::Cpu)
+    }
+
+    /// `windows` as [`WindowConv::im2col`] of `x`, times `weight`, into `out` (their rows).
+    fn forward_chunk(
+        &self,
+        x: &[f32],
+        cin: usize,
+        weight: &Tensor,
+        reads: &[Option<usize>],
+        out: &mut [f32],
+    ) -> candle_core::Result<()> {
+        let windows = x.len() / (self.k_in * self.k_in * cin).max(1);
+        let y = self.im2col(x, cin, windows, reads)?.matmul(weight)?;
+        out.copy_from_slice(View::of(&y).f32()?);
+        Ok(())
+    }
+
+    /// The backward of [`WindowConv::forward_chunk`] for output gradient `gy` (the chunk's
+    /// rows): the weight's gradient added to `gw`, the input's to `gx` (the chunk's rows).
+    #[allow(clippy::too_many_arguments)]
+    fn backward_chunk(
+        &self,
+        x: &[f32],
+        cin: usize,
+        weight_t: &Tensor,
+        reads: &[Option<usize>],
+        gy: &[f32],
+        gx: &mut [f32],
+        gw: &mut [f32],
+    ) -> candle_core::Result<()> {
+        let (ki, ko) = (self.k_in * self.k_in, self.k_out * self.k_out);
+        let windows = x.len() / (ki * cin).max(1);
+        let rows = windows * ko;
+        let cout = gy.len() / rows.max(1);
+        let gy = Tensor::from_slice(gy, (rows, cout), &candle_core::Device::Cpu)?;
+        let cols = self.im2col(x, cin, windows, reads)?;
+        let gw_part = cols.t()?.matmul(&gy)?;
+        for (a, b) in gw.iter_mut().zip(View::of(&gw_part.contiguous()?).f32()?) {
+            *a += b;
+        }
+        // The columns' gradient added back where each column was read.
+        let gcols = gy.matmul(weight_t)?;
+        let view = View::of(&gcols);
+        for (dst, src) in gx
+            .chunks_exact_mut((ki * cin).max(1))
+            .zip(view.f32()?.chunks_exact((ko * 9 * cin).max(1)))
+        {
+            for (gs, r) in src.chunks_exact(cin.max(1)).zip(reads) {
+                if let Some(r) = r {
+                    for (a, b) in dst[r * cin..(r + 1) * cin].iter_mut().zip(gs) {
+                        *a += b;
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -278,13 +336,13 @@ impl CustomOp2 for WindowConv {
         let (cin, cout) = self.dims(l1, l2)?;
         let (x, wt) = (f32_slice(s1, l1)?, f32_slice(s2, l2)?);
         let weight = Tensor::from_slice(wt, (9 * cin, cout), &candle_core::Device::Cpu)?;
-        let ko = self.k_out * self.k_out;
+        let (ki, ko) = (self.k_in * self.k_in, self.k_out * self.k_out);
         let reads = self.reads();
         let mut out = vec![0f32; self.m * ko * cout];
-        for windows in self.chunks() {
-            let span = windows.start * ko * cout..windows.end * ko * cout;
-            let y = self.im2col(x, cin, windows, &reads)?.matmul(&weight)?;
-            out[span].copy_from_slice(View::of(&y).f32()?);
+        for w in self.chunks() {
+            let xs = &x[w.start * ki * cin..w.end * ki * cin];
+            let dst = &mut out[w.start * ko * cout..w.end * ko * cout];
+            self.forward_chunk(xs, cin, &weight, &reads, dst)?;
         }
         Ok((CpuStorage::F32(out), Shape::from((self.m * ko, cout))))
     }
@@ -305,29 +363,20 @@ impl CustomOp2 for WindowConv {
         let weight_t = weight.t()?;
         let mut gx = vec![0f32; xs.len()];
         let mut gw = vec![0f32; 9 * cin * cout];
-        for windows in self.chunks() {
-            let rows = windows.len() * ko;
-            let gy = &g[windows.start * ko * cout..windows.end * ko * cout];
-            let gy = Tensor::from_slice(gy, (rows, cout), &candle_core::Device::Cpu)?;
-            let cols = self.im2col(xs, cin, windows.clone(), &reads)?;
-            let gw_part = cols.t()?.matmul(&gy)?;
-            for (a, b) in gw.iter_mut().zip(View::of(&gw_part.contiguous()?).f32()?) {
-                *a += b;
-            }
-            // The columns' gradient added back where each column was read.
-            let gcols = gy.matmul(&weight_t)?;
-            let view = View::of(&gcols);
-            let gc = view.f32()?;
-            for (win, src) in windows.zip(gc.chunks_exact((ko * 9 * cin).max(1))) {
-                let dst = &mut gx[win * ki * cin..(win + 1) * ki * cin];
-                for (gs, r) in src.chunks_exact(cin.max(1)).zip(&reads) {
-                    if let Some(r) = r {
-                        for (a, b) in dst[r * cin..(r + 1) * cin].iter_mut().zip(gs) {
-                            *a += b;
-                        }
-                    }
-                }
-            }
+        for w in self.chunks() {
+            let (xr, yr) = (
+                w.start * ki * cin..w.end * ki * cin,
+                w.start * ko * cout..w.end * ko * cout,
+            );
+            self.backward_chunk(
+                &xs[xr.clone()],
+                cin,
+                &weight_t,
+                &reads,
+                &g[yr],
+                &mut gx[xr],
+                &mut gw,
+            )?;
         }
         Ok((
             Some(tensor(gx, x.dims(), x)?),
@@ -353,6 +402,16 @@ impl WindowMoments {
 
     /// Per channel `(mean, var)` in f64.
     fn moments(&self, z: &[f32], dz: &[f32], c: usize) -> (Vec<f64>, Vec<f64>) {
+        if c == 16 {
+            self.moments_n::<16>(z, dz, c)
+        } else {
+            self.moments_n::<0>(z, dz, c)
+        }
+    }
+
+    /// [`WindowMoments::moments`] with `N > 0` channels known to the compiler.
+    fn moments_n<const N: usize>(&self, z: &[f32], dz: &[f32], c: usize) -> (Vec<f64>, Vec<f64>) {
+        let c = if N == 0 { c } else { N };
         let win = &self.0;
         let (n, kk) = (win.n(), win.k * win.k);
         let count = (n * win.plane()) as f64;
@@ -470,6 +529,9 @@ impl CustomOp2 for WindowMoments {
                     .zip(dz[span].chunks_exact(c))
                     .zip(zs[zspan].chunks_exact(c));
                 for ((grow, drow), zrow) in rows {
+                    // Equal lengths, so the loop runs without bounds checks.
+                    let (grow, drow, zrow) = (&mut grow[..c], &drow[..c], &zrow[..c]);
+                    let (gm, gv, mean) = (&gm[..c], &gv[..c], &mean[..c]);
                     for ch in 0..c {
                         let x = zrow[ch] as f64 + drow[ch] as f64 - mean[ch];
                         grow[ch] += (gm[ch] + gv[ch] * x) as f32;
@@ -511,8 +573,10 @@ impl WindowTail {
     }
 }
 
+type BnRows<'a> = (&'a [f32], &'a [f32], &'a [f32]);
+
 /// The `[3, c]` batch norm as (mean, scale, shift) rows.
-fn bn_rows(bn: &[f32], c: usize) -> candle_core::Result<(&[f32], &[f32], &[f32])> {
+fn bn_rows(bn: &[f32], c: usize) -> candle_core::Result<BnRows<'_>> {
     if bn.len() != 3 * c {
         candle_core::bail!(
             "window tail: {} batch-norm values for {c} channels",
@@ -520,6 +584,184 @@ fn bn_rows(bn: &[f32], c: usize) -> candle_core::Result<(&[f32], &[f32], &[f32])
         );
     }
     Ok((&bn[..c], &bn[c..2 * c], &bn[2 * c..]))
+}
+
+/// [`tail_forward_n`], its channel loops unrolled for the nets' 16 channels.
+fn tail_forward(
+    win: &Windows,
+    zd: (&[f32], &[f32]),
+    bn: BnRows<'_>,
+    states: std::ops::Range<usize>,
+    out: &mut [f32],
+) {
+    if bn.0.len() == 16 {
+        tail_forward_n::<16>(win, zd, bn, states, out)
+    } else {
+        tail_forward_n::<0>(win, zd, bn, states, out)
+    }
+}
+
+/// The tail of `states` into `out` (their rows, `[states.len() * k * k, c]`, zero on entry).
+fn tail_forward_n<const N: usize>(
+    win: &Windows,
+    (z, dz): (&[f32], &[f32]),
+    (mean, scale, shift): (&[f32], &[f32], &[f32]),
+    states: std::ops::Range<usize>,
+    out: &mut [f32],
+) {
+    // N > 0: the channel count, known to the compiler.
+    let c = if N == 0 { mean.len() } else { N };
+    let kk = win.k * win.k;
+    for (s, dst) in states.zip(out.chunks_exact_mut((kk * c).max(1))) {
+        let base = win.src(s) * kk;
+        for r in win.runs(s) {
+            let dst = &mut dst[r.q * c..(r.q + r.len) * c];
+            let d = &dz[(base + r.q) * c..(base + r.q + r.len) * c];
+            let zc = &z[r.p * c..(r.p + r.len) * c];
+            for ((orow, drow), zrow) in dst
+                .chunks_exact_mut(c)
+                .zip(d.chunks_exact(c))
+                .zip(zc.chunks_exact(c))
+            {
+                // Equal lengths, so the loop runs without bounds checks.
+                let (orow, drow, zrow) = (&mut orow[..c], &drow[..c], &zrow[..c]);
+                let (mean, scale, shift) = (&mean[..c], &scale[..c], &shift[..c]);
+                for ch in 0..c {
+                    let u0 = (zrow[ch] - mean[ch]) * scale[ch] + shift[ch];
+                    let u1 = (zrow[ch] - mean[ch] + drow[ch]) * scale[ch] + shift[ch];
+                    orow[ch] = u1.max(0.0) - u0.max(0.0);
+                }
+            }
+        }
+    }
+}
+
+/// The tail's gradients, accumulated over chunks of states.
+struct TailGrads {
+    gz: Vec<f32>,
+    gdz: Vec<f32>,
+    /// Per channel, d/d scale and d/d shift.
+    gscale: Vec<f64>,
+    gshift: Vec<f64>,
+}
+
+impl TailGrads {
+    fn new(z: usize, dz: usize, c: usize) -> Self {
+        TailGrads {
+            gz: vec![0f32; z],
+            gdz: vec![0f32; dz],
+            gscale: vec![0f64; c],
+            gshift: vec![0f64; c],
+        }
+    }
+
+    /// The `[3, c]` batch-norm gradient (mean, scale, shift): `d/d mean = -scale d/d shift`.
+    fn bn(&self, scale: &[f32]) -> Vec<f32> {
+        let gmean = self.gshift.iter().zip(scale).map(|(g, &a)| -g * a as f64);
+        gmean
+            .chain(self.gscale.iter().copied())
+            .chain(self.gshift.iter().copied())
+            .map(|v| v as f32)
+            .collect()
+    }
+}
+
+/// [`tail_backward_n`], its channel loops unrolled for the nets' 16 channels.
+fn tail_backward(
+    win: &Windows,
+    zd: (&[f32], &[f32]),
+    bn: BnRows<'_>,
+    states: std::ops::Range<usize>,
+    g: &[f32],
+    acc: &mut TailGrads,
+) {
+    if bn.0.len() == 16 {
+        tail_backward_n::<16>(win, zd, bn, states, g, acc)
+    } else {
+        tail_backward_n::<0>(win, zd, bn, states, g, acc)
+    }
+}
+
+/// The backward of [`tail_forward`] for `states` with output gradient `g` (their rows); the
+/// ReLUs pass the gradient where their input is `>= 0`, as candle's `relu` does.
+fn tail_backward_n<const N: usize>(
+    win: &Windows,
+    (z, dz): (&[f32], &[f32]),
+    (mean, scale, shift): (&[f32], &[f32], &[f32]),
+    states: std::ops::Range<usize>,
+    g: &[f32],
+    acc: &mut TailGrads,
+) {
+    // N > 0: the channel count, known to the compiler.
+    let c = if N == 0 { mean.len() } else { N };
+    let kk = win.k * win.k;
+    // Per state in f32 (a window's few hundred terms), then over states in f64.
+    let mut lscale = vec![0f32; c];
+    let mut lshift = vec![0f32; c];
+    for (s, gs) in states.zip(g.chunks_exact((kk * c).max(1))) {
+        let base = win.src(s) * kk;
+        lscale.fill(0.0);
+        lshift.fill(0.0);
+        for r in win.runs(s) {
+            let span = (base + r.q) * c..(base + r.q + r.len) * c;
+            let zspan = r.p * c..(r.p + r.len) * c;
+            let rows = acc.gdz[span.clone()]
+                .chunks_exact_mut(c)
+                .zip(acc.gz[zspan.clone()].chunks_exact_mut(c))
+                .zip(dz[span].chunks_exact(c))
+                .zip(z[zspan].chunks_exact(c))
+                .zip(gs[r.q * c..(r.q + r.len) * c].chunks_exact(c));
+            for ((((gd, gzr), drow), zrow), grow) in rows {
+                tail_back_cell::<N>(
+                    gd,
+                    gzr,
+                    &mut lscale,
+                    &mut lshift,
+                    (drow, zrow, grow),
+                    (mean, scale, shift),
+                );
+            }
+        }
+        for ch in 0..c {
+            acc.gscale[ch] += lscale[ch] as f64;
+            acc.gshift[ch] += lshift[ch] as f64;
+        }
+    }
+}
+
+/// One window cell of [`tail_backward`] over its `c` channels (`N` if not 0), into the
+/// gradients `gd`, `gz` and the per-channel sums `lscale`, `lshift`: separate arguments, so
+/// the compiler knows they do not overlap and runs the channels as vector code.
+#[inline(always)]
+fn tail_back_cell<const N: usize>(
+    gd: &mut [f32],
+    gz: &mut [f32],
+    lscale: &mut [f32],
+    lshift: &mut [f32],
+    (d, z, g): (&[f32], &[f32], &[f32]),
+    (mean, scale, shift): BnRows<'_>,
+) {
+    let c = if N == 0 { gd.len() } else { N };
+    // Equal lengths, so the loop runs without bounds checks.
+    let (gd, gz, lscale, lshift) = (
+        &mut gd[..c],
+        &mut gz[..c],
+        &mut lscale[..c],
+        &mut lshift[..c],
+    );
+    let (d, z, g) = (&d[..c], &z[..c], &g[..c]);
+    let (mean, scale, shift) = (&mean[..c], &scale[..c], &shift[..c]);
+    for ch in 0..c {
+        let x0 = z[ch] - mean[ch];
+        let x1 = x0 + d[ch];
+        // Masks as 0 / 1 factors rather than branches.
+        let e0 = g[ch] * f32::from(u8::from(x0 * scale[ch] + shift[ch] >= 0.0));
+        let e1 = g[ch] * f32::from(u8::from(x1 * scale[ch] + shift[ch] >= 0.0));
+        gd[ch] += scale[ch] * e1;
+        gz[ch] += scale[ch] * (e1 - e0);
+        lscale[ch] += e1 * x1 - e0 * x0;
+        lshift[ch] += e1 - e0;
+    }
 }
 
 impl CustomOp3 for WindowTail {
@@ -539,32 +781,13 @@ impl CustomOp3 for WindowTail {
         let win = &self.0;
         let c = win.check(l1, l2, "window tail")?;
         let (z, dz) = (f32_slice(s1, l1)?, f32_slice(s2, l2)?);
-        let (mean, scale, shift) = bn_rows(f32_slice(s3, l3)?, c)?;
+        let bn = bn_rows(f32_slice(s3, l3)?, c)?;
         let (n, kk) = (win.n(), win.k * win.k);
         let mut out = vec![0f32; n * kk * c];
-        for s in 0..n {
-            let base = win.src(s) * kk;
-            for r in win.runs(s) {
-                let dst = &mut out[(s * kk + r.q) * c..(s * kk + r.q + r.len) * c];
-                let d = &dz[(base + r.q) * c..(base + r.q + r.len) * c];
-                let zc = &z[r.p * c..(r.p + r.len) * c];
-                for ((orow, drow), zrow) in dst
-                    .chunks_exact_mut(c)
-                    .zip(d.chunks_exact(c))
-                    .zip(zc.chunks_exact(c))
-                {
-                    for ch in 0..c {
-                        let u0 = (zrow[ch] - mean[ch]) * scale[ch] + shift[ch];
-                        let u1 = (zrow[ch] - mean[ch] + drow[ch]) * scale[ch] + shift[ch];
-                        orow[ch] = u1.max(0.0) - u0.max(0.0);
-                    }
-                }
-            }
-        }
+        tail_forward(win, (z, dz), bn, 0..n, &mut out);
         Ok((CpuStorage::F32(out), Shape::from((n * kk, c))))
     }
 
-    /// The ReLUs pass the gradient where their input is `>= 0`, as candle's `relu` does.
     fn bwd(
         &self,
         z: &Tensor,
@@ -578,59 +801,142 @@ impl CustomOp3 for WindowTail {
         let (vz, vd, vb, vg) = (View::of(z), View::of(delta), View::of(bn), View::of(&grad));
         let (zs, dz, g) = (vz.f32()?, vd.f32()?, vg.f32()?);
         let c = win.check(vz.1, vd.1, "window tail backward")?;
-        let (mean, scale, shift) = bn_rows(vb.f32()?, c)?;
-        let (n, kk) = (win.n(), win.k * win.k);
-        let mut gz = vec![0f32; zs.len()];
-        let mut gdz = vec![0f32; dz.len()];
-        // Per channel: d/d mean, d/d scale, d/d shift.
-        let mut gmean = vec![0f64; c];
-        let mut gscale = vec![0f64; c];
-        let mut gshift = vec![0f64; c];
-        for s in 0..n {
-            let base = win.src(s) * kk;
-            for r in win.runs(s) {
-                let span = (base + r.q) * c..(base + r.q + r.len) * c;
-                let zspan = r.p * c..(r.p + r.len) * c;
-                let gs = &g[(s * kk + r.q) * c..(s * kk + r.q + r.len) * c];
-                let rows = gdz[span.clone()]
-                    .chunks_exact_mut(c)
-                    .zip(gz[zspan.clone()].chunks_exact_mut(c))
-                    .zip(dz[span].chunks_exact(c))
-                    .zip(zs[zspan].chunks_exact(c))
-                    .zip(gs.chunks_exact(c));
-                for ((((gd, gzr), drow), zrow), grow) in rows {
-                    for ch in 0..c {
-                        let x0 = zrow[ch] - mean[ch];
-                        let x1 = x0 + drow[ch];
-                        let e0 = if x0 * scale[ch] + shift[ch] >= 0.0 {
-                            grow[ch]
-                        } else {
-                            0.0
-                        };
-                        let e1 = if x1 * scale[ch] + shift[ch] >= 0.0 {
-                            grow[ch]
-                        } else {
-                            0.0
-                        };
-                        gd[ch] += scale[ch] * e1;
-                        gzr[ch] += scale[ch] * (e1 - e0);
-                        gmean[ch] -= (scale[ch] * (e1 - e0)) as f64;
-                        gscale[ch] += (e1 * x1 - e0 * x0) as f64;
-                        gshift[ch] += (e1 - e0) as f64;
-                    }
-                }
-            }
-        }
-        let gbn = gmean
-            .iter()
-            .chain(&gscale)
-            .chain(&gshift)
-            .map(|&v| v as f32)
-            .collect();
+        let rows = bn_rows(vb.f32()?, c)?;
+        let mut acc = TailGrads::new(zs.len(), dz.len(), c);
+        tail_backward(win, (zs, dz), rows, 0..win.n(), g, &mut acc);
+        let gbn = acc.bn(rows.1);
         Ok((
-            Some(tensor(gz, z.dims(), z)?),
-            Some(tensor(gdz, delta.dims(), delta)?),
+            Some(tensor(acc.gz, z.dims(), z)?),
+            Some(tensor(acc.gdz, delta.dims(), delta)?),
             Some(tensor(gbn, bn.dims(), bn)?),
+        ))
+    }
+}
+
+/// [`WindowTail`] followed by [`WindowConv`] (the next layer's conv of the tails), a few
+/// states at a time: the tails `[n * k * k, c]` are never held whole, nor their gradient. Takes
+/// the background map with its batch norm below it, `[h * w + 3, c]` (the last three rows the
+/// mean, scale and shift), the deltas and the conv's weight `[9 * c, cout]`.
+#[derive(Debug, Clone)]
+pub struct WindowTailConv {
+    /// The tails' windows.
+    pub tail: Arc<Windows>,
+    /// The conv of the tails (its `m` the states).
+    pub conv: WindowConv,
+}
+
+impl WindowTailConv {
+    /// Apply to `map_bn`, `delta` and `weight` (f32), differentiable in all three.
+    pub fn apply(
+        &self,
+        map_bn: &Tensor,
+        delta: &Tensor,
+        weight: &Tensor,
+    ) -> candle_core::Result<Tensor> {
+        map_bn
+            .contiguous()?
+            .apply_op3(&delta.contiguous()?, &weight.contiguous()?, self.clone())
+    }
+
+    /// Check the arguments; give `(c, cout)` and the map and batch-norm rows' split point.
+    fn dims(&self, l1: &Layout, l2: &Layout, l3: &Layout) -> candle_core::Result<(usize, usize)> {
+        let win = &self.tail;
+        let (rows, c) = l1.shape().dims2()?;
+        let (r, c2) = l2.shape().dims2()?;
+        let (r9, cout) = l3.shape().dims2()?;
+        let fits = rows == win.plane() + 3
+            && c2 == c
+            && r == win.sources * win.k * win.k
+            && r9 == 9 * c
+            && self.conv.m == win.n()
+            && self.conv.k_in == win.k;
+        if !fits {
+            candle_core::bail!("window tail conv: [{rows}, {c}], [{r}, {c2}] and [{r9}, {cout}] do not fit the plan");
+        }
+        Ok((c, cout))
+    }
+
+    /// The map and the batch-norm rows of `map_bn`.
+    fn split<'a>(
+        &self,
+        map_bn: &'a [f32],
+        c: usize,
+    ) -> candle_core::Result<(&'a [f32], (&'a [f32], &'a [f32], &'a [f32]))> {
+        let (map, bn) = map_bn.split_at(self.tail.plane() * c);
+        Ok((map, bn_rows(bn, c)?))
+    }
+}
+
+impl CustomOp3 for WindowTailConv {
+    fn name(&self) -> &'static str {
+        "window-tail-conv"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+        s3: &CpuStorage,
+        l3: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let (c, cout) = self.dims(l1, l2, l3)?;
+        let (z, bn) = self.split(f32_slice(s1, l1)?, c)?;
+        let dz = f32_slice(s2, l2)?;
+        let weight =
+            Tensor::from_slice(f32_slice(s3, l3)?, (9 * c, cout), &candle_core::Device::Cpu)?;
+        let conv = &self.conv;
+        let (ki, ko) = (conv.k_in * conv.k_in, conv.k_out * conv.k_out);
+        let reads = conv.reads();
+        let mut out = vec![0f32; conv.m * ko * cout];
+        let mut tails = Vec::new();
+        for w in conv.chunks() {
+            tails.clear();
+            tails.resize(w.len() * ki * c, 0.0);
+            let dst = &mut out[w.start * ko * cout..w.end * ko * cout];
+            tail_forward(&self.tail, (z, dz), bn, w, &mut tails);
+            conv.forward_chunk(&tails, c, &weight, &reads, dst)?;
+        }
+        Ok((CpuStorage::F32(out), Shape::from((conv.m * ko, cout))))
+    }
+
+    fn bwd(
+        &self,
+        map_bn: &Tensor,
+        delta: &Tensor,
+        weight: &Tensor,
+        _res: &Tensor,
+        grad: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let grad = grad.contiguous()?;
+        let (vm, vd, vg) = (View::of(map_bn), View::of(delta), View::of(&grad));
+        let (c, cout) = self.dims(vm.1, vd.1, weight.layout())?;
+        let (z, bn) = self.split(vm.f32()?, c)?;
+        let (dz, g) = (vd.f32()?, vg.f32()?);
+        let conv = &self.conv;
+        let (ki, ko) = (conv.k_in * conv.k_in, conv.k_out * conv.k_out);
+        let reads = conv.reads();
+        let weight_t = weight.t()?;
+        let mut acc = TailGrads::new(z.len(), dz.len(), c);
+        let mut gw = vec![0f32; 9 * c * cout];
+        let (mut tails, mut gtails) = (Vec::new(), Vec::new());
+        for w in conv.chunks() {
+            tails.clear();
+            tails.resize(w.len() * ki * c, 0.0);
+            gtails.clear();
+            gtails.resize(w.len() * ki * c, 0.0);
+            tail_forward(&self.tail, (z, dz), bn, w.clone(), &mut tails);
+            let gy = &g[w.start * ko * cout..w.end * ko * cout];
+            conv.backward_chunk(&tails, c, &weight_t, &reads, gy, &mut gtails, &mut gw)?;
+            tail_backward(&self.tail, (z, dz), bn, w, &gtails, &mut acc);
+        }
+        let mut gmap = acc.gz.clone();
+        gmap.extend(acc.bn(bn.1));
+        Ok((
+            Some(tensor(gmap, map_bn.dims(), map_bn)?),
+            Some(tensor(acc.gdz, delta.dims(), delta)?),
+            Some(tensor(gw, weight.dims(), weight)?),
         ))
     }
 }
@@ -720,7 +1026,7 @@ impl CustomOp2 for WindowFc {
                     .zip(wt[wspan.clone()].chunks_exact(f))
                     .zip(gw[wspan].chunks_exact_mut(f));
                 for (((gxv, &v), wrow), gwrow) in rows {
-                    *gxv = wrow.iter().zip(gs).map(|(a, b)| a * b).sum();
+                    *gxv = dot(wrow, gs);
                     if v != 0.0 {
                         for (a, &b) in gwrow.iter_mut().zip(gs) {
                             *a += v * b;
@@ -734,6 +1040,24 @@ impl CustomOp2 for WindowFc {
             Some(tensor(gw, weight.dims(), weight)?),
         ))
     }
+}
+
+/// `sum a[i] b[i]` in eight interleaved partial sums, so that it runs as vector code.
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0f32; 8];
+    let (a8, b8) = (a.chunks_exact(8), b.chunks_exact(8));
+    let rest: f32 = a8
+        .remainder()
+        .iter()
+        .zip(b8.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a8.zip(b8) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    acc.iter().sum::<f32>() + rest
 }
 
 #[cfg(test)]
@@ -897,9 +1221,9 @@ mod tests {
     #[test]
     fn window_moments_are_the_mean_and_variance_of_every_states_activations() {
         let mut rng = ChaCha8Rng::seed_from_u64(4);
-        for shared in [false, true] {
+        // 16 channels take the unrolled path the nets use, 3 the general one.
+        for (shared, c) in [(false, 3), (true, 3), (true, 16)] {
             let win = windows(shared);
-            let c = 3;
             let z = random(&mut rng, &[H * W, c]);
             let delta = random(&mut rng, &[win.sources * K * K, c]);
             let got = WindowMoments(win.clone())
@@ -922,9 +1246,10 @@ mod tests {
     #[test]
     fn window_tail_is_each_states_change_of_relu_bn_inside_its_window() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        for shared in [false, true] {
+        // 16 channels take the unrolled path the nets use, 3 the general one.
+        for (shared, c) in [(false, 3), (true, 3), (true, 16)] {
             let win = windows(shared);
-            let (n, c) = (ORIGINS.len(), 3);
+            let n = ORIGINS.len();
             let z = random(&mut rng, &[H * W, c]);
             let delta = random(&mut rng, &[win.sources * K * K, c]);
             let bn = random(&mut rng, &[3, c]);
@@ -968,6 +1293,41 @@ mod tests {
             // Off the map the tail is zero: state 0's window starts at (-1, -1).
             let first = got.narrow(0, 0, 1).unwrap();
             assert_eq!(diff(&first, &first.zeros_like().unwrap()), 0.0);
+        }
+    }
+
+    #[test]
+    fn window_tail_conv_is_the_tail_then_the_conv_and_so_is_its_gradient() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        // More states than one chunk holds, so the chunks' seams are crossed.
+        let origins: Vec<(i64, i64)> = (0..1000).map(|s| (s % 5 - 1, s % 7 - 2)).collect();
+        let source: Vec<u32> = (0..1000).map(|s| s % 3).collect();
+        let tail = Arc::new(Windows::new((H, W), 4, &origins, Some((source, 3))).unwrap());
+        for c in [3, 16] {
+            let conv = WindowConv {
+                m: 1000,
+                k_in: 4,
+                k_out: 3,
+                stride: 2,
+            };
+            let fused = WindowTailConv {
+                tail: tail.clone(),
+                conv,
+            };
+            assert!(CHUNK_ROWS / 9 < 1000);
+            let z = random(&mut rng, &[H * W, c]);
+            let delta = random(&mut rng, &[3 * 16, c]);
+            let bn = random(&mut rng, &[3, c]);
+            let w = random(&mut rng, &[9 * c, 5]);
+            let map_bn = Tensor::cat(&[z.as_tensor(), bn.as_tensor()], 0).unwrap();
+            let got = fused
+                .apply(&map_bn, delta.as_tensor(), w.as_tensor())
+                .unwrap();
+            let tails = WindowTail(tail.clone())
+                .apply(z.as_tensor(), delta.as_tensor(), bn.as_tensor())
+                .unwrap();
+            let want = conv.apply(&tails, w.as_tensor()).unwrap();
+            agree(&got, &want, &[&z, &delta, &bn, &w], &mut rng, 1e-5);
         }
     }
 
