@@ -318,8 +318,10 @@ fn initial_weights_and_three_irlff_steps_are_pinned() {
             false,
             "81f4a3fafb58acb881d0064bf57c8fd669e868fcd161e6f3b4fde6e0114662b1",
             // Since issue 13 the per-state net runs as background plus windows: the same
-            // function to f32 rounding (tests/state_cnn.rs), not the same bits.
-            "fca6fe910cf33671af9bfb7d9124ebd7ca1c5fa5245001e2747d8bdb1c1bfa82",
+            // function to f32 rounding (tests/state_cnn.rs), not the same bits. Since its
+            // windows became custom ops (src/irl/net/window_ops.rs, batch-norm sums in f64)
+            // the three-step reward moved by at most 2.0e-5 (of |r| <= 2.3), the weights not.
+            "f15a24d696b2cfb83db6c9c726d15efaf22a11dd8168fde8766f0992aea0025e",
         ),
         (
             "parking map-fcn",
