@@ -114,6 +114,13 @@ fn three_forms(w: &World, seed: u64) -> [Computed; 3] {
 /// values. The f32 reference's own gradients are up to 1e-2 off the exact ones on grid32 (sums
 /// over n x 1024 positions in f32), so no f32 form can match them to 1e-5: the test prints that.
 fn assert_matches(w: &World, seed: u64) {
+    assert_matches_within(w, seed, false);
+}
+
+/// [`assert_matches`], the f32 reference's own distance from the exact values added to the
+/// 1e-5 allowed from it if `reference_slack` (on the bundled lot the f32 reference's reward is
+/// itself 1.2e-5 off the exact one, so nothing can be within 1e-5 of both).
+fn assert_matches_within(w: &World, seed: u64, reference_slack: bool) {
     let [fast, f32_ref, f64_ref] = three_forms(w, seed);
     let vs_f32 = errors(&fast, &f32_ref);
     let vs_f64 = errors(&fast, &f64_ref);
@@ -132,13 +139,14 @@ fn assert_matches(w: &World, seed: u64) {
         show(ref_vs_f64)
     );
     let name = &w.name;
+    let slack = |i: usize| if reference_slack { ref_vs_f64[i] } else { 0.0 };
     assert!(
-        vs_f32[0] <= 1e-5,
+        vs_f32[0] <= 1e-5 + slack(0),
         "{name}: reward off the reference by {:e}",
         vs_f32[0]
     );
     assert!(
-        vs_f32[1] <= 1e-5,
+        vs_f32[1] <= 1e-5 + slack(1),
         "{name}: fc1 off the reference by {:e}",
         vs_f32[1]
     );
@@ -210,4 +218,17 @@ fn windowed_equals_reference_on_a_parking_lot() {
     let w = small_lot();
     assert!(w.mdp.n_states > 200, "{} states", w.mdp.n_states);
     assert_matches(&w, 9);
+}
+
+/// The bundled lot itself (5,255 states): its reference form holds every state's 32x32 image
+/// through the conv blocks in f32 and in f64 (12 GB resident, 3 minutes in the test profile),
+/// so it runs on request: `cargo test --test tests state_cnn:: -- --ignored`. Measured: the
+/// windowed form is within 9.1e-7 (reward) and 2.8e-6 (gradients) of the exact values, the f32
+/// reference 1.2e-5 and 1.1e-2 from them.
+#[test]
+#[ignore = "slow: the bundled parking lot in the reference form, 12 GB; run with --ignored"]
+fn windowed_equals_reference_on_the_bundled_parking_lot() {
+    let w = support::bundled("parking.ron");
+    assert_eq!(w.mdp.n_states, 5255);
+    assert_matches_within(&w, 11, true);
 }
