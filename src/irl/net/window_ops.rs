@@ -120,7 +120,7 @@ impl Windows {
     fn check(&self, map: &Layout, delta: &Layout, what: &str) -> candle_core::Result<usize> {
         let (p, c) = map.shape().dims2()?;
         let (r, c2) = delta.shape().dims2()?;
-        if p != self.plane() || c2 != c || r != self.sources * self.k * self.k {
+        if c == 0 || p != self.plane() || c2 != c || r != self.sources * self.k * self.k {
             candle_core::bail!(
                 "{what}: map [{p}, {c}] and delta [{r}, {c2}] do not fit {} windows of {} on {}x{}",
                 self.sources,
@@ -223,7 +223,7 @@ impl WindowConv {
     fn dims(&self, lx: &Layout, lw: &Layout) -> candle_core::Result<(usize, usize)> {
         let (r, cin) = lx.shape().dims2()?;
         let (r9, cout) = lw.shape().dims2()?;
-        if r != self.m * self.k_in * self.k_in || r9 != 9 * cin {
+        if cin == 0 || cout == 0 || r != self.m * self.k_in * self.k_in || r9 != 9 * cin {
             candle_core::bail!(
                 "window conv: input [{r}, {cin}] and weight [{r9}, {cout}] do not fit {} windows of {}",
                 self.m,
@@ -844,7 +844,9 @@ impl WindowTailConv {
         let (rows, c) = l1.shape().dims2()?;
         let (r, c2) = l2.shape().dims2()?;
         let (r9, cout) = l3.shape().dims2()?;
-        let fits = rows == win.plane() + 3
+        let fits = c > 0
+            && cout > 0
+            && rows == win.plane() + 3
             && c2 == c
             && r == win.sources * win.k * win.k
             && r9 == 9 * c
@@ -861,7 +863,7 @@ impl WindowTailConv {
         &self,
         map_bn: &'a [f32],
         c: usize,
-    ) -> candle_core::Result<(&'a [f32], (&'a [f32], &'a [f32], &'a [f32]))> {
+    ) -> candle_core::Result<(&'a [f32], BnRows<'a>)> {
         let (map, bn) = map_bn.split_at(self.tail.plane() * c);
         Ok((map, bn_rows(bn, c)?))
     }
@@ -961,7 +963,7 @@ impl WindowFc {
         let win = &self.0;
         let (r, c) = lw.shape().dims2()?;
         let (p, f) = lf.shape().dims2()?;
-        if r != win.n() * win.k * win.k || p != win.plane() * c {
+        if c == 0 || f == 0 || r != win.n() * win.k * win.k || p != win.plane() * c {
             candle_core::bail!("window fc: windows [{r}, {c}] and weight [{p}, {f}] do not fit");
         }
         Ok((c, f))
@@ -1314,7 +1316,7 @@ mod tests {
                 tail: tail.clone(),
                 conv,
             };
-            assert!(CHUNK_ROWS / 9 < 1000);
+            const { assert!(CHUNK_ROWS / 9 < 1000) };
             let z = random(&mut rng, &[H * W, c]);
             let delta = random(&mut rng, &[3 * 16, c]);
             let bn = random(&mut rng, &[3, c]);
@@ -1363,6 +1365,14 @@ mod tests {
         let wrong = Tensor::zeros((5 * K * K, 3), DType::F32, &Device::Cpu).unwrap();
         assert!(WindowMoments(win.clone()).apply(&z, &wrong).is_err());
         let bn = Tensor::zeros((3, 3), DType::F32, &Device::Cpu).unwrap();
-        assert!(WindowTail(win).apply(&z, &wrong, &bn).is_err());
+        assert!(WindowTail(win.clone()).apply(&z, &wrong, &bn).is_err());
+        // No channels: refused rather than divided by.
+        let z0 = Tensor::zeros((H * W, 0), DType::F32, &Device::Cpu).unwrap();
+        let d0 = Tensor::zeros((4 * K * K, 0), DType::F32, &Device::Cpu).unwrap();
+        assert!(WindowMoments(win.clone()).apply(&z0, &d0).is_err());
+        let fc = Arc::new(Windows::new((H, W), K, &ORIGINS, None).unwrap());
+        let x0 = Tensor::zeros((ORIGINS.len() * K * K, 0), DType::F32, &Device::Cpu).unwrap();
+        let w0 = Tensor::zeros((0, 4), DType::F32, &Device::Cpu).unwrap();
+        assert!(WindowFc(fc).apply(&x0, &w0).is_err());
     }
 }
