@@ -4,7 +4,7 @@
 //! planes, which are non-zero only near the agent. A 3x3 convolution is linear, so each
 //! activation is `background + delta_s` where `delta_s` lives in a window around the agent that
 //! grows by the receptive field at each layer: the background goes through the conv once, each
-//! state's delta as a small crop `[n, c, k, k]`. Batch norm's per-channel statistics over all
+//! state's delta as a small crop (kept position-major, `[n * k * k, c]`). Batch norm's per-channel statistics over all
 //! states and positions decompose exactly into `n x` background terms plus window terms (the
 //! sum of squares with the cross term `background x delta`); after the BN affine and ReLU, a
 //! state's activation outside its window equals the background's, so the delta stays in the
@@ -14,8 +14,8 @@
 //!
 //! Windows are placed in absolute coordinates that may overhang the image: window cells outside
 //! it are no positions of the image (they do not count in batch norm, their delta is zero), as
-//! the reference's zero-padded convolutions see them. Window offsets are
-//! aligned so that every strided convolution sees its crop at the same phase for every state.
+//! the reference's zero-padded convolutions see them. Window offsets are aligned so that every
+//! strided convolution sees its crop at the same phase for every state.
 
 use super::layers::ConvBlock;
 use super::window_ops::{WindowConv, WindowFc, WindowMoments, WindowTail, WindowTailConv, Windows};
