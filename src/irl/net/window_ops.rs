@@ -1,9 +1,10 @@
 //! The windowed per-state CNN's steps ([`super::window`]) as candle custom ops with their own
 //! backward, each one pass over the windows each way: [`WindowConv`], a strided 3x3 conv inside
-//! each window; [`WindowMoments`], batch norm's mean and variance over
-//! every state and position from the background and the windows; [`WindowTail`], a window's
-//! change of `relu(bn(x))`; [`WindowFc`], FC1 of the windows, each read against the slice of
-//! FC1's weight at its place on the map.
+//! each window (im2col and matrix product a few windows at a time); [`WindowMoments`], batch
+//! norm's mean and variance over every state and position from the background and the windows;
+//! [`WindowTail`], a window's change of `relu(bn(x))`; [`WindowTailConv`], the tail and the next
+//! layer's conv together, so the tails are never held whole; [`WindowFc`], FC1 of the windows,
+//! each read against the slice of FC1's weight at its place on the map.
 //!
 //! Windows are kept position-major, `[states * k * k, channels]`, and the background map
 //! `[h * w, channels]`, so a row of a window and the stretch of map under it are one contiguous
