@@ -99,7 +99,11 @@ fn main() -> ExitCode {
     keep_freed_memory();
     let cli = Cli::parse();
     // Before any other thread exists: candle's pools read these once.
-    hiirl::threads::set_process_threads(threads_for(&cli.command));
+    let threads = threads_for(&cli.command);
+    hiirl::threads::set_process_threads(threads);
+    // Training runs here (replay) and on rayon's global pool too: both flush subnormals.
+    hiirl::threads::flush_subnormals();
+    hiirl::threads::global_pool(threads);
     match run(cli) {
         Ok(code) => code,
         Err(err) => {

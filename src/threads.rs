@@ -80,16 +80,47 @@ pub struct ThreadsError {
     pub source: rayon::ThreadPoolBuildError,
 }
 
-/// A rayon pool of `n` threads (at least one) named `name`: candle's parallel loops inside its
-/// [`rayon::ThreadPool::install`] use at most those threads.
+/// Make this thread's float arithmetic flush subnormal results and operands to zero (x86-64's
+/// MXCSR flags FTZ and DAZ; elsewhere nothing). A subnormal takes the CPU's slow path, up to
+/// a hundred times a normal operation, and the nets' gradients of states the policy hardly
+/// reaches fall below f32's normal range: one state-cnn run on parking spent 77% of its time
+/// in a gemm fed such numbers (docs/results/README.md). What they carry is below any
+/// tolerance here. MXCSR is per thread: every thread that trains calls this.
+pub fn flush_subnormals() {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let mut csr: u32 = 0;
+        // SAFETY: stmxcsr and ldmxcsr read and write this thread's SSE control word only; the
+        // word written is the one read with two mode bits set (FTZ 0x8000, DAZ 0x0040).
+        unsafe {
+            std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
+            csr |= 0x8040;
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack, readonly));
+        }
+    }
+}
+
+/// A rayon pool of `n` threads (at least one) named `name`, each flushing subnormals
+/// ([`flush_subnormals`]): candle's parallel loops inside its [`rayon::ThreadPool::install`]
+/// use at most those threads.
 pub fn pool(n: usize, name: &str) -> Result<rayon::ThreadPool, ThreadsError> {
     let threads = n.max(1);
     let name = name.to_string();
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(move |_| name.clone())
+        .start_handler(|_| flush_subnormals())
         .build()
         .map_err(|source| ThreadsError { threads, source })
+}
+
+/// rayon's global pool (where candle's parallel loops run outside any [`pool`]) with `n`
+/// threads that flush subnormals; nothing if it was already started.
+pub fn global_pool(n: usize) {
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(n.max(1))
+        .start_handler(|_| flush_subnormals())
+        .build_global();
 }
 
 /// Run `f` on a [`pool`] of `n` threads named `name` (the caller waits; a panic in `f` is
@@ -98,7 +129,10 @@ pub fn pool(n: usize, name: &str) -> Result<rayon::ThreadPool, ThreadsError> {
 pub fn run_on<R: Send>(n: usize, name: &str, f: impl FnOnce() -> R + Send) -> R {
     match pool(n, name) {
         Ok(pool) => pool.install(f),
-        Err(_) => f(),
+        Err(_) => {
+            flush_subnormals();
+            f()
+        }
     }
 }
 
@@ -128,6 +162,21 @@ mod tests {
             "zero jobs counts as one"
         );
         assert_eq!(share(Use::Teach, 0), 1, "zero cores counts as one");
+    }
+
+    #[test]
+    fn a_pools_threads_flush_subnormals_to_zero() {
+        let tiny = f32::MIN_POSITIVE;
+        let half = run_on(1, "hiirl-test-ftz", || std::hint::black_box(tiny) / 2.0);
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(half, 0.0, "a subnormal result was kept");
+        #[cfg(not(target_arch = "x86_64"))]
+        assert!(half >= 0.0);
+        // A thread that did not ask keeps them (the flags are per thread).
+        let kept = std::thread::spawn(move || std::hint::black_box(tiny) / 2.0)
+            .join()
+            .unwrap();
+        assert!(kept > 0.0 && kept < tiny);
     }
 
     #[test]
