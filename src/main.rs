@@ -20,14 +20,15 @@ static GLOBAL: MiMalloc = MiMalloc;
 #[cfg(not(feature = "system-alloc"))]
 const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 
-/// Keep freed memory for reuse for 10 s instead of returning it to the system after 1 s
-/// (mimalloc's default): a state-cnn step on the parking lot frees and reallocates gigabytes of
-/// tensors every 3 s, and with the default each reallocation faulted and zeroed its pages again.
-/// An idle session still gives its memory back. `MIMALLOC_PURGE_DELAY` in the environment wins.
 /// How long freed memory is kept for reuse, in milliseconds.
 #[cfg(not(feature = "system-alloc"))]
 const PURGE_DELAY_MS: std::os::raw::c_long = 10_000;
 
+/// Keep freed memory for reuse for 10 s instead of returning it to the system after 1 s
+/// (mimalloc's default): a state-cnn step on the parking lot once freed and reallocated gigabytes
+/// of tensors every 3 s, and with the default each reallocation faulted and zeroed its pages
+/// again. An idle session still gives its memory back. `MIMALLOC_PURGE_DELAY` in the environment
+/// wins.
 #[cfg(not(feature = "system-alloc"))]
 fn keep_freed_memory() {
     if std::env::var_os("MIMALLOC_PURGE_DELAY").is_none() {

@@ -171,7 +171,7 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         assert_eq!(half, 0.0, "a subnormal result was kept");
         #[cfg(not(target_arch = "x86_64"))]
-        assert!(half >= 0.0);
+        assert!(half > 0.0, "flush_subnormals does nothing here");
         // A thread that did not ask keeps them (the flags are per thread).
         let kept = std::thread::spawn(move || std::hint::black_box(tiny) / 2.0)
             .join()

@@ -217,14 +217,18 @@ impl CustomOp1 for Relu {
     }
 }
 
-/// The slice of a contiguous f32 storage.
-fn f32_slice<'a>(storage: &'a CpuStorage, layout: &Layout) -> candle_core::Result<&'a [f32]> {
+/// The slice of a contiguous f32 CPU storage (every custom op here and in `super::window_ops`
+/// reads its arguments this way).
+pub(super) fn f32_slice<'a>(
+    storage: &'a CpuStorage,
+    layout: &Layout,
+) -> candle_core::Result<&'a [f32]> {
     let CpuStorage::F32(v) = storage else {
-        candle_core::bail!("row mix: f32 tensors only")
+        candle_core::bail!("custom ops: f32 tensors only")
     };
     match layout.contiguous_offsets() {
         Some((a, b)) => Ok(&v[a..b]),
-        None => candle_core::bail!("row mix: the source must be contiguous"),
+        None => candle_core::bail!("custom ops: tensors must be contiguous"),
     }
 }
 

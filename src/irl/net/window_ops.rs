@@ -12,6 +12,7 @@
 //! every window to the full map at FC1 and allocated a zero gradient per operand: most of a
 //! parking step was memory traffic, not arithmetic.
 
+use super::ops::f32_slice;
 #[cfg(test)]
 use candle_core::DType;
 use candle_core::{CpuStorage, CustomOp2, CustomOp3, Layout, Shape, Storage, Tensor};
@@ -131,17 +132,6 @@ impl Windows {
             );
         }
         Ok(c)
-    }
-}
-
-/// The slice of a contiguous f32 CPU storage.
-fn f32_slice<'a>(storage: &'a CpuStorage, layout: &Layout) -> candle_core::Result<&'a [f32]> {
-    let CpuStorage::F32(v) = storage else {
-        candle_core::bail!("window ops: f32 tensors only")
-    };
-    match layout.contiguous_offsets() {
-        Some((a, b)) => Ok(&v[a..b]),
-        None => candle_core::bail!("window ops: tensors must be contiguous"),
     }
 }
 
