@@ -15,6 +15,7 @@ pub(crate) struct Anderson {
     gram: Vec<Vec<f64>>,
     head: usize,
     len: usize,
+    /// The current and the last residual `g - x`, and the last output `g`.
     f: Vec<f64>,
     f_prev: Vec<f64>,
     g_prev: Vec<f64>,
@@ -22,19 +23,22 @@ pub(crate) struct Anderson {
 }
 
 impl Anderson {
-    /// An accelerator for vectors of length `n` remembering `depth` (at least 1) differences.
-    pub(crate) fn new(depth: usize, n: usize) -> Self {
+    /// An accelerator remembering `depth` (at least 1) differences. Its vectors are made at
+    /// first use, so that a solve that converges before it extrapolates pays nothing for them
+    /// (on grid32 the visitation solve's zero-filling of all of them up front cost about as
+    /// much as a sweep).
+    pub(crate) fn new(depth: usize) -> Self {
         let depth = depth.max(1);
         Anderson {
             depth,
-            df: vec![vec![0.0; n]; depth],
-            dg: vec![vec![0.0; n]; depth],
+            df: Vec::with_capacity(depth),
+            dg: Vec::with_capacity(depth),
             gram: vec![vec![0.0; depth]; depth],
             head: 0,
             len: 0,
-            f: vec![0.0; n],
-            f_prev: vec![0.0; n],
-            g_prev: vec![0.0; n],
+            f: Vec::new(),
+            f_prev: Vec::new(),
+            g_prev: Vec::new(),
             have_prev: false,
         }
     }
@@ -74,42 +78,46 @@ impl Anderson {
 
     /// Given the map's input `x` and output `g`, replace `g` by the accelerated next input.
     fn extrapolate(&mut self, x: &[f64], g: &mut [f64]) {
-        for ((f, &gi), &xi) in self.f.iter_mut().zip(g.iter()).zip(x) {
-            *f = gi - xi;
-        }
-        if self.have_prev {
-            let h = self.head;
-            for (((df, dg), (&f, &fp)), (&gi, &gp)) in self.df[h]
-                .iter_mut()
-                .zip(self.dg[h].iter_mut())
-                .zip(self.f.iter().zip(&self.f_prev))
-                .zip(g.iter().zip(&self.g_prev))
-            {
-                *df = f - fp;
-                *dg = gi - gp;
-            }
-            self.len = (self.len + 1).min(self.depth);
-            for j in 0..self.len {
-                let d = dot(&self.df[h], &self.df[j]);
-                self.gram[h][j] = d;
-                self.gram[j][h] = d;
-            }
-            self.head = (h + 1) % self.depth;
-        }
-        self.f_prev.copy_from_slice(&self.f);
-        self.g_prev.copy_from_slice(g);
-        self.have_prev = true;
-        let k = self.len;
-        if k == 0 {
+        if !self.have_prev {
+            self.f_prev.clear();
+            self.f_prev
+                .extend(g.iter().zip(x).map(|(&gi, &xi)| gi - xi));
+            self.g_prev.clear();
+            self.g_prev.extend_from_slice(g);
+            self.have_prev = true;
             return;
         }
+        let h = self.head;
+        if self.df.len() == h {
+            self.df.push(Vec::new());
+            self.dg.push(Vec::new());
+        }
+        // f = g - x (kept in f_prev once used), and the new differences.
+        self.f.clear();
+        self.f.extend(g.iter().zip(x).map(|(&gi, &xi)| gi - xi));
+        let (df, dg) = (&mut self.df[h], &mut self.dg[h]);
+        df.clear();
+        df.extend(self.f.iter().zip(&self.f_prev).map(|(&f, &fp)| f - fp));
+        dg.clear();
+        dg.extend(g.iter().zip(&self.g_prev).map(|(&gi, &gp)| gi - gp));
+        std::mem::swap(&mut self.f, &mut self.f_prev);
+        self.g_prev.copy_from_slice(g);
+        self.len = (self.len + 1).min(self.depth);
+        let k = self.len;
+        // The new Gram row and the right-hand side, df_h . df_j and df_j . f.
+        let (gram_h, rhs) = dots(&self.df[..k], h, &self.f_prev);
+        for (j, &d) in gram_h.iter().enumerate() {
+            self.gram[h][j] = d;
+            self.gram[j][h] = d;
+        }
+        self.head = (h + 1) % self.depth;
         // The normal equations, lightly regularised so that nearly parallel columns stay solvable.
         let trace: f64 = (0..k).map(|j| self.gram[j][j]).sum();
         let mut a = vec![vec![0.0; k + 1]; k];
-        for (i, row) in a.iter_mut().enumerate() {
+        for ((i, row), &rhs) in a.iter_mut().enumerate().zip(&rhs) {
             row[..k].copy_from_slice(&self.gram[i][..k]);
             row[i] += 1e-12 * trace + f64::MIN_POSITIVE;
-            row[k] = dot(&self.df[i], &self.f);
+            row[k] = rhs;
         }
         let Some(theta) = solve_small(a) else {
             return; // the plain sweep's output stands
@@ -122,8 +130,34 @@ impl Anderson {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// `cols[h] . cols[j]` and `cols[j] . f` for every `j`, in one pass.
+///
+/// Each sum runs in index order from the `-0.0` that `Iterator::sum` starts from, so the
+/// bits are those of separate dot products; a single sum is bound by the latency of its
+/// additions, and the `2 k` independent ones overlap (on grid32's visitation, a solve of
+/// eight sweeps, separate dot products took a fifth of the solve).
+fn dots(cols: &[Vec<f64>], h: usize, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut gram = vec![-0.0; cols.len()];
+    let mut rhs = vec![-0.0; cols.len()];
+    // In blocks of four columns, so that the accumulators stay in registers.
+    for (block, (gram, rhs)) in cols
+        .chunks(4)
+        .zip(gram.chunks_mut(4).zip(rhs.chunks_mut(4)))
+    {
+        let mut acc_g = [-0.0f64; 4];
+        let mut acc_r = [-0.0f64; 4];
+        let base = &cols[h];
+        for (i, (&d, &fi)) in base.iter().zip(f).enumerate() {
+            for (j, col) in block.iter().enumerate() {
+                let c = col[i];
+                acc_g[j] += d * c;
+                acc_r[j] += c * fi;
+            }
+        }
+        gram.copy_from_slice(&acc_g[..gram.len()]);
+        rhs.copy_from_slice(&acc_r[..rhs.len()]);
+    }
+    (gram, rhs)
 }
 
 /// Gaussian elimination with partial pivoting on an augmented `k x (k + 1)` system; `None`
@@ -185,7 +219,7 @@ mod tests {
             }
         }
         let mut fast = vec![0.0; n];
-        let fast_sweeps = Anderson::new(6, n).solve(&mut fast, 1e-12, 100_000, sweep);
+        let fast_sweeps = Anderson::new(6).solve(&mut fast, 1e-12, 100_000, sweep);
         let gap = plain
             .iter()
             .zip(&fast)
@@ -196,6 +230,120 @@ mod tests {
             fast_sweeps * 5 < plain_sweeps,
             "{fast_sweeps} against {plain_sweeps}"
         );
+    }
+
+    /// The extrapolation as separate passes, one per difference, dot product and copy: what
+    /// the fused passes replaced, kept to check that they changed no bits.
+    struct Separate {
+        depth: usize,
+        df: Vec<Vec<f64>>,
+        dg: Vec<Vec<f64>>,
+        gram: Vec<Vec<f64>>,
+        head: usize,
+        len: usize,
+        f: Vec<f64>,
+        f_prev: Vec<f64>,
+        g_prev: Vec<f64>,
+        have_prev: bool,
+    }
+
+    fn dot(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| x * y).sum()
+    }
+
+    impl Separate {
+        fn new(depth: usize, n: usize) -> Self {
+            Separate {
+                depth,
+                df: vec![vec![0.0; n]; depth],
+                dg: vec![vec![0.0; n]; depth],
+                gram: vec![vec![0.0; depth]; depth],
+                head: 0,
+                len: 0,
+                f: vec![0.0; n],
+                f_prev: vec![0.0; n],
+                g_prev: vec![0.0; n],
+                have_prev: false,
+            }
+        }
+
+        fn extrapolate(&mut self, x: &[f64], g: &mut [f64]) {
+            for ((f, &gi), &xi) in self.f.iter_mut().zip(g.iter()).zip(x) {
+                *f = gi - xi;
+            }
+            if self.have_prev {
+                let h = self.head;
+                for (((df, dg), (&f, &fp)), (&gi, &gp)) in self.df[h]
+                    .iter_mut()
+                    .zip(self.dg[h].iter_mut())
+                    .zip(self.f.iter().zip(&self.f_prev))
+                    .zip(g.iter().zip(&self.g_prev))
+                {
+                    *df = f - fp;
+                    *dg = gi - gp;
+                }
+                self.len = (self.len + 1).min(self.depth);
+                for j in 0..self.len {
+                    let d = dot(&self.df[h], &self.df[j]);
+                    self.gram[h][j] = d;
+                    self.gram[j][h] = d;
+                }
+                self.head = (h + 1) % self.depth;
+            }
+            self.f_prev.copy_from_slice(&self.f);
+            self.g_prev.copy_from_slice(g);
+            self.have_prev = true;
+            let k = self.len;
+            if k == 0 {
+                return;
+            }
+            // The normal equations, lightly regularised so that nearly parallel columns stay solvable.
+            let trace: f64 = (0..k).map(|j| self.gram[j][j]).sum();
+            let mut a = vec![vec![0.0; k + 1]; k];
+            for (i, row) in a.iter_mut().enumerate() {
+                row[..k].copy_from_slice(&self.gram[i][..k]);
+                row[i] += 1e-12 * trace + f64::MIN_POSITIVE;
+                row[k] = dot(&self.df[i], &self.f);
+            }
+            let Some(theta) = solve_small(a) else {
+                return; // the plain sweep's output stands
+            };
+            for (t, dg) in theta.iter().zip(&self.dg) {
+                for (gi, &d) in g.iter_mut().zip(dg) {
+                    *gi -= t * d;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_fused_extrapolation_equals_separate_passes_bit_for_bit() {
+        // Depth 3 over 40 extrapolations, so the ring of differences wraps many times; the
+        // vectors are long enough for the dot products' blocks and odd in length.
+        use rand::{Rng, SeedableRng};
+        let n = 1001;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut fused = Anderson::new(3);
+        let mut separate = Separate::new(3, n);
+        let mut x: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        for round in 0..40 {
+            // A contraction with a sign change, so differences are signed and shrink.
+            let g: Vec<f64> = x
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| 0.9 * v.sin() - 0.05 * x[(i * 7 + 1) % n] + (i as f64).cos() * 0.1)
+                .collect();
+            let (mut a, mut b) = (g.clone(), g);
+            fused.extrapolate(&x, &mut a);
+            separate.extrapolate(&x, &mut b);
+            let same = a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits());
+            assert!(same, "round {round}: the bits moved");
+            if round == 20 {
+                fused.reset();
+                (separate.head, separate.len, separate.have_prev) = (0, 0, false);
+            }
+            x = a;
+        }
     }
 
     #[test]

@@ -316,7 +316,7 @@ impl SoftPlanner {
         let tol = self.cfg.vi_tol;
         let mut lin = std::mem::take(&mut self.linear);
         self.lay_out(&mut lin);
-        let mut anderson = Anderson::new(ANDERSON_DEPTH, self.v.len());
+        let mut anderson = Anderson::new(ANDERSON_DEPTH);
         let (mut sweeps, mut backups) = (0, 0);
         let mut converged = false;
         while sweeps < self.cfg.max_sweeps {
@@ -458,43 +458,64 @@ impl SoftPlanner {
         assert_eq!(p0.len(), n, "one initial mass per state");
         let gamma = self.cfg.gamma;
         let policy = &plan.policy;
-        // 1 / (1 - gamma pi(s -> s)) per state.
-        let keep: Vec<f64> = (0..n)
-            .map(|s| {
-                let stay = if self.absorbing[s] {
-                    1.0
-                } else {
-                    mdp.successors(s as StateId)
-                        .iter()
-                        .zip(&policy[s * N_ACTIONS..(s + 1) * N_ACTIONS])
-                        .filter(|(&t, _)| t as usize == s)
-                        .map(|(_, &p)| p)
-                        .sum()
-                };
-                1.0 / (1.0 - gamma * stay)
-            })
-            .collect();
+        // Laid out in sweep order, so that a sweep reads its states, their inflowing edges
+        // and those edges' probabilities in memory order: per place, the state, its initial
+        // mass and 1 / (1 - gamma pi(s -> s)); per edge, its source and probability. The
+        // arithmetic is the plain sweep's, term for term.
+        let mut places = Vec::with_capacity(n);
+        let mut edges = Vec::with_capacity(self.in_edges.len());
+        let mut ends = Vec::with_capacity(n + 1);
+        ends.push(0u32);
+        for &s in &self.order {
+            let s = s as usize;
+            let stay: f64 = if self.absorbing[s] {
+                1.0
+            } else {
+                mdp.successors(s as StateId)
+                    .iter()
+                    .zip(&policy[s * N_ACTIONS..(s + 1) * N_ACTIONS])
+                    .filter(|(&t, _)| t as usize == s)
+                    .map(|(_, &p)| p)
+                    .sum()
+            };
+            places.push((s as u32, p0[s], 1.0 / (1.0 - gamma * stay)));
+            let lo = self.in_offsets[s] as usize;
+            let hi = self.in_offsets[s + 1] as usize;
+            edges.extend(
+                self.in_edges[lo..hi]
+                    .iter()
+                    .map(|&(u, a)| (u, policy[u as usize * N_ACTIONS + a as usize])),
+            );
+            ends.push(edges.len() as u32);
+        }
         let tol = self.cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>();
         let mut d = vec![0.0; n];
+        let visit = |d: &mut [f64], i: usize| {
+            let (s, p0, keep) = places[i];
+            let mut inflow = 0.0;
+            for &(u, pi) in &edges[ends[i] as usize..ends[i + 1] as usize] {
+                inflow += d[u as usize] * pi;
+            }
+            let new = (p0 + gamma * inflow) * keep;
+            let change = (new - d[s as usize]).abs();
+            d[s as usize] = new;
+            change
+        };
         let sweep = |d: &mut [f64], ascending: bool| {
             let mut delta: f64 = 0.0;
-            for i in 0..n {
-                let s = self.order[if ascending { n - 1 - i } else { i }] as usize;
-                let lo = self.in_offsets[s] as usize;
-                let hi = self.in_offsets[s + 1] as usize;
-                let mut inflow = 0.0;
-                for &(u, a) in &self.in_edges[lo..hi] {
-                    inflow += d[u as usize] * policy[u as usize * N_ACTIONS + a as usize];
+            if ascending {
+                for i in (0..n).rev() {
+                    delta = larger_change(delta, visit(d, i));
                 }
-                let new = (p0[s] + gamma * inflow) * keep[s];
-                let change = (new - d[s]).abs();
-                delta = larger_change(delta, change);
-                d[s] = new;
+            } else {
+                for i in 0..n {
+                    delta = larger_change(delta, visit(d, i));
+                }
             }
             delta
         };
         if self.cfg.solver == Solver::Fast {
-            Anderson::new(ANDERSON_DEPTH, n).solve(&mut d, tol, self.cfg.max_sweeps, sweep);
+            Anderson::new(ANDERSON_DEPTH).solve(&mut d, tol, self.cfg.max_sweeps, sweep);
             return d;
         }
         for k in 0..self.cfg.max_sweeps {
@@ -643,7 +664,94 @@ fn larger_change(delta: f64, d: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::larger_change;
+    use super::*;
+    use crate::world::map_file::load_world;
+    use rand::{Rng, SeedableRng};
+
+    /// The visitation sweep as it was before it was laid out in sweep order: states looked up
+    /// through the order, their in-edges through the offsets, probabilities in the policy.
+    fn plain_visitation(planner: &SoftPlanner, mdp: &Mdp, plan: &SoftPlan, p0: &[f64]) -> Vec<f64> {
+        let n = mdp.n_states;
+        let gamma = planner.cfg.gamma;
+        let policy = &plan.policy;
+        let keep: Vec<f64> = (0..n)
+            .map(|s| {
+                let stay = if planner.absorbing[s] {
+                    1.0
+                } else {
+                    mdp.successors(s as StateId)
+                        .iter()
+                        .zip(&policy[s * N_ACTIONS..(s + 1) * N_ACTIONS])
+                        .filter(|(&t, _)| t as usize == s)
+                        .map(|(_, &p)| p)
+                        .sum()
+                };
+                1.0 / (1.0 - gamma * stay)
+            })
+            .collect();
+        let tol = planner.cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>();
+        let mut d = vec![0.0; n];
+        let sweep = |d: &mut [f64], ascending: bool| {
+            let mut delta: f64 = 0.0;
+            for i in 0..n {
+                let s = planner.order[if ascending { n - 1 - i } else { i }] as usize;
+                let lo = planner.in_offsets[s] as usize;
+                let hi = planner.in_offsets[s + 1] as usize;
+                let mut inflow = 0.0;
+                for &(u, a) in &planner.in_edges[lo..hi] {
+                    inflow += d[u as usize] * policy[u as usize * N_ACTIONS + a as usize];
+                }
+                let new = (p0[s] + gamma * inflow) * keep[s];
+                delta = larger_change(delta, (new - d[s]).abs());
+                d[s] = new;
+            }
+            delta
+        };
+        if planner.cfg.solver == Solver::Fast {
+            Anderson::new(ANDERSON_DEPTH).solve(&mut d, tol, planner.cfg.max_sweeps, sweep);
+            return d;
+        }
+        for k in 0..planner.cfg.max_sweeps {
+            let delta = sweep(&mut d, k % 2 == 0);
+            if delta <= tol || !delta.is_finite() {
+                break;
+            }
+        }
+        d
+    }
+
+    /// Laying the visitation solve out in memory order changed its speed, not its bits: both
+    /// solvers, every bundled map, a random reward and a signed initial mass.
+    #[test]
+    fn the_laid_out_visitation_solve_equals_the_plain_one_bit_for_bit() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps");
+        for name in ["grid12", "grid16", "grid32", "terrain16", "parking"] {
+            let world = load_world(&dir.join(format!("{name}.ron"))).unwrap();
+            let mdp = &world.mdp;
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            let reward: Vec<f64> = (0..mdp.n_states)
+                .map(|_| rng.random_range(-1.0..0.0))
+                .collect();
+            let p0: Vec<f64> = (0..mdp.n_states)
+                .map(|_| rng.random_range(-0.5..1.0) / mdp.n_states as f64)
+                .collect();
+            for solver in [Solver::Reference, Solver::Fast] {
+                let cfg = PlannerConfig {
+                    solver,
+                    ..PlannerConfig::default()
+                };
+                let mut planner = SoftPlanner::new(mdp, cfg);
+                let plan = planner.plan(mdp, &reward);
+                let got = planner.visitation(mdp, &plan, &p0);
+                let want = plain_visitation(&planner, mdp, &plan, &p0);
+                let same = got
+                    .iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{name}, {solver:?}: the visitation's bits moved");
+            }
+        }
+    }
 
     #[test]
     fn a_nan_change_is_the_largest_so_the_sweep_is_not_converged() {
