@@ -104,12 +104,13 @@ fn assert_matches(name: &str, seed: u64, perturb: bool) {
     );
 }
 
-/// The maps both forms are compared on: the grids, a terrain map and the parking lot.
-const MAPS: [&str; 5] = [
+/// The maps both forms are compared on: every bundled map.
+const MAPS: [&str; 6] = [
     "grid12.ron",
     "grid16.ron",
     "grid32.ron",
     "terrain16.ron",
+    "terrain32.ron",
     "parking.ron",
 ];
 

@@ -180,7 +180,13 @@ fn assert_matches_within(w: &World, seed: u64, reference_slack: bool) {
 
 #[test]
 fn windowed_equals_reference_on_the_bundled_grids() {
-    for name in ["grid12.ron", "grid16.ron", "grid32.ron", "terrain16.ron"] {
+    for name in [
+        "grid12.ron",
+        "grid16.ron",
+        "grid32.ron",
+        "terrain16.ron",
+        "terrain32.ron",
+    ] {
         assert_matches(&support::bundled(name), 5);
     }
 }
