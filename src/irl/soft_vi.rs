@@ -92,6 +92,10 @@ pub struct SoftPlanner {
     /// (absorbing states have no out-edges here: all their mass stays).
     in_offsets: Vec<u32>,
     in_edges: Vec<(StateId, u8)>,
+    /// Per state, a bit for each action that stays put (the visitation solve's own term).
+    stays: Vec<u8>,
+    /// The in-edges laid out in sweep order, remade whenever the order changes.
+    in_by_place: InByPlace,
     v: Vec<f64>,
     /// Sweep order: states by decreasing value of the last plan, so that a state's best successor
     /// is usually updated before it (values flow downhill from high-value states).
@@ -149,10 +153,18 @@ impl SoftPlanner {
                 }
             }
         }
+        let stays = (0..mdp.n_states as StateId)
+            .map(|s| {
+                (mdp.successors(s).iter().enumerate())
+                    .filter(|&(_, &t)| t == s)
+                    .fold(0u8, |bits, (a, _)| bits | 1 << a)
+            })
+            .collect();
         let mut planner = SoftPlanner {
             cfg,
             in_offsets: in_count,
             in_edges,
+            stays,
             offsets,
             succ,
             mult,
@@ -162,7 +174,9 @@ impl SoftPlanner {
             warm: false,
             linear: Linear::default(),
             backup_sweeps: 0,
+            in_by_place: InByPlace::default(),
         };
+        planner.lay_out_in_edges();
         planner.set_solver(cfg.solver);
         planner
     }
@@ -225,6 +239,7 @@ impl SoftPlanner {
         }
         self.v = w.v;
         self.order = w.order;
+        self.lay_out_in_edges();
         self.warm = w.warm;
         Ok(())
     }
@@ -256,6 +271,7 @@ impl SoftPlanner {
         let v = &self.v;
         self.order
             .sort_unstable_by(|&a, &b| v[b as usize].total_cmp(&v[a as usize]));
+        self.lay_out_in_edges();
         let policy = self.policy(mdp);
         SoftPlan {
             v: self.v.clone(),
@@ -445,6 +461,25 @@ impl SoftPlanner {
         delta
     }
 
+    /// Lay the in-edges out by place in the sweep order, for [`Self::visitation`]: its sweeps
+    /// then read them in memory order (on grid32, a third faster than through the offsets).
+    fn lay_out_in_edges(&mut self) {
+        let lay = &mut self.in_by_place;
+        lay.ends.clear();
+        lay.src.clear();
+        lay.at.clear();
+        lay.ends.push(0);
+        for &s in &self.order {
+            let s = s as usize;
+            let (lo, hi) = (self.in_offsets[s] as usize, self.in_offsets[s + 1] as usize);
+            for &(u, a) in &self.in_edges[lo..hi] {
+                lay.src.push(u);
+                lay.at.push(u * N_ACTIONS as u32 + a as u32);
+            }
+            lay.ends.push(lay.src.len() as u32);
+        }
+    }
+
     /// Infinite-horizon discounted visitation `d = sum_t gamma^t P_t` from the signed initial mass
     /// `p0` under `plan`'s policy: the solution of `d = p0 + gamma P_pi^T d`.
     ///
@@ -458,36 +493,31 @@ impl SoftPlanner {
         assert_eq!(p0.len(), n, "one initial mass per state");
         let gamma = self.cfg.gamma;
         let policy = &plan.policy;
-        // Laid out in sweep order, so that a sweep reads its states, their inflowing edges
-        // and those edges' probabilities in memory order: per place, the state, its initial
-        // mass and 1 / (1 - gamma pi(s -> s)); per edge, its source and probability. The
-        // arithmetic is the plain sweep's, term for term.
-        let mut places = Vec::with_capacity(n);
-        let mut edges = Vec::with_capacity(self.in_edges.len());
-        let mut ends = Vec::with_capacity(n + 1);
-        ends.push(0u32);
-        for &s in &self.order {
-            let s = s as usize;
-            let stay: f64 = if self.absorbing[s] {
-                1.0
-            } else {
-                mdp.successors(s as StateId)
-                    .iter()
-                    .zip(&policy[s * N_ACTIONS..(s + 1) * N_ACTIONS])
-                    .filter(|(&t, _)| t as usize == s)
-                    .map(|(_, &p)| p)
-                    .sum()
-            };
-            places.push((s as u32, p0[s], 1.0 / (1.0 - gamma * stay)));
-            let lo = self.in_offsets[s] as usize;
-            let hi = self.in_offsets[s + 1] as usize;
-            edges.extend(
-                self.in_edges[lo..hi]
-                    .iter()
-                    .map(|&(u, a)| (u, policy[u as usize * N_ACTIONS + a as usize])),
-            );
-            ends.push(edges.len() as u32);
-        }
+        // By place in the sweep order (the in-edges laid out so by the last plan), so that a
+        // sweep reads memory in order: per place, the state's initial mass and
+        // 1 / (1 - gamma pi(s -> s)), per in-edge its probability. The arithmetic is the plain
+        // sweep's, term for term; the stay probability is summed as `Iterator::sum` would.
+        let lay = &self.in_by_place;
+        let places: Vec<(u32, f64, f64)> = (self.order.iter())
+            .map(|&s| {
+                let s = s as usize;
+                let stay = if self.absorbing[s] {
+                    1.0
+                } else {
+                    let bits = self.stays[s];
+                    (policy[s * N_ACTIONS..(s + 1) * N_ACTIONS]
+                        .iter()
+                        .enumerate())
+                    .filter(|&(a, _)| bits >> a & 1 == 1)
+                    .fold(-0.0, |sum, (_, &p)| sum + p)
+                };
+                (s as u32, p0[s], 1.0 / (1.0 - gamma * stay))
+            })
+            .collect();
+        let edges: Vec<(StateId, f64)> = (lay.src.iter().zip(&lay.at))
+            .map(|(&u, &k)| (u, policy[k as usize]))
+            .collect();
+        let ends = &lay.ends;
         let tol = self.cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>();
         let mut d = vec![0.0; n];
         let visit = |d: &mut [f64], i: usize| {
@@ -611,6 +641,16 @@ const MPI_INNER: f64 = 0.1;
 /// Past differences [`Solver::Fast`]'s visitation solve extrapolates from (3 to 10 needed 35
 /// to 27 sweeps on parking, against 120-160 plain).
 const ANDERSON_DEPTH: usize = 6;
+
+/// The in-edges of [`SoftPlanner::in_edges`] by place in the sweep order: those of the state at
+/// place `i` are `ends[i]..ends[i + 1]`, each with its source and the index of its
+/// probability in a policy.
+#[derive(Debug, Clone, Default)]
+struct InByPlace {
+    ends: Vec<u32>,
+    src: Vec<StateId>,
+    at: Vec<u32>,
+}
 
 /// [`Solver::Fast`]'s linearised soft Bellman equations in sweep order: the state at place
 /// `i` of the order has `V = cst[i] + sum_j coef[j] w[col[j]]` over `j` in `off[i]..off[i + 1]`,
