@@ -318,31 +318,34 @@ mod tests {
 
     #[test]
     fn the_fused_extrapolation_equals_separate_passes_bit_for_bit() {
-        // Depth 3 over 40 extrapolations, so the ring of differences wraps many times; the
-        // vectors are long enough for the dot products' blocks and odd in length.
+        // Depths 1 to 9 (the planner uses 6), so that the dot products run one, two and three
+        // blocks of four columns; 40 extrapolations each, so the ring of differences wraps,
+        // with a reset half-way.
         use rand::{Rng, SeedableRng};
         let n = 1001;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut fused = Anderson::new(3);
-        let mut separate = Separate::new(3, n);
-        let mut x: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
-        for round in 0..40 {
-            // A contraction with a sign change, so differences are signed and shrink.
-            let g: Vec<f64> = x
-                .iter()
-                .enumerate()
-                .map(|(i, &v)| 0.9 * v.sin() - 0.05 * x[(i * 7 + 1) % n] + (i as f64).cos() * 0.1)
-                .collect();
-            let (mut a, mut b) = (g.clone(), g);
-            fused.extrapolate(&x, &mut a);
-            separate.extrapolate(&x, &mut b);
-            let same = a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits());
-            assert!(same, "round {round}: the bits moved");
-            if round == 20 {
-                fused.reset();
-                (separate.head, separate.len, separate.have_prev) = (0, 0, false);
+        for depth in 1..=9 {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(depth as u64);
+            let mut fused = Anderson::new(depth);
+            let mut separate = Separate::new(depth, n);
+            let mut x: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            for round in 0..40 {
+                // A contraction with a sign change, so differences are signed and shrink.
+                let g: Vec<f64> = (x.iter().enumerate())
+                    .map(|(i, &v)| {
+                        0.9 * v.sin() - 0.05 * x[(i * 7 + 1) % n] + (i as f64).cos() * 0.1
+                    })
+                    .collect();
+                let (mut a, mut b) = (g.clone(), g);
+                fused.extrapolate(&x, &mut a);
+                separate.extrapolate(&x, &mut b);
+                let same = a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits());
+                assert!(same, "depth {depth}, round {round}: the bits moved");
+                if round == 20 {
+                    fused.reset();
+                    (separate.head, separate.len, separate.have_prev) = (0, 0, false);
+                }
+                x = a;
             }
-            x = a;
         }
     }
 

@@ -491,6 +491,7 @@ impl SoftPlanner {
     pub fn visitation(&self, mdp: &Mdp, plan: &SoftPlan, p0: &[f64]) -> Vec<f64> {
         let n = mdp.n_states;
         assert_eq!(p0.len(), n, "one initial mass per state");
+        assert_eq!(self.v.len(), n, "the planner was made for this MDP");
         let gamma = self.cfg.gamma;
         let policy = &plan.policy;
         // By place in the sweep order (the in-edges laid out so by the last plan), so that a
@@ -761,34 +762,56 @@ mod tests {
     }
 
     /// Laying the visitation solve out in memory order changed its speed, not its bits: both
-    /// solvers, every bundled map, a random reward and a signed initial mass.
+    /// solvers, every bundled map, a signed initial mass, after a cold plan, after a warm plan
+    /// of another reward (a new sweep order), and in a planner restored from a warm start.
     #[test]
     fn the_laid_out_visitation_solve_equals_the_plain_one_bit_for_bit() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps");
-        for name in ["grid12", "grid16", "grid32", "terrain16", "parking"] {
+        for name in [
+            "grid12",
+            "grid16",
+            "grid32",
+            "terrain16",
+            "terrain32",
+            "parking",
+        ] {
             let world = load_world(&dir.join(format!("{name}.ron"))).unwrap();
             let mdp = &world.mdp;
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-            let reward: Vec<f64> = (0..mdp.n_states)
-                .map(|_| rng.random_range(-1.0..0.0))
-                .collect();
+            let mut reward = || -> Vec<f64> {
+                (0..mdp.n_states)
+                    .map(|_| rng.random_range(-1.0..0.0))
+                    .collect()
+            };
+            let (first, second) = (reward(), reward());
             let p0: Vec<f64> = (0..mdp.n_states)
-                .map(|_| rng.random_range(-0.5..1.0) / mdp.n_states as f64)
+                .map(|s| ((s * 7919) % 13) as f64 / 6.0 - 0.5)
                 .collect();
             for solver in [Solver::Reference, Solver::Fast] {
                 let cfg = PlannerConfig {
                     solver,
                     ..PlannerConfig::default()
                 };
+                let check = |planner: &SoftPlanner, plan: &SoftPlan, when: &str| {
+                    let got = planner.visitation(mdp, plan, &p0);
+                    let want = plain_visitation(planner, mdp, plan, &p0);
+                    let same = got
+                        .iter()
+                        .zip(&want)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(
+                        same,
+                        "{name}, {solver:?}, {when}: the visitation's bits moved"
+                    );
+                };
                 let mut planner = SoftPlanner::new(mdp, cfg);
-                let plan = planner.plan(mdp, &reward);
-                let got = planner.visitation(mdp, &plan, &p0);
-                let want = plain_visitation(&planner, mdp, &plan, &p0);
-                let same = got
-                    .iter()
-                    .zip(&want)
-                    .all(|(a, b)| a.to_bits() == b.to_bits());
-                assert!(same, "{name}, {solver:?}: the visitation's bits moved");
+                let plan = planner.plan(mdp, &first);
+                check(&planner, &plan, "cold");
+                let plan = planner.plan(mdp, &second);
+                check(&planner, &plan, "warm");
+                let mut restored = SoftPlanner::new(mdp, cfg);
+                restored.set_warm_start(planner.warm_start()).unwrap();
+                check(&restored, &plan, "restored");
             }
         }
     }
