@@ -171,6 +171,71 @@ impl MapDoc {
         }
     }
 
+    /// How many grid cells hold `ch`.
+    pub fn count_cells(&self, ch: char) -> usize {
+        match &self.world {
+            DocWorld::Grid { cells, .. } => cells.iter().flatten().filter(|&&x| x == ch).count(),
+            DocWorld::Parking(_) => 0,
+        }
+    }
+
+    /// The grid's terrain classes, to change (`None` on a parking map).
+    pub fn terrain_mut(&mut self) -> Option<&mut Vec<TerrainSpec>> {
+        match &mut self.world {
+            DocWorld::Grid { terrain, .. } => Some(terrain),
+            DocWorld::Parking(_) => None,
+        }
+    }
+
+    /// What a grid of `cols` x `rows` would cut off that must stay: the start, the goal, and
+    /// places of the three lists outside it, as the person reads them ("the goal at Cell(4, 5)").
+    pub fn cut_off(&self, cols: usize, rows: usize) -> Vec<String> {
+        let mut out = Vec::new();
+        if let DocWorld::Grid { cells, .. } = &self.world {
+            for (r, row) in cells.iter().enumerate() {
+                for (c, &x) in row.iter().enumerate() {
+                    let what = match x {
+                        START => "the start",
+                        GOAL => "the goal",
+                        _ => continue,
+                    };
+                    if r >= rows || c >= cols {
+                        out.push(format!("{what} at Cell({r}, {c})"));
+                    }
+                }
+            }
+        }
+        for which in [
+            PlaceList::Subgoals,
+            PlaceList::TestStarts,
+            PlaceList::TrainStarts,
+        ] {
+            for place in self.list(which) {
+                if let Place::Cell(r, c) = *place {
+                    if r as usize >= rows || c as usize >= cols {
+                        out.push(format!("a {} at {place}", which.label().to_lowercase()));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Make the grid `cols` x `rows`, cutting or adding columns on the right and rows at the
+    /// bottom (new cells are free; every row gets the new width); whether anything changed.
+    pub fn resize(&mut self, cols: usize, rows: usize) -> bool {
+        let DocWorld::Grid { cells, .. } = &mut self.world else {
+            return false;
+        };
+        let before = cells.clone();
+        cells.truncate(rows);
+        for row in cells.iter_mut() {
+            row.resize(cols, FREE);
+        }
+        cells.resize(rows, vec![FREE; cols]);
+        *cells != before
+    }
+
     /// Set grid cell `(r, c)` to `ch`; whether anything changed.
     pub fn set_cell(&mut self, r: usize, c: usize, ch: char) -> bool {
         let DocWorld::Grid { cells, .. } = &mut self.world else {
@@ -400,5 +465,26 @@ mod tests {
         assert!(doc.toggle(PlaceList::Subgoals, Place::Cell(1, 1)));
         assert!(!doc.toggle(PlaceList::Subgoals, Place::Cell(1, 1)));
         assert!(doc.subgoals.is_empty());
+    }
+
+    #[test]
+    fn resize_pads_with_free_cells_and_cut_off_names_what_would_go() {
+        let mut doc = MapDoc::new_grid("m", 4, 3);
+        doc.toggle(PlaceList::TestStarts, Place::Cell(1, 3));
+        assert_eq!(doc.cut_off(4, 3), Vec::<String>::new());
+        assert_eq!(
+            doc.cut_off(3, 2),
+            ["the goal at Cell(2, 3)", "a test start at Cell(1, 3)"]
+        );
+        assert!(doc.resize(6, 5));
+        assert_eq!(doc.grid_size(), (5, 6));
+        assert_eq!(doc.cell(2, 3), Some(GOAL));
+        assert_eq!(doc.count_cells(FREE), 6 * 5 - 2);
+        assert!(!doc.resize(6, 5), "the same size changes nothing");
+        doc.set_cell(4, 5, '~');
+        assert_eq!(doc.count_cells('~'), 1);
+        assert!(doc.resize(4, 3));
+        assert_eq!(doc.count_cells('~'), 0);
+        assert_eq!(doc.grid_size(), (3, 4));
     }
 }

@@ -33,6 +33,14 @@ pub enum Action {
     TestStart,
     /// Toggle a training start at the cursor.
     TrainStart,
+    /// Add a terrain class (a prompt for `CHAR COST [NAME]`).
+    AddClass,
+    /// Change the cost of the brush's terrain class (a prompt).
+    ClassCost,
+    /// Remove the brush's terrain class (only when no cell uses it).
+    RemoveClass,
+    /// Resize the grid at its right and bottom edges (a prompt for `COLSxROWS`).
+    Resize,
     /// Undo the last change.
     Undo,
     /// Edit the map's name.
@@ -109,6 +117,24 @@ pub const KEYS: &[Binding] = &[
             (key('8'), Action::Brush(7)),
             (key('9'), Action::Brush(8)),
         ],
+    },
+    Binding {
+        label: "+",
+        help: "add a terrain class: type CHAR COST [NAME], e.g. ~ 20 river",
+        keys: &[(key('+'), Action::AddClass)],
+    },
+    Binding {
+        label: "c / -",
+        help: "the brush's terrain class: change its cost / remove it if unused",
+        keys: &[
+            (key('c'), Action::ClassCost),
+            (key('-'), Action::RemoveClass),
+        ],
+    },
+    Binding {
+        label: "R",
+        help: "resize: type COLSxROWS (cells come and go at right and bottom)",
+        keys: &[(key('R'), Action::Resize)],
     },
     Binding {
         label: "S / G",

@@ -1,5 +1,6 @@
-//! The map editor (`hiirl edit MAP`): paint a grid's walls, free cells and terrain, place the
-//! start, the goal, stars, test and training starts, with the real loader checking the map live.
+//! The map editor (`hiirl edit MAP`): paint a grid's walls, free cells and terrain, add, re-cost
+//! and remove terrain classes, resize the grid, place the start, the goal, stars, test and
+//! training starts, with the real loader checking the map live.
 //!
 //! [`model::Editor`] takes one [`Event`] at a time in `update` (no I/O) and returns
 //! [`model::Effect`]s, which [`perform`] carries out (the atomic write of the map file); it draws
@@ -12,7 +13,7 @@ pub mod keys;
 pub mod model;
 pub mod render;
 
-pub use model::{Check, EditOutcome, Editor, Effect, Mode};
+pub use model::{Ask, Check, EditOutcome, Editor, Effect, Mode, Prompt};
 
 use super::event::Event;
 use super::{input, signals, terminal, TuiError};

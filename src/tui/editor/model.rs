@@ -6,6 +6,7 @@ use super::keys::{action_for, Action};
 use super::render::{follow, layout};
 use crate::tui::app::line_steps;
 use crate::tui::event::Event;
+use crate::world::map_file::TerrainSpec;
 use crate::world::map_file::{map_text, parse_map_file, parse_world, read_map_bytes, Place};
 use crate::world::{limits, MapError, Pose};
 use ratatui::crossterm::event::{
@@ -59,7 +60,34 @@ pub enum Mode {
     ConfirmQuit,
     /// Typing the map's name (the text so far).
     Name(String),
+    /// Typing a one-line answer in the status line: a new terrain class, a cost, a size.
+    Prompt(Prompt),
 }
+
+/// What a one-line prompt asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ask {
+    /// A new terrain class: `CHAR COST [NAME]`.
+    AddClass,
+    /// A new cost for terrain class `k`.
+    Cost(usize),
+    /// The grid's new size: `COLSxROWS`.
+    Size,
+}
+
+/// A one-line prompt: what it asks, the text so far, and why the last Enter was refused.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Prompt {
+    /// What it asks for.
+    pub ask: Ask,
+    /// The text typed so far.
+    pub text: String,
+    /// The refusal of the last Enter (the text stays, to be fixed).
+    pub error: Option<String>,
+}
+
+/// The most characters a prompt takes (a class name is at most 64 of them).
+const PROMPT_MAX: usize = 100;
 
 /// What to do once the save under way has worked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,6 +104,80 @@ pub const UNDO_DEPTH: usize = 200;
 
 /// The smallest side of a new grid.
 pub const MIN_SIDE: usize = 2;
+
+/// Shown when `c` or `-` is pressed with a brush that is no terrain class.
+pub const NO_CLASS_BRUSH: &str =
+    "Cannot: the brush is no terrain class; pick one first (3-9 or its character), or add one with +.";
+
+/// The class `CHAR COST [NAME]` typed at the prompt (the name defaults to "terrain CHAR");
+/// [`check_classes`] then judges it as the loader would.
+pub fn parse_class(text: &str) -> Result<TerrainSpec, String> {
+    const HOW: &str = "type CHAR COST [NAME], e.g. `~ 20 river`";
+    let text = text.trim();
+    let (ch, rest) = text.split_once(char::is_whitespace).unwrap_or((text, ""));
+    let mut chars = ch.chars();
+    let (Some(c), None) = (chars.next(), chars.next()) else {
+        return Err(if ch.is_empty() {
+            format!("Nothing typed: {HOW}.")
+        } else {
+            format!("`{ch}` is not one character: {HOW}.")
+        });
+    };
+    let rest = rest.trim_start();
+    let (cost, name) = rest.split_once(char::is_whitespace).unwrap_or((rest, ""));
+    if cost.is_empty() {
+        return Err(format!("No cost: {HOW}."));
+    }
+    let cost = parse_cost(cost)?;
+    let name = match name.trim() {
+        "" => format!("terrain {c}"),
+        n => n.to_string(),
+    };
+    Ok(TerrainSpec {
+        char: c,
+        name,
+        cost: Some(cost),
+    })
+}
+
+/// A cost as typed: a number (the loader then says whether it is in range).
+fn parse_cost(text: &str) -> Result<f64, String> {
+    text.parse::<f64>().map_err(|_| {
+        format!(
+            "`{text}` is not a number: a cost is a number greater than 0 and at most {}, e.g. 20.",
+            limits::MAX_COST
+        )
+    })
+}
+
+/// Judge the terrain classes `terrain` with the real loader, on a small map that is otherwise
+/// sound: `Err` is the loader's sentence about them.
+pub fn check_classes(terrain: &[TerrainSpec]) -> Result<(), String> {
+    let mut probe = MapDoc::new_grid("probe", 3, 1);
+    probe.toggle(PlaceList::TestStarts, Place::Cell(0, 1));
+    if let Some(list) = probe.terrain_mut() {
+        *list = terrain.to_vec();
+    }
+    parse_world(&probe.to_ron(), "terrain")
+        .map(|_| ())
+        .map_err(|e| sentence(&e))
+}
+
+/// A size `COLSxROWS` as typed, each side from [`MIN_SIDE`] to the grid limit (as `--size`).
+pub fn parse_size(text: &str) -> Result<(usize, usize), String> {
+    let (lo, hi) = (MIN_SIDE, limits::MAX_GRID_SIDE);
+    let text = text.trim();
+    let bad = || format!("`{text}` is not a size; type COLSxROWS, e.g. 16x16 ({lo} to {hi} each).");
+    let (c, r) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let c: usize = c.trim().parse().map_err(|_| bad())?;
+    let r: usize = r.trim().parse().map_err(|_| bad())?;
+    if ![c, r].iter().all(|v| (lo..=hi).contains(v)) {
+        return Err(format!(
+            "Size {c}x{r} is out of range: each side must be from {lo} to {hi}."
+        ));
+    }
+    Ok((c, r))
+}
 
 /// The map editor.
 #[derive(Debug, Clone)]
@@ -343,6 +445,7 @@ impl Editor {
         match self.undo.pop() {
             Some(doc) => {
                 self.doc = doc;
+                self.after_reshape();
                 self.changed();
                 self.message = format!("Undone; {} more to undo.", self.undo.len());
             }
@@ -391,6 +494,7 @@ impl Editor {
             }
             Mode::ConfirmQuit => return self.confirm_key(k.code, fx),
             Mode::Name(text) => return self.name_key(k, text),
+            Mode::Prompt(p) => return self.prompt_key(k, p),
         }
         let action = action_for(&k).or_else(|| self.class_brush(&k));
         if let Some(action) = action {
@@ -455,7 +559,16 @@ impl Editor {
                 self.message = format!("Cursor car: {}.", Place::Pose(self.pose));
             }
             Action::TurnLeft | Action::TurnRight => {}
-            Action::Paint | Action::Brush(_) | Action::Start | Action::Goal if parking => {
+            Action::Paint
+            | Action::Brush(_)
+            | Action::Start
+            | Action::Goal
+            | Action::AddClass
+            | Action::ClassCost
+            | Action::RemoveClass
+            | Action::Resize
+                if parking =>
+            {
                 self.message = PARKING_READ_ONLY.into();
             }
             Action::Paint => {
@@ -512,6 +625,26 @@ impl Editor {
                     self.outcome = Some(EditOutcome::Teach(self.path.clone()));
                 }
             }
+            Action::AddClass => {
+                self.open_prompt(Ask::AddClass, String::new());
+                self.message =
+                    "Type CHAR COST [NAME], e.g. `~ 20 river`; Enter adds it, Esc cancels.".into();
+            }
+            Action::ClassCost => match self.brush_class() {
+                Some((k, t)) => {
+                    let cost = t.cost.map_or_else(String::new, |c| c.to_string());
+                    self.open_prompt(Ask::Cost(k), cost);
+                    self.message =
+                        format!("Type the cost of {} {}; Enter keeps it.", t.name, t.char);
+                }
+                None => self.message = NO_CLASS_BRUSH.into(),
+            },
+            Action::RemoveClass => self.remove_class(),
+            Action::Resize => {
+                let (rows, cols) = self.doc.grid_size();
+                self.open_prompt(Ask::Size, format!("{cols}x{rows}"));
+                self.message = "Type the size COLSxROWS; Enter resizes, Esc cancels.".into();
+            }
             Action::Undo => self.undo(),
             Action::Help => self.mode = Mode::Help,
             Action::Quit => {
@@ -522,6 +655,162 @@ impl Editor {
                 }
             }
         }
+    }
+
+    /// Open the one-line prompt `ask` with `text` already typed.
+    fn open_prompt(&mut self, ask: Ask, text: String) {
+        self.mode = Mode::Prompt(Prompt {
+            ask,
+            text,
+            error: None,
+        });
+    }
+
+    /// The brush's terrain class and its index, if the brush is one.
+    fn brush_class(&self) -> Option<(usize, TerrainSpec)> {
+        let k = usize::from(self.brush.checked_sub(2)?);
+        self.doc.terrain().get(k).map(|t| (k, t.clone()))
+    }
+
+    /// Keep the brush and the cursor on what the map has after its classes or size changed.
+    fn after_reshape(&mut self) {
+        if usize::from(self.brush) >= 2 + self.doc.terrain().len() {
+            self.brush = 1;
+        }
+        let (rows, cols) = self.doc.grid_size();
+        self.cell = (
+            self.cell.0.min(rows.saturating_sub(1)),
+            self.cell.1.min(cols.saturating_sub(1)),
+        );
+    }
+
+    fn prompt_key(&mut self, k: KeyEvent, mut p: Prompt) {
+        match k.code {
+            KeyCode::Enter => {
+                if let Err(why) = self.answer(p.ask, &p.text) {
+                    p.error = Some(why);
+                    self.mode = Mode::Prompt(p);
+                }
+            }
+            KeyCode::Esc => {
+                self.message = match p.ask {
+                    Ask::AddClass => "No class added.",
+                    Ask::Cost(_) => "Cost unchanged.",
+                    Ask::Size => "Size unchanged.",
+                }
+                .into();
+            }
+            KeyCode::Backspace => {
+                p.text.pop();
+                self.mode = Mode::Prompt(p);
+            }
+            KeyCode::Char(c) if !c.is_control() => {
+                if p.text.chars().count() < PROMPT_MAX {
+                    p.text.push(c);
+                }
+                self.mode = Mode::Prompt(p);
+            }
+            _ => self.mode = Mode::Prompt(p),
+        }
+    }
+
+    /// Carry out the prompt's answer `text`, or say why not (the map unchanged).
+    fn answer(&mut self, ask: Ask, text: &str) -> Result<(), String> {
+        match ask {
+            Ask::AddClass => {
+                let spec = parse_class(text)?;
+                let mut terrain = self.doc.terrain().to_vec();
+                terrain.push(spec.clone());
+                check_classes(&terrain)?;
+                let k = terrain.len() - 1;
+                if let Some(list) = self.doc.terrain_mut() {
+                    *list = terrain;
+                }
+                self.brush = u8::try_from(k + 2).unwrap_or(1);
+                self.changed();
+                let own = KeyEvent::from(KeyCode::Char(spec.char));
+                let pick = if k < 7 {
+                    format!("key {}", k + 3)
+                } else if action_for(&own).is_none() {
+                    format!("key {}", spec.char)
+                } else {
+                    format!("no key picks it again: {} is another key's", spec.char)
+                };
+                self.message = format!(
+                    "Added terrain class {} {} (cost {}); it is the brush ({pick}).",
+                    spec.name,
+                    spec.char,
+                    spec.cost.unwrap_or(1.0)
+                );
+            }
+            Ask::Cost(k) => {
+                let cost = parse_cost(text.trim())?;
+                let mut terrain = self.doc.terrain().to_vec();
+                let t = terrain
+                    .get_mut(k)
+                    .ok_or_else(|| "That terrain class is gone.".to_string())?;
+                t.cost = Some(cost);
+                let label = format!("{} {}", t.name, t.char);
+                check_classes(&terrain)?;
+                if self.doc.terrain() != terrain.as_slice() {
+                    if let Some(list) = self.doc.terrain_mut() {
+                        *list = terrain;
+                    }
+                    self.changed();
+                }
+                self.message = format!("The cost of {label} is {cost}.");
+            }
+            Ask::Size => {
+                let (cols, rows) = parse_size(text)?;
+                let lost = self.doc.cut_off(cols, rows);
+                if !lost.is_empty() {
+                    let more = match lost.len().saturating_sub(3) {
+                        0 => String::new(),
+                        n => format!(" and {n} more"),
+                    };
+                    let them = if lost.len() == 1 { "it" } else { "them" };
+                    return Err(format!(
+                        "Not resized: {cols}x{rows} would cut off {}{more}; move {them} inside first.",
+                        lost[..lost.len().min(3)].join(", ")
+                    ));
+                }
+                if self.doc.resize(cols, rows) {
+                    self.after_reshape();
+                    self.changed();
+                }
+                self.message = format!("The grid is {cols}x{rows}.");
+            }
+        }
+        Ok(())
+    }
+
+    /// Remove the brush's terrain class, unless cells use it.
+    fn remove_class(&mut self) {
+        let Some((k, t)) = self.brush_class() else {
+            self.message = NO_CLASS_BRUSH.into();
+            return;
+        };
+        let n = self.doc.count_cells(t.char);
+        if n > 0 {
+            self.message = format!(
+                "Cannot remove {} {}: {n} cell{} use{} it; paint {} over first.",
+                t.name,
+                t.char,
+                if n == 1 { "" } else { "s" },
+                if n == 1 { "s" } else { "" },
+                if n == 1 { "it" } else { "them" },
+            );
+            return;
+        }
+        if let Some(list) = self.doc.terrain_mut() {
+            list.remove(k);
+        }
+        self.brush = 1;
+        self.changed();
+        self.message = format!(
+            "Removed terrain class {} {}; the brush is free.",
+            t.name, t.char
+        );
     }
 
     /// Ask the runner to write the map, if it loads; `after` goes ahead once it is written.
@@ -662,6 +951,49 @@ impl Editor {
             }
             MouseEventKind::Up(MouseButton::Left) => self.drag = None,
             _ => {}
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_class_is_parsed_as_typed_and_judged_by_the_loader() {
+        let t = parse_class(" ~  20   deep river ").expect("parses");
+        assert_eq!(
+            (t.char, t.name.as_str(), t.cost),
+            ('~', "deep river", Some(20.0))
+        );
+        assert_eq!(parse_class("w 1e-3").expect("parses").name, "terrain w");
+        assert!(parse_class("ww 3").is_err());
+        assert!(parse_class("~ x").is_err());
+        assert!(check_classes(std::slice::from_ref(&t)).is_ok());
+        let twin = TerrainSpec {
+            name: "other".into(),
+            ..t.clone()
+        };
+        let why = check_classes(&[t, twin]).expect_err("a shared character");
+        assert!(why.contains("as terrain class 0 does"), "{why}");
+        let many: Vec<TerrainSpec> = (b'a'..=b'z')
+            .chain(b'0'..=b'9')
+            .map(|c| TerrainSpec {
+                char: char::from(c),
+                name: format!("t{c}"),
+                cost: Some(2.0),
+            })
+            .collect();
+        let why = check_classes(&many).expect_err("36 classes");
+        assert!(why.contains("the limit is 32"), "{why}");
+    }
+
+    #[test]
+    fn a_size_is_cols_by_rows_within_the_grid_limits() {
+        assert_eq!(parse_size(" 17x3 "), Ok((17, 3)));
+        assert_eq!(parse_size("2X256"), Ok((2, 256)));
+        for bad in ["1x3", "3x257", "3", "x", "3x", "-3x4", "3 x 4 x 5"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use super::doc::{car_extent, DocWorld, MapDoc, PlaceList, FREE, GOAL, START, WALL};
 use super::keys::help_rows;
-use super::model::{Check, Editor, Mode};
+use super::model::{Ask, Check, Editor, Mode};
 use crate::tui::ui::overlays::{centered, render_key_help};
 use crate::tui::ui::terrain::{cost_text, terrain_color};
 use crate::tui::ui::world::{
@@ -333,7 +333,7 @@ impl Widget for &Editor {
         match self.mode() {
             Mode::Help => render_help(area, buf),
             Mode::ConfirmQuit => render_confirm(area, buf),
-            Mode::Normal | Mode::Name(_) => {}
+            Mode::Normal | Mode::Name(_) | Mode::Prompt(_) => {}
         }
     }
 }
@@ -653,7 +653,37 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
         .render(area, buf);
 }
 
+/// What the status line's prompt says before the text typed.
+fn prompt_label(ed: &Editor, ask: Ask) -> String {
+    match ask {
+        Ask::AddClass => "New terrain class (CHAR COST [NAME])".into(),
+        Ask::Cost(k) => match ed.doc().terrain().get(k) {
+            Some(t) => format!("Cost of {} {}", t.name, t.char),
+            None => "Cost".into(),
+        },
+        Ask::Size => "Size (COLSxROWS)".into(),
+    }
+}
+
 fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
+    if let Mode::Prompt(p) = ed.mode() {
+        let second = match &p.error {
+            Some(why) => Line::styled(why.clone(), Style::new().fg(Color::LightRed)),
+            None => Line::styled(
+                "type · ⌫ erase · Enter done · Esc cancel",
+                Style::new().add_modifier(Modifier::DIM),
+            ),
+        };
+        Paragraph::new(vec![
+            Line::styled(
+                format!("{}: {}▏", prompt_label(ed, p.ask), p.text),
+                Style::new().fg(Color::White).bold(),
+            ),
+            second,
+        ])
+        .render(area, buf);
+        return;
+    }
     let (first, style) = match ed.mode() {
         Mode::Name(text) => (
             format!("Name: {text}▏"),
@@ -669,7 +699,7 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
         }
     };
     let hint = match ed.mode() {
-        Mode::Name(_) => "type the name · ⌫ erase · Enter keep · Esc cancel",
+        Mode::Name(_) | Mode::Prompt(_) => "type the name · ⌫ erase · Enter keep · Esc cancel",
         Mode::Help => "? or Esc closes the help",
         Mode::ConfirmQuit => "y save and quit · n quit without saving · Esc carry on",
         Mode::Normal if ed.doc().is_parking() => {
