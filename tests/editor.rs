@@ -5,7 +5,7 @@
 use crate::support::tui::{ch, ctrl, key, mouse};
 use hiirl::tui::editor::doc::{DocWorld, PlaceList};
 use hiirl::tui::editor::keys::KEYS;
-use hiirl::tui::editor::model::PARKING_READ_ONLY;
+use hiirl::tui::editor::model::{NO_CLASS_BRUSH, PARKING_READ_ONLY};
 use hiirl::tui::editor::render::{layout, Kind};
 use hiirl::tui::editor::{perform, Check, EditOutcome, Editor, Effect, Mode};
 use hiirl::tui::event::Event;
@@ -589,4 +589,283 @@ fn a_grid_larger_than_the_terminal_scrolls_with_the_cursor() {
     send(&mut ed, times(KeyCode::Up, 79));
     send(&mut ed, times(KeyCode::Left, 99));
     assert_eq!(ed.offset(), (0, 0));
+}
+
+/// Type `text` into the open prompt and press Enter.
+fn answer(ed: &mut Editor, text: &str) {
+    send(ed, text.chars().map(ch));
+    send(ed, [key(KeyCode::Enter)]);
+}
+
+/// The open prompt's text and refusal, or a panic naming the mode.
+fn prompt(ed: &Editor) -> (String, Option<String>) {
+    match ed.mode() {
+        Mode::Prompt(p) => (p.text.clone(), p.error.clone()),
+        other => panic!("no prompt is open: {other:?}"),
+    }
+}
+
+/// The entry cost of grid cell `(r, c)` in a loaded world.
+fn cost_at(world: &World, r: usize, c: usize) -> f64 {
+    let Geometry::Grid(g) = &world.layout else {
+        panic!("not a grid");
+    };
+    g.terrain_of(state(world, r, c)).map_or(1.0, |t| t.cost)
+}
+
+/// `+` on a new map adds terrain classes as typed (a default name when none is given); each is
+/// the brush at once, and a save loads with the real loader to the costs typed.
+#[test]
+fn a_class_added_and_painted_saves_with_the_cost_typed() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("river.ron");
+    let mut ed = Editor::open(&path, (6, 5)).expect("a new map");
+    send(&mut ed, [Event::Resize(120, 45), ch('+')]);
+    assert_eq!(prompt(&ed), (String::new(), None));
+    answer(&mut ed, "~ 20 river");
+    assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    assert_eq!(ed.brush_label(), "river ~");
+    assert_eq!(ed.brush(), 2);
+    // Down column 2, rows 0 to 3, with the new brush.
+    send(&mut ed, [ch('l'), ch('l')]);
+    for _ in 0..4 {
+        send(&mut ed, [ch(' '), ch('j')]);
+    }
+    send(&mut ed, [ch('+')]);
+    answer(&mut ed, "  w   2.5  ");
+    assert_eq!(ed.brush_label(), "terrain w w");
+    send(&mut ed, [ch('l'), ch(' '), ch('T')]);
+    assert_eq!(ed.doc().cell(4, 3), Some('w'));
+    send(&mut ed, [ctrl('s')]);
+    assert!(ed.message().starts_with("Saved "), "{}", ed.message());
+    let world = load_world(&path).unwrap_or_else(|e| panic!("the saved map does not load: {e}"));
+    for r in 0..4 {
+        assert_eq!(cost_at(&world, r, 2), 20.0, "row {r}");
+    }
+    assert_eq!(cost_at(&world, 4, 3), 2.5);
+    assert_eq!(cost_at(&world, 4, 2), 1.0, "painting stopped at row 3");
+    let Geometry::Grid(g) = &world.layout else {
+        panic!("not a grid");
+    };
+    let classes: Vec<(char, &str)> = g.terrains.iter().map(|t| (t.ch, t.name.as_str())).collect();
+    assert_eq!(classes, vec![('~', "river"), ('w', "terrain w")]);
+}
+
+/// A class the loader would refuse is not added: the prompt stays with the text and the
+/// loader's sentence; Esc cancels; parking maps are refused.
+#[test]
+fn a_class_the_loader_would_refuse_is_not_added() {
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    let opened = ed.doc().clone();
+    for (typed, says) in [
+        ("m 3", "as terrain class 0 does"),
+        ("# 3", "keeps for itself"),
+        ("S 3", "keeps for itself"),
+        (". 3", "keeps for itself"),
+        ("~ 0", "out of range"),
+        ("~ -2", "out of range"),
+        ("~ 2e6", "out of range"),
+        ("~ inf", "out of range"),
+        ("~ 3 mud", "names must differ"),
+        ("~ twenty", "is not a number"),
+        ("~", "No cost"),
+        ("ab 3", "is not one character"),
+        ("", "Nothing typed"),
+        ("é 3", "printable ASCII"),
+    ] {
+        send(&mut ed, [ch('+')]);
+        answer(&mut ed, typed);
+        let (text, error) = prompt(&ed);
+        assert_eq!(text, typed, "the text stays");
+        let error = error.unwrap_or_else(|| panic!("{typed:?} was accepted"));
+        assert!(error.contains(says), "{typed:?}: {error}");
+        assert_eq!(ed.doc(), &opened, "{typed:?} changed the map");
+        send(&mut ed, [key(KeyCode::Esc)]);
+        assert_eq!(ed.mode(), &Mode::Normal);
+        assert_eq!(ed.message(), "No class added.");
+    }
+    assert!(!ed.dirty());
+    let mut park = Editor::open(Path::new("maps/parking.ron"), (16, 16)).expect("opens");
+    for k in ['+', 'c', '-', 'R'] {
+        send(&mut park, [ch(k)]);
+        assert_eq!(park.mode(), &Mode::Normal, "{k}");
+        assert_eq!(park.message(), PARKING_READ_ONLY, "{k}");
+    }
+}
+
+/// `c` changes the brush's class's cost (the loader's range holds), `-` removes a class no
+/// cell uses and refuses one that cells use; `u` undoes each.
+#[test]
+fn a_class_cost_changes_and_an_unused_class_is_removed() {
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    let opened = ed.doc().clone();
+    send(&mut ed, [ch('c')]);
+    assert_eq!(ed.message(), NO_CLASS_BRUSH, "brush 1 is no class");
+    assert_eq!(ed.mode(), &Mode::Normal);
+    send(&mut ed, [ch('3'), ch('c')]);
+    assert_eq!(prompt(&ed).0, "4", "the prompt starts at mud's cost");
+    send(&mut ed, [key(KeyCode::Backspace)]);
+    answer(&mut ed, "0");
+    assert!(prompt(&ed).1.is_some_and(|e| e.contains("out of range")));
+    assert_eq!(ed.doc(), &opened);
+    send(&mut ed, [key(KeyCode::Backspace)]);
+    answer(&mut ed, "7.5");
+    assert_eq!(ed.mode(), &Mode::Normal);
+    assert_eq!(ed.doc().terrain()[0].cost, Some(7.5));
+    assert!(
+        matches!(ed.check(), Check::Loads { .. }),
+        "{:?}",
+        ed.check()
+    );
+    let costly = ed.doc().clone();
+    // Mud is painted on cells: not removed.
+    send(&mut ed, [ch('-')]);
+    assert!(
+        ed.message().starts_with("Cannot remove mud m: "),
+        "{}",
+        ed.message()
+    );
+    assert_eq!(ed.doc(), &costly);
+    // A new class, unused: removed, and the brush goes back to free.
+    send(&mut ed, [ch('+')]);
+    answer(&mut ed, "~ 9 swamp");
+    assert_eq!(ed.doc().terrain().len(), 4);
+    assert_eq!(ed.brush(), 5);
+    send(&mut ed, [ch('-')]);
+    assert_eq!(ed.doc(), &costly);
+    assert_eq!(ed.brush(), 1);
+    assert!(ed.message().starts_with("Removed terrain class swamp ~"));
+    // Undo: the removal, the addition, the cost.
+    send(&mut ed, [ch('u')]);
+    assert_eq!(ed.doc().terrain().len(), 4);
+    send(&mut ed, [ch('u')]);
+    assert_eq!(ed.doc(), &costly);
+    send(&mut ed, [ch('u')]);
+    assert_eq!(ed.doc(), &opened);
+    // A class removed from the middle of the list: the later ones keep their cells.
+    send(&mut ed, [ch('+')]);
+    answer(&mut ed, "a 2");
+    send(&mut ed, [ch('+')]);
+    answer(&mut ed, "b 3");
+    send(&mut ed, [ch('6'), ch('-'), ch('4')]);
+    let names: Vec<&str> = ed.doc().terrain().iter().map(|t| t.name.as_str()).collect();
+    assert_eq!(names, ["mud", "river", "bridge", "terrain b"]);
+}
+
+/// `R` resizes at the right and bottom: new cells are free; a size that would cut off the
+/// start, the goal, a star or a start is refused; out of range is refused; `u` undoes it.
+#[test]
+fn resizing_adds_and_cuts_at_the_right_and_bottom() {
+    let mut ed = Editor::open(Path::new("maps/grid12.ron"), (16, 16)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45)]);
+    let opened = ed.doc().clone();
+    let (rows, cols) = opened.grid_size();
+    send(&mut ed, [ch('R')]);
+    assert_eq!(prompt(&ed).0, format!("{cols}x{rows}"));
+    let erase = |ed: &mut Editor| {
+        let n = prompt(ed).0.chars().count();
+        send(ed, times(KeyCode::Backspace, n));
+    };
+    erase(&mut ed);
+    answer(&mut ed, &format!("{}x{}", cols + 1, rows + 2));
+    assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    assert_eq!(ed.doc().grid_size(), (rows + 2, cols + 1));
+    for r in 0..rows + 2 {
+        for c in 0..cols + 1 {
+            let want = if r < rows && c < cols {
+                opened.cell(r, c)
+            } else {
+                Some('.')
+            };
+            assert_eq!(ed.doc().cell(r, c), want, "({r}, {c})");
+        }
+    }
+    assert!(
+        matches!(ed.check(), Check::Loads { .. }),
+        "{:?}",
+        ed.check()
+    );
+    // The cursor goes to the new corner; a star there; shrinking back would cut it off.
+    send(&mut ed, times(KeyCode::Down, rows + 2));
+    send(&mut ed, times(KeyCode::Right, cols + 1));
+    assert_eq!(ed.cursor(), (rows + 1, cols));
+    send(&mut ed, [ch('*'), ch('R')]);
+    let grown = ed.doc().clone();
+    erase(&mut ed);
+    answer(&mut ed, &format!("{cols}x{rows}"));
+    let why = prompt(&ed).1.expect("refused");
+    assert!(
+        why.contains(&format!("a star at Cell({}, {cols})", rows + 1)),
+        "{why}"
+    );
+    assert_eq!(ed.doc(), &grown);
+    for (typed, says) in [
+        ("1x5", "out of range"),
+        ("257x4", "out of range"),
+        ("12", "not a size"),
+        ("ax3", "not a size"),
+    ] {
+        erase(&mut ed);
+        answer(&mut ed, typed);
+        let why = prompt(&ed).1.expect("refused");
+        assert!(why.contains(says), "{typed}: {why}");
+        assert_eq!(ed.doc(), &grown);
+    }
+    send(&mut ed, [key(KeyCode::Esc), ch('*')]);
+    // Without the star, back to the opened size: the cursor comes inside.
+    send(&mut ed, [ch('R')]);
+    erase(&mut ed);
+    answer(&mut ed, &format!("{cols}x{rows}"));
+    assert_eq!(ed.doc(), &opened);
+    assert_eq!(ed.cursor(), (rows - 1, cols - 1));
+    // Cutting off the goal (grid12's is inside the last row or column) is refused.
+    send(&mut ed, [ch('R')]);
+    erase(&mut ed);
+    answer(&mut ed, "2x2");
+    let why = prompt(&ed).1.expect("refused");
+    assert!(why.contains("the goal at Cell("), "{why}");
+    send(&mut ed, [key(KeyCode::Esc)]);
+    // Undo: the shrink, the star off, the star, the growth.
+    send(&mut ed, times(KeyCode::Char('u'), 4));
+    assert_eq!(ed.doc(), &opened);
+    assert_eq!(ed.message(), "Undone; 0 more to undo.");
+}
+
+/// The add-class prompt in the status line, after a refused Enter: the text and the loader's
+/// sentence.
+#[test]
+fn editor_prompt_snapshot() {
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45), ch('+')]);
+    answer(&mut ed, "m 20 river");
+    let t = draw(&ed, 120, 45);
+    insta::assert_snapshot!("editor_add_class_prompt", t.backend());
+}
+
+/// Random typing into the three prompts, Enter included, drawn after each: no panic, and the
+/// check always agrees with the loader.
+#[test]
+fn prompts_take_any_typing() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let alphabet: Vec<char> = "+cR-u3 ~x.#S0123456789e-inf\u{e9}\u{7f}".chars().collect();
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45)]);
+    for i in 0..1500 {
+        let ev = match rng.random_range(0..10) {
+            0 => key(KeyCode::Enter),
+            1 => key(KeyCode::Backspace),
+            2 if rng.random_range(0..4) == 0 => key(KeyCode::Esc),
+            _ => ch(alphabet[rng.random_range(0..alphabet.len())]),
+        };
+        let _ = ed.update(ev);
+        if i % 16 == 0 {
+            let _ = draw(&ed, 120, 45);
+        }
+        let (rows, cols) = ed.doc().grid_size();
+        assert!(ed.cursor().0 < rows && ed.cursor().1 < cols);
+        assert!(usize::from(ed.brush()) < 2 + ed.doc().terrain().len());
+    }
+    let text = ed.doc().to_ron();
+    let loads = hiirl::world::map_file::parse_world(&text, "x").is_ok();
+    assert_eq!(matches!(ed.check(), Check::Loads { .. }), loads);
 }
