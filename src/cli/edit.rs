@@ -10,8 +10,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Edit a map in the terminal (a new grid when the file does not exist): paint walls, free cells
-/// and terrain, place the start, goal, stars, test and training starts; Ctrl-S writes it (only
-/// if it loads), t teaches on it, ? lists the keys.
+/// and terrain, add terrain classes (+) and resize the grid (R), place the start, goal, stars,
+/// test and training starts; Ctrl-S writes it (only if it loads), t teaches on it, ? lists the keys.
 #[derive(Debug, Args)]
 pub struct EditArgs {
     /// The map file (RON, format version 1), e.g. maps/new.ron.
