@@ -522,7 +522,7 @@ fn edit_refuses_a_file_that_is_no_map_and_a_size_out_of_range() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("size 1x300 is out of range: each side must be from 2 to 256"),
+        err.contains("Size 1x300 is out of range: each side must be from 2 to 256"),
         "{err}"
     );
     assert!(!Path::new("new.ron").exists());
@@ -747,9 +747,20 @@ fn a_class_cost_changes_and_an_unused_class_is_removed() {
     answer(&mut ed, "a 2");
     send(&mut ed, [ch('+')]);
     answer(&mut ed, "b 3");
+    // Paint one cell with b (the brush now), away from the start and the goal.
+    send(&mut ed, [ch('j'), ch('j'), ch('j'), ch(' ')]);
+    let (r, c) = ed.cursor();
+    assert_eq!(ed.doc().cell(r, c), Some('b'), "{}", ed.message());
     send(&mut ed, [ch('6'), ch('-'), ch('4')]);
     let names: Vec<&str> = ed.doc().terrain().iter().map(|t| t.name.as_str()).collect();
     assert_eq!(names, ["mud", "river", "bridge", "terrain b"]);
+    assert_eq!(ed.doc().cell(r, c), Some('b'));
+    let world = hiirl::world::map_file::parse_world(&ed.doc().to_ron(), "x").expect("loads");
+    assert_eq!(
+        cost_at(&world, r, c),
+        3.0,
+        "the b cell keeps its class's cost"
+    );
 }
 
 /// `R` resizes at the right and bottom: new cells are free; a size that would cut off the
@@ -831,6 +842,46 @@ fn resizing_adds_and_cuts_at_the_right_and_bottom() {
     assert_eq!(ed.message(), "Undone; 0 more to undo.");
 }
 
+/// A prompt types no control chords (Ctrl-S is not an `s`), an emptied cost prompt keeps the
+/// cost, and a shrink that cuts painted cells says how many (undo brings them back).
+#[test]
+fn prompts_ignore_chords_keep_an_empty_cost_and_a_shrink_counts_its_cut() {
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45)]);
+    let opened = ed.doc().clone();
+    send(&mut ed, [ch('+'), ch('~'), ctrl('s'), ctrl('c')]);
+    assert_eq!(prompt(&ed).0, "~");
+    send(&mut ed, [key(KeyCode::Esc)]);
+    // The first class's cost prompt, emptied: Enter keeps the cost.
+    send(&mut ed, [ch('3'), ch('c')]);
+    let n = prompt(&ed).0.chars().count();
+    assert!(n > 0, "the cost prompt starts at the current cost");
+    send(&mut ed, times(KeyCode::Backspace, n));
+    send(&mut ed, [key(KeyCode::Enter)]);
+    assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    assert_eq!(ed.message(), "Cost unchanged.");
+    assert_eq!(ed.doc(), &opened);
+    // Grow by one column, wall its cells off, shrink back: the walls cut are counted.
+    let (rows, cols) = opened.grid_size();
+    send(&mut ed, [ch('R')]);
+    let typed = prompt(&ed).0.chars().count();
+    send(&mut ed, times(KeyCode::Backspace, typed));
+    answer(&mut ed, &format!("{}x{rows}", cols + 1));
+    send(&mut ed, times(KeyCode::Right, cols + 1));
+    send(&mut ed, [ch('1'), ch(' '), key(KeyCode::Down), ch(' ')]);
+    send(&mut ed, [ch('R')]);
+    let typed = prompt(&ed).0.chars().count();
+    send(&mut ed, times(KeyCode::Backspace, typed));
+    answer(&mut ed, &format!("{cols}x{rows}"));
+    assert_eq!(
+        ed.message(),
+        format!("The grid is {cols}x{rows}; 2 painted cells were cut off (u undoes).")
+    );
+    assert_eq!(ed.doc(), &opened);
+    send(&mut ed, [ch('u')]);
+    assert_eq!(ed.doc().cell(0, cols), Some('#'));
+}
+
 /// The add-class prompt in the status line, after a refused Enter: the text and the loader's
 /// sentence.
 #[test]
@@ -847,7 +898,11 @@ fn editor_prompt_snapshot() {
 #[test]
 fn prompts_take_any_typing() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let alphabet: Vec<char> = "+cR-u3 ~x.#S0123456789e-inf\u{e9}\u{7f}".chars().collect();
+    // Prompt keys and their answers' characters, and moves, so that a resize can shrink the
+    // grid under the cursor.
+    let alphabet: Vec<char> = "+cR-u3 ~x.#S0123456789e-inf\u{e9}\u{7f}jjjlll"
+        .chars()
+        .collect();
     let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
     send(&mut ed, [Event::Resize(120, 45)]);
     for i in 0..1500 {
@@ -864,8 +919,9 @@ fn prompts_take_any_typing() {
         let (rows, cols) = ed.doc().grid_size();
         assert!(ed.cursor().0 < rows && ed.cursor().1 < cols);
         assert!(usize::from(ed.brush()) < 2 + ed.doc().terrain().len());
+        if i % 50 == 0 {
+            let loads = hiirl::world::map_file::parse_world(&ed.doc().to_ron(), "x").is_ok();
+            assert_eq!(matches!(ed.check(), Check::Loads { .. }), loads);
+        }
     }
-    let text = ed.doc().to_ron();
-    let loads = hiirl::world::map_file::parse_world(&text, "x").is_ok();
-    assert_eq!(matches!(ed.check(), Check::Loads { .. }), loads);
 }

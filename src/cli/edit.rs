@@ -5,7 +5,6 @@ use anyhow::Result;
 use clap::Args;
 use hiirl::tui::editor::{self, EditOptions, EditOutcome};
 use hiirl::tui::{say, signals, TuiError};
-use hiirl::world::limits::MAX_GRID_SIDE;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -17,27 +16,8 @@ pub struct EditArgs {
     /// The map file (RON, format version 1), e.g. maps/new.ron.
     map: PathBuf,
     /// The size of a new map, COLSxROWS (2 to 256 each); ignored when the file exists.
-    #[arg(long, default_value = "16x16", value_parser = size_flag)]
+    #[arg(long, default_value = "16x16", value_parser = editor::model::parse_size)]
     size: (usize, usize),
-}
-
-/// Parse `--size COLSxROWS` within the grid limits.
-fn size_flag(s: &str) -> Result<(usize, usize), String> {
-    let lo = editor::model::MIN_SIDE;
-    let bad = || {
-        format!("`{s}` is not a size; write COLSxROWS, e.g. 16x16 ({lo} to {MAX_GRID_SIDE} each)")
-    };
-    let (c, r) = s.split_once(['x', 'X']).ok_or_else(bad)?;
-    let c: usize = c.trim().parse().map_err(|_| bad())?;
-    let r: usize = r.trim().parse().map_err(|_| bad())?;
-    for v in [c, r] {
-        if !(lo..=MAX_GRID_SIDE).contains(&v) {
-            return Err(format!(
-                "size {c}x{r} is out of range: each side must be from {lo} to {MAX_GRID_SIDE}"
-            ));
-        }
-    }
-    Ok((c, r))
 }
 
 /// Run the editor; `t` there goes on into `teach` on the saved map.

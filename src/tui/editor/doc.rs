@@ -200,7 +200,7 @@ impl MapDoc {
                         _ => continue,
                     };
                     if r >= rows || c >= cols {
-                        out.push(format!("{what} at Cell({r}, {c})"));
+                        out.push(format!("{what} at {}", Place::Cell(r as u32, c as u32)));
                     }
                 }
             }

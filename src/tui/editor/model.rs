@@ -10,7 +10,7 @@ use crate::world::map_file::TerrainSpec;
 use crate::world::map_file::{map_text, parse_map_file, parse_world, read_map_bytes, Place};
 use crate::world::{limits, MapError, Pose};
 use ratatui::crossterm::event::{
-    KeyCode, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind,
+    KeyCode, KeyEvent, KeyEventKind, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
 };
 use ratatui::layout::Rect;
 use std::path::{Path, PathBuf};
@@ -674,6 +674,7 @@ impl Editor {
 
     /// Keep the brush and the cursor on what the map has after its classes or size changed.
     fn after_reshape(&mut self) {
+        self.drag = None;
         if usize::from(self.brush) >= 2 + self.doc.terrain().len() {
             self.brush = 1;
         }
@@ -704,7 +705,7 @@ impl Editor {
                 p.text.pop();
                 self.mode = Mode::Prompt(p);
             }
-            KeyCode::Char(c) if !c.is_control() => {
+            KeyCode::Char(c) if !c.is_control() && !k.modifiers.contains(KeyModifiers::CONTROL) => {
                 if p.text.chars().count() < PROMPT_MAX {
                     p.text.push(c);
                 }
@@ -743,6 +744,7 @@ impl Editor {
                     spec.cost.unwrap_or(1.0)
                 );
             }
+            Ask::Cost(_) if text.trim().is_empty() => self.message = "Cost unchanged.".into(),
             Ask::Cost(k) => {
                 let cost = parse_cost(text.trim())?;
                 let mut terrain = self.doc.terrain().to_vec();
@@ -774,11 +776,24 @@ impl Editor {
                         lost[..lost.len().min(3)].join(", ")
                     ));
                 }
+                // Walls and terrain cut off go without a refusal, but not without a word.
+                let (old_rows, old_cols) = self.doc.grid_size();
+                let painted = (0..old_rows)
+                    .flat_map(|r| (0..old_cols).map(move |c| (r, c)))
+                    .filter(|&(r, c)| r >= rows || c >= cols)
+                    .filter(|&(r, c)| self.doc.cell(r, c).is_some_and(|x| x != FREE))
+                    .count();
                 if self.doc.resize(cols, rows) {
                     self.after_reshape();
                     self.changed();
                 }
-                self.message = format!("The grid is {cols}x{rows}.");
+                self.message = match painted {
+                    0 => format!("The grid is {cols}x{rows}."),
+                    n => format!(
+                        "The grid is {cols}x{rows}; {n} painted cell{} cut off (u undoes).",
+                        if n == 1 { " was" } else { "s were" }
+                    ),
+                };
             }
         }
         Ok(())

@@ -665,14 +665,14 @@ fn prompt_label(ed: &Editor, ask: Ask) -> String {
     }
 }
 
+/// The keys of a one-line prompt, shown under it until an Enter is refused.
+const PROMPT_HINT: &str = "type · ⌫ erase · Enter done · Esc cancel";
+
 fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
     if let Mode::Prompt(p) = ed.mode() {
         let second = match &p.error {
             Some(why) => Line::styled(why.clone(), Style::new().fg(Color::LightRed)),
-            None => Line::styled(
-                "type · ⌫ erase · Enter done · Esc cancel",
-                Style::new().add_modifier(Modifier::DIM),
-            ),
+            None => Line::styled(PROMPT_HINT, Style::new().add_modifier(Modifier::DIM)),
         };
         Paragraph::new(vec![
             Line::styled(
@@ -699,7 +699,8 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
         }
     };
     let hint = match ed.mode() {
-        Mode::Name(_) | Mode::Prompt(_) => "type the name · ⌫ erase · Enter keep · Esc cancel",
+        Mode::Name(_) => "type the name · ⌫ erase · Enter keep · Esc cancel",
+        Mode::Prompt(_) => PROMPT_HINT,
         Mode::Help => "? or Esc closes the help",
         Mode::ConfirmQuit => "y save and quit · n quit without saving · Esc carry on",
         Mode::Normal if ed.doc().is_parking() => {
