@@ -882,6 +882,36 @@ fn prompts_ignore_chords_keep_an_empty_cost_and_a_shrink_counts_its_cut() {
     assert_eq!(ed.doc().cell(0, cols), Some('#'));
 }
 
+/// Tab and Shift-Tab step through every brush, wall to the last class and round, so a class
+/// beyond the number keys whose character is another key's is still reachable.
+#[test]
+fn tab_steps_through_every_brush() {
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45)]);
+    // terrain16 has 3 classes; five more make 8, and a ninth named by `h` (a move key).
+    for (i, c) in ['v', 'w', 'x', 'y', 'z', 'h'].into_iter().enumerate() {
+        send(&mut ed, [ch('+')]);
+        answer(&mut ed, &format!("{c} {}", i + 2));
+        assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    }
+    let n = 2 + ed.doc().terrain().len();
+    assert_eq!(n, 11);
+    send(&mut ed, [ch('1')]);
+    let mut seen = vec![ed.brush()];
+    for _ in 1..n {
+        send(&mut ed, [key(KeyCode::Tab)]);
+        seen.push(ed.brush());
+    }
+    assert_eq!(seen, (0..n as u8).collect::<Vec<_>>());
+    assert_eq!(ed.message(), "Brush: terrain h h.");
+    send(&mut ed, [key(KeyCode::Tab)]);
+    assert_eq!(ed.brush(), 0, "after the last class, the wall again");
+    send(&mut ed, [key(KeyCode::BackTab)]);
+    assert_eq!(ed.brush(), 10);
+    send(&mut ed, [key(KeyCode::BackTab)]);
+    assert_eq!(ed.brush(), 9);
+}
+
 /// The add-class prompt in the status line, after a refused Enter: the text and the loader's
 /// sentence.
 #[test]

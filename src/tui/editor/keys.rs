@@ -23,6 +23,10 @@ pub enum Action {
     Paint,
     /// Pick brush `n`: 0 wall, 1 free, 2 + k the map's terrain class k.
     Brush(u8),
+    /// Pick the next brush (after the last class, the wall again): reaches every class.
+    NextBrush,
+    /// Pick the previous brush.
+    PrevBrush,
     /// Put the start `S` at the cursor.
     Start,
     /// Put the goal `G` at the cursor.
@@ -116,6 +120,14 @@ pub const KEYS: &[Binding] = &[
             (key('7'), Action::Brush(6)),
             (key('8'), Action::Brush(7)),
             (key('9'), Action::Brush(8)),
+        ],
+    },
+    Binding {
+        label: "Tab / Shift-Tab",
+        help: "brush: the next / previous one, through every terrain class",
+        keys: &[
+            (code(KeyCode::Tab), Action::NextBrush),
+            (code(KeyCode::BackTab), Action::PrevBrush),
         ],
     },
     Binding {

@@ -561,6 +561,8 @@ impl Editor {
             Action::TurnLeft | Action::TurnRight => {}
             Action::Paint
             | Action::Brush(_)
+            | Action::NextBrush
+            | Action::PrevBrush
             | Action::Start
             | Action::Goal
             | Action::AddClass
@@ -593,6 +595,17 @@ impl Editor {
                         b + 1
                     );
                 }
+            }
+            Action::NextBrush | Action::PrevBrush => {
+                let n = 2 + self.doc.terrain().len();
+                let step = if action == Action::NextBrush {
+                    1
+                } else {
+                    n - 1
+                };
+                let next = (usize::from(self.brush) % n + step) % n;
+                self.brush = u8::try_from(next).unwrap_or(1);
+                self.message = format!("Brush: {}.", self.brush_label());
             }
             Action::Start | Action::Goal => {
                 let (which, what) = if action == Action::Start {
@@ -735,7 +748,7 @@ impl Editor {
                 } else if action_for(&own).is_none() {
                     format!("key {}", spec.char)
                 } else {
-                    format!("no key picks it again: {} is another key's", spec.char)
+                    format!("{} is another key's; Tab reaches it", spec.char)
                 };
                 self.message = format!(
                     "Added terrain class {} {} (cost {}); it is the brush ({pick}).",
