@@ -123,8 +123,8 @@ pub const KEYS: &[Binding] = &[
         ],
     },
     Binding {
-        label: "Tab / Shift-Tab",
-        help: "brush: the next / previous one, through every terrain class",
+        label: "Tab / S-Tab",
+        help: "brush: the next / previous one (S-Tab: Shift-Tab), through every class",
         keys: &[
             (code(KeyCode::Tab), Action::NextBrush),
             (code(KeyCode::BackTab), Action::PrevBrush),
