@@ -24,9 +24,8 @@ pub(crate) struct Anderson {
 
 impl Anderson {
     /// An accelerator remembering `depth` (at least 1) differences. Its vectors are made at
-    /// first use, so that a solve that converges before it extrapolates pays nothing for them
-    /// (on grid32 the visitation solve's zero-filling of all of them up front cost about as
-    /// much as a sweep).
+    /// first use, so that a solve pays only for the columns it fills (on grid32, zero-filling
+    /// all of them up front took about 2 of the visitation solve's 46 us).
     pub(crate) fn new(depth: usize) -> Self {
         let depth = depth.max(1);
         Anderson {
@@ -134,8 +133,8 @@ impl Anderson {
 ///
 /// Each sum runs in index order from the `-0.0` that `Iterator::sum` starts from, so the
 /// bits are those of separate dot products; a single sum is bound by the latency of its
-/// additions, and the `2 k` independent ones overlap (on grid32's visitation, a solve of
-/// eight sweeps, separate dot products took a fifth of the solve).
+/// additions, and the `2 k` independent ones overlap (on grid32 this took the fast
+/// visitation solve, eight sweeps and three extrapolations, from 44 to 41 us).
 fn dots(cols: &[Vec<f64>], h: usize, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let mut gram = vec![-0.0; cols.len()];
     let mut rhs = vec![-0.0; cols.len()];

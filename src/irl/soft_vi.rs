@@ -462,21 +462,20 @@ impl SoftPlanner {
     }
 
     /// Lay the in-edges out by place in the sweep order, for [`Self::visitation`]: its sweeps
-    /// then read them in memory order (on grid32, a third faster than through the offsets).
+    /// then read them in memory order (with the stay mask, grid32's reference visitation solve
+    /// went from 47 to 32 us).
     fn lay_out_in_edges(&mut self) {
         let lay = &mut self.in_by_place;
         lay.ends.clear();
-        lay.src.clear();
         lay.at.clear();
         lay.ends.push(0);
         for &s in &self.order {
             let s = s as usize;
             let (lo, hi) = (self.in_offsets[s] as usize, self.in_offsets[s + 1] as usize);
             for &(u, a) in &self.in_edges[lo..hi] {
-                lay.src.push(u);
                 lay.at.push(u * N_ACTIONS as u32 + a as u32);
             }
-            lay.ends.push(lay.src.len() as u32);
+            lay.ends.push(lay.at.len() as u32);
         }
     }
 
@@ -515,8 +514,8 @@ impl SoftPlanner {
                 (s as u32, p0[s], 1.0 / (1.0 - gamma * stay))
             })
             .collect();
-        let edges: Vec<(StateId, f64)> = (lay.src.iter().zip(&lay.at))
-            .map(|(&u, &k)| (u, policy[k as usize]))
+        let edges: Vec<(StateId, f64)> = (lay.at.iter())
+            .map(|&k| (k / N_ACTIONS as u32, policy[k as usize]))
             .collect();
         let ends = &lay.ends;
         let tol = self.cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>();
@@ -644,12 +643,11 @@ const MPI_INNER: f64 = 0.1;
 const ANDERSON_DEPTH: usize = 6;
 
 /// The in-edges of [`SoftPlanner::in_edges`] by place in the sweep order: those of the state at
-/// place `i` are `ends[i]..ends[i + 1]`, each with its source and the index of its
+/// place `i` are `ends[i]..ends[i + 1]`, each the index `source * N_ACTIONS + action` of its
 /// probability in a policy.
 #[derive(Debug, Clone, Default)]
 struct InByPlace {
     ends: Vec<u32>,
-    src: Vec<StateId>,
     at: Vec<u32>,
 }
 

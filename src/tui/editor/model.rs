@@ -58,15 +58,16 @@ pub enum Mode {
     Help,
     /// Quitting with unsaved changes: save first?
     ConfirmQuit,
-    /// Typing the map's name (the text so far).
-    Name(String),
-    /// Typing a one-line answer in the status line: a new terrain class, a cost, a size.
+    /// Typing a one-line answer in the status line: the map's name, a new terrain class, a
+    /// cost, a size.
     Prompt(Prompt),
 }
 
 /// What a one-line prompt asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Ask {
+    /// The map's name.
+    Name,
     /// A new terrain class: `CHAR COST [NAME]`.
     AddClass,
     /// A new cost for terrain class `k`.
@@ -493,7 +494,6 @@ impl Editor {
                 return;
             }
             Mode::ConfirmQuit => return self.confirm_key(k.code, fx),
-            Mode::Name(text) => return self.name_key(k, text),
             Mode::Prompt(p) => return self.prompt_key(k, p),
         }
         let action = action_for(&k).or_else(|| self.class_brush(&k));
@@ -517,31 +517,6 @@ impl Editor {
             KeyCode::Char('n' | 'N') => self.outcome = Some(EditOutcome::Quit),
             KeyCode::Esc | KeyCode::Char('c') => self.message = "Carry on.".into(),
             _ => self.mode = Mode::ConfirmQuit,
-        }
-    }
-
-    fn name_key(&mut self, k: KeyEvent, mut text: String) {
-        match k.code {
-            KeyCode::Enter => {
-                if text != self.doc.name {
-                    self.doc.name = text;
-                    self.changed();
-                }
-                self.message = format!("Name: {:?}.", self.doc.name);
-            }
-            KeyCode::Esc => self.message = "Name unchanged.".into(),
-            KeyCode::Backspace => {
-                text.pop();
-                self.mode = Mode::Name(text);
-            }
-            KeyCode::Char(c) if !c.is_control() => {
-                // Room to type past the limit, so the loader's refusal can say so.
-                if text.chars().count() <= limits::MAX_NAME_CHARS {
-                    text.push(c);
-                }
-                self.mode = Mode::Name(text);
-            }
-            _ => self.mode = Mode::Name(text),
         }
     }
 
@@ -625,7 +600,7 @@ impl Editor {
             Action::TestStart => self.toggle(PlaceList::TestStarts),
             Action::TrainStart => self.toggle(PlaceList::TrainStarts),
             Action::Name => {
-                self.mode = Mode::Name(self.doc.name.clone());
+                self.open_prompt(Ask::Name, self.doc.name.clone());
                 self.message = "Type the name; Enter keeps it, Esc cancels.".into();
             }
             Action::Save => self.save(fx, None),
@@ -708,6 +683,7 @@ impl Editor {
             }
             KeyCode::Esc => {
                 self.message = match p.ask {
+                    Ask::Name => "Name unchanged.",
                     Ask::AddClass => "No class added.",
                     Ask::Cost(_) => "Cost unchanged.",
                     Ask::Size => "Size unchanged.",
@@ -719,7 +695,12 @@ impl Editor {
                 self.mode = Mode::Prompt(p);
             }
             KeyCode::Char(c) if !c.is_control() && !k.modifiers.contains(KeyModifiers::CONTROL) => {
-                if p.text.chars().count() < PROMPT_MAX {
+                // A name has room to be typed past its limit, so the loader's refusal says so.
+                let most = match p.ask {
+                    Ask::Name => limits::MAX_NAME_CHARS + 1,
+                    _ => PROMPT_MAX,
+                };
+                if p.text.chars().count() < most {
                     p.text.push(c);
                 }
                 self.mode = Mode::Prompt(p);
@@ -731,6 +712,13 @@ impl Editor {
     /// Carry out the prompt's answer `text`, or say why not (the map unchanged).
     fn answer(&mut self, ask: Ask, text: &str) -> Result<(), String> {
         match ask {
+            Ask::Name => {
+                if text != self.doc.name {
+                    self.doc.name = text.to_string();
+                    self.changed();
+                }
+                self.message = format!("Name: {:?}.", self.doc.name);
+            }
             Ask::AddClass => {
                 let spec = parse_class(text)?;
                 let mut terrain = self.doc.terrain().to_vec();

@@ -333,7 +333,7 @@ impl Widget for &Editor {
         match self.mode() {
             Mode::Help => render_help(area, buf),
             Mode::ConfirmQuit => render_confirm(area, buf),
-            Mode::Normal | Mode::Name(_) | Mode::Prompt(_) => {}
+            Mode::Normal | Mode::Prompt(_) => {}
         }
     }
 }
@@ -656,6 +656,7 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
 /// What the status line's prompt says before the text typed.
 fn prompt_label(ed: &Editor, ask: Ask) -> String {
     match ask {
+        Ask::Name => "Name".into(),
         Ask::AddClass => "New terrain class (CHAR COST [NAME])".into(),
         Ask::Cost(k) => match ed.doc().terrain().get(k) {
             Some(t) => format!("Cost of {} {}", t.name, t.char),
@@ -684,22 +685,13 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
         .render(area, buf);
         return;
     }
-    let (first, style) = match ed.mode() {
-        Mode::Name(text) => (
-            format!("Name: {text}▏"),
-            Style::new().fg(Color::White).bold(),
-        ),
-        _ => {
-            let msg = ed.message();
-            let bad = ["Not saved", "Cannot", "Saving failed", "The parking lot"]
-                .iter()
-                .any(|p| msg.starts_with(p));
-            let color = if bad { Color::LightRed } else { Color::Yellow };
-            (msg.to_string(), Style::new().fg(color))
-        }
-    };
+    let msg = ed.message();
+    let bad = ["Not saved", "Cannot", "Saving failed", "The parking lot"]
+        .iter()
+        .any(|p| msg.starts_with(p));
+    let color = if bad { Color::LightRed } else { Color::Yellow };
+    let (first, style) = (msg.to_string(), Style::new().fg(color));
     let hint = match ed.mode() {
-        Mode::Name(_) => "type the name · ⌫ erase · Enter keep · Esc cancel",
         Mode::Prompt(_) => PROMPT_HINT,
         Mode::Help => "? or Esc closes the help",
         Mode::ConfirmQuit => "y save and quit · n quit without saving · Esc carry on",
