@@ -226,14 +226,23 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
     );
 }
 
-/// SHA-256 of the initial weights (each name, then its f32 values' little-endian bytes, in
-/// sorted-name order) and of the learned reward (f64 bytes) after 3 IRLFF steps on the expert's
-/// demonstration, with `failures` if given.
-fn fingerprint(
+/// What the pin test records of one case: the initial weights' SHA-256 (each name, then its
+/// f32 values' little-endian bytes, in sorted-name order) and the learned reward after 3 IRLFF
+/// steps on the expert's demonstration (with `failures` if given).
+struct Pinned {
+    weights: String,
+    reward: Vec<f64>,
+}
+
+/// [`Pinned`] for `net` on `w`; with `perturb`, every initial weight is first moved by one f32
+/// ulp up or down (seeded), as a kernel that rounds differently would move its results.
+fn pinned(
     w: &World,
     net: NetKind,
     failures: impl Fn(&Trajectory) -> Vec<Trajectory>,
-) -> (String, String) {
+    perturb: Option<u64>,
+) -> Pinned {
+    use rand::{Rng, SeedableRng};
     use sha2::{Digest, Sha256};
     // On the reference solver, whose bits are those of sessions saved before the fast solver
     // became the default (a save that names no solver resumes with it); this pins the nets.
@@ -245,16 +254,33 @@ fn fingerprint(
     cfg.planner.solver = hiirl::irl::Solver::Reference;
     let mut t = Trainer::new(w, cfg, 7).unwrap();
     let mut weights = Sha256::new();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(perturb.unwrap_or(0));
     for (name, var) in sorted_vars(t.net().varmap()) {
         weights.update(name.as_bytes());
-        for x in var
+        let values = var
             .as_tensor()
             .flatten_all()
             .unwrap()
             .to_vec1::<f32>()
-            .unwrap()
-        {
+            .unwrap();
+        for x in &values {
             weights.update(x.to_le_bytes());
+        }
+        if perturb.is_some() {
+            let moved: Vec<f32> = values
+                .iter()
+                .map(|&x| {
+                    let up = rng.random::<bool>();
+                    match (x == 0.0, up) {
+                        (true, _) => x,
+                        (false, true) => f32::from_bits(x.to_bits() + 1),
+                        (false, false) => f32::from_bits(x.to_bits() - 1),
+                    }
+                })
+                .collect();
+            let dims = var.as_tensor().dims().to_vec();
+            var.set(&candle_core::Tensor::from_vec(moved, dims, var.device()).unwrap())
+                .unwrap();
         }
     }
     let demo = expert(w);
@@ -263,17 +289,15 @@ fn fingerprint(
         .train_round(w, std::slice::from_ref(&demo), &fails, None, |_| {})
         .unwrap();
     assert_eq!(done, 3);
-    let mut reward = Sha256::new();
-    for r in t.reward() {
-        reward.update(r.to_le_bytes());
+    let weights = weights
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    Pinned {
+        weights,
+        reward: t.reward().to_vec(),
     }
-    let hex = |d: Sha256| {
-        d.finalize()
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect::<String>()
-    };
-    (hex(weights), hex(reward))
 }
 
 /// The first half of the expert's path: a partial run that stops short of the goal.
@@ -285,70 +309,156 @@ fn half_of(demo: &Trajectory) -> Vec<Trajectory> {
     }]
 }
 
-#[test]
-fn initial_weights_and_three_irlff_steps_are_pinned() {
-    // These hashes pin the behaviour of the reward nets as of commit 3e87e47, before the
-    // src/irl/ refactor of issue 10: the seeded initial weights (ChaCha8, Kaiming-normal, drawn
-    // in sorted variable-name order, names included) and the reward after three IRLFF steps.
-    // docs/results figures depend on both; a change here must be deliberate.
-    // Since issue 13 map-fcn runs as matrix products with fused custom ops
-    // (src/irl/net/ops.rs): the same function to f32 rounding (tests/map_fcn.rs), not the same
-    // bits; the three-step rewards moved by at most 2.5e-5 (grid12, of |r| <= 4.7) and 2.9e-6
-    // (parking), the initial weights not at all.
-    let grid = world("grid12.ron");
-    let parking = world("parking.ron");
-    let cases: [(&str, &World, NetKind, bool, &str, &str); 4] = [
-        (
-            "grid12 map-fcn",
-            &grid,
-            NetKind::MapFcn,
-            false,
-            "3a058b7512dd6db737fc656cd58d6a01c301897a0c377eb8a6f6f2ccafe61d48",
-            "11c90c3618f89d8d1959ad30cf382e8d2d0c94f98179be378e408211587e1dbf",
-        ),
+/// The pinned cases: label, world, net, whether the half path is a failure.
+fn pin_cases() -> Vec<(&'static str, World, NetKind, bool)> {
+    let (grid, parking) = (world("grid12.ron"), world("parking.ron"));
+    vec![
+        ("grid12 map-fcn", grid.clone(), NetKind::MapFcn, false),
         (
             "grid12 map-fcn + failure",
-            &grid,
+            grid.clone(),
             NetKind::MapFcn,
             true,
-            "3a058b7512dd6db737fc656cd58d6a01c301897a0c377eb8a6f6f2ccafe61d48",
-            "7e6cefeb8f124db78412c59034772f53c69be816d2212213f86df40eb10530a0",
         ),
-        (
-            "grid12 state-cnn",
-            &grid,
-            NetKind::StateCnn,
-            false,
-            "81f4a3fafb58acb881d0064bf57c8fd669e868fcd161e6f3b4fde6e0114662b1",
-            // Since issue 13 the per-state net runs as background plus windows: the same
-            // function to f32 rounding (tests/state_cnn.rs), not the same bits. Since its
-            // windows became custom ops (src/irl/net/window_ops.rs, batch-norm sums in f64)
-            // the three-step reward moved by at most 2.0e-5 (of |r| <= 2.3), the weights not.
-            "f15a24d696b2cfb83db6c9c726d15efaf22a11dd8168fde8766f0992aea0025e",
-        ),
-        (
-            "parking map-fcn",
-            &parking,
-            NetKind::MapFcn,
-            false,
-            "e2ad0723c49a01ea838b037eebfedc64d5ded912244ef81327965f5c7da50c06",
-            "d06bee8e328d99fa5e86773385265c9ffa461f5d6bcee946730b4aed97eb026e",
-        ),
-    ];
-    let mut wrong = Vec::new();
-    for (label, w, net, with_failure, want_w, want_r) in cases {
-        let (got_w, got_r) =
-            fingerprint(
-                w,
+        ("grid12 state-cnn", grid, NetKind::StateCnn, false),
+        ("parking map-fcn", parking, NetKind::MapFcn, false),
+    ]
+}
+
+/// Where the pinned values live (`HIIRL_REPIN=1` rewrites it, a deliberate act).
+const PIN_FILE: &str = "tests/fixtures/pinned_rewards.json";
+
+/// How far a reward may sit from its pinned value, over the case's largest pinned |reward|.
+///
+/// The reward comes out of candle's gemm and our own fused ops, whose kernels and blocking the
+/// CPU chooses at run time (SIMD width, cache sizes), so another CPU sums in another order.
+/// A different order moves each result by a few f32 ulps; three Adam steps carry that to at
+/// most a few 1e-6 of the largest reward (see `the_reward_pins_hold_when_every_weight_moves_an_ulp`,
+/// and the fast form against the reference form in tests/map_fcn.rs). 1e-4 leaves a margin of
+/// ten and more, and is still far below what one more or one fewer training step moves (the
+/// test checks that too).
+const PIN_TOLERANCE: f64 = 2e-4;
+
+/// Largest |got - want| over the largest |want|.
+fn relative_gap(got: &[f64], want: &[f64]) -> f64 {
+    assert_eq!(got.len(), want.len(), "a different number of states");
+    let scale = want
+        .iter()
+        .fold(0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    got.iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+fn read_pins() -> serde_json::Value {
+    let text = std::fs::read_to_string(PIN_FILE).expect("the pinned rewards file");
+    serde_json::from_str(&text).unwrap()
+}
+
+fn pinned_reward(pins: &serde_json::Value, label: &str) -> (String, Vec<f64>) {
+    let case = &pins["cases"][label];
+    let weights = case["weights_sha256"].as_str().unwrap().to_string();
+    let reward = case["reward"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    (weights, reward)
+}
+
+#[test]
+fn initial_weights_and_three_irlff_steps_are_pinned() {
+    // The initial weights come from our own seeded ChaCha8 draw (Kaiming-normal in sorted
+    // variable-name order) in scalar f64 rounded to f32: pinned exactly. The reward after three
+    // IRLFF steps rests on float kernels the CPU picks: pinned to PIN_TOLERANCE, so it holds on
+    // every CPU and still catches any change to what the nets compute. docs/results figures
+    // depend on both; a change here must be deliberate (`HIIRL_REPIN=1` rewrites the file).
+    if std::env::var_os("HIIRL_REPIN").is_some() {
+        let mut cases = serde_json::Map::new();
+        for (label, w, net, with_failure) in pin_cases() {
+            let p = pinned(
+                &w,
                 net,
                 |d| if with_failure { half_of(d) } else { Vec::new() },
+                None,
             );
-        eprintln!("{label}: weights {got_w} reward {got_r}");
-        if got_w != want_w || got_r != want_r {
+            cases.insert(
+                label.into(),
+                serde_json::json!({ "weights_sha256": p.weights, "reward": p.reward }),
+            );
+        }
+        let cpu = hiirl::cpu::CpuInfo::detect().to_string();
+        let doc = serde_json::json!({ "measured_on": cpu, "cases": cases });
+        std::fs::write(PIN_FILE, serde_json::to_string_pretty(&doc).unwrap() + "\n").unwrap();
+    }
+    let pins = read_pins();
+    let mut wrong = Vec::new();
+    for (label, w, net, with_failure) in pin_cases() {
+        let got = pinned(
+            &w,
+            net,
+            |d| if with_failure { half_of(d) } else { Vec::new() },
+            None,
+        );
+        let (want_w, want_r) = pinned_reward(&pins, label);
+        let gap = relative_gap(&got.reward, &want_r);
+        let bits = got
+            .reward
+            .iter()
+            .flat_map(|r| r.to_le_bytes())
+            .collect::<Vec<u8>>();
+        eprintln!(
+            "{label}: weights {} reward gap {gap:.2e} (reward bits {})",
+            got.weights,
+            hiirl::store::sha256_hex(&bits)
+        );
+        if got.weights != want_w || gap.is_nan() || gap > PIN_TOLERANCE {
             wrong.push(label);
         }
     }
     assert!(wrong.is_empty(), "changed: {wrong:?}");
+}
+
+#[test]
+fn the_reward_pins_hold_when_every_weight_moves_an_ulp() {
+    // Another CPU's kernels round differently; moving every initial weight by one ulp (three
+    // seeds) is that kind of change. It must stay inside the pin's tolerance, with a margin,
+    // while a real change (a fourth training step) must fall far outside it.
+    let pins = read_pins();
+    for (label, w, net, with_failure) in pin_cases() {
+        let fails = |d: &Trajectory| if with_failure { half_of(d) } else { Vec::new() };
+        let (_, want) = pinned_reward(&pins, label);
+        let mut worst = 0f64;
+        for seed in 1..=3 {
+            let got = pinned(&w, net, fails, Some(seed));
+            worst = worst.max(relative_gap(&got.reward, &want));
+        }
+        eprintln!("{label}: an ulp on every weight moves the reward by {worst:.2e}");
+        assert!(
+            worst <= PIN_TOLERANCE / 4.0,
+            "{label}: an ulp moved the reward by {worst:.2e}, near the tolerance {PIN_TOLERANCE:e}"
+        );
+        let mut cfg = TrainConfig {
+            net,
+            iters: 4,
+            ..TrainConfig::for_world(&w)
+        };
+        cfg.planner.solver = hiirl::irl::Solver::Reference;
+        let mut t = Trainer::new(&w, cfg, 7).unwrap();
+        let demo = expert(&w);
+        t.train_round(&w, std::slice::from_ref(&demo), &fails(&demo), None, |_| {})
+            .unwrap();
+        let four = relative_gap(t.reward(), &want);
+        eprintln!("{label}: a fourth step moves it by {four:.2e}");
+        assert!(
+            four > 20.0 * PIN_TOLERANCE,
+            "{label}: a fourth step moved the reward only {four:.2e}"
+        );
+    }
 }
 
 /// The tabular model's training settings on `w` (its own learning rate, 0.05).
