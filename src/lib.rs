@@ -5,6 +5,7 @@
 //! linear and deep MaxEnt IRL, IRL from failure); `threads` sizes candle's thread pools per use.
 
 pub mod bench;
+pub mod cpu;
 pub mod irl;
 pub mod report;
 pub mod store;

@@ -8,6 +8,7 @@ use hiirl::bench::{
     bench_map_fcn_forms, bench_state_cnn_forms, bench_suggest, bench_tabular, bench_train_step,
     BenchLine,
 };
+use hiirl::cpu::{build_id, CpuInfo};
 use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
 use hiirl::irl::soft_vi::Solver;
@@ -60,13 +61,23 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     // main sized candle's pools from `threads()`; this pool holds the measurements to it too.
     let threads = args.threads();
+    let cpu = CpuInfo::detect();
     if !args.json {
+        println!("cpu: {cpu}");
+        println!("hiirl: {}", build_id());
         println!("threads: {threads} (of {} cores)", cores());
     }
     let pool = hiirl::threads::pool(threads, "hiirl-bench")?;
     let lines = pool.install(|| measure(&args))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&lines)?);
+        let doc = serde_json::json!({
+            "cpu": cpu,
+            "cpu_line": cpu.to_string(),
+            "hiirl": build_id(),
+            "threads": threads,
+            "lines": lines,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
     }
     Ok(())
 }

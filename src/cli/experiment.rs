@@ -5,6 +5,7 @@
 use super::args::{progress, ranged, teacher_flag, Variants, ALL_MAPS};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
+use hiirl::cpu::MadeOn;
 use hiirl::irl::net::NetKind;
 use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
@@ -166,6 +167,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
                 })
                 .collect(),
             failed: finished.failed.clone(),
+            made_on: Some(MadeOn::here()),
         };
         let path = out.join(slice.file_name());
         hiirl::store::write_atomic(&path, serde_json::to_string_pretty(&shard)?.as_bytes())?;
@@ -189,6 +191,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
                 "Wall time of the whole experiment: {total:.0} s with {} parallel runs.\n",
                 args.jobs()
             ),
+            made_on: vec![MadeOn::here()],
         };
         write_results(out, &report, &finished.runs)?;
         println!(
@@ -222,6 +225,8 @@ pub(super) struct Report<'a> {
     pub doc: serde_json::Value,
     /// summary.md's last line: the wall time.
     pub wall_line: String,
+    /// The machines and builds that ran the runs (one for an experiment, a merge's shards').
+    pub made_on: Vec<MadeOn>,
 }
 
 /// Write results.json, one figure per map and summary.md for `runs` (each with its world's
@@ -233,9 +238,13 @@ pub(super) fn write_results(
 ) -> Result<()> {
     let worlds = report.worlds;
     let stems = figure_stems(&worlds.iter().map(|w| w.name.as_str()).collect::<Vec<_>>());
+    let mut doc = report.doc.clone();
+    if let Some(obj) = doc.as_object_mut() {
+        obj.insert("made_on".into(), serde_json::to_value(&report.made_on)?);
+    }
     write(
         &out.join("results.json"),
-        serde_json::to_string_pretty(&report.doc)?,
+        serde_json::to_string_pretty(&doc)?,
     )?;
     for (w, world) in worlds.iter().enumerate() {
         let mine: Vec<&RunSummary> = runs_by_world
@@ -270,7 +279,15 @@ pub(super) fn write_results(
     let runs: Vec<RunSummary> = runs_by_world.iter().map(|(_, r)| r.clone()).collect();
     let mut md = summary_markdown(&runs, report.command);
     md.push_str(&report.wall_line);
+    md.push_str(&made_on_line(&report.made_on));
     write(&out.join("summary.md"), md)
+}
+
+/// summary.md's line saying which CPU and build made the figures (map-fcn and state-cnn runs
+/// repeat bit for bit only on the same kind of CPU: docs/results/README.md).
+pub(super) fn made_on_line(made_on: &[MadeOn]) -> String {
+    let each: Vec<String> = made_on.iter().map(MadeOn::to_string).collect();
+    format!("Made on: {}.\n", each.join("; "))
 }
 
 /// Create `out` and fail now, not after hours of runs, if nothing can be written there.

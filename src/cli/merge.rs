@@ -4,6 +4,7 @@
 use super::experiment::{writable, write_results, Report};
 use anyhow::Result;
 use clap::Args;
+use hiirl::cpu::MadeOn;
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::shard::{merge, read_shards};
 use std::path::PathBuf;
@@ -70,6 +71,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
             merged.shards.len(),
             each.join(", ")
         ),
+        made_on: made_on(&merged.shards),
     };
     write_results(&args.out, &report, &merged.runs)?;
     println!(
@@ -79,4 +81,17 @@ pub fn run(args: MergeArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// The machines and builds of the shards, each once (a shard from before they were kept says so).
+fn made_on(shards: &[(std::path::PathBuf, hiirl::teach::shard::ShardFile)]) -> Vec<MadeOn> {
+    let unknown = || MadeOn {
+        cpu: "unknown (the shard does not say)".into(),
+        hiirl: "unknown".into(),
+    };
+    let all: std::collections::BTreeSet<MadeOn> = shards
+        .iter()
+        .map(|(_, s)| s.made_on.clone().unwrap_or_else(unknown))
+        .collect();
+    all.into_iter().collect()
 }

@@ -253,6 +253,9 @@ pub struct ShardFile {
     pub runs: Vec<ShardRun>,
     /// The runs that failed, as `map method seed N: why`.
     pub failed: Vec<String>,
+    /// The machine and build that ran the slice (`None` in shards written before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub made_on: Option<crate::cpu::MadeOn>,
 }
 
 /// Why shards cannot be merged (nothing is written then).
