@@ -3,10 +3,11 @@
 # check what a person would see; also that the terminal is restored (no alternate screen, no
 # mouse capture) after `q`, Ctrl-C and in watch mode. Exits non-zero on the first failure.
 #
-# Usage: bash tests/tui_smoke.sh   (HIIRL_BIN overrides the binary, default target/debug/hiirl)
+# Usage: bash tests/tui_smoke.sh   (HIIRL_BIN overrides the binary, default target/release/hiirl:
+# the release build the tests already made)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BIN=${HIIRL_BIN:-target/debug/hiirl}
+BIN=${HIIRL_BIN:-target/release/hiirl}
 
 if ! command -v tmux >/dev/null 2>&1; then
     echo "tmux is missing; installing it"
@@ -15,9 +16,9 @@ if ! command -v tmux >/dev/null 2>&1; then
 fi
 # Build what is tested (a no-op when up to date); HIIRL_BIN=... skips building the binary.
 if [ -z "${HIIRL_BIN:-}" ]; then
-    cargo build --quiet --bin hiirl --example tui_panic
+    cargo build --release --quiet --bin hiirl --example tui_panic
 else
-    cargo build --quiet --example tui_panic
+    cargo build --release --quiet --example tui_panic
 fi
 
 S="hiirl-smoke-$$"
@@ -166,7 +167,7 @@ wait_for "$E" "HIIRL-EXIT=0" 30
 restored "$E"
 
 # 6. A panic on the UI thread: the hook restores the terminal, then the message is printed.
-PANIC_BIN=target/debug/examples/tui_panic
+PANIC_BIN=target/release/examples/tui_panic
 F="$S-f"
 SESSIONS+=("$F")
 tmux new-session -d -s "$F" -x 110 -y 40 "$PANIC_BIN; echo HIIRL-EXIT=\$?; sleep 120"
