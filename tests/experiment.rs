@@ -79,6 +79,11 @@ fn a_small_experiment_writes_results_figures_and_summary() {
     );
     let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
     assert!(summary.contains("| HI-IRL |"), "{summary}");
+    // Which machine and build made the figures (map-fcn's repeat bit for bit only on its kind).
+    let here = hiirl::cpu::MadeOn::here();
+    assert_eq!(results["made_on"][0]["cpu"], here.cpu.as_str(), "{results}");
+    assert_eq!(results["made_on"][0]["hiirl"], here.hiirl.as_str());
+    assert!(summary.contains(&format!("Made on: {here}.")), "{summary}");
     let svg = std::fs::read_to_string(dir.path().join("grid12.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("HI-IRL"));
     let png = std::fs::read(dir.path().join("grid12.png")).unwrap();
@@ -398,6 +403,8 @@ fn three_shards_merged_equal_one_unsharded_run() {
     }
     let doc = support::results_json(&merged);
     assert_eq!(doc["merged_from"].as_array().unwrap().len(), 3);
+    // Three shards of one machine: one made_on entry, this machine's.
+    assert_eq!(doc["made_on"], serde_json::json!([hiirl::cpu::MadeOn::here()]));
     assert_eq!(
         doc["command"],
         format!(
