@@ -327,7 +327,7 @@ fn cpu_time() -> Duration {
 
 /// The state-cnn's net work in one training step (the forward over every state, then the
 /// backward of `sum_s r(s) g(s)`), in its windowed form and in the reference form
-/// ([`StateCnn::forward_reference`]), alternated `reps` times: one line per form (median wall
+/// ([`StateCnn::forward_reference`](crate::irl::net::state_cnn::StateCnn::forward_reference)), alternated `reps` times: one line per form (median wall
 /// time, median CPU time in the note), the windowed one with the speed-up and its largest
 /// reward difference from the reference over the reference's scale (as tests/state_cnn.rs).
 pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine>, NetError> {
@@ -393,7 +393,7 @@ pub fn bench_state_cnn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine
 
 /// The map-fcn's net work in one training step, split into forward, backward (of
 /// `sum_s r(s) g(s)`) and the Adam step, for the used (gather + matmul) form and the reference
-/// ([`MapFcn::forward_reference`], candle's `conv2d`), alternated `reps` times: one line per
+/// ([`MapFcn::forward_reference`](crate::irl::net::map_fcn::MapFcn::forward_reference), candle's `conv2d`), alternated `reps` times: one line per
 /// form, median of the whole in `median_us`, the parts' medians and CPU time in the note.
 pub fn bench_map_fcn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine>, NetError> {
     use crate::irl::net::map_fcn::MapFcn;

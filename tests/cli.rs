@@ -544,9 +544,21 @@ fn replay_records_the_subgoal_source_only_when_given() {
 #[test]
 fn bench_names_the_cpu_and_the_build_in_text_and_json() {
     let here = hiirl::cpu::MadeOn::here();
-    let args = ["bench", "--maps", "maps/grid12.ron", "--nets", "tabular", "--steps", "1"];
+    let args = [
+        "bench",
+        "--maps",
+        "maps/grid12.ron",
+        "--nets",
+        "tabular",
+        "--steps",
+        "1",
+    ];
     let out = hiirl(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.starts_with(&format!("cpu: {}\n", here.cpu)), "{text}");
     assert!(text.contains(&format!("hiirl: {}\n", here.hiirl)), "{text}");
@@ -554,5 +566,8 @@ fn bench_names_the_cpu_and_the_build_in_text_and_json() {
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["cpu_line"], here.cpu.as_str());
     assert_eq!(doc["hiirl"], here.hiirl.as_str());
-    assert!(doc["lines"].as_array().is_some_and(|l| !l.is_empty()), "{doc}");
+    assert!(
+        doc["lines"].as_array().is_some_and(|l| !l.is_empty()),
+        "{doc}"
+    );
 }

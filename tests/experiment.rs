@@ -404,7 +404,10 @@ fn three_shards_merged_equal_one_unsharded_run() {
     let doc = support::results_json(&merged);
     assert_eq!(doc["merged_from"].as_array().unwrap().len(), 3);
     // Three shards of one machine: one made_on entry, this machine's.
-    assert_eq!(doc["made_on"], serde_json::json!([hiirl::cpu::MadeOn::here()]));
+    assert_eq!(
+        doc["made_on"],
+        serde_json::json!([hiirl::cpu::MadeOn::here()])
+    );
     assert_eq!(
         doc["command"],
         format!(

@@ -486,7 +486,7 @@ impl SoftPlanner {
     /// moves mass), each state's own stay-probability solved exactly: a near-greedy policy is
     /// done in a sweep or two, where the step-by-step pass needs hundreds of steps. Stops when
     /// no entry moves by more than `svf_tol * |p0|_1`. [`Solver::Fast`] extrapolates from the
-    /// last pairs of sweeps ([`Anderson`]) and stops by the same rule.
+    /// last pairs of sweeps (Anderson acceleration) and stops by the same rule.
     pub fn visitation(&self, mdp: &Mdp, plan: &SoftPlan, p0: &[f64]) -> Vec<f64> {
         let n = mdp.n_states;
         assert_eq!(p0.len(), n, "one initial mass per state");

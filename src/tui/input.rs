@@ -61,7 +61,7 @@ impl Drop for InputForwarder {
     /// prompt may follow). One exception: a terminal that hangs up between the thread's
     /// `poll(2)` and crossterm's read leaves crossterm spinning on end of file for ever, and the
     /// session must still save and end; once the terminal has hung up, the thread is waited for
-    /// [`STOP_WAIT`] and then left behind (it reads nothing more; the process exit ends it).
+    /// `STOP_WAIT` and then left behind (it reads nothing more; the process exit ends it).
     fn drop(&mut self) {
         self.stop.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {

@@ -143,7 +143,7 @@ fn input_fd() -> Option<std::os::fd::RawFd> {
 /// Wait up to `timeout` for input on the terminal, and say so if it hung up.
 ///
 /// Crossterm's own `poll` spins for ever on a hung-up tty (its reads return end of file), so the
-/// wait is a `poll(2)` on the terminal's descriptor ([`input_fd`]), which reports the hang-up;
+/// wait is a `poll(2)` on the terminal's descriptor (`input_fd`), which reports the hang-up;
 /// crossterm then reads without waiting.
 pub fn wait_input(timeout: Duration) -> std::io::Result<Wait> {
     #[cfg(unix)]

@@ -1,7 +1,8 @@
 //! The map-fcn's fused steps as candle custom ops with their own backward, one pass each way:
 //! [`Im2col`], a 3x3 convolution's neighbourhoods as shifted row copies; [`BnRelu`], batch norm
-//! and ReLU of a channels-first map; [`RowMix`], the weighted row gather `out[i] = sum_c w[i, c]
-//! * src[idx[i, c]]` of the bilinear read-out; [`Relu`], whose backward is one masked copy.
+//! and ReLU of a channels-first map; [`RowMix`], the weighted row gather
+//! `out[i] = sum_c w[i, c] * src[idx[i, c]]` of the bilinear read-out; [`Relu`], whose
+//! backward is one masked copy.
 //!
 //! Built from `index_select` and `broadcast_mul`, candle copies one element at a time, its
 //! backward allocates and adds a zero gradient per operand (the constant weights included) and

@@ -90,7 +90,7 @@ fn raster_size(raster: &[String]) -> (usize, usize) {
 const MIN_WINDOW: usize = 8;
 
 /// The terminal size below which the editor shows only a "too small" message (a grid larger
-/// than the terminal scrolls, so it needs room for a window of [`MIN_WINDOW`] cells).
+/// than the terminal scrolls, so it needs room for a window of `MIN_WINDOW` cells).
 pub fn min_size(doc: &MapDoc) -> (u16, u16) {
     let (w, h) = match &doc.world {
         DocWorld::Grid { .. } => {

@@ -99,7 +99,7 @@ fn plain_some<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::
 }
 
 /// The parking lot of a map file, written `Parking(car: .., step: .., ..)` (the newtype is
-/// unwrapped, see [`ron_options`]; the serde name `Parking` keeps error messages as they were).
+/// unwrapped, see `ron_options`; the serde name `Parking` keeps error messages as they were).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename = "Parking")]
 pub struct ParkingSpec {
@@ -125,7 +125,7 @@ pub enum Place {
     /// A grid cell, `(row, col)`, 0-based.
     Cell(u32, u32),
     /// A car pose, written `Pose(x: .., y: .., heading: ..)` (the newtype is unwrapped, see
-    /// [`ron_options`]).
+    /// `ron_options`).
     Pose(Pose),
 }
 

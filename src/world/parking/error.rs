@@ -62,7 +62,7 @@ pub enum ParkingError {
     BadStart {
         /// The start pose.
         pose: Pose,
-        /// What is wrong with it (from [`ParkingLayout::collision_reason`]).
+        /// What is wrong with it (from [`ParkingLayout::collision_reason`](super::ParkingLayout::collision_reason)).
         reason: String,
     },
     /// The target pose is not a valid, collision-free place for the car.
@@ -70,7 +70,7 @@ pub enum ParkingError {
     BadTarget {
         /// The target pose.
         pose: Pose,
-        /// What is wrong with it (from [`ParkingLayout::collision_reason`]).
+        /// What is wrong with it (from [`ParkingLayout::collision_reason`](super::ParkingLayout::collision_reason)).
         reason: String,
     },
     /// No pose reachable from the start satisfies the success rule.
