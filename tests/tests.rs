@@ -5,6 +5,7 @@ mod support;
 mod cli;
 mod editor;
 mod experiment;
+mod house;
 mod irl_tabular;
 mod map_fcn;
 mod maps;
