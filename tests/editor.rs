@@ -955,3 +955,50 @@ fn prompts_take_any_typing() {
         }
     }
 }
+
+/// H1: a save keeps every one of the map's `settings` (all nine set here; a new field of
+/// `Settings` breaks this literal until it is set too), `subgoal_tolerance` included.
+#[test]
+fn a_save_keeps_every_setting_of_the_map() {
+    use hiirl::world::map_file::Settings;
+    let every = Settings {
+        step_thr: Some(5),
+        cost_thr: Some(2.5),
+        subgoal_tolerance: Some(2),
+        gamma: Some(0.97),
+        lr: Some(0.004),
+        iters: Some(30),
+        lambda: Some(2.0),
+        alpha_lambda: Some(0.9),
+        lambda_min: Some(0.5),
+    };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("m.ron");
+    let text = std::fs::read_to_string("maps/grid12.ron").expect("grid12");
+    let set = "    settings: (step_thr: Some(5), cost_thr: Some(2.5), subgoal_tolerance: Some(2), \
+               gamma: Some(0.97), lr: Some(0.004), iters: Some(30), lambda: Some(2.0), \
+               alpha_lambda: Some(0.9), lambda_min: Some(0.5)),\n)";
+    let text = text
+        .trim_end()
+        .strip_suffix(')')
+        .expect("ends with )")
+        .to_string()
+        + set;
+    std::fs::write(&path, text).expect("write");
+    assert_eq!(load_world(&path).expect("loads").settings, every);
+    let mut ed = Editor::open(&path, (4, 4)).expect("opens");
+    send(
+        &mut ed,
+        [
+            Event::Resize(120, 40),
+            ch('2'),
+            ch('j'),
+            ch('j'),
+            ch('l'),
+            ch(' '),
+            ctrl('s'),
+        ],
+    );
+    assert!(!ed.dirty(), "saved: {}", ed.message());
+    assert_eq!(load_world(&path).expect("saved map loads").settings, every);
+}

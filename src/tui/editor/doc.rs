@@ -419,20 +419,17 @@ fn write_list(o: &mut String, key: &str, comment: &str, places: &[Place]) {
 }
 
 /// The settings the map gives, `key: Some(value)` comma-separated; `None` when there are none.
+/// Derived from `Settings`' own serde form, so a field added there is never dropped here.
 fn settings_text(s: &Settings) -> Option<String> {
-    let fields: [(&str, Option<String>); 8] = [
-        ("step_thr", s.step_thr.map(|v| ron_value(&Some(v)))),
-        ("cost_thr", s.cost_thr.map(|v| ron_value(&Some(v)))),
-        ("gamma", s.gamma.map(|v| ron_value(&Some(v)))),
-        ("lr", s.lr.map(|v| ron_value(&Some(v)))),
-        ("iters", s.iters.map(|v| ron_value(&Some(v)))),
-        ("lambda", s.lambda.map(|v| ron_value(&Some(v)))),
-        ("alpha_lambda", s.alpha_lambda.map(|v| ron_value(&Some(v)))),
-        ("lambda_min", s.lambda_min.map(|v| ron_value(&Some(v)))),
-    ];
-    let parts: Vec<String> = fields
-        .into_iter()
-        .filter_map(|(k, v)| v.map(|v| format!("{k}: {v}")))
+    // The compact RON form is `(step_thr:Some(5),cost_thr:None,...)`: every value is a
+    // number in `Some(..)` or `None`, so the top-level commas separate the fields.
+    let text = ron_value(s);
+    let body = text.strip_prefix('(')?.strip_suffix(')')?;
+    let parts: Vec<String> = body
+        .split(',')
+        .filter_map(|field| field.split_once(':'))
+        .filter(|(_, v)| v.trim() != "None")
+        .map(|(k, v)| format!("{}: {}", k.trim(), v.trim()))
         .collect();
     (!parts.is_empty()).then(|| parts.join(", "))
 }
