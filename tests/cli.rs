@@ -540,3 +540,64 @@ fn replay_records_the_subgoal_source_only_when_given() {
         "possible values: map, random, suggested, suggested-start, suggested-changes",
     );
 }
+
+/// M6: `--load` and `--session` go on with the saved run's settings, so a run flag beside them
+/// is refused by name rather than silently dropped.
+#[test]
+fn load_and_session_refuse_run_flags_instead_of_dropping_them() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .args(args)
+            .arg("--map")
+            .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"))
+            .current_dir(dir.path())
+            .output()
+            .expect("run hiirl")
+    };
+    let made = run(&[
+        "replay", "--net", "tabular", "--rounds", "1", "--iters", "2", "--save", "s",
+    ]);
+    support::assert_ok(&made);
+    for flag in [
+        &["--iters", "500"][..],
+        &["--teacher", "boltzmann:3"],
+        &["--method", "maxent"],
+        &["--net", "tabular"],
+        &["--lr", "0.1"],
+        &["--subgoals", "random"],
+        &["--solver", "reference"],
+        &["--seed", "4"],
+    ] {
+        for how in ["--load", "--session"] {
+            let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+                .args(["replay", how, "saves/s.ron", "--rounds", "1"])
+                .args(flag)
+                .current_dir(dir.path())
+                .output()
+                .expect("run hiirl");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{how} {flag:?}: {err}");
+            assert!(
+                err.contains(&format!("'{how} <PATH>' cannot be used with"))
+                    && err.contains(flag[0]),
+                "{how} {flag:?}: {err}"
+            );
+        }
+    }
+    // --rounds and --save still go with --load.
+    let on = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args([
+            "replay",
+            "--load",
+            "saves/s.ron",
+            "--rounds",
+            "1",
+            "--save",
+            "t",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&on);
+}

@@ -509,3 +509,120 @@ fn merging_a_shard_with_runs_missing_is_refused() {
         "is incomplete: runs 1 of its slice are missing (failed: grid12 hiirl seed 2: out of memory)",
     );
 }
+
+/// The one list of the run settings: every field of `Overrides` (all set here; a new field
+/// breaks this literal until it is set too) gives a flag that the printed command holds and
+/// that parses back to it, tells two shard identities apart, and reaches the saved configs.
+#[test]
+fn every_run_setting_reaches_the_shard_identity_the_command_and_the_save() {
+    use clap::{Args, FromArgMatches};
+    use hiirl::irl::net::NetKind;
+    use hiirl::irl::Solver;
+    use hiirl::store::{configs_of, read_session_file, save, MapSource};
+    use hiirl::teach::driver::Run;
+    use hiirl::teach::experiment::Overrides;
+    use hiirl::teach::shard::{load_map, Identity};
+    use hiirl::teach::{AttemptStarts, Method, SubgoalSource, TeacherKind};
+    let every = Overrides {
+        rounds: Some(3),
+        step_thr: Some(7),
+        iters: Some(5),
+        lambda: Some(2.5),
+        lambda_min: Some(1e-3),
+        lr: Some(0.02),
+        attempt_starts: Some(AttemptStarts::All),
+        subgoals: Some(SubgoalSource::SuggestedChanges),
+        solver: Some(Solver::Reference),
+    };
+    let values = every.values();
+    assert!(values.iter().all(|(_, v)| v.is_some()), "{values:?}");
+    let alone = every.each();
+    assert_eq!(alone.len(), values.len(), "one Overrides per field");
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+    let (world, record) = load_map(&map).unwrap();
+    let identity = |over: Overrides| Identity {
+        hiirl: "test".into(),
+        maps: vec![record.clone()],
+        methods: vec![Method::HiIrl],
+        net: NetKind::Tabular,
+        seeds: 1,
+        teacher: TeacherKind::Expert,
+        overrides: over,
+        runs: 1,
+    };
+    let base = identity(Overrides::default());
+    let net = NetKind::Tabular;
+    let defaults = Overrides::default().configs(&world, net).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let source = MapSource::read(&map).unwrap();
+    for (one, (id, value)) in alone.iter().zip(&values) {
+        let flags = one.flags();
+        assert_eq!(flags.len(), 1, "{id}: {flags:?}");
+        let command = identity(*one).command(std::path::Path::new("res"));
+        assert!(command.contains(&flags[0]), "{id}: {command}");
+        assert!(
+            flags[0].ends_with(value.as_deref().unwrap()),
+            "{id}: {flags:?}"
+        );
+        // The printed flag gives the setting back.
+        let words: Vec<&str> = flags[0].split(' ').collect();
+        let cmd = Overrides::augment_args(clap::Command::new("hiirl"));
+        let matches = cmd
+            .try_get_matches_from(std::iter::once("hiirl").chain(words))
+            .unwrap_or_else(|e| panic!("{id}: {e}"));
+        assert_eq!(Overrides::from_arg_matches(&matches).unwrap(), *one, "{id}");
+        // Two shards that differ in it are two experiments.
+        let diff = base.difference(&identity(*one));
+        assert!(diff.is_some_and(|(_, b)| b.contains(&flags[0])), "{id}");
+        // It reaches the save.
+        let configs = one.configs(&world, net).unwrap();
+        assert_ne!(configs, defaults, "{id} changes no config");
+        let run = Run::new(&world, Method::HiIrl, configs.0, configs.1, 1).unwrap();
+        let path = dir.path().join(format!("{id}.ron"));
+        save(&path, &source, &run, &mut None).unwrap();
+        assert_eq!(
+            configs_of(&read_session_file(&path).unwrap()),
+            configs,
+            "{id}"
+        );
+    }
+}
+
+/// H3: shards run with different `--subgoals` or `--solver` are two experiments, and the
+/// merged command keeps both flags.
+#[test]
+fn merging_shards_of_different_subgoals_or_solver_is_refused_and_the_command_keeps_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/grid12.ron");
+    let with = |extra: &[&'static str]| {
+        let mut f = SMALL.to_vec();
+        f.extend_from_slice(extra);
+        f
+    };
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    shard(map, &with(&["--solver", "reference"]), "0/2", &a);
+    shard(map, &with(&["--subgoals", "suggested-changes"]), "1/2", &b);
+    let err = refused_merge(&[a, b], "shards of different commands: ");
+    assert!(err.contains("--solver reference"), "{err}");
+    let both = with(&["--subgoals", "suggested-changes", "--solver", "reference"]);
+    let (c, d) = (dir.path().join("c"), dir.path().join("d"));
+    shard(map, &both, "0/2", &c);
+    shard(map, &both, "1/2", &d);
+    let res = dir.path().join("res");
+    let run = hiirl()
+        .args(["experiment", "merge"])
+        .args([&c, &d])
+        .arg("--out")
+        .arg(&res)
+        .output()
+        .unwrap();
+    support::assert_ok(&run);
+    let command = support::results_json(&res)["command"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        command.contains("--subgoals suggested-changes") && command.contains("--solver reference"),
+        "{command}"
+    );
+}

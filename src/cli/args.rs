@@ -2,31 +2,10 @@
 
 use clap::Args;
 use hiirl::irl::net::NetKind;
-use hiirl::irl::Solver;
 use hiirl::teach::imperfect::TeacherKind;
-use hiirl::teach::protocol::{AttemptStarts, SubgoalSource};
 use hiirl::teach::Method;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
-
-/// The protocol's variants that `replay` and `experiment` both take: where attempts start, where
-/// HI-IRL's stars come from, and the soft value iteration's arithmetic.
-#[derive(Debug, Clone, Copy, Args)]
-pub struct Variants {
-    /// Where each round's attempts start: `draw` (random training starts, the paper's) or
-    /// `all` (every training start each round).
-    #[arg(long, value_enum)]
-    pub attempt_starts: Option<AttemptStarts>,
-    /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
-    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
-    /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
-    #[arg(long, value_enum)]
-    pub subgoals: Option<SubgoalSource>,
-    /// The soft value iteration's arithmetic: `fast` (the default) or `reference` (bit for bit
-    /// the runs and figures made before `fast` became the default).
-    #[arg(long, value_enum)]
-    pub solver: Option<Solver>,
-}
 
 /// What a run is: the map, the method, the reward net and the seed (`teach` and `replay`).
 #[derive(Debug, Clone, Args)]
@@ -57,22 +36,7 @@ pub fn teacher_flag(s: &str) -> Result<TeacherKind, String> {
 /// The maps `experiment` and `bench` use when none are given.
 pub const ALL_MAPS: &str = "maps/grid12.ron,maps/grid16.ron,maps/grid32.ron,maps/parking.ron";
 
-/// A clap parser of an integer flag in `lo..=hi`; clap's message gives the range.
-pub fn ranged<T>(lo: usize, hi: usize) -> clap::builder::RangedU64ValueParser<T>
-where
-    T: TryFrom<u64> + Clone + Send + Sync + 'static,
-    <T as TryFrom<u64>>::Error: std::fmt::Display,
-{
-    clap::builder::RangedU64ValueParser::<T>::new().range(lo as u64..=hi as u64)
-}
-
-/// Parse a float flag and check it with its `world::limits` check (the map's settings and the
-/// saves use the same ones); the lambda_min <= lambda check comes once both are known.
-pub fn float_flag(s: &str, check: impl Fn(f64) -> Result<(), String>) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
-    check(v)?;
-    Ok(v)
-}
+pub use hiirl::teach::settings::ranged;
 
 /// The one progress bar style (on stderr; hidden when stderr is not a terminal): `len` steps
 /// counted in `unit`s, with a message.

@@ -2,7 +2,7 @@
 //! scheduler is `hiirl::teach::experiment`), then results.json, one figure per map and summary.md;
 //! or one slice of the runs (`--shard K/N`, `hiirl::teach::shard`) into a shard file.
 
-use super::args::{progress, ranged, teacher_flag, Variants, ALL_MAPS};
+use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hiirl::irl::net::NetKind;
@@ -10,11 +10,10 @@ use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
-use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::shard::{load_map, Identity, ShardFile, ShardRun, Slice};
 use hiirl::teach::shard::{SHARD_FORMAT, SHARD_VERSION};
 use hiirl::teach::Method;
-use hiirl::world::{limits, World};
+use hiirl::world::World;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -45,14 +44,9 @@ pub struct ExperimentArgs {
     /// Seeds 1..=N.
     #[arg(long, default_value_t = 5, value_parser = ranged::<u64>(1, SEEDS_MAX))]
     seeds: u64,
-    /// Interaction rounds per run (default: the protocol's).
-    #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
-    rounds: Option<usize>,
-    /// Training iterations per round.
-    #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
-    iters: Option<usize>,
+    /// The flags over the maps' settings.
     #[command(flatten)]
-    variants: Variants,
+    over: Overrides,
     /// Runs in parallel (default: one per core); each run's candle kernels get cores/jobs
     /// threads.
     #[arg(long, value_parser = ranged::<usize>(1, JOBS_MAX))]
@@ -93,14 +87,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?
         .into_iter()
         .unzip();
-    let over = Overrides {
-        rounds: args.rounds,
-        iters: args.iters,
-        attempt_starts: args.variants.attempt_starts,
-        subgoals: args.variants.subgoals,
-        solver: args.variants.solver,
-        ..Overrides::default()
-    };
+    let over = args.over;
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?
         .into_iter()
         .map(|j| Job {

@@ -4,7 +4,7 @@
 //! As ripgrep splits low-level from high-level arguments, [`ReplayArgs`] is what clap checked
 //! and [`Plan`] what to do, decided once: watch, or replay from a fresh, resumed or re-run start.
 
-use super::args::{float_flag, progress, ranged, RunArgs, Variants};
+use super::args::{progress, ranged, RunArgs};
 use anyhow::Result;
 use clap::Args;
 use hiirl::store::{MapSource, SessionLock};
@@ -12,21 +12,23 @@ use hiirl::teach::driver::{Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::{Need, Teacher};
-use hiirl::world::{limits, World};
+use hiirl::world::World;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Run the teaching protocol to the end with the automated expert answering (no TUI).
 #[derive(Debug, Args)]
 #[command(mut_arg("map", |a| a.default_value("maps/grid16.ron")))]
+#[command(mut_arg("rounds", |a| a.long("protocol-rounds")))]
 pub struct ReplayArgs {
     #[command(flatten)]
     run: RunArgs,
     /// Stop after this many training rounds (save with --save, go on later with --load).
-    #[arg(long, value_parser = ranged::<usize>(0, ROUNDS.end() + 1))]
+    #[arg(id = "stop_rounds", long = "rounds", value_name = "N", value_parser = ranged::<usize>(0, ROUNDS.end() + 1))]
     rounds: Option<usize>,
+    /// The flags over the map's settings (`--rounds` of the list is `--protocol-rounds` here).
     #[command(flatten)]
-    tuning: Tuning,
+    tuning: Overrides,
     /// Print a machine summary as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -35,14 +37,14 @@ pub struct ReplayArgs {
     save: Option<String>,
     /// Go on from a saved session (its map, method and settings; saved back in place
     /// unless --save names another).
-    #[arg(long, value_name = "PATH", conflicts_with = "session")]
+    #[arg(long, value_name = "PATH", conflicts_with = "session", conflicts_with_all = saved_conflicts())]
     load: Option<PathBuf>,
     /// Re-run a saved session's recorded answers from the start, without a person.
-    #[arg(long, value_name = "PATH")]
+    #[arg(long, value_name = "PATH", conflicts_with_all = saved_conflicts())]
     session: Option<PathBuf>,
     /// Show the run live in the teaching TUI (the same as `hiirl teach --auto`); takes only
     /// --map, --method, --net, --seed and --teacher.
-    #[arg(long, conflicts_with_all = WATCH_CONFLICTS)]
+    #[arg(long, conflicts_with_all = watch_conflicts())]
     watch: bool,
 }
 
@@ -53,63 +55,25 @@ impl ReplayArgs {
     }
 }
 
-/// Every flag of `replay` but the [`RunArgs`]: `--watch` takes none of them.
-const WATCH_CONFLICTS: [&str; 14] = [
-    "rounds",
-    "protocol_rounds",
-    "step_thr",
-    "iters",
-    "lambda",
-    "lambda_min",
-    "lr",
-    "attempt_starts",
-    "subgoals",
-    "solver",
-    "json",
-    "save",
-    "load",
-    "session",
-];
-
-/// The flags over a map's protocol and training settings (each range-checked here).
-#[derive(Debug, Clone, Copy, Args)]
-pub struct Tuning {
-    /// The protocol's number of interaction rounds T (default 10; 0 is refused).
-    #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
-    protocol_rounds: Option<usize>,
-    /// Extra steps beyond the shortest path before the agent counts as struggling.
-    #[arg(long, value_parser = ranged::<u32>(0, limits::MAX_STEP_THR as usize))]
-    step_thr: Option<u32>,
-    /// Training iterations per round.
-    #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
-    iters: Option<usize>,
-    /// Initial IRLFF lambda (theta_f = feature difference / lambda).
-    #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lambda))]
-    lambda: Option<f64>,
-    /// IRLFF lambda's floor.
-    #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, |v| limits::check_lambda_min(v, f64::MAX)))]
-    lambda_min: Option<f64>,
-    /// Adam learning rate of the reward net.
-    #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lr))]
-    lr: Option<f64>,
-    #[command(flatten)]
-    variants: Variants,
+/// Every run setting's clap id (the one list, `Overrides`) and then `more`.
+fn setting_ids_and(more: &[&'static str]) -> Vec<clap::Id> {
+    use clap::Args as _;
+    Overrides::augment_args(clap::Command::new("hiirl"))
+        .get_arguments()
+        .map(|a| a.get_id().clone())
+        .chain(more.iter().map(|&s| clap::Id::from(s)))
+        .collect()
 }
 
-impl From<Tuning> for Overrides {
-    fn from(t: Tuning) -> Self {
-        Overrides {
-            rounds: t.protocol_rounds,
-            step_thr: t.step_thr,
-            iters: t.iters,
-            lambda: t.lambda,
-            lambda_min: t.lambda_min,
-            lr: t.lr,
-            attempt_starts: t.variants.attempt_starts,
-            subgoals: t.variants.subgoals,
-            solver: t.variants.solver,
-        }
-    }
+/// Every flag of `replay` but the [`RunArgs`]: `--watch` takes none of them.
+fn watch_conflicts() -> Vec<clap::Id> {
+    setting_ids_and(&["stop_rounds", "json", "save", "load", "session"])
+}
+
+/// What a saved session already decides: `--load` and `--session` go on with the saved map,
+/// method, net, seed, teacher and settings, so these flags would be silently dropped.
+fn saved_conflicts() -> Vec<clap::Id> {
+    setting_ids_and(&["map", "method", "net", "seed", "teacher"])
 }
 
 /// Where a replay starts.
@@ -146,7 +110,7 @@ impl ReplayArgs {
         let start = match (self.load, self.session) {
             (Some(path), _) => Start::Resume(path),
             (None, Some(path)) => Start::Rerun(path),
-            (None, None) => Start::Fresh(self.run, self.tuning.into()),
+            (None, None) => Start::Fresh(self.run, self.tuning),
         };
         Plan::Replay {
             start,

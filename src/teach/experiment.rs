@@ -3,37 +3,74 @@
 
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
-use super::protocol::{AttemptStarts, Method, ProtocolConfig, SubgoalSource};
+use super::protocol::{AttemptStarts, Method, ProtocolConfig, SubgoalSource, ROUNDS};
+use super::settings::{float_flag, ranged, run_settings};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::irl::Solver;
-use crate::world::World;
+use crate::world::{limits, World};
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
-/// The command line's overrides of a map's settings (each already range-checked by clap): the
-/// one place where flags meet the map's own protocol and training settings.
-#[derive(Debug, Default, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Overrides {
-    /// The protocol's interaction rounds T.
-    pub rounds: Option<usize>,
-    /// Extra steps beyond the shortest path before the agent counts as struggling.
-    pub step_thr: Option<u32>,
-    /// Training iterations per round.
-    pub iters: Option<usize>,
-    /// Initial IRLFF lambda.
-    pub lambda: Option<f64>,
-    /// IRLFF lambda's floor.
-    pub lambda_min: Option<f64>,
-    /// Adam learning rate of the reward net.
-    pub lr: Option<f64>,
-    /// Where each round's attempts start.
-    pub attempt_starts: Option<AttemptStarts>,
-    /// Where HI-IRL's subgoals come from.
-    pub subgoals: Option<SubgoalSource>,
-    /// The soft value iteration's arithmetic.
-    pub solver: Option<Solver>,
+run_settings! {
+    /// The command line's overrides of a map's settings, each range-checked by its flag: the
+    /// one list of the run settings. `replay` and `experiment` flatten it into their flags, a
+    /// shard records it, and the merged command and the saved configs derive from it, so a new
+    /// setting is one field here (its `#[arg]` and its line in [`Overrides::configs`]).
+    #[derive(Debug, Default, Clone, Copy, PartialEq, Serialize, Deserialize, clap::Args)]
+    #[serde(deny_unknown_fields)]
+    pub struct Overrides {
+        /// Interaction rounds per run, the protocol's T (default 10; 0 is refused).
+        #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
+        pub rounds: Option<usize>,
+        /// Extra steps beyond the shortest path before the agent counts as struggling.
+        #[arg(long, value_parser = ranged::<u32>(0, limits::MAX_STEP_THR as usize))]
+        pub step_thr: Option<u32>,
+        /// Training iterations per round.
+        #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
+        pub iters: Option<usize>,
+        /// Initial IRLFF lambda (theta_f = feature difference / lambda).
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lambda))]
+        pub lambda: Option<f64>,
+        /// IRLFF lambda's floor.
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, |v| limits::check_lambda_min(v, f64::MAX)))]
+        pub lambda_min: Option<f64>,
+        /// Adam learning rate of the reward net.
+        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lr))]
+        pub lr: Option<f64>,
+        /// Where each round's attempts start: `draw` (random training starts, the paper's) or
+        /// `all` (every training start each round).
+        #[arg(long, value_enum)]
+        pub attempt_starts: Option<AttemptStarts>,
+        /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
+        /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
+        /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
+        #[arg(long, value_enum)]
+        pub subgoals: Option<SubgoalSource>,
+        /// The soft value iteration's arithmetic: `fast` (the default) or `reference` (bit for bit
+        /// the runs and figures made before `fast` became the default).
+        #[arg(long, value_enum)]
+        pub solver: Option<Solver>,
+    }
+}
+
+impl Overrides {
+    /// The flags that give these settings (the set ones, in the list's order), as
+    /// `experiment` takes them: `["--rounds 3", "--subgoals suggested"]`.
+    pub fn flags(&self) -> Vec<String> {
+        let names = super::settings::flag_names::<Overrides>();
+        self.values()
+            .into_iter()
+            .filter_map(|(id, v)| {
+                let v = v?;
+                let long = names
+                    .iter()
+                    .find(|(i, _)| i == id)
+                    .map_or(id.replace('_', "-"), |(_, l)| l.clone());
+                Some(format!("--{long} {v}"))
+            })
+            .collect()
+    }
 }
 
 /// The map's settings with the flags over them are out of range.

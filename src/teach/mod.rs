@@ -12,6 +12,7 @@ pub mod experiment;
 pub mod imperfect;
 pub mod protocol;
 pub mod recorded;
+pub mod settings;
 pub mod shard;
 pub mod suggest;
 pub mod teacher;

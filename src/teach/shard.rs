@@ -129,7 +129,7 @@ impl Identity {
         if !self.teacher.is_expert() {
             c.push_str(&format!(" --teacher {}", self.teacher));
         }
-        for flag in override_flags(&self.overrides) {
+        for flag in self.overrides.flags() {
             c.push(' ');
             c.push_str(&flag);
         }
@@ -139,7 +139,7 @@ impl Identity {
 
     /// The first thing in which `self` and `other` differ, said as each has it; `None` if
     /// they are the same experiment.
-    fn difference(&self, other: &Identity) -> Option<(String, String)> {
+    pub fn difference(&self, other: &Identity) -> Option<(String, String)> {
         let maps = |i: &Identity| {
             let paths: Vec<&str> = i.maps.iter().map(|m| m.path.as_str()).collect();
             format!("--maps {}", paths.join(","))
@@ -175,7 +175,7 @@ impl Identity {
         })
         .or_else(|| {
             let flags = |o: &Overrides| {
-                let f = override_flags(o);
+                let f = o.flags();
                 if f.is_empty() {
                     "no overrides".to_string()
                 } else {
@@ -191,31 +191,6 @@ impl Identity {
             )
         })
     }
-}
-
-/// The flags that give `over` (the set ones only).
-fn override_flags(over: &Overrides) -> Vec<String> {
-    let mut f = Vec::new();
-    let mut add = |name: &str, v: Option<String>| {
-        if let Some(v) = v {
-            f.push(format!("--{name} {v}"));
-        }
-    };
-    add("rounds", over.rounds.map(|v| v.to_string()));
-    add("step-thr", over.step_thr.map(|v| v.to_string()));
-    add("iters", over.iters.map(|v| v.to_string()));
-    add("lambda", over.lambda.map(|v| v.to_string()));
-    add("lambda-min", over.lambda_min.map(|v| v.to_string()));
-    add("lr", over.lr.map(|v| v.to_string()));
-    add(
-        "attempt-starts",
-        over.attempt_starts.map(|a| {
-            clap::ValueEnum::to_possible_value(&a)
-                .map(|v| v.get_name().to_string())
-                .unwrap_or_default()
-        }),
-    );
-    f
 }
 
 /// One run of a shard, with its index in the whole run list.
