@@ -112,11 +112,25 @@ fn main() -> ExitCode {
                 eprintln!("error: {map_err}");
                 ExitCode::from(EXIT_BAD_MAP)
             } else {
-                eprintln!("error: {err:#}");
+                eprintln!("error: {}", error_text(&err));
                 ExitCode::FAILURE
             }
         }
     }
+}
+
+/// The error and its causes, each said once: a message that already holds its cause's text
+/// (an error type that writes `{source}` into its own line) does not repeat it.
+fn error_text(err: &anyhow::Error) -> String {
+    let mut text = err.to_string();
+    for cause in err.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
 }
 
 #[cfg(all(test, not(feature = "system-alloc")))]

@@ -499,11 +499,10 @@ fn merging_a_shard_with_runs_missing_is_refused() {
     shard(map, &SMALL, "1/2", &b);
     // A shard whose run failed holds fewer runs than its slice lists.
     let file = b.join("shard-1-of-2.json");
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
-    v["runs"] = serde_json::json!([]);
-    v["failed"] = serde_json::json!(["grid12 hiirl seed 2: out of memory"]);
-    std::fs::write(&file, v.to_string()).unwrap();
+    edited_shard(&file, &file, |v| {
+        v["runs"] = serde_json::json!([]);
+        v["failed"] = serde_json::json!(["grid12 hiirl seed 2: out of memory"]);
+    });
     refused_merge(
         &[a, b],
         "is incomplete: runs 1 of its slice are missing (failed: grid12 hiirl seed 2: out of memory)",
@@ -624,5 +623,257 @@ fn merging_shards_of_different_subgoals_or_solver_is_refused_and_the_command_kee
     assert!(
         command.contains("--subgoals suggested-changes") && command.contains("--solver reference"),
         "{command}"
+    );
+}
+
+/// `hiirl experiment merge ARGS --out OUT` (in `dir`), killed and failed if it takes 10 s.
+fn merge_promptly(dir: &std::path::Path, args: &[&std::path::Path]) -> std::process::Output {
+    use std::time::{Duration, Instant};
+    let mut child = hiirl()
+        .current_dir(dir)
+        .args(["experiment", "merge"])
+        .args(args)
+        .args(["--out", "merged"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(10) {
+            let _ = child.kill();
+            panic!("merge {args:?} did not answer within 10 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        !dir.join("merged").exists(),
+        "a refused merge wrote results"
+    );
+    out
+}
+
+/// The shard file at `path`, changed by `edit` and sealed again (as a careful forger would).
+fn edited_shard(
+    from: &std::path::Path,
+    to: &std::path::Path,
+    edit: impl Fn(&mut serde_json::Value),
+) {
+    use hiirl::teach::shard::ShardFile;
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(from).unwrap()).unwrap();
+    edit(&mut v);
+    let text = match serde_json::from_value::<ShardFile>(v.clone()) {
+        Ok(s) => serde_json::to_string(&s.seal()).unwrap(),
+        // Numbers a ShardFile cannot hold: checked at parse, whatever the checksum.
+        Err(_) => v.to_string(),
+    };
+    std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+    std::fs::write(to, text).unwrap();
+}
+
+/// H7, H8, L3: shards are read as maps are (a FIFO, a device, an oversized file refused at
+/// once), every number is range-checked before anything is sized by it, and an edited shard
+/// is refused; each with a message naming the file and what is wrong.
+#[test]
+fn merge_refuses_fifos_devices_huge_numbers_and_edited_shards_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let map = own_grid12(d);
+    let ok = d.join("ok");
+    let mut flags = SMALL.to_vec();
+    flags[3] = "hiirl,maxent";
+    flags[5] = "1";
+    shard(&map, &flags, "0/2", &ok);
+    shard(&map, &flags, "1/2", &ok);
+    let (s0, s1) = (ok.join("shard-0-of-2.json"), ok.join("shard-1-of-2.json"));
+    let refused = |args: &[&std::path::Path], want: &str| {
+        let out = merge_promptly(d, args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}: merged");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(err.len() < 2000, "{} bytes of message", err.len());
+    };
+    // A FIFO named as a shard, with no writer.
+    let fifo = d.join("fifo");
+    std::fs::create_dir(&fifo).unwrap();
+    std::fs::copy(&s1, fifo.join("shard-1-of-2.json")).unwrap();
+    let name = std::ffi::CString::new(fifo.join("shard-0-of-2.json").to_str().unwrap()).unwrap();
+    // SAFETY: mkfifo on a NUL-terminated path this test owns.
+    assert_eq!(unsafe { libc::mkfifo(name.as_ptr(), 0o600) }, 0);
+    refused(&[&fifo], "is a pipe that gave no data");
+    refused(
+        &[std::path::Path::new("/dev/zero")],
+        "a device or socket, not a file",
+    );
+    // An oversized file (sparse: no disk used).
+    let big = d.join("big.json");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(100 << 20)
+        .unwrap();
+    refused(&[&big], "larger than the limit of");
+    // Huge or out-of-range numbers, sealed so that only the range checks can refuse them.
+    let cases: [(&str, serde_json::Value, &str); 6] = [
+        (
+            "shard/n",
+            1_000_000_000_000u64.into(),
+            "is not K/N with 0 <= K < N <= 100000",
+        ),
+        ("shard/n", u64::MAX.into(), "is not K/N"),
+        ("shard/n", 0.into(), "is not K/N"),
+        (
+            "identity/seeds",
+            1_000_000_000_000u64.into(),
+            "seeds = 1000000000000 is out of range",
+        ),
+        (
+            "identity/runs",
+            1_000_000_000_000u64.into(),
+            "runs = 1000000000000 is not its 1 maps x 2 methods x 1 seeds",
+        ),
+        ("shard/k", 3.into(), "slice `3/2` is not K/N"),
+    ];
+    for (i, (field, value, want)) in cases.iter().enumerate() {
+        let bad = d.join(format!("bad{i}"));
+        for s in [&s0, &s1] {
+            let to = bad.join(s.file_name().unwrap());
+            edited_shard(s, &to, |v| {
+                let (a, b) = field.split_once('/').unwrap();
+                v[a][b] = value.clone();
+            });
+        }
+        refused(&[&bad], want);
+    }
+    // H8: slice 3/2 standing in for the missing 1/2, its lists emptied to match.
+    let h8 = d.join("h8");
+    std::fs::create_dir(&h8).unwrap();
+    std::fs::copy(&s0, h8.join("shard-0-of-2.json")).unwrap();
+    edited_shard(&s0, &h8.join("shard-1-of-2.json"), |v| {
+        v["shard"]["k"] = 3.into();
+        v["indices"] = serde_json::json!([]);
+        v["runs"] = serde_json::json!([]);
+    });
+    refused(&[&h8], "slice `3/2` is not K/N");
+    // An edit that keeps the JSON valid but is not sealed again.
+    let edited = d.join("edited");
+    std::fs::create_dir(&edited).unwrap();
+    std::fs::copy(&s1, edited.join("shard-1-of-2.json")).unwrap();
+    let text = std::fs::read_to_string(&s0).unwrap();
+    let text = text.replacen("\"seed\": 1", "\"seed\": 7", 1);
+    std::fs::write(edited.join("shard-0-of-2.json"), text).unwrap();
+    refused(&[&edited], "its checksum does not match its content");
+    // L3: results.json given as a shard says what it is.
+    let res = d.join("res");
+    let run = hiirl()
+        .current_dir(d)
+        .args(["experiment", "merge"])
+        .arg(&ok)
+        .arg("--out")
+        .arg(&res)
+        .output()
+        .unwrap();
+    support::assert_ok(&run);
+    refused(
+        &[&res.join("results.json")],
+        "it has no `format: hiirl-experiment-shard` field",
+    );
+}
+
+/// H5: an argument that is not UTF-8 (here `--out`) does not throw away the finished runs.
+#[test]
+fn an_out_folder_that_is_not_utf8_gets_the_results() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join(std::ffi::OsStr::from_bytes(b"res\xff"));
+    let run = hiirl()
+        .args([
+            "experiment",
+            "--maps",
+            "maps/grid12.ron",
+            "--methods",
+            "hiirl",
+        ])
+        .args([
+            "--net", "tabular", "--seeds", "1", "--rounds", "1", "--iters", "2", "--jobs", "1",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    support::assert_ok(&run);
+    let command = support::results_json(&out)["command"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        command.contains("--out") && command.contains("res\u{FFFD}"),
+        "{command}"
+    );
+    assert!(out.join("summary.md").exists());
+}
+
+/// M8, M4: a shard refuses, before any run, a map it could not name to the merge: a pipe, or a
+/// path that is not UTF-8.
+#[test]
+fn a_shard_refuses_a_pipe_map_and_a_path_that_is_not_utf8_up_front() {
+    use std::io::Write;
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let text =
+        std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"))
+            .unwrap();
+    let mut child = hiirl()
+        .current_dir(dir.path())
+        .args([
+            "experiment",
+            "--maps",
+            "/dev/stdin",
+            "--methods",
+            "hiirl",
+            "--net",
+            "tabular",
+        ])
+        .args([
+            "--seeds", "1", "--rounds", "1", "--iters", "2", "--shard", "0/1", "--out", "sh",
+        ])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let _ = child.stdin.take().unwrap().write_all(&text);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("/dev/stdin: not a regular file (a pipe?)"),
+        "{err}"
+    );
+    assert!(!dir.path().join("sh").exists());
+    let odd = dir.path().join(std::ffi::OsStr::from_bytes(b"g\xff.ron"));
+    std::fs::write(&odd, &text).unwrap();
+    let out = hiirl()
+        .current_dir(dir.path())
+        .args([
+            "experiment",
+            "--methods",
+            "hiirl",
+            "--net",
+            "tabular",
+            "--seeds",
+            "1",
+        ])
+        .args([
+            "--rounds", "1", "--iters", "2", "--shard", "0/1", "--out", "sh", "--maps",
+        ])
+        .arg(&odd)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("is not UTF-8; rename the file"),
+        "{err}"
     );
 }

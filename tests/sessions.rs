@@ -1037,3 +1037,35 @@ fn a_save_that_names_no_solver_resumes_with_the_reference_solver() {
         );
     }
 }
+
+/// M4: a session made on a map whose path is not UTF-8 keeps the map's text inside it, so it
+/// loads again.
+#[test]
+fn a_session_on_a_map_path_that_is_not_utf8_loads_again() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join(std::ffi::OsStr::from_bytes(b"g\xff.ron"));
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"),
+        &map,
+    )
+    .unwrap();
+    let hiirl = || {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_hiirl"));
+        c.current_dir(dir.path());
+        c
+    };
+    let made = hiirl()
+        .args([
+            "replay", "--net", "tabular", "--rounds", "1", "--iters", "2", "--save", "s", "--map",
+        ])
+        .arg(&map)
+        .output()
+        .unwrap();
+    crate::support::assert_ok(&made);
+    let again = hiirl()
+        .args(["replay", "--load", "saves/s.ron", "--rounds", "1"])
+        .output()
+        .unwrap();
+    crate::support::assert_ok(&again);
+}

@@ -11,14 +11,12 @@ use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
 use hiirl::teach::shard::{load_map, Identity, ShardFile, ShardRun, Slice};
-use hiirl::teach::shard::{SHARD_FORMAT, SHARD_VERSION};
+use hiirl::teach::shard::{LIST_MAX, RUNS_MAX, SEEDS_MAX, SHARD_FORMAT, SHARD_VERSION};
 use hiirl::teach::Method;
 use hiirl::world::World;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// Most seeds an experiment runs per map and method.
-const SEEDS_MAX: usize = 1000;
 /// Most parallel runs of an experiment.
 const JOBS_MAX: usize = 64;
 
@@ -42,7 +40,7 @@ pub struct ExperimentArgs {
     #[arg(long, default_value = "expert", value_parser = teacher_flag)]
     teacher: TeacherKind,
     /// Seeds 1..=N.
-    #[arg(long, default_value_t = 5, value_parser = ranged::<u64>(1, SEEDS_MAX))]
+    #[arg(long, default_value_t = 5, value_parser = ranged::<u64>(1, SEEDS_MAX as usize))]
     seeds: u64,
     /// The flags over the maps' settings.
     #[command(flatten)]
@@ -80,6 +78,14 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     if let Some(ExperimentCommand::Merge(m)) = args.command {
         return super::merge::run(m);
     }
+    if args.maps.len() > LIST_MAX || args.methods.len() > LIST_MAX {
+        anyhow::bail!("an experiment names at most {LIST_MAX} maps and {LIST_MAX} methods");
+    }
+    if args.shard.is_some() {
+        for p in &args.maps {
+            shard_map_path(p)?;
+        }
+    }
     let (worlds, maps): (Vec<_>, Vec<_>) = args
         .maps
         .iter()
@@ -95,6 +101,12 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             ..j
         })
         .collect();
+    if jobs.len() > RUNS_MAX {
+        anyhow::bail!(
+            "{} runs is more than one experiment may hold ({RUNS_MAX}); split it into several",
+            jobs.len()
+        );
+    }
     let identity = Identity {
         hiirl: env!("CARGO_PKG_VERSION").to_string(),
         maps,
@@ -132,7 +144,11 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         bar.inc(1);
     });
     bar.finish_and_clear();
-    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    // Lossy: an argument that is not UTF-8 (a path) must not lose the finished runs.
+    let command = std::env::args_os()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(" ");
     let total = started.elapsed().as_secs_f64();
     if let (Some(slice), Some(indices)) = (args.shard, indices) {
         let shard = ShardFile {
@@ -153,7 +169,9 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
                 })
                 .collect(),
             failed: finished.failed.clone(),
-        };
+            checksum: String::new(),
+        }
+        .seal();
         let path = out.join(slice.file_name());
         hiirl::store::write_atomic(&path, serde_json::to_string_pretty(&shard)?.as_bytes())?;
         println!(
@@ -258,6 +276,26 @@ pub(super) fn write_results(
     let mut md = summary_markdown(&runs, report.command);
     md.push_str(&report.wall_line);
     write(&out.join("summary.md"), md)
+}
+
+/// Refuse, before any run, a map path a merge could not read again: a shard records its maps
+/// by path (as text) for the merge to check them, so a pipe or a path that is not UTF-8 would
+/// give a shard that can never be merged.
+fn shard_map_path(p: &Path) -> Result<()> {
+    if p.to_str().is_none() {
+        anyhow::bail!(
+            "{}: a shard records its maps' paths as text, and this one is not UTF-8; rename the file",
+            p.display()
+        );
+    }
+    let meta = std::fs::metadata(p).with_context(|| format!("cannot read {}", p.display()))?;
+    if !meta.is_file() {
+        anyhow::bail!(
+            "{}: not a regular file (a pipe?); a shard's merge reads its maps again by path, so give the map file itself",
+            p.display()
+        );
+    }
+    Ok(())
 }
 
 /// Create `out` and fail now, not after hours of runs, if nothing can be written there.

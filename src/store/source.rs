@@ -19,8 +19,9 @@ pub struct MapSource {
     pub text: String,
     /// The map is the copy built into the binary ([`crate::tui::BUNDLED_GRID12`]).
     pub builtin: bool,
-    /// The path is not a regular file (a pipe such as `<(cat map.ron)`, a device): it cannot be
-    /// read again, so a save keeps the text inside the session.
+    /// The path is not a regular file (a pipe such as `<(cat map.ron)`, a device) or not UTF-8
+    /// (a session records paths as text): it cannot be read again, so a save keeps the text
+    /// inside the session.
     pub embed: bool,
 }
 
@@ -41,7 +42,7 @@ impl MapSource {
             sha256: super::sha256_hex(text.as_bytes()),
             text,
             builtin: false,
-            embed: !regular,
+            embed: !regular || path.to_str().is_none(),
         })
     }
 

@@ -16,10 +16,18 @@ use std::path::{Path, PathBuf};
 
 /// The `format` of a shard file, so a merge refuses any other JSON.
 pub const SHARD_FORMAT: &str = "hiirl-experiment-shard";
-/// The shard file's format version.
-pub const SHARD_VERSION: u32 = 1;
+/// The shard file's format version (2: with a [`ShardFile::checksum`]).
+pub const SHARD_VERSION: u32 = 2;
 /// Most shards an experiment is split into.
 pub const SHARDS_MAX: usize = 100_000;
+/// Most seeds an experiment runs per map and method.
+pub const SEEDS_MAX: u64 = 1000;
+/// Most maps, and most methods, an experiment names.
+pub const LIST_MAX: usize = 1000;
+/// Most runs in one experiment (a run list is sized by it before anything else is read).
+pub const RUNS_MAX: usize = 1_000_000;
+/// Most bytes of a shard file read (as a session's).
+pub const MAX_SHARD_BYTES: u64 = crate::world::limits::MAX_SESSION_BYTES;
 
 /// Slice `k` of `n` of an experiment's run list: the runs whose index `i` has `i % n == k`.
 ///
@@ -228,6 +236,131 @@ pub struct ShardFile {
     pub runs: Vec<ShardRun>,
     /// The runs that failed, as `map method seed N: why`.
     pub failed: Vec<String>,
+    /// SHA-256 of the file's JSON with this field empty ([`ShardFile::seal`]): a shard edited
+    /// or damaged after it was written is refused instead of merged into other results.
+    pub checksum: String,
+}
+
+impl ShardFile {
+    /// The hash [`ShardFile::checksum`] holds: of the compact JSON with that field empty.
+    pub fn content_hash(&self) -> String {
+        let bare = ShardFile {
+            checksum: String::new(),
+            ..self.clone()
+        };
+        sha256_hex(serde_json::to_string(&bare).unwrap_or_default().as_bytes())
+    }
+
+    /// Set the checksum, as the last step before writing.
+    pub fn seal(mut self) -> Self {
+        self.checksum = self.content_hash();
+        self
+    }
+
+    /// Every number sized by before the runs are looked at, in range, and the slice's own
+    /// lists consistent: `k < n <= SHARDS_MAX`, seeds, maps, methods and runs within their
+    /// limits and `runs` = maps x methods x seeds, the indices exactly the slice's.
+    fn check(&self) -> Result<(), String> {
+        let Slice { k, n } = self.shard;
+        if n == 0 || n > SHARDS_MAX || k >= n {
+            return Err(format!(
+                "its slice `{k}/{n}` is not K/N with 0 <= K < N <= {SHARDS_MAX}"
+            ));
+        }
+        let id = &self.identity;
+        if !(1..=SEEDS_MAX).contains(&id.seeds) {
+            return Err(format!(
+                "its seeds = {} is out of range: it must be from 1 to {SEEDS_MAX}",
+                id.seeds
+            ));
+        }
+        for (what, len) in [("maps", id.maps.len()), ("methods", id.methods.len())] {
+            if !(1..=LIST_MAX).contains(&len) {
+                return Err(format!(
+                    "it names {len} {what}: from 1 to {LIST_MAX} are allowed"
+                ));
+            }
+        }
+        let whole = (id.maps.len() * id.methods.len()).checked_mul(id.seeds as usize);
+        if whole != Some(id.runs) || id.runs > RUNS_MAX {
+            return Err(format!(
+                "its runs = {} is not its {} maps x {} methods x {} seeds (at most {RUNS_MAX})",
+                id.runs,
+                id.maps.len(),
+                id.methods.len(),
+                id.seeds
+            ));
+        }
+        let want = id.runs.saturating_sub(k).div_ceil(n);
+        let exact = self.indices.len() == want
+            && self
+                .indices
+                .iter()
+                .enumerate()
+                .all(|(j, &i)| i == k + j * n);
+        if !exact {
+            return Err(format!(
+                "its indices are not slice {} of {} runs (runs i with i % {n} == {k})",
+                self.shard, id.runs
+            ));
+        }
+        if self.runs.len() > want || self.failed.len() > want {
+            return Err(format!(
+                "it holds {} runs and {} failures for a slice of {want} runs",
+                self.runs.len(),
+                self.failed.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `items` joined by `, `, at most the first 10, then how many more.
+fn short_list(items: impl Iterator<Item = String>) -> String {
+    let all: Vec<String> = items.collect();
+    let mut text = all.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
+    if all.len() > 10 {
+        text.push_str(&format!(" and {} more", all.len() - 10));
+    }
+    text
+}
+
+/// Parse a shard file's bytes (`label` names it in errors) and check it on its own: its
+/// format, its checksum, and every number that anything is sized by.
+pub fn parse_shard(bytes: &[u8], label: &str) -> Result<ShardFile, MergeError> {
+    let not = |why: String| MergeError::NotShard {
+        path: label.to_string(),
+        why,
+    };
+    let v: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| not(e.to_string()))?;
+    let (format, version) = (v.get("format"), v.get("version"));
+    match (format.and_then(|f| f.as_str()), version.and_then(|v| v.as_u64())) {
+        (Some(SHARD_FORMAT), Some(v)) if v == u64::from(SHARD_VERSION) => {}
+        (Some(SHARD_FORMAT), Some(v)) => {
+            return Err(not(format!(
+                "it is shard format version {v}; this build reads version {SHARD_VERSION} (run the shard again with this build)"
+            )))
+        }
+        (Some(f), _) => {
+            return Err(not(format!(
+                "its format is `{}`, not `{SHARD_FORMAT}` version {SHARD_VERSION}",
+                f.escape_debug()
+            )))
+        }
+        (None, _) => {
+            return Err(not(format!(
+                "it has no `format: {SHARD_FORMAT}` field (an experiment's results.json? merge takes the shard-K-of-N.json files)"
+            )))
+        }
+    }
+    let shard: ShardFile = serde_json::from_value(v).map_err(|e| not(e.to_string()))?;
+    if shard.content_hash() != shard.checksum {
+        return Err(not(
+            "its checksum does not match its content (the file was edited or damaged after it was written); run the shard again".to_string(),
+        ));
+    }
+    shard.check().map_err(not)?;
+    Ok(shard)
 }
 
 /// Why shards cannot be merged (nothing is written then).
@@ -402,29 +535,44 @@ pub fn read_shards(paths: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>, Merge
     files
         .into_iter()
         .map(|f| {
-            let text = std::fs::read_to_string(&f).map_err(|e| io(&f, e))?;
-            let not = |why: String| MergeError::NotShard {
-                path: f.display().to_string(),
-                why,
-            };
-            let v: serde_json::Value =
-                serde_json::from_str(&text).map_err(|e| not(e.to_string()))?;
-            if v["format"] != SHARD_FORMAT || v["version"] != SHARD_VERSION {
-                return Err(not(format!(
-                    "its format is {} version {}, not {SHARD_FORMAT} version {SHARD_VERSION}",
-                    v["format"], v["version"]
-                )));
-            }
-            let shard: ShardFile = serde_json::from_value(v).map_err(|e| not(e.to_string()))?;
+            let bytes = read_shard_bytes(&f)?;
+            let shard = parse_shard(&bytes, &f.display().to_string())?;
             Ok((f, shard))
         })
         .collect()
+}
+
+/// A shard file's bytes, read as a map is: a regular file or a pipe, at most
+/// [`MAX_SHARD_BYTES`], a FIFO without a writer and a device refused at once.
+fn read_shard_bytes(f: &Path) -> Result<Vec<u8>, MergeError> {
+    use crate::world::map_file::read::{read_bounded, Refused};
+    let not = |why: String| MergeError::NotShard {
+        path: f.display().to_string(),
+        why,
+    };
+    read_bounded(f, MAX_SHARD_BYTES).map_err(|e| match e {
+        Refused::Io(source) => MergeError::Io {
+            path: f.display().to_string(),
+            source,
+        },
+        Refused::NotAFile(what) => not(format!("it is {what}, not a file")),
+        Refused::TooBig => not(format!(
+            "it is larger than the limit of {MAX_SHARD_BYTES} bytes (64 MiB)"
+        )),
+        Refused::EmptyPipe => {
+            not("it is a pipe that gave no data (a named pipe that nothing writes to?)".into())
+        }
+    })
 }
 
 /// Check that `shards` are every slice, once, of one experiment whose maps are unchanged, and
 /// put their runs in the order an unsharded run gives them.
 pub fn merge(mut shards: Vec<(PathBuf, ShardFile)>) -> Result<Merged, MergeError> {
     let name = |p: &Path| p.display().to_string();
+    for (p, s) in &shards {
+        s.check()
+            .map_err(|why| MergeError::NotShard { path: name(p), why })?;
+    }
     let ((p0, first), rest) = shards.split_first().ok_or(MergeError::NoInput)?;
     for (p, s) in rest {
         if s.shard.n != first.shard.n {
@@ -472,17 +620,17 @@ pub fn merge(mut shards: Vec<(PathBuf, ShardFile)>) -> Result<Merged, MergeError
         }
     }
     if shards.len() != n {
-        let given: Vec<usize> = shards.iter().map(|(_, s)| s.shard.k).collect();
-        let list = |v: Vec<String>| v.join(", ");
+        // Sorted by k, each once, every k < n: what is missing is a walk along them.
+        let given: std::collections::HashSet<usize> =
+            shards.iter().map(|(_, s)| s.shard.k).collect();
         return Err(MergeError::Missing {
-            missing: list(
+            missing: short_list(
                 (0..n)
                     .filter(|k| !given.contains(k))
-                    .map(|k| format!("{k}/{n}"))
-                    .collect(),
+                    .map(|k| format!("{k}/{n}")),
             ),
             n,
-            given: list(given.iter().map(|k| format!("{k}/{n}")).collect()),
+            given: short_list(shards.iter().map(|(_, s)| s.shard.to_string())),
         });
     }
     // The maps as they are now, against the hashes the shards ran on.
@@ -517,39 +665,42 @@ pub fn merge(mut shards: Vec<(PathBuf, ShardFile)>) -> Result<Merged, MergeError
             path: name(path),
             why,
         };
-        let want = s.shard.indices(identity.runs);
-        if jobs.len() != identity.runs || s.indices != want {
+        // `check` made the indices exactly the slice of `identity.runs`.
+        if jobs.len() != identity.runs {
             return Err(wrong(format!(
-                "it lists runs {:?} of {}, but slice {} of the command's {} runs is {want:?}",
-                s.indices,
+                "it is a slice of {} runs, but the command has {} runs",
                 identity.runs,
-                s.shard,
                 jobs.len()
             )));
         }
+        let mine = |i: usize| i < identity.runs && i % n == s.shard.k;
         let mut held: Vec<usize> = s.runs.iter().map(|r| r.index).collect();
         held.sort_unstable();
         held.dedup();
-        if held.len() != s.runs.len() || held.iter().any(|i| !want.contains(i)) {
+        if held.len() != s.runs.len() || !held.iter().all(|&i| mine(i)) {
             return Err(wrong(format!(
-                "it holds runs {:?}, which are not each once of its slice {want:?}",
-                s.runs.iter().map(|r| r.index).collect::<Vec<_>>()
+                "it holds runs {}, which are not each once of its slice (runs i < {} with i % {n} == {})",
+                short_list(s.runs.iter().map(|r| r.index.to_string())),
+                identity.runs,
+                s.shard.k
             )));
         }
-        if held.len() != want.len() {
-            let missing: Vec<String> = want
-                .iter()
-                .filter(|i| !held.contains(i))
-                .map(|i| i.to_string())
-                .collect();
+        if held.len() != s.indices.len() {
+            let held: std::collections::HashSet<usize> = held.into_iter().collect();
+            let missing = short_list(
+                s.indices
+                    .iter()
+                    .filter(|i| !held.contains(i))
+                    .map(|i| i.to_string()),
+            );
             return Err(MergeError::Incomplete {
                 slice: s.shard,
                 path: name(path),
-                missing: missing.join(", "),
+                missing,
                 why: if s.failed.is_empty() {
                     String::new()
                 } else {
-                    format!(" (failed: {})", s.failed.join("; "))
+                    format!(" (failed: {})", short_list(s.failed.iter().cloned()))
                 },
             });
         }

@@ -26,7 +26,7 @@
 mod build;
 mod locate;
 mod places;
-mod read;
+pub mod read;
 mod schema;
 
 pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, FORMAT_VERSION};

@@ -1,52 +1,76 @@
-//! Reading a map file's bytes: a regular file or a pipe, capped, never hanging on a pipe.
+//! Reading a map file's bytes (and a shard's): a regular file or a pipe, capped, never hanging on a pipe.
 
 use crate::world::{limits, MapError};
 use std::path::Path;
 
 /// Read at most [`limits::MAX_MAP_BYTES`] of a regular file or a pipe, refusing anything else.
 pub(super) fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, MapError> {
-    use std::io::Read;
-    let io = |source| MapError::Io {
-        path: label.to_string(),
-        source,
-    };
-    let invalid = |msg: String| MapError::Invalid {
-        path: label.to_string(),
-        msg,
-    };
     let cap = limits::MAX_MAP_BYTES;
-    let too_big = || {
-        invalid(format!(
-            "the map file is larger than the limit of {cap} bytes (4 MiB)"
-        ))
-    };
-    let file = open_without_blocking(path).map_err(io)?;
-    let meta = file.metadata().map_err(io)?;
+    read_bounded(path, cap).map_err(|e| {
+        let invalid = |msg: String| MapError::Invalid {
+            path: label.to_string(),
+            msg,
+        };
+        match e {
+            Refused::Io(source) => MapError::Io {
+                path: label.to_string(),
+                source,
+            },
+            Refused::NotAFile(what) => invalid(format!(
+                "the map path is {what}, not a map file; give a regular file or a pipe"
+            )),
+            Refused::TooBig => invalid(format!(
+                "the map file is larger than the limit of {cap} bytes (4 MiB)"
+            )),
+            Refused::EmptyPipe => invalid(
+                "the map path is a pipe that gave no data (a named pipe that nothing writes to?)"
+                    .to_string(),
+            ),
+        }
+    })
+}
+
+/// Why [`read_bounded`] refused a path.
+#[derive(Debug)]
+pub enum Refused {
+    /// Opening or reading failed.
+    Io(std::io::Error),
+    /// The path is a directory (`"a directory"`) or a device or socket.
+    NotAFile(&'static str),
+    /// More than the cap.
+    TooBig,
+    /// A pipe that gave nothing (a FIFO without a writer reads as end of file at once).
+    EmptyPipe,
+}
+
+/// The bytes of a regular file or a pipe, at most `cap` of them: the one careful read of every
+/// file hiirl reads (maps, shards). A FIFO without a writer does not block, and a device such as
+/// `/dev/zero` is refused before any byte is read.
+pub fn read_bounded(path: &Path, cap: u64) -> Result<Vec<u8>, Refused> {
+    use std::io::Read;
+    let file = open_without_blocking(path).map_err(Refused::Io)?;
+    let meta = file.metadata().map_err(Refused::Io)?;
     let pipe = is_pipe(&meta.file_type());
     if !meta.is_file() && !pipe {
-        let what = if meta.is_dir() {
+        return Err(Refused::NotAFile(if meta.is_dir() {
             "a directory"
         } else {
             "a device or socket"
-        };
-        return Err(invalid(format!(
-            "the map path is {what}, not a map file; give a regular file or a pipe"
-        )));
+        }));
     }
     if meta.is_file() && meta.len() > cap {
-        return Err(too_big());
+        return Err(Refused::TooBig);
     }
-    restore_blocking(&file).map_err(io)?;
+    restore_blocking(&file).map_err(Refused::Io)?;
     let mut bytes = Vec::new();
-    file.take(cap + 1).read_to_end(&mut bytes).map_err(io)?;
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(Refused::Io)?;
     if bytes.len() as u64 > cap {
-        return Err(too_big());
+        return Err(Refused::TooBig);
     }
     if pipe && bytes.is_empty() {
-        return Err(invalid(
-            "the map path is a pipe that gave no data (a named pipe that nothing writes to?)"
-                .to_string(),
-        ));
+        return Err(Refused::EmptyPipe);
     }
     Ok(bytes)
 }
