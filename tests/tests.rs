@@ -12,6 +12,7 @@ mod parking;
 mod protocol;
 mod reward_net;
 mod sessions;
+mod shard_fuzz;
 mod state_cnn;
 mod suggest;
 mod tui;
