@@ -1069,3 +1069,104 @@ fn a_session_on_a_map_path_that_is_not_utf8_loads_again() {
         .unwrap();
     crate::support::assert_ok(&again);
 }
+
+/// H2: resuming a session keeps the weights that a copy of its RON (`a-backup.ron`, `a.bak`)
+/// names, so the backup still loads; weights nothing names are still removed.
+#[test]
+fn resuming_keeps_the_weights_a_copy_of_the_session_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .current_dir(dir.path())
+            .args(args)
+            .output()
+            .unwrap();
+        crate::support::assert_ok(&out);
+    };
+    let map = map.to_str().unwrap();
+    run(&[
+        "replay", "--map", map, "--net", "tabular", "--rounds", "1", "--iters", "2", "--save", "a",
+    ]);
+    let saves = dir.path().join("saves");
+    std::fs::copy(saves.join("a.ron"), saves.join("a-backup.ron")).unwrap();
+    std::fs::copy(saves.join("a.ron"), saves.join("a.bak")).unwrap();
+    let first = store::read_session_file(&saves.join("a.ron"))
+        .unwrap()
+        .weights
+        .file;
+    run(&["replay", "--load", "saves/a.ron", "--rounds", "1"]);
+    let second = store::read_session_file(&saves.join("a.ron"))
+        .unwrap()
+        .weights
+        .file;
+    assert_ne!(first, second, "the resumed run has new weights");
+    assert!(
+        saves.join(&first).exists(),
+        "the backup's weights were removed"
+    );
+    for backup in ["a-backup.ron", "a.bak"] {
+        assert!(
+            store::load(&saves.join(backup)).is_ok(),
+            "{backup} no longer loads"
+        );
+    }
+    // With the copies gone, the next save removes the weights nothing names.
+    std::fs::remove_file(saves.join("a-backup.ron")).unwrap();
+    std::fs::remove_file(saves.join("a.bak")).unwrap();
+    run(&["replay", "--load", "saves/a.ron", "--rounds", "1"]);
+    assert!(!saves.join(&second).exists(), "unnamed weights stay");
+}
+
+/// H4: a map's name becomes a slug in the default save name, so `../../x` or `a/b` cannot put
+/// a save, its lock or its weights outside `saves/`.
+#[test]
+fn default_save_names_of_hostile_map_names_stay_in_saves() {
+    let mut world = load_world(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/maps/grid12.ron"
+    )))
+    .unwrap();
+    for name in ["../../x/escaped", "a/b", "..", "/etc/passwd", "c:\\d", ""] {
+        world.name = name.to_string();
+        let stem = store::default_name(&world, Method::HiIrl);
+        let path = store::save_path(&stem);
+        assert_eq!(path.parent(), Some(Path::new("saves")), "{name}: {path:?}");
+        assert_eq!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("ron"),
+            "{name}"
+        );
+        assert!(
+            !stem.contains('/') && !stem.contains("..") && !stem.contains('\\'),
+            "{stem}"
+        );
+    }
+}
+
+/// L12: a save name too long for its weights' and temporary files' names is refused before
+/// the run, naming the limit.
+#[test]
+fn a_save_name_too_long_for_its_files_is_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = "n".repeat(250);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .current_dir(dir.path())
+        .args([
+            "replay",
+            "--map",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/maps/grid12.ron"),
+        ])
+        .args([
+            "--net", "tabular", "--rounds", "1", "--iters", "2", "--save", &name,
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("the session name is 250 bytes long; at most 200"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty(), "the run went ahead");
+}

@@ -193,6 +193,9 @@ pub fn run(args: ReplayArgs) -> Result<ExitCode> {
             save,
             json,
         } => {
+            if let Some(path) = &save {
+                hiirl::store::check_save_path(path)?;
+            }
             drive(start.prepare(save)?, rounds, json)?;
             Ok(ExitCode::SUCCESS)
         }

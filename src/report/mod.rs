@@ -292,20 +292,7 @@ pub fn figure_stems(names: &[&str]) -> Vec<String> {
     names
         .iter()
         .map(|name| {
-            let mut slug: String = name
-                .chars()
-                .map(|c| {
-                    if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
-                        c
-                    } else {
-                        '_'
-                    }
-                })
-                .take(64)
-                .collect();
-            if slug.is_empty() {
-                slug = "map".into();
-            }
+            let slug = slug(name);
             let mut stem = slug.clone();
             let mut n = 2;
             while !taken.insert(stem.to_ascii_lowercase()) {
@@ -315,6 +302,27 @@ pub fn figure_stems(names: &[&str]) -> Vec<String> {
             stem
         })
         .collect()
+}
+
+/// A file-name-safe slug of a map name: `[A-Za-z0-9_-]` kept (anything else becomes `_`), at
+/// most 64 characters, `map` when empty; it never holds a path separator or `..`.
+pub fn slug(name: &str) -> String {
+    let slug: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(64)
+        .collect();
+    if slug.is_empty() {
+        "map".into()
+    } else {
+        slug
+    }
 }
 
 /// `YYYY-MM-DD HH:MM` (UTC) of a Unix time in seconds.

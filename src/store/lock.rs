@@ -178,9 +178,35 @@ pub fn sweep_weights(dir: &Path, stem: &str, keep: &str) {
     if shared {
         return;
     }
+    let named = named_elsewhere(dir, &format!("{stem}.ron"));
     for name in names {
-        if name != keep && is_weights_of(stem, &name) {
+        if name != keep && is_weights_of(stem, &name) && !named.iter().any(|t| t.contains(&name)) {
             let _ = fs::remove_file(dir.join(name));
         }
     }
+}
+
+/// The texts of the files in `dir` but `except` that may be sessions naming weights (a copy of
+/// a session's RON, `NAME.bak`...): every regular file that is not weights, a lock or a
+/// temporary file, up to the session size limit. A weights file one of them names is never
+/// removed: the copy would lose its weights for good.
+pub fn named_elsewhere(dir: &Path, except: &str) -> Vec<String> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    entries
+        .flatten()
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            name != except
+                && !name.starts_with('.')
+                && !name.ends_with(".safetensors")
+                && !name.ends_with(".lock")
+                && e.metadata().is_ok_and(|m| {
+                    m.is_file() && m.len() <= crate::world::limits::MAX_SESSION_BYTES
+                })
+        })
+        .filter_map(|e| fs::read(e.path()).ok())
+        .map(|b| String::from_utf8_lossy(&b).into_owned())
+        .collect()
 }

@@ -236,6 +236,7 @@ pub fn save_parts(
     teacher: &SimulatedTeacher,
     lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
+    check_save_path(path)?;
     let dir = atomic::parent_dir(path);
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
     lock::ensure(lock, path)?;
@@ -281,9 +282,14 @@ pub fn save_parts(
         }
         return Err(e);
     }
-    // The old weights are no longer named by any save of this name.
+    // The old weights are no longer named by this save; remove them unless another file here
+    // (a copy of the RON kept as a backup) names them.
     if let Some(old) = previous.filter(|old| *old != file && is_plain_file_name(old)) {
-        let _ = fs::remove_file(dir.join(old));
+        let mine = path.file_name().map(|n| n.to_string_lossy().to_string());
+        let others = lock::named_elsewhere(dir, mine.as_deref().unwrap_or_default());
+        if !others.iter().any(|t| t.contains(&old)) {
+            let _ = fs::remove_file(dir.join(old));
+        }
     }
     if locked && path.extension().is_some_and(|e| e == "ron") {
         lock::sweep_weights(dir, &stem, &file);
@@ -535,12 +541,33 @@ pub fn save_path(name: &str) -> PathBuf {
     }
 }
 
-/// The default save name for a run: `<map>-<method>-<unix time>`.
+/// The default save name for a run: `<map slug>-<method>-<unix time>` (a slug as the figures'
+/// names are, so a map named `../../x` or `a/b` cannot put a save outside `saves/`).
 pub fn default_name(world: &World, method: Method) -> String {
     let t = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    format!("{}-{}-{t}", world.name, method.name())
+    format!("{}-{}-{t}", crate::report::slug(&world.name), method.name())
+}
+
+/// Longest session file stem, in bytes: its weights (`STEM.<16 hex>.safetensors`) and their
+/// temporary file (`.STEM.<16 hex>.safetensors.tmp-PID`) add up to 45 bytes to it, and a file
+/// name has at most 255.
+pub const MAX_STEM_BYTES: usize = 200;
+
+/// Refuse a session path whose file name would give weights or temporary names too long for
+/// the file system (checked before a run, not after it).
+pub fn check_save_path(path: &Path) -> Result<(), StoreError> {
+    let stem = path.file_stem().map_or(0, |s| s.len());
+    if stem > MAX_STEM_BYTES {
+        return Err(StoreError::Invalid {
+            path: path.display().to_string(),
+            msg: format!(
+                "the session name is {stem} bytes long; at most {MAX_STEM_BYTES} are allowed (its weights and temporary files add to it)"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Settings of a saved session, for re-running it from the start.
