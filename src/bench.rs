@@ -64,12 +64,21 @@ fn us(d: Duration) -> f64 {
     d.as_secs_f64() * 1e6
 }
 
+/// The expert's path from the start to the goal; an error, not a panic, where it finds none.
+fn expert_demo(world: &World) -> Result<crate::world::Trajectory, TrainError> {
+    let mdp = &world.mdp;
+    paths::shortest_path(mdp, mdp.start, &mdp.goals).ok_or_else(|| {
+        TrainError::NoPath(format!(
+            "map `{}`: the expert finds no path from the start to the goal",
+            world.name
+        ))
+    })
+}
+
 /// The agent's subgoal suggestion (the bottleneck rule) after the expert's first
 /// demonstration from the start: what `--subgoals suggested` adds to a run, once.
-pub fn bench_suggest(world: &World, budget: Duration) -> BenchLine {
-    let mdp = &world.mdp;
-    let demo =
-        paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+pub fn bench_suggest(world: &World, budget: Duration) -> Result<BenchLine, TrainError> {
+    let demo = expert_demo(world)?;
     let demos = [demo];
     let mut found = 0;
     let (t, reps) = median_time(budget, || {
@@ -77,7 +86,7 @@ pub fn bench_suggest(world: &World, budget: Duration) -> BenchLine {
             crate::teach::suggest_subgoals(world, &demos, crate::teach::SuggestRule::Bottleneck)
                 .len();
     });
-    BenchLine::new(
+    Ok(BenchLine::new(
         world,
         "suggest subgoals (bottleneck rule)",
         t,
@@ -86,7 +95,7 @@ pub fn bench_suggest(world: &World, budget: Duration) -> BenchLine {
             "{found} suggested along a {}-step demonstration",
             demos[0].len()
         ),
-    )
+    ))
 }
 
 /// The tabular passes on `world`: cold soft VI, a warm soft VI after a small reward change,
@@ -97,8 +106,7 @@ pub fn bench_tabular(
     budget: Duration,
 ) -> Result<Vec<BenchLine>, TrainError> {
     let mdp = &world.mdp;
-    let demo =
-        paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+    let demo = expert_demo(world)?;
     let mut trainer = Trainer::new(world, TrainConfig { iters: 10, ..*cfg }, 1)?;
     trainer.train_round(world, std::slice::from_ref(&demo), &[], None, |_| {})?;
     let reward = trainer.reward().to_vec();
@@ -266,8 +274,7 @@ pub fn bench_train_step(
     steps: usize,
 ) -> Result<BenchLine, TrainError> {
     let mdp = &world.mdp;
-    let demo =
-        paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
+    let demo = expert_demo(world)?;
     let mut failure = crate::world::Trajectory::at(mdp.start);
     for _ in 0..demo.len().min(10) {
         failure.push(mdp, 0);

@@ -601,3 +601,70 @@ fn load_and_session_refuse_run_flags_instead_of_dropping_them() {
         .expect("run hiirl");
     support::assert_ok(&on);
 }
+
+/// H6: a terrain cost too small to plan on is refused at its line:col (exit 2) by replay and
+/// bench, not an empty curve with exit 0 or a panic.
+#[test]
+fn a_terrain_cost_too_small_to_plan_on_is_refused_everywhere() {
+    let map = "tests/bad_maps/terrain_tiny_cost.ron";
+    for args in [
+        &[
+            "replay", "--map", map, "--net", "tabular", "--rounds", "2", "--iters", "2",
+        ][..],
+        &[
+            "replay", "--map", map, "--net", "tabular", "--rounds", "2", "--iters", "2", "--json",
+        ],
+        &["bench", "--maps", map, "--nets", "tabular", "--steps", "1"],
+        &[
+            "experiment",
+            "--maps",
+            map,
+            "--methods",
+            "hiirl",
+            "--net",
+            "tabular",
+            "--seeds",
+            "1",
+            "--out",
+            "/nonexistent/never",
+        ],
+    ] {
+        let out = hiirl(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(":16:46: terrain class 1 (\"water\"): cost = 1e-300 is out of range"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            !stdout.contains("test steps") && !stdout.contains("round"),
+            "{args:?}: {stdout}"
+        );
+    }
+}
+
+/// L2: an error's cause is said once.
+#[test]
+fn an_error_says_its_cause_once() {
+    for args in [
+        &[
+            "experiment",
+            "merge",
+            "no-such-shards",
+            "--out",
+            "/nonexistent/never",
+        ][..],
+        &["replay", "--load", "no-such-save.ron"],
+    ] {
+        let out = hiirl(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success());
+        assert_eq!(
+            err.matches("No such file or directory").count(),
+            1,
+            "{args:?}: {err}"
+        );
+    }
+}

@@ -93,7 +93,10 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
                 found.extend(bench_map_fcn_forms(&world, args.steps)?);
             }
         }
-        found.push(bench_suggest(&world, std::time::Duration::from_millis(300)));
+        found.push(bench_suggest(
+            &world,
+            std::time::Duration::from_millis(300),
+        )?);
         for (w, h) in [(120u16, 45u16), (200, 60)] {
             let t = hiirl::tui::bench_render(&world, w, h);
             found.push(BenchLine::new(

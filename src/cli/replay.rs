@@ -8,7 +8,7 @@ use super::args::{progress, ranged, RunArgs};
 use anyhow::Result;
 use clap::Args;
 use hiirl::store::{MapSource, SessionLock};
-use hiirl::teach::driver::{Progress, Run, RunError};
+use hiirl::teach::driver::{describe_need, Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::{Need, Teacher};
@@ -232,11 +232,14 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     bar.finish_and_clear();
     match outcome {
         Ok(()) => {}
-        // A recorded session ends when its answers do.
-        Err(RunError::Teacher(_)) if !matches!(p.run.protocol.need(), Need::Train) => {
+        // A recorded session ends when its answers do; an automated teacher (`None`) that
+        // cannot answer is an error.
+        Err(RunError::Teacher(_))
+            if p.teacher.is_some() && !matches!(p.run.protocol.need(), Need::Train) =>
+        {
             eprintln!(
                 "the recorded answers end here; the protocol now needs: {}",
-                describe(world, &p.run.protocol.need())
+                describe_need(world, &p.run.protocol.need())
             );
         }
         Err(e) => return Err(e.into()),
@@ -285,21 +288,4 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     }
     saved?;
     Ok(())
-}
-
-/// A short description of what the protocol needs.
-fn describe(world: &World, need: &Need) -> String {
-    match need {
-        Need::FullDemo { from } => {
-            format!("a full demonstration from {}", world.state_label(*from))
-        }
-        Need::Subgoals => "the subgoals".into(),
-        Need::Train => "a training round".into(),
-        Need::PartialDemo(r) => format!(
-            "a partial demonstration from {} to {}",
-            world.state_label(r.from),
-            r.to.map_or("the goal".to_string(), |t| world.state_label(t))
-        ),
-        Need::Done => "nothing (done)".into(),
-    }
 }

@@ -172,6 +172,9 @@ pub enum TrainError {
     /// There is nothing to learn from.
     #[error("no demonstrations to learn from")]
     NoDemonstrations,
+    /// The automated expert has no path to learn from (a map it cannot plan on).
+    #[error("{0}")]
+    NoPath(String),
 }
 
 impl From<candle_core::Error> for TrainError {

@@ -46,6 +46,23 @@ pub enum RunError {
     Answer(#[from] super::protocol::AnswerError),
 }
 
+/// What the protocol needs, in words: `a full demonstration from (0, 1)`.
+pub fn describe_need(world: &World, need: &Need) -> String {
+    match need {
+        Need::FullDemo { from } => {
+            format!("a full demonstration from {}", world.state_label(*from))
+        }
+        Need::Subgoals => "the subgoals".into(),
+        Need::Train => "a training round".into(),
+        Need::PartialDemo(r) => format!(
+            "a partial demonstration from {} to {}",
+            world.state_label(r.from),
+            r.to.map_or("the goal".to_string(), |t| world.state_label(t))
+        ),
+        Need::Done => "nothing (done)".into(),
+    }
+}
+
 /// Demonstration steps at the first `[demo steps, mean test cost]` point within 5% of the
 /// oracle's mean cost, if any.
 pub fn steps_to_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<usize> {
@@ -237,7 +254,7 @@ impl Run {
                 other => {
                     let answer = teacher
                         .answer(world, &other)
-                        .ok_or_else(|| RunError::Teacher(format!("{other:?}")))?;
+                        .ok_or_else(|| RunError::Teacher(describe_need(world, &other)))?;
                     self.protocol.answer(world, answer)?;
                 }
             }

@@ -31,13 +31,7 @@ impl FlagValue for f64 {
     }
 }
 
-/// `v` as the shortest text that reads back to it, exponent notation past 1e16 or below 1e-5
-/// (`1e-300`, `0.5`, `3`); `-0` is `0`.
-pub fn short_float(v: f64) -> String {
-    let v = if v == 0.0 { 0.0 } else { v };
-    let text = format!("{v:?}");
-    text.strip_suffix(".0").map(str::to_string).unwrap_or(text)
-}
+pub use crate::world::limits::short_float;
 
 macro_rules! value_enum_flag_value {
     ($($t:ty),*) => {$(

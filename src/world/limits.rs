@@ -38,13 +38,28 @@ pub const MAX_COST: f64 = 1e6;
 /// The default `cost_thr`: extra cost beyond the optimum before a subtask attempt struggles.
 pub const DEFAULT_COST_THR: f64 = 3.0;
 
-/// A terrain class's entry cost must be finite, greater than 0 and at most [`MAX_COST`].
+/// `v` as the shortest text that reads back to it, exponent notation past 1e16 or below 1e-5
+/// (`1e-300`, `0.5`, `3`), never 300 digits; `-0` is `0`.
+pub fn short_float(v: f64) -> String {
+    let v = if v == 0.0 { 0.0 } else { v };
+    let text = format!("{v:?}");
+    text.strip_suffix(".0").map(str::to_string).unwrap_or(text)
+}
+
+/// Smallest entry cost of a terrain class. The expert follows the cost-to-go downhill, which
+/// needs each step's cost to show in the sum it is added to: a path costs at most
+/// [`MAX_COST`] x the largest map's states (about 1e11), where f64's spacing is about 2e-5, so a
+/// cost of 1e-3 still counts, and one of 1e-300 would be lost.
+pub const MIN_COST: f64 = 1e-3;
+
+/// A terrain class's entry cost must be finite, from [`MIN_COST`] to [`MAX_COST`].
 pub fn check_terrain_cost(v: f64) -> Result<(), String> {
-    if v.is_finite() && v > 0.0 && v <= MAX_COST {
+    if v.is_finite() && (MIN_COST..=MAX_COST).contains(&v) {
         Ok(())
     } else {
         Err(format!(
-            "cost = {v} is out of range: it must be a finite number greater than 0 and at most {MAX_COST}"
+            "cost = {} is out of range: it must be a finite number from {MIN_COST} to {MAX_COST} (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)",
+            short_float(v)
         ))
     }
 }

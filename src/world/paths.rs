@@ -166,16 +166,31 @@ pub fn shortest_path(mdp: &Mdp, from: StateId, targets: &[StateId]) -> Option<Tr
 }
 
 /// The expert's action at `s` on a cost-to-target field: the lowest action whose successor's
-/// cost-to-go plus its entry cost is `field[s]`; `None` at a target or where nothing leads on.
+/// cost-to-go plus its entry cost is `field[s]`; when rounding leaves none exact, the one
+/// (lowest first on ties) whose successor plus entry cost comes nearest. Only successors with a
+/// strictly smaller cost-to-go count, so a walk along it never goes round in circles. `None` at
+/// a target or where nothing leads on.
 pub fn downhill_action(mdp: &Mdp, field: &[f64], s: StateId) -> Option<usize> {
     let here = field[s as usize];
     if here == 0.0 || !here.is_finite() {
         return None;
     }
-    (0..N_ACTIONS).find(|&a| {
-        let t = mdp.step(s, a);
-        t != s && field[t as usize] + mdp.cost[t as usize] == here
-    })
+    let downhill = |a: &usize| {
+        let t = mdp.step(s, *a);
+        t != s && field[t as usize] < here
+    };
+    let via = |a: usize| {
+        let t = mdp.step(s, a) as usize;
+        field[t] + mdp.cost[t]
+    };
+    (0..N_ACTIONS)
+        .filter(downhill)
+        .find(|&a| via(a) == here)
+        .or_else(|| {
+            (0..N_ACTIONS)
+                .filter(downhill)
+                .min_by(|&a, &b| via(a).total_cmp(&via(b)))
+        })
 }
 
 /// Follow a cost-to-target field (from [`costs_to`]) downhill from `from`, lowest action first.
@@ -272,5 +287,37 @@ mod tests {
         let (plain, _) = grid::build(&map);
         let q = shortest_path(&plain, plain.start, &plain.goals).expect("reachable");
         assert_eq!(q.len(), 2);
+    }
+
+    #[test]
+    fn the_expert_never_circles_and_plans_on_the_smallest_cost_beside_the_largest() {
+        // H6: with 1e-300 (below the spacing of a cost-to-go near 1) the walk used to step
+        // back and forth; now every walk either reaches the goal or is None (an error for the
+        // caller), never a path that stops short.
+        let ice = |cost| grid::Terrain {
+            ch: 'w',
+            name: "ice".into(),
+            cost,
+        };
+        let map = rows(&["SwwwwwwwwwwG", "............"]);
+        let (mdp, _) = grid::build_terrain(&map, &[ice(1e-300)]);
+        for from in 0..mdp.n_states as StateId {
+            if let Some(p) = shortest_path(&mdp, from, &mdp.goals) {
+                assert!(mdp.goals.contains(&p.last()), "from {from}: {:?}", p.states);
+            }
+        }
+        // The smallest cost allowed next to the largest: every state reaches the goal.
+        let hill = grid::Terrain {
+            ch: 'h',
+            name: "hill".into(),
+            cost: crate::world::limits::MAX_COST,
+        };
+        let map = rows(&["SwwwwwwwwwwG", "hhhhhhhhhhhh", "hhhhhhhhhhhh"]);
+        let (mdp, _) = grid::build_terrain(&map, &[ice(crate::world::limits::MIN_COST), hill]);
+        for from in 0..mdp.n_states as StateId {
+            let p = shortest_path(&mdp, from, &mdp.goals)
+                .unwrap_or_else(|| panic!("no path from state {from}"));
+            assert!(mdp.goals.contains(&p.last()), "from {from}: {:?}", p.states);
+        }
     }
 }

@@ -145,7 +145,8 @@ pub fn parse_class(text: &str) -> Result<TerrainSpec, String> {
 fn parse_cost(text: &str) -> Result<f64, String> {
     text.parse::<f64>().map_err(|_| {
         format!(
-            "`{text}` is not a number: a cost is a number greater than 0 and at most {}, e.g. 20.",
+            "`{text}` is not a number: a cost is a number from {} to {}, e.g. 20.",
+            limits::MIN_COST,
             limits::MAX_COST
         )
     })
