@@ -1002,3 +1002,207 @@ fn a_save_keeps_every_setting_of_the_map() {
     assert!(!ed.dirty(), "saved: {}", ed.message());
     assert_eq!(load_world(&path).expect("saved map loads").settings, every);
 }
+
+/// grid12 copied into `dir` as `name`.
+fn grid12_in(dir: &Path, name: &str) -> std::path::PathBuf {
+    let path = dir.join(name);
+    std::fs::copy("maps/grid12.ron", &path).expect("copy grid12");
+    path
+}
+
+/// H9: a second signal keeps its edits in a new recovery file beside the first, and opening
+/// the map says that one exists and how to use it.
+#[test]
+fn a_second_signal_keeps_the_first_recovery_file_and_open_names_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = grid12_in(dir.path(), "m.ron");
+    let mut ed = Editor::open(&path, (4, 4)).expect("opens");
+    send(
+        &mut ed,
+        [
+            Event::Resize(120, 40),
+            ch('1'),
+            ch('j'),
+            ch('j'),
+            ch('l'),
+            ch(' '),
+            Event::Signal(1),
+        ],
+    );
+    let first = dir.path().join("m.ron.unsaved");
+    assert_eq!(
+        ed.recovered(),
+        Some(format!("unsaved changes kept in {}", first.display()).as_str())
+    );
+    let kept = std::fs::read(&first).expect("first recovery file");
+    let mut again = Editor::open(&path, (4, 4)).expect("opens");
+    assert!(
+        again.message().contains(&format!(
+            "Unsaved edits of an earlier session are in {}",
+            first.display()
+        )),
+        "{}",
+        again.message()
+    );
+    send(
+        &mut again,
+        [
+            Event::Resize(120, 40),
+            ch('1'),
+            ch('j'),
+            ch('j'),
+            ch('l'),
+            ch('l'),
+            ch(' '),
+            Event::Signal(1),
+        ],
+    );
+    let second = dir.path().join("m.ron.unsaved-2");
+    assert!(
+        again
+            .recovered()
+            .is_some_and(|n| n.ends_with("m.ron.unsaved-2")),
+        "{:?}",
+        again.recovered()
+    );
+    assert_eq!(
+        std::fs::read(&first).unwrap(),
+        kept,
+        "the first recovery file was overwritten"
+    );
+    assert_ne!(std::fs::read(&second).unwrap(), kept);
+    let third = Editor::open(&path, (4, 4)).expect("opens");
+    assert!(
+        third.message().contains("(and 1 more, numbered)"),
+        "{}",
+        third.message()
+    );
+}
+
+/// M1: Ctrl-S on a symlinked map writes the file it points to, keeping the link and the mode.
+#[test]
+fn a_save_through_a_symlink_writes_its_target_and_keeps_the_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::create_dir(dir.path().join("real")).unwrap();
+    let real = grid12_in(&dir.path().join("real"), "t.ron");
+    std::fs::set_permissions(&real, std::fs::Permissions::from_mode(0o640)).unwrap();
+    let link = dir.path().join("link.ron");
+    std::os::unix::fs::symlink("real/t.ron", &link).unwrap();
+    let before = std::fs::read(&real).unwrap();
+    let mut ed = Editor::open(&link, (4, 4)).expect("opens");
+    send(
+        &mut ed,
+        [
+            Event::Resize(120, 40),
+            ch('1'),
+            ch('j'),
+            ch('j'),
+            ch('l'),
+            ch(' '),
+            ctrl('s'),
+        ],
+    );
+    assert!(!ed.dirty(), "{}", ed.message());
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink(),
+        "the link was replaced"
+    );
+    assert_ne!(
+        std::fs::read(&real).unwrap(),
+        before,
+        "the target is unchanged"
+    );
+    assert_eq!(
+        std::fs::metadata(&real).unwrap().permissions().mode() & 0o777,
+        0o640
+    );
+}
+
+/// M2: a map changed on disk since it was opened is not overwritten by Ctrl-S without asking:
+/// the first Ctrl-S says so, a second one overwrites.
+#[test]
+fn a_save_over_changes_made_on_disk_asks_first() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = grid12_in(dir.path(), "m.ron");
+    let mut ed = Editor::open(&path, (4, 4)).expect("opens");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("description: \"", "description: \"EXTERNAL ");
+    std::fs::write(&path, &text).unwrap();
+    send(
+        &mut ed,
+        [
+            Event::Resize(120, 40),
+            ch('1'),
+            ch('j'),
+            ch('j'),
+            ch('l'),
+            ch(' '),
+            ctrl('s'),
+        ],
+    );
+    assert!(ed.dirty());
+    assert!(
+        ed.message().starts_with("Not saved: ") && ed.message().contains("changed on disk"),
+        "{}",
+        ed.message()
+    );
+    assert_eq!(
+        std::fs::read_to_string(&path).unwrap(),
+        text,
+        "the other program's changes were lost"
+    );
+    send(&mut ed, [ctrl('s')]);
+    assert!(!ed.dirty(), "{}", ed.message());
+    assert!(!std::fs::read_to_string(&path).unwrap().contains("EXTERNAL"));
+    // Its own save is not a change on disk: the next Ctrl-S saves at once.
+    send(&mut ed, [ch('u'), ctrl('s')]);
+    assert!(!ed.dirty(), "{}", ed.message());
+}
+
+/// M7: where nothing can be written beside the map, the unsaved edits go to the temporary
+/// folder, and the note says where.
+#[test]
+fn unsaved_edits_fall_back_to_the_temporary_folder() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("gone").join("m.ron");
+    let mut ed = Editor::open(&path, (4, 3)).expect("new");
+    send(&mut ed, [ch('1'), ch('l'), ch(' '), Event::Signal(15)]);
+    let note = ed.recovered().expect("a note").to_string();
+    let kept = note
+        .strip_prefix("unsaved changes kept in ")
+        .unwrap_or_else(|| panic!("{note}"));
+    let kept = Path::new(kept);
+    assert!(kept.starts_with(std::env::temp_dir()), "{note}");
+    assert!(std::fs::read_to_string(kept)
+        .unwrap()
+        .contains("\"S#..\", // 0"));
+    std::fs::remove_file(kept).unwrap();
+}
+
+/// L9, M11: a symlink loop is refused instead of opened as a new map, and the orphaned
+/// temporary files of a killed save are swept when the map is opened.
+#[test]
+fn a_symlink_loop_is_refused_and_orphaned_temporary_files_are_swept() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (a, b) = (dir.path().join("loop1.ron"), dir.path().join("loop2.ron"));
+    std::os::unix::fs::symlink(&b, &a).unwrap();
+    std::os::unix::fs::symlink(&a, &b).unwrap();
+    let Err(err) = Editor::open(&a, (4, 4)) else {
+        panic!("a symlink loop opened");
+    };
+    assert!(err.to_string().contains("symbolic links"), "{err}");
+    let path = grid12_in(dir.path(), "m.ron");
+    let orphan = dir.path().join(".m.ron.tmp-4000000000");
+    std::fs::write(&orphan, "half a map").unwrap();
+    let mine = dir
+        .path()
+        .join(format!(".m.ron.tmp-{}", std::process::id()));
+    Editor::open(&path, (4, 4)).expect("opens");
+    assert!(!orphan.exists(), "the orphan is still there");
+    assert!(!mine.exists());
+}

@@ -99,7 +99,7 @@ pub fn ensure(held: &mut Option<SessionLock>, session: &Path) -> Result<(), Stor
 }
 
 /// Whether process `pid` is alive (on Linux through /proc; elsewhere assume it is).
-fn alive(pid: u32) -> bool {
+pub(super) fn alive(pid: u32) -> bool {
     let proc = Path::new("/proc");
     !proc.is_dir() || proc.join(pid.to_string()).exists()
 }

@@ -21,7 +21,7 @@ mod listing;
 pub mod lock;
 pub mod source;
 
-pub use atomic::write_atomic;
+pub use atomic::{sweep_orphans, write_atomic, write_atomic_with};
 pub use listing::{list, Listing, ListingState};
 pub use lock::SessionLock;
 pub use source::MapSource;

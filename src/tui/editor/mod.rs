@@ -8,6 +8,7 @@
 //! help overlay reads. [`run`] drives it in the terminal with the teaching session's terminal
 //! guard, signal forwarder and input thread.
 
+pub mod disk;
 pub mod doc;
 pub mod keys;
 pub mod model;
@@ -17,7 +18,6 @@ pub use model::{Ask, Check, EditOutcome, Editor, Effect, Mode, Prompt};
 
 use super::event::Event;
 use super::{input, signals, terminal, TuiError};
-use crate::store::write_atomic;
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
@@ -37,13 +37,19 @@ pub fn perform(ed: &mut Editor, effects: Vec<Effect>) {
     for effect in effects {
         match effect {
             Effect::Save(text) => {
-                let result = write_atomic(ed.path(), text.as_bytes()).map_err(|e| e.to_string());
+                if disk::changed_since(ed.path(), ed.on_disk()) && !ed.take_overwrite() {
+                    ed.changed_on_disk();
+                    continue;
+                }
+                let result = disk::write_map(ed.path(), text.as_bytes());
+                if result.is_ok() {
+                    ed.set_on_disk(Some(crate::store::sha256_hex(text.as_bytes())));
+                }
                 ed.saved(result);
             }
             Effect::Recover(text) => {
-                let path = ed.recovery_path();
-                let note = match write_atomic(&path, text.as_bytes()) {
-                    Ok(()) => format!("unsaved changes kept in {}", path.display()),
+                let note = match disk::keep_unsaved(&ed.recovery_path(), &text) {
+                    Ok(path) => format!("unsaved changes kept in {}", path.display()),
                     Err(e) => format!("unsaved changes lost: {e}"),
                 };
                 ed.set_recovered(note);

@@ -198,6 +198,11 @@ pub struct Editor {
     after: Option<After>,
     outcome: Option<EditOutcome>,
     recovered: Option<String>,
+    /// SHA-256 of the file's bytes when it was opened or last saved (`None`: a new map), to
+    /// notice another program's changes before a save overwrites them.
+    on_disk: Option<String>,
+    /// The next save may overwrite changes made on disk (the person was told and saved again).
+    overwrite: bool,
     /// The top-left cell of the window onto a grid larger than the terminal.
     offset: (usize, usize),
     /// The map before each change (a drag stroke is one change), newest last.
@@ -236,6 +241,17 @@ impl Editor {
     /// A file that parses but does not load opens (to be fixed; the check says what is wrong);
     /// one that does not parse, or cannot be read, is a [`MapError`].
     pub fn open(path: &Path, (cols, rows): (usize, usize)) -> Result<Editor, MapError> {
+        if let Some(source) = super::disk::broken_link(path) {
+            return Err(MapError::Io {
+                path: path.display().to_string(),
+                source,
+            });
+        }
+        let target = super::disk::target(path);
+        if let Some(name) = target.file_name() {
+            let dir = target.parent().filter(|d| !d.as_os_str().is_empty());
+            crate::store::sweep_orphans(dir.unwrap_or(Path::new(".")), &name.to_string_lossy());
+        }
         if !path.exists() {
             let (cols, rows) = (
                 cols.clamp(MIN_SIDE, limits::MAX_GRID_SIDE),
@@ -255,11 +271,23 @@ impl Editor {
         let text = map_text(&bytes, &label)?;
         let file = parse_map_file(text, &label)?;
         let mut ed = Editor::with_doc(path, MapDoc::from_file(file, text));
+        ed.on_disk = Some(crate::store::sha256_hex(&bytes));
         ed.message = if ed.doc.is_parking() {
             format!("Opened {label}. {PARKING_READ_ONLY}")
         } else {
             format!("Opened {label}. ? help")
         };
+        let kept = super::disk::recovery_files(&ed.recovery_path());
+        if let Some(first) = kept.first() {
+            let more = match kept.len() {
+                1 => String::new(),
+                n => format!(" (and {} more, numbered)", n - 1),
+            };
+            ed.message = format!(
+                "Opened {label}. Unsaved edits of an earlier session are in {}{more}: `hiirl edit` it to look, move it over the map to keep it. ? help",
+                first.display()
+            );
+        }
         Ok(ed)
     }
 
@@ -284,6 +312,8 @@ impl Editor {
             after: None,
             outcome: None,
             recovered: None,
+            on_disk: None,
+            overwrite: false,
             undo: Vec::new(),
             offset: (0, 0),
         };
@@ -475,6 +505,31 @@ impl Editor {
             }
             Err(why) => self.message = format!("Saving failed: {why}"),
         }
+    }
+
+    /// The hash of the file's bytes as last read or saved (`None`: a new map).
+    pub fn on_disk(&self) -> Option<&str> {
+        self.on_disk.as_deref()
+    }
+
+    /// The runner saved these bytes' hash.
+    pub fn set_on_disk(&mut self, hash: Option<String>) {
+        self.on_disk = hash;
+    }
+
+    /// Whether this save may overwrite changes on disk; each permission serves one save.
+    pub fn take_overwrite(&mut self) -> bool {
+        std::mem::take(&mut self.overwrite)
+    }
+
+    /// The file changed on disk: the save is refused, and the next Ctrl-S overwrites.
+    pub fn changed_on_disk(&mut self) {
+        self.after = None;
+        self.overwrite = true;
+        self.message = format!(
+            "Not saved: {} changed on disk since it was opened (another program wrote it). Ctrl-S again overwrites those changes; q then n quits keeping them",
+            self.path.display()
+        );
     }
 
     /// The runner's report of the recovery file.
