@@ -99,6 +99,10 @@ fn main() -> ExitCode {
     #[cfg(not(feature = "system-alloc"))]
     keep_freed_memory();
     let cli = Cli::parse();
+    if let Err(e) = hiirl::threads::check_env() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     // Before any other thread exists: candle's pools read these once.
     let threads = threads_for(&cli.command);
     hiirl::threads::set_process_threads(threads);

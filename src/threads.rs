@@ -18,12 +18,29 @@ pub fn cores() -> usize {
     std::thread::available_parallelism().map_or(1, NonZeroUsize::get)
 }
 
-/// `HIIRL_THREADS`, if it holds a positive integer.
+/// Most threads `HIIRL_THREADS` (and `bench --threads`) may ask for: thousands of threads on a
+/// few cores only cost time and memory.
+pub const THREADS_MAX: usize = 1024;
+
+/// `HIIRL_THREADS`, if it holds an integer from 1 to [`THREADS_MAX`] (see [`check_env`]).
 pub fn env_override() -> Option<usize> {
     std::env::var(THREADS_ENV)
         .ok()
         .and_then(|s| s.trim().parse::<usize>().ok())
-        .filter(|&n| n > 0)
+        .filter(|n| (1..=THREADS_MAX).contains(n))
+}
+
+/// Refuse a `HIIRL_THREADS` that is set but not an integer from 1 to [`THREADS_MAX`], rather
+/// than silently using the default (called once at start-up).
+pub fn check_env() -> Result<(), String> {
+    match std::env::var_os(THREADS_ENV) {
+        None => Ok(()),
+        Some(_) if env_override().is_some() => Ok(()),
+        Some(v) => Err(format!(
+            "{THREADS_ENV} = `{}` is not a thread count: give an integer from 1 to {THREADS_MAX}, or unset it",
+            v.to_string_lossy().escape_debug()
+        )),
+    }
 }
 
 /// What the threads are for.

@@ -668,3 +668,66 @@ fn an_error_says_its_cause_once() {
         );
     }
 }
+
+/// M5: HIIRL_THREADS out of range or not a number is refused, naming the allowed range, not
+/// silently replaced (5000 threads took 21 s and 840 MB on two cores).
+#[test]
+fn a_bad_hiirl_threads_is_refused_with_its_range() {
+    for bad in [
+        "0",
+        "-1",
+        "abc",
+        "1e3",
+        "18446744073709551616",
+        "5000",
+        "99999",
+        "",
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .args(["info", "maps/grid12.ron"])
+            .env("HIIRL_THREADS", bad)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("run hiirl");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.contains("give an integer from 1 to 1024"),
+            "{bad}: {err}"
+        );
+    }
+    let ok = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["info", "maps/grid12.ron"])
+        .env("HIIRL_THREADS", "2")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&ok);
+}
+
+/// L11, L1: `noisy:-0` is the teacher `noisy:0`, and a huge BETA prints short.
+#[test]
+fn teacher_names_are_canonical_and_short() {
+    for (flag, name) in [
+        ("noisy:-0", "noisy:0"),
+        ("boltzmann:1e300", "boltzmann:1e300"),
+    ] {
+        let out = hiirl(&[
+            "replay",
+            "--map",
+            "maps/grid12.ron",
+            "--net",
+            "tabular",
+            "--rounds",
+            "1",
+            "--iters",
+            "1",
+            "--teacher",
+            flag,
+            "--json",
+        ]);
+        support::assert_ok(&out);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        assert_eq!(v["teacher"], name, "{flag}");
+    }
+}

@@ -1170,3 +1170,43 @@ fn a_save_name_too_long_for_its_files_is_refused_before_the_run() {
     );
     assert!(out.stdout.is_empty(), "the run went ahead");
 }
+
+/// M9, L5: a save whose learning curve holds NaN, a huge number, no test steps or more reached
+/// than tested, or whose protocol settings hold an unknown field, is refused by name.
+#[test]
+fn a_save_with_nan_or_absurd_curve_numbers_or_an_unknown_setting_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let first_mean = |with: &str| {
+        let i = text.find("mean_steps: ").unwrap() + "mean_steps: ".len();
+        let end = i + text[i..].find(',').unwrap();
+        format!("{}{with}{}", &text[..i], &text[end..])
+    };
+    let reached = {
+        let i = text.find("reached: ").unwrap() + "reached: ".len();
+        let end = i + text[i..].find(',').unwrap();
+        format!("{}99999{}", &text[..i], &text[end..])
+    };
+    let cases = [
+        (first_mean("NaN"), "learning-curve point 0: mean_steps NaN"),
+        (first_mean("inf"), "learning-curve point 0: mean_steps inf"),
+        (
+            first_mean("-1e308"),
+            "learning-curve point 0: mean_steps -1e308",
+        ),
+        (
+            reached,
+            "learning-curve point 0: 5 steps, 5 costs and 99999 reached",
+        ),
+        (
+            text.replacen("cfg: (", "cfg: (\n            subgoal: Random,", 1),
+            "subgoal",
+        ),
+    ];
+    for (bad, want) in cases {
+        std::fs::write(&path, &bad).unwrap();
+        let err = store::read_session_file(&path).expect_err("refused");
+        assert!(err.to_string().contains(want), "{want}: {err}");
+    }
+}

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 /// Most training steps `bench` times per map and net.
 const BENCH_STEPS_MAX: usize = 100_000;
 /// Most threads `bench --threads` takes.
-const THREADS_MAX: usize = 1024;
+const THREADS_MAX: usize = hiirl::threads::THREADS_MAX;
 
 /// Measure the speed of the tabular passes and of full training steps (run it with --release).
 #[derive(Debug, Args)]

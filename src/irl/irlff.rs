@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 /// Hyper-parameters of reward learning (the paper gives none; defaults chosen by measurement,
 /// see README "Reward nets").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
     /// Reward net architecture.
     pub net: NetKind,

@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 
 /// How the planner turns a reward into a policy and visitation frequencies.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PlannerConfig {
     /// Discount factor in (0, 1).
     pub gamma: f64,

@@ -360,6 +360,9 @@ fn validate_session(session: &SessionFile, path_label: &str) -> Result<(), Store
             cfg.rounds
         )));
     }
+    for (i, p) in session.protocol.curve().iter().enumerate() {
+        check_point(&p.eval).map_err(|why| invalid(format!("learning-curve point {i}: {why}")))?;
+    }
     let points = session.protocol.curve().len();
     if points > cfg.rounds + 1 {
         return Err(invalid(format!(
@@ -367,6 +370,32 @@ fn validate_session(session: &SessionFile, path_label: &str) -> Result<(), Store
             cfg.rounds,
             cfg.rounds + 1
         )));
+    }
+    Ok(())
+}
+
+/// Largest mean steps or cost a learning-curve point may hold (a test cap is far below).
+const MAX_CURVE_VALUE: f64 = 1e12;
+
+/// A learning-curve point's numbers: finite, from 0 to [`MAX_CURVE_VALUE`], one step count and
+/// cost per test start, no more reached than tested (NaN and infinities are refused everywhere).
+fn check_point(e: &crate::teach::Evaluation) -> Result<(), String> {
+    let ok = |v: f64| v.is_finite() && (0.0..=MAX_CURVE_VALUE).contains(&v);
+    if !ok(e.mean_steps) || !ok(e.mean_cost) || !e.costs.iter().all(|&c| ok(c)) {
+        return Err(format!(
+            "mean_steps {}, mean_cost {} and each cost must be finite numbers from 0 to {}",
+            limits::short_float(e.mean_steps),
+            limits::short_float(e.mean_cost),
+            limits::short_float(MAX_CURVE_VALUE)
+        ));
+    }
+    if e.steps.is_empty() || e.costs.len() != e.steps.len() || e.reached > e.steps.len() {
+        return Err(format!(
+            "{} steps, {} costs and {} reached do not fit one test (one step count and cost per test start, no more reached than tested)",
+            e.steps.len(),
+            e.costs.len(),
+            e.reached
+        ));
     }
     Ok(())
 }

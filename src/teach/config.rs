@@ -103,7 +103,7 @@ impl SubgoalSource {
 
 /// Settings of the protocol (the reward learning has its own, `TrainConfig`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ProtocolConfig {
     /// Full demonstrations in Step 1 (the paper: 1 or 2).
     pub initial_demos: usize,

@@ -74,6 +74,7 @@ pub fn steps_to_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<
 
 /// The machine summary of one run (`replay --json`, `experiment`'s results).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct RunSummary {
     /// The map's name.
     pub map: String,

@@ -9,6 +9,7 @@
 
 use super::protocol::{Answer, Giver, Need};
 use super::teacher::{AutoExpert, Teacher};
+use crate::world::limits::short_float;
 use crate::world::{paths, Mdp, StateId, Target, Trajectory, World, N_ACTIONS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -53,8 +54,8 @@ impl TeacherKind {
     pub fn name(&self) -> String {
         match self {
             TeacherKind::Expert => "expert".into(),
-            TeacherKind::Noisy { eps } => format!("noisy:{eps}"),
-            TeacherKind::Boltzmann { beta } => format!("boltzmann:{beta}"),
+            TeacherKind::Noisy { eps } => format!("noisy:{}", short_float(*eps)),
+            TeacherKind::Boltzmann { beta } => format!("boltzmann:{}", short_float(*beta)),
         }
     }
 
@@ -74,6 +75,8 @@ impl TeacherKind {
             Some(("noisy", v)) => {
                 let eps = number(v)?;
                 if (0.0..=1.0).contains(&eps) {
+                    // `-0` is `0`: one teacher, one name.
+                    let eps = if eps == 0.0 { 0.0 } else { eps };
                     Ok(TeacherKind::Noisy { eps })
                 } else {
                     Err(fail(" (EPS must be from 0 to 1)"))
