@@ -877,3 +877,51 @@ fn a_shard_refuses_a_pipe_map_and_a_path_that_is_not_utf8_up_front() {
         "{err}"
     );
 }
+
+/// L6: `merge --out` and `experiment --out` onto a folder that holds results refuse before
+/// anything runs or is written, so another experiment's results and figures are not mixed in.
+#[test]
+fn an_out_folder_with_results_is_not_overwritten() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new("maps/grid12.ron");
+    let sh = dir.path().join("sh");
+    shard(map, &SMALL, "0/1", &sh);
+    let res = dir.path().join("res");
+    std::fs::create_dir(&res).unwrap();
+    std::fs::write(res.join("terrain16.svg"), "<svg/>").unwrap();
+    let merge = || {
+        hiirl()
+            .args(["experiment", "merge"])
+            .arg(&sh)
+            .arg("--out")
+            .arg(&res)
+            .output()
+            .unwrap()
+    };
+    let out = merge();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("already holds results (terrain16.svg)"),
+        "{err}"
+    );
+    assert!(!res.join("results.json").exists());
+    std::fs::remove_file(res.join("terrain16.svg")).unwrap();
+    support::assert_ok(&merge());
+    let before = std::fs::read(res.join("results.json")).unwrap();
+    let again = merge();
+    assert!(!again.status.success());
+    let run = hiirl()
+        .args(["experiment", "--maps", "maps/grid12.ron"])
+        .args(SMALL)
+        .arg("--out")
+        .arg(&res)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        !run.status.success() && err.contains("already holds results (grid12.png and 3 more)"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(res.join("results.json")).unwrap(), before);
+}

@@ -128,6 +128,9 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         None => jobs,
     };
     let out = &args.out;
+    if args.shard.is_none() {
+        fresh(out)?;
+    }
     writable(out)?;
     let bar = progress(jobs.len() as u64, "runs");
     let started = std::time::Instant::now();
@@ -298,6 +301,34 @@ fn shard_map_path(p: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Refuse an output folder that already holds an experiment's results (results.json,
+/// summary.md, figures), before any run: writing over them would mix another experiment's
+/// stale figures with these results.
+pub(super) fn fresh(out: &Path) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return Ok(());
+    };
+    let old: Vec<String> = entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| {
+            n == "results.json" || n == "summary.md" || n.ends_with(".svg") || n.ends_with(".png")
+        })
+        .collect();
+    if let Some(first) = old.iter().min() {
+        anyhow::bail!(
+            "the output folder {} already holds results ({first}{}); give a new --out, or remove them first",
+            out.display(),
+            if old.len() > 1 {
+                format!(" and {} more", old.len() - 1)
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}
+
 /// Create `out` and fail now, not after hours of runs, if nothing can be written there.
 pub(super) fn writable(out: &Path) -> Result<()> {
     std::fs::create_dir_all(out)
@@ -309,7 +340,7 @@ pub(super) fn writable(out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Write `text` to `path`, naming the file on failure.
+/// Write `text` to `path` atomically (a temporary file, then a rename).
 fn write(path: &Path, text: String) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    Ok(hiirl::store::write_atomic(path, text.as_bytes())?)
 }

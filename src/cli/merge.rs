@@ -1,7 +1,7 @@
 //! `hiirl experiment merge`: the shard files of a `--shard K/N` experiment into the
 //! results.json, figures and summary.md of the unsharded run (checks in `hiirl::teach::shard`).
 
-use super::experiment::{writable, write_results, Report};
+use super::experiment::{fresh, writable, write_results, Report};
 use anyhow::Result;
 use clap::Args;
 use hiirl::teach::driver::RunSummary;
@@ -25,6 +25,7 @@ pub struct MergeArgs {
 /// Read and check every shard, then write the results as an unsharded run would.
 pub fn run(args: MergeArgs) -> Result<()> {
     let merged = merge(read_shards(&args.shards)?)?;
+    fresh(&args.out)?;
     writable(&args.out)?;
     let id = &merged.identity;
     let command = id.command(&args.out);
