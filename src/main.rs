@@ -99,6 +99,10 @@ fn main() -> ExitCode {
     #[cfg(not(feature = "system-alloc"))]
     keep_freed_memory();
     let cli = Cli::parse();
+    if let Err(e) = hiirl::threads::check_env() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     // Before any other thread exists: candle's pools read these once.
     let threads = threads_for(&cli.command);
     hiirl::threads::set_process_threads(threads);
@@ -112,11 +116,25 @@ fn main() -> ExitCode {
                 eprintln!("error: {map_err}");
                 ExitCode::from(EXIT_BAD_MAP)
             } else {
-                eprintln!("error: {err:#}");
+                eprintln!("error: {}", error_text(&err));
                 ExitCode::FAILURE
             }
         }
     }
+}
+
+/// The error and its causes, each said once: a message that already holds its cause's text
+/// (an error type that writes `{source}` into its own line) does not repeat it.
+fn error_text(err: &anyhow::Error) -> String {
+    let mut text = err.to_string();
+    for cause in err.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
 }
 
 #[cfg(all(test, not(feature = "system-alloc")))]

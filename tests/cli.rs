@@ -571,3 +571,194 @@ fn bench_names_the_cpu_and_the_build_in_text_and_json() {
         "{doc}"
     );
 }
+
+/// M6: `--load` and `--session` go on with the saved run's settings, so a run flag beside them
+/// is refused by name rather than silently dropped.
+#[test]
+fn load_and_session_refuse_run_flags_instead_of_dropping_them() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .args(args)
+            .arg("--map")
+            .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"))
+            .current_dir(dir.path())
+            .output()
+            .expect("run hiirl")
+    };
+    let made = run(&[
+        "replay", "--net", "tabular", "--rounds", "1", "--iters", "2", "--save", "s",
+    ]);
+    support::assert_ok(&made);
+    for flag in [
+        &["--iters", "500"][..],
+        &["--teacher", "boltzmann:3"],
+        &["--method", "maxent"],
+        &["--net", "tabular"],
+        &["--lr", "0.1"],
+        &["--subgoals", "random"],
+        &["--solver", "reference"],
+        &["--seed", "4"],
+    ] {
+        for how in ["--load", "--session"] {
+            let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+                .args(["replay", how, "saves/s.ron", "--rounds", "1"])
+                .args(flag)
+                .current_dir(dir.path())
+                .output()
+                .expect("run hiirl");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{how} {flag:?}: {err}");
+            assert!(
+                err.contains(&format!("'{how} <PATH>' cannot be used with"))
+                    && err.contains(flag[0]),
+                "{how} {flag:?}: {err}"
+            );
+        }
+    }
+    // --rounds and --save still go with --load.
+    let on = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args([
+            "replay",
+            "--load",
+            "saves/s.ron",
+            "--rounds",
+            "1",
+            "--save",
+            "t",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&on);
+}
+
+/// H6: a terrain cost too small to plan on is refused at its line:col (exit 2) by replay and
+/// bench, not an empty curve with exit 0 or a panic.
+#[test]
+fn a_terrain_cost_too_small_to_plan_on_is_refused_everywhere() {
+    let map = "tests/bad_maps/terrain_tiny_cost.ron";
+    for args in [
+        &[
+            "replay", "--map", map, "--net", "tabular", "--rounds", "2", "--iters", "2",
+        ][..],
+        &[
+            "replay", "--map", map, "--net", "tabular", "--rounds", "2", "--iters", "2", "--json",
+        ],
+        &["bench", "--maps", map, "--nets", "tabular", "--steps", "1"],
+        &[
+            "experiment",
+            "--maps",
+            map,
+            "--methods",
+            "hiirl",
+            "--net",
+            "tabular",
+            "--seeds",
+            "1",
+            "--out",
+            "/nonexistent/never",
+        ],
+    ] {
+        let out = hiirl(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(":16:46: terrain class 1 (\"water\"): cost = 1e-300 is out of range"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            !stdout.contains("test steps") && !stdout.contains("round"),
+            "{args:?}: {stdout}"
+        );
+    }
+}
+
+/// L2: an error's cause is said once.
+#[test]
+fn an_error_says_its_cause_once() {
+    for args in [
+        &[
+            "experiment",
+            "merge",
+            "no-such-shards",
+            "--out",
+            "/nonexistent/never",
+        ][..],
+        &["replay", "--load", "no-such-save.ron"],
+    ] {
+        let out = hiirl(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success());
+        assert_eq!(
+            err.matches("No such file or directory").count(),
+            1,
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// M5: HIIRL_THREADS out of range or not a number is refused, naming the allowed range, not
+/// silently replaced (5000 threads took 21 s and 840 MB on two cores).
+#[test]
+fn a_bad_hiirl_threads_is_refused_with_its_range() {
+    for bad in [
+        "0",
+        "-1",
+        "abc",
+        "1e3",
+        "18446744073709551616",
+        "5000",
+        "99999",
+        "",
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .args(["info", "maps/grid12.ron"])
+            .env("HIIRL_THREADS", bad)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("run hiirl");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.contains("give an integer from 1 to 1024"),
+            "{bad}: {err}"
+        );
+    }
+    let ok = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["info", "maps/grid12.ron"])
+        .env("HIIRL_THREADS", "2")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&ok);
+}
+
+/// L11, L1: `noisy:-0` is the teacher `noisy:0`, and a huge BETA prints short.
+#[test]
+fn teacher_names_are_canonical_and_short() {
+    for (flag, name) in [
+        ("noisy:-0", "noisy:0"),
+        ("boltzmann:1e300", "boltzmann:1e300"),
+    ] {
+        let out = hiirl(&[
+            "replay",
+            "--map",
+            "maps/grid12.ron",
+            "--net",
+            "tabular",
+            "--rounds",
+            "1",
+            "--iters",
+            "1",
+            "--teacher",
+            flag,
+            "--json",
+        ]);
+        support::assert_ok(&out);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        assert_eq!(v["teacher"], name, "{flag}");
+    }
+}

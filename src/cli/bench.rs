@@ -19,7 +19,7 @@ use std::path::PathBuf;
 /// Most training steps `bench` times per map and net.
 const BENCH_STEPS_MAX: usize = 100_000;
 /// Most threads `bench --threads` takes.
-const THREADS_MAX: usize = 1024;
+const THREADS_MAX: usize = hiirl::threads::THREADS_MAX;
 
 /// Measure the speed of the tabular passes and of full training steps (run it with --release).
 #[derive(Debug, Args)]
@@ -104,7 +104,10 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
                 found.extend(bench_map_fcn_forms(&world, args.steps)?);
             }
         }
-        found.push(bench_suggest(&world, std::time::Duration::from_millis(300)));
+        found.push(bench_suggest(
+            &world,
+            std::time::Duration::from_millis(300),
+        )?);
         for (w, h) in [(120u16, 45u16), (200, 60)] {
             let t = hiirl::tui::bench_render(&world, w, h);
             found.push(BenchLine::new(

@@ -2,7 +2,7 @@
 //! scheduler is `hiirl::teach::experiment`), then results.json, one figure per map and summary.md;
 //! or one slice of the runs (`--shard K/N`, `hiirl::teach::shard`) into a shard file.
 
-use super::args::{progress, ranged, teacher_flag, Variants, ALL_MAPS};
+use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hiirl::cpu::MadeOn;
@@ -11,16 +11,13 @@ use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
-use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::shard::{load_map, Identity, ShardFile, ShardRun, Slice};
-use hiirl::teach::shard::{SHARD_FORMAT, SHARD_VERSION};
+use hiirl::teach::shard::{LIST_MAX, RUNS_MAX, SEEDS_MAX, SHARD_FORMAT, SHARD_VERSION};
 use hiirl::teach::Method;
-use hiirl::world::{limits, World};
+use hiirl::world::World;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// Most seeds an experiment runs per map and method.
-const SEEDS_MAX: usize = 1000;
 /// Most parallel runs of an experiment.
 const JOBS_MAX: usize = 64;
 
@@ -44,16 +41,11 @@ pub struct ExperimentArgs {
     #[arg(long, default_value = "expert", value_parser = teacher_flag)]
     teacher: TeacherKind,
     /// Seeds 1..=N.
-    #[arg(long, default_value_t = 5, value_parser = ranged::<u64>(1, SEEDS_MAX))]
+    #[arg(long, default_value_t = 5, value_parser = ranged::<u64>(1, SEEDS_MAX as usize))]
     seeds: u64,
-    /// Interaction rounds per run (default: the protocol's).
-    #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
-    rounds: Option<usize>,
-    /// Training iterations per round.
-    #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
-    iters: Option<usize>,
+    /// The flags over the maps' settings.
     #[command(flatten)]
-    variants: Variants,
+    over: Overrides,
     /// Runs in parallel (default: one per core); each run's candle kernels get cores/jobs
     /// threads.
     #[arg(long, value_parser = ranged::<usize>(1, JOBS_MAX))]
@@ -87,6 +79,14 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     if let Some(ExperimentCommand::Merge(m)) = args.command {
         return super::merge::run(m);
     }
+    if args.maps.len() > LIST_MAX || args.methods.len() > LIST_MAX {
+        anyhow::bail!("an experiment names at most {LIST_MAX} maps and {LIST_MAX} methods");
+    }
+    if args.shard.is_some() {
+        for p in &args.maps {
+            shard_map_path(p)?;
+        }
+    }
     let (worlds, maps): (Vec<_>, Vec<_>) = args
         .maps
         .iter()
@@ -94,14 +94,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?
         .into_iter()
         .unzip();
-    let over = Overrides {
-        rounds: args.rounds,
-        iters: args.iters,
-        attempt_starts: args.variants.attempt_starts,
-        subgoals: args.variants.subgoals,
-        solver: args.variants.solver,
-        ..Overrides::default()
-    };
+    let over = args.over;
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?
         .into_iter()
         .map(|j| Job {
@@ -109,6 +102,12 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             ..j
         })
         .collect();
+    if jobs.len() > RUNS_MAX {
+        anyhow::bail!(
+            "{} runs is more than one experiment may hold ({RUNS_MAX}); split it into several",
+            jobs.len()
+        );
+    }
     let identity = Identity {
         hiirl: env!("CARGO_PKG_VERSION").to_string(),
         maps,
@@ -130,6 +129,9 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         None => jobs,
     };
     let out = &args.out;
+    if args.shard.is_none() {
+        fresh(out)?;
+    }
     writable(out)?;
     let bar = progress(jobs.len() as u64, "runs");
     let started = std::time::Instant::now();
@@ -146,7 +148,11 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         bar.inc(1);
     });
     bar.finish_and_clear();
-    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    // Lossy: an argument that is not UTF-8 (a path) must not lose the finished runs.
+    let command = std::env::args_os()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(" ");
     let total = started.elapsed().as_secs_f64();
     if let (Some(slice), Some(indices)) = (args.shard, indices) {
         let shard = ShardFile {
@@ -168,7 +174,9 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
                 .collect(),
             failed: finished.failed.clone(),
             made_on: Some(MadeOn::here()),
-        };
+            checksum: String::new(),
+        }
+        .seal();
         let path = out.join(slice.file_name());
         hiirl::store::write_atomic(&path, serde_json::to_string_pretty(&shard)?.as_bytes())?;
         println!(
@@ -290,6 +298,54 @@ pub(super) fn made_on_line(made_on: &[MadeOn]) -> String {
     format!("Made on: {}.\n", each.join("; "))
 }
 
+/// Refuse, before any run, a map path a merge could not read again: a shard records its maps
+/// by path (as text) for the merge to check them, so a pipe or a path that is not UTF-8 would
+/// give a shard that can never be merged.
+fn shard_map_path(p: &Path) -> Result<()> {
+    if p.to_str().is_none() {
+        anyhow::bail!(
+            "{}: a shard records its maps' paths as text, and this one is not UTF-8; rename the file",
+            p.display()
+        );
+    }
+    let meta = std::fs::metadata(p).with_context(|| format!("cannot read {}", p.display()))?;
+    if !meta.is_file() {
+        anyhow::bail!(
+            "{}: not a regular file (a pipe?); a shard's merge reads its maps again by path, so give the map file itself",
+            p.display()
+        );
+    }
+    Ok(())
+}
+
+/// Refuse an output folder that already holds an experiment's results (results.json,
+/// summary.md, figures), before any run: writing over them would mix another experiment's
+/// stale figures with these results.
+pub(super) fn fresh(out: &Path) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return Ok(());
+    };
+    let old: Vec<String> = entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| {
+            n == "results.json" || n == "summary.md" || n.ends_with(".svg") || n.ends_with(".png")
+        })
+        .collect();
+    if let Some(first) = old.iter().min() {
+        anyhow::bail!(
+            "the output folder {} already holds results ({first}{}); give a new --out, or remove them first",
+            out.display(),
+            if old.len() > 1 {
+                format!(" and {} more", old.len() - 1)
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}
+
 /// Create `out` and fail now, not after hours of runs, if nothing can be written there.
 pub(super) fn writable(out: &Path) -> Result<()> {
     std::fs::create_dir_all(out)
@@ -301,7 +357,7 @@ pub(super) fn writable(out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Write `text` to `path`, naming the file on failure.
+/// Write `text` to `path` atomically (a temporary file, then a rename).
 fn write(path: &Path, text: String) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    Ok(hiirl::store::write_atomic(path, text.as_bytes())?)
 }

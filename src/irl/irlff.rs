@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 /// Hyper-parameters of reward learning (the paper gives none; defaults chosen by measurement,
 /// see README "Reward nets").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
     /// Reward net architecture.
     pub net: NetKind,
@@ -172,6 +172,9 @@ pub enum TrainError {
     /// There is nothing to learn from.
     #[error("no demonstrations to learn from")]
     NoDemonstrations,
+    /// The automated expert has no path to learn from (a map it cannot plan on).
+    #[error("{0}")]
+    NoPath(String),
 }
 
 impl From<candle_core::Error> for TrainError {
