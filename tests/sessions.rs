@@ -1210,3 +1210,20 @@ fn a_save_with_nan_or_absurd_curve_numbers_or_an_unknown_setting_is_refused() {
         assert!(err.to_string().contains(want), "{want}: {err}");
     }
 }
+
+/// M3: a lock file that is there but cannot be opened refuses the load instead of going on
+/// unlocked (two processes could then share the session).
+#[test]
+fn a_lock_file_that_cannot_be_opened_refuses_the_session() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let lock = dir.path().join("s.ron.lock");
+    let _ = std::fs::remove_file(&lock);
+    std::os::unix::fs::symlink("no-such-folder/x.lock", &lock).unwrap();
+    let err = store::load(&path).err().map(|e| e.to_string());
+    let err = err.expect("the load went on unlocked");
+    assert!(err.contains("s.ron.lock cannot be opened"), "{err}");
+    // A folder where no lock file can be made at all still loads (read-only saves).
+    std::fs::remove_file(&lock).unwrap();
+    assert!(store::load(&path).is_ok());
+}

@@ -26,7 +26,8 @@ pub fn lock_path(session: &Path) -> PathBuf {
 impl SessionLock {
     /// Lock the session at `session`. `Ok(None)` when no lock file can be made there (a
     /// read-only or missing folder: nothing can be saved there either); a session another
-    /// process holds is [`StoreError::Busy`].
+    /// process holds is [`StoreError::Busy`], and a lock file that exists but cannot be opened
+    /// is [`StoreError::Invalid`].
     pub fn acquire(session: &Path) -> Result<Option<SessionLock>, StoreError> {
         let lpath = lock_path(session);
         let file = match OpenOptions::new()
@@ -38,6 +39,19 @@ impl SessionLock {
             .or_else(|_| File::open(&lpath))
         {
             Ok(f) => f,
+            // A lock file that is there but cannot be opened may be another process's hold:
+            // going on unlocked could let two processes share the session.
+            Err(e) if fs::symlink_metadata(&lpath).is_ok() => {
+                return Err(StoreError::Invalid {
+                    path: session.display().to_string(),
+                    msg: format!(
+                        "its lock file {} cannot be opened ({e}), so it cannot be held against other hiirl processes; fix the lock file's permissions or remove it",
+                        lpath.display()
+                    ),
+                })
+            }
+            // No lock file and none can be made (a read-only folder): nothing can be saved
+            // there either.
             Err(_) => return Ok(None),
         };
         // A few short retries: between fork and exec a child process of this one (a test
