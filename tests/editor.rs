@@ -1206,3 +1206,23 @@ fn a_symlink_loop_is_refused_and_orphaned_temporary_files_are_swept() {
     assert!(!orphan.exists(), "the orphan is still there");
     assert!(!mine.exists());
 }
+
+/// L7: `S` on the goal and `G` on the start are refused with a sentence; neither marker is lost.
+#[test]
+fn start_and_goal_do_not_overwrite_each_other() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("sg.ron");
+    let mut ed = Editor::open(&path, (4, 3)).expect("new");
+    let find = |ed: &Editor, m: char| {
+        (0..3).flat_map(|r| (0..4).map(move |c| (r, c))).find(|&(r, c)| ed.doc().cell(r, c) == Some(m))
+    };
+    let (start, goal) = (find(&ed, 'S').expect("start"), find(&ed, 'G').expect("goal"));
+    // The cursor starts at (0, 0); walk to the goal and press S.
+    let mut keys = vec![Event::Resize(120, 40)];
+    keys.extend(std::iter::repeat_n(ch('j'), goal.0));
+    keys.extend(std::iter::repeat_n(ch('l'), goal.1));
+    keys.push(ch('S'));
+    send(&mut ed, keys);
+    assert!(ed.message().contains("the start cannot go on it"), "{}", ed.message());
+    assert_eq!((find(&ed, 'S'), find(&ed, 'G')), (Some(start), Some(goal)));
+}

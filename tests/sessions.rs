@@ -1227,3 +1227,22 @@ fn a_lock_file_that_cannot_be_opened_refuses_the_session() {
     std::fs::remove_file(&lock).unwrap();
     assert!(store::load(&path).is_ok());
 }
+
+/// M10: a theta_f of the wrong length and one holding NaN are told apart (the message was
+/// "32 finite values, but the net's FC1 has 32").
+#[test]
+fn theta_f_errors_say_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let at = text.find("theta_f: [").unwrap() + "theta_f: [".len();
+    let added = format!("{} NaN,{}", &text[..at], &text[at..]);
+    std::fs::write(&path, &added).unwrap();
+    let err = store::load(&path).err().map(|e| e.to_string()).expect("refused");
+    assert!(err.contains("values, but the net's FC1 has") && !err.contains("finite values"), "{err}");
+    let end = at + text[at..].find(',').unwrap();
+    let replaced = format!("{} NaN{}", &text[..at], &text[end..]);
+    std::fs::write(&path, &replaced).unwrap();
+    let err = store::load(&path).err().map(|e| e.to_string()).expect("refused");
+    assert!(err.contains("the saved theta_f's value 0 is NaN"), "{err}");
+}

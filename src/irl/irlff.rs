@@ -271,13 +271,17 @@ impl Trainer {
 
     /// Restore a saved state (after loading the weights) and recompute the reward.
     pub fn restore_state(&mut self, state: TrainerState) -> Result<(), String> {
-        if state.theta_f.len() != self.net.fc1_width()
-            || state.theta_f.iter().any(|x| !x.is_finite())
-        {
+        if state.theta_f.len() != self.net.fc1_width() {
             return Err(format!(
-                "the saved theta_f has {} finite values, but the net's FC1 has {}",
-                state.theta_f.iter().filter(|x| x.is_finite()).count(),
+                "the saved theta_f has {} values, but the net's FC1 has {}",
+                state.theta_f.len(),
                 self.net.fc1_width()
+            ));
+        }
+        if let Some(i) = state.theta_f.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "the saved theta_f's value {i} is {} (NaN and infinities are refused)",
+                state.theta_f[i]
             ));
         }
         self.planner.set_warm_start(state.planner)?;

@@ -645,8 +645,14 @@ impl Editor {
                     (GOAL, "goal")
                 };
                 let (r, c) = self.cell;
+                let other = if which == START { GOAL } else { START };
                 if self.doc.cell(r, c) == Some(which) {
                     self.message = format!("The {what} is already here.");
+                } else if self.doc.cell(r, c) == Some(other) {
+                    let there = if other == START { "start" } else { "goal" };
+                    self.message = format!(
+                        "The {there} is here: the {what} cannot go on it (move the {there} first)."
+                    );
                 } else if self.doc.place_marker(which, r, c) {
                     self.changed();
                     self.message = format!("The {what} is at Cell({r}, {c}).");
