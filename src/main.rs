@@ -59,6 +59,7 @@ enum Command {
     Sessions(cli::sessions::SessionsArgs),
     Experiment(cli::experiment::ExperimentArgs),
     Bench(cli::bench::BenchArgs),
+    Generate(cli::generate::GenerateArgs),
 }
 
 /// Run the command; the exit code is other than success only when a signal ended a session.
@@ -72,6 +73,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Sessions(a) => done(cli::sessions::run(a)),
         Command::Experiment(a) => done(cli::experiment::run(a)),
         Command::Bench(a) => done(cli::bench::run(a)),
+        Command::Generate(a) => cli::generate::run(a),
     }
 }
 

@@ -537,6 +537,6 @@ fn replay_records_the_subgoal_source_only_when_given() {
     assert!(wr.get("subgoals").is_none(), "{wr}");
     refused(
         &["replay", "--subgoals", "mine"],
-        "possible values: map, random, suggested, suggested-start, suggested-changes",
+        "unknown star source `mine`: use map, random, suggested, suggested-start, suggested-changes, every:K (K >= 1) or jitter:R (R >= 1)",
     );
 }

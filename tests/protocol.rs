@@ -4,8 +4,10 @@ use crate::support;
 use hiirl::irl::SoftPlan;
 use hiirl::teach::driver::Run;
 use hiirl::teach::protocol::AnswerError;
-use hiirl::teach::{Answer, AutoExpert, Giver, Method, Need, Protocol, ProtocolConfig, Teacher};
-use hiirl::world::{paths, World, N_ACTIONS};
+use hiirl::teach::{
+    Answer, AutoExpert, Giver, Method, Need, Protocol, ProtocolConfig, ProtocolVariant, Teacher,
+};
+use hiirl::world::{paths, Geometry, World, N_ACTIONS};
 use std::path::Path;
 
 fn world(name: &str) -> World {
@@ -56,9 +58,11 @@ fn answer_until_train(world: &World, p: &mut Protocol) {
     }
 }
 
+/// Algorithm 1 as the paper writes it (`--protocol paper`): what these tests pin.
 fn cfg(rounds: usize) -> ProtocolConfig {
     ProtocolConfig {
         rounds,
+        protocol: ProtocolVariant::Paper,
         ..ProtocolConfig::default()
     }
 }
@@ -705,4 +709,143 @@ fn an_agent_passing_beside_a_subgoal_reaches_it_within_the_maps_tolerance() {
             assert!(attempts.iter().all(|(_, ok)| *ok));
         }
     }
+}
+
+/// `grid12` with one star off every near-optimal route from the start: the state that the
+/// longest detour passes through.
+fn grid12_with_an_off_route_star() -> World {
+    let mut w = world("grid12.ron");
+    let mdp = &w.mdp;
+    let preds = paths::Predecessors::new(mdp);
+    let to_goal = paths::distances_to(mdp, &preds, &mdp.goals);
+    let from = paths::distances_from(mdp, mdp.start);
+    let far = (0..mdp.n_states as u32)
+        .max_by_key(|&s| from[s as usize] + to_goal[s as usize])
+        .unwrap();
+    assert!(from[far as usize] + to_goal[far as usize] > to_goal[mdp.start as usize] + 4);
+    w.subgoals = vec![far];
+    w
+}
+
+fn with(variant: ProtocolVariant) -> ProtocolConfig {
+    ProtocolConfig {
+        protocol: variant,
+        ..cfg(3)
+    }
+}
+
+#[test]
+fn an_off_route_star_asks_under_the_paper_but_not_in_a_per_start_chain() {
+    let w = grid12_with_an_off_route_star();
+    for (variant, asks) in [
+        (ProtocolVariant::Paper, true),
+        (ProtocolVariant::PerStart, false),
+        (ProtocolVariant::WholeFirst, false),
+        (ProtocolVariant::Robust, false),
+    ] {
+        let mut p = Protocol::new(&w, Method::HiIrl, with(variant), 1);
+        answer_until_train(&w, &mut p);
+        p.answer(&w, Answer::Trained(expert_plan(&w))).unwrap();
+        assert_eq!(
+            matches!(p.need(), Need::PartialDemo(_)),
+            asks,
+            "{variant:?}: {:?}",
+            p.last_attempts()
+        );
+        assert!(p.last_attempts().last().unwrap().1 || asks);
+    }
+    // The per-start chain tries only the goal; the paper's the star first.
+    let mut p = Protocol::new(&w, Method::HiIrl, with(ProtocolVariant::PerStart), 1);
+    answer_until_train(&w, &mut p);
+    p.answer(&w, Answer::Trained(expert_plan(&w))).unwrap();
+    assert_eq!(p.last_targets(), &[None]);
+}
+
+#[test]
+fn whole_task_first_asks_once_at_the_first_failed_subtask() {
+    let w = world("grid12.ron");
+    let mut p = Protocol::new(&w, Method::HiIrl, with(ProtocolVariant::Fitted), 1);
+    answer_until_train(&w, &mut p);
+    p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
+    // The paper asks for every piece; the whole task first asks for the first piece only.
+    let Need::PartialDemo(r) = p.need() else {
+        panic!("a stuck agent struggles")
+    };
+    assert_eq!((r.from, r.to), (w.mdp.start, Some(w.subgoals[0])));
+    assert_eq!(p.failures().len(), 1);
+    let a = AutoExpert.answer(&w, &p.need()).unwrap();
+    p.answer(&w, a).unwrap();
+    assert_eq!(p.need(), Need::Train, "one request only");
+    // An agent that reaches the goal within the whole-task budget is no struggle at all.
+    let mut q = Protocol::new(&w, Method::HiIrl, with(ProtocolVariant::WholeFirst), 1);
+    answer_until_train(&w, &mut q);
+    q.answer(&w, Answer::Trained(expert_plan(&w))).unwrap();
+    assert_eq!(q.last_attempts().len(), 1);
+    assert_eq!(q.last_targets(), &[None]);
+    assert!(q.failures().is_empty());
+}
+
+#[test]
+fn a_save_without_a_protocol_is_the_papers_and_new_runs_are_robust() {
+    assert_eq!(ProtocolConfig::default().protocol, ProtocolVariant::Robust);
+    let paper = ProtocolConfig {
+        protocol: ProtocolVariant::Paper,
+        ..ProtocolConfig::default()
+    };
+    let text = ron::to_string(&paper).unwrap();
+    assert!(!text.contains("protocol"), "{text}");
+    let back: ProtocolConfig = ron::from_str(&text).unwrap();
+    assert_eq!(back.protocol, ProtocolVariant::Paper);
+    let robust = ron::to_string(&ProtocolConfig::default()).unwrap();
+    assert!(robust.contains("protocol:Robust"), "{robust}");
+    let ps = ron::to_string(&with(ProtocolVariant::PerStart)).unwrap();
+    assert_eq!(
+        ron::from_str::<ProtocolConfig>(&ps).unwrap().protocol,
+        ProtocolVariant::PerStart
+    );
+    let back: ProtocolConfig = ron::from_str(&robust).unwrap();
+    assert_eq!(back.protocol, ProtocolVariant::Robust);
+}
+
+#[test]
+fn simulated_imperfect_stars_come_from_the_first_demonstration() {
+    use hiirl::teach::SubgoalSource;
+    let w = world("grid16.ron");
+    let run = |source, seed| {
+        let c = ProtocolConfig {
+            subgoals: source,
+            ..cfg(2)
+        };
+        let mut p = Protocol::new(&w, Method::HiIrl, c, seed);
+        answer_until_train(&w, &mut p);
+        p
+    };
+    let p = run(SubgoalSource::Every(6), 1);
+    let demo = &p.demos()[0].traj.states;
+    let want: Vec<u32> = (1..demo.len() - 1)
+        .filter(|i| i % 6 == 0)
+        .map(|i| demo[i])
+        .collect();
+    assert!(!want.is_empty());
+    assert_eq!(p.subgoals(), &want[..]);
+    let j = run(SubgoalSource::Jitter(2), 1);
+    assert_eq!(j.subgoals(), run(SubgoalSource::Jitter(2), 1).subgoals());
+    let Geometry::Grid(g) = &w.layout else {
+        panic!()
+    };
+    assert_eq!(j.subgoals().len(), w.subgoals.len());
+    for (&s, &star) in j.subgoals().iter().zip(&w.subgoals) {
+        assert!(
+            !demo.contains(&s),
+            "a jittered star is off the demonstration"
+        );
+        let ((r, c), (sr, sc)) = (g.cell_of(s), g.cell_of(star));
+        assert!(r.abs_diff(sr) + c.abs_diff(sc) <= 2);
+    }
+    assert_eq!(
+        SubgoalSource::parse("every:6").unwrap(),
+        SubgoalSource::Every(6)
+    );
+    assert_eq!(SubgoalSource::Jitter(3).name(), "jitter:3");
+    assert!(SubgoalSource::parse("every:0").is_err());
 }

@@ -1,6 +1,15 @@
 //! The teaching TUI without a terminal: screens on ratatui's TestBackend (insta snapshots and
 //! cell colour asserts), the scripted grid12 session through `App::update`, and the worker.
 
+/// The TUI on Algorithm 1 as written (`--protocol paper`), whose requests these tests pin.
+fn paper_app(world: Arc<World>, method: Method, seed: u64, auto: bool) -> App {
+    let cfg = hiirl::teach::ProtocolConfig {
+        protocol: hiirl::teach::ProtocolVariant::Paper,
+        ..hiirl::teach::ProtocolConfig::for_world(&world)
+    };
+    App::with_config(world, method, cfg, seed, auto)
+}
+
 use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};
 use hiirl::teach::{Giver, Method, Need};
 use hiirl::tui::app::keys::KEYS;
@@ -20,7 +29,7 @@ use std::time::Duration;
 
 /// A new grid12 (or other) App at 100 x 30 with the given method.
 fn app_on(name: &str, method: Method, w: u16, h: u16) -> App {
-    let mut app = App::new(world(name), method, 1, false);
+    let mut app = paper_app(world(name), method, 1, false);
     let _ = app.update(Event::Resize(w, h));
     app
 }
@@ -578,7 +587,7 @@ fn watch_mode_answers_by_itself() {
 
 fn watch_to_the_end(method: Method) {
     let w = world("grid12");
-    let mut app = App::new(Arc::clone(&w), method, 1, true);
+    let mut app = paper_app(Arc::clone(&w), method, 1, true);
     let _ = app.update(Event::Resize(100, 30));
     let mut trains = 0;
     for _ in 0..400 {
@@ -685,6 +694,7 @@ fn worker_trains_a_round() {
         round: 0,
         demos: vec![demo],
         failures: Vec::new(),
+        steady: false,
     });
     let mut progress = 0;
     loop {
@@ -705,6 +715,7 @@ fn worker_trains_a_round() {
         round: 1,
         demos: Vec::new(),
         failures: Vec::new(),
+        steady: false,
     });
     match rx.recv_timeout(Duration::from_secs(60)).expect("a report") {
         Event::Worker(WorkerMsg::Failed(why)) => assert!(why.contains("no demonstrations")),
@@ -735,6 +746,7 @@ fn worker_panic_is_reported_not_fatal() {
         round: 0,
         demos: Vec::new(),
         failures: Vec::new(),
+        steady: false,
     };
     worker.train(job.clone());
     worker.train(job);
@@ -935,7 +947,7 @@ fn teach_load_trains_the_next_round() {
     // As the TUI makes it: a watch-mode session autosaved by its worker after round 0.
     let made = dir.path().join("tui.ron");
     let (tx, rx) = channel();
-    let mut app = App::new(Arc::clone(&w), Method::HiIrl, 3, true);
+    let mut app = paper_app(Arc::clone(&w), Method::HiIrl, 3, true);
     let worker = Worker::spawn(Arc::clone(&w), tcfg, 3, tx, Event::Worker).expect("spawn");
     let save = hiirl::tui::worker::SaveJob {
         path: made.clone(),
@@ -1059,7 +1071,7 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
     let tcfg = hiirl::irl::irlff::TrainConfig::for_world_net(&w, hiirl::irl::net::NetKind::Tabular);
     let map = hiirl::store::MapSource::read(Path::new("maps/terrain16.ron")).expect("map");
     let dir = tempfile::tempdir().expect("a temp dir");
-    let mut app = App::new(Arc::clone(&w), Method::HiIrl, 0, false);
+    let mut app = paper_app(Arc::clone(&w), Method::HiIrl, 0, false);
     let _ = app.update(Event::Resize(100, 30));
     let (tx, rx) = channel();
     let worker = Worker::spawn(Arc::clone(&w), tcfg, 0, tx, Event::Worker).expect("spawn");

@@ -2,6 +2,15 @@
 //! scaled to fit, the mouse following the scale, the chart, the counters, the test rollouts,
 //! the finish offer, the summary and click-to-drive on the parking lot.
 
+/// The TUI on Algorithm 1 as written (`--protocol paper`), whose requests these tests pin.
+fn paper_app(world: Arc<World>, method: Method, seed: u64, auto: bool) -> App {
+    let cfg = hiirl::teach::ProtocolConfig {
+        protocol: hiirl::teach::ProtocolVariant::Paper,
+        ..hiirl::teach::ProtocolConfig::for_world(&world)
+    };
+    App::with_config(world, method, cfg, seed, auto)
+}
+
 use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};
 use hiirl::irl::SoftPlan;
 use hiirl::teach::{Method, Need};
@@ -20,7 +29,7 @@ use std::sync::Arc;
 const SIZES: [(u16, u16); 3] = [(80, 24), (120, 45), (200, 60)];
 
 fn app_at(name: &str, w: u16, h: u16) -> App {
-    let mut app = App::new(world(name), Method::HiIrl, 1, false);
+    let mut app = paper_app(world(name), Method::HiIrl, 1, false);
     let _ = app.update(Event::Resize(w, h));
     app
 }
@@ -229,7 +238,7 @@ fn chart_with_several_points() {
 #[test]
 fn round_counters_agree() {
     let w = world("grid12");
-    let rounds = App::new(Arc::clone(&w), Method::HiIrl, 1, false)
+    let rounds = paper_app(Arc::clone(&w), Method::HiIrl, 1, false)
         .protocol()
         .config()
         .rounds;

@@ -4,7 +4,7 @@ use clap::Args;
 use hiirl::irl::net::NetKind;
 use hiirl::irl::Solver;
 use hiirl::teach::imperfect::TeacherKind;
-use hiirl::teach::protocol::{AttemptStarts, SubgoalSource};
+use hiirl::teach::protocol::{AttemptStarts, ProtocolVariant, SubgoalSource};
 use hiirl::teach::Method;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -18,10 +18,18 @@ pub struct Variants {
     #[arg(long, value_enum)]
     pub attempt_starts: Option<AttemptStarts>,
     /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
-    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
-    /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
-    #[arg(long, value_enum)]
+    /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start`,
+    /// `suggested-changes`, or a simulated imperfect person: `every:K` (every K-th state of the
+    /// first demonstration) or `jitter:R` (each map star moved off the demonstration, within R
+    /// cells, or R px of summed corners on parking); `wr` always draws random ones, `maxent`
+    /// and `wos` use none.
+    #[arg(long, value_parser = subgoals_flag)]
     pub subgoals: Option<SubgoalSource>,
+    /// The protocol's variant: `robust` (the default: per-start chains, the whole task first,
+    /// rounds without new demonstrations keep the better reward), `fitted`, `per-start`,
+    /// `whole-first`, or `paper` (Algorithm 1 exactly as written).
+    #[arg(long, value_enum)]
+    pub protocol: Option<ProtocolVariant>,
     /// The soft value iteration's arithmetic: `fast` (the default) or `reference` (bit for bit
     /// the runs and figures made before `fast` became the default).
     #[arg(long, value_enum)]
@@ -47,6 +55,11 @@ pub struct RunArgs {
     /// with probability EPS) or boltzmann:BETA (moves weighed by exp(-BETA x cost-to-go)).
     #[arg(long, default_value = "expert", value_parser = teacher_flag)]
     pub teacher: TeacherKind,
+}
+
+/// Parse `--subgoals` with [`SubgoalSource::parse`]; its message names the allowed forms.
+pub fn subgoals_flag(s: &str) -> Result<SubgoalSource, String> {
+    SubgoalSource::parse(s).map_err(|e| e.to_string())
 }
 
 /// Parse `--teacher` with [`TeacherKind::parse`]; its message names the allowed forms.

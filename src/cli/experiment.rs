@@ -99,6 +99,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         attempt_starts: args.variants.attempt_starts,
         subgoals: args.variants.subgoals,
         solver: args.variants.solver,
+        protocol: args.variants.protocol,
         ..Overrides::default()
     };
     let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?

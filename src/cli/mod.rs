@@ -10,6 +10,7 @@ mod args;
 pub mod bench;
 pub mod edit;
 pub mod experiment;
+pub mod generate;
 pub mod info;
 pub mod merge;
 pub mod replay;

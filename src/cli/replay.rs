@@ -54,7 +54,7 @@ impl ReplayArgs {
 }
 
 /// Every flag of `replay` but the [`RunArgs`]: `--watch` takes none of them.
-const WATCH_CONFLICTS: [&str; 14] = [
+const WATCH_CONFLICTS: [&str; 15] = [
     "rounds",
     "protocol_rounds",
     "step_thr",
@@ -64,6 +64,7 @@ const WATCH_CONFLICTS: [&str; 14] = [
     "lr",
     "attempt_starts",
     "subgoals",
+    "protocol",
     "solver",
     "json",
     "save",
@@ -108,6 +109,7 @@ impl From<Tuning> for Overrides {
             attempt_starts: t.variants.attempt_starts,
             subgoals: t.variants.subgoals,
             solver: t.variants.solver,
+            protocol: t.variants.protocol,
         }
     }
 }

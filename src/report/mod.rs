@@ -280,7 +280,69 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
             ));
         }
         out.push('\n');
+        if rs.iter().any(|r| r.final_cost_ratio > 0.0) {
+            out.push_str(&honest_table(&rs));
+        }
     }
+    out
+}
+
+/// The demonstration budgets (multiples of the first demonstration's length) at which
+/// [`honest_table`] reports the test cost.
+pub const BUDGETS: [f64; 3] = [2.0, 3.0, 5.0];
+
+/// The whole curve, per method (issue 22): demonstration steps to the *stable* oracle (from
+/// which every later point stays within 5%), the final cost ratio, and the cost ratio at
+/// [`BUDGETS`]; medians over seeds. Only for results that carry the final ratio.
+fn honest_table(rs: &[&RunSummary]) -> String {
+    let mut out = String::from("Whole curves: demonstration steps to the stable oracle (the first point after which every point stays within 5%), the final test cost over the oracle's, and the test cost over the oracle's at demonstration budgets of 2x, 3x and 5x the first demonstration (the last round within the budget); medians over seeds.\n\n| method | stars | protocol | steps to stable oracle | reached | final ratio | at 2x | at 3x | at 5x | requests |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut groups: Vec<(Method, String, &'static str)> = Vec::new();
+    for r in rs {
+        let key = (r.method, r.subgoals.name(), r.protocol.name());
+        if !groups.contains(&key) {
+            groups.push(key);
+        }
+    }
+    groups.sort_by_key(|(m, _, _)| Method::ALL.iter().position(|x| x == m));
+    for (method, stars, protocol) in groups {
+        let mine: Vec<&&RunSummary> = rs
+            .iter()
+            .filter(|r| {
+                r.method == method && r.subgoals.name() == stars && r.protocol.name() == protocol
+            })
+            .collect();
+        let mut hit: Vec<f64> = mine
+            .iter()
+            .filter_map(|r| r.demo_steps_to_stable_oracle.map(|d| d as f64))
+            .collect();
+        let reached = hit.len();
+        let cell = if hit.is_empty() {
+            "never".to_string()
+        } else {
+            format!("{}", median(&mut hit))
+        };
+        let mut fin: Vec<f64> = mine.iter().map(|r| r.final_cost_ratio).collect();
+        let at = |k: f64| {
+            let mut v: Vec<f64> = mine.iter().filter_map(|r| r.ratio_at_budget(k)).collect();
+            if v.is_empty() {
+                "-".to_string()
+            } else {
+                format!("{:.2}", median(&mut v))
+            }
+        };
+        let mut req: Vec<f64> = mine.iter().map(|r| r.requests as f64).collect();
+        out.push_str(&format!(
+            "| {} | {stars} | {protocol} | {cell} | {reached}/{} | {:.2} | {} | {} | {} | {} |\n",
+            method.label(),
+            mine.len(),
+            median(&mut fin),
+            at(BUDGETS[0]),
+            at(BUDGETS[1]),
+            at(BUDGETS[2]),
+            median(&mut req)
+        ));
+    }
+    out.push('\n');
     out
 }
 
@@ -395,7 +457,17 @@ mod tests {
             };
             let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
             let runs: Vec<RunSummary> = serde_json::from_value(doc["runs"].clone()).unwrap();
-            assert_eq!(serde_json::to_value(&runs).unwrap(), doc["runs"]);
+            // Written back, they gain only the metrics added since (issue 22), at their defaults.
+            let mut back = serde_json::to_value(&runs).unwrap();
+            for r in back.as_array_mut().unwrap() {
+                let r = r.as_object_mut().unwrap();
+                assert_eq!(
+                    r.remove("demo_steps_to_stable_oracle"),
+                    Some(serde_json::Value::Null)
+                );
+                assert_eq!(r.remove("final_cost_ratio"), Some(0.0.into()));
+            }
+            assert_eq!(back, doc["runs"]);
             let command = doc["command"].as_str().unwrap();
             let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
             assert!(
@@ -423,11 +495,14 @@ mod tests {
             seed,
             teacher: Default::default(),
             subgoals: Default::default(),
+            protocol: Default::default(),
             oracle_steps: 1.0,
             curve: vec![(1, 3.0), (2, 1.0 + seed as f64)],
             oracle_cost: 1.0,
             cost_curve: vec![(1, 3.0), (2, 1.0 + seed as f64)],
             demo_steps_to_oracle: None,
+            demo_steps_to_stable_oracle: None,
+            final_cost_ratio: 0.0,
             rounds: 2,
             requests: 0,
             failures: 0,

@@ -55,10 +55,9 @@ pub enum AttemptStarts {
 }
 
 /// Where HI-IRL's subgoals come from (`--subgoals`; `wr` always draws random ones, `maxent`
-/// and `wos` use none).
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+/// and `wos` use none). Written by its [`SubgoalSource::name`] on the command line and in
+/// results.json, by its variant in saves.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum SubgoalSource {
     /// The map's stars (the person's, or the automated expert's: the map file's), as asked.
     #[default]
@@ -71,7 +70,22 @@ pub enum SubgoalSource {
     SuggestedStart,
     /// The agent's suggestion by the change-point rule (terrain changes and turns).
     SuggestedChanges,
+    /// A simulated person who stars every K-th state of the first demonstration (`every:K`).
+    Every(u32),
+    /// A simulated person who misplaces each map star: moved to a random state within R of it
+    /// (grid cells, Manhattan; on the parking lot R px of summed corner differences) that is
+    /// not on the first demonstration (`jitter:R`, drawn from the run's seed).
+    Jitter(u32),
 }
+
+/// The allowed forms of `--subgoals`, for messages and help texts.
+pub const SUBGOAL_FORMS: &str =
+    "map, random, suggested, suggested-start, suggested-changes, every:K (K >= 1) or jitter:R (R >= 1)";
+
+/// A `--subgoals` value that does not parse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown star source `{0}`: use {SUBGOAL_FORMS}")]
+pub struct SubgoalParseError(String);
 
 impl SubgoalSource {
     /// Whether this is the map's stars (the default, written nowhere so old files stay as they were).
@@ -79,15 +93,37 @@ impl SubgoalSource {
         *self == SubgoalSource::Map
     }
 
-    /// The CLI name: `map`, `random`, `suggested`, `suggested-start`, `suggested-changes`.
-    pub fn name(self) -> &'static str {
+    /// The CLI name: `map`, `random`, `suggested`, `suggested-start`, `suggested-changes`,
+    /// `every:K`, `jitter:R`; [`SubgoalSource::parse`] reads it back.
+    pub fn name(self) -> String {
         match self {
-            SubgoalSource::Map => "map",
-            SubgoalSource::Random => "random",
-            SubgoalSource::Suggested => "suggested",
-            SubgoalSource::SuggestedStart => "suggested-start",
-            SubgoalSource::SuggestedChanges => "suggested-changes",
+            SubgoalSource::Map => "map".into(),
+            SubgoalSource::Random => "random".into(),
+            SubgoalSource::Suggested => "suggested".into(),
+            SubgoalSource::SuggestedStart => "suggested-start".into(),
+            SubgoalSource::SuggestedChanges => "suggested-changes".into(),
+            SubgoalSource::Every(k) => format!("every:{k}"),
+            SubgoalSource::Jitter(r) => format!("jitter:{r}"),
         }
+    }
+
+    /// Parse a CLI name (see [`SUBGOAL_FORMS`]).
+    pub fn parse(s: &str) -> Result<Self, SubgoalParseError> {
+        let fail = || SubgoalParseError(s.to_string());
+        let count = |v: &str| v.parse::<u32>().ok().filter(|&n| n >= 1).ok_or_else(fail);
+        Ok(match s.trim().split_once(':') {
+            Some(("every", k)) => SubgoalSource::Every(count(k)?),
+            Some(("jitter", r)) => SubgoalSource::Jitter(count(r)?),
+            Some(_) => return Err(fail()),
+            None => match s.trim() {
+                "map" => SubgoalSource::Map,
+                "random" => SubgoalSource::Random,
+                "suggested" => SubgoalSource::Suggested,
+                "suggested-start" => SubgoalSource::SuggestedStart,
+                "suggested-changes" => SubgoalSource::SuggestedChanges,
+                _ => return Err(fail()),
+            },
+        })
     }
 
     /// The suggestion rule, for the suggested sources.
@@ -96,8 +132,78 @@ impl SubgoalSource {
             SubgoalSource::Suggested => Some(super::suggest::SuggestRule::Bottleneck),
             SubgoalSource::SuggestedStart => Some(super::suggest::SuggestRule::StartBottleneck),
             SubgoalSource::SuggestedChanges => Some(super::suggest::SuggestRule::Changes),
-            SubgoalSource::Map | SubgoalSource::Random => None,
+            _ => None,
         }
+    }
+}
+
+impl std::fmt::Display for SubgoalSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+/// Which form of Algorithm 1's Step 2 (what counts as a struggle) and of its rounds a run uses
+/// (`--protocol`). A save or results.json without it was made with [`ProtocolVariant::Paper`].
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
+pub enum ProtocolVariant {
+    /// Algorithm 1 as written: every star chained, in order, for every start; every subtask
+    /// judged; every round retrains (what every run before `--protocol` existed did).
+    #[default]
+    Paper,
+    /// A start's chain holds only the stars on a near-optimal route from it to the goal (cost
+    /// via the star within `cost_thr` of the best, or `step_thr` steps on a unit-cost map),
+    /// in the route's order.
+    PerStart,
+    /// The whole task first: an attempt that reaches the goal within its whole-task budget is no
+    /// struggle; a failed whole task is split at its first failed subtask (one request).
+    WholeFirst,
+    /// `per-start` and `whole-first` together.
+    Fitted,
+    /// `fitted`, and a round without new demonstrations keeps the agent at least as good on its
+    /// demonstrations: it warm-starts, and keeps the better of the two by the demonstrations'
+    /// likelihood (never by the test tasks). The default for new runs.
+    Robust,
+}
+
+impl ProtocolVariant {
+    /// Whether this is [`ProtocolVariant::Paper`] (which saves and results leave out).
+    pub fn is_paper(&self) -> bool {
+        *self == ProtocolVariant::Paper
+    }
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ProtocolVariant::Paper => "paper",
+            ProtocolVariant::PerStart => "per-start",
+            ProtocolVariant::WholeFirst => "whole-first",
+            ProtocolVariant::Fitted => "fitted",
+            ProtocolVariant::Robust => "robust",
+        }
+    }
+
+    /// Whether a start's chain keeps only the stars on its near-optimal routes.
+    pub fn per_start_chains(self) -> bool {
+        matches!(
+            self,
+            ProtocolVariant::PerStart | ProtocolVariant::Fitted | ProtocolVariant::Robust
+        )
+    }
+
+    /// Whether an attempt is judged on the whole task first.
+    pub fn whole_task_first(self) -> bool {
+        matches!(
+            self,
+            ProtocolVariant::WholeFirst | ProtocolVariant::Fitted | ProtocolVariant::Robust
+        )
+    }
+
+    /// Whether a round without new demonstrations keeps the better of the old and new reward.
+    pub fn steady_rounds(self) -> bool {
+        self == ProtocolVariant::Robust
     }
 }
 
@@ -125,6 +231,11 @@ pub struct ProtocolConfig {
     /// before it existed read and write back byte-identical).
     #[serde(skip_serializing_if = "SubgoalSource::is_map")]
     pub subgoals: SubgoalSource,
+    /// The protocol's variant: [`ProtocolVariant::Robust`] for new runs; absent from saves when
+    /// `paper`, and read as `paper` where absent, so a save made before it existed resumes as
+    /// it ran.
+    #[serde(default, skip_serializing_if = "ProtocolVariant::is_paper")]
+    pub protocol: ProtocolVariant,
 }
 
 impl Default for ProtocolConfig {
@@ -138,6 +249,7 @@ impl Default for ProtocolConfig {
             attempt_starts: AttemptStarts::Draw,
             stop_when_solved: false,
             subgoals: SubgoalSource::Map,
+            protocol: ProtocolVariant::Robust,
         }
     }
 }

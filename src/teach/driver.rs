@@ -3,7 +3,9 @@
 
 use super::eval::{oracle_cost_mean, oracle_mean};
 use super::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
-use super::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, SubgoalSource};
+use super::protocol::{
+    Answer, Method, Need, Protocol, ProtocolConfig, ProtocolVariant, SubgoalSource,
+};
 use super::teacher::Teacher;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
 use crate::irl::net::NetKind;
@@ -55,6 +57,19 @@ pub fn steps_to_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<
         .map(|(d, _)| *d)
 }
 
+/// Demonstration steps at the first `[demo steps, mean test cost]` point from which every later
+/// point stays within 5% of the oracle's mean cost; `None` if the last one is above it. A run
+/// that touches the oracle and then collapses does not count as having reached it.
+pub fn steps_to_stable_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<usize> {
+    let within = |c: f64| c <= oracle_cost * 1.05;
+    let tail = cost_curve
+        .iter()
+        .rev()
+        .take_while(|(_, c)| within(*c))
+        .count();
+    (tail > 0).then(|| cost_curve[cost_curve.len() - tail].0)
+}
+
 /// The machine summary of one run (`replay --json`, `experiment`'s results).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RunSummary {
@@ -77,10 +92,18 @@ pub struct RunSummary {
     /// other methods, whose stars the flag does not choose).
     #[serde(
         default,
-        with = "by_name",
+        with = "source_name",
         skip_serializing_if = "SubgoalSource::is_map"
     )]
     pub subgoals: SubgoalSource,
+    /// The protocol's variant (written by its CLI name, and only when not `paper`, so results
+    /// made before variants existed read as what they were and write back byte-identical).
+    #[serde(
+        default,
+        with = "by_name",
+        skip_serializing_if = "ProtocolVariant::is_paper"
+    )]
+    pub protocol: ProtocolVariant,
     /// Mean shortest-path steps over the test starts.
     pub oracle_steps: f64,
     /// `[demonstration steps, mean test steps]` after each round.
@@ -96,6 +119,15 @@ pub struct RunSummary {
     /// Demonstration steps at the first point whose mean test cost is within 5% of the
     /// oracle's, if any (on a unit-cost map: steps within 5% of the shortest paths).
     pub demo_steps_to_oracle: Option<usize>,
+    /// Demonstration steps at the first point after which every point, that one included,
+    /// stays within 5% of the oracle's cost ([`steps_to_stable_oracle`]); `None` if the last
+    /// point is not within it. Absent from results made before it existed (read as `None`).
+    #[serde(default)]
+    pub demo_steps_to_stable_oracle: Option<usize>,
+    /// The last point's mean test cost over the oracle's (steps on a unit-cost map); 0 in
+    /// results made before it existed.
+    #[serde(default)]
+    pub final_cost_ratio: f64,
     /// Rounds trained (the initial training counts as round 0).
     pub rounds: usize,
     /// Partial or full demonstrations requested after the initial ones.
@@ -124,6 +156,23 @@ mod by_name {
     pub fn deserialize<'de, T: ValueEnum, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
         let name = String::deserialize(d)?;
         T::from_str(&name, false).map_err(D::Error::custom)
+    }
+}
+
+/// Serde by CLI name for [`SubgoalSource`] (`every:6`, `suggested`), as results.json writes it.
+mod source_name {
+    use super::SubgoalSource;
+    use serde::{de::Error, Deserialize, Deserializer, Serializer};
+
+    /// Write `v` as its CLI name.
+    pub fn serialize<S: Serializer>(v: &SubgoalSource, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&v.name())
+    }
+
+    /// Read a CLI name.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<SubgoalSource, D::Error> {
+        let name = String::deserialize(d)?;
+        SubgoalSource::parse(&name).map_err(D::Error::custom)
     }
 }
 
@@ -253,10 +302,14 @@ impl Run {
         let round = self.protocol.round();
         let demos = self.protocol.demo_trajs();
         let failures = self.protocol.training_failures();
-        self.trainer
-            .train_round(world, &demos, &failures, None, |r| {
-                on_event(Progress::Iter { round, report: r })
-            })?;
+        let progress = |r: &IterReport| on_event(Progress::Iter { round, report: r });
+        if self.protocol.steady_round() {
+            self.trainer
+                .train_round_steady(world, &demos, &failures, None, progress)?;
+        } else {
+            self.trainer
+                .train_round(world, &demos, &failures, None, progress)?;
+        }
         let plan = self.trainer.plan(world);
         self.protocol.answer(world, Answer::Trained(plan))?;
         if let Some(p) = self.protocol.curve().last() {
@@ -286,6 +339,11 @@ impl Run {
             .map(|p| (p.demo_steps, p.eval.mean_cost))
             .collect();
         let demo_steps_to_oracle = steps_to_oracle(&cost_curve, oracle_cost);
+        let demo_steps_to_stable_oracle = steps_to_stable_oracle(&cost_curve, oracle_cost);
+        let final_cost_ratio = match cost_curve.last() {
+            Some(&(_, c)) if oracle_cost > 0.0 => c / oracle_cost,
+            _ => 0.0,
+        };
         RunSummary {
             map: world.name.clone(),
             method: self.protocol.method(),
@@ -296,11 +354,14 @@ impl Run {
                 Method::HiIrl => self.protocol.config().subgoals,
                 _ => SubgoalSource::Map,
             },
+            protocol: self.protocol.config().protocol,
             oracle_steps: oracle,
             curve,
             oracle_cost,
             cost_curve,
             demo_steps_to_oracle,
+            demo_steps_to_stable_oracle,
+            final_cost_ratio,
             rounds: self.protocol.curve().len(),
             requests: self
                 .protocol
@@ -333,6 +394,20 @@ impl RunSummary {
         } else {
             self.oracle_steps
         }
+    }
+
+    /// The judged test cost over the oracle at a demonstration budget of `k` times the first
+    /// demonstration's length: the last curve point within the budget (`None` without a curve).
+    pub fn ratio_at_budget(&self, k: f64) -> Option<f64> {
+        let curve = self.judged_curve();
+        let budget = k * curve.first()?.0 as f64;
+        let oracle = self.judged_oracle();
+        curve
+            .iter()
+            .take_while(|(d, _)| *d as f64 <= budget)
+            .last()
+            .filter(|_| oracle > 0.0)
+            .map(|(_, c)| c / oracle)
     }
 
     /// `[demonstration steps, mean test cost]` on terrain, else `[.., mean test steps]`.

@@ -3,7 +3,7 @@
 
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
-use super::protocol::{AttemptStarts, Method, ProtocolConfig, SubgoalSource};
+use super::protocol::{AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::irl::Solver;
@@ -34,6 +34,9 @@ pub struct Overrides {
     pub subgoals: Option<SubgoalSource>,
     /// The soft value iteration's arithmetic.
     pub solver: Option<Solver>,
+    /// The protocol's variant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub protocol: Option<ProtocolVariant>,
 }
 
 /// The map's settings with the flags over them are out of range.
@@ -62,6 +65,7 @@ impl Overrides {
         pcfg.step_thr = self.step_thr.unwrap_or(pcfg.step_thr);
         pcfg.attempt_starts = self.attempt_starts.unwrap_or(pcfg.attempt_starts);
         pcfg.subgoals = self.subgoals.unwrap_or(pcfg.subgoals);
+        pcfg.protocol = self.protocol.unwrap_or(pcfg.protocol);
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);

@@ -13,6 +13,7 @@ pub mod imperfect;
 pub mod protocol;
 pub mod recorded;
 pub mod shard;
+pub mod stars;
 pub mod suggest;
 pub mod teacher;
 
@@ -20,7 +21,7 @@ pub use eval::{evaluate, Evaluation};
 pub use imperfect::{SimulatedTeacher, TeacherKind};
 pub use protocol::{
     Answer, AttemptStarts, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig,
-    Request, SubgoalSource,
+    ProtocolVariant, Request, SubgoalSource,
 };
 pub use recorded::Recorded;
 pub use suggest::{suggest_subgoals, SuggestRule};

@@ -11,7 +11,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
-pub use super::config::{AttemptStarts, Method, ProtocolConfig, SubgoalSource, PER_ROUND, ROUNDS};
+pub use super::config::{
+    AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, PER_ROUND, ROUNDS,
+};
 
 /// Who gave a demonstration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -130,6 +132,11 @@ pub struct Protocol {
     curve: Vec<CurvePoint>,
     /// The latest attempts (for display): one trajectory per subtask tried.
     last_attempts: Vec<(Trajectory, bool)>,
+    /// What each of the latest attempts aimed at (a star; `None`: the goal), recorded by the
+    /// variants other than `paper`, whose chains differ from start to start (absent from the
+    /// saves of `paper`, which are as they were).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    last_targets: Vec<Option<StateId>>,
 }
 
 impl Protocol {
@@ -148,6 +155,7 @@ impl Protocol {
             next_from: world.mdp.start,
             curve: Vec::new(),
             last_attempts: Vec::new(),
+            last_targets: Vec::new(),
         }
     }
 
@@ -207,6 +215,12 @@ impl Protocol {
         &self.last_attempts
     }
 
+    /// What each of [`Protocol::last_attempts`] aimed at (`None`: the goal); empty under
+    /// `paper`, whose chain is every star after the start, in order.
+    pub fn last_targets(&self) -> &[Option<StateId>] {
+        &self.last_targets
+    }
+
     /// Total demonstration steps given so far.
     pub fn demo_steps(&self) -> usize {
         self.demos.iter().map(|d| d.traj.len()).sum()
@@ -230,6 +244,9 @@ impl Protocol {
         }
         if let Some(i) = self.failures.iter().position(|t| !traj_ok(t)) {
             return Err(format!("failure {} does not follow the map's moves", i + 1));
+        }
+        if self.last_targets.iter().flatten().any(|&s| !state_ok(s)) {
+            return Err("an attempt's target is not a state of the map".into());
         }
         if let Some(&s) = self.subgoals.iter().find(|&&s| !state_ok(s)) {
             return Err(format!("subgoal {s} is not a state of the map"));
@@ -293,6 +310,14 @@ impl Protocol {
                         (Method::HiIrl, SubgoalSource::Map) => Phase::Subgoals,
                         (Method::HiIrl, SubgoalSource::Random) | (Method::Wr, _) => {
                             self.subgoals = self.random_subgoals(world);
+                            Phase::Train
+                        }
+                        (Method::HiIrl, SubgoalSource::Every(k)) => {
+                            self.subgoals = self.every_kth(k);
+                            Phase::Train
+                        }
+                        (Method::HiIrl, SubgoalSource::Jitter(r)) => {
+                            self.subgoals = self.jittered(world, r);
                             Phase::Train
                         }
                         // The suggested sources: the agent chooses its own stars.
@@ -375,6 +400,7 @@ impl Protocol {
             return;
         }
         self.last_attempts.clear();
+        self.last_targets.clear();
         let starts: Vec<StateId> = match self.cfg.attempt_starts {
             AttemptStarts::Draw => (0..self.cfg.attempts.max(1))
                 .map(|_| self.random_train_start(world))
@@ -396,34 +422,41 @@ impl Protocol {
     }
 
     /// Step 2 from `start`: try each subtask in turn; a struggle becomes a failure and a request.
+    /// Under [`ProtocolVariant::Paper`] the chain is every star, in order, and every subtask is
+    /// judged (Algorithm 1 as written); the other variants fit the chain to the start
+    /// ([`Protocol::route_chain`]) and/or judge the whole task first.
     fn attempt(&mut self, world: &World, plan: &SoftPlan, start: StateId) {
         let mdp = &world.mdp;
-        let mut chain: Vec<Option<StateId>> = self
-            .subgoals
-            .iter()
-            .filter(|&&g| !Target::State(g).reached(mdp, start))
-            .map(|&g| Some(g))
-            .collect();
+        let variant = self.cfg.protocol;
+        let whole_first = variant.whole_task_first();
+        let mut whole_failure = None;
+        if whole_first {
+            match self.judge(world, plan, start, None) {
+                Some((run, true)) => {
+                    self.record(run, true, None);
+                    return;
+                }
+                Some((run, false)) => whole_failure = Some(run),
+                None => return,
+            }
+        }
+        let mut chain: Vec<Option<StateId>> = if variant.per_start_chains() {
+            self.route_chain(world, start)
+        } else {
+            self.subgoals
+                .iter()
+                .filter(|&&g| !Target::State(g).reached(mdp, start))
+                .map(|&g| Some(g))
+                .collect()
+        };
         chain.push(None);
         let mut from = start;
         for target in chain {
-            let targets = Target::from(target).states(mdp);
-            // The expert's path: its steps are the budget's base (`step_min` on a unit-cost
-            // map), its cost the optimal cost.
-            let Some(expert) = paths::shortest_path(mdp, from, &targets) else {
+            let Some((run, ok)) = self.judge(world, plan, from, target) else {
                 continue;
             };
-            let step_min = u32::try_from(expert.len()).unwrap_or(u32::MAX);
-            // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
-            // a short cap nor allow billions of steps.
-            let cap = step_min.saturating_add(self.cfg.step_thr.min(MAX_STEP_THR)) as usize;
-            let reached = |s: StateId| targets.contains(&s);
-            let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
-            let too_costly = !mdp.unit_costs()
-                && mdp.path_cost(&run.states) > mdp.path_cost(&expert.states) + self.cfg.cost_thr;
             let end = run.last();
-            let ok = reached(end) && !too_costly;
-            self.last_attempts.push((run.clone(), ok));
+            self.record(run.clone(), ok, target);
             if !ok {
                 self.failures.push(run.clone());
                 self.pending.push_back(Request {
@@ -432,8 +465,9 @@ impl Protocol {
                     attempt: run,
                     round: self.round,
                 });
-                if self.method == Method::Wos {
-                    break;
+                // The whole task is split at its first failed subtask only.
+                if self.method == Method::Wos || whole_first {
+                    return;
                 }
             }
             // The next subtask starts where this one ended when it was reached (a state of the
@@ -444,6 +478,104 @@ impl Protocol {
                 None => break,
             }
         }
+        // Every subtask passed on its own, but the whole task did not fit its budget: a full
+        // demonstration from the start.
+        if let Some(run) = whole_failure {
+            self.record(run.clone(), false, None);
+            self.failures.push(run.clone());
+            self.pending.push_back(Request {
+                from: start,
+                to: None,
+                attempt: run,
+                round: self.round,
+            });
+        }
+    }
+
+    /// Keep an attempt for display, with its target unless the variant is `paper`.
+    fn record(&mut self, run: Trajectory, ok: bool, target: Option<StateId>) {
+        self.last_attempts.push((run, ok));
+        if !self.cfg.protocol.is_paper() {
+            self.last_targets.push(target);
+        }
+    }
+
+    /// The agent's greedy attempt from `from` to `target` (`None`: a goal) and whether it
+    /// succeeded: reached within `step_min + step_thr` steps and, on a map with terrain costs,
+    /// within `cost_thr` of the least cost. `None` when no path exists.
+    fn judge(
+        &self,
+        world: &World,
+        plan: &SoftPlan,
+        from: StateId,
+        target: Option<StateId>,
+    ) -> Option<(Trajectory, bool)> {
+        let mdp = &world.mdp;
+        let targets = Target::from(target).states(mdp);
+        // The expert's path: its steps are the budget's base (`step_min` on a unit-cost
+        // map), its cost the optimal cost.
+        let expert = paths::shortest_path(mdp, from, &targets)?;
+        let step_min = u32::try_from(expert.len()).unwrap_or(u32::MAX);
+        // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
+        // a short cap nor allow billions of steps.
+        let cap = step_min.saturating_add(self.cfg.step_thr.min(MAX_STEP_THR)) as usize;
+        let reached = |s: StateId| targets.contains(&s);
+        let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
+        let too_costly = !mdp.unit_costs()
+            && mdp.path_cost(&run.states) > mdp.path_cost(&expert.states) + self.cfg.cost_thr;
+        let ok = reached(run.last()) && !too_costly;
+        Some((run, ok))
+    }
+
+    /// The stars on a near-optimal route from `start` to the goal, in the route's order: those
+    /// whose region holds a state through which the least cost to the goal is within the slack
+    /// of the best (`cost_thr` on a map with terrain costs, `step_thr` steps on a unit-cost map),
+    /// ordered by the least cost from `start` to such a state. The referee uses the map's true
+    /// costs, as it does to judge a struggle.
+    fn route_chain(&self, world: &World, start: StateId) -> Vec<Option<StateId>> {
+        let mdp = &world.mdp;
+        let preds = paths::Predecessors::new(mdp);
+        let to_goal = paths::costs_to(mdp, &preds, &Target::from(None).states(mdp));
+        let best = to_goal[start as usize];
+        if !best.is_finite() {
+            return Vec::new();
+        }
+        let slack = if mdp.unit_costs() {
+            f64::from(self.cfg.step_thr.min(MAX_STEP_THR))
+        } else {
+            self.cfg.cost_thr
+        };
+        let from_start = paths::costs_from(mdp, start);
+        let mut on_route: Vec<(f64, StateId)> = self
+            .subgoals
+            .iter()
+            .filter(|&&g| !Target::State(g).reached(mdp, start))
+            .filter_map(|&g| {
+                Target::State(g)
+                    .states(mdp)
+                    .into_iter()
+                    .filter(|&r| {
+                        from_start[r as usize] + to_goal[r as usize] <= best + slack + 1e-9
+                    })
+                    .map(|r| from_start[r as usize])
+                    .min_by(f64::total_cmp)
+                    .map(|at| (at, g))
+            })
+            .collect();
+        on_route.sort_by(|a, b| a.0.total_cmp(&b.0));
+        on_route.into_iter().map(|(_, g)| Some(g)).collect()
+    }
+
+    /// Whether the coming training round has nothing new to learn from (no demonstration since
+    /// the last round, hence no failure either: every failure comes with a request) and the
+    /// variant then keeps the better of the old and the retrained reward
+    /// ([`ProtocolVariant::steady_rounds`]).
+    pub fn steady_round(&self) -> bool {
+        self.cfg.protocol.steady_rounds()
+            && self
+                .curve
+                .last()
+                .is_some_and(|p| p.demo_steps == self.demo_steps())
     }
 
     fn random_train_start(&mut self, world: &World) -> StateId {
@@ -465,6 +597,45 @@ impl Protocol {
             rand::seq::index::sample(&mut self.rng, inner.len(), k).into_vec();
         picks.sort_unstable();
         picks.into_iter().map(|i| inner[i]).collect()
+    }
+}
+
+impl Protocol {
+    /// `every:K`: every K-th inner state of the first demonstration, in its order (a person who
+    /// stars states along the route, bottlenecks or not).
+    fn every_kth(&self, k: u32) -> Vec<StateId> {
+        let Some(first) = self.demos.first() else {
+            return Vec::new();
+        };
+        let states = &first.traj.states;
+        let k = (k as usize).max(1);
+        (1..states.len().saturating_sub(1))
+            .filter(|i| i % k == 0)
+            .map(|i| states[i])
+            .collect()
+    }
+
+    /// `jitter:R`: each map star moved to a state drawn uniformly from those within `r` of it
+    /// ([`super::stars::near`]) that the first demonstration does not visit; a star
+    /// with no such state stays where it is. Kept in the map's order, duplicates dropped.
+    fn jittered(&mut self, world: &World, r: u32) -> Vec<StateId> {
+        let on_demo: std::collections::HashSet<StateId> = self
+            .demos
+            .first()
+            .map(|d| d.traj.states.iter().copied().collect())
+            .unwrap_or_default();
+        let mut out: Vec<StateId> = Vec::new();
+        for &g in &world.subgoals {
+            let near: Vec<StateId> = super::stars::near(world, g, r)
+                .into_iter()
+                .filter(|s| !on_demo.contains(s) && !world.mdp.is_goal(*s))
+                .collect();
+            let pick = near.choose(&mut self.rng).copied().unwrap_or(g);
+            if !out.contains(&pick) {
+                out.push(pick);
+            }
+        }
+        out
     }
 }
 

@@ -207,6 +207,7 @@ fn override_flags(over: &Overrides) -> Vec<String> {
     add("lambda", over.lambda.map(|v| v.to_string()));
     add("lambda-min", over.lambda_min.map(|v| v.to_string()));
     add("lr", over.lr.map(|v| v.to_string()));
+    add("protocol", over.protocol.map(|p| p.name().to_string()));
     add(
         "attempt-starts",
         over.attempt_starts.map(|a| {

@@ -29,6 +29,8 @@ pub struct Job {
     pub demos: Vec<Trajectory>,
     /// The failure experience F.
     pub failures: Vec<Trajectory>,
+    /// Nothing new since the last round: keep the better reward ([`Trainer::train_round_steady`]).
+    pub steady: bool,
 }
 
 /// How the worker trains one round: [`train_round`] normally; tests pass one that fails or panics.
@@ -48,7 +50,13 @@ pub fn train_round(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&IterReport),
 ) -> Result<usize, TrainError> {
-    trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
+    if job.steady {
+        trainer
+            .train_round_steady(world, &job.demos, &job.failures, Some(cancel), progress)
+            .map(|(done, _)| done)
+    } else {
+        trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
+    }
 }
 
 /// A save to make with the worker's trainer: the protocol as the UI has it now.

@@ -1,6 +1,7 @@
 //! The environments: grid worlds and the parking lot, each loaded from a map file into one tabular MDP.
 
 pub mod error;
+pub mod generate;
 pub mod grid;
 pub mod limits;
 pub mod map_file;

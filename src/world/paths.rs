@@ -155,6 +155,42 @@ pub fn dijkstra_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec<
     cost
 }
 
+/// The least cost from `from` to every state (an action costs the entry cost of the state it
+/// leads to; breadth-first on a unit-cost map); `f64::INFINITY` where none is reachable.
+pub fn costs_from(mdp: &Mdp, from: StateId) -> Vec<f64> {
+    if mdp.unit_costs() {
+        return distances_from(mdp, from)
+            .into_iter()
+            .map(|d| {
+                if d == UNREACHED {
+                    f64::INFINITY
+                } else {
+                    f64::from(d)
+                }
+            })
+            .collect();
+    }
+    let mut cost = vec![f64::INFINITY; mdp.n_states];
+    let mut done = vec![false; mdp.n_states];
+    let mut heap = BinaryHeap::new();
+    cost[from as usize] = 0.0;
+    heap.push(Reverse((Cost(0.0), from)));
+    while let Some(Reverse((Cost(c), s))) = heap.pop() {
+        if done[s as usize] {
+            continue;
+        }
+        done[s as usize] = true;
+        for &t in mdp.successors(s) {
+            let d = c + mdp.cost[t as usize];
+            if d < cost[t as usize] {
+                cost[t as usize] = d;
+                heap.push(Reverse((Cost(d), t)));
+            }
+        }
+    }
+    cost
+}
+
 /// A least-cost path from `from` to the nearest of `targets` (by the MDP's entry costs; on a
 /// unit-cost map a shortest path), or `None` if none is reachable.
 ///

@@ -184,6 +184,17 @@ impl App {
     /// A session on `world` with `method`; `auto` lets the automated expert answer everything.
     pub fn new(world: Arc<World>, method: Method, seed: u64, auto: bool) -> Self {
         let cfg = ProtocolConfig::for_world(&world);
+        Self::with_config(world, method, cfg, seed, auto)
+    }
+
+    /// [`App::new`] with the protocol's settings `cfg` (e.g. `--protocol paper`).
+    pub fn with_config(
+        world: Arc<World>,
+        method: Method,
+        cfg: ProtocolConfig,
+        seed: u64,
+        auto: bool,
+    ) -> Self {
         let protocol = Protocol::new(&world, method, cfg, seed);
         Self::resume(world, protocol, auto)
     }
@@ -435,6 +446,7 @@ impl App {
             round,
             demos: self.protocol.demo_trajs(),
             failures,
+            steady: self.protocol.steady_round(),
         }));
     }
 

@@ -207,6 +207,10 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
             .map(|&g| Some(g))
             .collect();
         targets.push(None);
+        // The variants other than `paper` fit each chain to its start and say what each aimed at.
+        if !p.last_targets().is_empty() {
+            targets = p.last_targets().to_vec();
+        }
         for (i, (traj, ok)) in attempts.iter().enumerate() {
             let to = match targets.get(i).copied().flatten() {
                 Some(g) => match p.subgoals().iter().position(|&s| s == g) {

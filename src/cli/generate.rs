@@ -1,0 +1,74 @@
+//! `hiirl generate`: write a generated world (`hiirl::world::generate`) to a map file.
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use hiirl::world::generate::{generate, Family, SIZE};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The world families (`hiirl::world::generate::Family`).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum FamilyArg {
+    /// Mud blobs on an open field, no walls, no bottleneck; stars every 6th state of the
+    /// start's route, as a person marks them.
+    Open,
+    /// Mud zones above a wall belt whose single gap every route takes; the star is the gap.
+    Gated,
+}
+
+/// Generate a map nobody tuned (deterministic in the seed) and write it to a map file.
+#[derive(Debug, Args)]
+pub struct GenerateArgs {
+    /// The family of worlds.
+    #[arg(value_enum)]
+    family: FamilyArg,
+    /// The seed of every random choice (the same seed gives the same file).
+    #[arg(long)]
+    seed: u64,
+    /// Columns x rows, each from 8 to 64.
+    #[arg(long, default_value = "16x16", value_parser = size_flag)]
+    size: (usize, usize),
+    /// The map file to write.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Parse `COLSxROWS` with both in [`SIZE`].
+fn size_flag(s: &str) -> Result<(usize, usize), String> {
+    let bad = || {
+        format!(
+            "`{s}` is not COLSxROWS with both from {} to {}",
+            SIZE.start(),
+            SIZE.end()
+        )
+    };
+    let (c, r) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (c, r): (usize, usize) = (
+        c.trim().parse().map_err(|_| bad())?,
+        r.trim().parse().map_err(|_| bad())?,
+    );
+    if SIZE.contains(&c) && SIZE.contains(&r) {
+        Ok((c, r))
+    } else {
+        Err(bad())
+    }
+}
+
+/// Generate and write the map.
+pub fn run(args: GenerateArgs) -> Result<ExitCode> {
+    let family = match args.family {
+        FamilyArg::Open => Family::Open,
+        FamilyArg::Gated => Family::Gated,
+    };
+    let (cols, rows) = args.size;
+    let text = generate(family, args.seed, cols, rows)?;
+    hiirl::store::write_atomic(&args.out, text.as_bytes())
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    println!(
+        "wrote {} ({} {cols}x{rows}, seed {})",
+        args.out.display(),
+        family.name(),
+        args.seed
+    );
+    Ok(ExitCode::SUCCESS)
+}

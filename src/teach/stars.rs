@@ -1,0 +1,59 @@
+//! Simulated imperfect stars: the states near a star that a careless person might mark instead.
+
+use crate::world::{Geometry, StateId, World};
+
+/// The states other than `star` within `r` of it: grid cells at a Manhattan distance of at most
+/// `r`; on the parking lot, poses whose eight corner coordinates differ from the star's by at
+/// most `r` px in total (the measure of the subgoal tolerance). In state order.
+pub fn near(world: &World, star: StateId, r: u32) -> Vec<StateId> {
+    let r = i64::from(r);
+    match &world.layout {
+        Geometry::Grid(g) => {
+            let (sr, sc) = g.cell_of(star);
+            (0..world.mdp.n_states as StateId)
+                .filter(|&s| {
+                    let (cr, cc) = g.cell_of(s);
+                    let d = (i64::from(cr) - i64::from(sr)).abs()
+                        + (i64::from(cc) - i64::from(sc)).abs();
+                    s != star && d <= r
+                })
+                .collect()
+        }
+        Geometry::Parking(p) => {
+            let Some(at) = p.pose_of(star) else {
+                return Vec::new();
+            };
+            (0..world.mdp.n_states as StateId)
+                .filter(|&s| {
+                    s != star
+                        && p.pose_of(s)
+                            .is_some_and(|pose| p.corner_distance(pose, at) <= r)
+                })
+                .collect()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn near_cells_are_within_the_manhattan_radius_and_exclude_the_star() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+        let world = crate::world::map_file::load_world(&path).unwrap();
+        let Geometry::Grid(g) = &world.layout else {
+            panic!("grid12 is a grid")
+        };
+        let star = world.subgoals[0];
+        let (sr, sc) = g.cell_of(star);
+        let one = near(&world, star, 1);
+        assert!(!one.is_empty() && one.len() <= 4, "{one:?}");
+        assert!(!one.contains(&star));
+        for s in near(&world, star, 2) {
+            let (r, c) = g.cell_of(s);
+            assert!(r.abs_diff(sr) + c.abs_diff(sc) <= 2);
+        }
+        assert!(near(&world, star, 2).len() > one.len());
+    }
+}
