@@ -849,3 +849,54 @@ fn simulated_imperfect_stars_come_from_the_first_demonstration() {
     assert_eq!(SubgoalSource::Jitter(3).name(), "jitter:3");
     assert!(SubgoalSource::parse("every:0").is_err());
 }
+
+#[test]
+fn a_robust_round_without_new_demonstrations_keeps_the_reward_as_it_was() {
+    use hiirl::irl::irlff::TrainConfig;
+    use hiirl::irl::net::NetKind;
+    let w = world("grid16.ron");
+    let tcfg = TrainConfig {
+        iters: 5,
+        ..TrainConfig::for_world_net(&w, NetKind::Tabular)
+    };
+    let pcfg = ProtocolConfig {
+        rounds: 6,
+        ..with(ProtocolVariant::Robust)
+    };
+    let mut run = Run::new(&w, Method::HiIrl, pcfg, tcfg, 2).unwrap();
+    let (mut steady, mut trained) = (0, 0);
+    while run.protocol.need() != Need::Done {
+        if run.protocol.need() == Need::Train {
+            let before = run.trainer.reward().to_vec();
+            let quiet = run.protocol.steady_round();
+            run.train(&w, &mut |_| {}).unwrap();
+            if quiet {
+                steady += 1;
+                assert_eq!(
+                    run.trainer.reward(),
+                    &before[..],
+                    "a steady round kept the reward"
+                );
+            } else {
+                trained += 1;
+                assert_ne!(
+                    run.trainer.reward(),
+                    &before[..],
+                    "a round with news trains"
+                );
+            }
+        } else {
+            let a = AutoExpert.answer(&w, &run.protocol.need()).unwrap();
+            run.protocol.answer(&w, a).unwrap();
+        }
+    }
+    assert!(
+        steady > 0 && trained > 0,
+        "steady {steady}, trained {trained}"
+    );
+    for pair in run.protocol.curve().windows(2) {
+        if pair[0].demo_steps == pair[1].demo_steps {
+            assert_eq!(pair[0].eval.mean_cost, pair[1].eval.mean_cost);
+        }
+    }
+}

@@ -116,7 +116,11 @@ fn a_noisy_teachers_run_resumes_with_its_own_stream() {
     let dir = tempfile::tempdir().unwrap();
     let map = map_copy(dir.path());
     let world = load_world(&map).unwrap();
-    let (pcfg, _) = small();
+    // The paper's protocol, under which seed 1 struggles in round 1 (see below).
+    let pcfg = ProtocolConfig {
+        protocol: hiirl::teach::ProtocolVariant::Paper,
+        ..small().0
+    };
     let tcfg = TrainConfig {
         iters: 12,
         ..TrainConfig::for_world_net(&world, NetKind::Tabular)

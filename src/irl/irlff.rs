@@ -385,47 +385,6 @@ impl Trainer {
         Ok(done)
     }
 
-    /// A round with nothing new to learn from: [`Trainer::train_round`] from the current
-    /// weights, then the better of the reward before and after by the training objective (the
-    /// demonstrations' discounted log-likelihood under the soft policy; never the test tasks).
-    /// Returns the iterations run and whether the retrained reward was kept. A person who gave nothing in a round
-    /// never sees the agent get worse on what it was taught.
-    pub fn train_round_steady(
-        &mut self,
-        world: &World,
-        demos: &[Trajectory],
-        failures: &[Trajectory],
-        cancel: Option<&AtomicBool>,
-        progress: impl FnMut(&IterReport),
-    ) -> Result<(usize, bool), TrainError> {
-        if demos.is_empty() {
-            return Err(TrainError::NoDemonstrations);
-        }
-        let weights = snapshot(self.net.varmap())?;
-        let theta = self.theta_f.clone();
-        let reward = self.reward.clone();
-        let warm = self.planner.warm_start();
-        let before = self.demo_log_likelihood(world, demos);
-        let done = self.train_round(world, demos, failures, cancel, progress)?;
-        let after = self.demo_log_likelihood(world, demos);
-        if after >= before {
-            return Ok((done, true));
-        }
-        restore(&weights)?;
-        self.theta_f = theta;
-        self.reward = reward;
-        // The warm start came from this planner, so it always fits.
-        let _ = self.planner.set_warm_start(warm);
-        Ok((done, false))
-    }
-
-    /// The demonstrations' mean discounted log-likelihood under the soft plan of the current
-    /// reward (what the net's gradient step ascends).
-    fn demo_log_likelihood(&mut self, world: &World, demos: &[Trajectory]) -> f64 {
-        let plan = self.planner.plan(&world.mdp, &self.reward);
-        log_likelihood(&world.mdp, &self.cfg.planner, &plan.policy, demos)
-    }
-
     /// A round's fixed statistics and fresh optimiser; theta_f starts at zero.
     fn start_round<'a>(
         &mut self,
@@ -623,42 +582,6 @@ mod tests {
         assert_eq!(theta, vec![(-1.0 + 3.0) / 4.0, (-2.0 - 1.0) / 4.0]);
         // Failures visited exactly as the policy does: nothing to push away from.
         assert_eq!(theta_f_update(&phi, 2, &d_f, &d_f, 4.0), vec![0.0, 0.0]);
-    }
-
-    #[test]
-    fn a_steady_round_never_lowers_the_demonstrations_likelihood() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid16.ron");
-        let world = crate::world::map_file::load_world(&path).unwrap();
-        let cfg = TrainConfig {
-            iters: 8,
-            ..TrainConfig::for_world_net(&world, NetKind::MapFcn)
-        };
-        let mut t = Trainer::new(&world, cfg, 5).unwrap();
-        let demo =
-            crate::world::paths::shortest_path(&world.mdp, world.mdp.start, &world.mdp.goals)
-                .unwrap();
-        let demos = [demo];
-        t.train_round(&world, &demos, &[], None, |_| {}).unwrap();
-        let mut last = t.demo_log_likelihood(&world, &demos);
-        let mut kept = Vec::new();
-        for _ in 0..4 {
-            let (done, k) = t
-                .train_round_steady(&world, &demos, &[], None, |_| {})
-                .unwrap();
-            assert_eq!(done, 8);
-            let now = t.demo_log_likelihood(&world, &demos);
-            assert!(now >= last - 1e-9, "{now} < {last}");
-            if !k {
-                // Refused: the reward is the one before, exactly.
-                assert!((now - last).abs() < 1e-9, "{now} != {last}");
-            }
-            kept.push(k);
-            last = now;
-        }
-        assert!(
-            kept.iter().any(|&k| k),
-            "a converging round is kept: {kept:?}"
-        );
     }
 
     #[test]

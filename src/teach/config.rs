@@ -162,9 +162,9 @@ pub enum ProtocolVariant {
     WholeFirst,
     /// `per-start` and `whole-first` together.
     Fitted,
-    /// `fitted`, and a round without new demonstrations keeps the agent at least as good on its
-    /// demonstrations: it warm-starts, and keeps the better of the two by the demonstrations'
-    /// likelihood (never by the test tasks). The default for new runs.
+    /// `fitted`, and a round without new demonstrations (hence without new failures) keeps the
+    /// reward and the policy as they are instead of retraining on the same data. The default
+    /// for new runs.
     Robust,
 }
 
@@ -201,7 +201,7 @@ impl ProtocolVariant {
         )
     }
 
-    /// Whether a round without new demonstrations keeps the better of the old and new reward.
+    /// Whether a round without new demonstrations keeps the reward as it is.
     pub fn steady_rounds(self) -> bool {
         self == ProtocolVariant::Robust
     }

@@ -568,8 +568,7 @@ impl Protocol {
 
     /// Whether the coming training round has nothing new to learn from (no demonstration since
     /// the last round, hence no failure either: every failure comes with a request) and the
-    /// variant then keeps the better of the old and the retrained reward
-    /// ([`ProtocolVariant::steady_rounds`]).
+    /// variant then keeps the reward as it is ([`ProtocolVariant::steady_rounds`]).
     pub fn steady_round(&self) -> bool {
         self.cfg.protocol.steady_rounds()
             && self

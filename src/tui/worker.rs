@@ -29,7 +29,7 @@ pub struct Job {
     pub demos: Vec<Trajectory>,
     /// The failure experience F.
     pub failures: Vec<Trajectory>,
-    /// Nothing new since the last round: keep the better reward ([`Trainer::train_round_steady`]).
+    /// Nothing new since the last round: keep the reward as it is (no iterations).
     pub steady: bool,
 }
 
@@ -51,9 +51,7 @@ pub fn train_round(
     progress: &mut dyn FnMut(&IterReport),
 ) -> Result<usize, TrainError> {
     if job.steady {
-        trainer
-            .train_round_steady(world, &job.demos, &job.failures, Some(cancel), progress)
-            .map(|(done, _)| done)
+        Ok(0)
     } else {
         trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
     }

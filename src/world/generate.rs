@@ -113,7 +113,33 @@ pub fn generate(
     }
     cells[0][0] = b'S';
     cells[goal.0][goal.1] = b'G';
-    // Test starts and the training starts beside them, in corners the start's route misses.
+    // The start's least-cost route (on the world with a provisional test start), which the
+    // test starts keep away from.
+    let provisional = [(0, cols - 1)];
+    let text = |stars: &[(usize, usize)], test: &[(usize, usize)], train: &[(usize, usize)]| {
+        map_text(family, seed, cols, rows, &cells, stars, test, train)
+    };
+    let world = parse_world(&text(&[], &provisional, &[]), "generated")?;
+    let Geometry::Grid(layout) = &world.layout else {
+        unreachable!("a generated world is a grid")
+    };
+    let route: Vec<(usize, usize)> =
+        paths::shortest_path(&world.mdp, world.mdp.start, &world.mdp.goals)
+            .map(|t| t.states)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|s| {
+                let (r, c) = layout.cell_of(s);
+                (r as usize, c as usize)
+            })
+            .collect();
+    let off_route = |(r, c): (usize, usize), d: usize| {
+        route
+            .iter()
+            .all(|&(rr, rc)| r.abs_diff(rr) + c.abs_diff(rc) >= d)
+    };
+    // Test starts and the training starts beside them, in corners the start's route misses
+    // (at least 3 cells from it where the corner allows, else off it).
     let (qr, qc) = (rows.div_ceil(4).max(2), cols.div_ceil(4).max(2));
     let mut blocks = vec![(0..qr, cols - qc..cols)];
     if family == Family::Open {
@@ -121,37 +147,30 @@ pub fn generate(
     }
     let (mut test, mut train) = (Vec::new(), vec![(0, 0)]);
     for (rr, cc) in blocks {
-        let mut free: Vec<(usize, usize)> = rr
+        let free: Vec<(usize, usize)> = rr
             .flat_map(|r| cc.clone().map(move |c| (r, c)))
-            .filter(|&(r, c)| cells[r][c] == b'.' && (r, c) != (0, 0))
+            .filter(|&(r, c)| cells[r][c] == b'.' && (r, c) != (0, 0) && (r, c) != goal)
             .collect();
-        free.shuffle(&mut rng);
-        test.extend(free.iter().take(3));
-        train.extend(free.iter().skip(3).take(2));
+        let mut far: Vec<(usize, usize)> =
+            free.iter().copied().filter(|&p| off_route(p, 3)).collect();
+        if far.len() < 5 {
+            far = free.iter().copied().filter(|&p| off_route(p, 1)).collect();
+        }
+        far.shuffle(&mut rng);
+        test.extend(far.iter().take(3));
+        train.extend(far.iter().skip(3).take(2));
     }
-    let text =
-        |stars: &[(usize, usize)]| map_text(family, seed, cols, rows, &cells, stars, &test, &train);
+    if test.is_empty() {
+        test.push(provisional[0]);
+    }
     let stars = match (family, gap) {
         (Family::Gated, Some(g)) => vec![g],
-        _ => {
-            // The start's least-cost route, on the world without stars.
-            let world = parse_world(&text(&[]), "generated")?;
-            let Geometry::Grid(layout) = &world.layout else {
-                unreachable!("a generated world is a grid")
-            };
-            let route = paths::shortest_path(&world.mdp, world.mdp.start, &world.mdp.goals)
-                .map(|t| t.states)
-                .unwrap_or_default();
-            (1..route.len().saturating_sub(1))
-                .filter(|i| i % OPEN_STAR_EVERY == 0)
-                .map(|i| {
-                    let (r, c) = layout.cell_of(route[i]);
-                    (r as usize, c as usize)
-                })
-                .collect()
-        }
+        _ => (1..route.len().saturating_sub(1))
+            .filter(|i| i % OPEN_STAR_EVERY == 0)
+            .map(|i| route[i])
+            .collect(),
     };
-    let out = text(&stars);
+    let out = text(&stars, &test, &train);
     parse_world(&out, "generated")?;
     Ok(out)
 }
