@@ -540,3 +540,55 @@ fn replay_records_the_subgoal_source_only_when_given() {
         "unknown star source `mine`: use map, random, suggested, suggested-start, suggested-changes, every:K (K >= 1) or jitter:R (R >= 1)",
     );
 }
+
+/// `info` warns about a star beside every least-cost route (a person's click off the path), and
+/// says nothing about the bundled maps' stars, which lie on them.
+#[test]
+fn info_warns_about_a_star_off_the_route() {
+    let off = hiirl(&[
+        "info",
+        "docs/results/robust-stars/maps/parking-off-path-stars.ron",
+    ]);
+    support::assert_ok(&off);
+    let err = String::from_utf8_lossy(&off.stderr);
+    assert!(
+        err.contains("warning: subgoal (x 94, y 26, h 0) is not on a least-cost route from the start (through it costs 4 more)"),
+        "{err}"
+    );
+    let on = hiirl(&["info", "maps/parking.ron"]);
+    support::assert_ok(&on);
+    assert!(
+        on.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&on.stderr)
+    );
+}
+
+/// `generate` writes a map `info` loads, the same for the same seed; bad arguments exit 2.
+#[test]
+fn generate_writes_loadable_deterministic_maps_and_refuses_bad_sizes() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.ron");
+    let b = dir.path().join("b.ron");
+    for (family, path) in [("gated", &a), ("gated", &b)] {
+        let out = hiirl(&[
+            "generate",
+            family,
+            "--seed",
+            "7",
+            "--size",
+            "20x12",
+            "--out",
+            path.to_str().unwrap(),
+        ]);
+        support::assert_ok(&out);
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    support::assert_ok(&hiirl(&["info", a.to_str().unwrap()]));
+    let bad = hiirl(&[
+        "generate", "open", "--seed", "1", "--size", "5x5", "--out", "x.ron",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    let bad = hiirl(&["generate", "maze", "--seed", "1", "--out", "x.ron"]);
+    assert_eq!(bad.status.code(), Some(2));
+}

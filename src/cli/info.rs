@@ -32,6 +32,29 @@ fn labels(places: &[PlaceInfo]) -> String {
         .join(", ")
 }
 
+/// The map's stars that no least-cost route from the start passes (through a state of the
+/// star's region), with the extra cost of passing them: a person's star beside the path.
+fn off_route_stars(world: &hiirl::world::World) -> Vec<(String, f64)> {
+    use hiirl::world::{paths, Target};
+    let mdp = &world.mdp;
+    let preds = paths::Predecessors::new(mdp);
+    let to_goal = paths::costs_to(mdp, &preds, &mdp.goals);
+    let from = paths::costs_from(mdp, mdp.start);
+    let best = to_goal[mdp.start as usize];
+    world
+        .subgoals
+        .iter()
+        .filter_map(|&g| {
+            let via = Target::State(g)
+                .states(mdp)
+                .into_iter()
+                .map(|r| from[r as usize] + to_goal[r as usize])
+                .fold(f64::INFINITY, f64::min);
+            (best.is_finite() && via > best + 1e-9).then(|| (world.state_label(g), via - best))
+        })
+        .collect()
+}
+
 /// A step count, or `unreachable`.
 fn steps_text(steps: Option<u32>) -> String {
     steps.map_or_else(|| "unreachable".to_string(), |d| d.to_string())
@@ -66,6 +89,11 @@ pub fn run(args: InfoArgs) -> Result<()> {
         _ => println!("goal:          {}", labels(&info.goal.states)),
     }
     println!("subgoals:      {}", labels(&info.subgoals));
+    for (label, extra) in off_route_stars(&world) {
+        eprintln!(
+            "warning: subgoal {label} is not on a least-cost route from the start (through it costs {extra} more)"
+        );
+    }
     if info.subgoal_region_sizes.iter().any(|&n| n > 1) {
         let sizes: Vec<String> = info
             .subgoal_region_sizes
