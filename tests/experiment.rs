@@ -530,6 +530,7 @@ fn every_run_setting_reaches_the_shard_identity_the_command_and_the_save() {
     use hiirl::store::{configs_of, read_session_file, save, MapSource};
     use hiirl::teach::driver::Run;
     use hiirl::teach::experiment::Overrides;
+    use hiirl::teach::protocol::ProtocolVariant;
     use hiirl::teach::shard::{load_map, Identity};
     use hiirl::teach::{AttemptStarts, Method, SubgoalSource, TeacherKind};
     let every = Overrides {
@@ -540,8 +541,9 @@ fn every_run_setting_reaches_the_shard_identity_the_command_and_the_save() {
         lambda_min: Some(1e-3),
         lr: Some(0.02),
         attempt_starts: Some(AttemptStarts::All),
-        subgoals: Some(SubgoalSource::SuggestedChanges),
+        subgoals: Some(SubgoalSource::Every(4)),
         solver: Some(Solver::Reference),
+        protocol: Some(ProtocolVariant::WholeFirst),
     };
     let values = every.values();
     assert!(values.iter().all(|(_, v)| v.is_some()), "{values:?}");

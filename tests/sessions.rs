@@ -116,7 +116,11 @@ fn a_noisy_teachers_run_resumes_with_its_own_stream() {
     let dir = tempfile::tempdir().unwrap();
     let map = map_copy(dir.path());
     let world = load_world(&map).unwrap();
-    let (pcfg, _) = small();
+    // The paper's protocol, under which seed 1 struggles in round 1 (see below).
+    let pcfg = ProtocolConfig {
+        protocol: hiirl::teach::ProtocolVariant::Paper,
+        ..small().0
+    };
     let tcfg = TrainConfig {
         iters: 12,
         ..TrainConfig::for_world_net(&world, NetKind::Tabular)
@@ -1238,11 +1242,20 @@ fn theta_f_errors_say_what_is_wrong() {
     let at = text.find("theta_f: [").unwrap() + "theta_f: [".len();
     let added = format!("{} NaN,{}", &text[..at], &text[at..]);
     std::fs::write(&path, &added).unwrap();
-    let err = store::load(&path).err().map(|e| e.to_string()).expect("refused");
-    assert!(err.contains("values, but the net's FC1 has") && !err.contains("finite values"), "{err}");
+    let err = store::load(&path)
+        .err()
+        .map(|e| e.to_string())
+        .expect("refused");
+    assert!(
+        err.contains("values, but the net's FC1 has") && !err.contains("finite values"),
+        "{err}"
+    );
     let end = at + text[at..].find(',').unwrap();
     let replaced = format!("{} NaN{}", &text[..at], &text[end..]);
     std::fs::write(&path, &replaced).unwrap();
-    let err = store::load(&path).err().map(|e| e.to_string()).expect("refused");
+    let err = store::load(&path)
+        .err()
+        .map(|e| e.to_string())
+        .expect("refused");
     assert!(err.contains("the saved theta_f's value 0 is NaN"), "{err}");
 }

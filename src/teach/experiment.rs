@@ -3,8 +3,10 @@
 
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
-use super::protocol::{AttemptStarts, Method, ProtocolConfig, SubgoalSource, ROUNDS};
-use super::settings::{float_flag, ranged, run_settings};
+use super::protocol::{
+    AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, ROUNDS,
+};
+use super::settings::{float_flag, ranged, run_settings, subgoals_flag};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::irl::Solver;
@@ -43,14 +45,23 @@ run_settings! {
         #[arg(long, value_enum)]
         pub attempt_starts: Option<AttemptStarts>,
         /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
-        /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start` or
-        /// `suggested-changes`; `wr` always draws random ones, `maxent` and `wos` use none.
-        #[arg(long, value_enum)]
+        /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start`,
+        /// `suggested-changes`, or a simulated imperfect person: `every:K` (every K-th state of
+        /// the first demonstration) or `jitter:R` (each map star moved off the demonstration,
+        /// within R cells, or R px of summed corners on parking); `wr` always draws random ones,
+        /// `maxent` and `wos` use none.
+        #[arg(long, value_parser = subgoals_flag)]
         pub subgoals: Option<SubgoalSource>,
         /// The soft value iteration's arithmetic: `fast` (the default) or `reference` (bit for bit
         /// the runs and figures made before `fast` became the default).
         #[arg(long, value_enum)]
         pub solver: Option<Solver>,
+        /// The protocol's variant: `robust` (the default: per-start chains, the whole task
+        /// first, rounds without new demonstrations keep the reward), `fitted`, `per-start`,
+        /// `whole-first`, or `paper` (Algorithm 1 exactly as written).
+        #[arg(long, value_enum)]
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub protocol: Option<ProtocolVariant>,
     }
 }
 
@@ -99,6 +110,7 @@ impl Overrides {
         pcfg.step_thr = self.step_thr.unwrap_or(pcfg.step_thr);
         pcfg.attempt_starts = self.attempt_starts.unwrap_or(pcfg.attempt_starts);
         pcfg.subgoals = self.subgoals.unwrap_or(pcfg.subgoals);
+        pcfg.protocol = self.protocol.unwrap_or(pcfg.protocol);
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);

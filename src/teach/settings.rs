@@ -2,7 +2,7 @@
 //! `experiment`): the flags, the shard identity, the printed command and the save all derive
 //! from that struct, so a new setting is one field there (with its `#[arg]`), nothing more.
 
-use super::config::{AttemptStarts, SubgoalSource};
+use super::config::{AttemptStarts, ProtocolVariant, SubgoalSource};
 use crate::irl::Solver;
 
 /// A setting's value as its flag takes it (`--lr 0.5`, `--subgoals suggested`): what the merged
@@ -44,7 +44,18 @@ macro_rules! value_enum_flag_value {
         }
     )*};
 }
-value_enum_flag_value!(AttemptStarts, SubgoalSource, Solver);
+value_enum_flag_value!(AttemptStarts, ProtocolVariant, Solver);
+
+impl FlagValue for SubgoalSource {
+    fn flag_value(&self) -> String {
+        self.name()
+    }
+}
+
+/// Parse `--subgoals` with [`SubgoalSource::parse`]; its message names the allowed forms.
+pub fn subgoals_flag(s: &str) -> Result<SubgoalSource, String> {
+    SubgoalSource::parse(s).map_err(|e| e.to_string())
+}
 
 /// Define the settings struct: each field an `Option` with its `#[arg]` (the flag), plus
 /// [`values`](Overrides::values) and [`each`](Overrides::each), which list every field, so

@@ -29,6 +29,8 @@ pub struct Job {
     pub demos: Vec<Trajectory>,
     /// The failure experience F.
     pub failures: Vec<Trajectory>,
+    /// Nothing new since the last round: keep the reward as it is (no iterations).
+    pub steady: bool,
 }
 
 /// How the worker trains one round: [`train_round`] normally; tests pass one that fails or panics.
@@ -48,7 +50,11 @@ pub fn train_round(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&IterReport),
 ) -> Result<usize, TrainError> {
-    trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
+    if job.steady {
+        Ok(0)
+    } else {
+        trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
+    }
 }
 
 /// A save to make with the worker's trainer: the protocol as the UI has it now.
