@@ -9,7 +9,7 @@ use hiirl::world::MapError;
 use mimalloc::MiMalloc;
 use std::process::ExitCode;
 
-/// mimalloc: candle's CPU path allocates big temporaries all the time (see README for the
+/// mimalloc: candle's CPU path allocates big temporaries all the time (see docs/performance.md for the
 /// measured difference; `--features system-alloc` builds with the system allocator instead).
 #[cfg(not(feature = "system-alloc"))]
 #[global_allocator]

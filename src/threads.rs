@@ -56,7 +56,7 @@ pub enum Use {
     Teach,
     /// One run (`replay`, `bench`): one thread. The nets are small enough that more threads
     /// gained at most 1.4x on an idle 2-core machine and lost 2-3x beside one other busy
-    /// process (README "Threads"); `HIIRL_THREADS` gives a run more.
+    /// process (docs/performance.md, "Threads"); `HIIRL_THREADS` gives a run more.
     Single,
 }
 

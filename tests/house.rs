@@ -98,3 +98,40 @@ fn the_crate_doc_names_every_top_level_module() {
         "src/lib.rs's crate doc does not name {missing:?}"
     );
 }
+
+/// README stays a quickstart: at most 200 lines, its two set-up commands the ones CI runs, and
+/// every page it links to exists (the rest of the manual lives in docs/).
+#[test]
+fn readme_is_short_its_test_command_is_cis_and_its_links_resolve() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let lines = readme.lines().count();
+    assert!(lines <= 200, "README.md has {lines} lines");
+    let setup = readme
+        .split("## Set-up")
+        .nth(1)
+        .and_then(|s| s.split("```sh").nth(1))
+        .and_then(|s| s.split("```").next())
+        .expect("a Set-up section with a sh block");
+    let commands: Vec<&str> = setup
+        .lines()
+        .filter_map(|l| l.split('#').next().map(str::trim))
+        .filter(|l| !l.is_empty())
+        .collect();
+    assert_eq!(commands.len(), 2, "{commands:?}");
+    assert!(commands[0].starts_with("cargo run --release -- teach --map maps/"));
+    let ci = std::fs::read_to_string(".ci/run").unwrap();
+    assert!(
+        ci.lines().any(|l| l.trim().ends_with(commands[1])),
+        "`{}` is not what .ci/run runs",
+        commands[1]
+    );
+    let mut broken = Vec::new();
+    for part in readme.split("](").skip(1) {
+        let target = part.split(')').next().unwrap_or("");
+        let file = target.split('#').next().unwrap_or("");
+        if !file.is_empty() && !file.starts_with("http") && !Path::new(file).exists() {
+            broken.push(target.to_string());
+        }
+    }
+    assert!(broken.is_empty(), "README links to missing {broken:?}");
+}

@@ -1090,9 +1090,20 @@ fn resuming_keeps_the_weights_a_copy_of_the_session_names() {
     };
     let map = map.to_str().unwrap();
     run(&[
-        "replay", "--map", map, "--net", "tabular", "--rounds", "1", "--iters", "2", "--save", "a",
+        "replay",
+        "--map",
+        map,
+        "--net",
+        "tabular",
+        "--rounds",
+        "1",
+        "--iters",
+        "2",
+        "--save",
+        "a",
         // Every round retrains (`robust` keeps the weights of a round that adds nothing).
-        "--protocol", "paper",
+        "--protocol",
+        "paper",
     ]);
     let saves = dir.path().join("saves");
     std::fs::copy(saves.join("a.ron"), saves.join("a-backup.ron")).unwrap();

@@ -66,7 +66,7 @@ pub enum Solver {
     /// sweep's change before the next reference sweep. It stops, like the reference, at the
     /// first reference sweep that changes no value by more than `vi_tol`, so it has the same
     /// fixed point and tolerance; the visitation solve is Anderson-accelerated. The default for
-    /// new runs: 4.4x the reference's warm solve on parking (README "Measured cost").
+    /// new runs: 4.4x the reference's warm solve on parking (docs/performance.md).
     Fast,
 }
 

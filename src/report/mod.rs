@@ -228,7 +228,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
     // One teacher per invocation: named when it is not the expert (expert summaries unchanged).
     if let Some(t) = runs.iter().map(|r| r.teacher).find(|t| !t.is_expert()) {
         out.push_str(&format!(
-            "Teacher: `{t}` (an imperfect automated teacher; README \"Imperfect teachers\").\n\n"
+            "Teacher: `{t}` (an imperfect automated teacher; docs/protocol.md, \"Imperfect teachers\").\n\n"
         ));
     }
     out.push_str("A run reaches the oracle at the first round whose mean test cost is within 5% of the mean least cost from the test starts (on maps without terrain, cost is steps: within 5% of the mean shortest path). Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");

@@ -223,7 +223,7 @@ pub struct ProtocolConfig {
     /// Attempts (episodes from random training starts) per round.
     pub attempts: usize,
     /// Where a round's attempts start: `attempts` random training starts (the paper), or
-    /// every training start in turn (the `all` variant; see README "The protocol").
+    /// every training start in turn (the `all` variant; see docs/protocol.md).
     pub attempt_starts: AttemptStarts,
     /// Stop early once a round's attempts complete every subtask (not for `maxent`).
     pub stop_when_solved: bool,

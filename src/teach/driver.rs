@@ -323,7 +323,7 @@ impl Run {
         let progress = |r: &IterReport| on_event(Progress::Iter { round, report: r });
         // A round with nothing new to learn from keeps the reward as it is (`robust`): under
         // `paper` more iterations on the same data with a fresh optimiser raised the test cost
-        // by more than 20% in 3.4% of such rounds (README "Protocol variants").
+        // by more than 20% in 3.4% of such rounds (docs/protocol.md, "Protocol variants").
         if !self.protocol.steady_round() {
             self.trainer
                 .train_round(world, &demos, &failures, None, progress)?;

@@ -8,7 +8,7 @@
 use crate::world::{Geometry, StateId, Trajectory, World};
 use std::collections::VecDeque;
 
-/// How the suggested subgoals are found (see README "Subgoals the agent suggests").
+/// How the suggested subgoals are found (see docs/protocol.md, "Subgoals the agent suggests").
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum SuggestRule {
     /// Shared bottlenecks: the demonstration's states whose removal (as a wall) lengthens the

@@ -86,7 +86,7 @@ impl NetKind {
     }
 
     /// The Adam learning rate this kind trains with unless the map sets one: 0.01 for the nets
-    /// (README "Reward nets"); 0.05 for `tabular`, where docs/research/terrain measured 0.01
+    /// (docs/learning.md, "Reward nets"); 0.05 for `tabular`, where docs/research/terrain measured 0.01
     /// learning too slowly (demonstration NLL 14.4 after a 60-step round against 3.4 at 0.05).
     pub fn default_lr(self) -> f64 {
         match self {
