@@ -352,6 +352,24 @@ impl Trainer {
     ///
     /// `cancel` stops the round early between iterations (the weights stay at the last step);
     /// `progress` hears about every iteration. Returns the number of iterations run.
+    ///
+    /// ```
+    /// use hiirl::irl::{irlff::{TrainConfig, Trainer}, net::NetKind};
+    /// use hiirl::world::paths::shortest_path;
+    ///
+    /// let world = hiirl::world::map_file::load_world("maps/grid12.ron".as_ref())?;
+    /// let mdp = &world.mdp;
+    /// let demo = shortest_path(mdp, mdp.start, &mdp.goals).expect("the goal is reachable");
+    /// let mut cfg = TrainConfig::for_world_net(&world, NetKind::Tabular);
+    /// cfg.iters = 20;
+    /// let mut trainer = Trainer::new(&world, cfg, 7)?;
+    /// let iters = trainer.train_round(&world, &[demo], &[], None, |r| assert!(r.nll.is_finite()))?;
+    /// assert_eq!(iters, 20);
+    /// // The learned reward is higher on the demonstrated path's end than where it started.
+    /// let r = trainer.reward();
+    /// assert!(r[mdp.goals[0] as usize] > r[mdp.start as usize]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn train_round(
         &mut self,
         world: &World,

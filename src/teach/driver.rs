@@ -196,6 +196,20 @@ mod source_name {
 
 /// A protocol and its trainer, driven together, with the automated teacher of the run (what
 /// [`Run::run_own`] asks, what a save records; `expert` unless [`Run::with_teacher`] says).
+///
+/// ```
+/// use hiirl::irl::{irlff::TrainConfig, net::NetKind};
+/// use hiirl::teach::{driver::Run, Method, ProtocolConfig};
+///
+/// let world = hiirl::world::map_file::load_world("maps/terrain16.ron".as_ref())?;
+/// let tcfg = TrainConfig::for_world_net(&world, NetKind::Tabular);
+/// let mut run = Run::new(&world, Method::HiIrl, ProtocolConfig::for_world(&world), tcfg, 1)?;
+/// run.run_own(&world, Some(3), &mut |_| {})?;
+/// let summary = run.summary(&world);
+/// assert_eq!(summary.rounds, 3);
+/// println!("{} requests; test cost {:?} (oracle {:.1})", summary.requests, summary.cost_curve.last(), summary.oracle_cost);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct Run {
     /// The protocol state.
     pub protocol: Protocol,

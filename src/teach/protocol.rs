@@ -116,6 +116,38 @@ enum Phase {
 }
 
 /// The HI-IRL protocol state: everything a session must save to go on later.
+///
+/// It never blocks and never draws: [`Protocol::need`] says what it wants and
+/// [`Protocol::answer`] takes it, so a person, the automated expert or a test drive the same
+/// code. Driven by hand with a [`Teacher`](super::Teacher) and a trainer:
+///
+/// ```
+/// use hiirl::irl::{irlff::{TrainConfig, Trainer}, net::NetKind};
+/// use hiirl::teach::{Answer, AutoExpert, Method, Need, Protocol, ProtocolConfig, Teacher};
+///
+/// let world = hiirl::world::map_file::load_world("maps/grid12.ron".as_ref())?;
+/// let mut protocol = Protocol::new(&world, Method::HiIrl, ProtocolConfig::for_world(&world), 1);
+/// let mut trainer = Trainer::new(&world, TrainConfig::for_world_net(&world, NetKind::Tabular), 1)?;
+/// let mut teacher = AutoExpert;
+/// while protocol.curve().len() < 2 {
+///     match protocol.need() {
+///         Need::Done => break,
+///         Need::Train => {
+///             let demos = protocol.demo_trajs();
+///             trainer.train_round(&world, &demos, &protocol.training_failures(), None, |_| {})?;
+///             let plan = trainer.plan(&world);
+///             protocol.answer(&world, Answer::Trained(plan))?;
+///         }
+///         need => {
+///             let answer = teacher.answer(&world, &need).expect("the expert answers");
+///             protocol.answer(&world, answer)?;
+///         }
+///     }
+/// }
+/// let point = &protocol.curve()[1];
+/// println!("round {}: {} demonstration steps, test steps {:.1}", point.round, point.demo_steps, point.eval.mean_steps);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Protocol {
     method: Method,
