@@ -223,6 +223,26 @@ fn saved(dir: &Path) -> (PathBuf, PathBuf) {
     (path, map)
 }
 
+/// `text` with the bracketed list that starts at `opening` (e.g. `demos: [`) emptied.
+fn without_list(text: &str, opening: &str) -> String {
+    let start = text.find(opening).expect("the list") + opening.len();
+    let mut depth = 1;
+    let end = start
+        + text[start..]
+            .char_indices()
+            .find(|&(_, c)| {
+                depth += match c {
+                    '[' => 1,
+                    ']' => -1,
+                    _ => 0,
+                };
+                depth == 0
+            })
+            .expect("the list ends")
+            .0;
+    format!("{}{}", &text[..start], &text[end..])
+}
+
 /// Load must fail with a message containing `want`, leaving the file as it was.
 fn refused(path: &Path, want: &str) -> StoreError {
     let before = std::fs::read(path).unwrap();
@@ -549,6 +569,17 @@ fn sessions_marks_saves_that_would_not_load_damaged() {
             "badstates",
             good.replacen("states: [", "states: [60000, ", 1),
             "does not fit the map",
+        ),
+        // M10: what loading refuses, listing refuses too, with loading's words.
+        (
+            "nantheta",
+            good.replacen("theta_f: [", "theta_f: [NaN, ", 1),
+            "the saved theta_f's value 0 is NaN",
+        ),
+        (
+            "nodemos",
+            without_list(&good, "demos: ["),
+            "trained rounds but no demonstrations",
         ),
     ];
     for (name, text, _) in &cases {
@@ -1253,7 +1284,7 @@ fn theta_f_errors_say_what_is_wrong() {
     let (path, _) = saved(dir.path());
     let text = std::fs::read_to_string(&path).unwrap();
     let at = text.find("theta_f: [").unwrap() + "theta_f: [".len();
-    let added = format!("{} NaN,{}", &text[..at], &text[at..]);
+    let added = format!("{} 0.5,{}", &text[..at], &text[at..]);
     std::fs::write(&path, &added).unwrap();
     let err = store::load(&path)
         .err()

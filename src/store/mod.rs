@@ -6,7 +6,7 @@
 //! content hash and the weights' hash, and refuses anything that does not fit, touching nothing.
 
 use crate::irl::irlff::{TrainConfig, Trainer, TrainerState};
-use crate::irl::net::{load_weights, save_weights};
+use crate::irl::net::{load_weights, save_weights, NetKind};
 use crate::teach::driver::Run;
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::{Method, Protocol, ProtocolConfig};
@@ -501,6 +501,23 @@ fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
         .protocol
         .check(&world)
         .map_err(|m| format!("the saved protocol does not fit the map: {m}"))?;
+    if session.protocol.demos().is_empty() && !session.protocol.curve().is_empty() {
+        return Err("it has trained rounds but no demonstrations to learn from".into());
+    }
+    let theta_f = &session.trainer.theta_f;
+    if let Some(i) = theta_f.iter().position(|x| !x.is_finite()) {
+        return Err(format!(
+            "the saved theta_f's value {i} is {} (NaN and infinities are refused)",
+            theta_f[i]
+        ));
+    }
+    if session.train.net == NetKind::Tabular && theta_f.len() != world.mdp.n_states {
+        return Err(format!(
+            "the saved theta_f has {} values, but the tabular net has one per state ({})",
+            theta_f.len(),
+            world.mdp.n_states
+        ));
+    }
     if !is_plain_file_name(&session.weights.file) {
         return Err(format!(
             "the weights file name `{}` is not a plain file name",
