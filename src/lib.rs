@@ -1,15 +1,18 @@
 //! hiirl: Human-Interactive Inverse Reinforcement Learning (Pan et al., AAMAS 2018) as a library.
 //!
-//! The layers, each importing only those above it in this list (ARCHITECTURE.md has the map):
-//! - [`world`] loads maps into tabular MDPs and holds the automated expert's shortest paths;
+//! The layers, each importing only those above it in this list (ARCHITECTURE.md has the map;
+//! `tests/house.rs` holds the order):
+//! - [`cpu`] says which machine and build made a figure, and [`threads`] sizes candle's thread
+//!   pools per use (leaves, importing nothing of the crate);
+//! - [`world`] loads maps into tabular MDPs (through one way in, `world::map_file::MapSource`)
+//!   and holds the automated expert's shortest paths;
 //! - [`irl`] learns rewards from demonstrations (soft value iteration, visitation frequencies,
 //!   linear and deep MaxEnt IRL, IRL from failure);
 //! - [`teach`] is Algorithm 1 (HI-IRL and its baselines) as a state machine, its teachers, and
 //!   runs of it to the end, alone or many at once;
-//! - [`store`] saves and loads whole sessions; [`report`] draws figures and summaries;
+//! - [`report`] draws figures and summaries; [`store`] saves and loads whole sessions;
 //! - [`tui`] is the teaching terminal UI and the map editor;
-//! - [`bench`] times the passes, [`cpu`] says which machine and build made a figure, and
-//!   [`threads`] sizes candle's thread pools per use.
+//! - [`bench`] times the passes (a TUI frame among them).
 //!
 //! A run of HI-IRL with the automated expert on a bundled map:
 //!

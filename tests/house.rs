@@ -98,3 +98,304 @@ fn the_crate_doc_names_every_top_level_module() {
         "src/lib.rs's crate doc does not name {missing:?}"
     );
 }
+
+/// The library's layers, lowest first, written once: a module may import only from a layer
+/// before its own (modules of one layer import nothing of each other). `cli` (the binary, under
+/// `src/cli/` with `main.rs`) sits above them all and imports the library as `hiirl::`.
+const LAYERS: &[&[&str]] = &[
+    &["cpu", "threads"],
+    &["world"],
+    &["irl"],
+    &["teach"],
+    &["report"],
+    &["store"],
+    &["tui"],
+    &["bench"],
+];
+
+/// Folders whose modules' imports of each other are not checked for cycles yet: the TUI's
+/// models and views are being separated in its own work (its imports of the lower layers are
+/// checked all the same).
+const CYCLES_NOT_CHECKED_UNDER: &[&str] = &["tui"];
+
+/// The module path of a source file under `src/` (`src/teach/shard.rs` is `teach::shard`,
+/// `src/world/mod.rs` is `world`, `src/lib.rs` and `src/main.rs` are the crate root).
+fn module_of(rel: &Path) -> Vec<String> {
+    let mut parts: Vec<String> = rel
+        .with_extension("")
+        .iter()
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    if matches!(
+        parts.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
+        parts.pop();
+    }
+    parts
+}
+
+/// `text` without comments, string and char literals, and without `#[cfg(test)]` modules at the
+/// end of a file (a test may reach anywhere to check its module).
+fn code_of(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let b = text.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        if text[i..].starts_with("#[cfg(test)]\nmod ")
+            || text[i..].starts_with("#[cfg(test)]\npub mod ")
+        {
+            // Skip to the module's closing brace at the start of a line.
+            match text[i..].find("\n}") {
+                Some(end) => i += end + 2,
+                None => break,
+            }
+        } else if text[i..].starts_with("//") {
+            i += text[i..].find('\n').unwrap_or(text.len() - i);
+        } else if text[i..].starts_with("/*") {
+            i += text[i..].find("*/").map_or(text.len() - i, |e| e + 2);
+        } else if b[i] == b'"' {
+            i += 1;
+            while i < b.len() && b[i] != b'"' {
+                i += if b[i] == b'\\' { 2 } else { 1 };
+            }
+            i += 1;
+            out.push_str("\"\"");
+        } else if b[i] == b'\'' && i + 2 < b.len() && (b[i + 2] == b'\'' || b[i + 1] == b'\\') {
+            // A char literal ('x', '\n', '\u{..}'); a lifetime has no closing quote nearby.
+            let end = text[i + 1..].find('\'').map_or(1, |e| e + 2);
+            i += end;
+        } else {
+            let ch = text[i..].chars().next().unwrap_or(' ');
+            out.push(ch);
+            i += ch.len_utf8();
+        }
+    }
+    out
+}
+
+fn is_ident(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_'
+}
+
+/// The module paths a file at module `me` names through `crate::` and `super::` (each as far as
+/// its path of lower-case segments goes; `crate::{a::X, b}` names `a::X` and `b`).
+fn paths_named(me: &[String], code: &str) -> Vec<Vec<String>> {
+    let mut found = Vec::new();
+    let mut rest = code;
+    while let Some(at) = [rest.find("crate::"), rest.find("super::")]
+        .into_iter()
+        .flatten()
+        .min()
+    {
+        let before_ok = rest[..at].chars().next_back().is_none_or(|c| !is_ident(c));
+        let mut tail = &rest[at..];
+        let mut base: Vec<String> = Vec::new();
+        if let Some(t) = tail.strip_prefix("crate::") {
+            tail = t;
+        } else {
+            let mut up = 0;
+            while let Some(t) = tail.strip_prefix("super::") {
+                up += 1;
+                tail = t;
+            }
+            base = me[..me.len().saturating_sub(up)].to_vec();
+        }
+        rest = tail;
+        if !before_ok {
+            continue;
+        }
+        let heads: Vec<&str> = if let Some(group) = tail.strip_prefix('{') {
+            let mut depth = 1;
+            let end = group
+                .char_indices()
+                .find(|&(_, c)| {
+                    depth += match c {
+                        '{' => 1,
+                        '}' => -1,
+                        _ => 0,
+                    };
+                    depth == 0
+                })
+                .map_or(group.len(), |(e, _)| e);
+            // Only the group's top level: items separated by commas outside inner braces.
+            let mut items = Vec::new();
+            let (mut d, mut start) = (0, 0);
+            for (k, c) in group[..end].char_indices() {
+                match c {
+                    '{' => d += 1,
+                    '}' => d -= 1,
+                    ',' if d == 0 => {
+                        items.push(group[start..k].trim());
+                        start = k + 1;
+                    }
+                    _ => {}
+                }
+            }
+            items.push(group[start..end].trim());
+            items
+        } else {
+            vec![tail]
+        };
+        for head in heads {
+            let path: Vec<String> = head
+                .split("::")
+                .map_while(|seg| {
+                    let seg: String = seg.trim().chars().take_while(|&c| is_ident(c)).collect();
+                    (!seg.is_empty() && seg.starts_with(|c: char| c.is_ascii_lowercase()))
+                        .then_some(seg)
+                })
+                .collect();
+            let mut full = base.clone();
+            full.extend(path);
+            found.push(full);
+        }
+    }
+    found
+}
+
+/// Every `.rs` file under `dir`, as paths relative to `root`.
+fn rust_files(root: &Path, dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(root, &p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p.strip_prefix(root).unwrap().to_path_buf());
+        }
+    }
+}
+
+/// Each import between two modules of `src/`: (importing module, imported module), the imported
+/// one cut to the deepest module that exists.
+fn module_imports() -> Vec<(Vec<String>, Vec<String>)> {
+    let root = Path::new("src");
+    let mut files = Vec::new();
+    rust_files(root, root, &mut files);
+    let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(f)).collect();
+    let mut edges = Vec::new();
+    for f in &files {
+        let me = module_of(f);
+        let code = code_of(&std::fs::read_to_string(root.join(f)).unwrap());
+        for mut to in paths_named(&me, &code) {
+            while !to.is_empty() && !modules.contains(&to) {
+                to.pop();
+            }
+            if !to.is_empty() && to != me {
+                edges.push((me.clone(), to));
+            }
+        }
+    }
+    edges.sort();
+    edges.dedup();
+    edges
+}
+
+fn layer_of(top: &str) -> Option<usize> {
+    LAYERS.iter().position(|l| l.contains(&top))
+}
+
+#[test]
+fn no_module_imports_a_layer_above_its_own() {
+    let mut wrong = Vec::new();
+    for (from, to) in module_imports() {
+        let (Some(a), Some(b)) = (from.first(), to.first()) else {
+            continue;
+        };
+        if a == b || a == "cli" {
+            continue;
+        }
+        match (layer_of(a), layer_of(b)) {
+            (Some(la), Some(lb)) if lb < la => {}
+            (la, lb) => wrong.push(format!(
+                "{} imports {} (layers {la:?} -> {lb:?})",
+                from.join("::"),
+                to.join("::")
+            )),
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "imports that run up or across: {wrong:#?}"
+    );
+}
+
+#[test]
+fn no_two_sibling_modules_import_each_other_round_a_circle() {
+    // For each import, the two children of the modules' deepest common ancestor it joins
+    // (a module and its own submodules are one unit here).
+    let mut graph: std::collections::BTreeMap<Vec<String>, BTreeSet<(String, String)>> =
+        Default::default();
+    for (from, to) in module_imports() {
+        let n = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+        if n == from.len() || n == to.len() {
+            continue;
+        }
+        let parent = from[..n].to_vec();
+        if parent
+            .first()
+            .is_some_and(|p| CYCLES_NOT_CHECKED_UNDER.contains(&p.as_str()))
+        {
+            continue;
+        }
+        graph
+            .entry(parent)
+            .or_default()
+            .insert((from[n].clone(), to[n].clone()));
+    }
+    let mut circles = Vec::new();
+    for (parent, arrows) in &graph {
+        let reaches = |from: &str, goal: &str| {
+            let mut seen = BTreeSet::new();
+            let mut stack = vec![from.to_string()];
+            while let Some(x) = stack.pop() {
+                for (a, b) in arrows {
+                    if *a == x && seen.insert(b.clone()) {
+                        stack.push(b.clone());
+                    }
+                }
+            }
+            seen.contains(goal)
+        };
+        for (a, b) in arrows {
+            if reaches(b, a) {
+                circles.push(format!(
+                    "under `{}`: {a} -> {b} -> ... -> {a}",
+                    parent.join("::")
+                ));
+            }
+        }
+    }
+    assert!(circles.is_empty(), "circular imports: {circles:#?}");
+}
+
+#[test]
+fn the_import_reader_sees_grouped_super_and_crate_paths() {
+    let me: Vec<String> = vec!["teach".into(), "shard".into()];
+    let code = code_of(
+        "use crate::{world::{MapError, World}, irl::net::NetKind};\nuse super::driver::Run;\n// use crate::tui;\nlet s = \"crate::store\";\n#[cfg(test)]\nmod tests {\n    use crate::store;\n}\n",
+    );
+    let named = paths_named(&me, &code);
+    let named: Vec<String> = named.iter().map(|p| p.join("::")).collect();
+    assert_eq!(named, ["world", "irl::net", "teach::driver"]);
+}
+
+/// The hand-written `name()`s (needed as `&'static str`, which clap's `ValueEnum` cannot give)
+/// say exactly the CLI names clap derives, for every variant.
+#[test]
+fn method_and_net_names_are_the_cli_names_clap_derives() {
+    use clap::ValueEnum;
+    use hiirl::irl::net::NetKind;
+    use hiirl::teach::Method;
+    for m in Method::value_variants() {
+        let clap_name = m.to_possible_value().expect("not hidden");
+        assert_eq!(m.name(), clap_name.get_name(), "{m:?}");
+        assert_eq!(Method::from_str(m.name(), false), Ok(*m));
+    }
+    assert_eq!(Method::value_variants(), Method::ALL);
+    for k in NetKind::value_variants() {
+        let clap_name = k.to_possible_value().expect("not hidden");
+        assert_eq!(k.name(), clap_name.get_name(), "{k:?}");
+        assert_eq!(NetKind::parse(k.name()), Some(*k));
+    }
+}

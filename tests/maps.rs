@@ -776,3 +776,27 @@ fn parking_subgoals_are_reached_within_the_success_tolerance() {
     region.sort_unstable();
     assert_eq!(region, w.mdp.goals);
 }
+
+/// The one way into a map hashes the file's bytes as read, byte-order mark and CRLF kept: a
+/// shard's record, a session's `MapRef` and the SHA-256 of the file agree.
+#[test]
+fn a_map_source_hashes_the_file_bytes_for_shards_and_saves_alike() {
+    use hiirl::world::map_file::{sha256_hex, MapSource};
+    assert_eq!(
+        sha256_hex(b"abc"),
+        "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+    );
+    let text = std::fs::read_to_string("maps/grid12.ron").unwrap();
+    let odd = format!("\u{feff}{}", text.replace('\n', "\r\n"));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("odd.ron");
+    std::fs::write(&path, &odd).unwrap();
+    let of_bytes = sha256_hex(&std::fs::read(&path).unwrap());
+    let (world, record) = hiirl::teach::shard::load_map(&path).unwrap();
+    let source = MapSource::read(&path).unwrap();
+    assert_eq!(world.name, "grid12");
+    assert_eq!(record.sha256, of_bytes);
+    assert_eq!(source.sha256, of_bytes);
+    assert_eq!(hiirl::store::MapRef::of(&source).sha256, of_bytes);
+    assert_eq!(source.text.as_bytes(), odd.as_bytes());
+}

@@ -445,7 +445,7 @@ fn saving_never_rereads_the_map() {
 fn a_builtin_map_session_loads_without_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let label = dir.path().join("no-such-folder/grid12.ron");
-    let source = MapSource::builtin(&label, hiirl::tui::BUNDLED_GRID12);
+    let source = MapSource::builtin(&label, hiirl::world::map_file::BUNDLED_GRID12);
     let run = one_round(&source);
     let path = dir.path().join("b.ron");
     store::save(&path, &source, &run, &mut None).unwrap();

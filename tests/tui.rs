@@ -807,12 +807,12 @@ fn render_benchmark() {
 /// Without `--map` the bundled grid12 opens even where `maps/` is not around.
 #[test]
 fn bundled_map_loads() {
-    let w = hiirl::world::map_file::parse_world(hiirl::tui::BUNDLED_GRID12, "bundled")
+    let w = hiirl::world::map_file::parse_world(hiirl::world::map_file::BUNDLED_GRID12, "bundled")
         .expect("the bundled map is valid");
     assert_eq!(w.name, "grid12");
     let dir = tempfile::tempdir().expect("a temp dir");
     let missing = dir.path().join("nope.ron");
-    assert!(hiirl::tui::load_map(&missing).is_err());
+    assert!(hiirl::world::map_file::MapSource::read_or_bundled(&missing).is_err());
 }
 
 /// After a round the agent's tries play back: the next round waits for them (Tab skips) and the

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, Args)]
 pub struct RunArgs {
     /// The map file.
-    #[arg(long, default_value = hiirl::tui::DEFAULT_MAP)]
+    #[arg(long, default_value = hiirl::world::map_file::DEFAULT_MAP)]
     pub map: PathBuf,
     /// The teaching method.
     #[arg(long, default_value = "hiirl")]

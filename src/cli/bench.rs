@@ -13,7 +13,7 @@ use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
 use hiirl::irl::soft_vi::Solver;
 use hiirl::threads::{choose, cores, Use};
-use hiirl::world::map_file::load_world;
+use hiirl::world::map_file::MapSource;
 use std::path::PathBuf;
 
 /// Most training steps `bench` times per map and net.
@@ -93,7 +93,7 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
     }
     let mut lines = Vec::new();
     for path in &args.maps {
-        let world = load_world(path)?;
+        let world = MapSource::read(path)?.world()?;
         let mut found = bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
         for &kind in &args.nets {
             found.push(bench_train_step(&world, kind, &step_cfg, args.steps)?);

@@ -3,18 +3,17 @@
 //! or one slice of the runs (`--shard K/N`, `hiirl::teach::shard`) into a shard file.
 
 use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
+use super::results::{fresh, writable, write_results, Report};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hiirl::cpu::MadeOn;
 use hiirl::irl::net::NetKind;
-use hiirl::report::{bands, figure_stems, summary_markdown, write_figures};
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
 use hiirl::teach::shard::{load_map, Identity, ShardFile, ShardRun, Slice};
 use hiirl::teach::shard::{LIST_MAX, RUNS_MAX, SEEDS_MAX, SHARD_FORMAT, SHARD_VERSION};
 use hiirl::teach::Method;
-use hiirl::world::World;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -217,87 +216,6 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     Ok(())
 }
 
-/// What results.json, the figures' titles and summary.md say besides the runs.
-pub(super) struct Report<'a> {
-    /// The maps, in the order given.
-    pub worlds: &'a [World],
-    /// The reward net.
-    pub net: NetKind,
-    /// The automated teacher.
-    pub teacher: TeacherKind,
-    /// Seeds per map and method.
-    pub seeds: u64,
-    /// The command, as summary.md shows it.
-    pub command: &'a str,
-    /// results.json.
-    pub doc: serde_json::Value,
-    /// summary.md's last line: the wall time.
-    pub wall_line: String,
-    /// The machines and builds that ran the runs (one for an experiment, a merge's shards').
-    pub made_on: Vec<MadeOn>,
-}
-
-/// Write results.json, one figure per map and summary.md for `runs` (each with its world's
-/// index, in results order) into `out`: the one writer of an experiment's and a merge's results.
-pub(super) fn write_results(
-    out: &Path,
-    report: &Report,
-    runs_by_world: &[(usize, RunSummary)],
-) -> Result<()> {
-    let worlds = report.worlds;
-    let stems = figure_stems(&worlds.iter().map(|w| w.name.as_str()).collect::<Vec<_>>());
-    let mut doc = report.doc.clone();
-    if let Some(obj) = doc.as_object_mut() {
-        obj.insert("made_on".into(), serde_json::to_value(&report.made_on)?);
-    }
-    write(
-        &out.join("results.json"),
-        serde_json::to_string_pretty(&doc)?,
-    )?;
-    for (w, world) in worlds.iter().enumerate() {
-        let mine: Vec<&RunSummary> = runs_by_world
-            .iter()
-            .filter(|(i, _)| *i == w)
-            .map(|(_, r)| r)
-            .collect();
-        let Some(first) = mine.first() else { continue };
-        let teacher = if report.teacher.is_expert() {
-            String::new()
-        } else {
-            format!(", teacher {}", report.teacher)
-        };
-        let title = format!(
-            "{} ({} net{teacher}, {} seeds)",
-            world.name,
-            report.net.name(),
-            report.seeds
-        );
-        write_figures(
-            &out.join(&stems[w]),
-            &title,
-            &bands(&mine),
-            first.judged_oracle(),
-            if first.judged_on_cost() {
-                "cost to complete the test tasks"
-            } else {
-                "steps to complete the test tasks"
-            },
-        )?;
-    }
-    let runs: Vec<RunSummary> = runs_by_world.iter().map(|(_, r)| r.clone()).collect();
-    let mut md = summary_markdown(&runs, report.command);
-    md.push_str(&report.wall_line);
-    md.push_str(&made_on_line(&report.made_on));
-    write(&out.join("summary.md"), md)
-}
-
-/// summary.md's line saying which CPU and build made the figures (map-fcn and state-cnn runs
-/// repeat bit for bit only on the same kind of CPU: docs/results/README.md).
-pub(super) fn made_on_line(made_on: &[MadeOn]) -> String {
-    let each: Vec<String> = made_on.iter().map(MadeOn::to_string).collect();
-    format!("Made on: {}.\n", each.join("; "))
-}
-
 /// Refuse, before any run, a map path a merge could not read again: a shard records its maps
 /// by path (as text) for the merge to check them, so a pipe or a path that is not UTF-8 would
 /// give a shard that can never be merged.
@@ -316,48 +234,4 @@ fn shard_map_path(p: &Path) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// Refuse an output folder that already holds an experiment's results (results.json,
-/// summary.md, figures), before any run: writing over them would mix another experiment's
-/// stale figures with these results.
-pub(super) fn fresh(out: &Path) -> Result<()> {
-    let Ok(entries) = std::fs::read_dir(out) else {
-        return Ok(());
-    };
-    let old: Vec<String> = entries
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| {
-            n == "results.json" || n == "summary.md" || n.ends_with(".svg") || n.ends_with(".png")
-        })
-        .collect();
-    if let Some(first) = old.iter().min() {
-        anyhow::bail!(
-            "the output folder {} already holds results ({first}{}); give a new --out, or remove them first",
-            out.display(),
-            if old.len() > 1 {
-                format!(" and {} more", old.len() - 1)
-            } else {
-                String::new()
-            }
-        );
-    }
-    Ok(())
-}
-
-/// Create `out` and fail now, not after hours of runs, if nothing can be written there.
-pub(super) fn writable(out: &Path) -> Result<()> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
-    let probe = out.join(format!(".hiirl-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .with_context(|| format!("cannot write to the output folder {}", out.display()))?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
-}
-
-/// Write `text` to `path` atomically (a temporary file, then a rename).
-fn write(path: &Path, text: String) -> Result<()> {
-    Ok(hiirl::store::write_atomic(path, text.as_bytes())?)
 }

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use hiirl::world::map_file::load_world;
+use hiirl::world::map_file::MapSource;
 use hiirl::world::summary::{summarise, PlaceInfo};
 use std::path::PathBuf;
 
@@ -67,7 +67,7 @@ fn cost_text(cost: Option<f64>) -> String {
 
 /// Print the summary of the map.
 pub fn run(args: InfoArgs) -> Result<()> {
-    let world = load_world(&args.map)?;
+    let world = MapSource::read(&args.map)?.world()?;
     let info = summarise(&world);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);

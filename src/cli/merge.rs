@@ -1,7 +1,7 @@
 //! `hiirl experiment merge`: the shard files of a `--shard K/N` experiment into the
 //! results.json, figures and summary.md of the unsharded run (checks in `hiirl::teach::shard`).
 
-use super::experiment::{fresh, writable, write_results, Report};
+use super::results::{fresh, writable, write_results, Report};
 use anyhow::Result;
 use clap::Args;
 use hiirl::cpu::MadeOn;

@@ -14,5 +14,6 @@ pub mod generate;
 pub mod info;
 pub mod merge;
 pub mod replay;
+mod results;
 pub mod sessions;
 pub mod teach;

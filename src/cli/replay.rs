@@ -7,11 +7,12 @@
 use super::args::{progress, ranged, RunArgs};
 use anyhow::Result;
 use clap::Args;
-use hiirl::store::{MapSource, SessionLock};
+use hiirl::store::SessionLock;
 use hiirl::teach::driver::{describe_need, Progress, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::{Need, Teacher};
+use hiirl::world::map_file::MapSource;
 use hiirl::world::World;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -173,7 +174,7 @@ impl Start {
                 Prepared {
                     world: loaded.world,
                     run,
-                    teacher: Some(Box::new(hiirl::teach::Recorded::new(&file))),
+                    teacher: Some(Box::new(hiirl::teach::Recorded::new(&file.protocol))),
                     map: loaded.map,
                     to: save,
                     lock: None,

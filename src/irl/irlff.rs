@@ -52,7 +52,7 @@ impl Default for TrainConfig {
             shape: NetShape::default(),
             lr: 0.01,
             iters: 60,
-            lambda: 1000.0,
+            lambda: crate::world::limits::DEFAULT_LAMBDA,
             alpha_lambda: 0.95,
             lambda_min: 100.0,
             planner: PlannerConfig::default(),

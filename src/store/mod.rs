@@ -12,19 +12,18 @@ use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::{Method, Protocol, ProtocolConfig};
 use crate::world::{limits, World};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use std::fs::{self, File};
 use std::path::{Path, PathBuf};
 
 mod atomic;
 mod listing;
 pub mod lock;
-pub mod source;
 
+/// The map a session runs on: [`crate::world::map_file::MapSource`], the one way into a map.
+pub use crate::world::map_file::{sha256_hex, MapSource};
 pub use atomic::{sweep_orphans, write_atomic, write_atomic_with};
 pub use listing::{list, Listing, ListingState};
 pub use lock::SessionLock;
-pub use source::MapSource;
 
 /// The session format version this build writes and reads.
 pub const SESSION_VERSION: u32 = 1;
@@ -106,15 +105,9 @@ impl MapRef {
     pub fn source(&self) -> Result<MapSource, String> {
         let path = PathBuf::from(&self.path);
         let src = if self.builtin {
-            MapSource::builtin(&path, crate::tui::BUNDLED_GRID12)
+            MapSource::bundled(&path)
         } else if let Some(text) = &self.text {
-            MapSource {
-                path: path.clone(),
-                sha256: sha256_hex(text.as_bytes()),
-                text: text.clone(),
-                builtin: false,
-                embed: true,
-            }
+            MapSource::embedded(&path, text)
         } else {
             MapSource::read(&path).map_err(|e| format!("cannot read its map: {e}"))?
         };
@@ -192,14 +185,6 @@ fn io_err(path: &Path, source: std::io::Error) -> StoreError {
         path: path.display().to_string(),
         source,
     }
-}
-
-/// SHA-256 of `bytes`, hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// Save `run` (made on `map`) to `path`; its weights go beside it. `lock` is the session lock

@@ -1,7 +1,6 @@
 //! The recorded teacher: a saved session's answers given again, in order (`replay --rerun`).
 
-use super::{Answer, Giver, Need, Teacher};
-use crate::store::SessionFile;
+use super::{Answer, Giver, Need, Protocol, Teacher};
 use crate::world::{StateId, Trajectory, World};
 use std::collections::VecDeque;
 
@@ -12,16 +11,15 @@ pub struct Recorded {
 }
 
 impl Recorded {
-    /// The answers recorded in `session`.
-    pub fn new(session: &SessionFile) -> Self {
+    /// The answers recorded in `protocol` (a saved session's).
+    pub fn new(protocol: &Protocol) -> Self {
         Recorded {
-            demos: session
-                .protocol
+            demos: protocol
                 .demos()
                 .iter()
                 .map(|d| (d.traj.clone(), d.giver))
                 .collect(),
-            subgoals: session.protocol.subgoals().to_vec(),
+            subgoals: protocol.subgoals().to_vec(),
         }
     }
 

@@ -7,8 +7,7 @@ use super::experiment::{paper_order, plan, Overrides, SettingsError};
 use super::imperfect::TeacherKind;
 use super::protocol::Method;
 use crate::irl::net::NetKind;
-use crate::store::sha256_hex;
-use crate::world::map_file::{parse_world_bytes, read_map_bytes};
+use crate::world::map_file::{sha256_hex, MapSource};
 use crate::world::{MapError, World};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -88,15 +87,23 @@ pub struct MapRecord {
     pub sha256: String,
 }
 
-/// Read and validate the map at `path` as `load_world` does (same errors), with its record.
+impl MapRecord {
+    /// How a shard records the map `source` that built `world` (its hash is the source's: the
+    /// hash of the file's bytes as read).
+    pub fn of(source: &MapSource, world: &World) -> Self {
+        MapRecord {
+            path: source.path.display().to_string(),
+            name: world.name.clone(),
+            sha256: source.sha256.clone(),
+        }
+    }
+}
+
+/// Read and validate the map at `path` ([`MapSource::load`]: the errors every command gives),
+/// with its record.
 pub fn load_map(path: &Path) -> Result<(World, MapRecord), MapError> {
-    let bytes = read_map_bytes(path)?;
-    let world = parse_world_bytes(&bytes, &path.display().to_string())?;
-    let record = MapRecord {
-        path: path.display().to_string(),
-        name: world.name.clone(),
-        sha256: sha256_hex(&bytes),
-    };
+    let (world, source) = MapSource::load(path)?;
+    let record = MapRecord::of(&source, &world);
     Ok((world, record))
 }
 

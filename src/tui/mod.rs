@@ -19,15 +19,15 @@ pub mod worker;
 
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
-use crate::store::MapSource;
 use crate::teach::Method;
+use crate::world::map_file::MapSource;
 use crate::world::{MapError, World};
 use app::{App, Effect};
 use event::{Event, WorkerMsg};
 use ratatui::backend::TestBackend;
 use ratatui::Terminal;
 use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -56,27 +56,6 @@ pub struct TeachOptions {
     pub load: Option<PathBuf>,
     /// Save to `saves/NAME.ron` (default: the loaded file, or `saves/<map>-<method>-<time>.ron`).
     pub save: Option<String>,
-}
-
-/// The map `hiirl teach` opens without `--map`.
-pub const DEFAULT_MAP: &str = "maps/grid12.ron";
-
-/// A copy of the default map inside the binary, so `hiirl teach` works from any directory.
-pub const BUNDLED_GRID12: &str = include_str!("../../maps/grid12.ron");
-
-/// Load `path`; the default map falls back to the bundled copy when the file is not there.
-pub fn load_map(path: &Path) -> Result<World, MapError> {
-    load_map_source(path).map(|(world, _)| world)
-}
-
-/// [`load_map`], with the map's text and hash as read (what the session's saves record).
-pub fn load_map_source(path: &Path) -> Result<(World, MapSource), MapError> {
-    let source = if path == Path::new(DEFAULT_MAP) && !path.exists() {
-        MapSource::builtin(path, BUNDLED_GRID12)
-    } else {
-        MapSource::read(path)?
-    };
-    Ok((source.world()?, source))
 }
 
 /// Why the teaching session could not run.
@@ -389,7 +368,8 @@ impl Saver {
 
 /// A fresh session from the options.
 fn fresh(opts: &TeachOptions, tx: Sender<Event>) -> Result<Session, TuiError> {
-    let (world, map) = load_map_source(&opts.map)?;
+    let map = MapSource::read_or_bundled(&opts.map)?;
+    let world = map.world()?;
     let world = Arc::new(world);
     let tcfg = TrainConfig::for_world_net(&world, opts.net);
     let mut app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);

@@ -129,6 +129,10 @@ pub fn check_lr(v: f64) -> Result<(), String> {
     positive("lr", v)
 }
 
+/// IRLFF's initial `lambda` when neither the map nor a flag sets it (`TrainConfig::default`
+/// reads it; the map's `lambda_min` is checked against it then).
+pub const DEFAULT_LAMBDA: f64 = 1000.0;
+
 /// IRLFF's initial `lambda` must be finite and greater than 0.
 pub fn check_lambda(v: f64) -> Result<(), String> {
     positive("lambda", v)

@@ -28,8 +28,10 @@ mod locate;
 mod places;
 pub mod read;
 mod schema;
+pub mod source;
 
 pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, FORMAT_VERSION};
+pub use source::{sha256_hex, MapSource, BUNDLED_GRID12, DEFAULT_MAP};
 
 use super::{limits, Geometry, MapError, World};
 use build::{build_grid, build_parking};
@@ -42,11 +44,10 @@ use std::path::Path;
 ///
 /// The file may be a regular file or a pipe (`--map <(cat map.ron)`); it is read with a cap of
 /// [`limits::MAX_MAP_BYTES`], and a named pipe with no writer gives an error instead of a hang.
-/// Directories and devices are refused before anything is read.
+/// Directories and devices are refused before anything is read. The same as
+/// [`MapSource::read`] then [`MapSource::world`], for a caller that needs no hash.
 pub fn load_world(path: &Path) -> Result<World, MapError> {
-    let label = path.display().to_string();
-    let bytes = read_capped(path, &label)?;
-    parse_world_bytes(&bytes, &label)
+    MapSource::read(path)?.world()
 }
 
 /// Parse and validate map file bytes: a UTF-8 byte-order mark is skipped and invalid UTF-8 is
@@ -234,8 +235,7 @@ fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
 
 /// Every setting the map gives, against its range in [`limits`], at the setting's place.
 fn check_settings(ctx: &Ctx, s: &Settings, parking: bool) -> Result<(), MapError> {
-    let defaults = crate::irl::irlff::TrainConfig::default();
-    let lambda = s.lambda.unwrap_or(defaults.lambda);
+    let lambda = s.lambda.unwrap_or(limits::DEFAULT_LAMBDA);
     let checks: [(&str, Option<Result<(), String>>); 9] = [
         ("step_thr", s.step_thr.map(limits::check_step_thr)),
         ("cost_thr", s.cost_thr.map(limits::check_cost_thr)),
