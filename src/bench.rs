@@ -4,8 +4,11 @@ use crate::irl::irlff::{TrainConfig, TrainError, Trainer};
 use crate::irl::net::{NetError, NetKind};
 use crate::irl::soft_vi::{SoftPlanner, Solver};
 use crate::irl::{state_visitation, DemoStats, PlannerConfig};
+use crate::teach::Method;
+use crate::tui::event::{Event, WorkerMsg};
 use crate::world::{paths, World};
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// One measured figure.
@@ -476,4 +479,33 @@ pub fn bench_map_fcn_forms(world: &World, reps: usize) -> Result<Vec<BenchLine>,
             format!("; {speedup:.1}x faster"),
         ),
     ])
+}
+
+/// Median time to draw one full frame of `world` at `w` x `h` with the heatmap on (a TestBackend,
+/// so it measures the App's rendering, not the terminal's).
+pub fn render_frame(world: &World, w: u16, h: u16) -> Duration {
+    const N: usize = 31;
+    let world = Arc::new(world.clone());
+    let mut app = crate::tui::app::App::new(Arc::clone(&world), Method::HiIrl, 1, false);
+    let reward: Vec<f64> = (0..world.mdp.n_states).map(|s| (s % 97) as f64).collect();
+    app.set_reward(reward);
+    app.set_heatmap(true);
+    let _ = app.update(Event::Resize(w, h));
+    let _ = app.update(Event::Worker(WorkerMsg::Progress {
+        round: 0,
+        iter: 1,
+        iters: 60,
+        nll: 1.0,
+        lambda: 1000.0,
+    }));
+    let mut term = ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h))
+        .unwrap_or_else(|e| match e {});
+    let mut times = Vec::with_capacity(N);
+    for _ in 0..N {
+        let t = Instant::now();
+        let _ = term.draw(|f| f.render_widget(&app, f.area()));
+        times.push(t.elapsed());
+    }
+    times.sort_unstable();
+    times[N / 2]
 }

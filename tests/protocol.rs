@@ -79,7 +79,7 @@ fn a_stuck_agent_struggles_on_every_subtask_and_asks_for_each_piece() {
     // Step 2: every subtask failed; Step 3: one request per subtask, in order.
     let attempts = p.last_attempts().to_vec();
     assert_eq!(attempts.len(), w.subgoals.len() + 1);
-    assert!(attempts.iter().all(|(_, ok)| !ok));
+    assert!(attempts.iter().all(|a| !a.ok));
     assert_eq!(p.failures().len(), w.subgoals.len() + 1);
     let mut froms = Vec::new();
     while let Need::PartialDemo(req) = p.need() {
@@ -91,7 +91,7 @@ fn a_stuck_agent_struggles_on_every_subtask_and_asks_for_each_piece() {
         let a = AutoExpert.answer(&w, &Need::PartialDemo(req)).unwrap();
         p.answer(&w, a).unwrap();
     }
-    let start = attempts[0].0.first();
+    let start = attempts[0].traj.first();
     let mut want = vec![(start, Some(w.subgoals[0]))];
     for i in 0..w.subgoals.len() {
         want.push((w.subgoals[i], w.subgoals.get(i + 1).copied()));
@@ -113,7 +113,7 @@ fn a_capable_agent_asks_for_nothing() {
         let mut p = Protocol::new(&w, method, cfg(2), 3);
         answer_until_train(&w, &mut p);
         p.answer(&w, Answer::Trained(expert_plan(&w))).unwrap();
-        assert!(p.last_attempts().iter().all(|(_, ok)| *ok), "{method:?}");
+        assert!(p.last_attempts().iter().all(|a| a.ok), "{method:?}");
         assert!(p.failures().is_empty());
         assert_eq!(
             p.need(),
@@ -532,7 +532,7 @@ fn on_terrain_an_attempt_within_its_step_budget_struggles_on_cost() {
     };
     let runs = attempts(3.0);
     let mut by_cost = 0;
-    for (run, ok) in &runs {
+    for hiirl::teach::Attempt { traj: run, ok } in &runs {
         let from = run.states[0];
         let reached = run.last() == j || w.mdp.is_goal(run.last());
         assert!(reached, "the blind policy reaches every subtask's end");
@@ -549,7 +549,7 @@ fn on_terrain_an_attempt_within_its_step_budget_struggles_on_cost() {
     }
     assert!(by_cost > 0, "some attempt struggled on cost alone");
     // With a cost threshold too large to matter, the same attempts all pass.
-    assert!(attempts(1e6).iter().all(|(_, ok)| *ok));
+    assert!(attempts(1e6).iter().all(|a| a.ok));
 }
 
 #[test]
@@ -647,7 +647,7 @@ fn attempts_from_all_training_starts_try_each_one_every_round() {
         .protocol
         .last_attempts()
         .iter()
-        .map(|(t, _)| t.states[0])
+        .map(|a| a.traj.states[0])
         .collect();
     for s in &w.train_starts {
         assert!(firsts.contains(s), "no attempt from {}", w.state_label(*s));
@@ -660,7 +660,7 @@ fn attempts_from_all_training_starts_try_each_one_every_round() {
         .protocol
         .last_attempts()
         .iter()
-        .map(|(t, _)| t.states[0])
+        .map(|a| a.traj.states[0])
         .collect();
     assert!(drawn_firsts.len() < w.train_starts.len());
 }
@@ -688,7 +688,7 @@ fn an_agent_passing_beside_a_subgoal_reaches_it_within_the_maps_tolerance() {
         let plan = fewest_steps_plan(&w, &w.mdp.goals);
         p.answer(&w, Answer::Trained(plan)).unwrap();
         let attempts = p.last_attempts().to_vec();
-        let first = &attempts[0].0;
+        let first = &attempts[0].traj;
         assert!(
             !first.states.contains(&w.subgoals[0]),
             "the path passes beside the subgoal"
@@ -705,8 +705,8 @@ fn an_agent_passing_beside_a_subgoal_reaches_it_within_the_maps_tolerance() {
                 _ => unreachable!(),
             };
             assert_eq!(grid.cell_of(first.last()), (3, 2));
-            assert_eq!(attempts[1].0.first(), first.last());
-            assert!(attempts.iter().all(|(_, ok)| *ok));
+            assert_eq!(attempts[1].traj.first(), first.last());
+            assert!(attempts.iter().all(|a| a.ok));
         }
     }
 }
@@ -752,7 +752,7 @@ fn an_off_route_star_asks_under_the_paper_but_not_in_a_per_start_chain() {
             "{variant:?}: {:?}",
             p.last_attempts()
         );
-        assert!(p.last_attempts().last().unwrap().1 || asks);
+        assert!(p.last_attempts().last().unwrap().ok || asks);
     }
     // The per-start chain tries only the goal; the paper's the star first.
     let mut p = Protocol::new(&w, Method::HiIrl, with(ProtocolVariant::PerStart), 1);

@@ -792,7 +792,7 @@ fn render_benchmark() {
     for name in crate::support::BUNDLED {
         let w = world(name);
         for (cols, rows) in [(80, 24), (120, 45), (200, 60)] {
-            let t = hiirl::tui::bench_render(&w, cols, rows);
+            let t = hiirl::bench::render_frame(&w, cols, rows);
             println!(
                 "render {name} {cols}x{rows} with heatmap: {:.3} ms",
                 t.as_secs_f64() * 1e3
@@ -834,7 +834,7 @@ fn rollout_animation_plays_then_training_resumes() {
         assert!(app.update(Event::Tick).is_empty());
     }
     let shown = app.view().anim;
-    let first = &app.protocol().last_attempts()[0].0;
+    let first = &app.protocol().last_attempts()[0].traj;
     assert!(shown > 0 && shown < first.states.len());
     let at = first.states[shown - 1];
     let (x, y) = cell_xy(&app, at);

@@ -109,7 +109,7 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
             std::time::Duration::from_millis(300),
         )?);
         for (w, h) in [(120u16, 45u16), (200, 60)] {
-            let t = hiirl::tui::bench_render(&world, w, h);
+            let t = hiirl::bench::render_frame(&world, w, h);
             found.push(BenchLine::new(
                 &world,
                 format!("TUI frame, heatmap on, {w}x{h}"),

@@ -21,8 +21,8 @@ pub mod teacher;
 pub use eval::{evaluate, Evaluation};
 pub use imperfect::{SimulatedTeacher, TeacherKind};
 pub use protocol::{
-    Answer, AttemptStarts, CurvePoint, DemoRecord, Giver, Method, Need, Protocol, ProtocolConfig,
-    ProtocolVariant, Request, SubgoalSource,
+    Answer, Attempt, AttemptStarts, CheckError, CurvePoint, DemoRecord, Giver, Method, Need,
+    Protocol, ProtocolConfig, ProtocolVariant, Request, SubgoalSource,
 };
 pub use recorded::Recorded;
 pub use suggest::{suggest_subgoals, SuggestRule};

@@ -104,6 +104,56 @@ pub struct CurvePoint {
     pub eval: Evaluation,
 }
 
+/// One of the agent's attempts at a subtask (Step 2): its path and whether it succeeded.
+///
+/// Saved as the pair `(path, ok)` it always was, so saves read and write as before.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "(Trajectory, bool)", into = "(Trajectory, bool)")]
+pub struct Attempt {
+    /// The path the agent's greedy policy took.
+    pub traj: Trajectory,
+    /// It reached its target within the budget (steps, and cost on a terrain map).
+    pub ok: bool,
+}
+
+impl From<(Trajectory, bool)> for Attempt {
+    fn from((traj, ok): (Trajectory, bool)) -> Self {
+        Attempt { traj, ok }
+    }
+}
+
+impl From<Attempt> for (Trajectory, bool) {
+    fn from(a: Attempt) -> Self {
+        (a.traj, a.ok)
+    }
+}
+
+/// Why a loaded protocol does not fit its map ([`Protocol::check`]); a hand-edited save.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CheckError {
+    /// Demonstration `n` (1-based) steps off the map's moves, or so does its request.
+    #[error("demonstration {0} does not follow the map's moves")]
+    Demo(usize),
+    /// Failure `n` (1-based) steps off the map's moves.
+    #[error("failure {0} does not follow the map's moves")]
+    Failure(usize),
+    /// An attempt aims at a state the map does not have.
+    #[error("an attempt's target is not a state of the map")]
+    Target,
+    /// A subgoal is not a state of the map.
+    #[error("subgoal {0} is not a state of the map")]
+    Subgoal(StateId),
+    /// A pending request or an attempt does not fit the map.
+    #[error("a pending request or attempt does not fit the map")]
+    Pending,
+    /// The next demonstration's start is not a state of the map.
+    #[error("the next start {0} is not a state of the map")]
+    NextStart(StateId),
+    /// The protocol waits for a partial demonstration but has no request.
+    #[error("the session waits for a partial demonstration but has no request")]
+    NoRequest,
+}
+
 /// Where the protocol is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 enum Phase {
@@ -130,8 +180,8 @@ pub struct Protocol {
     /// The start of the next `maxent` / initial demonstration.
     next_from: StateId,
     curve: Vec<CurvePoint>,
-    /// The latest attempts (for display): one trajectory per subtask tried.
-    last_attempts: Vec<(Trajectory, bool)>,
+    /// The latest attempts (for display): one per subtask tried.
+    last_attempts: Vec<Attempt>,
     /// What each of the latest attempts aimed at (a star; `None`: the goal), recorded by the
     /// variants other than `paper`, whose chains differ from start to start (absent from the
     /// saves of `paper`, which are as they were).
@@ -145,6 +195,10 @@ impl Protocol {
         Protocol {
             method,
             cfg,
+            // The protocol's own stream: the seed XOR the bytes of "hiirl\0" (0x68 'h', 0x69 'i',
+            // 0x69 'i', 0x72 'r', 0x6c 'l', 0x00), so it never equals the stream another part
+            // seeds from the same run seed (the nets' initial weights, the imperfect teacher).
+            // Fixed forever: saves and committed results depend on it.
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6869_6972_6c00),
             phase: Phase::InitialDemos,
             round: 0,
@@ -211,7 +265,7 @@ impl Protocol {
     }
 
     /// The agent's latest attempts, one per subtask, with whether each succeeded.
-    pub fn last_attempts(&self) -> &[(Trajectory, bool)] {
+    pub fn last_attempts(&self) -> &[Attempt] {
         &self.last_attempts
     }
 
@@ -228,7 +282,7 @@ impl Protocol {
 
     /// Check that every state and path in a (loaded) protocol fits `world`, so that nothing a
     /// hand-edited save says can make later steps index out of range.
-    pub fn check(&self, world: &World) -> Result<(), String> {
+    pub fn check(&self, world: &World) -> Result<(), CheckError> {
         let mdp = &world.mdp;
         let state_ok = |s: StateId| (s as usize) < mdp.n_states;
         let traj_ok = |t: &Trajectory| !t.states.is_empty() && t.is_consistent(mdp);
@@ -236,34 +290,28 @@ impl Protocol {
             |r: &Request| state_ok(r.from) && r.to.is_none_or(state_ok) && traj_ok(&r.attempt);
         for (i, d) in self.demos.iter().enumerate() {
             if !traj_ok(&d.traj) || d.request.as_ref().is_some_and(|r| !req_ok(r)) {
-                return Err(format!(
-                    "demonstration {} does not follow the map's moves",
-                    i + 1
-                ));
+                return Err(CheckError::Demo(i + 1));
             }
         }
         if let Some(i) = self.failures.iter().position(|t| !traj_ok(t)) {
-            return Err(format!("failure {} does not follow the map's moves", i + 1));
+            return Err(CheckError::Failure(i + 1));
         }
         if self.last_targets.iter().flatten().any(|&s| !state_ok(s)) {
-            return Err("an attempt's target is not a state of the map".into());
+            return Err(CheckError::Target);
         }
         if let Some(&s) = self.subgoals.iter().find(|&&s| !state_ok(s)) {
-            return Err(format!("subgoal {s} is not a state of the map"));
+            return Err(CheckError::Subgoal(s));
         }
         if self.pending.iter().any(|r| !req_ok(r))
-            || self.last_attempts.iter().any(|(t, _)| !traj_ok(t))
+            || self.last_attempts.iter().any(|a| !traj_ok(&a.traj))
         {
-            return Err("a pending request or attempt does not fit the map".into());
+            return Err(CheckError::Pending);
         }
         if !state_ok(self.next_from) {
-            return Err(format!(
-                "the next start {} is not a state of the map",
-                self.next_from
-            ));
+            return Err(CheckError::NextStart(self.next_from));
         }
         if self.phase == Phase::Requests && self.pending.is_empty() {
-            return Err("the session waits for a partial demonstration but has no request".into());
+            return Err(CheckError::NoRequest);
         }
         Ok(())
     }
@@ -494,7 +542,7 @@ impl Protocol {
 
     /// Keep an attempt for display, with its target unless the variant is `paper`.
     fn record(&mut self, run: Trajectory, ok: bool, target: Option<StateId>) {
-        self.last_attempts.push((run, ok));
+        self.last_attempts.push(Attempt { traj: run, ok });
         if !self.cfg.protocol.is_paper() {
             self.last_targets.push(target);
         }
@@ -697,7 +745,7 @@ mod tests {
         assert_eq!(run.protocol.curve().len(), 2);
         assert!(!run.protocol.last_attempts().is_empty());
         let bound = world.mdp.n_states + MAX_STEP_THR as usize + 1;
-        for (t, _) in run.protocol.last_attempts() {
+        for Attempt { traj: t, .. } in run.protocol.last_attempts() {
             assert!(
                 t.states.len() <= bound,
                 "an attempt of {} states",

@@ -21,11 +21,9 @@ use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::teach::Method;
 use crate::world::map_file::MapSource;
-use crate::world::{MapError, World};
+use crate::world::MapError;
 use app::{App, Effect};
 use event::{Event, WorkerMsg};
-use ratatui::backend::TestBackend;
-use ratatui::Terminal;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
@@ -496,32 +494,4 @@ fn pump(
         Some(e) => Err(TuiError::Io(e)),
         None => Ok(()),
     }
-}
-
-/// Median time to draw one full frame of `world` at `w` x `h` with the heatmap on (a TestBackend,
-/// so it measures the App's rendering, not the terminal's).
-pub fn bench_render(world: &World, w: u16, h: u16) -> Duration {
-    const N: usize = 31;
-    let world = Arc::new(world.clone());
-    let mut app = App::new(Arc::clone(&world), Method::HiIrl, 1, false);
-    let reward: Vec<f64> = (0..world.mdp.n_states).map(|s| (s % 97) as f64).collect();
-    app.set_reward(reward);
-    app.set_heatmap(true);
-    let _ = app.update(Event::Resize(w, h));
-    let _ = app.update(Event::Worker(WorkerMsg::Progress {
-        round: 0,
-        iter: 1,
-        iters: 60,
-        nll: 1.0,
-        lambda: 1000.0,
-    }));
-    let mut term = Terminal::new(TestBackend::new(w, h)).unwrap_or_else(|e| match e {});
-    let mut times = Vec::with_capacity(N);
-    for _ in 0..N {
-        let t = Instant::now();
-        let _ = term.draw(|f| f.render_widget(&app, f.area()));
-        times.push(t.elapsed());
-    }
-    times.sort_unstable();
-    times[N / 2]
 }

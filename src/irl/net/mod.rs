@@ -68,9 +68,6 @@ pub enum NetKind {
 }
 
 impl NetKind {
-    /// Every kind, in the order the CLI lists them.
-    pub const ALL: [NetKind; 3] = [NetKind::MapFcn, NetKind::StateCnn, NetKind::Tabular];
-
     /// The CLI / file name of the kind (`state-cnn`, `map-fcn`, `tabular`).
     pub fn name(self) -> &'static str {
         match self {
@@ -80,9 +77,10 @@ impl NetKind {
         }
     }
 
-    /// Parse `state-cnn`, `map-fcn` or `tabular` (the inverse of [`NetKind::name`]).
+    /// Parse `state-cnn`, `map-fcn` or `tabular`: clap's `ValueEnum` names, the one list of
+    /// them (the inverse of [`NetKind::name`], which `tests/house.rs` holds to the same names).
     pub fn parse(s: &str) -> Option<Self> {
-        NetKind::ALL.into_iter().find(|k| k.name() == s)
+        <Self as clap::ValueEnum>::from_str(s, false).ok()
     }
 
     /// The Adam learning rate this kind trains with unless the map sets one: 0.01 for the nets
@@ -240,7 +238,7 @@ mod tests {
 
     #[test]
     fn every_kind_parses_back_from_its_name_and_nothing_else_does() {
-        for k in NetKind::ALL {
+        for &k in <NetKind as clap::ValueEnum>::value_variants() {
             assert_eq!(NetKind::parse(k.name()), Some(k));
         }
         for bad in ["", "Tabular", "tabular ", "map_fcn", "cnn"] {

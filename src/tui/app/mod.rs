@@ -555,7 +555,7 @@ impl App {
             && self.protocol.need() == Need::Train
             && !self.protocol.curve().is_empty()
             && !tries.is_empty()
-            && tries.iter().all(|(_, ok)| *ok)
+            && tries.iter().all(|a| a.ok)
     }
 
     /// `f`: finish now if that is offered; a running round stops first and its result ends
@@ -623,7 +623,7 @@ impl App {
         self.protocol
             .last_attempts()
             .iter()
-            .map(|(t, _)| t.len() + 1)
+            .map(|a| a.traj.len() + 1)
             .sum()
     }
 

@@ -199,7 +199,7 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
     if !attempts.is_empty() {
         lines.push(Line::from("The agent's tries:".bold()));
         // The targets in the protocol's order: the stars after the attempt's start, then the goal.
-        let start = attempts[0].0.first();
+        let start = attempts[0].traj.first();
         let mut targets: Vec<Option<crate::world::StateId>> = p
             .subgoals()
             .iter()
@@ -211,7 +211,7 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
         if !p.last_targets().is_empty() {
             targets = p.last_targets().to_vec();
         }
-        for (i, (traj, ok)) in attempts.iter().enumerate() {
+        for (i, crate::teach::Attempt { traj, ok }) in attempts.iter().enumerate() {
             let to = match targets.get(i).copied().flatten() {
                 Some(g) => match p.subgoals().iter().position(|&s| s == g) {
                     Some(k) => format!("★{}", k + 1),

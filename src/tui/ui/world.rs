@@ -68,7 +68,7 @@ fn paths_of(app: &App) -> Paths<'_> {
     }
     let mut budget = app.view().anim;
     let mut agent = None;
-    for (t, ok) in app.protocol().last_attempts() {
+    for crate::teach::Attempt { traj: t, ok } in app.protocol().last_attempts() {
         if budget == 0 {
             break;
         }
@@ -83,7 +83,7 @@ fn paths_of(app: &App) -> Paths<'_> {
         .protocol()
         .last_attempts()
         .iter()
-        .map(|(t, _)| t.states.len())
+        .map(|a| a.traj.states.len())
         .sum();
     if app.view().anim >= total {
         agent = None;
