@@ -13,7 +13,7 @@ use hiirl::irl::irlff::TrainConfig;
 use hiirl::irl::net::NetKind;
 use hiirl::irl::soft_vi::Solver;
 use hiirl::threads::{choose, cores, Use};
-use hiirl::world::map_file::load_world;
+use hiirl::world::map_file::MapSource;
 use std::path::PathBuf;
 
 /// Most training steps `bench` times per map and net.
@@ -93,7 +93,7 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
     }
     let mut lines = Vec::new();
     for path in &args.maps {
-        let world = load_world(path)?;
+        let world = MapSource::read(path)?.world()?;
         let mut found = bench_tabular(&world, &cfg, std::time::Duration::from_millis(500))?;
         for &kind in &args.nets {
             found.push(bench_train_step(&world, kind, &step_cfg, args.steps)?);
@@ -109,7 +109,7 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
             std::time::Duration::from_millis(300),
         )?);
         for (w, h) in [(120u16, 45u16), (200, 60)] {
-            let t = hiirl::tui::bench_render(&world, w, h);
+            let t = hiirl::bench::render_frame(&world, w, h);
             found.push(BenchLine::new(
                 &world,
                 format!("TUI frame, heatmap on, {w}x{h}"),

@@ -19,15 +19,13 @@ pub mod worker;
 
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
-use crate::store::MapSource;
 use crate::teach::Method;
-use crate::world::{MapError, World};
+use crate::world::map_file::MapSource;
+use crate::world::MapError;
 use app::{App, Effect};
 use event::{Event, WorkerMsg};
-use ratatui::backend::TestBackend;
-use ratatui::Terminal;
 use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -56,27 +54,6 @@ pub struct TeachOptions {
     pub load: Option<PathBuf>,
     /// Save to `saves/NAME.ron` (default: the loaded file, or `saves/<map>-<method>-<time>.ron`).
     pub save: Option<String>,
-}
-
-/// The map `hiirl teach` opens without `--map`.
-pub const DEFAULT_MAP: &str = "maps/grid12.ron";
-
-/// A copy of the default map inside the binary, so `hiirl teach` works from any directory.
-pub const BUNDLED_GRID12: &str = include_str!("../../maps/grid12.ron");
-
-/// Load `path`; the default map falls back to the bundled copy when the file is not there.
-pub fn load_map(path: &Path) -> Result<World, MapError> {
-    load_map_source(path).map(|(world, _)| world)
-}
-
-/// [`load_map`], with the map's text and hash as read (what the session's saves record).
-pub fn load_map_source(path: &Path) -> Result<(World, MapSource), MapError> {
-    let source = if path == Path::new(DEFAULT_MAP) && !path.exists() {
-        MapSource::builtin(path, BUNDLED_GRID12)
-    } else {
-        MapSource::read(path)?
-    };
-    Ok((source.world()?, source))
 }
 
 /// Why the teaching session could not run.
@@ -389,7 +366,8 @@ impl Saver {
 
 /// A fresh session from the options.
 fn fresh(opts: &TeachOptions, tx: Sender<Event>) -> Result<Session, TuiError> {
-    let (world, map) = load_map_source(&opts.map)?;
+    let map = MapSource::read_or_bundled(&opts.map)?;
+    let world = map.world()?;
     let world = Arc::new(world);
     let tcfg = TrainConfig::for_world_net(&world, opts.net);
     let mut app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
@@ -516,32 +494,4 @@ fn pump(
         Some(e) => Err(TuiError::Io(e)),
         None => Ok(()),
     }
-}
-
-/// Median time to draw one full frame of `world` at `w` x `h` with the heatmap on (a TestBackend,
-/// so it measures the App's rendering, not the terminal's).
-pub fn bench_render(world: &World, w: u16, h: u16) -> Duration {
-    const N: usize = 31;
-    let world = Arc::new(world.clone());
-    let mut app = App::new(Arc::clone(&world), Method::HiIrl, 1, false);
-    let reward: Vec<f64> = (0..world.mdp.n_states).map(|s| (s % 97) as f64).collect();
-    app.set_reward(reward);
-    app.set_heatmap(true);
-    let _ = app.update(Event::Resize(w, h));
-    let _ = app.update(Event::Worker(WorkerMsg::Progress {
-        round: 0,
-        iter: 1,
-        iters: 60,
-        nll: 1.0,
-        lambda: 1000.0,
-    }));
-    let mut term = Terminal::new(TestBackend::new(w, h)).unwrap_or_else(|e| match e {});
-    let mut times = Vec::with_capacity(N);
-    for _ in 0..N {
-        let t = Instant::now();
-        let _ = term.draw(|f| f.render_widget(&app, f.area()));
-        times.push(t.elapsed());
-    }
-    times.sort_unstable();
-    times[N / 2]
 }
