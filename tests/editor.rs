@@ -5,8 +5,8 @@
 use crate::support::tui::{ch, ctrl, key, mouse};
 use hiirl::tui::editor::doc::{DocWorld, PlaceList};
 use hiirl::tui::editor::keys::KEYS;
+use hiirl::tui::editor::layout::Kind;
 use hiirl::tui::editor::model::{NO_CLASS_BRUSH, PARKING_READ_ONLY};
-use hiirl::tui::editor::render::{layout, Kind};
 use hiirl::tui::editor::{perform, Check, EditOutcome, Editor, Effect, Mode};
 use hiirl::tui::event::Event;
 use hiirl::world::map_file::{load_world, Place};
@@ -35,7 +35,7 @@ fn times(code: KeyCode, n: usize) -> Vec<Event> {
 /// The terminal cell at the middle of grid cell `(r, c)` on the editor's current screen.
 fn screen_of(ed: &Editor, r: usize, c: usize) -> (u16, u16) {
     let (w, h) = ed.size();
-    let geom = layout(Rect::new(0, 0, w, h), ed.doc(), ed.offset()).expect("the map fits");
+    let geom = ed.geometry_in(Rect::new(0, 0, w, h)).expect("the map fits");
     let Kind::Grid { cw, ch, .. } = geom.kind else {
         panic!("not a grid");
     };
@@ -370,7 +370,9 @@ fn help_lists_the_key_table() {
     let t = draw(&ed, 120, 45);
     let screen = format!("{:?}", t.backend());
     for b in KEYS {
-        assert!(screen.contains(b.help), "help lacks {:?}", b.help);
+        for line in b.help {
+            assert!(screen.contains(line), "help lacks {line:?}");
+        }
         assert!(screen.contains(b.label), "help lacks {:?}", b.label);
     }
     send(&mut ed, [key(KeyCode::Esc)]);
@@ -555,7 +557,7 @@ fn a_grid_larger_than_the_terminal_scrolls_with_the_cursor() {
     let dir = tempfile::tempdir().expect("temp dir");
     let mut ed = Editor::open(&dir.path().join("big.ron"), (100, 80)).expect("new");
     send(&mut ed, [Event::Resize(120, 45)]);
-    let geom = |ed: &Editor| layout(Rect::new(0, 0, 120, 45), ed.doc(), ed.offset()).expect("fits");
+    let geom = |ed: &Editor| ed.geometry_in(Rect::new(0, 0, 120, 45)).expect("fits");
     let Kind::Grid {
         vis_rows, vis_cols, ..
     } = geom(&ed).kind

@@ -635,7 +635,7 @@ fn geometry_round_trips() {
         let (x, y, top) = geom.screen_of_pixel(px, py).expect("on screen");
         let (qx, qy) = geom.pixel_at(x, y).expect("inside");
         let scale = match geom.kind {
-            hiirl::tui::ui::geometry::ViewKind::Parking { scale, .. } => scale as f32,
+            hiirl::tui::geometry::ViewKind::Parking { scale, .. } => scale as f32,
             _ => panic!("parking geometry expected"),
         };
         assert!((qx as f32 - px).abs() <= scale);

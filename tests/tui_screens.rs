@@ -16,7 +16,7 @@ use hiirl::irl::SoftPlan;
 use hiirl::teach::{Method, Need};
 use hiirl::tui::app::{App, Effect, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
-use hiirl::tui::ui::geometry::ViewKind;
+use hiirl::tui::geometry::ViewKind;
 use hiirl::tui::ui::world::WALL;
 use hiirl::world::paths::{self};
 use hiirl::world::{Geometry, StateId, World};
@@ -56,7 +56,8 @@ fn world_fills_the_screen_at_each_size() {
     let want: [(&str, [Option<usize>; 3]); 3] = [
         ("grid12", [Some(1), Some(3), Some(4)]),
         ("grid32", [None, Some(1), Some(1)]),
-        ("parking", [Some(7), Some(4), Some(3)]),
+        // Parking at 80x24: 8, not 7, since the status bar keeps two rows for its message.
+        ("parking", [Some(8), Some(4), Some(3)]),
     ];
     for (name, scales) in want {
         for ((w, h), scale) in SIZES.into_iter().zip(scales) {
@@ -506,9 +507,12 @@ fn parking_click_drives_the_car() {
             Some(0),
             "the drive is undone"
         );
-        // A click on open asphalt: the car goes to the nearest pose there (any heading).
+        // A click on open asphalt: the car goes to the nearest pose there (any heading). The
+        // screen as drawn now: a message that wraps onto more rows moves the picture.
+        let geom = app.geometry().expect("fits");
         let mut ahead = mdp.start;
-        for _ in 0..4 {
+        // Far enough ahead to be another terminal cell at the coarsest scale (8 at 80x24).
+        for _ in 0..8 {
             ahead = mdp.step(ahead, hiirl::world::parking::FORWARD);
         }
         let (ax, ay) = p.center(p.pose_of(ahead).expect("pose"));
@@ -518,7 +522,10 @@ fn parking_click_drives_the_car() {
         let there = app.draft().expect("drawing").traj.clone();
         assert!(
             near2.contains(&there.last()) && !there.is_empty(),
-            "{sw}x{sh}"
+            "{sw}x{sh}: {near2:?} {:?} {:?} {}",
+            there.last(),
+            geom,
+            app.status().message
         );
         assert_eq!(
             there,
@@ -561,4 +568,143 @@ fn panels_go_below_when_that_shows_the_world_larger() {
     assert!(rect
         .positions()
         .all(|p| geom.cell_at(p.x, p.y) == Some((r as usize, c as usize))));
+}
+
+/// The words of `s`, single-spaced (a wrapped message and its one-line text compare equal).
+fn words(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The status bar in `status` of `buf` shows all of `message` (wrapped, never cut) on its rows
+/// above the key bar, and the key bar fits its row.
+fn assert_status_whole(buf: &Buffer, status: Rect, message: &str, at: &str) {
+    let rows: Vec<String> = (status.top()..status.bottom())
+        .map(|y| text_of(buf, Rect::new(status.x, y, status.width, 1)))
+        .collect();
+    let (bar, msg_rows) = rows.split_last().expect("a status bar has rows");
+    assert_eq!(
+        words(&msg_rows.join(" ")),
+        words(message),
+        "{at}: the message is cut: {rows:#?}"
+    );
+    assert!(!bar.contains('…'), "{at}: the key bar is cut: {bar:?}");
+    assert!(
+        bar.contains("? help") || bar.contains("Esc") || bar.contains("Enter"),
+        "{at}: the key bar lost its help key: {bar:?}"
+    );
+}
+
+/// Teach on terrain16 and the parking lot, and the editor, at 80x24, 140x45 and 200x60: through
+/// marking, the suggested stars, a request, every round to the summary, the help and the quit
+/// question, every message the model holds is on the screen whole, and the key bar fits.
+#[test]
+fn no_status_message_is_cut_at_any_size() {
+    for (w, h) in [(80u16, 24u16), (140, 45), (200, 60)] {
+        for name in ["terrain16", "parking"] {
+            let wd = world(name);
+            let mut app = paper_app(wd.clone(), Method::HiIrl, 1, false);
+            let _ = app.update(Event::Resize(w, h));
+            let check = |app: &App, what: &str| {
+                let Some(geom) = app.geometry() else { return };
+                let t = draw(app, w, h);
+                let at = format!("{name} {w}x{h} {what}");
+                assert_status_whole(
+                    t.backend().buffer(),
+                    geom.panes.status,
+                    &app.status().message,
+                    &at,
+                );
+            };
+            check(&app, "start");
+            let mut requests = 0;
+            for step in 0..60 {
+                let what = format!("step {step} {:?}", app.screen());
+                match app.screen() {
+                    Screen::Drawing { request } => {
+                        if request.is_some() {
+                            requests += 1;
+                            let _ = app.update(key(KeyCode::Right));
+                            check(&app, &format!("{what} a step"));
+                        }
+                        let _ = app.update(ch('e'));
+                    }
+                    Screen::Marking => {
+                        let _ = app.update(ch('g'));
+                        check(&app, &format!("{what} g"));
+                        let _ = app.update(ch(' '));
+                        check(&app, &format!("{what} space"));
+                        let _ = app.update(ch('e'));
+                        check(&app, &format!("{what} e"));
+                        let _ = app.update(key(KeyCode::Enter));
+                    }
+                    Screen::Training => {
+                        let round = app.protocol().curve().len();
+                        let plan = if round < 2 {
+                            stuck_plan(&wd)
+                        } else {
+                            expert_plan(&wd)
+                        };
+                        let _ = app.update(trained(&wd, round, plan));
+                    }
+                    Screen::Done => break,
+                }
+                check(&app, &what);
+            }
+            assert_eq!(app.screen(), Screen::Done, "{name} {w}x{h}");
+            assert!(
+                requests > 0 || name == "parking",
+                "{name} {w}x{h}: no request seen"
+            );
+            for e in [ch('n'), ch('t'), key(KeyCode::Esc), ch('h'), ch('p')] {
+                let _ = app.update(e);
+                check(&app, "done keys");
+            }
+            let _ = app.update(key(KeyCode::Esc));
+            let _ = app.update(ch('q'));
+            check(&app, "quit question");
+        }
+        let mut ed =
+            hiirl::tui::editor::Editor::open(std::path::Path::new("maps/terrain16.ron"), (4, 4))
+                .expect("opens");
+        let _ = ed.update(Event::Resize(w, h));
+        let keys = [
+            ch('R'),
+            ch('8'),
+            ch('x'),
+            ch('8'),
+            key(KeyCode::Enter),
+            key(KeyCode::Esc),
+            ch('+'),
+            ch('~'),
+            key(KeyCode::Enter),
+            key(KeyCode::Esc),
+            ch('S'),
+            ch('G'),
+            ch('*'),
+            ch('T'),
+            ch('D'),
+            ch('-'),
+            ch('u'),
+            ch('q'),
+        ];
+        for (i, e) in keys.into_iter().enumerate() {
+            let _ = ed.update(e);
+            let Some(geom) = ed.geometry() else { continue };
+            let mut t =
+                ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h)).expect("backend");
+            t.draw(|f| f.render_widget(&ed, f.area())).expect("draw");
+            let at = format!("editor {w}x{h} key {i}");
+            let status = match ed.mode() {
+                // Under a prompt the first row is the prompt line; its refusal wraps below.
+                hiirl::tui::editor::Mode::Prompt(_) => Rect::new(
+                    geom.status.x,
+                    geom.status.y + 1,
+                    geom.status.width,
+                    geom.status.height - 1,
+                ),
+                _ => geom.status,
+            };
+            assert_status_whole(t.backend().buffer(), status, ed.status_text(), &at);
+        }
+    }
 }

@@ -11,7 +11,9 @@
 pub mod app;
 pub mod editor;
 pub mod event;
+pub mod geometry;
 pub mod input;
+pub mod kit;
 pub mod signals;
 pub mod terminal;
 pub mod ui;

@@ -1,9 +1,11 @@
-//! The key bindings as data: one table that both [`App`]'s key handling and the help overlay
-//! read, so the help cannot drift from the keys (as gitui's `KeysList` does).
+//! The teaching screen's key bindings as data: one table that both [`App`]'s key handling and
+//! the help overlay read, built from the toolkit's [`crate::tui::kit::keys`] (whose module doc
+//! gives the modifier rule both screens share).
 
 use super::{App, Effect, Mode, Screen};
+use crate::tui::kit::keys::{self, code, ctrl, key};
 use crate::world::grid::Dir;
-use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind};
 
 /// What a key asks for; what it does may depend on the screen (Enter gives a demonstration or
 /// confirms the stars).
@@ -49,58 +51,8 @@ pub enum Action {
     Finish,
 }
 
-/// One key: a code, with or without Ctrl.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Key {
-    /// The key's code.
-    pub code: KeyCode,
-    /// Whether Ctrl must be held (keys without it match whatever modifiers are held).
-    pub ctrl: bool,
-}
-
-impl Key {
-    /// The key press this key is: its code, with Ctrl if it needs it.
-    pub fn event(self) -> KeyEvent {
-        let mods = if self.ctrl {
-            KeyModifiers::CONTROL
-        } else {
-            KeyModifiers::NONE
-        };
-        KeyEvent::new(self.code, mods)
-    }
-}
-
 /// A row group of the help and the keys it describes.
-#[derive(Debug, Clone, Copy)]
-pub struct Binding {
-    /// How the help names the keys.
-    pub label: &'static str,
-    /// The help's lines for them (the first beside the label); none: not listed.
-    pub help: &'static [&'static str],
-    /// Each key and its action (none: a mouse gesture the help explains).
-    pub keys: &'static [(Key, Action)],
-}
-
-/// The plain key `c` (the key tables of teach and of the editor are built from these three).
-pub(crate) const fn key(c: char) -> Key {
-    Key {
-        code: KeyCode::Char(c),
-        ctrl: false,
-    }
-}
-
-/// The plain key `code` (arrows, Enter, ...).
-pub(crate) const fn code(code: KeyCode) -> Key {
-    Key { code, ctrl: false }
-}
-
-/// Ctrl held with `c`.
-pub(crate) const fn ctrl(c: char) -> Key {
-    Key {
-        code: KeyCode::Char(c),
-        ctrl: true,
-    }
-}
+pub type Binding = keys::Binding<Action>;
 
 /// A binding of one key with a one-line help.
 macro_rules! one {
@@ -222,32 +174,23 @@ pub const KEYS: &[Binding] = &[
     one!("?", "this help", key('?'), Action::Help),
     one!("q", "quit (asks whether to save)", key('q'), Action::Quit),
     one!("Ctrl-C", "quit at once", ctrl('c'), Action::QuitNow),
-    // Not in the help yet: issue 10 keeps the help's content as it was.
-    Binding {
-        label: "Ctrl-S",
-        help: &[],
-        keys: &[(ctrl('s'), Action::Save)],
-    },
+    one!(
+        "Ctrl-S",
+        "save now (after the running round)",
+        ctrl('s'),
+        Action::Save
+    ),
 ];
 
 /// The help's rows: each binding's label beside its first line, then its further lines.
 pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
-    KEYS.iter().flat_map(|b| {
-        b.help
-            .iter()
-            .enumerate()
-            .map(move |(i, line)| (if i == 0 { b.label } else { "" }, *line))
-    })
+    keys::help_rows(KEYS)
 }
 
-/// The action key `k` means: Ctrl chords first, then plain keys (whatever modifiers are held).
+/// The action key `k` means (the toolkit's modifier rule: Ctrl and Alt exactly, Shift carried
+/// by the character).
 pub fn action_for(k: &KeyEvent) -> Option<Action> {
-    let held = k.modifiers.contains(KeyModifiers::CONTROL);
-    let all = || KEYS.iter().flat_map(|b| b.keys.iter());
-    all()
-        .find(|(key, _)| key.ctrl && held && key.code == k.code)
-        .or_else(|| all().find(|(key, _)| !key.ctrl && key.code == k.code))
-        .map(|&(_, action)| action)
+    keys::action_for(KEYS, k)
 }
 
 impl App {
@@ -386,13 +329,24 @@ mod tests {
     }
 
     #[test]
-    fn plain_keys_match_with_other_modifiers_and_ctrl_chords_win() {
+    fn ctrl_chords_match_exactly_and_shifted_chars_match() {
+        use ratatui::crossterm::event::KeyModifiers;
         let shifted = KeyEvent::new(KeyCode::Char('?'), KeyModifiers::SHIFT);
         assert_eq!(action_for(&shifted), Some(Action::Help));
         let ctrl_c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
         assert_eq!(action_for(&ctrl_c), Some(Action::QuitNow));
         let plain_c = KeyEvent::from(KeyCode::Char('c'));
         assert_eq!(action_for(&plain_c), Some(Action::CancelRound));
+        // Ctrl with a key the table has only plain is not that key (it used to be).
+        let ctrl_q = KeyEvent::new(KeyCode::Char('q'), KeyModifiers::CONTROL);
+        assert_eq!(action_for(&ctrl_q), None);
+        let alt_h = KeyEvent::new(KeyCode::Char('h'), KeyModifiers::ALT);
+        assert_eq!(action_for(&alt_h), None);
+    }
+
+    #[test]
+    fn every_binding_has_help_and_no_key_is_bound_twice() {
+        assert_eq!(keys::table_problems(KEYS), Vec::<String>::new());
     }
 
     #[test]

@@ -8,7 +8,8 @@ mod request;
 mod tests_view;
 
 use super::event::{Event, WorkerMsg};
-use super::ui::geometry::{view_geometry, ViewGeom};
+use super::geometry::{view_geometry, ViewGeom};
+use super::kit::layout::status_rows;
 use super::worker::Job;
 use crate::irl::SoftPlan;
 use crate::teach::eval::{oracle_cost_mean, oracle_mean, oracle_steps, test_rollouts};
@@ -372,7 +373,14 @@ impl App {
 
     /// Where the world is drawn for the current terminal size (`None`: the terminal is too small).
     pub fn geometry(&self) -> Option<ViewGeom> {
-        view_geometry(&self.world, self.view.size)
+        self.geometry_in(self.view.size)
+    }
+
+    /// Where the world is drawn in `area`: the status bar takes the rows its message needs
+    /// there (up to a third of the screen), the world and the panels the rest.
+    pub fn geometry_in(&self, area: Rect) -> Option<ViewGeom> {
+        let status = status_rows(&self.status.message, area.width, area.height / 3);
+        view_geometry(&self.world, area, status)
     }
 
     /// Take one event; return what the runner must do. Never blocks, never does I/O.

@@ -1,8 +1,9 @@
 //! The map editor's key bindings as data: one table that both the editor's key handling and its
-//! help overlay read, so the help cannot drift from the keys.
+//! help overlay read, built from the toolkit's [`crate::tui::kit::keys`] (whose module doc gives
+//! the modifier rule both screens share).
 
-use crate::tui::app::keys::{code, ctrl, key, Key};
-use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use crate::tui::kit::keys::{self, code, ctrl, key};
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
 
 /// What a key asks the editor for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,22 +60,14 @@ pub enum Action {
     Quit,
 }
 
-/// A group of keys and the help's line for them.
-#[derive(Debug, Clone, Copy)]
-pub struct Binding {
-    /// How the help names the keys.
-    pub label: &'static str,
-    /// The help's line.
-    pub help: &'static str,
-    /// Each key and its action (none: a mouse gesture or a rule the help explains).
-    pub keys: &'static [(Key, Action)],
-}
+/// A group of keys and the help's lines for them.
+pub type Binding = keys::Binding<Action>;
 
 /// Every key of the editor, in the help's order.
 pub const KEYS: &[Binding] = &[
     Binding {
         label: "arrows / hjkl",
-        help: "move the cursor (parking: by the car's step)",
+        help: &["move the cursor (parking: by the car's step)"],
         keys: &[
             (code(KeyCode::Up), Action::Up),
             (key('k'), Action::Up),
@@ -88,7 +81,7 @@ pub const KEYS: &[Binding] = &[
     },
     Binding {
         label: "Space / Enter",
-        help: "paint the brush at the cursor",
+        help: &["paint the brush at the cursor"],
         keys: &[
             (key(' '), Action::Paint),
             (code(KeyCode::Enter), Action::Paint),
@@ -96,22 +89,22 @@ pub const KEYS: &[Binding] = &[
     },
     Binding {
         label: "mouse",
-        help: "click or drag: paint cells (grid) / move the cursor car (parking)",
+        help: &["click or drag: paint cells (grid) / move the cursor car (parking)"],
         keys: &[],
     },
     Binding {
         label: "1 or #",
-        help: "brush: wall",
+        help: &["brush: wall"],
         keys: &[(key('1'), Action::Brush(0)), (key('#'), Action::Brush(0))],
     },
     Binding {
         label: "2 or .",
-        help: "brush: free (plain) cell",
+        help: &["brush: free (plain) cell"],
         keys: &[(key('2'), Action::Brush(1)), (key('.'), Action::Brush(1))],
     },
     Binding {
         label: "3-9",
-        help: "brush: the map's terrain classes in order (or a class's own character)",
+        help: &["brush: the map's terrain classes in order (or a class's own character)"],
         keys: &[
             (key('3'), Action::Brush(2)),
             (key('4'), Action::Brush(3)),
@@ -124,7 +117,7 @@ pub const KEYS: &[Binding] = &[
     },
     Binding {
         label: "Tab / S-Tab",
-        help: "brush: the next / previous one (S-Tab: Shift-Tab), through every class",
+        help: &["brush: the next / previous one (S-Tab: Shift-Tab), through every class"],
         keys: &[
             (code(KeyCode::Tab), Action::NextBrush),
             (code(KeyCode::BackTab), Action::PrevBrush),
@@ -132,12 +125,12 @@ pub const KEYS: &[Binding] = &[
     },
     Binding {
         label: "+",
-        help: "add a terrain class: type CHAR COST [NAME], e.g. ~ 20 river",
+        help: &["add a terrain class: type CHAR COST [NAME], e.g. ~ 20 river"],
         keys: &[(key('+'), Action::AddClass)],
     },
     Binding {
         label: "c / -",
-        help: "the brush's terrain class: change its cost / remove it if unused",
+        help: &["the brush's terrain class: change its cost / remove it if unused"],
         keys: &[
             (key('c'), Action::ClassCost),
             (key('-'), Action::RemoveClass),
@@ -145,83 +138,82 @@ pub const KEYS: &[Binding] = &[
     },
     Binding {
         label: "R",
-        help: "resize: type COLSxROWS (cells come and go at right and bottom)",
+        help: &["resize: type COLSxROWS (cells come and go at right and bottom)"],
         keys: &[(key('R'), Action::Resize)],
     },
     Binding {
         label: "S / G",
-        help: "put the start / the goal at the cursor",
+        help: &["put the start / the goal at the cursor"],
         keys: &[(key('S'), Action::Start), (key('G'), Action::Goal)],
     },
     Binding {
         label: "*",
-        help: "star (critical subgoal) at the cursor: on / off",
+        help: &["star (critical subgoal) at the cursor: on / off"],
         keys: &[(key('*'), Action::Star)],
     },
     Binding {
         label: "T",
-        help: "test start at the cursor: on / off",
+        help: &["test start at the cursor: on / off"],
         keys: &[(key('T'), Action::TestStart)],
     },
     Binding {
         label: "D",
-        help: "training (demonstration) start at the cursor: on / off",
+        help: &["training (demonstration) start at the cursor: on / off"],
         keys: &[(key('D'), Action::TrainStart)],
     },
     Binding {
         label: "[ / ]",
-        help: "turn the cursor car left / right (parking)",
+        help: &["turn the cursor car left / right (parking)"],
         keys: &[(key('['), Action::TurnLeft), (key(']'), Action::TurnRight)],
     },
     Binding {
         label: "u",
-        help: "undo the last change (a drag stroke is one)",
+        help: &["undo the last change (a drag stroke is one)"],
         keys: &[(key('u'), Action::Undo)],
     },
     Binding {
         label: "n",
-        help: "edit the map's name (Enter keeps it, Esc cancels)",
+        help: &["edit the map's name (Enter keeps it, Esc cancels)"],
         keys: &[(key('n'), Action::Name)],
     },
     Binding {
         label: "Ctrl-S",
-        help: "save (only a map that loads is written)",
+        help: &["save (only a map that loads is written)"],
         keys: &[(ctrl('s'), Action::Save)],
     },
     Binding {
         label: "t",
-        help: "teach on this map (saves first)",
+        help: &["teach on this map (saves first)"],
         keys: &[(key('t'), Action::Teach)],
     },
     Binding {
         label: "?",
-        help: "this help",
+        help: &["this help"],
         keys: &[(key('?'), Action::Help)],
     },
     Binding {
         label: "q / Ctrl-C",
-        help: "quit (asks when there are unsaved changes)",
+        help: &["quit (asks when there are unsaved changes)"],
         keys: &[(key('q'), Action::Quit), (ctrl('c'), Action::Quit)],
     },
 ];
 
 /// The help's rows: (keys, what they do).
 pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
-    KEYS.iter().map(|b| (b.label, b.help))
+    keys::help_rows(KEYS)
 }
 
-/// The action key `k` means: Ctrl chords when Ctrl is held, plain keys otherwise.
+/// The action key `k` means (the toolkit's modifier rule: Ctrl and Alt exactly, Shift carried
+/// by the character).
 pub fn action_for(k: &KeyEvent) -> Option<Action> {
-    let held = k.modifiers.contains(KeyModifiers::CONTROL);
-    KEYS.iter()
-        .flat_map(|b| b.keys.iter())
-        .find(|(key, _)| key.ctrl == held && key.code == k.code)
-        .map(|&(_, action)| action)
+    keys::action_for(KEYS, k)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tui::kit::keys::Key;
+    use ratatui::crossterm::event::KeyModifiers;
 
     #[test]
     fn every_key_means_its_own_action_and_keys_are_not_shared() {

@@ -11,6 +11,7 @@
 pub mod disk;
 pub mod doc;
 pub mod keys;
+pub mod layout;
 pub mod model;
 pub mod render;
 

@@ -3,9 +3,10 @@
 
 use super::doc::{car_extent, DocWorld, MapDoc, PlaceList, FREE, GOAL, START, WALL};
 use super::keys::{action_for, Action};
-use super::render::{follow, layout};
+use super::layout::{follow, layout, Geom};
 use crate::tui::app::line_steps;
 use crate::tui::event::Event;
+use crate::tui::kit::layout::{status_rows, wrap, KEY_BAR_ROWS, STATUS_ROWS};
 use crate::world::map_file::TerrainSpec;
 use crate::world::map_file::{map_text, parse_map_file, parse_world, read_map_bytes, Place};
 use crate::world::{limits, MapError, Pose};
@@ -408,6 +409,38 @@ impl Editor {
         self.size
     }
 
+    /// The text of the status bar's message rows: the message, or under a prompt the prompt's
+    /// refusal (the prompt line itself is one row above it).
+    pub fn status_text(&self) -> &str {
+        match &self.mode {
+            Mode::Prompt(p) => p.error.as_deref().unwrap_or(""),
+            _ => &self.message,
+        }
+    }
+
+    /// Rows of the status bar in `area`: what its message needs (a prompt: its line, its
+    /// refusal's lines and the key bar), up to a third of the screen.
+    pub fn status_rows(&self, area: Rect) -> u16 {
+        let most = area.height / 3;
+        match self.mode {
+            Mode::Prompt(_) => {
+                let why = u16::try_from(wrap(self.status_text(), area.width).len()).unwrap_or(1);
+                (why.max(1) + 1 + KEY_BAR_ROWS).min(most).max(STATUS_ROWS)
+            }
+            _ => status_rows(self.status_text(), area.width, most),
+        }
+    }
+
+    /// Where everything goes at the terminal size last seen (`None`: too small for the map).
+    pub fn geometry(&self) -> Option<Geom> {
+        self.geometry_in(Rect::new(0, 0, self.size.0, self.size.1))
+    }
+
+    /// Where everything goes in `area`.
+    pub fn geometry_in(&self, area: Rect) -> Option<Geom> {
+        layout(area, &self.doc, self.offset, self.status_rows(area))
+    }
+
     /// How the editor ended, once it has.
     pub fn outcome(&self) -> Option<&EditOutcome> {
         self.outcome.as_ref()
@@ -460,7 +493,8 @@ impl Editor {
         }
         // The window onto a large grid follows the cursor.
         let area = Rect::new(0, 0, self.size.0, self.size.1);
-        self.offset = follow(area, &self.doc, self.offset, self.cell);
+        let status = self.status_rows(area);
+        self.offset = follow(area, &self.doc, self.offset, self.cell, status);
         // An undo (the stack shrank) is not itself a change to undo.
         let undone = self.undo.len() < depth;
         if let Some(before) = before.filter(|b| !undone && *b != self.doc) {
@@ -988,8 +1022,7 @@ impl Editor {
         if self.mode != Mode::Normal {
             return;
         }
-        let area = Rect::new(0, 0, self.size.0, self.size.1);
-        let Some(geom) = layout(area, &self.doc, self.offset) else {
+        let Some(geom) = self.geometry() else {
             return;
         };
         match m.kind {

@@ -1,11 +1,14 @@
 //! Drawing the editor: the map (grid cells scaled to fit, or the parking lot in half blocks),
-//! the side panel (brush, legend, the live check), the status bar and the overlays; and the one
-//! screen layout that rendering and mouse input share.
+//! the side panel (brush, legend, the live check), the status bar and the overlays, placed by
+//! [`super::layout`].
 
-use super::doc::{car_extent, DocWorld, MapDoc, PlaceList, FREE, GOAL, START, WALL};
+use super::doc::{car_extent, DocWorld, PlaceList, FREE, GOAL, START, WALL};
 use super::keys::help_rows;
+use super::layout::{min_size, raster_size, Geom, Kind};
 use super::model::{Ask, Check, Editor, Mode};
-use crate::tui::ui::overlays::{centered, render_key_help};
+use crate::tui::kit::dialog::{render_confirm as confirm_dialog, render_key_help, CONFIRM_KEYS};
+use crate::tui::kit::status::render_status as kit_status;
+use crate::tui::kit::theme::theme;
 use crate::tui::ui::terrain::{cost_text, terrain_color};
 use crate::tui::ui::world::{
     ASPHALT, CAR, CURSOR, GOAL as GOAL_COLOR, LINE, PAINT, PARKED, STAR, WALL as WALL_COLOR,
@@ -17,273 +20,12 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::{HorizontalAlignment, Rect};
 use ratatui::style::{Color, Modifier, Style, Stylize};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 
-/// Columns of the side panel.
-const SIDE_COLS: u16 = 34;
-/// Rows of the title bar.
-const TITLE_ROWS: u16 = 1;
-/// Rows of the status bar.
-const STATUS_ROWS: u16 = 2;
-/// The largest grid cell, in terminal rows (its width is twice that).
-const MAX_CELL_ROWS: u16 = 3;
-/// The coarsest parking scale (raster pixels per terminal column).
-const MAX_SCALE: usize = 16;
 /// Colour of test starts.
 const TEST: Color = Color::LightBlue;
 /// Colour of training starts.
 const TRAIN: Color = Color::Cyan;
-
-/// How the map is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    /// A grid: each cell `cw` columns by `ch` rows; a grid larger than the terminal shows the
-    /// window of `vis_rows` x `vis_cols` cells from `(r0, c0)`.
-    Grid {
-        /// Grid rows.
-        rows: usize,
-        /// Grid columns (the longest row).
-        cols: usize,
-        /// Terminal columns per cell.
-        cw: u16,
-        /// Terminal rows per cell.
-        ch: u16,
-        /// The first row shown.
-        r0: usize,
-        /// The first column shown.
-        c0: usize,
-        /// Rows shown.
-        vis_rows: usize,
-        /// Columns shown.
-        vis_cols: usize,
-    },
-    /// The parking lot: `scale` raster pixels per column and per half row.
-    Parking {
-        /// Pixels per terminal column.
-        scale: usize,
-    },
-}
-
-/// Where everything goes on one terminal size.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Geom {
-    /// The title bar.
-    pub title: Rect,
-    /// The map with its border.
-    pub map: Rect,
-    /// The drawing area inside the border.
-    pub inner: Rect,
-    /// The side panel.
-    pub side: Rect,
-    /// The status bar.
-    pub status: Rect,
-    /// Grid or parking.
-    pub kind: Kind,
-}
-
-/// The raster's (width, height) in pixels.
-fn raster_size(raster: &[String]) -> (usize, usize) {
-    (raster.first().map_or(0, String::len), raster.len())
-}
-
-/// The fewest grid cells each way the window onto a large grid shows.
-const MIN_WINDOW: usize = 8;
-
-/// The terminal size below which the editor shows only a "too small" message (a grid larger
-/// than the terminal scrolls, so it needs room for a window of `MIN_WINDOW` cells).
-pub fn min_size(doc: &MapDoc) -> (u16, u16) {
-    let (w, h) = match &doc.world {
-        DocWorld::Grid { .. } => {
-            let (rows, cols) = doc.grid_size();
-            (cols.min(MIN_WINDOW), rows.min(MIN_WINDOW))
-        }
-        DocWorld::Parking(spec) => {
-            let (w, h) = raster_size(&spec.raster);
-            (w.div_ceil(MAX_SCALE), h.div_ceil(2 * MAX_SCALE))
-        }
-    };
-    let w = u16::try_from(w.max(MIN_WINDOW)).unwrap_or(u16::MAX);
-    let h = u16::try_from(h.max(MIN_WINDOW)).unwrap_or(u16::MAX);
-    (
-        w.saturating_add(2 + SIDE_COLS),
-        h.saturating_add(2 + TITLE_ROWS + STATUS_ROWS),
-    )
-}
-
-/// The first cell of a window of `vis` cells onto `n`, as near `want` as fits.
-fn window_start(want: usize, vis: usize, n: usize) -> usize {
-    want.min(n.saturating_sub(vis))
-}
-
-/// Lay out the editor for `doc` in `area`, or `None` when the area is too small for it; a grid
-/// larger than the area shows a window whose top-left cell is as near `offset` as fits.
-pub fn layout(area: Rect, doc: &MapDoc, offset: (usize, usize)) -> Option<Geom> {
-    let (min_w, min_h) = min_size(doc);
-    if area.width < min_w || area.height < min_h {
-        return None;
-    }
-    let avail_w = usize::from(area.width - SIDE_COLS - 2);
-    let avail_h = usize::from(area.height - TITLE_ROWS - STATUS_ROWS - 2);
-    let (kind, w, h) = match &doc.world {
-        DocWorld::Grid { .. } => {
-            let (rows, cols) = doc.grid_size();
-            let fits = |cw: usize, ch: usize| cw * cols <= avail_w && ch * rows <= avail_h;
-            let whole = (1..=MAX_CELL_ROWS as usize)
-                .rev()
-                .map(|k| (2 * k, k))
-                .chain([(1, 1)])
-                .find(|&(cw, ch)| fits(cw, ch));
-            let (cw, ch, vis_rows, vis_cols) = match whole {
-                Some((cw, ch)) => (cw, ch, rows, cols),
-                // Too large: a window of square-looking cells (narrow ones in a narrow area).
-                None => {
-                    let cw = if avail_w / 2 >= MIN_WINDOW.min(cols) {
-                        2
-                    } else {
-                        1
-                    };
-                    (cw, 1, rows.min(avail_h), cols.min(avail_w / cw))
-                }
-            };
-            (
-                Kind::Grid {
-                    rows,
-                    cols,
-                    cw: cw as u16,
-                    ch: ch as u16,
-                    r0: window_start(offset.0, vis_rows, rows),
-                    c0: window_start(offset.1, vis_cols, cols),
-                    vis_rows,
-                    vis_cols,
-                },
-                cw * vis_cols,
-                ch * vis_rows,
-            )
-        }
-        DocWorld::Parking(spec) => {
-            let (pw, ph) = raster_size(&spec.raster);
-            let scale = (1..=MAX_SCALE)
-                .find(|&s| pw.div_ceil(s) <= avail_w && ph.div_ceil(2 * s) <= avail_h)?;
-            (
-                Kind::Parking { scale },
-                pw.div_ceil(scale),
-                ph.div_ceil(2 * scale),
-            )
-        }
-    };
-    // Fit by construction; the conversions cannot fail, but never panic if they did.
-    let (w, h) = (u16::try_from(w).ok()?, u16::try_from(h).ok()?);
-    let main_h = area.height - TITLE_ROWS - STATUS_ROWS;
-    let map = Rect::new(area.x, area.y + TITLE_ROWS, w + 2, h + 2);
-    Some(Geom {
-        title: Rect::new(area.x, area.y, area.width, TITLE_ROWS),
-        map,
-        inner: Rect::new(map.x + 1, map.y + 1, w, h),
-        side: Rect::new(map.right(), map.y, area.right() - map.right(), main_h),
-        status: Rect::new(area.x, area.bottom() - STATUS_ROWS, area.width, STATUS_ROWS),
-        kind,
-    })
-}
-
-/// The window offset that keeps `cursor` in view, moving `offset` as little as it can (so a
-/// drag does not scroll under the mouse); `offset` itself when the whole grid is shown.
-pub fn follow(
-    area: Rect,
-    doc: &MapDoc,
-    offset: (usize, usize),
-    cursor: (usize, usize),
-) -> (usize, usize) {
-    let Some(Geom {
-        kind:
-            Kind::Grid {
-                r0,
-                c0,
-                vis_rows,
-                vis_cols,
-                ..
-            },
-        ..
-    }) = layout(area, doc, offset)
-    else {
-        return offset;
-    };
-    let keep = |start: usize, vis: usize, at: usize| {
-        if at < start {
-            at
-        } else if at >= start + vis {
-            at + 1 - vis.max(1)
-        } else {
-            start
-        }
-    };
-    (keep(r0, vis_rows, cursor.0), keep(c0, vis_cols, cursor.1))
-}
-
-impl Geom {
-    /// The grid cell `(row, col)` under terminal cell `(x, y)`.
-    pub fn cell_at(&self, x: u16, y: u16) -> Option<(usize, usize)> {
-        let Kind::Grid {
-            rows,
-            cols,
-            cw,
-            ch,
-            r0,
-            c0,
-            ..
-        } = self.kind
-        else {
-            return None;
-        };
-        if !self.inner.contains((x, y).into()) {
-            return None;
-        }
-        let r = r0 + usize::from((y - self.inner.y) / ch.max(1));
-        let c = c0 + usize::from((x - self.inner.x) / cw.max(1));
-        (r < rows && c < cols).then_some((r, c))
-    }
-
-    /// The raster pixel at the middle of terminal cell `(x, y)` (parking).
-    pub fn pixel_at(&self, x: u16, y: u16) -> Option<(i32, i32)> {
-        let Kind::Parking { scale } = self.kind else {
-            return None;
-        };
-        if !self.inner.contains((x, y).into()) {
-            return None;
-        }
-        let s = scale as i32;
-        let (cx, cy) = (i32::from(x - self.inner.x), i32::from(y - self.inner.y));
-        Some((cx * s + s / 2, cy * 2 * s + s))
-    }
-
-    /// The top-left terminal cell of grid cell `(r, c)`, if it is in the window shown.
-    pub fn screen_of_cell(&self, r: usize, c: usize) -> Option<(u16, u16)> {
-        let Kind::Grid {
-            cw,
-            ch,
-            r0,
-            c0,
-            vis_rows,
-            vis_cols,
-            ..
-        } = self.kind
-        else {
-            return None;
-        };
-        let (r, c) = (r.checked_sub(r0)?, c.checked_sub(c0)?);
-        if r >= vis_rows || c >= vis_cols {
-            return None;
-        }
-        let x = u16::try_from(c)
-            .ok()?
-            .checked_mul(cw)?
-            .checked_add(self.inner.x)?;
-        let y = u16::try_from(r)
-            .ok()?
-            .checked_mul(ch)?
-            .checked_add(self.inner.y)?;
-        Some((x, y))
-    }
-}
 
 /// A grid terrain class as the colour palette reads it.
 fn terrain_of(t: &TerrainSpec) -> Terrain {
@@ -296,7 +38,7 @@ fn terrain_of(t: &TerrainSpec) -> Terrain {
 
 impl Widget for &Editor {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let Some(geom) = layout(area, self.doc(), self.offset()) else {
+        let Some(geom) = self.geometry_in(area) else {
             render_too_small(self, area, buf);
             if *self.mode() == Mode::ConfirmQuit {
                 render_confirm(area, buf);
@@ -670,31 +412,32 @@ fn prompt_label(ed: &Editor, ask: Ask) -> String {
 const PROMPT_HINT: &str = "type · ⌫ erase · Enter done · Esc cancel";
 
 fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
+    let t = theme();
     if let Mode::Prompt(p) = ed.mode() {
-        let second = match &p.error {
-            Some(why) => Line::styled(why.clone(), Style::new().fg(Color::LightRed)),
-            None => Line::styled(PROMPT_HINT, Style::new().add_modifier(Modifier::DIM)),
-        };
-        Paragraph::new(vec![
-            Line::styled(
-                format!("{}: {}▏", prompt_label(ed, p.ask), p.text),
-                Style::new().fg(Color::White).bold(),
-            ),
-            second,
+        let [prompt, rest] = ratatui::layout::Layout::vertical([
+            ratatui::layout::Constraint::Length(1),
+            ratatui::layout::Constraint::Min(0),
         ])
-        .render(area, buf);
+        .areas(area);
+        Paragraph::new(Line::styled(
+            format!("{}: {}▏", prompt_label(ed, p.ask), p.text),
+            Style::new().add_modifier(Modifier::BOLD),
+        ))
+        .render(prompt, buf);
+        // A refusal wraps in the rows below the prompt; the prompt's keys stay in the key bar.
+        let why = p.error.as_deref().unwrap_or("");
+        kit_status(rest, buf, why, t.error, PROMPT_HINT);
         return;
     }
     let msg = ed.message();
     let bad = ["Not saved", "Cannot", "Saving failed", "The parking lot"]
         .iter()
         .any(|p| msg.starts_with(p));
-    let color = if bad { Color::LightRed } else { Color::Yellow };
-    let (first, style) = (msg.to_string(), Style::new().fg(color));
+    let style = if bad { t.error } else { t.message };
     let hint = match ed.mode() {
         Mode::Prompt(_) => PROMPT_HINT,
         Mode::Help => "? or Esc closes the help",
-        Mode::ConfirmQuit => "y save and quit · n quit without saving · Esc carry on",
+        Mode::ConfirmQuit => CONFIRM_KEYS,
         Mode::Normal if ed.doc().is_parking() => {
             "arrows/hjkl move · [ ] turn · click: cursor · * T D places · u undo · ^S save · t teach · ? help · q quit"
         }
@@ -702,11 +445,7 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
             "arrows/hjkl move · Space/drag paint · 1-9 brush · S G · * T D places · u undo · ^S save · t teach · ? help · q quit"
         }
     };
-    Paragraph::new(vec![
-        Line::styled(first, style),
-        Line::styled(hint, Style::new().add_modifier(Modifier::DIM)),
-    ])
-    .render(area, buf);
+    kit_status(area, buf, msg, style, hint);
 }
 
 /// The help overlay: the rows of the editor's key table ([`super::keys::KEYS`]).
@@ -715,15 +454,7 @@ fn render_help(area: Rect, buf: &mut Buffer) {
 }
 
 fn render_confirm(area: Rect, buf: &mut Buffer) {
-    let rect = centered(area, 48, 4);
-    Clear.render(rect, buf);
-    Paragraph::new(vec![
-        Line::from("The map has unsaved changes. Save them?"),
-        Line::from("y save and quit · n quit without saving · Esc carry on".bold()),
-    ])
-    .alignment(HorizontalAlignment::Center)
-    .block(Block::bordered().title(Line::from(" Quit ")))
-    .render(rect, buf);
+    confirm_dialog(area, buf, "The map has unsaved changes. Save them?");
 }
 
 fn render_too_small(ed: &Editor, area: Rect, buf: &mut Buffer) {

@@ -3,9 +3,10 @@
 
 use crate::teach::protocol::CurvePoint;
 use crate::tui::app::App;
+use crate::tui::kit::theme::theme;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
-use ratatui::style::{Color, Modifier, Style};
+use ratatui::style::{Modifier, Style};
 use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Widget};
@@ -100,28 +101,25 @@ pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         "cost"
     };
+    let t = theme();
     let datasets = vec![
         Dataset::default()
             .name("oracle")
             .marker(Marker::Braille)
             .graph_type(GraphType::Line)
-            .style(Style::new().fg(Color::DarkGray))
+            .style(t.test_start)
             .data(&oracle),
         Dataset::default()
             .name(p.method().label())
             .marker(Marker::Braille)
             .graph_type(GraphType::Line)
-            .style(Style::new().fg(Color::Cyan))
+            .style(t.curve.remove_modifier(Modifier::BOLD))
             .data(&curve),
         // A marker on each round, so one round shows as a point and every round is seen.
         Dataset::default()
             .marker(Marker::Dot)
             .graph_type(GraphType::Scatter)
-            .style(
-                Style::new()
-                    .fg(Color::LightCyan)
-                    .add_modifier(Modifier::BOLD),
-            )
+            .style(t.curve)
             .data(&curve),
     ];
     let title = match latest_text(app) {
@@ -134,19 +132,61 @@ pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
             " demo steps {} ",
             p.demo_steps()
         ))));
-    let x_cols = area
-        .width
-        .saturating_sub(4 + y_labels.iter().map(|l| l.len()).max().unwrap_or(1) as u16);
+    let inner = block.inner(area);
+    let y_w = y_labels.iter().map(|l| l.len()).max().unwrap_or(1) as u16;
+    let x_cols = area.width.saturating_sub(4 + y_w);
+    let labels = x_labels(rounds, x_cols);
+    // Blank labels keep ratatui's row for them; the numbers go under their markers below.
+    let blanks = vec![String::new(); labels.len()];
     Chart::new(datasets)
         .block(block)
         .x_axis(
             Axis::default()
                 .title("round")
                 .bounds([0.0, rounds as f64])
-                .labels(x_labels(rounds, x_cols)),
+                .labels(blanks),
         )
         .y_axis(Axis::default().bounds([0.0, y_top]).labels(y_labels))
         .render(area, buf);
+    put_x_labels(inner, buf, y_w, rounds, &labels);
+}
+
+/// The graph's columns inside the chart's `inner` area: its first column and its width, as
+/// ratatui lays them out (the y labels, at most a third of the width, then the y axis).
+pub fn graph_columns(inner: Rect, y_label_w: u16) -> (u16, u16) {
+    let left = inner.left() + y_label_w.min(inner.width / 3) + 1;
+    (left, inner.right().saturating_sub(left))
+}
+
+/// The column round `x` of `0..=rounds` is plotted at: where ratatui's canvas puts a point.
+pub fn round_column(left: u16, width: u16, x: f64, rounds: usize) -> u16 {
+    let frac = x / rounds.max(1) as f64;
+    left + (frac * f64::from(width.saturating_sub(1))).round() as u16
+}
+
+/// Each round label centred under its round's marker on the chart's bottom row (kept inside
+/// the chart, and not over the label before it).
+fn put_x_labels(inner: Rect, buf: &mut Buffer, y_w: u16, rounds: usize, labels: &[String]) {
+    if inner.height < 3 || inner.width < 2 || labels.len() < 2 {
+        return;
+    }
+    let (left, width) = graph_columns(inner, y_w);
+    let y = inner.bottom() - 1;
+    let mut free_from = inner.left();
+    for l in labels {
+        let Ok(x) = l.parse::<f64>() else { continue };
+        let n = l.chars().count() as u16;
+        let col = round_column(left, width, x, rounds);
+        let start = col
+            .saturating_sub((n - 1) / 2)
+            .min(inner.right().saturating_sub(n))
+            .max(free_from);
+        if start + n > inner.right() {
+            break;
+        }
+        buf.set_string(start, y, l, Style::new());
+        free_from = start + n + 1;
+    }
 }
 
 #[cfg(test)]

@@ -1,7 +1,6 @@
 //! Rendering: `impl Widget for &App`, one function per panel.
 
 pub mod chart;
-pub mod geometry;
 pub mod heatmap;
 pub mod overlays;
 pub mod status;
@@ -9,15 +8,17 @@ pub mod terrain;
 pub mod training;
 pub mod world;
 
+/// The screen layout, kept where it was named before it moved out of the view.
+pub use super::geometry;
+
 use super::app::{App, Mode, Screen};
-use geometry::view_geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::widgets::Widget;
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let Some(geom) = view_geometry(self.world(), area) else {
+        let Some(geom) = self.geometry_in(area) else {
             overlays::render_too_small(self, area, buf);
             if self.mode() == Mode::ConfirmQuit {
                 overlays::render_confirm(area, buf);
@@ -56,7 +57,15 @@ fn render_panels(app: &App, area: Rect, below: bool, buf: &mut Buffer) {
         return;
     }
     let task_h = training::task_rows(app, area.width).min(area.height);
-    let train_h = training::training_rows(app, area.width).max(4);
+    // The training panel gives up rows (its oldest tries) before the chart goes: at least its
+    // gauge and two lines.
+    let rest = area.height - task_h;
+    let want = training::training_rows(app, area.width).max(4);
+    let train_h = if rest >= want + chart::MIN_ROWS {
+        want
+    } else {
+        rest.saturating_sub(chart::MIN_ROWS).max(4).min(want)
+    };
     let [task, training, chart] = Layout::vertical([
         Constraint::Length(task_h),
         Constraint::Length(train_h),

@@ -3,51 +3,19 @@
 use super::geometry::min_size;
 use crate::tui::app::keys::help_rows;
 use crate::tui::app::App;
+use crate::tui::kit::dialog::render_confirm as render_confirm_dialog;
+pub use crate::tui::kit::dialog::render_key_help;
+pub use crate::tui::kit::layout::centered;
+use crate::tui::kit::theme::theme;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{HorizontalAlignment, Rect};
-use ratatui::style::{Color, Style, Stylize};
+use ratatui::style::Stylize;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
-
-/// A rectangle of `w` x `h` centred in `area` (clipped).
-pub fn centered(area: Rect, w: u16, h: u16) -> Rect {
-    let w = w.min(area.width);
-    let h = h.min(area.height);
-    Rect::new(
-        area.x + (area.width - w) / 2,
-        area.y + (area.height - h) / 2,
-        w,
-        h,
-    )
-}
 
 /// The help overlay: the rows of the key table ([`crate::tui::app::keys::KEYS`]).
 pub fn render_help(area: Rect, buf: &mut Buffer) {
     render_key_help(area, buf, help_rows(), " Keys (? closes) ", 84);
-}
-
-/// A centred overlay of `(keys, what they do)` rows under `title`, `width` columns wide: the help
-/// of teach and of the editor, each from its own key table.
-pub fn render_key_help<'a>(
-    area: Rect,
-    buf: &mut Buffer,
-    rows: impl Iterator<Item = (&'a str, &'a str)>,
-    title: &str,
-    width: u16,
-) {
-    let lines: Vec<Line> = rows
-        .map(|(k, what)| {
-            Line::from(vec![
-                Span::styled(format!("{k:>14}  "), Style::new().bold().fg(Color::Cyan)),
-                Span::raw(what),
-            ])
-        })
-        .collect();
-    let rect = centered(area, width, lines.len() as u16 + 2);
-    Clear.render(rect, buf);
-    Paragraph::new(lines)
-        .block(Block::bordered().title(Line::from(title.to_string())))
-        .render(rect, buf);
 }
 
 /// "42 s", "3 min 12 s", "1 h 05 min".
@@ -87,7 +55,7 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
     };
     let row = |k: &str, v: String| {
         Line::from(vec![
-            Span::styled(format!("{k:>20}  "), Style::new().bold().fg(Color::Cyan)),
+            Span::styled(format!("{k:>20}  "), theme().key),
             Span::raw(v),
         ])
     };
@@ -139,17 +107,9 @@ pub fn render_summary(app: &App, area: Rect, buf: &mut Buffer) {
         .render(rect, buf);
 }
 
-/// The quit question.
+/// The quit question (the toolkit's dialog, as in the editor).
 pub fn render_confirm(area: Rect, buf: &mut Buffer) {
-    let rect = centered(area, 44, 4);
-    Clear.render(rect, buf);
-    Paragraph::new(vec![
-        Line::from("Save the session before quitting?"),
-        Line::from("y yes · n no · Esc carry on".bold()),
-    ])
-    .alignment(HorizontalAlignment::Center)
-    .block(Block::bordered().title(Line::from(" Quit ")))
-    .render(rect, buf);
+    render_confirm_dialog(area, buf, "Save the session before quitting?");
 }
 
 /// Shown instead of the picture when the terminal cannot hold the map.

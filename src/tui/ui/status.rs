@@ -1,10 +1,13 @@
 //! The title bar and the status bar (the latest message and the keys that matter now).
 
 use crate::tui::app::{App, Mode, Screen};
+use crate::tui::kit::dialog::CONFIRM_KEYS;
+use crate::tui::kit::status::render_status as kit_status;
+use crate::tui::kit::theme::theme;
 use crate::world::Geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
-use ratatui::style::{Color, Modifier, Style};
+use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
@@ -33,7 +36,7 @@ pub fn render_title(app: &App, area: Rect, buf: &mut Buffer) {
 /// The keys that matter on the current screen.
 pub fn keys_hint(app: &App) -> &'static str {
     if app.mode() == Mode::ConfirmQuit {
-        return "y save and quit · n quit without saving · Esc carry on";
+        return CONFIRM_KEYS;
     }
     if app.mode() == Mode::Help {
         return "? or Esc closes the help";
@@ -59,20 +62,15 @@ pub fn keys_hint(app: &App) -> &'static str {
     }
 }
 
-/// The status bar: the latest message and the keys of this screen.
+/// The status bar: the latest message (wrapped) and the keys of this screen (fitted), drawn by
+/// the toolkit as in the editor.
 pub fn render_status(app: &App, area: Rect, buf: &mut Buffer) {
+    let t = theme();
     let msg_style =
         if app.status().message.starts_with("Refused") || app.status().error.as_deref().is_some() {
-            Style::new().fg(Color::LightRed)
+            t.error
         } else {
-            Style::new().fg(Color::Yellow)
+            t.message
         };
-    let lines = vec![
-        Line::from(Span::styled(app.status().message.to_string(), msg_style)),
-        Line::from(Span::styled(
-            keys_hint(app),
-            Style::new().add_modifier(Modifier::DIM),
-        )),
-    ];
-    Paragraph::new(lines).render(area, buf);
+    kit_status(area, buf, &app.status().message, msg_style, keys_hint(app));
 }

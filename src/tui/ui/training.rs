@@ -1,22 +1,23 @@
 //! The side panel's task and training views: what the person is asked, the gauge, the loss, the tries.
 
 use crate::tui::app::{App, Screen};
+use crate::tui::kit::layout::wrap;
+use crate::tui::kit::theme::theme;
 use crate::world::Geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout as Split, Rect};
-use ratatui::style::{Color, Style, Stylize};
+use ratatui::style::{Color, Modifier, Style, Stylize};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Gauge, Paragraph, Widget, Wrap};
 
-/// The rows `lines` take wrapped at `width` columns (a word-wrapped line may need one more).
+/// The rows `lines` take wrapped at word boundaries at `width` columns (the toolkit's wrapping,
+/// so no blank rows are held back "in case").
 pub fn rows_needed(lines: &[Line], width: u16) -> u16 {
-    let w = usize::from(width.max(1));
     lines
         .iter()
-        .map(|l| match l.width() {
-            0 => 1,
-            n if n <= w => 1,
-            n => n.div_ceil(w) + 1,
+        .map(|l| {
+            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
+            wrap(&text, width).len()
         })
         .sum::<usize>()
         .try_into()
@@ -166,11 +167,13 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         format!("round {}/{}", p.round(), p.config().rounds)
     };
+    let style = theme().gauge;
     Gauge::default()
         .ratio(ratio)
-        .label(label)
-        .gauge_style(Style::new().fg(Color::Cyan).bg(Color::DarkGray))
+        .label("")
+        .gauge_style(style)
         .render(gauge, buf);
+    gauge_label(gauge, buf, &label, ratio, style);
     Paragraph::new(training_lines(app))
         .wrap(Wrap { trim: true })
         .render(rest, buf);
@@ -240,4 +243,33 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
         }
     }
     lines
+}
+
+/// Write `label` centred over the gauge in `area` (filled to `ratio` in `style`), each character
+/// in the colour that contrasts with the part of the bar under it: over the fill the fill's
+/// colour is its background, so the label is never the fill's colour on the fill.
+fn gauge_label(area: Rect, buf: &mut Buffer, label: &str, ratio: f64, style: Style) {
+    let n = label.chars().count().min(usize::from(area.width)) as u16;
+    let x0 = area.left() + (area.width - n) / 2;
+    let end = area.left() + (f64::from(area.width) * ratio).floor() as u16;
+    let fill = style.fg.unwrap_or(Color::Reset);
+    let back = style.bg.unwrap_or(Color::Reset);
+    let ink = |on: Color| match on {
+        Color::Reset => Color::Reset,
+        Color::Black | Color::DarkGray | Color::Blue | Color::Red | Color::Magenta => Color::White,
+        _ => Color::Black,
+    };
+    for (i, ch) in label.chars().take(usize::from(n)).enumerate() {
+        let x = x0 + i as u16;
+        if let Some(cell) = buf.cell_mut((x, area.top())) {
+            let filled = x < end;
+            let bg = if filled { fill } else { back };
+            cell.set_symbol(ch.encode_utf8(&mut [0; 4]));
+            cell.set_style(Style::new().fg(ink(bg)).bg(bg).add_modifier(Modifier::BOLD));
+            if filled && style.fg.is_none() {
+                // Mono: the fill is reversed, so is the label over it.
+                cell.modifier.insert(Modifier::REVERSED);
+            }
+        }
+    }
 }

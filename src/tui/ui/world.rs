@@ -8,6 +8,7 @@ use super::terrain::terrain_color;
 use crate::irl::rollout::rollout_greedy;
 use crate::teach::eval::eval_cap;
 use crate::tui::app::{App, Screen};
+use crate::tui::kit::theme::theme;
 use crate::world::grid::GridLayout;
 use crate::world::{Geometry, ParkingLayout, Pose, StateId, Trajectory};
 use ratatui::buffer::Buffer;
@@ -46,6 +47,58 @@ pub const CAR: Color = Color::Magenta;
 pub const TEST_START: Color = Color::DarkGray;
 /// The test rollout on show.
 pub const TEST_RUN: Color = Color::LightBlue;
+
+/// The theme's style for a path drawn in role colour `c` (the constants above name the roles;
+/// the theme picks how each looks on this terminal).
+fn role(c: Color) -> Style {
+    let t = theme();
+    match c {
+        DEMO => t.demo,
+        DRAFT => t.draft,
+        FAILED => t.failed,
+        REACHED => t.reached,
+        TEST_RUN => t.test_run,
+        TEST_START => t.test_start,
+        other => Style::new().fg(t.color(other)),
+    }
+}
+
+/// The legend of the paths on show now, each in its own glyph and colour (given
+/// demonstrations, the one being drawn, failed and passed tries, the test rollout).
+fn path_legend(app: &App) -> Option<Line<'static>> {
+    let mut items: Vec<(&str, Color)> = Vec::new();
+    let grid = matches!(app.world().layout, Geometry::Grid(_));
+    if !app.protocol().demos().is_empty() {
+        items.push(("• given", DEMO));
+    }
+    if app.draft().is_some_and(|d| d.traj.len() > 1) {
+        items.push(("• yours", DRAFT));
+    }
+    let tries = app.protocol().last_attempts();
+    if app.view().anim > 0 && tries.iter().any(|(_, ok)| !ok) {
+        items.push((if grid { "× failed" } else { "failed" }, FAILED));
+    }
+    if app.view().anim > 0 && tries.iter().any(|(_, ok)| *ok) {
+        items.push((if grid { "· passed" } else { "passed" }, REACHED));
+    }
+    if test_run(app).is_some() {
+        items.push((if grid { "◦ test" } else { "test" }, TEST_RUN));
+    }
+    if items.is_empty() {
+        return None;
+    }
+    let mut spans = vec![Span::raw(" ")];
+    for (text, c) in items {
+        let style = if c == DRAFT && !grid {
+            theme().trail
+        } else {
+            role(c)
+        };
+        spans.push(Span::styled(text, style));
+        spans.push(Span::raw(" "));
+    }
+    Some(Line::from(spans).right_aligned())
+}
 
 /// The test rollout on show, if one is.
 fn test_run(app: &App) -> Option<&[StateId]> {
@@ -127,6 +180,12 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     if let Some(legend) = terrain_legend(app) {
         block = block.title_bottom(legend);
     }
+    if let Some(legend) = path_legend(app) {
+        let room = usize::from(geom.panes.world.width).saturating_sub(title_w(app) + 4);
+        if legend.width() <= room {
+            block = block.title(legend);
+        }
+    }
     block.render(geom.panes.world, buf);
     match (&world.layout, geom.kind) {
         (Geometry::Grid(g), ViewKind::Grid { .. }) => render_grid(app, g, geom, buf),
@@ -135,6 +194,11 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
         }
         _ => {}
     }
+}
+
+/// Columns of the world view's title.
+fn title_w(app: &App) -> usize {
+    app.world().name.chars().count() + 9
 }
 
 /// The legend of a terrain map: a swatch, the name and the entry cost of each class (the
@@ -270,30 +334,18 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                 TEST_RUN => "◦",
                 _ => "•",
             };
-            put2(buf, x, y, [sym, " "], Style::new().fg(color));
+            put2(buf, x, y, [sym, " "], role(color));
         }
     }
     if let Some(&first) = test_run(app).and_then(|t| t.first()) {
         let (r, c) = g.cell_of(first);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        put1(
-            buf,
-            x,
-            y,
-            "T",
-            Style::new().fg(TEST_RUN).add_modifier(Modifier::BOLD),
-        );
+        put1(buf, x, y, "T", role(TEST_RUN).add_modifier(Modifier::BOLD));
     }
     for s in suggested_of(app) {
         let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        put2(
-            buf,
-            x,
-            y,
-            ["☆", " "],
-            Style::new().fg(STAR).add_modifier(Modifier::DIM),
-        );
+        put2(buf, x, y, ["☆", " "], theme().suggested);
     }
     for (i, &s) in stars_of(app).iter().enumerate() {
         let (r, c) = g.cell_of(s);
@@ -303,13 +355,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         } else {
             " ".into()
         };
-        put2(
-            buf,
-            x,
-            y,
-            ["★", &n],
-            Style::new().fg(STAR).add_modifier(Modifier::BOLD),
-        );
+        put2(buf, x, y, ["★", &n], theme().star);
     }
     let bold = Style::new().fg(Color::Black).add_modifier(Modifier::BOLD);
     let (r, c) = g.cell_of(mdp.start);
@@ -339,17 +385,22 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         let (r, c) = g.cell_of(app.marking().cursor);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
         let rect = geom.cell_rect(r as usize, c as usize);
+        let t = theme();
         for cy in rect.top()..rect.bottom() {
             for cx in rect.left()..rect.right() {
                 if let Some(cell) = buf.cell_mut((cx, cy)) {
-                    cell.set_bg(CURSOR);
+                    // The cursor's colour behind, whatever mark is there drawn readable on it.
+                    cell.set_style(t.cursor);
+                    if cell.symbol() != " " {
+                        cell.set_style(t.on_cursor);
+                    }
                 }
             }
         }
         if let Some(cell) = buf.cell_mut((x + 1, y)) {
             if cell.symbol() == " " {
                 cell.set_symbol("◂");
-                cell.set_fg(Color::White);
+                cell.set_style(t.on_cursor);
             }
         }
     }
@@ -478,7 +529,10 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     if let Some(run) = test_run(app) {
         paths.push((run, TEST_RUN));
     }
+    // The trail being driven in its own colour: the paint's yellow is the centre line's.
+    let trail = theme().trail.fg.unwrap_or(Color::White);
     for (states, color) in paths {
+        let color = if color == DRAFT { trail } else { color };
         for &s in states {
             if let Some(pose) = p.pose_of(s) {
                 let (cx, cy) = p.center(pose);

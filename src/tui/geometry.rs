@@ -2,14 +2,13 @@
 //! rendering and by mouse input alike. The world takes the space it can: grid cells as large as
 //! the terminal allows while looking square (2x1, 4x2, 6x3 ... characters), the parking lot's
 //! half-block pixels scaled to fit, with the panels beside or below at the size they need.
+//! Plain maths, no drawing: the model ([`crate::tui::app::App::geometry`]) maps the mouse with
+//! it and the view ([`crate::tui::ui`]) draws with the same answer.
 
+pub use crate::tui::kit::layout::{STATUS_ROWS, TITLE_ROWS};
 use crate::world::{Geometry, StateId, World};
 use ratatui::layout::Rect;
 
-/// Rows of the title bar.
-pub const TITLE_ROWS: u16 = 1;
-/// Rows of the status bar.
-pub const STATUS_ROWS: u16 = 2;
 /// Columns of the side panel (task, training, chart) when it stands beside the world.
 pub const SIDE_COLS: u16 = 36;
 /// Rows of the panels when they stand below the world (task, training and chart side by side).
@@ -110,15 +109,27 @@ pub fn min_size(world: &World) -> (u16, u16) {
     )
 }
 
-/// Lay out the screen for `world` in `area`, or `None` if it is too small for the map.
+/// Lay out the screen for `world` in `area` with a status bar of `status` rows (at least
+/// [`STATUS_ROWS`]; the fewest when `status` leaves no room for the map), or `None` if it is too
+/// small for the map.
 ///
 /// Both placements of the panels are tried (beside the world, below it); the one that shows
 /// the world larger wins, beside on a tie. The panels get what the world leaves.
-pub fn view_geometry(world: &World, area: Rect) -> Option<ViewGeom> {
-    if area.width < 4 || area.height < TITLE_ROWS + STATUS_ROWS + 2 {
+pub fn view_geometry(world: &World, area: Rect, status: u16) -> Option<ViewGeom> {
+    let status = status.max(STATUS_ROWS);
+    place(world, area, status).or_else(|| {
+        (status > STATUS_ROWS)
+            .then(|| place(world, area, STATUS_ROWS))
+            .flatten()
+    })
+}
+
+/// [`view_geometry`] with exactly `status` rows of status bar.
+fn place(world: &World, area: Rect, status: u16) -> Option<ViewGeom> {
+    if area.width < 4 || area.height < TITLE_ROWS + status + 2 {
         return None;
     }
-    let main_h = area.height - TITLE_ROWS - STATUS_ROWS;
+    let main_h = area.height - TITLE_ROWS - status;
     let beside = (area.width > SIDE_COLS + 2)
         .then(|| {
             let avail = ((area.width - SIDE_COLS - 2) as usize, (main_h - 2) as usize);
@@ -174,7 +185,7 @@ pub fn view_geometry(world: &World, area: Rect) -> Option<ViewGeom> {
         world: world_rect,
         side,
         below,
-        status: Rect::new(area.x, area.bottom() - STATUS_ROWS, area.width, STATUS_ROWS),
+        status: Rect::new(area.x, area.bottom() - status, area.width, status),
     };
     let inner = Rect::new(world_rect.x + 1, world_rect.y + 1, w as u16, h as u16);
     Some(ViewGeom { panes, inner, kind })
