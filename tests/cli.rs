@@ -96,7 +96,10 @@ fn info_on_terrain16_lists_the_classes_and_the_optimal_costs_in_text_and_json() 
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("'m' mud, cost 4"), "{text}");
     assert!(text.contains("'r' river, cost 20"), "{text}");
-    assert!(text.contains(&format!("optimal cost:  {cost} ")), "{text}");
+    assert!(text.contains(&format!("least cost:    {cost} ")), "{text}");
+    // On a terrain map every figure a person compares is a cost: no steps beside them.
+    assert!(!text.contains("steps"), "{text}");
+    assert!(text.contains(&format!("cost {}", test_costs[0])), "{text}");
     assert!(
         text.contains(&format!("oracle mean cost: {oracle:.2}")),
         "{text}"
@@ -390,7 +393,7 @@ fn teach_asks_before_a_fresh_session_when_the_save_is_bad_and_leaves_it_untouche
     let bad = dir.path().join("bad.ron");
     std::fs::write(&bad, "not a session").unwrap();
     // The command asks on stdin (the library returns the bad save): "n", or no answer at all,
-    // quits with success and nothing written.
+    // starts nothing and says so with a failing exit code, nothing written.
     for answer in ["n\n", ""] {
         let mut child = Command::new(env!("CARGO_BIN_EXE_hiirl"))
             .current_dir(dir.path())
@@ -406,14 +409,15 @@ fn teach_asks_before_a_fresh_session_when_the_save_is_bad_and_leaves_it_untouche
         drop(stdin);
         let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "{answer:?}: {err}");
+        assert_eq!(out.status.code(), Some(1), "{answer:?}: {err}");
         assert!(err.contains("not a valid session"), "{err}");
         assert!(
             err.contains(
-                "was not touched. Start a fresh session on maps/grid12.ron instead? [y/N]"
+                "was not touched. Start a fresh session on the map given maps/grid12.ron instead? [y/N]"
             ),
             "{err}"
         );
+        assert!(err.contains("no session started"), "{err}");
         assert_eq!(std::fs::read_to_string(&bad).unwrap(), "not a session");
         assert!(!dir.path().join("saves").exists(), "a session was started");
     }
@@ -813,4 +817,104 @@ fn generate_writes_loadable_deterministic_maps_and_refuses_bad_sizes() {
     assert_eq!(bad.status.code(), Some(2));
     let bad = hiirl(&["generate", "maze", "--seed", "1", "--out", "x.ron"]);
     assert_eq!(bad.status.code(), Some(2));
+}
+
+/// A terrain session saved with `replay`, in a fresh folder: (the folder, the map's path).
+fn terrain_save(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/terrain16.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args([
+            "replay", "--net", "tabular", "--rounds", "1", "--iters", "2",
+        ])
+        .args(["--save", name, "--map"])
+        .arg(&map)
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&out);
+    (dir, map)
+}
+
+/// `hiirl sessions` heads its columns, counts rounds as `teach` does (`r/N`), and on a terrain
+/// map gives the last test figure as a cost.
+#[test]
+fn sessions_has_a_header_and_gives_costs_on_terrain() {
+    let (dir, _) = terrain_save("t");
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["sessions"])
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    for col in [
+        "saved (UTC)",
+        "file",
+        "map",
+        "method",
+        "round",
+        "demo steps",
+        "last test",
+    ] {
+        assert!(lines[0].contains(col), "{col:?} in {text}");
+    }
+    let file = hiirl::store::read_session_file(&dir.path().join("saves/t.ron")).unwrap();
+    let p = &file.protocol;
+    let want = format!("{}/{}", p.round_shown(), p.config().rounds);
+    assert!(lines[1].contains(&want), "{want:?} in {text}");
+    let cost = p.curve().last().expect("a round").eval.mean_cost;
+    assert!(lines[1].contains(&format!("cost {cost:.1}")), "{text}");
+    assert!(!lines[1].contains("steps"), "{text}");
+}
+
+/// A save another process holds: `teach --load` offers a fresh session on the save's own map
+/// (not grid12) and, answered no, exits 1 having started nothing; `replay --session` only reads
+/// it and runs, and refuses a `--save` naming the same file. The save is never changed.
+#[test]
+fn a_held_save_offers_its_own_map_and_replay_session_still_reads_it() {
+    use std::io::Write;
+    let (dir, map) = terrain_save("x");
+    let save = dir.path().join("saves/x.ron");
+    let before = std::fs::read(&save).unwrap();
+    let lock = hiirl::store::SessionLock::acquire(&save).unwrap();
+    assert!(lock.is_some(), "the test holds the lock");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["teach", "--load", "saves/x.ron"])
+        .current_dir(dir.path())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(b"n\n").unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "Start a fresh session on its map {} instead? [y/N]",
+            map.display()
+        )),
+        "{err}"
+    );
+    assert!(!err.contains("grid12"), "{err}");
+    let rerun = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["replay", "--session", "saves/x.ron", "--rounds", "1"])
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&rerun);
+    let onto = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["replay", "--session", "saves/x.ron", "--save", "x"])
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    let err = String::from_utf8_lossy(&onto.stderr);
+    assert_eq!(onto.status.code(), Some(1), "{err}");
+    assert!(err.contains("it is only read"), "{err}");
+    assert_eq!(std::fs::read(&save).unwrap(), before, "the save changed");
+    drop(lock);
 }

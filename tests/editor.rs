@@ -127,8 +127,11 @@ fn scripted_session_draws_places_saves_and_loads() {
         "{text}"
     );
     assert!(text.contains("\"S.#...\", // 1"), "{text}");
-    // The name, edited: typed, erased and kept; saved again and loaded.
-    send(&mut ed, [ch('n'), key(KeyCode::Backspace)]);
+    // The name, edited: kept (End), erased and typed; saved again and loaded.
+    send(
+        &mut ed,
+        [ch('n'), key(KeyCode::End), key(KeyCode::Backspace)],
+    );
     send(&mut ed, "ws".chars().map(ch));
     send(&mut ed, [key(KeyCode::Enter), ctrl('s')]);
     assert_eq!(load_world(&path).expect("loads").name, "news");
@@ -721,7 +724,8 @@ fn a_class_cost_changes_and_an_unused_class_is_removed() {
     // Mud is painted on cells: not removed.
     send(&mut ed, [ch('-')]);
     assert!(
-        ed.message().starts_with("Cannot remove mud m: "),
+        ed.message()
+            .starts_with("Cannot remove class `m` (name mud, cost 7.5): "),
         "{}",
         ed.message()
     );
@@ -734,7 +738,12 @@ fn a_class_cost_changes_and_an_unused_class_is_removed() {
     send(&mut ed, [ch('-')]);
     assert_eq!(ed.doc(), &costly);
     assert_eq!(ed.brush(), 1);
-    assert!(ed.message().starts_with("Removed terrain class swamp ~"));
+    assert!(
+        ed.message()
+            .starts_with("Removed terrain class `~` (name swamp, cost 9)"),
+        "{}",
+        ed.message()
+    );
     // Undo: the removal, the addition, the cost.
     send(&mut ed, [ch('u')]);
     assert_eq!(ed.doc().terrain().len(), 4);
@@ -1234,4 +1243,142 @@ fn start_and_goal_do_not_overwrite_each_other() {
         ed.message()
     );
     assert_eq!((find(&ed, 'S'), find(&ed, 'G')), (Some(start), Some(goal)));
+}
+
+/// A prompt opens with the old value selected: the first character typed replaces it (`c`, `3`,
+/// `0`, Enter on river's 20 gives 30, not 200), Right keeps it to edit, Backspace clears it.
+#[test]
+fn a_prompt_replaces_its_selected_old_value_and_right_keeps_it() {
+    let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45)]);
+    // River is the second class: brush 4.
+    send(&mut ed, [ch('4'), ch('c')]);
+    assert_eq!(prompt(&ed).0, "20");
+    answer(&mut ed, "30");
+    assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    assert_eq!(ed.doc().terrain()[1].cost, Some(30.0));
+    assert_eq!(ed.message(), "The cost of `r` (river) is 30.");
+    // Right keeps the old value: typing appends.
+    send(&mut ed, [ch('c'), key(KeyCode::Right)]);
+    answer(&mut ed, "5");
+    assert_eq!(ed.doc().terrain()[1].cost, Some(305.0));
+    // Backspace on the selected value clears all of it.
+    send(&mut ed, [ch('n'), key(KeyCode::Backspace)]);
+    assert_eq!(prompt(&ed).0, "");
+    answer(&mut ed, "renamed");
+    assert_eq!(ed.doc().name, "renamed");
+}
+
+/// `r` renames the brush's class and `N` edits the description, each checked as the loader
+/// checks them (a name another class has, an empty name, a description too long are refused
+/// with the prompt kept); a saved map loads with both.
+#[test]
+fn a_class_is_renamed_and_the_description_edited_as_the_loader_allows() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("t.ron");
+    std::fs::copy("maps/terrain16.ron", &path).expect("copy");
+    let mut ed = Editor::open(&path, (16, 16)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45)]);
+    send(&mut ed, [ch('r')]);
+    assert_eq!(ed.message(), NO_CLASS_BRUSH, "brush 1 is no class");
+    send(&mut ed, [ch('3'), ch('r')]);
+    assert_eq!(prompt(&ed).0, "mud");
+    answer(&mut ed, "river");
+    let why = prompt(&ed).1.expect("a name another class has is refused");
+    assert!(why.contains("names must differ"), "{why}");
+    send(
+        &mut ed,
+        [key(KeyCode::Esc), ch('r'), key(KeyCode::Backspace)],
+    );
+    answer(&mut ed, "  ");
+    assert!(prompt(&ed).1.is_some(), "an empty name is refused");
+    send(&mut ed, [key(KeyCode::Esc), ch('r')]);
+    answer(&mut ed, "swamp");
+    assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    assert_eq!(ed.message(), "Class `m` is named swamp.");
+    assert_eq!(ed.doc().terrain()[0].name, "swamp");
+    send(&mut ed, [ch('N')]);
+    answer(&mut ed, &"x".repeat(1001));
+    let why = prompt(&ed).1.expect("a description too long is refused");
+    assert!(why.contains("1000"), "{why}");
+    send(&mut ed, [key(KeyCode::Esc), ch('N')]);
+    answer(&mut ed, "Mud, a river and a new word.");
+    assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    send(&mut ed, [ctrl('s')]);
+    assert!(ed.message().starts_with("Saved "), "{}", ed.message());
+    let world = load_world(&path).expect("the saved map loads");
+    assert_eq!(world.description, "Mud, a river and a new word.");
+    let Geometry::Grid(g) = &world.layout else {
+        panic!("not a grid");
+    };
+    assert_eq!(g.terrains[0].name, "swamp");
+}
+
+/// "Added terrain class `~` (name terrain ~, cost 20)": the class by its character, then its
+/// name and cost; a drag says how many cells its whole stroke changed.
+#[test]
+fn an_added_class_reads_well_and_a_stroke_counts_all_its_cells() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut ed = Editor::open(&dir.path().join("new.ron"), (20, 6)).expect("a new map");
+    send(&mut ed, [Event::Resize(140, 45), ch('+')]);
+    answer(&mut ed, "~ 20");
+    assert!(
+        ed.message()
+            .starts_with("Added terrain class `~` (name terrain ~, cost 20); it is the brush"),
+        "{}",
+        ed.message()
+    );
+    // A drag along row 2 from column 1 to 16: 16 cells in one stroke.
+    let (x0, y) = screen_of(&ed, 2, 1);
+    let (x1, _) = screen_of(&ed, 2, 16);
+    send(
+        &mut ed,
+        [mouse(MouseEventKind::Down(MouseButton::Left), x0, y)],
+    );
+    let step = (x1 - x0) / 15;
+    for k in 1..=15 {
+        send(
+            &mut ed,
+            [mouse(
+                MouseEventKind::Drag(MouseButton::Left),
+                x0 + k * step,
+                y,
+            )],
+        );
+    }
+    send(
+        &mut ed,
+        [mouse(MouseEventKind::Up(MouseButton::Left), x1, y)],
+    );
+    assert_eq!(
+        (1..=16)
+            .filter(|&c| ed.doc().cell(2, c) == Some('~'))
+            .count(),
+        16
+    );
+    assert!(
+        ed.message().starts_with("Painted 16 cells"),
+        "{}",
+        ed.message()
+    );
+}
+
+/// One size notation, columns x rows: a new 34x2 map is "34x2" in the editor's title and in
+/// `hiirl info`'s summary.
+#[test]
+fn sizes_read_columns_by_rows_in_the_editor_and_in_info() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("wide.ron");
+    let mut ed = Editor::open(&path, (34, 2)).expect("a new map");
+    send(&mut ed, [Event::Resize(200, 45)]);
+    assert_eq!(ed.doc().grid_size(), (2, 34), "(rows, cols)");
+    let t = draw(&ed, 200, 45);
+    let top: String = (0..200)
+        .map(|x| t.backend().buffer()[(x, 0)].symbol().to_string())
+        .collect();
+    assert!(top.contains("34x2 grid"), "{top}");
+    send(&mut ed, [ch('l'), ch('T'), ctrl('s')]);
+    assert!(ed.message().starts_with("Saved "), "{}", ed.message());
+    let world = load_world(&path).expect("loads");
+    assert_eq!(hiirl::world::summary::summarise(&world).kind, "grid 34x2");
 }

@@ -1259,3 +1259,72 @@ fn theta_f_errors_say_what_is_wrong() {
         .expect("refused");
     assert!(err.contains("the saved theta_f's value 0 is NaN"), "{err}");
 }
+
+/// Stars marked but not confirmed when a session is saved (SIGTERM while marking) are kept in
+/// the save and marked again on `--load`; a save without them writes no such field (older
+/// saves read as before), and a kept star that is no state of the map is refused.
+#[test]
+fn unconfirmed_stars_are_saved_and_shown_again_on_load() {
+    use hiirl::teach::{Need, Teacher};
+    use hiirl::tui::app::{App, Screen};
+    use std::sync::Arc;
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let world = load_world(&map).unwrap();
+    let (pcfg, tcfg) = small();
+    let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 2).unwrap();
+    let need = run.protocol.need();
+    let demo = AutoExpert.answer(&world, &need).expect("a demonstration");
+    run.protocol.answer(&world, demo).unwrap();
+    assert_eq!(run.protocol.need(), Need::Subgoals);
+    // The person marks two stars on the marking screen, not yet confirmed.
+    let mut app = App::resume(Arc::new(world.clone()), run.protocol.clone(), false);
+    assert_eq!(app.screen(), Screen::Marking);
+    let marks = vec![world.subgoals[0], world.mdp.start + 1];
+    app.restore_stars(&marks);
+    assert_eq!(app.unconfirmed_stars(), marks.as_slice());
+    let path = dir.path().join("m.ron");
+    store::save_parts(
+        &path,
+        &src(&map),
+        &run.protocol,
+        &run.trainer,
+        run.seed(),
+        run.teacher(),
+        app.unconfirmed_stars(),
+        &mut None,
+    )
+    .unwrap();
+    let loaded = store::load(&path).unwrap();
+    assert_eq!(loaded.unconfirmed_stars, marks);
+    let mut back = App::resume(Arc::new(loaded.world), loaded.run.protocol, false);
+    assert!(back.marking().marks.is_empty());
+    back.restore_stars(&loaded.unconfirmed_stars);
+    assert_eq!(back.marking().marks, marks);
+    assert!(
+        back.status()
+            .message
+            .contains("2 stars marked before the save"),
+        "{}",
+        back.status().message
+    );
+    drop(loaded.lock);
+    // Without stars the field is not written, and the save loads with none.
+    let plain = dir.path().join("p.ron");
+    store::save(&plain, &src(&map), &run, &mut None).unwrap();
+    assert!(!std::fs::read_to_string(&plain)
+        .unwrap()
+        .contains("unconfirmed_stars"));
+    assert!(store::load(&plain).unwrap().unconfirmed_stars.is_empty());
+    // A kept star that is no state of the map is refused, the file untouched.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bad = regex_free_replace(&text, "unconfirmed_stars: [", "unconfirmed_stars: [60000, ");
+    std::fs::write(&path, bad).unwrap();
+    refused(&path, "unconfirmed star 60000 is not a state");
+}
+
+/// `text` with the first `from` replaced by `to` (panics when there is none).
+fn regex_free_replace(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "no {from:?} in\n{text}");
+    text.replacen(from, to, 1)
+}

@@ -899,6 +899,7 @@ fn resume_and_train_one_round(path: &Path) {
         map: Arc::new(loaded.map),
         protocol: loaded.run.protocol.clone(),
         seed: loaded.run.seed(),
+        marks: Vec::new(),
     };
     let mut app = App::resume(Arc::clone(&world), loaded.run.protocol, true);
     let worker = Worker::spawn_resumed(
@@ -954,6 +955,7 @@ fn teach_load_trains_the_next_round() {
         map: Arc::new(map.clone()),
         protocol: app.protocol().clone(),
         seed: 3,
+        marks: Vec::new(),
     };
     let first = app.start();
     drive_until(&mut app, &worker, &rx, &save, first, 1);
@@ -1080,6 +1082,7 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
         map: Arc::new(map),
         protocol: app.protocol().clone(),
         seed: 0,
+        marks: Vec::new(),
     };
     run_cmds(app.start(), &worker, &save, &app);
     assert_eq!(app.screen(), Screen::Drawing { request: None });
@@ -1217,4 +1220,184 @@ fn suggested_stars_are_dimmed_accepted_with_g_and_still_editable() {
     let mut expected: Vec<StateId> = want[1..].iter().copied().chain([extra]).collect();
     expected.sort_unstable();
     assert_eq!(given, expected);
+}
+
+/// One suggested star marked by `g` reads in the singular; none left to mark says so.
+#[test]
+fn g_says_one_suggested_subgoal_in_the_singular() {
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    let want = app.marking().suggested.clone();
+    assert!(!want.is_empty());
+    let _ = app.update(ch('g'));
+    let (x, y) = cell_xy(&app, want[0]);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let _ = app.update(ch('g'));
+    assert!(
+        app.status()
+            .message
+            .starts_with("1 suggested subgoal marked;"),
+        "{}",
+        app.status().message
+    );
+    let _ = app.update(ch('g'));
+    assert!(
+        app.status().message.contains("all marked already"),
+        "{}",
+        app.status().message
+    );
+}
+
+/// The marking cursor moves one cell per key, walls included: Down ten times from (0, 0) on
+/// terrain16 lands on (10, 0) whatever is there; on a wall Space marks nothing and says why.
+#[test]
+fn the_marking_cursor_moves_cell_by_cell_over_walls() {
+    let w = world("terrain16");
+    let mut app = app_on("terrain16", Method::HiIrl, 140, 45);
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    let Geometry::Grid(g) = &w.layout else {
+        panic!("grid map expected")
+    };
+    assert_eq!(app.marking().cursor_cell(g), (0, 0));
+    let mut walls = 0;
+    for r in 1..=10 {
+        let _ = app.update(key(KeyCode::Down));
+        assert_eq!(app.marking().cursor_cell(g), (r, 0), "after {r} Down");
+        if g.state_at_cell(r, 0).is_none() {
+            walls += 1;
+            let before = app.marking().marks.clone();
+            let _ = app.update(ch(' '));
+            assert_eq!(app.marking().marks, before, "a star on a wall at ({r}, 0)");
+            assert!(
+                app.status().message.contains("is a wall"),
+                "{}",
+                app.status().message
+            );
+        }
+    }
+    assert!(walls > 0, "the column crosses a wall");
+    // Back on a free cell, Space marks it.
+    let free = (11..16)
+        .find(|&r| g.state_at_cell(r, 0).is_some())
+        .expect("free");
+    for _ in 10..free {
+        let _ = app.update(key(KeyCode::Down));
+    }
+    let _ = app.update(ch(' '));
+    assert_eq!(app.marking().marks, vec![state_at(&w, free, 0)]);
+}
+
+/// In watch mode the drawing and marking keys and the mouse do nothing and say why: the
+/// expert's answer would replace what was drawn.
+#[test]
+fn watch_mode_refuses_drawing_and_says_why() {
+    let mut app = paper_app(world("terrain16"), Method::HiIrl, 1, true);
+    let _ = app.update(Event::Resize(140, 45));
+    assert!(matches!(app.screen(), Screen::Drawing { request: None }));
+    for ev in [
+        key(KeyCode::Left),
+        key(KeyCode::Right),
+        ch('d'),
+        key(KeyCode::Backspace),
+        key(KeyCode::Enter),
+    ] {
+        let _ = app.update(ev);
+        assert_eq!(app.draft().map_or(0, |d| d.traj.len()), 0, "a step drawn");
+        assert!(
+            app.status().message.starts_with("Watch mode:"),
+            "{}",
+            app.status().message
+        );
+    }
+    let (x, y) = cell_xy(&app, state_at(app.world(), 0, 1));
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let _ = app.update(mouse(MouseEventKind::Drag(MouseButton::Left), x + 2, y));
+    assert_eq!(app.draft().map_or(0, |d| d.traj.len()), 0, "a drag drew");
+    assert!(app.status().message.starts_with("Watch mode:"));
+    // `e` still lets the expert answer at once.
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+}
+
+/// On a terrain map the round's status and each test rollout are told as costs against the
+/// least cost, without steps beside them.
+#[test]
+fn terrain_figures_are_costs() {
+    let w = world("terrain16");
+    let mut app = app_on("terrain16", Method::HiIrl, 140, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, expert_plan(&w)));
+    // The round's own sentence (a request the round raised follows it).
+    let msg = app.status().message.clone();
+    let msg = msg.split(" The agent").next().unwrap_or_default();
+    assert!(msg.contains("cost") && msg.contains("(least"), "{msg}");
+    assert!(!msg.contains("steps"), "{msg}");
+    let _ = app.update(ch('n'));
+    let msg = app.status().message.clone();
+    assert!(msg.contains("at cost") && msg.contains("(least"), "{msg}");
+    assert!(!msg.contains("steps") && !msg.contains("oracle"), "{msg}");
+}
+
+/// A click on the parking lot while marking says the cursor car's pose (x, y, heading), and
+/// the marking panel talks of poses, not doors.
+#[test]
+fn parking_marking_tells_the_pose() {
+    let mut app = app_on("parking", Method::HiIrl, 120, 45);
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    let t = draw(&app, 120, 45);
+    let screen: String = t
+        .backend()
+        .buffer()
+        .content()
+        .iter()
+        .map(|c| c.symbol())
+        .collect();
+    assert!(!screen.contains("door"), "{screen}");
+    assert!(screen.contains("pose of the car"), "{screen}");
+    let area = app.geometry().expect("fits").panes.world;
+    // The first place on the lot a click finds a free pose at.
+    let mut msg = String::new();
+    'find: for y in area.top() + 1..area.bottom() - 1 {
+        for x in (area.left() + 1..area.right() - 1).step_by(3) {
+            let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+            let _ = app.update(mouse(MouseEventKind::Up(MouseButton::Left), x, y));
+            if app.status().message.starts_with("Cursor car at") {
+                msg = app.status().message.clone();
+                break 'find;
+            }
+        }
+    }
+    assert!(
+        msg.starts_with("Cursor car at x ") && msg.contains(", y ") && msg.contains("facing"),
+        "{msg}"
+    );
+}
+
+/// The loss is told as what it means (a fit to the demonstrations, exact when it is ~0), never
+/// as "3.60e-14"; before any report (a resumed session) it says when it comes.
+#[test]
+fn the_loss_reads_as_a_fit_and_waits_after_a_resume() {
+    use hiirl::tui::ui::training::fit_text;
+    let exact = fit_text(Some(3.6e-14), Some(2.0));
+    assert!(exact.contains("exact") && !exact.contains("e-"), "{exact}");
+    let down = fit_text(Some(1.25), Some(4.0));
+    assert!(
+        down.contains("1.25") && down.contains("down from 4.00"),
+        "{down}"
+    );
+    assert!(fit_text(None, None).contains("once a round trains"));
+    let app = app_on("grid12", Method::HiIrl, 120, 45);
+    let t = draw(&app, 120, 45);
+    let screen: String = t
+        .backend()
+        .buffer()
+        .content()
+        .iter()
+        .map(|c| c.symbol())
+        .collect();
+    assert!(!screen.contains("lambda -"), "{screen}");
 }

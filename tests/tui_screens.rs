@@ -562,3 +562,48 @@ fn panels_go_below_when_that_shows_the_world_larger() {
         .positions()
         .all(|p| geom.cell_at(p.x, p.y) == Some((r as usize, c as usize))));
 }
+
+/// One counting of rounds everywhere: `f` during a round ends the session with the title, the
+/// gauge, the status message and the summary all naming the last round trained (round 0 the
+/// first training), of the same limit.
+#[test]
+fn round_numbers_agree_after_finishing_early() {
+    let w = world("grid12");
+    let plans = [stuck_plan(&w), expert_plan(&w)];
+    let mut app = after_rounds("grid12", &plans, 120, 45);
+    assert!(app.finish_offered() && app.training().running);
+    let _ = app.update(ch('f'));
+    let _ = app.update(trained(&w, 2, expert_plan(&w)));
+    assert_eq!(app.screen(), Screen::Done);
+    let last = app.protocol().curve().last().expect("trained").round;
+    let limit = app.protocol().config().rounds;
+    assert_eq!(last, 2);
+    assert_eq!(
+        app.status().message,
+        format!("Finished after round {last} of {limit}.")
+    );
+    let screen = text_of(
+        draw(&app, 120, 45).backend().buffer(),
+        Rect::new(0, 0, 120, 45),
+    );
+    assert!(
+        screen.contains(&format!("round {last}/{limit}")),
+        "{screen}"
+    );
+    assert!(
+        screen.contains(&format!("{last} of {limit} (round 0 learned")),
+        "{screen}"
+    );
+    assert!(!screen.contains(&format!("of {}", limit + 1)), "{screen}");
+    // With the summary hidden the gauge says the same round.
+    let _ = app.update(key(KeyCode::Esc));
+    let screen = text_of(
+        draw(&app, 120, 45).backend().buffer(),
+        Rect::new(0, 0, 120, 45),
+    );
+    assert_eq!(
+        screen.matches(&format!("round {last}/{limit}")).count(),
+        2,
+        "{screen}"
+    );
+}

@@ -107,20 +107,21 @@ pub fn run(args: InfoArgs) -> Result<()> {
     }
     println!("test starts:   {}", labels(&info.test_starts));
     println!("train starts:  {}", labels(&info.train_starts));
-    println!(
-        "optimal steps: {} (from the start)",
-        steps_text(info.optimal_steps)
-    );
     if info.terrain.is_empty() {
+        println!(
+            "optimal steps: {} (from the start)",
+            steps_text(info.optimal_steps)
+        );
         println!("test optimal steps:");
         for (p, &d) in info.test_starts.iter().zip(&info.test_optimal_steps) {
             println!("  {:<22} {}", p.label, steps_text(d));
         }
         return Ok(());
     }
-    // A terrain map: the classes, and the least cost beside the fewest steps.
+    // A terrain map: what a route is judged by is its cost, so every figure is a least cost
+    // (the fewest steps, a different route's, are in `--json`).
     println!(
-        "optimal cost:  {} (from the start)",
+        "least cost:    {} (from the start)",
         cost_text(info.optimal_cost)
     );
     println!("terrain:       '.' plain, cost 1 (also S and G)");
@@ -130,19 +131,9 @@ pub fn run(args: InfoArgs) -> Result<()> {
             t.char, t.name, t.cost, t.cells
         );
     }
-    println!("test optimal steps and cost:");
-    for ((p, &d), &c) in info
-        .test_starts
-        .iter()
-        .zip(&info.test_optimal_steps)
-        .zip(&info.test_optimal_cost)
-    {
-        println!(
-            "  {:<22} {:>4} steps, cost {}",
-            p.label,
-            steps_text(d),
-            cost_text(c)
-        );
+    println!("test least costs:");
+    for (p, &c) in info.test_starts.iter().zip(&info.test_optimal_cost) {
+        println!("  {:<22} cost {}", p.label, cost_text(c));
     }
     println!("oracle mean cost: {:.2}", info.oracle_cost_mean);
     Ok(())

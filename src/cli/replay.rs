@@ -163,13 +163,20 @@ impl Start {
                 }
             }
             Start::Rerun(path) => {
-                let loaded = hiirl::store::load(&path)?;
+                // Only read: another process (a teach session) may have it open. It is never
+                // written: a --save naming the same file is refused.
+                if save.as_deref().is_some_and(|to| same_file(to, &path)) {
+                    anyhow::bail!(
+                        "--save names {}, the session --session reruns: it is only read; save the rerun under another name",
+                        path.display()
+                    );
+                }
+                let loaded = hiirl::store::load_read_only(&path)?;
                 let file = hiirl::store::read_session_file(&path)?;
                 let (pcfg, tcfg) = hiirl::store::configs_of(&file);
                 let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?
                     .with_teacher(file.teacher);
                 // Replaying from the start writes elsewhere (or nowhere): the source stays free.
-                drop(loaded.lock);
                 Prepared {
                     world: loaded.world,
                     run,
@@ -181,6 +188,15 @@ impl Start {
             }
         })
     }
+}
+
+/// Whether `a` and `b` name the same file (the same path, or both resolve to one file).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    a == b
+        || matches!(
+            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+            (Ok(x), Ok(y)) if x == y
+        )
 }
 
 /// Watch, or replay and print the summary.

@@ -26,7 +26,14 @@ pub fn run(args: SessionsArgs) -> Result<()> {
     }
     if list.is_empty() {
         println!("no sessions in {}", args.dir.display());
+        return Ok(());
     }
+    // One header row; a round is "r/N" as the TUI counts it (round 0 is the first training),
+    // and the last test figure is the cost on a terrain map, the steps elsewhere.
+    println!(
+        "{:<16}  {:<40} {:<22} {:<7} {:>6}  {:>10}  last test",
+        "saved (UTC)", "file", "map", "method", "round", "demo steps"
+    );
     for l in &list {
         let when = utc_minute(l.saved_at);
         match &l.state {
@@ -34,16 +41,26 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                 map,
                 method,
                 round,
+                rounds,
                 demo_steps,
                 last_test_steps,
-            } => println!(
-                "{when}  {:<40} {:<22} {:<7} round {round:>3}  {demo_steps:>5} demo steps  test {}",
-                l.path,
-                map,
-                method.name(),
-                last_test_steps.map_or("-".to_string(), |t| format!("{t:.1}"))
-            ),
-            ListingState::Damaged(why) => println!("{when}  {:<40} DAMAGED: {why}", l.path),
+                terrain,
+                last_test_cost,
+            } => {
+                let test = if *terrain {
+                    last_test_cost.map_or("-".to_string(), |c| format!("cost {c:.1}"))
+                } else {
+                    last_test_steps.map_or("-".to_string(), |t| format!("{t:.1} steps"))
+                };
+                println!(
+                    "{when:<16}  {:<40} {:<22} {:<7} {:>6}  {demo_steps:>10}  {test}",
+                    l.path,
+                    map,
+                    method.name(),
+                    format!("{round}/{rounds}"),
+                )
+            }
+            ListingState::Damaged(why) => println!("{when:<16}  {:<40} DAMAGED: {why}", l.path),
         }
     }
     Ok(())

@@ -76,19 +76,33 @@ fn exit_code(ended: Ended) -> ExitCode {
 }
 
 /// Run the session, offer a fresh one if the save cannot be read, and offer other places while
-/// the save on quit fails.
+/// the save on quit fails. A fresh session is offered on the save's own map when it can be
+/// read (else on `--map`); when the answer is not yes (also at the end of input, without a
+/// terminal) nothing was started, and that is an error (exit code 1), not a quit.
 fn session(mut opts: TeachOptions) -> Result<Ended> {
     let outcome = match teach(&opts)? {
         Outcome::BadSave(e) => {
             // The bad file is left exactly as it is.
             say(format_args!("{e}\n"));
+            let save = opts.load.clone().unwrap_or_default();
+            let own = save_map(&save);
+            let map = own.clone().unwrap_or_else(|| opts.map.clone());
+            let whose = if own.is_some() {
+                "its map"
+            } else {
+                "the map given"
+            };
             say(format_args!(
-                "The save was not loaded and was not touched. Start a fresh session on {} instead? [y/N] ",
-                opts.map.display()
+                "The save was not loaded and was not touched. Start a fresh session on {whose} {} instead? [y/N] ",
+                map.display()
             ));
             if !read_answer().eq_ignore_ascii_case("y") {
-                return Ok(Ended::Quit);
+                anyhow::bail!(
+                    "no session started: {} was not loaded, and no fresh session was asked for",
+                    save.display()
+                );
             }
+            opts.map = map;
             opts.load = None;
             teach(&opts)?
         }
@@ -100,6 +114,17 @@ fn session(mut opts: TeachOptions) -> Result<Ended> {
         Outcome::BadSave(e) => return Err(e.into()),
         Outcome::Unsaved(unsaved) => save_elsewhere(unsaved),
     })
+}
+
+/// The map a save that could not be loaded was made on, if the save reads as a session and its
+/// map file (or the built-in copy) is there as it was: what a fresh session should be on.
+fn save_map(save: &std::path::Path) -> Option<PathBuf> {
+    let file = hiirl::store::read_session_file(save).ok()?;
+    // A map kept inside the save (its path was a pipe) cannot be opened again by its path.
+    if file.map.text.is_some() {
+        return None;
+    }
+    file.map.source().ok().map(|m| m.path)
 }
 
 /// [`tui::run`], with a bad map kept a [`hiirl::world::MapError`] (exit code 2).

@@ -26,12 +26,20 @@ pub enum ListingState {
         map: String,
         /// The method.
         method: Method,
-        /// The round reached.
+        /// The round reached, counted as the TUI counts it ([`Protocol::round_shown`]).
+        ///
+        /// [`Protocol::round_shown`]: crate::teach::Protocol::round_shown
         round: usize,
+        /// The protocol's round limit (rounds 1..=`rounds` follow round 0).
+        rounds: usize,
         /// Demonstration steps given.
         demo_steps: usize,
         /// Mean test steps after the last round, if any.
         last_test_steps: Option<f64>,
+        /// Whether the map has terrain costs (then the test figure that counts is the cost).
+        terrain: bool,
+        /// Mean true cost of the test tasks after the last round, if any.
+        last_test_cost: Option<f64>,
     },
     /// A file that cannot be loaded, and why.
     Damaged(String),
@@ -59,22 +67,25 @@ pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
             .map_or(0, |d| d.as_secs());
         let read = read_session_file(&path).and_then(|s| {
             check(&path, &s)
-                .map(|_| s)
+                .map(|c| (s, c))
                 .map_err(|msg| StoreError::Invalid {
                     path: path.display().to_string(),
                     msg,
                 })
         });
         let listing = match read {
-            Ok(s) => Listing {
+            Ok((s, checked)) => Listing {
                 path: path.display().to_string(),
                 saved_at: mtime,
                 state: ListingState::Ok {
                     map: s.map.path.clone(),
                     method: s.protocol.method(),
-                    round: s.protocol.round(),
+                    round: s.protocol.round_shown(),
+                    rounds: s.protocol.config().rounds,
                     demo_steps: s.protocol.demo_steps(),
                     last_test_steps: s.protocol.curve().last().map(|c| c.eval.mean_steps),
+                    terrain: !checked.world.mdp.unit_costs(),
+                    last_test_cost: s.protocol.curve().last().map(|c| c.eval.mean_cost),
                 },
             },
             Err(e) => Listing {

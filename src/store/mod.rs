@@ -173,6 +173,11 @@ pub struct SessionFile {
     /// The imperfect teacher's random stream as it stood, so a resumed run goes on with it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub teacher_rng: Option<rand_chacha::ChaCha8Rng>,
+    /// Stars the person had marked but not confirmed when the session was saved (a save on
+    /// SIGTERM while marking): `--load` shows them marked again. Absent (and then not written)
+    /// when there are none, so older saves read as before.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unconfirmed_stars: Vec<crate::world::StateId>,
 }
 
 impl SessionFile {
@@ -218,12 +223,14 @@ pub fn save(
         &run.trainer,
         run.seed(),
         run.teacher(),
+        &[],
         lock,
     )
 }
 
 /// Save a protocol, the trainer that goes with it (the TUI keeps them on two threads) and the
-/// run's automated teacher (its kind, and its random stream unless it is the expert).
+/// run's automated teacher (its kind, and its random stream unless it is the expert), and the
+/// stars marked but not yet confirmed (`marks`, usually none).
 ///
 /// On any error the files this save created are removed and the previous save is untouched;
 /// stale temporary files of the same session (a killed or failed earlier save) are swept first.
@@ -234,6 +241,7 @@ pub fn save_parts(
     trainer: &Trainer,
     seed: u64,
     teacher: &SimulatedTeacher,
+    marks: &[crate::world::StateId],
     lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
     check_save_path(path)?;
@@ -271,6 +279,7 @@ pub fn save_parts(
         },
         teacher: teacher.kind(),
         teacher_rng: (!teacher.kind().is_expert()).then(|| teacher.rng().clone()),
+        unconfirmed_stars: marks.to_vec(),
     };
     let written = to_ron(&session)
         .and_then(|text| write_atomic(&wpath, &bytes).map(|()| text))
@@ -481,6 +490,8 @@ pub struct Loaded {
     /// The session's lock, held while this process has it (`None` where no lock file can be
     /// made, e.g. a read-only folder).
     pub lock: Option<SessionLock>,
+    /// The stars marked but not confirmed when it was saved (each a state of the map).
+    pub unconfirmed_stars: Vec<crate::world::StateId>,
 }
 
 /// What checking a session against its map and weights found, short of building the net.
@@ -501,6 +512,13 @@ fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
         .protocol
         .check(&world)
         .map_err(|m| format!("the saved protocol does not fit the map: {m}"))?;
+    if let Some(s) = (session.unconfirmed_stars.iter()).find(|&&s| s as usize >= world.mdp.n_states)
+    {
+        return Err(format!(
+            "its unconfirmed star {s} is not a state of the map ({} states)",
+            world.mdp.n_states
+        ));
+    }
     if !is_plain_file_name(&session.weights.file) {
         return Err(format!(
             "the weights file name `{}` is not a plain file name",
@@ -533,6 +551,23 @@ pub fn load(path: &Path) -> Result<Loaded, StoreError> {
     let lock = SessionLock::acquire(path)?;
     // Read again under the lock: another process may have saved in between.
     let session = read_session_file(path)?;
+    load_from(path, session, lock)
+}
+
+/// [`load`] for a reader that never writes the session (`replay --session` reruns its answers
+/// elsewhere): no lock is taken, so a session another process has open can be read, and the
+/// [`Loaded::lock`] is `None` (a save with it would have to take the lock first).
+pub fn load_read_only(path: &Path) -> Result<Loaded, StoreError> {
+    let session = read_session_file(path)?;
+    load_from(path, session, None)
+}
+
+/// The checks and the net of [`load`], on a session file already read.
+fn load_from(
+    path: &Path,
+    session: SessionFile,
+    lock: Option<SessionLock>,
+) -> Result<Loaded, StoreError> {
     let label = path.display().to_string();
     let invalid = |msg: String| StoreError::Invalid {
         path: label.clone(),
@@ -550,8 +585,10 @@ pub fn load(path: &Path) -> Result<Loaded, StoreError> {
     trainer
         .restore_state(session.trainer)
         .map_err(|m| invalid(format!("the saved trainer state does not fit: {m}")))?;
+    let unconfirmed_stars = session.unconfirmed_stars.clone();
     let run = Run::from_parts(session.protocol, trainer, session.seed, teacher);
     Ok(Loaded {
+        unconfirmed_stars,
         world,
         map_path: map.path.clone(),
         map,

@@ -174,6 +174,18 @@ impl Protocol {
         self.round
     }
 
+    /// The round a person is told the session is at, the one counting every screen and listing
+    /// uses: round 0 is the first training on the full demonstrations, rounds 1..=`rounds` the
+    /// interaction rounds after it; while the protocol runs, the round being asked for or
+    /// trained, and once it is done, the last round trained (not the one it would have gone on
+    /// to).
+    pub fn round_shown(&self) -> usize {
+        match (&self.phase, self.curve.last()) {
+            (Phase::Done, Some(last)) => last.round,
+            _ => self.round,
+        }
+    }
+
     /// The demonstrations D, in the order given.
     pub fn demos(&self) -> &[DemoRecord] {
         &self.demos

@@ -210,8 +210,9 @@ pub fn run(opts: &TeachOptions) -> Result<Outcome, TuiError> {
                 app.set_message(format!(
                     "Resumed {} at round {}.",
                     path.display(),
-                    app.protocol().round()
+                    app.protocol().round_shown()
                 ));
+                app.restore_stars(&loaded.unconfirmed_stars);
                 let worker = Worker::spawn_resumed(
                     Arc::clone(&world),
                     run.trainer,
@@ -383,6 +384,7 @@ impl Saver {
             map: Arc::clone(&self.map),
             protocol: app.protocol().clone(),
             seed: self.seed,
+            marks: app.unconfirmed_stars().to_vec(),
         });
     }
 }

@@ -68,6 +68,8 @@ pub struct SaveJob {
     pub protocol: crate::teach::Protocol,
     /// The session's seed.
     pub seed: u64,
+    /// Stars marked but not yet confirmed (kept so a resumed session shows them again).
+    pub marks: Vec<crate::world::StateId>,
 }
 
 /// What the training thread starts from: the world, how to build or resume the trainer, and
@@ -293,6 +295,7 @@ fn worker_loop(
                         t,
                         s.seed,
                         &teacher,
+                        &s.marks,
                         &mut lock,
                     )
                     .err()

@@ -151,7 +151,8 @@ pub fn summarise(world: &World) -> Info {
         / world.test_starts.len().max(1) as f64;
     let (kind, size, target, tolerance) = match &world.layout {
         Geometry::Grid(g) => (
-            format!("grid {}x{}", g.rows, g.cols),
+            // Columns x rows, as `--size`, the editor and the parking lot's width x height say.
+            format!("grid {}x{}", g.cols, g.rows),
             (g.rows, g.cols),
             None,
             None,

@@ -30,8 +30,21 @@ pub struct Marking {
     pub suggested: Vec<StateId>,
     /// How many demonstrations `suggested` was made from (0: not made yet).
     pub suggested_for: usize,
-    /// The cursor's state.
+    /// The cursor's state (the last free cell it was on, when it rests on a wall).
     pub cursor: StateId,
+    /// The grid cell `(row, col)` the cursor rests on when that cell is a wall (no state, so no
+    /// star); `None` when it is on `cursor`.
+    pub on_wall: Option<(usize, usize)>,
+}
+
+impl Marking {
+    /// The grid cell the cursor is drawn on: the wall it rests on, or `cursor`'s cell.
+    pub fn cursor_cell(&self, g: &crate::world::grid::GridLayout) -> (usize, usize) {
+        self.on_wall.unwrap_or_else(|| {
+            let (r, c) = g.cell_of(self.cursor);
+            (r as usize, c as usize)
+        })
+    }
 }
 
 impl App {
@@ -168,7 +181,13 @@ impl App {
 
     pub(super) fn marking_action(&mut self, action: Action) {
         match action {
-            Action::Star => self.toggle_mark(self.marking.cursor),
+            Action::Star => match self.marking.on_wall {
+                Some((r, c)) => {
+                    self.status.message =
+                        format!("({r}, {c}) is a wall: a star goes on a free cell.");
+                }
+                None => self.toggle_mark(self.marking.cursor),
+            },
             Action::Confirm => {
                 let dist = paths::distances_from(&self.world.mdp, self.world.mdp.start);
                 let mut goals = self.marking.marks.clone();
@@ -193,10 +212,13 @@ impl App {
                     .filter(|s| !self.marking.marks.contains(s))
                     .copied()
                     .collect();
-                self.status.message = format!(
-                    "{} suggested subgoals marked; Space removes one, Enter confirms.",
-                    new.len()
-                );
+                self.status.message = match new.len() {
+                    0 => "The suggested subgoals are all marked already; Enter confirms.".into(),
+                    1 => "1 suggested subgoal marked; Space removes it, Enter confirms.".into(),
+                    n => {
+                        format!("{n} suggested subgoals marked; Space removes one, Enter confirms.")
+                    }
+                };
                 self.marking.marks.extend(new);
             }
             Action::Move(d) => self.move_cursor(d),
@@ -208,16 +230,26 @@ impl App {
         let cursor = self.marking.cursor;
         match &self.world.layout {
             Geometry::Grid(g) => {
-                // The cursor walks over walls too (it is not the agent), skipping to the next free cell.
-                let (dr, dc) = d.offset();
-                let (mut r, mut c) = d.from_cell(g.cell_of(cursor));
-                while r >= 0 && c >= 0 && r < g.rows as i64 && c < g.cols as i64 {
-                    if let Some(s) = g.state_at_cell(r as usize, c as usize) {
+                // The cursor is not the agent: it moves one cell per key, onto walls too (where
+                // it marks nothing), so it lands where the person counted.
+                let (r0, c0) = self.marking.cursor_cell(g);
+                let (r, c) = d.from_cell((r0 as u32, c0 as u32));
+                if r < 0 || c < 0 || r >= g.rows as i64 || c >= g.cols as i64 {
+                    self.status.message = "The cursor is at the edge of the map.".into();
+                    return;
+                }
+                let (r, c) = (r as usize, c as usize);
+                match g.state_at_cell(r, c) {
+                    Some(s) => {
                         self.marking.cursor = s;
-                        return;
+                        self.marking.on_wall = None;
+                        self.status.message = format!("Cursor at {}.", self.world.state_label(s));
                     }
-                    r += dr;
-                    c += dc;
+                    None => {
+                        self.marking.on_wall = Some((r, c));
+                        self.status.message =
+                            format!("({r}, {c}) is a wall: stars go on free cells.");
+                    }
                 }
             }
             Geometry::Parking(_) => {
@@ -227,6 +259,8 @@ impl App {
                     self.status.message = refusal(&self.world, cursor, a);
                 } else {
                     self.marking.cursor = next;
+                    self.status.message =
+                        format!("Cursor car at {}.", pose_text(&self.world, next));
                 }
             }
         }
@@ -255,6 +289,14 @@ impl App {
             return;
         };
         let cursor = self.marking.cursor;
+        if self.watch.auto && matches!(self.screen(), Screen::Drawing { .. } | Screen::Marking) {
+            if matches!(m.kind, MouseEventKind::Down(MouseButton::Left)) {
+                if let Some(why) = super::watch_refusal(super::keys::Action::Move(Dir::Up)) {
+                    self.status.message = why.into();
+                }
+            }
+            return;
+        }
         match m.kind {
             MouseEventKind::Down(MouseButton::Left) => {
                 let Some(s) = geom.state_at(&self.world, m.column, m.row, cursor) else {
@@ -264,8 +306,14 @@ impl App {
                 match self.screen() {
                     Screen::Marking => {
                         self.marking.cursor = s;
+                        self.marking.on_wall = None;
                         if grid {
                             self.toggle_mark(s);
+                        } else {
+                            self.status.message = format!(
+                                "Cursor car at {}: Space stars this pose.",
+                                pose_text(&self.world, s)
+                            );
                         }
                     }
                     Screen::Drawing { .. } if grid => {
@@ -412,6 +460,21 @@ pub fn steps(n: usize) -> String {
         "1 step".into()
     } else {
         format!("{n} steps")
+    }
+}
+
+/// A car pose as a person reads it: "x 30, y 40, facing right" (a grid cell: its label).
+pub fn pose_text(world: &World, s: StateId) -> String {
+    match &world.layout {
+        Geometry::Parking(p) => match p.poses.get(s as usize) {
+            Some(pose) => {
+                // Heading h turns h * 90 degrees clockwise on screen from +x.
+                let facing = ["right", "down", "left", "up"][usize::from(pose.heading % 4)];
+                format!("x {}, y {}, facing {facing}", pose.x, pose.y)
+            }
+            None => world.state_label(s),
+        },
+        Geometry::Grid(_) => world.state_label(s),
     }
 }
 

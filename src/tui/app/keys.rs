@@ -321,7 +321,13 @@ impl App {
             Action::Finish => return self.finish(cmds),
             _ => {}
         }
-        match self.screen() {
+        let screen = self.screen();
+        if self.watch.auto && matches!(screen, Screen::Drawing { .. } | Screen::Marking) {
+            if let Some(why) = super::watch_refusal(action) {
+                return self.status.message = why.into();
+            }
+        }
+        match screen {
             Screen::Drawing { .. } => self.drawing_action(action),
             Screen::Marking => self.marking_action(action),
             Screen::Training => match action {

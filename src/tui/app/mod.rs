@@ -28,6 +28,19 @@ pub const AUTO_PACE_TICKS: u32 = 6;
 /// Ticks the rollout animation of one round's attempts lasts (about 1.5 s).
 pub const ANIM_TICKS: usize = 30;
 
+/// Why a drawing or marking key does nothing in watch mode (the expert answers; what a person
+/// drew would be replaced by its answer), or `None` for a key that still acts there.
+pub(super) fn watch_refusal(action: keys::Action) -> Option<&'static str> {
+    use keys::Action as A;
+    matches!(
+        action,
+        A::Move(_) | A::Undo | A::Clear | A::Confirm | A::Star | A::AcceptSuggested
+    )
+    .then_some(
+        "Watch mode: the automated expert answers this, so drawing and marking keys do nothing (e lets it answer now).",
+    )
+}
+
 /// What the App asks its runner to do (the only way `update` has effects outside the model).
 #[derive(Debug, Clone)]
 pub enum Effect {
@@ -143,6 +156,8 @@ pub struct TrainView {
     pub iters: usize,
     /// Latest negative log-likelihood of D.
     pub nll: Option<f64>,
+    /// The round's first reported negative log-likelihood (what the latest is told against).
+    pub nll_first: Option<f64>,
     /// Latest IRLFF lambda.
     pub lambda: Option<f64>,
 }
@@ -218,6 +233,7 @@ impl App {
                 suggested: Vec::new(),
                 suggested_for: 0,
                 cursor: start,
+                on_wall: None,
             },
             training: TrainView::default(),
             learned: Learned::default(),
@@ -307,6 +323,36 @@ impl App {
     /// Which overlay is open, or whether the App has finished.
     pub fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// The stars marked but not confirmed, which a save keeps (none off the marking screen).
+    pub fn unconfirmed_stars(&self) -> &[StateId] {
+        if self.screen() == Screen::Marking {
+            &self.marking.marks
+        } else {
+            &[]
+        }
+    }
+
+    /// Mark again the stars a save kept unconfirmed (a session resumed on the marking screen);
+    /// stars that are no state of the map, and any off the marking screen, are dropped.
+    pub fn restore_stars(&mut self, stars: &[StateId]) {
+        if stars.is_empty() || self.screen() != Screen::Marking {
+            return;
+        }
+        let n = self.world.mdp.n_states;
+        for &s in stars {
+            if (s as usize) < n && !self.marking.marks.contains(&s) {
+                self.marking.marks.push(s);
+            }
+        }
+        let k = self.marking.marks.len();
+        self.status.message = format!(
+            "{} {k} star{} marked before the save {} back, not yet confirmed: Space removes one, Enter confirms.",
+            self.status.message,
+            if k == 1 { "" } else { "s" },
+            if k == 1 { "is" } else { "are" },
+        );
     }
 
     /// The stars marked so far and the marking cursor.
@@ -442,6 +488,7 @@ impl App {
         self.training.running = true;
         self.training.round = round;
         self.training.iter = 0;
+        self.training.nll_first = None;
         cmds.push(Effect::Train(Job {
             round,
             demos: self.protocol.demo_trajs(),
@@ -464,6 +511,9 @@ impl App {
                 nll,
                 lambda,
             } => {
+                if self.training.round != round || self.training.nll_first.is_none() {
+                    self.training.nll_first = Some(nll);
+                }
                 self.training.round = round;
                 self.training.iter = iter;
                 self.training.iters = iters;
@@ -498,10 +548,11 @@ impl App {
                                 self.oracle
                             )
                         } else {
-                            // On a terrain map the true cost is what counts, beside the steps.
+                            // On a terrain map the true cost is what counts, told against the
+                            // least cost (steps would compare with nothing on screen).
                             let cost = last.map_or(f64::NAN, |p| p.eval.mean_cost);
                             format!(
-                                "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps, cost {cost:.1} (oracle {:.1}).",
+                                "Round {round} trained ({iters_run} iterations): the test tasks cost {cost:.1} on average (least {:.1}).",
                                 self.oracle_cost
                             )
                         };
@@ -584,11 +635,14 @@ impl App {
         if self.protocol.need() != Need::Done {
             self.protocol.finish();
         }
-        self.status.message = format!(
-            "Finished at round {} of {}.",
-            self.protocol.round(),
-            self.protocol.config().rounds
-        );
+        self.status.message = match self.protocol.curve().last() {
+            Some(c) => format!(
+                "Finished after round {} of {}.",
+                c.round,
+                self.protocol.config().rounds
+            ),
+            None => "Finished before any round was trained.".into(),
+        };
         cmds.push(Effect::Save);
     }
 

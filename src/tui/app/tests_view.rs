@@ -37,7 +37,8 @@ impl App {
         };
     }
 
-    /// "Test 2/5 from (1, 3): reached the goal in 12 steps (oracle 10)."
+    /// "Test 2/5 from (1, 3): reached the goal in 12 steps (oracle 10)." (on a terrain map "at cost
+    /// 16 (least 14)").
     pub fn test_rollout_text(&self, i: usize) -> String {
         let Some(run) = self.learned.tests.get(i) else {
             return String::new();
@@ -45,28 +46,33 @@ impl App {
         let mdp = &self.world.mdp;
         let n = self.learned.tests.len();
         let from = self.world.state_label(run.first());
-        let oracle = self.oracle_each.0.get(i).copied().unwrap_or(0);
-        let cost = if mdp.unit_costs() {
-            String::new()
+        let what = if mdp.unit_costs() {
+            let oracle = self.oracle_each.0.get(i).copied().unwrap_or(0);
+            if mdp.is_goal(run.last()) {
+                format!("reached the goal in {} (oracle {oracle})", steps(run.len()))
+            } else {
+                format!(
+                    "stopped at {} after {} without reaching the goal (oracle {oracle})",
+                    self.world.state_label(run.last()),
+                    steps(run.len())
+                )
+            }
         } else {
+            // On a terrain map the figure that counts is the cost, told against the least one.
             let best = self.oracle_each.1.get(i).copied().unwrap_or(0.0);
-            format!(
-                ", cost {} (least {})",
-                cost_text(mdp.path_cost(&run.states)),
-                cost_text(best)
-            )
-        };
-        let what = if mdp.is_goal(run.last()) {
-            format!(
-                "reached the goal in {}{cost} (oracle {oracle})",
-                steps(run.len())
-            )
-        } else {
-            format!(
-                "stopped at {} after {}{cost} without reaching the goal (oracle {oracle})",
-                self.world.state_label(run.last()),
-                steps(run.len())
-            )
+            let cost = cost_text(mdp.path_cost(&run.states));
+            if mdp.is_goal(run.last()) {
+                format!(
+                    "reached the goal at cost {cost} (least {})",
+                    cost_text(best)
+                )
+            } else {
+                format!(
+                    "stopped at {} at cost {cost} without reaching the goal (least {})",
+                    self.world.state_label(run.last()),
+                    cost_text(best)
+                )
+            }
         };
         format!("Test {}/{n} from {from}: {what}; n: next.", i + 1)
     }

@@ -49,6 +49,10 @@ pub enum Action {
     Undo,
     /// Edit the map's name.
     Name,
+    /// Edit the map's description.
+    Description,
+    /// Rename the brush's terrain class (a prompt).
+    RenameClass,
     /// Write the map file (only a map that loads).
     Save,
     /// Save if needed, then teach on the map.
@@ -136,10 +140,11 @@ pub const KEYS: &[Binding] = &[
         keys: &[(key('+'), Action::AddClass)],
     },
     Binding {
-        label: "c / -",
-        help: "the brush's terrain class: change its cost / remove it if unused",
+        label: "c / r / -",
+        help: "the brush's class: its cost / rename it / remove it if unused",
         keys: &[
             (key('c'), Action::ClassCost),
+            (key('r'), Action::RenameClass),
             (key('-'), Action::RemoveClass),
         ],
     },
@@ -179,9 +184,9 @@ pub const KEYS: &[Binding] = &[
         keys: &[(key('u'), Action::Undo)],
     },
     Binding {
-        label: "n",
-        help: "edit the map's name (Enter keeps it, Esc cancels)",
-        keys: &[(key('n'), Action::Name)],
+        label: "n / N",
+        help: "edit the map's name / its description",
+        keys: &[(key('n'), Action::Name), (key('N'), Action::Description)],
     },
     Binding {
         label: "Ctrl-S",

@@ -74,6 +74,10 @@ pub enum Ask {
     Cost(usize),
     /// The grid's new size: `COLSxROWS`.
     Size,
+    /// A new name for terrain class `k`.
+    Rename(usize),
+    /// The map's one-sentence description.
+    Description,
 }
 
 /// A one-line prompt: what it asks, the text so far, and why the last Enter was refused.
@@ -85,6 +89,9 @@ pub struct Prompt {
     pub text: String,
     /// The refusal of the last Enter (the text stays, to be fixed).
     pub error: Option<String>,
+    /// Whether `text` is the old value, selected: the first character typed replaces it
+    /// (Backspace clears it), while Right or End keeps it for editing.
+    pub selected: bool,
 }
 
 /// The most characters a prompt takes (a class name is at most 64 of them).
@@ -131,7 +138,7 @@ pub fn parse_class(text: &str) -> Result<TerrainSpec, String> {
     }
     let cost = parse_cost(cost)?;
     let name = match name.trim() {
-        "" => format!("terrain {c}"),
+        "" => default_class_name(c),
         n => n.to_string(),
     };
     Ok(TerrainSpec {
@@ -139,6 +146,32 @@ pub fn parse_class(text: &str) -> Result<TerrainSpec, String> {
         name,
         cost: Some(cost),
     })
+}
+
+/// The name a class gets when none is typed: "terrain ~".
+pub fn default_class_name(c: char) -> String {
+    format!("terrain {c}")
+}
+
+/// "`~` (name river, cost 20)": how messages name a terrain class.
+pub fn class_text(t: &TerrainSpec) -> String {
+    format!(
+        "`{}` (name {}, cost {})",
+        t.char,
+        t.name,
+        t.cost.unwrap_or(1.0)
+    )
+}
+
+/// Judge the description `text` with the real loader, on a small map that is otherwise sound:
+/// `Err` is the loader's sentence about it.
+pub fn check_description(text: &str) -> Result<(), String> {
+    let mut probe = MapDoc::new_grid("probe", 3, 1);
+    probe.toggle(PlaceList::TestStarts, Place::Cell(0, 1));
+    probe.description = text.to_string();
+    parse_world(&probe.to_ron(), "description")
+        .map(|_| ())
+        .map_err(|e| sentence(&e))
 }
 
 /// A cost as typed: a number (the loader then says whether it is in range).
@@ -207,6 +240,8 @@ pub struct Editor {
     offset: (usize, usize),
     /// The map before each change (a drag stroke is one change), newest last.
     undo: Vec<MapDoc>,
+    /// Cells the current paint stroke (a press and its drag) has changed so far.
+    stroke: usize,
 }
 
 /// The loader's sentence of `e`, without the path and position (they name a file not yet written).
@@ -316,6 +351,7 @@ impl Editor {
             overwrite: false,
             undo: Vec::new(),
             offset: (0, 0),
+            stroke: 0,
         };
         ed.recheck();
         ed
@@ -598,6 +634,7 @@ impl Editor {
             | Action::Goal
             | Action::AddClass
             | Action::ClassCost
+            | Action::RenameClass
             | Action::RemoveClass
             | Action::Resize
                 if parking =>
@@ -605,6 +642,7 @@ impl Editor {
                 self.message = PARKING_READ_ONLY.into();
             }
             Action::Paint => {
+                self.stroke = 0;
                 let n = self.paint(&[self.cell]);
                 if n == 0 {
                     self.message = match self.doc.cell(self.cell.0, self.cell.1) {
@@ -663,8 +701,22 @@ impl Editor {
             Action::TrainStart => self.toggle(PlaceList::TrainStarts),
             Action::Name => {
                 self.open_prompt(Ask::Name, self.doc.name.clone());
-                self.message = "Type the name; Enter keeps it, Esc cancels.".into();
+                self.message = "Type the name (it replaces the old; → keeps it to edit); Enter sets it, Esc cancels.".into();
             }
+            Action::Description => {
+                self.open_prompt(Ask::Description, self.doc.description.clone());
+                self.message = "Type the description (it replaces the old; → keeps it to edit); Enter sets it, Esc cancels.".into();
+            }
+            Action::RenameClass => match self.brush_class() {
+                Some((k, t)) => {
+                    self.open_prompt(Ask::Rename(k), t.name.clone());
+                    self.message = format!(
+                        "Type the new name of class `{}` (it replaces the old; → keeps it to edit); Enter sets it.",
+                        t.char
+                    );
+                }
+                None => self.message = NO_CLASS_BRUSH.into(),
+            },
             Action::Save => self.save(fx, None),
             Action::Teach => {
                 if let Check::Refused(why) = &self.check {
@@ -684,8 +736,10 @@ impl Editor {
                 Some((k, t)) => {
                     let cost = t.cost.map_or_else(String::new, |c| c.to_string());
                     self.open_prompt(Ask::Cost(k), cost);
-                    self.message =
-                        format!("Type the cost of {} {}; Enter keeps it.", t.name, t.char);
+                    self.message = format!(
+                        "Type the cost of {} (it replaces the old; → keeps it to edit); Enter sets it.",
+                        class_text(&t)
+                    );
                 }
                 None => self.message = NO_CLASS_BRUSH.into(),
             },
@@ -711,6 +765,7 @@ impl Editor {
     fn open_prompt(&mut self, ask: Ask, text: String) {
         self.mode = Mode::Prompt(Prompt {
             ask,
+            selected: !text.is_empty(),
             text,
             error: None,
         });
@@ -749,17 +804,33 @@ impl Editor {
                     Ask::AddClass => "No class added.",
                     Ask::Cost(_) => "Cost unchanged.",
                     Ask::Size => "Size unchanged.",
+                    Ask::Rename(_) => "Class name unchanged.",
+                    Ask::Description => "Description unchanged.",
                 }
                 .into();
             }
+            KeyCode::Right | KeyCode::End | KeyCode::Left | KeyCode::Home => {
+                // Keep the old value to edit it (the cursor stays at its end).
+                p.selected = false;
+                self.mode = Mode::Prompt(p);
+            }
             KeyCode::Backspace => {
-                p.text.pop();
+                if std::mem::take(&mut p.selected) {
+                    p.text.clear();
+                } else {
+                    p.text.pop();
+                }
                 self.mode = Mode::Prompt(p);
             }
             KeyCode::Char(c) if !c.is_control() && !k.modifiers.contains(KeyModifiers::CONTROL) => {
+                // The old value, still selected, gives way to what is typed.
+                if std::mem::take(&mut p.selected) {
+                    p.text.clear();
+                }
                 // A name has room to be typed past its limit, so the loader's refusal says so.
                 let most = match p.ask {
-                    Ask::Name => limits::MAX_NAME_CHARS + 1,
+                    Ask::Name | Ask::Rename(_) => limits::MAX_NAME_CHARS + 1,
+                    Ask::Description => limits::MAX_DESCRIPTION_CHARS + 1,
                     _ => PROMPT_MAX,
                 };
                 if p.text.chars().count() < most {
@@ -801,10 +872,8 @@ impl Editor {
                     format!("{} is another key's; Tab reaches it", spec.char)
                 };
                 self.message = format!(
-                    "Added terrain class {} {} (cost {}); it is the brush ({pick}).",
-                    spec.name,
-                    spec.char,
-                    spec.cost.unwrap_or(1.0)
+                    "Added terrain class {}; it is the brush ({pick}).",
+                    class_text(&spec)
                 );
             }
             Ask::Cost(_) if text.trim().is_empty() => self.message = "Cost unchanged.".into(),
@@ -815,7 +884,7 @@ impl Editor {
                     .get_mut(k)
                     .ok_or_else(|| "That terrain class is gone.".to_string())?;
                 t.cost = Some(cost);
-                let label = format!("{} {}", t.name, t.char);
+                let label = format!("`{}` ({})", t.char, t.name);
                 check_classes(&terrain)?;
                 if self.doc.terrain() != terrain.as_slice() {
                     if let Some(list) = self.doc.terrain_mut() {
@@ -824,6 +893,37 @@ impl Editor {
                     self.changed();
                 }
                 self.message = format!("The cost of {label} is {cost}.");
+            }
+            Ask::Rename(k) => {
+                let mut terrain = self.doc.terrain().to_vec();
+                let t = terrain
+                    .get_mut(k)
+                    .ok_or_else(|| "That terrain class is gone.".to_string())?;
+                let name = text.trim();
+                if name.is_empty() {
+                    return Err(format!(
+                        "A class needs a name: type one, e.g. `river` (Esc keeps {:?}).",
+                        t.name
+                    ));
+                }
+                t.name = name.to_string();
+                let ch = t.char;
+                check_classes(&terrain)?;
+                if self.doc.terrain() != terrain.as_slice() {
+                    if let Some(list) = self.doc.terrain_mut() {
+                        *list = terrain;
+                    }
+                    self.changed();
+                }
+                self.message = format!("Class `{ch}` is named {name}.");
+            }
+            Ask::Description => {
+                check_description(text)?;
+                if text != self.doc.description {
+                    self.doc.description = text.to_string();
+                    self.changed();
+                }
+                self.message = format!("Description: {:?}.", self.doc.description);
             }
             Ask::Size => {
                 let (cols, rows) = parse_size(text)?;
@@ -871,9 +971,8 @@ impl Editor {
         let n = self.doc.count_cells(t.char);
         if n > 0 {
             self.message = format!(
-                "Cannot remove {} {}: {n} cell{} use{} it; paint {} over first.",
-                t.name,
-                t.char,
+                "Cannot remove class {}: {n} cell{} use{} it; paint {} over first.",
+                class_text(&t),
                 if n == 1 { "" } else { "s" },
                 if n == 1 { "s" } else { "" },
                 if n == 1 { "it" } else { "them" },
@@ -886,8 +985,8 @@ impl Editor {
         self.brush = 1;
         self.changed();
         self.message = format!(
-            "Removed terrain class {} {}; the brush is free.",
-            t.name, t.char
+            "Removed terrain class {}; the brush is free.",
+            class_text(&t)
         );
     }
 
@@ -945,9 +1044,12 @@ impl Editor {
         }
         if n > 0 {
             self.changed();
+            // A drag says what its whole stroke changed, not its last step's.
+            self.stroke += n;
+            let total = self.stroke;
             self.message = format!(
-                "Painted {n} cell{}: {}.",
-                if n == 1 { "" } else { "s" },
+                "Painted {total} cell{}: {}.",
+                if total == 1 { "" } else { "s" },
                 self.brush_label()
             );
         }
@@ -997,6 +1099,7 @@ impl Editor {
                 if let Some(cell) = geom.cell_at(m.column, m.row) {
                     self.cell = cell;
                     self.drag = Some(cell);
+                    self.stroke = 0;
                     self.paint(&[cell]);
                 } else if let (Some((px, py)), DocWorld::Parking(spec)) =
                     (geom.pixel_at(m.column, m.row), &self.doc.world)

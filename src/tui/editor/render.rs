@@ -314,7 +314,7 @@ impl Widget for &Editor {
                 vis_cols,
                 ..
             } if vis_rows < rows || vis_cols < cols => format!(
-                " {} · rows {r0}-{} cols {c0}-{} of {rows}x{cols} ",
+                " {} · rows {r0}-{} cols {c0}-{} of {cols}x{rows} ",
                 self.doc().name,
                 r0 + vis_rows - 1,
                 c0 + vis_cols - 1
@@ -659,15 +659,21 @@ fn prompt_label(ed: &Editor, ask: Ask) -> String {
         Ask::Name => "Name".into(),
         Ask::AddClass => "New terrain class (CHAR COST [NAME])".into(),
         Ask::Cost(k) => match ed.doc().terrain().get(k) {
-            Some(t) => format!("Cost of {} {}", t.name, t.char),
+            Some(t) => format!("Cost of `{}` ({})", t.char, t.name),
             None => "Cost".into(),
         },
         Ask::Size => "Size (COLSxROWS)".into(),
+        Ask::Rename(k) => match ed.doc().terrain().get(k) {
+            Some(t) => format!("Name of class `{}`", t.char),
+            None => "Class name".into(),
+        },
+        Ask::Description => "Description".into(),
     }
 }
 
 /// The keys of a one-line prompt, shown under it until an Enter is refused.
-const PROMPT_HINT: &str = "type · ⌫ erase · Enter done · Esc cancel";
+const PROMPT_HINT: &str =
+    "type (replaces a selected old value) · → keep it to edit · ⌫ erase · Enter done · Esc cancel";
 
 fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
     if let Mode::Prompt(p) = ed.mode() {
@@ -675,11 +681,15 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
             Some(why) => Line::styled(why.clone(), Style::new().fg(Color::LightRed)),
             None => Line::styled(PROMPT_HINT, Style::new().add_modifier(Modifier::DIM)),
         };
+        // The old value shows selected (reversed) until a key replaces it or → keeps it.
+        let bold = Style::new().fg(Color::White).bold();
+        let text_style = if p.selected { bold.reversed() } else { bold };
         Paragraph::new(vec![
-            Line::styled(
-                format!("{}: {}▏", prompt_label(ed, p.ask), p.text),
-                Style::new().fg(Color::White).bold(),
-            ),
+            Line::from(vec![
+                Span::styled(format!("{}: ", prompt_label(ed, p.ask)), bold),
+                Span::styled(p.text.clone(), text_style),
+                Span::styled("▏", bold),
+            ]),
             second,
         ])
         .render(area, buf);

@@ -93,8 +93,15 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
     };
     vec![
         row(
-            "Rounds trained",
-            format!("{} of {}", p.curve().len(), p.config().rounds + 1),
+            "Last round",
+            match p.curve().last() {
+                Some(c) => format!(
+                    "{} of {} (round 0 learned from the full demonstrations)",
+                    c.round,
+                    p.config().rounds
+                ),
+                None => format!("none trained (of {})", p.config().rounds),
+            },
         ),
         row(
             "Full demonstrations",

@@ -22,7 +22,7 @@ pub fn render_title(app: &App, area: Rect, buf: &mut Buffer) {
             " {} · {} · round {}/{} · demo steps {}{mode}",
             app.world().name,
             p.method().label(),
-            p.round(),
+            p.round_shown(),
             p.config().rounds,
             p.demo_steps()
         )),

@@ -49,21 +49,21 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
             let steps = app.draft().map_or(0, |d| d.traj.len());
             (
                 "Demonstrate",
-                vec![
-                    Line::from(match (&app.world().layout, app.draft()) {
-                        (Geometry::Parking(_), _) => {
-                            "Drive the car (magenta) into the empty bay (green outline).".into()
-                        }
-                        (Geometry::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
-                            format!(
-                                "Draw a full demonstration from {} (@) to the goal G.",
-                                app.world().state_label(d.traj.first())
-                            )
-                        }
-                        _ => "Draw a full demonstration from S to the goal G.".to_string(),
-                    }),
-                    Line::from(format!("Steps so far: {steps}").bold()),
-                ],
+                vec![Line::from(match (&app.world().layout, app.draft()) {
+                    (Geometry::Parking(_), _) => {
+                        "Drive the car (magenta) into the empty bay (green outline).".into()
+                    }
+                    (Geometry::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
+                        format!(
+                            "Draw a full demonstration from {} (@) to the goal G.",
+                            app.world().state_label(d.traj.first())
+                        )
+                    }
+                    _ => "Draw a full demonstration from S to the goal G.".to_string(),
+                })]
+                .into_iter()
+                .chain(steps_line(steps))
+                .collect(),
             )
         }
         Screen::Drawing { request: Some(req) } => {
@@ -75,7 +75,6 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
             (
                 "The agent needs help",
                 vec![
-                    Line::from(format!("Steps so far: {steps}").bold()),
                     Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
                         .fg(Color::LightRed),
                     Line::from(match app.attempt_cost(&req) {
@@ -93,16 +92,30 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                         ),
                     }),
                     Line::from(format!("Draw the piece to {to}; e: let the expert.")),
-                ],
+                ]
+                .into_iter()
+                .chain(steps_line(steps))
+                .collect(),
             )
         }
         Screen::Marking => (
             "Mark subgoals",
-            vec![
-                Line::from("Put a star on each critical subgoal"),
-                Line::from("(the doors every good path must pass)."),
-                Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
-            ],
+            match &app.world().layout {
+                Geometry::Parking(_) => vec![
+                    Line::from("Put a star on each critical subgoal:"),
+                    Line::from("a pose of the car (place and heading) every good drive passes."),
+                    Line::from(format!(
+                        "Cursor car: {}",
+                        crate::tui::app::draft::pose_text(app.world(), app.marking().cursor)
+                    )),
+                    Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
+                ],
+                Geometry::Grid(_) => vec![
+                    Line::from("Put a star on each critical subgoal"),
+                    Line::from("(a cell every good path must pass, such as a gap or a bridge)."),
+                    Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
+                ],
+            },
         ),
         Screen::Training => {
             let mut lines = vec![Line::from(if app.status().error.as_deref().is_some() {
@@ -164,7 +177,7 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
     } else if t.running {
         format!("round {}/{} · starting", t.round, p.config().rounds)
     } else {
-        format!("round {}/{}", p.round(), p.config().rounds)
+        format!("round {}/{}", p.round_shown(), p.config().rounds)
     };
     Gauge::default()
         .ratio(ratio)
@@ -176,20 +189,44 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
         .render(rest, buf);
 }
 
+/// "Steps so far: 12", once a step is drawn (before that the line says nothing).
+fn steps_line(steps: usize) -> Option<Line<'static>> {
+    (steps > 0).then(|| Line::from(format!("Steps so far: {steps}")).bold())
+}
+
+/// What the round's loss tells a person: how well the reward explains the demonstrations, and
+/// whether that is getting better this round; `None` before any report (after a resume the
+/// worker has not trained yet).
+pub fn fit_text(nll: Option<f64>, first: Option<f64>) -> String {
+    let Some(nll) = nll.filter(|v| v.is_finite()) else {
+        return "Fit to the demonstrations: once a round trains.".into();
+    };
+    // The loss is the demonstrations' negative log-likelihood under the policy: 0 means the
+    // agent takes every demonstrated step for sure.
+    if nll < 0.005 {
+        return "Fit to the demonstrations: exact (the agent takes every demonstrated step)."
+            .into();
+    }
+    let trend = match first.filter(|f| f.is_finite()) {
+        Some(f) if nll < f * 0.99 => format!(", down from {f:.2} this round"),
+        Some(f) if nll > f * 1.01 => format!(", up from {f:.2} this round"),
+        Some(_) => ", steady this round".into(),
+        None => String::new(),
+    };
+    format!("Fit to the demonstrations: loss {nll:.2}{trend} (0 is exact).")
+}
+
 /// The training panel's lines below the gauge: loss and lambda, the state, the latest tries.
 fn training_lines(app: &App) -> Vec<Line<'static>> {
     let t = app.training();
     let p = app.protocol();
-    let fmt = |v: Option<f64>| match v {
-        None => "-".to_string(),
-        Some(v) if v != 0.0 && v.abs() < 0.01 => format!("{v:.2e}"),
-        Some(v) => format!("{v:.3}"),
-    };
-    let mut lines = vec![Line::from(format!(
-        "loss (NLL) {}  lambda {}",
-        fmt(t.nll),
-        fmt(t.lambda)
-    ))];
+    let mut lines = vec![Line::from(fit_text(t.nll, t.nll_first))];
+    if let Some(l) = t.lambda.filter(|l| l.is_finite()) {
+        // lambda divides the failure feature gap: smaller lets failures push the reward harder.
+        lines.push(Line::from(format!(
+            "Weight of the failures: lambda {l:.0} (smaller pushes harder)."
+        )));
+    }
     if let Some(e) = app.status().error.as_deref() {
         lines.push(Line::from(format!("error: {e}")).fg(Color::LightRed));
     } else if t.running {

@@ -336,9 +336,9 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         }
     }
     if app.screen() == Screen::Marking {
-        let (r, c) = g.cell_of(app.marking().cursor);
-        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        let rect = geom.cell_rect(r as usize, c as usize);
+        let (r, c) = app.marking().cursor_cell(g);
+        let (x, y) = geom.screen_of_cell(r, c);
+        let rect = geom.cell_rect(r, c);
         for cy in rect.top()..rect.bottom() {
             for cx in rect.left()..rect.right() {
                 if let Some(cell) = buf.cell_mut((cx, cy)) {
