@@ -234,6 +234,8 @@ pub fn save(
 ///
 /// On any error the files this save created are removed and the previous save is untouched;
 /// stale temporary files of the same session (a killed or failed earlier save) are swept first.
+// Each argument is one part of the session the TUI keeps apart (two threads hold them).
+#[allow(clippy::too_many_arguments)]
 pub fn save_parts(
     path: &Path,
     map: &MapSource,
