@@ -75,10 +75,10 @@ fn path_legend(app: &App) -> Option<Line<'static>> {
         items.push(("• yours", DRAFT));
     }
     let tries = app.protocol().last_attempts();
-    if app.view().anim > 0 && tries.iter().any(|(_, ok)| !ok) {
+    if app.view().anim > 0 && tries.iter().any(|a| !a.ok) {
         items.push((if grid { "× failed" } else { "failed" }, FAILED));
     }
-    if app.view().anim > 0 && tries.iter().any(|(_, ok)| *ok) {
+    if app.view().anim > 0 && tries.iter().any(|a| a.ok) {
         items.push((if grid { "· passed" } else { "passed" }, REACHED));
     }
     if test_run(app).is_some() {
@@ -382,9 +382,9 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         }
     }
     if app.screen() == Screen::Marking {
-        let (r, c) = g.cell_of(app.marking().cursor);
-        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        let rect = geom.cell_rect(r as usize, c as usize);
+        let (r, c) = app.marking().cursor_cell(g);
+        let (x, y) = geom.screen_of_cell(r, c);
+        let rect = geom.cell_rect(r, c);
         let t = theme();
         for cy in rect.top()..rect.bottom() {
             for cx in rect.left()..rect.right() {
