@@ -1235,3 +1235,35 @@ fn start_and_goal_do_not_overwrite_each_other() {
     );
     assert_eq!((find(&ed, 'S'), find(&ed, 'G')), (Some(start), Some(goal)));
 }
+
+/// L8: the name prompt refuses a bidirectional control or a zero-width character where it is
+/// typed (the loader refuses them too): the prompt stays open with the reason, the name as it was.
+#[test]
+fn the_name_prompt_refuses_invisible_formatting_characters() {
+    let mut ed = Editor::open(Path::new("maps/grid12.ron"), (12, 12)).expect("opens");
+    send(&mut ed, [Event::Resize(120, 45), ch('n')]);
+    for _ in 0..10 {
+        send(&mut ed, [key(KeyCode::Backspace)]);
+    }
+    answer(&mut ed, "evil\u{202e}gnp.ron");
+    let (text, error) = prompt(&ed);
+    assert_eq!(text, "evil\u{202e}gnp.ron");
+    let error = error.expect("refused");
+    assert!(error.contains("U+202E, a bidirectional control"), "{error}");
+    assert_eq!(ed.doc().name, "grid12");
+    send(&mut ed, [key(KeyCode::Esc), ch('n')]);
+    for _ in 0..10 {
+        send(&mut ed, [key(KeyCode::Backspace)]);
+    }
+    answer(&mut ed, "a\u{200b}b");
+    assert!(prompt(&ed)
+        .1
+        .is_some_and(|e| e.contains("U+200B, a zero-width character")));
+    send(&mut ed, [key(KeyCode::Esc), ch('n')]);
+    for _ in 0..10 {
+        send(&mut ed, [key(KeyCode::Backspace)]);
+    }
+    answer(&mut ed, "plain");
+    assert_eq!(ed.mode(), &Mode::Normal, "{}", ed.message());
+    assert_eq!(ed.doc().name, "plain");
+}

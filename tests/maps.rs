@@ -776,3 +776,95 @@ fn parking_subgoals_are_reached_within_the_success_tolerance() {
     region.sort_unstable();
     assert_eq!(region, w.mdp.goals);
 }
+
+/// L4: a setting that does not parse is named, with what to write, at its value's line:col
+/// (serde alone says "Integer is out of bounds" or "Expected option").
+#[test]
+fn settings_parse_errors_name_the_setting() {
+    let src = grid12_with_settings("subgoal_tolerance: Some(-1)");
+    let line = src.lines().position(|l| l.contains("settings:")).unwrap() + 1;
+    let col = src.lines().nth(line - 1).unwrap().find("Some(-1)").unwrap() + 1;
+    let err = parse_world(&src, "m.ron").unwrap_err().to_string();
+    assert!(
+        err.starts_with(&format!("m.ron:{line}:{col}: setting subgoal_tolerance ")),
+        "{err}"
+    );
+    assert!(
+        err.contains("a whole number") && err.contains("Some(3)"),
+        "{err}"
+    );
+
+    let src = grid12_with_settings("step_thr: Some(4), cost_thr: 3.0");
+    let col = src.lines().nth(line - 1).unwrap().find("3.0").unwrap() + 1;
+    let err = parse_world(&src, "m.ron").unwrap_err().to_string();
+    assert!(
+        err.starts_with(&format!("m.ron:{line}:{col}: setting cost_thr ")),
+        "{err}"
+    );
+    assert!(err.ends_with("write Some(3.0)"), "{err}");
+
+    // A bare whole number for a whole-number setting only lacks its Some(..).
+    let err = parse_world(&grid12_with_settings("iters: 50"), "m.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("setting iters ") && err.ends_with("write Some(50)"),
+        "{err}"
+    );
+    // Errors that are not in a setting's value read as before.
+    let err = parse_world(&grid12_with_settings("bogus: Some(1)"), "m.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("cannot parse the map: Unexpected field named `bogus`"),
+        "{err}"
+    );
+}
+
+/// L8: map and terrain-class names holding a bidirectional control or a zero-width character
+/// are refused at the character's line:col (they would print reordered or look like another).
+#[test]
+fn names_with_bidi_or_zero_width_characters_are_refused() {
+    let src = std::fs::read_to_string("maps/grid12.ron").expect("read");
+    for (ch, kind) in [
+        ('\u{202E}', "a bidirectional control"),
+        ('\u{2066}', "a bidirectional control"),
+        ('\u{200F}', "a bidirectional control"),
+        ('\u{200B}', "a zero-width character"),
+        ('\u{FEFF}', "a zero-width character"),
+    ] {
+        let bad = src.replacen("name: \"grid12\"", &format!("name: \"gr{ch}id\""), 1);
+        assert_ne!(bad, src);
+        let line = bad.lines().position(|l| l.contains("name: \"gr")).unwrap() + 1;
+        let text = bad.lines().nth(line - 1).unwrap();
+        let col = text[..text.find(ch).unwrap()].chars().count() + 1;
+        let err = parse_world(&bad, "m.ron").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            format!(
+                "m.ron:{line}:{col}: the map name contains U+{:04X}, {kind}, at character 3; invisible formatting characters are not allowed in a name (they change how it prints)",
+                u32::from(ch)
+            )
+        );
+    }
+    // The escaped form is refused the same way.
+    let bad = src.replacen("name: \"grid12\"", "name: \"evil\\u{202e}gnp.ron\"", 1);
+    let err = parse_world(&bad, "m.ron").unwrap_err().to_string();
+    assert!(err.contains("the map name contains U+202E"), "{err}");
+
+    let terrain = std::fs::read_to_string("maps/terrain16.ron").expect("read");
+    let w = parse_world(&terrain, "t.ron").expect("terrain16 loads");
+    let Geometry::Grid(g) = &w.layout else {
+        panic!("grid")
+    };
+    let name = g.terrains[0].name.clone();
+    let needle = format!("name: \"{name}\"");
+    assert!(terrain.contains(&needle), "{needle}");
+    let bad = terrain.replacen(&needle, &format!("name: \"{name}\u{200B}\""), 1);
+    let err = parse_world(&bad, "t.ron").unwrap_err().to_string();
+    assert!(
+        err.contains("the name of terrain class 0 contains U+200B, a zero-width character"),
+        "{err}"
+    );
+    assert!(err.starts_with("t.ron:"), "{err}");
+}

@@ -20,6 +20,44 @@ pub const MAX_STATES: usize = 4 * MAX_RASTER_SIDE * MAX_RASTER_SIDE;
 pub const MAX_PLACES: usize = 1024;
 /// Most characters of a map's `name`.
 pub const MAX_NAME_CHARS: usize = 64;
+/// Whether `c` is an invisible formatting character a name may not hold: the bidirectional
+/// controls (U+202A..U+202E, U+2066..U+2069, U+200E, U+200F), which reorder what is printed
+/// after them (`evil\u{202e}gnp.ron` shows as `evilnor.png`), and the zero-width characters
+/// (U+200B..U+200D, U+FEFF), which make two names that look alike differ.
+pub fn is_hidden_format(c: char) -> bool {
+    matches!(
+        c,
+        '\u{202A}'..='\u{202E}'
+            | '\u{2066}'..='\u{2069}'
+            | '\u{200E}'
+            | '\u{200F}'
+            | '\u{200B}'..='\u{200D}'
+            | '\u{FEFF}'
+    )
+}
+
+/// The first invisible formatting character of a name ([`is_hidden_format`]) and its index in
+/// characters, as the sentence that refuses it: `None` when there is none.
+pub fn hidden_format_in(name: &str) -> Option<(usize, String)> {
+    let (i, c) = name
+        .chars()
+        .enumerate()
+        .find(|&(_, c)| is_hidden_format(c))?;
+    let what = if matches!(c, '\u{200B}'..='\u{200D}' | '\u{FEFF}') {
+        "a zero-width character"
+    } else {
+        "a bidirectional control"
+    };
+    Some((
+        i,
+        format!(
+            "contains U+{:04X}, {what}, at character {}; invisible formatting characters are not allowed in a name (they change how it prints)",
+            u32::from(c),
+            i + 1
+        ),
+    ))
+}
+
 /// Most characters of a map's `description`.
 pub const MAX_DESCRIPTION_CHARS: usize = 1000;
 

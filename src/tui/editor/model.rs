@@ -775,6 +775,10 @@ impl Editor {
     fn answer(&mut self, ask: Ask, text: &str) -> Result<(), String> {
         match ask {
             Ask::Name => {
+                // Refused here, where it is typed, as the loader would refuse it at load.
+                if let Some((_, why)) = limits::hidden_format_in(text) {
+                    return Err(format!("The name {why}."));
+                }
                 if text != self.doc.name {
                     self.doc.name = text.to_string();
                     self.changed();

@@ -225,6 +225,12 @@ fn check_terrain(ctx: &Ctx, specs: &[TerrainSpec]) -> Result<Vec<grid::Terrain>,
                 ),
             ));
         }
+        if let Some((k, why)) = limits::hidden_format_in(name) {
+            return Err(ctx.at(
+                ctx.loc.char_in_string(at("name"), k).or(at("name")),
+                format!("the name of terrain class {i} {why}"),
+            ));
+        }
         let n = name.chars().count();
         if n > limits::MAX_NAME_CHARS {
             return Err(ctx.at(

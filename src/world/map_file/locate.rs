@@ -239,6 +239,22 @@ impl<'a> Locator<'a> {
         (seen == n && at < hi).then_some(at)
     }
 
+    /// The source text of the value starting at token `tok`, up to the comma or bracket that
+    /// ends it (`Some(-1)`, `3.0`), trimmed.
+    pub(super) fn value_text(&self, tok: Option<usize>) -> Option<&str> {
+        let tok = tok?;
+        let first = self.toks.get(tok)?;
+        let depth = first.depth;
+        let end = (tok + 1..self.toks.len())
+            .find(|&j| {
+                let t = &self.toks[j];
+                t.depth < depth || (t.depth == depth && t.kind == Kind::Comma)
+            })
+            .unwrap_or(self.toks.len());
+        let last = self.toks.get(end.checked_sub(1)?)?;
+        self.src.get(first.start..last.end).map(str::trim)
+    }
+
     /// The `version: N` value of an (unparseable) file, with its token.
     pub(super) fn version_token(&self) -> Option<(i64, usize)> {
         let tok = self.top_value("version")?;

@@ -123,6 +123,9 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
                 }
             }
             let pos = err.span.start;
+            if let Some(e) = setting_parse_error(&ctx, (pos.line, pos.col), &err.code) {
+                return Err(e);
+            }
             return Err(MapError::At {
                 path: path_label.to_string(),
                 line: pos.line.max(1),
@@ -221,6 +224,14 @@ fn check_text(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
                 ),
             ));
         }
+        if key == "name" {
+            if let Some((i, why)) = limits::hidden_format_in(text) {
+                return Err(ctx.at(
+                    ctx.loc.char_in_string(at, i).or(at),
+                    format!("the map name {why}"),
+                ));
+            }
+        }
         let n = text.chars().count();
         if n > max {
             return Err(ctx.at(
@@ -264,6 +275,73 @@ fn check_settings(ctx: &Ctx, s: &Settings, parking: bool) -> Result<(), MapError
         }
     }
     Ok(())
+}
+
+/// The settings a map may give, with whether each takes a whole number (else any number).
+const SETTING_KINDS: [(&str, bool); 9] = [
+    ("step_thr", true),
+    ("cost_thr", false),
+    ("subgoal_tolerance", true),
+    ("gamma", false),
+    ("lr", false),
+    ("iters", true),
+    ("lambda", false),
+    ("alpha_lambda", false),
+    ("lambda_min", false),
+];
+
+/// A parse error inside `settings: (..)`, told as the setting it is in and what to write there
+/// (serde alone says "Integer is out of bounds" or "Expected option" without naming it), at the
+/// setting's value; `None` when the error `at` (line, col) is not inside a setting's value.
+fn setting_parse_error(
+    ctx: &Ctx,
+    at: (usize, usize),
+    code: &ron::error::Error,
+) -> Option<MapError> {
+    let settings = ctx.loc.top_value("settings")?;
+    let pos = |tok: usize| ctx.loc.offset(tok).map(|o| ctx.loc.line_col(o));
+    if pos(settings)? > at {
+        return None;
+    }
+    // The setting whose key comes last at or before the error's place (serde may point at the
+    // space before a value); `value_in` gives the value's token, two after its key's.
+    let (key, integer, tok) = SETTING_KINDS
+        .iter()
+        .filter_map(|&(key, integer)| {
+            let tok = ctx.loc.value_in(Some(settings), key)?;
+            (pos(tok.checked_sub(2)?)? <= at).then_some((key, integer, tok))
+        })
+        .max_by_key(|&(_, _, tok)| tok)?;
+    let written = ctx.loc.value_text(Some(tok)).unwrap_or("");
+    // Past the value's end the error is not this setting's (e.g. an unknown key after it).
+    let end = ctx.loc.offset(tok)? + written.len();
+    if ctx.loc.line_col(end) < at {
+        return None;
+    }
+    let bare = !written.starts_with("Some") && written != "None";
+    let number = written.parse::<f64>().ok().filter(|v| v.is_finite());
+    let fix = match number {
+        // A bare number that fits: it only lacks its Some(..).
+        Some(v)
+            if bare && (!integer || (v >= 0.0 && v.fract() == 0.0 && !written.contains('.'))) =>
+        {
+            format!("write Some({written})")
+        }
+        _ if integer => {
+            "write a whole number 0 or more inside Some(..), e.g. Some(3), or None for the default"
+                .to_string()
+        }
+        _ => "write a number inside Some(..), e.g. Some(3.0), or None for the default".to_string(),
+    };
+    let what = if integer {
+        "a whole number"
+    } else {
+        "a number"
+    };
+    Some(ctx.at(
+        Some(tok),
+        format!("setting {key} cannot be read ({code}): it takes {what}; {fix}"),
+    ))
 }
 
 fn version_message(v: i64) -> String {
