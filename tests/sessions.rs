@@ -1259,3 +1259,59 @@ fn theta_f_errors_say_what_is_wrong() {
         .expect("refused");
     assert!(err.contains("the saved theta_f's value 0 is NaN"), "{err}");
 }
+
+/// Item 2: a demonstration the person gave unasked (between rounds, from a start of their own)
+/// is saved with the point it was given at, and a re-run of the save from the start
+/// (`replay --session`, the recorded answers) gives it there again: the same D, the same curve.
+#[test]
+fn a_save_with_an_extra_demonstration_replays_to_the_same_curve() {
+    use hiirl::teach::{Answer, Giver, Recorded};
+    let dir = tempfile::tempdir().unwrap();
+    let map = map_copy(dir.path());
+    let world = load_world(&map).unwrap();
+    let (pcfg, tcfg) = small();
+    let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 9).unwrap();
+    run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    assert!(run.protocol.takes_extra_demo());
+    let hiirl::world::Geometry::Grid(g) = &world.layout else {
+        panic!("grid")
+    };
+    let from = g.state_at_cell(10, 1).expect("free");
+    assert!(!world.test_starts.contains(&from));
+    let mdp = &world.mdp;
+    let extra = hiirl::world::paths::shortest_path(mdp, from, &mdp.goals).unwrap();
+    // A test start is refused.
+    let bad = hiirl::world::paths::shortest_path(mdp, world.test_starts[0], &mdp.goals).unwrap();
+    assert!(run
+        .protocol
+        .answer(&world, Answer::ExtraDemo(bad, Giver::Person))
+        .is_err());
+    run.protocol
+        .answer(&world, Answer::ExtraDemo(extra.clone(), Giver::Person))
+        .unwrap();
+    run.run(&world, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    let path = dir.path().join("extra.ron");
+    store::save(&path, &src(&map), &run, &mut None).unwrap();
+
+    let file = store::read_session_file(&path).unwrap();
+    let given: Vec<_> = file
+        .protocol
+        .demos()
+        .iter()
+        .filter(|d| d.extra_after.is_some())
+        .collect();
+    assert_eq!(given.len(), 1);
+    assert_eq!(given[0].traj, extra);
+    assert_eq!(given[0].extra_after, Some(1));
+    let (pcfg, tcfg) = store::configs_of(&file);
+    let mut again = Run::new(&world, file.protocol.method(), pcfg, tcfg, file.seed)
+        .unwrap()
+        .with_teacher(file.teacher);
+    let mut recorded = Recorded::new(&file);
+    again.run(&world, &mut recorded, None, &mut |_| {}).unwrap();
+    assert_eq!(recorded.remaining(), 0);
+    assert_eq!(again.protocol.demos(), run.protocol.demos());
+    assert_eq!(again.protocol.curve(), run.protocol.curve());
+    assert_eq!(again.summary(&world).curve, run.summary(&world).curve);
+}

@@ -1218,3 +1218,377 @@ fn suggested_stars_are_dimmed_accepted_with_g_and_still_editable() {
     expected.sort_unstable();
     assert_eq!(given, expected);
 }
+
+/// The marked stars as poses of the lot.
+fn poses_of(world: &World, states: &[StateId]) -> Vec<hiirl::world::Pose> {
+    let Geometry::Parking(p) = &world.layout else {
+        panic!("parking expected")
+    };
+    states
+        .iter()
+        .map(|&s| p.pose_of(s).expect("a pose"))
+        .collect()
+}
+
+/// Item 1's reproduction at 140x45: the 128-step path driven by keys, then a click on each of
+/// its two corners and Space. The stars land on poses of the path (before, the clicks gave the
+/// cursor's heading-0 poses (x 94, y 26) and (x 94, y 144), off the path), the status line says
+/// where they moved, and a click far from the path is refused with the reason.
+#[test]
+fn parking_stars_snap_to_the_drawn_path() {
+    let w = world("parking");
+    let Geometry::Parking(p) = &w.layout else {
+        panic!("parking expected")
+    };
+    let mut app = app_on("parking", Method::HiIrl, 140, 45);
+    let mut keys = vec![KeyCode::Up; 32];
+    keys.push(KeyCode::Right);
+    keys.extend([KeyCode::Up; 60]);
+    keys.push(KeyCode::Left);
+    keys.extend([KeyCode::Up; 34]);
+    for k in keys {
+        let _ = app.update(key(k));
+    }
+    let drawn = app.draft().expect("drawing").traj.clone();
+    assert_eq!(drawn.len(), 128, "{}", app.status().message);
+    let _ = app.update(key(KeyCode::Enter));
+    assert_eq!(app.screen(), Screen::Marking, "{}", app.status().message);
+    let geom = app.geometry().expect("fits");
+    let mut want = Vec::new();
+    // The corners: after the 32 steps forward (x 94, y 30, h 0), and after the left turn.
+    for s in [drawn.states[32], drawn.states[94]] {
+        let (cx, cy) = p.center(p.pose_of(s).unwrap());
+        let (x, y, _) = geom.screen_of_pixel(cx, cy).expect("on screen");
+        let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+        let pointed = app.marking().cursor;
+        let _ = app.update(ch(' '));
+        let star = *app.marking().marks.last().expect("a star");
+        assert!(
+            drawn.states.contains(&star),
+            "star {:?} is off the path ({})",
+            poses_of(&w, &[star]),
+            app.status().message
+        );
+        if pointed != star {
+            assert!(
+                app.status().message.contains(&format!(
+                    "moved to {}, the nearest pose of your path",
+                    w.state_label(star)
+                )),
+                "{}",
+                app.status().message
+            );
+        }
+        // Near the corner, with the pointed car's heading.
+        let (sx, sy) = p.center(p.pose_of(star).unwrap());
+        assert!((sx - cx).hypot(sy - cy) <= 10.0, "{}", app.status().message);
+        assert_eq!(p.pose_of(star).unwrap().heading, 0);
+        want.push(star);
+    }
+    assert_eq!(app.marking().marks, want);
+    // A click far from the path (the lot's top right) marks nothing and says why.
+    let (x, y, _) = geom.screen_of_pixel(230.0, 40.0).expect("on screen");
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let _ = app.update(ch(' '));
+    assert_eq!(app.marking().marks, want);
+    assert!(
+        app.status().message.starts_with("No star at") && app.status().message.contains("px away"),
+        "{}",
+        app.status().message
+    );
+    // Space on a star removes it.
+    let (cx, cy) = p.center(p.pose_of(want[1]).unwrap());
+    let (x, y, _) = geom.screen_of_pixel(cx, cy).expect("on screen");
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let _ = app.update(ch(' '));
+    assert_eq!(app.marking().marks, &want[..1], "{}", app.status().message);
+}
+
+/// On a grid a star snaps to the nearest cell of the demonstration one cell away, and two
+/// cells away it is refused; the map's own stars (e) are kept as they are.
+#[test]
+fn grid_stars_snap_to_the_demonstration() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    let demo = app.protocol().demos()[0].traj.clone();
+    // (2, 6) is a wall; (4, 5) is beside the path's (3, 5).
+    assert!(!demo.states.contains(&state_at(&w, 4, 5)));
+    let (x, y) = cell_xy(&app, state_at(&w, 4, 5));
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    assert_eq!(app.marking().marks, &[state_at(&w, 3, 5)]);
+    assert_eq!(
+        app.status().message,
+        "Star 1 moved to (3, 5), the nearest cell of your path (1 marked)."
+    );
+    // (5, 5) is two rows from the path: refused.
+    let (x, y) = cell_xy(&app, state_at(&w, 5, 5));
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    assert_eq!(app.marking().marks.len(), 1);
+    assert!(
+        app.status()
+            .message
+            .starts_with("No star at (5, 5): a star is a cell of your demonstration"),
+        "{}",
+        app.status().message
+    );
+    let _ = app.update(ch('e'));
+    assert_eq!(app.marking().marks, w.subgoals);
+}
+
+/// Stars stand out over the paths: on a grid the star's whole cell is in the star colour; on
+/// the lot the car's outline at the star's pose is drawn in a bright colour of its own.
+#[test]
+fn stars_are_drawn_over_the_paths() {
+    use hiirl::tui::ui::world::{STAR, STAR_CAR};
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 100, 30);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let star = w.subgoals[0];
+    let t = draw(&app, 100, 30);
+    let Geometry::Grid(g) = &w.layout else {
+        panic!("grid")
+    };
+    let (r, c) = g.cell_of(star);
+    let rect = app.geometry().unwrap().cell_rect(r as usize, c as usize);
+    for x in rect.left()..rect.right() {
+        assert_eq!(t.backend().buffer()[(x, rect.y)].bg, STAR);
+    }
+
+    let w = world("parking");
+    let Geometry::Parking(p) = &w.layout else {
+        panic!("parking")
+    };
+    let mut app = app_on("parking", Method::HiIrl, 140, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    // Drive the cursor car away so that it covers no star.
+    for _ in 0..40 {
+        let _ = app.update(key(KeyCode::Down));
+    }
+    let t = draw(&app, 140, 45);
+    let geom = app.geometry().unwrap();
+    let buf = t.backend().buffer();
+    for pose in poses_of(&w, &w.subgoals) {
+        let (dx, dy) = p.extent(pose.heading);
+        let (x0, y0, x1, y1) = (pose.x, pose.y, pose.x + dx - 1, pose.y + dy - 1);
+        let mut lit = 0;
+        for (px, py) in [(x0, y0), (x1, y0), (x0, y1), (x1, y1), ((x0 + x1) / 2, y0)] {
+            let (x, y, top) = geom.screen_of_pixel(px as f32, py as f32).expect("on");
+            let cell = &buf[(x, y)];
+            if (if top { cell.fg } else { cell.bg }) == STAR_CAR {
+                lit += 1;
+            }
+        }
+        assert!(
+            lit >= 4,
+            "the outline of the star at {pose:?} is not drawn ({lit} of 5)"
+        );
+    }
+}
+
+/// A plan that walks the expert's way everywhere but stays put on the test starts: every
+/// training try reaches its target while every test task fails.
+fn lazy_at_tests_plan(world: &World) -> hiirl::irl::SoftPlan {
+    let mut plan = expert_plan(world);
+    let n = hiirl::world::N_ACTIONS;
+    for &s in &world.test_starts {
+        for a in 0..n {
+            plan.policy[s as usize * n + a] = if a == 0 { 1.0 } else { 0.0 };
+        }
+    }
+    plan
+}
+
+/// Item 2: a round that asks for nothing while the test is far above the oracle says so (not
+/// "Nothing to ask"), and `m` lets the person pick a start (a test start is refused) and draw
+/// from it; the demonstration joins D unasked, and the next round trains on it.
+#[test]
+fn teach_more_when_the_agent_stops_asking_too_early() {
+    let w = world("grid12");
+    let lazy = lazy_at_tests_plan(&w);
+    let mut app = app_on("grid12", Method::HiIrl, 120, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    assert_eq!(app.screen(), Screen::Training);
+    let _ = app.update(trained(&w, 0, lazy.clone()));
+    assert!(app.finish_offered(), "{}", app.status().message);
+    let msg = app.status().message.clone();
+    assert!(
+        msg.contains("The agent asks for nothing more, but its test steps")
+            && msg.contains("above the oracle's")
+            && msg.contains("m teaches it from a start you pick"),
+        "{msg}"
+    );
+    assert!(!msg.contains("Nothing to ask"), "{msg}");
+    let t = draw(&app, 120, 45);
+    let side = app.geometry().expect("fits").panes.side;
+    let buf = t.backend().buffer();
+    let text: String = (side.top()..side.bottom())
+        .flat_map(|y| (side.left()..side.right()).map(move |x| (x, y)))
+        .map(|(x, y)| buf[(x, y)].symbol().to_string())
+        .collect();
+    assert!(text.contains("asks for nothing more"), "{text}");
+
+    // m while the next round runs: that round reports first, then picking starts.
+    let cmds = app.update(key(KeyCode::Tab));
+    assert!(
+        cmds.iter().any(|c| matches!(c, Effect::Train(_))),
+        "{cmds:?}"
+    );
+    let _ = app.update(ch('m'));
+    assert_eq!(app.screen(), Screen::Training);
+    let _ = app.update(trained(&w, 1, lazy.clone()));
+    assert_eq!(app.screen(), Screen::PickStart, "{}", app.status().message);
+    assert!(
+        app.update(key(KeyCode::Tab)).is_empty(),
+        "no round starts while picking"
+    );
+
+    // A test start is refused; a free cell that is not one is taken.
+    let (x, y) = cell_xy(&app, w.test_starts[0]);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let _ = app.update(key(KeyCode::Enter));
+    assert_eq!(app.screen(), Screen::PickStart);
+    assert!(
+        app.status().message.starts_with("Refused") && app.status().message.contains("test start"),
+        "{}",
+        app.status().message
+    );
+    let from = state_at(&w, 7, 1);
+    let (x, y) = cell_xy(&app, from);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    let _ = app.update(mouse(MouseEventKind::Up(MouseButton::Left), x, y));
+    let _ = app.update(key(KeyCode::Enter));
+    assert_eq!(app.screen(), Screen::Drawing { request: None });
+    assert_eq!(app.draft().map(|d| d.traj.first()), Some(from));
+    key_in_expert_path(&mut app, &w.mdp.goals);
+    let drawn = app.draft().expect("drawing").traj.clone();
+    let cmds = app.update(key(KeyCode::Enter));
+    assert!(
+        app.status().message.contains("given unasked"),
+        "{}",
+        app.status().message
+    );
+    let p = app.protocol();
+    let last = p.demos().last().expect("a demonstration");
+    assert_eq!(last.traj, drawn);
+    assert_eq!(last.giver, Giver::Person);
+    assert_eq!(last.extra_after, Some(2));
+    assert!(last.request.is_none());
+    // The tries were seen already: the next round starts at once, on the new demonstration.
+    assert_eq!(app.screen(), Screen::Training);
+    let Some(Effect::Train(job)) = cmds.iter().find(|c| matches!(c, Effect::Train(_))) else {
+        panic!("the next round should train, got {cmds:?}");
+    };
+    assert!(job.demos.contains(&drawn));
+    assert!(!job.steady);
+}
+
+/// Without a reason to teach on (the test at the oracle), `m` does nothing but say why.
+#[test]
+fn teach_more_is_not_offered_at_the_oracle() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 120, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, expert_plan(&w)));
+    assert!(app.finish_offered());
+    assert!(app.more_offered().is_none());
+    assert!(
+        app.status().message.contains("Nothing to ask"),
+        "{}",
+        app.status().message
+    );
+    let _ = app.update(ch('m'));
+    assert_eq!(app.screen(), Screen::Training);
+    assert!(
+        app.status().message.contains("within it"),
+        "{}",
+        app.status().message
+    );
+}
+
+/// Item 3: the request says how the agent struggled, from the protocol's judgement: stuck (it
+/// did not reach the star) or reached too dearly (a terrain map's cost budget).
+#[test]
+fn requests_tell_stuck_from_too_dear() {
+    use hiirl::teach::protocol::Struggle;
+    // grid12, an agent that never moves: stuck.
+    let w = world("grid12");
+    let mut app = app_on("grid12", Method::HiIrl, 120, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, stuck_plan(&w)));
+    let Screen::Drawing { request: Some(r) } = app.screen() else {
+        panic!("a request expected")
+    };
+    assert!(!Target::from(r.to).reached(&w.mdp, r.attempt.last()));
+    assert_eq!(
+        r.struggle(&w),
+        Struggle::Stuck {
+            at: r.attempt.last(),
+            steps: r.attempt.len()
+        }
+    );
+    assert!(app
+        .request_text(&r)
+        .starts_with("The agent got stuck going from"));
+    let t = draw(&app, 120, 45);
+    let all: String = t
+        .backend()
+        .buffer()
+        .content()
+        .iter()
+        .map(|c| c.symbol())
+        .collect();
+    assert!(all.contains("It got stuck at"), "{all}");
+
+    // terrain16, an agent that takes the fewest steps whatever they cost: it reaches stars
+    // and the goal too dearly.
+    let w = world("terrain16");
+    let mut app = app_on("terrain16", Method::HiIrl, 140, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, expert_plan(&w)));
+    let mut dear = 0;
+    while let Screen::Drawing { request: Some(r) } = app.screen() {
+        let reached = Target::from(r.to).reached(&w.mdp, r.attempt.last());
+        match r.struggle(&w) {
+            Struggle::TooCostly { cost, best } => {
+                assert!(reached);
+                assert!(cost > best, "{cost} {best}");
+                dear += 1;
+                let text = app.request_text(&r);
+                assert!(
+                    text.contains(" at cost ") && text.contains(", best "),
+                    "{text}"
+                );
+                assert!(!text.contains("stuck"), "{text}");
+                let t = draw(&app, 140, 45);
+                let all: String = t
+                    .backend()
+                    .buffer()
+                    .content()
+                    .iter()
+                    .map(|c| c.symbol())
+                    .collect();
+                assert!(all.contains("It reached"), "{all}");
+                assert!(!all.contains("It got stuck"), "{all}");
+            }
+            Struggle::Stuck { at, .. } => {
+                assert!(!reached);
+                assert_eq!(at, r.attempt.last());
+            }
+        }
+        let _ = app.update(ch('e'));
+    }
+    assert!(dear > 0, "no attempt reached its target too dearly");
+}

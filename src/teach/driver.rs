@@ -292,6 +292,13 @@ impl Run {
         let mut trained = 0;
         loop {
             let need = self.protocol.need();
+            // A demonstration the person gave unasked at this point of the session.
+            if self.protocol.takes_extra_demo() {
+                if let Some(extra) = teacher.extra(world, self.protocol.curve().len()) {
+                    self.protocol.answer(world, extra)?;
+                    continue;
+                }
+            }
             match need {
                 Need::Done => return Ok(()),
                 Need::Train => {

@@ -37,6 +37,54 @@ pub struct Request {
     pub round: usize,
 }
 
+/// Why an attempt struggled, as [`Protocol`] judged it: the one fact the request panel and the
+/// tries list tell (data, so no front end parses a sentence).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Struggle {
+    /// It reached its target, but dearer than the least cost allows (a terrain map's `cost_thr`).
+    TooCostly {
+        /// The attempt's true cost.
+        cost: f64,
+        /// The subtask's least cost (the expert's).
+        best: f64,
+    },
+    /// It did not reach its target within its step budget.
+    Stuck {
+        /// Where it ended.
+        at: StateId,
+        /// Its steps.
+        steps: usize,
+    },
+}
+
+/// How `attempt`, from its first state to `to` (`None`: a goal), struggled. An attempt that
+/// reached its target struggled on cost (the only other way [`Protocol`] fails one); one that
+/// did not is stuck where it ended.
+pub fn struggle_of(world: &World, to: Option<StateId>, attempt: &Trajectory) -> Struggle {
+    let mdp = &world.mdp;
+    let targets = Target::from(to).states(mdp);
+    let end = attempt.last();
+    if targets.contains(&end) {
+        let best = paths::shortest_path(mdp, attempt.first(), &targets)
+            .map_or(f64::NAN, |e| mdp.path_cost(&e.states));
+        return Struggle::TooCostly {
+            cost: mdp.path_cost(&attempt.states),
+            best,
+        };
+    }
+    Struggle::Stuck {
+        at: end,
+        steps: attempt.len(),
+    }
+}
+
+impl Request {
+    /// How the agent struggled on this request's subtask ([`struggle_of`]).
+    pub fn struggle(&self, world: &World) -> Struggle {
+        struggle_of(world, self.to, &self.attempt)
+    }
+}
+
 /// A demonstration in D, with who gave it and what for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DemoRecord {
@@ -46,6 +94,11 @@ pub struct DemoRecord {
     pub giver: Giver,
     /// The request it answered (`None` for the initial full demonstrations and `maxent`'s).
     pub request: Option<Request>,
+    /// For a demonstration given unasked ([`Answer::ExtraDemo`]): how many curve points there
+    /// were when it was given, which is when a replay gives it again. `None` for every other
+    /// demonstration (and absent from their saves, which stay as they were).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extra_after: Option<usize>,
 }
 
 /// What the protocol needs next.
@@ -75,6 +128,11 @@ pub enum Answer {
     Subgoals(Vec<StateId>),
     /// The policy after training.
     Trained(SoftPlan),
+    /// A full demonstration nobody asked for, from a start the teacher picked (not a test
+    /// start), given between rounds or after the end ([`Protocol::takes_extra_demo`]): the
+    /// person teaches on when the agent stopped asking too early. It joins D as a full
+    /// demonstration and the next round trains on it.
+    ExtraDemo(Trajectory, Giver),
 }
 
 /// Why an answer was refused.
@@ -275,6 +333,14 @@ impl Protocol {
         self.phase = Phase::Done;
     }
 
+    /// Whether an [`Answer::ExtraDemo`] is taken now: a round has been trained and nothing is
+    /// asked (the next round is to train, or the session is done).
+    pub fn takes_extra_demo(&self) -> bool {
+        !self.curve.is_empty()
+            && self.pending.is_empty()
+            && matches!(self.phase, Phase::Train | Phase::Requests | Phase::Done)
+    }
+
     /// What the protocol needs next.
     pub fn need(&self) -> Need {
         match self.phase {
@@ -300,6 +366,7 @@ impl Protocol {
                     traj,
                     giver,
                     request: None,
+                    extra_after: None,
                 });
                 if self.phase == Phase::MaxEntDemo {
                     self.phase = Phase::Train;
@@ -350,10 +417,29 @@ impl Protocol {
                     traj,
                     giver,
                     request: Some(req),
+                    extra_after: None,
                 });
                 if self.pending.is_empty() {
                     self.phase = Phase::Train;
                 }
+                Ok(())
+            }
+            (_, Answer::ExtraDemo(traj, giver)) if self.takes_extra_demo() => {
+                let from = traj.first();
+                if world.test_starts.contains(&from) {
+                    return Err(AnswerError::BadDemo(format!(
+                        "the demonstration starts at {}, a test start; pick a start the test does not use",
+                        world.state_label(from)
+                    )));
+                }
+                check_demo(world, &traj, from, None)?;
+                self.demos.push(DemoRecord {
+                    traj,
+                    giver,
+                    request: None,
+                    extra_after: Some(self.curve.len()),
+                });
+                self.phase = Phase::Train;
                 Ok(())
             }
             (Phase::Train | Phase::Requests, Answer::Trained(plan)) if self.pending.is_empty() => {
@@ -366,6 +452,7 @@ impl Protocol {
                     Answer::Demo(..) => "a demonstration",
                     Answer::Subgoals(_) => "subgoals",
                     Answer::Trained(_) => "a trained policy",
+                    Answer::ExtraDemo(..) => "an extra demonstration",
                 },
             }),
         }

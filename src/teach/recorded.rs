@@ -8,6 +8,8 @@ use std::collections::VecDeque;
 /// A teacher that gives a saved session's recorded answers again, in order.
 pub struct Recorded {
     demos: VecDeque<(Trajectory, Giver)>,
+    /// The demonstrations given unasked, with the curve length they were given at.
+    extras: VecDeque<(usize, Trajectory, Giver)>,
     subgoals: Vec<StateId>,
 }
 
@@ -19,7 +21,11 @@ impl Recorded {
                 .protocol
                 .demos()
                 .iter()
+                .filter(|d| d.extra_after.is_none())
                 .map(|d| (d.traj.clone(), d.giver))
+                .collect(),
+            extras: (session.protocol.demos().iter())
+                .filter_map(|d| d.extra_after.map(|at| (at, d.traj.clone(), d.giver)))
                 .collect(),
             subgoals: session.protocol.subgoals().to_vec(),
         }
@@ -27,7 +33,7 @@ impl Recorded {
 
     /// Recorded demonstrations not given yet.
     pub fn remaining(&self) -> usize {
-        self.demos.len()
+        self.demos.len() + self.extras.len()
     }
 }
 
@@ -40,5 +46,13 @@ impl Teacher for Recorded {
             Need::Subgoals => Some(Answer::Subgoals(self.subgoals.clone())),
             Need::Train | Need::Done => None,
         }
+    }
+
+    fn extra(&mut self, _world: &World, curve_points: usize) -> Option<Answer> {
+        if self.extras.front()?.0 != curve_points {
+            return None;
+        }
+        let (_, t, g) = self.extras.pop_front()?;
+        Some(Answer::ExtraDemo(t, g))
     }
 }

@@ -8,6 +8,13 @@ use crate::world::{paths, Target, World};
 pub trait Teacher {
     /// Answer `need` now, or `None` if this teacher cannot (training is not a teacher's job).
     fn answer(&mut self, world: &World, need: &Need) -> Option<Answer>;
+
+    /// A demonstration nobody asked for ([`Answer::ExtraDemo`]) to give now, when the protocol
+    /// has `curve_points` points and takes one: only a recorded session has any (the person
+    /// gave them in `teach`), so that a replay gives them where they were given.
+    fn extra(&mut self, _world: &World, _curve_points: usize) -> Option<Answer> {
+        None
+    }
 }
 
 /// The automated expert: least-cost paths (Dijkstra on the hidden entry costs, shortest paths on

@@ -9,6 +9,10 @@ use crate::world::{paths, Geometry, StateId, Trajectory, World};
 use ratatui::crossterm::event::{MouseButton, MouseEvent, MouseEventKind};
 use std::sync::Arc;
 
+/// How many rows and columns from the path a star on a grid may be pointed at and still snap
+/// to it (the map's `subgoal_tolerance` when that is larger).
+pub const SNAP_CELLS: i64 = 1;
+
 /// What the drawing screens keep besides the draft: whether a mouse drag is drawing.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Drawing {
@@ -54,6 +58,20 @@ impl App {
                 self.step_draft(self.move_action(d));
             }
             Action::Undo => self.undo(),
+            // Teaching on: Esc on an empty draft goes back to picking the start.
+            Action::Clear
+                if self.more.is_some()
+                    && self
+                        .drawing
+                        .draft
+                        .as_ref()
+                        .is_none_or(|d| d.traj.is_empty()) =>
+            {
+                self.more = Some(super::More::Pick);
+                self.drawing.draft = None;
+                self.status.message =
+                    "Pick another start (arrows or click), then Enter; Esc cancels.".into();
+            }
             Action::Clear => {
                 if let Some(d) = &mut self.drawing.draft {
                     d.traj = Trajectory::at(d.traj.first());
@@ -61,11 +79,39 @@ impl App {
                 }
             }
             Action::Confirm => self.finish_draft(),
+            Action::Expert if self.more.is_some() => {
+                // The expert's path from the picked start, given as the person's extra one.
+                let Some(from) = self.drawing.draft.as_ref().map(|d| d.traj.first()) else {
+                    return;
+                };
+                let mdp = &self.world.mdp;
+                if let Some(path) = paths::shortest_path(mdp, from, &mdp.goals) {
+                    let steps = path.len();
+                    self.give_extra(path, Giver::Expert, steps);
+                }
+            }
             Action::Expert => {
                 let need = self.protocol.need();
                 self.expert_answers(&need);
             }
             _ => {}
+        }
+    }
+
+    /// Give `traj` as a demonstration nobody asked for; the next round trains on it.
+    fn give_extra(&mut self, traj: Trajectory, giver: Giver, steps: usize) {
+        match self
+            .protocol
+            .answer(&self.world, Answer::ExtraDemo(traj, giver))
+        {
+            Ok(()) => {
+                self.more = None;
+                self.drawing.draft = None;
+                self.status.message = format!(
+                    "Thank you: {steps} demonstration steps given unasked; the next round trains on them."
+                );
+            }
+            Err(e) => self.status.message = format!("Refused: {e}"),
         }
     }
 
@@ -125,6 +171,9 @@ impl App {
             return;
         }
         let steps = d.traj.len();
+        if self.more.is_some() {
+            return self.give_extra(d.traj, Giver::Person, steps);
+        }
         match self
             .protocol
             .answer(&self.world, Answer::Demo(d.traj, Giver::Person))
@@ -204,7 +253,7 @@ impl App {
         }
     }
 
-    fn move_cursor(&mut self, d: Dir) {
+    pub(super) fn move_cursor(&mut self, d: Dir) {
         let cursor = self.marking.cursor;
         match &self.world.layout {
             Geometry::Grid(g) => {
@@ -232,18 +281,127 @@ impl App {
         }
     }
 
-    fn toggle_mark(&mut self, s: StateId) {
+    /// Space or a click on `pointed` while marking: a star already there is removed; otherwise
+    /// the star goes to the nearest state of the demonstrations ([`App::snap_star`]), and the
+    /// status line says where when that is not where the person pointed. A star that is already
+    /// there is removed (Space toggles), and a point with no demonstration state near it is
+    /// refused with the reason. The cursor follows the star.
+    fn toggle_mark(&mut self, pointed: StateId) {
+        if let Some(i) = self.marking.marks.iter().position(|&m| m == pointed) {
+            self.marking.marks.remove(i);
+            self.status.message = format!("Star removed at {}.", self.world.state_label(pointed));
+            return;
+        }
+        let s = match self.snap_star(pointed) {
+            Ok(s) => s,
+            Err(why) => {
+                self.status.message = why;
+                return;
+            }
+        };
+        self.marking.cursor = s;
+        let label = self.world.state_label(s);
+        let what = match self.world.layout {
+            Geometry::Grid(_) => "cell",
+            Geometry::Parking(_) => "pose",
+        };
         let marks = &mut self.marking.marks;
         if let Some(i) = marks.iter().position(|&m| m == s) {
             marks.remove(i);
-            self.status.message = format!("Star removed at {}.", self.world.state_label(s));
+            self.status.message = format!(
+                "Star removed at {label}, the nearest {what} of your path ({} marked).",
+                marks.len()
+            );
+        } else if s == pointed {
+            marks.push(s);
+            self.status.message = format!("Star at {label} ({} marked).", marks.len());
         } else {
             marks.push(s);
             self.status.message = format!(
-                "Star at {} ({} marked).",
-                self.world.state_label(s),
+                "Star {} moved to {label}, the nearest {what} of your path ({} marked).",
+                marks.len(),
                 marks.len()
             );
+        }
+    }
+
+    /// Where a star pointed at `pointed` goes: the nearest state of the demonstrations given so
+    /// far (the first on the path among equals), because a star is a state the demonstration
+    /// passes. On a grid, the nearest path cell (Manhattan) at most [`SNAP_CELLS`] rows and
+    /// columns away, or the map's `subgoal_tolerance` if that is larger. On the parking lot, the
+    /// path pose whose car centre is nearest the pointed pose's (one with the pointed heading
+    /// first, then any heading), at most the map's subgoal tolerance in px away (the lot's `tolerance` unless `subgoal_tolerance` sets
+    /// it), and never less than one terminal row of the view (`2 * scale` px: a click cannot
+    /// point finer). `Err` is the status-line sentence saying why nothing is near.
+    pub fn snap_star(&self, pointed: StateId) -> Result<StateId, String> {
+        let path: Vec<StateId> = (self.protocol.demos().iter())
+            .flat_map(|d| d.traj.states.iter().copied())
+            .collect();
+        let tolerance = self.world.settings.subgoal_tolerance;
+        match &self.world.layout {
+            Geometry::Grid(g) => {
+                let reach = i64::from(tolerance.unwrap_or(0)).max(SNAP_CELLS);
+                let (pr, pc) = g.cell_of(pointed);
+                let (pr, pc) = (i64::from(pr), i64::from(pc));
+                let best = (path.iter().copied())
+                    .filter_map(|s| {
+                        let (r, c) = g.cell_of(s);
+                        let (dr, dc) = ((i64::from(r) - pr).abs(), (i64::from(c) - pc).abs());
+                        (dr.max(dc) <= reach).then_some((dr + dc, s))
+                    })
+                    .min_by_key(|&(d, _)| d);
+                best.map(|(_, s)| s).ok_or_else(|| {
+                    format!(
+                        "No star at {}: a star is a cell of your demonstration, and none is within {} of it.",
+                        self.world.state_label(pointed),
+                        if reach == 1 { "1 cell".to_string() } else { format!("{reach} cells") }
+                    )
+                })
+            }
+            Geometry::Parking(p) => {
+                let Some(at) = p.pose_of(pointed) else {
+                    return Err("No star there: that is not a pose of the lot.".into());
+                };
+                let scale = match self.geometry().map(|g| g.kind) {
+                    Some(crate::tui::ui::geometry::ViewKind::Parking { scale, .. }) => scale,
+                    _ => 1,
+                };
+                let lot = u32::try_from(p.tolerance).unwrap_or(0);
+                let reach = tolerance.unwrap_or(lot).max(2 * scale as u32) as f32;
+                let (ax, ay) = p.center(at);
+                let dist = |s: StateId| {
+                    p.pose_of(s).map_or(f32::INFINITY, |q| {
+                        let (cx, cy) = p.center(q);
+                        ((cx - ax).powi(2) + (cy - ay).powi(2)).sqrt()
+                    })
+                };
+                // Within reach, a pose with the pointed car's heading wins (the person drove the
+                // cursor car to that heading), the nearest of any heading otherwise.
+                let within = (path.iter().copied())
+                    .map(|s| (dist(s), s))
+                    .filter(|&(d, _)| d <= reach)
+                    .min_by(|a, b| {
+                        let turned =
+                            |s: StateId| p.pose_of(s).map(|q| q.heading) != Some(at.heading);
+                        (turned(a.1), a.0)
+                            .partial_cmp(&(turned(b.1), b.0))
+                            .unwrap_or(std::cmp::Ordering::Equal)
+                    });
+                if let Some((_, s)) = within {
+                    return Ok(s);
+                }
+                let best = (path.iter().copied())
+                    .map(|s| (dist(s), s))
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                match best {
+                    Some((d, s)) => Err(format!(
+                        "No star at {}: a star is a pose of your path, and the nearest, {}, is {d:.0} px away (at most {reach:.0}).",
+                        self.world.state_label(pointed),
+                        self.world.state_label(s)
+                    )),
+                    None => Err("No star there: there is no demonstration to put it on.".into()),
+                }
+            }
         }
     }
 
@@ -268,6 +426,7 @@ impl App {
                             self.toggle_mark(s);
                         }
                     }
+                    Screen::PickStart => self.marking.cursor = s,
                     Screen::Drawing { .. } if grid => {
                         self.drawing.dragging = true;
                         self.drag_to(s);

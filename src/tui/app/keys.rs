@@ -47,6 +47,8 @@ pub enum Action {
     NextTest,
     /// Finish now (offered when a round asks for nothing).
     Finish,
+    /// Teach on from a start the person picks (offered when the agent stops asking too early).
+    More,
 }
 
 /// One key: a code, with or without Ctrl.
@@ -202,6 +204,12 @@ pub const KEYS: &[Binding] = &[
         Action::Finish
     ),
     one!(
+        "m",
+        "teach more from a start you pick (offered when the agent stops asking too early)",
+        key('m'),
+        Action::More
+    ),
+    one!(
         "Tab",
         "skip the agent's rollout animation",
         code(KeyCode::Tab),
@@ -319,9 +327,16 @@ impl App {
             Action::TestStarts => return self.toggle_test_starts(),
             Action::NextTest => return self.next_test_rollout(),
             Action::Finish => return self.finish(cmds),
+            Action::More if self.more.is_none() => return self.teach_more(cmds),
             _ => {}
         }
         match self.screen() {
+            Screen::PickStart => match action {
+                Action::Move(d) => self.move_cursor(d),
+                Action::Confirm => self.pick_start(),
+                Action::Clear => self.cancel_more(),
+                _ => {}
+            },
             Screen::Drawing { .. } => self.drawing_action(action),
             Screen::Marking => self.marking_action(action),
             Screen::Training => match action {

@@ -51,6 +51,9 @@ pub enum Screen {
     },
     /// Marking the critical subgoals.
     Marking,
+    /// Picking the start of a demonstration nobody asked for (`m`, when the agent stopped
+    /// asking too early): the marking cursor, Enter picks.
+    PickStart,
     /// A training round runs (or failed and waits for `r`).
     Training,
     /// The protocol is finished.
@@ -147,6 +150,19 @@ pub struct TrainView {
     pub lambda: Option<f64>,
 }
 
+/// Teaching on after the agent stopped asking too early ([`Answer::ExtraDemo`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum More {
+    /// The person picks the start with the marking cursor.
+    Pick,
+    /// The person draws from the picked start to the goal.
+    Draw,
+}
+
+/// How far above the oracle's mean test cost the latest round may be and still count as taught
+/// (the target the README's figures use: within 5%).
+pub const WITHIN_ORACLE: f64 = 1.05;
+
 /// A subtask by its ends: where it starts, and its star (`None`: the goal).
 type Subtask = (StateId, Option<StateId>);
 
@@ -178,6 +194,10 @@ pub struct App {
     teacher: SimulatedTeacher,
     /// The last subtask's least cost, `((from, to), cost)`: the request panel asks every frame.
     least_cost: std::cell::Cell<Option<(Subtask, f64)>>,
+    /// Teaching on unasked: picking a start or drawing from it (no round starts meanwhile).
+    more: Option<More>,
+    /// Whether `m` came while a round ran: picking starts when it reports.
+    more_after: bool,
 }
 
 impl App {
@@ -242,6 +262,8 @@ impl App {
             saved_to: None,
             teacher: TeacherKind::Expert.build(teacher_seed(0)),
             least_cost: std::cell::Cell::new(None),
+            more: None,
+            more_after: false,
         };
         // Line the draft up with the protocol; a round this would start (a save made between
         // rounds) is not sent from here, so it must not count as running: `start` sends it.
@@ -361,6 +383,11 @@ impl App {
 
     /// The current screen.
     pub fn screen(&self) -> Screen {
+        match self.more {
+            Some(More::Pick) => return Screen::PickStart,
+            Some(More::Draw) => return Screen::Drawing { request: None },
+            None => {}
+        }
         match self.protocol.need() {
             Need::FullDemo { .. } => Screen::Drawing { request: None },
             Need::PartialDemo(r) => Screen::Drawing { request: Some(r) },
@@ -401,6 +428,13 @@ impl App {
     fn sync(&mut self, cmds: &mut Vec<Effect>) {
         if self.should_quit() {
             return;
+        }
+        if self.more.is_some() {
+            if self.protocol.takes_extra_demo() {
+                // The person teaches on: no round starts until the demonstration is given.
+                return;
+            }
+            self.more = None;
         }
         match self.protocol.need() {
             Need::FullDemo { from } => self.ensure_draft(from, None),
@@ -511,6 +545,11 @@ impl App {
                         }
                         if self.finish_after {
                             self.finish_now(cmds);
+                        } else if let Some(why) = self.more_offered() {
+                            self.status.message = format!("{} {why}", self.status.message);
+                            if std::mem::take(&mut self.more_after) {
+                                self.teach_more(cmds);
+                            }
                         } else if self.finish_offered() {
                             self.status.message = format!(
                                 "{} Nothing to ask: f finishes now, or training goes on to round {}.",
@@ -556,6 +595,102 @@ impl App {
             && !self.protocol.curve().is_empty()
             && !tries.is_empty()
             && tries.iter().all(|(_, ok)| *ok)
+    }
+
+    /// The latest test cost over the oracle's, when it is more than [`WITHIN_ORACLE`] times it
+    /// (`None` before the first round, or within it).
+    pub fn above_oracle(&self) -> Option<(f64, f64)> {
+        let cost = self.protocol.curve().last()?.eval.mean_cost;
+        let oracle = self.oracle_cost;
+        (oracle > 0.0 && cost > WITHIN_ORACLE * oracle).then_some((cost, oracle))
+    }
+
+    /// Whether the agent stopped asking too early: the latest round asked for nothing (or the
+    /// session is done) while the test cost is above the oracle's by more than 5%. `Some` is
+    /// the sentence that says so and offers `m`.
+    pub fn more_offered(&self) -> Option<String> {
+        if self.should_quit() || self.watch.auto || !self.protocol.takes_extra_demo() {
+            return None;
+        }
+        let asked_nothing = self.finish_offered() || self.protocol.need() == Need::Done;
+        let (cost, oracle) = self.above_oracle().filter(|_| asked_nothing)?;
+        let what = if self.world.mdp.unit_costs() {
+            "steps"
+        } else {
+            "cost"
+        };
+        Some(format!(
+            "The agent asks for nothing more, but its test {what} {} is {:.0}% above the oracle's {}: m teaches it from a start you pick{}.",
+            cost_text(cost),
+            (cost / oracle - 1.0) * 100.0,
+            cost_text(oracle),
+            if self.protocol.need() == Need::Done { "" } else { "; f finishes as it is" }
+        ))
+    }
+
+    /// Teaching on ([`More`]), if the App is teaching on.
+    pub fn more(&self) -> Option<More> {
+        self.more
+    }
+
+    /// `m`: pick a start and draw a demonstration nobody asked for. A running round reports
+    /// first (its result stands, so what is saved replays the same); then picking starts.
+    pub(super) fn teach_more(&mut self, cmds: &mut Vec<Effect>) {
+        let _ = cmds;
+        if self.more_offered().is_none() {
+            self.status.message = if self.above_oracle().is_none()
+                && !self.protocol.curve().is_empty()
+            {
+                "m teaches on when the test cost is more than 5% above the oracle's; it is within it.".into()
+            } else {
+                "m teaches on once a round asks for nothing while the test cost is still above the oracle's.".into()
+            };
+            return;
+        }
+        if self.training.running {
+            self.more_after = true;
+            self.status.message =
+                "m: the running round reports first, then you pick a start.".into();
+            return;
+        }
+        self.more = Some(More::Pick);
+        self.drawing.draft = None;
+        self.marking.cursor = self.world.mdp.start;
+        self.status.message =
+            "Pick the start (arrows or click; not a test start), then Enter; Esc cancels.".into();
+    }
+
+    /// Enter on the start picking screen: a draft from the cursor, unless it is a test start,
+    /// a goal, or cannot reach the goal.
+    pub(super) fn pick_start(&mut self) {
+        let s = self.marking.cursor;
+        let label = self.world.state_label(s);
+        let mdp = &self.world.mdp;
+        if self.world.test_starts.contains(&s) {
+            self.status.message = format!(
+                "Refused: {label} is a test start; the test would learn its answer. Pick another."
+            );
+        } else if mdp.is_goal(s) {
+            self.status.message =
+                format!("Refused: {label} is the goal already. Pick another start.");
+        } else if crate::world::paths::shortest_path(mdp, s, &mdp.goals).is_none() {
+            self.status.message =
+                format!("Refused: the goal cannot be reached from {label}. Pick another start.");
+        } else {
+            self.more = Some(More::Draw);
+            self.drawing.draft = Some(Draft {
+                traj: Trajectory::at(s),
+                to: Target::from(None),
+            });
+            self.status.message = format!("Draw from {label} to the goal, then Enter (e: the expert draws it; Esc twice cancels).");
+        }
+    }
+
+    /// Leave teaching on without giving anything; training goes on.
+    pub(super) fn cancel_more(&mut self) {
+        self.more = None;
+        self.drawing.draft = None;
+        self.status.message = "No demonstration given; training goes on.".into();
     }
 
     /// `f`: finish now if that is offered; a running round stops first and its result ends
@@ -671,6 +806,7 @@ impl App {
                     Answer::Demo(t, _) => format!("a {}-step demonstration", t.len()),
                     Answer::Subgoals(g) => format!("{} subgoals", g.len()),
                     Answer::Trained(_) => "a plan".into(),
+                    Answer::ExtraDemo(t, _) => format!("a {}-step extra demonstration", t.len()),
                 };
                 match self.protocol.answer(&self.world, answer) {
                     Ok(()) => {

@@ -2,27 +2,28 @@
 //! attempt's cost against the subtask's least cost.
 
 use super::{cost_text, App};
+use crate::teach::protocol::Struggle;
 use crate::teach::Request;
 use crate::world::Target;
 
 impl App {
-    /// One plain sentence about a partial-demonstration request.
+    /// One plain sentence about a partial-demonstration request: whether the agent got stuck
+    /// or reached the target too dearly (the protocol's [`Struggle`]).
     pub fn request_text(&self, r: &Request) -> String {
         let w = &self.world;
         let to = Target::from(r.to).label(|t| self.place_name(t));
-        // On a terrain map an attempt may reach its target and still struggle on cost: say it.
-        let cost = self.attempt_cost(r).map_or(String::new(), |(c, best)| {
-            format!(", cost {} (best {})", cost_text(c), cost_text(best))
-        });
-        format!(
-            "The agent got stuck going from {} to {}: it ended at {} after {} steps{cost}. Draw the path from {} to {}.",
-            self.place_name(r.from),
-            to,
-            w.state_label(r.attempt.last()),
-            r.attempt.len(),
-            self.place_name(r.from),
-            to
-        )
+        let from = self.place_name(r.from);
+        match r.struggle(w) {
+            Struggle::TooCostly { cost, best } => format!(
+                "The agent reached {to} from {from} at cost {}, best {}: too dear. Draw a cheaper path from {from} to {to}.",
+                cost_text(cost),
+                cost_text(best)
+            ),
+            Struggle::Stuck { at, steps } => format!(
+                "The agent got stuck going from {from} to {to}: it ended at {} after {steps} steps. Draw the path from {from} to {to}.",
+                w.state_label(at)
+            ),
+        }
     }
 
     /// On a terrain map, the true cost of the request's failed attempt and the least cost of

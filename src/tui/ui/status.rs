@@ -52,9 +52,14 @@ pub fn keys_hint(app: &App) -> &'static str {
         Screen::Marking => {
             "arrows/WASD move · Space or click: star · Enter confirm · e map's stars · ? help · q quit"
         }
+        Screen::PickStart => {
+            "arrows or click: move the start · Enter pick it · Esc cancel · t test starts · ? help · q quit"
+        }
         Screen::Training if app.status().error.as_deref().is_some() => "r retry · h heat · p policy · ? help · q quit",
+        Screen::Training if app.more_offered().is_some() => "m teach more · f finish now · c stop round · Tab skip animation · t test starts · h heat · ? help · q quit",
         Screen::Training if app.finish_offered() => "f finish now · c stop round · Tab skip animation · t test starts · n test rollout · h heat · ? help · q quit",
         Screen::Training => "c stop round · Tab skip animation · t test starts · n test rollout · h heat · p policy · ? help · q quit",
+        Screen::Done if app.more_offered().is_some() => "m teach more · Esc summary / map · t test starts · n test rollout · h heat · ? help · q quit",
         Screen::Done => "Esc summary / map · t test starts · n test rollout · h heat · p policy · ? help · q quit",
     }
 }

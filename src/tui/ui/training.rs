@@ -1,5 +1,6 @@
 //! The side panel's task and training views: what the person is asked, the gauge, the loss, the tries.
 
+use crate::teach::protocol::{struggle_of, Struggle};
 use crate::tui::app::{App, Screen};
 use crate::world::Geometry;
 use ratatui::buffer::Buffer;
@@ -78,17 +79,14 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                     Line::from(format!("Steps so far: {steps}").bold()),
                     Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
                         .fg(Color::LightRed),
-                    Line::from(match app.attempt_cost(&req) {
-                        None => format!(
-                            "It got stuck at {} after {} steps (red path).",
-                            app.world().state_label(req.attempt.last()),
-                            req.attempt.len()
+                    Line::from(match req.struggle(app.world()) {
+                        Struggle::Stuck { at, steps } => format!(
+                            "It got stuck at {} after {steps} steps (red path).",
+                            app.world().state_label(at),
                         ),
-                        Some((c, best)) => format!(
-                            "It ended at {} after {} steps, cost {} (best {}; red path).",
-                            app.world().state_label(req.attempt.last()),
-                            req.attempt.len(),
-                            crate::tui::app::cost_text(c),
+                        Struggle::TooCostly { cost, best } => format!(
+                            "It reached {to} at cost {}, best {} (red path).",
+                            crate::tui::app::cost_text(cost),
                             crate::tui::app::cost_text(best)
                         ),
                     }),
@@ -96,6 +94,18 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                 ],
             )
         }
+        Screen::PickStart => (
+            "Teach more",
+            vec![
+                Line::from("The agent stopped asking, but it is not there yet."),
+                Line::from("Pick a start it handles badly: not a test start."),
+                Line::from(format!(
+                    "Start: {}",
+                    app.world().state_label(app.marking().cursor)
+                ))
+                .bold(),
+            ],
+        ),
         Screen::Marking => (
             "Mark subgoals",
             vec![
@@ -112,7 +122,9 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
             } else {
                 "The agent is learning from your demonstrations."
             })];
-            if app.finish_offered() {
+            if let Some(why) = app.more_offered() {
+                lines.push(Line::from(why).fg(Color::LightRed));
+            } else if app.finish_offered() {
                 lines.push(
                     Line::from(format!(
                         "The last round asked for nothing: f finishes now (or training goes on to round {}).",
@@ -230,11 +242,18 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
                     crate::tui::app::steps(traj.len())
                 )
             } else {
-                format!(
-                    " to {to}: stuck at {} after {}",
-                    app.world().state_label(traj.last()),
-                    crate::tui::app::steps(traj.len())
-                )
+                match struggle_of(app.world(), targets.get(i).copied().flatten(), traj) {
+                    Struggle::TooCostly { cost, best } => format!(
+                        " to {to}: reached at cost {}, best {}",
+                        crate::tui::app::cost_text(cost),
+                        crate::tui::app::cost_text(best)
+                    ),
+                    Struggle::Stuck { at, steps } => format!(
+                        " to {to}: stuck at {} after {}",
+                        app.world().state_label(at),
+                        crate::tui::app::steps(steps)
+                    ),
+                }
             };
             lines.push(Line::from(vec![mark, Span::raw(what)]));
         }

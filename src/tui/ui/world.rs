@@ -22,6 +22,9 @@ pub const WALL: Color = Color::Gray;
 pub const GOAL: Color = Color::Green;
 /// Star (subgoal) colour.
 pub const STAR: Color = Color::Red;
+/// A star's car outline and heading arrow on the parking lot (bright over the dark asphalt and
+/// the paths' dots).
+pub const STAR_CAR: Color = Color::LightRed;
 /// Colour of the demonstrations already given.
 pub const DEMO: Color = Color::Cyan;
 /// Colour of the path being drawn and of the agent.
@@ -303,12 +306,22 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         } else {
             " ".into()
         };
+        // The whole cell in the star's colour, so that it stands out over a path's dots.
+        fill(
+            buf,
+            geom.cell_rect(r as usize, c as usize),
+            " ",
+            Style::new().bg(STAR),
+        );
         put2(
             buf,
             x,
             y,
             ["★", &n],
-            Style::new().fg(STAR).add_modifier(Modifier::BOLD),
+            Style::new()
+                .fg(Color::White)
+                .bg(STAR)
+                .add_modifier(Modifier::BOLD),
         );
     }
     let bold = Style::new().fg(Color::Black).add_modifier(Modifier::BOLD);
@@ -335,7 +348,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             put2(buf, x, y, ["@", " "], style);
         }
     }
-    if app.screen() == Screen::Marking {
+    if matches!(app.screen(), Screen::Marking | Screen::PickStart) {
         let (r, c) = g.cell_of(app.marking().cursor);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
         let rect = geom.cell_rect(r as usize, c as usize);
@@ -486,8 +499,16 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
             }
         }
     }
+    // A star is a pose: the car's outline there, bright and over the paths (the cursor's car
+    // is drawn over it).
+    for &s in stars_of(app) {
+        if let Some(pose) = p.pose_of(s) {
+            let (x0, y0, x1, y1) = car_rect(p, pose);
+            cv.rect(x0, y0, x1, y1, STAR_CAR, true);
+        }
+    }
     let car = match app.screen() {
-        Screen::Marking => Some(app.marking().cursor),
+        Screen::Marking | Screen::PickStart => Some(app.marking().cursor),
         _ => app.draft().map(|d| d.traj.last()).or(agent),
     };
     if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
@@ -534,7 +555,7 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     }
     for &s in stars_of(app) {
         if let Some(pose) = p.pose_of(s) {
-            arrow(pose, STAR);
+            arrow(pose, STAR_CAR);
         }
     }
     if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
