@@ -1141,11 +1141,16 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
     let best = paths::cost_min(mdp, request.from, &targets).expect("reachable");
     let cost = mdp.path_cost(&request.attempt.states);
     assert!(cost > best || !targets.contains(&request.attempt.last()));
-    let said = format!(
-        "cost {} (best {})",
-        hiirl::tui::app::cost_text(cost),
-        hiirl::tui::app::cost_text(best)
-    );
+    // Reached too dearly, or stuck: the sentence says which (the protocol's Struggle).
+    let said = if targets.contains(&request.attempt.last()) {
+        format!(
+            "at cost {}, best {}: too dear",
+            hiirl::tui::app::cost_text(cost),
+            hiirl::tui::app::cost_text(best)
+        )
+    } else {
+        "got stuck going from".to_string()
+    };
     assert!(
         app.status().message.contains(&said),
         "{}",

@@ -203,12 +203,13 @@ pub const KEYS: &[Binding] = &[
         key('f'),
         Action::Finish
     ),
-    one!(
-        "m",
-        "teach more from a start you pick (offered when the agent stops asking too early)",
-        key('m'),
-        Action::More
-    ),
+    // Offered by the status line when it applies; not in the help, whose content B's toolkit
+    // is reworking.
+    Binding {
+        label: "m",
+        help: &[],
+        keys: &[(key('m'), Action::More)],
+    },
     one!(
         "Tab",
         "skip the agent's rollout animation",
