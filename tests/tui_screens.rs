@@ -646,6 +646,9 @@ fn no_status_message_is_cut_at_any_size() {
                         };
                         let _ = app.update(trained(&wd, round, plan));
                     }
+                    Screen::PickStart => {
+                        let _ = app.update(key(KeyCode::Esc));
+                    }
                     Screen::Done => break,
                 }
                 check(&app, &what);

@@ -49,6 +49,8 @@ pub enum Action {
     NextTest,
     /// Finish now (offered when a round asks for nothing).
     Finish,
+    /// Teach on from a start the person picks (offered when the agent stops asking too early).
+    More,
 }
 
 /// A row group of the help and the keys it describes.
@@ -152,6 +154,12 @@ pub const KEYS: &[Binding] = &[
         "finish now (offered when a round asks for nothing)",
         key('f'),
         Action::Finish
+    ),
+    one!(
+        "m",
+        "teach more from a start you pick (when asking stopped early)",
+        key('m'),
+        Action::More
     ),
     one!(
         "Tab",
@@ -262,6 +270,7 @@ impl App {
             Action::TestStarts => return self.toggle_test_starts(),
             Action::NextTest => return self.next_test_rollout(),
             Action::Finish => return self.finish(cmds),
+            Action::More if self.more.is_none() => return self.teach_more(cmds),
             _ => {}
         }
         let screen = self.screen();
@@ -271,6 +280,12 @@ impl App {
             }
         }
         match screen {
+            Screen::PickStart => match action {
+                Action::Move(d) => self.move_cursor(d),
+                Action::Confirm => self.pick_start(),
+                Action::Clear => self.cancel_more(),
+                _ => {}
+            },
             Screen::Drawing { .. } => self.drawing_action(action),
             Screen::Marking => self.marking_action(action),
             Screen::Training => match action {
