@@ -12,7 +12,7 @@
 //!   runs of it to the end, alone or many at once;
 //! - [`report`] draws figures and summaries; [`store`] saves and loads whole sessions;
 //! - [`tui`] is the teaching terminal UI and the map editor;
-//! - [`bench`] times the passes (a TUI frame among them).
+//! - [`bench`](mod@bench) times the passes (a TUI frame among them).
 //!
 //! A run of HI-IRL with the automated expert on a bundled map:
 //!

@@ -138,9 +138,11 @@ listing=$("$BIN" sessions --dir "$SAVES")
 grep -qF "c.ron" <<<"$listing" || fail "$C" "hiirl sessions does not list the save: $listing"
 R="$S-r"
 start "$R" --load "$SAVES/c.ron" --auto
-# Not the "Resumed" message: in watch mode the next round replaces it within a fraction of a
-# second. The header shows the round, which a fresh session would give as 0.
-wait_for_re "$R" "HI-IRL · round ([1-9]|10)/10" 30
+# The header shows the round it reached (it finished after round 0, the first training) and
+# the demonstration it had, where a fresh session would show 0 demonstration steps; a finished
+# session opens on its summary.
+wait_for_re "$R" "HI-IRL · round ([0-9]|10)/10 · demo steps 24" 30
+wait_for "$R" "Session summary" 30
 tmux send-keys -t "$R" C-c
 wait_for "$R" "HIIRL-EXIT=0" 30
 restored "$R"
@@ -187,8 +189,10 @@ REPLAYED="$SAVES/probe.ron"
     || { echo "FAIL: replay could not make $REPLAYED"; exit 1; }
 P="$S-p"
 start "$P" --load "$REPLAYED"
-wait_for "$P" "Resumed $REPLAYED at round 2" 30
-wait_for "$P" "Round 2 trained" 120
+# A fresh session would wait for a demonstration; this one trains on from round 2 at once (its
+# "Resumed" message is replaced within moments: rounds that add nothing keep the reward and take
+# no iterations).
+wait_for_re "$P" "Round ([2-9]|10) trained" 120
 tmux send-keys -t "$P" C-c
 wait_for "$P" "HIIRL-EXIT=0" 30
 restored "$P"

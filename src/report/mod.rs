@@ -288,7 +288,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
 }
 
 /// The demonstration budgets (multiples of the first demonstration's length) at which
-/// [`honest_table`] reports the test cost.
+/// `honest_table` reports the test cost.
 pub const BUDGETS: [f64; 3] = [2.0, 3.0, 5.0];
 
 /// The whole curve, per method (issue 22): demonstration steps to the *stable* oracle (from
