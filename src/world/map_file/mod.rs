@@ -46,6 +46,19 @@ use std::path::Path;
 /// [`limits::MAX_MAP_BYTES`], and a named pipe with no writer gives an error instead of a hang.
 /// Directories and devices are refused before anything is read. The same as
 /// [`MapSource::read`] then [`MapSource::world`], for a caller that needs no hash.
+///
+/// ```
+/// use hiirl::world::{map_file::load_world, paths};
+///
+/// let world = load_world("maps/grid12.ron".as_ref())?;
+/// let mdp = &world.mdp;
+/// let best = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("the goal is reachable");
+/// assert_eq!(best.actions.len(), 24); // grid12's optimal steps (hiirl info maps/grid12.ron)
+/// // A map that cannot be read is an error naming the file (a malformed one adds line:col).
+/// let err = hiirl::world::map_file::load_world("maps/no-such-map.ron".as_ref()).unwrap_err();
+/// assert!(err.to_string().contains("no-such-map.ron"));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn load_world(path: &Path) -> Result<World, MapError> {
     MapSource::read(path)?.world()
 }
