@@ -211,6 +211,26 @@ pub struct TrainerState {
     pub planner: WarmStart,
 }
 
+impl TrainerState {
+    /// The saved theta_f's checks that need no net: every value finite, and (when the net's FC1
+    /// width is known) one value per feature. Loading and `hiirl sessions` both ask this.
+    pub fn check_theta_f(&self, fc1_width: Option<usize>) -> Result<(), String> {
+        if let Some(w) = fc1_width.filter(|&w| w != self.theta_f.len()) {
+            return Err(format!(
+                "the saved theta_f has {} values, but the net's FC1 has {w}",
+                self.theta_f.len()
+            ));
+        }
+        match self.theta_f.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(format!(
+                "the saved theta_f's value {i} is {} (NaN and infinities are refused)",
+                self.theta_f[i]
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
 /// A reward net with its planner and IRLFF state, trained round by round.
 pub struct Trainer {
     net: Box<dyn RewardNet>,
@@ -271,19 +291,7 @@ impl Trainer {
 
     /// Restore a saved state (after loading the weights) and recompute the reward.
     pub fn restore_state(&mut self, state: TrainerState) -> Result<(), String> {
-        if state.theta_f.len() != self.net.fc1_width() {
-            return Err(format!(
-                "the saved theta_f has {} values, but the net's FC1 has {}",
-                state.theta_f.len(),
-                self.net.fc1_width()
-            ));
-        }
-        if let Some(i) = state.theta_f.iter().position(|x| !x.is_finite()) {
-            return Err(format!(
-                "the saved theta_f's value {i} is {} (NaN and infinities are refused)",
-                state.theta_f[i]
-            ));
-        }
+        state.check_theta_f(Some(self.net.fc1_width()))?;
         self.planner.set_warm_start(state.planner)?;
         self.theta_f = state.theta_f;
         self.refresh().map_err(|e| e.to_string())

@@ -502,20 +502,9 @@ fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
     if session.protocol.demos().is_empty() && !session.protocol.curve().is_empty() {
         return Err("it has trained rounds but no demonstrations to learn from".into());
     }
-    let theta_f = &session.trainer.theta_f;
-    if let Some(i) = theta_f.iter().position(|x| !x.is_finite()) {
-        return Err(format!(
-            "the saved theta_f's value {i} is {} (NaN and infinities are refused)",
-            theta_f[i]
-        ));
-    }
-    if session.train.net == NetKind::Tabular && theta_f.len() != world.mdp.n_states {
-        return Err(format!(
-            "the saved theta_f has {} values, but the tabular net has one per state ({})",
-            theta_f.len(),
-            world.mdp.n_states
-        ));
-    }
+    // The tabular net's FC1 is one feature per state; the others' width needs the net built.
+    let width = (session.train.net == NetKind::Tabular).then_some(world.mdp.n_states);
+    session.trainer.check_theta_f(width)?;
     if let Some(s) = (session.unconfirmed_stars.iter()).find(|&&s| s as usize >= world.mdp.n_states)
     {
         return Err(format!(

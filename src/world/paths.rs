@@ -106,22 +106,27 @@ impl Ord for Cost {
     }
 }
 
+/// Breadth-first step counts as costs: `f64::INFINITY` where a state was not reached.
+fn as_costs(steps: Vec<u32>) -> Vec<f64> {
+    steps
+        .into_iter()
+        .map(|d| {
+            if d == UNREACHED {
+                f64::INFINITY
+            } else {
+                f64::from(d)
+            }
+        })
+        .collect()
+}
+
 /// Dijkstra's least cost from every state *to* the nearest of `targets`, where an action costs
 /// the entry cost of the state it leads to; `f64::INFINITY` where none is reachable.
 ///
 /// On a unit-cost map this is the breadth-first distance (computed as such, which is cheaper).
 pub fn costs_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec<f64> {
     if mdp.unit_costs() {
-        return distances_to(mdp, preds, targets)
-            .into_iter()
-            .map(|d| {
-                if d == UNREACHED {
-                    f64::INFINITY
-                } else {
-                    f64::from(d)
-                }
-            })
-            .collect();
+        return as_costs(distances_to(mdp, preds, targets));
     }
     dijkstra_to(mdp, preds, targets)
 }
@@ -159,16 +164,7 @@ pub fn dijkstra_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec<
 /// leads to; breadth-first on a unit-cost map); `f64::INFINITY` where none is reachable.
 pub fn costs_from(mdp: &Mdp, from: StateId) -> Vec<f64> {
     if mdp.unit_costs() {
-        return distances_from(mdp, from)
-            .into_iter()
-            .map(|d| {
-                if d == UNREACHED {
-                    f64::INFINITY
-                } else {
-                    f64::from(d)
-                }
-            })
-            .collect();
+        return as_costs(distances_from(mdp, from));
     }
     let mut cost = vec![f64::INFINITY; mdp.n_states];
     let mut done = vec![false; mdp.n_states];
