@@ -914,12 +914,12 @@ fn resume_and_train_one_round(path: &Path) {
     first.extend(app.start());
     drive_until(&mut app, &worker, &rx, &save, first, before + 1);
     assert_eq!(app.protocol().curve().len(), before + 1);
+    // A round with nothing new keeps the reward (the default protocol) and says so.
+    let msg = &app.status().message;
     assert!(
-        app.status()
-            .message
-            .contains(&format!("Round {before} trained")),
-        "{}",
-        app.status().message
+        msg.contains(&format!("Round {before} trained"))
+            || msg.contains(&format!("Round {before} kept the reward")),
+        "{msg}"
     );
     worker.shutdown();
 }
@@ -1781,4 +1781,33 @@ fn teach_more_when_the_agent_stops_asking_too_early() {
     };
     assert!(job.demos.contains(&drawn));
     assert!(!job.steady);
+}
+
+/// A round with nothing new to learn from (the default protocol keeps the reward as it was)
+/// says so, where it said "trained (0 iterations)"; a round with a new demonstration still says
+/// how many iterations it ran.
+#[test]
+fn a_steady_round_says_it_kept_the_reward() {
+    let w = world("grid12");
+    let cfg = hiirl::teach::ProtocolConfig::for_world(&w);
+    assert!(cfg.protocol.steady_rounds(), "the default protocol keeps steady rounds");
+    let mut app = App::with_config(Arc::clone(&w), Method::HiIrl, cfg, 1, false);
+    let _ = app.update(Event::Resize(120, 45));
+    for e in [ch('e'), ch('e'), key(KeyCode::Enter)] {
+        let _ = app.update(e);
+    }
+    let _ = app.update(trained(&w, 0, expert_plan(&w)));
+    let first = app.status().message.clone();
+    assert!(first.starts_with("Round 0 trained (60 iterations)"), "{first}");
+    // Tab: the person has seen the tries, and the next round starts.
+    let _ = app.update(key(KeyCode::Tab));
+    assert_eq!(app.protocol().need(), Need::Train, "{first}");
+    assert!(app.protocol().steady_round(), "nothing new after an expert round");
+    let _ = app.update(trained(&w, 1, expert_plan(&w)));
+    let msg = &app.status().message;
+    assert!(
+        msg.starts_with("Round 1 kept the reward (nothing new to learn from): the test tasks take"),
+        "{msg}"
+    );
+    assert!(!msg.contains("iterations"), "{msg}");
 }

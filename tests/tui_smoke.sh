@@ -192,7 +192,7 @@ start "$P" --load "$REPLAYED"
 # A fresh session would wait for a demonstration; this one trains on from round 2 at once (its
 # "Resumed" message is replaced within moments: rounds that add nothing keep the reward and take
 # no iterations).
-wait_for_re "$P" "Round ([2-9]|10) trained" 120
+wait_for_re "$P" "Round ([2-9]|10) (trained|kept the reward)" 120
 tmux send-keys -t "$P" C-c
 wait_for "$P" "HIIRL-EXIT=0" 30
 restored "$P"

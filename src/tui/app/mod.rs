@@ -164,6 +164,8 @@ pub struct TrainView {
     pub nll_first: Option<f64>,
     /// Latest IRLFF lambda.
     pub lambda: Option<f64>,
+    /// The round had nothing new to learn from and kept the reward (no iterations).
+    pub steady: bool,
 }
 
 /// Teaching on after the agent stopped asking too early ([`Answer::ExtraDemo`]).
@@ -531,11 +533,12 @@ impl App {
         self.training.round = round;
         self.training.iter = 0;
         self.training.nll_first = None;
+        self.training.steady = self.protocol.steady_round();
         cmds.push(Effect::Train(Job {
             round,
             demos: self.protocol.demo_trajs(),
             failures,
-            steady: self.protocol.steady_round(),
+            steady: self.training.steady,
         }));
     }
 
@@ -584,9 +587,14 @@ impl App {
                         self.view.anim = 0;
                         let last = self.protocol.curve().last();
                         let mean = last.map_or(f64::NAN, |p| p.eval.mean_steps);
+                        let done = if self.training.steady {
+                            format!("Round {round} kept the reward (nothing new to learn from)")
+                        } else {
+                            format!("Round {round} trained ({iters_run} iterations)")
+                        };
                         self.status.message = if self.world.mdp.unit_costs() {
                             format!(
-                                "Round {round} trained ({iters_run} iterations): the test tasks take {mean:.1} steps (oracle {:.1}).",
+                                "{done}: the test tasks take {mean:.1} steps (oracle {:.1}).",
                                 self.oracle
                             )
                         } else {
@@ -594,7 +602,7 @@ impl App {
                             // least cost (steps would compare with nothing on screen).
                             let cost = last.map_or(f64::NAN, |p| p.eval.mean_cost);
                             format!(
-                                "Round {round} trained ({iters_run} iterations): the test tasks cost {cost:.1} on average (least {:.1}).",
+                                "{done}: the test tasks cost {cost:.1} on average (least {:.1}).",
                                 self.oracle_cost
                             )
                         };
