@@ -18,3 +18,4 @@ mod state_cnn;
 mod suggest;
 mod tui;
 mod tui_screens;
+mod tui_themes;

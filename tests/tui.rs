@@ -1790,7 +1790,10 @@ fn teach_more_when_the_agent_stops_asking_too_early() {
 fn a_steady_round_says_it_kept_the_reward() {
     let w = world("grid12");
     let cfg = hiirl::teach::ProtocolConfig::for_world(&w);
-    assert!(cfg.protocol.steady_rounds(), "the default protocol keeps steady rounds");
+    assert!(
+        cfg.protocol.steady_rounds(),
+        "the default protocol keeps steady rounds"
+    );
     let mut app = App::with_config(Arc::clone(&w), Method::HiIrl, cfg, 1, false);
     let _ = app.update(Event::Resize(120, 45));
     for e in [ch('e'), ch('e'), key(KeyCode::Enter)] {
@@ -1798,11 +1801,17 @@ fn a_steady_round_says_it_kept_the_reward() {
     }
     let _ = app.update(trained(&w, 0, expert_plan(&w)));
     let first = app.status().message.clone();
-    assert!(first.starts_with("Round 0 trained (60 iterations)"), "{first}");
+    assert!(
+        first.starts_with("Round 0 trained (60 iterations)"),
+        "{first}"
+    );
     // Tab: the person has seen the tries, and the next round starts.
     let _ = app.update(key(KeyCode::Tab));
     assert_eq!(app.protocol().need(), Need::Train, "{first}");
-    assert!(app.protocol().steady_round(), "nothing new after an expert round");
+    assert!(
+        app.protocol().steady_round(),
+        "nothing new after an expert round"
+    );
     let _ = app.update(trained(&w, 1, expert_plan(&w)));
     let msg = &app.status().message;
     assert!(

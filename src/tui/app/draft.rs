@@ -262,6 +262,9 @@ impl App {
                     .copied()
                     .collect();
                 self.status.message = match new.len() {
+                    0 if self.marking.suggested.is_empty() => {
+                        "The agent has no star to suggest on this demonstration: Space marks one, e the map's.".into()
+                    }
                     0 => "The suggested subgoals are all marked already; Enter confirms.".into(),
                     1 => "1 suggested subgoal marked; Space removes it, Enter confirms.".into(),
                     n => {

@@ -9,10 +9,9 @@ use super::model::{Ask, Check, Editor, Mode};
 use crate::tui::kit::dialog::{render_confirm as confirm_dialog, render_key_help, CONFIRM_KEYS};
 use crate::tui::kit::status::render_status as kit_status;
 use crate::tui::kit::theme::theme;
+use crate::tui::ui::pixels::{Canvas, Px};
 use crate::tui::ui::terrain::{cost_text, terrain_color};
-use crate::tui::ui::world::{
-    ASPHALT, CAR, CURSOR, GOAL as GOAL_COLOR, LINE, PAINT, PARKED, STAR, WALL as WALL_COLOR,
-};
+use crate::tui::ui::world::{GOAL as GOAL_COLOR, WALL as WALL_COLOR};
 use crate::world::grid::Terrain;
 use crate::world::map_file::{ParkingSpec, Place, TerrainSpec};
 use crate::world::Pose;
@@ -22,10 +21,15 @@ use ratatui::style::{Color, Modifier, Style, Stylize};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 
-/// Colour of test starts.
-const TEST: Color = Color::LightBlue;
-/// Colour of training starts.
-const TRAIN: Color = Color::Cyan;
+/// `c` on a colour terminal, the terminal's own colour under `NO_COLOR`.
+fn ink(c: Color) -> Color {
+    theme().color(c)
+}
+
+/// The theme's colour of a role (its foreground), for the marks drawn as one coloured glyph.
+fn role_ink(style: Style) -> Color {
+    style.fg.unwrap_or(Color::Reset)
+}
 
 /// A grid terrain class as the colour palette reads it.
 fn terrain_of(t: &TerrainSpec) -> Terrain {
@@ -147,28 +151,28 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
                 continue;
             };
             let (sym, style) = match doc.cell(r, c) {
-                Some(WALL) => ("█", Style::new().fg(WALL_COLOR)),
+                Some(WALL) => ("█", Style::new().fg(ink(WALL_COLOR))),
                 Some(FREE) | Some(START) => (" ", Style::new()),
-                Some(GOAL) => (" ", Style::new().bg(GOAL_COLOR)),
+                Some(GOAL) => (" ", Style::new().bg(ink(GOAL_COLOR))),
                 Some(x) => match palette.iter().find(|(c, _)| *c == x) {
-                    Some(&(_, bg)) => (" ", Style::new().bg(bg).fg(Color::Gray)),
+                    Some(&(_, bg)) => (" ", Style::new().bg(bg).fg(ink(Color::Gray))),
                     // A character the legend does not know: shown, and the check names it.
-                    None => ("?", Style::new().fg(Color::LightRed)),
+                    None => ("?", theme().error),
                 },
-                None => ("·", Style::new().fg(Color::DarkGray)),
+                None => ("·", Style::new().fg(ink(Color::DarkGray))),
             };
             fill(buf, at, (cw, ch), sym, style);
             let mut marks: Vec<(String, Color)> = Vec::new();
             match doc.cell(r, c) {
-                Some(START) => marks.push(("S".into(), Color::White)),
-                Some(GOAL) => marks.push(("G".into(), Color::Black)),
+                Some(START) => marks.push(("S".into(), ink(Color::White))),
+                Some(GOAL) => marks.push(("G".into(), ink(Color::Black))),
                 _ => {}
             }
             let place = Place::Cell(r as u32, c as u32);
             for (list, sym, color) in [
-                (PlaceList::Subgoals, "★", STAR),
-                (PlaceList::TestStarts, "◆", TEST),
-                (PlaceList::TrainStarts, "●", TRAIN),
+                (PlaceList::Subgoals, "★", role_ink(theme().star)),
+                (PlaceList::TestStarts, "◆", role_ink(theme().test_run)),
+                (PlaceList::TrainStarts, "●", role_ink(theme().train_start)),
             ] {
                 if doc.list(list).contains(&place) {
                     marks.push((sym.into(), color));
@@ -194,7 +198,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         for dy in 0..ch {
             for dx in 0..cw {
                 if let Some(cell) = buf.cell_mut((x + dx, y + dy)) {
-                    cell.set_bg(CURSOR);
+                    cell.set_style(theme().cursor);
                 }
             }
         }
@@ -202,7 +206,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         if let Some(cell) = buf.cell_mut((x + cw - 1, y)) {
             if cell.symbol() == " " {
                 cell.set_symbol("◂");
-                cell.set_fg(Color::White);
+                cell.set_fg(ink(Color::White));
             }
         }
     }
@@ -222,56 +226,12 @@ fn render_parking(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         usize::from(geom.inner.width),
         2 * usize::from(geom.inner.height),
     );
-    let mut px = vec![ASPHALT; w * h];
-    let rows: Vec<&[u8]> = spec.raster.iter().map(|r| r.as_bytes()).collect();
-    for by in 0..h {
-        for bx in 0..w {
-            let mut best = 0u8;
-            for row in rows.iter().skip(by * scale).take(scale) {
-                for &b in row.iter().skip(bx * scale).take(scale) {
-                    best = best.max(match b {
-                        b'#' => 3,
-                        b'C' => 2,
-                        b'y' => 1,
-                        _ => 0,
-                    });
-                }
-            }
-            px[by * w + bx] = match best {
-                3 => LINE,
-                2 => PARKED,
-                1 => PAINT,
-                _ => ASPHALT,
-            };
-        }
-    }
+    let mut cv = Canvas::lot(w, h, scale, &spec.raster);
+    cv.rect(car_rect(spec, spec.target), Px::Goal, true);
+    cv.rect(car_rect(spec, spec.start), Px::Start, true);
+    cv.rect(car_rect(spec, ed.cursor_pose()), Px::Car, true);
+    cv.draw(geom.inner, buf);
     let s = scale as i32;
-    let mut outline = |(x0, y0, x1, y1): (i32, i32, i32, i32), color: Color| {
-        let (a, b, e, f) = (x0.max(0) / s, y0.max(0) / s, x1.max(0) / s, y1.max(0) / s);
-        for y in b..=f {
-            for x in a..=e {
-                if x == a || x == e || y == b || y == f {
-                    if let Some(p) = px.get_mut(y as usize * w + x as usize) {
-                        if (x as usize) < w {
-                            *p = color;
-                        }
-                    }
-                }
-            }
-        }
-    };
-    outline(car_rect(spec, spec.target), GOAL_COLOR);
-    outline(car_rect(spec, spec.start), Color::White);
-    outline(car_rect(spec, ed.cursor_pose()), CAR);
-    for cy in 0..usize::from(geom.inner.height) {
-        for cx in 0..w {
-            if let Some(cell) = buf.cell_mut((geom.inner.x + cx as u16, geom.inner.y + cy as u16)) {
-                cell.set_symbol("▀");
-                cell.set_fg(px[2 * cy * w + cx]);
-                cell.set_bg(px[(2 * cy + 1) * w + cx]);
-            }
-        }
-    }
     let centre = |p: Pose| {
         let (x0, y0, x1, y1) = car_rect(spec, p);
         let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
@@ -288,9 +248,9 @@ fn render_parking(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
     let arrow = |h: u8| ["→", "↓", "←", "↑"][usize::from(h % 4)];
     let doc = ed.doc();
     for (list, color) in [
-        (PlaceList::TrainStarts, TRAIN),
-        (PlaceList::TestStarts, TEST),
-        (PlaceList::Subgoals, STAR),
+        (PlaceList::TrainStarts, role_ink(theme().train_start)),
+        (PlaceList::TestStarts, role_ink(theme().test_run)),
+        (PlaceList::Subgoals, role_ink(theme().star)),
     ] {
         for place in doc.list(list) {
             if let Place::Pose(p) = *place {
@@ -301,7 +261,13 @@ fn render_parking(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         }
     }
     if let Some((x, y)) = centre(ed.cursor_pose()) {
-        mark(buf, x, y, arrow(ed.cursor_pose().heading), Color::White);
+        mark(
+            buf,
+            x,
+            y,
+            arrow(ed.cursor_pose().heading),
+            ink(Color::White),
+        );
     }
 }
 
@@ -338,7 +304,7 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
             let chosen = usize::from(ed.brush()) == i;
             let swatch = match bg {
                 Some(bg) => Style::new().bg(bg),
-                None if i == 0 => Style::new().fg(WALL_COLOR),
+                None if i == 0 => Style::new().fg(ink(WALL_COLOR)),
                 None => Style::new(),
             };
             let pick = if chosen { "▸" } else { " " };
@@ -353,15 +319,15 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
     lines.push(Line::from(vec![
         Span::styled("S", Style::new().bold()),
         Span::raw(" start  "),
-        Span::styled("G", Style::new().bold().fg(GOAL_COLOR)),
+        Span::styled("G", Style::new().bold().fg(ink(GOAL_COLOR))),
         Span::raw(" goal  "),
-        Span::styled("★", Style::new().fg(STAR)),
+        Span::styled("★", theme().star),
         Span::raw(format!(" stars {}", doc.subgoals.len())),
     ]));
     lines.push(Line::from(vec![
-        Span::styled("◆", Style::new().fg(TEST)),
+        Span::styled("◆", theme().test_run),
         Span::raw(format!(" test starts {}  ", doc.test_starts.len())),
-        Span::styled("●", Style::new().fg(TRAIN)),
+        Span::styled("●", theme().train_start),
         Span::raw(format!(" training {}", doc.train_starts.len())),
     ]));
     let cursor = match &doc.world {
@@ -379,14 +345,14 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
     match ed.check() {
         Check::Loads { states, .. } => lines.push(Line::styled(
             format!("✓ The map loads: {states} states."),
-            Style::new().fg(Color::LightGreen),
+            theme().ok,
         )),
         Check::Refused(why) => {
             lines.push(Line::styled(
                 "✗ The map would not load:",
-                Style::new().fg(Color::LightRed).bold(),
+                theme().error.bold(),
             ));
-            lines.push(Line::styled(why.clone(), Style::new().fg(Color::LightRed)));
+            lines.push(Line::styled(why.clone(), theme().error));
         }
     }
     Paragraph::new(lines)

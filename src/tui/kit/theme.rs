@@ -46,6 +46,10 @@ pub struct Theme {
     pub curve: Style,
     /// The parking car's trail (the path being driven): not the centre line's yellow.
     pub trail: Style,
+    /// A training start (the editor).
+    pub train_start: Style,
+    /// A check that passed (the editor's "the map loads", a passed try).
+    pub ok: Style,
 }
 
 impl Theme {
@@ -73,6 +77,8 @@ impl Theme {
             gauge: Style::new().fg(Color::Cyan).bg(Color::DarkGray),
             curve: Style::new().fg(Color::LightCyan).add_modifier(bold),
             trail: Style::new().fg(Color::Indexed(213)),
+            train_start: Style::new().fg(Color::Cyan),
+            ok: Style::new().fg(Color::LightGreen),
         }
     }
 
@@ -98,6 +104,8 @@ impl Theme {
             gauge: Style::new().fg(Color::Blue).bg(Color::Gray),
             curve: Style::new().fg(Color::Blue).add_modifier(bold),
             trail: Style::new().fg(Color::Indexed(127)),
+            train_start: Style::new().fg(Color::Indexed(30)),
+            ok: Style::new().fg(Color::Green),
         }
     }
 
@@ -124,6 +132,8 @@ impl Theme {
             gauge: plain,
             curve: plain.add_modifier(bold),
             trail: plain.add_modifier(bold),
+            train_start: plain,
+            ok: plain,
         }
     }
 

@@ -78,7 +78,7 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                 "The agent needs help",
                 vec![
                     Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
-                        .fg(Color::LightRed),
+                        .style(theme().failed),
                     Line::from(match req.struggle(app.world()) {
                         Struggle::Stuck { at, steps } => format!(
                             "It got stuck at {} after {steps} steps (red path).",
@@ -137,14 +137,14 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                 "The agent is learning from your demonstrations."
             })];
             if let Some(why) = app.more_offered() {
-                lines.push(Line::from(why).fg(Color::LightRed));
+                lines.push(Line::from(why).style(theme().error));
             } else if app.finish_offered() {
                 lines.push(
                     Line::from(format!(
                         "The last round asked for nothing: f finishes now (or training goes on to round {}).",
                         app.protocol().config().rounds
                     ))
-                    .fg(Color::LightGreen),
+                    .style(theme().ok),
                 );
             }
             ("Learning", lines)
@@ -243,9 +243,9 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
         )));
     }
     if let Some(e) = app.status().error.as_deref() {
-        lines.push(Line::from(format!("error: {e}")).fg(Color::LightRed));
+        lines.push(Line::from(format!("error: {e}")).style(theme().error));
     } else if t.running {
-        lines.push(Line::from("training… (c stops the round early)").fg(Color::Yellow));
+        lines.push(Line::from("training… (c stops the round early)").style(theme().message));
     }
     let attempts = p.last_attempts();
     if !attempts.is_empty() {
@@ -272,9 +272,9 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
                 None => "goal".into(),
             };
             let mark = if *ok {
-                Span::styled("✓", Style::new().fg(Color::LightGreen))
+                Span::styled("✓", theme().ok)
             } else {
-                Span::styled("✗", Style::new().fg(Color::LightRed))
+                Span::styled("✗", theme().failed)
             };
             let what = if *ok {
                 format!(

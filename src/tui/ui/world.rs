@@ -4,11 +4,12 @@
 
 use super::geometry::{ViewGeom, ViewKind};
 use super::heatmap::{heat_color, Normaliser};
+use super::pixels::{Canvas, Px};
 use super::terrain::terrain_color;
 use crate::irl::rollout::rollout_greedy;
 use crate::teach::eval::eval_cap;
 use crate::tui::app::{App, Screen};
-use crate::tui::kit::theme::theme;
+use crate::tui::kit::theme::{theme, Theme};
 use crate::world::grid::GridLayout;
 use crate::world::{Geometry, ParkingLayout, Pose, StateId, Trajectory};
 use ratatui::buffer::Buffer;
@@ -50,6 +51,12 @@ pub const CAR: Color = Color::Magenta;
 pub const TEST_START: Color = Color::DarkGray;
 /// The test rollout on show.
 pub const TEST_RUN: Color = Color::LightBlue;
+
+/// `c` on a colour terminal, the terminal's own colour under `NO_COLOR` (the marks keep their
+/// glyphs).
+fn ink(c: Color) -> Color {
+    theme().color(c)
+}
 
 /// The theme's style for a path drawn in role colour `c` (the constants above name the roles;
 /// the theme picks how each looks on this terminal).
@@ -179,15 +186,24 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     } else {
         format!(" {} ", world.name)
     };
-    let mut block = Block::bordered().title(Line::from(title));
-    if let Some(legend) = terrain_legend(app) {
+    let terrain = terrain_legend(app);
+    let width = usize::from(geom.panes.world.width);
+    let below = terrain.as_ref().map_or(0, Line::width);
+    let mut block = Block::bordered();
+    if let Some(legend) = terrain {
         block = block.title_bottom(legend);
     }
-    if let Some(legend) = path_legend(app) {
-        let room = usize::from(geom.panes.world.width).saturating_sub(title_w(app) + 4);
-        if legend.width() <= room {
-            block = block.title(legend);
+    // The paths' legend beside the title; in the bottom border when the title leaves no room
+    // (a narrow world pane); else in the title's place (the title bar names the map too).
+    match path_legend(app) {
+        Some(legend) if legend.width() + title.chars().count() + 4 <= width => {
+            block = block.title(Line::from(title)).title(legend);
         }
+        Some(legend) if legend.width() + below + 4 <= width => {
+            block = block.title(Line::from(title)).title_bottom(legend);
+        }
+        Some(legend) if legend.width() + 2 <= width => block = block.title(legend),
+        _ => block = block.title(Line::from(title)),
     }
     block.render(geom.panes.world, buf);
     match (&world.layout, geom.kind) {
@@ -197,11 +213,6 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
         }
         _ => {}
     }
-}
-
-/// Columns of the world view's title.
-fn title_w(app: &App) -> usize {
-    app.world().name.chars().count() + 9
 }
 
 /// The legend of a terrain map: a swatch, the name and the entry cost of each class (the
@@ -289,8 +300,8 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         for c in 0..g.cols {
             let cell = g.state_at_cell(r, c);
             let style = match cell {
-                None => Style::new().fg(WALL).bg(Color::Reset),
-                Some(s) if mdp.is_goal(s) => Style::new().bg(GOAL).fg(Color::Black),
+                None => Style::new().fg(ink(WALL)).bg(Color::Reset),
+                Some(s) if mdp.is_goal(s) => Style::new().bg(ink(GOAL)).fg(ink(Color::Black)),
                 Some(s) => match &heat {
                     Some((rw, n)) => Style::new().bg(heat_color(
                         n.at(rw.get(s as usize).copied().unwrap_or(0.0)),
@@ -312,7 +323,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                 let (r, c) = g.cell_of(s);
                 let (x, y) = geom.screen_of_cell(r as usize, c as usize);
                 let arrow = ["·", "↑", "↓", "←", "→"][plan.greedy_action(s)];
-                put2(buf, x, y, [arrow, " "], Style::new().fg(Color::White));
+                put2(buf, x, y, [arrow, " "], Style::new().fg(ink(Color::White)));
             }
         }
     }
@@ -320,7 +331,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         for &s in &world.test_starts {
             let (r, c) = g.cell_of(s);
             let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-            put1(buf, x, y, "○", Style::new().fg(TEST_START));
+            put1(buf, x, y, "○", theme().test_start);
         }
     }
     let paths = paths_of(app);
@@ -363,7 +374,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             buf,
             geom.cell_rect(r as usize, c as usize),
             " ",
-            Style::new().bg(STAR),
+            Style::new().bg(ink(STAR)),
         );
         put2(
             buf,
@@ -371,15 +382,17 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             y,
             ["★", &n],
             Style::new()
-                .fg(Color::White)
-                .bg(STAR)
+                .fg(ink(Color::White))
+                .bg(ink(STAR))
                 .add_modifier(Modifier::BOLD),
         );
     }
-    let bold = Style::new().fg(Color::Black).add_modifier(Modifier::BOLD);
+    let bold = Style::new()
+        .fg(ink(Color::Black))
+        .add_modifier(Modifier::BOLD);
     let (r, c) = g.cell_of(mdp.start);
     let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-    put2(buf, x, y, ["S", " "], bold.fg(Color::White));
+    put2(buf, x, y, ["S", " "], bold.fg(ink(Color::White)));
     for &goal in &mdp.goals {
         let (r, c) = g.cell_of(goal);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
@@ -392,7 +405,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     if let Some((s, color)) = head {
         let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        let style = Style::new().fg(color).add_modifier(Modifier::BOLD);
+        let style = role(color).add_modifier(Modifier::BOLD);
         if s == mdp.start {
             // Beside the S, not over it: the start stays visible before the first step.
             put1(buf, x + 1, y, "@", style);
@@ -425,43 +438,6 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     }
 }
 
-/// An RGBA-free pixel canvas at half-block resolution: `w` columns by `h` half rows.
-struct Canvas {
-    w: usize,
-    h: usize,
-    scale: usize,
-    px: Vec<Color>,
-}
-
-impl Canvas {
-    fn set(&mut self, x: usize, y: usize, c: Color) {
-        if x < self.w && y < self.h {
-            self.px[y * self.w + x] = c;
-        }
-    }
-
-    /// Colour the sub-pixel holding raster pixel `(px, py)`.
-    fn dot(&mut self, px: f32, py: f32, c: Color) {
-        if px >= 0.0 && py >= 0.0 {
-            let s = self.scale as f32;
-            self.set((px / s) as usize, (py / s) as usize, c);
-        }
-    }
-
-    /// Colour the sub-pixels covering the raster rectangle `[x0, x1] x [y0, y1]`.
-    fn rect(&mut self, x0: i32, y0: i32, x1: i32, y1: i32, c: Color, outline: bool) {
-        let s = self.scale as i32;
-        let (a, b, e, f) = (x0.max(0) / s, y0.max(0) / s, x1.max(0) / s, y1.max(0) / s);
-        for y in b..=f {
-            for x in a..=e {
-                if !outline || x == a || x == e || y == b || y == f {
-                    self.set(x as usize, y as usize, c);
-                }
-            }
-        }
-    }
-}
-
 fn car_rect(p: &ParkingLayout, pose: Pose) -> (i32, i32, i32, i32) {
     let (dx, dy) = p.extent(pose.heading);
     (pose.x, pose.y, pose.x + dx - 1, pose.y + dy - 1)
@@ -474,39 +450,8 @@ fn heading_arrow(h: u8) -> &'static str {
 fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, buf: &mut Buffer) {
     let world = app.world();
     let (w, h) = (geom.inner.width as usize, geom.inner.height as usize * 2);
-    let mut cv = Canvas {
-        w,
-        h,
-        scale,
-        px: vec![ASPHALT; w * h],
-    };
-    let mut plain = vec![true; w * h];
-    // The raster, block by block: a line wins over a car, a car over paint.
-    for by in 0..h {
-        for bx in 0..w {
-            let mut best = 0u8;
-            for y in by * scale..((by + 1) * scale).min(p.height) {
-                let row = &p.raster[y * p.width..(y + 1) * p.width];
-                for &b in &row[(bx * scale).min(p.width)..((bx + 1) * scale).min(p.width)] {
-                    let rank = match b {
-                        b'#' => 3,
-                        b'C' => 2,
-                        b'y' => 1,
-                        _ => 0,
-                    };
-                    best = best.max(rank);
-                }
-            }
-            let c = match best {
-                3 => LINE,
-                2 => PARKED,
-                1 => PAINT,
-                _ => continue,
-            };
-            plain[by * w + bx] = false;
-            cv.px[by * w + bx] = c;
-        }
-    }
+    let rows: Vec<&[u8]> = p.raster.chunks(p.width.max(1)).collect();
+    let mut cv = Canvas::lot(w, h, scale, &rows);
     if let Some(reward) = app
         .learned()
         .reward
@@ -525,14 +470,13 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
             }
         }
         let tc = app.view().truecolor;
-        for (i, &v) in best.iter().enumerate() {
-            if v.is_finite() && plain[i] {
-                cv.px[i] = heat_color(n.at(v), tc);
+        for (px, &v) in cv.pixels_mut().iter_mut().zip(&best) {
+            if v.is_finite() && *px == Px::Asphalt {
+                *px = Px::Heat(heat_color(n.at(v), tc));
             }
         }
     }
-    let (x0, y0, x1, y1) = car_rect(p, p.target);
-    cv.rect(x0, y0, x1, y1, GOAL, true);
+    cv.rect(car_rect(p, p.target), Px::Goal, true);
     let all = paths_of(app);
     let agent = all.agent;
     let mut paths = all.list;
@@ -548,14 +492,22 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     if let Some(run) = test_run(app) {
         paths.push((run, TEST_RUN));
     }
-    // The trail being driven in its own colour: the paint's yellow is the centre line's.
-    let trail = theme().trail.fg.unwrap_or(Color::White);
+    // The trail being driven in its own colour: the paint's yellow is the centre line's. The
+    // lot keeps its dark asphalt on any terminal, so its marks take the dark theme's inks.
+    let trail = Theme::dark().trail.fg.unwrap_or(Color::White);
     for (states, color) in paths {
-        let color = if color == DRAFT { trail } else { color };
+        let dot = match color {
+            DRAFT => Px::Path(trail, "+"),
+            DEMO => Px::Path(color, "•"),
+            FAILED => Px::Path(color, "×"),
+            REACHED => Px::Path(color, "·"),
+            TEST_RUN => Px::Path(color, "◦"),
+            _ => Px::Path(color, "∘"),
+        };
         for &s in states {
             if let Some(pose) = p.pose_of(s) {
                 let (cx, cy) = p.center(pose);
-                cv.dot(cx, cy, color);
+                cv.dot(cx, cy, dot);
             }
         }
     }
@@ -563,8 +515,7 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
     // is drawn over it).
     for &s in stars_of(app) {
         if let Some(pose) = p.pose_of(s) {
-            let (x0, y0, x1, y1) = car_rect(p, pose);
-            cv.rect(x0, y0, x1, y1, STAR_CAR, true);
+            cv.rect(car_rect(p, pose), Px::Star, true);
         }
     }
     let car = match app.screen() {
@@ -572,25 +523,15 @@ fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, b
         _ => app.draft().map(|d| d.traj.last()).or(agent),
     };
     if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
-        let (x0, y0, x1, y1) = car_rect(p, pose);
-        cv.rect(x0, y0, x1, y1, CAR, false);
+        cv.rect(car_rect(p, pose), Px::Car, false);
     }
-    // Half blocks: the upper sub-pixel is the foreground of '▀', the lower its background.
-    for cy in 0..geom.inner.height as usize {
-        for cx in 0..w {
-            if let Some(cell) = buf.cell_mut((geom.inner.x + cx as u16, geom.inner.y + cy as u16)) {
-                cell.set_symbol("▀");
-                cell.set_fg(cv.px[2 * cy * w + cx]);
-                cell.set_bg(cv.px[(2 * cy + 1) * w + cx]);
-            }
-        }
-    }
+    cv.draw(geom.inner, buf);
     let mut arrow = |pose: Pose, color: Color| {
         let (cx, cy) = p.center(pose);
         if let Some((x, y, _)) = geom.screen_of_pixel(cx, cy) {
             if let Some(cell) = buf.cell_mut((x, y)) {
                 cell.set_symbol(heading_arrow(pose.heading));
-                cell.set_fg(color);
+                cell.set_fg(theme().color(color));
                 cell.modifier.insert(Modifier::BOLD);
             }
         }
