@@ -164,7 +164,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
             fill(buf, at, (cw, ch), sym, style);
             let mut marks: Vec<(String, Color)> = Vec::new();
             match doc.cell(r, c) {
-                Some(START) => marks.push(("S".into(), ink(Color::White))),
+                Some(START) => marks.push(("S".into(), role_ink(theme().label))),
                 Some(GOAL) => marks.push(("G".into(), ink(Color::Black))),
                 _ => {}
             }

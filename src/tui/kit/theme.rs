@@ -50,6 +50,8 @@ pub struct Theme {
     pub train_start: Style,
     /// A check that passed (the editor's "the map loads", a passed try).
     pub ok: Style,
+    /// A label drawn on the terminal's own background (S, the agent, policy arrows).
+    pub label: Style,
 }
 
 impl Theme {
@@ -79,6 +81,7 @@ impl Theme {
             trail: Style::new().fg(Color::Indexed(213)),
             train_start: Style::new().fg(Color::Cyan),
             ok: Style::new().fg(Color::LightGreen),
+            label: Style::new().fg(Color::White),
         }
     }
 
@@ -96,7 +99,7 @@ impl Theme {
             draft: Style::new().fg(Color::Indexed(130)),
             failed: Style::new().fg(Color::Red),
             reached: Style::new().fg(Color::Green),
-            test_start: Style::new().fg(Color::Gray),
+            test_start: Style::new().fg(Color::DarkGray),
             test_run: Style::new().fg(Color::Blue),
             key: Style::new().fg(Color::Blue).add_modifier(bold),
             message: Style::new().fg(Color::Indexed(130)),
@@ -106,6 +109,7 @@ impl Theme {
             trail: Style::new().fg(Color::Indexed(127)),
             train_start: Style::new().fg(Color::Indexed(30)),
             ok: Style::new().fg(Color::Green),
+            label: Style::new().fg(Color::Black),
         }
     }
 
@@ -134,6 +138,7 @@ impl Theme {
             trail: plain.add_modifier(bold),
             train_start: plain,
             ok: plain,
+            label: plain,
         }
     }
 

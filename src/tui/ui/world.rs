@@ -69,6 +69,7 @@ fn role(c: Color) -> Style {
         REACHED => t.reached,
         TEST_RUN => t.test_run,
         TEST_START => t.test_start,
+        Color::White => t.label,
         other => Style::new().fg(t.color(other)),
     }
 }
@@ -323,7 +324,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                 let (r, c) = g.cell_of(s);
                 let (x, y) = geom.screen_of_cell(r as usize, c as usize);
                 let arrow = ["·", "↑", "↓", "←", "→"][plan.greedy_action(s)];
-                put2(buf, x, y, [arrow, " "], Style::new().fg(ink(Color::White)));
+                put2(buf, x, y, [arrow, " "], theme().label);
             }
         }
     }
@@ -392,7 +393,7 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .add_modifier(Modifier::BOLD);
     let (r, c) = g.cell_of(mdp.start);
     let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-    put2(buf, x, y, ["S", " "], bold.fg(ink(Color::White)));
+    put2(buf, x, y, ["S", " "], theme().label.add_modifier(Modifier::BOLD));
     for &goal in &mdp.goals {
         let (r, c) = g.cell_of(goal);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
