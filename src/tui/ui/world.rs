@@ -393,7 +393,13 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .add_modifier(Modifier::BOLD);
     let (r, c) = g.cell_of(mdp.start);
     let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-    put2(buf, x, y, ["S", " "], theme().label.add_modifier(Modifier::BOLD));
+    put2(
+        buf,
+        x,
+        y,
+        ["S", " "],
+        theme().label.add_modifier(Modifier::BOLD),
+    );
     for &goal in &mdp.goals {
         let (r, c) = g.cell_of(goal);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
