@@ -1,0 +1,197 @@
+//! A round after training (Steps 2 and 3 of Algorithm 1): the test evaluation, the agent's
+//! attempts at each subtask from this round's starts, how each is judged, and the requests a
+//! struggle becomes.
+
+use super::{Attempt, AttemptStarts, CurvePoint, Method, Phase, Protocol, Request};
+use crate::irl::rollout::rollout_until;
+use crate::irl::SoftPlan;
+use crate::teach::eval::evaluate;
+use crate::world::limits::MAX_STEP_THR;
+use crate::world::{paths, StateId, Target, Trajectory, World};
+
+impl Protocol {
+    /// Evaluate, record the curve point, then run this round's attempts (Step 2) and queue the
+    /// partial demonstrations they call for (Step 3), or finish.
+    pub(super) fn after_training(&mut self, world: &World, plan: &SoftPlan) {
+        self.curve.push(CurvePoint {
+            round: self.round,
+            demo_steps: self.demo_steps(),
+            eval: evaluate(world, plan),
+        });
+        if self.round >= self.cfg.rounds {
+            self.phase = Phase::Done;
+            return;
+        }
+        self.round += 1;
+        if self.method == Method::MaxEnt {
+            self.next_from = self.random_train_start(world);
+            self.phase = Phase::MaxEntDemo;
+            return;
+        }
+        self.last_attempts.clear();
+        self.last_targets.clear();
+        let starts: Vec<StateId> = match self.cfg.attempt_starts {
+            AttemptStarts::Draw => (0..self.cfg.attempts.max(1))
+                .map(|_| self.random_train_start(world))
+                .collect(),
+            AttemptStarts::All => world.train_starts.clone(),
+        };
+        for start in starts {
+            self.attempt(world, plan, start);
+        }
+        if self.pending.is_empty() && self.cfg.stop_when_solved {
+            self.phase = Phase::Done;
+        } else if self.pending.is_empty() {
+            // Nothing to demonstrate this round: train again (the policy is unchanged, so the
+            // next round draws a new start).
+            self.phase = Phase::Train;
+        } else {
+            self.phase = Phase::Requests;
+        }
+    }
+
+    /// Step 2 from `start`: try each subtask in turn; a struggle becomes a failure and a request.
+    /// Under [`ProtocolVariant::Paper`] the chain is every star, in order, and every subtask is
+    /// judged (Algorithm 1 as written); the other variants fit the chain to the start
+    /// ([`Protocol::route_chain`]) and/or judge the whole task first.
+    fn attempt(&mut self, world: &World, plan: &SoftPlan, start: StateId) {
+        let mdp = &world.mdp;
+        let variant = self.cfg.protocol;
+        let whole_first = variant.whole_task_first();
+        let mut whole_failure = None;
+        if whole_first {
+            match self.judge(world, plan, start, None) {
+                Some((run, true)) => {
+                    self.record(run, true, None);
+                    return;
+                }
+                Some((run, false)) => whole_failure = Some(run),
+                None => return,
+            }
+        }
+        let mut chain: Vec<Option<StateId>> = if variant.per_start_chains() {
+            self.route_chain(world, start)
+        } else {
+            self.subgoals
+                .iter()
+                .filter(|&&g| !Target::State(g).reached(mdp, start))
+                .map(|&g| Some(g))
+                .collect()
+        };
+        chain.push(None);
+        let mut from = start;
+        for target in chain {
+            let Some((run, ok)) = self.judge(world, plan, from, target) else {
+                continue;
+            };
+            let end = run.last();
+            self.record(run.clone(), ok, target);
+            if !ok {
+                self.failures.push(run.clone());
+                self.pending.push_back(Request {
+                    from,
+                    to: target,
+                    attempt: run,
+                    round: self.round,
+                });
+                // The whole task is split at its first failed subtask only.
+                if self.method == Method::Wos || whole_first {
+                    return;
+                }
+            }
+            // The next subtask starts where this one ended when it was reached (a state of the
+            // subgoal's region, the subgoal itself on exact maps), at the subgoal otherwise.
+            match target {
+                Some(_) if ok => from = end,
+                Some(g) => from = g,
+                None => break,
+            }
+        }
+        // Every subtask passed on its own, but the whole task did not fit its budget: a full
+        // demonstration from the start.
+        if let Some(run) = whole_failure {
+            self.record(run.clone(), false, None);
+            self.failures.push(run.clone());
+            self.pending.push_back(Request {
+                from: start,
+                to: None,
+                attempt: run,
+                round: self.round,
+            });
+        }
+    }
+
+    /// Keep an attempt for display, with its target unless the variant is `paper`.
+    fn record(&mut self, run: Trajectory, ok: bool, target: Option<StateId>) {
+        self.last_attempts.push(Attempt { traj: run, ok });
+        if !self.cfg.protocol.is_paper() {
+            self.last_targets.push(target);
+        }
+    }
+
+    /// The agent's greedy attempt from `from` to `target` (`None`: a goal) and whether it
+    /// succeeded: reached within `step_min + step_thr` steps and, on a map with terrain costs,
+    /// within `cost_thr` of the least cost. `None` when no path exists.
+    fn judge(
+        &self,
+        world: &World,
+        plan: &SoftPlan,
+        from: StateId,
+        target: Option<StateId>,
+    ) -> Option<(Trajectory, bool)> {
+        let mdp = &world.mdp;
+        let targets = Target::from(target).states(mdp);
+        // The expert's path: its steps are the budget's base (`step_min` on a unit-cost
+        // map), its cost the optimal cost.
+        let expert = paths::shortest_path(mdp, from, &targets)?;
+        let step_min = u32::try_from(expert.len()).unwrap_or(u32::MAX);
+        // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
+        // a short cap nor allow billions of steps.
+        let cap = step_min.saturating_add(self.cfg.step_thr.min(MAX_STEP_THR)) as usize;
+        let reached = |s: StateId| targets.contains(&s);
+        let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
+        let too_costly = !mdp.unit_costs()
+            && mdp.path_cost(&run.states) > mdp.path_cost(&expert.states) + self.cfg.cost_thr;
+        let ok = reached(run.last()) && !too_costly;
+        Some((run, ok))
+    }
+
+    /// The stars on a near-optimal route from `start` to the goal, in the route's order: those
+    /// whose region holds a state through which the least cost to the goal is within the slack
+    /// of the best (`cost_thr` on a map with terrain costs, `step_thr` steps on a unit-cost map),
+    /// ordered by the least cost from `start` to such a state. The referee uses the map's true
+    /// costs, as it does to judge a struggle.
+    fn route_chain(&self, world: &World, start: StateId) -> Vec<Option<StateId>> {
+        let mdp = &world.mdp;
+        let preds = paths::Predecessors::new(mdp);
+        let to_goal = paths::costs_to(mdp, &preds, &Target::from(None).states(mdp));
+        let best = to_goal[start as usize];
+        if !best.is_finite() {
+            return Vec::new();
+        }
+        let slack = if mdp.unit_costs() {
+            f64::from(self.cfg.step_thr.min(MAX_STEP_THR))
+        } else {
+            self.cfg.cost_thr
+        };
+        let from_start = paths::costs_from(mdp, start);
+        let mut on_route: Vec<(f64, StateId)> = self
+            .subgoals
+            .iter()
+            .filter(|&&g| !Target::State(g).reached(mdp, start))
+            .filter_map(|&g| {
+                Target::State(g)
+                    .states(mdp)
+                    .into_iter()
+                    .filter(|&r| {
+                        from_start[r as usize] + to_goal[r as usize] <= best + slack + 1e-9
+                    })
+                    .map(|r| from_start[r as usize])
+                    .min_by(f64::total_cmp)
+                    .map(|at| (at, g))
+            })
+            .collect();
+        on_route.sort_by(|a, b| a.0.total_cmp(&b.0));
+        on_route.into_iter().map(|(_, g)| Some(g)).collect()
+    }
+}
