@@ -1,6 +1,7 @@
 //! The `hiirl sessions` listing: every saved session in a folder, damaged ones with the reason.
 
-use super::{check, io_err, read_session_file, StoreError};
+use super::load::check;
+use super::{io_err, read_session_file, StoreError};
 use crate::teach::Method;
 use serde::Serialize;
 use std::fs;

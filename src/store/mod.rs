@@ -6,24 +6,28 @@
 //! content hash and the weights' hash, and refuses anything that does not fit, touching nothing.
 
 use crate::irl::irlff::{TrainConfig, Trainer, TrainerState};
-use crate::irl::net::{load_weights, save_weights, NetKind};
+use crate::irl::net::save_weights;
 use crate::teach::driver::Run;
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::{Method, Protocol, ProtocolConfig};
-use crate::world::{limits, World};
+use crate::world::World;
 use serde::{Deserialize, Serialize};
-use std::fs::{self, File};
+use std::fs;
 use std::path::{Path, PathBuf};
 
 mod atomic;
 mod listing;
+mod load;
 pub mod lock;
+mod read;
 
 /// The map a session runs on: [`crate::world::map_file::MapSource`], the one way into a map.
 pub use crate::world::map_file::{sha256_hex, MapSource};
 pub use atomic::{sweep_orphans, write_atomic, write_atomic_with};
 pub use listing::{list, Listing, ListingState};
+pub use load::{load, load_read_only, Loaded};
 pub use lock::SessionLock;
+pub use read::{parse_session, read_session_file};
 
 /// The session format version this build writes and reads.
 pub const SESSION_VERSION: u32 = 1;
@@ -308,286 +312,6 @@ pub fn to_ron(session: &SessionFile) -> Result<String, StoreError> {
 
 fn is_plain_file_name(name: &str) -> bool {
     !name.is_empty() && !name.contains('/') && !name.contains('\\') && name != "." && name != ".."
-}
-
-/// Parse a session file's text (no checks against the map or weights yet).
-pub fn parse_session(text: &str, path_label: &str) -> Result<SessionFile, StoreError> {
-    // The version first, so a newer file says so instead of failing on a field.
-    if let Some(v) = find_version(text) {
-        if v != SESSION_VERSION as i64 {
-            return Err(StoreError::Invalid {
-                path: path_label.into(),
-                msg: format!("session format version {v} is not supported; this build reads version {SESSION_VERSION}"),
-            });
-        }
-    }
-    if text.starts_with('\u{feff}') {
-        return Err(StoreError::At {
-            path: path_label.into(),
-            line: 1,
-            col: 1,
-            msg: "not a valid session: the file starts with a UTF-8 byte-order mark (BOM); save it without one".into(),
-        });
-    }
-    let session = ron::from_str::<SessionFile>(text).map_err(|e| StoreError::At {
-        path: path_label.into(),
-        line: e.span.start.line,
-        col: e.span.start.col,
-        msg: format!("not a valid session: {}", e.code),
-    })?;
-    validate_session(&session, path_label)?;
-    Ok(session)
-}
-
-/// Refuse a parsed session whose settings or counts are out of range, before anything is built
-/// from it (a net of `channels: 100000` would take gigabytes; a round of `u64::MAX` is no round).
-fn validate_session(session: &SessionFile, path_label: &str) -> Result<(), StoreError> {
-    let invalid = |msg: String| StoreError::Invalid {
-        path: path_label.into(),
-        msg: format!("its settings are out of range: {msg}"),
-    };
-    session.train.validate().map_err(invalid)?;
-    let cfg = session.protocol.config();
-    cfg.validate().map_err(invalid)?;
-    let round = session.protocol.round();
-    if round > cfg.rounds {
-        return Err(invalid(format!(
-            "round {round} is past the session's {} rounds",
-            cfg.rounds
-        )));
-    }
-    for (i, p) in session.protocol.curve().iter().enumerate() {
-        check_point(&p.eval).map_err(|why| invalid(format!("learning-curve point {i}: {why}")))?;
-    }
-    let points = session.protocol.curve().len();
-    if points > cfg.rounds + 1 {
-        return Err(invalid(format!(
-            "{points} learning-curve points for {} rounds (at most {})",
-            cfg.rounds,
-            cfg.rounds + 1
-        )));
-    }
-    Ok(())
-}
-
-/// Largest mean steps or cost a learning-curve point may hold (a test cap is far below).
-const MAX_CURVE_VALUE: f64 = 1e12;
-
-/// A learning-curve point's numbers: finite, from 0 to [`MAX_CURVE_VALUE`], one step count and
-/// cost per test start, no more reached than tested (NaN and infinities are refused everywhere).
-fn check_point(e: &crate::teach::Evaluation) -> Result<(), String> {
-    let ok = |v: f64| v.is_finite() && (0.0..=MAX_CURVE_VALUE).contains(&v);
-    if !ok(e.mean_steps) || !ok(e.mean_cost) || !e.costs.iter().all(|&c| ok(c)) {
-        return Err(format!(
-            "mean_steps {}, mean_cost {} and each cost must be finite numbers from 0 to {}",
-            limits::short_float(e.mean_steps),
-            limits::short_float(e.mean_cost),
-            limits::short_float(MAX_CURVE_VALUE)
-        ));
-    }
-    if e.steps.is_empty() || e.costs.len() != e.steps.len() || e.reached > e.steps.len() {
-        return Err(format!(
-            "{} steps, {} costs and {} reached do not fit one test (one step count and cost per test start, no more reached than tested)",
-            e.steps.len(),
-            e.costs.len(),
-            e.reached
-        ));
-    }
-    Ok(())
-}
-
-/// The text of a session file's bytes; invalid UTF-8 is refused at its line and column.
-fn session_text(bytes: Vec<u8>, path_label: &str) -> Result<String, StoreError> {
-    String::from_utf8(bytes).map_err(|e| {
-        let bytes = e.as_bytes();
-        let good = &bytes[..e.utf8_error().valid_up_to()];
-        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
-        let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-        // valid_up_to ends on a character boundary, so this slice is valid UTF-8.
-        let col = std::str::from_utf8(&good[line_start..]).map_or(1, |s| s.chars().count() + 1);
-        StoreError::At {
-            path: path_label.into(),
-            line,
-            col,
-            msg: "not a valid session: the file is not valid UTF-8 text".into(),
-        }
-    })
-}
-
-/// The `version: N` field of a RON text, if it can be read.
-fn find_version(text: &str) -> Option<i64> {
-    let i = text.find("version:")?;
-    let rest = text[i + "version:".len()..].trim_start();
-    let end = rest
-        .find(|c: char| !(c.is_ascii_digit() || c == '-'))
-        .unwrap_or(rest.len());
-    rest[..end].parse().ok()
-}
-
-/// Read and parse a session file.
-pub fn read_session_file(path: &Path) -> Result<SessionFile, StoreError> {
-    let label = path.display().to_string();
-    let bytes = read_capped(path, &label)?;
-    let text = session_text(bytes, &label)?;
-    parse_session(&text, &label)
-}
-
-/// The bytes of a session file: a regular file (a named pipe would block, a device never ends)
-/// of at most [`limits::MAX_SESSION_BYTES`].
-fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, StoreError> {
-    use std::io::Read;
-    let cap = limits::MAX_SESSION_BYTES;
-    let invalid = |msg: String| StoreError::Invalid {
-        path: label.to_string(),
-        msg,
-    };
-    // stat, not open: opening a named pipe waits for a writer.
-    let meta = fs::metadata(path).map_err(|e| io_err(path, e))?;
-    if !meta.is_file() {
-        return Err(invalid("not a session file: not a regular file".into()));
-    }
-    let too_big = || {
-        invalid(format!(
-            "the file is larger than the limit of {cap} bytes (64 MiB)"
-        ))
-    };
-    if meta.len() > cap {
-        return Err(too_big());
-    }
-    let mut bytes = Vec::new();
-    File::open(path)
-        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
-        .map_err(|e| io_err(path, e))?;
-    if bytes.len() as u64 > cap {
-        return Err(too_big());
-    }
-    Ok(bytes)
-}
-
-/// A loaded session, ready to go on.
-pub struct Loaded {
-    /// The world, loaded from the session's map.
-    pub world: World,
-    /// The map's path.
-    pub map_path: PathBuf,
-    /// The map's text and hash, as the session recorded them (what later saves record).
-    pub map: MapSource,
-    /// The protocol and trainer as they were saved.
-    pub run: Run,
-    /// The session's lock, held while this process has it (`None` where no lock file can be
-    /// made, e.g. a read-only folder).
-    pub lock: Option<SessionLock>,
-    /// The stars marked but not confirmed when it was saved (each a state of the map).
-    pub unconfirmed_stars: Vec<crate::world::StateId>,
-}
-
-/// What checking a session against its map and weights found, short of building the net.
-struct Checked {
-    world: World,
-    map: MapSource,
-    weights: PathBuf,
-}
-
-/// The checks of loading that need no net: the map (built in, kept inside, or a file whose hash
-/// must match), the protocol against the map, the weights file's name and hash.
-fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
-    let map = session.map.source()?;
-    let world = map
-        .world()
-        .map_err(|e| format!("its map does not load: {e}"))?;
-    session
-        .protocol
-        .check(&world)
-        .map_err(|m| format!("the saved protocol does not fit the map: {m}"))?;
-    if session.protocol.demos().is_empty() && !session.protocol.curve().is_empty() {
-        return Err("it has trained rounds but no demonstrations to learn from".into());
-    }
-    // The tabular net's FC1 is one feature per state; the others' width needs the net built.
-    let width = (session.train.net == NetKind::Tabular).then_some(world.mdp.n_states);
-    session.trainer.check_theta_f(width)?;
-    if let Some(s) = (session.unconfirmed_stars.iter()).find(|&&s| s as usize >= world.mdp.n_states)
-    {
-        return Err(format!(
-            "its unconfirmed star {s} is not a state of the map ({} states)",
-            world.mdp.n_states
-        ));
-    }
-    if !is_plain_file_name(&session.weights.file) {
-        return Err(format!(
-            "the weights file name `{}` is not a plain file name",
-            session.weights.file
-        ));
-    }
-    let dir = atomic::parent_dir(path);
-    let wpath = dir.join(&session.weights.file);
-    let wbytes = fs::read(&wpath)
-        .map_err(|e| format!("cannot read its weights {}: {e}", wpath.display()))?;
-    if sha256_hex(&wbytes) != session.weights.sha256 {
-        return Err(format!(
-            "its weights file {} does not match the hash the session records",
-            wpath.display()
-        ));
-    }
-    Ok(Checked {
-        world,
-        map,
-        weights: wpath,
-    })
-}
-
-/// Load the session at `path`: its map (refused if changed), its weights (refused if their hash
-/// differs), the protocol and the trainer state (refused if they do not fit the map). The
-/// session's lock is taken once the file parses: a session another process has is refused, and
-/// a file that is no session is refused without even a lock file made beside it.
-pub fn load(path: &Path) -> Result<Loaded, StoreError> {
-    read_session_file(path)?;
-    let lock = SessionLock::acquire(path)?;
-    // Read again under the lock: another process may have saved in between.
-    let session = read_session_file(path)?;
-    load_from(path, session, lock)
-}
-
-/// [`load`] for a reader that never writes the session (`replay --session` reruns its answers
-/// elsewhere): no lock is taken, so a session another process has open can be read, and the
-/// [`Loaded::lock`] is `None` (a save with it would have to take the lock first).
-pub fn load_read_only(path: &Path) -> Result<Loaded, StoreError> {
-    let session = read_session_file(path)?;
-    load_from(path, session, None)
-}
-
-/// The checks and the net of [`load`], on a session file already read.
-fn load_from(
-    path: &Path,
-    session: SessionFile,
-    lock: Option<SessionLock>,
-) -> Result<Loaded, StoreError> {
-    let label = path.display().to_string();
-    let invalid = |msg: String| StoreError::Invalid {
-        path: label.clone(),
-        msg,
-    };
-    let Checked {
-        world,
-        map,
-        weights: wpath,
-    } = check(path, &session).map_err(invalid)?;
-    let teacher = session.teacher();
-    let mut trainer =
-        Trainer::new(&world, session.train, session.seed).map_err(|e| invalid(e.to_string()))?;
-    load_weights(trainer.net_mut(), &wpath).map_err(|e| invalid(e.to_string()))?;
-    trainer
-        .restore_state(session.trainer)
-        .map_err(|m| invalid(format!("the saved trainer state does not fit: {m}")))?;
-    let unconfirmed_stars = session.unconfirmed_stars.clone();
-    let run = Run::from_parts(session.protocol, trainer, session.seed, teacher);
-    Ok(Loaded {
-        unconfirmed_stars,
-        world,
-        map_path: map.path.clone(),
-        map,
-        run,
-        lock,
-    })
 }
 
 /// Where `--save NAME` writes: `saves/NAME.ron`, or NAME itself if it is a path to a `.ron` file.

@@ -1,0 +1,161 @@
+//! Reading a session file: its bytes (a regular file, capped), its text (UTF-8, refused at the
+//! line and column of a bad byte), the RON parsed, and its settings and counts in range.
+
+use super::{io_err, SessionFile, StoreError, SESSION_VERSION};
+use crate::world::limits;
+use std::fs::{self, File};
+use std::path::Path;
+
+/// Parse a session file's text (no checks against the map or weights yet).
+pub fn parse_session(text: &str, path_label: &str) -> Result<SessionFile, StoreError> {
+    // The version first, so a newer file says so instead of failing on a field.
+    if let Some(v) = find_version(text) {
+        if v != SESSION_VERSION as i64 {
+            return Err(StoreError::Invalid {
+                path: path_label.into(),
+                msg: format!("session format version {v} is not supported; this build reads version {SESSION_VERSION}"),
+            });
+        }
+    }
+    if text.starts_with('\u{feff}') {
+        return Err(StoreError::At {
+            path: path_label.into(),
+            line: 1,
+            col: 1,
+            msg: "not a valid session: the file starts with a UTF-8 byte-order mark (BOM); save it without one".into(),
+        });
+    }
+    let session = ron::from_str::<SessionFile>(text).map_err(|e| StoreError::At {
+        path: path_label.into(),
+        line: e.span.start.line,
+        col: e.span.start.col,
+        msg: format!("not a valid session: {}", e.code),
+    })?;
+    validate_session(&session, path_label)?;
+    Ok(session)
+}
+
+/// Refuse a parsed session whose settings or counts are out of range, before anything is built
+/// from it (a net of `channels: 100000` would take gigabytes; a round of `u64::MAX` is no round).
+fn validate_session(session: &SessionFile, path_label: &str) -> Result<(), StoreError> {
+    let invalid = |msg: String| StoreError::Invalid {
+        path: path_label.into(),
+        msg: format!("its settings are out of range: {msg}"),
+    };
+    session.train.validate().map_err(invalid)?;
+    let cfg = session.protocol.config();
+    cfg.validate().map_err(invalid)?;
+    let round = session.protocol.round();
+    if round > cfg.rounds {
+        return Err(invalid(format!(
+            "round {round} is past the session's {} rounds",
+            cfg.rounds
+        )));
+    }
+    for (i, p) in session.protocol.curve().iter().enumerate() {
+        check_point(&p.eval).map_err(|why| invalid(format!("learning-curve point {i}: {why}")))?;
+    }
+    let points = session.protocol.curve().len();
+    if points > cfg.rounds + 1 {
+        return Err(invalid(format!(
+            "{points} learning-curve points for {} rounds (at most {})",
+            cfg.rounds,
+            cfg.rounds + 1
+        )));
+    }
+    Ok(())
+}
+
+/// Largest mean steps or cost a learning-curve point may hold (a test cap is far below).
+const MAX_CURVE_VALUE: f64 = 1e12;
+
+/// A learning-curve point's numbers: finite, from 0 to [`MAX_CURVE_VALUE`], one step count and
+/// cost per test start, no more reached than tested (NaN and infinities are refused everywhere).
+fn check_point(e: &crate::teach::Evaluation) -> Result<(), String> {
+    let ok = |v: f64| v.is_finite() && (0.0..=MAX_CURVE_VALUE).contains(&v);
+    if !ok(e.mean_steps) || !ok(e.mean_cost) || !e.costs.iter().all(|&c| ok(c)) {
+        return Err(format!(
+            "mean_steps {}, mean_cost {} and each cost must be finite numbers from 0 to {}",
+            limits::short_float(e.mean_steps),
+            limits::short_float(e.mean_cost),
+            limits::short_float(MAX_CURVE_VALUE)
+        ));
+    }
+    if e.steps.is_empty() || e.costs.len() != e.steps.len() || e.reached > e.steps.len() {
+        return Err(format!(
+            "{} steps, {} costs and {} reached do not fit one test (one step count and cost per test start, no more reached than tested)",
+            e.steps.len(),
+            e.costs.len(),
+            e.reached
+        ));
+    }
+    Ok(())
+}
+
+/// The text of a session file's bytes; invalid UTF-8 is refused at its line and column.
+fn session_text(bytes: Vec<u8>, path_label: &str) -> Result<String, StoreError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let good = &bytes[..e.utf8_error().valid_up_to()];
+        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+        let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        // valid_up_to ends on a character boundary, so this slice is valid UTF-8.
+        let col = std::str::from_utf8(&good[line_start..]).map_or(1, |s| s.chars().count() + 1);
+        StoreError::At {
+            path: path_label.into(),
+            line,
+            col,
+            msg: "not a valid session: the file is not valid UTF-8 text".into(),
+        }
+    })
+}
+
+/// The `version: N` field of a RON text, if it can be read.
+fn find_version(text: &str) -> Option<i64> {
+    let i = text.find("version:")?;
+    let rest = text[i + "version:".len()..].trim_start();
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || c == '-'))
+        .unwrap_or(rest.len());
+    rest[..end].parse().ok()
+}
+
+/// Read and parse a session file.
+pub fn read_session_file(path: &Path) -> Result<SessionFile, StoreError> {
+    let label = path.display().to_string();
+    let bytes = read_capped(path, &label)?;
+    let text = session_text(bytes, &label)?;
+    parse_session(&text, &label)
+}
+
+/// The bytes of a session file: a regular file (a named pipe would block, a device never ends)
+/// of at most [`limits::MAX_SESSION_BYTES`].
+fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, StoreError> {
+    use std::io::Read;
+    let cap = limits::MAX_SESSION_BYTES;
+    let invalid = |msg: String| StoreError::Invalid {
+        path: label.to_string(),
+        msg,
+    };
+    // stat, not open: opening a named pipe waits for a writer.
+    let meta = fs::metadata(path).map_err(|e| io_err(path, e))?;
+    if !meta.is_file() {
+        return Err(invalid("not a session file: not a regular file".into()));
+    }
+    let too_big = || {
+        invalid(format!(
+            "the file is larger than the limit of {cap} bytes (64 MiB)"
+        ))
+    };
+    if meta.len() > cap {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    File::open(path)
+        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
+        .map_err(|e| io_err(path, e))?;
+    if bytes.len() as u64 > cap {
+        return Err(too_big());
+    }
+    Ok(bytes)
+}
