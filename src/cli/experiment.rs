@@ -9,11 +9,12 @@ use clap::{Args, Subcommand};
 use hiirl::cpu::MadeOn;
 use hiirl::irl::net::NetKind;
 use hiirl::teach::driver::RunSummary;
-use hiirl::teach::experiment::{plan, run_all, Job, Overrides};
+use hiirl::teach::experiment::{plan, run_all, Finished, Job, Overrides};
 use hiirl::teach::imperfect::TeacherKind;
 use hiirl::teach::shard::{load_map, Identity, ShardFile, ShardRun, Slice};
 use hiirl::teach::shard::{LIST_MAX, RUNS_MAX, SEEDS_MAX, SHARD_FORMAT, SHARD_VERSION};
 use hiirl::teach::Method;
+use hiirl::world::World;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -78,6 +79,72 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     if let Some(ExperimentCommand::Merge(m)) = args.command {
         return super::merge::run(m);
     }
+    let (worlds, identity, jobs) = prepare(&args)?;
+    let index: HashMap<(usize, Method, u64), usize> = jobs
+        .iter()
+        .enumerate()
+        .map(|(i, j)| ((j.world, j.method, j.seed), i))
+        .collect();
+    let indices = args.shard.map(|s| s.indices(jobs.len()));
+    let jobs: Vec<Job> = match &indices {
+        Some(mine) => mine.iter().map(|&i| jobs[i]).collect(),
+        None => jobs,
+    };
+    let out = &args.out;
+    if args.shard.is_none() {
+        fresh(out)?;
+    }
+    writable(out)?;
+    let started = std::time::Instant::now();
+    let finished = run_with_progress(&worlds, jobs, args.jobs());
+    // Lossy: an argument that is not UTF-8 (a path) must not lose the finished runs.
+    let command = std::env::args_os()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let total = started.elapsed().as_secs_f64();
+    if let (Some(slice), Some(indices)) = (args.shard, indices) {
+        let ran = Ran {
+            command,
+            total,
+            finished: &finished,
+        };
+        write_shard(&args, slice, identity, indices, &index, ran)?;
+    } else {
+        let runs: Vec<RunSummary> = finished.runs.iter().map(|(_, r)| r.clone()).collect();
+        let doc = serde_json::json!({ "command": command, "wall_seconds": total, "runs": runs });
+        let report = Report {
+            worlds: &worlds,
+            net: args.net,
+            teacher: args.teacher,
+            seeds: args.seeds,
+            command: &command,
+            doc,
+            wall_line: format!(
+                "Wall time of the whole experiment: {total:.0} s with {} parallel runs.\n",
+                args.jobs()
+            ),
+            made_on: vec![MadeOn::here()],
+        };
+        write_results(out, &report, &finished.runs)?;
+        println!(
+            "{} runs in {total:.0} s; wrote {}",
+            runs.len(),
+            out.display()
+        );
+    }
+    if !finished.failed.is_empty() {
+        for f in &finished.failed {
+            eprintln!("failed: {f}");
+        }
+        anyhow::bail!("{} runs failed", finished.failed.len());
+    }
+    Ok(())
+}
+
+/// The checks before any run: the lists' lengths, the maps (and, for a shard, their paths),
+/// the whole run list (every job with the command's teacher) and the experiment it is.
+fn prepare(args: &ExperimentArgs) -> Result<(Vec<World>, Identity, Vec<Job>)> {
     if args.maps.len() > LIST_MAX || args.methods.len() > LIST_MAX {
         anyhow::bail!("an experiment names at most {LIST_MAX} maps and {LIST_MAX} methods");
     }
@@ -117,24 +184,13 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         overrides: over,
         runs: jobs.len(),
     };
-    let index: HashMap<(usize, Method, u64), usize> = jobs
-        .iter()
-        .enumerate()
-        .map(|(i, j)| ((j.world, j.method, j.seed), i))
-        .collect();
-    let indices = args.shard.map(|s| s.indices(jobs.len()));
-    let jobs: Vec<Job> = match &indices {
-        Some(mine) => mine.iter().map(|&i| jobs[i]).collect(),
-        None => jobs,
-    };
-    let out = &args.out;
-    if args.shard.is_none() {
-        fresh(out)?;
-    }
-    writable(out)?;
+    Ok((worlds, identity, jobs))
+}
+
+/// Run `jobs` on `threads` at once with a progress bar naming each run as it ends.
+fn run_with_progress(worlds: &[World], jobs: Vec<Job>, threads: usize) -> Finished {
     let bar = progress(jobs.len() as u64, "runs");
-    let started = std::time::Instant::now();
-    let finished = run_all(&worlds, jobs, args.jobs(), &|s| {
+    let finished = run_all(worlds, jobs, threads, &|s| {
         if let Some(s) = s {
             bar.set_message(format!(
                 "{} {} seed {}: {:.0} s",
@@ -147,72 +203,61 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         bar.inc(1);
     });
     bar.finish_and_clear();
-    // Lossy: an argument that is not UTF-8 (a path) must not lose the finished runs.
-    let command = std::env::args_os()
-        .map(|a| a.to_string_lossy().into_owned())
-        .collect::<Vec<_>>()
-        .join(" ");
-    let total = started.elapsed().as_secs_f64();
-    if let (Some(slice), Some(indices)) = (args.shard, indices) {
-        let shard = ShardFile {
-            format: SHARD_FORMAT.to_string(),
-            version: SHARD_VERSION,
-            shard: slice,
-            identity,
-            command,
-            jobs: args.jobs(),
-            wall_seconds: total,
-            indices,
-            runs: finished
-                .runs
-                .iter()
-                .map(|(w, r)| ShardRun {
-                    index: index[&(*w, r.method, r.seed)],
-                    run: r.clone(),
-                })
-                .collect(),
-            failed: finished.failed.clone(),
-            made_on: Some(MadeOn::here()),
-            checksum: String::new(),
-        }
-        .seal();
-        let path = out.join(slice.file_name());
-        hiirl::store::write_atomic(&path, serde_json::to_string_pretty(&shard)?.as_bytes())?;
-        println!(
-            "shard {slice}: {} of {} runs in {total:.0} s; wrote {}",
-            shard.runs.len(),
-            shard.identity.runs,
-            path.display()
-        );
-    } else {
-        let runs: Vec<RunSummary> = finished.runs.iter().map(|(_, r)| r.clone()).collect();
-        let doc = serde_json::json!({ "command": command, "wall_seconds": total, "runs": runs });
-        let report = Report {
-            worlds: &worlds,
-            net: args.net,
-            teacher: args.teacher,
-            seeds: args.seeds,
-            command: &command,
-            doc,
-            wall_line: format!(
-                "Wall time of the whole experiment: {total:.0} s with {} parallel runs.\n",
-                args.jobs()
-            ),
-            made_on: vec![MadeOn::here()],
-        };
-        write_results(out, &report, &finished.runs)?;
-        println!(
-            "{} runs in {total:.0} s; wrote {}",
-            runs.len(),
-            out.display()
-        );
+    finished
+}
+
+/// What the runs gave: the command line that ran them, the wall time and the runs.
+struct Ran<'a> {
+    command: String,
+    total: f64,
+    finished: &'a Finished,
+}
+
+/// Write slice `slice`'s shard file (its runs by their `index` in the whole list) into the
+/// output folder and say so.
+fn write_shard(
+    args: &ExperimentArgs,
+    slice: Slice,
+    identity: Identity,
+    indices: Vec<usize>,
+    index: &HashMap<(usize, Method, u64), usize>,
+    ran: Ran,
+) -> Result<()> {
+    let Ran {
+        command,
+        total,
+        finished,
+    } = ran;
+    let shard = ShardFile {
+        format: SHARD_FORMAT.to_string(),
+        version: SHARD_VERSION,
+        shard: slice,
+        identity,
+        command,
+        jobs: args.jobs(),
+        wall_seconds: total,
+        indices,
+        runs: finished
+            .runs
+            .iter()
+            .map(|(w, r)| ShardRun {
+                index: index[&(*w, r.method, r.seed)],
+                run: r.clone(),
+            })
+            .collect(),
+        failed: finished.failed.clone(),
+        made_on: Some(MadeOn::here()),
+        checksum: String::new(),
     }
-    if !finished.failed.is_empty() {
-        for f in &finished.failed {
-            eprintln!("failed: {f}");
-        }
-        anyhow::bail!("{} runs failed", finished.failed.len());
-    }
+    .seal();
+    let path = args.out.join(slice.file_name());
+    hiirl::store::write_atomic(&path, serde_json::to_string_pretty(&shard)?.as_bytes())?;
+    println!(
+        "shard {slice}: {} of {} runs in {total:.0} s; wrote {}",
+        shard.runs.len(),
+        shard.identity.runs,
+        path.display()
+    );
     Ok(())
 }
 
