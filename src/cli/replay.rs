@@ -8,10 +8,10 @@ use super::args::{progress, ranged, RunArgs};
 use anyhow::Result;
 use clap::Args;
 use hiirl::store::SessionLock;
-use hiirl::teach::driver::{describe_need, Progress, Run, RunError};
+use hiirl::teach::driver::{describe_need, Progress, Run, RunError, RunSummary};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
-use hiirl::teach::{Need, Teacher};
+use hiirl::teach::{Method, Need, Teacher};
 use hiirl::world::map_file::MapSource;
 use hiirl::world::World;
 use std::path::PathBuf;
@@ -275,34 +275,40 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        let teacher = if summary.teacher.is_expert() {
-            String::new()
-        } else {
-            format!(", teacher {}", summary.teacher)
-        };
-        println!(
-            "{} on {} ({} net, seed {}{teacher}): {} rounds in {:.1} s",
-            method.label(),
-            world.name,
-            summary.net.name(),
-            summary.seed,
-            summary.rounds,
-            summary.seconds
-        );
-        println!(
-            "oracle: {:.1} steps (mean shortest path from the {} test starts)",
-            summary.oracle_steps,
-            world.test_starts.len()
-        );
-        println!("{:>6} {:>11} {:>11}", "round", "demo steps", "test steps");
-        for (i, (d, t)) in summary.curve.iter().enumerate() {
-            println!("{i:>6} {d:>11} {t:>11.1}");
-        }
-        match summary.demo_steps_to_oracle {
-            Some(d) => println!("reached the oracle (within 5%) after {d} demonstration steps"),
-            None => println!("did not reach the oracle (within 5%)"),
-        }
+        print_summary(world, method, &summary);
     }
     saved?;
     Ok(())
+}
+
+/// The summary of a replayed run as text: what ran, the oracle, the curve, and whether it
+/// reached the oracle.
+fn print_summary(world: &World, method: Method, summary: &RunSummary) {
+    let teacher = if summary.teacher.is_expert() {
+        String::new()
+    } else {
+        format!(", teacher {}", summary.teacher)
+    };
+    println!(
+        "{} on {} ({} net, seed {}{teacher}): {} rounds in {:.1} s",
+        method.label(),
+        world.name,
+        summary.net.name(),
+        summary.seed,
+        summary.rounds,
+        summary.seconds
+    );
+    println!(
+        "oracle: {:.1} steps (mean shortest path from the {} test starts)",
+        summary.oracle_steps,
+        world.test_starts.len()
+    );
+    println!("{:>6} {:>11} {:>11}", "round", "demo steps", "test steps");
+    for (i, (d, t)) in summary.curve.iter().enumerate() {
+        println!("{i:>6} {d:>11} {t:>11.1}");
+    }
+    match summary.demo_steps_to_oracle {
+        Some(d) => println!("reached the oracle (within 5%) after {d} demonstration steps"),
+        None => println!("did not reach the oracle (within 5%)"),
+    }
 }
