@@ -2,6 +2,7 @@
 
 use crate::teach::driver::RunSummary;
 use crate::teach::Method;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -126,30 +127,59 @@ pub fn draw_figure<DB: DrawingBackend>(
         .draw()
         .map_err(|e| e.to_string())?;
     for b in bands {
-        let c = colour(b.method);
-        let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, p.3)).collect();
-        poly.extend(b.points.iter().rev().map(|p| (p.0, p.2)));
-        if poly.len() >= 3 {
-            chart
-                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.15).filled())))
-                .map_err(|e| e.to_string())?;
-        }
+        draw_band(&mut chart, b)?;
+    }
+    draw_oracle(&mut chart, oracle, x_max)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// The chart Figure 3 draws on: demonstration steps against test steps (or cost).
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// One method's band: the spread filled, the median as a line with its legend entry, and a dot
+/// at each point.
+fn draw_band<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, b: &Band) -> Result<(), String> {
+    let c = colour(b.method);
+    let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, p.3)).collect();
+    poly.extend(b.points.iter().rev().map(|p| (p.0, p.2)));
+    if poly.len() >= 3 {
         chart
-            .draw_series(LineSeries::new(
-                b.points.iter().map(|p| (p.0, p.1)),
-                c.stroke_width(2),
-            ))
-            .map_err(|e| e.to_string())?
-            .label(b.method.label())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart
-            .draw_series(
-                b.points
-                    .iter()
-                    .map(|p| Circle::new((p.0, p.1), 3, c.filled())),
-            )
+            .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.15).filled())))
             .map_err(|e| e.to_string())?;
     }
+    chart
+        .draw_series(LineSeries::new(
+            b.points.iter().map(|p| (p.0, p.1)),
+            c.stroke_width(2),
+        ))
+        .map_err(|e| e.to_string())?
+        .label(b.method.label())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    chart
+        .draw_series(
+            b.points
+                .iter()
+                .map(|p| Circle::new((p.0, p.1), 3, c.filled())),
+        )
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// The oracle across the whole chart, dashed, with its legend entry.
+fn draw_oracle<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    oracle: f64,
+    x_max: f64,
+) -> Result<(), String> {
     // The oracle, dashed.
     let dash = x_max / 60.0;
     let mut x = 0.0;
@@ -170,15 +200,6 @@ pub fn draw_figure<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?
         .label(format!("oracle ({oracle:.1})"))
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())?;
     Ok(())
 }
 
