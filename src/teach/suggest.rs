@@ -5,8 +5,7 @@
 //! costs. A terrain class that no demonstration enters is taken as one the teacher avoids, so
 //! the searches below walk only the classes the demonstrations enter.
 
-use crate::world::{Geometry, StateId, Trajectory, World};
-use std::collections::VecDeque;
+use crate::world::{paths, Geometry, StateId, Trajectory, World};
 
 /// How the suggested subgoals are found (see docs/protocol.md, "Subgoals the agent suggests").
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -50,7 +49,7 @@ impl Default for SuggestConfig {
 }
 
 /// Marks a removal that disconnects the start from the goal (an infinite lengthening).
-const CUT: u32 = u32::MAX;
+const CUT: u32 = paths::UNREACHED;
 
 /// The subgoals `rule` suggests from `demos` (with the default knobs), ordered along the first
 /// demonstration; none without a demonstration.
@@ -124,25 +123,6 @@ fn entered_classes(world: &World, demos: &[Trajectory]) -> Vec<bool> {
         .collect()
 }
 
-/// Breadth-first steps from `from` to every state over `allowed` states.
-fn steps_from(world: &World, allowed: &[bool], from: StateId) -> Vec<u32> {
-    let mdp = &world.mdp;
-    let mut dist = vec![CUT; mdp.n_states];
-    let mut queue = VecDeque::new();
-    dist[from as usize] = 0;
-    queue.push_back(from);
-    while let Some(s) = queue.pop_front() {
-        let d = dist[s as usize] + 1;
-        for &t in mdp.successors(s) {
-            if allowed[t as usize] && dist[t as usize] == CUT {
-                dist[t as usize] = d;
-                queue.push_back(t);
-            }
-        }
-    }
-    dist
-}
-
 /// Rule (a): the bottlenecks of the walk, one per run of consecutive ones, scored by
 /// (lengthening, narrowness).
 fn bottlenecks(
@@ -153,7 +133,7 @@ fn bottlenecks(
 ) -> Vec<(usize, (u32, u32))> {
     let mdp = &world.mdp;
     let start = walk[0];
-    let preds = crate::world::paths::Predecessors::new(mdp);
+    let preds = paths::Predecessors::new(mdp);
     let to_goal = steps_to_goal_field(world, allowed, &preds, None);
     let base = to_goal[start as usize];
     if base == CUT {
@@ -173,7 +153,7 @@ fn bottlenecks(
     }
     // Only a state alone in its layer of the shortest paths lies on every one of them, so
     // only such a state can lengthen the path when removed: the removal search runs for those.
-    let from_start = steps_from(world, allowed, start);
+    let from_start = paths::distances_from_within(mdp, start, |s| allowed[s as usize]);
     let mut layer = vec![0u32; base as usize + 1];
     for s in 0..mdp.n_states {
         let (f, b) = (from_start[s], to_goal[s]);
@@ -216,32 +196,15 @@ fn bottlenecks(
 }
 
 /// Breadth-first steps from every state to the nearest goal over `allowed` states, never
-/// through `banned`.
+/// through `banned` (never a goal: a goal is no bottleneck).
 fn steps_to_goal_field(
     world: &World,
     allowed: &[bool],
-    preds: &crate::world::paths::Predecessors,
+    preds: &paths::Predecessors,
     banned: Option<StateId>,
 ) -> Vec<u32> {
-    let mdp = &world.mdp;
-    let mut dist = vec![CUT; mdp.n_states];
-    let mut queue = VecDeque::new();
-    for &g in &mdp.goals {
-        if allowed[g as usize] && dist[g as usize] == CUT {
-            dist[g as usize] = 0;
-            queue.push_back(g);
-        }
-    }
-    while let Some(s) = queue.pop_front() {
-        let d = dist[s as usize] + 1;
-        for &(p, _) in preds.of(s) {
-            if allowed[p as usize] && Some(p) != banned && dist[p as usize] == CUT {
-                dist[p as usize] = d;
-                queue.push_back(p);
-            }
-        }
-    }
-    dist
+    let pass = |s: StateId| allowed[s as usize] && Some(s) != banned;
+    paths::distances_to_within(&world.mdp, preds, &world.mdp.goals, pass)
 }
 
 /// Whether the walk's state `i` is narrow: every move from it other than back or on along the

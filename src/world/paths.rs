@@ -12,6 +12,12 @@ pub const UNREACHED: u32 = u32::MAX;
 
 /// Breadth-first distances (in steps) from `from` to every state; `UNREACHED` where none.
 pub fn distances_from(mdp: &Mdp, from: StateId) -> Vec<u32> {
+    distances_from_within(mdp, from, |_| true)
+}
+
+/// [`distances_from`] entering only the states `pass` lets through (the agent's suggestions
+/// search over the terrain the demonstrations entered); `UNREACHED` where none.
+pub fn distances_from_within(mdp: &Mdp, from: StateId, pass: impl Fn(StateId) -> bool) -> Vec<u32> {
     let mut dist = vec![UNREACHED; mdp.n_states];
     let mut queue = VecDeque::with_capacity(mdp.n_states);
     dist[from as usize] = 0;
@@ -19,7 +25,7 @@ pub fn distances_from(mdp: &Mdp, from: StateId) -> Vec<u32> {
     while let Some(s) = queue.pop_front() {
         let d = dist[s as usize] + 1;
         for &t in mdp.successors(s) {
-            if dist[t as usize] == UNREACHED {
+            if pass(t) && dist[t as usize] == UNREACHED {
                 dist[t as usize] = d;
                 queue.push_back(t);
             }
@@ -68,10 +74,21 @@ impl Predecessors {
 
 /// Breadth-first distances from every state *to* the nearest of `targets`; `UNREACHED` where none.
 pub fn distances_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec<u32> {
+    distances_to_within(mdp, preds, targets, |_| true)
+}
+
+/// [`distances_to`] through only the states `pass` lets through (a target it refuses is no
+/// target); `UNREACHED` where none.
+pub fn distances_to_within(
+    mdp: &Mdp,
+    preds: &Predecessors,
+    targets: &[StateId],
+    pass: impl Fn(StateId) -> bool,
+) -> Vec<u32> {
     let mut dist = vec![UNREACHED; mdp.n_states];
     let mut queue = VecDeque::with_capacity(mdp.n_states);
     for &t in targets {
-        if dist[t as usize] == UNREACHED {
+        if pass(t) && dist[t as usize] == UNREACHED {
             dist[t as usize] = 0;
             queue.push_back(t);
         }
@@ -79,7 +96,7 @@ pub fn distances_to(mdp: &Mdp, preds: &Predecessors, targets: &[StateId]) -> Vec
     while let Some(s) = queue.pop_front() {
         let d = dist[s as usize] + 1;
         for &(p, _) in preds.of(s) {
-            if dist[p as usize] == UNREACHED {
+            if pass(p) && dist[p as usize] == UNREACHED {
                 dist[p as usize] = d;
                 queue.push_back(p);
             }
