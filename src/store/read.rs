@@ -3,7 +3,7 @@
 
 use super::{io_err, SessionFile, StoreError, SESSION_VERSION};
 use crate::world::limits;
-use std::fs::{self, File};
+use crate::world::map_file::read::{read_regular, Refused};
 use std::path::Path;
 
 /// Parse a session file's text (no checks against the map or weights yet).
@@ -129,33 +129,20 @@ pub fn read_session_file(path: &Path) -> Result<SessionFile, StoreError> {
 }
 
 /// The bytes of a session file: a regular file (a named pipe would block, a device never ends)
-/// of at most [`limits::MAX_SESSION_BYTES`].
+/// of at most [`limits::MAX_SESSION_BYTES`], read by the one careful reader of every file.
 fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, StoreError> {
-    use std::io::Read;
     let cap = limits::MAX_SESSION_BYTES;
     let invalid = |msg: String| StoreError::Invalid {
         path: label.to_string(),
         msg,
     };
-    // stat, not open: opening a named pipe waits for a writer.
-    let meta = fs::metadata(path).map_err(|e| io_err(path, e))?;
-    if !meta.is_file() {
-        return Err(invalid("not a session file: not a regular file".into()));
-    }
-    let too_big = || {
-        invalid(format!(
+    read_regular(path, cap).map_err(|e| match e {
+        Refused::Io(source) => io_err(path, source),
+        Refused::NotAFile(_) | Refused::EmptyPipe => {
+            invalid("not a session file: not a regular file".into())
+        }
+        Refused::TooBig => invalid(format!(
             "the file is larger than the limit of {cap} bytes (64 MiB)"
-        ))
-    };
-    if meta.len() > cap {
-        return Err(too_big());
-    }
-    let mut bytes = Vec::new();
-    File::open(path)
-        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
-        .map_err(|e| io_err(path, e))?;
-    if bytes.len() as u64 > cap {
-        return Err(too_big());
-    }
-    Ok(bytes)
+        )),
+    })
 }

@@ -1,4 +1,5 @@
-//! Reading a map file's bytes (and a shard's): a regular file or a pipe, capped, never hanging on a pipe.
+//! Reading a map file's bytes (and a shard's and a session's): a regular file or a pipe, capped,
+//! never hanging on a pipe; a session only from a regular file.
 
 use crate::world::{limits, MapError};
 use std::path::Path;
@@ -35,7 +36,8 @@ pub(super) fn read_capped(path: &Path, label: &str) -> Result<Vec<u8>, MapError>
 pub enum Refused {
     /// Opening or reading failed.
     Io(std::io::Error),
-    /// The path is a directory (`"a directory"`) or a device or socket.
+    /// The path is a directory (`"a directory"`), a device or socket, or (for [`read_regular`])
+    /// a pipe.
     NotAFile(&'static str),
     /// More than the cap.
     TooBig,
@@ -71,6 +73,34 @@ pub fn read_bounded(path: &Path, cap: u64) -> Result<Vec<u8>, Refused> {
     }
     if pipe && bytes.is_empty() {
         return Err(Refused::EmptyPipe);
+    }
+    Ok(bytes)
+}
+
+/// The bytes of a regular file, at most `cap` of them, for a file no pipe may stand for (a
+/// session, read again under its lock and saved beside itself). The path is `stat`ed before it is
+/// opened, so a named pipe or a device is refused without being opened.
+pub fn read_regular(path: &Path, cap: u64) -> Result<Vec<u8>, Refused> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(Refused::Io)?;
+    if !meta.is_file() {
+        return Err(Refused::NotAFile(if meta.is_dir() {
+            "a directory"
+        } else if is_pipe(&meta.file_type()) {
+            "a pipe"
+        } else {
+            "a device or socket"
+        }));
+    }
+    if meta.len() > cap {
+        return Err(Refused::TooBig);
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
+        .map_err(Refused::Io)?;
+    if bytes.len() as u64 > cap {
+        return Err(Refused::TooBig);
     }
     Ok(bytes)
 }
