@@ -10,6 +10,7 @@ use crate::irl::net::save_weights;
 use crate::teach::driver::Run;
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::{Method, Protocol, ProtocolConfig};
+use crate::world::error::FileAt;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -45,14 +46,10 @@ pub enum StoreError {
         source: std::io::Error,
     },
     /// The file is not a session this build can load, at a known place.
-    #[error("{path}:{line}:{col}: {msg}")]
+    #[error("{at}: {msg}")]
     At {
-        /// The session file.
-        path: String,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        col: usize,
+        /// Where in the session file.
+        at: FileAt,
         /// What is wrong.
         msg: String,
     },

@@ -2,6 +2,7 @@
 //! line and column of a bad byte), the RON parsed, and its settings and counts in range.
 
 use super::{io_err, SessionFile, StoreError, SESSION_VERSION};
+use crate::world::error::FileAt;
 use crate::world::limits;
 use crate::world::map_file::read::{read_regular, Refused};
 use std::path::Path;
@@ -19,16 +20,20 @@ pub fn parse_session(text: &str, path_label: &str) -> Result<SessionFile, StoreE
     }
     if text.starts_with('\u{feff}') {
         return Err(StoreError::At {
-            path: path_label.into(),
-            line: 1,
-            col: 1,
+            at: FileAt {
+                path: path_label.into(),
+                line: 1,
+                col: 1,
+            },
             msg: "not a valid session: the file starts with a UTF-8 byte-order mark (BOM); save it without one".into(),
         });
     }
     let session = ron::from_str::<SessionFile>(text).map_err(|e| StoreError::At {
-        path: path_label.into(),
-        line: e.span.start.line,
-        col: e.span.start.col,
+        at: FileAt {
+            path: path_label.into(),
+            line: e.span.start.line,
+            col: e.span.start.col,
+        },
         msg: format!("not a valid session: {}", e.code),
     })?;
     validate_session(&session, path_label)?;
@@ -102,9 +107,11 @@ fn session_text(bytes: Vec<u8>, path_label: &str) -> Result<String, StoreError> 
         // valid_up_to ends on a character boundary, so this slice is valid UTF-8.
         let col = std::str::from_utf8(&good[line_start..]).map_or(1, |s| s.chars().count() + 1);
         StoreError::At {
-            path: path_label.into(),
-            line,
-            col,
+            at: FileAt {
+                path: path_label.into(),
+                line,
+                col,
+            },
             msg: "not a valid session: the file is not valid UTF-8 text".into(),
         }
     })

@@ -33,6 +33,7 @@ pub mod source;
 pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, FORMAT_VERSION};
 pub use source::{sha256_hex, MapSource, BUNDLED_GRID12, DEFAULT_MAP};
 
+use super::error::FileAt;
 use super::{limits, Geometry, MapError, World};
 use build::{build_grid, build_parking};
 use locate::{line_col, Locator};
@@ -86,9 +87,11 @@ pub fn map_text<'a>(bytes: &'a [u8], path_label: &str) -> Result<&'a str, MapErr
         let (line, col) = line_col(prefix, prefix.len());
         let bad = body.get(good).copied().unwrap_or(0);
         MapError::At {
-            path: path_label.to_string(),
-            line,
-            col,
+            at: FileAt {
+                path: path_label.to_string(),
+                line,
+                col,
+            },
             msg: format!(
                 "the map file is not valid UTF-8: byte 0x{bad:02X} at byte offset {good} starts no character; save the file as UTF-8"
             ),
@@ -141,9 +144,11 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
                 return Err(e);
             }
             return Err(MapError::At {
-                path: path_label.to_string(),
-                line: pos.line.max(1),
-                col: pos.col.max(1),
+                at: FileAt {
+                    path: path_label.to_string(),
+                    line: pos.line.max(1),
+                    col: pos.col.max(1),
+                },
                 msg: format!("cannot parse the map: {}", err.code),
             });
         }
@@ -374,9 +379,11 @@ impl Ctx<'_> {
             Some(off) => {
                 let (line, col) = self.loc.line_col(off);
                 MapError::At {
-                    path: self.path.to_string(),
-                    line,
-                    col,
+                    at: FileAt {
+                        path: self.path.to_string(),
+                        line,
+                        col,
+                    },
                     msg,
                 }
             }
