@@ -3,6 +3,7 @@
 pub mod chart;
 pub mod heatmap;
 pub mod overlays;
+mod parking;
 pub mod pixels;
 pub mod status;
 pub mod terrain;

@@ -4,14 +4,11 @@
 
 use super::geometry::{ViewGeom, ViewKind};
 use super::heatmap::{heat_color, Normaliser};
-use super::pixels::{Canvas, Px};
 use super::terrain::terrain_color;
-use crate::irl::rollout::rollout_greedy;
-use crate::teach::eval::eval_cap;
 use crate::tui::app::{App, Screen};
-use crate::tui::kit::theme::{theme, Theme};
+use crate::tui::kit::theme::theme;
 use crate::world::grid::GridLayout;
-use crate::world::{Geometry, ParkingLayout, Pose, StateId, Trajectory};
+use crate::world::{Geometry, StateId};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
@@ -54,13 +51,13 @@ pub const TEST_RUN: Color = Color::LightBlue;
 
 /// `c` on a colour terminal, the terminal's own colour under `NO_COLOR` (the marks keep their
 /// glyphs).
-fn ink(c: Color) -> Color {
+pub(super) fn ink(c: Color) -> Color {
     theme().color(c)
 }
 
 /// The theme's style for a path drawn in role colour `c` (the constants above name the roles;
 /// the theme picks how each looks on this terminal).
-fn role(c: Color) -> Style {
+pub(super) fn role(c: Color) -> Style {
     let t = theme();
     match c {
         DEMO => t.demo,
@@ -112,20 +109,20 @@ fn path_legend(app: &App) -> Option<Line<'static>> {
 }
 
 /// The test rollout on show, if one is.
-fn test_run(app: &App) -> Option<&[StateId]> {
+pub(super) fn test_run(app: &App) -> Option<&[StateId]> {
     let i = app.view().test_rollout?;
     app.learned().tests.get(i).map(|t| t.states.as_slice())
 }
 
 /// Paths to draw over the world, in drawing order.
-struct Paths<'a> {
-    list: Vec<(&'a [StateId], Color)>,
+pub(super) struct Paths<'a> {
+    pub(super) list: Vec<(&'a [StateId], Color)>,
     /// Where the agent is in the rollout animation, while it runs.
-    agent: Option<StateId>,
+    pub(super) agent: Option<StateId>,
 }
 
 /// Gather the demonstrations, the animated attempts and the draft.
-fn paths_of(app: &App) -> Paths<'_> {
+pub(super) fn paths_of(app: &App) -> Paths<'_> {
     let mut list: Vec<(&[StateId], Color)> = Vec::new();
     for d in app.protocol().demos() {
         list.push((&d.traj.states, DEMO));
@@ -159,7 +156,7 @@ fn paths_of(app: &App) -> Paths<'_> {
 }
 
 /// The stars to draw: the marks while marking, the protocol's subgoals otherwise.
-fn stars_of(app: &App) -> &[StateId] {
+pub(super) fn stars_of(app: &App) -> &[StateId] {
     if app.screen() == Screen::Marking {
         &app.marking().marks
     } else {
@@ -168,7 +165,7 @@ fn stars_of(app: &App) -> &[StateId] {
 }
 
 /// The agent's suggested stars not yet marked, drawn dimmed while marking.
-fn suggested_of(app: &App) -> Vec<StateId> {
+pub(super) fn suggested_of(app: &App) -> Vec<StateId> {
     if app.screen() != Screen::Marking {
         return Vec::new();
     }
@@ -210,7 +207,7 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     match (&world.layout, geom.kind) {
         (Geometry::Grid(g), ViewKind::Grid { .. }) => render_grid(app, g, geom, buf),
         (Geometry::Parking(p), ViewKind::Parking { scale, .. }) => {
-            render_parking(app, p, geom, scale, buf)
+            super::parking::render_parking(app, p, geom, scale, buf)
         }
         _ => {}
     }
@@ -282,6 +279,16 @@ fn terrain_bg(g: &GridLayout, palette: &[Color], s: StateId) -> Color {
 }
 
 fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
+    grid_cells(app, g, geom, buf);
+    grid_overlays(app, g, geom, buf);
+    let agent = grid_paths(app, g, geom, buf);
+    grid_stars(app, g, geom, buf);
+    grid_labels(app, g, geom, agent, buf);
+    grid_cursor(app, g, geom, buf);
+}
+
+/// The cells: walls, the goal, and each free cell's terrain (or the heat map's colour).
+fn grid_cells(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     let world = app.world();
     let mdp = &world.mdp;
     let heat = app
@@ -315,6 +322,12 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             fill(buf, geom.cell_rect(r, c), sym, style);
         }
     }
+}
+
+/// The overlays asked for: the policy's arrows, the test starts.
+fn grid_overlays(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
+    let world = app.world();
+    let mdp = &world.mdp;
     if app.view().policy {
         if let Some(plan) = app.learned().plan.as_ref() {
             for s in 0..mdp.n_states as StateId {
@@ -335,8 +348,11 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             put1(buf, x, y, "○", theme().test_start);
         }
     }
+}
+
+/// The paths (demonstrations, tries, the draft, a test rollout); where the animated agent is.
+fn grid_paths(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) -> Option<StateId> {
     let paths = paths_of(app);
-    let agent = paths.agent;
     let run = test_run(app).map(|states| (states, TEST_RUN));
     for (states, color) in paths.list.into_iter().chain(run) {
         for &s in states {
@@ -357,6 +373,11 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
         put1(buf, x, y, "T", role(TEST_RUN).add_modifier(Modifier::BOLD));
     }
+    paths.agent
+}
+
+/// The suggested stars (dimmed) and the stars, numbered in path order.
+fn grid_stars(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     for s in suggested_of(app) {
         let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
@@ -388,6 +409,17 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                 .add_modifier(Modifier::BOLD),
         );
     }
+}
+
+/// S, G, and the agent's head (the draft's end, or the animated agent).
+fn grid_labels(
+    app: &App,
+    g: &GridLayout,
+    geom: &ViewGeom,
+    agent: Option<StateId>,
+    buf: &mut Buffer,
+) {
+    let mdp = &app.world().mdp;
     let bold = Style::new()
         .fg(ink(Color::Black))
         .add_modifier(Modifier::BOLD);
@@ -420,6 +452,10 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             put2(buf, x, y, ["@", " "], style);
         }
     }
+}
+
+/// The marking cursor's cell, its marks kept readable.
+fn grid_cursor(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     if matches!(app.screen(), Screen::Marking | Screen::PickStart) {
         let (r, c) = app.marking().cursor_cell(g);
         let (x, y) = geom.screen_of_cell(r, c);
@@ -442,131 +478,5 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
                 cell.set_style(t.on_cursor);
             }
         }
-    }
-}
-
-fn car_rect(p: &ParkingLayout, pose: Pose) -> (i32, i32, i32, i32) {
-    let (dx, dy) = p.extent(pose.heading);
-    (pose.x, pose.y, pose.x + dx - 1, pose.y + dy - 1)
-}
-
-fn heading_arrow(h: u8) -> &'static str {
-    ["→", "↓", "←", "↑"][usize::from(h % 4)]
-}
-
-fn render_parking(app: &App, p: &ParkingLayout, geom: &ViewGeom, scale: usize, buf: &mut Buffer) {
-    let world = app.world();
-    let (w, h) = (geom.inner.width as usize, geom.inner.height as usize * 2);
-    let rows: Vec<&[u8]> = p.raster.chunks(p.width.max(1)).collect();
-    let mut cv = Canvas::lot(w, h, scale, &rows);
-    if let Some(reward) = app
-        .learned()
-        .reward
-        .as_deref()
-        .filter(|_| app.view().heatmap)
-    {
-        let n = Normaliser::new(reward);
-        let mut best = vec![f64::NEG_INFINITY; w * h];
-        for (s, pose) in p.poses.iter().enumerate() {
-            let (cx, cy) = p.center(*pose);
-            let (x, y) = ((cx / scale as f32) as usize, (cy / scale as f32) as usize);
-            if x < w && y < h {
-                let v = reward.get(s).copied().unwrap_or(f64::NEG_INFINITY);
-                let i = y * w + x;
-                best[i] = best[i].max(v);
-            }
-        }
-        let tc = app.view().truecolor;
-        for (px, &v) in cv.pixels_mut().iter_mut().zip(&best) {
-            if v.is_finite() && *px == Px::Asphalt {
-                *px = Px::Heat(heat_color(n.at(v), tc));
-            }
-        }
-    }
-    cv.rect(car_rect(p, p.target), Px::Goal, true);
-    let all = paths_of(app);
-    let agent = all.agent;
-    let mut paths = all.list;
-    let rollout: Option<Trajectory> = app
-        .learned()
-        .plan
-        .as_ref()
-        .filter(|_| app.view().policy)
-        .map(|plan| rollout_greedy(&world.mdp, plan, world.mdp.start, eval_cap(world)));
-    if let Some(r) = &rollout {
-        paths.insert(0, (&r.states, Color::White));
-    }
-    if let Some(run) = test_run(app) {
-        paths.push((run, TEST_RUN));
-    }
-    // The trail being driven in its own colour: the paint's yellow is the centre line's. The
-    // lot keeps its dark asphalt on any terminal, so its marks take the dark theme's inks.
-    let trail = Theme::dark().trail.fg.unwrap_or(Color::White);
-    for (states, color) in paths {
-        let dot = match color {
-            DRAFT => Px::Path(trail, "+"),
-            DEMO => Px::Path(color, "•"),
-            FAILED => Px::Path(color, "×"),
-            REACHED => Px::Path(color, "·"),
-            TEST_RUN => Px::Path(color, "◦"),
-            _ => Px::Path(color, "∘"),
-        };
-        for &s in states {
-            if let Some(pose) = p.pose_of(s) {
-                let (cx, cy) = p.center(pose);
-                cv.dot(cx, cy, dot);
-            }
-        }
-    }
-    // A star is a pose: the car's outline there, bright and over the paths (the cursor's car
-    // is drawn over it).
-    for &s in stars_of(app) {
-        if let Some(pose) = p.pose_of(s) {
-            cv.rect(car_rect(p, pose), Px::Star, true);
-        }
-    }
-    let car = match app.screen() {
-        Screen::Marking | Screen::PickStart => Some(app.marking().cursor),
-        _ => app.draft().map(|d| d.traj.last()).or(agent),
-    };
-    if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
-        cv.rect(car_rect(p, pose), Px::Car, false);
-    }
-    cv.draw(geom.inner, buf);
-    let mut arrow = |pose: Pose, color: Color| {
-        let (cx, cy) = p.center(pose);
-        if let Some((x, y, _)) = geom.screen_of_pixel(cx, cy) {
-            if let Some(cell) = buf.cell_mut((x, y)) {
-                cell.set_symbol(heading_arrow(pose.heading));
-                cell.set_fg(theme().color(color));
-                cell.modifier.insert(Modifier::BOLD);
-            }
-        }
-    };
-    if app.view().test_starts {
-        for &s in &world.test_starts {
-            if let Some(pose) = p.pose_of(s) {
-                arrow(pose, TEST_START);
-            }
-        }
-    }
-    if let Some(pose) = test_run(app)
-        .and_then(|t| t.first())
-        .and_then(|&s| p.pose_of(s))
-    {
-        arrow(pose, TEST_RUN);
-    }
-    for s in suggested_of(app) {
-        if let Some(pose) = p.pose_of(s) {
-            arrow(pose, Color::DarkGray);
-        }
-    }
-    for &s in stars_of(app) {
-        if let Some(pose) = p.pose_of(s) {
-            arrow(pose, STAR_CAR);
-        }
-    }
-    if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
-        arrow(pose, Color::White);
     }
 }
