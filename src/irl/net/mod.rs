@@ -11,6 +11,7 @@
 //! Both read their input planes from [`features`]; the nets run on whichever candle `Device`
 //! they are built for.
 
+mod custom_op;
 pub mod features;
 pub mod layers;
 pub mod map_fcn;
@@ -104,6 +105,10 @@ pub enum Features {
     OneHot,
 }
 
+/// Channels of each convolution layer unless told otherwise ([`NetShape::default`]); the fused
+/// window ops unroll their channel loops for this count.
+pub const DEFAULT_CHANNELS: usize = 16;
+
 /// Layer widths of a reward net.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct NetShape {
@@ -116,7 +121,7 @@ pub struct NetShape {
 impl Default for NetShape {
     fn default() -> Self {
         NetShape {
-            channels: 16,
+            channels: DEFAULT_CHANNELS,
             fc1: 32,
         }
     }

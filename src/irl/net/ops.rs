@@ -8,9 +8,10 @@
 //! backward allocates and adds a zero gradient per operand (the constant weights included) and
 //! sums over a non-trailing dimension in a strided loop; these ops give the one gradient needed.
 
+use super::custom_op::{apply1, apply1_no_bwd, apply3, Kernel, Result, Slab};
 #[cfg(test)]
 use candle_core::DType;
-use candle_core::{CpuStorage, CustomOp1, Layout, Shape, Tensor};
+use candle_core::{Shape, Tensor};
 use std::sync::Arc;
 
 /// The read-out plan: output row `i` mixes rows `idx[i * m + c]` of the source with weights
@@ -53,7 +54,7 @@ impl RowMix {
 
     /// Apply to `src` `[rows, k]` (f32): `[len, k]`, differentiable in `src`.
     pub fn apply(&self, src: &Tensor) -> candle_core::Result<Tensor> {
-        src.contiguous()?.apply_op1(Forward(self.clone()))
+        apply1(Forward(self.clone()), src)
     }
 }
 
@@ -81,27 +82,16 @@ fn channel_stats(x: &[f32], n: usize, eps: f64) -> Vec<(f32, f32)> {
 impl BnRelu {
     /// Apply to `x` `[c, n]`, `gamma` and `beta` `[c]` (f32), differentiable in all three.
     pub fn apply(&self, x: &Tensor, gamma: &Tensor, beta: &Tensor) -> candle_core::Result<Tensor> {
-        x.contiguous()?
-            .apply_op3(&gamma.contiguous()?, &beta.contiguous()?, *self)
+        apply3(*self, x, gamma, beta)
     }
 }
 
-impl candle_core::CustomOp3 for BnRelu {
-    fn name(&self) -> &'static str {
-        "batch-norm-relu"
-    }
+impl Kernel<3> for BnRelu {
+    const NAME: &'static str = "batch-norm-relu";
 
-    fn cpu_fwd(
-        &self,
-        s1: &CpuStorage,
-        l1: &Layout,
-        s2: &CpuStorage,
-        l2: &Layout,
-        s3: &CpuStorage,
-        l3: &Layout,
-    ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (c, n) = l1.shape().dims2()?;
-        let (x, gamma, beta) = (f32_slice(s1, l1)?, f32_slice(s2, l2)?, f32_slice(s3, l3)?);
+    fn forward(&self, [x, gamma, beta]: [Slab<'_>; 3]) -> Result<(Vec<f32>, Shape)> {
+        let (c, n) = x.dims2()?;
+        let (x, gamma, beta) = (x.v, gamma.v, beta.v);
         if gamma.len() != c || beta.len() != c {
             candle_core::bail!(
                 "batch norm: {c} channels, {} scales, {} shifts",
@@ -122,17 +112,14 @@ impl candle_core::CustomOp3 for BnRelu {
                 *d = ((v - mean) * scale + beta[ci]).max(0.0);
             }
         }
-        Ok((CpuStorage::F32(out), Shape::from((c, n))))
+        Ok((out, Shape::from((c, n))))
     }
 
-    fn bwd(
+    fn backward(
         &self,
-        x: &Tensor,
-        gamma: &Tensor,
-        beta: &Tensor,
-        _res: &Tensor,
+        [x, gamma, beta]: [&Tensor; 3],
         grad_res: &Tensor,
-    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+    ) -> Result<[Option<Tensor>; 3]> {
         let (c, n) = x.dims2()?;
         let xs = x.flatten_all()?.to_vec1::<f32>()?;
         let g = grad_res.flatten_all()?.to_vec1::<f32>()?;
@@ -166,11 +153,11 @@ impl candle_core::CustomOp3 for BnRelu {
             }
         }
         let dev = x.device();
-        Ok((
+        Ok([
             Some(Tensor::from_vec(dx, (c, n), dev)?),
             Some(Tensor::from_vec(dgamma, c, dev)?),
             Some(Tensor::from_vec(dbeta, c, dev)?),
-        ))
+        ])
     }
 }
 
@@ -182,31 +169,19 @@ pub struct Relu;
 impl Relu {
     /// Apply to `x` (f32, any shape), differentiable in `x`.
     pub fn apply(x: &Tensor) -> candle_core::Result<Tensor> {
-        x.contiguous()?.apply_op1(Relu)
+        apply1(Relu, x)
     }
 }
 
-impl CustomOp1 for Relu {
-    fn name(&self) -> &'static str {
-        "relu"
+impl Kernel<1> for Relu {
+    const NAME: &'static str = "relu";
+
+    fn forward(&self, [x]: [Slab<'_>; 1]) -> Result<(Vec<f32>, Shape)> {
+        let out = x.v.iter().map(|&v| v.max(0.0)).collect();
+        Ok((out, x.layout.shape().clone()))
     }
 
-    fn cpu_fwd(
-        &self,
-        storage: &CpuStorage,
-        layout: &Layout,
-    ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let x = f32_slice(storage, layout)?;
-        let out = x.iter().map(|&v| v.max(0.0)).collect();
-        Ok((CpuStorage::F32(out), layout.shape().clone()))
-    }
-
-    fn bwd(
-        &self,
-        arg: &Tensor,
-        _res: &Tensor,
-        grad_res: &Tensor,
-    ) -> candle_core::Result<Option<Tensor>> {
+    fn backward(&self, [arg]: [&Tensor; 1], grad_res: &Tensor) -> Result<[Option<Tensor>; 1]> {
         let x = arg.flatten_all()?.to_vec1::<f32>()?;
         let g = grad_res.flatten_all()?.to_vec1::<f32>()?;
         let out: Vec<f32> = x
@@ -214,44 +189,23 @@ impl CustomOp1 for Relu {
             .zip(&g)
             .map(|(&v, &d)| if v >= 0.0 { d } else { 0.0 })
             .collect();
-        Ok(Some(Tensor::from_vec(out, arg.dims(), arg.device())?))
-    }
-}
-
-/// The slice of a contiguous f32 CPU storage (every custom op here and in `super::window_ops`
-/// reads its arguments this way).
-pub(super) fn f32_slice<'a>(
-    storage: &'a CpuStorage,
-    layout: &Layout,
-) -> candle_core::Result<&'a [f32]> {
-    let CpuStorage::F32(v) = storage else {
-        candle_core::bail!("custom ops: f32 tensors only")
-    };
-    match layout.contiguous_offsets() {
-        Some((a, b)) => Ok(&v[a..b]),
-        None => candle_core::bail!("custom ops: tensors must be contiguous"),
+        Ok([Some(Tensor::from_vec(out, arg.dims(), arg.device())?)])
     }
 }
 
 /// The gather, `[rows, k] -> [len, k]`.
 struct Forward(RowMix);
 
-impl CustomOp1 for Forward {
-    fn name(&self) -> &'static str {
-        "row-mix"
-    }
+impl Kernel<1> for Forward {
+    const NAME: &'static str = "row-mix";
 
-    fn cpu_fwd(
-        &self,
-        storage: &CpuStorage,
-        layout: &Layout,
-    ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (rows, k) = layout.shape().dims2()?;
+    fn forward(&self, [src]: [Slab<'_>; 1]) -> Result<(Vec<f32>, Shape)> {
+        let (rows, k) = src.dims2()?;
         let plan = &self.0;
         if rows != plan.rows {
             candle_core::bail!("row mix: {rows} source rows, the plan has {}", plan.rows);
         }
-        let src = f32_slice(storage, layout)?;
+        let src = src.v;
         let n = plan.len();
         let mut out = vec![0f32; n * k];
         for (i, dst) in out.chunks_exact_mut(k.max(1)).enumerate().take(n) {
@@ -263,42 +217,27 @@ impl CustomOp1 for Forward {
                 }
             }
         }
-        Ok((CpuStorage::F32(out), Shape::from((n, k))))
+        Ok((out, Shape::from((n, k))))
     }
 
-    fn bwd(
-        &self,
-        _arg: &Tensor,
-        _res: &Tensor,
-        grad_res: &Tensor,
-    ) -> candle_core::Result<Option<Tensor>> {
-        Ok(Some(
-            grad_res
-                .contiguous()?
-                .apply_op1_no_bwd(&Backward(self.0.clone()))?,
-        ))
+    fn backward(&self, _: [&Tensor; 1], grad_res: &Tensor) -> Result<[Option<Tensor>; 1]> {
+        Ok([Some(apply1_no_bwd(Backward(self.0.clone()), grad_res)?)])
     }
 }
 
 /// The gather's transpose, `[len, k] -> [rows, k]`: a scatter-add.
 struct Backward(RowMix);
 
-impl CustomOp1 for Backward {
-    fn name(&self) -> &'static str {
-        "row-mix-backward"
-    }
+impl Kernel<1> for Backward {
+    const NAME: &'static str = "row-mix-backward";
 
-    fn cpu_fwd(
-        &self,
-        storage: &CpuStorage,
-        layout: &Layout,
-    ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (n, k) = layout.shape().dims2()?;
+    fn forward(&self, [grad]: [Slab<'_>; 1]) -> Result<(Vec<f32>, Shape)> {
+        let (n, k) = grad.dims2()?;
         let plan = &self.0;
         if n != plan.len() {
             candle_core::bail!("row mix backward: {n} rows, the plan has {}", plan.len());
         }
-        let grad = f32_slice(storage, layout)?;
+        let grad = grad.v;
         let mut out = vec![0f32; plan.rows * k];
         for i in 0..n {
             let g = &grad[i * k..(i + 1) * k];
@@ -310,7 +249,7 @@ impl CustomOp1 for Backward {
                 }
             }
         }
-        Ok((CpuStorage::F32(out), Shape::from((plan.rows, k))))
+        Ok((out, Shape::from((plan.rows, k))))
     }
 }
 
@@ -328,7 +267,7 @@ pub struct Im2col {
 impl Im2col {
     /// Apply to `x` `[c, h * w]` (f32), differentiable in `x`.
     pub fn apply(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        x.contiguous()?.apply_op1(*self)
+        apply1(*self, x)
     }
 
     /// For every offset and map row, `(o, destination start, source start, length)` of the run
@@ -358,21 +297,15 @@ impl Im2col {
     }
 }
 
-impl CustomOp1 for Im2col {
-    fn name(&self) -> &'static str {
-        "im2col-3x3"
-    }
+impl Kernel<1> for Im2col {
+    const NAME: &'static str = "im2col-3x3";
 
-    fn cpu_fwd(
-        &self,
-        storage: &CpuStorage,
-        layout: &Layout,
-    ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (c, hw) = layout.shape().dims2()?;
+    fn forward(&self, [x]: [Slab<'_>; 1]) -> Result<(Vec<f32>, Shape)> {
+        let (c, hw) = x.dims2()?;
         if hw != self.h * self.w {
             candle_core::bail!("im2col: {hw} cells, the map has {}", self.h * self.w);
         }
-        let x = f32_slice(storage, layout)?;
+        let x = x.v;
         let mut out = vec![0f32; c * 9 * hw];
         let runs = self.runs();
         for ci in 0..c {
@@ -382,40 +315,27 @@ impl CustomOp1 for Im2col {
                 out[row + d..row + d + len].copy_from_slice(&src[s..s + len]);
             }
         }
-        Ok((CpuStorage::F32(out), Shape::from((c * 9, hw))))
+        Ok((out, Shape::from((c * 9, hw))))
     }
 
-    fn bwd(
-        &self,
-        _arg: &Tensor,
-        _res: &Tensor,
-        grad_res: &Tensor,
-    ) -> candle_core::Result<Option<Tensor>> {
-        Ok(Some(
-            grad_res.contiguous()?.apply_op1_no_bwd(&Col2im(*self))?,
-        ))
+    fn backward(&self, _: [&Tensor; 1], grad_res: &Tensor) -> Result<[Option<Tensor>; 1]> {
+        Ok([Some(apply1_no_bwd(Col2im(*self), grad_res)?)])
     }
 }
 
 /// [`Im2col`]'s transpose, `[c * 9, h * w] -> [c, h * w]`: each shifted row added back.
 struct Col2im(Im2col);
 
-impl CustomOp1 for Col2im {
-    fn name(&self) -> &'static str {
-        "col2im-3x3"
-    }
+impl Kernel<1> for Col2im {
+    const NAME: &'static str = "col2im-3x3";
 
-    fn cpu_fwd(
-        &self,
-        storage: &CpuStorage,
-        layout: &Layout,
-    ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (c9, hw) = layout.shape().dims2()?;
+    fn forward(&self, [g]: [Slab<'_>; 1]) -> Result<(Vec<f32>, Shape)> {
+        let (c9, hw) = g.dims2()?;
         if hw != self.0.h * self.0.w || !c9.is_multiple_of(9) {
             candle_core::bail!("col2im: shape [{c9}, {hw}] does not fit the map");
         }
         let c = c9 / 9;
-        let g = f32_slice(storage, layout)?;
+        let g = g.v;
         let mut out = vec![0f32; c * hw];
         let runs = self.0.runs();
         for ci in 0..c {
@@ -427,7 +347,7 @@ impl CustomOp1 for Col2im {
                 }
             }
         }
-        Ok((CpuStorage::F32(out), Shape::from((c, hw))))
+        Ok((out, Shape::from((c, hw))))
     }
 }
 
