@@ -98,7 +98,7 @@ pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result
     let preds = Predecessors::new(mdp);
     let to_goal = paths::distances_to(mdp, &preds, &mdp.goals);
     let from_start = paths::distances_from(mdp, start);
-    if to_goal.get(start as usize).is_none_or(|&d| d == UNREACHED) {
+    if unreached(&to_goal, start) {
         return Err(ctx.at(
             built.start_at,
             format!(
@@ -107,33 +107,36 @@ pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result
             ),
         ));
     }
+    check_list_sizes(ctx, file)?;
+    let subgoals = resolve_list(ctx, built, List::Subgoals, &file.subgoals)?;
+    let test_starts = resolve_list(ctx, built, List::TestStarts, &file.test_starts)?;
+    let train_listed = resolve_list(ctx, built, List::TrainStarts, &file.train_starts)?;
+    check_starts_disjoint(ctx, file, start, &test_starts, &train_listed)?;
+    check_subgoals(ctx, file, built, (&from_start, &to_goal), &subgoals)?;
+    for (list, states, places) in [
+        (List::TestStarts, &test_starts, &file.test_starts),
+        (List::TrainStarts, &train_listed, &file.train_starts),
+    ] {
+        check_starts_reach_goal(ctx, built, &to_goal, list, states, places)?;
+    }
+    let mut train_starts = Vec::with_capacity(train_listed.len() + 1);
+    train_starts.push(start);
+    train_starts.extend(train_listed.into_iter().filter(|&s| s != start));
+    Ok(Places {
+        subgoals,
+        test_starts,
+        train_starts,
+    })
+}
 
-    // Resolve each list to states: kind, bounds, walls, collisions, duplicates.
-    let resolve = |list: List, places: &[Place]| -> Result<Vec<StateId>, MapError> {
-        let list_at = ctx.loc.top_value(list.key());
-        let mut seen: HashMap<StateId, usize> = HashMap::new();
-        let mut out = Vec::with_capacity(places.len());
-        for (i, &place) in places.iter().enumerate() {
-            let at = || ctx.loc.item(list_at, i);
-            let s =
-                place_state(&built.layout, list.noun(), place).map_err(|msg| ctx.at(at(), msg))?;
-            if let Some(&j) = seen.get(&s) {
-                return Err(ctx.at(
-                    at(),
-                    format!(
-                        "{} {place} is listed twice in `{}` (items {} and {}, counting from 1)",
-                        list.noun(),
-                        list.key(),
-                        j + 1,
-                        i + 1
-                    ),
-                ));
-            }
-            seen.insert(s, i);
-            out.push(s);
-        }
-        Ok(out)
-    };
+/// Whether `s` has no distance in `d` (off the table or never reached).
+fn unreached(d: &[u32], s: StateId) -> bool {
+    d.get(s as usize).is_none_or(|&d| d == UNREACHED)
+}
+
+/// No list holds more than [`limits::MAX_PLACES`] places (checked for all three before any is
+/// resolved).
+fn check_list_sizes(ctx: &Ctx, file: &MapFile) -> Result<(), MapError> {
     for (list, places) in [
         (List::Subgoals, &file.subgoals),
         (List::TestStarts, &file.test_starts),
@@ -153,10 +156,49 @@ pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result
             ));
         }
     }
-    let subgoals = resolve(List::Subgoals, &file.subgoals)?;
-    let test_starts = resolve(List::TestStarts, &file.test_starts)?;
-    let train_listed = resolve(List::TrainStarts, &file.train_starts)?;
+    Ok(())
+}
 
+/// One list's places as states: kind, bounds, walls, collisions, duplicates.
+fn resolve_list(
+    ctx: &Ctx,
+    built: &Built,
+    list: List,
+    places: &[Place],
+) -> Result<Vec<StateId>, MapError> {
+    let list_at = ctx.loc.top_value(list.key());
+    let mut seen: HashMap<StateId, usize> = HashMap::new();
+    let mut out = Vec::with_capacity(places.len());
+    for (i, &place) in places.iter().enumerate() {
+        let at = || ctx.loc.item(list_at, i);
+        let s = place_state(&built.layout, list.noun(), place).map_err(|msg| ctx.at(at(), msg))?;
+        if let Some(&j) = seen.get(&s) {
+            return Err(ctx.at(
+                at(),
+                format!(
+                    "{} {place} is listed twice in `{}` (items {} and {}, counting from 1)",
+                    list.noun(),
+                    list.key(),
+                    j + 1,
+                    i + 1
+                ),
+            ));
+        }
+        seen.insert(s, i);
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// There is a test start, none is the map's start, and no listed training start is a test
+/// start.
+fn check_starts_disjoint(
+    ctx: &Ctx,
+    file: &MapFile,
+    start: StateId,
+    test_starts: &[StateId],
+    train_listed: &[StateId],
+) -> Result<(), MapError> {
     if test_starts.is_empty() {
         return Err(ctx.at(
             ctx.loc.top_value("test_starts"),
@@ -185,9 +227,20 @@ pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result
             ));
         }
     }
+    Ok(())
+}
 
-    // Reachability: subgoals from the start, the goal from every subgoal and start.
-    let unreached = |d: &[u32], s: StateId| d.get(s as usize).is_none_or(|&d| d == UNREACHED);
+/// Each subgoal lies between the start and the goal: neither of them, reachable from the
+/// start, and the goal reachable from it (`from_start`, `to_goal`: breadth-first steps).
+fn check_subgoals(
+    ctx: &Ctx,
+    file: &MapFile,
+    built: &Built,
+    (from_start, to_goal): (&[u32], &[u32]),
+    subgoals: &[StateId],
+) -> Result<(), MapError> {
+    let mdp = &built.mdp;
+    let start = mdp.start;
     for (i, &s) in subgoals.iter().enumerate() {
         let at = || ctx.loc.item(ctx.loc.top_value("subgoals"), i);
         let at_goal = mdp.is_goal.get(s as usize).copied().unwrap_or(false);
@@ -205,7 +258,7 @@ pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result
                 ),
             ));
         }
-        if unreached(&from_start, s) {
+        if unreached(from_start, s) {
             return Err(ctx.at(
                 at(),
                 format!(
@@ -214,7 +267,7 @@ pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result
                 ),
             ));
         }
-        if unreached(&to_goal, s) {
+        if unreached(to_goal, s) {
             return Err(ctx.at(
                 at(),
                 format!(
@@ -224,41 +277,40 @@ pub(super) fn resolve_places(ctx: &Ctx, file: &MapFile, built: &Built) -> Result
             ));
         }
     }
-    for (list, states, places) in [
-        (List::TestStarts, &test_starts, &file.test_starts),
-        (List::TrainStarts, &train_listed, &file.train_starts),
-    ] {
-        for (i, &s) in states.iter().enumerate() {
-            let at = || ctx.loc.item(ctx.loc.top_value(list.key()), i);
-            if unreached(&to_goal, s) {
-                return Err(ctx.at(
-                    at(),
-                    format!(
-                        "the goal is not reachable from {} {}",
-                        list.noun(),
-                        places[i]
-                    ),
-                ));
-            }
-            if mdp.is_goal.get(s as usize).copied().unwrap_or(false) {
-                return Err(ctx.at(
-                    at(),
-                    format!(
-                        "{} {} is already at the goal; a start must be away from it",
-                        list.noun(),
-                        places[i]
-                    ),
-                ));
-            }
+    Ok(())
+}
+
+/// Every start of `list` (`states`, written as `places`) reaches the goal and is away from it.
+fn check_starts_reach_goal(
+    ctx: &Ctx,
+    built: &Built,
+    to_goal: &[u32],
+    list: List,
+    states: &[StateId],
+    places: &[Place],
+) -> Result<(), MapError> {
+    for (i, &s) in states.iter().enumerate() {
+        let at = || ctx.loc.item(ctx.loc.top_value(list.key()), i);
+        if unreached(to_goal, s) {
+            return Err(ctx.at(
+                at(),
+                format!(
+                    "the goal is not reachable from {} {}",
+                    list.noun(),
+                    places[i]
+                ),
+            ));
+        }
+        if built.mdp.is_goal.get(s as usize).copied().unwrap_or(false) {
+            return Err(ctx.at(
+                at(),
+                format!(
+                    "{} {} is already at the goal; a start must be away from it",
+                    list.noun(),
+                    places[i]
+                ),
+            ));
         }
     }
-
-    let mut train_starts = Vec::with_capacity(train_listed.len() + 1);
-    train_starts.push(start);
-    train_starts.extend(train_listed.into_iter().filter(|&s| s != start));
-    Ok(Places {
-        subgoals,
-        test_starts,
-        train_starts,
-    })
+    Ok(())
 }
