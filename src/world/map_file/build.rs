@@ -190,63 +190,9 @@ fn check_terrain(ctx: &Ctx, specs: &[TerrainSpec]) -> Result<Vec<grid::Terrain>,
         let item = ctx.loc.item(list_at, i);
         let at = |key: &str| ctx.loc.value_in(item, key).or(item);
         let ch = spec.char;
-        if matches!(ch, '#' | '.' | 'S' | 'G') {
-            return Err(ctx.at(
-                at("char"),
-                format!(
-                    "terrain class {i} uses the character {ch:?}, which the legend keeps for itself ({GRID_LEGEND}); choose another"
-                ),
-            ));
-        }
-        if !ch.is_ascii_graphic() {
-            return Err(ctx.at(
-                at("char"),
-                format!(
-                    "terrain class {i} uses the character {ch:?}; a class character must be a printable ASCII character other than a space"
-                ),
-            ));
-        }
-        if let Some(j) = out.iter().position(|t| t.ch == ch) {
-            return Err(ctx.at(
-                at("char"),
-                format!("terrain class {i} uses the character {ch:?}, as terrain class {j} does; each class needs its own"),
-            ));
-        }
+        check_class_char(ctx, at("char"), i, ch, &out)?;
         let name = spec.name.as_str();
-        if name.trim().is_empty() {
-            return Err(ctx.at(at("name"), format!("terrain class {i} has an empty name")));
-        }
-        if let Some(c) = name.chars().find(|c| c.is_control()) {
-            return Err(ctx.at(
-                at("name"),
-                format!(
-                    "the name of terrain class {i} contains the control character U+{:04X}; control characters are not allowed in it",
-                    u32::from(c)
-                ),
-            ));
-        }
-        if let Some((k, why)) = limits::hidden_format_in(name) {
-            return Err(ctx.at(
-                ctx.loc.char_in_string(at("name"), k).or(at("name")),
-                format!("the name of terrain class {i} {why}"),
-            ));
-        }
-        let n = name.chars().count();
-        if n > limits::MAX_NAME_CHARS {
-            return Err(ctx.at(
-                at("name"),
-                format!(
-                    "the name of terrain class {i} has {n} characters; the limit is {}",
-                    limits::MAX_NAME_CHARS
-                ),
-            ));
-        }
-        if let Some(j) = out.iter().position(|t| t.name == name) {
-            return Err(ctx.at(
-                at("name"),
-                format!("terrain class {i} is named {name:?}, as terrain class {j} is; names must differ"),
-            ));
-        }
+        check_class_name(ctx, at("name"), i, name, &out)?;
         let Some(cost) = spec.cost else {
             return Err(ctx.at(
                 item,
@@ -263,6 +209,88 @@ fn check_terrain(ctx: &Ctx, specs: &[TerrainSpec]) -> Result<Vec<grid::Terrain>,
         });
     }
     Ok(out)
+}
+
+/// Terrain class `i`'s character `ch` (at `at`): printable ASCII, not the legend's, and not one
+/// of the classes before it (`earlier`).
+fn check_class_char(
+    ctx: &Ctx,
+    at: Option<usize>,
+    i: usize,
+    ch: char,
+    earlier: &[grid::Terrain],
+) -> Result<(), MapError> {
+    if matches!(ch, '#' | '.' | 'S' | 'G') {
+        return Err(ctx.at(
+            at,
+            format!(
+                "terrain class {i} uses the character {ch:?}, which the legend keeps for itself ({GRID_LEGEND}); choose another"
+            ),
+        ));
+    }
+    if !ch.is_ascii_graphic() {
+        return Err(ctx.at(
+            at,
+            format!(
+                "terrain class {i} uses the character {ch:?}; a class character must be a printable ASCII character other than a space"
+            ),
+        ));
+    }
+    if let Some(j) = earlier.iter().position(|t| t.ch == ch) {
+        return Err(ctx.at(
+            at,
+            format!("terrain class {i} uses the character {ch:?}, as terrain class {j} does; each class needs its own"),
+        ));
+    }
+    Ok(())
+}
+
+/// Terrain class `i`'s name (at `at`): not empty, no control or hidden format characters, at
+/// most [`limits::MAX_NAME_CHARS`], and not one of the classes before it (`earlier`).
+fn check_class_name(
+    ctx: &Ctx,
+    at: Option<usize>,
+    i: usize,
+    name: &str,
+    earlier: &[grid::Terrain],
+) -> Result<(), MapError> {
+    if name.trim().is_empty() {
+        return Err(ctx.at(at, format!("terrain class {i} has an empty name")));
+    }
+    if let Some(c) = name.chars().find(|c| c.is_control()) {
+        return Err(ctx.at(
+            at,
+            format!(
+                "the name of terrain class {i} contains the control character U+{:04X}; control characters are not allowed in it",
+                u32::from(c)
+            ),
+        ));
+    }
+    if let Some((k, why)) = limits::hidden_format_in(name) {
+        return Err(ctx.at(
+            ctx.loc.char_in_string(at, k).or(at),
+            format!("the name of terrain class {i} {why}"),
+        ));
+    }
+    let n = name.chars().count();
+    if n > limits::MAX_NAME_CHARS {
+        return Err(ctx.at(
+            at,
+            format!(
+                "the name of terrain class {i} has {n} characters; the limit is {}",
+                limits::MAX_NAME_CHARS
+            ),
+        ));
+    }
+    if let Some(j) = earlier.iter().position(|t| t.name == name) {
+        return Err(ctx.at(
+            at,
+            format!(
+                "terrain class {i} is named {name:?}, as terrain class {j} is; names must differ"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The legend of a grid's cells with its terrain classes, as written in error messages.
@@ -388,6 +416,72 @@ pub(super) fn build_parking(ctx: &Ctx, spec: &ParkingSpec) -> Result<Built, MapE
         tolerance,
         ref raster,
     } = *spec;
+    check_parking_numbers(ctx, spec)?;
+    let (pixels, width) = read_raster(ctx, raster)?;
+    let height = raster.len();
+    let start_at = ctx.loc.world_value("start");
+    let target_at = ctx.loc.world_value("target");
+    for (key, p, at) in [("start", start, start_at), ("target", target, target_at)] {
+        if let Some(why) = rect_clash(&pixels, width, height, car, p) {
+            return Err(ctx.at(
+                at,
+                format!("the {key} pose {} collides: {why}", pose_label(p)),
+            ));
+        }
+    }
+    let (mdp, layout) = ParkingLayout::new(pixels, width, height, car, step, target, tolerance)
+        .and_then(|layout| parking::build(layout, start))
+        .map_err(|e| {
+            ctx.at(
+                ctx.loc.top_value("world"),
+                format!("the parking lot cannot be built: {e}"),
+            )
+        })?;
+    for (key, p, at) in [("start", start, start_at), ("target", target, target_at)] {
+        if let Some(why) = layout.collision_reason(p) {
+            return Err(ctx.at(
+                at,
+                format!("the {key} pose {} collides: {why}", pose_label(p)),
+            ));
+        }
+    }
+    if mdp.goals.is_empty() {
+        return Err(ctx.at(
+            target_at,
+            format!(
+                "no pose within tolerance {tolerance} of the target {} is reachable from the start",
+                pose_label(target)
+            ),
+        ));
+    }
+    if layout.state_of(target).is_none() {
+        return Err(ctx.at(
+            target_at,
+            format!(
+                "the target pose {} is not reachable from the start",
+                pose_label(target)
+            ),
+        ));
+    }
+    Ok(Built {
+        mdp,
+        layout: Geometry::Parking(layout),
+        start_at,
+        start_label: pose_label(start),
+    })
+}
+
+/// The car's size, the step and the tolerance in range, and the start and target headings
+/// quarter turns.
+fn check_parking_numbers(ctx: &Ctx, spec: &ParkingSpec) -> Result<(), MapError> {
+    let ParkingSpec {
+        car,
+        step,
+        start,
+        target,
+        tolerance,
+        ..
+    } = *spec;
     if car.length < 1 || car.width < 1 {
         return Err(ctx.at(
             ctx.loc.world_value("car"),
@@ -444,6 +538,11 @@ pub(super) fn build_parking(ctx: &Ctx, spec: &ParkingSpec) -> Result<Built, MapE
             ));
         }
     }
+    Ok(())
+}
+
+/// The raster's pixels, row after row, and its width: rectangular, known characters only.
+fn read_raster(ctx: &Ctx, raster: &[String]) -> Result<(Vec<u8>, usize), MapError> {
     let (raster_at, width) = check_rows(ctx, raster, &RASTER_SIDE)?;
     let height = raster.len();
     let mut pixels = Vec::with_capacity(width * height);
@@ -460,54 +559,5 @@ pub(super) fn build_parking(ctx: &Ctx, spec: &ParkingSpec) -> Result<Built, MapE
         check_width(ctx, row_at, (y, row), width, &RASTER_SIDE)?;
         pixels.extend_from_slice(row.as_bytes());
     }
-    let start_at = ctx.loc.world_value("start");
-    let target_at = ctx.loc.world_value("target");
-    for (key, p, at) in [("start", start, start_at), ("target", target, target_at)] {
-        if let Some(why) = rect_clash(&pixels, width, height, car, p) {
-            return Err(ctx.at(
-                at,
-                format!("the {key} pose {} collides: {why}", pose_label(p)),
-            ));
-        }
-    }
-    let (mdp, layout) = ParkingLayout::new(pixels, width, height, car, step, target, tolerance)
-        .and_then(|layout| parking::build(layout, start))
-        .map_err(|e| {
-            ctx.at(
-                ctx.loc.top_value("world"),
-                format!("the parking lot cannot be built: {e}"),
-            )
-        })?;
-    for (key, p, at) in [("start", start, start_at), ("target", target, target_at)] {
-        if let Some(why) = layout.collision_reason(p) {
-            return Err(ctx.at(
-                at,
-                format!("the {key} pose {} collides: {why}", pose_label(p)),
-            ));
-        }
-    }
-    if mdp.goals.is_empty() {
-        return Err(ctx.at(
-            target_at,
-            format!(
-                "no pose within tolerance {tolerance} of the target {} is reachable from the start",
-                pose_label(target)
-            ),
-        ));
-    }
-    if layout.state_of(target).is_none() {
-        return Err(ctx.at(
-            target_at,
-            format!(
-                "the target pose {} is not reachable from the start",
-                pose_label(target)
-            ),
-        ));
-    }
-    Ok(Built {
-        mdp,
-        layout: Geometry::Parking(layout),
-        start_at,
-        start_label: pose_label(start),
-    })
+    Ok((pixels, width))
 }
