@@ -12,7 +12,7 @@
 //! checked by the real loader before it is returned.
 
 use super::map_file::parse_world;
-use super::{paths, Geometry, MapError};
+use super::{paths, Geometry, MapError, World};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -72,6 +72,50 @@ pub fn generate(
         return Err(GenerateError::Size { cols, rows });
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6765_6e65_7261_7465);
+    let (mut cells, gap) = lay_cells(family, cols, rows, &mut rng);
+    // The goal: bottom-right on `open`; on `gated` the bottom corner away from the gap, so the
+    // route turns at it.
+    let goal = match gap {
+        Some((_, g)) if g < cols / 2 => (rows - 1, cols - 1),
+        Some(_) => (rows - 1, 0),
+        None => (rows - 1, cols - 1),
+    };
+    for &(r, c) in &[(0, 0), goal] {
+        cells[r][c] = b'.';
+    }
+    cells[0][0] = b'S';
+    cells[goal.0][goal.1] = b'G';
+    // The start's least-cost route (on the world with a provisional test start), which the
+    // test starts keep away from.
+    let provisional = [(0, cols - 1)];
+    let text = |stars: &[(usize, usize)], test: &[(usize, usize)], train: &[(usize, usize)]| {
+        map_text(family, seed, cols, rows, &cells, stars, test, train)
+    };
+    let route = route_cells(&parse_world(&text(&[], &provisional, &[]), "generated")?);
+    let (mut test, train) = pick_starts(family, &cells, goal, &route, &mut rng);
+    if test.is_empty() {
+        test.push(provisional[0]);
+    }
+    let stars = match (family, gap) {
+        (Family::Gated, Some(g)) => vec![g],
+        _ => (1..route.len().saturating_sub(1))
+            .filter(|i| i % OPEN_STAR_EVERY == 0)
+            .map(|i| route[i])
+            .collect(),
+    };
+    let out = text(&stars, &test, &train);
+    parse_world(&out, "generated")?;
+    Ok(out)
+}
+
+/// The cells before the start and goal are marked: on `gated` a wall belt two thirds down with
+/// one gap (its cell returned), then mud blobs (above the belt on `gated`).
+fn lay_cells(
+    family: Family,
+    cols: usize,
+    rows: usize,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<Vec<u8>>, Option<(usize, usize)>) {
     let mut cells = vec![vec![b'.'; cols]; rows];
     let (belt, gap) = match family {
         Family::Open => (None, None),
@@ -101,45 +145,40 @@ pub fn generate(
             }
         }
     }
-    // The goal: bottom-right on `open`; on `gated` the bottom corner away from the gap, so the
-    // route turns at it.
-    let goal = match gap {
-        Some((_, g)) if g < cols / 2 => (rows - 1, cols - 1),
-        Some(_) => (rows - 1, 0),
-        None => (rows - 1, cols - 1),
-    };
-    for &(r, c) in &[(0, 0), goal] {
-        cells[r][c] = b'.';
-    }
-    cells[0][0] = b'S';
-    cells[goal.0][goal.1] = b'G';
-    // The start's least-cost route (on the world with a provisional test start), which the
-    // test starts keep away from.
-    let provisional = [(0, cols - 1)];
-    let text = |stars: &[(usize, usize)], test: &[(usize, usize)], train: &[(usize, usize)]| {
-        map_text(family, seed, cols, rows, &cells, stars, test, train)
-    };
-    let world = parse_world(&text(&[], &provisional, &[]), "generated")?;
+    (cells, gap)
+}
+
+/// The cells of the start's least-cost route in `world` (none if the goal is out of reach).
+fn route_cells(world: &World) -> Vec<(usize, usize)> {
     let Geometry::Grid(layout) = &world.layout else {
         unreachable!("a generated world is a grid")
     };
-    let route: Vec<(usize, usize)> =
-        paths::shortest_path(&world.mdp, world.mdp.start, &world.mdp.goals)
-            .map(|t| t.states)
-            .unwrap_or_default()
-            .into_iter()
-            .map(|s| {
-                let (r, c) = layout.cell_of(s);
-                (r as usize, c as usize)
-            })
-            .collect();
+    paths::shortest_path(&world.mdp, world.mdp.start, &world.mdp.goals)
+        .map(|t| t.states)
+        .unwrap_or_default()
+        .into_iter()
+        .map(|s| {
+            let (r, c) = layout.cell_of(s);
+            (r as usize, c as usize)
+        })
+        .collect()
+}
+
+/// Test starts and the training starts beside them (after the map's start), in corners the
+/// start's `route` misses: at least 3 cells from it where the corner allows, else off it.
+fn pick_starts(
+    family: Family,
+    cells: &[Vec<u8>],
+    goal: (usize, usize),
+    route: &[(usize, usize)],
+    rng: &mut ChaCha8Rng,
+) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+    let (rows, cols) = (cells.len(), cells[0].len());
     let off_route = |(r, c): (usize, usize), d: usize| {
         route
             .iter()
             .all(|&(rr, rc)| r.abs_diff(rr) + c.abs_diff(rc) >= d)
     };
-    // Test starts and the training starts beside them, in corners the start's route misses
-    // (at least 3 cells from it where the corner allows, else off it).
     let (qr, qc) = (rows.div_ceil(4).max(2), cols.div_ceil(4).max(2));
     let mut blocks = vec![(0..qr, cols - qc..cols)];
     if family == Family::Open {
@@ -156,23 +195,11 @@ pub fn generate(
         if far.len() < 5 {
             far = free.iter().copied().filter(|&p| off_route(p, 1)).collect();
         }
-        far.shuffle(&mut rng);
+        far.shuffle(rng);
         test.extend(far.iter().take(3));
         train.extend(far.iter().skip(3).take(2));
     }
-    if test.is_empty() {
-        test.push(provisional[0]);
-    }
-    let stars = match (family, gap) {
-        (Family::Gated, Some(g)) => vec![g],
-        _ => (1..route.len().saturating_sub(1))
-            .filter(|i| i % OPEN_STAR_EVERY == 0)
-            .map(|i| route[i])
-            .collect(),
-    };
-    let out = text(&stars, &test, &train);
-    parse_world(&out, "generated")?;
-    Ok(out)
+    (test, train)
 }
 
 /// The RON text of a generated map.
