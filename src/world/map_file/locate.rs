@@ -59,23 +59,7 @@ impl<'a> Locator<'a> {
                         i += 1;
                     }
                 }
-                b'/' if b.get(i + 1) == Some(&b'*') => {
-                    let mut nest = 0usize;
-                    while i < b.len() {
-                        if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
-                            nest += 1;
-                            i += 2;
-                        } else if b[i] == b'*' && b.get(i + 1) == Some(&b'/') {
-                            nest = nest.saturating_sub(1);
-                            i += 2;
-                            if nest == 0 {
-                                break;
-                            }
-                        } else {
-                            i += 1;
-                        }
-                    }
-                }
+                b'/' if b.get(i + 1) == Some(&b'*') => i = block_comment_end(b, i),
                 b'(' | b'[' | b'{' => {
                     push(&mut toks, Kind::Open, i, i + 1, depth);
                     depth += 1;
@@ -96,11 +80,7 @@ impl<'a> Locator<'a> {
                 }
                 b'"' => {
                     let start = i;
-                    i += 1;
-                    while i < b.len() && b[i] != b'"' {
-                        i += if b[i] == b'\\' { 2 } else { 1 };
-                    }
-                    i = (i + 1).min(b.len());
+                    i = string_end(b, i);
                     push(&mut toks, Kind::Str { raw: false }, start, i, depth);
                 }
                 b'r' if matches!(b.get(i + 1), Some(b'"') | Some(b'#'))
@@ -108,18 +88,7 @@ impl<'a> Locator<'a> {
                 {
                     let start = i;
                     let hashes = raw_string_hashes(b, i + 1).unwrap_or(0);
-                    i += 1 + hashes + 1;
-                    loop {
-                        if i >= b.len() {
-                            break;
-                        }
-                        if b[i] == b'"' && (1..=hashes).all(|k| b.get(i + k) == Some(&b'#')) {
-                            i += 1 + hashes;
-                            break;
-                        }
-                        i += 1;
-                    }
-                    i = i.min(b.len());
+                    i = raw_string_end(b, i, hashes);
                     push(&mut toks, Kind::Str { raw: true }, start, i, depth);
                 }
                 c if c.is_ascii_alphabetic() || c == b'_' => {
@@ -322,4 +291,50 @@ pub(super) fn line_col(src: &str, off: usize) -> (usize, usize) {
 fn raw_string_hashes(b: &[u8], i: usize) -> Option<usize> {
     let hashes = b.get(i..)?.iter().take_while(|&&c| c == b'#').count();
     (b.get(i + hashes) == Some(&b'"')).then_some(hashes)
+}
+
+/// Where the (nested) `/* */` comment that starts at `i` ends (or the text does).
+fn block_comment_end(b: &[u8], mut i: usize) -> usize {
+    let mut nest = 0usize;
+    while i < b.len() {
+        if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
+            nest += 1;
+            i += 2;
+        } else if b[i] == b'*' && b.get(i + 1) == Some(&b'/') {
+            nest = nest.saturating_sub(1);
+            i += 2;
+            if nest == 0 {
+                break;
+            }
+        } else {
+            i += 1;
+        }
+    }
+    i
+}
+
+/// Where the string literal whose quote is at `start` ends, past its closing quote (escapes
+/// skipped; the text's end if it is not closed).
+fn string_end(b: &[u8], start: usize) -> usize {
+    let mut i = start + 1;
+    while i < b.len() && b[i] != b'"' {
+        i += if b[i] == b'\\' { 2 } else { 1 };
+    }
+    (i + 1).min(b.len())
+}
+
+/// Where the raw string `r#..#"..."#..#` with `hashes` hashes that starts at `start` ends.
+fn raw_string_end(b: &[u8], start: usize, hashes: usize) -> usize {
+    let mut i = start + 1 + hashes + 1;
+    loop {
+        if i >= b.len() {
+            break;
+        }
+        if b[i] == b'"' && (1..=hashes).all(|k| b.get(i + k) == Some(&b'#')) {
+            i += 1 + hashes;
+            break;
+        }
+        i += 1;
+    }
+    i.min(b.len())
 }
