@@ -118,52 +118,8 @@ pub fn summarise(world: &World) -> Info {
             .filter(|c| c.is_finite())
     };
     let places = |v: &[StateId]| v.iter().map(|&s| place_info(world, s)).collect::<Vec<_>>();
-    let terrain = match &world.layout {
-        Geometry::Grid(g) => g
-            .terrains
-            .iter()
-            .enumerate()
-            .map(|(k, t)| TerrainInfo {
-                char: t.ch,
-                name: t.name.clone(),
-                cost: t.cost,
-                cells: g
-                    .terrain
-                    .iter()
-                    .filter(|&&x| x.map(usize::from) == Some(k))
-                    .count(),
-            })
-            .collect(),
-        Geometry::Parking(_) => Vec::new(),
-    };
     let test_optimal_cost: Vec<Option<f64>> = world.test_starts.iter().map(|&s| cost(s)).collect();
-    // As `teach::eval::oracle_cost_mean` computes it (an unreachable test start makes it infinite).
-    let oracle_cost_mean = world
-        .test_starts
-        .iter()
-        .map(|&s| {
-            to_goal_cost
-                .get(s as usize)
-                .copied()
-                .unwrap_or(f64::INFINITY)
-        })
-        .sum::<f64>()
-        / world.test_starts.len().max(1) as f64;
-    let (kind, size, target, tolerance) = match &world.layout {
-        Geometry::Grid(g) => (
-            // Columns x rows, as `--size`, the editor and the parking lot's width x height say.
-            format!("grid {}x{}", g.cols, g.rows),
-            (g.rows, g.cols),
-            None,
-            None,
-        ),
-        Geometry::Parking(p) => (
-            format!("parking {}x{}", p.width, p.height),
-            (p.width, p.height),
-            Some(p.target),
-            Some(p.tolerance),
-        ),
-    };
+    let (kind, size, target, tolerance) = kind_and_size(world);
     Info {
         name: world.name.clone(),
         description: world.description.clone(),
@@ -188,10 +144,67 @@ pub fn summarise(world: &World) -> Info {
         test_starts: places(&world.test_starts),
         train_starts: places(&world.train_starts),
         test_optimal_steps: world.test_starts.iter().map(|&s| steps(s)).collect(),
-        terrain,
+        terrain: terrain_info(world),
         optimal_cost: cost(mdp.start),
         test_optimal_cost,
-        oracle_cost_mean,
+        oracle_cost_mean: oracle_cost_mean(world, &to_goal_cost),
+    }
+}
+
+/// Each terrain class of a grid and how many cells it has (none on a parking lot).
+fn terrain_info(world: &World) -> Vec<TerrainInfo> {
+    match &world.layout {
+        Geometry::Grid(g) => g
+            .terrains
+            .iter()
+            .enumerate()
+            .map(|(k, t)| TerrainInfo {
+                char: t.ch,
+                name: t.name.clone(),
+                cost: t.cost,
+                cells: g
+                    .terrain
+                    .iter()
+                    .filter(|&&x| x.map(usize::from) == Some(k))
+                    .count(),
+            })
+            .collect(),
+        Geometry::Parking(_) => Vec::new(),
+    }
+}
+
+/// The mean least cost to the goal over the test starts (`to_goal_cost` per state), as
+/// `teach::eval::oracle_cost_mean` computes it (an unreachable test start makes it infinite).
+fn oracle_cost_mean(world: &World, to_goal_cost: &[f64]) -> f64 {
+    world
+        .test_starts
+        .iter()
+        .map(|&s| {
+            to_goal_cost
+                .get(s as usize)
+                .copied()
+                .unwrap_or(f64::INFINITY)
+        })
+        .sum::<f64>()
+        / world.test_starts.len().max(1) as f64
+}
+
+/// The world's kind and size as `info` prints them, with a parking lot's target and tolerance.
+fn kind_and_size(world: &World) -> (String, (usize, usize), Option<Pose>, Option<i32>) {
+    match &world.layout {
+        Geometry::Grid(g) => (
+            // Columns x rows, as `--size`, the editor and the parking lot's width x height say.
+            format!("grid {}x{}", g.cols, g.rows),
+            (g.rows, g.cols),
+            None,
+            None,
+        ),
+        Geometry::Parking(p) => (
+            format!("parking {}x{}", p.width, p.height),
+            (p.width, p.height),
+            Some(p.target),
+            Some(p.tolerance),
+        ),
     }
 }
 
