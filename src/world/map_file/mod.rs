@@ -34,9 +34,9 @@ pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, 
 pub use source::{sha256_hex, MapSource, BUNDLED_GRID12, DEFAULT_MAP};
 
 use super::{limits, Geometry, MapError, World};
-use build::{build_grid, build_parking};
+use build::{build_grid, build_parking, Built};
 use locate::{line_col, Locator};
-use places::resolve_places;
+use places::{resolve_places, Places};
 use read::read_capped;
 use std::path::Path;
 
@@ -113,40 +113,15 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
             ),
         });
     }
-    let src = src.strip_prefix(UTF8_BOM).unwrap_or(src);
-    // CR-only line endings (classic Mac): read each CR as a line feed, byte for byte, so
-    // positions stay right. A map with any LF is left as it is.
-    let owned;
-    let src = if src.contains('\r') && !src.contains('\n') {
-        owned = src.replace('\r', "\n");
-        owned.as_str()
-    } else {
-        src
-    };
+    let text = plain_text(src);
+    let src = text.as_ref();
     let ctx = Ctx {
         path: path_label,
         loc: Locator::new(src),
     };
     let file: MapFile = match schema::ron_options().from_str(src) {
         Ok(file) => file,
-        Err(err) => {
-            // A newer format may not parse as version 1: report the version if it is not 1.
-            if let Some((v, at)) = ctx.loc.version_token() {
-                if v != FORMAT_VERSION {
-                    return Err(ctx.at(Some(at), version_message(v)));
-                }
-            }
-            let pos = err.span.start;
-            if let Some(e) = setting_parse_error(&ctx, (pos.line, pos.col), &err.code) {
-                return Err(e);
-            }
-            return Err(MapError::At {
-                path: path_label.to_string(),
-                line: pos.line.max(1),
-                col: pos.col.max(1),
-                msg: format!("cannot parse the map: {}", err.code),
-            });
-        }
+        Err(err) => return Err(parse_failure(&ctx, &err)),
     };
     if file.version != FORMAT_VERSION {
         return Err(ctx.at(ctx.loc.top_value("version"), version_message(file.version)));
@@ -169,6 +144,44 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
         ));
     }
     let places = resolve_places(&ctx, &file, &built)?;
+    Ok(assemble(file, built, places))
+}
+
+/// The text as the loader reads it: a leading byte-order mark skipped, and CR-only line
+/// endings (classic Mac) read as line feeds, byte for byte, so positions stay right (a text
+/// with any LF is left as it is).
+fn plain_text(src: &str) -> std::borrow::Cow<'_, str> {
+    let src = src.strip_prefix(UTF8_BOM).unwrap_or(src);
+    if src.contains('\r') && !src.contains('\n') {
+        std::borrow::Cow::Owned(src.replace('\r', "\n"))
+    } else {
+        std::borrow::Cow::Borrowed(src)
+    }
+}
+
+/// Why text that does not parse as a map file fails: a version other than 1 (a newer format
+/// may not parse as version 1), a setting's own message, or RON's at its position.
+fn parse_failure(ctx: &Ctx, err: &ron::error::SpannedError) -> MapError {
+    if let Some((v, at)) = ctx.loc.version_token() {
+        if v != FORMAT_VERSION {
+            return ctx.at(Some(at), version_message(v));
+        }
+    }
+    let pos = err.span.start;
+    if let Some(e) = setting_parse_error(ctx, (pos.line, pos.col), &err.code) {
+        return e;
+    }
+    MapError::At {
+        path: ctx.path.to_string(),
+        line: pos.line.max(1),
+        col: pos.col.max(1),
+        msg: format!("cannot parse the map: {}", err.code),
+    }
+}
+
+/// The world of a checked map file, its places resolved: the subgoal regions' near lists
+/// added (the tolerance as set, else the parking lot's own).
+fn assemble(file: MapFile, built: Built, places: Places) -> World {
     let tolerance = file
         .settings
         .subgoal_tolerance
@@ -177,7 +190,7 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
             Geometry::Parking(p) => u32::try_from(p.tolerance).unwrap_or(0),
         });
     let near = super::region::near_lists(&built.layout, tolerance);
-    Ok(World {
+    World {
         name: file.name,
         description: file.description,
         mdp: built.mdp.with_near(near),
@@ -186,22 +199,15 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
         test_starts: places.test_starts,
         train_starts: places.train_starts,
         settings: file.settings,
-    })
+    }
 }
 
 /// Parse map source text into its [`MapFile`] without validating it, so that `hiirl edit` can
 /// open a map the loader refuses and fix it; text that does not parse as a version-1 map file is
 /// refused with [`parse_world`]'s message.
 pub fn parse_map_file(src: &str, path_label: &str) -> Result<MapFile, MapError> {
-    let body = src.strip_prefix(UTF8_BOM).unwrap_or(src);
-    let owned;
-    let body = if body.contains('\r') && !body.contains('\n') {
-        owned = body.replace('\r', "\n");
-        owned.as_str()
-    } else {
-        body
-    };
-    match schema::ron_options().from_str::<MapFile>(body) {
+    let body = plain_text(src);
+    match schema::ron_options().from_str::<MapFile>(&body) {
         Ok(file) if file.version == FORMAT_VERSION => Ok(file),
         _ => Err(match parse_world(src, path_label) {
             Err(e) => e,
