@@ -92,23 +92,7 @@ impl Windowed {
         strides: &[usize],
         device: &Device,
     ) -> Result<Self, NetError> {
-        let n = inputs.states.len();
-        let dc = inputs.delta_channels.len();
-        // Bounding box of each state's entries (an empty difference gets an empty box at 0).
-        let boxes: Vec<[i64; 4]> = inputs
-            .states
-            .iter()
-            .map(|e| {
-                if e.is_empty() {
-                    return [0, 0, 0, 0];
-                }
-                let r0 = e.iter().map(|x| x.1).min().unwrap_or(0) as i64;
-                let r1 = e.iter().map(|x| x.1).max().unwrap_or(0) as i64 + 1;
-                let c0 = e.iter().map(|x| x.2).min().unwrap_or(0) as i64;
-                let c1 = e.iter().map(|x| x.2).max().unwrap_or(0) as i64 + 1;
-                [r0, r1, c0, c1]
-            })
-            .collect();
+        let boxes = state_boxes(inputs);
         let mut rows: Vec<i64> = boxes.iter().map(|b| align_start(b[0], strides)).collect();
         let mut cols: Vec<i64> = boxes.iter().map(|b| align_start(b[2], strides)).collect();
         let k0 = boxes
@@ -118,71 +102,23 @@ impl Windowed {
             .max()
             .unwrap_or(1)
             .max(1) as usize;
-        // The input deltas, cropped to each state's window; states whose crops are equal (the
-        // same agent footprint at the same phase of the window) share one.
-        let crop = dc * k0 * k0;
-        let mut delta = Vec::new();
-        let mut seen: HashMap<Vec<u32>, u32> = HashMap::new();
-        let mut pattern = Vec::with_capacity(n);
-        for (s, entries) in inputs.states.iter().enumerate() {
-            let mut one = vec![0f32; crop];
-            for &(ch, r, c, v) in entries {
-                let i = (r as i64 - rows[s]) as usize;
-                let j = (c as i64 - cols[s]) as usize;
-                one[(ch * k0 + i) * k0 + j] = v;
-            }
-            let key: Vec<u32> = one.iter().map(|x| x.to_bits()).collect();
-            let next = seen.len() as u32;
-            let id = *seen.entry(key).or_insert_with(|| {
-                delta.push(one);
-                next
-            });
-            pattern.push(id);
-        }
-        let n_patterns = delta.len();
-        // Position-major, `[patterns * k0 * k0, dc]`, as every windowed activation is kept.
-        let kk0 = k0 * k0;
-        let mut delta_pm = vec![0f32; n_patterns * crop];
-        for (id, one) in delta.iter().enumerate() {
-            for ch in 0..dc {
-                for q in 0..kk0 {
-                    delta_pm[(id * kk0 + q) * dc + ch] = one[ch * kk0 + q];
-                }
-            }
-        }
-        let (mut h, mut w, mut k) = (inputs.rows, inputs.cols, k0);
-        let mut layers = Vec::new();
-        let mut source = Some((pattern, n_patterns));
-        for &s in strides {
-            let k_out = (k + 1) / s + 1;
-            h = (h - 1) / s + 1;
-            w = (w - 1) / s + 1;
-            for o in rows.iter_mut().chain(cols.iter_mut()) {
-                *o = (*o - 1).div_euclid(s as i64);
-            }
-            // The first conv runs on the distinct crops only.
-            let m = source.as_ref().map_or(n, |x| x.1);
-            let origins: Vec<(i64, i64)> = rows.iter().copied().zip(cols.iter().copied()).collect();
-            let windows = Windows::new((h, w), k_out, &origins, source.take())
-                .ok_or_else(|| NetError::Candle("window plan does not fit".into()))?;
-            layers.push(LayerPlan {
-                conv: WindowConv {
-                    m,
-                    k_in: k,
-                    k_out,
-                    stride: s,
-                },
-                windows: Arc::new(windows),
-            });
-            k = k_out;
-        }
+        let (delta_pm, pattern, n_patterns) = distinct_crops(inputs, (&rows, &cols), k0);
+        let layers = plan_layers(
+            inputs,
+            strides,
+            (&mut rows, &mut cols),
+            k0,
+            pattern,
+            n_patterns,
+        )?;
+        let dc = inputs.delta_channels.len();
         Ok(Windowed {
             background: Tensor::from_vec(
                 inputs.background.clone(),
                 (1, inputs.channels, inputs.rows, inputs.cols),
                 device,
             )?,
-            delta: Tensor::from_vec(delta_pm, (n_patterns * kk0, dc), device)?,
+            delta: Tensor::from_vec(delta_pm, (n_patterns * k0 * k0, dc), device)?,
             delta_channels: inputs.delta_channels.clone(),
             layers,
         })
@@ -256,4 +192,105 @@ impl Windowed {
             .apply(&d, &by_place)?
             .broadcast_add(&background)
     }
+}
+
+/// Bounding box `[r0, r1, c0, c1]` of each state's entries (an empty difference gets an empty
+/// box at 0).
+fn state_boxes(inputs: &SparseInputs) -> Vec<[i64; 4]> {
+    inputs
+        .states
+        .iter()
+        .map(|e| {
+            if e.is_empty() {
+                return [0, 0, 0, 0];
+            }
+            let r0 = e.iter().map(|x| x.1).min().unwrap_or(0) as i64;
+            let r1 = e.iter().map(|x| x.1).max().unwrap_or(0) as i64 + 1;
+            let c0 = e.iter().map(|x| x.2).min().unwrap_or(0) as i64;
+            let c1 = e.iter().map(|x| x.2).max().unwrap_or(0) as i64 + 1;
+            [r0, r1, c0, c1]
+        })
+        .collect()
+}
+
+/// The input deltas, cropped to each state's `k0 x k0` window at `rows`, `cols`; states whose
+/// crops are equal (the same agent footprint at the same phase of the window) share one.
+/// Gives the distinct crops position-major, `[patterns * k0 * k0, dc]` as every windowed
+/// activation is kept, each state's crop and the number of crops.
+fn distinct_crops(
+    inputs: &SparseInputs,
+    (rows, cols): (&[i64], &[i64]),
+    k0: usize,
+) -> (Vec<f32>, Vec<u32>, usize) {
+    let n = inputs.states.len();
+    let dc = inputs.delta_channels.len();
+    let crop = dc * k0 * k0;
+    let mut delta = Vec::new();
+    let mut seen: HashMap<Vec<u32>, u32> = HashMap::new();
+    let mut pattern = Vec::with_capacity(n);
+    for (s, entries) in inputs.states.iter().enumerate() {
+        let mut one = vec![0f32; crop];
+        for &(ch, r, c, v) in entries {
+            let i = (r as i64 - rows[s]) as usize;
+            let j = (c as i64 - cols[s]) as usize;
+            one[(ch * k0 + i) * k0 + j] = v;
+        }
+        let key: Vec<u32> = one.iter().map(|x| x.to_bits()).collect();
+        let next = seen.len() as u32;
+        let id = *seen.entry(key).or_insert_with(|| {
+            delta.push(one);
+            next
+        });
+        pattern.push(id);
+    }
+    let n_patterns = delta.len();
+    let kk0 = k0 * k0;
+    let mut delta_pm = vec![0f32; n_patterns * crop];
+    for (id, one) in delta.iter().enumerate() {
+        for ch in 0..dc {
+            for q in 0..kk0 {
+                delta_pm[(id * kk0 + q) * dc + ch] = one[ch * kk0 + q];
+            }
+        }
+    }
+    (delta_pm, pattern, n_patterns)
+}
+
+/// Each conv block's plan for `strides`: its windows on its output map (the origins `rows`,
+/// `cols` moved down each layer), the first conv on the distinct crops only.
+fn plan_layers(
+    inputs: &SparseInputs,
+    strides: &[usize],
+    (rows, cols): (&mut [i64], &mut [i64]),
+    k0: usize,
+    pattern: Vec<u32>,
+    n_patterns: usize,
+) -> Result<Vec<LayerPlan>, NetError> {
+    let n = inputs.states.len();
+    let (mut h, mut w, mut k) = (inputs.rows, inputs.cols, k0);
+    let mut layers = Vec::new();
+    let mut source = Some((pattern, n_patterns));
+    for &s in strides {
+        let k_out = (k + 1) / s + 1;
+        h = (h - 1) / s + 1;
+        w = (w - 1) / s + 1;
+        for o in rows.iter_mut().chain(cols.iter_mut()) {
+            *o = (*o - 1).div_euclid(s as i64);
+        }
+        let m = source.as_ref().map_or(n, |x| x.1);
+        let origins: Vec<(i64, i64)> = rows.iter().copied().zip(cols.iter().copied()).collect();
+        let windows = Windows::new((h, w), k_out, &origins, source.take())
+            .ok_or_else(|| NetError::Candle("window plan does not fit".into()))?;
+        layers.push(LayerPlan {
+            conv: WindowConv {
+                m,
+                k_in: k,
+                k_out,
+                stride: s,
+            },
+            windows: Arc::new(windows),
+        });
+        k = k_out;
+    }
+    Ok(layers)
 }
