@@ -21,7 +21,8 @@ use super::layers::BN_EPS;
 use super::layers::{conv, ConvBlock, Params};
 use super::ops::{BnRelu, Im2col, Relu, RowMix};
 use super::{NetError, NetKind, NetOutput, NetShape, RewardNet};
-use crate::world::{Geometry, ParkingLayout, World};
+use crate::world::grid::GridLayout;
+use crate::world::{Geometry, ParkingLayout, StateId, World};
 use candle_core::{Device, Tensor};
 use candle_nn::Conv2d;
 
@@ -88,46 +89,8 @@ impl MapFcn {
             headings,
             readout,
         } = match &world.layout {
-            Geometry::Grid(g) => {
-                let (h, w) = (g.rows, g.cols);
-                let planes = grid_planes(g, &world.mdp.goals);
-                let n_planes = 4 + planes.terrain.len();
-                let mut data = Vec::with_capacity(n_planes * h * w);
-                data.extend_from_slice(&planes.wall);
-                data.extend_from_slice(&planes.goal);
-                data.extend((0..h).flat_map(|r| (0..w).map(move |_| coord(r, h))));
-                data.extend((0..h).flat_map(|_| (0..w).map(|col| coord(col, w))));
-                // One plane per terrain class after the four of a plain map.
-                for plane in &planes.terrain {
-                    data.extend_from_slice(plane);
-                }
-                let cells: Vec<u32> = g.cells.iter().map(|&(r, col)| r * w as u32 + col).collect();
-                let n = cells.len();
-                MapInput {
-                    image: Tensor::from_vec(data, (1, n_planes, h, w), device)?,
-                    blocks: 3,
-                    headings: 1,
-                    readout: Readout::Cell {
-                        cells: Tensor::from_vec(cells, n, device)?,
-                    },
-                }
-            }
-            Geometry::Parking(p) => {
-                let g = PARKING_GRID;
-                let planes = parking_planes(p, g);
-                let mut data = Vec::with_capacity(5 * g * g);
-                data.extend_from_slice(&planes.blocked);
-                data.extend_from_slice(&planes.paint);
-                data.extend_from_slice(&planes.target);
-                data.extend((0..g).flat_map(|r| (0..g).map(move |_| coord(r, g))));
-                data.extend((0..g).flat_map(|_| (0..g).map(|col| coord(col, g))));
-                MapInput {
-                    image: Tensor::from_vec(data, (1, 5, g, g), device)?,
-                    blocks: 2,
-                    headings: HEADINGS,
-                    readout: bilinear_readout(p, g, device)?,
-                }
-            }
+            Geometry::Grid(g) => grid_input(g, &world.mdp.goals, device)?,
+            Geometry::Parking(p) => parking_input(p, device)?,
         };
         let cin = input.dims4()?.1;
         let mut blocks = Vec::with_capacity(n_blocks);
@@ -331,4 +294,50 @@ impl RewardNet for MapFcn {
     fn fc1_width(&self) -> usize {
         self.fc1_width
     }
+}
+
+/// The input image of a grid (wall, goal, row and column coordinates, one plane per terrain
+/// class) and its per-cell read-out: three blocks, one heading.
+fn grid_input(g: &GridLayout, goals: &[StateId], device: &Device) -> Result<MapInput, NetError> {
+    let (h, w) = (g.rows, g.cols);
+    let planes = grid_planes(g, goals);
+    let n_planes = 4 + planes.terrain.len();
+    let mut data = Vec::with_capacity(n_planes * h * w);
+    data.extend_from_slice(&planes.wall);
+    data.extend_from_slice(&planes.goal);
+    data.extend((0..h).flat_map(|r| (0..w).map(move |_| coord(r, h))));
+    data.extend((0..h).flat_map(|_| (0..w).map(|col| coord(col, w))));
+    // One plane per terrain class after the four of a plain map.
+    for plane in &planes.terrain {
+        data.extend_from_slice(plane);
+    }
+    let cells: Vec<u32> = g.cells.iter().map(|&(r, col)| r * w as u32 + col).collect();
+    let n = cells.len();
+    Ok(MapInput {
+        image: Tensor::from_vec(data, (1, n_planes, h, w), device)?,
+        blocks: 3,
+        headings: 1,
+        readout: Readout::Cell {
+            cells: Tensor::from_vec(cells, n, device)?,
+        },
+    })
+}
+
+/// The input image of a parking lot (blocked, paint, target, coordinates on the
+/// [`PARKING_GRID`]) and its bilinear read-out: two blocks, one output per heading.
+fn parking_input(p: &ParkingLayout, device: &Device) -> Result<MapInput, NetError> {
+    let g = PARKING_GRID;
+    let planes = parking_planes(p, g);
+    let mut data = Vec::with_capacity(5 * g * g);
+    data.extend_from_slice(&planes.blocked);
+    data.extend_from_slice(&planes.paint);
+    data.extend_from_slice(&planes.target);
+    data.extend((0..g).flat_map(|r| (0..g).map(move |_| coord(r, g))));
+    data.extend((0..g).flat_map(|_| (0..g).map(|col| coord(col, g))));
+    Ok(MapInput {
+        image: Tensor::from_vec(data, (1, 5, g, g), device)?,
+        blocks: 2,
+        headings: HEADINGS,
+        readout: bilinear_readout(p, g, device)?,
+    })
 }
