@@ -108,153 +108,208 @@ pub fn bench_tabular(
     cfg: &TrainConfig,
     budget: Duration,
 ) -> Result<Vec<BenchLine>, TrainError> {
-    let mdp = &world.mdp;
     let demo = expert_demo(world)?;
     let mut trainer = Trainer::new(world, TrainConfig { iters: 10, ..*cfg }, 1)?;
     trainer.train_round(world, std::slice::from_ref(&demo), &[], None, |_| {})?;
     let reward = trainer.reward().to_vec();
     // The first lines time the reference solver, the next the fast one on the same rewards.
-    let pcfg = PlannerConfig {
-        solver: Solver::Reference,
-        ..cfg.planner
+    let mut bench = SolveBench {
+        world,
+        reward: &reward,
+        pcfg: PlannerConfig {
+            solver: Solver::Reference,
+            ..cfg.planner
+        },
+        budget,
+        flip: false,
+        lines: Vec::new(),
     };
-    let mut lines = Vec::new();
-    let mut sweeps = 0;
-    let (cold, reps) = median_time(budget, || {
-        let mut p = SoftPlanner::new(mdp, pcfg);
-        sweeps = p.plan(mdp, &reward).sweeps;
-    });
-    let cold_reference = cold;
-    lines.push(BenchLine::new(
-        world,
-        "soft VI, cold start, reference solver",
-        cold,
-        reps,
-        format!(
-            "{sweeps} sweeps, {:.1} us/sweep",
-            us(cold) / sweeps.max(1) as f64
-        ),
-    ));
-    let mut planner = SoftPlanner::new(mdp, pcfg);
-    planner.plan(mdp, &reward);
-    let mut flip = false;
-    let (warm, reps) = median_time(budget, || {
-        // Alternate between two rewards 1% apart, as consecutive training steps do.
-        flip = !flip;
-        let k = if flip { 1.01 } else { 1.0 };
-        let r: Vec<f64> = reward.iter().map(|x| x * k).collect();
-        sweeps = planner.plan(mdp, &r).sweeps;
-    });
-    lines.push(BenchLine::new(
-        world,
-        "soft VI, warm start (reward changed 1%), reference solver",
-        warm,
-        reps,
-        format!("{sweeps} sweeps"),
-    ));
-    // The fast solver (the default) on the same rewards, and how far its policy is from the
-    // reference's.
-    let mut backups = 0;
-    let (cold, reps) = median_time(budget, || {
-        let mut p = SoftPlanner::new(mdp, pcfg);
-        p.set_solver(Solver::Fast);
-        sweeps = p.plan(mdp, &reward).sweeps;
-        backups = p.backup_sweeps();
-    });
-    lines.push(BenchLine::new(
-        world,
-        "soft VI, cold start, fast solver",
-        cold,
-        reps,
-        format!(
-            "{sweeps} sweeps ({backups} with exponentials), {:.1} us/sweep; {:.1}x the reference",
-            us(cold) / sweeps.max(1) as f64,
-            us(cold_reference) / us(cold).max(1e-9)
-        ),
-    ));
-    let mut fast = SoftPlanner::new(mdp, pcfg);
-    fast.set_solver(Solver::Fast);
-    fast.plan(mdp, &reward);
-    let (warm_fast, reps) = median_time(budget, || {
-        flip = !flip;
-        let k = if flip { 1.01 } else { 1.0 };
-        let r: Vec<f64> = reward.iter().map(|x| x * k).collect();
-        sweeps = fast.plan(mdp, &r).sweeps;
-        backups = fast.backup_sweeps();
-    });
-    let gap = fast
-        .plan(mdp, &reward)
-        .policy
-        .iter()
-        .zip(&planner.plan(mdp, &reward).policy)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
-    lines.push(BenchLine::new(
-        world,
-        "soft VI, warm start, fast solver",
-        warm_fast,
-        reps,
-        format!(
-            "{sweeps} sweeps ({backups} with exponentials); {:.1}x the reference; policy within {gap:.1e} of its",
-            us(warm) / us(warm_fast).max(1e-9)
-        ),
-    ));
-    let plan = planner.plan(mdp, &reward);
-    let stats = DemoStats::new(mdp, &pcfg, [&demo]);
-    let (svf, reps) = median_time(budget, || {
-        std::hint::black_box(state_visitation(
-            mdp,
-            &plan.policy,
-            &pcfg,
-            &stats.p0,
-            pcfg.svf_horizon(),
+    let (mut planner, cold_reference, warm) = bench.reference();
+    let mut fast = bench.fast(&mut planner, cold_reference, warm);
+    bench.visitation(&mut planner, &mut fast, &demo);
+    Ok(bench.lines)
+}
+
+/// [`bench_tabular`]'s soft VI and visitation timings on one reward, and the lines so far.
+struct SolveBench<'a> {
+    world: &'a World,
+    reward: &'a [f64],
+    /// The planner settings with the reference solver.
+    pcfg: PlannerConfig,
+    budget: Duration,
+    /// Which of the two alternating rewards the next warm plan gets (carried from the
+    /// reference's warm timing into the fast solver's).
+    flip: bool,
+    lines: Vec<BenchLine>,
+}
+
+impl SolveBench<'_> {
+    /// The reward or the reward 1% larger, in turn, as consecutive training steps change it.
+    fn next_reward(&mut self) -> Vec<f64> {
+        self.flip = !self.flip;
+        let k = if self.flip { 1.01 } else { 1.0 };
+        self.reward.iter().map(|x| x * k).collect()
+    }
+
+    /// The reference solver's cold and warm plans; gives the warm planner and both times.
+    fn reference(&mut self) -> (SoftPlanner, Duration, Duration) {
+        let (world, pcfg) = (self.world, self.pcfg);
+        let mdp = &world.mdp;
+        let reward = self.reward;
+        let mut sweeps = 0;
+        let (cold, reps) = median_time(self.budget, || {
+            let mut p = SoftPlanner::new(mdp, pcfg);
+            sweeps = p.plan(mdp, reward).sweeps;
+        });
+        self.lines.push(BenchLine::new(
+            world,
+            "soft VI, cold start, reference solver",
+            cold,
+            reps,
+            format!(
+                "{sweeps} sweeps, {:.1} us/sweep",
+                us(cold) / sweeps.max(1) as f64
+            ),
         ));
-    });
-    lines.push(BenchLine::new(
-        world,
-        "visitation, step-by-step forward pass",
-        svf,
-        reps,
-        format!("horizon cap {}", pcfg.svf_horizon()),
-    ));
-    let (solve, reps) = median_time(budget, || {
-        std::hint::black_box(planner.visitation(mdp, &plan, &stats.p0));
-    });
-    lines.push(BenchLine::new(
-        world,
-        "visitation, Gauss-Seidel solve, reference solver",
-        solve,
-        reps,
-        format!(
-            "{:.1}x faster than the forward pass",
-            us(svf) / us(solve).max(1e-9)
-        ),
-    ));
-    // The fast solver's visitation solve of the same policy (from the same sweep order).
-    fast.plan(mdp, &reward);
-    let d = planner.visitation(mdp, &plan, &stats.p0);
-    let (solve_fast, reps) = median_time(budget, || {
-        std::hint::black_box(fast.visitation(mdp, &plan, &stats.p0));
-    });
-    let gap = fast
-        .visitation(mdp, &plan, &stats.p0)
-        .iter()
-        .zip(&d)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
-    lines.push(BenchLine::new(
-        world,
-        "visitation, accelerated solve, fast solver",
-        solve_fast,
-        reps,
-        format!(
-            "{:.1}x the Gauss-Seidel solve; within {:.1e} of it (tolerance {:.1e} a sweep)",
-            us(solve) / us(solve_fast).max(1e-9),
-            gap,
-            pcfg.svf_tol * stats.p0.iter().map(|x| x.abs()).sum::<f64>()
-        ),
-    ));
-    Ok(lines)
+        let mut planner = SoftPlanner::new(mdp, pcfg);
+        planner.plan(mdp, reward);
+        let (warm, reps) = median_time(self.budget, || {
+            // Alternate between two rewards 1% apart, as consecutive training steps do.
+            let r = self.next_reward();
+            sweeps = planner.plan(mdp, &r).sweeps;
+        });
+        self.lines.push(BenchLine::new(
+            world,
+            "soft VI, warm start (reward changed 1%), reference solver",
+            warm,
+            reps,
+            format!("{sweeps} sweeps"),
+        ));
+        (planner, cold, warm)
+    }
+
+    /// The fast solver (the default) on the same rewards, and how far its policy is from the
+    /// reference `planner`'s; gives the warm fast planner.
+    fn fast(
+        &mut self,
+        planner: &mut SoftPlanner,
+        cold_reference: Duration,
+        warm: Duration,
+    ) -> SoftPlanner {
+        let (world, pcfg) = (self.world, self.pcfg);
+        let mdp = &world.mdp;
+        let reward = self.reward;
+        let (mut sweeps, mut backups) = (0, 0);
+        let (cold, reps) = median_time(self.budget, || {
+            let mut p = SoftPlanner::new(mdp, pcfg);
+            p.set_solver(Solver::Fast);
+            sweeps = p.plan(mdp, reward).sweeps;
+            backups = p.backup_sweeps();
+        });
+        self.lines.push(BenchLine::new(
+            world,
+            "soft VI, cold start, fast solver",
+            cold,
+            reps,
+            format!(
+                "{sweeps} sweeps ({backups} with exponentials), {:.1} us/sweep; {:.1}x the reference",
+                us(cold) / sweeps.max(1) as f64,
+                us(cold_reference) / us(cold).max(1e-9)
+            ),
+        ));
+        let mut fast = SoftPlanner::new(mdp, pcfg);
+        fast.set_solver(Solver::Fast);
+        fast.plan(mdp, reward);
+        let (warm_fast, reps) = median_time(self.budget, || {
+            let r = self.next_reward();
+            sweeps = fast.plan(mdp, &r).sweeps;
+            backups = fast.backup_sweeps();
+        });
+        let gap = fast
+            .plan(mdp, reward)
+            .policy
+            .iter()
+            .zip(&planner.plan(mdp, reward).policy)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        self.lines.push(BenchLine::new(
+            world,
+            "soft VI, warm start, fast solver",
+            warm_fast,
+            reps,
+            format!(
+                "{sweeps} sweeps ({backups} with exponentials); {:.1}x the reference; policy within {gap:.1e} of its",
+                us(warm) / us(warm_fast).max(1e-9)
+            ),
+        ));
+        fast
+    }
+
+    /// The visitation of the reference plan: the step-by-step pass, the reference's solve and
+    /// the fast solver's (from the same sweep order), and how far the last is from the second.
+    fn visitation(
+        &mut self,
+        planner: &mut SoftPlanner,
+        fast: &mut SoftPlanner,
+        demo: &crate::world::Trajectory,
+    ) {
+        let (world, pcfg) = (self.world, self.pcfg);
+        let mdp = &world.mdp;
+        let plan = planner.plan(mdp, self.reward);
+        let stats = DemoStats::new(mdp, &pcfg, [demo]);
+        let (svf, reps) = median_time(self.budget, || {
+            std::hint::black_box(state_visitation(
+                mdp,
+                &plan.policy,
+                &pcfg,
+                &stats.p0,
+                pcfg.svf_horizon(),
+            ));
+        });
+        self.lines.push(BenchLine::new(
+            world,
+            "visitation, step-by-step forward pass",
+            svf,
+            reps,
+            format!("horizon cap {}", pcfg.svf_horizon()),
+        ));
+        let (solve, reps) = median_time(self.budget, || {
+            std::hint::black_box(planner.visitation(mdp, &plan, &stats.p0));
+        });
+        self.lines.push(BenchLine::new(
+            world,
+            "visitation, Gauss-Seidel solve, reference solver",
+            solve,
+            reps,
+            format!(
+                "{:.1}x faster than the forward pass",
+                us(svf) / us(solve).max(1e-9)
+            ),
+        ));
+        fast.plan(mdp, self.reward);
+        let d = planner.visitation(mdp, &plan, &stats.p0);
+        let (solve_fast, reps) = median_time(self.budget, || {
+            std::hint::black_box(fast.visitation(mdp, &plan, &stats.p0));
+        });
+        let gap = fast
+            .visitation(mdp, &plan, &stats.p0)
+            .iter()
+            .zip(&d)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        self.lines.push(BenchLine::new(
+            world,
+            "visitation, accelerated solve, fast solver",
+            solve_fast,
+            reps,
+            format!(
+                "{:.1}x the Gauss-Seidel solve; within {:.1e} of it (tolerance {:.1e} a sweep)",
+                us(solve) / us(solve_fast).max(1e-9),
+                gap,
+                pcfg.svf_tol * stats.p0.iter().map(|x| x.abs()).sum::<f64>()
+            ),
+        ));
+    }
 }
 
 /// The training-step line's name: the net, and the solver when it is not the default.
