@@ -164,6 +164,9 @@ fn route_cells(world: &World) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// A grid cell, `(row, column)`.
+type Cell = (usize, usize);
+
 /// Test starts and the training starts beside them (after the map's start), in corners the
 /// start's `route` misses: at least 3 cells from it where the corner allows, else off it.
 fn pick_starts(
@@ -172,7 +175,7 @@ fn pick_starts(
     goal: (usize, usize),
     route: &[(usize, usize)],
     rng: &mut ChaCha8Rng,
-) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+) -> (Vec<Cell>, Vec<Cell>) {
     let (rows, cols) = (cells.len(), cells[0].len());
     let off_route = |(r, c): (usize, usize), d: usize| {
         route
