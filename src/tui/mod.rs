@@ -179,36 +179,7 @@ pub fn run(opts: &TeachOptions) -> Result<Outcome, TuiError> {
     let input_tx = tx.clone();
     let session = match &opts.load {
         Some(path) => match crate::store::load(path) {
-            Ok(loaded) => {
-                let seed = loaded.run.seed();
-                let world = Arc::new(loaded.world);
-                let mut run = loaded.run;
-                let teacher = run.take_teacher();
-                let mut app = App::resume(Arc::clone(&world), run.protocol, opts.auto);
-                app.set_teacher(teacher);
-                app.set_message(format!(
-                    "Resumed {} at round {}.",
-                    path.display(),
-                    app.protocol().round_shown()
-                ));
-                app.restore_stars(&loaded.unconfirmed_stars);
-                let worker = Worker::spawn_resumed(
-                    Arc::clone(&world),
-                    run.trainer,
-                    loaded.lock,
-                    tx,
-                    Event::Worker,
-                )?;
-                Session {
-                    app,
-                    worker,
-                    saver: Saver {
-                        path: path.clone(),
-                        map: Arc::new(loaded.map),
-                        seed,
-                    },
-                }
-            }
+            Ok(loaded) => resumed(path, loaded, opts.auto, tx)?,
             Err(e) => return Ok(Outcome::BadSave(e)),
         },
         None => fresh(opts, tx)?,
@@ -242,24 +213,7 @@ pub fn run(opts: &TeachOptions) -> Result<Outcome, TuiError> {
     let quit_save = match looped {
         Ok(save) => save,
         Err(e) => {
-            // A hang-up can fail the terminal just before its SIGHUP is read: if a signal
-            // follows the error, leave as the signal asks (save); otherwise report the error.
-            if terminal::hung_up() {
-                drop(app.update(Event::Signal(signals::SIGHUP)));
-            }
-            let until = Instant::now() + Duration::from_millis(300);
-            while app.signal().is_none() {
-                match rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
-                    // The screen is gone: what the person typed before the failure is dropped.
-                    Ok(Event::Key(_) | Event::Mouse(_) | Event::Resize(..)) => {}
-                    Ok(ev) => {
-                        in_flight &= !ends_round(&ev);
-                        drop(app.update(ev));
-                    }
-                    Err(_) => break,
-                }
-            }
-            if app.signal().is_none() {
+            if !signalled_after_failure(&mut app, &rx, &mut in_flight) {
                 worker.shutdown();
                 return Err(e);
             }
@@ -366,6 +320,67 @@ impl Saver {
             marks: app.unconfirmed_stars().to_vec(),
         });
     }
+}
+
+/// A session resumed from the save at `path` (watch mode if `auto`).
+fn resumed(
+    path: &std::path::Path,
+    loaded: crate::store::Loaded,
+    auto: bool,
+    tx: Sender<Event>,
+) -> Result<Session, TuiError> {
+    let seed = loaded.run.seed();
+    let world = Arc::new(loaded.world);
+    let mut run = loaded.run;
+    let teacher = run.take_teacher();
+    let mut app = App::resume(Arc::clone(&world), run.protocol, auto);
+    app.set_teacher(teacher);
+    app.set_message(format!(
+        "Resumed {} at round {}.",
+        path.display(),
+        app.protocol().round_shown()
+    ));
+    app.restore_stars(&loaded.unconfirmed_stars);
+    let worker = Worker::spawn_resumed(
+        Arc::clone(&world),
+        run.trainer,
+        loaded.lock,
+        tx,
+        Event::Worker,
+    )?;
+    Ok(Session {
+        app,
+        worker,
+        saver: Saver {
+            path: path.to_path_buf(),
+            map: Arc::new(loaded.map),
+            seed,
+        },
+    })
+}
+
+/// After the terminal failed: whether a signal came within a moment (a hang-up), so the
+/// session quits as the signal asks (saving) instead of reporting the error; the worker's
+/// reports meanwhile are taken in.
+fn signalled_after_failure(app: &mut App, rx: &Receiver<Event>, in_flight: &mut bool) -> bool {
+    // A hang-up can fail the terminal just before its SIGHUP is read: if a signal
+    // follows the error, leave as the signal asks (save); otherwise report the error.
+    if terminal::hung_up() {
+        drop(app.update(Event::Signal(signals::SIGHUP)));
+    }
+    let until = Instant::now() + Duration::from_millis(300);
+    while app.signal().is_none() {
+        match rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
+            // The screen is gone: what the person typed before the failure is dropped.
+            Ok(Event::Key(_) | Event::Mouse(_) | Event::Resize(..)) => {}
+            Ok(ev) => {
+                *in_flight &= !ends_round(&ev);
+                drop(app.update(ev));
+            }
+            Err(_) => break,
+        }
+    }
+    app.signal().is_some()
 }
 
 /// A fresh session from the options.

@@ -250,11 +250,52 @@ fn worker_loop(
         Some((t, l)) => (Some(t), l),
         None => (None, None),
     };
+    let mut trainer = build_trainer(world, cfg, seed, initial, send);
+    let mut broken: Option<String> = None;
+    // The teacher the next save records (its seed does not matter: `Teacher` sets the stream).
+    let mut teacher = TeacherKind::Expert.build(0);
+    while let Ok(msg) = rx.recv() {
+        let job = match msg {
+            ToWorker::Train(job) => job,
+            ToWorker::Teacher(kind, rng) => {
+                teacher = kind.build(0);
+                teacher.set_rng(*rng);
+                continue;
+            }
+            ToWorker::Save(s) => {
+                save_session(&s, trainer.as_ref(), &teacher, &mut lock, send);
+                continue;
+            }
+            ToWorker::Quit => return,
+        };
+        let Some(t) = trainer.as_mut() else {
+            send(WorkerMsg::Failed(
+                "training is unavailable (the net was not built)".into(),
+            ));
+            continue;
+        };
+        if let Some(why) = &broken {
+            send(WorkerMsg::Failed(why.clone()));
+            continue;
+        }
+        train_job(t, world, &job, round_fn, cancel, &mut broken, send);
+    }
+}
+
+/// The trainer the loop starts from: the one resumed, or a new one (a failure or a panic while
+/// building it reported, and no trainer).
+fn build_trainer(
+    world: &World,
+    cfg: TrainConfig,
+    seed: u64,
+    initial: Option<Trainer>,
+    send: &dyn Fn(WorkerMsg),
+) -> Option<Trainer> {
     let built = match initial {
         Some(t) => Ok(Ok(t)),
         None => catch_unwind(AssertUnwindSafe(|| Trainer::new(world, cfg, seed))),
     };
-    let mut trainer = match built {
+    match built {
         Ok(Ok(t)) => {
             send(WorkerMsg::Ready {
                 reward: t.reward().to_vec(),
@@ -274,83 +315,79 @@ fn worker_loop(
             )));
             None
         }
+    }
+}
+
+/// Save the session with the worker's trainer and report how it went.
+fn save_session(
+    s: &SaveJob,
+    trainer: Option<&Trainer>,
+    teacher: &crate::teach::imperfect::SimulatedTeacher,
+    lock: &mut Option<crate::store::SessionLock>,
+    send: &dyn Fn(WorkerMsg),
+) {
+    let error = match trainer {
+        Some(t) => crate::store::save_parts(
+            &s.path,
+            &s.map,
+            &s.protocol,
+            t,
+            s.seed,
+            teacher,
+            &s.marks,
+            lock,
+        )
+        .err()
+        .map(|e| e.to_string()),
+        None => Some("there is no trained net to save".into()),
     };
-    let mut broken: Option<String> = None;
-    // The teacher the next save records (its seed does not matter: `Teacher` sets the stream).
-    let mut teacher = TeacherKind::Expert.build(0);
-    while let Ok(msg) = rx.recv() {
-        let job = match msg {
-            ToWorker::Train(job) => job,
-            ToWorker::Teacher(kind, rng) => {
-                teacher = kind.build(0);
-                teacher.set_rng(*rng);
-                continue;
-            }
-            ToWorker::Save(s) => {
-                let error = match trainer.as_ref() {
-                    Some(t) => crate::store::save_parts(
-                        &s.path,
-                        &s.map,
-                        &s.protocol,
-                        t,
-                        s.seed,
-                        &teacher,
-                        &s.marks,
-                        &mut lock,
-                    )
-                    .err()
-                    .map(|e| e.to_string()),
-                    None => Some("there is no trained net to save".into()),
-                };
-                send(WorkerMsg::Saved {
-                    path: s.path.display().to_string(),
-                    error,
-                });
-                continue;
-            }
-            ToWorker::Quit => return,
-        };
-        let Some(t) = trainer.as_mut() else {
-            send(WorkerMsg::Failed(
-                "training is unavailable (the net was not built)".into(),
-            ));
-            continue;
-        };
-        if let Some(why) = &broken {
-            send(WorkerMsg::Failed(why.clone()));
-            continue;
-        }
-        let round = job.round;
-        let result = catch_unwind(AssertUnwindSafe(|| {
-            let n = round_fn(t, world, &job, cancel, &mut |r| {
-                send(WorkerMsg::Progress {
-                    round,
-                    iter: r.iter,
-                    iters: r.iters,
-                    nll: r.nll,
-                    lambda: r.lambda,
-                })
-            })?;
-            Ok::<_, TrainError>((n, t.plan(world)))
-        }));
-        match result {
-            Ok(Ok((iters_run, plan))) => send(WorkerMsg::Trained {
+    send(WorkerMsg::Saved {
+        path: s.path.display().to_string(),
+        error,
+    });
+}
+
+/// Train one job's round, catching a panic (after which the net is broken: later rounds are
+/// refused with the same reason), and report the result.
+fn train_job(
+    t: &mut Trainer,
+    world: &World,
+    job: &Job,
+    round_fn: RoundFn,
+    cancel: &AtomicBool,
+    broken: &mut Option<String>,
+    send: &dyn Fn(WorkerMsg),
+) {
+    let round = job.round;
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let n = round_fn(t, world, job, cancel, &mut |r| {
+            send(WorkerMsg::Progress {
                 round,
-                iters_run,
-                reward: t.reward().to_vec(),
-                plan,
-            }),
-            Ok(Err(e)) => send(WorkerMsg::Failed(format!(
-                "training round {round} failed: {e}"
-            ))),
-            Err(p) => {
-                let why = format!(
-                    "the training thread panicked in round {round}: {}",
-                    panic_text(p.as_ref())
-                );
-                broken = Some(why.clone());
-                send(WorkerMsg::Failed(why));
-            }
+                iter: r.iter,
+                iters: r.iters,
+                nll: r.nll,
+                lambda: r.lambda,
+            })
+        })?;
+        Ok::<_, TrainError>((n, t.plan(world)))
+    }));
+    match result {
+        Ok(Ok((iters_run, plan))) => send(WorkerMsg::Trained {
+            round,
+            iters_run,
+            reward: t.reward().to_vec(),
+            plan,
+        }),
+        Ok(Err(e)) => send(WorkerMsg::Failed(format!(
+            "training round {round} failed: {e}"
+        ))),
+        Err(p) => {
+            let why = format!(
+                "the training thread panicked in round {round}: {}",
+                panic_text(p.as_ref())
+            );
+            *broken = Some(why.clone());
+            send(WorkerMsg::Failed(why));
         }
     }
 }

@@ -193,6 +193,11 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
             }
         }
     }
+    grid_cursor(ed, geom, (cw, ch), buf);
+}
+
+/// The cursor's cell in the cursor's colour, with a mark that shows without colour.
+fn grid_cursor(ed: &Editor, geom: &Geom, (cw, ch): (u16, u16), buf: &mut Buffer) {
     let (r, c) = ed.cursor();
     if let Some((x, y)) = geom.screen_of_cell(r, c) {
         for dy in 0..ch {
@@ -278,42 +283,7 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
     if doc.is_parking() {
         lines.push(Line::from("Raster read-only; places editable."));
     } else {
-        lines.push(Line::from(vec![
-            Span::raw("Brush: "),
-            Span::styled(ed.brush_label(), Style::new().bold()),
-        ]));
-        let mut brushes = vec![
-            ("1".to_string(), "█".to_string(), "wall".to_string(), None),
-            (
-                "2".to_string(),
-                " ".to_string(),
-                "free, cost 1".to_string(),
-                None,
-            ),
-        ];
-        for (k, t) in doc.terrain().iter().enumerate().take(7) {
-            let cost = t.cost.map_or_else(|| "no cost".into(), cost_text);
-            brushes.push((
-                (k + 3).to_string(),
-                t.char.to_string(),
-                format!("{}, cost {cost}", t.name),
-                Some(terrain_color(&terrain_of(t), k, false)),
-            ));
-        }
-        for (i, (key, sym, what, bg)) in brushes.into_iter().enumerate() {
-            let chosen = usize::from(ed.brush()) == i;
-            let swatch = match bg {
-                Some(bg) => Style::new().bg(bg),
-                None if i == 0 => Style::new().fg(ink(WALL_COLOR)),
-                None => Style::new(),
-            };
-            let pick = if chosen { "▸" } else { " " };
-            lines.push(Line::from(vec![
-                Span::raw(format!("{pick}{key} ")),
-                Span::styled(format!("{sym}{sym}"), swatch),
-                Span::raw(format!(" {what}")),
-            ]));
-        }
+        lines.extend(brush_lines(ed));
     }
     lines.push(Line::from(""));
     lines.push(Line::from(vec![
@@ -359,6 +329,49 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
         .wrap(Wrap { trim: false })
         .block(Block::bordered().title(Line::from(" Map ")))
         .render(area, buf);
+}
+
+/// The brush and the list of brushes (wall, free, the terrain classes), the one in use marked.
+fn brush_lines(ed: &Editor) -> Vec<Line<'static>> {
+    let doc = ed.doc();
+    let mut lines = Vec::new();
+    lines.push(Line::from(vec![
+        Span::raw("Brush: "),
+        Span::styled(ed.brush_label(), Style::new().bold()),
+    ]));
+    let mut brushes = vec![
+        ("1".to_string(), "█".to_string(), "wall".to_string(), None),
+        (
+            "2".to_string(),
+            " ".to_string(),
+            "free, cost 1".to_string(),
+            None,
+        ),
+    ];
+    for (k, t) in doc.terrain().iter().enumerate().take(7) {
+        let cost = t.cost.map_or_else(|| "no cost".into(), cost_text);
+        brushes.push((
+            (k + 3).to_string(),
+            t.char.to_string(),
+            format!("{}, cost {cost}", t.name),
+            Some(terrain_color(&terrain_of(t), k, false)),
+        ));
+    }
+    for (i, (key, sym, what, bg)) in brushes.into_iter().enumerate() {
+        let chosen = usize::from(ed.brush()) == i;
+        let swatch = match bg {
+            Some(bg) => Style::new().bg(bg),
+            None if i == 0 => Style::new().fg(ink(WALL_COLOR)),
+            None => Style::new(),
+        };
+        let pick = if chosen { "▸" } else { " " };
+        lines.push(Line::from(vec![
+            Span::raw(format!("{pick}{key} ")),
+            Span::styled(format!("{sym}{sym}"), swatch),
+            Span::raw(format!(" {what}")),
+        ]));
+    }
+    lines
 }
 
 /// What the status line's prompt says before the text typed.

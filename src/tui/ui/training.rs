@@ -1,6 +1,6 @@
 //! The side panel's task and training views: what the person is asked, the gauge, the loss, the tries.
 
-use crate::teach::protocol::{struggle_of, Struggle};
+use crate::teach::protocol::{struggle_of, Request, Struggle};
 use crate::tui::app::{App, Screen};
 use crate::tui::kit::layout::wrap;
 use crate::tui::kit::theme::theme;
@@ -68,35 +68,7 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                 .collect(),
             )
         }
-        Screen::Drawing { request: Some(req) } => {
-            let steps = app.draft().map_or(0, |d| d.traj.len());
-            let to = match req.to {
-                Some(t) => app.place_name(t),
-                None => "the goal".into(),
-            };
-            (
-                "The agent needs help",
-                vec![
-                    Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
-                        .style(theme().failed),
-                    Line::from(match req.struggle(app.world()) {
-                        Struggle::Stuck { at, steps } => format!(
-                            "It got stuck at {} after {steps} steps (red path).",
-                            app.world().state_label(at),
-                        ),
-                        Struggle::TooCostly { cost, best } => format!(
-                            "It reached {to} at cost {}, best {} (red path).",
-                            crate::tui::app::cost_text(cost),
-                            crate::tui::app::cost_text(best)
-                        ),
-                    }),
-                    Line::from(format!("Draw the piece to {to}; e: let the expert.")),
-                ]
-                .into_iter()
-                .chain(steps_line(steps))
-                .collect(),
-            )
-        }
+        Screen::Drawing { request: Some(req) } => request_content(app, &req),
         Screen::PickStart => (
             "Teach more",
             vec![
@@ -109,46 +81,8 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                 .bold(),
             ],
         ),
-        Screen::Marking => (
-            "Mark subgoals",
-            match &app.world().layout {
-                Geometry::Parking(_) => vec![
-                    Line::from("Put a star on each critical subgoal:"),
-                    Line::from("a pose of the car (place and heading) every good drive passes."),
-                    Line::from(format!(
-                        "Cursor car: {}",
-                        crate::tui::app::draft::pose_text(app.world(), app.marking().cursor)
-                    )),
-                    Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
-                ],
-                Geometry::Grid(_) => vec![
-                    Line::from("Put a star on each critical subgoal"),
-                    Line::from("(a cell every good path must pass, such as a gap or a bridge)."),
-                    Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
-                ],
-            },
-        ),
-        Screen::Training => {
-            let mut lines = vec![Line::from(if app.status().error.as_deref().is_some() {
-                "Training failed; r retries."
-            } else if app.watch().auto {
-                "The agent is learning from the expert's demonstrations."
-            } else {
-                "The agent is learning from your demonstrations."
-            })];
-            if let Some(why) = app.more_offered() {
-                lines.push(Line::from(why).style(theme().error));
-            } else if app.finish_offered() {
-                lines.push(
-                    Line::from(format!(
-                        "The last round asked for nothing: f finishes now (or training goes on to round {}).",
-                        app.protocol().config().rounds
-                    ))
-                    .style(theme().ok),
-                );
-            }
-            ("Learning", lines)
-        }
+        Screen::Marking => marking_content(app),
+        Screen::Training => learning_content(app),
         Screen::Done => (
             "Finished",
             vec![Line::from(format!(
@@ -157,6 +91,83 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
             ))],
         ),
     }
+}
+
+/// The request panel: the subtask, how the agent struggled, what to draw.
+fn request_content(app: &App, req: &Request) -> (&'static str, Vec<Line<'static>>) {
+    let steps = app.draft().map_or(0, |d| d.traj.len());
+    let to = match req.to {
+        Some(t) => app.place_name(t),
+        None => "the goal".into(),
+    };
+    (
+        "The agent needs help",
+        vec![
+            Line::from(format!("Subtask: {} → {to}", app.place_name(req.from)))
+                .style(theme().failed),
+            Line::from(match req.struggle(app.world()) {
+                Struggle::Stuck { at, steps } => format!(
+                    "It got stuck at {} after {steps} steps (red path).",
+                    app.world().state_label(at),
+                ),
+                Struggle::TooCostly { cost, best } => format!(
+                    "It reached {to} at cost {}, best {} (red path).",
+                    crate::tui::app::cost_text(cost),
+                    crate::tui::app::cost_text(best)
+                ),
+            }),
+            Line::from(format!("Draw the piece to {to}; e: let the expert.")),
+        ]
+        .into_iter()
+        .chain(steps_line(steps))
+        .collect(),
+    )
+}
+
+/// The marking panel: what a star is on this map, and the cursor and star count.
+fn marking_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
+    (
+        "Mark subgoals",
+        match &app.world().layout {
+            Geometry::Parking(_) => vec![
+                Line::from("Put a star on each critical subgoal:"),
+                Line::from("a pose of the car (place and heading) every good drive passes."),
+                Line::from(format!(
+                    "Cursor car: {}",
+                    crate::tui::app::draft::pose_text(app.world(), app.marking().cursor)
+                )),
+                Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
+            ],
+            Geometry::Grid(_) => vec![
+                Line::from("Put a star on each critical subgoal"),
+                Line::from("(a cell every good path must pass, such as a gap or a bridge)."),
+                Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
+            ],
+        },
+    )
+}
+
+/// The learning panel: whose demonstrations, and the offer to finish or teach on.
+fn learning_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
+    let mut lines = vec![Line::from(if app.status().error.as_deref().is_some() {
+        "Training failed; r retries."
+    } else if app.watch().auto {
+        "The agent is learning from the expert's demonstrations."
+    } else {
+        "The agent is learning from your demonstrations."
+    })];
+    if let Some(why) = app.more_offered() {
+        lines.push(Line::from(why).style(theme().error));
+    } else if app.finish_offered() {
+        lines.push(
+            Line::from(format!(
+                "The last round asked for nothing: f finishes now (or training goes on to round {}).",
+                app.protocol().config().rounds
+            ))
+            .style(theme().ok),
+        );
+    }
+    ("Learning", lines)
 }
 
 /// The training panel: a gauge for round and iteration, the loss and lambda, the latest tries.
