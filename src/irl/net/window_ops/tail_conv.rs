@@ -8,7 +8,7 @@ use super::tail::{bn_rows, tail_backward, tail_forward, BnRows, TailGrads};
 use candle_core::{Layout, Shape, Tensor};
 use std::sync::Arc;
 
-/// [`WindowTail`] followed by [`WindowConv`] (the next layer's conv of the tails), a few
+/// [`WindowTail`](super::WindowTail) followed by [`WindowConv`] (the next layer's conv of the tails), a few
 /// states at a time: the tails `[n * k * k, c]` are never held whole, nor their gradient. Takes
 /// the background map with its batch norm below it, `[h * w + 3, c]` (the last three rows the
 /// mean, scale and shift), the deltas and the conv's weight `[9 * c, cout]`.
