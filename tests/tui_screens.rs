@@ -756,3 +756,66 @@ fn round_numbers_agree_after_finishing_early() {
         "{screen}"
     );
 }
+
+/// Each round's label on the chart's x axis stands under that round's marker (they were 2-3
+/// columns off at 0, 1 and 9), at each size.
+#[test]
+fn chart_round_labels_stand_under_their_markers() {
+    let w = world("grid12");
+    let plans = [stuck_plan(&w), expert_plan(&w), expert_plan(&w)];
+    for (cols, rows) in SIZES {
+        let app = after_rounds("grid12", &plans, cols, rows);
+        let t = draw(&app, cols, rows);
+        let buf = t.backend().buffer();
+        let side = app.geometry().expect("fits").panes.side;
+        // The markers' columns, left to right: rounds 0, 1, 2.
+        let mut marks: Vec<u16> = side
+            .positions()
+            .filter(|&p| buf[p].symbol() == "•")
+            .map(|p| p.x)
+            .collect();
+        marks.sort_unstable();
+        marks.dedup();
+        assert_eq!(marks.len(), 3, "{cols}x{rows}: {marks:?}");
+        // The labels are the row under the x axis (the lowest "└─" of the panels).
+        let axis = (side.top()..side.bottom())
+            .rev()
+            .find(|&y| {
+                (side.left()..side.right().saturating_sub(1))
+                    .any(|x| buf[(x, y)].symbol() == "└" && buf[(x + 1, y)].symbol() == "─")
+            })
+            .expect("the chart's x axis");
+        let row: Vec<&str> = (side.left()..side.right())
+            .map(|x| buf[(x, axis + 1)].symbol())
+            .collect();
+        let mut checked = 0;
+        let mut x = 0;
+        while x < row.len() {
+            let run = row[x..]
+                .iter()
+                .take_while(|c| c.chars().all(|ch| ch.is_ascii_digit()) && !c.is_empty())
+                .count();
+            if run == 0 {
+                x += 1;
+                continue;
+            }
+            let value: usize = row[x..x + run].concat().parse().expect("a number");
+            let centre = side.left() + (x + (run - 1) / 2) as u16;
+            if let Some(&m) = marks.get(value) {
+                assert_eq!(
+                    centre,
+                    m,
+                    "{cols}x{rows}: label {value} centred at {centre}, its marker at {m}: {:?}",
+                    row.concat()
+                );
+                checked += 1;
+            }
+            x += run;
+        }
+        assert!(
+            checked >= 2,
+            "{cols}x{rows}: labels under markers: {checked} in {:?}",
+            row.concat()
+        );
+    }
+}

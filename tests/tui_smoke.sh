@@ -313,4 +313,29 @@ restored "$N"
 grep -qF '"S#....", // 0' "$TERMMAP.unsaved" || fail "$N" "the recovery file lacks the painted wall"
 # ---- end of 10. -------------------------------------------------------------------------------
 
+# ---- 11. At 80x24, 140x45 and 200x60 a request's status message is on screen whole. ----------
+# teach on terrain16 (tabular): the expert's demonstration, the suggested star, then the first
+# request; the message (it wraps over rows) must hold its whole last sentence, and the key bar
+# its last keys.
+for size in 80x24 140x45 200x60; do
+    W="$S-size-$size"
+    SESSIONS+=("$W")
+    tmux new-session -d -s "$W" -x "${size%x*}" -y "${size#*x}" \
+        "$BIN teach --map maps/terrain16.ron --net tabular --save $SAVES/size-$size.ron; echo HIIRL-EXIT=\$?; sleep 120"
+    wait_for "$W" "Draw a full demonstration"
+    tmux send-keys -t "$W" e
+    wait_for "$W" "g marks them"
+    tmux send-keys -t "$W" g Enter
+    wait_for "$W" "The agent needs help" 120
+    sleep 0.5
+    joined=$(pane "$W" | tr -s ' \n' ' ')
+    grep -qE "Draw (a cheaper path|the path) from [^.]+ to star 1 \(10, 7\)\." <<<"$joined" \
+        || fail "$W" "$size: the request's message is cut"
+    pane "$W" | tail -n 1 | grep -qF "? help" || fail "$W" "$size: the key bar lost ? help"
+    tmux send-keys -t "$W" C-c
+    wait_for "$W" "HIIRL-EXIT=0" 30
+    restored "$W"
+done
+# ---- end of 11. -------------------------------------------------------------------------------
+
 echo "tui smoke test: ok"
