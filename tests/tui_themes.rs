@@ -55,7 +55,17 @@ fn styled(buf: &Buffer) -> String {
 /// first round that fails the subtask (the red path), so the request panel, the legend, the
 /// chart and the status line all show.
 fn terrain16_request(w: u16, h: u16) -> App {
-    let wd = world("terrain16");
+    request_on("terrain16", w, h)
+}
+
+/// Teach on map `name` at its first request (the expert's demonstration, the suggested stars,
+/// a first round that fails).
+fn request_on(name: &str, w: u16, h: u16) -> App {
+    request_in(world(name), w, h)
+}
+
+/// Teach in `wd` at its first request.
+fn request_in(wd: std::sync::Arc<hiirl::world::World>, w: u16, h: u16) -> App {
     let cfg = hiirl::teach::ProtocolConfig {
         protocol: hiirl::teach::ProtocolVariant::Paper,
         ..hiirl::teach::ProtocolConfig::for_world(&wd)
@@ -195,30 +205,73 @@ fn no_color_draws_every_screen_without_colour() {
     }
 }
 
-/// The paths' legend goes to the bottom border when the title leaves it no room at the top,
-/// and beside the title when there is room.
-#[test]
-fn the_path_legend_moves_below_when_the_top_border_is_full() {
-    let find = |app: &App, w: u16, h: u16| {
-        let t = draw(app, w, h);
-        let geom = app.geometry().expect("fits");
-        let pane = geom.panes.world;
-        let row = |y: u16| -> String {
-            (pane.left()..pane.right())
-                .map(|x| t.backend().buffer()[(x, y)].symbol().to_string())
-                .collect()
-        };
-        (row(pane.top()), row(pane.bottom() - 1))
+/// The top and bottom rows of the world pane of `app` drawn at `w` x `h`.
+fn world_borders(app: &App, w: u16, h: u16) -> (String, String) {
+    let t = draw(app, w, h);
+    let pane = app.geometry().expect("fits").panes.world;
+    let row = |y: u16| -> String {
+        (pane.left()..pane.right())
+            .map(|x| t.backend().buffer()[(x, y)].symbol().to_string())
+            .collect()
     };
-    let app = terrain16_request(140, 45);
-    let (top, bottom) = find(&app, 140, 45);
-    assert!(top.contains("• given") && top.contains("× failed"), "{top}");
-    assert!(!bottom.contains("given"), "{bottom}");
-    let app = terrain16_request(80, 24);
-    let (top, bottom) = find(&app, 80, 24);
+    (row(pane.top()), row(pane.bottom() - 1))
+}
+
+/// The paths' legend has a place whatever the pane's width: beside the title when it fits
+/// (terrain16, even at 80x24); split between the top and the bottom border when the title
+/// leaves too little room (grid12 at 80x24 during a request: given, failed and passed tries,
+/// where the whole legend fitted nowhere and none was drawn); in the title's place when the
+/// borders beside the title and the terrain legend cannot hold it all (the title bar names the
+/// map then).
+#[test]
+fn the_path_legend_finds_room_in_a_narrow_pane() {
+    for (w, h) in [(140, 45), (80, 24)] {
+        let (top, bottom) = world_borders(&terrain16_request(w, h), w, h);
+        assert!(
+            top.contains("terrain16") && top.contains("• given"),
+            "{w}x{h}: {top}"
+        );
+        assert!(
+            top.contains("× failed") && !bottom.contains("given"),
+            "{bottom}"
+        );
+    }
+    let (top, bottom) = world_borders(&request_on("grid12", 80, 24), 80, 24);
+    assert!(top.contains("grid12") && top.contains("• given"), "{top}");
     assert!(
-        top.contains("• given") || bottom.contains("• given"),
-        "80x24: no legend in\n{top}\n{bottom}"
+        bottom.contains("× failed") && bottom.contains("· passed"),
+        "grid12 80x24: the rest of the legend not below: {bottom}"
+    );
+    // Ten columns with a terrain class: the pane is 22 wide and the terrain legend fills the
+    // bottom, so the legend takes the title's place.
+    let text = r#"(
+        version: 1,
+        name: "narrow-map",
+        description: "Ten columns of mud and plain, to see the legend's place.",
+        world: Grid(
+            cells: [
+                "S.........", "..........", "..........", "mmmmmmmmm.", "..........",
+                "..........", ".mmmmmmmmm", "..........", "..........", "G.........",
+            ],
+            terrain: [(char: 'm', name: "mud", cost: 4.0)],
+        ),
+        test_starts: [Cell(0, 5)],
+        train_starts: [Cell(0, 0)],
+    )"#;
+    let narrow = std::sync::Arc::new(
+        hiirl::world::map_file::parse_world(text, "narrow.ron").expect("the map loads"),
+    );
+    let app = request_in(narrow, 80, 24);
+    let pane = app.geometry().expect("fits").panes.world;
+    assert_eq!(pane.width, 22);
+    let (top, bottom) = world_borders(&app, 80, 24);
+    assert!(
+        top.contains("• given") && top.contains("× failed") && !top.contains("narrow-map"),
+        "{top}\n{bottom}"
+    );
+    assert!(
+        bottom.contains("mud 4") && !bottom.contains("given"),
+        "{bottom}"
     );
 }
 

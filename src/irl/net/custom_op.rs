@@ -186,7 +186,7 @@ impl<'a> View<'a> {
     pub fn f32(&self) -> Result<&[f32]> {
         match &*self.0 {
             Storage::Cpu(c) => f32_slice(c, self.1),
-            _ => candle_core::bail!("window ops: CPU tensors only"),
+            _ => candle_core::bail!("hiirl's custom ops: CPU tensors only"),
         }
     }
 }

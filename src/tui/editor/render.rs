@@ -8,7 +8,7 @@ use super::layout::{min_size, raster_size, Geom, Kind};
 use super::model::{Ask, Check, Editor, Mode};
 use crate::tui::kit::dialog::{render_confirm as confirm_dialog, render_key_help, CONFIRM_KEYS};
 use crate::tui::kit::status::render_status as kit_status;
-use crate::tui::kit::theme::theme;
+use crate::tui::kit::theme::{ink, theme};
 use crate::tui::ui::pixels::{Canvas, Px};
 use crate::tui::ui::terrain::{cost_text, terrain_color};
 use crate::tui::ui::world::{GOAL as GOAL_COLOR, WALL as WALL_COLOR};
@@ -20,11 +20,6 @@ use ratatui::layout::{HorizontalAlignment, Rect};
 use ratatui::style::{Color, Modifier, Style, Stylize};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
-
-/// `c` on a colour terminal, the terminal's own colour under `NO_COLOR`.
-fn ink(c: Color) -> Color {
-    theme().color(c)
-}
 
 /// The theme's colour of a role (its foreground), for the marks drawn as one coloured glyph.
 fn role_ink(style: Style) -> Color {

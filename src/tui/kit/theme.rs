@@ -166,6 +166,12 @@ impl Theme {
     }
 }
 
+/// `c` drawn with the theme in use: itself on a colour terminal, the terminal's own colour under
+/// `NO_COLOR` (for colours that are no role; the marks keep their glyphs).
+pub fn ink(c: Color) -> Color {
+    theme().color(c)
+}
+
 thread_local! {
     /// A theme this thread draws with instead of the environment's (tests, previews).
     static CHOSEN: Cell<Option<Theme>> = const { Cell::new(None) };

@@ -155,12 +155,16 @@ impl Canvas {
                     continue;
                 };
                 if mono {
-                    let (a, b) = (top.glyph(), bottom.glyph());
-                    let (rank, glyph) = if b.0 > a.0 { b } else { a };
-                    cell.set_symbol(glyph);
+                    let shown = if bottom.glyph().0 > top.glyph().0 {
+                        bottom
+                    } else {
+                        top
+                    };
+                    cell.set_symbol(shown.glyph().1);
                     cell.set_fg(Color::Reset);
                     cell.set_bg(Color::Reset);
-                    if rank >= 7 {
+                    // The marks a person looks for stand out by weight.
+                    if matches!(shown, Px::Star | Px::Car) {
                         cell.modifier.insert(Modifier::BOLD);
                     }
                 } else {

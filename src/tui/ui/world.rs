@@ -6,7 +6,7 @@ use super::geometry::{ViewGeom, ViewKind};
 use super::heatmap::{heat_color, Normaliser};
 use super::terrain::terrain_color;
 use crate::tui::app::{App, Screen};
-use crate::tui::kit::theme::theme;
+use crate::tui::kit::theme::{ink, theme};
 use crate::world::grid::GridLayout;
 use crate::world::{Geometry, StateId};
 use ratatui::buffer::Buffer;
@@ -32,8 +32,6 @@ pub const DRAFT: Color = Color::Yellow;
 pub const FAILED: Color = Color::LightRed;
 /// Colour of a successful attempt.
 pub const REACHED: Color = Color::LightGreen;
-/// The marking cursor's background.
-pub const CURSOR: Color = Color::Magenta;
 /// Asphalt of the parking lot.
 pub const ASPHALT: Color = Color::Indexed(236);
 /// Parked cars.
@@ -48,12 +46,6 @@ pub const CAR: Color = Color::Magenta;
 pub const TEST_START: Color = Color::DarkGray;
 /// The test rollout on show.
 pub const TEST_RUN: Color = Color::LightBlue;
-
-/// `c` on a colour terminal, the terminal's own colour under `NO_COLOR` (the marks keep their
-/// glyphs).
-pub(super) fn ink(c: Color) -> Color {
-    theme().color(c)
-}
 
 /// The theme's style for a path drawn in role colour `c` (the constants above name the roles;
 /// the theme picks how each looks on this terminal).
@@ -71,10 +63,10 @@ pub(super) fn role(c: Color) -> Style {
     }
 }
 
-/// The legend of the paths on show now, each in its own glyph and colour (given
+/// The legend's items for the paths on show now, each in its own glyph and colour (given
 /// demonstrations, the one being drawn, failed and passed tries, the test rollout).
-fn path_legend(app: &App) -> Option<Line<'static>> {
-    let mut items: Vec<(&str, Color)> = Vec::new();
+fn path_legend(app: &App) -> Vec<Span<'static>> {
+    let mut items: Vec<(&'static str, Color)> = Vec::new();
     let grid = matches!(app.world().layout, Geometry::Grid(_));
     if !app.protocol().demos().is_empty() {
         items.push(("• given", DEMO));
@@ -92,20 +84,44 @@ fn path_legend(app: &App) -> Option<Line<'static>> {
     if test_run(app).is_some() {
         items.push((if grid { "◦ test" } else { "test" }, TEST_RUN));
     }
+    (items.into_iter())
+        .map(|(text, c)| {
+            let style = if c == DRAFT && !grid {
+                theme().trail
+            } else {
+                role(c)
+            };
+            Span::styled(text, style)
+        })
+        .collect()
+}
+
+/// The legend's items in border space of `room` columns: as many as fit, from the first, each
+/// with a space either side (a lone space between them); the line and the items left over.
+fn fit_legend(
+    mut items: Vec<Span<'static>>,
+    room: usize,
+) -> (Option<Line<'static>>, Vec<Span<'static>>) {
+    // A leading space, then each item and the space after it.
+    let mut used = 1;
+    let mut n = 0;
+    while let Some(item) = items.get(n) {
+        used += item.width() + 1;
+        if used > room {
+            break;
+        }
+        n += 1;
+    }
+    let rest = items.split_off(n);
     if items.is_empty() {
-        return None;
+        return (None, rest);
     }
     let mut spans = vec![Span::raw(" ")];
-    for (text, c) in items {
-        let style = if c == DRAFT && !grid {
-            theme().trail
-        } else {
-            role(c)
-        };
-        spans.push(Span::styled(text, style));
+    for item in items {
+        spans.push(item);
         spans.push(Span::raw(" "));
     }
-    Some(Line::from(spans).right_aligned())
+    (Some(Line::from(spans).right_aligned()), rest)
 }
 
 /// The test rollout on show, if one is.
@@ -191,17 +207,27 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     if let Some(legend) = terrain {
         block = block.title_bottom(legend);
     }
-    // The paths' legend beside the title; in the bottom border when the title leaves no room
-    // (a narrow world pane); else in the title's place (the title bar names the map too).
-    match path_legend(app) {
-        Some(legend) if legend.width() + title.chars().count() + 4 <= width => {
-            block = block.title(Line::from(title)).title(legend);
-        }
-        Some(legend) if legend.width() + below + 4 <= width => {
-            block = block.title(Line::from(title)).title_bottom(legend);
-        }
-        Some(legend) if legend.width() + 2 <= width => block = block.title(legend),
-        _ => block = block.title(Line::from(title)),
+    // The paths' legend beside the title, what does not fit there in the bottom border beside
+    // the terrain's; when even that leaves some out, the legend takes the title's place (the
+    // title bar names the map too), and what still does not fit is left out.
+    let items = path_legend(app);
+    // Two corners and at least two columns of line between a legend and its neighbour.
+    let beside = width.saturating_sub(title.chars().count() + 4);
+    let below_room = width.saturating_sub(below + 4);
+    let (top, rest) = fit_legend(items.clone(), beside);
+    let (bottom, rest) = fit_legend(rest, below_room);
+    let (top, bottom) = if rest.is_empty() {
+        block = block.title(Line::from(title));
+        (top, bottom)
+    } else {
+        let (top, rest) = fit_legend(items, width.saturating_sub(2));
+        (top, fit_legend(rest, below_room).0)
+    };
+    if let Some(line) = top {
+        block = block.title(line);
+    }
+    if let Some(line) = bottom {
+        block = block.title_bottom(line);
     }
     block.render(geom.panes.world, buf);
     match (&world.layout, geom.kind) {
