@@ -11,6 +11,7 @@ pub mod demos;
 pub mod irlff;
 pub mod linear;
 pub mod net;
+pub mod optimal;
 pub mod rollout;
 pub mod soft_vi;
 pub mod svf;

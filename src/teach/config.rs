@@ -54,6 +54,29 @@ pub enum AttemptStarts {
     All,
 }
 
+/// What, besides its struggles, the agent asks for (`--ask`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+pub enum Ask {
+    /// Only the pieces it struggled on (Algorithm 1).
+    #[default]
+    Struggles,
+    /// Also, in a round whose attempts all passed, a demonstration from the state where rewards
+    /// that explain the demonstrations equally well would drive different routes (at most
+    /// [`AMBIGUITY_REQUESTS`] in a session; see docs/protocol.md).
+    Ambiguous,
+}
+
+impl Ask {
+    /// Whether this is [`Ask::Struggles`] (absent from saves when so).
+    pub fn is_struggles(&self) -> bool {
+        *self == Ask::Struggles
+    }
+}
+
+/// The most requests `--ask ambiguous` adds to a session (2: measured on generated worlds of
+/// seeds 1-30, docs/protocol.md; more bought no test cost there, only demonstration steps).
+pub const AMBIGUITY_REQUESTS: usize = 2;
+
 /// Where HI-IRL's subgoals come from (`--subgoals`; `wr` always draws random ones, `maxent`
 /// and `wos` use none). Written by its [`SubgoalSource::name`] on the command line and in
 /// results.json, by its variant in saves.
@@ -236,6 +259,9 @@ pub struct ProtocolConfig {
     /// it ran.
     #[serde(default, skip_serializing_if = "ProtocolVariant::is_paper")]
     pub protocol: ProtocolVariant,
+    /// What the agent asks for besides its struggles (absent from saves when only those).
+    #[serde(skip_serializing_if = "Ask::is_struggles")]
+    pub ask: Ask,
 }
 
 impl Default for ProtocolConfig {
@@ -250,6 +276,7 @@ impl Default for ProtocolConfig {
             stop_when_solved: false,
             subgoals: SubgoalSource::Map,
             protocol: ProtocolVariant::Robust,
+            ask: Ask::Struggles,
         }
     }
 }

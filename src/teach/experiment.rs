@@ -4,11 +4,12 @@
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
 use super::protocol::{
-    AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, ROUNDS,
+    Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, ROUNDS,
 };
 use super::settings::{float_flag, ranged, run_settings, subgoals_flag};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
+use crate::irl::optimal::Act;
 use crate::irl::Solver;
 use crate::world::{limits, World};
 use serde::{Deserialize, Serialize};
@@ -62,6 +63,18 @@ run_settings! {
         #[arg(long, value_enum)]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub protocol: Option<ProtocolVariant>,
+        /// How the agent acts on its learned reward, in its attempts and the test: `soft` (the
+        /// soft policy's most probable action, the default) or `optimal` (the optimal policy
+        /// of the learned reward).
+        #[arg(long, value_enum)]
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub act: Option<Act>,
+        /// What the agent asks for: `struggles` (the pieces it struggled on, the default) or
+        /// `ambiguous` (also, when every attempt passed, a demonstration from where rewards
+        /// that explain the demonstrations would drive different routes; at most 2).
+        #[arg(long, value_enum)]
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub ask: Option<Ask>,
     }
 }
 
@@ -111,6 +124,7 @@ impl Overrides {
         pcfg.attempt_starts = self.attempt_starts.unwrap_or(pcfg.attempt_starts);
         pcfg.subgoals = self.subgoals.unwrap_or(pcfg.subgoals);
         pcfg.protocol = self.protocol.unwrap_or(pcfg.protocol);
+        pcfg.ask = self.ask.unwrap_or(pcfg.ask);
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);
@@ -122,6 +136,7 @@ impl Overrides {
         };
         tcfg.lr = self.lr.unwrap_or(tcfg.lr);
         tcfg.planner.solver = self.solver.unwrap_or(tcfg.planner.solver);
+        tcfg.act = self.act.unwrap_or(tcfg.act);
         pcfg.validate()
             .and_then(|()| tcfg.validate())
             .map_err(|why| SettingsError {

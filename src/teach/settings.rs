@@ -2,7 +2,8 @@
 //! `experiment`): the flags, the shard identity, the printed command and the save all derive
 //! from that struct, so a new setting is one field there (with its `#[arg]`), nothing more.
 
-use super::config::{AttemptStarts, ProtocolVariant, SubgoalSource};
+use super::config::{Ask, AttemptStarts, ProtocolVariant, SubgoalSource};
+use crate::irl::optimal::Act;
 use crate::irl::Solver;
 
 /// A setting's value as its flag takes it (`--lr 0.5`, `--subgoals suggested`): what the merged
@@ -44,7 +45,7 @@ macro_rules! value_enum_flag_value {
         }
     )*};
 }
-value_enum_flag_value!(AttemptStarts, ProtocolVariant, Solver);
+value_enum_flag_value!(AttemptStarts, ProtocolVariant, Solver, Act, Ask);
 
 impl FlagValue for SubgoalSource {
     fn flag_value(&self) -> String {

@@ -2,6 +2,7 @@
 //! ranges a saved or given configuration must lie in ([`limits`]).
 
 use crate::irl::net::{NetKind, NetShape};
+use crate::irl::optimal::Act;
 use crate::irl::PlannerConfig;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
@@ -27,6 +28,10 @@ pub struct TrainConfig {
     pub lambda_min: f64,
     /// Planner used inside training and for the learned policy.
     pub planner: PlannerConfig,
+    /// How the agent acts on the learned reward (absent from saves when `soft`, so saves made
+    /// before it existed read and write back byte-identical).
+    #[serde(skip_serializing_if = "Act::is_soft")]
+    pub act: Act,
 }
 
 impl Default for TrainConfig {
@@ -40,6 +45,7 @@ impl Default for TrainConfig {
             alpha_lambda: 0.95,
             lambda_min: 100.0,
             planner: PlannerConfig::default(),
+            act: Act::Soft,
         }
     }
 }

@@ -172,9 +172,17 @@ impl Trainer {
         Ok(())
     }
 
-    /// The soft plan of the current reward (warm-started).
+    /// The plan the agent acts on for the current reward: the soft plan (warm-started), or the
+    /// optimal policy of the reward under [`Act::Optimal`](super::optimal::Act).
     pub fn plan(&mut self, world: &World) -> SoftPlan {
-        self.planner.plan(&world.mdp, &self.reward)
+        // The soft plan always runs: its values are the next round's warm start.
+        let soft = self.planner.plan(&world.mdp, &self.reward);
+        match self.cfg.act {
+            super::optimal::Act::Soft => soft,
+            super::optimal::Act::Optimal => {
+                super::optimal::optimal_plan(&world.mdp, &self.reward, &self.cfg.planner)
+            }
+        }
     }
 
     /// The net's output and the reward `g + theta_f . phi` it gives with the current theta_f.

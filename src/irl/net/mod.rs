@@ -14,6 +14,7 @@
 mod custom_op;
 pub mod features;
 pub mod layers;
+pub mod linear;
 pub mod map_fcn;
 pub mod ops;
 pub mod state_cnn;
@@ -66,6 +67,9 @@ pub enum NetKind {
     /// One reward parameter per state (classic MaxEnt IRL); learns only where demonstrations and
     /// the policy's visits reach, so it needs teaching where the nets generalise.
     Tabular,
+    /// A reward linear in the map's features of each state (a constant, its terrain class, the
+    /// goal): feature-based MaxEnt IRL, a property of the class across the whole map.
+    Linear,
 }
 
 impl NetKind {
@@ -75,6 +79,7 @@ impl NetKind {
             NetKind::StateCnn => "state-cnn",
             NetKind::MapFcn => "map-fcn",
             NetKind::Tabular => "tabular",
+            NetKind::Linear => "linear",
         }
     }
 
@@ -91,6 +96,7 @@ impl NetKind {
         match self {
             NetKind::StateCnn | NetKind::MapFcn => 0.01,
             NetKind::Tabular => 0.05,
+            NetKind::Linear => 0.05,
         }
     }
 }
@@ -179,6 +185,7 @@ pub fn build_net_on(
         NetKind::MapFcn => Box::new(map_fcn::MapFcn::new(world, shape, device)?),
         NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape, device)?),
         NetKind::Tabular => Box::new(tabular::Tabular::new(world, device)?),
+        NetKind::Linear => Box::new(linear::Linear::new(world, device)?),
     };
     net.params().init(seed)?;
     Ok(net)

@@ -20,6 +20,8 @@ pub struct SoftPlan {
     pub sweeps: usize,
     /// Whether it met `vi_tol` before `max_sweeps`.
     pub converged: bool,
+    /// The reward it was planned for (one per state; empty where a caller built a bare policy).
+    pub reward: Vec<f64>,
 }
 
 impl SoftPlan {
@@ -282,6 +284,7 @@ impl SoftPlanner {
             policy,
             sweeps,
             converged,
+            reward: reward.to_vec(),
         }
     }
 

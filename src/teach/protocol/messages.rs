@@ -27,6 +27,10 @@ pub struct Request {
     pub attempt: Trajectory,
     /// The round in which the agent struggled.
     pub round: usize,
+    /// Set when the agent did not struggle but asks where its reward is ambiguous
+    /// (`--ask ambiguous`): how many states the plausible routes from `from` do not share.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unsure: Option<usize>,
 }
 
 /// Why an attempt struggled, as [`Protocol`](super::Protocol) judged it: the one fact the request
@@ -39,6 +43,12 @@ pub enum Struggle {
         cost: f64,
         /// The subtask's least cost (the expert's).
         best: f64,
+    },
+    /// It passed, but rewards that explain the demonstrations as well would go other ways from
+    /// here (`--ask ambiguous`): `disagreement` states their routes do not share.
+    Unsure {
+        /// States the plausible routes do not share.
+        disagreement: usize,
     },
     /// It did not reach its target within its step budget.
     Stuck {
@@ -73,6 +83,9 @@ pub fn struggle_of(world: &World, to: Option<StateId>, attempt: &Trajectory) -> 
 impl Request {
     /// How the agent struggled on this request's subtask ([`struggle_of`]).
     pub fn struggle(&self, world: &World) -> Struggle {
+        if let Some(disagreement) = self.unsure {
+            return Struggle::Unsure { disagreement };
+        }
         struggle_of(world, self.to, &self.attempt)
     }
 }

@@ -7,13 +7,14 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
+mod ambiguity;
 mod messages;
 mod records;
 mod rounds;
 mod subgoals;
 
 pub use super::config::{
-    AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, PER_ROUND, ROUNDS,
+    Ask, AttemptStarts, Method, ProtocolConfig, AMBIGUITY_REQUESTS, ProtocolVariant, SubgoalSource, PER_ROUND, ROUNDS,
 };
 pub use messages::{struggle_of, Answer, AnswerError, Giver, Need, Request, Struggle};
 pub use records::{Attempt, CheckError, CurvePoint, DemoRecord};

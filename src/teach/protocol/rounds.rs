@@ -2,7 +2,7 @@
 //! attempts at each subtask from this round's starts, how each is judged, and the requests a
 //! struggle becomes.
 
-use super::{Attempt, AttemptStarts, CurvePoint, Method, Phase, Protocol, Request};
+use super::{Ask, Attempt, AttemptStarts, CurvePoint, Method, Phase, Protocol, Request};
 use crate::irl::rollout::rollout_until;
 use crate::irl::SoftPlan;
 use crate::teach::eval::evaluate;
@@ -38,6 +38,9 @@ impl Protocol {
         };
         for start in starts {
             self.attempt(world, plan, start);
+        }
+        if self.pending.is_empty() && self.cfg.ask == Ask::Ambiguous {
+            self.ask_where_ambiguous(world, plan);
         }
         if self.pending.is_empty() && self.cfg.stop_when_solved {
             self.phase = Phase::Done;
@@ -93,6 +96,7 @@ impl Protocol {
                     to: target,
                     attempt: run,
                     round: self.round,
+                    unsure: None,
                 });
                 // The whole task is split at its first failed subtask only.
                 if self.method == Method::Wos || whole_first {
@@ -117,8 +121,42 @@ impl Protocol {
                 to: None,
                 attempt: run,
                 round: self.round,
+                unsure: None,
             });
         }
+    }
+
+    /// When every attempt passed: a demonstration from the state where the plausible rewards
+    /// drive the most different routes ([`super::ambiguity`]), never from a test start, a goal or
+    /// where a demonstration already started.
+    fn ask_where_ambiguous(&mut self, world: &World, plan: &SoftPlan) {
+        let mdp = &world.mdp;
+        let asked: Vec<StateId> = self.demos.iter().map(|d| d.traj.first()).collect();
+        let candidates: Vec<StateId> = (0..mdp.n_states as StateId)
+            .filter(|&s| !mdp.is_goal[s as usize])
+            .filter(|s| !world.test_starts.contains(s) && !asked.contains(s))
+            .collect();
+        let asked_before = (self.demos.iter())
+            .filter(|d| d.request.as_ref().is_some_and(|r| r.unsure.is_some()))
+            .count();
+        if asked_before >= super::AMBIGUITY_REQUESTS {
+            return;
+        }
+        let demos = self.demo_trajs();
+        let Some(q) = super::ambiguity::most_ambiguous(mdp, &plan.reward, &demos, &candidates)
+        else {
+            return;
+        };
+        let cap = crate::teach::eval::eval_cap(world);
+        let run = crate::irl::rollout::rollout_greedy(mdp, plan, q.from, cap);
+        self.record(run.clone(), true, None);
+        self.pending.push_back(Request {
+            from: q.from,
+            to: None,
+            attempt: run,
+            round: self.round,
+            unsure: Some(q.disagreement),
+        });
     }
 
     /// Keep an attempt for display, with its target unless the variant is `paper`.

@@ -23,6 +23,9 @@ impl App {
                 "The agent got stuck going from {from} to {to}: it ended at {} after {steps} steps. Draw the path from {from} to {to}.",
                 w.state_label(at)
             ),
+            Struggle::Unsure { disagreement } => format!(
+                "The agent is unsure from {from}: rewards that fit what it saw would go {disagreement} cells apart. Draw the path from {from} to {to}."
+            ),
         }
     }
 

@@ -115,6 +115,9 @@ fn request_content(app: &App, req: &Request) -> (&'static str, Vec<Line<'static>
                     crate::tui::app::cost_text(cost),
                     crate::tui::app::cost_text(best)
                 ),
+                Struggle::Unsure { disagreement } => format!(
+                    "Its route (red) passes, but rewards that fit as well go {disagreement} cells apart."
+                ),
             }),
             Line::from(format!("Draw the piece to {to}; e: let the expert.")),
         ]
@@ -304,6 +307,8 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
                         app.world().state_label(at),
                         crate::tui::app::steps(steps)
                     ),
+                    // `struggle_of` judges a trajectory alone, never `Unsure`.
+                    Struggle::Unsure { .. } => format!(" to {to}: unsure"),
                 }
             };
             lines.push(Line::from(vec![mark, Span::raw(what)]));

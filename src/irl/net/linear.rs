@@ -1,0 +1,121 @@
+//! `linear`: a reward linear in fixed per-state features (classic feature-based MaxEnt IRL,
+//! Ziebart et al. 2008): `r(s) = theta . f(s)`.
+//!
+//! The features are what a map says of a state and nothing of where it is: a constant, one
+//! indicator per terrain class, and the goal. The reward is then a property of the class,
+//! carried across the whole map by construction, which the convolutional nets must learn
+//! (and, from a few demonstrations, often do not). Its IRLFF features are the same `f(s)`.
+//! On the parking lot: a constant, the goal bay and the share of paint and of obstacles
+//! under the car's centre.
+
+use super::features::{grid_planes, parking_planes, pose_centre};
+use super::{NetError, NetKind, NetOutput, Params, RewardNet};
+use crate::world::{Geometry, World};
+use candle_core::{DType, Device, Tensor, Var};
+use candle_nn::Init;
+
+/// The safetensors key of the weights.
+pub const VAR_NAME: &str = "theta";
+
+/// The parking lot's feature grid (as the map net's).
+const PARKING_GRID: usize = 64;
+
+/// A reward linear in fixed features.
+pub struct Linear {
+    params: Params,
+    theta: Var,
+    features: Tensor,
+    width: usize,
+}
+
+/// The feature rows of every state, `n x k`, row-major.
+fn feature_rows(world: &World) -> (Vec<f64>, usize) {
+    let mdp = &world.mdp;
+    match &world.layout {
+        Geometry::Grid(g) => {
+            let planes = grid_planes(g, &mdp.goals);
+            let k = 2 + planes.terrain.len();
+            let mut f = vec![0.0; mdp.n_states * k];
+            for s in 0..mdp.n_states {
+                let row = &mut f[s * k..(s + 1) * k];
+                row[0] = 1.0;
+                if mdp.is_goal[s] {
+                    row[1] = 1.0;
+                }
+                if let Some(t) = g.terrain[s] {
+                    row[2 + usize::from(t)] = 1.0;
+                }
+            }
+            (f, k)
+        }
+        Geometry::Parking(p) => {
+            let planes = parking_planes(p, PARKING_GRID);
+            let k = 4;
+            let mut f = vec![0.0; mdp.n_states * k];
+            for (s, &pose) in p.poses.iter().enumerate() {
+                let (cx, cy) = pose_centre(p, pose);
+                let gx = ((cx / p.width.max(1) as f32 * PARKING_GRID as f32) as usize)
+                    .min(PARKING_GRID - 1);
+                let gy = ((cy / p.height.max(1) as f32 * PARKING_GRID as f32) as usize)
+                    .min(PARKING_GRID - 1);
+                let i = gy * PARKING_GRID + gx;
+                let row = &mut f[s * k..(s + 1) * k];
+                row[0] = 1.0;
+                row[1] = if mdp.is_goal[s] { 1.0 } else { 0.0 };
+                row[2] = f64::from(planes.paint[i]);
+                row[3] = f64::from(planes.blocked[i]);
+            }
+            (f, k)
+        }
+    }
+}
+
+impl Linear {
+    /// Zero weights over `world`'s features on `device` (no symmetry to break, as `tabular`).
+    pub fn new(world: &World, device: &Device) -> Result<Self, NetError> {
+        let (rows, k) = feature_rows(world);
+        let n = world.mdp.n_states;
+        let features = Tensor::from_vec(rows, (n, k), device)?;
+        let params = Params::new(device);
+        params
+            .varmap()
+            .get(k, VAR_NAME, Init::Const(0.0), DType::F64, device)?;
+        let theta = params
+            .varmap()
+            .data()
+            .lock()
+            .expect("varmap lock poisoned")
+            .get(VAR_NAME)
+            .cloned()
+            .ok_or_else(|| NetError::Candle("linear weights missing".into()))?;
+        Ok(Linear {
+            params,
+            theta,
+            features,
+            width: k,
+        })
+    }
+}
+
+impl RewardNet for Linear {
+    fn forward(&self) -> Result<NetOutput, NetError> {
+        let theta = self.theta.as_tensor().unsqueeze(1)?;
+        let reward = self.features.matmul(&theta)?.squeeze(1)?;
+        Ok(NetOutput {
+            reward,
+            fc1: self.features.clone(),
+        })
+    }
+
+    fn params(&self) -> &Params {
+        &self.params
+    }
+
+    fn kind(&self) -> NetKind {
+        NetKind::Linear
+    }
+
+    fn fc1_width(&self) -> usize {
+        self.width
+    }
+}

@@ -1,0 +1,103 @@
+//! The deterministic optimal policy of a reward (hard value iteration): how the agent acts on
+//! what it learned, free of the soft policy's entropy bonus.
+//!
+//! MaxEnt training needs the soft policy, whose values add up to `ln 5` a step for states with
+//! many distinct moves, so its greedy route prefers open ground to an edge or a corridor when
+//! the learned reward's scale is small. The policy optimal for the learned reward does not
+//! depend on that scale (nor on a constant added to every state's reward, with absorbing goals):
+//! it is the standard way to act on, and to judge, a learned reward.
+
+use super::soft_vi::SoftPlan;
+use serde::{Deserialize, Serialize};
+use super::PlannerConfig;
+use crate::world::{Mdp, StateId, N_ACTIONS};
+
+/// How the agent acts on its learned reward (`--act`): in its attempts and in the test.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+pub enum Act {
+    /// The soft policy's most probable action (what every run before `--act` did).
+    #[default]
+    Soft,
+    /// The deterministic optimal policy of the learned reward ([`optimal_plan`]).
+    Optimal,
+}
+
+impl Act {
+    /// Whether this is [`Act::Soft`] (absent from saves and results when so).
+    pub fn is_soft(&self) -> bool {
+        *self == Act::Soft
+    }
+}
+
+/// Values within this of the best count as tied; ties go to the lowest action index, as
+/// [`SoftPlan::greedy_action`] breaks them.
+const TIE: f64 = 1e-9;
+
+/// The optimal values `V(s) = r(s) + gamma max_a V(s'_a)` (absorbing goals: `r / (1 - gamma)`)
+/// by Gauss-Seidel sweeps to `cfg.vi_tol` (at most `cfg.max_sweeps`), and a one-hot policy on
+/// the best action of each state.
+pub fn optimal_plan(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan {
+    assert_eq!(reward.len(), mdp.n_states, "one reward per state");
+    let gamma = cfg.gamma;
+    let absorbing = |s: usize| cfg.absorbing_goals && mdp.is_goal[s];
+    let mut v: Vec<f64> = (0..mdp.n_states)
+        .map(|s| {
+            if absorbing(s) {
+                reward[s] / (1.0 - gamma)
+            } else {
+                // A pessimistic start (the value of the least reward forever): values only rise.
+                reward.iter().copied().fold(f64::INFINITY, f64::min) / (1.0 - gamma)
+            }
+        })
+        .collect();
+    let mut sweeps = 0;
+    let mut converged = false;
+    while sweeps < cfg.max_sweeps {
+        sweeps += 1;
+        let mut delta: f64 = 0.0;
+        let pass = |s: usize, v: &mut Vec<f64>, delta: &mut f64| {
+            if absorbing(s) {
+                return;
+            }
+            let best = mdp
+                .successors(s as StateId)
+                .iter()
+                .map(|&t| v[t as usize])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let new = reward[s] + gamma * best;
+            *delta = delta.max((new - v[s]).abs());
+            v[s] = new;
+        };
+        if sweeps % 2 == 1 {
+            (0..mdp.n_states).for_each(|s| pass(s, &mut v, &mut delta));
+        } else {
+            (0..mdp.n_states).rev().for_each(|s| pass(s, &mut v, &mut delta));
+        }
+        if delta <= cfg.vi_tol * 1e-3 {
+            converged = true;
+            break;
+        }
+    }
+    let mut policy = vec![0.0; mdp.n_states * N_ACTIONS];
+    for s in 0..mdp.n_states {
+        let out = &mut policy[s * N_ACTIONS..(s + 1) * N_ACTIONS];
+        if absorbing(s) {
+            out.iter_mut().for_each(|p| *p = 1.0 / N_ACTIONS as f64);
+            continue;
+        }
+        let succ = mdp.successors(s as StateId);
+        let best = succ.iter().map(|&t| v[t as usize]).fold(f64::NEG_INFINITY, f64::max);
+        let a = succ
+            .iter()
+            .position(|&t| v[t as usize] >= best - TIE * best.abs().max(1.0))
+            .unwrap_or(0);
+        out[a] = 1.0;
+    }
+    SoftPlan {
+        v,
+        policy,
+        sweeps,
+        converged,
+        reward: reward.to_vec(),
+    }
+}

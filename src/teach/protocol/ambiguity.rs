@@ -1,0 +1,108 @@
+//! Where the learned reward is ambiguous: the states from which rewards that explain the
+//! demonstrations equally well would drive different routes, so a demonstration there teaches
+//! something (HI-IRL's idea of asking only where it matters, aimed at the reward's ambiguity).
+//!
+//! The plausible rewards are one family around the learned one: its costs (each state's reward
+//! below the goal's) with their contrasts sharpened or flattened, `c_b = m (c / m)^b` for a few
+//! exponents `b` (`m` the median cost, so a typical step keeps its cost). A demonstration that
+//! goes round costly ground rules out the flatter ones, one that crosses it the sharper ones:
+//! an exponent stays plausible while every demonstration is within [`SLACK`] of its least cost
+//! under it. The routes of the plausible exponents are then compared from every state.
+
+use crate::world::{paths, Mdp, StateId, Trajectory};
+
+/// The exponents tried, flattest to sharpest (1: the learned reward itself).
+const EXPONENTS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
+
+/// A demonstration costing at most this share more than the least cost under a reward is
+/// explained by it.
+const SLACK: f64 = 0.02;
+
+/// The least cost of a step, so that a state the reward ranks above the goal still costs something.
+const FLOOR: f64 = 1e-3;
+
+/// A state to ask a demonstration from, with the agent's own route from it.
+#[derive(Debug, Clone)]
+pub struct Query {
+    /// Where the demonstration should start.
+    pub from: StateId,
+    /// How many states the plausible routes from it do not share.
+    pub disagreement: usize,
+}
+
+/// The entry costs of `reward` under exponent `b` (goals cost nothing).
+fn costs(mdp: &Mdp, reward: &[f64], b: f64) -> Vec<f64> {
+    let top = mdp
+        .goals
+        .iter()
+        .map(|&g| reward[g as usize])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let raw: Vec<f64> = (0..mdp.n_states)
+        .map(|s| (top - reward[s]).max(FLOOR))
+        .collect();
+    let mut sorted: Vec<f64> = (0..mdp.n_states)
+        .filter(|&s| !mdp.is_goal[s])
+        .map(|s| raw[s])
+        .collect();
+    sorted.sort_by(f64::total_cmp);
+    let m = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0).max(FLOOR);
+    raw.iter().map(|&c| m * (c / m).powf(b)).collect()
+}
+
+/// Whether every demonstration is within [`SLACK`] of the least cost to its own end under `mdp`'s costs.
+fn explains(mdp: &Mdp, demos: &[Trajectory]) -> bool {
+    demos.iter().all(|d| {
+        let best = paths::costs_from(mdp, d.first())[d.last() as usize];
+        let cost = mdp.path_cost(&d.states);
+        cost <= best * (1.0 + SLACK) + 1e-9
+    })
+}
+
+/// The state, among `candidates`, from which the plausible rewards' routes to a goal differ the
+/// most (ties: the lowest state id), or `None` when they agree everywhere (or the reward is
+/// unknown). The learned reward itself always counts as plausible.
+pub fn most_ambiguous(
+    mdp: &Mdp,
+    reward: &[f64],
+    demos: &[Trajectory],
+    candidates: &[StateId],
+) -> Option<Query> {
+    if reward.len() != mdp.n_states || candidates.is_empty() {
+        return None;
+    }
+    let preds = paths::Predecessors::new(mdp);
+    let mut fields: Vec<(Mdp, Vec<f64>)> = Vec::new();
+    for b in EXPONENTS {
+        let mut m = mdp.clone();
+        m.cost = costs(mdp, reward, b);
+        if b == 1.0 || explains(&m, demos) {
+            let field = paths::dijkstra_to(&m, &preds, &m.goals);
+            fields.push((m, field));
+        }
+    }
+    if fields.len() < 2 {
+        return None;
+    }
+    let mut best: Option<Query> = None;
+    for &s in candidates {
+        let routes: Vec<Vec<StateId>> = fields
+            .iter()
+            .filter_map(|(m, f)| paths::path_along_cost(m, f, s).map(|t| t.states))
+            .collect();
+        let mut score = 0;
+        for i in 0..routes.len() {
+            for j in i + 1..routes.len() {
+                let only_i = routes[i].iter().filter(|x| !routes[j].contains(x)).count();
+                let only_j = routes[j].iter().filter(|x| !routes[i].contains(x)).count();
+                score = score.max(only_i + only_j);
+            }
+        }
+        if score > 0 && best.as_ref().is_none_or(|b| score > b.disagreement) {
+            best = Some(Query {
+                from: s,
+                disagreement: score,
+            });
+        }
+    }
+    best
+}
