@@ -815,7 +815,7 @@ fn generate_writes_loadable_deterministic_maps_and_refuses_bad_sizes() {
         "generate", "open", "--seed", "1", "--size", "5x5", "--out", "x.ron",
     ]);
     assert_eq!(bad.status.code(), Some(2));
-    let bad = hiirl(&["generate", "maze", "--seed", "1", "--out", "x.ron"]);
+    let bad = hiirl(&["generate", "spiral", "--seed", "1", "--out", "x.ron"]);
     assert_eq!(bad.status.code(), Some(2));
 }
 

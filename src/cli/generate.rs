@@ -14,6 +14,18 @@ enum FamilyArg {
     Open,
     /// Mud zones above a wall belt whose single gap every route takes; the star is the gap.
     Gated,
+    /// 3x3 rooms joined by doors (some pairs of rooms two ways apart), mud inside; the stars
+    /// are the doors the start's route takes.
+    Rooms,
+    /// A maze with loops (several routes) and mud in its corridors; stars every 6th state of
+    /// the start's route.
+    Maze,
+    /// Sand (cost 2), mud (5) and swamp (10) on an open field; stars every 6th state.
+    Classes,
+    /// A short corridor through a mud strip beside a longer plain detour, 2 apart in cost;
+    /// the test starts where that trade-off decides; stars every 6th state.
+    #[value(name = "tworoutes")]
+    TwoRoutes,
 }
 
 /// Generate a map nobody tuned (deterministic in the seed) and write it to a map file.
@@ -59,6 +71,10 @@ pub fn run(args: GenerateArgs) -> Result<ExitCode> {
     let family = match args.family {
         FamilyArg::Open => Family::Open,
         FamilyArg::Gated => Family::Gated,
+        FamilyArg::Rooms => Family::Rooms,
+        FamilyArg::Maze => Family::Maze,
+        FamilyArg::Classes => Family::Classes,
+        FamilyArg::TwoRoutes => Family::TwoRoutes,
     };
     let (cols, rows) = args.size;
     let text = generate(family, args.seed, cols, rows)?;
