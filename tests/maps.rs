@@ -892,3 +892,105 @@ fn settings_parse_errors_name_the_setting() {
         "{err}"
     );
 }
+
+// --- Generated worlds and the benchmark of worlds (issue 29) ---
+
+/// Every family, as `hiirl generate` names it.
+const FAMILIES: [&str; 6] = ["open", "gated", "rooms", "maze", "classes", "tworoutes"];
+
+/// `hiirl generate FAMILY` writes, for every family, a file the real loader reads from disk with
+/// test starts and stars, and `hiirl info` checks it.
+#[test]
+fn every_generated_family_writes_a_map_the_loader_and_info_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_hiirl");
+    for family in FAMILIES {
+        let path = dir.path().join(format!("{family}.ron"));
+        let out = std::process::Command::new(bin)
+            .args([
+                "generate", family, "--seed", "11", "--size", "18x14", "--out",
+            ])
+            .arg(&path)
+            .output()
+            .unwrap();
+        support::assert_ok(&out);
+        let w = load_world(&path).unwrap();
+        assert_eq!(w.name, format!("{family}-11"));
+        assert!(
+            !w.test_starts.is_empty() && !w.subgoals.is_empty(),
+            "{family}"
+        );
+        let info = std::process::Command::new(bin)
+            .arg("info")
+            .arg(&path)
+            .output()
+            .unwrap();
+        support::assert_ok(&info);
+    }
+}
+
+/// docs/tools/suite.py reads results.json and prints, per family and method, the share of runs
+/// ending within 5% of the oracle, the worst final ratio, the median steps to a stable oracle
+/// (over the runs that reached it) and each failing run's worst test start.
+#[test]
+fn the_suite_table_counts_final_shares_worst_runs_and_stable_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |map: &str, method: &str, seed: u64, curve: &str, extra: &str| {
+        format!(
+            r#"{{"map": "{map}", "method": "{method}", "net": "map-fcn", "seed": {seed}, "protocol": "robust",
+               "oracle_steps": 9.0, "curve": [], "oracle_cost": 10.0, "cost_curve": {curve},
+               "requests": {}{extra}}}"#,
+            u64::from(method == "hiirl")
+        )
+    };
+    let runs = [
+        run(
+            "open-1",
+            "maxent",
+            1,
+            "[[5, 12.0], [10, 10.2], [15, 10.4]]",
+            "",
+        ),
+        run(
+            "open-2",
+            "maxent",
+            2,
+            "[[5, 10.0], [10, 13.0]]",
+            r#", "test_start_costs": [{"start": "(1, 2)", "cost": 12.0, "optimum": 10.0},
+                                      {"start": "(3, 4)", "cost": 30.0, "optimum": 10.0}]"#,
+        ),
+        run("open-1", "hiirl", 1, "[[5, 11.0], [8, 10.0]]", ""),
+        run("rooms-3", "hiirl", 1, "[[6, 10.0], [9, 10.6]]", ""),
+    ];
+    let doc = format!(
+        r#"{{"command": "x", "wall_seconds": 12.5, "runs": [{}]}}"#,
+        runs.join(",")
+    );
+    std::fs::create_dir(dir.path().join("runs")).unwrap();
+    std::fs::write(dir.path().join("runs/results.json"), doc).unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/tools/suite.py");
+    let out = std::process::Command::new("python3")
+        .arg(&script)
+        .arg(dir.path())
+        .output()
+        .expect("python3 runs docs/tools/suite.py");
+    support::assert_ok(&out);
+    let table = String::from_utf8(out.stdout).unwrap();
+    for line in [
+        "| open | maxent | 2 | 50% (1) | 1.30 (open-2 s2) | 10 (1/2) | 0 |",
+        "| open | hiirl | 1 | 100% (1) | 1.00 (open-1 s1) | 8 (1/1) | 1 |",
+        "| rooms | hiirl | 1 | 0% (0) | 1.06 (rooms-3 s1) | never (0/1) | 1 |",
+        "| **all** | hiirl | 2 | 50% (1) | 1.06 (rooms-3 s1) | 8 (1/2) | 1 |",
+        "- open-2 maxent seed 2: 1.300; worst test start (3, 4) 30 vs 10",
+        "- rooms-3 hiirl seed 1: 1.060",
+    ] {
+        assert!(
+            table.lines().any(|l| l == line),
+            "no line {line:?} in\n{table}"
+        );
+    }
+    assert!(
+        table.contains("4 runs (map-fcn; protocol robust); experiments' wall time 12 s"),
+        "{table}"
+    );
+}

@@ -173,7 +173,9 @@ pub fn generate(
         map_text(family, seed, &laid, stars, test, train)
     };
     let route = route_cells(&parse_world(&text(&[], &provisional, &[]), "generated")?);
-    let (mut test, mut train) = starts::pick(&laid.cells, goal, &route, &laid.blocks, &mut rng);
+    let widen = !matches!(family, Family::Open | Family::Gated | Family::TwoRoutes);
+    let (mut test, mut train) =
+        starts::pick(&laid.cells, goal, &route, &laid.blocks, widen, &mut rng);
     if test.is_empty() {
         if matches!(family, Family::Open | Family::Gated) {
             test.push(provisional[0]);

@@ -24,25 +24,40 @@ fn off_route(route: &[Cell], (r, c): Cell, d: usize) -> bool {
 
 /// Test starts and the training starts beside them (after the map's start), in each block:
 /// plain cells at least 3 from the start's `route` where the block allows 5, else off it; 3 test
-/// starts and 2 training starts a block.
+/// starts and 2 training starts a block. With `widen`, a block short of 5 such cells first grows
+/// a cell each way (within the grid) until it has them or is the whole grid, and cells another
+/// block took are skipped.
 pub(super) fn pick(
     cells: &[Vec<u8>],
     goal: Cell,
     route: &[Cell],
     blocks: &[Block],
+    widen: bool,
     rng: &mut ChaCha8Rng,
 ) -> (Vec<Cell>, Vec<Cell>) {
+    let (rows, cols) = (cells.len(), cells[0].len());
     let (mut test, mut train) = (Vec::new(), vec![(0, 0)]);
-    for (rr, cc) in blocks.iter().cloned() {
-        let free: Vec<Cell> = rr
-            .flat_map(|r| cc.clone().map(move |c| (r, c)))
-            .filter(|&(r, c)| cells[r][c] == b'.' && (r, c) != (0, 0) && (r, c) != goal)
-            .collect();
-        let mut far: Vec<Cell> = free
-            .iter()
-            .copied()
-            .filter(|&p| off_route(route, p, 3))
-            .collect();
+    for (mut rr, mut cc) in blocks.iter().cloned() {
+        let (free, mut far) = loop {
+            let taken = |p: &Cell| test.contains(p) || train.contains(p);
+            let free: Vec<Cell> = rr
+                .clone()
+                .flat_map(|r| cc.clone().map(move |c| (r, c)))
+                .filter(|&(r, c)| cells[r][c] == b'.' && (r, c) != (0, 0) && (r, c) != goal)
+                .filter(|p| !taken(p))
+                .collect();
+            let far: Vec<Cell> = free
+                .iter()
+                .copied()
+                .filter(|&p| off_route(route, p, 3))
+                .collect();
+            let whole = rr == (0..rows) && cc == (0..cols);
+            if far.len() >= 5 || !widen || whole {
+                break (free, far);
+            }
+            rr = rr.start.saturating_sub(1)..(rr.end + 1).min(rows);
+            cc = cc.start.saturating_sub(1)..(cc.end + 1).min(cols);
+        };
         if far.len() < 5 {
             far = free
                 .iter()
@@ -66,7 +81,7 @@ pub(super) fn anywhere(
     rng: &mut ChaCha8Rng,
 ) -> (Vec<Cell>, Vec<Cell>) {
     let whole = [(0..cells.len(), 0..cells[0].len())];
-    let (test, train) = pick(cells, goal, route, &whole, rng);
+    let (test, train) = pick(cells, goal, route, &whole, false, rng);
     if !test.is_empty() {
         return (test, train);
     }

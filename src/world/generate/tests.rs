@@ -115,7 +115,8 @@ fn every_family_loads_is_deterministic_and_differs_by_seed() {
 
 /// Over seeds 1-30 at every size: the start reaches the goal, there are test starts and none is
 /// on the start's least-cost route, the stars are on it (or, on `gated`, the gap every route
-/// takes), and the training starts are the start and cells off the route.
+/// takes), and the training starts are the start and cells off the route (on the new families
+/// at least two besides the start).
 #[test]
 fn every_family_keeps_test_starts_off_the_route_and_stars_on_it() {
     for family in Family::ALL {
@@ -129,6 +130,9 @@ fn every_family_keeps_test_starts_off_the_route_and_stars_on_it() {
                     .map(|&s| cell(&w, s))
                     .collect();
                 assert!(!w.test_starts.is_empty(), "{text}");
+                if !matches!(family, Family::Open | Family::Gated) {
+                    assert!(w.train_starts.len() >= 3, "training starts beside\n{text}");
+                }
                 for &s in w.test_starts.iter().chain(&w.train_starts[1..]) {
                     assert!(
                         !route.contains(&cell(&w, s)),

@@ -47,7 +47,7 @@ pub(super) fn lay(cols: usize, rows: usize, rng: &mut ChaCha8Rng) -> Laid {
         goal: (rows - 1, 0),
         terrain: vec![MUD],
         stars: Stars::EveryKth(OPEN_STAR_EVERY),
-        blocks: vec![(0..top, 0..span)],
+        blocks: vec![(0..top, 0..(span + 3).min(cols))],
         what: format!(
             "a corridor crossed by a mud strip (cost {MUD_COST}) beside a longer plain detour round a wall block, 2 apart in cost from the start ({cheaper} is cheaper); the test starts above the block, where the trade-off decides; stars every {OPEN_STAR_EVERY}th state of the start's route"
         ),
