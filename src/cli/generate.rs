@@ -14,8 +14,8 @@ enum FamilyArg {
     Open,
     /// Mud zones above a wall belt whose single gap every route takes; the star is the gap.
     Gated,
-    /// 3x3 rooms joined by doors (some pairs of rooms two ways apart), mud inside; the stars
-    /// are the doors the start's route takes.
+    /// 3x3 rooms joined by doors (2 more than a tree needs, so there are loops), mud inside;
+    /// the stars are the doors the start's route takes.
     Rooms,
     /// A maze with loops (several routes) and mud in its corridors; stars every 6th state of
     /// the start's route.
