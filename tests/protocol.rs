@@ -26,6 +26,7 @@ fn plan_from(world: &World, choose: impl Fn(u32) -> usize) -> SoftPlan {
         policy,
         sweeps: 0,
         converged: true,
+        reward: Vec::new(),
     }
 }
 
@@ -276,6 +277,7 @@ fn teaching_needs(w: &World) -> Vec<Need> {
             to,
             attempt: hiirl::world::Trajectory::at(from),
             round: 1,
+            unsure: None,
         })
     };
     for &g in &w.subgoals {

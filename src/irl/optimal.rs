@@ -101,3 +101,65 @@ pub fn optimal_plan(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan 
         reward: reward.to_vec(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::irl::rollout::rollout_greedy;
+    use crate::world::{map_file::load_world, paths};
+
+    fn terrain16() -> crate::world::World {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/terrain16.ron");
+        load_world(&path).unwrap()
+    }
+
+    /// Acting optimally on the true reward (each state's entry cost, negated; the goal 0) with a
+    /// discount near 1 walks a least-cost route from every test start.
+    #[test]
+    fn the_optimal_plan_of_the_true_reward_is_least_cost() {
+        let world = terrain16();
+        let mdp = &world.mdp;
+        let reward: Vec<f64> = (0..mdp.n_states)
+            .map(|s| if mdp.is_goal[s] { 0.0 } else { -mdp.cost[s] })
+            .collect();
+        let cfg = PlannerConfig {
+            gamma: 0.9999,
+            ..PlannerConfig::default()
+        };
+        let plan = optimal_plan(mdp, &reward, &cfg);
+        assert!(plan.converged);
+        let preds = paths::Predecessors::new(mdp);
+        let best = paths::costs_to(mdp, &preds, &mdp.goals);
+        for &s in &world.test_starts {
+            let run = rollout_greedy(mdp, &plan, s, 10 * mdp.n_states);
+            assert!(mdp.is_goal[run.last() as usize]);
+            let cost = mdp.path_cost(&run.states);
+            assert!((cost - best[s as usize]).abs() < 1e-9, "{cost} against {}", best[s as usize]);
+        }
+    }
+
+    /// Scaling or shifting the reward (goals too: they are absorbing) scales and shifts every
+    /// value alike, so the policy stays the same wherever no two moves tie.
+    #[test]
+    fn the_optimal_policy_ignores_scale_and_shift() {
+        let world = terrain16();
+        let mdp = &world.mdp;
+        let cfg = PlannerConfig::default();
+        let reward: Vec<f64> = (0..mdp.n_states)
+            .map(|s| -mdp.cost[s] + 0.01 * (s % 7) as f64)
+            .collect();
+        let a = optimal_plan(mdp, &reward, &cfg);
+        let moved: Vec<f64> = reward.iter().map(|r| 3.0 * r + 5.0).collect();
+        let b = optimal_plan(mdp, &moved, &cfg);
+        let shift = 5.0 / (1.0 - cfg.gamma);
+        for s in 0..mdp.n_states {
+            assert!((b.v[s] - (3.0 * a.v[s] + shift)).abs() < 1e-4, "state {s}");
+            let mut next: Vec<f64> = mdp.successors(s as StateId).iter().map(|&t| a.v[t as usize]).collect();
+            next.sort_by(|x, y| y.total_cmp(x));
+            next.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
+            if next.len() < 2 || next[0] - next[1] > 1e-6 {
+                assert_eq!(a.greedy_action(s as StateId), b.greedy_action(s as StateId), "state {s}");
+            }
+        }
+    }
+}

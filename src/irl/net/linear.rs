@@ -119,3 +119,41 @@ impl RewardNet for Linear {
         self.width
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::irl::irlff::{TrainConfig, Trainer};
+    use crate::world::{map_file::load_world, paths};
+
+    /// States of one class get one reward, wherever they are; trained on the expert's route,
+    /// the costly classes end below plain ground.
+    #[test]
+    fn the_reward_is_a_property_of_the_class_and_learns_that_mud_costs() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/terrain16.ron");
+        let world = load_world(&path).unwrap();
+        let mdp = &world.mdp;
+        let cfg = TrainConfig::for_world_net(&world, NetKind::Linear);
+        let mut t = Trainer::new(&world, cfg, 1).unwrap();
+        let demo = paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
+        t.train_round(&world, &[demo], &[], None, |_| {}).unwrap();
+        let r = t.reward();
+        let Geometry::Grid(g) = &world.layout else {
+            panic!("a grid")
+        };
+        let mean = |pick: &dyn Fn(usize) -> bool| {
+            let v: Vec<f64> = (0..mdp.n_states).filter(|&s| pick(s)).map(|s| r[s]).collect();
+            for x in &v {
+                assert!((x - v[0]).abs() < 1e-9, "one class, one reward");
+            }
+            v[0]
+        };
+        let plain = mean(&|s| g.terrain[s].is_none() && !mdp.is_goal[s]);
+        for k in 0..g.terrains.len() {
+            let cls = mean(&|s| g.terrain[s] == Some(k as u8) && !mdp.is_goal[s]);
+            if g.terrains[k].cost > 1.0 {
+                assert!(cls < plain, "class {k}: {cls} against plain {plain}");
+            }
+        }
+    }
+}

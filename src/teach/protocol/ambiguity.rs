@@ -106,3 +106,71 @@ pub fn most_ambiguous(
     }
     best
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::map_file::parse_world;
+    use crate::world::Geometry;
+
+    /// A 3x7 field: the straight route from the left crosses a mud cell, a detour of two more
+    /// steps goes round it.
+    fn field() -> crate::world::World {
+        let text = r#"(
+    version: 1,
+    name: "detour",
+    world: Grid(
+        cells: [
+            "S......",
+            "...m..G",
+            ".......",
+        ],
+        terrain: [(char: 'm', name: "mud", cost: 5.0)],
+    ),
+    test_starts: [Cell(2, 5)],
+)"#;
+        parse_world(text, "detour").unwrap()
+    }
+
+    /// A reward without contrast (one value everywhere but the goal) drives the same routes under
+    /// every exponent: nothing is ambiguous.
+    #[test]
+    fn a_flat_reward_is_never_ambiguous() {
+        let w = field();
+        let r: Vec<f64> = (0..w.mdp.n_states)
+            .map(|s| if w.mdp.is_goal[s] { 0.0 } else { -1.0 })
+            .collect();
+        let all: Vec<StateId> = (0..w.mdp.n_states as StateId).collect();
+        assert!(most_ambiguous(&w.mdp, &r, &[], &all).is_none());
+    }
+
+    /// A mild penalty on mud (1.5x a step) takes the straight route through it, a sharp one goes
+    /// round: the start of the row through the mud is ambiguous; a demonstration through the
+    /// mud rules the sharp exponents out and with them the ambiguity.
+    #[test]
+    fn the_trade_off_is_ambiguous_until_a_demonstration_decides_it() {
+        let w = field();
+        let mdp = &w.mdp;
+        let r: Vec<f64> = (0..mdp.n_states)
+            .map(|s| match (mdp.is_goal[s], mdp.cost[s] > 1.0) {
+                (true, _) => 0.0,
+                (_, true) => -1.5,
+                _ => -1.0,
+            })
+            .collect();
+        let Geometry::Grid(g) = &w.layout else {
+            panic!("a grid")
+        };
+        let row1 = g.state_at_cell(1, 0).unwrap();
+        let q = most_ambiguous(mdp, &r, &[], &[row1]).expect("ambiguous");
+        assert_eq!(q.from, row1);
+        assert!(q.disagreement >= 2);
+        // The expert's own route, had mud been cheap: straight through.
+        let mut through = Trajectory::at(row1);
+        for _ in 0..6 {
+            through.push(mdp, crate::world::grid::Dir::Right as usize);
+        }
+        assert!(mdp.is_goal[through.last() as usize]);
+        assert!(most_ambiguous(mdp, &r, &[through], &[row1]).is_none());
+    }
+}
