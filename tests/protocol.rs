@@ -902,3 +902,52 @@ fn a_robust_round_without_new_demonstrations_keeps_the_reward_as_it_was() {
         }
     }
 }
+
+/// `--ask ambiguous` adds requests only where every attempt passed, at most
+/// `AMBIGUITY_REQUESTS` of them, never from a test start or a goal, each marked unsure; the
+/// default asks none of them.
+#[test]
+fn asking_where_ambiguous_is_bounded_and_never_from_a_test_start() {
+    use hiirl::irl::{irlff::TrainConfig, net::NetKind, optimal::Act};
+    use hiirl::teach::{Ask, AMBIGUITY_REQUESTS};
+    use hiirl::world::generate::{generate, Family};
+    let mut asked_any = false;
+    for seed in [13, 17, 21] {
+        let text = generate(Family::Open, seed, 16, 16).unwrap();
+        let world = hiirl::world::map_file::parse_world(&text, "open").unwrap();
+        for ask in [Ask::Struggles, Ask::Ambiguous] {
+            let pcfg = ProtocolConfig {
+                ask,
+                ..ProtocolConfig::for_world(&world)
+            };
+            let tcfg = TrainConfig {
+                act: Act::Optimal,
+                ..TrainConfig::for_world_net(&world, NetKind::Linear)
+            };
+            let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 1).unwrap();
+            run.run(&world, &mut AutoExpert, None, &mut |_| {}).unwrap();
+            let unsure: Vec<_> = (run.protocol.demos().iter())
+                .filter_map(|d| d.request.as_ref().filter(|r| r.unsure.is_some()))
+                .collect();
+            if ask == Ask::Struggles {
+                assert!(unsure.is_empty());
+                continue;
+            }
+            assert!(
+                unsure.len() <= AMBIGUITY_REQUESTS,
+                "{} requests",
+                unsure.len()
+            );
+            for r in &unsure {
+                assert!(!world.test_starts.contains(&r.from));
+                assert!(!world.mdp.is_goal[r.from as usize]);
+                assert_eq!(r.to, None);
+            }
+            asked_any |= !unsure.is_empty();
+        }
+    }
+    assert!(
+        asked_any,
+        "open worlds 13, 17 and 21 are ambiguous somewhere"
+    );
+}

@@ -8,12 +8,14 @@
 //! it is the standard way to act on, and to judge, a learned reward.
 
 use super::soft_vi::SoftPlan;
-use serde::{Deserialize, Serialize};
 use super::PlannerConfig;
 use crate::world::{Mdp, StateId, N_ACTIONS};
+use serde::{Deserialize, Serialize};
 
 /// How the agent acts on its learned reward (`--act`): in its attempts and in the test.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
 pub enum Act {
     /// The soft policy's most probable action (what every run before `--act` did).
     #[default]
@@ -71,7 +73,9 @@ pub fn optimal_plan(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan 
         if sweeps % 2 == 1 {
             (0..mdp.n_states).for_each(|s| pass(s, &mut v, &mut delta));
         } else {
-            (0..mdp.n_states).rev().for_each(|s| pass(s, &mut v, &mut delta));
+            (0..mdp.n_states)
+                .rev()
+                .for_each(|s| pass(s, &mut v, &mut delta));
         }
         if delta <= cfg.vi_tol * 1e-3 {
             converged = true;
@@ -86,7 +90,10 @@ pub fn optimal_plan(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan 
             continue;
         }
         let succ = mdp.successors(s as StateId);
-        let best = succ.iter().map(|&t| v[t as usize]).fold(f64::NEG_INFINITY, f64::max);
+        let best = succ
+            .iter()
+            .map(|&t| v[t as usize])
+            .fold(f64::NEG_INFINITY, f64::max);
         let a = succ
             .iter()
             .position(|&t| v[t as usize] >= best - TIE * best.abs().max(1.0))
@@ -134,7 +141,11 @@ mod tests {
             let run = rollout_greedy(mdp, &plan, s, 10 * mdp.n_states);
             assert!(mdp.is_goal[run.last() as usize]);
             let cost = mdp.path_cost(&run.states);
-            assert!((cost - best[s as usize]).abs() < 1e-9, "{cost} against {}", best[s as usize]);
+            assert!(
+                (cost - best[s as usize]).abs() < 1e-9,
+                "{cost} against {}",
+                best[s as usize]
+            );
         }
     }
 
@@ -154,11 +165,19 @@ mod tests {
         let shift = 5.0 / (1.0 - cfg.gamma);
         for s in 0..mdp.n_states {
             assert!((b.v[s] - (3.0 * a.v[s] + shift)).abs() < 1e-4, "state {s}");
-            let mut next: Vec<f64> = mdp.successors(s as StateId).iter().map(|&t| a.v[t as usize]).collect();
+            let mut next: Vec<f64> = mdp
+                .successors(s as StateId)
+                .iter()
+                .map(|&t| a.v[t as usize])
+                .collect();
             next.sort_by(|x, y| y.total_cmp(x));
             next.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
             if next.len() < 2 || next[0] - next[1] > 1e-6 {
-                assert_eq!(a.greedy_action(s as StateId), b.greedy_action(s as StateId), "state {s}");
+                assert_eq!(
+                    a.greedy_action(s as StateId),
+                    b.greedy_action(s as StateId),
+                    "state {s}"
+                );
             }
         }
     }

@@ -55,7 +55,9 @@ pub enum AttemptStarts {
 }
 
 /// What, besides its struggles, the agent asks for (`--ask`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
 pub enum Ask {
     /// Only the pieces it struggled on (Algorithm 1).
     #[default]

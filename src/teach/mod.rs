@@ -21,8 +21,8 @@ pub mod teacher;
 pub use eval::{evaluate, Evaluation};
 pub use imperfect::{SimulatedTeacher, TeacherKind};
 pub use protocol::{
-    Answer, Attempt, AttemptStarts, CheckError, CurvePoint, DemoRecord, Giver, Method, Need,
-    Protocol, ProtocolConfig, ProtocolVariant, Request, SubgoalSource,
+    Answer, Ask, Attempt, AttemptStarts, CheckError, CurvePoint, DemoRecord, Giver, Method, Need,
+    Protocol, ProtocolConfig, ProtocolVariant, Request, SubgoalSource, AMBIGUITY_REQUESTS,
 };
 pub use recorded::Recorded;
 pub use suggest::{suggest_subgoals, SuggestRule};

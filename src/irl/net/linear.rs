@@ -142,7 +142,10 @@ mod tests {
             panic!("a grid")
         };
         let mean = |pick: &dyn Fn(usize) -> bool| {
-            let v: Vec<f64> = (0..mdp.n_states).filter(|&s| pick(s)).map(|s| r[s]).collect();
+            let v: Vec<f64> = (0..mdp.n_states)
+                .filter(|&s| pick(s))
+                .map(|s| r[s])
+                .collect();
             for x in &v {
                 assert!((x - v[0]).abs() < 1e-9, "one class, one reward");
             }

@@ -45,7 +45,11 @@ fn costs(mdp: &Mdp, reward: &[f64], b: f64) -> Vec<f64> {
         .map(|s| raw[s])
         .collect();
     sorted.sort_by(f64::total_cmp);
-    let m = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0).max(FLOOR);
+    let m = sorted
+        .get(sorted.len() / 2)
+        .copied()
+        .unwrap_or(1.0)
+        .max(FLOOR);
     raw.iter().map(|&c| m * (c / m).powf(b)).collect()
 }
 

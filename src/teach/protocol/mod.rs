@@ -14,7 +14,8 @@ mod rounds;
 mod subgoals;
 
 pub use super::config::{
-    Ask, AttemptStarts, Method, ProtocolConfig, AMBIGUITY_REQUESTS, ProtocolVariant, SubgoalSource, PER_ROUND, ROUNDS,
+    Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, AMBIGUITY_REQUESTS,
+    PER_ROUND, ROUNDS,
 };
 pub use messages::{struggle_of, Answer, AnswerError, Giver, Need, Request, Struggle};
 pub use records::{Attempt, CheckError, CurvePoint, DemoRecord};
