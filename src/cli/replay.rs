@@ -281,8 +281,9 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     Ok(())
 }
 
-/// The summary of a replayed run as text: what ran, the oracle, the curve, and whether it
-/// reached the oracle.
+/// The summary of a replayed run as text: what ran, the oracle, the curve (with the cost on
+/// terrain, where runs are judged on it) and the verdict on the whole curve, in the words of
+/// [`hiirl::teach::Verdict`]; then the test starts that end above their optimum.
 fn print_summary(world: &World, method: Method, summary: &RunSummary) {
     let teacher = if summary.teacher.is_expert() {
         String::new()
@@ -298,17 +299,51 @@ fn print_summary(world: &World, method: Method, summary: &RunSummary) {
         summary.rounds,
         summary.seconds
     );
-    println!(
-        "oracle: {:.1} steps (mean shortest path from the {} test starts)",
-        summary.oracle_steps,
-        world.test_starts.len()
-    );
-    println!("{:>6} {:>11} {:>11}", "round", "demo steps", "test steps");
-    for (i, (d, t)) in summary.curve.iter().enumerate() {
-        println!("{i:>6} {d:>11} {t:>11.1}");
+    let n = world.test_starts.len();
+    let on_cost = summary.judged_on_cost();
+    if on_cost {
+        println!(
+            "oracle: cost {:.1} (mean least cost from the {n} test starts; {:.1} steps by the shortest paths)",
+            summary.oracle_cost, summary.oracle_steps
+        );
+        println!(
+            "{:>6} {:>11} {:>11} {:>11}",
+            "round", "demo steps", "test steps", "test cost"
+        );
+        for (i, ((d, t), (_, c))) in summary.curve.iter().zip(&summary.cost_curve).enumerate() {
+            println!("{i:>6} {d:>11} {t:>11.1} {c:>11.1}");
+        }
+    } else {
+        println!(
+            "oracle: {:.1} steps (mean shortest path from the {n} test starts)",
+            summary.oracle_steps
+        );
+        println!("{:>6} {:>11} {:>11}", "round", "demo steps", "test steps");
+        for (i, (d, t)) in summary.curve.iter().enumerate() {
+            println!("{i:>6} {d:>11} {t:>11.1}");
+        }
     }
-    match summary.demo_steps_to_oracle {
-        Some(d) => println!("reached the oracle (within 5%) after {d} demonstration steps"),
-        None => println!("did not reach the oracle (within 5%)"),
+    for (name, value) in summary.verdict().detailed_rows() {
+        println!("{name}: {value}");
+    }
+    print_starts_off(summary);
+}
+
+/// The test starts whose last cost is above their optimum by more than the oracle's margin
+/// (where a run that ends above the oracle goes wrong), if any.
+fn print_starts_off(summary: &RunSummary) {
+    use hiirl::teach::verdict::{within_oracle, within_words};
+    let off: Vec<String> = summary
+        .test_start_costs
+        .iter()
+        .filter(|s| !within_oracle(s.cost, s.optimum))
+        .map(|s| format!("{} cost {:.1} against {:.1}", s.start, s.cost, s.optimum))
+        .collect();
+    if !off.is_empty() {
+        println!(
+            "test starts more than {} above their least cost: {}",
+            within_words(),
+            off.join("; ")
+        );
     }
 }

@@ -4,6 +4,7 @@ use anyhow::Result;
 use clap::Args;
 use hiirl::report::utc_minute;
 use hiirl::store::ListingState;
+use hiirl::teach::verdict::{FINAL_RATIO, STEPS_TO_STABLE};
 use std::path::PathBuf;
 
 /// List the saved sessions in saves/, newest first (damaged ones with the reason).
@@ -29,10 +30,19 @@ pub fn run(args: SessionsArgs) -> Result<()> {
         return Ok(());
     }
     // One header row; a round is "r/N" as the TUI counts it (round 0 is the first training),
-    // and the last test figure is the cost on a terrain map, the steps elsewhere.
+    // the last test figure is the cost on a terrain map, the steps elsewhere, and the verdict
+    // on the curve so far is named as `replay` and summary.md name it.
     println!(
-        "{:<16}  {:<40} {:<22} {:<7} {:>6}  {:>10}  last test",
-        "saved (UTC)", "file", "map", "method", "round", "demo steps"
+        "{:<16}  {:<40} {:<22} {:<7} {:>6}  {:>10}  {:<11}  {}  {}",
+        "saved (UTC)",
+        "file",
+        "map",
+        "method",
+        "round",
+        "demo steps",
+        "last test",
+        FINAL_RATIO,
+        STEPS_TO_STABLE
     );
     for l in &list {
         let when = utc_minute(l.saved_at);
@@ -46,6 +56,7 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                 last_test_steps,
                 terrain,
                 last_test_cost,
+                verdict,
             } => {
                 let test = if *terrain {
                     last_test_cost.map_or("-".to_string(), |c| format!("cost {c:.1}"))
@@ -53,11 +64,14 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                     last_test_steps.map_or("-".to_string(), |t| format!("{t:.1} steps"))
                 };
                 println!(
-                    "{when:<16}  {:<40} {:<22} {:<7} {:>6}  {demo_steps:>10}  {test}",
+                    "{when:<16}  {:<40} {:<22} {:<7} {:>6}  {demo_steps:>10}  {test:<11}  {:>w$}  {}",
                     l.path,
                     map,
                     method.name(),
                     format!("{round}/{rounds}"),
+                    verdict.ratio_cell(),
+                    verdict.stable_cell(),
+                    w = FINAL_RATIO.len(),
                 )
             }
             ListingState::Damaged(why) => println!("{when:<16}  {:<40} DAMAGED: {why}", l.path),

@@ -1,7 +1,8 @@
 //! Curves and tables from runs: the paper's Figure 3 (SVG and PNG) and a Markdown summary.
 
 use crate::teach::driver::RunSummary;
-use crate::teach::Method;
+use crate::teach::verdict::{within_words, FINAL_RATIO, NEVER, STEPS_TO_STABLE};
+use crate::teach::{Method, Verdict};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -237,14 +238,17 @@ pub fn write_figures(
     Ok(())
 }
 
-/// The Markdown summary: demonstration steps to reach the oracle per map and method.
+/// The Markdown summary per map and method: the demonstration steps to the first point within
+/// the oracle, the final figures, then the verdict on the whole curve ([`honest_table`]), named
+/// as `replay`, `teach` and `sessions` name them ([`crate::teach::verdict`]).
 pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
     let mut maps: Vec<&str> = runs.iter().map(|r| r.map.as_str()).collect();
     maps.dedup();
     let mut seen = std::collections::BTreeSet::new();
     maps.retain(|m| seen.insert(*m));
+    let w = within_words();
     let mut out = String::new();
-    out.push_str("# hiirl experiment: demonstration steps to reach the oracle\n\n");
+    out.push_str("# hiirl experiment: the learning curves against the oracle\n\n");
     out.push_str(&format!("Command: `{command}`\n\n"));
     // One teacher per invocation: named when it is not the expert (expert summaries unchanged).
     if let Some(t) = runs.iter().map(|r| r.teacher).find(|t| !t.is_expert()) {
@@ -252,7 +256,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
             "Teacher: `{t}` (an imperfect automated teacher; docs/protocol.md, \"Imperfect teachers\").\n\n"
         ));
     }
-    out.push_str("A run reaches the oracle at the first round whose mean test cost is within 5% of the mean least cost from the test starts (on maps without terrain, cost is steps: within 5% of the mean shortest path). Cells: median [min, max] over the seeds that reached it, and how many did.\n\n");
+    out.push_str(&format!("Runs are judged on the mean test cost against the oracle's, the mean least cost from the test starts (on maps without terrain, cost is steps: the mean shortest path), within {w}. *First within {w}*: the demonstration steps at the first round within it, median [min, max] over the seeds that touched it, and how many did. A run may leave it again, so the verdict is each map's second table, on the whole curve: *{STEPS_TO_STABLE}*, the demonstration steps at the first point after which every point stays within {w} ({NEVER} if the last is above it), and how many runs end within it; *{FINAL_RATIO}*, the last point's test cost over the oracle's; and the test cost over the oracle's at demonstration budgets of 2x, 3x and 5x the first demonstration (the last round within the budget); medians over seeds.\n\n"));
     for map in maps {
         let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.map == map).collect();
         let oracle = rs.first().map_or(0.0, |r| r.judged_oracle());
@@ -266,15 +270,15 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
         out.push_str(&format!(
             "## {map} (net {net}, oracle {oracle:.1} {unit})\n\n"
         ));
-        out.push_str(&format!("| method | demo steps to oracle | reached | final demo steps | final test {unit} | mean run time |\n|---|---|---|---|---|---|\n"));
+        out.push_str(&format!("| method | first within {w} | touched | final demo steps | final test {unit} | mean run time |\n|---|---|---|---|---|---|\n"));
         for b in bands(&rs) {
             let mine: Vec<&&RunSummary> = rs.iter().filter(|r| r.method == b.method).collect();
             let mut hit: Vec<f64> = mine
                 .iter()
-                .filter_map(|r| r.demo_steps_to_oracle.map(|d| d as f64))
+                .filter_map(|r| r.verdict().steps_to_first_oracle.map(|d| d as f64))
                 .collect();
             let cell = if hit.is_empty() {
-                "never".to_string()
+                NEVER.to_string()
             } else {
                 let lo = hit.iter().copied().fold(f64::INFINITY, f64::min);
                 let hi = hit.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -301,9 +305,7 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
             ));
         }
         out.push('\n');
-        if rs.iter().any(|r| r.final_cost_ratio > 0.0) {
-            out.push_str(&honest_table(&rs));
-        }
+        out.push_str(&honest_table(&rs));
     }
     out
 }
@@ -312,11 +314,13 @@ pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
 /// `honest_table` reports the test cost.
 pub const BUDGETS: [f64; 3] = [2.0, 3.0, 5.0];
 
-/// The whole curve, per method (issue 22): demonstration steps to the *stable* oracle (from
-/// which every later point stays within 5%), the final cost ratio, and the cost ratio at
-/// [`BUDGETS`]; medians over seeds. Only for results that carry the final ratio.
+/// The whole curve, per method (issue 22): the verdict of every run ([`RunSummary::verdict`],
+/// read from its curve, so results made before the verdict's fields existed get it too): the
+/// demonstration steps to the *stable* oracle, the final ratio, and the ratio at [`BUDGETS`];
+/// medians over seeds.
 fn honest_table(rs: &[&RunSummary]) -> String {
-    let mut out = String::from("Whole curves: demonstration steps to the stable oracle (the first point after which every point stays within 5%), the final test cost over the oracle's, and the test cost over the oracle's at demonstration budgets of 2x, 3x and 5x the first demonstration (the last round within the budget); medians over seeds.\n\n| method | stars | protocol | steps to stable oracle | reached | final ratio | at 2x | at 3x | at 5x | requests |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    let w = within_words();
+    let mut out = format!("| method | stars | protocol | {STEPS_TO_STABLE} | ends within {w} | {FINAL_RATIO} | at 2x | at 3x | at 5x | requests |\n|---|---|---|---|---|---|---|---|---|---|\n");
     let mut groups: Vec<(Method, String, &'static str)> = Vec::new();
     for r in rs {
         let key = (r.method, r.subgoals.name(), r.protocol.name());
@@ -332,17 +336,18 @@ fn honest_table(rs: &[&RunSummary]) -> String {
                 r.method == method && r.subgoals.name() == stars && r.protocol.name() == protocol
             })
             .collect();
-        let mut hit: Vec<f64> = mine
+        let verdicts: Vec<Verdict> = mine.iter().map(|r| r.verdict()).collect();
+        let mut hit: Vec<f64> = verdicts
             .iter()
-            .filter_map(|r| r.demo_steps_to_stable_oracle.map(|d| d as f64))
+            .filter_map(|v| v.steps_to_stable_oracle.map(|d| d as f64))
             .collect();
         let reached = hit.len();
         let cell = if hit.is_empty() {
-            "never".to_string()
+            NEVER.to_string()
         } else {
             format!("{}", median(&mut hit))
         };
-        let mut fin: Vec<f64> = mine.iter().map(|r| r.final_cost_ratio).collect();
+        let mut fin: Vec<f64> = verdicts.iter().filter_map(Verdict::final_ratio).collect();
         let at = |k: f64| {
             let mut v: Vec<f64> = mine.iter().filter_map(|r| r.ratio_at_budget(k)).collect();
             if v.is_empty() {
@@ -510,6 +515,44 @@ mod tests {
     }
 
     #[test]
+    fn summary_md_gives_the_verdict_of_the_whole_curve_even_for_old_results() {
+        // A run that touches the oracle and leaves it, saved before the verdict's fields
+        // existed (no stable steps, final ratio 0): its table says "never" and 1.14, not reached.
+        let curve = vec![(27, 74.0), (71, 41.0), (101, 46.5)];
+        let run = RunSummary {
+            map: "terrain".into(),
+            method: Method::HiIrl,
+            net: crate::irl::net::NetKind::Tabular,
+            seed: 1,
+            teacher: Default::default(),
+            subgoals: Default::default(),
+            protocol: Default::default(),
+            oracle_steps: 39.5,
+            curve: vec![(27, 40.0), (71, 40.0), (101, 40.2)],
+            oracle_cost: 40.8,
+            cost_curve: curve,
+            demo_steps_to_oracle: Some(71),
+            demo_steps_to_stable_oracle: None,
+            final_cost_ratio: 0.0,
+            test_start_costs: Vec::new(),
+            rounds: 3,
+            requests: 2,
+            failures: 0,
+            seconds: 0.0,
+        };
+        let md = summary_markdown(&[run], "hiirl experiment");
+        assert!(
+            md.contains("| HI-IRL | 71 [71, 71] | 1/1 | 101 | 46.5 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| HI-IRL | map | paper | never | 0/1 | 1.14 |"),
+            "{md}"
+        );
+        assert!(md.contains("steps to stable oracle") && md.contains("final ratio"));
+    }
+
+    #[test]
     fn figure_stems_are_safe_and_unique_ignoring_case() {
         let stems = figure_stems(&["grid12", "../etc", "Grid12", "grid12", ""]);
         assert_eq!(stems, ["grid12", "___etc", "Grid12-2", "grid12-3", "map"]);
@@ -532,6 +575,7 @@ mod tests {
             demo_steps_to_oracle: None,
             demo_steps_to_stable_oracle: None,
             final_cost_ratio: 0.0,
+            test_start_costs: Vec::new(),
             rounds: 2,
             requests: 0,
             failures: 0,

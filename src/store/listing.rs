@@ -2,7 +2,7 @@
 
 use super::load::check;
 use super::{io_err, read_session_file, StoreError};
-use crate::teach::Method;
+use crate::teach::{Method, Verdict};
 use serde::Serialize;
 use std::fs;
 use std::path::Path;
@@ -41,6 +41,8 @@ pub enum ListingState {
         terrain: bool,
         /// Mean true cost of the test tasks after the last round, if any.
         last_test_cost: Option<f64>,
+        /// The verdict on the curve so far (final ratio, steps to a stable oracle).
+        verdict: Verdict,
     },
     /// A file that cannot be loaded, and why.
     Damaged(String),
@@ -87,6 +89,7 @@ pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
                     last_test_steps: s.protocol.curve().last().map(|c| c.eval.mean_steps),
                     terrain: !checked.world.mdp.unit_costs(),
                     last_test_cost: s.protocol.curve().last().map(|c| c.eval.mean_cost),
+                    verdict: Verdict::of_curve(&checked.world, s.protocol.curve()),
                 },
             },
             Err(e) => Listing {

@@ -1,12 +1,13 @@
 //! Running the protocol to the end with a teacher that answers at once (the automated expert,
 //! or a session's recorded answers): what `replay` and `experiment` do.
 
-use super::eval::{oracle_cost_mean, oracle_mean};
+use super::eval::{oracle_cost_mean, oracle_mean, start_costs, StartCost};
 use super::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use super::protocol::{
     Answer, Method, Need, Protocol, ProtocolConfig, ProtocolVariant, SubgoalSource,
 };
 use super::teacher::Teacher;
+use super::verdict::{Measure, Verdict};
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
 use crate::irl::net::NetKind;
 use crate::world::World;
@@ -65,27 +66,7 @@ pub fn describe_need(world: &World, need: &Need) -> String {
     }
 }
 
-/// Demonstration steps at the first `[demo steps, mean test cost]` point within 5% of the
-/// oracle's mean cost, if any.
-pub fn steps_to_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<usize> {
-    cost_curve
-        .iter()
-        .find(|(_, c)| *c <= oracle_cost * 1.05)
-        .map(|(d, _)| *d)
-}
-
-/// Demonstration steps at the first `[demo steps, mean test cost]` point from which every later
-/// point stays within 5% of the oracle's mean cost; `None` if the last one is above it. A run
-/// that touches the oracle and then collapses does not count as having reached it.
-pub fn steps_to_stable_oracle(cost_curve: &[(usize, f64)], oracle_cost: f64) -> Option<usize> {
-    let within = |c: f64| c <= oracle_cost * 1.05;
-    let tail = cost_curve
-        .iter()
-        .rev()
-        .take_while(|(_, c)| within(*c))
-        .count();
-    (tail > 0).then(|| cost_curve[cost_curve.len() - tail].0)
-}
+pub use super::verdict::{steps_to_oracle, steps_to_stable_oracle};
 
 /// The machine summary of one run (`replay --json`, `experiment`'s results).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -135,7 +116,8 @@ pub struct RunSummary {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cost_curve: Vec<(usize, f64)>,
     /// Demonstration steps at the first point whose mean test cost is within 5% of the
-    /// oracle's, if any (on a unit-cost map: steps within 5% of the shortest paths).
+    /// oracle's, if any (on a unit-cost map: steps within 5% of the shortest paths). First
+    /// touch: the verdict is [`RunSummary::demo_steps_to_stable_oracle`].
     pub demo_steps_to_oracle: Option<usize>,
     /// Demonstration steps at the first point after which every point, that one included,
     /// stays within 5% of the oracle's cost ([`steps_to_stable_oracle`]); `None` if the last
@@ -146,6 +128,10 @@ pub struct RunSummary {
     /// results made before it existed.
     #[serde(default)]
     pub final_cost_ratio: f64,
+    /// Each test start's cost after the last round against its least cost, in the map's order
+    /// (absent from results made before it existed, and written back so).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub test_start_costs: Vec<StartCost>,
     /// Rounds trained (the initial training counts as round 0).
     pub rounds: usize,
     /// Partial or full demonstrations requested after the initial ones.
@@ -401,6 +387,11 @@ impl Run {
             demo_steps_to_oracle,
             demo_steps_to_stable_oracle,
             final_cost_ratio,
+            test_start_costs: self
+                .protocol
+                .curve()
+                .last()
+                .map_or_else(Vec::new, |p| start_costs(world, &p.eval)),
             rounds: self.protocol.curve().len(),
             requests: self
                 .protocol
@@ -420,9 +411,22 @@ fn is_zero(v: &f64) -> bool {
 }
 
 impl RunSummary {
-    /// Whether the map has terrain costs, so runs are judged on cost rather than steps.
+    /// Whether the map has terrain costs, so runs are judged on cost rather than steps: the
+    /// oracle's cost is not its steps, or a test route's cost is not its steps.
     pub fn judged_on_cost(&self) -> bool {
-        !self.cost_curve.is_empty() && self.oracle_cost != self.oracle_steps
+        !self.cost_curve.is_empty()
+            && (self.oracle_cost != self.oracle_steps || self.cost_curve != self.curve)
+    }
+
+    /// The verdict on the whole judged curve ([`Verdict`]: the final ratio, the steps to a
+    /// stable oracle), in the words every front end prints.
+    pub fn verdict(&self) -> Verdict {
+        let measure = if self.judged_on_cost() {
+            Measure::Cost
+        } else {
+            Measure::Steps
+        };
+        Verdict::new(measure, self.judged_curve(), self.judged_oracle())
     }
 
     /// The oracle the run is judged against: the mean least cost on terrain, else the mean

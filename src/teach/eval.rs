@@ -109,6 +109,35 @@ pub fn oracle_cost_mean(world: &World) -> f64 {
     o.iter().sum::<f64>() / o.len().max(1) as f64
 }
 
+/// One test start's final figure against its optimum (`replay --json`, results.json), so a run
+/// that ends above the oracle shows where.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartCost {
+    /// The test start, as the map's places are written: "(1, 12)".
+    pub start: String,
+    /// The greedy rollout's true cost from it ([`eval_cost_cap`] if it missed the goal).
+    pub cost: f64,
+    /// The least cost from it to the goal.
+    pub optimum: f64,
+}
+
+/// Each test start of `eval` (an [`evaluate`] of `world`) against its least cost, in the map's
+/// order.
+pub fn start_costs(world: &World, eval: &Evaluation) -> Vec<StartCost> {
+    world
+        .test_starts
+        .iter()
+        .zip(&eval.costs)
+        .zip(oracle_cost(world))
+        .map(|((&s, &cost), optimum)| StartCost {
+            start: world.state_label(s),
+            cost,
+            optimum,
+        })
+        .collect()
+}
+
 /// Most steps a cost-capped rollout may take, whatever the entry costs.
 const MAX_EVAL_STEPS: f64 = 1e6;
 

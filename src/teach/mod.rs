@@ -17,6 +17,7 @@ pub mod shard;
 pub mod stars;
 pub mod suggest;
 pub mod teacher;
+pub mod verdict;
 
 pub use eval::{evaluate, Evaluation};
 pub use imperfect::{SimulatedTeacher, TeacherKind};
@@ -27,3 +28,4 @@ pub use protocol::{
 pub use recorded::Recorded;
 pub use suggest::{suggest_subgoals, SuggestRule};
 pub use teacher::{AutoExpert, Teacher};
+pub use verdict::Verdict;

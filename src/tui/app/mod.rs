@@ -182,9 +182,9 @@ pub enum More {
     Draw,
 }
 
-/// How far above the oracle's mean test cost the latest round may be and still count as taught
-/// (the target the README's figures use: within 5%).
-pub const WITHIN_ORACLE: f64 = 1.05;
+/// How far above the oracle's mean test cost the latest round may be and still count as taught:
+/// the one threshold of every verdict (`teach::verdict`).
+pub use crate::teach::verdict::WITHIN_ORACLE;
 
 /// A subtask by its ends: where it starts, and its star (`None`: the goal).
 type Subtask = (StateId, Option<StateId>);

@@ -55,10 +55,17 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
     };
     let row = |k: &str, v: String| {
         Line::from(vec![
-            Span::styled(format!("{k:>20}  "), theme().key),
+            Span::styled(format!("{k:>22}  "), theme().key),
             Span::raw(v),
         ])
     };
+    // The verdict on the whole curve, in the words `replay`, `sessions` and summary.md use.
+    let verdict = crate::teach::Verdict::of_points(
+        crate::teach::verdict::Measure::of_world(app.world()),
+        p.curve(),
+        app.oracle_cost(),
+    );
+    let [ratio, stable] = verdict.rows().map(|(k, v)| row(&capitalised(k), v));
     vec![
         row(
             "Last round",
@@ -88,6 +95,8 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
             ),
         ),
         row("Test tasks", test),
+        ratio,
+        stable,
         row(
             "Wall time",
             format!("{} (this sitting)", duration_text(app.elapsed())),
@@ -96,6 +105,13 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
         Line::from(""),
         Line::from("q quits · Esc shows the map · n test rollouts · t test starts".bold()),
     ]
+}
+
+/// `k` with its first letter in capitals ("final ratio" as a row name: "Final ratio").
+fn capitalised(k: &str) -> String {
+    let mut c = k.chars();
+    c.next()
+        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
 }
 
 /// The summary at the end of a session, over the screen (Esc hides it to show the map).
