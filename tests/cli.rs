@@ -918,3 +918,189 @@ fn a_held_save_offers_its_own_map_and_replay_session_still_reads_it() {
     assert_eq!(std::fs::read(&save).unwrap(), before, "the save changed");
     drop(lock);
 }
+
+// Issue 28, P3/M3: the verdicts read the whole curve, in one set of words.
+
+/// By hand: the demonstration steps at the first point after which every point is within 5%
+/// of `oracle`, and at the first point within it.
+fn stable_and_first(curve: &[(usize, f64)], oracle: f64) -> (Option<usize>, Option<usize>) {
+    let within = |c: f64| c <= oracle * 1.05;
+    let mut stable = None;
+    for (i, &(d, _)) in curve.iter().enumerate() {
+        if curve[i..].iter().all(|&(_, c)| within(c)) {
+            stable = Some(d);
+            break;
+        }
+    }
+    let first = curve.iter().find(|&&(_, c)| within(c)).map(|&(d, _)| d);
+    (stable, first)
+}
+
+/// `replay`'s text on terrain16 shows what its `--json` shows, for seeds 1-5 of HI-IRL and
+/// MaxEnt: the oracle's cost, a cost column, the final ratio and the steps to a *stable*
+/// oracle (or "never", with the first touch named as such); never "reached the oracle" on
+/// first touch.
+#[test]
+fn replay_text_gives_the_verdict_of_its_json_on_terrain() {
+    for method in ["hiirl", "maxent"] {
+        for seed in ["1", "2", "3", "4", "5"] {
+            let args = [
+                "replay",
+                "--map",
+                "maps/terrain16.ron",
+                "--net",
+                "tabular",
+                "--method",
+                method,
+                "--seed",
+                seed,
+            ];
+            let text = hiirl(&args);
+            support::assert_ok(&text);
+            let text = String::from_utf8_lossy(&text.stdout).into_owned();
+            let json = hiirl(&[&args[..], &["--json"]].concat());
+            support::assert_ok(&json);
+            let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+            let oracle = v["oracle_cost"].as_f64().unwrap();
+            let curve: Vec<(usize, f64)> = serde_json::from_value(v["cost_curve"].clone()).unwrap();
+            let (stable, first) = stable_and_first(&curve, oracle);
+            let (_, last) = *curve.last().unwrap();
+            let at = format!("{method} seed {seed}:\n{text}");
+            assert!(text.contains(&format!("oracle: cost {oracle:.1}")), "{at}");
+            assert!(text.lines().any(|l| l.ends_with("test cost")), "{at}");
+            for (i, (d, c)) in curve.iter().enumerate() {
+                let row = text
+                    .lines()
+                    .find(|l| l.trim_start().starts_with(&format!("{i} ")));
+                let row = row.unwrap_or_else(|| panic!("no round {i} in {at}"));
+                assert!(
+                    row.contains(&format!(" {d} ")) && row.ends_with(&format!(" {c:.1}")),
+                    "{at}"
+                );
+            }
+            assert!(
+                text.contains(&format!(
+                    "final ratio: {:.2} (test cost {last:.1} against the oracle's {oracle:.1}",
+                    last / oracle
+                )),
+                "{at}"
+            );
+            assert_eq!(v["final_cost_ratio"].as_f64().unwrap(), last / oracle);
+            assert_eq!(
+                v["demo_steps_to_stable_oracle"]
+                    .as_u64()
+                    .map(|d| d as usize),
+                stable
+            );
+            let want = match (stable, first) {
+                (Some(d), _) => {
+                    format!("steps to stable oracle: {d} (within 5% from there to the end)")
+                }
+                (None, Some(f)) => {
+                    format!("steps to stable oracle: never (within 5% at {f} steps, then above it)")
+                }
+                (None, None) => "steps to stable oracle: never (no round within 5%)".into(),
+            };
+            assert!(text.contains(&want), "{want:?} in {at}");
+            assert!(!text.contains("reached the oracle"), "{at}");
+        }
+    }
+}
+
+/// `replay --json` keeps each test start's final cost against its optimum (issue 29), in the
+/// map's order, agreeing with the curve's last mean and the oracle; the text names exactly the
+/// starts more than 5% above theirs.
+#[test]
+fn replay_keeps_each_test_starts_final_cost_against_its_optimum() {
+    let world = hiirl::world::map_file::load_world("maps/terrain16.ron".as_ref()).unwrap();
+    let optima = hiirl::teach::eval::oracle_cost(&world);
+    for seed in ["1", "2"] {
+        let args = [
+            "replay",
+            "--map",
+            "maps/terrain16.ron",
+            "--net",
+            "tabular",
+            "--seed",
+            seed,
+        ];
+        let json = hiirl(&[&args[..], &["--json"]].concat());
+        support::assert_ok(&json);
+        let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+        let starts = v["test_start_costs"].as_array().expect("test_start_costs");
+        assert_eq!(starts.len(), world.test_starts.len(), "{v}");
+        let mut sum = 0.0;
+        let mut off = Vec::new();
+        for ((s, &id), &best) in starts.iter().zip(&world.test_starts).zip(&optima) {
+            let cost = s["cost"].as_f64().unwrap();
+            assert_eq!(s["start"], world.state_label(id));
+            assert_eq!(s["optimum"].as_f64().unwrap(), best);
+            assert!(cost >= best - 1e-9, "{s}");
+            if cost > best * 1.05 {
+                off.push(format!(
+                    "{} cost {cost:.1} against {best:.1}",
+                    world.state_label(id)
+                ));
+            }
+            sum += cost;
+        }
+        let last = v["cost_curve"].as_array().unwrap().last().unwrap()[1]
+            .as_f64()
+            .unwrap();
+        assert!((sum / starts.len() as f64 - last).abs() < 1e-9, "{v}");
+        let text = hiirl(&args);
+        let text = String::from_utf8_lossy(&text.stdout);
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("test starts more than 5% above"));
+        match line {
+            Some(l) => assert_eq!(
+                l,
+                format!(
+                    "test starts more than 5% above their least cost: {}",
+                    off.join("; ")
+                )
+            ),
+            None => assert!(off.is_empty(), "{off:?} not named in {text}"),
+        }
+    }
+}
+
+/// `hiirl sessions` names the verdict of a save's curve so far as `replay` and summary.md do:
+/// a "final ratio" and a "steps to stable oracle" column, with the figures of the save.
+#[test]
+fn sessions_gives_the_final_ratio_and_the_steps_to_a_stable_oracle() {
+    let (dir, map) = terrain_save("v");
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["sessions"])
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].ends_with("last test    final ratio  steps to stable oracle"),
+        "{text}"
+    );
+    let world = hiirl::world::map_file::load_world(&map).unwrap();
+    let oracle = hiirl::teach::eval::oracle_cost_mean(&world);
+    let file = hiirl::store::read_session_file(&dir.path().join("saves/v.ron")).unwrap();
+    let curve: Vec<(usize, f64)> = file
+        .protocol
+        .curve()
+        .iter()
+        .map(|p| (p.demo_steps, p.eval.mean_cost))
+        .collect();
+    let (stable, _) = stable_and_first(&curve, oracle);
+    let (_, last) = *curve.last().expect("a round");
+    let stable = stable.map_or("never".to_string(), |d| d.to_string());
+    let cells: Vec<&str> = lines[1].split_whitespace().rev().take(4).collect();
+    let want = [
+        stable,
+        format!("{:.2}", last / oracle),
+        format!("{last:.1}"),
+        "cost".into(),
+    ];
+    assert_eq!(cells, want, "in\n{text}");
+}

@@ -428,6 +428,49 @@ fn finish_offer_ends_the_session_on_the_summary() {
     assert!(!app.view().summary_hidden);
 }
 
+/// The summary gives the verdict on the whole curve in `replay`'s words: a session that reached
+/// the oracle and left it again (the last round stuck) ends with "never" and the final ratio,
+/// whole at 80x24 as at 120x45; first touch is not called reached.
+#[test]
+fn the_summary_gives_the_final_ratio_and_the_steps_to_a_stable_oracle() {
+    let w = world("grid12");
+    let plans = [stuck_plan(&w), expert_plan(&w)];
+    let mut app = after_rounds("grid12", &plans, 80, 24);
+    let _ = app.update(ch('f'));
+    let _ = app.update(trained(&w, 2, stuck_plan(&w)));
+    assert_eq!(app.screen(), Screen::Done);
+    let curve: Vec<(usize, f64)> = app
+        .protocol()
+        .curve()
+        .iter()
+        .map(|p| (p.demo_steps, p.eval.mean_cost))
+        .collect();
+    let oracle = app.oracle_cost();
+    let (touched, _) = curve[1];
+    assert!(
+        curve[1].1 <= oracle * 1.05 && curve[2].1 > oracle * 1.05,
+        "{curve:?}"
+    );
+    let ratio = curve[2].1 / oracle;
+    for (cols, rows) in [(80, 24), (120, 45)] {
+        let _ = app.update(Event::Resize(cols, rows));
+        let screen = text_of(
+            draw(&app, cols, rows).backend().buffer(),
+            Rect::new(0, 0, cols, rows),
+        );
+        for want in [
+            format!("Final ratio  {ratio:.2} (more than 5% above the oracle at the end)"),
+            format!("Steps to stable oracle  never (within 5% at {touched} steps, then above it)"),
+        ] {
+            assert!(
+                screen.contains(&want),
+                "no {want:?} at {cols}x{rows} in\n{screen}"
+            );
+        }
+        assert!(!screen.contains("reached the oracle"), "{screen}");
+    }
+}
+
 /// `f` between rounds (the tries still animating) finishes at once and asks for a save; `f`
 /// when the round asked for help does nothing but say so.
 #[test]
