@@ -119,7 +119,8 @@ pub(super) fn alive(pid: u32) -> bool {
 }
 
 /// The PID in a temporary file name of the session `stem`, if `name` is one:
-/// `.STEM.weights-PID.tmp`, `.STEM.ron.tmp-PID` or `.STEM.<16 hex>.safetensors.tmp-PID`.
+/// `.STEM.weights-PID.tmp`, `.STEM.ron.tmp-PID` or `.STEM.<16 hex>.safetensors.tmp-PID`, or
+/// one of these (`.STEM.weights.tmp-PID-XXXXXXXX` too) with random letters after the PID.
 pub fn temp_pid(stem: &str, name: &str) -> Option<u32> {
     let rest = name
         .strip_prefix('.')?
@@ -132,9 +133,14 @@ pub fn temp_pid(stem: &str, name: &str) -> Option<u32> {
         return pid.parse().ok();
     }
     let (file, pid) = rest.rsplit_once(".tmp-")?;
-    let ok = file == "ron" || is_weights_name(file.strip_suffix(".safetensors")?);
+    let ok = file == "ron"
+        || file == "weights"
+        || file
+            .strip_suffix(".safetensors")
+            .is_some_and(is_weights_name);
     if ok {
-        pid.parse().ok()
+        // `PID` (earlier builds) or `PID-XXXXXXXX` (store::atomic's unguessable names).
+        pid.split('-').next()?.parse().ok()
     } else {
         None
     }

@@ -24,7 +24,7 @@ mod read;
 
 /// The map a session runs on: [`crate::world::map_file::MapSource`], the one way into a map.
 pub use crate::world::map_file::{sha256_hex, MapSource};
-pub use atomic::{sweep_orphans, write_atomic, write_atomic_with};
+pub use atomic::{sweep_orphans, temp_file_in, write_atomic, write_atomic_with, write_new};
 pub use listing::{list, Listing, ListingState};
 pub use load::{load, load_read_only, Loaded};
 pub use lock::SessionLock;
@@ -243,11 +243,12 @@ pub fn save_parts(
         .unwrap_or_else(|| "session".into());
     lock::sweep_temps(dir, &stem, locked);
     // Serialise the weights through a private temporary file, then place them by content hash.
-    let tmp = dir.join(format!(".{stem}.weights-{}.tmp", std::process::id()));
-    let bytes = save_weights(trainer.net(), &tmp)
-        .map_err(|e| io_err(&tmp, std::io::Error::other(e)))
-        .and_then(|()| fs::read(&tmp).map_err(|e| io_err(&tmp, e)));
-    let _ = fs::remove_file(&tmp);
+    // Created exclusively under an unguessable name (no planted link is written through).
+    let tmp = temp_file_in(dir, &format!("{stem}.weights"), None).map_err(|e| io_err(dir, e))?;
+    let bytes = save_weights(trainer.net(), tmp.path())
+        .map_err(|e| io_err(tmp.path(), std::io::Error::other(e)))
+        .and_then(|()| fs::read(tmp.path()).map_err(|e| io_err(tmp.path(), e)));
+    drop(tmp);
     let bytes = bytes?;
     let hash = sha256_hex(&bytes);
     let file = format!("{stem}.{}.safetensors", &hash[..16]);

@@ -76,52 +76,89 @@ fn numbered(base: &Path, n: usize) -> PathBuf {
 /// is never overwritten), else, where nothing can be written beside the map, the same name in
 /// the temporary folder and then the home folder. The path written, or why none was.
 pub fn keep_unsaved(base: &Path, text: &str) -> Result<PathBuf, String> {
-    let name = base
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
     let mut folders = vec![parent(base)];
     folders.push(std::env::temp_dir());
     if let Some(home) = std::env::var_os("HOME") {
         folders.push(PathBuf::from(home));
     }
-    let mut why = String::new();
+    keep_unsaved_in(base, text, folders)
+}
+
+/// [`keep_unsaved`] into the first of `folders` that takes it; else every folder with its
+/// error, so a person knows each place that was tried.
+fn keep_unsaved_in(base: &Path, text: &str, folders: Vec<PathBuf>) -> Result<PathBuf, String> {
+    let name = base
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    let mut why = Vec::new();
     for dir in folders {
         match keep_in(&dir.join(&name), text) {
             Ok(p) => return Ok(p),
-            Err(e) if why.is_empty() => why = format!("{}: {e}", dir.display()),
-            Err(_) => {}
+            Err(e) => why.push(format!("{}: {e}", dir.display())),
         }
     }
-    Err(why)
+    Err(why.join("; "))
 }
 
-/// Write `text` to a temporary file beside `base`, then link it to the first free numbered
-/// name (a link never replaces an existing file).
+/// Write `text` to a temporary file beside `base` (created exclusively under an unguessable
+/// name, so a link planted there is never written through), then link it to the first free
+/// numbered name (a link never replaces an existing file).
 fn keep_in(base: &Path, text: &str) -> std::io::Result<PathBuf> {
     use std::io::Write;
     let dir = parent(base);
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        base.file_name().unwrap_or_default().to_string_lossy(),
-        std::process::id()
-    ));
-    let written = (|| {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        for n in 1..=100 {
-            let to = numbered(base, n);
-            match fs::hard_link(&tmp, &to) {
-                Ok(()) => return Ok(to),
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-                Err(e) => return Err(e),
-            }
+    let name = base.file_name().unwrap_or_default().to_string_lossy();
+    let mut tmp = crate::store::temp_file_in(&dir, &name, None)?;
+    tmp.write_all(text.as_bytes())?;
+    tmp.as_file().sync_all()?;
+    for n in 1..=100 {
+        let to = numbered(base, n);
+        match fs::hard_link(tmp.path(), &to) {
+            Ok(()) => return Ok(to),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
         }
-        Err(std::io::Error::other(
-            "100 recovery files are there already",
-        ))
-    })();
-    let _ = fs::remove_file(&tmp);
-    written
+    }
+    Err(std::io::Error::other(
+        "100 recovery files are there already",
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// H1: a link planted at the recovery's old temporary name (`.NAME.tmp-PID`) is not
+    /// written through; the recovery file is a new file of its own.
+    #[cfg(unix)]
+    #[test]
+    fn a_planted_link_is_not_followed_by_the_recovery() {
+        let dir = tempfile::tempdir().unwrap();
+        let victim = dir.path().join("victim.txt");
+        fs::write(&victim, "precious").unwrap();
+        let planted = dir
+            .path()
+            .join(format!(".m.ron.unsaved.tmp-{}", std::process::id()));
+        std::os::unix::fs::symlink(&victim, &planted).unwrap();
+        let kept = keep_in(&dir.path().join("m.ron.unsaved"), "the map").unwrap();
+        assert_eq!(fs::read_to_string(&victim).unwrap(), "precious");
+        assert_eq!(fs::read_to_string(&kept).unwrap(), "the map");
+        let left: Vec<_> = fs::read_dir(dir.path()).unwrap().flatten().collect();
+        assert_eq!(left.len(), 3, "the temporary file stayed: {left:?}");
+    }
+
+    /// LOW: when no folder takes the recovery, every folder tried is named with its error.
+    #[test]
+    fn a_lost_recovery_names_every_folder_tried() {
+        let dir = tempfile::tempdir().unwrap();
+        let base = dir.path().join("no").join("such").join("m.ron.unsaved");
+        let first = parent(&base).display().to_string();
+        let err =
+            keep_unsaved_in(&base, "x", vec![parent(&base), dir.path().join("gone")]).unwrap_err();
+        assert!(err.contains(&first), "{err}");
+        assert!(
+            err.contains(&dir.path().join("gone").display().to_string()),
+            "{err}"
+        );
+    }
 }
