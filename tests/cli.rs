@@ -918,3 +918,124 @@ fn a_held_save_offers_its_own_map_and_replay_session_still_reads_it() {
     assert_eq!(std::fs::read(&save).unwrap(), before, "the save changed");
     drop(lock);
 }
+
+// ---- hB (issue 28): files and the CLI's small print ----
+
+/// `hiirl generate` with `--out` in a fresh folder, `extra` flags after it.
+fn generate_to(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["generate", "open", "--seed", "3", "--out"];
+    args.push(out.to_str().unwrap());
+    args.extend_from_slice(extra);
+    hiirl(&args)
+}
+
+/// H2: `generate --out` refuses an existing map unless `--force`, and refuses links (dangling
+/// or not), FIFOs and folders even with it, leaving each as it was.
+#[cfg(unix)]
+#[test]
+fn generate_refuses_an_existing_path_unless_forced_and_writes_only_regular_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let mine = dir.path().join("mine.ron");
+    let grid12 = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/maps/grid12.ron")).unwrap();
+    std::fs::write(&mine, &grid12).unwrap();
+    let out = generate_to(&mine, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("already exists; give --force"), "{err}");
+    assert_eq!(
+        std::fs::read(&mine).unwrap(),
+        grid12,
+        "the map was replaced"
+    );
+    support::assert_ok(&generate_to(&mine, &["--force"]));
+    assert_ne!(std::fs::read(&mine).unwrap(), grid12);
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let link = dir.path().join("link.ron");
+    std::os::unix::fs::symlink(&victim, &link).unwrap();
+    let dangling = dir.path().join("dangling.ron");
+    std::os::unix::fs::symlink(dir.path().join("nowhere.ron"), &dangling).unwrap();
+    let fifo = dir.path().join("fifo.ron");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    for (path, what) in [
+        (&link, "a symbolic link"),
+        (&dangling, "a symbolic link"),
+        (&fifo, "a named pipe"),
+    ] {
+        for extra in [&[][..], &["--force"][..]] {
+            let out = generate_to(path, extra);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{err}");
+            assert!(err.contains(&format!("is {what}")), "{err}");
+            assert!(!err.contains("File exists"), "{err}");
+        }
+        assert!(std::fs::symlink_metadata(path).is_ok_and(|m| !m.is_file()));
+    }
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(!dir.path().join("nowhere.ron").exists());
+}
+
+/// M1: while one experiment runs, a second with the same `--out` is refused (naming the first's
+/// PID), and once the first is killed its lock file no longer holds the folder.
+#[test]
+fn a_second_experiment_into_the_same_out_is_refused_while_the_first_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let small = |out: &std::path::Path| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_hiirl"));
+        c.args([
+            "experiment",
+            "--maps",
+            "maps/grid12.ron",
+            "--methods",
+            "hiirl",
+        ])
+        .args([
+            "--seeds", "1", "--rounds", "1", "--iters", "2", "--net", "tabular",
+        ])
+        .arg("--out")
+        .arg(out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"));
+        c
+    };
+    let mut first = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args([
+            "experiment",
+            "--maps",
+            "maps/grid32.ron",
+            "--methods",
+            "hiirl",
+        ])
+        .args(["--seeds", "1", "--iters", "100000", "--jobs", "1", "--out"])
+        .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = out.join(".results.lock");
+    let pid = first.id().to_string();
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&lock).unwrap_or_default() != pid {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "the first never reserved {lock:?}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = small(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("another hiirl experiment (PID {pid}) is writing")),
+        "{err}"
+    );
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(!out.join("results.json").exists());
+    support::assert_ok(&small(&out).output().unwrap());
+    assert!(out.join("results.json").exists());
+}

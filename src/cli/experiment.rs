@@ -3,7 +3,7 @@
 //! or one slice of the runs (`--shard K/N`, `hiirl::teach::shard`) into a shard file.
 
 use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
-use super::results::{fresh, writable, write_results, Report};
+use super::results::{fresh, reserve, writable, write_results, Report};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hiirl::cpu::MadeOn;
@@ -91,10 +91,16 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         None => jobs,
     };
     let out = &args.out;
-    if args.shard.is_none() {
-        fresh(out)?;
-    }
     writable(out)?;
+    // Held to the end: a second experiment with this --out is refused until then.
+    let _held = match args.shard {
+        Some(slice) => reserve(out, slice.file_name().trim_end_matches(".json"))?,
+        None => {
+            let held = reserve(out, "results")?;
+            fresh(out)?;
+            held
+        }
+    };
     let started = std::time::Instant::now();
     let finished = run_with_progress(&worlds, jobs, args.jobs());
     // Lossy: an argument that is not UTF-8 (a path) must not lose the finished runs.

@@ -3,7 +3,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use hiirl::world::generate::{generate, Family, SIZE};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// The world families (`hiirl::world::generate::Family`).
@@ -28,9 +28,13 @@ pub struct GenerateArgs {
     /// Columns x rows, each from 8 to 64.
     #[arg(long, default_value = "16x16", value_parser = size_flag)]
     size: (usize, usize),
-    /// The map file to write.
+    /// The map file to write: a new one (an existing file is refused unless --force).
     #[arg(long)]
     out: PathBuf,
+    /// Replace an existing regular file at --out (links, pipes, devices and folders are
+    /// refused even so).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Parse `COLSxROWS` with both in [`SIZE`].
@@ -62,8 +66,7 @@ pub fn run(args: GenerateArgs) -> Result<ExitCode> {
     };
     let (cols, rows) = args.size;
     let text = generate(family, args.seed, cols, rows)?;
-    hiirl::store::write_atomic(&args.out, text.as_bytes())
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    write_out(&args.out, text.as_bytes(), args.force)?;
     println!(
         "wrote {} ({} {cols}x{rows}, seed {})",
         args.out.display(),
@@ -71,4 +74,56 @@ pub fn run(args: GenerateArgs) -> Result<ExitCode> {
         args.seed
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// Write the map to `out`: a new file, or with `force` over a regular file (its mode kept);
+/// never through or over a link, a pipe, a device or a folder.
+fn write_out(out: &Path, bytes: &[u8], force: bool) -> Result<()> {
+    let shown = out.display();
+    match std::fs::symlink_metadata(out) {
+        Ok(m) if m.is_file() && force => {
+            hiirl::store::write_atomic_with(out, bytes, Some(m.permissions()))
+                .with_context(|| format!("writing {shown}"))?;
+        }
+        Ok(m) if m.is_file() => anyhow::bail!(
+            "{shown} already exists; give --force to replace it, or another --out"
+        ),
+        Ok(m) => anyhow::bail!(
+            "{shown} is {}, not a regular file; generate writes only regular files: give another --out",
+            kind(&m.file_type())
+        ),
+        Err(_) => hiirl::store::write_new(out, bytes).map_err(|e| match e {
+            hiirl::store::StoreError::Io { ref source, .. }
+                if source.kind() == std::io::ErrorKind::AlreadyExists =>
+            {
+                anyhow::anyhow!("{shown} was made by another program meanwhile; not replaced")
+            }
+            e => anyhow::Error::new(e).context(format!("writing {shown}")),
+        })?,
+    }
+    Ok(())
+}
+
+/// What a file that is not a regular one is, in words.
+fn kind(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a named pipe (FIFO)";
+        }
+        if t.is_block_device() || t.is_char_device() {
+            return "a device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_symlink() {
+        "a symbolic link"
+    } else if t.is_dir() {
+        "a folder"
+    } else {
+        "something else"
+    }
 }

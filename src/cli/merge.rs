@@ -1,7 +1,7 @@
 //! `hiirl experiment merge`: the shard files of a `--shard K/N` experiment into the
 //! results.json, figures and summary.md of the unsharded run (checks in `hiirl::teach::shard`).
 
-use super::results::{fresh, writable, write_results, Report};
+use super::results::{fresh, reserve, writable, write_results, Report};
 use anyhow::Result;
 use clap::Args;
 use hiirl::cpu::MadeOn;
@@ -26,8 +26,10 @@ pub struct MergeArgs {
 /// Read and check every shard, then write the results as an unsharded run would.
 pub fn run(args: MergeArgs) -> Result<()> {
     let merged = merge(read_shards(&args.shards)?)?;
-    fresh(&args.out)?;
     writable(&args.out)?;
+    // Held to the end: an experiment or merge into the same --out is refused until then.
+    let _held = reserve(&args.out, "results")?;
+    fresh(&args.out)?;
     let id = &merged.identity;
     let command = id.command(&args.out);
     let runs: Vec<&RunSummary> = merged.runs.iter().map(|(_, r)| r).collect();

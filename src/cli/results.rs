@@ -120,18 +120,128 @@ pub(super) fn fresh(out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Create `out` and fail now, not after hours of runs, if nothing can be written there.
+/// Create `out` and fail now, not after hours of runs, if nothing can be written there. The
+/// probe is created exclusively under an unguessable name (a planted link is never followed).
 pub(super) fn writable(out: &Path) -> Result<()> {
+    if let Ok(m) = std::fs::symlink_metadata(out) {
+        if m.file_type().is_symlink() && std::fs::metadata(out).is_err() {
+            let to = std::fs::read_link(out).unwrap_or_default();
+            anyhow::bail!(
+                "the output folder {} is a symbolic link to {}, which does not exist; create that folder or give another --out",
+                out.display(),
+                to.display()
+            );
+        }
+    }
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the output folder {}", out.display()))?;
-    let probe = out.join(format!(".hiirl-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"")
+    hiirl::store::temp_file_in(out, "hiirl-write-test", None)
         .with_context(|| format!("cannot write to the output folder {}", out.display()))?;
-    let _ = std::fs::remove_file(&probe);
     Ok(())
+}
+
+/// The hold of one experiment (or merge, or shard) on what it writes into its output folder:
+/// an exclusive lock on `.NAME.lock` there, which the kernel drops when the process ends (so a
+/// lock file left by a killed run is taken over, not refused). Released when dropped.
+pub(super) struct Reserved {
+    _file: std::fs::File,
+}
+
+/// Reserve `what` (`results`, `shard-K-of-N`) in `out` (a folder [`writable`] made) for this
+/// process, or refuse: another experiment writing the same files there would overwrite them.
+pub(super) fn reserve(out: &Path, what: &str) -> Result<Reserved> {
+    use std::io::{Read, Seek, Write};
+    let path = out.join(format!(".{what}.lock"));
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .custom_flags_nofollow()
+        .open(&path)
+        .with_context(|| format!("cannot make the lock file {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let mut pid = String::new();
+            let _ = file.read_to_string(&mut pid);
+            let pid = pid.trim();
+            anyhow::bail!(
+                "another hiirl experiment{} is writing its {what} into {} (it holds {}); wait for it to end, or give another --out",
+                if pid.is_empty() { String::new() } else { format!(" (PID {pid})") },
+                out.display(),
+                path.display()
+            );
+        }
+        // A file system without locks: go on, as sessions do.
+        Err(std::fs::TryLockError::Error(_)) => {}
+    }
+    let _ = file.set_len(0);
+    let _ = file.rewind();
+    let _ = write!(file, "{}", std::process::id());
+    Ok(Reserved { _file: file })
+}
+
+/// Open without following a link at the last component (`O_NOFOLLOW`), where there is one.
+trait NoFollow {
+    fn custom_flags_nofollow(&mut self) -> &mut Self;
+}
+
+impl NoFollow for std::fs::OpenOptions {
+    fn custom_flags_nofollow(&mut self) -> &mut Self {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::OpenOptionsExt;
+            self.custom_flags(libc::O_NOFOLLOW)
+        }
+        #[cfg(not(unix))]
+        {
+            self
+        }
+    }
 }
 
 /// Write `text` to `path` atomically (a temporary file, then a rename).
 fn write(path: &Path, text: String) -> Result<()> {
     Ok(hiirl::store::write_atomic(path, text.as_bytes())?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// H1: the write probe is created exclusively: a link planted at the name the old probe
+    /// used (`.hiirl-write-test-PID`) is not written through.
+    #[cfg(unix)]
+    #[test]
+    fn the_write_probe_follows_no_planted_link() {
+        let dir = tempfile::tempdir().unwrap();
+        let victim = dir.path().join("victim.txt");
+        std::fs::write(&victim, "precious").unwrap();
+        let out = dir.path().join("out");
+        std::fs::create_dir(&out).unwrap();
+        let planted = out.join(format!(".hiirl-write-test-{}", std::process::id()));
+        std::os::unix::fs::symlink(&victim, &planted).unwrap();
+        writable(&out).unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+        assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+    }
+
+    /// M1: a folder reserved for results is refused to a second hold until the first ends; a
+    /// lock file left by a dead process does not block.
+    #[test]
+    fn a_reserved_folder_is_refused_until_released() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(".results.lock"), "4000000000").unwrap();
+        let held = reserve(dir.path(), "results").unwrap();
+        let err = reserve(dir.path(), "results").err().unwrap().to_string();
+        let pid = format!("(PID {})", std::process::id());
+        assert!(
+            err.contains("another hiirl experiment") && err.contains(&pid),
+            "{err}"
+        );
+        let shard = reserve(dir.path(), "shard-0-of-2").unwrap();
+        drop((held, shard));
+        reserve(dir.path(), "results").unwrap();
+    }
 }
