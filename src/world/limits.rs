@@ -20,20 +20,71 @@ pub const MAX_STATES: usize = 4 * MAX_RASTER_SIDE * MAX_RASTER_SIDE;
 pub const MAX_PLACES: usize = 1024;
 /// Most characters of a map's `name`.
 pub const MAX_NAME_CHARS: usize = 64;
-/// Whether `c` is an invisible formatting character a name may not hold: the bidirectional
-/// controls (U+202A..U+202E, U+2066..U+2069, U+200E, U+200F), which reorder what is printed
-/// after them (`evil\u{202e}gnp.ron` shows as `evilnor.png`), and the zero-width characters
-/// (U+200B..U+200D, U+FEFF), which make two names that look alike differ.
+/// The characters a name may not hold, as inclusive ranges: every Default_Ignorable_Code_Point
+/// (DerivedCoreProperties.txt), every Bidi_Control (PropList.txt) and every character of the
+/// general categories Cf, Zl and Zp (UnicodeData.txt), of Unicode 15.0, merged. Each prints
+/// as nothing, or reorders or breaks what is printed after it (`evil\u{202e}gnp.ron` shows as
+/// `evilnor.png`), so two names that look alike could differ. Made by
+/// `docs/tools/hidden_chars.py` from those files (Debian's unicode-data package).
+const HIDDEN: [(u32, u32); 25] = [
+    (0xAD, 0xAD),
+    (0x34F, 0x34F),
+    (0x600, 0x605),
+    (0x61C, 0x61C),
+    (0x6DD, 0x6DD),
+    (0x70F, 0x70F),
+    (0x890, 0x891),
+    (0x8E2, 0x8E2),
+    (0x115F, 0x1160),
+    (0x17B4, 0x17B5),
+    (0x180B, 0x180F),
+    (0x200B, 0x200F),
+    (0x2028, 0x202E),
+    (0x2060, 0x206F),
+    (0x3164, 0x3164),
+    (0xFE00, 0xFE0F),
+    (0xFEFF, 0xFEFF),
+    (0xFFA0, 0xFFA0),
+    (0xFFF0, 0xFFFB),
+    (0x110BD, 0x110BD),
+    (0x110CD, 0x110CD),
+    (0x13430, 0x1343F),
+    (0x1BCA0, 0x1BCA3),
+    (0x1D173, 0x1D17A),
+    (0xE0000, 0xE0FFF),
+];
+
+/// Whether `c` is an invisible formatting character a name may not hold ([`HIDDEN`]): the
+/// bidirectional controls, the zero-width and other default-ignorable characters (soft hyphen,
+/// combining grapheme joiner, Hangul fillers, variation selectors, tags), the line and
+/// paragraph separators and the other format characters.
 pub fn is_hidden_format(c: char) -> bool {
-    matches!(
-        c,
-        '\u{202A}'..='\u{202E}'
-            | '\u{2066}'..='\u{2069}'
-            | '\u{200E}'
-            | '\u{200F}'
-            | '\u{200B}'..='\u{200D}'
-            | '\u{FEFF}'
-    )
+    let c = u32::from(c);
+    HIDDEN
+        .binary_search_by(|&(lo, hi)| {
+            if hi < c {
+                std::cmp::Ordering::Less
+            } else if lo > c {
+                std::cmp::Ordering::Greater
+            } else {
+                std::cmp::Ordering::Equal
+            }
+        })
+        .is_ok()
+}
+
+/// What kind of invisible character `c` (one [`is_hidden_format`] refuses) is, in words.
+fn hidden_kind(c: char) -> &'static str {
+    match c {
+        '\u{061C}'
+        | '\u{200E}'
+        | '\u{200F}'
+        | '\u{202A}'..='\u{202E}'
+        | '\u{2066}'..='\u{2069}' => "a bidirectional control",
+        '\u{200B}'..='\u{200D}' | '\u{FEFF}' | '\u{2060}' => "a zero-width character",
+        '\u{2028}' | '\u{2029}' => "a line or paragraph separator",
+        _ => "an invisible formatting character",
+    }
 }
 
 /// The first invisible formatting character of a name ([`is_hidden_format`]) and its index in
@@ -43,16 +94,12 @@ pub fn hidden_format_in(name: &str) -> Option<(usize, String)> {
         .chars()
         .enumerate()
         .find(|&(_, c)| is_hidden_format(c))?;
-    let what = if matches!(c, '\u{200B}'..='\u{200D}' | '\u{FEFF}') {
-        "a zero-width character"
-    } else {
-        "a bidirectional control"
-    };
     Some((
         i,
         format!(
-            "contains U+{:04X}, {what}, at character {}; invisible formatting characters are not allowed in a name (they change how it prints)",
+            "contains U+{:04X}, {}, at character {}; invisible formatting characters are not allowed in a name (they change how it prints)",
             u32::from(c),
+            hidden_kind(c),
             i + 1
         ),
     ))
@@ -96,8 +143,13 @@ pub fn check_terrain_cost(v: f64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "cost = {} is out of range: it must be a finite number from {MIN_COST} to {MAX_COST} (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)",
-            short_float(v)
+            "cost = {} is out of range: it must be a finite number from {MIN_COST} to {MAX_COST} ({})",
+            short_float(v),
+            if v > MAX_COST {
+                "a larger one would make a path's total too large to add up exactly"
+            } else {
+                "a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it"
+            }
         ))
     }
 }
@@ -108,7 +160,8 @@ pub fn check_cost_thr(v: f64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "cost_thr = {v} is out of range: it must be a finite number from 0 to {MAX_COST}"
+            "cost_thr = {} is out of range: it must be a finite number from 0 to {MAX_COST}",
+            short_float(v)
         ))
     }
 }
@@ -189,7 +242,9 @@ pub fn check_lambda_min(v: f64, lambda: f64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "lambda_min = {v} is out of range: it must be at most lambda, which is {lambda}"
+            "lambda_min = {} is out of range: it must be at most lambda, which is {}",
+            short_float(v),
+            short_float(lambda)
         ))
     }
 }
@@ -206,18 +261,29 @@ fn open_unit(name: &str, v: f64, one_allowed: bool) -> Result<(), String> {
             "less than 1"
         };
         Err(format!(
-            "{name} = {v} is out of range: it must be greater than 0 and {upper}"
+            "{name} = {} is out of range: it must be greater than 0 and {upper}",
+            short_float(v)
         ))
     }
 }
 
-/// `name` finite and greater than 0.
+/// `name` finite and greater than 0, and not subnormal (below 2.2250738585072014e-308 a
+/// float has lost precision, and dividing by it overflows to infinity).
 fn positive(name: &str, v: f64) -> Result<(), String> {
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v > 0.0 && v.is_normal() {
         Ok(())
     } else {
         Err(format!(
-            "{name} = {v} is out of range: it must be a finite number greater than 0"
+            "{name} = {} is out of range: it must be a finite number greater than 0{}",
+            short_float(v),
+            if v > 0.0 && v.is_finite() {
+                format!(
+                    " and at least {} (not subnormal)",
+                    short_float(f64::MIN_POSITIVE)
+                )
+            } else {
+                String::new()
+            }
         ))
     }
 }
@@ -319,6 +385,61 @@ mod tests {
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert!(check_lambda_min(bad, f64::INFINITY).is_err(), "{bad}");
         }
+    }
+
+    /// Issue 28 LOW: numbers in messages are short, a too large cost gets its own reason, a
+    /// subnormal rate is refused.
+    #[test]
+    fn messages_print_short_numbers_and_the_right_reason() {
+        let e = check_lambda_min(1e308, 1000.0).unwrap_err();
+        assert_eq!(
+            e,
+            "lambda_min = 1e308 is out of range: it must be at most lambda, which is 1000"
+        );
+        let big = check_terrain_cost(2e6).unwrap_err();
+        assert!(big.contains("too large to add up exactly"), "{big}");
+        assert!(!big.contains("smaller"), "{big}");
+        let small = check_terrain_cost(1e-4).unwrap_err();
+        assert!(small.contains("a smaller cost is lost"), "{small}");
+        let sub = check_lr(1e-320).unwrap_err();
+        assert!(sub.starts_with("lr = 1e-320 is out of range"), "{sub}");
+        assert!(sub.contains("not subnormal"), "{sub}");
+        assert_eq!(check_lr(f64::MIN_POSITIVE), Ok(()));
+        assert!(check_cost_thr(1e300)
+            .unwrap_err()
+            .starts_with("cost_thr = 1e300 "));
+    }
+
+    /// Issue 28 LOW: every invisible character the probe found is refused in a name, and
+    /// ordinary letters, marks and spaces are not.
+    #[test]
+    fn names_refuse_every_invisible_character() {
+        let found = [
+            '\u{061C}',
+            '\u{00AD}',
+            '\u{034F}',
+            '\u{115F}',
+            '\u{180E}',
+            '\u{2028}',
+            '\u{2029}',
+            '\u{3164}',
+            '\u{E0001}',
+            '\u{FFF9}',
+            '\u{202E}',
+            '\u{200B}',
+            '\u{FEFF}',
+            '\u{2066}',
+        ];
+        for c in found {
+            let name = format!("ab{c}c");
+            let (i, why) = hidden_format_in(&name).unwrap_or_else(|| panic!("U+{:04X}", c as u32));
+            assert_eq!(i, 2);
+            assert!(why.contains(&format!("U+{:04X}", c as u32)), "{why}");
+        }
+        for ok in ["grid12", "Müde Straße", "地图 7", "café\u{301}", "a b-c_d"] {
+            assert_eq!(hidden_format_in(ok), None, "{ok}");
+        }
+        assert!(HIDDEN.windows(2).all(|w| w[0].1 < w[1].0));
     }
 
     #[test]
