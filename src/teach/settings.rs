@@ -53,8 +53,22 @@ impl FlagValue for SubgoalSource {
 }
 
 /// Parse `--subgoals` with [`SubgoalSource::parse`]; its message names the allowed forms.
+///
+/// Only the canonical spelling is taken (`every:3`, not `every:+3`, `every:03` or `every:3 `),
+/// so the flag, results.json and the shard check all read one form; `every:K` and `jitter:R`
+/// name their upper bound.
 pub fn subgoals_flag(s: &str) -> Result<SubgoalSource, String> {
-    SubgoalSource::parse(s).map_err(|e| e.to_string())
+    let refuse = || {
+        format!(
+            "unknown star source `{s}`: use {} (K and R at most {}, written without spaces or signs)",
+            crate::teach::config::SUBGOAL_FORMS,
+            u32::MAX
+        )
+    };
+    match SubgoalSource::parse(s) {
+        Ok(source) if source.name() == s => Ok(source),
+        _ => Err(refuse()),
+    }
 }
 
 /// Define the settings struct: each field an `Option` with its `#[arg]` (the flag), plus
@@ -128,6 +142,20 @@ pub fn float_flag(s: &str, check: impl Fn(f64) -> Result<(), String>) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 28 LOW: `--subgoals` takes one spelling of each source, refusing the others
+    /// alike, and says how large K may be.
+    #[test]
+    fn subgoal_sources_take_only_their_canonical_spelling() {
+        assert_eq!(subgoals_flag("every:3"), Ok(SubgoalSource::Every(3)));
+        assert_eq!(subgoals_flag("map"), Ok(SubgoalSource::Map));
+        for bad in [
+            "every:3 ", "every:+3", "every: 3", " every:3", "every:03", "map ", "every:0",
+        ] {
+            let e = subgoals_flag(bad).unwrap_err();
+            assert!(e.contains("at most 4294967295"), "{bad}: {e}");
+        }
+    }
 
     #[test]
     fn floats_are_short_and_read_back() {
