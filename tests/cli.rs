@@ -1039,3 +1039,112 @@ fn a_second_experiment_into_the_same_out_is_refused_while_the_first_runs() {
     support::assert_ok(&small(&out).output().unwrap());
     assert!(out.join("results.json").exists());
 }
+
+/// Issue 28 LOW: `info` prints costs as a person reads them (`40.7`, not `40.70000000000001`)
+/// and warns of stars listed in an order no least-cost route takes (grid12's, reversed).
+#[test]
+fn info_prints_short_costs_and_warns_of_stars_out_of_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let terrain = std::fs::read_to_string(format!("{root}/maps/terrain16.ron")).unwrap();
+    let cheap = dir.path().join("cheap.ron");
+    std::fs::write(&cheap, terrain.replace("cost: 4.0", "cost: 0.1")).unwrap();
+    let out = hiirl(&["info", cheap.to_str().unwrap()]);
+    support::assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("least cost:    40.7 (from the start)"),
+        "{text}"
+    );
+    assert!(!text.contains("0000000"), "{text}");
+    let grid = std::fs::read_to_string(format!("{root}/maps/grid12.ron")).unwrap();
+    let reversed = dir.path().join("reversed.ron");
+    let stars = "subgoals: [Cell(3, 6), Cell(6, 9), Cell(9, 10)]";
+    assert!(grid.contains(stars));
+    let back = "subgoals: [Cell(9, 10), Cell(6, 9), Cell(3, 6)]";
+    std::fs::write(&reversed, grid.replace(stars, back)).unwrap();
+    let out = hiirl(&["info", reversed.to_str().unwrap()]);
+    support::assert_ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(
+            "warning: subgoals (9, 10) and (6, 9) are in an order no least-cost route takes"
+        ),
+        "{err}"
+    );
+    let out = hiirl(&["info", "maps/grid12.ron"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("order"));
+}
+
+/// Issue 28 LOW: flags in their small print: a subnormal `--lr`, a non-canonical `--subgoals`
+/// and a huge `--lambda-min` are refused with short numbers; a dangling `--out` link and a map
+/// path that is not UTF-8 are named, not "File exists" or a lossy command.
+#[cfg(unix)]
+#[test]
+fn experiment_flags_refuse_their_odd_values_clearly() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "experiment",
+        "--maps",
+        "maps/grid12.ron",
+        "--methods",
+        "hiirl",
+    ];
+    let run = |extra: &[&str]| {
+        let mut a = base.to_vec();
+        a.extend_from_slice(&["--net", "tabular", "--seeds", "1", "--rounds", "1"]);
+        a.extend_from_slice(extra);
+        hiirl(&a)
+    };
+    let out = run(&["--lr", "1e-320", "--out", "/nonexistent/x"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("not subnormal"), "{err}");
+    for bad in ["every:3 ", "every:+3", "every: 3"] {
+        let out = run(&["--subgoals", bad, "--out", "/nonexistent/x"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("at most 4294967295"), "{bad}: {err}");
+    }
+    let out = run(&["--lambda-min", "1e308", "--out", "/nonexistent/x"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("lambda_min = 1e308 is out of range"), "{err}");
+    assert!(!err.contains("00000000"), "{err}");
+    let link = dir.path().join("out");
+    std::os::unix::fs::symlink(dir.path().join("gone"), &link).unwrap();
+    let out = run(&["--iters", "2", "--out", link.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("is a symbolic link to") && err.contains("which does not exist"),
+        "{err}"
+    );
+    assert!(!err.contains("File exists"), "{err}");
+    let odd = dir.path().join(std::ffi::OsStr::from_bytes(b"g\xff.ron"));
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/maps/grid12.ron"),
+        &odd,
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args([
+            "experiment",
+            "--methods",
+            "hiirl",
+            "--net",
+            "tabular",
+            "--seeds",
+            "1",
+        ])
+        .arg("--maps")
+        .arg(&odd)
+        .arg("--out")
+        .arg(dir.path().join("res"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("is not UTF-8; rename the file"), "{err}");
+    assert!(!dir.path().join("res").exists());
+}

@@ -243,3 +243,70 @@ fn mutated_shards_never_panic_hang_or_change_the_merged_runs() {
         "no mutation was refused: the fuzzer mutates nothing"
     );
 }
+
+/// Shard texts with `edit` made to shard 1's JSON and sealed again, merged.
+fn merge_edited(edit: impl Fn(&mut Value)) -> Result<Vec<(usize, RunSummary)>, String> {
+    let fx = fixture();
+    let mut v: Value = serde_json::from_str(&fx.texts[1]).unwrap();
+    edit(&mut v);
+    let resealed = serde_json::from_value::<ShardFile>(v).map_err(|e| e.to_string())?;
+    let shards = vec![
+        (
+            PathBuf::from("a.json"),
+            parse_shard(fx.texts[0].as_bytes(), "a.json").unwrap(),
+        ),
+        (PathBuf::from("b.json"), resealed.seal()),
+    ];
+    merge(shards).map(|m| m.runs).map_err(|e| e.to_string())
+}
+
+/// Issue 28 LOW: a resealed shard whose run disagrees with the command (its protocol, subgoals,
+/// rounds, or a figure the map and its curve decide) is refused, naming the run.
+#[test]
+fn resealed_runs_that_disagree_with_the_command_are_refused() {
+    let edits: [(&str, fn(&mut Value)); 6] = [
+        ("protocol", |v| {
+            v["runs"][0]["run"]["protocol"] = "paper".into()
+        }),
+        ("subgoals", |v| {
+            v["runs"][0]["run"]["subgoals"] = "every:3".into()
+        }),
+        ("rounds", |v| v["runs"][0]["run"]["rounds"] = 7.into()),
+        ("oracle", |v| {
+            v["runs"][0]["run"]["oracle_steps"] = 1.0.into()
+        }),
+        ("ratio", |v| {
+            v["runs"][0]["run"]["final_cost_ratio"] = 1.0.into()
+        }),
+        ("stable", |v| {
+            v["runs"][0]["run"]["demo_steps_to_stable_oracle"] = 3.into()
+        }),
+    ];
+    for (what, edit) in edits {
+        let err = merge_edited(edit).expect_err(what);
+        assert!(
+            err.contains("does not hold its slice's runs: its run"),
+            "{what}: {err}"
+        );
+    }
+}
+
+/// Issue 28 LOW: shards of two builds of one version are refused, naming both builds; a map
+/// named differently shows its names, not one hash twice; `--protocol robust` (the default)
+/// and no flag are one command.
+#[test]
+fn shards_of_two_builds_are_refused_and_equal_settings_worded_apart_merge() {
+    let err = merge_edited(|v| {
+        v["made_on"]["hiirl"] = "0.1.0 (0000000)".into();
+    })
+    .unwrap_err();
+    assert!(err.contains("build hiirl 0.1.0 (0000000)"), "{err}");
+    let err = merge_edited(|v| v["identity"]["maps"][0]["name"] = "other".into()).unwrap_err();
+    assert!(err.contains("names it `other`"), "{err}");
+    let runs = merge_edited(|v| v["identity"]["overrides"]["protocol"] = "Robust".into())
+        .expect("--protocol robust is the default");
+    assert_eq!(runs, fixture().runs);
+    let err =
+        merge_edited(|v| v["identity"]["overrides"]["protocol"] = "Paper".into()).unwrap_err();
+    assert!(err.contains("shards of different commands"), "{err}");
+}

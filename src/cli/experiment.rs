@@ -154,9 +154,16 @@ fn prepare(args: &ExperimentArgs) -> Result<(Vec<World>, Identity, Vec<Job>)> {
     if args.maps.len() > LIST_MAX || args.methods.len() > LIST_MAX {
         anyhow::bail!("an experiment names at most {LIST_MAX} maps and {LIST_MAX} methods");
     }
-    if args.shard.is_some() {
-        for p in &args.maps {
+    for p in &args.maps {
+        if args.shard.is_some() {
             shard_map_path(p)?;
+        } else if p.to_str().is_none() {
+            // results.json records the command as text, to be run again: a lossy path in it
+            // would name another file.
+            anyhow::bail!(
+                "{}: results.json records the command with its maps' paths as text, and this one is not UTF-8; rename the file",
+                p.display()
+            );
         }
     }
     let (worlds, maps): (Vec<_>, Vec<_>) = args

@@ -32,27 +32,73 @@ fn labels(places: &[PlaceInfo]) -> String {
         .join(", ")
 }
 
-/// The map's stars that no least-cost route from the start passes (through a state of the
-/// star's region), with the extra cost of passing them: a person's star beside the path.
-fn off_route_stars(world: &hiirl::world::World) -> Vec<(String, f64)> {
+/// What `info` warns of in the map's stars: each star no least-cost route from the start passes
+/// (through a state of the star's region), with the extra cost of passing it (a person's star
+/// beside the path); and each pair of consecutive stars that no least-cost route passes in the
+/// given order (every state of the later one's region on such a route comes earlier than any of
+/// the earlier one's), with the two costs from the start.
+fn star_warnings(world: &hiirl::world::World) -> Vec<String> {
     use hiirl::world::{paths, Target};
     let mdp = &world.mdp;
     let preds = paths::Predecessors::new(mdp);
     let to_goal = paths::costs_to(mdp, &preds, &mdp.goals);
     let from = paths::costs_from(mdp, mdp.start);
     let best = to_goal[mdp.start as usize];
-    world
-        .subgoals
-        .iter()
-        .filter_map(|&g| {
-            let via = Target::State(g)
-                .states(mdp)
-                .into_iter()
-                .map(|r| from[r as usize] + to_goal[r as usize])
-                .fold(f64::INFINITY, f64::min);
-            (best.is_finite() && via > best + 1e-9).then(|| (world.state_label(g), via - best))
-        })
-        .collect()
+    if !best.is_finite() {
+        return Vec::new();
+    }
+    let mut warnings = Vec::new();
+    // Per star on a least-cost route: the least and the greatest cost from the start at which
+    // such a route can pass it.
+    let mut spans: Vec<(String, Option<(f64, f64)>)> = Vec::new();
+    for &g in &world.subgoals {
+        let region = Target::State(g).states(mdp);
+        let via = region
+            .iter()
+            .map(|&r| from[r as usize] + to_goal[r as usize])
+            .fold(f64::INFINITY, f64::min);
+        let label = world.state_label(g);
+        if via > best + 1e-9 {
+            warnings.push(format!(
+                "subgoal {label} is not on a least-cost route from the start (through it costs {} more)",
+                figure(via - best)
+            ));
+        }
+        let on: Vec<f64> = region
+            .iter()
+            .filter(|&&r| from[r as usize] + to_goal[r as usize] <= best + 1e-9)
+            .map(|&r| from[r as usize])
+            .collect();
+        let span = (!on.is_empty()).then(|| {
+            let lo = on.iter().copied().fold(f64::INFINITY, f64::min);
+            (lo, on.iter().copied().fold(lo, f64::max))
+        });
+        spans.push((label, span));
+    }
+    for pair in spans.windows(2) {
+        if let [(a, Some((a_lo, _))), (b, Some((_, b_hi)))] = pair {
+            if *b_hi + 1e-9 < *a_lo {
+                warnings.push(format!(
+                    "subgoals {a} and {b} are in an order no least-cost route takes: such a route passes {b} (at cost {} from the start) before {a} (at {}); list them in the order they are passed",
+                    figure(*b_hi),
+                    figure(*a_lo)
+                ));
+            }
+        }
+    }
+    warnings
+}
+
+/// A cost as a person reads it: at most 6 decimals, trailing zeros dropped (`40.7`, not
+/// `40.70000000000001`, the float sum's rounding).
+fn figure(c: f64) -> String {
+    let text = format!("{c:.6}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" {
+        "0".into()
+    } else {
+        text.into()
+    }
 }
 
 /// A step count, or `unreachable`.
@@ -62,7 +108,7 @@ fn steps_text(steps: Option<u32>) -> String {
 
 /// A cost, or `unreachable`.
 fn cost_text(cost: Option<f64>) -> String {
-    cost.map_or_else(|| "unreachable".to_string(), |c| format!("{c}"))
+    cost.map_or_else(|| "unreachable".to_string(), figure)
 }
 
 /// Print the summary of the map.
@@ -89,10 +135,8 @@ pub fn run(args: InfoArgs) -> Result<()> {
         _ => println!("goal:          {}", labels(&info.goal.states)),
     }
     println!("subgoals:      {}", labels(&info.subgoals));
-    for (label, extra) in off_route_stars(&world) {
-        eprintln!(
-            "warning: subgoal {label} is not on a least-cost route from the start (through it costs {extra} more)"
-        );
+    for warning in star_warnings(&world) {
+        eprintln!("warning: {warning}");
     }
     if info.subgoal_region_sizes.iter().any(|&n| n > 1) {
         let sizes: Vec<String> = info
@@ -128,7 +172,10 @@ pub fn run(args: InfoArgs) -> Result<()> {
     for t in &info.terrain {
         println!(
             "               '{}' {}, cost {}, {} cells",
-            t.char, t.name, t.cost, t.cells
+            t.char,
+            t.name,
+            hiirl::world::limits::short_float(t.cost),
+            t.cells
         );
     }
     println!("test least costs:");

@@ -1,9 +1,10 @@
 //! The merge of shards ([`merge`]): every slice, once, of one experiment whose maps are
 //! unchanged, each holding exactly its slice's runs, put in the order an unsharded run gives.
 
+use super::consistent::{check_run, Oracle};
 use super::{load_map, Identity, MergeError, ShardFile};
 use crate::teach::driver::RunSummary;
-use crate::teach::experiment::{paper_order, plan, Job};
+use crate::teach::experiment::{paper_order, plan, Job, Overrides};
 use crate::world::World;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -43,20 +44,42 @@ pub fn merge(mut shards: Vec<(PathBuf, ShardFile)>) -> Result<Merged, MergeError
         s.check()
             .map_err(|why| MergeError::NotShard { path: name(p), why })?;
     }
-    let (n, identity) = one_experiment(&shards)?;
+    let (n, identity, worded) = one_experiment(&shards)?;
     shards.sort_by_key(|(_, s)| s.shard.k);
     every_slice_once(&shards, n)?;
     let worlds = maps_unchanged(&identity)?;
-    let jobs = plan(
-        &worlds,
-        &identity.methods,
-        identity.net,
-        identity.seeds,
-        identity.overrides,
-    )?;
+    let planned = |over: Overrides| {
+        plan(
+            &worlds,
+            &identity.methods,
+            identity.net,
+            identity.seeds,
+            over,
+        )
+    };
+    let jobs = planned(identity.overrides)?;
+    for (path, over) in worded {
+        // Flags worded differently (`--protocol robust`, the default, against none) are one
+        // command when they give every run the same settings.
+        if planned(over)? != jobs {
+            return Err(MergeError::DifferentCommands {
+                a: name(&shards[0].0),
+                what_a: flags(&identity.overrides),
+                b: path,
+                what_b: flags(&over),
+            });
+        }
+    }
+    let oracles: Vec<Oracle> = worlds.iter().map(Oracle::of).collect();
     let mut runs = Vec::with_capacity(jobs.len());
     for (path, s) in &shards {
-        take_slice_runs(path, s, &identity, &worlds, &jobs, &mut runs)?;
+        let of = Of {
+            identity: &identity,
+            worlds: &worlds,
+            jobs: &jobs,
+            oracles: &oracles,
+        };
+        take_slice_runs(path, s, &of, &mut runs)?;
     }
     paper_order(&mut runs);
     Ok(Merged {
@@ -67,10 +90,24 @@ pub fn merge(mut shards: Vec<(PathBuf, ShardFile)>) -> Result<Merged, MergeError
     })
 }
 
+/// The flags of `o` as a message shows them.
+fn flags(o: &Overrides) -> String {
+    let f = o.flags();
+    if f.is_empty() {
+        "no overrides".to_string()
+    } else {
+        f.join(" ")
+    }
+}
+
 /// The number of slices and the experiment every shard is of: the first shard's, once every
-/// other splits it into as many slices (checked for all first), ran the same maps' bytes and the
-/// same command.
-fn one_experiment(shards: &[(PathBuf, ShardFile)]) -> Result<(usize, Identity), MergeError> {
+/// other splits it into as many slices (checked for all first), ran the same maps' bytes, the
+/// same command and the same build; with the shards whose overrides are worded differently
+/// (to be compared by the settings they give, once the maps are loaded).
+#[allow(clippy::type_complexity)]
+fn one_experiment(
+    shards: &[(PathBuf, ShardFile)],
+) -> Result<(usize, Identity, Vec<(String, Overrides)>), MergeError> {
     let ((p0, first), rest) = shards.split_first().ok_or(MergeError::NoInput)?;
     for (p, s) in rest {
         if s.shard.n != first.shard.n {
@@ -82,21 +119,15 @@ fn one_experiment(shards: &[(PathBuf, ShardFile)]) -> Result<(usize, Identity), 
             });
         }
     }
+    let mut worded = Vec::new();
     for (p, s) in rest {
         let (a, b) = (&first.identity, &s.identity);
-        let same_paths = a.maps.len() == b.maps.len()
-            && a.maps.iter().zip(&b.maps).all(|(x, y)| x.path == y.path);
-        if same_paths {
-            if let Some((x, y)) = a.maps.iter().zip(&b.maps).find(|(x, y)| x != y) {
-                return Err(MergeError::MapDiffers {
-                    name: x.name.clone(),
-                    path: x.path.clone(),
-                    a: format!("{} ran it with sha256 {}", name(p0), x.sha256),
-                    b: format!("{} with sha256 {}", name(p), y.sha256),
-                });
-            }
-        }
-        if let Some((what_a, what_b)) = a.difference(b) {
+        same_maps(a, b, &name(p0), &name(p))?;
+        let reworded = Identity {
+            overrides: a.overrides,
+            ..b.clone()
+        };
+        if let Some((what_a, what_b)) = a.difference(&reworded) {
             return Err(MergeError::DifferentCommands {
                 a: name(p0),
                 what_a,
@@ -104,8 +135,51 @@ fn one_experiment(shards: &[(PathBuf, ShardFile)]) -> Result<(usize, Identity), 
                 what_b,
             });
         }
+        if a.overrides != b.overrides {
+            worded.push((name(p), b.overrides));
+        }
+        if let (Some(x), Some(y)) = (&first.made_on, &s.made_on) {
+            if x.hiirl != y.hiirl {
+                return Err(MergeError::DifferentCommands {
+                    a: name(p0),
+                    what_a: format!("build hiirl {}", x.hiirl),
+                    b: name(p),
+                    what_b: format!("build hiirl {}", y.hiirl),
+                });
+            }
+        }
     }
-    Ok((first.shard.n, first.identity.clone()))
+    Ok((first.shard.n, first.identity.clone(), worded))
+}
+
+/// Maps at the same paths in `a` (of file `pa`) and `b` (of `pb`) are the same maps: the same
+/// bytes and the same name.
+fn same_maps(a: &Identity, b: &Identity, pa: &str, pb: &str) -> Result<(), MergeError> {
+    let same_paths =
+        a.maps.len() == b.maps.len() && a.maps.iter().zip(&b.maps).all(|(x, y)| x.path == y.path);
+    if !same_paths {
+        return Ok(());
+    }
+    let Some((x, y)) = a.maps.iter().zip(&b.maps).find(|(x, y)| x != y) else {
+        return Ok(());
+    };
+    let (ra, rb) = if x.sha256 == y.sha256 {
+        (
+            format!("{pa} names it `{}`", x.name),
+            format!("{pb} names it `{}` (the same sha256 {})", y.name, y.sha256),
+        )
+    } else {
+        (
+            format!("{pa} ran it with sha256 {}", x.sha256),
+            format!("{pb} with sha256 {}", y.sha256),
+        )
+    };
+    Err(MergeError::MapDiffers {
+        name: x.name.clone(),
+        path: x.path.clone(),
+        a: ra,
+        b: rb,
+    })
 }
 
 /// Shards sorted by slice hold each of the `n` slices exactly once.
@@ -157,16 +231,25 @@ fn maps_unchanged(identity: &Identity) -> Result<Vec<World>, MergeError> {
     Ok(worlds)
 }
 
+/// What a shard's runs are checked against: the experiment, its worlds, the command's run list
+/// and each world's oracle.
+struct Of<'a> {
+    identity: &'a Identity,
+    worlds: &'a [World],
+    jobs: &'a [Job],
+    oracles: &'a [Oracle],
+}
+
 /// Check that shard `s` (at `path`) holds each run of its slice once and that each is the
-/// command's run at its index (`jobs`, planned on `worlds`), and add them to `runs`.
+/// command's run at its index (`of.jobs`, planned on `of.worlds`), settings and figures
+/// included, and add them to `runs`.
 fn take_slice_runs(
     path: &Path,
     s: &ShardFile,
-    identity: &Identity,
-    worlds: &[World],
-    jobs: &[Job],
+    of: &Of,
     runs: &mut Vec<(usize, RunSummary)>,
 ) -> Result<(), MergeError> {
+    let (identity, jobs) = (of.identity, of.jobs);
     let wrong = |why: String| MergeError::WrongRuns {
         slice: s.shard,
         path: name(path),
@@ -184,7 +267,7 @@ fn take_slice_runs(
     for r in &s.runs {
         let job = &jobs[r.index];
         let expect = (
-            worlds[job.world].name.as_str(),
+            of.worlds[job.world].name.as_str(),
             job.method,
             job.seed,
             identity.net,
@@ -210,6 +293,8 @@ fn take_slice_runs(
                 expect.2
             )));
         }
+        check_run(&r.run, job, of.oracles[job.world])
+            .map_err(|why| wrong(format!("its run {}: {why}", r.index)))?;
         runs.push((job.world, r.run.clone()));
     }
     Ok(())

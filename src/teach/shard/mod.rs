@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
 
+mod consistent;
 mod error;
 mod identity;
 mod merge;
