@@ -182,7 +182,7 @@ bad_map! {
     terrain_no_cost => ":16:13: terrain class 1 (\"water\") has no cost; write `cost: 4.0`, the cost of entering one of its cells",
     terrain_negative_cost => ":16:46: terrain class 1 (\"water\"): cost = -2 is out of range: it must be a finite number from 0.001 to 1000000 (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)",
     terrain_zero_cost => ":16:46: terrain class 1 (\"water\"): cost = 0 is out of range: it must be a finite number from 0.001 to 1000000 (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)",
-    terrain_inf_cost => ":16:46: terrain class 1 (\"water\"): cost = inf is out of range: it must be a finite number from 0.001 to 1000000 (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)",
+    terrain_inf_cost => ":16:46: terrain class 1 (\"water\"): cost = inf is out of range: it must be a finite number from 0.001 to 1000000",
     terrain_tiny_cost => ":16:46: terrain class 1 (\"water\"): cost = 1e-300 is out of range: it must be a finite number from 0.001 to 1000000 (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)",
     terrain_shadows_wall => ":16:20: terrain class 1 uses the character '#', which the legend keeps for itself ('#' wall, '.' free, 'S' start, 'G' goal); choose another",
     terrain_shadows_plain => ":16:20: terrain class 1 uses the character '.', which the legend keeps for itself ('#' wall, '.' free, 'S' start, 'G' goal); choose another",

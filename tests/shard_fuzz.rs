@@ -264,7 +264,8 @@ fn merge_edited(edit: impl Fn(&mut Value)) -> Result<Vec<(usize, RunSummary)>, S
 /// rounds, or a figure the map and its curve decide) is refused, naming the run.
 #[test]
 fn resealed_runs_that_disagree_with_the_command_are_refused() {
-    let edits: [(&str, fn(&mut Value)); 6] = [
+    type Edit = (&'static str, fn(&mut Value));
+    let edits: [Edit; 6] = [
         ("protocol", |v| {
             v["runs"][0]["run"]["protocol"] = "paper".into()
         }),

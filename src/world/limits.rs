@@ -143,12 +143,14 @@ pub fn check_terrain_cost(v: f64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "cost = {} is out of range: it must be a finite number from {MIN_COST} to {MAX_COST} ({})",
+            "cost = {} is out of range: it must be a finite number from {MIN_COST} to {MAX_COST}{}",
             short_float(v),
-            if v > MAX_COST {
-                "a larger one would make a path's total too large to add up exactly"
+            if !v.is_finite() {
+                ""
+            } else if v > MAX_COST {
+                " (a larger one would make a path's total too large to add up exactly)"
             } else {
-                "a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it"
+                " (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)"
             }
         ))
     }
