@@ -1428,3 +1428,159 @@ fn a_save_with_an_extra_demonstration_replays_to_the_same_curve() {
     assert_eq!(again.protocol.curve(), run.protocol.curve());
     assert_eq!(again.summary(&world).curve, run.summary(&world).curve);
 }
+
+// ---- issue 28 (hA): extra demonstrations after the last round, their checks, the map as taught.
+
+/// The settings of the sessions with extras: every round trained (none stops early), quickly.
+fn extras_cfg() -> (ProtocolConfig, TrainConfig) {
+    (
+        ProtocolConfig {
+            rounds: 2,
+            stop_when_solved: false,
+            ..ProtocolConfig::default()
+        },
+        TrainConfig {
+            iters: 4,
+            ..TrainConfig::default()
+        },
+    )
+}
+
+/// A demonstration from grid12's free cell `(r, c)` (no test start) to the goal.
+fn extra_from(world: &hiirl::world::World, r: usize, c: usize) -> hiirl::world::Trajectory {
+    let hiirl::world::Geometry::Grid(g) = &world.layout else {
+        panic!("grid")
+    };
+    let from = g.state_at_cell(r, c).expect("free");
+    assert!(!world.test_starts.contains(&from));
+    hiirl::world::paths::shortest_path(&world.mdp, from, &world.mdp.goals).unwrap()
+}
+
+/// A grid12 session saved to `dir/extras.ron` with a demonstration given unasked where one is
+/// taken after round 0 and one after the last round (the P1 case: trained into a point of its
+/// own, one more than the rounds'). Returns the save, the map and the run.
+fn save_with_extras(dir: &Path) -> (PathBuf, PathBuf, Run) {
+    use hiirl::teach::{Answer, Giver, Need};
+    let map = map_copy(dir);
+    let world = load_world(&map).unwrap();
+    let (pcfg, tcfg) = extras_cfg();
+    let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 9).unwrap();
+    // Round by round until the protocol takes an extra demonstration mid-session.
+    while !run.protocol.takes_extra_demo() {
+        run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+            .unwrap();
+    }
+    assert_ne!(run.protocol.need(), Need::Done, "an extra mid-session");
+    let extra = Answer::ExtraDemo(extra_from(&world, 10, 1), Giver::Person);
+    run.protocol.answer(&world, extra).unwrap();
+    run.run(&world, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    assert_eq!(run.protocol.need(), Need::Done);
+    assert_eq!(run.protocol.curve().len(), pcfg.rounds + 1);
+    let extra = Answer::ExtraDemo(extra_from(&world, 10, 2), Giver::Person);
+    run.protocol.answer(&world, extra).unwrap();
+    run.run(&world, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    assert_eq!(run.protocol.curve().len(), pcfg.rounds + 2);
+    let path = dir.join("extras.ron");
+    store::save(&path, &src(&map), &run, &mut None).unwrap();
+    (path, map, run)
+}
+
+/// P1: a demonstration given after the last round is a point of the curve: the save reads,
+/// loads, is listed as healthy, and a rerun of its answers gives the same curve, that point
+/// included.
+#[test]
+fn an_extra_demonstration_after_the_last_round_saves_loads_and_reruns() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, map, run) = save_with_extras(dir.path());
+    let world = load_world(&map).unwrap();
+    let file = store::read_session_file(&path).expect("the save reads");
+    let loaded = store::load(&path).expect("the save loads");
+    assert_eq!(loaded.run.protocol.curve(), run.protocol.curve());
+    drop(loaded);
+    let listed = store::list(dir.path()).unwrap();
+    let me = listed.iter().find(|l| Path::new(&l.path) == path).unwrap();
+    assert!(
+        matches!(
+            &me.state,
+            store::ListingState::Ok {
+                round: 2,
+                rounds: 2,
+                ..
+            }
+        ),
+        "{:?}",
+        me.state
+    );
+    let (pcfg, tcfg) = store::configs_of(&file);
+    let mut again = Run::new(&world, file.protocol.method(), pcfg, tcfg, file.seed).unwrap();
+    let mut recorded = hiirl::teach::Recorded::new(&file.protocol);
+    again.run(&world, &mut recorded, None, &mut |_| {}).unwrap();
+    assert_eq!(recorded.remaining(), 0);
+    assert_eq!(again.protocol.curve(), run.protocol.curve());
+    assert_eq!(
+        again.summary(&world).cost_curve,
+        run.summary(&world).cost_curve
+    );
+}
+
+/// `text` with the `n`-th (0-based) `extra_after: Some(K)` set to `to` (RON text of an Option).
+fn set_extra(text: &str, n: usize, to: &str) -> String {
+    let key = "extra_after: ";
+    let at = text.match_indices(key).nth(n).expect("that extra").0 + key.len();
+    let end = at + text[at..].find(",\n").unwrap();
+    format!("{}{to}{}", &text[..at], &text[end..])
+}
+
+/// M4: an `extra_after` out of order, before any round or past the curve is refused where the
+/// save is read (by `load`, `list` and the rerun's read alike), naming the demonstration.
+#[test]
+fn extra_demonstrations_out_of_order_or_past_the_curve_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _, _) = save_with_extras(dir.path());
+    let good = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(good.matches("extra_after: Some(").count(), 2, "{good}");
+    let first = set_extra(&good, 0, "Some(3)");
+    let cases = [
+        (
+            set_extra(&good, 1, "Some(999)"),
+            "given after 999 learning-curve points",
+        ),
+        (
+            set_extra(&good, 0, "Some(0)"),
+            "given after 0 learning-curve points",
+        ),
+        (set_extra(&first, 1, "Some(1)"), "out of order"),
+        (set_extra(&good, 0, "Some(2)"), "do not fit it"),
+    ];
+    for (bad, want) in cases {
+        std::fs::write(&path, &bad).unwrap();
+        let err = refused(&path, want);
+        assert!(
+            err.to_string().contains("extra demonstrations do not fit"),
+            "{err}"
+        );
+        let listed = store::list(dir.path()).unwrap();
+        let me = listed.iter().find(|l| Path::new(&l.path) == path).unwrap();
+        assert!(
+            matches!(&me.state, store::ListingState::Damaged(why) if why.contains(want)),
+            "{want}: {:?}",
+            me.state
+        );
+    }
+}
+
+/// LOW: a NaN in a save's curve is named as a damaged learning curve, not as settings.
+#[test]
+fn a_nan_in_the_curve_is_called_a_damaged_curve_not_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let i = text.find("mean_cost: ").unwrap() + "mean_cost: ".len();
+    let end = i + text[i..].find(',').unwrap();
+    std::fs::write(&path, format!("{}NaN{}", &text[..i], &text[end..])).unwrap();
+    let err = refused(
+        &path,
+        "its learning curve is damaged: learning-curve point 0",
+    );
+    assert!(!err.to_string().contains("settings"), "{err}");
+}

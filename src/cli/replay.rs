@@ -11,7 +11,7 @@ use hiirl::store::SessionLock;
 use hiirl::teach::driver::{describe_need, Progress, Run, RunError, RunSummary};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
-use hiirl::teach::{Method, Need, Teacher};
+use hiirl::teach::{Method, Need, Recorded};
 use hiirl::world::map_file::MapSource;
 use hiirl::world::World;
 use std::path::PathBuf;
@@ -123,11 +123,11 @@ impl ReplayArgs {
 }
 
 /// A replay ready to go: the world, the run and its teacher (`None`: the run's own automated
-/// teacher, whose stream a save records), and where it saves.
+/// teacher, whose stream a save records; else a session's recorded answers), and where it saves.
 struct Prepared {
     world: World,
     run: Run,
-    teacher: Option<Box<dyn Teacher>>,
+    teacher: Option<Recorded>,
     map: MapSource,
     to: Option<PathBuf>,
     lock: Option<SessionLock>,
@@ -154,6 +154,7 @@ impl Start {
             }
             Start::Resume(path) => {
                 let loaded = hiirl::store::load(&path)?;
+                map_note(&path, &loaded);
                 Prepared {
                     world: loaded.world,
                     run: loaded.run,
@@ -173,6 +174,7 @@ impl Start {
                     );
                 }
                 let loaded = hiirl::store::load_read_only(&path)?;
+                map_note(&path, &loaded);
                 let file = hiirl::store::read_session_file(&path)?;
                 let (pcfg, tcfg) = hiirl::store::configs_of(&file);
                 let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?
@@ -181,13 +183,20 @@ impl Start {
                 Prepared {
                     world: loaded.world,
                     run,
-                    teacher: Some(Box::new(hiirl::teach::Recorded::new(&file.protocol))),
+                    teacher: Some(Recorded::new(&file.protocol)),
                     map: loaded.map,
                     to: save,
                     lock: None,
                 }
             }
         })
+    }
+}
+
+/// Tell on stderr which map a loaded session goes on with, when it is not the map file as it was.
+fn map_note(path: &std::path::Path, loaded: &hiirl::store::Loaded) {
+    if let Some(note) = loaded.map_note() {
+        eprintln!("{}: {note}", path.display());
     }
 }
 
@@ -243,10 +252,12 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
         }
     };
     let outcome = match p.teacher.as_mut() {
-        Some(t) => p.run.run(world, t.as_mut(), rounds, &mut on_event),
+        Some(t) => p.run.run(world, t, rounds, &mut on_event),
         None => p.run.run_own(world, rounds, &mut on_event),
     };
     bar.finish_and_clear();
+    // `run` comes back Ok before the end only when `--rounds` stopped it.
+    let stopped = outcome.is_ok() && p.run.protocol.need() != Need::Done;
     match outcome {
         Ok(()) => {}
         // A recorded session ends when its answers do; an automated teacher (`None`) that
@@ -278,7 +289,33 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
         print_summary(world, method, &summary);
     }
     saved?;
-    Ok(())
+    unused_answers(&p, stopped)
+}
+
+/// A rerun of a session's recorded answers must give every one of them where it was given: any
+/// left once the run has ended (not `stopped` by `--rounds`) means the rerun is not the
+/// session, and is an error naming them (after the summary, as a failed save is).
+fn unused_answers(p: &Prepared, stopped: bool) -> Result<()> {
+    let Some(recorded) = &p.teacher else {
+        return Ok(());
+    };
+    let unused = recorded.unused();
+    if unused.is_empty() {
+        return Ok(());
+    }
+    let list = unused.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+    if stopped {
+        eprintln!(
+            "stopped by --rounds: {} recorded demonstrations not given yet",
+            unused.len()
+        );
+        return Ok(());
+    }
+    anyhow::bail!(
+        "the rerun ended without giving {} of the session's recorded demonstrations again (demonstration {} of its D): it does not reproduce the session",
+        unused.len(),
+        list.join(", ")
+    )
 }
 
 /// The summary of a replayed run as text: what ran, the oracle, the curve, and whether it

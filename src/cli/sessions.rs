@@ -29,7 +29,8 @@ pub fn run(args: SessionsArgs) -> Result<()> {
         return Ok(());
     }
     // One header row; a round is "r/N" as the TUI counts it (round 0 is the first training),
-    // and the last test figure is the cost on a terrain map, the steps elsewhere.
+    // and the last test figure is the cost on a terrain map, the steps elsewhere. A session
+    // whose map file changed since has a second line saying which map it goes on with.
     println!(
         "{:<16}  {:<40} {:<22} {:<7} {:>6}  {:>10}  last test",
         "saved (UTC)", "file", "map", "method", "round", "demo steps"
@@ -46,6 +47,7 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                 last_test_steps,
                 terrain,
                 last_test_cost,
+                map_use,
             } => {
                 let test = if *terrain {
                     last_test_cost.map_or("-".to_string(), |c| format!("cost {c:.1}"))
@@ -58,7 +60,11 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                     map,
                     method.name(),
                     format!("{round}/{rounds}"),
-                )
+                );
+                // When the map file changed since: which map `--load` goes on with.
+                if let Some(note) = map_use.note(map) {
+                    println!("{:<16}  {:<40} {note}", "", "");
+                }
             }
             ListingState::Damaged(why) => println!("{when:<16}  {:<40} DAMAGED: {why}", l.path),
         }

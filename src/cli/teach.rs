@@ -20,8 +20,9 @@ pub struct TeachArgs {
     /// Watch mode: the automated expert answers every request.
     #[arg(long)]
     auto: bool,
-    /// Go on from a saved session.
-    #[arg(long, value_name = "PATH")]
+    /// Go on from a saved session (its method, net, seed and teacher; --map is what a fresh
+    /// session is offered on when the save's own map cannot be opened).
+    #[arg(long, value_name = "PATH", conflicts_with_all = ["method", "net", "seed", "teacher"])]
     load: Option<PathBuf>,
     /// Save to saves/NAME.ron (default: the loaded file, or saves/<map>-<method>-<time>.ron).
     #[arg(long, value_name = "NAME")]
@@ -116,15 +117,14 @@ fn session(mut opts: TeachOptions) -> Result<Ended> {
     })
 }
 
-/// The map a save that could not be loaded was made on, if the save reads as a session and its
-/// map file (or the built-in copy) is there as it was: what a fresh session should be on.
+/// The map a save that could not be loaded was made on, if the save names one (even when the
+/// rest of it is refused) and it can be opened again: the bundled map, or a map file still at its
+/// path. What a fresh session should be on.
 fn save_map(save: &std::path::Path) -> Option<PathBuf> {
-    let file = hiirl::store::read_session_file(save).ok()?;
+    let map = hiirl::store::read_map_ref(save)?;
+    let path = PathBuf::from(&map.path);
     // A map kept inside the save (its path was a pipe) cannot be opened again by its path.
-    if file.map.text.is_some() {
-        return None;
-    }
-    file.map.source().ok().map(|m| m.path)
+    (map.builtin || (map.text.is_none() && path.is_file())).then_some(path)
 }
 
 /// [`tui::run`], with a bad map kept a [`hiirl::world::MapError`] (exit code 2).

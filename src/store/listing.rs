@@ -1,7 +1,7 @@
 //! The `hiirl sessions` listing: every saved session in a folder, damaged ones with the reason.
 
 use super::load::check;
-use super::{io_err, read_session_file, StoreError};
+use super::{io_err, read_session_file, MapUse, StoreError};
 use crate::teach::Method;
 use serde::Serialize;
 use std::fs;
@@ -41,6 +41,9 @@ pub enum ListingState {
         terrain: bool,
         /// Mean true cost of the test tasks after the last round, if any.
         last_test_cost: Option<f64>,
+        /// Which map loading it goes on with: the file, or the map as taught when the file
+        /// has changed since.
+        map_use: MapUse,
     },
     /// A file that cannot be loaded, and why.
     Damaged(String),
@@ -87,6 +90,7 @@ pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
                     last_test_steps: s.protocol.curve().last().map(|c| c.eval.mean_steps),
                     terrain: !checked.world.mdp.unit_costs(),
                     last_test_cost: s.protocol.curve().last().map(|c| c.eval.mean_cost),
+                    map_use: checked.map_use,
                 },
             },
             Err(e) => Listing {

@@ -2,7 +2,7 @@
 //! built and restored, under the session's lock (or read-only, without one).
 
 use super::{atomic, is_plain_file_name, read_session_file, sha256_hex, MapSource, SessionFile};
-use super::{SessionLock, StoreError};
+use super::{MapUse, SessionLock, StoreError};
 use crate::irl::irlff::Trainer;
 use crate::irl::net::{load_weights, NetKind};
 use crate::teach::driver::Run;
@@ -25,19 +25,30 @@ pub struct Loaded {
     pub lock: Option<SessionLock>,
     /// The stars marked but not confirmed when it was saved (each a state of the map).
     pub unconfirmed_stars: Vec<crate::world::StateId>,
+    /// Which map it goes on with (the file, or the map as taught when the file changed).
+    pub map_use: MapUse,
+}
+
+impl Loaded {
+    /// What to tell a person about the map it goes on with (`None`: the map is as it was).
+    pub fn map_note(&self) -> Option<String> {
+        self.map_use.note(&self.map_path.display().to_string())
+    }
 }
 
 /// What checking a session against its map and weights found, short of building the net.
 pub(super) struct Checked {
     pub(super) world: World,
     map: MapSource,
+    pub(super) map_use: MapUse,
     weights: PathBuf,
 }
 
-/// The checks of loading that need no net: the map (built in, kept inside, or a file whose hash
-/// must match), the protocol against the map, the weights file's name and hash.
+/// The checks of loading that need no net: the map ([`super::MapRef::resolve`]: built in, kept
+/// inside, the file, or the map as taught when the file changed), the protocol against the map,
+/// the weights file's name and hash.
 pub(super) fn check(path: &Path, session: &SessionFile) -> Result<Checked, String> {
-    let map = session.map.source()?;
+    let (map, map_use) = session.map.resolve()?;
     let world = map
         .world()
         .map_err(|e| format!("its map does not load: {e}"))?;
@@ -77,11 +88,13 @@ pub(super) fn check(path: &Path, session: &SessionFile) -> Result<Checked, Strin
     Ok(Checked {
         world,
         map,
+        map_use,
         weights: wpath,
     })
 }
 
-/// Load the session at `path`: its map (refused if changed), its weights (refused if their hash
+/// Load the session at `path`: its map (the map as taught if the file changed; refused if it
+/// changed and the save keeps no copy), its weights (refused if their hash
 /// differs), the protocol and the trainer state (refused if they do not fit the map). The
 /// session's lock is taken once the file parses: a session another process has is refused, and
 /// a file that is no session is refused without even a lock file made beside it.
@@ -115,6 +128,7 @@ fn load_from(
     let Checked {
         world,
         map,
+        map_use,
         weights: wpath,
     } = check(path, &session).map_err(invalid)?;
     let teacher = session.teacher();
@@ -133,5 +147,6 @@ fn load_from(
         map,
         run,
         lock,
+        map_use,
     })
 }

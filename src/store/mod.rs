@@ -20,6 +20,7 @@ mod atomic;
 mod listing;
 mod load;
 pub mod lock;
+mod map_ref;
 mod read;
 
 /// The map a session runs on: [`crate::world::map_file::MapSource`], the one way into a map.
@@ -28,7 +29,8 @@ pub use atomic::{sweep_orphans, write_atomic, write_atomic_with};
 pub use listing::{list, Listing, ListingState};
 pub use load::{load, load_read_only, Loaded};
 pub use lock::SessionLock;
-pub use read::{parse_session, read_session_file};
+pub use map_ref::{MapRef, MapUse};
+pub use read::{parse_session, read_map_ref, read_session_file};
 
 /// The session format version this build writes and reads.
 pub const SESSION_VERSION: u32 = 1;
@@ -69,66 +71,6 @@ pub enum StoreError {
         /// What is wrong.
         msg: String,
     },
-}
-
-/// The map a session was made on.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MapRef {
-    /// The map file's path, as given when the session started.
-    pub path: String,
-    /// SHA-256 of the map's bytes as they were when the session started, to detect a changed map.
-    pub sha256: String,
-    /// The map is the copy built into the binary (loads without the file).
-    #[serde(default, skip_serializing_if = "is_false")]
-    pub builtin: bool,
-    /// The map's text, kept inside the session when its path cannot be read again (a pipe).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub text: Option<String>,
-}
-
-fn is_false(b: &bool) -> bool {
-    !*b
-}
-
-impl MapRef {
-    /// How a session records `map`.
-    pub fn of(map: &MapSource) -> Self {
-        MapRef {
-            path: map.path.display().to_string(),
-            sha256: map.sha256.clone(),
-            builtin: map.builtin,
-            text: map.embed.then(|| map.text.clone()),
-        }
-    }
-
-    /// The map text this reference names, checked against its hash; `Err` says why not.
-    pub fn source(&self) -> Result<MapSource, String> {
-        let path = PathBuf::from(&self.path);
-        let src = if self.builtin {
-            MapSource::bundled(&path)
-        } else if let Some(text) = &self.text {
-            MapSource::embedded(&path, text)
-        } else {
-            MapSource::read(&path).map_err(|e| format!("cannot read its map: {e}"))?
-        };
-        if src.sha256 != self.sha256 {
-            return Err(if self.builtin {
-                format!(
-                    "it was made on the built-in map {}, which differs in this build (content hash differs); use the build that saved it",
-                    path.display()
-                )
-            } else if self.text.is_some() {
-                "the map text kept inside it does not match its recorded hash".to_string()
-            } else {
-                format!(
-                    "its map {} has changed since the session was saved (content hash differs); restore the map or start a new session",
-                    path.display()
-                )
-            });
-        }
-        Ok(src)
-    }
 }
 
 /// The weights file beside a session.

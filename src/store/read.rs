@@ -1,7 +1,7 @@
 //! Reading a session file: its bytes (a regular file, capped), its text (UTF-8, refused at the
 //! line and column of a bad byte), the RON parsed, and its settings and counts in range.
 
-use super::{io_err, SessionFile, StoreError, SESSION_VERSION};
+use super::{io_err, MapRef, SessionFile, StoreError, SESSION_VERSION};
 use crate::world::error::FileAt;
 use crate::world::limits;
 use crate::world::map_file::read::{read_regular, Refused};
@@ -57,16 +57,83 @@ fn validate_session(session: &SessionFile, path_label: &str) -> Result<(), Store
             cfg.rounds
         )));
     }
-    for (i, p) in session.protocol.curve().iter().enumerate() {
-        check_point(&p.eval).map_err(|why| invalid(format!("learning-curve point {i}: {why}")))?;
+    check_curve(&session.protocol).map_err(|msg| StoreError::Invalid {
+        path: path_label.into(),
+        msg: format!("its learning curve is damaged: {msg}"),
+    })?;
+    check_extras(&session.protocol).map_err(|msg| StoreError::Invalid {
+        path: path_label.into(),
+        msg: format!("its extra demonstrations do not fit its learning curve: {msg}"),
+    })
+}
+
+/// The curve's points, each a test's numbers ([`check_point`]), and how many there are: one per
+/// round (0 to `rounds`) and at most one more per demonstration given unasked (one given after
+/// the last round is trained into a point of its own).
+fn check_curve(protocol: &crate::teach::Protocol) -> Result<(), String> {
+    for (i, p) in protocol.curve().iter().enumerate() {
+        check_point(&p.eval).map_err(|why| format!("learning-curve point {i}: {why}"))?;
     }
-    let points = session.protocol.curve().len();
-    if points > cfg.rounds + 1 {
-        return Err(invalid(format!(
-            "{points} learning-curve points for {} rounds (at most {})",
-            cfg.rounds,
-            cfg.rounds + 1
-        )));
+    let rounds = protocol.config().rounds;
+    let extras = protocol.demos().iter().filter(|d| d.extra_after.is_some());
+    let extras = extras.count();
+    let points = protocol.curve().len();
+    let most = rounds.saturating_add(1).saturating_add(extras);
+    if points > most {
+        return Err(format!(
+            "{points} learning-curve points for {rounds} rounds and {extras} extra demonstrations (at most {most})"
+        ));
+    }
+    Ok(())
+}
+
+/// Each demonstration given unasked (`extra_after: Some(k)`) where a replay gives it again: after
+/// a trained round (k from 1 to the curve's length), in the order given, answering no request,
+/// and after the demonstrations point k-1 counts and before point k (when there is one), so that
+/// `replay --session` gives every recorded answer where it was given.
+fn check_extras(protocol: &crate::teach::Protocol) -> Result<(), String> {
+    let curve = protocol.curve();
+    let extras = || {
+        let demos = protocol.demos().iter().enumerate();
+        demos.filter_map(|(i, d)| d.extra_after.map(|k| (i + 1, k, d)))
+    };
+    let mut last = 0usize;
+    for (n, k, d) in extras() {
+        if d.request.is_some() {
+            return Err(format!(
+                "demonstration {n} is marked as given unasked (extra_after: {k}) but answers a request"
+            ));
+        }
+        if k == 0 || k > curve.len() {
+            return Err(format!(
+                "demonstration {n} was given after {k} learning-curve points, but an extra demonstration comes after a trained round and the curve has {} points",
+                curve.len()
+            ));
+        }
+        if k < last {
+            return Err(format!(
+                "demonstration {n} was given after {k} learning-curve points, before the extra demonstration ahead of it (after {last}): out of order"
+            ));
+        }
+        last = k;
+    }
+    // Demonstration steps before each demonstration, and after the last.
+    let steps: Vec<usize> = std::iter::once(0)
+        .chain(protocol.demos().iter().scan(0usize, |sum, d| {
+            *sum = sum.saturating_add(d.traj.len());
+            Some(*sum)
+        }))
+        .collect();
+    for (n, k, _) in extras() {
+        let (before, through) = (steps[n - 1], steps[n]);
+        let counted_before = curve[k - 1].demo_steps;
+        let counted_after = curve.get(k).map(|p| p.demo_steps);
+        if before < counted_before || counted_after.is_some_and(|c| through > c) {
+            return Err(format!(
+                "demonstration {n} was given after {k} learning-curve points, but the demonstration steps the curve counts there ({counted_before}{}) do not fit it",
+                counted_after.map_or(String::new(), |c| format!(" then {c}"))
+            ));
+        }
     }
     Ok(())
 }
@@ -133,6 +200,19 @@ pub fn read_session_file(path: &Path) -> Result<SessionFile, StoreError> {
     let bytes = read_capped(path, &label)?;
     let text = session_text(bytes, &label)?;
     parse_session(&text, &label)
+}
+
+/// The map a session file names, read even when the rest of the file is refused (the map a
+/// fresh session is offered on after a bad save); `None` when not even that part reads.
+pub fn read_map_ref(path: &Path) -> Option<MapRef> {
+    /// A session's `map` field, the other fields skipped unread.
+    #[derive(serde::Deserialize)]
+    struct MapOnly {
+        map: MapRef,
+    }
+    let label = path.display().to_string();
+    let text = String::from_utf8(read_capped(path, &label).ok()?).ok()?;
+    ron::from_str::<MapOnly>(&text).ok().map(|m| m.map)
 }
 
 /// The bytes of a session file: a regular file (a named pipe would block, a device never ends)

@@ -330,13 +330,17 @@ fn resumed(
     tx: Sender<Event>,
 ) -> Result<Session, TuiError> {
     let seed = loaded.run.seed();
+    // Which map it goes on with, when the map file has changed since (store::MapUse).
+    let note = loaded
+        .map_note()
+        .map_or(String::new(), |n| format!(" Note: {n}."));
     let world = Arc::new(loaded.world);
     let mut run = loaded.run;
     let teacher = run.take_teacher();
     let mut app = App::resume(Arc::clone(&world), run.protocol, auto);
     app.set_teacher(teacher);
     app.set_message(format!(
-        "Resumed {} at round {}.",
+        "Resumed {} at round {}.{note}",
         path.display(),
         app.protocol().round_shown()
     ));
