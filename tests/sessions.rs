@@ -256,10 +256,18 @@ fn refused(path: &Path, want: &str) -> StoreError {
     err
 }
 
+/// A save made before sessions kept their map's text (no `taught`) still needs its map file
+/// unchanged, as it always did.
 #[test]
 fn a_changed_map_is_detected() {
     let dir = tempfile::tempdir().unwrap();
     let (path, map) = saved(dir.path());
+    std::fs::write(
+        &path,
+        without_taught(&std::fs::read_to_string(&path).unwrap()),
+    )
+    .unwrap();
+    assert!(store::load(&path).is_ok(), "an old save loads as before");
     let text = std::fs::read_to_string(&map)
         .unwrap()
         .replace("grid world of the HI-IRL paper", "grid world, edited");
@@ -435,7 +443,8 @@ fn one_round(map: &MapSource) -> Run {
 }
 
 /// Saving uses the map text read at the start: it works after the map is deleted, and a map
-/// edited during the run is not recorded as the map the run used (loading then refuses it).
+/// edited during the run is not recorded as the map the run used (the save keeps the text it
+/// was taught on; an old save without it is refused).
 #[test]
 fn saving_never_rereads_the_map() {
     let dir = tempfile::tempdir().unwrap();
@@ -450,13 +459,28 @@ fn saving_never_rereads_the_map() {
     .unwrap();
     let path = dir.path().join("s.ron");
     store::save(&path, &source, &run, &mut None).unwrap();
-    refused(&path, "has changed since the session was saved");
+    let file = store::read_session_file(&path).unwrap();
+    assert_eq!(file.map.taught.as_deref(), Some(original.as_str()));
+    assert_eq!(file.map.sha256, source.sha256);
+    let old = dir.path().join("old.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&old, without_taught(&text)).unwrap();
+    refused(&old, "has changed since the session was saved");
     std::fs::write(&map, &original).unwrap();
     assert!(store::load(&path).is_ok());
+    assert!(store::load(&old).is_ok());
     std::fs::remove_file(&map).unwrap();
     let gone = dir.path().join("gone.ron");
     store::save(&gone, &source, &run, &mut None).unwrap();
-    let err = store::load(&gone).err().expect("its map is gone");
+    let loaded = store::load(&gone).expect("its map is gone, its text is kept");
+    assert_eq!(loaded.map.text, original);
+    drop(loaded);
+    std::fs::write(
+        &old,
+        without_taught(&std::fs::read_to_string(&gone).unwrap()),
+    )
+    .unwrap();
+    let err = store::load(&old).err().expect("its map is gone");
     assert!(err.to_string().contains("cannot read its map"), "{err}");
 }
 
@@ -563,7 +587,7 @@ fn sessions_marks_saves_that_would_not_load_damaged() {
         (
             "badmap",
             good.replace(&map_hash, &"2".repeat(64)),
-            "has changed",
+            "does not match its recorded hash",
         ),
         (
             "badstates",
@@ -603,7 +627,8 @@ fn sessions_marks_saves_that_would_not_load_damaged() {
         "{:?}",
         ok.state
     );
-    // A map edited after the save: the good session is damaged too, and says why.
+    // A map edited after the save: the good session goes on with the file (only its
+    // description changed), and says so.
     let text = std::fs::read_to_string(&map)
         .unwrap()
         .replace("grid world", "grid, edited");
@@ -611,7 +636,13 @@ fn sessions_marks_saves_that_would_not_load_damaged() {
     let list = store::list(dir.path()).unwrap();
     let ok = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
     assert!(
-        matches!(&ok.state, store::ListingState::Damaged(w) if w.contains("has changed")),
+        matches!(
+            &ok.state,
+            store::ListingState::Ok {
+                map_use: store::MapUse::Edited,
+                ..
+            }
+        ),
         "{:?}",
         ok.state
     );
@@ -1583,4 +1614,104 @@ fn a_nan_in_the_curve_is_called_a_damaged_curve_not_settings() {
         "its learning curve is damaged: learning-curve point 0",
     );
     assert!(!err.to_string().contains("settings"), "{err}");
+}
+
+/// A save's text without the copy of its map as taught: what saves were before it was kept.
+fn without_taught(text: &str) -> String {
+    let kept: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("taught: "))
+        .collect();
+    assert!(
+        kept.len() < text.lines().count(),
+        "no taught copy in\n{text}"
+    );
+    kept.join("\n") + "\n"
+}
+
+/// M2: a save keeps its map's text as taught. When the file changes in nothing the run uses (a
+/// comment), the session goes on with the file as it is; when it changes in what the run uses,
+/// or is gone, with the map as taught, bit for bit; each says so, and so does the listing. A
+/// save made then keeps the map as taught.
+#[test]
+fn an_edited_or_deleted_map_goes_on_with_the_map_as_taught() {
+    use store::MapUse;
+    let dir = tempfile::tempdir().unwrap();
+    let (path, map) = saved(dir.path());
+    let taught = std::fs::read_to_string(&map).unwrap();
+    let file = store::read_session_file(&path).unwrap();
+    assert_eq!(file.map.taught.as_deref(), Some(taught.as_str()));
+    assert!(file.map.text.is_none(), "a file map is not a pipe's");
+    let listed_use = |dir: &Path| {
+        let list = store::list(dir).unwrap();
+        let me = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
+        match &me.state {
+            store::ListingState::Ok { map_use, .. } => map_use.clone(),
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!(listed_use(dir.path()), MapUse::File);
+    // The run as it goes on on the map unchanged, to compare with.
+    let mut straight = {
+        let l = store::load_read_only(&path).unwrap();
+        (l.run, l.world)
+    };
+    // A comment: the same run, so the file as it is now.
+    let commented = format!("{taught}// a comment\n");
+    std::fs::write(&map, &commented).unwrap();
+    let loaded = store::load(&path).expect("a comment strands nothing");
+    assert_eq!(loaded.map_use, MapUse::Edited);
+    assert_eq!(loaded.map.text, commented);
+    assert!(loaded.map_note().unwrap().contains("only in comments"));
+    drop(loaded);
+    // A wall taken out: the map as taught, said.
+    let walls = "\"#...#.#....#\", // 4";
+    let edited = taught.replacen(walls, "\"#.....#....#\", // 4", 1);
+    assert_ne!(edited, taught);
+    std::fs::write(&map, &edited).unwrap();
+    assert!(matches!(listed_use(dir.path()), MapUse::AsTaught(_)));
+    let mut loaded = store::load(&path).expect("an edited map strands nothing");
+    assert!(matches!(&loaded.map_use, MapUse::AsTaught(why) if why.contains("has changed")));
+    assert!(loaded
+        .map_note()
+        .unwrap()
+        .contains("the map as it was taught"));
+    assert_eq!(loaded.map.text, taught);
+    // It goes on as it would have on the map unchanged.
+    let w = loaded.world.clone();
+    loaded
+        .run
+        .run(&w, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    let world = load_world(&map).unwrap();
+    assert_eq!(w.mdp.n_states, straight.1.mdp.n_states);
+    assert_ne!(
+        world.mdp.n_states, w.mdp.n_states,
+        "the edit changed the map"
+    );
+    (straight.0)
+        .run(&straight.1, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    assert_eq!(loaded.run.protocol.curve(), straight.0.protocol.curve());
+    assert_eq!(loaded.run.trainer.state(), straight.0.trainer.state());
+    // Saved again, it still records the map as taught (not the edited file).
+    store::save(&path, &loaded.map, &loaded.run, &mut loaded.lock).unwrap();
+    drop(loaded);
+    let again = store::read_session_file(&path).unwrap();
+    assert_eq!(again.map.taught.as_deref(), Some(taught.as_str()));
+    assert_eq!(again.map.sha256, file.map.sha256);
+    // The file gone: the map as taught, said.
+    std::fs::remove_file(&map).unwrap();
+    let loaded = store::load(&path).expect("a deleted map strands nothing");
+    assert!(matches!(&loaded.map_use, MapUse::AsTaught(why) if why.contains("cannot be read")));
+    drop(loaded);
+    // The copy altered: refused, as a changed map always was.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bad = text.replacen("grid world of the HI-IRL paper", "grid world, altered", 1);
+    assert_ne!(bad, text);
+    std::fs::write(&path, bad).unwrap();
+    refused(
+        &path,
+        "the map text kept inside it does not match its recorded hash",
+    );
 }
