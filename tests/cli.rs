@@ -918,3 +918,206 @@ fn a_held_save_offers_its_own_map_and_replay_session_still_reads_it() {
     assert_eq!(std::fs::read(&save).unwrap(), before, "the save changed");
     drop(lock);
 }
+
+// ---- issue 28 (hA): saves: `teach --load`'s flags and offer, edited maps, unused answers.
+
+/// `hiirl ARGS` in `dir`, stdin empty.
+fn hiirl_at(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("run hiirl")
+}
+
+/// M5: `teach --load` goes on with the save's method, net, seed and teacher, so those flags are
+/// refused by name (as `replay --load` refuses them), not silently dropped.
+#[test]
+fn teach_load_refuses_the_run_flags_the_save_decides() {
+    let (dir, _) = terrain_save("x");
+    for flag in [
+        &["--method", "maxent"][..],
+        &["--net", "tabular"],
+        &["--seed", "4"],
+        &["--teacher", "noisy:0.1", "--auto"],
+    ] {
+        let mut args = vec!["teach", "--load", "saves/x.ron"];
+        args.extend_from_slice(flag);
+        let out = hiirl_at(dir.path(), &args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag:?}: {err}");
+        assert!(
+            err.contains("the argument '--load <PATH>' cannot be used with")
+                && err.contains(flag[0]),
+            "{flag:?}: {err}"
+        );
+    }
+}
+
+/// P1: a save refused for its settings still names its map: the fresh session `teach --load`
+/// offers is on that map, not on grid12.
+#[test]
+fn a_save_refused_for_its_settings_offers_its_own_map() {
+    use std::io::Write;
+    let (dir, map) = terrain_save("x");
+    let save = dir.path().join("saves/x.ron");
+    let text = std::fs::read_to_string(&save).unwrap();
+    let bad = text.replacen("iters: 2,", "iters: 0,", 1);
+    assert_ne!(bad, text);
+    std::fs::write(&save, &bad).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["teach", "--load", "saves/x.ron"])
+        .current_dir(dir.path())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(b"n\n").unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let want = format!(
+        "Start a fresh session on its map {} instead?",
+        map.display()
+    );
+    assert!(err.contains(&want), "{err}");
+    assert!(!err.contains("grid12"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&save).unwrap(),
+        bad,
+        "the save changed"
+    );
+}
+
+/// M2, the issue's script: a comment added to the map, then a wall taken out, strands no
+/// session: `replay --session` and `--load` go on (with the file, then with the map as taught)
+/// and say which, and so does `hiirl sessions`.
+#[test]
+fn an_edited_map_strands_no_session_and_each_command_says_which_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("m.ron");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"),
+        &map,
+    )
+    .unwrap();
+    let made = hiirl_at(
+        dir.path(),
+        &[
+            "replay", "--map", "m.ron", "--net", "tabular", "--rounds", "2", "--iters", "2",
+            "--save", "s",
+        ],
+    );
+    support::assert_ok(&made);
+    let taught = std::fs::read_to_string(&map).unwrap();
+    std::fs::write(&map, format!("{taught}// a comment\n")).unwrap();
+    let rerun = hiirl_at(dir.path(), &["replay", "--session", "saves/s.ron"]);
+    support::assert_ok(&rerun);
+    let err = String::from_utf8_lossy(&rerun.stderr);
+    assert!(err.contains("only in comments"), "{err}");
+    let walls = "\"#...#.#....#\", // 4";
+    std::fs::write(&map, taught.replacen(walls, "\"#.....#....#\", // 4", 1)).unwrap();
+    for args in [
+        &["replay", "--session", "saves/s.ron"][..],
+        &["replay", "--load", "saves/s.ron", "--rounds", "0"],
+    ] {
+        let out = hiirl_at(dir.path(), args);
+        support::assert_ok(&out);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("m.ron has changed since the session was saved: going on with the map as it was taught"),
+            "{args:?}: {err}"
+        );
+    }
+    let listed = hiirl_at(dir.path(), &["sessions"]);
+    support::assert_ok(&listed);
+    let text = String::from_utf8_lossy(&listed.stdout);
+    assert!(!text.contains("DAMAGED"), "{text}");
+    assert!(
+        text.contains("going on with the map as it was taught"),
+        "{text}"
+    );
+}
+
+/// The first element of the RON list opening at `opening`, with its trailing comma.
+fn first_of_list(text: &str, opening: &str) -> String {
+    let start = text.find(opening).expect("the list") + opening.len();
+    let body = &text[start..];
+    let from = body.find('(').expect("an element");
+    let mut depth = 0i32;
+    for (i, c) in body[from..].char_indices() {
+        depth += match c {
+            '(' | '[' => 1,
+            ')' | ']' => -1,
+            _ => 0,
+        };
+        if depth == 0 {
+            return format!("{},", &body[from..=from + i]);
+        }
+    }
+    panic!("the element does not end")
+}
+
+/// M4: a recorded answer the rerun never gives (a demonstration no need of the protocol asks
+/// for) is reported, with an error, not dropped with exit 0.
+#[test]
+fn replay_session_reports_recorded_answers_it_never_gave() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+    let made = hiirl_at(
+        dir.path(),
+        &[
+            "replay",
+            "--map",
+            map.to_str().unwrap(),
+            "--net",
+            "tabular",
+            "--protocol-rounds",
+            "2",
+            "--iters",
+            "2",
+            "--save",
+            "s",
+        ],
+    );
+    support::assert_ok(&made);
+    let save = dir.path().join("saves/s.ron");
+    let text = std::fs::read_to_string(&save).unwrap();
+    let ok = hiirl_at(dir.path(), &["replay", "--session", "saves/s.ron"]);
+    support::assert_ok(&ok);
+    // One demonstration more at the end of D: a copy of the first, asked for by nothing.
+    let first = first_of_list(&text, "demos: [");
+    let n = hiirl::store::read_session_file(&save)
+        .unwrap()
+        .protocol
+        .demos()
+        .len();
+    let spare = {
+        let start = text.find("demos: [").unwrap() + "demos: [".len();
+        let mut depth = 1i32;
+        let close = start
+            + text[start..]
+                .char_indices()
+                .find(|&(_, c)| {
+                    depth += match c {
+                        '(' | '[' => 1,
+                        ')' | ']' => -1,
+                        _ => 0,
+                    };
+                    depth == 0
+                })
+                .expect("the list ends")
+                .0;
+        format!("{}{first}\n{}", &text[..close], &text[close..])
+    };
+    std::fs::write(&save, &spare).unwrap();
+    let file = hiirl::store::read_session_file(&save).expect("the save still reads");
+    assert_eq!(file.protocol.demos().len(), n + 1);
+    let out = hiirl_at(dir.path(), &["replay", "--session", "saves/s.ron"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("without giving"), "{err}");
+    assert!(err.contains("does not reproduce the session"), "{err}");
+}
