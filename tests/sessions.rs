@@ -1715,3 +1715,119 @@ fn an_edited_or_deleted_map_goes_on_with_the_map_as_taught() {
         "the map text kept inside it does not match its recorded hash",
     );
 }
+
+/// The session with extras ([`save_with_extras`]), its text and its run's curve, made once; its
+/// folder (with the map and weights) is kept for the test binary's life.
+fn extras_fixture() -> &'static (PathBuf, String, Vec<hiirl::teach::CurvePoint>) {
+    static FIXTURE: std::sync::OnceLock<(PathBuf, String, Vec<hiirl::teach::CurvePoint>)> =
+        std::sync::OnceLock::new();
+    FIXTURE.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let (path, _, run) = save_with_extras(&dir);
+        let text = std::fs::read_to_string(&path).unwrap();
+        (path, text, run.protocol.curve().to_vec())
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(support::fuzz_cases()))]
+
+    /// The new fields mutated: any demonstration's `extra_after` set to any value, or the map
+    /// text kept as taught edited (and its hash sealed again or not). Never a panic, and never a
+    /// result changed without an error: a save that still reads reruns to the same curve (or
+    /// the rerun fails), and a map copy that still resolves is the one taught, or is said not
+    /// to be the file.
+    #[test]
+    fn mutated_extras_and_map_copies_never_change_results_silently(
+        demo in any::<prop::sample::Index>(),
+        extra in prop_oneof![Just(None), (0usize..8).prop_map(Some), any::<usize>().prop_map(Some)],
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<char>()), 0..3),
+        reseal in any::<bool>(),
+    ) {
+        let (path, text, curve) = extras_fixture();
+        let file = store::read_session_file(path).unwrap();
+        let taught = file.map.taught.clone().unwrap();
+        // The `n`-th demonstration's extra_after, written as the save writes it.
+        let n = demo.index(file.protocol.demos().len());
+        let edited_text = set_nth_demo_extra(text, n, extra);
+        let original = file.protocol.demos()[n].extra_after;
+        match store::parse_session(&edited_text, "fuzz.ron") {
+            Ok(read) => {
+                prop_assert_eq!(read.protocol.demos()[n].extra_after, extra);
+                if extra != original {
+                    let world = read.map.resolve().unwrap().0.world().unwrap();
+                    let (pcfg, tcfg) = store::configs_of(&read);
+                    let mut again =
+                        Run::new(&world, read.protocol.method(), pcfg, tcfg, read.seed).unwrap();
+                    let mut recorded = hiirl::teach::Recorded::new(&read.protocol);
+                    let ran = again.run(&world, &mut recorded, None, &mut |_| {});
+                    // A rerun that ends well with every answer given must be the session.
+                    if ran.is_ok() && recorded.remaining() == 0 {
+                        prop_assert_eq!(again.protocol.curve(), &curve[..]);
+                    }
+                }
+            }
+            Err(e) => prop_assert!(extra != original, "the unchanged save refused: {e}"),
+        }
+        // The map copy edited.
+        let mut chars: Vec<char> = taught.chars().collect();
+        for (at, c) in &edits {
+            let i = at.index(chars.len());
+            chars[i] = *c;
+        }
+        let copy: String = chars.into_iter().collect();
+        let mut session = file.clone();
+        session.map.taught = Some(copy.clone());
+        if reseal {
+            session.map.sha256 = hiirl::world::map_file::sha256_hex(copy.as_bytes());
+        }
+        match session.map.resolve() {
+            Ok((src, how)) => prop_assert!(
+                src.text == taught || matches!(how, store::MapUse::AsTaught(_)) && reseal,
+                "{how:?}"
+            ),
+            Err(why) => prop_assert!(copy != taught, "{why}"),
+        }
+    }
+}
+
+/// `text` with the `n`-th demonstration's `extra_after` set to `to`: the field replaced, added
+/// (after its `request`) or removed, as the save writes it.
+fn set_nth_demo_extra(text: &str, n: usize, to: Option<usize>) -> String {
+    // D's records start with `traj:`; each record's `request` line ends it or precedes the field.
+    let starts: Vec<usize> = text
+        .match_indices("(\n                traj: ")
+        .map(|(i, _)| i)
+        .collect();
+    let at = starts[n];
+    let end = starts
+        .get(n + 1)
+        .copied()
+        .unwrap_or_else(|| at + text[at..].find("\n        ],").unwrap());
+    let record = &text[at..end];
+    let mut lines: Vec<String> = record
+        .split_inclusive('\n')
+        .filter(|l| !l.trim_start().starts_with("extra_after: "))
+        .map(str::to_string)
+        .collect();
+    if let Some(k) = to {
+        let i = lines
+            .iter()
+            .position(|l| l.trim_start().starts_with("request: "))
+            .unwrap();
+        // `request: None,` is one line; a request's record spans lines up to its closing `),`.
+        let close = if lines[i].trim_end().ends_with("None,") {
+            i
+        } else {
+            i + lines[i..]
+                .iter()
+                .position(|l| l == "                )),\n")
+                .unwrap()
+        };
+        lines.insert(
+            close + 1,
+            format!("                extra_after: Some({k}),\n"),
+        );
+    }
+    format!("{}{}{}", &text[..at], lines.concat(), &text[end..])
+}
