@@ -31,7 +31,8 @@ pub fn run(args: SessionsArgs) -> Result<()> {
     }
     // One header row; a round is "r/N" as the TUI counts it (round 0 is the first training),
     // the last test figure is the cost on a terrain map, the steps elsewhere, and the verdict
-    // on the curve so far is named as `replay` and summary.md name it.
+    // on the curve so far is named as `replay` and summary.md name it. A session whose map file
+    // changed since has a second line saying which map it goes on with.
     println!(
         "{:<16}  {:<40} {:<22} {:<7} {:>6}  {:>10}  {:<11}  {}  {}",
         "saved (UTC)",
@@ -57,6 +58,7 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                 terrain,
                 last_test_cost,
                 verdict,
+                map_use,
             } => {
                 let test = if *terrain {
                     last_test_cost.map_or("-".to_string(), |c| format!("cost {c:.1}"))
@@ -72,7 +74,11 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                     verdict.ratio_cell(),
                     verdict.stable_cell(),
                     w = FINAL_RATIO.len(),
-                )
+                );
+                // When the map file changed since: which map `--load` goes on with.
+                if let Some(note) = map_use.note(map) {
+                    println!("{:<16}  {:<40} {note}", "", "");
+                }
             }
             ListingState::Damaged(why) => println!("{when:<16}  {:<40} DAMAGED: {why}", l.path),
         }

@@ -1,7 +1,7 @@
 //! The `hiirl sessions` listing: every saved session in a folder, damaged ones with the reason.
 
 use super::load::check;
-use super::{io_err, read_session_file, StoreError};
+use super::{io_err, read_session_file, MapUse, StoreError};
 use crate::teach::{Method, Verdict};
 use serde::Serialize;
 use std::fs;
@@ -43,6 +43,9 @@ pub enum ListingState {
         last_test_cost: Option<f64>,
         /// The verdict on the curve so far (final ratio, steps to a stable oracle).
         verdict: Verdict,
+        /// Which map loading it goes on with: the file, or the map as taught when the file
+        /// has changed since.
+        map_use: MapUse,
     },
     /// A file that cannot be loaded, and why.
     Damaged(String),
@@ -90,6 +93,7 @@ pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
                     terrain: !checked.world.mdp.unit_costs(),
                     last_test_cost: s.protocol.curve().last().map(|c| c.eval.mean_cost),
                     verdict: Verdict::of_curve(&checked.world, s.protocol.curve()),
+                    map_use: checked.map_use,
                 },
             },
             Err(e) => Listing {
