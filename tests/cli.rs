@@ -918,3 +918,622 @@ fn a_held_save_offers_its_own_map_and_replay_session_still_reads_it() {
     assert_eq!(std::fs::read(&save).unwrap(), before, "the save changed");
     drop(lock);
 }
+
+// Issue 28, P3/M3: the verdicts read the whole curve, in one set of words.
+
+/// By hand: the demonstration steps at the first point after which every point is within 5%
+/// of `oracle`, and at the first point within it.
+fn stable_and_first(curve: &[(usize, f64)], oracle: f64) -> (Option<usize>, Option<usize>) {
+    let within = |c: f64| c <= oracle * 1.05;
+    let mut stable = None;
+    for (i, &(d, _)) in curve.iter().enumerate() {
+        if curve[i..].iter().all(|&(_, c)| within(c)) {
+            stable = Some(d);
+            break;
+        }
+    }
+    let first = curve.iter().find(|&&(_, c)| within(c)).map(|&(d, _)| d);
+    (stable, first)
+}
+
+/// `replay`'s text on terrain16 shows what its `--json` shows, for seeds 1-5 of HI-IRL and
+/// MaxEnt: the oracle's cost, a cost column, the final ratio and the steps to a *stable*
+/// oracle (or "never", with the first touch named as such); never "reached the oracle" on
+/// first touch.
+#[test]
+fn replay_text_gives_the_verdict_of_its_json_on_terrain() {
+    for method in ["hiirl", "maxent"] {
+        for seed in ["1", "2", "3", "4", "5"] {
+            let args = [
+                "replay",
+                "--map",
+                "maps/terrain16.ron",
+                "--net",
+                "tabular",
+                "--method",
+                method,
+                "--seed",
+                seed,
+            ];
+            let text = hiirl(&args);
+            support::assert_ok(&text);
+            let text = String::from_utf8_lossy(&text.stdout).into_owned();
+            let json = hiirl(&[&args[..], &["--json"]].concat());
+            support::assert_ok(&json);
+            let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+            let oracle = v["oracle_cost"].as_f64().unwrap();
+            let curve: Vec<(usize, f64)> = serde_json::from_value(v["cost_curve"].clone()).unwrap();
+            let (stable, first) = stable_and_first(&curve, oracle);
+            let (_, last) = *curve.last().unwrap();
+            let at = format!("{method} seed {seed}:\n{text}");
+            assert!(text.contains(&format!("oracle: cost {oracle:.1}")), "{at}");
+            assert!(text.lines().any(|l| l.ends_with("test cost")), "{at}");
+            for (i, (d, c)) in curve.iter().enumerate() {
+                let row = text
+                    .lines()
+                    .find(|l| l.trim_start().starts_with(&format!("{i} ")));
+                let row = row.unwrap_or_else(|| panic!("no round {i} in {at}"));
+                assert!(
+                    row.contains(&format!(" {d} ")) && row.ends_with(&format!(" {c:.1}")),
+                    "{at}"
+                );
+            }
+            assert!(
+                text.contains(&format!(
+                    "final ratio: {:.2} (test cost {last:.1} against the oracle's {oracle:.1}",
+                    last / oracle
+                )),
+                "{at}"
+            );
+            assert_eq!(v["final_cost_ratio"].as_f64().unwrap(), last / oracle);
+            assert_eq!(
+                v["demo_steps_to_stable_oracle"]
+                    .as_u64()
+                    .map(|d| d as usize),
+                stable
+            );
+            let want = match (stable, first) {
+                (Some(d), _) => {
+                    format!("steps to stable oracle: {d} (within 5% from there to the end)")
+                }
+                (None, Some(f)) => {
+                    format!("steps to stable oracle: never (within 5% at {f} steps, then above it)")
+                }
+                (None, None) => "steps to stable oracle: never (no round within 5%)".into(),
+            };
+            assert!(text.contains(&want), "{want:?} in {at}");
+            assert!(!text.contains("reached the oracle"), "{at}");
+        }
+    }
+}
+
+/// `replay --json` keeps each test start's final cost against its optimum (issue 29), in the
+/// map's order, agreeing with the curve's last mean and the oracle; the text names exactly the
+/// starts more than 5% above theirs.
+#[test]
+fn replay_keeps_each_test_starts_final_cost_against_its_optimum() {
+    let world = hiirl::world::map_file::load_world("maps/terrain16.ron".as_ref()).unwrap();
+    let optima = hiirl::teach::eval::oracle_cost(&world);
+    for seed in ["1", "2"] {
+        let args = [
+            "replay",
+            "--map",
+            "maps/terrain16.ron",
+            "--net",
+            "tabular",
+            "--seed",
+            seed,
+        ];
+        let json = hiirl(&[&args[..], &["--json"]].concat());
+        support::assert_ok(&json);
+        let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+        let starts = v["test_start_costs"].as_array().expect("test_start_costs");
+        assert_eq!(starts.len(), world.test_starts.len(), "{v}");
+        let mut sum = 0.0;
+        let mut off = Vec::new();
+        for ((s, &id), &best) in starts.iter().zip(&world.test_starts).zip(&optima) {
+            let cost = s["cost"].as_f64().unwrap();
+            assert_eq!(s["start"], world.state_label(id));
+            assert_eq!(s["optimum"].as_f64().unwrap(), best);
+            assert!(cost >= best - 1e-9, "{s}");
+            if cost > best * 1.05 {
+                off.push(format!(
+                    "{} cost {cost:.1} against {best:.1}",
+                    world.state_label(id)
+                ));
+            }
+            sum += cost;
+        }
+        let last = v["cost_curve"].as_array().unwrap().last().unwrap()[1]
+            .as_f64()
+            .unwrap();
+        assert!((sum / starts.len() as f64 - last).abs() < 1e-9, "{v}");
+        let text = hiirl(&args);
+        let text = String::from_utf8_lossy(&text.stdout);
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("test starts more than 5% above"));
+        match line {
+            Some(l) => assert_eq!(
+                l,
+                format!(
+                    "test starts more than 5% above their least cost: {}",
+                    off.join("; ")
+                )
+            ),
+            None => assert!(off.is_empty(), "{off:?} not named in {text}"),
+        }
+    }
+}
+
+/// `hiirl sessions` names the verdict of a save's curve so far as `replay` and summary.md do:
+/// a "final ratio" and a "steps to stable oracle" column, with the figures of the save.
+#[test]
+fn sessions_gives_the_final_ratio_and_the_steps_to_a_stable_oracle() {
+    let (dir, map) = terrain_save("v");
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["sessions"])
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    support::assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].ends_with("last test    final ratio  steps to stable oracle"),
+        "{text}"
+    );
+    let world = hiirl::world::map_file::load_world(&map).unwrap();
+    let oracle = hiirl::teach::eval::oracle_cost_mean(&world);
+    let file = hiirl::store::read_session_file(&dir.path().join("saves/v.ron")).unwrap();
+    let curve: Vec<(usize, f64)> = file
+        .protocol
+        .curve()
+        .iter()
+        .map(|p| (p.demo_steps, p.eval.mean_cost))
+        .collect();
+    let (stable, _) = stable_and_first(&curve, oracle);
+    let (_, last) = *curve.last().expect("a round");
+    let stable = stable.map_or("never".to_string(), |d| d.to_string());
+    let cells: Vec<&str> = lines[1].split_whitespace().rev().take(4).collect();
+    let want = [
+        stable,
+        format!("{:.2}", last / oracle),
+        format!("{last:.1}"),
+        "cost".into(),
+    ];
+    assert_eq!(cells, want, "in\n{text}");
+}
+
+// ---- hB (issue 28): files and the CLI's small print ----
+
+/// `hiirl generate` with `--out` in a fresh folder, `extra` flags after it.
+fn generate_to(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["generate", "open", "--seed", "3", "--out"];
+    args.push(out.to_str().unwrap());
+    args.extend_from_slice(extra);
+    hiirl(&args)
+}
+
+/// H2: `generate --out` refuses an existing map unless `--force`, and refuses links (dangling
+/// or not), FIFOs and folders even with it, leaving each as it was.
+#[cfg(unix)]
+#[test]
+fn generate_refuses_an_existing_path_unless_forced_and_writes_only_regular_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let mine = dir.path().join("mine.ron");
+    let grid12 = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/maps/grid12.ron")).unwrap();
+    std::fs::write(&mine, &grid12).unwrap();
+    let out = generate_to(&mine, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("already exists; give --force"), "{err}");
+    assert_eq!(
+        std::fs::read(&mine).unwrap(),
+        grid12,
+        "the map was replaced"
+    );
+    support::assert_ok(&generate_to(&mine, &["--force"]));
+    assert_ne!(std::fs::read(&mine).unwrap(), grid12);
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let link = dir.path().join("link.ron");
+    std::os::unix::fs::symlink(&victim, &link).unwrap();
+    let dangling = dir.path().join("dangling.ron");
+    std::os::unix::fs::symlink(dir.path().join("nowhere.ron"), &dangling).unwrap();
+    let fifo = dir.path().join("fifo.ron");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    for (path, what) in [
+        (&link, "a symbolic link"),
+        (&dangling, "a symbolic link"),
+        (&fifo, "a named pipe"),
+    ] {
+        for extra in [&[][..], &["--force"][..]] {
+            let out = generate_to(path, extra);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{err}");
+            assert!(err.contains(&format!("is {what}")), "{err}");
+            assert!(!err.contains("File exists"), "{err}");
+        }
+        assert!(std::fs::symlink_metadata(path).is_ok_and(|m| !m.is_file()));
+    }
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(!dir.path().join("nowhere.ron").exists());
+}
+
+/// M1: while one experiment runs, a second with the same `--out` is refused (naming the first's
+/// PID), and once the first is killed its lock file no longer holds the folder.
+#[test]
+fn a_second_experiment_into_the_same_out_is_refused_while_the_first_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let small = |out: &std::path::Path| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_hiirl"));
+        c.args([
+            "experiment",
+            "--maps",
+            "maps/grid12.ron",
+            "--methods",
+            "hiirl",
+        ])
+        .args([
+            "--seeds", "1", "--rounds", "1", "--iters", "2", "--net", "tabular",
+        ])
+        .arg("--out")
+        .arg(out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"));
+        c
+    };
+    let mut first = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args([
+            "experiment",
+            "--maps",
+            "maps/grid32.ron",
+            "--methods",
+            "hiirl",
+        ])
+        .args(["--seeds", "1", "--iters", "100000", "--jobs", "1", "--out"])
+        .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = out.join(".results.lock");
+    let pid = first.id().to_string();
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&lock).unwrap_or_default() != pid {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "the first never reserved {lock:?}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = small(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("another hiirl experiment (PID {pid}) is writing")),
+        "{err}"
+    );
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(!out.join("results.json").exists());
+    support::assert_ok(&small(&out).output().unwrap());
+    assert!(out.join("results.json").exists());
+}
+
+/// Issue 28 LOW: `info` prints costs as a person reads them (`40.7`, not `40.70000000000001`)
+/// and warns of stars listed in an order no least-cost route takes (grid12's, reversed).
+#[test]
+fn info_prints_short_costs_and_warns_of_stars_out_of_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let terrain = std::fs::read_to_string(format!("{root}/maps/terrain16.ron")).unwrap();
+    let cheap = dir.path().join("cheap.ron");
+    std::fs::write(&cheap, terrain.replace("cost: 4.0", "cost: 0.1")).unwrap();
+    let out = hiirl(&["info", cheap.to_str().unwrap()]);
+    support::assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("least cost:    40.7 (from the start)"),
+        "{text}"
+    );
+    assert!(!text.contains("0000000"), "{text}");
+    let grid = std::fs::read_to_string(format!("{root}/maps/grid12.ron")).unwrap();
+    let reversed = dir.path().join("reversed.ron");
+    let stars = "subgoals: [Cell(3, 6), Cell(6, 9), Cell(9, 10)]";
+    assert!(grid.contains(stars));
+    let back = "subgoals: [Cell(9, 10), Cell(6, 9), Cell(3, 6)]";
+    std::fs::write(&reversed, grid.replace(stars, back)).unwrap();
+    let out = hiirl(&["info", reversed.to_str().unwrap()]);
+    support::assert_ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(
+            "warning: subgoals (9, 10) and (6, 9) are in an order no least-cost route takes"
+        ),
+        "{err}"
+    );
+    let out = hiirl(&["info", "maps/grid12.ron"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("order"));
+}
+
+/// Issue 28 LOW: flags in their small print: a subnormal `--lr`, a non-canonical `--subgoals`
+/// and a huge `--lambda-min` are refused with short numbers; a dangling `--out` link and a map
+/// path that is not UTF-8 are named, not "File exists" or a lossy command.
+#[cfg(unix)]
+#[test]
+fn experiment_flags_refuse_their_odd_values_clearly() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "experiment",
+        "--maps",
+        "maps/grid12.ron",
+        "--methods",
+        "hiirl",
+    ];
+    let run = |extra: &[&str]| {
+        let mut a = base.to_vec();
+        a.extend_from_slice(&["--net", "tabular", "--seeds", "1", "--rounds", "1"]);
+        a.extend_from_slice(extra);
+        hiirl(&a)
+    };
+    let out = run(&["--lr", "1e-320", "--out", "/nonexistent/x"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("not subnormal"), "{err}");
+    for bad in ["every:3 ", "every:+3", "every: 3"] {
+        let out = run(&["--subgoals", bad, "--out", "/nonexistent/x"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("at most 4294967295"), "{bad}: {err}");
+    }
+    let out = run(&["--lambda-min", "1e308", "--out", "/nonexistent/x"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("lambda_min = 1e308 is out of range"), "{err}");
+    assert!(!err.contains("00000000"), "{err}");
+    let link = dir.path().join("out");
+    std::os::unix::fs::symlink(dir.path().join("gone"), &link).unwrap();
+    let out = run(&["--iters", "2", "--out", link.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("is a symbolic link to") && err.contains("which does not exist"),
+        "{err}"
+    );
+    assert!(!err.contains("File exists"), "{err}");
+    let odd = dir.path().join(std::ffi::OsStr::from_bytes(b"g\xff.ron"));
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/maps/grid12.ron"),
+        &odd,
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args([
+            "experiment",
+            "--methods",
+            "hiirl",
+            "--net",
+            "tabular",
+            "--seeds",
+            "1",
+        ])
+        .arg("--maps")
+        .arg(&odd)
+        .arg("--out")
+        .arg(dir.path().join("res"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("is not UTF-8; rename the file"), "{err}");
+    assert!(!dir.path().join("res").exists());
+}
+
+// ---- issue 28 (hA): saves: `teach --load`'s flags and offer, edited maps, unused answers.
+
+/// `hiirl ARGS` in `dir`, stdin empty.
+fn hiirl_at(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("run hiirl")
+}
+
+/// M5: `teach --load` goes on with the save's method, net, seed and teacher, so those flags are
+/// refused by name (as `replay --load` refuses them), not silently dropped.
+#[test]
+fn teach_load_refuses_the_run_flags_the_save_decides() {
+    let (dir, _) = terrain_save("x");
+    for flag in [
+        &["--method", "maxent"][..],
+        &["--net", "tabular"],
+        &["--seed", "4"],
+        &["--teacher", "noisy:0.1", "--auto"],
+    ] {
+        let mut args = vec!["teach", "--load", "saves/x.ron"];
+        args.extend_from_slice(flag);
+        let out = hiirl_at(dir.path(), &args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag:?}: {err}");
+        assert!(
+            err.contains("the argument '--load <PATH>' cannot be used with")
+                && err.contains(flag[0]),
+            "{flag:?}: {err}"
+        );
+    }
+}
+
+/// P1: a save refused for its settings still names its map: the fresh session `teach --load`
+/// offers is on that map, not on grid12.
+#[test]
+fn a_save_refused_for_its_settings_offers_its_own_map() {
+    use std::io::Write;
+    let (dir, map) = terrain_save("x");
+    let save = dir.path().join("saves/x.ron");
+    let text = std::fs::read_to_string(&save).unwrap();
+    let bad = text.replacen("iters: 2,", "iters: 0,", 1);
+    assert_ne!(bad, text);
+    std::fs::write(&save, &bad).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["teach", "--load", "saves/x.ron"])
+        .current_dir(dir.path())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(b"n\n").unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let want = format!(
+        "Start a fresh session on its map {} instead?",
+        map.display()
+    );
+    assert!(err.contains(&want), "{err}");
+    assert!(!err.contains("grid12"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&save).unwrap(),
+        bad,
+        "the save changed"
+    );
+}
+
+/// M2, the issue's script: a comment added to the map, then a wall taken out, strands no
+/// session: `replay --session` and `--load` go on (with the file, then with the map as taught)
+/// and say which, and so does `hiirl sessions`.
+#[test]
+fn an_edited_map_strands_no_session_and_each_command_says_which_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("m.ron");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron"),
+        &map,
+    )
+    .unwrap();
+    let made = hiirl_at(
+        dir.path(),
+        &[
+            "replay", "--map", "m.ron", "--net", "tabular", "--rounds", "2", "--iters", "2",
+            "--save", "s",
+        ],
+    );
+    support::assert_ok(&made);
+    let taught = std::fs::read_to_string(&map).unwrap();
+    std::fs::write(&map, format!("{taught}// a comment\n")).unwrap();
+    let rerun = hiirl_at(dir.path(), &["replay", "--session", "saves/s.ron"]);
+    support::assert_ok(&rerun);
+    let err = String::from_utf8_lossy(&rerun.stderr);
+    assert!(err.contains("only in comments"), "{err}");
+    let walls = "\"#...#.#....#\", // 4";
+    std::fs::write(&map, taught.replacen(walls, "\"#.....#....#\", // 4", 1)).unwrap();
+    for args in [
+        &["replay", "--session", "saves/s.ron"][..],
+        &["replay", "--load", "saves/s.ron", "--rounds", "0"],
+    ] {
+        let out = hiirl_at(dir.path(), args);
+        support::assert_ok(&out);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("m.ron has changed since the session was saved: going on with the map as it was taught"),
+            "{args:?}: {err}"
+        );
+    }
+    let listed = hiirl_at(dir.path(), &["sessions"]);
+    support::assert_ok(&listed);
+    let text = String::from_utf8_lossy(&listed.stdout);
+    assert!(!text.contains("DAMAGED"), "{text}");
+    assert!(
+        text.contains("going on with the map as it was taught"),
+        "{text}"
+    );
+}
+
+/// The first element of the RON list opening at `opening`, with its trailing comma.
+fn first_of_list(text: &str, opening: &str) -> String {
+    let start = text.find(opening).expect("the list") + opening.len();
+    let body = &text[start..];
+    let from = body.find('(').expect("an element");
+    let mut depth = 0i32;
+    for (i, c) in body[from..].char_indices() {
+        depth += match c {
+            '(' | '[' => 1,
+            ')' | ']' => -1,
+            _ => 0,
+        };
+        if depth == 0 {
+            return format!("{},", &body[from..=from + i]);
+        }
+    }
+    panic!("the element does not end")
+}
+
+/// M4: a recorded answer the rerun never gives (a demonstration no need of the protocol asks
+/// for) is reported, with an error, not dropped with exit 0.
+#[test]
+fn replay_session_reports_recorded_answers_it_never_gave() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+    let made = hiirl_at(
+        dir.path(),
+        &[
+            "replay",
+            "--map",
+            map.to_str().unwrap(),
+            "--net",
+            "tabular",
+            "--protocol-rounds",
+            "2",
+            "--iters",
+            "2",
+            "--save",
+            "s",
+        ],
+    );
+    support::assert_ok(&made);
+    let save = dir.path().join("saves/s.ron");
+    let text = std::fs::read_to_string(&save).unwrap();
+    let ok = hiirl_at(dir.path(), &["replay", "--session", "saves/s.ron"]);
+    support::assert_ok(&ok);
+    // One demonstration more at the end of D: a copy of the first, asked for by nothing.
+    let first = first_of_list(&text, "demos: [");
+    let n = hiirl::store::read_session_file(&save)
+        .unwrap()
+        .protocol
+        .demos()
+        .len();
+    let spare = {
+        let start = text.find("demos: [").unwrap() + "demos: [".len();
+        let mut depth = 1i32;
+        let close = start
+            + text[start..]
+                .char_indices()
+                .find(|&(_, c)| {
+                    depth += match c {
+                        '(' | '[' => 1,
+                        ')' | ']' => -1,
+                        _ => 0,
+                    };
+                    depth == 0
+                })
+                .expect("the list ends")
+                .0;
+        format!("{}{first}\n{}", &text[..close], &text[close..])
+    };
+    std::fs::write(&save, &spare).unwrap();
+    let file = hiirl::store::read_session_file(&save).expect("the save still reads");
+    assert_eq!(file.protocol.demos().len(), n + 1);
+    let out = hiirl_at(dir.path(), &["replay", "--session", "saves/s.ron"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("without giving"), "{err}");
+    assert!(err.contains("does not reproduce the session"), "{err}");
+}

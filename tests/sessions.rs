@@ -256,10 +256,18 @@ fn refused(path: &Path, want: &str) -> StoreError {
     err
 }
 
+/// A save made before sessions kept their map's text (no `taught`) still needs its map file
+/// unchanged, as it always did.
 #[test]
 fn a_changed_map_is_detected() {
     let dir = tempfile::tempdir().unwrap();
     let (path, map) = saved(dir.path());
+    std::fs::write(
+        &path,
+        without_taught(&std::fs::read_to_string(&path).unwrap()),
+    )
+    .unwrap();
+    assert!(store::load(&path).is_ok(), "an old save loads as before");
     let text = std::fs::read_to_string(&map)
         .unwrap()
         .replace("grid world of the HI-IRL paper", "grid world, edited");
@@ -435,7 +443,8 @@ fn one_round(map: &MapSource) -> Run {
 }
 
 /// Saving uses the map text read at the start: it works after the map is deleted, and a map
-/// edited during the run is not recorded as the map the run used (loading then refuses it).
+/// edited during the run is not recorded as the map the run used (the save keeps the text it
+/// was taught on; an old save without it is refused).
 #[test]
 fn saving_never_rereads_the_map() {
     let dir = tempfile::tempdir().unwrap();
@@ -450,13 +459,28 @@ fn saving_never_rereads_the_map() {
     .unwrap();
     let path = dir.path().join("s.ron");
     store::save(&path, &source, &run, &mut None).unwrap();
-    refused(&path, "has changed since the session was saved");
+    let file = store::read_session_file(&path).unwrap();
+    assert_eq!(file.map.taught.as_deref(), Some(original.as_str()));
+    assert_eq!(file.map.sha256, source.sha256);
+    let old = dir.path().join("old.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&old, without_taught(&text)).unwrap();
+    refused(&old, "has changed since the session was saved");
     std::fs::write(&map, &original).unwrap();
     assert!(store::load(&path).is_ok());
+    assert!(store::load(&old).is_ok());
     std::fs::remove_file(&map).unwrap();
     let gone = dir.path().join("gone.ron");
     store::save(&gone, &source, &run, &mut None).unwrap();
-    let err = store::load(&gone).err().expect("its map is gone");
+    let loaded = store::load(&gone).expect("its map is gone, its text is kept");
+    assert_eq!(loaded.map.text, original);
+    drop(loaded);
+    std::fs::write(
+        &old,
+        without_taught(&std::fs::read_to_string(&gone).unwrap()),
+    )
+    .unwrap();
+    let err = store::load(&old).err().expect("its map is gone");
     assert!(err.to_string().contains("cannot read its map"), "{err}");
 }
 
@@ -563,7 +587,7 @@ fn sessions_marks_saves_that_would_not_load_damaged() {
         (
             "badmap",
             good.replace(&map_hash, &"2".repeat(64)),
-            "has changed",
+            "does not match its recorded hash",
         ),
         (
             "badstates",
@@ -603,7 +627,8 @@ fn sessions_marks_saves_that_would_not_load_damaged() {
         "{:?}",
         ok.state
     );
-    // A map edited after the save: the good session is damaged too, and says why.
+    // A map edited after the save: the good session goes on with the file (only its
+    // description changed), and says so.
     let text = std::fs::read_to_string(&map)
         .unwrap()
         .replace("grid world", "grid, edited");
@@ -611,7 +636,13 @@ fn sessions_marks_saves_that_would_not_load_damaged() {
     let list = store::list(dir.path()).unwrap();
     let ok = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
     assert!(
-        matches!(&ok.state, store::ListingState::Damaged(w) if w.contains("has changed")),
+        matches!(
+            &ok.state,
+            store::ListingState::Ok {
+                map_use: store::MapUse::Edited,
+                ..
+            }
+        ),
         "{:?}",
         ok.state
     );
@@ -1427,4 +1458,376 @@ fn a_save_with_an_extra_demonstration_replays_to_the_same_curve() {
     assert_eq!(again.protocol.demos(), run.protocol.demos());
     assert_eq!(again.protocol.curve(), run.protocol.curve());
     assert_eq!(again.summary(&world).curve, run.summary(&world).curve);
+}
+
+// ---- issue 28 (hA): extra demonstrations after the last round, their checks, the map as taught.
+
+/// The settings of the sessions with extras: every round trained (none stops early), quickly.
+fn extras_cfg() -> (ProtocolConfig, TrainConfig) {
+    (
+        ProtocolConfig {
+            rounds: 2,
+            stop_when_solved: false,
+            ..ProtocolConfig::default()
+        },
+        TrainConfig {
+            iters: 4,
+            ..TrainConfig::default()
+        },
+    )
+}
+
+/// A demonstration from grid12's free cell `(r, c)` (no test start) to the goal.
+fn extra_from(world: &hiirl::world::World, r: usize, c: usize) -> hiirl::world::Trajectory {
+    let hiirl::world::Geometry::Grid(g) = &world.layout else {
+        panic!("grid")
+    };
+    let from = g.state_at_cell(r, c).expect("free");
+    assert!(!world.test_starts.contains(&from));
+    hiirl::world::paths::shortest_path(&world.mdp, from, &world.mdp.goals).unwrap()
+}
+
+/// A grid12 session saved to `dir/extras.ron` with a demonstration given unasked where one is
+/// taken after round 0 and one after the last round (the P1 case: trained into a point of its
+/// own, one more than the rounds'). Returns the save, the map and the run.
+fn save_with_extras(dir: &Path) -> (PathBuf, PathBuf, Run) {
+    use hiirl::teach::{Answer, Giver, Need};
+    let map = map_copy(dir);
+    let world = load_world(&map).unwrap();
+    let (pcfg, tcfg) = extras_cfg();
+    let mut run = Run::new(&world, Method::HiIrl, pcfg, tcfg, 9).unwrap();
+    // Round by round until the protocol takes an extra demonstration mid-session.
+    while !run.protocol.takes_extra_demo() {
+        run.run(&world, &mut AutoExpert, Some(1), &mut |_| {})
+            .unwrap();
+    }
+    assert_ne!(run.protocol.need(), Need::Done, "an extra mid-session");
+    let extra = Answer::ExtraDemo(extra_from(&world, 10, 1), Giver::Person);
+    run.protocol.answer(&world, extra).unwrap();
+    run.run(&world, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    assert_eq!(run.protocol.need(), Need::Done);
+    assert_eq!(run.protocol.curve().len(), pcfg.rounds + 1);
+    let extra = Answer::ExtraDemo(extra_from(&world, 10, 2), Giver::Person);
+    run.protocol.answer(&world, extra).unwrap();
+    run.run(&world, &mut AutoExpert, None, &mut |_| {}).unwrap();
+    assert_eq!(run.protocol.curve().len(), pcfg.rounds + 2);
+    let path = dir.join("extras.ron");
+    store::save(&path, &src(&map), &run, &mut None).unwrap();
+    (path, map, run)
+}
+
+/// P1: a demonstration given after the last round is a point of the curve: the save reads,
+/// loads, is listed as healthy, and a rerun of its answers gives the same curve, that point
+/// included.
+#[test]
+fn an_extra_demonstration_after_the_last_round_saves_loads_and_reruns() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, map, run) = save_with_extras(dir.path());
+    let world = load_world(&map).unwrap();
+    let file = store::read_session_file(&path).expect("the save reads");
+    let loaded = store::load(&path).expect("the save loads");
+    assert_eq!(loaded.run.protocol.curve(), run.protocol.curve());
+    drop(loaded);
+    let listed = store::list(dir.path()).unwrap();
+    let me = listed.iter().find(|l| Path::new(&l.path) == path).unwrap();
+    assert!(
+        matches!(
+            &me.state,
+            store::ListingState::Ok {
+                round: 2,
+                rounds: 2,
+                ..
+            }
+        ),
+        "{:?}",
+        me.state
+    );
+    let (pcfg, tcfg) = store::configs_of(&file);
+    let mut again = Run::new(&world, file.protocol.method(), pcfg, tcfg, file.seed).unwrap();
+    let mut recorded = hiirl::teach::Recorded::new(&file.protocol);
+    again.run(&world, &mut recorded, None, &mut |_| {}).unwrap();
+    assert_eq!(recorded.remaining(), 0);
+    assert_eq!(again.protocol.curve(), run.protocol.curve());
+    assert_eq!(
+        again.summary(&world).cost_curve,
+        run.summary(&world).cost_curve
+    );
+}
+
+/// `text` with the `n`-th (0-based) `extra_after: Some(K)` set to `to` (RON text of an Option).
+fn set_extra(text: &str, n: usize, to: &str) -> String {
+    let key = "extra_after: ";
+    let at = text.match_indices(key).nth(n).expect("that extra").0 + key.len();
+    let end = at + text[at..].find(",\n").unwrap();
+    format!("{}{to}{}", &text[..at], &text[end..])
+}
+
+/// M4: an `extra_after` out of order, before any round or past the curve is refused where the
+/// save is read (by `load`, `list` and the rerun's read alike), naming the demonstration.
+#[test]
+fn extra_demonstrations_out_of_order_or_past_the_curve_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _, _) = save_with_extras(dir.path());
+    let good = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(good.matches("extra_after: Some(").count(), 2, "{good}");
+    let first = set_extra(&good, 0, "Some(3)");
+    let cases = [
+        (
+            set_extra(&good, 1, "Some(999)"),
+            "given after 999 learning-curve points",
+        ),
+        (
+            set_extra(&good, 0, "Some(0)"),
+            "given after 0 learning-curve points",
+        ),
+        (set_extra(&first, 1, "Some(1)"), "out of order"),
+        (set_extra(&good, 0, "Some(2)"), "do not fit it"),
+    ];
+    for (bad, want) in cases {
+        std::fs::write(&path, &bad).unwrap();
+        let err = refused(&path, want);
+        assert!(
+            err.to_string().contains("extra demonstrations do not fit"),
+            "{err}"
+        );
+        let listed = store::list(dir.path()).unwrap();
+        let me = listed.iter().find(|l| Path::new(&l.path) == path).unwrap();
+        assert!(
+            matches!(&me.state, store::ListingState::Damaged(why) if why.contains(want)),
+            "{want}: {:?}",
+            me.state
+        );
+    }
+}
+
+/// LOW: a NaN in a save's curve is named as a damaged learning curve, not as settings.
+#[test]
+fn a_nan_in_the_curve_is_called_a_damaged_curve_not_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = saved(dir.path());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let i = text.find("mean_cost: ").unwrap() + "mean_cost: ".len();
+    let end = i + text[i..].find(',').unwrap();
+    std::fs::write(&path, format!("{}NaN{}", &text[..i], &text[end..])).unwrap();
+    let err = refused(
+        &path,
+        "its learning curve is damaged: learning-curve point 0",
+    );
+    assert!(!err.to_string().contains("settings"), "{err}");
+}
+
+/// A save's text without the copy of its map as taught: what saves were before it was kept.
+fn without_taught(text: &str) -> String {
+    let kept: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("taught: "))
+        .collect();
+    assert!(
+        kept.len() < text.lines().count(),
+        "no taught copy in\n{text}"
+    );
+    kept.join("\n") + "\n"
+}
+
+/// M2: a save keeps its map's text as taught. When the file changes in nothing the run uses (a
+/// comment), the session goes on with the file as it is; when it changes in what the run uses,
+/// or is gone, with the map as taught, bit for bit; each says so, and so does the listing. A
+/// save made then keeps the map as taught.
+#[test]
+fn an_edited_or_deleted_map_goes_on_with_the_map_as_taught() {
+    use store::MapUse;
+    let dir = tempfile::tempdir().unwrap();
+    let (path, map) = saved(dir.path());
+    let taught = std::fs::read_to_string(&map).unwrap();
+    let file = store::read_session_file(&path).unwrap();
+    assert_eq!(file.map.taught.as_deref(), Some(taught.as_str()));
+    assert!(file.map.text.is_none(), "a file map is not a pipe's");
+    let listed_use = |dir: &Path| {
+        let list = store::list(dir).unwrap();
+        let me = list.iter().find(|l| Path::new(&l.path) == path).unwrap();
+        match &me.state {
+            store::ListingState::Ok { map_use, .. } => map_use.clone(),
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!(listed_use(dir.path()), MapUse::File);
+    // The run as it goes on on the map unchanged, to compare with.
+    let mut straight = {
+        let l = store::load_read_only(&path).unwrap();
+        (l.run, l.world)
+    };
+    // A comment: the same run, so the file as it is now.
+    let commented = format!("{taught}// a comment\n");
+    std::fs::write(&map, &commented).unwrap();
+    let loaded = store::load(&path).expect("a comment strands nothing");
+    assert_eq!(loaded.map_use, MapUse::Edited);
+    assert_eq!(loaded.map.text, commented);
+    assert!(loaded.map_note().unwrap().contains("only in comments"));
+    drop(loaded);
+    // A wall taken out: the map as taught, said.
+    let walls = "\"#...#.#....#\", // 4";
+    let edited = taught.replacen(walls, "\"#.....#....#\", // 4", 1);
+    assert_ne!(edited, taught);
+    std::fs::write(&map, &edited).unwrap();
+    assert!(matches!(listed_use(dir.path()), MapUse::AsTaught(_)));
+    let mut loaded = store::load(&path).expect("an edited map strands nothing");
+    assert!(matches!(&loaded.map_use, MapUse::AsTaught(why) if why.contains("has changed")));
+    assert!(loaded
+        .map_note()
+        .unwrap()
+        .contains("the map as it was taught"));
+    assert_eq!(loaded.map.text, taught);
+    // It goes on as it would have on the map unchanged.
+    let w = loaded.world.clone();
+    loaded
+        .run
+        .run(&w, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    let world = load_world(&map).unwrap();
+    assert_eq!(w.mdp.n_states, straight.1.mdp.n_states);
+    assert_ne!(
+        world.mdp.n_states, w.mdp.n_states,
+        "the edit changed the map"
+    );
+    (straight.0)
+        .run(&straight.1, &mut AutoExpert, Some(1), &mut |_| {})
+        .unwrap();
+    assert_eq!(loaded.run.protocol.curve(), straight.0.protocol.curve());
+    assert_eq!(loaded.run.trainer.state(), straight.0.trainer.state());
+    // Saved again, it still records the map as taught (not the edited file).
+    store::save(&path, &loaded.map, &loaded.run, &mut loaded.lock).unwrap();
+    drop(loaded);
+    let again = store::read_session_file(&path).unwrap();
+    assert_eq!(again.map.taught.as_deref(), Some(taught.as_str()));
+    assert_eq!(again.map.sha256, file.map.sha256);
+    // The file gone: the map as taught, said.
+    std::fs::remove_file(&map).unwrap();
+    let loaded = store::load(&path).expect("a deleted map strands nothing");
+    assert!(matches!(&loaded.map_use, MapUse::AsTaught(why) if why.contains("cannot be read")));
+    drop(loaded);
+    // The copy altered: refused, as a changed map always was.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bad = text.replacen("grid world of the HI-IRL paper", "grid world, altered", 1);
+    assert_ne!(bad, text);
+    std::fs::write(&path, bad).unwrap();
+    refused(
+        &path,
+        "the map text kept inside it does not match its recorded hash",
+    );
+}
+
+/// The session with extras ([`save_with_extras`]), its text and its run's curve, made once; its
+/// folder (with the map and weights) is kept for the test binary's life.
+fn extras_fixture() -> &'static (PathBuf, String, Vec<hiirl::teach::CurvePoint>) {
+    static FIXTURE: std::sync::OnceLock<(PathBuf, String, Vec<hiirl::teach::CurvePoint>)> =
+        std::sync::OnceLock::new();
+    FIXTURE.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let (path, _, run) = save_with_extras(&dir);
+        let text = std::fs::read_to_string(&path).unwrap();
+        (path, text, run.protocol.curve().to_vec())
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(support::fuzz_cases()))]
+
+    /// The new fields mutated: any demonstration's `extra_after` set to any value, or the map
+    /// text kept as taught edited (and its hash sealed again or not). Never a panic, and never a
+    /// result changed without an error: a save that still reads reruns to the same curve (or
+    /// the rerun fails), and a map copy that still resolves is the one taught, or is said not
+    /// to be the file.
+    #[test]
+    fn mutated_extras_and_map_copies_never_change_results_silently(
+        demo in any::<prop::sample::Index>(),
+        extra in prop_oneof![Just(None), (0usize..8).prop_map(Some), any::<usize>().prop_map(Some)],
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<char>()), 0..3),
+        reseal in any::<bool>(),
+    ) {
+        let (path, text, curve) = extras_fixture();
+        let file = store::read_session_file(path).unwrap();
+        let taught = file.map.taught.clone().unwrap();
+        // The `n`-th demonstration's extra_after, written as the save writes it.
+        let n = demo.index(file.protocol.demos().len());
+        let edited_text = set_nth_demo_extra(text, n, extra);
+        let original = file.protocol.demos()[n].extra_after;
+        match store::parse_session(&edited_text, "fuzz.ron") {
+            Ok(read) => {
+                prop_assert_eq!(read.protocol.demos()[n].extra_after, extra);
+                if extra != original {
+                    let world = read.map.resolve().unwrap().0.world().unwrap();
+                    let (pcfg, tcfg) = store::configs_of(&read);
+                    let mut again =
+                        Run::new(&world, read.protocol.method(), pcfg, tcfg, read.seed).unwrap();
+                    let mut recorded = hiirl::teach::Recorded::new(&read.protocol);
+                    let ran = again.run(&world, &mut recorded, None, &mut |_| {});
+                    // A rerun that ends well with every answer given must be the session.
+                    if ran.is_ok() && recorded.remaining() == 0 {
+                        prop_assert_eq!(again.protocol.curve(), &curve[..]);
+                    }
+                }
+            }
+            Err(e) => prop_assert!(extra != original, "the unchanged save refused: {e}"),
+        }
+        // The map copy edited.
+        let mut chars: Vec<char> = taught.chars().collect();
+        for (at, c) in &edits {
+            let i = at.index(chars.len());
+            chars[i] = *c;
+        }
+        let copy: String = chars.into_iter().collect();
+        let mut session = file.clone();
+        session.map.taught = Some(copy.clone());
+        if reseal {
+            session.map.sha256 = hiirl::world::map_file::sha256_hex(copy.as_bytes());
+        }
+        match session.map.resolve() {
+            Ok((src, how)) => prop_assert!(
+                src.text == taught || matches!(how, store::MapUse::AsTaught(_)) && reseal,
+                "{how:?}"
+            ),
+            Err(why) => prop_assert!(copy != taught, "{why}"),
+        }
+    }
+}
+
+/// `text` with the `n`-th demonstration's `extra_after` set to `to`: the field replaced, added
+/// (after its `request`) or removed, as the save writes it.
+fn set_nth_demo_extra(text: &str, n: usize, to: Option<usize>) -> String {
+    // D's records start with `traj:`; each record's `request` line ends it or precedes the field.
+    let starts: Vec<usize> = text
+        .match_indices("(\n                traj: ")
+        .map(|(i, _)| i)
+        .collect();
+    let at = starts[n];
+    let end = starts
+        .get(n + 1)
+        .copied()
+        .unwrap_or_else(|| at + text[at..].find("\n        ],").unwrap());
+    let record = &text[at..end];
+    let mut lines: Vec<String> = record
+        .split_inclusive('\n')
+        .filter(|l| !l.trim_start().starts_with("extra_after: "))
+        .map(str::to_string)
+        .collect();
+    if let Some(k) = to {
+        let i = lines
+            .iter()
+            .position(|l| l.trim_start().starts_with("request: "))
+            .unwrap();
+        // `request: None,` is one line; a request's record spans lines up to its closing `),`.
+        let close = if lines[i].trim_end().ends_with("None,") {
+            i
+        } else {
+            i + lines[i..]
+                .iter()
+                .position(|l| l == "                )),\n")
+                .unwrap()
+        };
+        lines.insert(
+            close + 1,
+            format!("                extra_after: Some({k}),\n"),
+        );
+    }
+    format!("{}{}{}", &text[..at], lines.concat(), &text[end..])
 }
