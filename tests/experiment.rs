@@ -544,6 +544,8 @@ fn every_run_setting_reaches_the_shard_identity_the_command_and_the_save() {
         subgoals: Some(SubgoalSource::Every(4)),
         solver: Some(Solver::Reference),
         protocol: Some(ProtocolVariant::WholeFirst),
+        act: Some(hiirl::irl::optimal::Act::Optimal),
+        ask: Some(hiirl::teach::Ask::Ambiguous),
     };
     let values = every.values();
     assert!(values.iter().all(|(_, v)| v.is_some()), "{values:?}");

@@ -1613,6 +1613,7 @@ fn requests_tell_stuck_from_too_dear() {
                 assert!(!reached);
                 assert_eq!(at, r.attempt.last());
             }
+            Struggle::Unsure { .. } => panic!("the default asks only where it struggles"),
         }
         let _ = app.update(ch('e'));
     }
