@@ -17,5 +17,6 @@ mod shard_fuzz;
 mod state_cnn;
 mod suggest;
 mod tui;
+mod tui_person;
 mod tui_screens;
 mod tui_themes;

@@ -768,6 +768,15 @@ fn chart_round_labels_stand_under_their_markers() {
         let t = draw(&app, cols, rows);
         let buf = t.backend().buffer();
         let side = app.geometry().expect("fits").panes.side;
+        let text = text_of(buf, side);
+        if text.contains("By round:") {
+            // Too short a pane for an axis (80x24): each round's figure written out instead.
+            assert!(
+                text.contains("By round: 0:") && text.contains(" 2:26"),
+                "{cols}x{rows}:\n{text}"
+            );
+            continue;
+        }
         // The markers' columns, left to right: rounds 0, 1, 2.
         let mut marks: Vec<u16> = side
             .positions()

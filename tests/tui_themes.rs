@@ -54,18 +54,18 @@ fn styled(buf: &Buffer) -> String {
 /// Teach on terrain16 at a request: the expert's demonstration, the suggested stars marked, a
 /// first round that fails the subtask (the red path), so the request panel, the legend, the
 /// chart and the status line all show.
-fn terrain16_request(w: u16, h: u16) -> App {
+pub(crate) fn terrain16_request(w: u16, h: u16) -> App {
     request_on("terrain16", w, h)
 }
 
 /// Teach on map `name` at its first request (the expert's demonstration, the suggested stars,
 /// a first round that fails).
-fn request_on(name: &str, w: u16, h: u16) -> App {
+pub(crate) fn request_on(name: &str, w: u16, h: u16) -> App {
     request_in(world(name), w, h)
 }
 
 /// Teach in `wd` at its first request.
-fn request_in(wd: std::sync::Arc<hiirl::world::World>, w: u16, h: u16) -> App {
+pub(crate) fn request_in(wd: std::sync::Arc<hiirl::world::World>, w: u16, h: u16) -> App {
     let cfg = hiirl::teach::ProtocolConfig {
         protocol: hiirl::teach::ProtocolVariant::Paper,
         ..hiirl::teach::ProtocolConfig::for_world(&wd)
@@ -87,7 +87,7 @@ fn request_in(wd: std::sync::Arc<hiirl::world::World>, w: u16, h: u16) -> App {
 }
 
 /// Teach on the parking lot, marking: the expert's demonstration and the map's stars.
-fn parking_marking(w: u16, h: u16) -> App {
+pub(crate) fn parking_marking(w: u16, h: u16) -> App {
     let wd = world("parking");
     let mut app = App::with_config(
         wd.clone(),
@@ -105,7 +105,7 @@ fn parking_marking(w: u16, h: u16) -> App {
 }
 
 /// The editor on terrain16 with the cursor moved off the corner.
-fn editor(w: u16, h: u16) -> Editor {
+pub(crate) fn editor(w: u16, h: u16) -> Editor {
     let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
     let _ = ed.update(Event::Resize(w, h));
     for _ in 0..3 {
@@ -115,7 +115,7 @@ fn editor(w: u16, h: u16) -> Editor {
     ed
 }
 
-fn draw_editor(ed: &Editor, w: u16, h: u16) -> Terminal<TestBackend> {
+pub(crate) fn draw_editor(ed: &Editor, w: u16, h: u16) -> Terminal<TestBackend> {
     let mut t = Terminal::new(TestBackend::new(w, h)).expect("backend");
     t.draw(|f| f.render_widget(ed, f.area())).expect("draw");
     t
@@ -169,26 +169,16 @@ fn screens_in_the_dark_and_the_light_theme() {
 }
 
 /// Under `NO_COLOR` no cell of any screen has a colour (the terminal's own throughout, terrain
-/// swatches aside), and the parking lot is drawn in glyphs: parked cars, the car, the stars.
+/// too: its classes show their letters), and the parking lot is drawn in glyphs: parked cars,
+/// the car, the stars.
 #[test]
 fn no_color_draws_every_screen_without_colour() {
     let (w, h) = (140, 45);
-    let terrain: Vec<Color> = {
-        let g = match &world("terrain16").layout {
-            hiirl::world::Geometry::Grid(g) => g.clone(),
-            _ => unreachable!("terrain16 is a grid"),
-        };
-        (g.terrains.iter().enumerate())
-            .flat_map(|(k, t)| {
-                [false, true].map(|tc| hiirl::tui::ui::terrain::terrain_color(t, k, tc))
-            })
-            .collect()
-    };
     for (name, buf) in screens(Theme::mono(), w, h) {
         let mut bad = BTreeMap::new();
         for (i, c) in buf.content().iter().enumerate() {
             for col in [c.fg, c.bg] {
-                if col != Color::Reset && !terrain.contains(&col) {
+                if col != Color::Reset {
                     bad.entry(format!("{col:?}")).or_insert(i);
                 }
             }

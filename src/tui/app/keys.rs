@@ -3,6 +3,7 @@
 //! gives the modifier rule both screens share).
 
 use super::{App, Effect, Mode, Screen};
+use crate::tui::kit::dialog::{key_help_max_scroll, scroll_key};
 use crate::tui::kit::keys::{self, code, ctrl, key};
 use crate::world::grid::Dir;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind};
@@ -190,6 +191,9 @@ pub const KEYS: &[Binding] = &[
     ),
 ];
 
+/// The widest the help overlay is drawn.
+pub const HELP_WIDTH: u16 = 88;
+
 /// The help's rows: each binding's label beside its first line, then its further lines.
 pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
     keys::help_rows(KEYS)
@@ -216,6 +220,11 @@ impl App {
         match self.mode {
             Mode::ConfirmQuit => return self.confirm_key(k.code, cmds),
             Mode::Help => {
+                let rows: Vec<_> = help_rows().collect();
+                let max = key_help_max_scroll(self.view.size, &rows, HELP_WIDTH);
+                if let Some(s) = scroll_key(k.code, self.view.help_scroll, max) {
+                    return self.view.help_scroll = s;
+                }
                 if matches!(
                     k.code,
                     KeyCode::Char('?') | KeyCode::Esc | KeyCode::Char('q')
@@ -262,7 +271,10 @@ impl App {
     /// Do `action` on the current screen (a key that means nothing there is ignored).
     fn act(&mut self, action: Action, cmds: &mut Vec<Effect>) {
         match action {
-            Action::Help => return self.mode = Mode::Help,
+            Action::Help => {
+                self.view.help_scroll = 0;
+                return self.mode = Mode::Help;
+            }
             Action::Quit => return self.mode = Mode::ConfirmQuit,
             Action::Heatmap => return self.toggle_heatmap(),
             Action::Policy => return self.toggle_policy(),

@@ -118,12 +118,22 @@ impl App {
                 // The cursor is not the agent: it moves one cell per key, onto walls too (where
                 // it marks nothing), so it lands where the person counted.
                 let (r0, c0) = self.marking.cursor_cell(g);
-                let (r, c) = d.from_cell((r0 as u32, c0 as u32));
-                if r < 0 || c < 0 || r >= g.rows as i64 || c >= g.cols as i64 {
+                let inside = |(r, c): (i64, i64)| {
+                    (r >= 0 && c >= 0 && r < g.rows as i64 && c < g.cols as i64)
+                        .then_some((r as usize, c as usize))
+                };
+                let mut next = inside(d.from_cell((r0 as u32, c0 as u32)));
+                if self.screen() == super::Screen::PickStart {
+                    // A start is a free cell: the cursor jumps over walls to the next one.
+                    while let Some((r, c)) = next.filter(|&(r, c)| g.state_at_cell(r, c).is_none())
+                    {
+                        next = inside(d.from_cell((r as u32, c as u32)));
+                    }
+                }
+                let Some((r, c)) = next else {
                     self.status.message = "The cursor is at the edge of the map.".into();
                     return;
-                }
-                let (r, c) = (r as usize, c as usize);
+                };
                 match g.state_at_cell(r, c) {
                     Some(s) => {
                         self.marking.cursor = s;

@@ -129,6 +129,8 @@ pub struct View {
     pub test_rollout: Option<usize>,
     /// Whether the person hid the summary at the end (Esc) to look at the map.
     pub summary_hidden: bool,
+    /// The first row of the help shown (it scrolls when the screen cannot hold it).
+    pub help_scroll: u16,
 }
 
 /// Watch mode: the automated expert answers every request, at a pace a person can follow.
@@ -274,6 +276,7 @@ impl App {
                 test_starts: false,
                 test_rollout: None,
                 summary_hidden: false,
+                help_scroll: 0,
             },
             status: Status::default(),
             watch: Watch { auto, wait: 0 },

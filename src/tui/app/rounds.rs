@@ -132,12 +132,8 @@ impl App {
             if std::mem::take(&mut self.more_after) {
                 self.teach_more(cmds);
             }
-        } else if self.finish_offered() {
-            self.status.message = format!(
-                "{} Nothing to ask: f finishes now, or training goes on to round {}.",
-                self.status.message,
-                self.protocol.config().rounds
-            );
+        } else if let Some((offer, _)) = self.finish_offer() {
+            self.status.message = format!("{} Nothing to ask{offer}", self.status.message);
         }
     }
 
@@ -211,6 +207,7 @@ impl App {
         self.more = Some(More::Pick);
         self.drawing.draft = None;
         self.marking.cursor = self.world.mdp.start;
+        self.marking.on_wall = None;
         self.status.message =
             "Pick the start (arrows or click; not a test start), then Enter; Esc cancels.".into();
     }

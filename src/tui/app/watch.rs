@@ -74,3 +74,38 @@ impl App {
         }
     }
 }
+
+impl App {
+    /// What the finish offer says after "Nothing to ask" (`None`: not offered), and whether it
+    /// warns: a round that
+    /// asked for nothing while the test figure is still more than 5% above the oracle's warns,
+    /// in watch mode too (where `m` is not offered), rather than invite finishing.
+    pub fn finish_offer(&self) -> Option<(String, bool)> {
+        if !self.finish_offered() {
+            return None;
+        }
+        let last = self.protocol.config().rounds;
+        Some(match self.above_oracle() {
+            Some((cost, oracle)) => {
+                let what = if self.world.mdp.unit_costs() {
+                    "steps"
+                } else {
+                    "cost"
+                };
+                (
+                    format!(
+                        ", but the test {what} {} is {:.0}% above the oracle's {}: f finishes as it is, or training goes on to round {last}.",
+                        cost_text(cost),
+                        (cost / oracle - 1.0) * 100.0,
+                        cost_text(oracle)
+                    ),
+                    true,
+                )
+            }
+            None => (
+                format!(": f finishes now, or training goes on to round {last}."),
+                false,
+            ),
+        })
+    }
+}

@@ -203,6 +203,9 @@ pub const KEYS: &[Binding] = &[
     },
 ];
 
+/// The widest the help overlay is drawn.
+pub const HELP_WIDTH: u16 = 90;
+
 /// The help's rows: (keys, what they do).
 pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
     keys::help_rows(KEYS)

@@ -5,6 +5,7 @@ use super::doc::{DocWorld, MapDoc, FREE, WALL};
 use super::keys::{action_for, Action};
 use super::layout::{follow, layout, Geom};
 use crate::tui::event::Event;
+use crate::tui::kit::dialog;
 use crate::tui::kit::layout::{status_rows, wrap, KEY_BAR_ROWS, STATUS_ROWS};
 use crate::world::map_file::{map_text, parse_map_file, parse_world, read_map_bytes};
 use crate::world::{limits, MapError, Pose};
@@ -116,6 +117,8 @@ pub struct Editor {
     undo: Vec<MapDoc>,
     /// Cells the current paint stroke (a press and its drag) has changed so far.
     stroke: usize,
+    /// The first row of the help shown (it scrolls when the screen cannot hold it).
+    help_scroll: u16,
 }
 
 /// The loader's sentence of `e`, without the path and position (they name a file not yet written).
@@ -226,6 +229,7 @@ impl Editor {
             undo: Vec::new(),
             offset: (0, 0),
             stroke: 0,
+            help_scroll: 0,
         };
         ed.recheck();
         ed
@@ -301,6 +305,11 @@ impl Editor {
     /// Whether there are changes not yet written.
     pub fn dirty(&self) -> bool {
         self.dirty
+    }
+
+    /// The first row of the help shown.
+    pub fn help_scroll(&self) -> u16 {
+        self.help_scroll
     }
 
     /// The latest message.
@@ -487,6 +496,12 @@ impl Editor {
         match std::mem::replace(&mut self.mode, Mode::Normal) {
             Mode::Normal => {}
             Mode::Help => {
+                let rows: Vec<_> = super::keys::help_rows().collect();
+                let area = ratatui::layout::Rect::new(0, 0, self.size.0, self.size.1);
+                let max = dialog::key_help_max_scroll(area, &rows, super::keys::HELP_WIDTH);
+                if let Some(s) = dialog::scroll_key(k.code, self.help_scroll, max) {
+                    self.help_scroll = s;
+                }
                 if !matches!(k.code, KeyCode::Char('?' | 'q') | KeyCode::Esc) {
                     self.mode = Mode::Help;
                 }

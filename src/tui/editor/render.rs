@@ -3,7 +3,7 @@
 //! [`super::layout`].
 
 use super::doc::{car_extent, DocWorld, PlaceList, FREE, GOAL, START, WALL};
-use super::keys::help_rows;
+use super::keys::{help_rows, HELP_WIDTH};
 use super::layout::{min_size, raster_size, Geom, Kind};
 use super::model::{Ask, Check, Editor, Mode};
 use crate::tui::kit::dialog::{render_confirm as confirm_dialog, render_key_help, CONFIRM_KEYS};
@@ -72,7 +72,7 @@ impl Widget for &Editor {
         render_side(self, geom.side, buf);
         render_status(self, geom.status, buf);
         match self.mode() {
-            Mode::Help => render_help(area, buf),
+            Mode::Help => render_help(self, area, buf),
             Mode::ConfirmQuit => render_confirm(area, buf),
             Mode::Normal | Mode::Prompt(_) => {}
         }
@@ -138,7 +138,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         .terrain()
         .iter()
         .enumerate()
-        .map(|(k, t)| (t.char, terrain_color(&terrain_of(t), k, false)))
+        .map(|(k, t)| (t.char, ink(terrain_color(&terrain_of(t), k, false))))
         .collect();
     for r in r0..r0 + vis_rows {
         for c in c0..c0 + vis_cols {
@@ -349,7 +349,7 @@ fn brush_lines(ed: &Editor) -> Vec<Line<'static>> {
             (k + 3).to_string(),
             t.char.to_string(),
             format!("{}, cost {cost}", t.name),
-            Some(terrain_color(&terrain_of(t), k, false)),
+            Some(ink(terrain_color(&terrain_of(t), k, false))),
         ));
     }
     for (i, (key, sym, what, bg)) in brushes.into_iter().enumerate() {
@@ -433,8 +433,10 @@ fn render_status(ed: &Editor, area: Rect, buf: &mut Buffer) {
 }
 
 /// The help overlay: the rows of the editor's key table ([`super::keys::KEYS`]).
-fn render_help(area: Rect, buf: &mut Buffer) {
-    render_key_help(area, buf, help_rows(), " Editor keys (? closes) ", 90);
+fn render_help(ed: &Editor, area: Rect, buf: &mut Buffer) {
+    let rows: Vec<_> = help_rows().collect();
+    let title = " Editor keys (? closes) ";
+    render_key_help(area, buf, &rows, title, HELP_WIDTH, ed.help_scroll());
 }
 
 fn render_confirm(area: Rect, buf: &mut Buffer) {

@@ -3,6 +3,7 @@
 use super::layout::centered;
 use super::theme::theme;
 use ratatui::buffer::Buffer;
+use ratatui::crossterm::event::KeyCode;
 use ratatui::layout::{HorizontalAlignment, Rect};
 use ratatui::style::Stylize;
 use ratatui::text::{Line, Span};
@@ -35,26 +36,80 @@ pub fn render_confirm(area: Rect, buf: &mut Buffer, question: &str) {
         .render(rect, buf);
 }
 
-/// A centred overlay of `(keys, what they do)` rows under `title`, `width` columns wide: the help
-/// of teach and of the editor, each from its own key table.
-pub fn render_key_help<'a>(
+/// The key help's box in `area` (at most `width` columns wide) and its lines: each key's label
+/// right-aligned in one column, what it does wrapped beside it.
+fn key_help_layout(area: Rect, rows: &[(&str, &str)], width: u16) -> (Rect, Vec<Line<'static>>) {
+    let inner_w = width.min(area.width).saturating_sub(2);
+    let widest = rows
+        .iter()
+        .map(|(k, _)| k.chars().count())
+        .max()
+        .unwrap_or(0);
+    let label_w = widest.min(usize::from(inner_w / 3));
+    let text_w = (usize::from(inner_w)).saturating_sub(label_w + 2).max(8) as u16;
+    let mut lines = Vec::new();
+    for (k, what) in rows {
+        for (i, part) in super::layout::wrap(what, text_w).into_iter().enumerate() {
+            let label = if i == 0 { *k } else { "" };
+            lines.push(Line::from(vec![
+                Span::styled(format!("{label:>label_w$}  "), theme().key),
+                Span::raw(part),
+            ]));
+        }
+    }
+    let rect = centered(area, width, lines.len() as u16 + 2);
+    (rect, lines)
+}
+
+/// How far the key help of `rows` can scroll in `area`: the lines that do not fit (0 when all do).
+pub fn key_help_max_scroll(area: Rect, rows: &[(&str, &str)], width: u16) -> u16 {
+    let (rect, lines) = key_help_layout(area, rows, width);
+    (lines.len() as u16).saturating_sub(rect.height.saturating_sub(2))
+}
+
+/// The help's scroll after key `code`: ↑ ↓ a line, PgUp PgDn a page, Home End to either end,
+/// at most `max`; `None` for a key that does not scroll.
+pub fn scroll_key(code: KeyCode, scroll: u16, max: u16) -> Option<u16> {
+    let to = match code {
+        KeyCode::Up | KeyCode::Char('k') => scroll.saturating_sub(1),
+        KeyCode::Down | KeyCode::Char('j') => scroll.saturating_add(1),
+        KeyCode::PageUp => scroll.saturating_sub(10),
+        KeyCode::PageDown | KeyCode::Char(' ') => scroll.saturating_add(10),
+        KeyCode::Home => 0,
+        KeyCode::End => max,
+        _ => return None,
+    };
+    Some(to.min(max))
+}
+
+/// A centred overlay of `(keys, what they do)` rows under `title`, at most `width` columns wide:
+/// the help of teach and of the editor, each from its own key table. When the rows do not all
+/// fit, it shows them from row `scroll` and its title says how to scroll.
+pub fn render_key_help(
     area: Rect,
     buf: &mut Buffer,
-    rows: impl Iterator<Item = (&'a str, &'a str)>,
+    rows: &[(&str, &str)],
     title: &str,
     width: u16,
+    scroll: u16,
 ) {
-    let lines: Vec<Line> = rows
-        .map(|(k, what)| {
-            Line::from(vec![
-                Span::styled(format!("{k:>14}  "), theme().key),
-                Span::raw(what),
-            ])
-        })
-        .collect();
-    let rect = centered(area, width, lines.len() as u16 + 2);
+    let (rect, lines) = key_help_layout(area, rows, width);
+    let shown = rect.height.saturating_sub(2);
+    let total = lines.len() as u16;
+    let scroll = scroll.min(total.saturating_sub(shown));
+    let title = if total > shown {
+        let last = (scroll + shown).min(total);
+        format!(
+            "{} · ↑↓ PgUp PgDn scroll: {}-{last} of {total} ",
+            title.trim_end(),
+            scroll + 1
+        )
+    } else {
+        title.to_string()
+    };
     Clear.render(rect, buf);
     Paragraph::new(lines)
-        .block(Block::bordered().title(Line::from(title.to_string())))
+        .scroll((scroll, 0))
+        .block(Block::bordered().title(Line::from(title)))
         .render(rect, buf);
 }

@@ -102,15 +102,23 @@ pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
         "cost"
     };
     let t = theme();
+    // Without colour the two lines differ by their marks, and the legend names each mark.
+    let (oracle_mark, oracle_name, curve_name) = if t.mono {
+        let label = format!("• {}", p.method().label());
+        (Marker::Bar, "▄ oracle".to_string(), label)
+    } else {
+        let label = p.method().label().to_string();
+        (Marker::Braille, "oracle".to_string(), label)
+    };
     let datasets = vec![
         Dataset::default()
-            .name("oracle")
-            .marker(Marker::Braille)
+            .name(oracle_name)
+            .marker(oracle_mark)
             .graph_type(GraphType::Line)
             .style(t.test_start)
             .data(&oracle),
         Dataset::default()
-            .name(p.method().label())
+            .name(curve_name)
             .marker(Marker::Braille)
             .graph_type(GraphType::Line)
             .style(t.curve.remove_modifier(Modifier::BOLD))
@@ -133,6 +141,11 @@ pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
             p.demo_steps()
         ))));
     let inner = block.inner(area);
+    if inner.height < GRAPH_ROWS + 2 {
+        // Too few rows for an axis whose ticks mean something: the figures in words instead.
+        block.render(area, buf);
+        return render_figures(app, inner, buf);
+    }
     let y_w = y_labels.iter().map(|l| l.len()).max().unwrap_or(1) as u16;
     let x_cols = area.width.saturating_sub(4 + y_w);
     let labels = x_labels(rounds, x_cols);
@@ -149,6 +162,53 @@ pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
         .y_axis(Axis::default().bounds([0.0, y_top]).labels(y_labels))
         .render(area, buf);
     put_x_labels(inner, buf, y_w, rounds, &labels);
+}
+
+/// Fewest rows of graph (above the round axis) the chart is drawn with: fewer cannot place a
+/// value near its tick, and the figures are written out instead ([`render_figures`]).
+pub const GRAPH_ROWS: u16 = 5;
+
+/// The curve in words, for a chart too short to draw: the latest round against the oracle, then
+/// each round's figure, the latest ones kept when they do not all fit.
+fn render_figures(app: &App, inner: Rect, buf: &mut Buffer) {
+    let p = app.protocol();
+    let o = oracle_figure(app);
+    let unit = if app.world().mdp.unit_costs() {
+        "steps"
+    } else {
+        "cost"
+    };
+    let first = match p.curve().last() {
+        Some(c) if o > 0.0 => format!(
+            "Round {}: {unit} {:.1}, {:.2}x the oracle's {o:.1}.",
+            c.round,
+            figure(app, c),
+            figure(app, c) / o
+        ),
+        Some(c) => format!("Round {}: {unit} {:.1}.", c.round, figure(app, c)),
+        None => format!("No round trained yet; the oracle's {unit}: {o:.1}."),
+    };
+    let mut lines = vec![Line::from(first)];
+    if !p.curve().is_empty() {
+        let each: Vec<String> = (p.curve().iter())
+            .map(|c| format!("{}:{}", c.round, super::terrain::cost_text(figure(app, c))))
+            .collect();
+        let room = usize::from(inner.width).saturating_sub("By round: … ".len());
+        let mut kept: Vec<&str> = Vec::new();
+        let mut used = 0;
+        for e in each.iter().rev() {
+            if used + e.len() + 1 > room {
+                break;
+            }
+            used += e.len() + 1;
+            kept.insert(0, e);
+        }
+        let cut = if kept.len() < each.len() { "… " } else { "" };
+        lines.push(Line::from(format!("By round: {cut}{}", kept.join(" "))));
+    }
+    ratatui::widgets::Paragraph::new(lines)
+        .wrap(ratatui::widgets::Wrap { trim: true })
+        .render(inner, buf);
 }
 
 /// The graph's columns inside the chart's `inner` area: its first column and its width, as

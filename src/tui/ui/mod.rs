@@ -35,7 +35,7 @@ impl Widget for &App {
             overlays::render_summary(self, area, buf);
         }
         if self.mode() == Mode::Help {
-            overlays::render_help(area, buf);
+            overlays::render_help(self, area, buf);
         }
         if self.mode() == Mode::ConfirmQuit {
             overlays::render_confirm(area, buf);

@@ -1,7 +1,7 @@
 //! The help overlay, the quit question and the too-small message.
 
 use super::geometry::min_size;
-use crate::tui::app::keys::help_rows;
+use crate::tui::app::keys::{help_rows, HELP_WIDTH};
 use crate::tui::app::App;
 use crate::tui::kit::dialog::render_confirm as render_confirm_dialog;
 pub use crate::tui::kit::dialog::render_key_help;
@@ -13,9 +13,12 @@ use ratatui::style::Stylize;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
 
-/// The help overlay: the rows of the key table ([`crate::tui::app::keys::KEYS`]).
-pub fn render_help(area: Rect, buf: &mut Buffer) {
-    render_key_help(area, buf, help_rows(), " Keys (? closes) ", 84);
+/// The help overlay: the rows of the key table ([`crate::tui::app::keys::KEYS`]), scrolled as
+/// the person scrolled it.
+pub fn render_help(app: &App, area: Rect, buf: &mut Buffer) {
+    let rows: Vec<_> = help_rows().collect();
+    let scroll = app.view().help_scroll;
+    render_key_help(area, buf, &rows, " Keys (? closes) ", HELP_WIDTH, scroll);
 }
 
 /// "42 s", "3 min 12 s", "1 h 05 min".

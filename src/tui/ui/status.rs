@@ -43,6 +43,10 @@ pub fn keys_hint(app: &App) -> &'static str {
     }
     let parking = matches!(app.world().layout, Geometry::Parking(_));
     match app.screen() {
+        // Watch mode: the expert draws and marks; the keys that still do something.
+        Screen::Drawing { .. } | Screen::Marking if app.watch().auto => {
+            "watch mode: the expert answers · e answer now · h heat · p policy · t test starts · ? help · q quit"
+        }
         Screen::Drawing { .. } if parking => {
             "↑/w forward ↓/s back ←/a turn left →/d turn right · click: drive there · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
         }

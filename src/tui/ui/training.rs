@@ -4,6 +4,7 @@ use crate::teach::protocol::{struggle_of, Request, Struggle};
 use crate::tui::app::{App, Screen};
 use crate::tui::kit::layout::wrap;
 use crate::tui::kit::theme::theme;
+use crate::tui::ui::terrain::cost_text;
 use crate::world::Geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout as Split, Rect};
@@ -47,27 +48,24 @@ pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
 /// The task panel's title and lines.
 fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
     match app.screen() {
-        Screen::Drawing { request: None } => {
-            let steps = app.draft().map_or(0, |d| d.traj.len());
-            (
-                "Demonstrate",
-                vec![Line::from(match (&app.world().layout, app.draft()) {
-                    (Geometry::Parking(_), _) => {
-                        "Drive the car (magenta) into the empty bay (green outline).".into()
-                    }
-                    (Geometry::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
-                        format!(
-                            "Draw a full demonstration from {} (@) to the goal G.",
-                            app.world().state_label(d.traj.first())
-                        )
-                    }
-                    _ => "Draw a full demonstration from S to the goal G.".to_string(),
-                })]
-                .into_iter()
-                .chain(steps_line(steps))
-                .collect(),
-            )
-        }
+        Screen::Drawing { request: None } => (
+            "Demonstrate",
+            vec![Line::from(match (&app.world().layout, app.draft()) {
+                (Geometry::Parking(_), _) => {
+                    "Drive the car (magenta) into the empty bay (green outline).".into()
+                }
+                (Geometry::Grid(_), Some(d)) if d.traj.first() != app.world().mdp.start => {
+                    format!(
+                        "Draw a full demonstration from {} (@) to the goal G.",
+                        app.world().state_label(d.traj.first())
+                    )
+                }
+                _ => "Draw a full demonstration from S to the goal G.".to_string(),
+            })]
+            .into_iter()
+            .chain(steps_line(app))
+            .collect(),
+        ),
         Screen::Drawing { request: Some(req) } => request_content(app, &req),
         Screen::PickStart => (
             "Teach more",
@@ -95,7 +93,6 @@ fn task_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
 
 /// The request panel: the subtask, how the agent struggled, what to draw.
 fn request_content(app: &App, req: &Request) -> (&'static str, Vec<Line<'static>>) {
-    let steps = app.draft().map_or(0, |d| d.traj.len());
     let to = match req.to {
         Some(t) => app.place_name(t),
         None => "the goal".into(),
@@ -119,7 +116,7 @@ fn request_content(app: &App, req: &Request) -> (&'static str, Vec<Line<'static>
             Line::from(format!("Draw the piece to {to}; e: let the expert.")),
         ]
         .into_iter()
-        .chain(steps_line(steps))
+        .chain(steps_line(app))
         .collect(),
     )
 }
@@ -158,14 +155,10 @@ fn learning_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
     })];
     if let Some(why) = app.more_offered() {
         lines.push(Line::from(why).style(theme().error));
-    } else if app.finish_offered() {
-        lines.push(
-            Line::from(format!(
-                "The last round asked for nothing: f finishes now (or training goes on to round {}).",
-                app.protocol().config().rounds
-            ))
-            .style(theme().ok),
-        );
+    } else if let Some((offer, warns)) = app.finish_offer() {
+        let style = if warns { theme().error } else { theme().ok };
+        let offer = format!("The last round asked for nothing{offer}");
+        lines.push(Line::from(offer).style(style));
     }
     ("Learning", lines)
 }
@@ -215,9 +208,20 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
         .render(rest, buf);
 }
 
-/// "Steps so far: 12", once a step is drawn (before that the line says nothing).
-fn steps_line(steps: usize) -> Option<Line<'static>> {
-    (steps > 0).then(|| Line::from(format!("Steps so far: {steps}")).bold())
+/// "Steps so far: 12", once a step is drawn (before that the line says nothing); on a terrain
+/// map also the cost so far against the least this piece can cost, since requests are judged
+/// on cost there.
+fn steps_line(app: &App) -> Option<Line<'static>> {
+    let d = app.draft().filter(|d| d.traj.len() > 0)?;
+    let steps = d.traj.len();
+    let mdp = &app.world().mdp;
+    if mdp.unit_costs() {
+        return Some(Line::from(format!("Steps so far: {steps}")).bold());
+    }
+    let cost = cost_text(mdp.path_cost(&d.traj.states));
+    let least = crate::world::paths::cost_min(mdp, d.traj.first(), &d.to.states(mdp))
+        .map_or_else(String::new, |b| format!(" (least {})", cost_text(b)));
+    Some(Line::from(format!("Steps so far: {steps}, cost {cost}{least}")).bold())
 }
 
 /// What the round's loss tells a person: how well the reward explains the demonstrations, and

@@ -254,7 +254,16 @@ fn terrain_legend(app: &App) -> Option<Line<'static>> {
         if k > 0 {
             spans.push(Span::raw(" "));
         }
-        spans.push(Span::styled("  ", Style::new().bg(terrain_color(t, k, tc))));
+        // The swatch looks like a cell of the class: its colour, or without colour its letter.
+        let swatch = if theme().mono {
+            Span::styled(
+                format!(" {}", t.ch),
+                Style::new().add_modifier(Modifier::DIM),
+            )
+        } else {
+            Span::styled("  ", Style::new().bg(terrain_color(t, k, tc)))
+        };
+        spans.push(swatch);
         spans.push(Span::raw(format!(" {} {}", t.name, t.cost)));
     }
     Some(Line::from(spans))
@@ -310,7 +319,40 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     let agent = grid_paths(app, g, geom, buf);
     grid_stars(app, g, geom, buf);
     grid_labels(app, g, geom, agent, buf);
+    if theme().mono && !(app.view().heatmap && app.learned().reward.is_some()) {
+        terrain_letters(g, geom, buf);
+    }
     grid_cursor(app, g, geom, buf);
+}
+
+/// Without colour, each terrain cell shows its class's letter (dimmed) in every second column,
+/// in the blanks the marks over it leave: a path's `•m`, the agent's `@m`, a bare ` m`.
+fn terrain_letters(g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
+    for r in 0..g.rows {
+        for c in 0..g.cols {
+            let Some(s) = g.state_at_cell(r, c) else {
+                continue;
+            };
+            let class = g.terrain.get(s as usize).copied().flatten();
+            let Some(t) = class.and_then(|k| g.terrains.get(usize::from(k))) else {
+                continue;
+            };
+            let mut ch = [0; 4];
+            let letter: &str = t.ch.encode_utf8(&mut ch);
+            let rect = geom.cell_rect(r, c);
+            // Every second column from the one after the cell's label (where a mark's blank is).
+            let (lx, _) = geom.screen_of_cell(r, c);
+            let first = rect.left() + (lx + 1 - rect.left()) % 2;
+            for y in rect.top()..rect.bottom() {
+                for x in (first..rect.right()).step_by(2) {
+                    if let Some(cell) = buf.cell_mut((x, y)).filter(|c| c.symbol() == " ") {
+                        cell.set_symbol(letter);
+                        cell.modifier.insert(Modifier::DIM);
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The cells: walls, the goal, and each free cell's terrain (or the heat map's colour).
@@ -328,7 +370,7 @@ fn grid_cells(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .terrains
         .iter()
         .enumerate()
-        .map(|(k, t)| terrain_color(t, k, tc))
+        .map(|(k, t)| ink(terrain_color(t, k, tc)))
         .collect();
     for r in 0..g.rows {
         for c in 0..g.cols {

@@ -66,7 +66,10 @@ impl Editor {
             }
             Action::RemoveClass => self.remove_class(),
             Action::Undo => self.undo(),
-            Action::Help => self.mode = Mode::Help,
+            Action::Help => {
+                self.help_scroll = 0;
+                self.mode = Mode::Help;
+            }
             Action::Quit => {
                 if self.dirty {
                     self.mode = Mode::ConfirmQuit;

@@ -1,0 +1,328 @@
+//! Issue 28's trial of the screens as a person: terrain without colour, a chart too short to
+//! draw, the start picker of `m`, help dialogs that scroll, watch mode's offer and keys, and
+//! the cost of a demonstration being drawn on terrain.
+
+use crate::support::tui::{ch, draw, expert_plan, key, mouse, trained, world};
+use crate::tui_themes::{draw_editor, editor, terrain16_request};
+use hiirl::teach::{Method, Need, ProtocolConfig, ProtocolVariant};
+use hiirl::tui::app::{App, Screen};
+use hiirl::tui::event::Event;
+use hiirl::tui::kit::theme::{with_theme, Theme};
+use hiirl::tui::ui::status::keys_hint;
+use hiirl::world::{Geometry, StateId, World};
+use ratatui::buffer::Buffer;
+use ratatui::crossterm::event::{KeyCode, MouseButton, MouseEventKind};
+use ratatui::layout::Rect;
+use ratatui::style::Color;
+
+/// The text of `area` in `buf`, a line per row.
+fn text_of(buf: &Buffer, area: Rect) -> String {
+    let mut s = String::new();
+    for y in area.top()..area.bottom() {
+        for x in area.left()..area.right() {
+            s.push_str(buf[(x, y)].symbol());
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Teach on `name` as Algorithm 1 is written, `auto` for watch mode, at `w` x `h`.
+fn app_on(name: &str, auto: bool, w: u16, h: u16) -> App {
+    let wd = world(name);
+    let cfg = ProtocolConfig {
+        protocol: ProtocolVariant::Paper,
+        ..ProtocolConfig::for_world(&wd)
+    };
+    let mut app = App::with_config(wd, Method::HiIrl, cfg, 1, auto);
+    let _ = app.update(Event::Resize(w, h));
+    app
+}
+
+/// The expert's plan except at the test starts, where it stays put: every try from the
+/// training start reaches its target (nothing is asked) while the test is far above the oracle.
+fn lazy_at_tests_plan(world: &World) -> hiirl::irl::SoftPlan {
+    let mut plan = expert_plan(world);
+    let n = hiirl::world::N_ACTIONS;
+    for &s in &world.test_starts {
+        for a in 0..n {
+            plan.policy[s as usize * n + a] = if a == 0 { 1.0 } else { 0.0 };
+        }
+    }
+    plan
+}
+
+fn grid(world: &World) -> &hiirl::world::grid::GridLayout {
+    match &world.layout {
+        Geometry::Grid(g) => g,
+        Geometry::Parking(_) => panic!("a grid map expected"),
+    }
+}
+
+/// P2: under `NO_COLOR` no cell has a colour, every terrain class shows its letter on the map
+/// and in the legend, a path over terrain keeps the letter beside its dot, and the chart's
+/// legend names each line's mark (before, terrain drew as blank cells and the legend's
+/// swatches were empty).
+#[test]
+fn no_color_shows_every_terrain_class_by_its_letter() {
+    for (w, h) in [(80, 24), (140, 45)] {
+        let app = with_theme(Theme::mono(), || terrain16_request(w, h));
+        let t = with_theme(Theme::mono(), || draw(&app, w, h));
+        let buf = t.backend().buffer();
+        for (i, c) in buf.content().iter().enumerate() {
+            assert!(
+                c.fg == Color::Reset && c.bg == Color::Reset,
+                "{w}x{h}: a colour at cell {i}: {c:?}"
+            );
+        }
+        let geom = app.geometry().expect("fits");
+        let pane = geom.panes.world;
+        let inside = Rect::new(pane.x + 1, pane.y + 1, pane.width - 2, pane.height - 2);
+        let map = text_of(buf, inside);
+        let border = text_of(buf, Rect::new(pane.x, pane.bottom() - 1, pane.width, 1));
+        let g = grid(app.world());
+        for t in &g.terrains {
+            assert!(map.contains(t.ch), "{w}x{h}: no {} on the map\n{map}", t.ch);
+            let item = format!("{} {} {}", t.ch, t.name, t.cost);
+            assert!(border.contains(&item), "{w}x{h}: no {item:?} in {border}");
+        }
+        // A demonstrated cell on terrain: its dot, and the class's letter beside it.
+        let on_terrain = (app.protocol().demos().iter())
+            .flat_map(|d| d.traj.states.iter().copied())
+            .find_map(|s| {
+                let k = g.terrain.get(s as usize).copied().flatten()?;
+                Some((s, g.terrains[usize::from(k)].ch))
+            })
+            .expect("the expert's path crosses terrain");
+        let (r, c) = g.cell_of(on_terrain.0);
+        let (x, y) = geom.screen_of_cell(r as usize, c as usize);
+        let two = format!("{}{}", buf[(x, y)].symbol(), buf[(x + 1, y)].symbol());
+        assert_eq!(two, format!("•{}", on_terrain.1), "{w}x{h}");
+        if w == 140 {
+            let side = text_of(buf, geom.panes.side);
+            assert!(
+                side.contains("▄ oracle") && side.contains("• HI-IRL"),
+                "the chart's legend names no mark:\n{side}"
+            );
+        }
+    }
+    // The editor too: no colour at all, the classes by their letters.
+    let ed = editor(140, 45);
+    let t = with_theme(Theme::mono(), || draw_editor(&ed, 140, 45));
+    let colours: Vec<_> = (t.backend().buffer().content().iter())
+        .filter(|c| c.fg != Color::Reset || c.bg != Color::Reset)
+        .collect();
+    assert!(
+        colours.is_empty(),
+        "the editor under NO_COLOR: {} coloured cells, the first {:?}",
+        colours.len(),
+        colours.first()
+    );
+}
+
+/// A chart pane too short for an axis that means something (80x24 during a request: two rows
+/// labelled 100 and 0 with the oracle on the "0" row) writes the figures out instead; a taller
+/// one draws each line on the row its ticks say.
+#[test]
+fn a_short_chart_writes_its_figures_and_a_tall_one_is_true_to_its_ticks() {
+    let app = terrain16_request(80, 24);
+    let t = draw(&app, 80, 24);
+    let side = text_of(
+        t.backend().buffer(),
+        app.geometry().expect("fits").panes.side,
+    );
+    let o = app.oracle_cost();
+    let last = app
+        .protocol()
+        .curve()
+        .last()
+        .expect("a round")
+        .eval
+        .mean_cost;
+    let want = format!("cost {last:.1}, {:.2}x the oracle's {o:.1}", last / o);
+    let flat: Vec<&str> = side
+        .split(['│', '\n', ' '])
+        .filter(|w| !w.is_empty())
+        .collect();
+    assert!(flat.join(" ").contains(&want), "no {want:?} in\n{side}");
+    assert!(side.contains("By round: 0:"), "{side}");
+    assert!(!side.contains("0  │"), "an axis of too few rows:\n{side}");
+    // Taller charts: the oracle's line lies within a row of where the tick labels put it.
+    for h in 9..=20u16 {
+        let mut buf = Buffer::empty(Rect::new(0, 0, 60, h));
+        with_theme(Theme::dark(), || {
+            hiirl::tui::ui::chart::render_chart(&app, Rect::new(0, 0, 60, h), &mut buf)
+        });
+        let ticks: Vec<(f64, f64)> = (1..h - 3)
+            .filter_map(|y| {
+                let row: String = (1..8).map(|x| buf[(x, y)].symbol()).collect();
+                let label = row.split('│').next().unwrap_or("");
+                label.trim().parse::<f64>().ok().map(|v| (f64::from(y), v))
+            })
+            .collect();
+        let all = text_of(&buf, Rect::new(0, 0, 60, h));
+        assert!(ticks.len() >= 2, "h {h}: ticks {ticks:?}\n{all}");
+        let ((y0, v0), (y1, v1)) = (ticks[ticks.len() - 1], ticks[0]);
+        let row = y0 + (o - v0) * (y1 - y0) / (v1 - v0);
+        let line = (1..h - 1)
+            .find(|&y| (10..50).all(|x| buf[(x, y)].fg == Color::DarkGray))
+            .expect("the oracle's line");
+        assert!(
+            (f64::from(line) - row).abs() <= 1.0,
+            "h {h}: the oracle {o} drawn on row {line}, its ticks say {row:.1}: {ticks:?}\n{all}"
+        );
+    }
+}
+
+/// `m`'s start picker starts on the start (the marking cursor had been left on a wall, which the
+/// picker showed while it said "Start: (0, 0)"), and it never rests on a wall: it jumps over
+/// walls to the next free cell, and stops at the edge.
+#[test]
+fn the_start_picker_starts_at_the_start_and_skips_walls() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", false, 120, 45);
+    let _ = app.update(ch('e'));
+    let _ = app.update(ch('e'));
+    assert_eq!(app.screen(), Screen::Marking);
+    for _ in 0..3 {
+        let _ = app.update(key(KeyCode::Up));
+    }
+    assert!(
+        app.marking().on_wall.is_some(),
+        "the marking cursor on a wall"
+    );
+    let _ = app.update(key(KeyCode::Enter));
+    let _ = app.update(trained(&w, 0, lazy_at_tests_plan(&w)));
+    assert!(app.more_offered().is_some(), "{}", app.status().message);
+    let _ = app.update(ch('m'));
+    assert_eq!(app.screen(), Screen::PickStart);
+    let g = grid(&w);
+    let start = w.mdp.start;
+    let (sr, sc) = g.cell_of(start);
+    assert_eq!(app.marking().cursor_cell(g), (sr as usize, sc as usize));
+    let t = draw(&app, 120, 45);
+    let side = text_of(
+        t.backend().buffer(),
+        app.geometry().expect("fits").panes.side,
+    );
+    let label = format!("Start: {}", w.state_label(start));
+    assert!(side.contains(&label), "no {label:?} in\n{side}");
+    // Up to the edge: never on a wall.
+    for _ in 0..g.rows {
+        let _ = app.update(key(KeyCode::Up));
+        assert_eq!(app.marking().on_wall, None, "{}", app.status().message);
+    }
+    // Across a wall: from (1, 7) left over the wall at (1, 6) to (1, 5).
+    assert!(g.state_at_cell(1, 6).is_none() && g.state_at_cell(1, 5).is_some());
+    let at: StateId = g.state_at_cell(1, 7).expect("free");
+    let (x, y) = app.geometry().expect("fits").screen_of_cell(1, 7);
+    let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+    assert_eq!(app.marking().cursor, at);
+    let _ = app.update(key(KeyCode::Left));
+    assert_eq!(app.marking().cursor, g.state_at_cell(1, 5).expect("free"));
+    assert_eq!(app.marking().on_wall, None);
+}
+
+/// Every row of a help dialog can be read at 80x24: it scrolls (↑ ↓ PgUp PgDn Home End) when
+/// it does not fit, and says so in its title (teach's lost Ctrl-S, the editor's its last rows).
+#[test]
+fn both_help_dialogs_scroll_to_their_last_row_at_80x24() {
+    let (w, h) = (80, 24);
+    let mut app = app_on("grid12", false, w, h);
+    let _ = app.update(ch('?'));
+    let first = text_of(draw(&app, w, h).backend().buffer(), Rect::new(0, 0, w, h));
+    assert!(first.contains("scroll"), "{first}");
+    let _ = app.update(key(KeyCode::End));
+    let last = text_of(draw(&app, w, h).backend().buffer(), Rect::new(0, 0, w, h));
+    assert!(
+        last.contains("Ctrl-S") && last.contains("save now"),
+        "{last}"
+    );
+    let _ = app.update(key(KeyCode::Home));
+    let again = text_of(draw(&app, w, h).backend().buffer(), Rect::new(0, 0, w, h));
+    assert_eq!(again, first);
+    let mut ed = editor(w, h);
+    let _ = ed.update(ch('?'));
+    let rows: Vec<_> = hiirl::tui::editor::keys::help_rows().collect();
+    let mut seen = String::new();
+    for _ in 0..rows.len() {
+        seen.push_str(&text_of(
+            draw_editor(&ed, w, h).backend().buffer(),
+            Rect::new(0, 0, w, h),
+        ));
+        let _ = ed.update(key(KeyCode::Down));
+    }
+    let flat: String = seen.split_whitespace().collect();
+    for (label, what) in rows {
+        let words: String = format!("{label}{what}").split_whitespace().collect();
+        let head: String = words.chars().take(12).collect();
+        assert!(
+            flat.contains(&head),
+            "the editor's help never shows {label:?} {what:?}"
+        );
+    }
+}
+
+/// Watch mode: a round that asks for nothing while the test is far above the oracle warns (in
+/// red, as the interactive screen does) instead of a green "f finishes now"; and while the
+/// expert answers, the key bar shows the keys that act, not the drawing keys it refuses.
+#[test]
+fn watch_mode_warns_above_the_oracle_and_shows_only_its_keys() {
+    let w = world("grid12");
+    let mut app = app_on("grid12", true, 120, 45);
+    assert!(matches!(app.screen(), Screen::Drawing { .. }));
+    let hint = keys_hint(&app);
+    assert!(
+        hint.contains("e answer now") && !hint.contains("undo") && !hint.contains("draw"),
+        "{hint}"
+    );
+    for _ in 0..200 {
+        if app.protocol().need() == Need::Train {
+            break;
+        }
+        let _ = app.update(Event::Tick);
+    }
+    assert_eq!(app.protocol().need(), Need::Train);
+    let _ = app.update(trained(&w, 0, lazy_at_tests_plan(&w)));
+    assert!(app.finish_offered());
+    let msg = app.status().message.clone();
+    assert!(
+        msg.contains("above the oracle's") && msg.contains("f finishes as it is"),
+        "{msg}"
+    );
+    let t = with_theme(Theme::dark(), || draw(&app, 120, 45));
+    let buf = t.backend().buffer();
+    let side = app.geometry().expect("fits").panes.side;
+    let offer = (side.top()..side.bottom())
+        .find(|&y| text_of(buf, Rect::new(side.x, y, side.width, 1)).contains("asked for nothing"))
+        .expect("the offer in the panel");
+    let x = (side.left()..side.right())
+        .find(|&x| buf[(x, offer)].symbol() == "T")
+        .expect("its text");
+    assert_eq!(buf[(x, offer)].fg, Theme::dark().error.fg.expect("red"));
+}
+
+/// Drawing on a terrain map shows the cost so far against the least this piece can cost (the
+/// requests are judged on cost; it showed the steps only).
+#[test]
+fn drawing_on_terrain_shows_the_cost_so_far() {
+    let w = world("terrain16");
+    let mut app = app_on("terrain16", false, 140, 45);
+    for _ in 0..3 {
+        let _ = app.update(key(KeyCode::Down));
+    }
+    let d = app.draft().expect("drawing").clone();
+    assert_eq!(d.traj.len(), 3);
+    let cost = hiirl::tui::app::cost_text(w.mdp.path_cost(&d.traj.states));
+    let least = hiirl::world::paths::cost_min(&w.mdp, w.mdp.start, &w.mdp.goals).expect("goal");
+    let want = format!(
+        "Steps so far: 3, cost {cost} (least {})",
+        hiirl::tui::app::cost_text(least)
+    );
+    let t = draw(&app, 140, 45);
+    let side = text_of(
+        t.backend().buffer(),
+        app.geometry().expect("fits").panes.side,
+    );
+    assert!(side.contains(&want), "no {want:?} in\n{side}");
+}
