@@ -1196,7 +1196,7 @@ fn suggested_stars_are_dimmed_accepted_with_g_and_still_editable() {
         )
     };
     for &s in &want {
-        assert_eq!(symbol_at(&app, s), ("☆".into(), true));
+        assert_eq!(symbol_at(&app, s).0, "☆");
     }
     // g marks them all.
     let _ = app.update(ch('g'));

@@ -400,7 +400,7 @@ fn finish_offer_ends_the_session_on_the_summary() {
     let full_steps = p.demos()[0].traj.len();
     for want in [
         "Session summary".to_string(),
-        format!("1 ({full_steps} steps)"),
+        format!("1 ({full_steps} steps, by the expert)"),
         format!("{} ({partial_steps} steps)", partial.len()),
         format!(
             "{} (0 by you, {} by the expert)",

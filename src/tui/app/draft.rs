@@ -165,8 +165,13 @@ impl App {
                 self.drawing.draft = None;
                 self.status.message = format!("Thank you: {steps} demonstration steps given.");
                 if self.protocol.need() == Need::Subgoals {
+                    let how = match self.world.layout {
+                        Geometry::Grid(_) => "Space on a cell, or click",
+                        // A click on the lot moves the cursor car; Space stars its pose.
+                        Geometry::Parking(_) => "drive the cursor car or click, then Space",
+                    };
                     self.status.message = format!(
-                        "{} Now mark the critical subgoals (Space on a cell, or click), then Enter.",
+                        "{} Now mark the critical subgoals ({how}), then Enter.",
                         self.status.message
                     );
                     self.marking.cursor = self.world.mdp.start;

@@ -53,10 +53,15 @@ impl App {
             crate::teach::SuggestRule::default(),
         );
         if !self.marking.suggested.is_empty() {
+            let n = self.marking.suggested.len();
+            let (what, them) = if n == 1 {
+                ("star", "it")
+            } else {
+                ("stars", "them")
+            };
             self.status.message = format!(
-                "{} The agent suggests {} (dimmed): g marks them.",
-                self.status.message,
-                self.marking.suggested.len()
+                "{} The agent suggests {n} {what} (☆): g marks {them}.",
+                self.status.message
             );
         }
     }

@@ -16,7 +16,7 @@ pub struct Theme {
     pub mono: bool,
     /// A confirmed star (subgoal).
     pub star: Style,
-    /// A star the agent suggests, not yet marked (dimmed).
+    /// A star the agent suggests, not yet marked (its own colour, not dimmed: it must be seen).
     pub suggested: Style,
     /// The marking cursor's cell (its background).
     pub cursor: Style,
@@ -62,9 +62,7 @@ impl Theme {
             name: "dark",
             mono: false,
             star: Style::new().fg(Color::LightRed).add_modifier(bold),
-            suggested: Style::new()
-                .fg(Color::LightMagenta)
-                .add_modifier(Modifier::DIM),
+            suggested: Style::new().fg(Color::LightMagenta),
             cursor: Style::new().bg(Color::Magenta),
             on_cursor: Style::new().fg(Color::White).add_modifier(bold),
             demo: Style::new().fg(Color::Cyan),
@@ -92,7 +90,7 @@ impl Theme {
             name: "light",
             mono: false,
             star: Style::new().fg(Color::Red).add_modifier(bold),
-            suggested: Style::new().fg(Color::Magenta).add_modifier(Modifier::DIM),
+            suggested: Style::new().fg(Color::Magenta),
             cursor: Style::new().bg(Color::LightMagenta),
             on_cursor: Style::new().fg(Color::Black).add_modifier(bold),
             demo: Style::new().fg(Color::Indexed(30)),

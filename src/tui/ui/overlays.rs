@@ -31,6 +31,20 @@ pub fn duration_text(d: std::time::Duration) -> String {
     }
 }
 
+/// Who gave the demonstrations `ds`: ", by you", ", by the expert" or ", 1 by you, 2 by the
+/// expert" (nothing when there are none).
+fn givers(ds: &[&crate::teach::protocol::DemoRecord]) -> String {
+    let you = (ds.iter())
+        .filter(|d| d.giver == crate::teach::Giver::Person)
+        .count();
+    match (you, ds.len() - you) {
+        (0, 0) => String::new(),
+        (_, 0) => ", by you".into(),
+        (0, _) => ", by the expert".into(),
+        (y, e) => format!(", {y} by you, {e} by the expert"),
+    }
+}
+
 /// The summary's lines: what was given, what was asked, how the agent does, time and save.
 pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
     let p = app.protocol();
@@ -76,7 +90,7 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
         ),
         row(
             "Full demonstrations",
-            format!("{} ({} steps)", full.len(), steps(&full)),
+            format!("{} ({} steps{})", full.len(), steps(&full), givers(&full)),
         ),
         row(
             "Partial ones",

@@ -242,8 +242,12 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
 /// The legend of a terrain map: a swatch, the name and the entry cost of each class (the
 /// person teaching sees the costs, the learners never do); `None` on a plain map.
 fn terrain_legend(app: &App) -> Option<Line<'static>> {
-    let Geometry::Grid(g) = &app.world().layout else {
-        return None;
+    let g = match &app.world().layout {
+        Geometry::Grid(g) => g,
+        Geometry::Parking(_) => {
+            let room = usize::from(app.geometry().map_or(0, |g| g.panes.world.width));
+            return Some(parking_legend(room.saturating_sub(4)));
+        }
     };
     if g.terrains.is_empty() {
         return None;
@@ -267,6 +271,36 @@ fn terrain_legend(app: &App) -> Option<Line<'static>> {
         spans.push(Span::raw(format!(" {} {}", t.name, t.cost)));
     }
     Some(Line::from(spans))
+}
+
+/// The parking lot's legend: each colour (or, without colour, each glyph) and what it is, as
+/// many items as `room` columns hold.
+fn parking_legend(room: usize) -> Line<'static> {
+    let items: [(Color, &str, &str); 5] = [
+        (CAR, "@", "car"),
+        (GOAL, "G", "target bay"),
+        (STAR_CAR, "★", "star"),
+        (PARKED, "▒", "parked"),
+        (PAINT, "░", "paint"),
+    ];
+    let mut spans = Vec::new();
+    let mut used = 0;
+    for (k, (color, glyph, what)) in items.into_iter().enumerate() {
+        used += usize::from(k > 0) + 3 + what.chars().count();
+        if used > room {
+            break;
+        }
+        if k > 0 {
+            spans.push(Span::raw(" "));
+        }
+        spans.push(if theme().mono {
+            Span::raw(format!(" {glyph}"))
+        } else {
+            Span::styled("  ", Style::new().bg(color))
+        });
+        spans.push(Span::raw(format!(" {what}")));
+    }
+    Line::from(spans)
 }
 
 /// Fill every terminal cell of `rect` with `sym` in `style` (a grid cell's background layer).
