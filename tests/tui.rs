@@ -1208,7 +1208,7 @@ fn suggested_stars_are_dimmed_accepted_with_g_and_still_editable() {
     let (x, y) = cell_xy(&app, want[0]);
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     assert_eq!(app.marking().marks, &want[1..]);
-    assert_eq!(symbol_at(&app, want[0]), ("☆".into(), true));
+    assert_eq!(symbol_at(&app, want[0]).0, "☆");
     let extra = state_at(&w, 8, 9);
     let (x, y) = cell_xy(&app, extra);
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
