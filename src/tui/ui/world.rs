@@ -242,8 +242,12 @@ pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
 /// The legend of a terrain map: a swatch, the name and the entry cost of each class (the
 /// person teaching sees the costs, the learners never do); `None` on a plain map.
 fn terrain_legend(app: &App) -> Option<Line<'static>> {
-    let Geometry::Grid(g) = &app.world().layout else {
-        return None;
+    let g = match &app.world().layout {
+        Geometry::Grid(g) => g,
+        Geometry::Parking(_) => {
+            let room = usize::from(app.geometry().map_or(0, |g| g.panes.world.width));
+            return Some(parking_legend(room.saturating_sub(4)));
+        }
     };
     if g.terrains.is_empty() {
         return None;
@@ -254,10 +258,49 @@ fn terrain_legend(app: &App) -> Option<Line<'static>> {
         if k > 0 {
             spans.push(Span::raw(" "));
         }
-        spans.push(Span::styled("  ", Style::new().bg(terrain_color(t, k, tc))));
+        // The swatch looks like a cell of the class: its colour, or without colour its letter.
+        let swatch = if theme().mono {
+            Span::styled(
+                format!(" {}", t.ch),
+                Style::new().add_modifier(Modifier::DIM),
+            )
+        } else {
+            Span::styled("  ", Style::new().bg(terrain_color(t, k, tc)))
+        };
+        spans.push(swatch);
         spans.push(Span::raw(format!(" {} {}", t.name, t.cost)));
     }
     Some(Line::from(spans))
+}
+
+/// The parking lot's legend: each colour (or, without colour, each glyph) and what it is, as
+/// many items as `room` columns hold.
+fn parking_legend(room: usize) -> Line<'static> {
+    let items: [(Color, &str, &str); 5] = [
+        (CAR, "@", "car"),
+        (GOAL, "G", "target bay"),
+        (STAR_CAR, "★", "star"),
+        (PARKED, "▒", "parked"),
+        (PAINT, "░", "paint"),
+    ];
+    let mut spans = Vec::new();
+    let mut used = 0;
+    for (k, (color, glyph, what)) in items.into_iter().enumerate() {
+        used += usize::from(k > 0) + 3 + what.chars().count();
+        if used > room {
+            break;
+        }
+        if k > 0 {
+            spans.push(Span::raw(" "));
+        }
+        spans.push(if theme().mono {
+            Span::raw(format!(" {glyph}"))
+        } else {
+            Span::styled("  ", Style::new().bg(color))
+        });
+        spans.push(Span::raw(format!(" {what}")));
+    }
+    Line::from(spans)
 }
 
 /// Fill every terminal cell of `rect` with `sym` in `style` (a grid cell's background layer).
@@ -310,7 +353,40 @@ fn render_grid(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
     let agent = grid_paths(app, g, geom, buf);
     grid_stars(app, g, geom, buf);
     grid_labels(app, g, geom, agent, buf);
+    if theme().mono && !(app.view().heatmap && app.learned().reward.is_some()) {
+        terrain_letters(g, geom, buf);
+    }
     grid_cursor(app, g, geom, buf);
+}
+
+/// Without colour, each terrain cell shows its class's letter (dimmed) in every second column,
+/// in the blanks the marks over it leave: a path's `•m`, the agent's `@m`, a bare ` m`.
+fn terrain_letters(g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
+    for r in 0..g.rows {
+        for c in 0..g.cols {
+            let Some(s) = g.state_at_cell(r, c) else {
+                continue;
+            };
+            let class = g.terrain.get(s as usize).copied().flatten();
+            let Some(t) = class.and_then(|k| g.terrains.get(usize::from(k))) else {
+                continue;
+            };
+            let mut ch = [0; 4];
+            let letter: &str = t.ch.encode_utf8(&mut ch);
+            let rect = geom.cell_rect(r, c);
+            // Every second column from the one after the cell's label (where a mark's blank is).
+            let (lx, _) = geom.screen_of_cell(r, c);
+            let first = rect.left() + (lx + 1 - rect.left()) % 2;
+            for y in rect.top()..rect.bottom() {
+                for x in (first..rect.right()).step_by(2) {
+                    if let Some(cell) = buf.cell_mut((x, y)).filter(|c| c.symbol() == " ") {
+                        cell.set_symbol(letter);
+                        cell.modifier.insert(Modifier::DIM);
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The cells: walls, the goal, and each free cell's terrain (or the heat map's colour).
@@ -328,7 +404,7 @@ fn grid_cells(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .terrains
         .iter()
         .enumerate()
-        .map(|(k, t)| terrain_color(t, k, tc))
+        .map(|(k, t)| ink(terrain_color(t, k, tc)))
         .collect();
     for r in 0..g.rows {
         for c in 0..g.cols {
