@@ -215,7 +215,7 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
 /// map also the cost so far against the least this piece can cost, since requests are judged
 /// on cost there.
 fn steps_line(app: &App) -> Option<Line<'static>> {
-    let d = app.draft().filter(|d| d.traj.len() > 0)?;
+    let d = app.draft().filter(|d| !d.traj.is_empty())?;
     let steps = d.traj.len();
     let mdp = &app.world().mdp;
     if mdp.unit_costs() {
