@@ -239,7 +239,7 @@ pub fn write_figures(
 }
 
 /// The Markdown summary per map and method: the demonstration steps to the first point within
-/// the oracle, the final figures, then the verdict on the whole curve ([`honest_table`]), named
+/// the oracle, the final figures, then the verdict on the whole curve (`honest_table`), named
 /// as `replay`, `teach` and `sessions` name them ([`crate::teach::verdict`]).
 pub fn summary_markdown(runs: &[RunSummary], command: &str) -> String {
     let mut maps: Vec<&str> = runs.iter().map(|r| r.map.as_str()).collect();

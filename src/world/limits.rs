@@ -54,7 +54,7 @@ const HIDDEN: [(u32, u32); 25] = [
     (0xE0000, 0xE0FFF),
 ];
 
-/// Whether `c` is an invisible formatting character a name may not hold ([`HIDDEN`]): the
+/// Whether `c` is an invisible formatting character a name may not hold (`HIDDEN`): the
 /// bidirectional controls, the zero-width and other default-ignorable characters (soft hyphen,
 /// combining grapheme joiner, Hangul fillers, variation selectors, tags), the line and
 /// paragraph separators and the other format characters.

@@ -165,7 +165,7 @@ pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// Fewest rows of graph (above the round axis) the chart is drawn with: fewer cannot place a
-/// value near its tick, and the figures are written out instead ([`render_figures`]).
+/// value near its tick, and the figures are written out instead (`render_figures`).
 pub const GRAPH_ROWS: u16 = 5;
 
 /// The curve in words, for a chart too short to draw: the latest round against the oracle, then
