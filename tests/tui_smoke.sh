@@ -324,7 +324,7 @@ for size in 80x24 140x45 200x60; do
         "$BIN teach --map maps/terrain16.ron --net tabular --save $SAVES/size-$size.ron; echo HIIRL-EXIT=\$?; sleep 120"
     wait_for "$W" "Draw a full demonstration"
     tmux send-keys -t "$W" e
-    wait_for "$W" "g marks them"
+    wait_for "$W" "g marks i"
     tmux send-keys -t "$W" g Enter
     wait_for "$W" "The agent needs help" 120
     sleep 0.5
