@@ -42,13 +42,14 @@ pub fn optimal_plan(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan 
     assert_eq!(reward.len(), mdp.n_states, "one reward per state");
     let gamma = cfg.gamma;
     let absorbing = |s: usize| cfg.absorbing_goals && mdp.is_goal[s];
+    // A pessimistic start (the value of the least reward forever): values only rise.
+    let floor = reward.iter().copied().fold(f64::INFINITY, f64::min) / (1.0 - gamma);
     let mut v: Vec<f64> = (0..mdp.n_states)
         .map(|s| {
             if absorbing(s) {
                 reward[s] / (1.0 - gamma)
             } else {
-                // A pessimistic start (the value of the least reward forever): values only rise.
-                reward.iter().copied().fold(f64::INFINITY, f64::min) / (1.0 - gamma)
+                floor
             }
         })
         .collect();
@@ -105,7 +106,7 @@ pub fn optimal_plan(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan 
         policy,
         sweeps,
         converged,
-        reward: reward.to_vec(),
+        reward: Vec::new(),
     }
 }
 

@@ -177,12 +177,14 @@ impl Trainer {
     pub fn plan(&mut self, world: &World) -> SoftPlan {
         // The soft plan always runs: its values are the next round's warm start.
         let soft = self.planner.plan(&world.mdp, &self.reward);
-        match self.cfg.act {
+        let mut plan = match self.cfg.act {
             super::optimal::Act::Soft => soft,
             super::optimal::Act::Optimal => {
                 super::optimal::optimal_plan(&world.mdp, &self.reward, &self.cfg.planner)
             }
-        }
+        };
+        plan.reward.clone_from(&self.reward);
+        plan
     }
 
     /// The net's output and the reward `g + theta_f . phi` it gives with the current theta_f.

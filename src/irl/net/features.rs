@@ -81,7 +81,7 @@ pub fn parking_planes(p: &ParkingLayout, g: usize) -> ParkingPlanes {
 }
 
 /// The cell of pixel `(x, y)` on the `g x g` pooled grid.
-fn cell_index(p: &ParkingLayout, g: usize, x: usize, y: usize) -> usize {
+pub(crate) fn cell_index(p: &ParkingLayout, g: usize, x: usize, y: usize) -> usize {
     let cx = (x * g / p.width.max(1)).min(g - 1);
     let cy = (y * g / p.height.max(1)).min(g - 1);
     cy * g + cx

@@ -8,17 +8,14 @@
 //! On the parking lot: a constant, the goal bay and the share of paint and of obstacles
 //! under the car's centre.
 
-use super::features::{grid_planes, parking_planes, pose_centre};
+use super::features::{cell_index, grid_planes, parking_planes, pose_centre};
+use super::map_fcn::PARKING_GRID;
 use super::{NetError, NetKind, NetOutput, Params, RewardNet};
 use crate::world::{Geometry, World};
-use candle_core::{DType, Device, Tensor, Var};
-use candle_nn::Init;
+use candle_core::{Device, Tensor, Var};
 
 /// The safetensors key of the weights.
 pub const VAR_NAME: &str = "theta";
-
-/// The parking lot's feature grid (as the map net's).
-const PARKING_GRID: usize = 64;
 
 /// A reward linear in fixed features.
 pub struct Linear {
@@ -54,11 +51,8 @@ fn feature_rows(world: &World) -> (Vec<f64>, usize) {
             let mut f = vec![0.0; mdp.n_states * k];
             for (s, &pose) in p.poses.iter().enumerate() {
                 let (cx, cy) = pose_centre(p, pose);
-                let gx = ((cx / p.width.max(1) as f32 * PARKING_GRID as f32) as usize)
-                    .min(PARKING_GRID - 1);
-                let gy = ((cy / p.height.max(1) as f32 * PARKING_GRID as f32) as usize)
-                    .min(PARKING_GRID - 1);
-                let i = gy * PARKING_GRID + gx;
+                let (x, y) = (cx.max(0.0) as usize, cy.max(0.0) as usize);
+                let i = cell_index(p, PARKING_GRID, x.min(p.width - 1), y.min(p.height - 1));
                 let row = &mut f[s * k..(s + 1) * k];
                 row[0] = 1.0;
                 row[1] = if mdp.is_goal[s] { 1.0 } else { 0.0 };
@@ -77,17 +71,7 @@ impl Linear {
         let n = world.mdp.n_states;
         let features = Tensor::from_vec(rows, (n, k), device)?;
         let params = Params::new(device);
-        params
-            .varmap()
-            .get(k, VAR_NAME, Init::Const(0.0), DType::F64, device)?;
-        let theta = params
-            .varmap()
-            .data()
-            .lock()
-            .expect("varmap lock poisoned")
-            .get(VAR_NAME)
-            .cloned()
-            .ok_or_else(|| NetError::Candle("linear weights missing".into()))?;
+        let theta = super::zero_f64_var(&params, VAR_NAME, k)?;
         Ok(Linear {
             params,
             theta,

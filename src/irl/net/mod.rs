@@ -161,6 +161,23 @@ pub trait RewardNet: Send {
     }
 }
 
+/// A zero f64 variable `name` of `len` values in `params`, and the handle the net keeps to it
+/// (the one-variable models, `tabular` and `linear`, have nothing to initialise from a seed).
+pub(crate) fn zero_f64_var(params: &Params, name: &str, len: usize) -> Result<Var, NetError> {
+    let device = params.device().clone();
+    params
+        .varmap()
+        .get(len, name, candle_nn::Init::Const(0.0), DType::F64, &device)?;
+    params
+        .varmap()
+        .data()
+        .lock()
+        .expect("varmap lock poisoned")
+        .get(name)
+        .cloned()
+        .ok_or_else(|| NetError::Candle(format!("the variable {name} is missing")))
+}
+
 /// Build the reward net of `kind` for `world` on the CPU, its weights drawn from `seed`.
 pub fn build_net(
     kind: NetKind,

@@ -12,7 +12,6 @@
 use super::{Features, NetError, NetKind, NetOutput, Params, RewardNet};
 use crate::world::World;
 use candle_core::{DType, Device, Tensor, Var};
-use candle_nn::Init;
 
 /// The safetensors key of the per-state reward.
 pub const VAR_NAME: &str = "reward";
@@ -29,18 +28,7 @@ impl Tabular {
     pub fn new(world: &World, device: &Device) -> Result<Self, NetError> {
         let n = world.mdp.n_states;
         let params = Params::new(device);
-        let t = params
-            .varmap()
-            .get(n, VAR_NAME, Init::Const(0.0), DType::F64, device)?;
-        let reward = params
-            .varmap()
-            .data()
-            .lock()
-            .expect("varmap lock poisoned")
-            .get(VAR_NAME)
-            .cloned()
-            .ok_or_else(|| NetError::Candle("tabular reward variable missing".into()))?;
-        debug_assert_eq!(t.dims(), reward.dims());
+        let reward = super::zero_f64_var(&params, VAR_NAME, n)?;
         Ok(Tabular {
             params,
             reward,

@@ -20,7 +20,9 @@ pub struct SoftPlan {
     pub sweeps: usize,
     /// Whether it met `vi_tol` before `max_sweeps`.
     pub converged: bool,
-    /// The reward it was planned for (one per state; empty where a caller built a bare policy).
+    /// The reward it was planned for, one per state, in the plan the trainer gives the agent to
+    /// act on ([`Trainer::plan`](crate::irl::irlff::Trainer::plan)); empty from the planners
+    /// alone, whose callers have the reward (kept off the training step's hot path).
     pub reward: Vec<f64>,
 }
 
@@ -284,7 +286,7 @@ impl SoftPlanner {
             policy,
             sweeps,
             converged,
-            reward: reward.to_vec(),
+            reward: Vec::new(),
         }
     }
 

@@ -88,6 +88,14 @@ pub fn most_ambiguous(
         return None;
     }
     let mut best: Option<Query> = None;
+    // `mark[s] == stamp`: `s` is on the route last stamped (a fresh stamp per route, no clearing).
+    let mut mark = vec![0usize; mdp.n_states];
+    let mut stamp = 0;
+    let mut outside = |stamped: &[StateId], other: &[StateId]| {
+        stamp += 1;
+        stamped.iter().for_each(|&x| mark[x as usize] = stamp);
+        other.iter().filter(|&&x| mark[x as usize] != stamp).count()
+    };
     for &s in candidates {
         let routes: Vec<Vec<StateId>> = fields
             .iter()
@@ -96,8 +104,8 @@ pub fn most_ambiguous(
         let mut score = 0;
         for i in 0..routes.len() {
             for j in i + 1..routes.len() {
-                let only_i = routes[i].iter().filter(|x| !routes[j].contains(x)).count();
-                let only_j = routes[j].iter().filter(|x| !routes[i].contains(x)).count();
+                let only_i = outside(&routes[j], &routes[i]);
+                let only_j = outside(&routes[i], &routes[j]);
                 score = score.max(only_i + only_j);
             }
         }
