@@ -544,8 +544,9 @@ fn every_run_setting_reaches_the_shard_identity_the_command_and_the_save() {
         subgoals: Some(SubgoalSource::Every(4)),
         solver: Some(Solver::Reference),
         protocol: Some(ProtocolVariant::WholeFirst),
-        act: Some(hiirl::irl::optimal::Act::Optimal),
-        ask: Some(hiirl::teach::Ask::Ambiguous),
+        // Each the other way from the default (optimal, ambiguous), so that it shows.
+        act: Some(hiirl::irl::optimal::Act::Soft),
+        ask: Some(hiirl::teach::Ask::Struggles),
     };
     let values = every.values();
     assert!(values.iter().all(|(_, v)| v.is_some()), "{values:?}");

@@ -16,9 +16,9 @@ pub struct RunArgs {
     /// The teaching method.
     #[arg(long, default_value = "hiirl")]
     pub method: Method,
-    /// The reward net.
-    #[arg(long, default_value = "map-fcn")]
-    pub net: NetKind,
+    /// The reward net (default: class-fcn; map-fcn under `--protocol paper`).
+    #[arg(long)]
+    pub net: Option<NetKind>,
     /// The seed of every random choice.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

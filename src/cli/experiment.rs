@@ -34,9 +34,9 @@ pub struct ExperimentArgs {
     /// Methods, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "maxent,hiirl,wos,wr")]
     methods: Vec<Method>,
-    /// The reward net.
-    #[arg(long, default_value = "map-fcn")]
-    net: NetKind,
+    /// The reward net (default: class-fcn; map-fcn under `--protocol paper`).
+    #[arg(long)]
+    net: Option<NetKind>,
     /// The automated teacher of every run: expert, noisy:EPS or boltzmann:BETA.
     #[arg(long, default_value = "expert", value_parser = teacher_flag)]
     teacher: TeacherKind,
@@ -121,7 +121,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         let doc = serde_json::json!({ "command": command, "wall_seconds": total, "runs": runs });
         let report = Report {
             worlds: &worlds,
-            net: args.net,
+            net: args.over.net_or_default(args.net),
             teacher: args.teacher,
             seeds: args.seeds,
             command: &command,
@@ -174,13 +174,19 @@ fn prepare(args: &ExperimentArgs) -> Result<(Vec<World>, Identity, Vec<Job>)> {
         .into_iter()
         .unzip();
     let over = args.over;
-    let jobs: Vec<Job> = plan(&worlds, &args.methods, args.net, args.seeds, over)?
-        .into_iter()
-        .map(|j| Job {
-            teacher: args.teacher,
-            ..j
-        })
-        .collect();
+    let jobs: Vec<Job> = plan(
+        &worlds,
+        &args.methods,
+        args.over.net_or_default(args.net),
+        args.seeds,
+        over,
+    )?
+    .into_iter()
+    .map(|j| Job {
+        teacher: args.teacher,
+        ..j
+    })
+    .collect();
     if jobs.len() > RUNS_MAX {
         anyhow::bail!(
             "{} runs is more than one experiment may hold ({RUNS_MAX}); split it into several",
@@ -191,7 +197,7 @@ fn prepare(args: &ExperimentArgs) -> Result<(Vec<World>, Identity, Vec<Job>)> {
         hiirl: env!("CARGO_PKG_VERSION").to_string(),
         maps,
         methods: args.methods.clone(),
-        net: args.net,
+        net: args.over.net_or_default(args.net),
         seeds: args.seeds,
         teacher: args.teacher,
         overrides: over,

@@ -140,7 +140,7 @@ impl Start {
             Start::Fresh(args, over) => {
                 let map = MapSource::read(&args.map)?;
                 let world = map.world()?;
-                let (pcfg, tcfg) = over.configs(&world, args.net)?;
+                let (pcfg, tcfg) = over.configs(&world, over.net_or_default(args.net))?;
                 let run = Run::new(&world, args.method, pcfg, tcfg, args.seed)?
                     .with_teacher(args.teacher);
                 Prepared {

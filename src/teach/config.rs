@@ -1,5 +1,7 @@
 //! The teaching method and the protocol's settings: what Algorithm 1 is asked to do.
 
+use crate::irl::net::NetKind;
+use crate::irl::optimal::Act;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 
@@ -229,6 +231,41 @@ impl ProtocolVariant {
     /// Whether a round without new demonstrations keeps the reward as it is.
     pub fn steady_rounds(self) -> bool {
         self == ProtocolVariant::Robust
+    }
+
+    /// Whether, after a round that trained on a new answer, the agent re-attempts every start
+    /// whose whole task it passed before and asks where it now fails (a round that made it
+    /// worse is answered, not left standing).
+    pub fn recheck_passed(self) -> bool {
+        self == ProtocolVariant::Robust
+    }
+
+    /// The reward net a run of this protocol uses unless told: the paper's `map-fcn` for
+    /// `paper` (its committed figures reproduce), `class-fcn` for the others (docs/results/suite:
+    /// the runs that end as experts on generated worlds went from about 62% to 95%).
+    pub fn default_net(self) -> NetKind {
+        match self {
+            ProtocolVariant::Paper => NetKind::MapFcn,
+            _ => NetKind::ClassFcn,
+        }
+    }
+
+    /// What the agent asks for unless told: its struggles only under `paper` (Algorithm 1),
+    /// also where the reward is ambiguous under the others.
+    pub fn default_ask(self) -> Ask {
+        match self {
+            ProtocolVariant::Paper => Ask::Struggles,
+            _ => Ask::Ambiguous,
+        }
+    }
+
+    /// How the agent acts on its reward unless told: the soft policy under `paper`, the
+    /// reward's optimal policy under the others.
+    pub fn default_act(self) -> Act {
+        match self {
+            ProtocolVariant::Paper => Act::Soft,
+            _ => Act::Optimal,
+        }
     }
 }
 

@@ -63,15 +63,16 @@ run_settings! {
         #[arg(long, value_enum)]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub protocol: Option<ProtocolVariant>,
-        /// How the agent acts on its learned reward, in its attempts and the test: `soft` (the
-        /// soft policy's most probable action, the default) or `optimal` (the optimal policy
-        /// of the learned reward).
+        /// How the agent acts on its learned reward, in its attempts and the test: `optimal`
+        /// (the optimal policy of the learned reward, the default) or `soft` (the soft policy's
+        /// most probable action, the default under `--protocol paper`).
         #[arg(long, value_enum)]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub act: Option<Act>,
-        /// What the agent asks for: `struggles` (the pieces it struggled on, the default) or
-        /// `ambiguous` (also, when every attempt passed, a demonstration from where rewards
-        /// that explain the demonstrations would drive different routes; at most 2).
+        /// What the agent asks for: `ambiguous` (the default: its struggles and, when every
+        /// attempt passed, a demonstration from where rewards that explain the demonstrations
+        /// would drive different routes; at most 2) or `struggles` (only the pieces it
+        /// struggled on, the default under `--protocol paper`).
         #[arg(long, value_enum)]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub ask: Option<Ask>,
@@ -79,6 +80,16 @@ run_settings! {
 }
 
 impl Overrides {
+    /// The protocol these overrides run (`robust` unless `--protocol` says).
+    pub fn protocol_or_default(&self) -> ProtocolVariant {
+        self.protocol.unwrap_or(ProtocolConfig::default().protocol)
+    }
+
+    /// `net`, else the protocol's own ([`ProtocolVariant::default_net`]).
+    pub fn net_or_default(&self, net: Option<NetKind>) -> NetKind {
+        net.unwrap_or(self.protocol_or_default().default_net())
+    }
+
     /// The flags that give these settings (the set ones, in the list's order), as
     /// `experiment` takes them: `["--rounds 3", "--subgoals suggested"]`.
     pub fn flags(&self) -> Vec<String> {
@@ -124,7 +135,7 @@ impl Overrides {
         pcfg.attempt_starts = self.attempt_starts.unwrap_or(pcfg.attempt_starts);
         pcfg.subgoals = self.subgoals.unwrap_or(pcfg.subgoals);
         pcfg.protocol = self.protocol.unwrap_or(pcfg.protocol);
-        pcfg.ask = self.ask.unwrap_or(pcfg.ask);
+        pcfg.ask = self.ask.unwrap_or(pcfg.protocol.default_ask());
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);
@@ -136,7 +147,7 @@ impl Overrides {
         };
         tcfg.lr = self.lr.unwrap_or(tcfg.lr);
         tcfg.planner.solver = self.solver.unwrap_or(tcfg.planner.solver);
-        tcfg.act = self.act.unwrap_or(tcfg.act);
+        tcfg.act = self.act.unwrap_or(pcfg.protocol.default_act());
         pcfg.validate()
             .and_then(|()| tcfg.validate())
             .map_err(|why| SettingsError {
@@ -283,8 +294,30 @@ mod tests {
         let (p0, t0) = Overrides::default()
             .configs(&world, NetKind::MapFcn)
             .unwrap();
-        assert_eq!(p0, ProtocolConfig::for_world(&world));
-        assert_eq!(t0.lambda, TrainConfig::for_world(&world).lambda);
+        // New runs ask where the reward is ambiguous and act optimally (robust's defaults);
+        // `--protocol paper` keeps Algorithm 1's struggles and the soft policy.
+        let robust = ProtocolConfig::for_world(&world);
+        assert_eq!(
+            p0,
+            ProtocolConfig {
+                ask: Ask::Ambiguous,
+                ..robust
+            }
+        );
+        assert_eq!(
+            (t0.lambda, t0.act),
+            (TrainConfig::for_world(&world).lambda, Act::Optimal)
+        );
+        let paper = Overrides {
+            protocol: Some(ProtocolVariant::Paper),
+            ..Overrides::default()
+        };
+        let (pp, tp) = paper.configs(&world, paper.net_or_default(None)).unwrap();
+        assert_eq!(
+            (pp.ask, tp.act, tp.net),
+            (Ask::Struggles, Act::Soft, NetKind::MapFcn)
+        );
+        assert_eq!(Overrides::default().net_or_default(None), NetKind::ClassFcn);
         // lambda_min above lambda passes clap's per-flag checks but not the pair's.
         let bad = Overrides {
             lambda: Some(1.0),

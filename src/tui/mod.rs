@@ -43,8 +43,8 @@ pub struct TeachOptions {
     pub map: PathBuf,
     /// The teaching method.
     pub method: Method,
-    /// The reward net.
-    pub net: NetKind,
+    /// The reward net (`None`: the protocol's own, [`ProtocolVariant::default_net`](crate::teach::ProtocolVariant::default_net)).
+    pub net: Option<NetKind>,
     /// The seed of every random choice.
     pub seed: u64,
     /// The automated teacher of watch mode (seeded from the seed, see
@@ -392,7 +392,9 @@ fn fresh(opts: &TeachOptions, tx: Sender<Event>) -> Result<Session, TuiError> {
     let map = MapSource::read_or_bundled(&opts.map)?;
     let world = map.world()?;
     let world = Arc::new(world);
-    let tcfg = TrainConfig::for_world_net(&world, opts.net);
+    let protocol = crate::teach::ProtocolConfig::for_world(&world).protocol;
+    let mut tcfg = TrainConfig::for_world_net(&world, opts.net.unwrap_or(protocol.default_net()));
+    tcfg.act = protocol.default_act();
     let mut app = App::new(Arc::clone(&world), opts.method, opts.seed, opts.auto);
     app.set_teacher(
         opts.teacher

@@ -356,7 +356,10 @@ impl Trainer {
         let mut tabular_time = t_tab.elapsed();
         let t_net = Instant::now();
         let g = g?;
-        let loss = (&eval.out.reward * &g)?.sum_all()?;
+        let mut loss = (&eval.out.reward * &g)?.sum_all()?;
+        if let Some(p) = &eval.out.penalty {
+            loss = (loss + p)?;
+        }
         let grads = loss.backward()?;
         round.good = snapshot(self.net.varmap())?;
         round.good_theta.clone_from(&self.theta_f);

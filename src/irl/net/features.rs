@@ -2,7 +2,7 @@
 //! car footprints and coordinates, built in one place so the two nets cannot disagree.
 
 use crate::world::grid::GridLayout;
-use crate::world::{ParkingLayout, Pose, StateId};
+use crate::world::{Geometry, ParkingLayout, Pose, StateId, World};
 
 /// The static planes of a grid map, row-major `rows * cols`: 1 where true, else 0.
 pub struct GridPlanes {
@@ -174,6 +174,51 @@ pub fn car_planes(p: &ParkingLayout, pose: Pose, g: usize) -> CarPlanes {
     CarPlanes {
         body: footprint(p, body, g),
         front: footprint(p, front, g),
+    }
+}
+
+/// Side of the pooled parking grid the nets read the lot on.
+pub const PARKING_GRID: usize = 64;
+
+/// The feature rows of every state, `n x k`, row-major (the `linear` net's and
+/// `class-fcn`'s class head): a constant, the goal and one indicator per terrain class on a
+/// grid; a constant, the goal bay and the share of paint and of obstacles under the car's
+/// centre on the parking lot.
+pub fn feature_rows(world: &World) -> (Vec<f64>, usize) {
+    let mdp = &world.mdp;
+    match &world.layout {
+        Geometry::Grid(g) => {
+            let planes = grid_planes(g, &mdp.goals);
+            let k = 2 + planes.terrain.len();
+            let mut f = vec![0.0; mdp.n_states * k];
+            for s in 0..mdp.n_states {
+                let row = &mut f[s * k..(s + 1) * k];
+                row[0] = 1.0;
+                if mdp.is_goal[s] {
+                    row[1] = 1.0;
+                }
+                if let Some(t) = g.terrain[s] {
+                    row[2 + usize::from(t)] = 1.0;
+                }
+            }
+            (f, k)
+        }
+        Geometry::Parking(p) => {
+            let planes = parking_planes(p, PARKING_GRID);
+            let k = 4;
+            let mut f = vec![0.0; mdp.n_states * k];
+            for (s, &pose) in p.poses.iter().enumerate() {
+                let (cx, cy) = pose_centre(p, pose);
+                let (x, y) = (cx.max(0.0) as usize, cy.max(0.0) as usize);
+                let i = cell_index(p, PARKING_GRID, x.min(p.width - 1), y.min(p.height - 1));
+                let row = &mut f[s * k..(s + 1) * k];
+                row[0] = 1.0;
+                row[1] = if mdp.is_goal[s] { 1.0 } else { 0.0 };
+                row[2] = f64::from(planes.paint[i]);
+                row[3] = f64::from(planes.blocked[i]);
+            }
+            (f, k)
+        }
     }
 }
 

@@ -8,10 +8,9 @@
 //! On the parking lot: a constant, the goal bay and the share of paint and of obstacles
 //! under the car's centre.
 
-use super::features::{cell_index, grid_planes, parking_planes, pose_centre};
-use super::map_fcn::PARKING_GRID;
+use super::features::feature_rows;
 use super::{NetError, NetKind, NetOutput, Params, RewardNet};
-use crate::world::{Geometry, World};
+use crate::world::World;
 use candle_core::{Device, Tensor, Var};
 
 /// The safetensors key of the weights.
@@ -23,45 +22,6 @@ pub struct Linear {
     theta: Var,
     features: Tensor,
     width: usize,
-}
-
-/// The feature rows of every state, `n x k`, row-major.
-fn feature_rows(world: &World) -> (Vec<f64>, usize) {
-    let mdp = &world.mdp;
-    match &world.layout {
-        Geometry::Grid(g) => {
-            let planes = grid_planes(g, &mdp.goals);
-            let k = 2 + planes.terrain.len();
-            let mut f = vec![0.0; mdp.n_states * k];
-            for s in 0..mdp.n_states {
-                let row = &mut f[s * k..(s + 1) * k];
-                row[0] = 1.0;
-                if mdp.is_goal[s] {
-                    row[1] = 1.0;
-                }
-                if let Some(t) = g.terrain[s] {
-                    row[2 + usize::from(t)] = 1.0;
-                }
-            }
-            (f, k)
-        }
-        Geometry::Parking(p) => {
-            let planes = parking_planes(p, PARKING_GRID);
-            let k = 4;
-            let mut f = vec![0.0; mdp.n_states * k];
-            for (s, &pose) in p.poses.iter().enumerate() {
-                let (cx, cy) = pose_centre(p, pose);
-                let (x, y) = (cx.max(0.0) as usize, cy.max(0.0) as usize);
-                let i = cell_index(p, PARKING_GRID, x.min(p.width - 1), y.min(p.height - 1));
-                let row = &mut f[s * k..(s + 1) * k];
-                row[0] = 1.0;
-                row[1] = if mdp.is_goal[s] { 1.0 } else { 0.0 };
-                row[2] = f64::from(planes.paint[i]);
-                row[3] = f64::from(planes.blocked[i]);
-            }
-            (f, k)
-        }
-    }
 }
 
 impl Linear {
@@ -88,6 +48,7 @@ impl RewardNet for Linear {
         Ok(NetOutput {
             reward,
             fc1: self.features.clone(),
+            penalty: None,
         })
     }
 
@@ -108,7 +69,7 @@ impl RewardNet for Linear {
 mod tests {
     use super::*;
     use crate::irl::irlff::{TrainConfig, Trainer};
-    use crate::world::{map_file::load_world, paths};
+    use crate::world::{map_file::load_world, paths, Geometry};
 
     /// States of one class get one reward, wherever they are; trained on the expert's route,
     /// the costly classes end below plain ground.

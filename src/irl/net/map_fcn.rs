@@ -16,6 +16,7 @@
 //! poses), and FC2 runs on the read-out features only. candle's CPU `conv2d` backward is a
 //! naive `conv_transpose2d`; [`MapFcn::forward_reference`] keeps that form for tests and bench.
 
+use super::class_head::ClassHead;
 use super::features::{coord, grid_planes, parking_planes, pose_centre};
 use super::layers::BN_EPS;
 use super::layers::{conv, ConvBlock, Params};
@@ -26,8 +27,7 @@ use crate::world::{Geometry, ParkingLayout, StateId, World};
 use candle_core::{Device, Tensor};
 use candle_nn::Conv2d;
 
-/// Side of the pooled parking grid.
-pub const PARKING_GRID: usize = 64;
+pub use super::features::PARKING_GRID;
 
 /// Heading channels of the parking net (a pose's heading indexes them).
 const HEADINGS: usize = 4;
@@ -63,6 +63,8 @@ pub struct MapFcn {
     im2col: Im2col,
     /// The first block's gathered input `[9 * planes, h * w]` (the input never changes).
     cols0: Tensor,
+    /// `class-fcn`'s class head, added to the reward (none for map-fcn).
+    head: Option<ClassHead>,
 }
 
 /// What a world gives the net: its input image, how deep the net is, and how states read out.
@@ -80,6 +82,25 @@ impl MapFcn {
     /// Build the net and its fixed input for `world` on `device` (weights are set by
     /// [`Params::init`]).
     pub fn new(world: &World, shape: NetShape, device: &Device) -> Result<Self, NetError> {
+        Self::build(world, shape, device, false)
+    }
+
+    /// `class-fcn`: map-fcn with a [`ClassHead`] (its weights at zero, so the reward starts as
+    /// map-fcn's from the same seed).
+    pub fn with_class_head(
+        world: &World,
+        shape: NetShape,
+        device: &Device,
+    ) -> Result<Self, NetError> {
+        Self::build(world, shape, device, true)
+    }
+
+    fn build(
+        world: &World,
+        shape: NetShape,
+        device: &Device,
+        class_head: bool,
+    ) -> Result<Self, NetError> {
         let mut params = Params::new(device);
         let c = shape.channels;
         let k = shape.fc1;
@@ -109,6 +130,10 @@ impl MapFcn {
         let (_, _, h, w) = input.dims4()?;
         let im2col = Im2col { h, w };
         let cols0 = im2col.apply(&input.reshape((cin, h * w))?)?.detach();
+        let head = match class_head {
+            true => Some(ClassHead::new(world, &mut params, device)?),
+            false => None,
+        };
         Ok(MapFcn {
             params,
             input,
@@ -121,12 +146,25 @@ impl MapFcn {
             hw: (h, w),
             im2col,
             cols0,
+            head,
         })
     }
 
     /// The net as candle's `conv2d` layers compute it, channels-first: the form the fast
     /// [`RewardNet::forward`] is tested against (tests/map_fcn.rs) and `hiirl bench` compares.
     pub fn forward_reference(&self) -> Result<NetOutput, NetError> {
+        self.with_head(self.conv_reference()?)
+    }
+
+    /// The class head's reward and features added to the conv's output (none for map-fcn).
+    fn with_head(&self, out: NetOutput) -> Result<NetOutput, NetError> {
+        match &self.head {
+            None => Ok(out),
+            Some(head) => head.apply(&out.reward, &out.fc1),
+        }
+    }
+
+    fn conv_reference(&self) -> Result<NetOutput, NetError> {
         let mut x = self.input.clone();
         for b in &self.blocks {
             x = x.apply(b)?;
@@ -147,6 +185,7 @@ impl MapFcn {
             Readout::Cell { cells } => Ok(NetOutput {
                 reward: reward_map.index_select(cells, 0)?,
                 fc1: feat_map.index_select(cells, 0)?,
+                penalty: None,
             }),
             Readout::Bilinear { idx, w, .. } => {
                 let mut reward: Option<Tensor> = None;
@@ -168,6 +207,7 @@ impl MapFcn {
                 Ok(NetOutput {
                     reward: reward.expect("four corners"),
                     fc1: fc1.expect("four corners"),
+                    penalty: None,
                 })
             }
         }
@@ -230,6 +270,28 @@ fn bilinear_readout(p: &ParkingLayout, g: usize, device: &Device) -> Result<Read
 
 impl RewardNet for MapFcn {
     fn forward(&self) -> Result<NetOutput, NetError> {
+        self.with_head(self.conv_forward()?)
+    }
+
+    fn params(&self) -> &Params {
+        &self.params
+    }
+
+    fn kind(&self) -> NetKind {
+        match self.head {
+            None => NetKind::MapFcn,
+            Some(_) => NetKind::ClassFcn,
+        }
+    }
+
+    fn fc1_width(&self) -> usize {
+        self.fc1_width + self.head.as_ref().map_or(0, ClassHead::width)
+    }
+}
+
+impl MapFcn {
+    /// The convolutional reward and FC1 features, by matrix products.
+    fn conv_forward(&self) -> Result<NetOutput, NetError> {
         let (h, w) = self.hw;
         let hw = h * w;
         let mut x: Option<Tensor> = None; // channels-first activations [c, hw]
@@ -270,7 +332,11 @@ impl RewardNet for MapFcn {
                 if let Some(b2) = b2 {
                     reward = reward.broadcast_add(&b2.squeeze(1)?)?;
                 }
-                Ok(NetOutput { reward, fc1 })
+                Ok(NetOutput {
+                    reward,
+                    fc1,
+                    penalty: None,
+                })
             }
             Readout::Bilinear { mix, heading, .. } => {
                 let fc1 = mix.apply(&feat_map)?;
@@ -278,21 +344,13 @@ impl RewardNet for MapFcn {
                 if let Some(b2) = b2 {
                     reward = (reward + b2.squeeze(1)?.index_select(heading, 0)?)?;
                 }
-                Ok(NetOutput { reward, fc1 })
+                Ok(NetOutput {
+                    reward,
+                    fc1,
+                    penalty: None,
+                })
             }
         }
-    }
-
-    fn params(&self) -> &Params {
-        &self.params
-    }
-
-    fn kind(&self) -> NetKind {
-        NetKind::MapFcn
-    }
-
-    fn fc1_width(&self) -> usize {
-        self.fc1_width
     }
 }
 

@@ -11,6 +11,7 @@
 //! Both read their input planes from [`features`]; the nets run on whichever candle `Device`
 //! they are built for.
 
+pub mod class_head;
 mod custom_op;
 pub mod features;
 pub mod layers;
@@ -70,6 +71,9 @@ pub enum NetKind {
     /// A reward linear in the map's features of each state (a constant, its terrain class, the
     /// goal): feature-based MaxEnt IRL, a property of the class across the whole map.
     Linear,
+    /// map-fcn with a class head: the reward linear in the map's features of each state (as
+    /// `linear`'s) added to the convolution's, so a class's cost reaches every cell of it.
+    ClassFcn,
 }
 
 impl NetKind {
@@ -80,6 +84,7 @@ impl NetKind {
             NetKind::MapFcn => "map-fcn",
             NetKind::Tabular => "tabular",
             NetKind::Linear => "linear",
+            NetKind::ClassFcn => "class-fcn",
         }
     }
 
@@ -94,7 +99,7 @@ impl NetKind {
     /// learning too slowly (demonstration NLL 14.4 after a 60-step round against 3.4 at 0.05).
     pub fn default_lr(self) -> f64 {
         match self {
-            NetKind::StateCnn | NetKind::MapFcn => 0.01,
+            NetKind::StateCnn | NetKind::MapFcn | NetKind::ClassFcn => 0.01,
             NetKind::Tabular => 0.05,
             NetKind::Linear => 0.05,
         }
@@ -139,6 +144,8 @@ pub struct NetOutput {
     pub reward: Tensor,
     /// FC1 activations `g_fc1(theta_d, f)` per state, shape `[n_states, fc1]`.
     pub fc1: Tensor,
+    /// A scalar the training loss adds (a regulariser of the model's own; none for most).
+    pub penalty: Option<Tensor>,
 }
 
 /// A reward network bound to one world: its inputs are built once, `forward` evaluates every state.
@@ -203,6 +210,7 @@ pub fn build_net_on(
         NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape, device)?),
         NetKind::Tabular => Box::new(tabular::Tabular::new(world, device)?),
         NetKind::Linear => Box::new(linear::Linear::new(world, device)?),
+        NetKind::ClassFcn => Box::new(map_fcn::MapFcn::with_class_head(world, shape, device)?),
     };
     net.params().init(seed)?;
     Ok(net)

@@ -194,7 +194,11 @@ impl StateCnn {
         let reward = fc1
             .apply(&linear_to_dtype(&self.fc2, dtype)?)?
             .flatten_all()?;
-        Ok(NetOutput { reward, fc1 })
+        Ok(NetOutput {
+            reward,
+            fc1,
+            penalty: None,
+        })
     }
 }
 
@@ -202,7 +206,11 @@ impl RewardNet for StateCnn {
     fn forward(&self) -> Result<NetOutput, NetError> {
         let fc1 = self.windowed.forward(&self.blocks, &self.fc1)?.relu()?;
         let reward = fc1.apply(&self.fc2)?.flatten_all()?;
-        Ok(NetOutput { reward, fc1 })
+        Ok(NetOutput {
+            reward,
+            fc1,
+            penalty: None,
+        })
     }
 
     fn params(&self) -> &Params {

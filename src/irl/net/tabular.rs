@@ -42,7 +42,11 @@ impl RewardNet for Tabular {
     fn forward(&self) -> Result<NetOutput, NetError> {
         let reward = self.reward.as_tensor().clone();
         let fc1 = Tensor::zeros((self.n_states, 0), DType::F64, reward.device())?;
-        Ok(NetOutput { reward, fc1 })
+        Ok(NetOutput {
+            reward,
+            fc1,
+            penalty: None,
+        })
     }
 
     fn params(&self) -> &Params {

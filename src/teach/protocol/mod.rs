@@ -85,6 +85,17 @@ pub struct Protocol {
     /// saves of `paper`, which are as they were).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     last_targets: Vec<Option<StateId>>,
+    /// Starts whose whole task an attempt passed, re-attempted after each new answer under
+    /// [`ProtocolVariant::Robust`] (absent from older saves and from `paper`'s).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    passed: Vec<StateId>,
+    /// How many demonstrations the last re-check had seen.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    checked_demos: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Protocol {
@@ -108,6 +119,8 @@ impl Protocol {
             curve: Vec::new(),
             last_attempts: Vec::new(),
             last_targets: Vec::new(),
+            passed: Vec::new(),
+            checked_demos: 0,
         }
     }
 

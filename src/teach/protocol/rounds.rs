@@ -36,9 +36,10 @@ impl Protocol {
                 .collect(),
             AttemptStarts::All => world.train_starts.clone(),
         };
-        for start in starts {
+        for &start in &starts {
             self.attempt(world, plan, start);
         }
+        self.recheck(world, plan, &starts);
         if self.pending.is_empty() && self.cfg.ask == Ask::Ambiguous {
             self.ask_where_ambiguous(world, plan);
         }
@@ -66,6 +67,9 @@ impl Protocol {
             match self.judge(world, plan, start, None) {
                 Some((run, true)) => {
                     self.record(run, true, None);
+                    if self.cfg.protocol.recheck_passed() && !self.passed.contains(&start) {
+                        self.passed.push(start);
+                    }
                     return;
                 }
                 Some((run, false)) => whole_failure = Some(run),
@@ -123,6 +127,25 @@ impl Protocol {
                 round: self.round,
                 unsure: None,
             });
+        }
+    }
+
+    /// After a round that trained on answers the last check had not seen: attempt again every
+    /// start whose whole task passed before (but this round's own `starts`), so a failure there
+    /// becomes a request like any struggle ([`ProtocolVariant::recheck_passed`]).
+    ///
+    /// [`ProtocolVariant::recheck_passed`]: super::ProtocolVariant::recheck_passed
+    fn recheck(&mut self, world: &World, plan: &SoftPlan, starts: &[StateId]) {
+        if !self.cfg.protocol.recheck_passed() || self.demos.len() <= self.checked_demos {
+            return;
+        }
+        self.checked_demos = self.demos.len();
+        let again: Vec<StateId> = (self.passed.iter())
+            .filter(|s| !starts.contains(s))
+            .copied()
+            .collect();
+        for start in again {
+            self.attempt(world, plan, start);
         }
     }
 

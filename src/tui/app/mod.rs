@@ -228,7 +228,8 @@ pub struct App {
 impl App {
     /// A session on `world` with `method`; `auto` lets the automated expert answer everything.
     pub fn new(world: Arc<World>, method: Method, seed: u64, auto: bool) -> Self {
-        let cfg = ProtocolConfig::for_world(&world);
+        let mut cfg = ProtocolConfig::for_world(&world);
+        cfg.ask = cfg.protocol.default_ask();
         Self::with_config(world, method, cfg, seed, auto)
     }
 
