@@ -547,6 +547,7 @@ fn every_run_setting_reaches_the_shard_identity_the_command_and_the_save() {
         // Each the other way from the default (optimal, ambiguous), so that it shows.
         act: Some(hiirl::irl::optimal::Act::Soft),
         ask: Some(hiirl::teach::Ask::Struggles),
+        volunteer: Some(2),
     };
     let values = every.values();
     assert!(values.iter().all(|(_, v)| v.is_some()), "{values:?}");

@@ -15,7 +15,7 @@
 #                    held-out check
 #   --seeds N        run seeds 1..N per world and method [3]
 #   --methods LIST   comma-separated [maxent,hiirl]
-#   --net NET        the reward net [map-fcn]
+#   --net NET        the reward net [the protocol's default: class-fcn, map-fcn under --protocol paper]
 #   --size CxR       the worlds' size [16x16]
 #   --jobs N         runs in parallel [the experiment's default: one per core]
 #   --out DIR        the output folder, new or without runs [suite-out]
@@ -30,7 +30,7 @@ families=open,gated,rooms,maze,classes,tworoutes
 worlds=1-10
 seeds=3
 methods=maxent,hiirl
-net=map-fcn
+net=
 size=16x16
 jobs=
 out=suite-out
@@ -83,9 +83,10 @@ for fam in "${fams[@]}"; do
 done
 list=$(IFS=,; echo "${maps[*]}")
 
-args=(experiment --maps "$list" --methods "$methods" --net "$net" --seeds "$seeds" --out "$out/runs")
+args=(experiment --maps "$list" --methods "$methods" --seeds "$seeds" --out "$out/runs")
+[[ -z $net ]] || args+=(--net "$net")
 [[ -z $jobs ]] || args+=(--jobs "$jobs")
-echo "suite: ${#maps[@]} worlds (${families}, seeds $worlds, $size) x $methods x $seeds run seeds, net $net ${extra[*]}" >&2
+echo "suite: ${#maps[@]} worlds (${families}, seeds $worlds, $size) x $methods x $seeds run seeds, net ${net:-default} ${extra[*]}" >&2
 start=$(date +%s)
 status=0
 "$bin" "${args[@]}" "${extra[@]}" || status=$?

@@ -301,7 +301,19 @@ pub struct ProtocolConfig {
     /// What the agent asks for besides its struggles (absent from saves when only those).
     #[serde(skip_serializing_if = "Ask::is_struggles")]
     pub ask: Ask,
+    /// The most demonstrations a simulated person volunteers in a session, as a person presses
+    /// `m` ([`crate::teach::volunteer`]; `replay` and `experiment` only; 0, the default, none;
+    /// absent from saves when 0).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub volunteer: usize,
 }
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// Allowed `--volunteer` budgets.
+pub const VOLUNTEER: std::ops::RangeInclusive<usize> = 0..=100;
 
 impl Default for ProtocolConfig {
     fn default() -> Self {
@@ -316,6 +328,7 @@ impl Default for ProtocolConfig {
             subgoals: SubgoalSource::Map,
             protocol: ProtocolVariant::Robust,
             ask: Ask::Struggles,
+            volunteer: 0,
         }
     }
 }
@@ -354,6 +367,7 @@ impl ProtocolConfig {
         count("rounds", self.rounds, ROUNDS)?;
         count("initial_demos", self.initial_demos, PER_ROUND)?;
         count("attempts", self.attempts, PER_ROUND)?;
+        count("volunteer", self.volunteer, VOLUNTEER)?;
         Ok(())
     }
 }

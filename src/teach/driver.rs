@@ -299,6 +299,14 @@ impl Run {
                     continue;
                 }
             }
+            // A simulated person who presses `m` (`--volunteer`), when the figure stays high.
+            if super::volunteer::wants(world, &self.protocol) {
+                let plan = self.trainer.plan(world);
+                if let Some(extra) = super::volunteer::demonstration(world, &plan) {
+                    self.protocol.answer(world, extra)?;
+                    continue;
+                }
+            }
             match need {
                 Need::Done => return Ok(()),
                 Need::Train => {

@@ -4,7 +4,7 @@
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
 use super::protocol::{
-    Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, ROUNDS,
+    Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, ROUNDS, VOLUNTEER,
 };
 use super::settings::{float_flag, ranged, run_settings, subgoals_flag};
 use crate::irl::irlff::TrainConfig;
@@ -76,6 +76,13 @@ run_settings! {
         #[arg(long, value_enum)]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub ask: Option<Ask>,
+        /// A simulated person who presses `m`: after a round that asked nothing while the test
+        /// figure is more than 5% above the oracle's, it demonstrates the whole task from the
+        /// state (never a test start) where the agent's route costs most above the best; at
+        /// most N times a session (default 0: never). Counted like every demonstration.
+        #[arg(long, value_name = "N", value_parser = ranged::<usize>(*VOLUNTEER.start(), *VOLUNTEER.end()))]
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub volunteer: Option<usize>,
     }
 }
 
@@ -136,6 +143,7 @@ impl Overrides {
         pcfg.subgoals = self.subgoals.unwrap_or(pcfg.subgoals);
         pcfg.protocol = self.protocol.unwrap_or(pcfg.protocol);
         pcfg.ask = self.ask.unwrap_or(pcfg.protocol.default_ask());
+        pcfg.volunteer = self.volunteer.unwrap_or(pcfg.volunteer);
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
         tcfg.lambda = self.lambda.unwrap_or(tcfg.lambda);

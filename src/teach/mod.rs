@@ -18,6 +18,7 @@ pub mod stars;
 pub mod suggest;
 pub mod teacher;
 pub mod verdict;
+pub mod volunteer;
 
 pub use eval::{evaluate, Evaluation};
 pub use imperfect::{SimulatedTeacher, TeacherKind};

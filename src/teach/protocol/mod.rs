@@ -15,7 +15,7 @@ mod subgoals;
 
 pub use super::config::{
     Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, AMBIGUITY_REQUESTS,
-    PER_ROUND, ROUNDS,
+    PER_ROUND, ROUNDS, VOLUNTEER,
 };
 pub use messages::{struggle_of, Answer, AnswerError, Giver, Need, Request, Struggle};
 pub use records::{Attempt, CheckError, CurvePoint, DemoRecord};
