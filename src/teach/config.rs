@@ -65,8 +65,8 @@ pub enum Ask {
     #[default]
     Struggles,
     /// Also, in a round whose attempts all passed, a demonstration from the state where rewards
-    /// that explain the demonstrations equally well would drive different routes (at most
-    /// [`AMBIGUITY_REQUESTS`] in a session; see docs/protocol.md).
+    /// that explain the demonstrations equally well would drive different routes, to where
+    /// they meet again (at most [`AMBIGUITY_REQUESTS`] in a session; see docs/protocol.md).
     Ambiguous,
 }
 
@@ -77,9 +77,11 @@ impl Ask {
     }
 }
 
-/// The most requests `--ask ambiguous` adds to a session (2: measured on generated worlds of
-/// seeds 1-30, docs/protocol.md; more bought no test cost there, only demonstration steps).
-pub const AMBIGUITY_REQUESTS: usize = 2;
+/// The most requests `--ask ambiguous` adds to a session (4: measured on generated worlds of
+/// seeds 1-30 with class-fcn, docs/results/suite: each a partial demonstration to where the
+/// plausible routes meet again, 100% of HI-IRL's runs within 5% of the oracle at 103
+/// demonstration steps a run; 2 gave 95.6% at 78, 4 whole-task ones 99.4% at 139).
+pub const AMBIGUITY_REQUESTS: usize = 4;
 
 /// Where HI-IRL's subgoals come from (`--subgoals`; `wr` always draws random ones, `maxent`
 /// and `wos` use none). Written by its [`SubgoalSource::name`] on the command line and in

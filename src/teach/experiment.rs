@@ -71,7 +71,7 @@ run_settings! {
         pub act: Option<Act>,
         /// What the agent asks for: `ambiguous` (the default: its struggles and, when every
         /// attempt passed, a demonstration from where rewards that explain the demonstrations
-        /// would drive different routes; at most 2) or `struggles` (only the pieces it
+        /// would drive different routes; at most 4) or `struggles` (only the pieces it
         /// struggled on, the default under `--protocol paper`).
         #[arg(long, value_enum)]
         #[serde(default, skip_serializing_if = "Option::is_none")]

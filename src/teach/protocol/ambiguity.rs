@@ -28,6 +28,16 @@ pub struct Query {
     pub from: StateId,
     /// How many states the plausible routes from it do not share.
     pub disagreement: usize,
+    /// Where the plausible routes from it meet again after they part (on the learned reward's
+    /// route), or `None` when they part to the end.
+    pub rejoin: Option<StateId>,
+}
+
+/// The first state of `route` after it leaves some other route that every route holds again.
+fn rejoin_of(route: &[StateId], others: &[Vec<StateId>]) -> Option<StateId> {
+    let on_all = |x: StateId| others.iter().all(|o| o.contains(&x));
+    let parted = route.iter().position(|&x| !on_all(x))?;
+    route[parted..].iter().copied().find(|&x| on_all(x))
 }
 
 /// The entry costs of `reward` under exponent `b` (goals cost nothing).
@@ -76,9 +86,13 @@ pub fn most_ambiguous(
     }
     let preds = paths::Predecessors::new(mdp);
     let mut fields: Vec<(Mdp, Vec<f64>)> = Vec::new();
+    let mut learned = 0;
     for b in EXPONENTS {
         let mut m = mdp.clone();
         m.cost = costs(mdp, reward, b);
+        if b == 1.0 {
+            learned = fields.len();
+        }
         if b == 1.0 || explains(&m, demos) {
             let field = paths::dijkstra_to(&m, &preds, &m.goals);
             fields.push((m, field));
@@ -97,10 +111,11 @@ pub fn most_ambiguous(
         other.iter().filter(|&&x| mark[x as usize] != stamp).count()
     };
     for &s in candidates {
-        let routes: Vec<Vec<StateId>> = fields
-            .iter()
-            .filter_map(|(m, f)| paths::path_along_cost(m, f, s).map(|t| t.states))
+        let all: Vec<Option<Vec<StateId>>> = (fields.iter())
+            .map(|(m, f)| paths::path_along_cost(m, f, s).map(|t| t.states))
             .collect();
+        let own = all[learned].clone();
+        let routes: Vec<Vec<StateId>> = all.into_iter().flatten().collect();
         let mut score = 0;
         for i in 0..routes.len() {
             for j in i + 1..routes.len() {
@@ -113,6 +128,7 @@ pub fn most_ambiguous(
             best = Some(Query {
                 from: s,
                 disagreement: score,
+                rejoin: own.as_deref().and_then(|me| rejoin_of(me, &routes)),
             });
         }
     }
@@ -142,6 +158,17 @@ mod tests {
     test_starts: [Cell(2, 5)],
 )"#;
         parse_world(text, "detour").unwrap()
+    }
+
+    /// Routes that part and meet again rejoin at the first shared state after they part; routes
+    /// that never part, or part to the end, have none.
+    #[test]
+    fn routes_rejoin_at_the_first_shared_state_after_they_part() {
+        let own = [1, 2, 3, 4, 5, 9];
+        let other = vec![1, 7, 8, 4, 5, 9];
+        assert_eq!(rejoin_of(&own, &[own.to_vec(), other.clone()]), Some(4));
+        assert_eq!(rejoin_of(&own, &[own.to_vec()]), None);
+        assert_eq!(rejoin_of(&own, &[vec![1, 7, 8]]), None);
     }
 
     /// A reward without contrast (one value everywhere but the goal) drives the same routes under
@@ -177,6 +204,11 @@ mod tests {
         let q = most_ambiguous(mdp, &r, &[], &[row1]).expect("ambiguous");
         assert_eq!(q.from, row1);
         assert!(q.disagreement >= 2);
+        // The piece asked for ends where the routes through and round the mud meet again:
+        // past the mud cell (1, 3), before the goal.
+        let rejoin = q.rejoin.expect("the routes meet again");
+        let (row, col) = g.cells[rejoin as usize];
+        assert!(col > 3 && !mdp.is_goal[rejoin as usize], "({row}, {col})");
         // The expert's own route, had mud been cheap: straight through.
         let mut through = Trajectory::at(row1);
         for _ in 0..6 {

@@ -151,7 +151,7 @@ impl Protocol {
 
     /// When every attempt passed: a demonstration from the state where the plausible rewards
     /// drive the most different routes ([`super::ambiguity`]), never from a test start, a goal or
-    /// where a demonstration already started.
+    /// where a demonstration already started, to where those routes meet again.
     fn ask_where_ambiguous(&mut self, world: &World, plan: &SoftPlan) {
         let mdp = &world.mdp;
         let asked: Vec<StateId> = self.demos.iter().map(|d| d.traj.first()).collect();
@@ -173,9 +173,12 @@ impl Protocol {
         let cap = crate::teach::eval::eval_cap(world);
         let run = crate::irl::rollout::rollout_greedy(mdp, plan, q.from, cap);
         self.record(run.clone(), true, None);
+        // The piece where the plausible routes part, to where they meet again (the whole
+        // task when they part to the end).
+        let to = q.rejoin.filter(|&r| !mdp.is_goal[r as usize]);
         self.pending.push_back(Request {
             from: q.from,
-            to: None,
+            to,
             attempt: run,
             round: self.round,
             unsure: Some(q.disagreement),
