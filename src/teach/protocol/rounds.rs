@@ -170,12 +170,19 @@ impl Protocol {
         else {
             return;
         };
-        let cap = crate::teach::eval::eval_cap(world);
-        let run = crate::irl::rollout::rollout_greedy(mdp, plan, q.from, cap);
-        self.record(run.clone(), true, None);
         // The piece where the plausible routes part, to where they meet again (the whole
-        // task when they part to the end).
+        // task when they part to the end); the agent's own route shown up to there.
         let to = q.rejoin.filter(|&r| !mdp.is_goal[r as usize]);
+        let cap = crate::teach::eval::eval_cap(world);
+        let targets = Target::from(to).states(mdp);
+        let run = rollout_until(
+            mdp,
+            q.from,
+            cap,
+            |s| targets.contains(&s),
+            |s| plan.greedy_action(s),
+        );
+        self.record(run.clone(), true, to);
         self.pending.push_back(Request {
             from: q.from,
             to,
