@@ -155,7 +155,7 @@ fn an_invalid_map_cannot_be_saved() {
     // A training start on the test start: refused, and the check says why.
     send(&mut ed, [ch('D')]);
     let overlap =
-        "train start Cell(0, 2) is also a test start; test and training starts must be disjoint";
+        "train start (0, 2) is also a test start; test and training starts must be disjoint";
     assert_eq!(ed.check(), &Check::Refused(overlap.to_string()));
     send(&mut ed, [ctrl('s')]);
     assert_eq!(ed.message(), format!("Not saved: {overlap}"));
@@ -170,7 +170,7 @@ fn an_invalid_map_cannot_be_saved() {
     send(&mut ed, [ctrl('s')]);
     assert_eq!(
         ed.message(),
-        "Not saved: the goal is not reachable from the start Cell(0, 0)"
+        "Not saved: the goal is not reachable from the start (0, 0)"
     );
     assert_eq!(
         std::fs::read(&path).expect("still there"),
@@ -547,7 +547,10 @@ fn a_refused_map_opens_with_the_loaders_sentence() {
         let err = load_world(Path::new(&path)).expect_err("a bad map");
         assert_eq!(
             ed.check(),
-            &Check::Refused(hiirl::tui::editor::model::sentence(&err)),
+            &Check::Refused(hiirl::tui::editor::model::sentence(
+                &err,
+                ed.doc().terrain()
+            )),
             "{name}"
         );
     }
@@ -638,7 +641,7 @@ fn a_class_added_and_painted_saves_with_the_cost_typed() {
     }
     send(&mut ed, [ch('+')]);
     answer(&mut ed, "  w   2.5  ");
-    assert_eq!(ed.brush_label(), "terrain w w");
+    assert_eq!(ed.brush_label(), "terrain w");
     send(&mut ed, [ch('l'), ch(' '), ch('T')]);
     assert_eq!(ed.doc().cell(4, 3), Some('w'));
     send(&mut ed, [ctrl('s')]);
@@ -663,7 +666,7 @@ fn a_class_the_loader_would_refuse_is_not_added() {
     let mut ed = Editor::open(Path::new("maps/terrain16.ron"), (16, 16)).expect("opens");
     let opened = ed.doc().clone();
     for (typed, says) in [
-        ("m 3", "as terrain class 0 does"),
+        ("m 3", "as terrain class `m` (mud) does"),
         ("# 3", "keeps for itself"),
         ("S 3", "keeps for itself"),
         (". 3", "keeps for itself"),
@@ -817,7 +820,7 @@ fn resizing_adds_and_cuts_at_the_right_and_bottom() {
     answer(&mut ed, &format!("{cols}x{rows}"));
     let why = prompt(&ed).1.expect("refused");
     assert!(
-        why.contains(&format!("a star at Cell({}, {cols})", rows + 1)),
+        why.contains(&format!("a star at ({}, {cols})", rows + 1)),
         "{why}"
     );
     assert_eq!(ed.doc(), &grown);
@@ -845,7 +848,7 @@ fn resizing_adds_and_cuts_at_the_right_and_bottom() {
     erase(&mut ed);
     answer(&mut ed, "2x2");
     let why = prompt(&ed).1.expect("refused");
-    assert!(why.contains("the goal at Cell("), "{why}");
+    assert!(why.contains("the goal at ("), "{why}");
     send(&mut ed, [key(KeyCode::Esc)]);
     // Undo: the shrink, the star off, the star, the growth.
     send(&mut ed, times(KeyCode::Char('u'), 4));
@@ -914,7 +917,7 @@ fn tab_steps_through_every_brush() {
         seen.push(ed.brush());
     }
     assert_eq!(seen, (0..n as u8).collect::<Vec<_>>());
-    assert_eq!(ed.message(), "Brush: terrain h h.");
+    assert_eq!(ed.message(), "Brush: terrain h.");
     send(&mut ed, [key(KeyCode::Tab)]);
     assert_eq!(ed.brush(), 0, "after the last class, the wall again");
     send(&mut ed, [key(KeyCode::BackTab)]);

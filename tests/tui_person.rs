@@ -326,3 +326,63 @@ fn drawing_on_terrain_shows_the_cost_so_far() {
     );
     assert!(side.contains(&want), "no {want:?} in\n{side}");
 }
+
+/// The editor's words are teach's: a terrain class by its character and name, not its place in
+/// the file's list ("as terrain class 0 does"); a class with the default name once ("Brush:
+/// terrain q", not "terrain q q"); a cell as `(0, 0)`, not the file's `Cell(0, 0)`; and its
+/// "press ? for keys" never split after the "?" when the message wraps.
+#[test]
+fn the_editors_words_are_teachs() {
+    let mut ed = editor(140, 45);
+    let typed = |ed: &mut hiirl::tui::editor::Editor, text: &str| {
+        for c in text.chars() {
+            let _ = ed.update(ch(c));
+        }
+        let _ = ed.update(key(KeyCode::Enter));
+    };
+    let _ = ed.update(ch('+'));
+    typed(&mut ed, "m 3");
+    let hiirl::tui::editor::model::Mode::Prompt(p) = ed.mode() else {
+        panic!("the prompt stays open: {:?}", ed.mode())
+    };
+    let why = p.error.clone().expect("refused");
+    assert!(
+        why.contains("as terrain class `m` (mud) does") && !why.contains("class 0"),
+        "{why}"
+    );
+    let _ = ed.update(key(KeyCode::Esc));
+    let _ = ed.update(ch('+'));
+    typed(&mut ed, "q 20");
+    let _ = ed.update(key(KeyCode::BackTab));
+    let _ = ed.update(key(KeyCode::Tab));
+    assert_eq!(ed.message(), "Brush: terrain q.");
+    let screen = text_of(
+        draw_editor(&ed, 140, 45).backend().buffer(),
+        Rect::new(0, 0, 140, 45),
+    );
+    assert!(
+        screen.contains("Brush: terrain q ") && !screen.contains("terrain q q"),
+        "{screen}"
+    );
+    let (r, c) = ed.cursor();
+    assert!(screen.contains(&format!("Cursor ({r}, {c})")), "{screen}");
+    assert!(!screen.contains("Cell("), "{screen}");
+    let _ = ed.update(ch('T'));
+    let want = format!("Test start at ({r}, {c}): ");
+    assert!(ed.message().starts_with(&want), "{}", ed.message());
+    // The opening message at every width its status line wraps at.
+    let opened = hiirl::tui::editor::Editor::open(std::path::Path::new("maps/grid12.ron"), (8, 8))
+        .expect("opens");
+    assert!(
+        opened.message().ends_with("press ? for keys."),
+        "{}",
+        opened.message()
+    );
+    for w in 10..60 {
+        let rows = hiirl::tui::kit::status::message_lines(opened.message(), w, 6);
+        assert!(
+            rows.iter().all(|r| !r.ends_with(" ?") && r.trim() != "?"),
+            "{w}: {rows:?}"
+        );
+    }
+}

@@ -188,7 +188,7 @@ impl MapDoc {
     }
 
     /// What a grid of `cols` x `rows` would cut off that must stay: the start, the goal, and
-    /// places of the three lists outside it, as the person reads them ("the goal at Cell(4, 5)").
+    /// places of the three lists outside it, as the person reads them ("the goal at (4, 5)").
     pub fn cut_off(&self, cols: usize, rows: usize) -> Vec<String> {
         let mut out = Vec::new();
         if let DocWorld::Grid { cells, .. } = &self.world {
@@ -200,7 +200,7 @@ impl MapDoc {
                         _ => continue,
                     };
                     if r >= rows || c >= cols {
-                        out.push(format!("{what} at {}", Place::Cell(r as u32, c as u32)));
+                        out.push(format!("{what} at ({r}, {c})"));
                     }
                 }
             }
@@ -213,7 +213,8 @@ impl MapDoc {
             for place in self.list(which) {
                 if let Place::Cell(r, c) = *place {
                     if r as usize >= rows || c as usize >= cols {
-                        out.push(format!("a {} at {place}", which.label().to_lowercase()));
+                        let (what, at) = (which.label().to_lowercase(), place.label());
+                        out.push(format!("a {what} at {at}"));
                     }
                 }
             }
@@ -471,7 +472,7 @@ mod tests {
         assert_eq!(doc.cut_off(4, 3), Vec::<String>::new());
         assert_eq!(
             doc.cut_off(3, 2),
-            ["the goal at Cell(2, 3)", "a test start at Cell(1, 3)"]
+            ["the goal at (2, 3)", "a test start at (1, 3)"]
         );
         assert!(doc.resize(6, 5));
         assert_eq!(doc.grid_size(), (5, 6));

@@ -7,7 +7,7 @@ use super::layout::{follow, layout, Geom};
 use crate::tui::event::Event;
 use crate::tui::kit::dialog;
 use crate::tui::kit::layout::{status_rows, wrap, KEY_BAR_ROWS, STATUS_ROWS};
-use crate::world::map_file::{map_text, parse_map_file, parse_world, read_map_bytes};
+use crate::world::map_file::{map_text, parse_map_file, parse_world, read_map_bytes, TerrainSpec};
 use crate::world::{limits, MapError, Pose};
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, MouseEventKind};
 use ratatui::layout::Rect;
@@ -17,8 +17,8 @@ mod actions;
 mod prompt;
 
 pub use prompt::{
-    check_classes, check_description, class_text, default_class_name, parse_class, parse_size, Ask,
-    Prompt,
+    check_classes, check_description, class_text, default_class_name, name_classes, parse_class,
+    parse_size, place_words, Ask, Prompt,
 };
 
 /// What the editor asks its runner to do (the only way `update` has effects outside the model).
@@ -121,10 +121,15 @@ pub struct Editor {
     help_scroll: u16,
 }
 
-/// The loader's sentence of `e`, without the path and position (they name a file not yet written).
-pub fn sentence(e: &MapError) -> String {
+/// The loader's sentence of `e`, without the path and position (they name a file not yet
+/// written), in the editor's words: each terrain class of `terrain` (the map's list the loader
+/// read) by its character and name rather than its place in the file's list, and each place as
+/// teach writes it, `(0, 2)` rather than the file's `Cell(0, 2)`.
+pub fn sentence(e: &MapError, terrain: &[TerrainSpec]) -> String {
     match e {
-        MapError::At { msg, .. } | MapError::Invalid { msg, .. } => msg.clone(),
+        MapError::At { msg, .. } | MapError::Invalid { msg, .. } => {
+            place_words(&name_classes(msg, terrain))
+        }
         MapError::Io { .. } => e.to_string(),
     }
 }
@@ -173,7 +178,7 @@ impl Editor {
             let mut ed = Editor::with_doc(path, doc);
             ed.dirty = true;
             ed.message = format!(
-                "New {cols}x{rows} map {}: paint it, place S, G and a test start (T), then Ctrl-S. ? help",
+                "New {cols}x{rows} map {}: paint it, place S, G and a test start (T), then Ctrl-S; press ? for keys.",
                 path.display()
             );
             return Ok(ed);
@@ -187,7 +192,7 @@ impl Editor {
         ed.message = if ed.doc.is_parking() {
             format!("Opened {label}. {PARKING_READ_ONLY}")
         } else {
-            format!("Opened {label}. ? help")
+            format!("Opened {label}; press ? for keys.")
         };
         let kept = super::disk::recovery_files(&ed.recovery_path());
         if let Some(first) = kept.first() {
@@ -196,7 +201,7 @@ impl Editor {
                 n => format!(" (and {} more, numbered)", n - 1),
             };
             ed.message = format!(
-                "Opened {label}. Unsaved edits of an earlier session are in {}{more}: `hiirl edit` it to look, move it over the map to keep it. ? help",
+                "Opened {label}. Unsaved edits of an earlier session are in {}{more}: `hiirl edit` it to look, move it over the map to keep it; press ? for keys.",
                 first.display()
             );
         }
@@ -290,7 +295,10 @@ impl Editor {
         match self.brush {
             0 => "wall #".to_string(),
             1 => "free .".to_string(),
+            // A class's name, then its character, unless the name is the default that ends
+            // in it ("terrain m", not "terrain m m").
             k => match self.doc.terrain().get(usize::from(k - 2)) {
+                Some(t) if t.name == default_class_name(t.char) => t.name.clone(),
                 Some(t) => format!("{} {}", t.name, t.char),
                 None => "free .".to_string(),
             },
@@ -377,7 +385,7 @@ impl Editor {
                 states: world.mdp.n_states,
                 text,
             },
-            Err(e) => Check::Refused(sentence(&e)),
+            Err(e) => Check::Refused(sentence(&e, self.doc.terrain())),
         };
     }
 

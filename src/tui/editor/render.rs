@@ -301,9 +301,9 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
             let here = doc
                 .cell(r, c)
                 .map_or_else(String::new, |ch| format!(" {ch:?}"));
-            format!("Cursor Cell({r}, {c}){here}")
+            format!("Cursor ({r}, {c}){here}")
         }
-        DocWorld::Parking(_) => format!("Cursor {}", Place::Pose(ed.cursor_pose())),
+        DocWorld::Parking(_) => format!("Cursor {}", Place::Pose(ed.cursor_pose()).label()),
     };
     lines.push(Line::styled(cursor, dim));
     lines.push(Line::from(""));

@@ -13,13 +13,17 @@ pub const MESSAGE_ROWS: u16 = 2;
 pub const STATUS_ROWS: u16 = MESSAGE_ROWS + KEY_BAR_ROWS;
 
 /// `text` wrapped at word boundaries into lines of at most `width` columns (a word longer than
-/// a line is split); never empty, and every character of `text` is on some line.
+/// a line is split); never empty, and every character of `text` is on some line. A word that is
+/// one sign (not a letter or digit) does not end a line that has other words: it goes down with
+/// the word after it, so a key stays with what it does ("? for keys", not "?" then "for keys").
 pub fn wrap(text: &str, width: u16) -> Vec<String> {
     let width = usize::from(width.max(1));
     let mut lines = Vec::new();
     for para in text.split('\n') {
         let mut line = String::new();
         let mut len = 0usize;
+        // Whether the line's last word is one sign.
+        let mut sign = false;
         for word in para.split(' ') {
             let mut word: Vec<char> = word.chars().collect();
             let gap = usize::from(len > 0);
@@ -29,10 +33,19 @@ pub fn wrap(text: &str, width: u16) -> Vec<String> {
                 }
                 line.extend(word.iter());
                 len += gap + word.len();
+                sign = is_sign(&word);
                 continue;
             }
+            let mut carry = None;
             if len > 0 {
+                if sign && len > 2 && word.len() + 2 <= width {
+                    carry = line.pop();
+                    line.pop();
+                }
                 lines.push(std::mem::take(&mut line));
+            }
+            if let Some(c) = carry {
+                word.splice(0..0, [c, ' ']);
             }
             while word.len() > width {
                 let rest = word.split_off(width);
@@ -40,11 +53,17 @@ pub fn wrap(text: &str, width: u16) -> Vec<String> {
                 word = rest;
             }
             len = word.len();
+            sign = is_sign(&word);
             line = word.into_iter().collect();
         }
         lines.push(line);
     }
     lines
+}
+
+/// Whether `word` is one sign, such as the key `?` (not a letter or a digit).
+fn is_sign(word: &[char]) -> bool {
+    matches!(word, [c] if !c.is_alphanumeric())
 }
 
 /// Rows of the status bar for `message` at `width` columns: the message's wrapped lines (at
@@ -89,6 +108,30 @@ mod tests {
         assert_eq!(wrap("", 10), vec![String::new()]);
         assert_eq!(wrap("ab cd", 5), vec!["ab cd"]);
         assert_eq!(wrap("ab cd", 4), vec!["ab", "cd"]);
+        // A one-character word goes down with the next rather than end a line.
+        assert_eq!(
+            wrap("Opened it; press ? for keys.", 19),
+            vec!["Opened it; press", "? for keys."]
+        );
+        assert_eq!(wrap("go ? help", 6), vec!["go", "? help"]);
+        assert_eq!(wrap("go ? help", 4), vec!["go ?", "help"]);
+        assert_eq!(wrap("? help", 4), vec!["?", "help"]);
+        assert_eq!(
+            wrap("to star 1 (10, 7).", 10),
+            vec!["to star 1", "(10, 7)."]
+        );
+        for w in 1..40u16 {
+            let text = "Opened maps/terrain16.ron; press ? for keys.";
+            let lines = wrap(text, w);
+            if w >= 6 {
+                assert!(
+                    lines.iter().all(|l| !l.ends_with(" ?") && l != "?"),
+                    "{w}: {lines:?}"
+                );
+            }
+            let joined: String = lines.concat().split_whitespace().collect();
+            assert_eq!(joined, text.split_whitespace().collect::<String>(), "{w}");
+        }
         assert_eq!(status_rows("short", 80, 10), STATUS_ROWS);
         assert_eq!(status_rows(&"word ".repeat(60), 80, 10), 5);
         assert_eq!(status_rows(&"word ".repeat(60), 80, 4), 4);

@@ -140,6 +140,17 @@ impl std::fmt::Display for Place {
     }
 }
 
+impl Place {
+    /// The place as teach's screens write it, `(1, 2)` or `(x 30, y 30, h 0)`, as
+    /// `World::state_label` does (`Display` writes the map file's syntax, `Cell(1, 2)`).
+    pub fn label(&self) -> String {
+        match *self {
+            Place::Cell(r, c) => format!("({r}, {c})"),
+            Place::Pose(Pose { x, y, heading }) => format!("(x {x}, y {y}, h {heading})"),
+        }
+    }
+}
+
 /// A pose as a map file writes it, for messages.
 pub(super) fn pose_label(p: Pose) -> String {
     Place::Pose(p).to_string()

@@ -21,7 +21,7 @@ impl Editor {
                 let d = if action == Action::TurnLeft { 3 } else { 1 };
                 self.pose.heading = (self.pose.heading + d) % 4;
                 self.clamp_pose();
-                self.message = format!("Cursor car: {}.", Place::Pose(self.pose));
+                self.message = format!("Cursor car: {}.", Place::Pose(self.pose).label());
             }
             Action::TurnLeft | Action::TurnRight => {}
             Action::Paint
@@ -131,7 +131,7 @@ impl Editor {
             );
         } else if self.doc.place_marker(which, r, c) {
             self.changed();
-            self.message = format!("The {what} is at Cell({r}, {c}).");
+            self.message = format!("The {what} is at ({r}, {c}).");
         }
     }
 
@@ -242,8 +242,9 @@ impl Editor {
         self.changed();
         let state = if on { "on" } else { "off" };
         self.message = format!(
-            "{} at {place}: {state} ({} in all).",
+            "{} at {}: {state} ({} in all).",
             which.label(),
+            place.label(),
             self.doc.list(which).len()
         );
     }
@@ -332,7 +333,7 @@ impl Editor {
                     self.pose.x = snap(px - w / 2, spec.start.x);
                     self.pose.y = snap(py - h / 2, spec.start.y);
                     self.clamp_pose();
-                    self.message = format!("Cursor car: {}.", Place::Pose(self.pose));
+                    self.message = format!("Cursor car: {}.", Place::Pose(self.pose).label());
                 }
             }
             MouseEventKind::Drag(MouseButton::Left) => {

@@ -89,6 +89,72 @@ pub fn class_text(t: &TerrainSpec) -> String {
     )
 }
 
+/// `text` (a loader's sentence) with each "terrain class N" of `terrain` named as the editor
+/// names a class, "terrain class `m` (mud)": the editor shows no list positions (its brush keys
+/// count from 3). A name the sentence gives after the number (`("mud")`) is not said twice.
+pub fn name_classes(text: &str, terrain: &[TerrainSpec]) -> String {
+    const HEAD: &str = "terrain class ";
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(HEAD) {
+        out.push_str(&rest[..at + HEAD.len()]);
+        rest = &rest[at + HEAD.len()..];
+        let digits = rest.len() - rest.trim_start_matches(|c: char| c.is_ascii_digit()).len();
+        let Some(t) = (rest[..digits].parse::<usize>().ok()).and_then(|k| terrain.get(k)) else {
+            continue;
+        };
+        rest = &rest[digits..];
+        rest = rest
+            .strip_prefix(&format!(" ({:?})", t.name))
+            .unwrap_or(rest);
+        out.push_str(&format!("`{}` ({})", t.char, t.name));
+    }
+    out.push_str(rest);
+    out
+}
+
+/// `text` with each place written as the map file writes it, `Cell(0, 2)` or `Pose(x: 30, y:
+/// 30, heading: 0)`, written as teach writes it, `(0, 2)` or `(x 30, y 30, h 0)`.
+pub fn place_words(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(['C', 'P']) {
+        out.push_str(&rest[..at]);
+        rest = &rest[at..];
+        let inner = ["Cell(", "Pose("]
+            .iter()
+            .find_map(|head| rest.strip_prefix(head))
+            .and_then(|r| Some((r, r.find(')')?)));
+        let place = inner.and_then(|(r, end)| {
+            let parts: Vec<&str> = r[..end].split(", ").collect();
+            let num = |s: &str, key: &str| s.strip_prefix(key)?.parse::<i64>().ok();
+            let label = match parts.as_slice() {
+                [a, b] if rest.starts_with('C') => format!("({}, {})", num(a, "")?, num(b, "")?),
+                [x, y, h] if rest.starts_with('P') => format!(
+                    "(x {}, y {}, h {})",
+                    num(x, "x: ")?,
+                    num(y, "y: ")?,
+                    num(h, "heading: ")?
+                ),
+                _ => return None,
+            };
+            Some((label, "Cell(".len() + end + 1))
+        });
+        match place {
+            Some((label, used)) => {
+                out.push_str(&label);
+                rest = &rest[used..];
+            }
+            None => {
+                out.push(rest.chars().next().unwrap_or(' '));
+                rest = &rest[1..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 /// Judge the description `text` with the real loader, on a small map that is otherwise sound:
 /// `Err` is the loader's sentence about it.
 pub fn check_description(text: &str) -> Result<(), String> {
@@ -97,7 +163,7 @@ pub fn check_description(text: &str) -> Result<(), String> {
     probe.description = text.to_string();
     parse_world(&probe.to_ron(), "description")
         .map(|_| ())
-        .map_err(|e| sentence(&e))
+        .map_err(|e| sentence(&e, &[]))
 }
 
 /// A cost as typed: a number (the loader then says whether it is in range).
@@ -121,7 +187,7 @@ pub fn check_classes(terrain: &[TerrainSpec]) -> Result<(), String> {
     }
     parse_world(&probe.to_ron(), "terrain")
         .map(|_| ())
-        .map_err(|e| sentence(&e))
+        .map_err(|e| sentence(&e, terrain))
 }
 
 /// A size `COLSxROWS` as typed, each side from [`MIN_SIDE`] to the grid limit (as `--size`).
@@ -364,7 +430,10 @@ mod tests {
             ..t.clone()
         };
         let why = check_classes(&[t, twin]).expect_err("a shared character");
-        assert!(why.contains("as terrain class 0 does"), "{why}");
+        assert!(
+            why.contains("terrain class `~` (other) uses the character '~', as terrain class `~` (deep river) does"),
+            "{why}"
+        );
         let many: Vec<TerrainSpec> = (b'a'..=b'z')
             .chain(b'0'..=b'9')
             .map(|c| TerrainSpec {
@@ -375,6 +444,46 @@ mod tests {
             .collect();
         let why = check_classes(&many).expect_err("36 classes");
         assert!(why.contains("the limit is 32"), "{why}");
+    }
+
+    /// The loader's words in the editor's: a class by its character and name (the "terrain
+    /// class 0" of the file's list meant nothing on the editor's screen), a place as teach
+    /// writes it (not the file's `Cell(1, 1)`); what is not a class or a place is left alone.
+    #[test]
+    pub(super) fn loader_sentences_name_classes_and_places_as_the_screens_do() {
+        let mud = TerrainSpec {
+            char: 'm',
+            name: "mud".into(),
+            cost: Some(4.0),
+        };
+        let river = TerrainSpec {
+            char: '~',
+            name: "river".into(),
+            cost: None,
+        };
+        let list = [mud, river];
+        assert_eq!(
+            name_classes("terrain class 1 (\"river\") has no cost", &list),
+            "terrain class `~` (river) has no cost"
+        );
+        assert_eq!(
+            name_classes("terrain class 1 uses 'm', as terrain class 0 does", &list),
+            "terrain class `~` (river) uses 'm', as terrain class `m` (mud) does"
+        );
+        assert_eq!(
+            name_classes("terrain class 7 and terrain class", &list),
+            "terrain class 7 and terrain class"
+        );
+        assert_eq!(
+            place_words("train start Cell(0, 2) is also a test start"),
+            "train start (0, 2) is also a test start"
+        );
+        assert_eq!(
+            place_words("a star at Pose(x: 30, y: -4, heading: 1); Cellar (C(1, 2)) Pose(x)"),
+            "a star at (x 30, y -4, h 1); Cellar (C(1, 2)) Pose(x)"
+        );
+        assert_eq!(place_words("Cell(1, 2"), "Cell(1, 2");
+        assert_eq!(place_words("CP"), "CP");
     }
 
     #[test]
