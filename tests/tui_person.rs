@@ -327,6 +327,60 @@ fn drawing_on_terrain_shows_the_cost_so_far() {
     assert!(side.contains(&want), "no {want:?} in\n{side}");
 }
 
+/// A click on the target bay parks the car by the shortest way to the bay (any pose the goal
+/// accepts), in the steps `hiirl info` gives (128 from the start), at every size and wherever on
+/// the bay the click falls (before, the drive went to the goal poses nearest the click: 129
+/// steps "by the shortest way" at some).
+#[test]
+fn a_click_on_the_bay_drives_the_steps_info_gives() {
+    let w = world("parking");
+    let Geometry::Parking(p) = &w.layout else {
+        panic!("parking")
+    };
+    let mdp = &w.mdp;
+    let best = hiirl::world::paths::shortest_path(mdp, mdp.start, &mdp.goals)
+        .expect("reachable")
+        .len();
+    assert_eq!(best, 128, "hiirl info maps/parking.ron: optimal steps 128");
+    let (x0, y0, x1, y1) = {
+        let (dx, dy) = p.extent(p.target.heading);
+        (
+            p.target.x,
+            p.target.y,
+            p.target.x + dx - 1,
+            p.target.y + dy - 1,
+        )
+    };
+    for (sw, sh) in [(80, 24), (100, 30), (120, 45), (140, 45), (200, 60)] {
+        let app = app_on("parking", false, sw, sh);
+        let geom = app.geometry().expect("fits");
+        let mut clicks = std::collections::BTreeSet::new();
+        for py in (y0..=y1).step_by(3) {
+            for px in (x0..=x1).step_by(3) {
+                if let Some((x, y, _)) = geom.screen_of_pixel(px as f32, py as f32) {
+                    clicks.insert((x, y));
+                }
+            }
+        }
+        for &(x, y) in &clicks {
+            let near = geom.poses_near(&w, x, y);
+            if !near.iter().any(|&s| mdp.is_goal(s)) {
+                continue;
+            }
+            let mut app = app_on("parking", false, sw, sh);
+            let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+            let drawn = app.draft().expect("drawing").traj.clone();
+            assert!(mdp.is_goal(drawn.last()), "{sw}x{sh} at ({x}, {y})");
+            assert_eq!(drawn.len(), best, "{sw}x{sh} at ({x}, {y})");
+            let msg = &app.status().message;
+            assert!(
+                msg.contains(&format!("in {best} steps by the shortest way")),
+                "{sw}x{sh} at ({x}, {y}): {msg}"
+            );
+        }
+    }
+}
+
 /// The editor's words are teach's: a terrain class by its character and name, not its place in
 /// the file's list ("as terrain class 0 does"); a class with the default name once ("Brush:
 /// terrain q", not "terrain q q"); a cell as `(0, 0)`, not the file's `Cell(0, 0)`; and its

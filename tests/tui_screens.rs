@@ -517,13 +517,13 @@ fn parking_click_drives_the_car() {
         assert!(!near.is_empty());
         let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
         let _ = app.update(mouse(MouseEventKind::Up(MouseButton::Left), x, y));
-        // The bay's pose is among the poses at the click: the car parks there.
+        // The bay's pose is among the poses at the click: the car parks there, by the
+        // shortest way to the bay.
         assert!(near.iter().any(|&s| mdp.is_goal(s)), "{sw}x{sh}");
-        let goals: Vec<StateId> = near.iter().copied().filter(|&s| mdp.is_goal(s)).collect();
-        let want = paths::shortest_path(mdp, mdp.start, &goals).expect("reachable");
+        let want = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("reachable");
         let drawn = app.draft().expect("drawing").traj.clone();
         assert_eq!(drawn, want, "{sw}x{sh}");
-        assert!(near.contains(&drawn.last()));
+        assert!(mdp.is_goal(drawn.last()));
         // The car ends within a terminal cell or so of the click.
         let end = p.pose_of(drawn.last()).expect("pose");
         let (ex, ey) = p.center(end);

@@ -242,27 +242,30 @@ impl App {
     }
 
     /// A click on the parking lot: drive the car from the draft's end to the nearest of
-    /// `targets` by the automated expert's shortest path, drawn as the draft's next steps
-    /// (Backspace undoes them together; any other step or Enter accepts them).
+    /// `targets` (the poses at the click; on the draft's target, every pose of that target) by
+    /// the automated expert's shortest path, drawn as the draft's next steps (Backspace undoes
+    /// them together; any other step or Enter accepts them).
     fn drive_to(&mut self, targets: &[StateId]) {
         let Some(from) = self.drawing.draft.as_ref().map(|d| d.traj.last()) else {
             return;
         };
-        if targets.is_empty() || targets.contains(&from) {
+        if targets.is_empty() {
             self.status.message = "The car is already there.".into();
             return;
         }
-        // A click on the bay (or the star) asked for means "park there": its pose wins.
+        // A click on the bay (or the star) asked for means "park there": the shortest way to
+        // any pose that counts as there (the figure `hiirl info` gives), not only to the poses
+        // nearest the click, which can take a step or two more.
         let wanted: Vec<StateId> = match &self.drawing.draft {
-            Some(d) => {
-                d.to.states(&self.world.mdp)
-                    .into_iter()
-                    .filter(|s| targets.contains(s))
-                    .collect()
-            }
+            Some(d) => d.to.states(&self.world.mdp),
             None => Vec::new(),
         };
-        let targets = if wanted.is_empty() { targets } else { &wanted };
+        let on_target = wanted.iter().any(|s| targets.contains(s));
+        let targets = if on_target { &wanted } else { targets };
+        if targets.contains(&from) {
+            self.status.message = "The car is already there.".into();
+            return;
+        }
         let Some(path) = paths::shortest_path(&self.world.mdp, from, targets) else {
             self.status.message = format!(
                 "Refused: the car cannot get from {} to there.",
