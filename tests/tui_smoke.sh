@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Real-terminal smoke test of `hiirl teach` (and `hiirl edit`, section 10): run it under tmux, send keys, read the pane back and
 # check what a person would see; also that the terminal is restored (no alternate screen, no
-# mouse capture) after `q`, Ctrl-C and in watch mode. Exits non-zero on the first failure.
+# mouse capture, no row of the TUI left behind) after `q`, Ctrl-C and in watch mode. Exits
+# non-zero on the first failure.
 #
 # Usage: bash tests/tui_smoke.sh   (HIIRL_BIN overrides the binary, default target/release/hiirl:
 # the release build the tests already made)
@@ -337,5 +338,22 @@ for size in 80x24 140x45 200x60; do
     restored "$W"
 done
 # ---- end of 11. -------------------------------------------------------------------------------
+
+# ---- 12. Quitting after the pane grew leaves no row of the TUI on the shell's screen. ---------
+# tmux 3.3a, leaving an alternate screen whose pane grew since it was entered, put rows of it
+# (those wider than the old width) on the main screen; the TUI clears it before it leaves.
+Q="$S-grown"
+start "$Q" --map maps/grid12.ron --save "$SAVES/grown.ron"
+wait_for "$Q" "Draw a full demonstration from S to the goal G."
+tmux resize-window -t "$Q" -x 150 -y 50
+sleep 0.5
+wait_for "$Q" "Draw a full demonstration from S to the goal G."
+tmux send-keys -t "$Q" q
+wait_for "$Q" "Save the session before quitting?"
+tmux send-keys -t "$Q" n
+wait_for "$Q" "HIIRL-EXIT=0" 30
+restored "$Q"
+pane "$Q" | grep -qE '[█│┌└]|hiirl teach' && fail "$Q" "rows of the TUI were left on the screen"
+# ---- end of 12. -------------------------------------------------------------------------------
 
 echo "tui smoke test: ok"

@@ -4,10 +4,11 @@
 
 use super::worker::WORKER_THREAD;
 use ratatui::backend::CrosstermBackend;
+use ratatui::crossterm::cursor::MoveTo;
 use ratatui::crossterm::event::{DisableMouseCapture, EnableMouseCapture};
 use ratatui::crossterm::execute;
 use ratatui::crossterm::terminal::{
-    disable_raw_mode, enable_raw_mode, EnterAlternateScreen, LeaveAlternateScreen,
+    disable_raw_mode, enable_raw_mode, Clear, ClearType, EnterAlternateScreen, LeaveAlternateScreen,
 };
 use ratatui::Terminal;
 use std::io::{stdout, Stdout};
@@ -68,11 +69,17 @@ impl Drop for TerminalGuard {
 }
 
 /// Leave interactive mode: mouse capture off, main screen back, raw mode off. Idempotent.
+///
+/// The alternate screen is cleared and the cursor sent home before it is left: tmux 3.3a,
+/// leaving an alternate screen whose pane grew since it was entered, puts rows of it (those
+/// wider than the old width) on the main screen, the shell's; a blank one leaves nothing.
 pub fn restore() {
     if ACTIVE.swap(false, Ordering::SeqCst) {
         let _ = execute!(
             stdout(),
             DisableMouseCapture,
+            Clear(ClearType::All),
+            MoveTo(0, 0),
             LeaveAlternateScreen,
             ratatui::crossterm::cursor::Show
         );
