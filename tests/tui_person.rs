@@ -440,3 +440,62 @@ fn the_editors_words_are_teachs() {
         );
     }
 }
+
+/// The arrow key that takes action `a` in `world` (a grid's move, or the lot's forward, back and
+/// turns).
+fn arrow_for(world: &World, a: usize) -> KeyCode {
+    use hiirl::world::grid::Dir;
+    use hiirl::world::parking::{BACK, FORWARD, TURN_CCW};
+    match (&world.layout, Dir::from_action(a)) {
+        (Geometry::Parking(_), _) if a == FORWARD => KeyCode::Up,
+        (Geometry::Parking(_), _) if a == BACK => KeyCode::Down,
+        (Geometry::Parking(_), _) if a == TURN_CCW => KeyCode::Left,
+        (Geometry::Parking(_), _) => KeyCode::Right,
+        (_, Some(Dir::Up)) => KeyCode::Up,
+        (_, Some(Dir::Down)) => KeyCode::Down,
+        (_, Some(Dir::Left)) => KeyCode::Left,
+        (_, _) => KeyCode::Right,
+    }
+}
+
+/// The chart and its axis stay where they are while the first demonstration is drawn, step by
+/// step (the task panel grew a row at the first step, "Steps so far", and the chart lost it, its
+/// ticks with it), on a plain grid, on terrain (whose line grows with the cost) and the lot.
+#[test]
+fn the_chart_stands_still_while_the_first_demonstration_is_drawn() {
+    for name in ["grid12", "terrain16", "parking"] {
+        let w = world(name);
+        let path = hiirl::world::paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals)
+            .expect("reachable");
+        for (sw, sh) in [(80, 24), (100, 30), (120, 45), (140, 45), (200, 60)] {
+            let mut app = app_on(name, false, sw, sh);
+            let chart = |app: &App| {
+                let t = draw(app, sw, sh);
+                let side = app.geometry().expect("fits").panes.side;
+                let text = text_of(t.backend().buffer(), side);
+                let from = text.find("┌ Test").map(|at| text[..at].lines().count());
+                (
+                    from,
+                    text.lines()
+                        .skip(from.unwrap_or(0))
+                        .map(|l| l.split('│').nth(1).unwrap_or("").trim().to_string())
+                        .collect::<Vec<_>>(),
+                )
+            };
+            let before = chart(&app);
+            assert!(before.0.is_some(), "{name} {sw}x{sh}: no chart");
+            for (i, &a) in path.actions.iter().enumerate() {
+                let _ = app.update(key(arrow_for(&w, usize::from(a))));
+                assert_eq!(app.draft().map(|d| d.traj.len()), Some(i + 1), "{name}");
+                if i % 7 == 0 || i + 1 == path.len() {
+                    assert_eq!(
+                        chart(&app),
+                        before,
+                        "{name} {sw}x{sh}: after step {}",
+                        i + 1
+                    );
+                }
+            }
+        }
+    }
+}

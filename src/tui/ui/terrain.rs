@@ -45,7 +45,8 @@ pub fn terrain_color(t: &Terrain, k: usize, truecolor: bool) -> Color {
 
 /// A cost to one decimal, without a trailing `.0` (`41`, `40.8`).
 pub fn cost_text(c: f64) -> String {
-    let t = format!("{c:.1}");
+    // -0 (an empty path's cost) is 0.
+    let t = format!("{:.1}", c + 0.0);
     t.strip_suffix(".0")
         .map_or_else(|| t.clone(), str::to_string)
 }

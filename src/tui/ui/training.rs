@@ -26,9 +26,17 @@ pub fn rows_needed(lines: &[Line], width: u16) -> u16 {
         .unwrap_or(u16::MAX)
 }
 
-/// The rows the task panel needs at `width` columns, border included.
+/// The rows the task panel needs at `width` columns, border included. While a path is drawn
+/// its steps line is given the rows it takes at its widest, so the panel does not grow a row
+/// as the figures lengthen (and the chart below it keeps its rows and its axis).
 pub fn task_rows(app: &App, width: u16) -> u16 {
-    rows_needed(&task_content(app).1, width.saturating_sub(2)) + 2
+    let inner = width.saturating_sub(2);
+    let rows = |text: String| rows_needed(&[Line::from(text)], inner);
+    let more = match (steps_text(app, false), steps_text(app, true)) {
+        (Some(now), Some(widest)) => rows(widest).saturating_sub(rows(now)),
+        _ => 0,
+    };
+    rows_needed(&task_content(app).1, inner) + more + 2
 }
 
 /// The rows the training panel needs at `width` columns, border and gauge included.
@@ -215,16 +223,34 @@ pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
 /// map also the cost so far against the least this piece can cost, since requests are judged
 /// on cost there.
 fn steps_line(app: &App) -> Option<Line<'static>> {
-    let d = app.draft().filter(|d| !d.traj.is_empty())?;
-    let steps = d.traj.len();
+    steps_text(app, false).map(|t| Line::from(t).bold())
+}
+
+/// Steps a drawn path is given room for in the task panel (a longer one may take a row more).
+const WIDEST_STEPS: usize = 9_999;
+/// The cost a drawn path on terrain is given room for in the task panel.
+const WIDEST_COST: f64 = 99_999.5;
+
+/// "Steps so far: 12" (on terrain "Steps so far: 12, cost 30 (least 41)") while a path is
+/// drawn, from its first key on: at `widest`, with the steps and the cost it is given room for.
+fn steps_text(app: &App, widest: bool) -> Option<String> {
+    let d = app.draft()?;
+    let steps = if widest { WIDEST_STEPS } else { d.traj.len() };
     let mdp = &app.world().mdp;
     if mdp.unit_costs() {
-        return Some(Line::from(format!("Steps so far: {steps}")).bold());
+        return Some(format!("Steps so far: {steps}"));
     }
-    let cost = cost_text(mdp.path_cost(&d.traj.states));
+    let cost = if widest {
+        WIDEST_COST
+    } else {
+        mdp.path_cost(&d.traj.states)
+    };
     let least = crate::world::paths::cost_min(mdp, d.traj.first(), &d.to.states(mdp))
         .map_or_else(String::new, |b| format!(" (least {})", cost_text(b)));
-    Some(Line::from(format!("Steps so far: {steps}, cost {cost}{least}")).bold())
+    Some(format!(
+        "Steps so far: {steps}, cost {}{least}",
+        cost_text(cost)
+    ))
 }
 
 /// What the round's loss tells a person: how well the reward explains the demonstrations, and
