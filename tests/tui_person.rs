@@ -1,6 +1,8 @@
 //! Issue 28's trial of the screens as a person: terrain without colour, a chart too short to
-//! draw, the start picker of `m`, help dialogs that scroll, watch mode's offer and keys, and
-//! the cost of a demonstration being drawn on terrain.
+//! draw, the start picker of `m`, help dialogs that scroll, watch mode's offer and keys, the
+//! cost of a demonstration being drawn on terrain; and its LOW findings: a click on the bay
+//! driving `info`'s steps, the chart standing still while a path is drawn, the parking lot's
+//! legends, the editor's words and `e`'s help.
 
 use crate::support::tui::{ch, draw, expert_plan, key, mouse, trained, world};
 use crate::tui_themes::{draw_editor, editor, terrain16_request};
@@ -497,5 +499,122 @@ fn the_chart_stands_still_while_the_first_demonstration_is_drawn() {
                 }
             }
         }
+    }
+}
+
+/// The parking lot's legend (its bottom border) names the car, the target bay, a star, the
+/// parked cars and the paint in the dark and the light theme (each by a swatch of the colour
+/// the lot draws it in) and under `NO_COLOR` (each by the glyph the lot is then drawn in); and
+/// its path legend gives each path the glyph it is drawn with (the passed tries' `·`, which it
+/// left out).
+#[test]
+fn the_parking_legend_names_every_colour_in_both_themes_and_without_colour() {
+    use hiirl::tui::ui::world::{CAR, GOAL, PAINT, PARKED, STAR_CAR};
+    let w = world("parking");
+    let items = [
+        (CAR, "@", "car"),
+        (GOAL, "G", "target bay"),
+        (STAR_CAR, "★", "star"),
+        (PARKED, "▒", "parked"),
+        (PAINT, "░", "paint"),
+    ];
+    for (theme, name) in [
+        (Theme::dark(), "dark"),
+        (Theme::light(), "light"),
+        (Theme::mono(), "NO_COLOR"),
+    ] {
+        for (sw, sh) in [(120, 45), (140, 45), (200, 60)] {
+            let mut app = app_on("parking", false, sw, sh);
+            let _ = app.update(ch('e'));
+            let t = with_theme(theme, || draw(&app, sw, sh));
+            let buf = t.backend().buffer();
+            let pane = app.geometry().expect("fits").panes.world;
+            let y = pane.bottom() - 1;
+            let border = text_of(buf, Rect::new(pane.x, y, pane.width, 1));
+            let inside = Rect::new(pane.x + 1, pane.y + 1, pane.width - 2, pane.height - 2);
+            let lot = text_of(buf, inside);
+            for (color, glyph, what) in items {
+                let label = format!(" {what}");
+                let at = border
+                    .find(&label)
+                    .unwrap_or_else(|| panic!("{name} {sw}x{sh}: no {what:?} in {border}"));
+                // The two columns before the word: its swatch.
+                let col = pane.x + border[..at].chars().count() as u16;
+                let swatch = [&buf[(col - 2, y)], &buf[(col - 1, y)]];
+                if theme.mono {
+                    assert_eq!(swatch[1].symbol(), glyph, "{name} {sw}x{sh}: {what}");
+                    if what != "star" {
+                        assert!(lot.contains(glyph), "{name}: the lot has no {glyph}\n{lot}");
+                    }
+                } else {
+                    assert!(
+                        swatch.iter().all(|c| c.bg == color),
+                        "{name} {sw}x{sh}: {what}'s swatch is {:?}",
+                        swatch[0]
+                    );
+                    let drawn =
+                        (inside.positions()).any(|p| buf[p].fg == color || buf[p].bg == color);
+                    assert!(
+                        drawn || what == "star",
+                        "{name}: no {what} drawn in {color:?}"
+                    );
+                }
+            }
+        }
+        // After a round, the tries: "· passed" (and the given demonstration's "•") in the
+        // path legend, drawn in those glyphs on the lot without colour.
+        let mut app = app_on("parking", false, 140, 45);
+        let _ = app.update(ch('e'));
+        let _ = app.update(ch('e'));
+        let _ = app.update(key(KeyCode::Enter));
+        let _ = app.update(trained(&w, 0, expert_plan(&w)));
+        let _ = app.update(key(KeyCode::Tab));
+        let t = with_theme(theme, || draw(&app, 140, 45));
+        let pane = app.geometry().expect("fits").panes.world;
+        let buf = t.backend().buffer();
+        let top = text_of(buf, Rect::new(pane.x, pane.y, pane.width, 1));
+        let bottom = text_of(buf, Rect::new(pane.x, pane.bottom() - 1, pane.width, 1));
+        let legend = format!("{top}{bottom}");
+        assert!(
+            legend.contains("• given") && legend.contains("· passed"),
+            "{name}: {legend}"
+        );
+        if theme.mono {
+            let inside = Rect::new(pane.x + 1, pane.y + 1, pane.width - 2, pane.height - 2);
+            assert!(
+                text_of(buf, inside).contains('·'),
+                "{name}: no passed try drawn"
+            );
+        }
+    }
+}
+
+/// `e` is described wherever it works, not only for requests: the help names the first
+/// demonstration, a request's piece, the extra one from a picked start and the map's stars,
+/// and the first demonstration's key bar offers it (where it does draw the demonstration).
+#[test]
+fn e_is_described_wherever_it_works() {
+    let rows: Vec<_> = hiirl::tui::app::keys::help_rows().collect();
+    let at = rows.iter().position(|r| r.0 == "e").expect("an e row");
+    let help: String = rows[at..]
+        .iter()
+        .take_while(|r| r.0 == "e" || r.0.is_empty())
+        .map(|r| format!("{} ", r.1))
+        .collect();
+    for says in [
+        "the first demonstration",
+        "a request's piece",
+        "m's start",
+        "map's stars",
+    ] {
+        assert!(help.contains(says), "the help of e lacks {says:?}: {help}");
+    }
+    for name in ["grid12", "parking"] {
+        let mut app = app_on(name, false, 120, 45);
+        let status = app.geometry().expect("fits").panes.status;
+        let bar = text_of(draw(&app, 120, 45).backend().buffer(), status);
+        assert!(bar.contains("e expert"), "{name}:\n{bar}");
+        let _ = app.update(ch('e'));
+        assert_eq!(app.protocol().demos().len(), 1, "{name}: e drew it");
     }
 }

@@ -119,12 +119,14 @@ pub const KEYS: &[Binding] = &[
         key(' '),
         Action::Star
     ),
-    one!(
-        "e",
-        "let the automated expert answer this request",
-        key('e'),
-        Action::Expert
-    ),
+    Binding {
+        label: "e",
+        help: &[
+            "let the automated expert answer: draw the first demonstration,",
+            "a request's piece or one from m's start; or mark the map's stars",
+        ],
+        keys: &[(key('e'), Action::Expert)],
+    },
     one!(
         "g",
         "mark the agent's suggested stars (marking)",

@@ -21,6 +21,20 @@ fn car_rect(p: &ParkingLayout, pose: Pose) -> (i32, i32, i32, i32) {
     (pose.x, pose.y, pose.x + dx - 1, pose.y + dy - 1)
 }
 
+/// The glyph a path of role colour `c` is drawn in on the lot without colour (and named by in
+/// the legend): the demonstrations' `•`, the one being driven `+`, a failed try `×`, a passed
+/// one `·`, the test rollout `◦`, the latest rollout `∘`.
+pub(super) fn path_glyph(c: Color) -> &'static str {
+    match c {
+        DRAFT => "+",
+        DEMO => "•",
+        FAILED => "×",
+        REACHED => "·",
+        TEST_RUN => "◦",
+        _ => "∘",
+    }
+}
+
 fn heading_arrow(h: u8) -> &'static str {
     ["→", "↓", "←", "↑"][usize::from(h % 4)]
 }
@@ -59,14 +73,8 @@ pub(super) fn render_parking(
     // lot keeps its dark asphalt on any terminal, so its marks take the dark theme's inks.
     let trail = Theme::dark().trail.fg.unwrap_or(Color::White);
     for (states, color) in paths {
-        let dot = match color {
-            DRAFT => Px::Path(trail, "+"),
-            DEMO => Px::Path(color, "•"),
-            FAILED => Px::Path(color, "×"),
-            REACHED => Px::Path(color, "·"),
-            TEST_RUN => Px::Path(color, "◦"),
-            _ => Px::Path(color, "∘"),
-        };
+        let ink = if color == DRAFT { trail } else { color };
+        let dot = Px::Path(ink, path_glyph(color));
         for &s in states {
             if let Some(pose) = p.pose_of(s) {
                 let (cx, cy) = p.center(pose);

@@ -48,7 +48,7 @@ pub fn keys_hint(app: &App) -> &'static str {
             "watch mode: the expert answers · e answer now · h heat · p policy · t test starts · ? help · q quit"
         }
         Screen::Drawing { .. } if parking => {
-            "↑/w forward ↓/s back ←/a turn left →/d turn right · click: drive there · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
+            "↑/w ↓/s forward, back · ←/a →/d turn · click: drive there · ⌫ undo · Enter done · e expert · h heat · ? help · q quit"
         }
         Screen::Drawing { .. } => {
             "arrows/WASD or drag: draw · ⌫ undo · Enter done · e expert · h heat · p policy · ? help · q quit"

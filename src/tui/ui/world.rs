@@ -63,35 +63,43 @@ pub(super) fn role(c: Color) -> Style {
     }
 }
 
-/// The legend's items for the paths on show now, each in its own glyph and colour (given
-/// demonstrations, the one being drawn, failed and passed tries, the test rollout).
+/// The legend's items for the paths on show now, each in the glyph it is drawn with and its
+/// colour (given demonstrations, the one being drawn, failed and passed tries, the test
+/// rollout); on the parking lot, the glyphs its canvas draws the paths in without colour.
 fn path_legend(app: &App) -> Vec<Span<'static>> {
-    let mut items: Vec<(&'static str, Color)> = Vec::new();
+    let mut items: Vec<(&'static str, &'static str, Color)> = Vec::new();
     let grid = matches!(app.world().layout, Geometry::Grid(_));
+    let glyph = |grid_glyph: &'static str, c: Color| {
+        if grid {
+            grid_glyph
+        } else {
+            super::parking::path_glyph(c)
+        }
+    };
     if !app.protocol().demos().is_empty() {
-        items.push(("• given", DEMO));
+        items.push((glyph("•", DEMO), "given", DEMO));
     }
     if app.draft().is_some_and(|d| d.traj.len() > 1) {
-        items.push(("• yours", DRAFT));
+        items.push((glyph("•", DRAFT), "yours", DRAFT));
     }
     let tries = app.protocol().last_attempts();
     if app.view().anim > 0 && tries.iter().any(|a| !a.ok) {
-        items.push((if grid { "× failed" } else { "failed" }, FAILED));
+        items.push((glyph("×", FAILED), "failed", FAILED));
     }
     if app.view().anim > 0 && tries.iter().any(|a| a.ok) {
-        items.push((if grid { "· passed" } else { "passed" }, REACHED));
+        items.push((glyph("·", REACHED), "passed", REACHED));
     }
     if test_run(app).is_some() {
-        items.push((if grid { "◦ test" } else { "test" }, TEST_RUN));
+        items.push((glyph("◦", TEST_RUN), "test", TEST_RUN));
     }
     (items.into_iter())
-        .map(|(text, c)| {
+        .map(|(g, text, c)| {
             let style = if c == DRAFT && !grid {
                 theme().trail
             } else {
                 role(c)
             };
-            Span::styled(text, style)
+            Span::styled(format!("{g} {text}"), style)
         })
         .collect()
 }
