@@ -1,6 +1,8 @@
 //! Issue 28's trial of the screens as a person: terrain without colour, a chart too short to
-//! draw, the start picker of `m`, help dialogs that scroll, watch mode's offer and keys, and
-//! the cost of a demonstration being drawn on terrain.
+//! draw, the start picker of `m`, help dialogs that scroll, watch mode's offer and keys, the
+//! cost of a demonstration being drawn on terrain; and its LOW findings: a click on the bay
+//! driving `info`'s steps, the chart standing still while a path is drawn, the parking lot's
+//! legends, the editor's words and `e`'s help.
 
 use crate::support::tui::{ch, draw, expert_plan, key, mouse, trained, world};
 use crate::tui_themes::{draw_editor, editor, terrain16_request};
@@ -325,4 +327,294 @@ fn drawing_on_terrain_shows_the_cost_so_far() {
         app.geometry().expect("fits").panes.side,
     );
     assert!(side.contains(&want), "no {want:?} in\n{side}");
+}
+
+/// A click on the target bay parks the car by the shortest way to the bay (any pose the goal
+/// accepts), in the steps `hiirl info` gives (128 from the start), at every size and wherever on
+/// the bay the click falls (before, the drive went to the goal poses nearest the click: 129
+/// steps "by the shortest way" at some).
+#[test]
+fn a_click_on_the_bay_drives_the_steps_info_gives() {
+    let w = world("parking");
+    let Geometry::Parking(p) = &w.layout else {
+        panic!("parking")
+    };
+    let mdp = &w.mdp;
+    let best = hiirl::world::paths::shortest_path(mdp, mdp.start, &mdp.goals)
+        .expect("reachable")
+        .len();
+    assert_eq!(best, 128, "hiirl info maps/parking.ron: optimal steps 128");
+    let (x0, y0, x1, y1) = {
+        let (dx, dy) = p.extent(p.target.heading);
+        (
+            p.target.x,
+            p.target.y,
+            p.target.x + dx - 1,
+            p.target.y + dy - 1,
+        )
+    };
+    for (sw, sh) in [(80, 24), (100, 30), (120, 45), (140, 45), (200, 60)] {
+        let app = app_on("parking", false, sw, sh);
+        let geom = app.geometry().expect("fits");
+        let mut clicks = std::collections::BTreeSet::new();
+        for py in (y0..=y1).step_by(3) {
+            for px in (x0..=x1).step_by(3) {
+                if let Some((x, y, _)) = geom.screen_of_pixel(px as f32, py as f32) {
+                    clicks.insert((x, y));
+                }
+            }
+        }
+        for &(x, y) in &clicks {
+            let near = geom.poses_near(&w, x, y);
+            if !near.iter().any(|&s| mdp.is_goal(s)) {
+                continue;
+            }
+            let mut app = app_on("parking", false, sw, sh);
+            let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
+            let drawn = app.draft().expect("drawing").traj.clone();
+            assert!(mdp.is_goal(drawn.last()), "{sw}x{sh} at ({x}, {y})");
+            assert_eq!(drawn.len(), best, "{sw}x{sh} at ({x}, {y})");
+            let msg = &app.status().message;
+            assert!(
+                msg.contains(&format!("in {best} steps by the shortest way")),
+                "{sw}x{sh} at ({x}, {y}): {msg}"
+            );
+        }
+    }
+}
+
+/// The editor's words are teach's: a terrain class by its character and name, not its place in
+/// the file's list ("as terrain class 0 does"); a class with the default name once ("Brush:
+/// terrain q", not "terrain q q"); a cell as `(0, 0)`, not the file's `Cell(0, 0)`; and its
+/// "press ? for keys" never split after the "?" when the message wraps.
+#[test]
+fn the_editors_words_are_teachs() {
+    let mut ed = editor(140, 45);
+    let typed = |ed: &mut hiirl::tui::editor::Editor, text: &str| {
+        for c in text.chars() {
+            let _ = ed.update(ch(c));
+        }
+        let _ = ed.update(key(KeyCode::Enter));
+    };
+    let _ = ed.update(ch('+'));
+    typed(&mut ed, "m 3");
+    let hiirl::tui::editor::model::Mode::Prompt(p) = ed.mode() else {
+        panic!("the prompt stays open: {:?}", ed.mode())
+    };
+    let why = p.error.clone().expect("refused");
+    assert!(
+        why.contains("as terrain class `m` (mud) does") && !why.contains("class 0"),
+        "{why}"
+    );
+    let _ = ed.update(key(KeyCode::Esc));
+    let _ = ed.update(ch('+'));
+    typed(&mut ed, "q 20");
+    let _ = ed.update(key(KeyCode::BackTab));
+    let _ = ed.update(key(KeyCode::Tab));
+    assert_eq!(ed.message(), "Brush: terrain q.");
+    let screen = text_of(
+        draw_editor(&ed, 140, 45).backend().buffer(),
+        Rect::new(0, 0, 140, 45),
+    );
+    assert!(
+        screen.contains("Brush: terrain q ") && !screen.contains("terrain q q"),
+        "{screen}"
+    );
+    let (r, c) = ed.cursor();
+    assert!(screen.contains(&format!("Cursor ({r}, {c})")), "{screen}");
+    assert!(!screen.contains("Cell("), "{screen}");
+    let _ = ed.update(ch('T'));
+    let want = format!("Test start at ({r}, {c}): ");
+    assert!(ed.message().starts_with(&want), "{}", ed.message());
+    // The opening message at every width its status line wraps at.
+    let opened = hiirl::tui::editor::Editor::open(std::path::Path::new("maps/grid12.ron"), (8, 8))
+        .expect("opens");
+    assert!(
+        opened.message().ends_with("press ? for keys."),
+        "{}",
+        opened.message()
+    );
+    for w in 10..60 {
+        let rows = hiirl::tui::kit::status::message_lines(opened.message(), w, 6);
+        assert!(
+            rows.iter().all(|r| !r.ends_with(" ?") && r.trim() != "?"),
+            "{w}: {rows:?}"
+        );
+    }
+}
+
+/// The arrow key that takes action `a` in `world` (a grid's move, or the lot's forward, back and
+/// turns).
+fn arrow_for(world: &World, a: usize) -> KeyCode {
+    use hiirl::world::grid::Dir;
+    use hiirl::world::parking::{BACK, FORWARD, TURN_CCW};
+    match (&world.layout, Dir::from_action(a)) {
+        (Geometry::Parking(_), _) if a == FORWARD => KeyCode::Up,
+        (Geometry::Parking(_), _) if a == BACK => KeyCode::Down,
+        (Geometry::Parking(_), _) if a == TURN_CCW => KeyCode::Left,
+        (Geometry::Parking(_), _) => KeyCode::Right,
+        (_, Some(Dir::Up)) => KeyCode::Up,
+        (_, Some(Dir::Down)) => KeyCode::Down,
+        (_, Some(Dir::Left)) => KeyCode::Left,
+        (_, _) => KeyCode::Right,
+    }
+}
+
+/// The chart and its axis stay where they are while the first demonstration is drawn, step by
+/// step (the task panel grew a row at the first step, "Steps so far", and the chart lost it, its
+/// ticks with it), on a plain grid, on terrain (whose line grows with the cost) and the lot.
+#[test]
+fn the_chart_stands_still_while_the_first_demonstration_is_drawn() {
+    for name in ["grid12", "terrain16", "parking"] {
+        let w = world(name);
+        let path = hiirl::world::paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals)
+            .expect("reachable");
+        for (sw, sh) in [(80, 24), (100, 30), (120, 45), (140, 45), (200, 60)] {
+            let mut app = app_on(name, false, sw, sh);
+            let chart = |app: &App| {
+                let t = draw(app, sw, sh);
+                let side = app.geometry().expect("fits").panes.side;
+                let text = text_of(t.backend().buffer(), side);
+                let from = text.find("┌ Test").map(|at| text[..at].lines().count());
+                (
+                    from,
+                    text.lines()
+                        .skip(from.unwrap_or(0))
+                        .map(|l| l.split('│').nth(1).unwrap_or("").trim().to_string())
+                        .collect::<Vec<_>>(),
+                )
+            };
+            let before = chart(&app);
+            assert!(before.0.is_some(), "{name} {sw}x{sh}: no chart");
+            for (i, &a) in path.actions.iter().enumerate() {
+                let _ = app.update(key(arrow_for(&w, usize::from(a))));
+                assert_eq!(app.draft().map(|d| d.traj.len()), Some(i + 1), "{name}");
+                if i % 7 == 0 || i + 1 == path.len() {
+                    assert_eq!(
+                        chart(&app),
+                        before,
+                        "{name} {sw}x{sh}: after step {}",
+                        i + 1
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The parking lot's legend (its bottom border) names the car, the target bay, a star, the
+/// parked cars and the paint in the dark and the light theme (each by a swatch of the colour
+/// the lot draws it in) and under `NO_COLOR` (each by the glyph the lot is then drawn in); and
+/// its path legend gives each path the glyph it is drawn with (the passed tries' `·`, which it
+/// left out).
+#[test]
+fn the_parking_legend_names_every_colour_in_both_themes_and_without_colour() {
+    use hiirl::tui::ui::world::{CAR, GOAL, PAINT, PARKED, STAR_CAR};
+    let w = world("parking");
+    let items = [
+        (CAR, "@", "car"),
+        (GOAL, "G", "target bay"),
+        (STAR_CAR, "★", "star"),
+        (PARKED, "▒", "parked"),
+        (PAINT, "░", "paint"),
+    ];
+    for (theme, name) in [
+        (Theme::dark(), "dark"),
+        (Theme::light(), "light"),
+        (Theme::mono(), "NO_COLOR"),
+    ] {
+        for (sw, sh) in [(120, 45), (140, 45), (200, 60)] {
+            let mut app = app_on("parking", false, sw, sh);
+            let _ = app.update(ch('e'));
+            let t = with_theme(theme, || draw(&app, sw, sh));
+            let buf = t.backend().buffer();
+            let pane = app.geometry().expect("fits").panes.world;
+            let y = pane.bottom() - 1;
+            let border = text_of(buf, Rect::new(pane.x, y, pane.width, 1));
+            let inside = Rect::new(pane.x + 1, pane.y + 1, pane.width - 2, pane.height - 2);
+            let lot = text_of(buf, inside);
+            for (color, glyph, what) in items {
+                let label = format!(" {what}");
+                let at = border
+                    .find(&label)
+                    .unwrap_or_else(|| panic!("{name} {sw}x{sh}: no {what:?} in {border}"));
+                // The two columns before the word: its swatch.
+                let col = pane.x + border[..at].chars().count() as u16;
+                let swatch = [&buf[(col - 2, y)], &buf[(col - 1, y)]];
+                if theme.mono {
+                    assert_eq!(swatch[1].symbol(), glyph, "{name} {sw}x{sh}: {what}");
+                    if what != "star" {
+                        assert!(lot.contains(glyph), "{name}: the lot has no {glyph}\n{lot}");
+                    }
+                } else {
+                    assert!(
+                        swatch.iter().all(|c| c.bg == color),
+                        "{name} {sw}x{sh}: {what}'s swatch is {:?}",
+                        swatch[0]
+                    );
+                    let drawn =
+                        (inside.positions()).any(|p| buf[p].fg == color || buf[p].bg == color);
+                    assert!(
+                        drawn || what == "star",
+                        "{name}: no {what} drawn in {color:?}"
+                    );
+                }
+            }
+        }
+        // After a round, the tries: "· passed" (and the given demonstration's "•") in the
+        // path legend, drawn in those glyphs on the lot without colour.
+        let mut app = app_on("parking", false, 140, 45);
+        let _ = app.update(ch('e'));
+        let _ = app.update(ch('e'));
+        let _ = app.update(key(KeyCode::Enter));
+        let _ = app.update(trained(&w, 0, expert_plan(&w)));
+        let _ = app.update(key(KeyCode::Tab));
+        let t = with_theme(theme, || draw(&app, 140, 45));
+        let pane = app.geometry().expect("fits").panes.world;
+        let buf = t.backend().buffer();
+        let top = text_of(buf, Rect::new(pane.x, pane.y, pane.width, 1));
+        let bottom = text_of(buf, Rect::new(pane.x, pane.bottom() - 1, pane.width, 1));
+        let legend = format!("{top}{bottom}");
+        assert!(
+            legend.contains("• given") && legend.contains("· passed"),
+            "{name}: {legend}"
+        );
+        if theme.mono {
+            let inside = Rect::new(pane.x + 1, pane.y + 1, pane.width - 2, pane.height - 2);
+            assert!(
+                text_of(buf, inside).contains('·'),
+                "{name}: no passed try drawn"
+            );
+        }
+    }
+}
+
+/// `e` is described wherever it works, not only for requests: the help names the first
+/// demonstration, a request's piece, the extra one from a picked start and the map's stars,
+/// and the first demonstration's key bar offers it (where it does draw the demonstration).
+#[test]
+fn e_is_described_wherever_it_works() {
+    let rows: Vec<_> = hiirl::tui::app::keys::help_rows().collect();
+    let at = rows.iter().position(|r| r.0 == "e").expect("an e row");
+    let help: String = rows[at..]
+        .iter()
+        .take_while(|r| r.0 == "e" || r.0.is_empty())
+        .map(|r| format!("{} ", r.1))
+        .collect();
+    for says in [
+        "the first demonstration",
+        "a request's piece",
+        "m's start",
+        "map's stars",
+    ] {
+        assert!(help.contains(says), "the help of e lacks {says:?}: {help}");
+    }
+    for name in ["grid12", "parking"] {
+        let mut app = app_on(name, false, 120, 45);
+        let status = app.geometry().expect("fits").panes.status;
+        let bar = text_of(draw(&app, 120, 45).backend().buffer(), status);
+        assert!(bar.contains("e expert"), "{name}:\n{bar}");
+        let _ = app.update(ch('e'));
+        assert_eq!(app.protocol().demos().len(), 1, "{name}: e drew it");
+    }
 }
