@@ -576,10 +576,11 @@ fn bench_names_the_cpu_and_the_build_in_text_and_json() {
     );
 }
 
-/// M6: `--load` and `--session` go on with the saved run's settings, so a run flag beside them
-/// is refused by name rather than silently dropped.
+/// M6: `--load` goes on with the saved run's settings, so a run flag beside it is refused by name
+/// rather than silently dropped (`--session` takes them: a changed learner), and `--session`
+/// refuses `--map` (the answers are the save's map's).
 #[test]
-fn load_and_session_refuse_run_flags_instead_of_dropping_them() {
+fn load_refuses_run_flags_instead_of_dropping_them() {
     let dir = tempfile::tempdir().expect("temp dir");
     let run = |args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_hiirl"))
@@ -604,22 +605,32 @@ fn load_and_session_refuse_run_flags_instead_of_dropping_them() {
         &["--solver", "reference"],
         &["--seed", "4"],
     ] {
-        for how in ["--load", "--session"] {
-            let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
-                .args(["replay", how, "saves/s.ron", "--rounds", "1"])
-                .args(flag)
-                .current_dir(dir.path())
-                .output()
-                .expect("run hiirl");
-            let err = String::from_utf8_lossy(&out.stderr);
-            assert_eq!(out.status.code(), Some(2), "{how} {flag:?}: {err}");
-            assert!(
-                err.contains(&format!("'{how} <PATH>' cannot be used with"))
-                    && err.contains(flag[0]),
-                "{how} {flag:?}: {err}"
-            );
-        }
+        let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+            .args(["replay", "--load", "saves/s.ron", "--rounds", "1"])
+            .args(flag)
+            .current_dir(dir.path())
+            .output()
+            .expect("run hiirl");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag:?}: {err}");
+        assert!(
+            err.contains("'--load <PATH>' cannot be used with") && err.contains(flag[0]),
+            "{flag:?}: {err}"
+        );
     }
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(["replay", "--session", "saves/s.ron", "--map"])
+        .arg(&map)
+        .current_dir(dir.path())
+        .output()
+        .expect("run hiirl");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("'--session <PATH>' cannot be used with") && err.contains("--map"),
+        "{err}"
+    );
     // --rounds and --save still go with --load.
     let on = Command::new(env!("CARGO_BIN_EXE_hiirl"))
         .args([
@@ -1536,4 +1547,80 @@ fn replay_session_reports_recorded_answers_it_never_gave() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("without giving"), "{err}");
     assert!(err.contains("does not reproduce the session"), "{err}");
+}
+
+/// Issue 30, 3: a tabular session rerun against a changed learner (`--net map-fcn`, more rounds)
+/// runs to the end, reusing the recorded answers for the pieces it asks again and the automated
+/// expert for the rest; with its own learner it gives every recorded answer and none automated.
+#[test]
+fn replay_session_with_a_changed_learner_reuses_recorded_answers() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid12.ron");
+    let made = hiirl_at(
+        dir.path(),
+        &[
+            "replay",
+            "--map",
+            map.to_str().unwrap(),
+            "--net",
+            "tabular",
+            "--protocol-rounds",
+            "3",
+            "--iters",
+            "3",
+            "--save",
+            "s",
+        ],
+    );
+    support::assert_ok(&made);
+    let file = hiirl::store::read_session_file(&dir.path().join("saves/s.ron")).unwrap();
+    let demos = file.protocol.demos();
+    let steps: usize = demos.iter().map(|d| d.traj.len()).sum();
+    let answers = |args: &[&str]| {
+        let out = hiirl_at(dir.path(), args);
+        support::assert_ok(&out);
+        let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        let n = |k: &str| doc["answers"][k].as_u64().expect(k) as usize;
+        let counts = [
+            n("recorded"),
+            n("automated"),
+            n("recorded_steps"),
+            n("automated_steps"),
+        ];
+        (doc, counts)
+    };
+    let (own, counts) = answers(&["replay", "--session", "saves/s.ron", "--json"]);
+    assert_eq!(counts, [demos.len(), 0, steps, 0], "{own}");
+    assert_eq!(own["net"], "tabular");
+    let changed = [
+        "replay",
+        "--session",
+        "saves/s.ron",
+        "--net",
+        "map-fcn",
+        "--protocol-rounds",
+        "4",
+        "--iters",
+        "3",
+    ];
+    let (doc, [rec, auto, rec_steps, auto_steps]) = answers(&[&changed[..], &["--json"]].concat());
+    assert_eq!(doc["net"], "map-fcn");
+    assert_eq!(doc["rounds"], 5, "ran to the end: {doc}");
+    assert!(rec >= 1 && rec <= demos.len(), "{doc}");
+    assert!(auto >= 1, "the new learner asked for something new: {doc}");
+    assert!(rec_steps > 0 && auto_steps > 0, "{doc}");
+    assert_eq!(doc["answers"]["unused"], demos.len() - rec);
+    let curve_steps = doc["curve"].as_array().unwrap().last().unwrap()[0]
+        .as_u64()
+        .unwrap();
+    assert_eq!(curve_steps as usize, rec_steps + auto_steps, "{doc}");
+    let text = hiirl_at(dir.path(), &changed);
+    support::assert_ok(&text);
+    let line = format!(
+        "answers: {rec} recorded ({rec_steps} steps), {auto} automated ({auto_steps} steps)"
+    );
+    assert!(
+        String::from_utf8_lossy(&text.stdout).contains(&line),
+        "{line}"
+    );
 }

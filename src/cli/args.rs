@@ -13,19 +13,39 @@ pub struct RunArgs {
     /// The map file.
     #[arg(long, default_value = hiirl::world::map_file::DEFAULT_MAP)]
     pub map: PathBuf,
-    /// The teaching method.
-    #[arg(long, default_value = "hiirl")]
-    pub method: Method,
+    /// The teaching method [default: hiirl].
+    #[arg(long)]
+    pub method: Option<Method>,
     /// The reward net (default: class-fcn; map-fcn under `--protocol paper`).
     #[arg(long)]
     pub net: Option<NetKind>,
-    /// The seed of every random choice.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// The seed of every random choice [default: 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// The automated teacher (replay, and teach with --auto): expert, noisy:EPS (a random move
-    /// with probability EPS) or boltzmann:BETA (moves weighed by exp(-BETA x cost-to-go)).
-    #[arg(long, default_value = "expert", value_parser = teacher_flag)]
-    pub teacher: TeacherKind,
+    /// with probability EPS) or boltzmann:BETA (moves weighed by exp(-BETA x cost-to-go))
+    /// [default: expert].
+    #[arg(long, value_parser = teacher_flag)]
+    pub teacher: Option<TeacherKind>,
+}
+
+/// The method, seed and teacher when their flags are absent (optional so that `replay
+/// --session` can tell a flag given from its default).
+impl RunArgs {
+    /// `--method`, else `hiirl`.
+    pub fn method(&self) -> Method {
+        self.method.unwrap_or(Method::HiIrl)
+    }
+
+    /// `--seed`, else 1.
+    pub fn seed(&self) -> u64 {
+        self.seed.unwrap_or(1)
+    }
+
+    /// `--teacher`, else the expert.
+    pub fn teacher(&self) -> TeacherKind {
+        self.teacher.unwrap_or(TeacherKind::Expert)
+    }
 }
 
 /// Parse `--teacher` with [`TeacherKind::parse`]; its message names the allowed forms.

@@ -11,6 +11,7 @@ use hiirl::store::SessionLock;
 use hiirl::teach::driver::{describe_need, Progress, Run, RunError, RunSummary};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
+use hiirl::teach::recorded::Tally;
 use hiirl::teach::{Method, Need, Recorded};
 use hiirl::world::map_file::MapSource;
 use hiirl::world::World;
@@ -40,8 +41,10 @@ pub struct ReplayArgs {
     /// unless --save names another).
     #[arg(long, value_name = "PATH", conflicts_with = "session", conflicts_with_all = saved_conflicts())]
     load: Option<PathBuf>,
-    /// Re-run a saved session's recorded answers from the start, without a person.
-    #[arg(long, value_name = "PATH", conflicts_with_all = saved_conflicts())]
+    /// Re-run a saved session's recorded answers from the start, without a person. With run
+    /// settings (--net, --method, --protocol, --iters, ...) the learner changes: a recorded
+    /// answer is given whenever it asks for the same piece, the automated teacher answers the rest.
+    #[arg(long, value_name = "PATH", conflicts_with = "map")]
     session: Option<PathBuf>,
     /// Show the run live in the teaching TUI (the same as `hiirl teach --auto`); takes only
     /// --map, --method, --net, --seed and --teacher.
@@ -84,8 +87,9 @@ enum Start {
     Fresh(RunArgs, Overrides),
     /// Go on from a saved session (saved back in place unless --save names another).
     Resume(PathBuf),
-    /// Re-run a saved session's recorded answers from the start (the source stays free).
-    Rerun(PathBuf),
+    /// Re-run a saved session's recorded answers from the start (the source stays free), with
+    /// the learner changed by the run flags given (`None`: none given).
+    Rerun(PathBuf, Option<Box<(RunArgs, Overrides)>>),
 }
 
 /// What `replay` was asked to do.
@@ -110,7 +114,15 @@ impl ReplayArgs {
         }
         let start = match (self.load, self.session) {
             (Some(path), _) => Start::Resume(path),
-            (None, Some(path)) => Start::Rerun(path),
+            (None, Some(path)) => {
+                let run = &self.run;
+                let given = run.method.is_some()
+                    || run.net.is_some()
+                    || run.seed.is_some()
+                    || run.teacher.is_some()
+                    || self.tuning != Overrides::default();
+                Start::Rerun(path, given.then(|| Box::new((self.run, self.tuning))))
+            }
             (None, None) => Start::Fresh(self.run, self.tuning),
         };
         Plan::Replay {
@@ -141,8 +153,8 @@ impl Start {
                 let map = MapSource::read(&args.map)?;
                 let world = map.world()?;
                 let (pcfg, tcfg) = over.configs(&world, over.net_or_default(args.net))?;
-                let run = Run::new(&world, args.method, pcfg, tcfg, args.seed)?
-                    .with_teacher(args.teacher);
+                let run = Run::new(&world, args.method(), pcfg, tcfg, args.seed())?
+                    .with_teacher(args.teacher());
                 Prepared {
                     world,
                     run,
@@ -164,33 +176,63 @@ impl Start {
                     lock: loaded.lock,
                 }
             }
-            Start::Rerun(path) => {
-                // Only read: another process (a teach session) may have it open. It is never
-                // written: a --save naming the same file is refused.
-                if save.as_deref().is_some_and(|to| same_file(to, &path)) {
-                    anyhow::bail!(
-                        "--save names {}, the session --session reruns: it is only read; save the rerun under another name",
-                        path.display()
-                    );
-                }
-                let loaded = hiirl::store::load_read_only(&path)?;
-                map_note(&path, &loaded);
-                let file = hiirl::store::read_session_file(&path)?;
-                let (pcfg, tcfg) = hiirl::store::configs_of(&file);
-                let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?
-                    .with_teacher(file.teacher);
-                // Replaying from the start writes elsewhere (or nowhere): the source stays free.
-                Prepared {
-                    world: loaded.world,
-                    run,
-                    teacher: Some(Recorded::new(&file.protocol)),
-                    map: loaded.map,
-                    to: save,
-                    lock: None,
-                }
-            }
+            Start::Rerun(path, changes) => rerun(path, save, changes.map(|c| *c))?,
         })
     }
+}
+
+/// Prepare a rerun of the session at `path` (saving to `save`, never to `path`): with the
+/// learner it was taught with, or with `changes` (the run flags given), a fresh run of the
+/// session's map with the flags over the map's settings and the session's method, net, seed
+/// and teacher unless the flags say.
+fn rerun(
+    path: PathBuf,
+    save: Option<PathBuf>,
+    changes: Option<(RunArgs, Overrides)>,
+) -> Result<Prepared> {
+    // Only read: another process (a teach session) may have it open. It is never written: a
+    // --save naming the same file is refused.
+    if save.as_deref().is_some_and(|to| same_file(to, &path)) {
+        anyhow::bail!(
+            "--save names {}, the session --session reruns: it is only read; save the rerun under another name",
+            path.display()
+        );
+    }
+    let loaded = hiirl::store::load_read_only(&path)?;
+    map_note(&path, &loaded);
+    let file = hiirl::store::read_session_file(&path)?;
+    let (run, teacher) = match changes {
+        None => {
+            let (pcfg, tcfg) = hiirl::store::configs_of(&file);
+            let run = Run::new(&loaded.world, file.protocol.method(), pcfg, tcfg, file.seed)?
+                .with_teacher(file.teacher);
+            (run, Recorded::new(&file.protocol))
+        }
+        Some((args, over)) => {
+            let net = args.net.unwrap_or(file.train.net);
+            let (pcfg, tcfg) = over.configs(&loaded.world, net)?;
+            let method = args.method.unwrap_or(file.protocol.method());
+            let mut run = Run::new(
+                &loaded.world,
+                method,
+                pcfg,
+                tcfg,
+                args.seed.unwrap_or(file.seed),
+            )?
+            .with_teacher(args.teacher.unwrap_or(file.teacher));
+            let fallback = run.take_teacher();
+            (run, Recorded::rerun(&file.protocol, fallback))
+        }
+    };
+    // Replaying from the start writes elsewhere (or nowhere): the source stays free.
+    Ok(Prepared {
+        world: loaded.world,
+        run,
+        teacher: Some(teacher),
+        map: loaded.map,
+        to: save,
+        lock: None,
+    })
 }
 
 /// Tell on stderr which map a loaded session goes on with, when it is not the map file as it was.
@@ -256,6 +298,11 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
         None => p.run.run_own(world, rounds, &mut on_event),
     };
     bar.finish_and_clear();
+    // A changed learner's automated teacher goes back to the run (its kind and stream are saved).
+    let changed = p.teacher.as_ref().is_some_and(Recorded::has_fallback);
+    if let Some(t) = p.teacher.as_mut().and_then(Recorded::take_fallback) {
+        *p.run.teacher_mut() = t;
+    }
     // `run` comes back Ok before the end only when `--rounds` stopped it.
     let stopped = outcome.is_ok() && p.run.protocol.need() != Need::Done;
     match outcome {
@@ -263,7 +310,7 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
         // A recorded session ends when its answers do; an automated teacher (`None`) that
         // cannot answer is an error.
         Err(RunError::Teacher(_))
-            if p.teacher.is_some() && !matches!(p.run.protocol.need(), Need::Train) =>
+            if p.teacher.is_some() && !changed && !matches!(p.run.protocol.need(), Need::Train) =>
         {
             eprintln!(
                 "the recorded answers end here; the protocol now needs: {}",
@@ -283,18 +330,52 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
         None => Ok(()),
     };
     let summary = p.run.summary(world);
+    let answers = p.teacher.as_ref().map(Recorded::tally);
     if json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        let doc = Json {
+            summary: &summary,
+            answers,
+        };
+        println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
         print_summary(world, method, &summary);
+        if let Some(a) = answers {
+            println!("{}", answers_line(&a));
+        }
     }
     saved?;
+    if changed {
+        // A changed learner asks for what it asks: the answers line says what it left.
+        return Ok(());
+    }
     unused_answers(&p, stopped)
 }
 
-/// A rerun of a session's recorded answers must give every one of them where it was given: any
-/// left once the run has ended (not `stopped` by `--rounds`) means the rerun is not the
-/// session, and is an error naming them (after the summary, as a failed save is).
+/// `replay --json`: the run's summary, and for a rerun of a session where its answers came from.
+#[derive(serde::Serialize)]
+struct Json<'a> {
+    #[serde(flatten)]
+    summary: &'a RunSummary,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    answers: Option<Tally>,
+}
+
+/// A rerun's answers in one line: `answers: 5 recorded (61 steps), 2 automated (14 steps)`, and
+/// the recorded demonstrations the run did not ask for.
+fn answers_line(a: &Tally) -> String {
+    let mut line = format!(
+        "answers: {} recorded ({} steps), {} automated ({} steps)",
+        a.recorded, a.recorded_steps, a.automated, a.automated_steps
+    );
+    if a.unused > 0 {
+        line.push_str(&format!(", {} recorded not asked for", a.unused));
+    }
+    line
+}
+
+/// A rerun of a session's recorded answers with its own learner must give every one of them
+/// where it was given: any left once the run has ended (not `stopped` by `--rounds`) means the rerun is not the session, and is an
+/// error naming them (after the summary, as a failed save is).
 fn unused_answers(p: &Prepared, stopped: bool) -> Result<()> {
     let Some(recorded) = &p.teacher else {
         return Ok(());

@@ -33,11 +33,11 @@ pub struct TeachArgs {
 /// signal, as the shell would.
 pub fn run(args: TeachArgs) -> Result<ExitCode> {
     let opts = TeachOptions {
+        method: args.run.method(),
+        seed: args.run.seed(),
+        teacher: args.run.teacher(),
         map: args.run.map,
-        method: args.run.method,
         net: args.run.net,
-        seed: args.run.seed,
-        teacher: args.run.teacher,
         auto: args.auto,
         load: args.load,
         save: args.save,
