@@ -316,7 +316,8 @@ grep -qF '"S#....", // 0' "$TERMMAP.unsaved" || fail "$N" "the recovery file lac
 
 # ---- 11. At 80x24, 140x45 and 200x60 a request's status message is on screen whole. ----------
 # teach on terrain16 (tabular): the expert's demonstration, the suggested star, then the first
-# request; the message (it wraps over rows) must hold its whole last sentence, and the key bar
+# request (a struggle, or where the reward is ambiguous); the message (it wraps over rows) must
+# hold its whole last sentence, and the key bar
 # its last keys.
 for size in 80x24 140x45 200x60; do
     W="$S-size-$size"
@@ -330,7 +331,9 @@ for size in 80x24 140x45 200x60; do
     wait_for "$W" "The agent needs help" 120
     sleep 0.5
     joined=$(pane "$W" | tr -s ' \n' ' ')
-    grep -qE "Draw (a cheaper path|the path) from [^.]+ to star 1 \(10, 7\)\." <<<"$joined" \
+    # The first request: a struggle to the star, or (the default --ask ambiguous) the piece
+    # where the plausible routes part.
+    grep -qE "Draw (a cheaper path|the path) from [^.]+ to (star 1 \(10, 7\)|\([0-9]+, [0-9]+\))\." <<<"$joined" \
         || fail "$W" "$size: the request's message is cut"
     pane "$W" | tail -n 1 | grep -qF "? help" || fail "$W" "$size: the key bar lost ? help"
     tmux send-keys -t "$W" C-c
