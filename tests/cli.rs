@@ -1091,7 +1091,7 @@ fn sessions_gives_the_final_ratio_and_the_steps_to_a_stable_oracle() {
     let text = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = text.lines().collect();
     assert!(
-        lines[0].ends_with("last test    final ratio  steps to stable oracle"),
+        lines[0].ends_with("last test    final ratio  steps to stable oracle  minutes  waiting"),
         "{text}"
     );
     let world = hiirl::world::map_file::load_world(&map).unwrap();
@@ -1106,7 +1106,9 @@ fn sessions_gives_the_final_ratio_and_the_steps_to_a_stable_oracle() {
     let (stable, _) = stable_and_first(&curve, oracle);
     let (_, last) = *curve.last().expect("a round");
     let stable = stable.map_or("never".to_string(), |d| d.to_string());
-    let cells: Vec<&str> = lines[1].split_whitespace().rev().take(4).collect();
+    // A save `replay` made records no effort: its minutes and waiting are `-`.
+    let cells: Vec<&str> = lines[1].split_whitespace().rev().skip(2).take(4).collect();
+    assert!(lines[1].ends_with("-        -"), "{text}");
     let want = [
         stable,
         format!("{:.2}", last / oracle),

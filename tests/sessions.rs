@@ -1366,7 +1366,10 @@ fn unconfirmed_stars_are_saved_and_shown_again_on_load() {
         &run.trainer,
         run.seed(),
         run.teacher(),
-        app.unconfirmed_stars(),
+        store::Aside {
+            marks: app.unconfirmed_stars(),
+            effort: None,
+        },
         &mut None,
     )
     .unwrap();
@@ -1830,4 +1833,157 @@ fn set_nth_demo_extra(text: &str, n: usize, to: Option<usize>) -> String {
         );
     }
     format!("{}{}{}", &text[..at], lines.concat(), &text[end..])
+}
+
+/// A one-round session (as [`saved`]) with an effort ledger of every kind of entry, its text and
+/// its demonstrations' count, made once; its folder is kept for the test binary's life.
+fn effort_fixture() -> &'static (PathBuf, String, usize) {
+    use hiirl::teach::effort::*;
+    static FIXTURE: std::sync::OnceLock<(PathBuf, String, usize)> = std::sync::OnceLock::new();
+    FIXTURE.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let (path, _) = saved(&dir);
+        let mut loaded = store::load(&path).unwrap();
+        let n = loaded.run.protocol.demos().len();
+        let demo = |k: usize, purpose, author| DemoEffort {
+            demo: k,
+            purpose,
+            author,
+            steps: 7,
+            undos: 1,
+            clears: 0,
+            keys: 9,
+            mouse: 2,
+            to_first_key: 1.25,
+            drawing: 3.5,
+        };
+        let star = |kind, state, reason: Option<&str>| StarEffort {
+            kind,
+            state,
+            reason: reason.map(str::to_string),
+            at: 0.75,
+        };
+        let ledger = Ledger {
+            version: LEDGER_VERSION,
+            demos: (1..=n)
+                .map(|k| match k % 3 {
+                    1 => demo(k, Purpose::Full, Author::Keys),
+                    2 => demo(
+                        k,
+                        Purpose::Piece {
+                            from: 3,
+                            to: Some(9),
+                        },
+                        Author::Mouse,
+                    ),
+                    _ => demo(k, Purpose::Volunteered, Author::Expert),
+                })
+                .collect(),
+            stars: vec![
+                star(StarKind::Mark, Some(4), None),
+                star(StarKind::Refuse, None, Some("No star at (1, 1): far")),
+                star(StarKind::Confirm, None, None),
+            ],
+            rounds: vec![RoundWait {
+                round: 0,
+                waited: 2.5,
+                test: 26.0,
+            }],
+        };
+        store::save_with(
+            &path,
+            &loaded.map,
+            &loaded.run,
+            Some(&ledger),
+            &mut loaded.lock,
+        )
+        .unwrap();
+        drop(loaded);
+        let text = std::fs::read_to_string(&path).unwrap();
+        (path, text, n)
+    })
+}
+
+/// The ledger's fields a mutation sets, and values a hand edit might give them.
+fn effort_edit() -> impl Strategy<Value = (&'static str, String)> {
+    let field = prop::sample::select(vec![
+        "version",
+        "demo",
+        "steps",
+        "undos",
+        "keys",
+        "mouse",
+        "to_first_key",
+        "drawing",
+        "at",
+        "round",
+        "waited",
+        "test",
+        "state",
+        "from",
+        "to",
+    ]);
+    let value = prop_oneof![
+        any::<i64>().prop_map(|v| v.to_string()),
+        any::<f64>().prop_map(|v| format!("{v:?}")),
+        Just("NaN".to_string()),
+        Just("inf".to_string()),
+        Just("-0.5".to_string()),
+        Just("1e300".to_string()),
+        Just("None".to_string()),
+        Just("Some(99999)".to_string()),
+        "[a-z(),: ]{0,8}",
+    ];
+    (field, value)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(support::fuzz_cases()))]
+
+    /// The effort ledger mutated (one of its fields set to any value, or its text edited):
+    /// never a panic; a save that still reads has a ledger whose every time is a number of
+    /// seconds from 0 and whose demonstrations are D's, in order; a refused one is untouched.
+    #[test]
+    fn mutated_effort_ledgers_are_read_checked_or_refused_untouched(
+        (field, value) in effort_edit(),
+        nth in any::<prop::sample::Index>(),
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<char>()), 0..3),
+    ) {
+        let (_, text, n) = effort_fixture();
+        let at = text.find("effort: Some(").expect("the ledger");
+        let key = format!("{field}: ");
+        let hits: Vec<usize> = text[at..].match_indices(&key).map(|(i, _)| at + i).collect();
+        let mut edited = text.clone();
+        if !hits.is_empty() {
+            let from = hits[nth.index(hits.len())] + key.len();
+            let end = from + edited[from..].find([',', '\n']).unwrap_or(0);
+            edited.replace_range(from..end, &value);
+        }
+        let mut chars: Vec<char> = edited.chars().collect();
+        let at = edited[..at].chars().count();
+        for (i, c) in &edits {
+            let i = at + i.index(chars.len() - at);
+            chars[i] = *c;
+        }
+        let edited: String = chars.into_iter().collect();
+        match store::parse_session(&edited, "fuzz.ron") {
+            Ok(read) => {
+                if let Some(l) = &read.effort {
+                    prop_assert!(l.check(*n).is_ok());
+                    let t = l.totals();
+                    prop_assert!(t.person_minutes.is_finite() && t.person_minutes >= 0.0);
+                    prop_assert!(t.waiting_seconds.is_finite() && t.waiting_seconds >= 0.0);
+                    prop_assert!(l.demos.windows(2).all(|w| w[0].demo < w[1].demo));
+                    prop_assert!(l.demos.iter().all(|d| (1..=*n).contains(&d.demo)));
+                }
+            }
+            Err(_) => {
+                let dir = tempfile::tempdir().unwrap();
+                let copy = dir.path().join("s.ron");
+                std::fs::write(&copy, &edited).unwrap();
+                prop_assert!(store::load(&copy).is_err());
+                prop_assert_eq!(std::fs::read_to_string(&copy).unwrap(), edited);
+            }
+        }
+    }
 }

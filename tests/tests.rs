@@ -4,6 +4,7 @@ mod support;
 
 mod cli;
 mod editor;
+mod effort;
 mod experiment;
 mod house;
 mod irl_tabular;

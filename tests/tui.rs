@@ -7,7 +7,10 @@ fn paper_app(world: Arc<World>, method: Method, seed: u64, auto: bool) -> App {
         protocol: hiirl::teach::ProtocolVariant::Paper,
         ..hiirl::teach::ProtocolConfig::for_world(&world)
     };
-    App::with_config(world, method, cfg, seed, auto)
+    let mut app = App::with_config(world, method, cfg, seed, auto);
+    // The effort ledger's times by a clock that stands still: the summary's figures are fixed.
+    app.set_clock(Arc::new(hiirl::teach::effort::ManualClock::default()));
+    app
 }
 
 use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};
@@ -900,6 +903,7 @@ fn resume_and_train_one_round(path: &Path) {
         protocol: loaded.run.protocol.clone(),
         seed: loaded.run.seed(),
         marks: Vec::new(),
+        effort: None,
     };
     let mut app = App::resume(Arc::clone(&world), loaded.run.protocol, true);
     let worker = Worker::spawn_resumed(
@@ -956,6 +960,7 @@ fn teach_load_trains_the_next_round() {
         protocol: app.protocol().clone(),
         seed: 3,
         marks: Vec::new(),
+        effort: None,
     };
     let first = app.start();
     drive_until(&mut app, &worker, &rx, &save, first, 1);
@@ -1083,6 +1088,7 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
         protocol: app.protocol().clone(),
         seed: 0,
         marks: Vec::new(),
+        effort: None,
     };
     run_cmds(app.start(), &worker, &save, &app);
     assert_eq!(app.screen(), Screen::Drawing { request: None });

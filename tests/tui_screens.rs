@@ -8,7 +8,10 @@ fn paper_app(world: Arc<World>, method: Method, seed: u64, auto: bool) -> App {
         protocol: hiirl::teach::ProtocolVariant::Paper,
         ..hiirl::teach::ProtocolConfig::for_world(&world)
     };
-    App::with_config(world, method, cfg, seed, auto)
+    let mut app = App::with_config(world, method, cfg, seed, auto);
+    // The effort ledger's times by a clock that stands still: the summary's figures are fixed.
+    app.set_clock(Arc::new(hiirl::teach::effort::ManualClock::default()));
+    app
 }
 
 use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};

@@ -9,6 +9,7 @@
 mod args;
 pub mod bench;
 pub mod edit;
+pub mod effort;
 pub mod experiment;
 pub mod generate;
 pub mod info;

@@ -9,6 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use hiirl::store::SessionLock;
 use hiirl::teach::driver::{describe_need, Progress, Run, RunError, RunSummary};
+use hiirl::teach::effort::Ledger;
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::protocol::ROUNDS;
 use hiirl::teach::recorded::Tally;
@@ -143,6 +144,9 @@ struct Prepared {
     map: MapSource,
     to: Option<PathBuf>,
     lock: Option<SessionLock>,
+    /// The person's effort a save carries on (a loaded session's, or the session a rerun with
+    /// its own learner gives again; `None` for a fresh run and a changed learner).
+    effort: Option<Ledger>,
 }
 
 impl Start {
@@ -162,6 +166,7 @@ impl Start {
                     map,
                     to: save,
                     lock: None,
+                    effort: None,
                 }
             }
             Start::Resume(path) => {
@@ -174,6 +179,7 @@ impl Start {
                     map: loaded.map,
                     to: Some(save.unwrap_or(path)),
                     lock: loaded.lock,
+                    effort: loaded.effort,
                 }
             }
             Start::Rerun(path, changes) => rerun(path, save, changes.map(|c| *c))?,
@@ -201,6 +207,7 @@ fn rerun(
     let loaded = hiirl::store::load_read_only(&path)?;
     map_note(&path, &loaded);
     let file = hiirl::store::read_session_file(&path)?;
+    let effort = changes.is_none().then(|| file.effort.clone()).flatten();
     let (run, teacher) = match changes {
         None => {
             let (pcfg, tcfg) = hiirl::store::configs_of(&file);
@@ -232,6 +239,7 @@ fn rerun(
         map: loaded.map,
         to: save,
         lock: None,
+        effort,
     })
 }
 
@@ -321,7 +329,9 @@ fn drive(mut p: Prepared, rounds: Option<usize>, json: bool) -> Result<()> {
     }
     let saved = match &p.to {
         Some(path) => {
-            let r = hiirl::store::save(path, &p.map, &p.run, &mut p.lock);
+            let (demos, rounds) = (p.run.protocol.demos().len(), p.run.protocol.curve().len());
+            let effort = p.effort.as_ref().map(|l| l.kept(demos, rounds));
+            let r = hiirl::store::save_with(path, &p.map, &p.run, effort.as_ref(), &mut p.lock);
             if r.is_ok() {
                 eprintln!("saved to {}", path.display());
             }

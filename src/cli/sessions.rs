@@ -34,7 +34,7 @@ pub fn run(args: SessionsArgs) -> Result<()> {
     // on the curve so far is named as `replay` and summary.md name it. A session whose map file
     // changed since has a second line saying which map it goes on with.
     println!(
-        "{:<16}  {:<40} {:<22} {:<7} {:>6}  {:>10}  {:<11}  {}  {}",
+        "{:<16}  {:<40} {:<22} {:<7} {:>6}  {:>10}  {:<11}  {}  {}  {:>7}  {:>7}",
         "saved (UTC)",
         "file",
         "map",
@@ -43,7 +43,9 @@ pub fn run(args: SessionsArgs) -> Result<()> {
         "demo steps",
         "last test",
         FINAL_RATIO,
-        STEPS_TO_STABLE
+        STEPS_TO_STABLE,
+        "minutes",
+        "waiting"
     );
     for l in &list {
         let when = utc_minute(l.saved_at);
@@ -59,14 +61,19 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                 last_test_cost,
                 verdict,
                 map_use,
+                person_minutes,
+                waiting_seconds,
             } => {
                 let test = if *terrain {
                     last_test_cost.map_or("-".to_string(), |c| format!("cost {c:.1}"))
                 } else {
                     last_test_steps.map_or("-".to_string(), |t| format!("{t:.1} steps"))
                 };
+                // The person's minutes drawing and marking, and the seconds waited for training.
+                let minutes = person_minutes.map_or("-".into(), |m| format!("{m:.1}"));
+                let waiting = waiting_seconds.map_or("-".into(), |w| format!("{w:.0} s"));
                 println!(
-                    "{when:<16}  {:<40} {:<22} {:<7} {:>6}  {demo_steps:>10}  {test:<11}  {:>w$}  {}",
+                    "{when:<16}  {:<40} {:<22} {:<7} {:>6}  {demo_steps:>10}  {test:<11}  {:>w$}  {:<s$}  {minutes:>7}  {waiting:>7}",
                     l.path,
                     map,
                     method.name(),
@@ -74,6 +81,7 @@ pub fn run(args: SessionsArgs) -> Result<()> {
                     verdict.ratio_cell(),
                     verdict.stable_cell(),
                     w = FINAL_RATIO.len(),
+                    s = STEPS_TO_STABLE.len(),
                 );
                 // When the map file changed since: which map `--load` goes on with.
                 if let Some(note) = map_use.note(map) {

@@ -46,6 +46,10 @@ pub enum ListingState {
         /// Which map loading it goes on with: the file, or the map as taught when the file
         /// has changed since.
         map_use: MapUse,
+        /// The person's minutes drawing and marking, if the session records its effort.
+        person_minutes: Option<f64>,
+        /// The seconds the person waited for training, if the session records its effort.
+        waiting_seconds: Option<f64>,
     },
     /// A file that cannot be loaded, and why.
     Damaged(String),
@@ -80,22 +84,27 @@ pub fn list(dir: &Path) -> Result<Vec<Listing>, StoreError> {
                 })
         });
         let listing = match read {
-            Ok((s, checked)) => Listing {
-                path: path.display().to_string(),
-                saved_at: mtime,
-                state: ListingState::Ok {
-                    map: s.map.path.clone(),
-                    method: s.protocol.method(),
-                    round: s.protocol.round_shown(),
-                    rounds: s.protocol.config().rounds,
-                    demo_steps: s.protocol.demo_steps(),
-                    last_test_steps: s.protocol.curve().last().map(|c| c.eval.mean_steps),
-                    terrain: !checked.world.mdp.unit_costs(),
-                    last_test_cost: s.protocol.curve().last().map(|c| c.eval.mean_cost),
-                    verdict: Verdict::of_curve(&checked.world, s.protocol.curve()),
-                    map_use: checked.map_use,
-                },
-            },
+            Ok((s, checked)) => {
+                let effort = s.effort.as_ref().map(crate::teach::effort::Ledger::totals);
+                Listing {
+                    path: path.display().to_string(),
+                    saved_at: mtime,
+                    state: ListingState::Ok {
+                        map: s.map.path.clone(),
+                        method: s.protocol.method(),
+                        round: s.protocol.round_shown(),
+                        rounds: s.protocol.config().rounds,
+                        demo_steps: s.protocol.demo_steps(),
+                        last_test_steps: s.protocol.curve().last().map(|c| c.eval.mean_steps),
+                        terrain: !checked.world.mdp.unit_costs(),
+                        last_test_cost: s.protocol.curve().last().map(|c| c.eval.mean_cost),
+                        verdict: Verdict::of_curve(&checked.world, s.protocol.curve()),
+                        map_use: checked.map_use,
+                        person_minutes: effort.map(|t| t.person_minutes),
+                        waiting_seconds: effort.map(|t| t.waiting_seconds),
+                    },
+                }
+            }
             Err(e) => Listing {
                 path: path.display().to_string(),
                 saved_at: mtime,

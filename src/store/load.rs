@@ -27,6 +27,8 @@ pub struct Loaded {
     pub unconfirmed_stars: Vec<crate::world::StateId>,
     /// Which map it goes on with (the file, or the map as taught when the file changed).
     pub map_use: MapUse,
+    /// The person's effort as recorded so far (`None`: no effort recorded).
+    pub effort: Option<crate::teach::effort::Ledger>,
 }
 
 impl Loaded {
@@ -139,6 +141,7 @@ fn load_from(
         .restore_state(session.trainer)
         .map_err(|m| invalid(format!("the saved trainer state does not fit: {m}")))?;
     let unconfirmed_stars = session.unconfirmed_stars.clone();
+    let effort = session.effort.clone();
     let run = Run::from_parts(session.protocol, trainer, session.seed, teacher);
     Ok(Loaded {
         unconfirmed_stars,
@@ -148,5 +151,6 @@ fn load_from(
         run,
         lock,
         map_use,
+        effort,
     })
 }

@@ -8,6 +8,7 @@
 use crate::irl::irlff::{TrainConfig, Trainer, TrainerState};
 use crate::irl::net::save_weights;
 use crate::teach::driver::Run;
+use crate::teach::effort::Ledger;
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::{Method, Protocol, ProtocolConfig};
 use crate::world::error::FileAt;
@@ -114,6 +115,19 @@ pub struct SessionFile {
     /// when there are none, so older saves read as before.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub unconfirmed_stars: Vec<crate::world::StateId>,
+    /// The person's effort, as `teach` records it (absent, and then not written, in saves made
+    /// before it existed or by `replay`: "no effort recorded").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort: Option<Ledger>,
+}
+
+/// What a save keeps beside the run: the stars marked but not confirmed and the effort ledger.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Aside<'a> {
+    /// Stars marked but not yet confirmed (usually none).
+    pub marks: &'a [crate::world::StateId],
+    /// The person's effort ledger, if the session keeps one.
+    pub effort: Option<&'a Ledger>,
 }
 
 impl SessionFile {
@@ -144,21 +158,34 @@ pub fn save(
     run: &Run,
     lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
+    save_with(path, map, run, None, lock)
+}
+
+/// [`save`] with the session's effort ledger (`None`: the save records none).
+pub fn save_with(
+    path: &Path,
+    map: &MapSource,
+    run: &Run,
+    effort: Option<&Ledger>,
+    lock: &mut Option<SessionLock>,
+) -> Result<(), StoreError> {
+    let aside = Aside { marks: &[], effort };
+    let teacher = run.teacher();
     save_parts(
         path,
         map,
         &run.protocol,
         &run.trainer,
         run.seed(),
-        run.teacher(),
-        &[],
+        teacher,
+        aside,
         lock,
     )
 }
 
 /// Save a protocol, the trainer that goes with it (the TUI keeps them on two threads) and the
-/// run's automated teacher (its kind, and its random stream unless it is the expert), and the
-/// stars marked but not yet confirmed (`marks`, usually none).
+/// run's automated teacher (its kind, and its random stream unless it is the expert), and what
+/// it keeps aside (the stars marked but not yet confirmed, the effort ledger).
 ///
 /// On any error the files this save created are removed and the previous save is untouched;
 /// stale temporary files of the same session (a killed or failed earlier save) are swept first.
@@ -171,7 +198,7 @@ pub fn save_parts(
     trainer: &Trainer,
     seed: u64,
     teacher: &SimulatedTeacher,
-    marks: &[crate::world::StateId],
+    aside: Aside<'_>,
     lock: &mut Option<SessionLock>,
 ) -> Result<(), StoreError> {
     check_save_path(path)?;
@@ -210,7 +237,8 @@ pub fn save_parts(
         },
         teacher: teacher.kind(),
         teacher_rng: (!teacher.kind().is_expert()).then(|| teacher.rng().clone()),
-        unconfirmed_stars: marks.to_vec(),
+        unconfirmed_stars: aside.marks.to_vec(),
+        effort: aside.effort.cloned(),
     };
     let written = to_ron(&session)
         .and_then(|text| write_atomic(&wpath, &bytes).map(|()| text))

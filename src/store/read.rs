@@ -64,7 +64,15 @@ fn validate_session(session: &SessionFile, path_label: &str) -> Result<(), Store
     check_extras(&session.protocol).map_err(|msg| StoreError::Invalid {
         path: path_label.into(),
         msg: format!("its extra demonstrations do not fit its learning curve: {msg}"),
-    })
+    })?;
+    let demos = session.protocol.demos().len();
+    match &session.effort {
+        Some(ledger) => ledger.check(demos).map_err(|msg| StoreError::Invalid {
+            path: path_label.into(),
+            msg: format!("its effort ledger is damaged: {msg}"),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// The curve's points, each a test's numbers ([`check_point`]), and how many there are: one per

@@ -7,6 +7,7 @@
 
 pub mod config;
 pub mod driver;
+pub mod effort;
 pub mod eval;
 pub mod experiment;
 pub mod imperfect;

@@ -318,6 +318,7 @@ impl Saver {
             protocol: app.protocol().clone(),
             seed: self.seed,
             marks: app.unconfirmed_stars().to_vec(),
+            effort: Some(app.ledger().clone()),
         });
     }
 }
@@ -345,6 +346,7 @@ fn resumed(
         app.protocol().round_shown()
     ));
     app.restore_stars(&loaded.unconfirmed_stars);
+    app.set_ledger(loaded.effort);
     let worker = Worker::spawn_resumed(
         Arc::clone(&world),
         run.trainer,

@@ -70,6 +70,8 @@ pub struct SaveJob {
     pub seed: u64,
     /// Stars marked but not yet confirmed (kept so a resumed session shows them again).
     pub marks: Vec<crate::world::StateId>,
+    /// The person's effort ledger.
+    pub effort: Option<crate::teach::effort::Ledger>,
 }
 
 /// What the training thread starts from: the world, how to build or resume the trainer, and
@@ -334,7 +336,10 @@ fn save_session(
             t,
             s.seed,
             teacher,
-            &s.marks,
+            crate::store::Aside {
+                marks: &s.marks,
+                effort: s.effort.as_ref(),
+            },
             lock,
         )
         .err()

@@ -4,6 +4,7 @@
 use super::draft::{pose_text, refusal};
 use super::keys::Action;
 use super::App;
+use crate::teach::effort::StarKind;
 use crate::teach::protocol::Answer;
 use crate::world::grid::Dir;
 use crate::world::{paths, Geometry, StateId};
@@ -72,6 +73,8 @@ impl App {
                 Some((r, c)) => {
                     self.status.message =
                         format!("({r}, {c}) is a wall: a star goes on a free cell.");
+                    let why = self.status.message.clone();
+                    self.note_star(StarKind::Refuse, None, Some(&why));
                 }
                 None => self.toggle_mark(self.marking.cursor),
             },
@@ -82,6 +85,7 @@ impl App {
                 let n = goals.len();
                 match self.protocol.answer(&self.world, Answer::Subgoals(goals)) {
                     Ok(()) => {
+                        self.note_star(StarKind::Confirm, None, None);
                         self.marking.marks.clear();
                         self.marking.suggested.clear();
                         self.status.message = format!("{n} subgoals given; training starts.");
@@ -91,6 +95,7 @@ impl App {
             }
             Action::Expert => {
                 self.marking.marks = self.world.subgoals.clone();
+                self.note_star(StarKind::Map, None, None);
                 self.status.message =
                     "The map's critical subgoals are marked; Enter confirms.".into();
             }
@@ -109,6 +114,9 @@ impl App {
                         format!("{n} suggested subgoals marked; Space removes one, Enter confirms.")
                     }
                 };
+                if !new.is_empty() {
+                    self.note_star(StarKind::Suggested, None, None);
+                }
                 self.marking.marks.extend(new);
             }
             Action::Move(d) => self.move_cursor(d),
@@ -175,11 +183,12 @@ impl App {
         if let Some(i) = self.marking.marks.iter().position(|&m| m == pointed) {
             self.marking.marks.remove(i);
             self.status.message = format!("Star removed at {}.", self.world.state_label(pointed));
-            return;
+            return self.note_star(StarKind::Unmark, Some(pointed), None);
         }
         let s = match self.snap_star(pointed) {
             Ok(s) => s,
             Err(why) => {
+                self.note_star(StarKind::Refuse, Some(pointed), Some(&why));
                 self.status.message = why;
                 return;
             }
@@ -190,6 +199,12 @@ impl App {
             Geometry::Grid(_) => "cell",
             Geometry::Parking(_) => "pose",
         };
+        let kind = match self.marking.marks.contains(&s) {
+            true => StarKind::Unmark,
+            false if s == pointed => StarKind::Mark,
+            false => StarKind::Move,
+        };
+        self.note_star(kind, Some(s), None);
         let marks = &mut self.marking.marks;
         if let Some(i) = marks.iter().position(|&m| m == s) {
             marks.remove(i);

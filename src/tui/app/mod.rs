@@ -4,6 +4,7 @@
 //! the end of a round in `rounds`, the clock and watch mode in `watch`.
 
 pub mod draft;
+mod effort;
 pub mod keys;
 pub mod marking;
 mod request;
@@ -223,6 +224,8 @@ pub struct App {
     more: Option<More>,
     /// Whether `m` came while a round ran: picking starts when it reports.
     more_after: bool,
+    /// The person's effort ledger and what it is timing now.
+    effort: effort::Tracker,
 }
 
 impl App {
@@ -292,6 +295,7 @@ impl App {
             least_cost: std::cell::Cell::new(None),
             more: None,
             more_after: false,
+            effort: effort::Tracker::default(),
         };
         // Line the draft up with the protocol; a round this would start (a save made between
         // rounds) is not sent from here, so it must not count as running: `start` sends it.
@@ -300,6 +304,7 @@ impl App {
         if ignored.iter().any(|c| matches!(c, Effect::Train(_))) {
             app.training = TrainView::default();
         }
+        app.effort_screen();
         let parking = matches!(app.world.layout, crate::world::Geometry::Parking(_));
         app.status.message = if auto {
             "Watch mode: the automated expert teaches; press ? for keys.".into()
@@ -470,6 +475,7 @@ impl App {
     /// Take one event; return what the runner must do. Never blocks, never does I/O.
     pub fn update(&mut self, event: Event) -> Vec<Effect> {
         let mut cmds = Vec::new();
+        let before = self.effort_before(&event);
         match event {
             // Input after a quit (a paste ending in Ctrl-C, say) must not change what is saved.
             Event::Key(_) | Event::Mouse(_) if self.should_quit() => {}
@@ -486,6 +492,7 @@ impl App {
             }
         }
         self.sync(&mut cmds);
+        self.effort_after(before);
         cmds
     }
 

@@ -66,16 +66,6 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
         }
         None => "no round trained".into(),
     };
-    let saved = match app.saved_to() {
-        Some(path) => path.to_string(),
-        None => "not saved yet (Ctrl-S saves)".into(),
-    };
-    let row = |k: &str, v: String| {
-        Line::from(vec![
-            Span::styled(format!("{k:>22}  "), theme().key),
-            Span::raw(v),
-        ])
-    };
     // The verdict on the whole curve, in the words `replay`, `sessions` and summary.md use.
     let verdict = crate::teach::Verdict::of_points(
         crate::teach::verdict::Measure::of_world(app.world()),
@@ -83,7 +73,13 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
         app.oracle_cost(),
     );
     let [ratio, stable] = verdict.rows().map(|(k, v)| row(&capitalised(k), v));
-    vec![
+    // The person's effort in one block (teach's ledger, carried through --load).
+    let effort = app
+        .ledger()
+        .summary_rows()
+        .into_iter()
+        .map(|(k, v)| row(k, v));
+    let mut lines = vec![
         row(
             "Last round",
             match p.curve().last() {
@@ -114,6 +110,27 @@ pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
         row("Test tasks", test),
         ratio,
         stable,
+    ];
+    lines.extend(effort);
+    lines.extend(closing_rows(app));
+    lines
+}
+
+/// One summary row: its name right-aligned, then its value.
+fn row(k: &str, v: String) -> Line<'static> {
+    Line::from(vec![
+        Span::styled(format!("{k:>22}  "), theme().key),
+        Span::raw(v),
+    ])
+}
+
+/// The summary's last rows: the wall time, where it was saved, the keys.
+fn closing_rows(app: &App) -> [Line<'static>; 4] {
+    let saved = match app.saved_to() {
+        Some(path) => path.to_string(),
+        None => "not saved yet (Ctrl-S saves)".into(),
+    };
+    [
         row(
             "Wall time",
             format!("{} (this sitting)", duration_text(app.elapsed())),
