@@ -962,36 +962,34 @@ fn after_a_new_answer_a_start_passed_before_is_attempted_again() {
     assert!(!ProtocolVariant::Paper.recheck_passed());
     let mut rechecked = 0;
     for seed in 1..=20 {
-        {
-            let mut p = Protocol::new(&w, Method::HiIrl, with(ProtocolVariant::Robust), seed);
-            answer_until_train(&w, &mut p);
-            p.answer(&w, Answer::Trained(expert_plan(&w))).unwrap();
-            let passed: Vec<u32> = p.last_attempts().iter().map(|a| a.traj.first()).collect();
-            assert!(p.last_attempts().iter().all(|a| a.ok));
-            // A demonstration nobody asked for: the next round trains on something new.
-            assert!(p.takes_extra_demo());
-            let from = w.train_starts[w.train_starts.len() - 1];
-            let demo = paths::shortest_path(&w.mdp, from, &w.mdp.goals).unwrap();
-            p.answer(&w, Answer::ExtraDemo(demo, hiirl::teach::Giver::Expert))
-                .unwrap();
-            answer_until_train(&w, &mut p);
-            p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
-            let tried: Vec<u32> = p.last_attempts().iter().map(|a| a.traj.first()).collect();
-            let drawn = tried[0];
-            for s in passed.iter().filter(|&&s| s != drawn) {
-                assert!(
-                    tried.contains(s),
-                    "seed {seed}: {s} passed before, not tried again"
-                );
-                assert!(
-                    !p.last_attempts().iter().any(|a| a.ok),
-                    "the stuck agent passes nothing"
-                );
-                let Need::PartialDemo(_) = p.need() else {
-                    panic!("seed {seed}: the failures are asked about")
-                };
-                rechecked += 1;
-            }
+        let mut p = Protocol::new(&w, Method::HiIrl, with(ProtocolVariant::Robust), seed);
+        answer_until_train(&w, &mut p);
+        p.answer(&w, Answer::Trained(expert_plan(&w))).unwrap();
+        let passed: Vec<u32> = p.last_attempts().iter().map(|a| a.traj.first()).collect();
+        assert!(p.last_attempts().iter().all(|a| a.ok));
+        // A demonstration nobody asked for: the next round trains on something new.
+        assert!(p.takes_extra_demo());
+        let from = w.train_starts[w.train_starts.len() - 1];
+        let demo = paths::shortest_path(&w.mdp, from, &w.mdp.goals).unwrap();
+        p.answer(&w, Answer::ExtraDemo(demo, hiirl::teach::Giver::Expert))
+            .unwrap();
+        answer_until_train(&w, &mut p);
+        p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
+        let tried: Vec<u32> = p.last_attempts().iter().map(|a| a.traj.first()).collect();
+        let drawn = tried[0];
+        for s in passed.iter().filter(|&&s| s != drawn) {
+            assert!(
+                tried.contains(s),
+                "seed {seed}: {s} passed before, not tried again"
+            );
+            assert!(
+                !p.last_attempts().iter().any(|a| a.ok),
+                "the stuck agent passes nothing"
+            );
+            let Need::PartialDemo(_) = p.need() else {
+                panic!("seed {seed}: the failures are asked about")
+            };
+            rechecked += 1;
         }
     }
     assert!(rechecked > 0, "some seed drew another start in round 2");

@@ -89,13 +89,6 @@ pub struct Protocol {
     /// [`ProtocolVariant::Robust`] (absent from older saves and from `paper`'s).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     passed: Vec<StateId>,
-    /// How many demonstrations the last re-check had seen.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    checked_demos: usize,
-}
-
-fn is_zero(n: &usize) -> bool {
-    *n == 0
 }
 
 impl Protocol {
@@ -120,7 +113,6 @@ impl Protocol {
             last_attempts: Vec::new(),
             last_targets: Vec::new(),
             passed: Vec::new(),
-            checked_demos: 0,
         }
     }
 

@@ -130,16 +130,20 @@ impl Protocol {
         }
     }
 
-    /// After a round that trained on answers the last check had not seen: attempt again every
+    /// After a round that trained on a new answer (its curve point has more demonstration steps
+    /// than the one before): attempt again every
     /// start whose whole task passed before (but this round's own `starts`), so a failure there
     /// becomes a request like any struggle ([`ProtocolVariant::recheck_passed`]).
     ///
     /// [`ProtocolVariant::recheck_passed`]: super::ProtocolVariant::recheck_passed
     fn recheck(&mut self, world: &World, plan: &SoftPlan, starts: &[StateId]) {
-        if !self.cfg.protocol.recheck_passed() || self.demos.len() <= self.checked_demos {
+        let new_answer = match self.curve.as_slice() {
+            [.., before, now] => now.demo_steps > before.demo_steps,
+            _ => false,
+        };
+        if !self.cfg.protocol.recheck_passed() || !new_answer {
             return;
         }
-        self.checked_demos = self.demos.len();
         let again: Vec<StateId> = (self.passed.iter())
             .filter(|s| !starts.contains(s))
             .copied()
