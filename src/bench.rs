@@ -110,7 +110,7 @@ pub fn bench_tabular(
 ) -> Result<Vec<BenchLine>, TrainError> {
     let demo = expert_demo(world)?;
     let mut trainer = Trainer::new(world, TrainConfig { iters: 10, ..*cfg }, 1)?;
-    trainer.train_round(world, std::slice::from_ref(&demo), &[], None, |_| {})?;
+    trainer.train_round(&world.mdp, std::slice::from_ref(&demo), &[], None, |_| {})?;
     let reward = trainer.reward().to_vec();
     // The first lines time the reference solver, the next the fast one on the same rewards.
     let mut bench = SolveBench {
@@ -350,7 +350,7 @@ pub fn bench_train_step(
     let (mut net_t, mut tab_t) = (Duration::ZERO, Duration::ZERO);
     let mut sweeps = 0usize;
     let mut last = Instant::now();
-    trainer.train_round(world, &[demo], &[failure], None, |r| {
+    trainer.train_round(&world.mdp, &[demo], &[failure], None, |r| {
         totals.push(last.elapsed());
         last = Instant::now();
         net_t += r.net_time;

@@ -140,7 +140,7 @@ fn readme_is_short_its_test_command_is_cis_and_its_links_resolve() {
 /// before its own (modules of one layer import nothing of each other). `cli` (the binary, under
 /// `src/cli/` with `main.rs`) sits above them all and imports the library as `hiirl::`.
 const LAYERS: &[&[&str]] = &[
-    &["cpu", "threads"],
+    &["choice", "cpu", "threads"],
     &["world"],
     &["irl"],
     &["teach"],
@@ -415,24 +415,4 @@ fn the_import_reader_sees_grouped_super_and_crate_paths() {
     let named = paths_named(&me, &code);
     let named: Vec<String> = named.iter().map(|p| p.join("::")).collect();
     assert_eq!(named, ["world", "irl::net", "teach::driver"]);
-}
-
-/// The hand-written `name()`s (needed as `&'static str`, which clap's `ValueEnum` cannot give)
-/// say exactly the CLI names clap derives, for every variant.
-#[test]
-fn method_and_net_names_are_the_cli_names_clap_derives() {
-    use clap::ValueEnum;
-    use hiirl::irl::net::NetKind;
-    use hiirl::teach::Method;
-    for m in Method::value_variants() {
-        let clap_name = m.to_possible_value().expect("not hidden");
-        assert_eq!(m.name(), clap_name.get_name(), "{m:?}");
-        assert_eq!(Method::from_str(m.name(), false), Ok(*m));
-    }
-    assert_eq!(Method::value_variants(), Method::ALL);
-    for k in NetKind::value_variants() {
-        let clap_name = k.to_possible_value().expect("not hidden");
-        assert_eq!(k.name(), clap_name.get_name(), "{k:?}");
-        assert_eq!(NetKind::parse(k.name()), Some(*k));
-    }
 }

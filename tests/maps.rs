@@ -16,7 +16,7 @@ fn load(path: &str) -> World {
 fn grid_of(world: &World) -> &grid::GridLayout {
     match &world.layout {
         Geometry::Grid(g) => g,
-        Geometry::Parking(_) => panic!("{} is not a grid map", world.name),
+        _ => panic!("{} is not a grid map", world.name),
     }
 }
 
@@ -233,6 +233,65 @@ bad_map! {
     settings_alpha_lambda_two => ":19:30: setting alpha_lambda = 2 is out of range: it must be greater than 0 and at most 1",
     settings_lambda_min_above_lambda => ":19:48: setting lambda_min = 60 is out of range: it must be at most lambda, which is 50",
     invalid_utf8 => ":5:22: the map file is not valid UTF-8: byte 0xE9 at byte offset 128 starts no character; save the file as UTF-8",
+    table_row_short => ":14:13: state 2's row lists 4 next states; it must list 5, one per action (write the state itself for an action that does nothing)",
+    table_next_out_of_range => ":16:20: state 4's next state for action 2 is 11, which is not a state: the table's states are 0 to 10",
+    table_next_negative => ":17:20: state 5's next state for action 2 is -1, which is not a state: the table's states are 0 to 10",
+    table_cost_count => ":24:15: `cost` lists 10 costs for 11 states; give one per state or none",
+    table_cost_zero => ":24:25: state 3's cost = 0 is out of range: it must be a finite number from 0.001 to 1000000 (a smaller cost is lost in the rounding of a path's total, and the expert could not plan on it)",
+    table_label_count => ":25:17: `labels` lists 10 labels for 11 states; give one per state or none",
+    table_no_goal => ":27:16: the table has no goal; `goals` must list at least one state",
+    table_start_out => ":26:16: the start is 12, which is not a state: the table's states are 0 to 10",
+    table_place_kind => ":30:29: test start Cell(0, 6) is not a state id, but this is a table map; write places as State(id)",
+    table_place_out => ":31:30: train start State(70) is not a state: the table's states are 0 to 10",
+    table_goal_unreachable => ":26:16: the goal is not reachable from the start State(0)",
+}
+
+/// The bundled table map is the MDP its text writes, state by state: each row's next states,
+/// the costs, the labels and the places as state ids.
+#[test]
+fn a_table_map_is_the_mdp_it_lists() {
+    let w = load("maps/chain.ron");
+    assert!(w.layout.is_table());
+    let mdp = &w.mdp;
+    assert_eq!(mdp.n_states, 11);
+    assert_eq!(mdp.successors(0), &[0, 1, 5, 0, 0]);
+    assert_eq!(mdp.successors(8), &[8, 10, 10, 7, 8]);
+    assert_eq!(mdp.goals, [9]);
+    assert_eq!(mdp.cost[3], 8.0);
+    assert_eq!(mdp.path_cost(&[0, 1, 2, 3, 4, 9]), 12.0);
+    assert_eq!(w.state_label(3), "bog");
+    assert_eq!(
+        (w.test_starts.clone(), w.subgoals.clone()),
+        (vec![1, 6], vec![5])
+    );
+    assert_eq!(w.train_starts, [0, 2, 7]);
+    assert_eq!(w.action_names(), ["a0", "a1", "a2", "a3", "a4"]);
+    // The least-cost route is the longer, plain one.
+    let best = hiirl::world::paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
+    assert_eq!(best.states, [0, 5, 6, 7, 8, 10, 9]);
+}
+
+/// A table map without costs or labels costs 1 a step and names its states `s0`, `s1`, ...
+#[test]
+fn a_table_map_needs_only_its_next_states_start_and_goals() {
+    let text = "(version: 1, name: \"t\", world: Table(next: [[0, 1, 0, 0, 0], [1, 2, 0, 1, 1], [2, 2, 2, 2, 2]], start: 0, goals: [2]), subgoals: [], test_starts: [State(1)])";
+    let w = parse_world(text, "t").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((w.mdp.n_states, w.mdp.unit_costs()), (3, true));
+    assert_eq!(w.state_label(1), "s1");
+    // The convolutional nets have no picture to read; the tabular and linear rewards do.
+    use hiirl::irl::net::{build_net, NetKind, NetShape};
+    for kind in [NetKind::MapFcn, NetKind::StateCnn, NetKind::ClassFcn] {
+        let err = build_net(kind, &w, NetShape::default(), 1)
+            .err()
+            .expect("refused");
+        assert!(err.to_string().contains("use `--net tabular`"), "{err}");
+    }
+    for kind in [NetKind::Tabular, NetKind::Linear] {
+        assert!(
+            build_net(kind, &w, NetShape::default(), 1).is_ok(),
+            "{kind:?}"
+        );
+    }
 }
 
 /// grid12's text with its line endings and start changed must load as the same world.

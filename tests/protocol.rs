@@ -512,7 +512,7 @@ fn on_terrain_an_attempt_within_its_step_budget_struggles_on_cost() {
         // Above the belt row 10 (cells J can reach without passing it) head for J.
         let (r, _) = match &w.layout {
             hiirl::world::Geometry::Grid(g) => g.cell_of(s),
-            hiirl::world::Geometry::Parking(_) => unreachable!(),
+            _ => unreachable!(),
         };
         if r < 10 && dist_j[s as usize] != paths::UNREACHED {
             to_j.greedy_action(s)
@@ -599,14 +599,14 @@ fn the_learners_never_see_the_costs() {
             .map(|world| {
                 let mut t = Trainer::new(world, cfg, 4).unwrap();
                 t.train_round(
-                    world,
+                    &world.mdp,
                     std::slice::from_ref(&demo),
                     std::slice::from_ref(&failure),
                     None,
                     |_| {},
                 )
                 .unwrap();
-                t.plan(world)
+                t.plan(&world.mdp)
             })
             .collect();
         assert_eq!(plans[0].policy, plans[1].policy, "{net:?}");

@@ -29,9 +29,9 @@ fn one_expert_demo_teaches_the_shortest_path_on_grid12_with_each_net() {
             ..TrainConfig::default()
         };
         let mut t = Trainer::new(&w, cfg, 7).unwrap();
-        t.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+        t.train_round(&w.mdp, std::slice::from_ref(&demo), &[], None, |_| {})
             .unwrap();
-        let plan = t.plan(&w);
+        let plan = t.plan(&w.mdp);
         let run = rollout_greedy(&w.mdp, &plan, w.mdp.start, 100);
         assert!(
             w.mdp.is_goal(run.last()),
@@ -62,7 +62,7 @@ fn same_seed_gives_bit_identical_rewards() {
             seed,
         )
         .unwrap();
-        t.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+        t.train_round(&w.mdp, std::slice::from_ref(&demo), &[], None, |_| {})
             .unwrap();
         t.reward().to_vec()
     };
@@ -133,7 +133,7 @@ fn a_non_finite_step_is_rolled_back_and_reported() {
     };
     let mut t = Trainer::new(&w, cfg, 1).unwrap();
     let err = t
-        .train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+        .train_round(&w.mdp, std::slice::from_ref(&demo), &[], None, |_| {})
         .unwrap_err();
     assert!(matches!(err, TrainError::NonFinite { .. }), "{err}");
     assert!(
@@ -187,10 +187,10 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
     };
     let train = |fails: &[Trajectory]| {
         let mut t = Trainer::new(&w, cfg, 5).unwrap();
-        t.train_round(&w, std::slice::from_ref(&demo), fails, None, |_| {})
+        t.train_round(&w.mdp, std::slice::from_ref(&demo), fails, None, |_| {})
             .unwrap();
         let r = t.reward().to_vec();
-        let plan = t.plan(&w);
+        let plan = t.plan(&w.mdp);
         let cfg = t.config().planner;
         let mut p0 = vec![0.0; mdp.n_states];
         for &s in &w.train_starts {
@@ -286,7 +286,7 @@ fn pinned(
     let demo = expert(w);
     let fails = failures(&demo);
     let done = t
-        .train_round(w, std::slice::from_ref(&demo), &fails, None, |_| {})
+        .train_round(&w.mdp, std::slice::from_ref(&demo), &fails, None, |_| {})
         .unwrap();
     assert_eq!(done, 3);
     let weights = weights
@@ -450,8 +450,14 @@ fn the_reward_pins_hold_when_every_weight_moves_an_ulp() {
         cfg.planner.solver = hiirl::irl::Solver::Reference;
         let mut t = Trainer::new(&w, cfg, 7).unwrap();
         let demo = expert(&w);
-        t.train_round(&w, std::slice::from_ref(&demo), &fails(&demo), None, |_| {})
-            .unwrap();
+        t.train_round(
+            &w.mdp,
+            std::slice::from_ref(&demo),
+            &fails(&demo),
+            None,
+            |_| {},
+        )
+        .unwrap();
         let four = relative_gap(t.reward(), &want);
         eprintln!("{label}: a fourth step moves it by {four:.2e}");
         assert!(
@@ -486,10 +492,10 @@ fn tabular_one_expert_demo_makes_the_greedy_policy_follow_it_on_grid12() {
     let demo = expert(&w);
     let mut t = Trainer::new(&w, tabular_cfg(&w), 3).unwrap();
     // Zero initial reward: the first greedy step is "stay" (lowest action), not the demonstration.
-    let before = rollout_greedy(&w.mdp, &t.plan(&w), w.mdp.start, 100);
+    let before = rollout_greedy(&w.mdp, &t.plan(&w.mdp), w.mdp.start, 100);
     assert_ne!(before.states, demo.states);
     let mut nll = Vec::new();
-    t.train_round(&w, std::slice::from_ref(&demo), &[], None, |r| {
+    t.train_round(&w.mdp, std::slice::from_ref(&demo), &[], None, |r| {
         nll.push(r.nll)
     })
     .unwrap();
@@ -497,7 +503,7 @@ fn tabular_one_expert_demo_makes_the_greedy_policy_follow_it_on_grid12() {
         nll.last().unwrap() < &(0.5 * nll[0]),
         "NLL did not fall: {nll:?}"
     );
-    let run = rollout_greedy(&w.mdp, &t.plan(&w), w.mdp.start, 100);
+    let run = rollout_greedy(&w.mdp, &t.plan(&w.mdp), w.mdp.start, 100);
     assert_eq!(
         run.states, demo.states,
         "greedy path differs from the demonstration"
@@ -532,7 +538,7 @@ fn tabular_weights_and_state_round_trip_bit_exact() {
         ..tabular_cfg(&w)
     };
     let mut a = Trainer::new(&w, cfg, 5).unwrap();
-    a.train_round(&w, std::slice::from_ref(&demo), &failures, None, |_| {})
+    a.train_round(&w.mdp, std::slice::from_ref(&demo), &failures, None, |_| {})
         .unwrap();
     save_weights(a.net(), &path).unwrap();
     let mut b = Trainer::new(&w, cfg, 6).unwrap();
@@ -542,9 +548,9 @@ fn tabular_weights_and_state_round_trip_bit_exact() {
     let bits = |t: &Trainer| t.reward().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&b), bits(&a));
     // Resuming gives the very same next round.
-    a.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+    a.train_round(&w.mdp, std::slice::from_ref(&demo), &[], None, |_| {})
         .unwrap();
-    b.train_round(&w, std::slice::from_ref(&demo), &[], None, |_| {})
+    b.train_round(&w.mdp, std::slice::from_ref(&demo), &[], None, |_| {})
         .unwrap();
     assert_eq!(bits(&b), bits(&a));
     // A tabular file does not fit a net, nor a map of another size.
@@ -569,7 +575,7 @@ fn tabular_theta_f_is_the_dense_one_hot_formula() {
         ..tabular_cfg(&w)
     };
     let mut t = Trainer::new(&w, cfg, 1).unwrap();
-    t.train_round(&w, std::slice::from_ref(&demo), &failures, None, |_| {})
+    t.train_round(&w.mdp, std::slice::from_ref(&demo), &failures, None, |_| {})
         .unwrap();
     // The one step planned on the zero initial reward: redo it with a dense identity phi.
     let mut planner = SoftPlanner::new(&w.mdp, cfg.planner);
@@ -601,7 +607,7 @@ fn tabular_training_is_deterministic_and_starts_at_zero() {
     let run = |seed| {
         let mut t = Trainer::new(&w, tabular_cfg(&w), seed).unwrap();
         assert!(t.reward().iter().all(|&r| r == 0.0));
-        t.train_round(&w, std::slice::from_ref(&demo), &failures, None, |_| {})
+        t.train_round(&w.mdp, std::slice::from_ref(&demo), &failures, None, |_| {})
             .unwrap();
         t.reward().iter().map(|x| x.to_bits()).collect::<Vec<_>>()
     };
@@ -624,7 +630,7 @@ fn a_tabular_step_that_overflows_is_rolled_back_and_reported() {
     let mut t = Trainer::new(&w, cfg, 1).unwrap();
     let err = t
         .train_round(
-            &w,
+            &w.mdp,
             std::slice::from_ref(&demo),
             &half_of(&demo),
             None,

@@ -94,7 +94,7 @@ fn a_state_cnn_session_loads_with_the_same_weights_and_reward() {
     let path = dir.path().join("cnn.ron");
     store::save(&path, &src(&map), &first, &mut None).unwrap();
     let loaded = store::load(&path).unwrap();
-    assert_eq!(loaded.run.trainer.net().kind(), NetKind::StateCnn);
+    assert_eq!(loaded.run.trainer.net().kind(), Some(NetKind::StateCnn));
     let values = |t: &Trainer| -> Vec<(String, Vec<f32>)> {
         sorted_vars(t.net().varmap())
             .into_iter()

@@ -8,6 +8,7 @@ mod effort;
 mod experiment;
 mod house;
 mod irl_tabular;
+mod library;
 mod map_fcn;
 mod maps;
 mod parking;

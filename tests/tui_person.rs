@@ -57,7 +57,7 @@ fn lazy_at_tests_plan(world: &World) -> hiirl::irl::SoftPlan {
 fn grid(world: &World) -> &hiirl::world::grid::GridLayout {
     match &world.layout {
         Geometry::Grid(g) => g,
-        Geometry::Parking(_) => panic!("a grid map expected"),
+        _ => panic!("a grid map expected"),
     }
 }
 

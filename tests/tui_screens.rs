@@ -83,7 +83,7 @@ fn world_fills_the_screen_at_each_size() {
                     // A wall with a free cell to its right, and one with a free cell below.
                     let (rows, cols) = match &w.layout {
                         Geometry::Grid(g) => (g.rows, g.cols),
-                        Geometry::Parking(_) => unreachable!(),
+                        _ => unreachable!(),
                     };
                     let cells = || (0..rows - 1).flat_map(|r| (0..cols - 1).map(move |c| (r, c)));
                     let wall = |r, c| grid_state(&w, r, c).is_none();

@@ -121,7 +121,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         let doc = serde_json::json!({ "command": command, "wall_seconds": total, "runs": runs });
         let report = Report {
             worlds: &worlds,
-            net: args.over.net_or_default(args.net),
+            net: args.over.net_or_default(args.net, &worlds),
             teacher: args.teacher,
             seeds: args.seeds,
             command: &command,
@@ -177,7 +177,7 @@ fn prepare(args: &ExperimentArgs) -> Result<(Vec<World>, Identity, Vec<Job>)> {
     let jobs: Vec<Job> = plan(
         &worlds,
         &args.methods,
-        args.over.net_or_default(args.net),
+        args.over.net_or_default(args.net, &worlds),
         args.seeds,
         over,
     )?
@@ -197,7 +197,7 @@ fn prepare(args: &ExperimentArgs) -> Result<(Vec<World>, Identity, Vec<Job>)> {
         hiirl: env!("CARGO_PKG_VERSION").to_string(),
         maps,
         methods: args.methods.clone(),
-        net: args.over.net_or_default(args.net),
+        net: args.over.net_or_default(args.net, &worlds),
         seeds: args.seeds,
         teacher: args.teacher,
         overrides: over,

@@ -156,7 +156,10 @@ impl Start {
             Start::Fresh(args, over) => {
                 let map = MapSource::read(&args.map)?;
                 let world = map.world()?;
-                let (pcfg, tcfg) = over.configs(&world, over.net_or_default(args.net))?;
+                let (pcfg, tcfg) = over.configs(
+                    &world,
+                    over.net_or_default(args.net, std::slice::from_ref(&world)),
+                )?;
                 let run = Run::new(&world, args.method(), pcfg, tcfg, args.seed())?
                     .with_teacher(args.teacher());
                 Prepared {

@@ -13,9 +13,8 @@ use crate::world::{Mdp, StateId, N_ACTIONS};
 use serde::{Deserialize, Serialize};
 
 /// How the agent acts on its learned reward (`--act`): in its attempts and in the test.
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Act {
     /// The soft policy's most probable action (what every run before `--act` did).
     #[default]
@@ -23,6 +22,8 @@ pub enum Act {
     /// The deterministic optimal policy of the learned reward ([`optimal_plan`]).
     Optimal,
 }
+
+crate::choice::choices!(Act { Soft => "soft", Optimal => "optimal" });
 
 impl Act {
     /// Whether this is [`Act::Soft`] (absent from saves and results when so).

@@ -298,7 +298,11 @@ pub fn default_name(world: &World, method: Method) -> String {
     let t = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    format!("{}-{}-{t}", crate::report::slug(&world.name), method.name())
+    format!(
+        "{}-{}-{t}",
+        crate::world::limits::slug(&world.name),
+        method.name()
+    )
 }
 
 /// Longest session file stem, in bytes: its weights (`STEM.<16 hex>.safetensors`) and their

@@ -1,18 +1,20 @@
 //! The teaching method and the protocol's settings: what Algorithm 1 is asked to do.
 
+use crate::choice::{choices, Choice};
 use crate::irl::net::NetKind;
 use crate::irl::optimal::Act;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 
 /// The teaching method (`--method`: the `value` names are the CLI names of [`Method::name`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Method {
     /// Deep MaxEnt IRL on k full demonstrations from random starts, k = 1, 2, ...; no interaction.
-    #[value(name = "maxent")]
+    #[cfg_attr(feature = "cli", value(name = "maxent"))]
     MaxEnt,
     /// HI-IRL: the map's critical subgoals, partial demonstrations where the agent struggles.
-    #[value(name = "hiirl")]
+    #[cfg_attr(feature = "cli", value(name = "hiirl"))]
     HiIrl,
     /// HI-IRLwos: no subgoals; a full demonstration whenever the agent struggles.
     Wos,
@@ -20,18 +22,24 @@ pub enum Method {
     Wr,
 }
 
+choices!(Method { MaxEnt => "maxent", HiIrl => "hiirl", Wos => "wos", Wr => "wr" });
+choices!(AttemptStarts { Draw => "draw", All => "all" });
+choices!(Ask { Struggles => "struggles", Ambiguous => "ambiguous" });
+choices!(ProtocolVariant {
+    Paper => "paper",
+    PerStart => "per-start",
+    WholeFirst => "whole-first",
+    Fitted => "fitted",
+    Robust => "robust",
+});
+
 impl Method {
     /// Every method, in the paper's order.
     pub const ALL: [Method; 4] = [Method::MaxEnt, Method::HiIrl, Method::Wos, Method::Wr];
 
     /// CLI name: `maxent`, `hiirl`, `wos`, `wr`.
     pub fn name(self) -> &'static str {
-        match self {
-            Method::MaxEnt => "maxent",
-            Method::HiIrl => "hiirl",
-            Method::Wos => "wos",
-            Method::Wr => "wr",
-        }
+        self.choice_name()
     }
 
     /// The paper's label.
@@ -46,7 +54,8 @@ impl Method {
 }
 
 /// Where a round's attempts (Algorithm 1's Step 2) start.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum AttemptStarts {
     /// `attempts` training starts drawn at random from the seed each round (the paper's).
     #[default]
@@ -57,9 +66,8 @@ pub enum AttemptStarts {
 }
 
 /// What, besides its struggles, the agent asks for (`--ask`).
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Ask {
     /// Only the pieces it struggled on (Algorithm 1).
     #[default]
@@ -174,9 +182,8 @@ impl std::fmt::Display for SubgoalSource {
 
 /// Which form of Algorithm 1's Step 2 (what counts as a struggle) and of its rounds a run uses
 /// (`--protocol`). A save or results.json without it was made with [`ProtocolVariant::Paper`].
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ProtocolVariant {
     /// Algorithm 1 as written: every star chained, in order, for every start; every subtask
     /// judged; every round retrains (what every run before `--protocol` existed did).
@@ -205,13 +212,7 @@ impl ProtocolVariant {
 
     /// The CLI name.
     pub fn name(self) -> &'static str {
-        match self {
-            ProtocolVariant::Paper => "paper",
-            ProtocolVariant::PerStart => "per-start",
-            ProtocolVariant::WholeFirst => "whole-first",
-            ProtocolVariant::Fitted => "fitted",
-            ProtocolVariant::Robust => "robust",
-        }
+        self.choice_name()
     }
 
     /// Whether a start's chain keeps only the stars on its near-optimal routes.
@@ -340,7 +341,7 @@ impl ProtocolConfig {
     /// the parking lot, whose subtasks are longer (up to 60 steps).
     pub fn for_world(world: &World) -> Self {
         let default_thr = match world.layout {
-            crate::world::Geometry::Grid(_) => 4,
+            crate::world::Geometry::Grid(_) | crate::world::Geometry::Table(_) => 4,
             crate::world::Geometry::Parking(_) => 10,
         };
         ProtocolConfig {

@@ -145,21 +145,18 @@ pub struct RunSummary {
 /// Serde by CLI name for the options of [`RunSummary`]: results.json reads `"hiirl"` and
 /// `"map-fcn"` (the names a person types), while saved sessions keep the variant names.
 mod by_name {
-    use clap::ValueEnum;
+    use crate::choice::Choice;
     use serde::{de::Error, Deserialize, Deserializer, Serializer};
 
     /// Write `v` as its CLI name.
-    pub fn serialize<T: ValueEnum, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
-        let name = v
-            .to_possible_value()
-            .ok_or_else(|| serde::ser::Error::custom("a hidden value has no name"))?;
-        s.serialize_str(name.get_name())
+    pub fn serialize<T: Choice, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(v.choice_name())
     }
 
     /// Read a CLI name.
-    pub fn deserialize<'de, T: ValueEnum, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
+    pub fn deserialize<'de, T: Choice, D: Deserializer<'de>>(d: D) -> Result<T, D::Error> {
         let name = String::deserialize(d)?;
-        T::from_str(&name, false).map_err(D::Error::custom)
+        T::from_name(&name).ok_or_else(|| D::Error::custom(format!("invalid variant: {name}")))
     }
 }
 
@@ -301,7 +298,7 @@ impl Run {
             }
             // A simulated person who presses `m` (`--volunteer`), when the figure stays high.
             if super::volunteer::wants(world, &self.protocol) {
-                let plan = self.trainer.plan(world);
+                let plan = self.trainer.plan(&world.mdp);
                 if let Some(extra) = super::volunteer::demonstration(world, &plan) {
                     self.protocol.answer(world, extra)?;
                     continue;
@@ -341,9 +338,9 @@ impl Run {
         // by more than 20% in 3.4% of such rounds (docs/protocol.md, "Protocol variants").
         if !self.protocol.steady_round() {
             self.trainer
-                .train_round(world, &demos, &failures, None, progress)?;
+                .train_round(&world.mdp, &demos, &failures, None, progress)?;
         }
-        let plan = self.trainer.plan(world);
+        let plan = self.trainer.plan(&world.mdp);
         self.protocol.answer(world, Answer::Trained(plan))?;
         if let Some(p) = self.protocol.curve().last() {
             on_event(Progress::Round {

@@ -3,15 +3,19 @@
 
 use super::driver::{Run, RunSummary};
 use super::imperfect::TeacherKind;
-use super::protocol::{
-    Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, ROUNDS, VOLUNTEER,
-};
-use super::settings::{float_flag, ranged, run_settings, subgoals_flag};
+use super::protocol::{Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource};
+#[cfg(feature = "cli")]
+use super::protocol::{ROUNDS, VOLUNTEER};
+use super::settings::run_settings;
+#[cfg(feature = "cli")]
+use super::settings::{float_flag, ranged, subgoals_flag};
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::irl::optimal::Act;
 use crate::irl::Solver;
-use crate::world::{limits, World};
+#[cfg(feature = "cli")]
+use crate::world::limits;
+use crate::world::World;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -20,30 +24,31 @@ run_settings! {
     /// one list of the run settings. `replay` and `experiment` flatten it into their flags, a
     /// shard records it, and the merged command and the saved configs derive from it, so a new
     /// setting is one field here (its `#[arg]` and its line in [`Overrides::configs`]).
-    #[derive(Debug, Default, Clone, Copy, PartialEq, Serialize, Deserialize, clap::Args)]
+    #[derive(Debug, Default, Clone, Copy, PartialEq, Serialize, Deserialize)]
+    #[cfg_attr(feature = "cli", derive(clap::Args))]
     #[serde(deny_unknown_fields)]
     pub struct Overrides {
         /// Interaction rounds per run, the protocol's T (default 10; 0 is refused).
-        #[arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end()))]
+        #[cfg_attr(feature = "cli", arg(long, value_parser = ranged::<usize>(*ROUNDS.start(), *ROUNDS.end())))]
         pub rounds: Option<usize>,
         /// Extra steps beyond the shortest path before the agent counts as struggling.
-        #[arg(long, value_parser = ranged::<u32>(0, limits::MAX_STEP_THR as usize))]
+        #[cfg_attr(feature = "cli", arg(long, value_parser = ranged::<u32>(0, limits::MAX_STEP_THR as usize)))]
         pub step_thr: Option<u32>,
         /// Training iterations per round.
-        #[arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS))]
+        #[cfg_attr(feature = "cli", arg(long, value_parser = ranged::<usize>(limits::MIN_ITERS, limits::MAX_ITERS)))]
         pub iters: Option<usize>,
         /// Initial IRLFF lambda (theta_f = feature difference / lambda).
-        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lambda))]
+        #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lambda)))]
         pub lambda: Option<f64>,
         /// IRLFF lambda's floor.
-        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, |v| limits::check_lambda_min(v, f64::MAX)))]
+        #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, |v| limits::check_lambda_min(v, f64::MAX))))]
         pub lambda_min: Option<f64>,
         /// Adam learning rate of the reward net.
-        #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lr))]
+        #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true, value_parser = |s: &str| float_flag(s, limits::check_lr)))]
         pub lr: Option<f64>,
         /// Where each round's attempts start: `draw` (random training starts, the paper's) or
         /// `all` (every training start each round).
-        #[arg(long, value_enum)]
+        #[cfg_attr(feature = "cli", arg(long, value_enum))]
         pub attempt_starts: Option<AttemptStarts>,
         /// Where HI-IRL's subgoals come from: `map` (the map's stars, the default), `random` (as
         /// `wr` draws them), `suggested` (the agent's shared bottlenecks), `suggested-start`,
@@ -51,36 +56,36 @@ run_settings! {
         /// the first demonstration) or `jitter:R` (each map star moved off the demonstration,
         /// within R cells, or R px of summed corners on parking); `wr` always draws random ones,
         /// `maxent` and `wos` use none.
-        #[arg(long, value_parser = subgoals_flag)]
+        #[cfg_attr(feature = "cli", arg(long, value_parser = subgoals_flag))]
         pub subgoals: Option<SubgoalSource>,
         /// The soft value iteration's arithmetic: `fast` (the default) or `reference` (bit for bit
         /// the runs and figures made before `fast` became the default).
-        #[arg(long, value_enum)]
+        #[cfg_attr(feature = "cli", arg(long, value_enum))]
         pub solver: Option<Solver>,
         /// The protocol's variant: `robust` (the default: per-start chains, the whole task
         /// first, rounds without new demonstrations keep the reward), `fitted`, `per-start`,
         /// `whole-first`, or `paper` (Algorithm 1 exactly as written).
-        #[arg(long, value_enum)]
+        #[cfg_attr(feature = "cli", arg(long, value_enum))]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub protocol: Option<ProtocolVariant>,
         /// How the agent acts on its learned reward, in its attempts and the test: `optimal`
         /// (the optimal policy of the learned reward, the default) or `soft` (the soft policy's
         /// most probable action, the default under `--protocol paper`).
-        #[arg(long, value_enum)]
+        #[cfg_attr(feature = "cli", arg(long, value_enum))]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub act: Option<Act>,
         /// What the agent asks for: `ambiguous` (the default: its struggles and, when every
         /// attempt passed, a demonstration from where rewards that explain the demonstrations
         /// would drive different routes; at most 4) or `struggles` (only the pieces it
         /// struggled on, the default under `--protocol paper`).
-        #[arg(long, value_enum)]
+        #[cfg_attr(feature = "cli", arg(long, value_enum))]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub ask: Option<Ask>,
         /// A simulated person who presses `m`: after a round that asked nothing while the test
         /// figure is more than 5% above the oracle's, it demonstrates the whole task from the
         /// state (never a test start) where the agent's route costs most above the best; at
         /// most N times a session (default 0: never). Counted like every demonstration.
-        #[arg(long, value_name = "N", value_parser = ranged::<usize>(*VOLUNTEER.start(), *VOLUNTEER.end()))]
+        #[cfg_attr(feature = "cli", arg(long, value_name = "N", value_parser = ranged::<usize>(*VOLUNTEER.start(), *VOLUNTEER.end())))]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub volunteer: Option<usize>,
     }
@@ -92,27 +97,32 @@ impl Overrides {
         self.protocol.unwrap_or(ProtocolConfig::default().protocol)
     }
 
-    /// `net`, else the protocol's own ([`ProtocolVariant::default_net`]).
-    pub fn net_or_default(&self, net: Option<NetKind>) -> NetKind {
-        net.unwrap_or(self.protocol_or_default().default_net())
+    /// `net`, else the protocol's own for `worlds` ([`ProtocolVariant::default_net_for`]):
+    /// `tabular` when every world is a table world, the protocol's default net otherwise.
+    pub fn net_or_default(&self, net: Option<NetKind>, worlds: &[World]) -> NetKind {
+        let protocol = self.protocol_or_default();
+        net.unwrap_or(
+            match worlds.iter().all(|w| w.layout.is_table()) && !worlds.is_empty() {
+                true => NetKind::Tabular,
+                false => protocol.default_net(),
+            },
+        )
     }
 
     /// The flags that give these settings (the set ones, in the list's order), as
     /// `experiment` takes them: `["--rounds 3", "--subgoals suggested"]`.
     pub fn flags(&self) -> Vec<String> {
-        let names = super::settings::flag_names::<Overrides>();
         self.values()
             .into_iter()
-            .filter_map(|(id, v)| {
-                let v = v?;
-                let long = names
-                    .iter()
-                    .find(|(i, _)| i == id)
-                    .map_or(id.replace('_', "-"), |(_, l)| l.clone());
-                Some(format!("--{long} {v}"))
-            })
+            .filter_map(|(id, v)| Some(format!("--{} {}", flag_of(id), v?)))
             .collect()
     }
+}
+
+/// The long flag of a setting's field: its name with `-` for `_`, as clap's `#[arg(long)]`
+/// makes it (a test holds the two to each other).
+pub fn flag_of(id: &str) -> String {
+    id.replace('_', "-")
 }
 
 /// The map's settings with the flags over them are out of range.
@@ -320,12 +330,20 @@ mod tests {
             protocol: Some(ProtocolVariant::Paper),
             ..Overrides::default()
         };
-        let (pp, tp) = paper.configs(&world, paper.net_or_default(None)).unwrap();
+        let (pp, tp) = paper
+            .configs(
+                &world,
+                paper.net_or_default(None, std::slice::from_ref(&world)),
+            )
+            .unwrap();
         assert_eq!(
             (pp.ask, tp.act, tp.net),
             (Ask::Struggles, Act::Soft, NetKind::MapFcn)
         );
-        assert_eq!(Overrides::default().net_or_default(None), NetKind::ClassFcn);
+        assert_eq!(
+            Overrides::default().net_or_default(None, &[]),
+            NetKind::ClassFcn
+        );
         // lambda_min above lambda passes clap's per-flag checks but not the pair's.
         let bad = Overrides {
             lambda: Some(1.0),
@@ -464,17 +482,32 @@ mod tests {
         assert_eq!(&back, first);
     }
 
+    /// clap's names of `T`'s values are [`Choice`](crate::choice::Choice)'s, in its order.
+    #[cfg(feature = "cli")]
+    fn clap_agrees<T: clap::ValueEnum + crate::choice::Choice + std::fmt::Debug>() {
+        let clap: Vec<String> = T::value_variants()
+            .iter()
+            .map(|v| v.to_possible_value().unwrap().get_name().to_string())
+            .collect();
+        let ours: Vec<String> = T::ALL.iter().map(|c| c.choice_name().into()).collect();
+        assert_eq!(clap, ours);
+        assert_eq!(T::value_variants(), T::ALL);
+    }
+
     #[test]
-    fn the_cli_names_of_methods_and_nets_are_their_names() {
-        use clap::ValueEnum;
-        for m in Method::value_variants() {
-            let v = m.to_possible_value().unwrap();
-            assert_eq!(v.get_name(), m.name());
-        }
-        assert_eq!(Method::value_variants(), Method::ALL);
-        for n in NetKind::value_variants() {
-            let v = n.to_possible_value().unwrap();
-            assert_eq!(v.get_name(), n.name());
+    #[cfg(feature = "cli")]
+    fn the_cli_names_of_every_choice_and_flag_are_their_names() {
+        clap_agrees::<Method>();
+        clap_agrees::<NetKind>();
+        clap_agrees::<Ask>();
+        clap_agrees::<Act>();
+        clap_agrees::<AttemptStarts>();
+        clap_agrees::<ProtocolVariant>();
+        clap_agrees::<Solver>();
+        let names = super::super::settings::flag_names::<Overrides>();
+        assert_eq!(names.len(), Overrides::default().values().len());
+        for (id, long) in names {
+            assert_eq!(flag_of(&id), long);
         }
     }
 }

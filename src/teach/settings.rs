@@ -38,9 +38,7 @@ macro_rules! value_enum_flag_value {
     ($($t:ty),*) => {$(
         impl FlagValue for $t {
             fn flag_value(&self) -> String {
-                clap::ValueEnum::to_possible_value(self)
-                    .map(|v| v.get_name().to_string())
-                    .unwrap_or_default()
+                crate::choice::Choice::choice_name(*self).to_string()
             }
         }
     )*};
@@ -115,6 +113,7 @@ macro_rules! run_settings {
 pub(crate) use run_settings;
 
 /// The long flag of every setting of `A`, by clap id, as `experiment` takes them.
+#[cfg(feature = "cli")]
 pub fn flag_names<A: clap::Args>() -> Vec<(String, String)> {
     A::augment_args(clap::Command::new("hiirl"))
         .get_arguments()
@@ -123,6 +122,7 @@ pub fn flag_names<A: clap::Args>() -> Vec<(String, String)> {
 }
 
 /// A clap parser of an integer flag in `lo..=hi`; clap's message gives the range.
+#[cfg(feature = "cli")]
 pub fn ranged<T>(lo: usize, hi: usize) -> clap::builder::RangedU64ValueParser<T>
 where
     T: TryFrom<u64> + Clone + Send + Sync + 'static,

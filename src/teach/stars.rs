@@ -31,7 +31,31 @@ pub fn near(world: &World, star: StateId, r: u32) -> Vec<StateId> {
                 })
                 .collect()
         }
+        Geometry::Table(_) => within_steps(&world.mdp, star, r),
     }
+}
+
+/// The states other than `star` that some path of at most `r` steps from `star` reaches (a
+/// table world's only measure of nearness), in state order.
+fn within_steps(mdp: &crate::world::Mdp, star: StateId, r: i64) -> Vec<StateId> {
+    let mut dist = vec![i64::MAX; mdp.n_states];
+    dist[star as usize] = 0;
+    let mut frontier = vec![star];
+    for d in 1..=r {
+        let mut next = Vec::new();
+        for s in frontier {
+            for &t in mdp.successors(s) {
+                if dist[t as usize] == i64::MAX {
+                    dist[t as usize] = d;
+                    next.push(t);
+                }
+            }
+        }
+        frontier = next;
+    }
+    (0..mdp.n_states as StateId)
+        .filter(|&s| s != star && dist[s as usize] <= r)
+        .collect()
 }
 
 #[cfg(test)]

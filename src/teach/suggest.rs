@@ -102,7 +102,7 @@ fn moving_states(t: &Trajectory) -> Vec<StateId> {
 fn class_of(world: &World, s: StateId) -> Option<u8> {
     match &world.layout {
         Geometry::Grid(g) => g.terrain.get(s as usize).copied().flatten(),
-        Geometry::Parking(_) => None,
+        Geometry::Parking(_) | Geometry::Table(_) => None,
     }
 }
 

@@ -74,6 +74,8 @@ fn world_size(world: &World, scale: usize) -> (usize, usize) {
     match &world.layout {
         Geometry::Grid(g) => (2 * scale * g.cols, scale * g.rows),
         Geometry::Parking(p) => (p.width.div_ceil(scale), p.height.div_ceil(2 * scale)),
+        // Never shown (teach refuses a table world): no picture.
+        Geometry::Table(_) => (usize::MAX, usize::MAX),
     }
 }
 
@@ -87,6 +89,7 @@ fn best_scale(world: &World, avail: (usize, usize)) -> Option<usize> {
     match world.layout {
         Geometry::Grid(_) => (1..=MAX_GRID_SCALE).rev().find(|&s| fits(s)),
         Geometry::Parking(_) => (1..=MAX_PARKING_SCALE).find(|&s| fits(s)),
+        Geometry::Table(_) => None,
     }
 }
 
@@ -99,7 +102,7 @@ fn picture_area(world: &World, scale: usize) -> usize {
 /// The smallest terminal (columns, rows) that shows `world` at all (with the panels beside).
 pub fn min_size(world: &World) -> (u16, u16) {
     let scale = match world.layout {
-        Geometry::Grid(_) => 1,
+        Geometry::Grid(_) | Geometry::Table(_) => 1,
         Geometry::Parking(_) => MAX_PARKING_SCALE,
     };
     let (w, h) = world_size(world, scale);
@@ -163,6 +166,7 @@ fn place(world: &World, area: Rect, status: u16) -> Option<ViewGeom> {
             width: p.width,
             height: p.height,
         },
+        Geometry::Table(_) => return None,
     };
     let top = area.y + TITLE_ROWS;
     let (world_rect, side) = if below {
@@ -301,6 +305,7 @@ impl ViewGeom {
                 let (r, c) = self.cell_at(x, y)?;
                 g.state_at_cell(r, c)
             }
+            Geometry::Table(_) => None,
             Geometry::Parking(p) => {
                 let (px, py) = self.pixel_at(x, y)?;
                 let heading = p.pose_of(like)?.heading;

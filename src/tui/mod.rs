@@ -335,6 +335,7 @@ fn resumed(
     let note = loaded
         .map_note()
         .map_or(String::new(), |n| format!(" Note: {n}."));
+    refuse_table(&loaded.world, path)?;
     let world = Arc::new(loaded.world);
     let mut run = loaded.run;
     let teacher = run.take_teacher();
@@ -390,9 +391,21 @@ fn signalled_after_failure(app: &mut App, rx: &Receiver<Event>, in_flight: &mut 
 }
 
 /// A fresh session from the options.
+/// A table world has nothing to draw: refused before any screen, in a sentence.
+fn refuse_table(world: &crate::world::World, path: &std::path::Path) -> Result<(), TuiError> {
+    match world.layout.is_table() {
+        true => Err(TuiError::Map(MapError::Invalid {
+            path: path.display().to_string(),
+            msg: crate::world::table::NOT_DRAWN.to_string(),
+        })),
+        false => Ok(()),
+    }
+}
+
 fn fresh(opts: &TeachOptions, tx: Sender<Event>) -> Result<Session, TuiError> {
     let map = MapSource::read_or_bundled(&opts.map)?;
     let world = map.world()?;
+    refuse_table(&world, &opts.map)?;
     let world = Arc::new(world);
     let protocol = crate::teach::ProtocolConfig::for_world(&world).protocol;
     let mut tcfg = TrainConfig::for_world_net(&world, opts.net.unwrap_or(protocol.default_net()));

@@ -53,7 +53,13 @@ pub fn train_round(
     if job.steady {
         Ok(0)
     } else {
-        trainer.train_round(world, &job.demos, &job.failures, Some(cancel), progress)
+        trainer.train_round(
+            &world.mdp,
+            &job.demos,
+            &job.failures,
+            Some(cancel),
+            progress,
+        )
     }
 }
 
@@ -374,7 +380,7 @@ fn train_job(
                 lambda: r.lambda,
             })
         })?;
-        Ok::<_, TrainError>((n, t.plan(world)))
+        Ok::<_, TrainError>((n, t.plan(&world.mdp)))
     }));
     match result {
         Ok(Ok((iters_run, plan))) => send(WorkerMsg::Trained {

@@ -290,6 +290,27 @@ fn positive(name: &str, v: f64) -> Result<(), String> {
     }
 }
 
+/// A file-name-safe slug of a map name: `[A-Za-z0-9_-]` kept (anything else becomes `_`), at
+/// most 64 characters, `map` when empty; it never holds a path separator or `..`.
+pub fn slug(name: &str) -> String {
+    let slug: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(64)
+        .collect();
+    if slug.is_empty() {
+        "map".into()
+    } else {
+        slug
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,6 +10,7 @@ pub mod parking;
 pub mod paths;
 pub mod region;
 pub mod summary;
+pub mod table;
 pub mod target;
 pub mod trajectory;
 
@@ -28,6 +29,8 @@ pub enum Geometry {
     Grid(GridLayout),
     /// The parking lot: the raster, the car, and the pose of each state.
     Parking(ParkingLayout),
+    /// A table world: only the MDP, with a label per state; nothing to draw.
+    Table(table::TableLayout),
 }
 
 /// A loaded, validated world: the MDP plus the map's teaching protocol facts.
@@ -51,12 +54,21 @@ pub struct World {
     pub settings: map_file::Settings,
 }
 
+impl Geometry {
+    /// Whether this is a table world's (no picture: the TUI cannot draw it, and only the
+    /// `tabular` and `linear` rewards read it).
+    pub fn is_table(&self) -> bool {
+        matches!(self, Geometry::Table(_))
+    }
+}
+
 impl World {
     /// Names of the five actions in this world, indexed by action.
     pub fn action_names(&self) -> [&'static str; N_ACTIONS] {
         match self.layout {
             Geometry::Grid(_) => grid::ACTION_NAMES,
             Geometry::Parking(_) => parking::ACTION_NAMES,
+            Geometry::Table(_) => table::ACTION_NAMES,
         }
     }
 
@@ -71,6 +83,7 @@ impl World {
                 let pose = p.poses[s as usize];
                 format!("(x {}, y {}, h {})", pose.x, pose.y, pose.heading)
             }
+            Geometry::Table(t) => t.label(s),
         }
     }
 }

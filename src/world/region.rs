@@ -39,6 +39,8 @@ pub fn near_lists(layout: &Geometry, tolerance: u32) -> Vec<Vec<StateId>> {
                 })
                 .collect()
         }
+        // A table world has no measure of nearness: each subgoal is its own state.
+        Geometry::Table(_) => Vec::new(),
         Geometry::Parking(p) => {
             // Two poses of one heading are translations of each other, so their corner distance
             // is 4 (|dx| + |dy|): only offsets with |dx| + |dy| <= tolerance / 4 can be near.

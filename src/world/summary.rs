@@ -95,6 +95,7 @@ fn place_info(world: &World, s: StateId) -> PlaceInfo {
     let (cell, pose) = match &world.layout {
         Geometry::Grid(g) => (Some(g.cell_of(s)), None),
         Geometry::Parking(p) => (None, p.poses.get(s as usize).copied()),
+        Geometry::Table(_) => (None, None),
     };
     PlaceInfo {
         state: s,
@@ -169,7 +170,7 @@ fn terrain_info(world: &World) -> Vec<TerrainInfo> {
                     .count(),
             })
             .collect(),
-        Geometry::Parking(_) => Vec::new(),
+        Geometry::Parking(_) | Geometry::Table(_) => Vec::new(),
     }
 }
 
@@ -204,6 +205,12 @@ fn kind_and_size(world: &World) -> (String, (usize, usize), Option<Pose>, Option
             (p.width, p.height),
             Some(p.target),
             Some(p.tolerance),
+        ),
+        Geometry::Table(t) => (
+            format!("table of {} states", t.labels.len()),
+            (t.labels.len(), crate::world::N_ACTIONS),
+            None,
+            None,
         ),
     }
 }

@@ -15,7 +15,7 @@ pub use config::{limits, TrainConfig};
 use super::demos::{log_likelihood, DemoStats};
 use super::net::{build_net, restore, snapshot, to_f64, Features, NetError, NetOutput, RewardNet};
 use super::soft_vi::{SoftPlan, SoftPlanner, WarmStart};
-use crate::world::{Trajectory, World};
+use crate::world::{Mdp, Trajectory, World};
 use candle_core::{DType, Tensor, Var};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use serde::{Deserialize, Serialize};
@@ -41,6 +41,9 @@ pub enum TrainError {
     /// There is nothing to learn from.
     #[error("no demonstrations to learn from")]
     NoDemonstrations,
+    /// A reward model of the caller's does not fit the MDP.
+    #[error("{0}")]
+    Shape(String),
     /// The automated expert has no path to learn from (a map it cannot plan on).
     #[error("{0}")]
     NoPath(String),
@@ -110,10 +113,60 @@ pub struct Trainer {
 }
 
 impl Trainer {
-    /// A fresh trainer for `world` whose initial weights come from `seed`.
+    /// A fresh trainer for `world` with `cfg.net`'s reward net, its initial weights from `seed`.
     pub fn new(world: &World, cfg: TrainConfig, seed: u64) -> Result<Self, TrainError> {
         let net = build_net(cfg.net, world, cfg.shape, seed)?;
-        let planner = SoftPlanner::new(&world.mdp, cfg.planner);
+        Self::new_with_net(&world.mdp, cfg, net)
+    }
+
+    /// A fresh trainer on `mdp` with a reward model of the caller's (`cfg.net` is then only a
+    /// label). The model's reward must have one value per state and its FC1 features
+    /// `[n_states, fc1_width]`; anything else is refused here, before any training.
+    ///
+    /// ```
+    /// use candle_core::{DType, Tensor};
+    /// use hiirl::irl::irlff::{TrainConfig, Trainer};
+    /// use hiirl::irl::net::{NetError, NetKind, NetOutput, Params, RewardNet};
+    /// use hiirl::world::{paths::shortest_path, Mdp};
+    ///
+    /// /// A reward of one weight per state, as a researcher might write one.
+    /// struct PerState {
+    ///     params: Params,
+    ///     w: candle_core::Var,
+    /// }
+    /// impl RewardNet for PerState {
+    ///     fn forward(&self) -> Result<NetOutput, NetError> {
+    ///         let reward = self.w.as_tensor().clone();
+    ///         let fc1 = Tensor::zeros((reward.dim(0)?, 1), DType::F64, reward.device())?;
+    ///         Ok(NetOutput { reward, fc1, penalty: None })
+    ///     }
+    ///     fn params(&self) -> &Params {
+    ///         &self.params
+    ///     }
+    ///     fn fc1_width(&self) -> usize {
+    ///         1
+    ///     }
+    /// }
+    ///
+    /// // A corridor of 6 states, the goal at its right end: next[state * 5 + action].
+    /// let next = (0..6u32).flat_map(|s| [s, s.saturating_sub(1), (s + 1).min(5), s, s]).collect();
+    /// let mdp = Mdp::new(next, 0, vec![5]);
+    /// let params = Params::new(&candle_core::Device::Cpu);
+    /// let w = hiirl::irl::net::zero_f64_var(&params, "w", mdp.n_states)?;
+    /// let cfg = TrainConfig { iters: 30, lr: 0.1, ..TrainConfig::default() };
+    /// let mut trainer = Trainer::new_with_net(&mdp, cfg, Box::new(PerState { params, w }))?;
+    /// let demo = shortest_path(&mdp, 0, &mdp.goals).expect("the goal is reachable");
+    /// trainer.train_round(&mdp, &[demo], &[], None, |_| {})?;
+    /// assert!(trainer.reward()[5] > trainer.reward()[0]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn new_with_net(
+        mdp: &Mdp,
+        cfg: TrainConfig,
+        net: Box<dyn RewardNet>,
+    ) -> Result<Self, TrainError> {
+        check_output(net.as_ref(), mdp.n_states)?;
+        let planner = SoftPlanner::new(mdp, cfg.planner);
         let mut t = Trainer {
             theta_f: vec![0.0; net.fc1_width()],
             net,
@@ -174,13 +227,13 @@ impl Trainer {
 
     /// The plan the agent acts on for the current reward: the soft plan (warm-started), or the
     /// optimal policy of the reward under [`Act::Optimal`](super::optimal::Act).
-    pub fn plan(&mut self, world: &World) -> SoftPlan {
+    pub fn plan(&mut self, mdp: &Mdp) -> SoftPlan {
         // The soft plan always runs: its values are the next round's warm start.
-        let soft = self.planner.plan(&world.mdp, &self.reward);
+        let soft = self.planner.plan(mdp, &self.reward);
         let mut plan = match self.cfg.act {
             super::optimal::Act::Soft => soft,
             super::optimal::Act::Optimal => {
-                super::optimal::optimal_plan(&world.mdp, &self.reward, &self.cfg.planner)
+                super::optimal::optimal_plan(mdp, &self.reward, &self.cfg.planner)
             }
         };
         plan.reward.clone_from(&self.reward);
@@ -250,7 +303,7 @@ impl Trainer {
     /// let mut cfg = TrainConfig::for_world_net(&world, NetKind::Tabular);
     /// cfg.iters = 20;
     /// let mut trainer = Trainer::new(&world, cfg, 7)?;
-    /// let iters = trainer.train_round(&world, &[demo], &[], None, |r| assert!(r.nll.is_finite()))?;
+    /// let iters = trainer.train_round(mdp, &[demo], &[], None, |r| assert!(r.nll.is_finite()))?;
     /// assert_eq!(iters, 20);
     /// // The learned reward is higher on the demonstrated path's end than where it started.
     /// let r = trainer.reward();
@@ -259,7 +312,7 @@ impl Trainer {
     /// ```
     pub fn train_round(
         &mut self,
-        world: &World,
+        mdp: &Mdp,
         demos: &[Trajectory],
         failures: &[Trajectory],
         cancel: Option<&AtomicBool>,
@@ -268,13 +321,13 @@ impl Trainer {
         if demos.is_empty() {
             return Err(TrainError::NoDemonstrations);
         }
-        let mut round = self.start_round(world, demos, failures)?;
+        let mut round = self.start_round(mdp, demos, failures)?;
         let mut done = 0;
         for iter in 1..=self.cfg.iters {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 break;
             }
-            let step = self.step(world, &mut round, iter)?;
+            let step = self.step(mdp, &mut round, iter)?;
             if !round.stats_f.is_empty() {
                 round.lambda = anneal(round.lambda, &self.cfg);
             }
@@ -300,7 +353,7 @@ impl Trainer {
     /// A round's fixed statistics and fresh optimiser; theta_f starts at zero.
     fn start_round<'a>(
         &mut self,
-        world: &World,
+        mdp: &Mdp,
         demos: &'a [Trajectory],
         failures: &'a [Trajectory],
     ) -> Result<Round<'a>, TrainError> {
@@ -316,8 +369,8 @@ impl Trainer {
         self.theta_f = vec![0.0; self.net.fc1_width()];
         Ok(Round {
             demos,
-            stats_d: DemoStats::new(&world.mdp, &pcfg, demos),
-            stats_f: DemoStats::new(&world.mdp, &pcfg, failures),
+            stats_d: DemoStats::new(mdp, &pcfg, demos),
+            stats_f: DemoStats::new(mdp, &pcfg, failures),
             opt,
             lambda: self.cfg.lambda,
             good: snapshot(self.net.varmap())?,
@@ -330,11 +383,10 @@ impl Trainer {
     /// that goes non-finite is undone and reported.
     fn step(
         &mut self,
-        world: &World,
+        mdp: &Mdp,
         round: &mut Round<'_>,
         iter: usize,
     ) -> Result<StepOutcome, TrainError> {
-        let mdp = &world.mdp;
         let pcfg = self.cfg.planner;
         let t_net = Instant::now();
         let eval = self.full_reward()?;
@@ -392,6 +444,23 @@ impl Trainer {
             tabular_time,
         })
     }
+}
+
+/// Refuse a reward model whose output does not fit `n_states` (one reward per state, FC1
+/// features `[n_states, fc1_width]` when dense).
+fn check_output(net: &dyn RewardNet, n_states: usize) -> Result<(), TrainError> {
+    let out = net.forward()?;
+    let reward = out.reward.elem_count();
+    let fc1 = out.fc1.dims().to_vec();
+    let dense = net.features() == Features::Dense;
+    if reward != n_states || (dense && fc1 != [n_states, net.fc1_width()]) {
+        return Err(TrainError::Shape(format!(
+            "the reward model gives {reward} rewards and FC1 features of shape {fc1:?}, \
+             for an MDP of {n_states} states and an FC1 width of {}",
+            net.fc1_width()
+        )));
+    }
+    Ok(())
 }
 
 /// The net's output with the reward it implies.

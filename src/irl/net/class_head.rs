@@ -119,7 +119,7 @@ mod tests {
         let cfg = TrainConfig::for_world_net(&w, NetKind::ClassFcn);
         let mut t = Trainer::new(&w, cfg, 1).unwrap();
         let demo = paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
-        t.train_round(&w, &[demo], &[], None, |_| {}).unwrap();
+        t.train_round(&w.mdp, &[demo], &[], None, |_| {}).unwrap();
         let vars = crate::irl::net::sorted_vars(t.net().varmap());
         let theta = vars.iter().find(|(n, _)| n == VAR_NAME).unwrap();
         let theta = to_f64(theta.1.as_tensor()).unwrap();

@@ -219,6 +219,16 @@ pub fn feature_rows(world: &World) -> (Vec<f64>, usize) {
             }
             (f, k)
         }
+        // A table world has no classes: a constant and the goal.
+        Geometry::Table(_) => {
+            let k = 2;
+            let mut f = vec![0.0; mdp.n_states * k];
+            for s in 0..mdp.n_states {
+                f[s * k] = 1.0;
+                f[s * k + 1] = if mdp.is_goal[s] { 1.0 } else { 0.0 };
+            }
+            (f, k)
+        }
     }
 }
 

@@ -56,8 +56,8 @@ impl RewardNet for Linear {
         &self.params
     }
 
-    fn kind(&self) -> NetKind {
-        NetKind::Linear
+    fn kind(&self) -> Option<NetKind> {
+        Some(NetKind::Linear)
     }
 
     fn fc1_width(&self) -> usize {
@@ -81,7 +81,8 @@ mod tests {
         let cfg = TrainConfig::for_world_net(&world, NetKind::Linear);
         let mut t = Trainer::new(&world, cfg, 1).unwrap();
         let demo = paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
-        t.train_round(&world, &[demo], &[], None, |_| {}).unwrap();
+        t.train_round(&world.mdp, &[demo], &[], None, |_| {})
+            .unwrap();
         let r = t.reward();
         let Geometry::Grid(g) = &world.layout else {
             panic!("a grid")

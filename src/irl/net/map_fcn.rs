@@ -112,6 +112,7 @@ impl MapFcn {
         } = match &world.layout {
             Geometry::Grid(g) => grid_input(g, &world.mdp.goals, device)?,
             Geometry::Parking(p) => parking_input(p, device)?,
+            Geometry::Table(_) => return Err(NetError::NoLayout("map-fcn")),
         };
         let cin = input.dims4()?.1;
         let mut blocks = Vec::with_capacity(n_blocks);
@@ -277,11 +278,11 @@ impl RewardNet for MapFcn {
         &self.params
     }
 
-    fn kind(&self) -> NetKind {
-        match self.head {
+    fn kind(&self) -> Option<NetKind> {
+        Some(match self.head {
             None => NetKind::MapFcn,
             Some(_) => NetKind::ClassFcn,
-        }
+        })
     }
 
     fn fc1_width(&self) -> usize {

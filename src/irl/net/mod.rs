@@ -25,6 +25,7 @@ pub mod window_ops;
 
 pub use layers::Params;
 
+use crate::choice::{choices, Choice};
 use crate::world::World;
 use candle_core::{DType, Device, Tensor, Var};
 use candle_nn::VarMap;
@@ -37,6 +38,9 @@ pub enum NetError {
     /// A tensor operation failed (shapes, allocation): candle's message, without its backtrace.
     #[error("reward net: {0}")]
     Candle(String),
+    /// The net reads the map's picture, and the world has none (a table world).
+    #[error("the `{0}` reward net reads the map's picture, and a table world has none: use `--net tabular` or `--net linear`")]
+    NoLayout(&'static str),
     /// The weights file does not fit this net.
     #[error("weights file {path}: {msg}")]
     Weights {
@@ -56,9 +60,8 @@ impl From<candle_core::Error> for NetError {
 }
 
 /// Which reward network architecture to use.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum NetKind {
     /// The paper's per-state CNN: one image per state.
     StateCnn,
@@ -76,22 +79,24 @@ pub enum NetKind {
     ClassFcn,
 }
 
+choices!(NetKind {
+    StateCnn => "state-cnn",
+    MapFcn => "map-fcn",
+    Tabular => "tabular",
+    Linear => "linear",
+    ClassFcn => "class-fcn",
+});
+
 impl NetKind {
     /// The CLI / file name of the kind (`state-cnn`, `map-fcn`, `tabular`).
     pub fn name(self) -> &'static str {
-        match self {
-            NetKind::StateCnn => "state-cnn",
-            NetKind::MapFcn => "map-fcn",
-            NetKind::Tabular => "tabular",
-            NetKind::Linear => "linear",
-            NetKind::ClassFcn => "class-fcn",
-        }
+        self.choice_name()
     }
 
-    /// Parse `state-cnn`, `map-fcn` or `tabular`: clap's `ValueEnum` names, the one list of
-    /// them (the inverse of [`NetKind::name`], which `tests/house.rs` holds to the same names).
+    /// Parse `state-cnn`, `map-fcn`, ...: the inverse of [`NetKind::name`] (`tests/house.rs`
+    /// holds these names to clap's).
     pub fn parse(s: &str) -> Option<Self> {
-        <Self as clap::ValueEnum>::from_str(s, false).ok()
+        Self::from_name(s)
     }
 
     /// The Adam learning rate this kind trains with unless the map sets one: 0.01 for the nets
@@ -158,8 +163,11 @@ pub trait RewardNet: Send {
     fn varmap(&self) -> &VarMap {
         self.params().varmap()
     }
-    /// Which architecture this is.
-    fn kind(&self) -> NetKind;
+    /// Which of hiirl's architectures this is; `None` (the default) for a model of the
+    /// caller's ([`Trainer::new_with_net`](crate::irl::irlff::Trainer::new_with_net)).
+    fn kind(&self) -> Option<NetKind> {
+        None
+    }
     /// Width of FC1.
     fn fc1_width(&self) -> usize;
     /// How the IRLFF features are given (dense FC1 activations for the nets).
@@ -170,7 +178,7 @@ pub trait RewardNet: Send {
 
 /// A zero f64 variable `name` of `len` values in `params`, and the handle the net keeps to it
 /// (the one-variable models, `tabular` and `linear`, have nothing to initialise from a seed).
-pub(crate) fn zero_f64_var(params: &Params, name: &str, len: usize) -> Result<Var, NetError> {
+pub fn zero_f64_var(params: &Params, name: &str, len: usize) -> Result<Var, NetError> {
     let device = params.device().clone();
     params
         .varmap()
@@ -205,6 +213,13 @@ pub fn build_net_on(
     seed: u64,
     device: &Device,
 ) -> Result<Box<dyn RewardNet>, NetError> {
+    let pictured = matches!(
+        kind,
+        NetKind::MapFcn | NetKind::StateCnn | NetKind::ClassFcn
+    );
+    if pictured && matches!(world.layout, crate::world::Geometry::Table(_)) {
+        return Err(NetError::NoLayout(kind.name()));
+    }
     let net: Box<dyn RewardNet> = match kind {
         NetKind::MapFcn => Box::new(map_fcn::MapFcn::new(world, shape, device)?),
         NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape, device)?),
@@ -275,7 +290,7 @@ mod tests {
 
     #[test]
     fn every_kind_parses_back_from_its_name_and_nothing_else_does() {
-        for &k in <NetKind as clap::ValueEnum>::value_variants() {
+        for &k in <NetKind as Choice>::ALL {
             assert_eq!(NetKind::parse(k.name()), Some(k));
         }
         for bad in ["", "Tabular", "tabular ", "map_fcn", "cnn"] {

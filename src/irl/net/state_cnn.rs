@@ -38,7 +38,7 @@ const GRID_STRIDES: [usize; 3] = [1, 2, 2];
 const PARKING_STRIDES: [usize; 2] = [1, 2];
 
 /// Every state's input as the shared background plus the agent's planes, and the net's strides.
-fn sparse_inputs(world: &World) -> (SparseInputs, &'static [usize]) {
+fn sparse_inputs(world: &World) -> Result<(SparseInputs, &'static [usize]), NetError> {
     match &world.layout {
         Geometry::Grid(g) => {
             let (h, w) = (g.rows, g.cols);
@@ -64,7 +64,7 @@ fn sparse_inputs(world: &World) -> (SparseInputs, &'static [usize]) {
                 delta_channels: 2..3,
                 states,
             };
-            (inputs, &GRID_STRIDES)
+            Ok((inputs, &GRID_STRIDES))
         }
         Geometry::Parking(p) => {
             let g = PARKING_IMAGE;
@@ -97,8 +97,9 @@ fn sparse_inputs(world: &World) -> (SparseInputs, &'static [usize]) {
                 delta_channels: 2..4,
                 states,
             };
-            (inputs, &PARKING_STRIDES)
+            Ok((inputs, &PARKING_STRIDES))
         }
+        Geometry::Table(_) => Err(NetError::NoLayout("state-cnn")),
     }
 }
 
@@ -140,6 +141,7 @@ fn reference_images(world: &World, device: &Device) -> Result<Tensor, NetError> 
             }
             Tensor::from_vec(data, (n, 4, g, g), device)?
         }
+        Geometry::Table(_) => return Err(NetError::NoLayout("state-cnn")),
     })
 }
 
@@ -148,7 +150,7 @@ impl StateCnn {
     /// by [`Params::init`]).
     pub fn new(world: &World, shape: NetShape, device: &Device) -> Result<Self, NetError> {
         let mut params = Params::new(device);
-        let (inputs, strides) = sparse_inputs(world);
+        let (inputs, strides) = sparse_inputs(world)?;
         let windowed = Windowed::new(&inputs, strides, device)?;
         let (cin, mut h, mut w) = (inputs.channels, inputs.rows, inputs.cols);
         let c = shape.channels;
@@ -217,8 +219,8 @@ impl RewardNet for StateCnn {
         &self.params
     }
 
-    fn kind(&self) -> NetKind {
-        NetKind::StateCnn
+    fn kind(&self) -> Option<NetKind> {
+        Some(NetKind::StateCnn)
     }
 
     fn fc1_width(&self) -> usize {

@@ -53,8 +53,8 @@ impl RewardNet for Tabular {
         &self.params
     }
 
-    fn kind(&self) -> NetKind {
-        NetKind::Tabular
+    fn kind(&self) -> Option<NetKind> {
+        Some(NetKind::Tabular)
     }
 
     /// One feature per state.

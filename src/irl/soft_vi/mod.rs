@@ -61,7 +61,8 @@ pub struct WarmStart {
 /// The arithmetic of soft value iteration's sweeps. New runs use [`Solver::Fast`]
 /// ([`PlannerConfig::default`](super::PlannerConfig)); a save that names no solver was made
 /// before it existed and resumes with [`Solver::Reference`], the serde default.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Solver {
     /// f64 throughout with libm's `exp` and `ln`, one exponential sweep after another: bit for
@@ -77,6 +78,8 @@ pub enum Solver {
     /// new runs: 4.4x the reference's warm solve on parking (docs/performance.md).
     Fast,
 }
+
+crate::choice::choices!(Solver { Reference => "reference", Fast => "fast" });
 
 impl Solver {
     /// Whether this is [`Solver::Reference`] (which saves leave out, as those made before the

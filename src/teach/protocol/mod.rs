@@ -50,8 +50,8 @@ enum Phase {
 ///         Need::Done => break,
 ///         Need::Train => {
 ///             let demos = protocol.demo_trajs();
-///             trainer.train_round(&world, &demos, &protocol.training_failures(), None, |_| {})?;
-///             let plan = trainer.plan(&world);
+///             trainer.train_round(&world.mdp, &demos, &protocol.training_failures(), None, |_| {})?;
+///             let plan = trainer.plan(&world.mdp);
 ///             protocol.answer(&world, Answer::Trained(plan))?;
 ///         }
 ///         need => {

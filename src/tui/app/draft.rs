@@ -25,7 +25,7 @@ impl App {
     /// The action a movement key means in this world.
     pub(super) fn move_action(&self, d: Dir) -> usize {
         match self.world.layout {
-            Geometry::Grid(_) => d.action(),
+            Geometry::Grid(_) | Geometry::Table(_) => d.action(),
             Geometry::Parking(_) => match d {
                 Dir::Up => FORWARD,
                 Dir::Down => BACK,
@@ -166,7 +166,7 @@ impl App {
                 self.status.message = format!("Thank you: {steps} demonstration steps given.");
                 if self.protocol.need() == Need::Subgoals {
                     let how = match self.world.layout {
-                        Geometry::Grid(_) => "Space on a cell, or click",
+                        Geometry::Grid(_) | Geometry::Table(_) => "Space on a cell, or click",
                         // A click on the lot moves the cursor car; Space stars its pose.
                         Geometry::Parking(_) => "drive the cursor car or click, then Space",
                     };
@@ -378,7 +378,7 @@ pub fn pose_text(world: &World, s: StateId) -> String {
             }
             None => world.state_label(s),
         },
-        Geometry::Grid(_) => world.state_label(s),
+        Geometry::Grid(_) | Geometry::Table(_) => world.state_label(s),
     }
 }
 
@@ -396,5 +396,6 @@ pub(super) fn refusal(world: &World, s: StateId, a: usize) -> String {
             "Refused: {} would hit a line, a parked car or the edge of the lot.",
             world.action_names()[a]
         ),
+        Geometry::Table(_) => format!("Refused: {} does not move.", world.action_names()[a]),
     }
 }

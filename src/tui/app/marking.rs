@@ -160,7 +160,7 @@ impl App {
                     }
                 }
             }
-            Geometry::Parking(_) => {
+            Geometry::Parking(_) | Geometry::Table(_) => {
                 let a = self.move_action(d);
                 let next = self.world.mdp.step(cursor, a);
                 if next == cursor {
@@ -198,6 +198,7 @@ impl App {
         let what = match self.world.layout {
             Geometry::Grid(_) => "cell",
             Geometry::Parking(_) => "pose",
+            Geometry::Table(_) => "state",
         };
         let kind = match self.marking.marks.contains(&s) {
             true => StarKind::Unmark,
@@ -258,6 +259,10 @@ impl App {
                     )
                 })
             }
+            Geometry::Table(_) => match path.contains(&pointed) {
+                true => Ok(pointed),
+                false => Err("No star there: a star is a state of your path.".into()),
+            },
             Geometry::Parking(p) => {
                 let Some(at) = p.pose_of(pointed) else {
                     return Err("No star there: that is not a pose of the lot.".into());

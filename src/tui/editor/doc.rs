@@ -112,8 +112,9 @@ impl MapDoc {
         }
     }
 
-    /// The editable form of a parsed map file; `text` gives its leading comment lines.
-    pub fn from_file(file: MapFile, text: &str) -> Self {
+    /// The editable form of a parsed map file; `text` gives its leading comment lines. A table
+    /// map has nothing to draw: it is refused with the sentence to show.
+    pub fn from_file(file: MapFile, text: &str) -> Result<Self, String> {
         let header = text
             .trim_start_matches('\u{feff}')
             .lines()
@@ -127,8 +128,9 @@ impl MapDoc {
                 terrain,
             },
             WorldSpec::Parking(spec) => DocWorld::Parking(spec),
+            WorldSpec::Table(_) => return Err(crate::world::table::NOT_DRAWN.to_string()),
         };
-        MapDoc {
+        Ok(MapDoc {
             header,
             name: file.name,
             description: file.description,
@@ -137,7 +139,7 @@ impl MapDoc {
             test_starts: file.test_starts,
             train_starts: file.train_starts,
             settings: file.settings,
-        }
+        })
     }
 
     /// Whether this is a parking map (read-only but for its places).

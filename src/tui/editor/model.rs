@@ -187,7 +187,11 @@ impl Editor {
         let bytes = read_map_bytes(path)?;
         let text = map_text(&bytes, &label)?;
         let file = parse_map_file(text, &label)?;
-        let mut ed = Editor::with_doc(path, MapDoc::from_file(file, text));
+        let doc = MapDoc::from_file(file, text).map_err(|msg| MapError::Invalid {
+            path: label.clone(),
+            msg,
+        })?;
+        let mut ed = Editor::with_doc(path, doc);
         ed.on_disk = Some(crate::store::sha256_hex(&bytes));
         ed.message = if ed.doc.is_parking() {
             format!("Opened {label}. {PARKING_READ_ONLY}")

@@ -146,7 +146,7 @@ fn marking_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
                 )),
                 Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),
             ],
-            Geometry::Grid(_) => vec![
+            Geometry::Grid(_) | Geometry::Table(_) => vec![
                 Line::from("Put a star on each critical subgoal"),
                 Line::from("(a cell every good path must pass, such as a gap or a bridge)."),
                 Line::from(format!("Stars: {}", app.marking().marks.len()).bold()),

@@ -256,6 +256,7 @@ fn terrain_legend(app: &App) -> Option<Line<'static>> {
             let room = usize::from(app.geometry().map_or(0, |g| g.panes.world.width));
             return Some(parking_legend(room.saturating_sub(4)));
         }
+        Geometry::Table(_) => return None,
     };
     if g.terrains.is_empty() {
         return None;

@@ -29,8 +29,11 @@ mod places;
 pub mod read;
 mod schema;
 pub mod source;
+mod table;
 
-pub use schema::{MapFile, ParkingSpec, Place, Settings, TerrainSpec, WorldSpec, FORMAT_VERSION};
+pub use schema::{
+    MapFile, ParkingSpec, Place, Settings, TableSpec, TerrainSpec, WorldSpec, FORMAT_VERSION,
+};
 pub use source::{sha256_hex, MapSource, BUNDLED_GRID12, DEFAULT_MAP};
 
 use super::error::FileAt;
@@ -135,6 +138,7 @@ pub fn parse_world(src: &str, path_label: &str) -> Result<World, MapError> {
     let built = match &file.world {
         WorldSpec::Grid { cells, terrain } => build_grid(&ctx, cells, terrain)?,
         WorldSpec::Parking(spec) => build_parking(&ctx, spec)?,
+        WorldSpec::Table(spec) => table::build_table(&ctx, spec)?,
     };
     if built.mdp.n_states > limits::MAX_STATES {
         return Err(ctx.at(
@@ -191,7 +195,7 @@ fn assemble(file: MapFile, built: Built, places: Places) -> World {
         .settings
         .subgoal_tolerance
         .unwrap_or(match &built.layout {
-            Geometry::Grid(_) => 0,
+            Geometry::Grid(_) | Geometry::Table(_) => 0,
             Geometry::Parking(p) => u32::try_from(p.tolerance).unwrap_or(0),
         });
     let near = super::region::near_lists(&built.layout, tolerance);

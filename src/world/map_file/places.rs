@@ -52,6 +52,16 @@ fn place_state(layout: &Geometry, noun: &str, place: Place) -> Result<StateId, S
             "{noun} {place} is a grid cell, but this is a parking map; write places as Pose(x: .., y: .., heading: ..)"
         )),
         (Geometry::Parking(p), Place::Pose(pose)) => parking_state(p, noun, place, pose),
+        (Geometry::Table(t), Place::State(s)) => match t.labels.len() {
+            n if (s as usize) < n => Ok(s),
+            n => Err(format!("{noun} {place} is not a state: the table's states are 0 to {}", n - 1)),
+        },
+        (Geometry::Table(_), _) => Err(format!(
+            "{noun} {place} is not a state id, but this is a table map; write places as State(id)"
+        )),
+        (_, Place::State(_)) => Err(format!(
+            "{noun} {place} is a table map's state id; write grid places as Cell(row, col) and parking places as Pose(x: .., y: .., heading: ..)"
+        )),
     }
 }
 

@@ -77,6 +77,29 @@ pub enum WorldSpec {
     },
     /// The parking lot: a raster and a car that drives on it.
     Parking(ParkingSpec),
+    /// A deterministic MDP given as its table, with no layout: `next[state]` lists the state
+    /// each of the five actions leads to (write the state itself for an action that does
+    /// nothing). Places are written `State(id)`.
+    Table(TableSpec),
+}
+
+/// A table world as a map file writes it:
+/// `Table(next: [[0, 1, 0, 0, 0], [1, 2, 0, 1, 1], [2, 2, 2, 2, 2]], start: 0, goals: [2])`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSpec {
+    /// One row per state, one next state per action (five each).
+    pub next: Vec<Vec<i64>>,
+    /// The cost of entering each state (one per state; 1 everywhere when left out).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cost: Vec<f64>,
+    /// A label per state for `info` and messages (`s0`, `s1`, ... when left out).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub labels: Vec<String>,
+    /// The start state.
+    pub start: i64,
+    /// The goal states (absorbing; at least one).
+    pub goals: Vec<i64>,
 }
 
 /// One terrain class as a map file writes it: `(char: 'm', name: "mud", cost: 4.0)`.
@@ -127,6 +150,8 @@ pub enum Place {
     /// A car pose, written `Pose(x: .., y: .., heading: ..)` (the newtype is unwrapped, see
     /// `ron_options`).
     Pose(Pose),
+    /// A state of a table world, by its index.
+    State(u32),
 }
 
 impl std::fmt::Display for Place {
@@ -136,6 +161,7 @@ impl std::fmt::Display for Place {
             Place::Pose(Pose { x, y, heading }) => {
                 write!(f, "Pose(x: {x}, y: {y}, heading: {heading})")
             }
+            Place::State(s) => write!(f, "State({s})"),
         }
     }
 }
@@ -147,6 +173,7 @@ impl Place {
         match *self {
             Place::Cell(r, c) => format!("({r}, {c})"),
             Place::Pose(Pose { x, y, heading }) => format!("(x {x}, y {y}, h {heading})"),
+            Place::State(s) => format!("state {s}"),
         }
     }
 }

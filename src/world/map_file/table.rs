@@ -1,0 +1,137 @@
+//! Building a table world (`world: Table(..)`): a deterministic MDP given state by state, each
+//! number checked where it is written.
+
+use super::build::Built;
+use super::schema::{Place, TableSpec};
+use super::Ctx;
+use crate::world::table::TableLayout;
+use crate::world::{limits, Geometry, MapError, Mdp, StateId, N_ACTIONS};
+
+/// Build the world of `spec`: `next` has one row of five next states per state, each a state
+/// of the table; `cost` and `labels`, when given, one per state; `start` and `goals` states.
+pub(super) fn build_table(ctx: &Ctx, spec: &TableSpec) -> Result<Built, MapError> {
+    let next_at = ctx.loc.world_value("next");
+    let n = spec.next.len();
+    if n == 0 {
+        return Err(ctx.at(
+            next_at,
+            "the table has no states; `next` must list one row of next states per state".into(),
+        ));
+    }
+    if n > limits::MAX_STATES {
+        return Err(ctx.at(
+            next_at,
+            format!(
+                "the table has {n} states; the limit is {}",
+                limits::MAX_STATES
+            ),
+        ));
+    }
+    let mut next = Vec::with_capacity(n * N_ACTIONS);
+    for (s, row) in spec.next.iter().enumerate() {
+        let row_at = ctx.loc.item(next_at, s);
+        if row.len() != N_ACTIONS {
+            return Err(ctx.at(
+                row_at,
+                format!(
+                    "state {s}'s row lists {} next states; it must list {N_ACTIONS}, one per action (write the state itself for an action that does nothing)",
+                    row.len()
+                ),
+            ));
+        }
+        for (a, &t) in row.iter().enumerate() {
+            let what = format!("state {s}'s next state for action {a}");
+            next.push(state_in(ctx, ctx.loc.item(row_at, a), t, n, &what)?);
+        }
+    }
+    let start = state_in(
+        ctx,
+        ctx.loc.world_value("start"),
+        spec.start,
+        n,
+        "the start",
+    )?;
+    let goals_at = ctx.loc.world_value("goals");
+    if spec.goals.is_empty() {
+        return Err(ctx.at(
+            goals_at,
+            "the table has no goal; `goals` must list at least one state".into(),
+        ));
+    }
+    let goals = spec
+        .goals
+        .iter()
+        .enumerate()
+        .map(|(i, &g)| state_in(ctx, ctx.loc.item(goals_at, i), g, n, &format!("goal {i}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let cost = costs(ctx, spec, n)?;
+    let labels_at = ctx.loc.world_value("labels");
+    if !spec.labels.is_empty() && spec.labels.len() != n {
+        return Err(ctx.at(
+            labels_at,
+            format!(
+                "`labels` lists {} labels for {n} states; give one per state or none",
+                spec.labels.len()
+            ),
+        ));
+    }
+    if let Some(i) = spec
+        .labels
+        .iter()
+        .position(|l| l.chars().any(char::is_control))
+    {
+        return Err(ctx.at(
+            ctx.loc.item(labels_at, i),
+            format!("label {i} holds a control character; labels are shown in the terminal"),
+        ));
+    }
+    let mdp = Mdp::new(next, start, goals).with_costs(cost);
+    Ok(Built {
+        mdp,
+        layout: Geometry::Table(TableLayout::new(n, &spec.labels)),
+        start_at: ctx.loc.world_value("start"),
+        start_label: Place::State(start).to_string(),
+    })
+}
+
+/// The entry costs: one per state, each a terrain class's range, 1 everywhere when left out.
+fn costs(ctx: &Ctx, spec: &TableSpec, n: usize) -> Result<Vec<f64>, MapError> {
+    let cost_at = ctx.loc.world_value("cost");
+    if spec.cost.is_empty() {
+        return Ok(vec![1.0; n]);
+    }
+    if spec.cost.len() != n {
+        return Err(ctx.at(
+            cost_at,
+            format!(
+                "`cost` lists {} costs for {n} states; give one per state or none",
+                spec.cost.len()
+            ),
+        ));
+    }
+    for (s, &c) in spec.cost.iter().enumerate() {
+        limits::check_terrain_cost(c)
+            .map_err(|why| ctx.at(ctx.loc.item(cost_at, s), format!("state {s}'s {why}")))?;
+    }
+    Ok(spec.cost.clone())
+}
+
+/// `v` as a state of a table of `n` states, or why not, at `at`.
+fn state_in(
+    ctx: &Ctx,
+    at: Option<usize>,
+    v: i64,
+    n: usize,
+    what: &str,
+) -> Result<StateId, MapError> {
+    match usize::try_from(v) {
+        Ok(s) if s < n => Ok(s as StateId),
+        _ => Err(ctx.at(
+            at,
+            format!(
+                "{what} is {v}, which is not a state: the table's states are 0 to {}",
+                n - 1
+            ),
+        )),
+    }
+}
