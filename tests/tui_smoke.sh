@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Real-terminal smoke test of `hiirl teach` (and `hiirl edit`, section 10): run it under tmux, send keys, read the pane back and
+# Real-terminal smoke test of `hiirl teach` (and `hiirl edit`, section 10; the effort ledger `hiirl effort` reads back, section 13): run it under tmux, send keys, read the pane back and
 # check what a person would see; also that the terminal is restored (no alternate screen, no
 # mouse capture, no row of the TUI left behind) after `q`, Ctrl-C and in watch mode. Exits
 # non-zero on the first failure.
@@ -358,5 +358,171 @@ wait_for "$Q" "HIIRL-EXIT=0" 30
 restored "$Q"
 pane "$Q" | grep -qE '[█│┌└]|hiirl teach' && fail "$Q" "rows of the TUI were left on the screen"
 # ---- end of 12. -------------------------------------------------------------------------------
+
+# ---- 13. The person's effort (issue 30): a session taught by keys, a mouse stroke, stars, `e` and
+# `m`, saved; `hiirl effort --json` holds exactly what was sent. terrain16 with the tabular net and
+# seed 2: round 0 asks for a piece, and after a few more (the expert answers them) the agent asks
+# for nothing while its test cost is above the oracle's, so `m` is offered.
+T="$S-effort"
+SESSIONS+=("$T")
+EFFSAVE="$SAVES/effort.ron"
+tmux new-session -d -s "$T" -x 110 -y 40 \
+    "$BIN teach --map maps/terrain16.ron --net tabular --seed 2 --save $EFFSAVE; echo HIIRL-EXIT=\$?; sleep 120"
+# smoke_py MODE PANE_FILE [ARGS]: the world view's geometry read from the pane. `cell R C`: the SGR
+# mouse column;row of grid cell (R, C); `stroke`: a mouse stroke along the least-cost path of the
+# request shown (its "Subtask: A → B"), dragged one cell back and on again once (one undo): prints
+# its steps, its presses and drags, and the escape sequence.
+smoke_py() {
+    python3 - maps/terrain16.ron "$@" <<'PY'
+import heapq, re, sys
+map_path, mode, pane_path = sys.argv[1:4]
+text = open(map_path).read()
+cells = re.findall(r'^\s*"([^"]+)",\s*// \d+', text, re.M)
+cost = {c: float(v) for c, v in re.findall(r"char: '(.)',[^)]*cost: ([0-9.]+)", text)}
+rows, cols = len(cells), len(cells[0])
+pane = open(pane_path).read().split("\n")
+y0 = next(i for i, l in enumerate(pane) if l.startswith("┌ "))
+y1 = next(i for i in range(y0 + 1, len(pane)) if pane[i].startswith("└"))
+scale = (y1 - y0 - 1) // rows
+def xy(r, c):
+    return f"{2 + 2 * scale * c + scale};{y0 + 2 + scale * r + scale // 2}"
+if mode == "cell":
+    print(xy(int(sys.argv[4]), int(sys.argv[5])))
+    sys.exit()
+sub = next(l for l in pane if "Subtask: " in l).split("Subtask: ")[1].split("│")[0]
+src, dst = sub.split(" → ")
+fr = tuple(map(int, re.findall(r"\((\d+), (\d+)\)", src)[-1]))
+m = re.findall(r"\((\d+), (\d+)\)", dst)
+goal = next((r, c) for r in range(rows) for c in range(cols) if cells[r][c] == "G")
+to = tuple(map(int, m[-1])) if m else goal
+best, prev, q = {fr: (0.0, 0)}, {}, [(0.0, 0, fr)]
+while q:
+    d, n, (r, c) = heapq.heappop(q)
+    if (d, n) > best[(r, c)]:
+        continue
+    for nr, nc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+        if 0 <= nr < rows and 0 <= nc < cols and cells[nr][nc] != "#":
+            k = (d + cost.get(cells[nr][nc], 1.0), n + 1)
+            if k < best.get((nr, nc), (1e18, 0)):
+                best[(nr, nc)], prev[(nr, nc)] = k, (r, c)
+                heapq.heappush(q, (*k, (nr, nc)))
+path = [to]
+while path[-1] != fr:
+    path.append(prev[path[-1]])
+path.reverse()
+assert len(path) >= 3, path
+ev = [f"\x1b[<0;{xy(*path[0])}M"]
+for i, p in enumerate(path[1:], 1):
+    ev.append(f"\x1b[<32;{xy(*p)}M")
+    if i == 2:
+        ev += [f"\x1b[<32;{xy(*path[1])}M", f"\x1b[<32;{xy(*p)}M"]
+ev.append(f"\x1b[<0;{xy(*path[-1])}m")
+print(len(path) - 1, len(ev) - 1, "".join(ev))
+PY
+}
+# round_shown SESSION: the last round the status line reported (-1: none yet).
+round_shown() {
+    local r
+    r=$(pane "$1" | tr -s ' \n' ' ' | grep -oE 'Round [0-9]+ (trained|kept)' | tail -n 1 | grep -oE '[0-9]+' || true)
+    echo "${r:--1}"
+}
+# wait_round_after SESSION R [SECONDS]: poll until the status line reports a round after R.
+wait_round_after() {
+    local s=$1 r=$2 t=${3:-60} i
+    for ((i = 0; i < t * 10; i++)); do
+        [ "$(round_shown "$s")" -gt "$r" ] && return 0
+        sleep 0.1
+    done
+    fail "$s" "no round after round $r within ${t}s"
+}
+wait_for "$T" "Draw a demonstration from S to the goal G"
+# The whole task by keys, arrows and WASD: S (0, 0) right 1, down 9 (the left bridge), right 6,
+# one step too far and Backspace (an undo), down 2 (the wall's gap), right 8, down 2, left 15,
+# down 2: 45 steps, all plain.
+FULL_KEYS=(Right s s s s s s s s s d d d d d d Right BSpace Down Down Right Right Right Right d d d d
+    Down Down Left Left Left Left Left Left Left Left a a a a a a a s s)
+tmux send-keys -t "$T" "${FULL_KEYS[@]}"
+wait_for "$T" "45 steps; there: press Enter to give it."
+tmux send-keys -t "$T" Enter
+wait_for "$T" "g marks it"
+# The stars: the agent's suggestion (g), then a click on it removes it and another marks it again.
+tmux send-keys -t "$T" g
+wait_for "$T" "1 suggested subgoal marked"
+pane "$T" >"$SAVES/pane.txt"
+star=$(smoke_py cell "$SAVES/pane.txt" 10 7) || fail "$T" "no world view on the pane"
+tmux send-keys -t "$T" -l "$(printf '\e[<0;%sM\e[<0;%sm' "$star" "$star")"
+wait_for "$T" "Star removed at (10, 7)."
+tmux send-keys -t "$T" -l "$(printf '\e[<0;%sM\e[<0;%sm' "$star" "$star")"
+wait_for "$T" "Star at (10, 7) (1 marked)."
+tmux send-keys -t "$T" Enter
+# Round 0 asks for a piece: drawn by one mouse stroke (with one cell dragged back), then Enter.
+wait_for "$T" "Subtask: " 120
+pane "$T" >"$SAVES/pane.txt"
+stroke_out=$(smoke_py stroke "$SAVES/pane.txt") || fail "$T" "no request's path to stroke"
+read -r stroke_steps stroke_mouse stroke <<<"$stroke_out"
+tmux send-keys -t "$T" -l "$stroke"
+wait_for "$T" "$stroke_steps steps; there: press Enter to give it."
+r=$(round_shown "$T")
+tmux send-keys -t "$T" Enter
+wait_round_after "$T" "$r" 120
+# The expert (e) answers what the agent asks next, until it asks for nothing above the oracle.
+expert_answers=0
+while ! pane "$T" | tr -s ' \n' ' ' | grep -qF "m teaches it from a start you pick"; do
+    pane "$T" | grep -qF "The agent needs help" ||
+        fail "$T" "neither a request nor m offered after round $(round_shown "$T")"
+    [ "$expert_answers" -lt 10 ] || fail "$T" "m was not offered in 10 rounds"
+    r=$(round_shown "$T")
+    tmux send-keys -t "$T" e
+    expert_answers=$((expert_answers + 1))
+    wait_round_after "$T" "$r" 120
+done
+# m: pick the start (Enter takes the map's start), and the expert draws it (e).
+tmux send-keys -t "$T" m
+wait_for "$T" "Pick the start (arrows or click; not a test start), then Enter"
+tmux send-keys -t "$T" Enter
+wait_for "$T" "Draw from (0, 0) to the goal, then Enter"
+tmux send-keys -t "$T" e
+wait_for_re "$T" "Round [0-9]+ (trained|kept)" 120
+demo_steps=$(pane "$T" | grep -oE 'demo steps [0-9]+' | head -n 1 | grep -oE '[0-9]+')
+tmux send-keys -t "$T" q
+wait_for "$T" "Save the session before quitting?"
+tmux send-keys -t "$T" y
+wait_for "$T" "saved to $EFFSAVE" 30
+wait_for "$T" "HIIRL-EXIT=0" 30
+restored "$T"
+"$BIN" effort --json "$EFFSAVE" >"$SAVES/effort.json" || fail "$T" "hiirl effort --json failed"
+python3 - "$SAVES/effort.json" "$((${#FULL_KEYS[@]} + 1))" "$stroke_steps" "$stroke_mouse" \
+    "$expert_answers" "$demo_steps" <<'PY' || fail "$T" "the ledger is not what was sent: $(cat "$SAVES/effort.json")"
+import json, sys
+doc = json.load(open(sys.argv[1]))
+full_keys, stroke_steps, stroke_mouse, experts, demo_steps = map(int, sys.argv[2:])
+(save,) = doc
+demos, stars, rounds = (save["effort"][k] for k in ("demos", "stars", "rounds"))
+def check(what, got, want):
+    if got != want:
+        sys.exit(f"{what}: {got!r}, sent {want!r}")
+check("demonstrations", [d["demo"] for d in demos], list(range(1, 3 + experts + 1)))
+check("authors", [d["author"] for d in demos], ["keys", "mouse"] + ["expert"] * (experts + 1))
+check("purposes", [d["purpose"] if isinstance(d["purpose"], str) else "piece" for d in demos],
+      ["full"] + ["piece"] * (experts + 1) + ["volunteered"])
+# Each expert answer and the volunteered one were one key (e); the person's took Enter too.
+want = [(45, 1, full_keys, 0), (stroke_steps, 1, 1, stroke_mouse)]
+want += [(d["steps"], 0, 1, 0) for d in demos[2:]]
+check("steps, undos, keys, mouse", [(d["steps"], d["undos"], d["keys"], d["mouse"]) for d in demos], want)
+check("clears", [d["clears"] for d in demos], [0] * len(demos))
+check("all the steps", sum(d["steps"] for d in demos), demo_steps)
+check("volunteered steps", demos[-1]["steps"], 45)
+check("star actions", [(s["kind"], s.get("state")) for s in stars],
+      [("suggested", None), ("unmark", stars[1].get("state")), ("mark", stars[1].get("state")), ("confirm", None)])
+if stars[1].get("state") is None:
+    sys.exit("the unmarked star has no state")
+if len(rounds) < len(demos) - 1:
+    sys.exit(f"{len(rounds)} rounds for {len(demos)} demonstrations")
+if not all(r["waited"] > 0 for r in rounds):
+    sys.exit(f"a wait of 0: {rounds}")
+t = save["totals"]
+check("totals", (t["person_demos"], t["expert_demos"], t["undos"]), (2, experts + 1, 2))
+PY
+# ---- end of 13. -------------------------------------------------------------------------------
 
 echo "tui smoke test: ok"
