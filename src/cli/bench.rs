@@ -1,12 +1,12 @@
-//! `hiirl bench`: time the tabular passes, IRLFF training steps, the subgoal suggestion and
-//! TUI frames on each map.
+//! `hiirl bench`: time the tabular passes, IRLFF training steps, a teaching round (the person's
+//! wait), the subgoal suggestion and TUI frames on each map.
 
 use super::args::{ranged, ALL_MAPS};
 use anyhow::Result;
 use clap::Args;
 use hiirl::bench::{
-    bench_map_fcn_forms, bench_state_cnn_forms, bench_suggest, bench_tabular, bench_train_step,
-    BenchLine,
+    bench_map_fcn_forms, bench_round, bench_state_cnn_forms, bench_suggest, bench_tabular,
+    bench_train_step, BenchLine,
 };
 use hiirl::cpu::{build_id, CpuInfo};
 use hiirl::irl::irlff::TrainConfig;
@@ -18,6 +18,8 @@ use std::path::PathBuf;
 
 /// Most training steps `bench` times per map and net.
 const BENCH_STEPS_MAX: usize = 100_000;
+/// Most teaching rounds `bench --waits` times per map and net.
+const WAITS_MAX: usize = 100;
 /// Most threads `bench --threads` takes.
 const THREADS_MAX: usize = hiirl::threads::THREADS_MAX;
 
@@ -33,6 +35,13 @@ pub struct BenchArgs {
     /// Training steps to time per map and net.
     #[arg(long, default_value_t = 20, value_parser = ranged::<usize>(1, BENCH_STEPS_MAX))]
     steps: usize,
+    /// Teaching rounds timed per map and wait net: the person's wait after Enter, as `teach`
+    /// spends it (0: none).
+    #[arg(long, default_value_t = 2, value_parser = ranged::<usize>(0, WAITS_MAX))]
+    waits: usize,
+    /// Reward nets whose teaching round is timed, comma-separated (default: teach's default net).
+    #[arg(long, value_delimiter = ',')]
+    wait_nets: Vec<NetKind>,
     /// Threads for candle's kernels (default: one, or HIIRL_THREADS).
     #[arg(long, value_parser = ranged::<usize>(1, THREADS_MAX))]
     threads: Option<usize>,
@@ -103,6 +112,13 @@ fn measure(args: &BenchArgs) -> Result<Vec<BenchLine>> {
             if kind == NetKind::MapFcn {
                 found.extend(bench_map_fcn_forms(&world, args.steps)?);
             }
+        }
+        let wait_nets: Vec<Option<NetKind>> = match args.wait_nets.as_slice() {
+            [] => vec![None],
+            nets => nets.iter().copied().map(Some).collect(),
+        };
+        for net in wait_nets.into_iter().filter(|_| args.waits > 0) {
+            found.push(bench_round(&world, net, args.waits)?);
         }
         found.push(bench_suggest(
             &world,

@@ -1,4 +1,5 @@
-//! Speed measurements behind `hiirl bench`: the tabular passes and full training steps per map.
+//! Speed measurements behind `hiirl bench`: the tabular passes and full training steps per map,
+//! and a teaching round's wall time, the person's wait (`round`).
 
 use crate::irl::irlff::{TrainConfig, TrainError, Trainer};
 use crate::irl::net::{NetError, NetKind};
@@ -10,6 +11,9 @@ use crate::world::{paths, World};
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+pub mod round;
+pub use round::bench_round;
 
 /// One measured figure.
 #[derive(Debug, Clone, Serialize)]
