@@ -3,7 +3,7 @@
 
 use crate::support;
 use hiirl::world::limits;
-use hiirl::world::map_file::{load_world, parse_world, parse_world_bytes};
+use hiirl::world::map_file::{load_world, parse_world};
 use hiirl::world::paths::{self, Predecessors, UNREACHED};
 use hiirl::world::{grid, Geometry, World, N_ACTIONS};
 use proptest::prelude::*;
@@ -326,7 +326,10 @@ fn a_bom_crlf_and_cr_only_endings_are_accepted() {
 fn a_bom_is_skipped_in_file_bytes_too() {
     let mut bytes = "\u{feff}".as_bytes().to_vec();
     bytes.extend(std::fs::read("maps/grid12.ron").expect("read"));
-    let w = parse_world_bytes(&bytes, "m").unwrap_or_else(|e| panic!("{e}"));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bom.ron");
+    std::fs::write(&path, &bytes).unwrap();
+    let w = load_world(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(w.mdp.n_states, load("maps/grid12.ron").mdp.n_states);
 }
 

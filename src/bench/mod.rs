@@ -12,7 +12,7 @@ use serde::Serialize;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-pub mod round;
+mod round;
 pub use round::bench_round;
 
 /// One measured figure.

@@ -67,20 +67,14 @@ pub fn load_world(path: &Path) -> Result<World, MapError> {
     MapSource::read(path)?.world()
 }
 
-/// Parse and validate map file bytes: a UTF-8 byte-order mark is skipped and invalid UTF-8 is
-/// refused at the `line:col` of its first bad byte.
-pub fn parse_world_bytes(bytes: &[u8], path_label: &str) -> Result<World, MapError> {
-    parse_world(map_text(bytes, path_label)?, path_label)
-}
-
 /// Read a map file's bytes as [`load_world`] does (capped, pipe-safe), without parsing them.
-pub fn read_map_bytes(path: &Path) -> Result<Vec<u8>, MapError> {
+pub(crate) fn read_map_bytes(path: &Path) -> Result<Vec<u8>, MapError> {
     read_capped(path, &path.display().to_string())
 }
 
 /// Map file bytes as text, byte-order mark kept; invalid UTF-8 is refused at the `line:col`
 /// (counted after a byte-order mark) of its first bad byte.
-pub fn map_text<'a>(bytes: &'a [u8], path_label: &str) -> Result<&'a str, MapError> {
+pub(crate) fn map_text<'a>(bytes: &'a [u8], path_label: &str) -> Result<&'a str, MapError> {
     std::str::from_utf8(bytes).map_err(|e| {
         let body = bytes.strip_prefix(UTF8_BOM.as_bytes()).unwrap_or(bytes);
         let skipped = bytes.len() - body.len();
@@ -214,7 +208,7 @@ fn assemble(file: MapFile, built: Built, places: Places) -> World {
 /// Parse map source text into its [`MapFile`] without validating it, so that `hiirl edit` can
 /// open a map the loader refuses and fix it; text that does not parse as a version-1 map file is
 /// refused with [`parse_world`]'s message.
-pub fn parse_map_file(src: &str, path_label: &str) -> Result<MapFile, MapError> {
+pub(crate) fn parse_map_file(src: &str, path_label: &str) -> Result<MapFile, MapError> {
     let body = plain_text(src);
     match schema::ron_options().from_str::<MapFile>(&body) {
         Ok(file) if file.version == FORMAT_VERSION => Ok(file),
