@@ -941,3 +941,41 @@ fn an_out_folder_with_results_is_not_overwritten() {
     );
     assert_eq!(std::fs::read(res.join("results.json")).unwrap(), before);
 }
+
+/// Issue 31: the recorded command reruns from where it ran. Run in a folder, with a map and the
+/// output folder given by absolute paths under it, it names them relative to that folder, and
+/// no temporary folder of this machine.
+#[test]
+fn an_experiment_records_its_paths_relative_to_where_it_ran() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = dir.path().join("maps");
+    std::fs::create_dir(&maps).unwrap();
+    let map = own_grid12(&maps);
+    let out = dir.path().join("out").join("small");
+    let run = hiirl()
+        .current_dir(dir.path())
+        .args(["experiment", "--maps"])
+        .arg(&map)
+        .args(SMALL)
+        .args(["--jobs", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    support::assert_ok(&run);
+    let command = support::results_json(&out)["command"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        command.contains(" experiment --maps maps/grid12.ron --net tabular ")
+            && command.ends_with(" --out out/small"),
+        "{command}"
+    );
+    let temp = dir.path().to_str().unwrap();
+    assert!(!command.contains(temp), "{command}");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains(&format!("Command: `{command}`")),
+        "{summary}"
+    );
+}

@@ -3,7 +3,7 @@
 //! or one slice of the runs (`--shard K/N`, `hiirl::teach::shard`) into a shard file.
 
 use super::args::{progress, ranged, teacher_flag, ALL_MAPS};
-use super::results::{fresh, reserve, writable, write_results, Report};
+use super::results::{fresh, recorded_command, reserve, writable, write_results, Report};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use hiirl::cpu::MadeOn;
@@ -103,11 +103,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     };
     let started = std::time::Instant::now();
     let finished = run_with_progress(&worlds, jobs, args.jobs());
-    // Lossy: an argument that is not UTF-8 (a path) must not lose the finished runs.
-    let command = std::env::args_os()
-        .map(|a| a.to_string_lossy().into_owned())
-        .collect::<Vec<_>>()
-        .join(" ");
+    let command = recorded_command();
     let total = started.elapsed().as_secs_f64();
     if let (Some(slice), Some(indices)) = (args.shard, indices) {
         let ran = Ran {

@@ -1,13 +1,13 @@
 //! `hiirl experiment merge`: the shard files of a `--shard K/N` experiment into the
 //! results.json, figures and summary.md of the unsharded run (checks in `hiirl::teach::shard`).
 
-use super::results::{fresh, reserve, writable, write_results, Report};
+use super::results::{as_run, fresh, reserve, writable, write_results, Report};
 use anyhow::Result;
 use clap::Args;
 use hiirl::cpu::MadeOn;
 use hiirl::teach::driver::RunSummary;
 use hiirl::teach::shard::{merge, read_shards};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Combine the shards of `hiirl experiment --shard K/N` into one experiment's results.
 ///
@@ -31,7 +31,9 @@ pub fn run(args: MergeArgs) -> Result<()> {
     let _held = reserve(&args.out, "results")?;
     fresh(&args.out)?;
     let id = &merged.identity;
-    let command = id.command(&args.out);
+    // The records name the output folder and the shards as from where the merge ran.
+    let here = std::env::current_dir().ok();
+    let command = id.command(Path::new(&as_run(&args.out, here.as_deref())));
     let runs: Vec<&RunSummary> = merged.runs.iter().map(|(_, r)| r).collect();
     let longest = merged
         .shards
@@ -44,7 +46,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
         .map(|(path, s)| {
             serde_json::json!({
                 "shard": s.shard.to_string(),
-                "file": path.display().to_string(),
+                "file": as_run(path, here.as_deref()),
                 "command": s.command,
                 "jobs": s.jobs,
                 "wall_seconds": s.wall_seconds,

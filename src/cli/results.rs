@@ -92,6 +92,72 @@ pub(super) fn made_on_line(made_on: &[MadeOn]) -> String {
     format!("Made on: {}.\n", each.join("; "))
 }
 
+/// The command line as results.json, summary.md and a shard record it, to be run again from
+/// where it ran: the program, each `--maps` path and the `--out` folder relative to the current
+/// folder when they lie under it ([`as_run`]), every other word as given. Lossy: an argument
+/// that is not UTF-8 (a path) must not lose the finished runs.
+pub(super) fn recorded_command() -> String {
+    let here = std::env::current_dir().ok();
+    recorded(std::env::args_os(), here.as_deref())
+}
+
+/// [`recorded_command`] of the words `args` run in `here`.
+fn recorded(args: impl IntoIterator<Item = std::ffi::OsString>, here: Option<&Path>) -> String {
+    let path = |p: &str| as_run(Path::new(p), here);
+    let list = |v: &str| v.split(',').map(path).collect::<Vec<_>>().join(",");
+    // What the word after a flag is: `Some(true)` a list of maps, `Some(false)` the folder.
+    let mut value_of: Option<bool> = None;
+    let mut words = Vec::new();
+    for (i, arg) in args.into_iter().enumerate() {
+        let word = arg.to_string_lossy().into_owned();
+        let word = match value_of.take() {
+            _ if i == 0 => path(&word),
+            Some(true) => list(&word),
+            Some(false) => path(&word),
+            None => match word.split_once('=') {
+                Some(("--maps", v)) => format!("--maps={}", list(v)),
+                Some(("--out", v)) => format!("--out={}", path(v)),
+                _ => {
+                    value_of = match word.as_str() {
+                        "--maps" => Some(true),
+                        "--out" => Some(false),
+                        _ => None,
+                    };
+                    word
+                }
+            },
+        };
+        words.push(word);
+    }
+    words.join(" ")
+}
+
+/// `path` as a record names it: relative to `here` (the folder the command ran in) when it lies
+/// under it, so that the record reruns from there and names no folder of this machine;
+/// otherwise as given. A link on the way (a temporary folder behind one) is seen through.
+pub(super) fn as_run(path: &Path, here: Option<&Path>) -> String {
+    let given = path.to_string_lossy().into_owned();
+    let Some(here) = here.filter(|_| path.is_absolute()) else {
+        return given;
+    };
+    let under = |p: &Path, h: &Path| {
+        p.strip_prefix(h)
+            .ok()
+            .map(|r| r.to_string_lossy().into_owned())
+    };
+    let seen_through = || {
+        under(
+            &std::fs::canonicalize(path).ok()?,
+            &std::fs::canonicalize(here).ok()?,
+        )
+    };
+    match under(path, here).or_else(seen_through) {
+        Some(r) if r.is_empty() => ".".into(),
+        Some(r) => r,
+        None => given,
+    }
+}
+
 /// Refuse an output folder that already holds an experiment's results (results.json,
 /// summary.md, figures), before any run: writing over them would mix another experiment's
 /// stale figures with these results.
@@ -243,5 +309,32 @@ mod tests {
         let shard = reserve(dir.path(), "shard-0-of-2").unwrap();
         drop((held, shard));
         reserve(dir.path(), "results").unwrap();
+    }
+
+    fn words(s: &str) -> Vec<std::ffi::OsString> {
+        s.split(' ').map(std::ffi::OsString::from).collect()
+    }
+
+    #[test]
+    fn a_recorded_command_names_paths_under_where_it_ran_relatively() {
+        let here = Path::new("/w/repo");
+        let cases = [
+            (
+                "/w/repo/target/release/hiirl experiment --maps /w/repo/maps/a.ron,maps/b.ron,/elsewhere/c.ron --seeds 2 --out /w/repo/out/x",
+                "target/release/hiirl experiment --maps maps/a.ron,maps/b.ron,/elsewhere/c.ron --seeds 2 --out out/x",
+            ),
+            (
+                "hiirl experiment --maps=/w/repo/m.ron --out=/w/repo --net /w/repo/net",
+                "hiirl experiment --maps=m.ron --out=. --net /w/repo/net",
+            ),
+            ("./hiirl experiment --out /tmp/o", "./hiirl experiment --out /tmp/o"),
+        ];
+        for (ran, want) in cases {
+            assert_eq!(recorded(words(ran), Some(here)), want, "{ran}");
+        }
+        assert_eq!(
+            recorded(words("/w/repo/h --out /w/repo/o"), None),
+            "/w/repo/h --out /w/repo/o"
+        );
     }
 }
