@@ -436,3 +436,50 @@ fn method_and_net_names_are_the_cli_names_clap_derives() {
         assert_eq!(NetKind::parse(k.name()), Some(*k));
     }
 }
+
+/// The folders of a machine that a record must not name (issue 31): what ran in them reruns
+/// nowhere else.
+const MACHINE_FOLDERS: [&str; 4] = ["/tmp/", "/work/", "/root/", "/home/"];
+
+/// Every text file under `path` (itself, if a file), in path order.
+fn text_files(path: &Path, into: &mut Vec<(std::path::PathBuf, String)>) {
+    if path.is_dir() {
+        let mut entries: Vec<_> = std::fs::read_dir(path)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        entries.sort();
+        for p in entries {
+            text_files(&p, into);
+        }
+    } else if let Ok(text) = std::fs::read_to_string(path) {
+        into.push((path.to_path_buf(), text));
+    }
+}
+
+/// README.md, ARCHITECTURE.md and docs/ (the results' recorded commands too) name no absolute
+/// folder of the machine that wrote them: every command there reruns from the repository root.
+#[test]
+fn no_doc_names_a_machines_temporary_home_or_work_folder() {
+    let mut files = Vec::new();
+    for root in ["README.md", "ARCHITECTURE.md", "docs"] {
+        text_files(Path::new(root), &mut files);
+    }
+    assert!(files.len() > 100, "only {} files read", files.len());
+    let mut found = Vec::new();
+    for (path, text) in &files {
+        for (i, line) in text.lines().enumerate() {
+            if let Some(f) = MACHINE_FOLDERS.iter().find(|f| line.contains(*f)) {
+                let at = line.find(f).unwrap_or(0);
+                let piece: String = line[at..].chars().take(60).collect();
+                found.push(format!("{}:{}: {piece}", path.display(), i + 1));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "{} lines name a folder of a machine:\n{}",
+        found.len(),
+        found.join("\n")
+    );
+}

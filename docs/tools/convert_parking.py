@@ -8,8 +8,9 @@ subgoal, test and train poses chosen by a breadth-first analysis of the referenc
 dynamics (see the comments written above each list, and tests/parking.rs, which checks
 every claim made there).
 
-Usage: python3 docs/tools/convert_parking.py [RASTER] [OUT]
-  RASTER defaults to /work/shared/reference/parking_256.txt, OUT to maps/parking.ron.
+Usage: python3 docs/tools/convert_parking.py RASTER [OUT]
+  RASTER is the reference raster (parking_256.txt of the reference material); OUT defaults to
+  maps/parking.ron.
 """
 import sys
 
@@ -59,7 +60,9 @@ def poses(items):
 
 
 def main():
-    src = sys.argv[1] if len(sys.argv) > 1 else "/work/shared/reference/parking_256.txt"
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    src = sys.argv[1]
     out = sys.argv[2] if len(sys.argv) > 2 else "maps/parking.ron"
     with open(src) as f:
         rows = [line.rstrip("\r\n") for line in f if line.strip()]

@@ -22,7 +22,7 @@
 #   --bin PATH       the hiirl binary [target/release/hiirl of this checkout]
 #   -- FLAGS         passed to `hiirl experiment` as they are (e.g. -- --protocol paper)
 #
-# Example: docs/tools/suite.sh --families open,gated --worlds 1-3 --out /tmp/suite
+# Example: docs/tools/suite.sh --families open,gated --worlds 1-3 --out out/suite
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/../.." && pwd)
