@@ -1,7 +1,7 @@
 //! Smoke runs of `hiirl replay` and `hiirl experiment` on grid12: outputs exist, parse, and
 //! HI-IRL reaches the oracle.
 
-use crate::support;
+use crate::support::{self, assert_not_says, assert_says};
 use std::process::Command;
 
 fn hiirl() -> Command {
@@ -78,12 +78,12 @@ fn a_small_experiment_writes_results_figures_and_summary() {
         "HI-IRL did not reach the oracle: {hiirl}"
     );
     let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
-    assert!(summary.contains("| HI-IRL |"), "{summary}");
+    assert_says(&summary, "| HI-IRL |");
     // Which machine and build made the figures (map-fcn's repeat bit for bit only on its kind).
     let here = hiirl::cpu::MadeOn::here();
     assert_eq!(results["made_on"][0]["cpu"], here.cpu.as_str(), "{results}");
     assert_eq!(results["made_on"][0]["hiirl"], here.hiirl.as_str());
-    assert!(summary.contains(&format!("Made on: {here}.")), "{summary}");
+    assert_says(&summary, &format!("Made on: {here}."));
     let svg = std::fs::read_to_string(dir.path().join("grid12.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("HI-IRL"));
     let png = std::fs::read(dir.path().join("grid12.png")).unwrap();
@@ -98,10 +98,7 @@ fn unknown_method_is_a_clear_error() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("invalid value 'dagger' for '--method"),
-        "{err}"
-    );
+    assert_says(&err, "invalid value 'dagger' for '--method");
 }
 
 /// grid12 under another `name`, written to `path`.
@@ -186,12 +183,9 @@ fn an_unusable_out_folder_is_named_and_refused_before_any_run() {
         .unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success());
-    assert!(
-        err.contains(&format!(
-            "cannot create the output folder {}",
-            out.display()
-        )),
-        "{err}"
+    assert_says(
+        &err,
+        &format!("cannot create the output folder {}", out.display()),
     );
     // The default experiment is 80 runs of minutes each: refusing took no run at all.
     assert!(started.elapsed() < std::time::Duration::from_secs(20));
@@ -230,7 +224,7 @@ fn an_experiment_with_a_noisy_teacher_records_it_in_results_and_summary() {
     assert_eq!(runs[0]["teacher"], "boltzmann:2");
     assert_eq!(runs[0]["net"], "tabular");
     let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
-    assert!(summary.contains("Teacher: `boltzmann:2`"), "{summary}");
+    assert_says(&summary, "Teacher: `boltzmann:2`");
 }
 
 /// The flags of the small experiments that shard tests split: grid12, tabular, one round.
@@ -265,16 +259,10 @@ fn shard(map: &std::path::Path, flags: &[&str], slice: &str, out: &std::path::Pa
 /// nothing written; the whole message.
 fn refused_merge(dirs: &[std::path::PathBuf], message: &str) -> String {
     let out = dirs[0].parent().unwrap().join("merged");
-    let run = hiirl()
-        .args(["experiment", "merge"])
-        .args(dirs)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = support::merge(dirs, &out);
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success(), "merge succeeded");
-    assert!(err.contains(message), "{err}");
+    assert_says(&err, message);
     assert!(!out.exists(), "a refused merge wrote {}", out.display());
     err.into_owned()
 }
@@ -371,14 +359,7 @@ fn three_shards_merged_equal_one_unsharded_run() {
     assert_eq!(held(ab.join("shard-1-of-3.json")), serde_json::json!([1]));
     assert_eq!(held(c.join("shard-2-of-3.json")), serde_json::json!([2]));
     let merged = dir.path().join("merged");
-    let run = hiirl()
-        .args(["experiment", "merge"])
-        .arg(&ab)
-        .arg(&c)
-        .arg("--out")
-        .arg(&merged)
-        .output()
-        .unwrap();
+    let run = support::merge(&[&ab, &c], &merged);
     support::assert_ok(&run);
     let runs = support::results_json(&full)["runs"].clone();
     let curves: Vec<_> = runs
@@ -453,10 +434,8 @@ fn merging_shards_of_different_commands_is_refused() {
     three[5] = "3";
     shard(map, &three, "1/2", &b);
     let err = refused_merge(&[a, b], "shards of different commands: ");
-    assert!(
-        err.contains("ran --seeds 2, but") && err.contains("ran --seeds 3"),
-        "{err}"
-    );
+    assert_says(&err, "ran --seeds 2, but");
+    assert_says(&err, "ran --seeds 3");
 }
 
 #[test]
@@ -618,28 +597,20 @@ fn merging_shards_of_different_subgoals_or_solver_is_refused_and_the_command_kee
     shard(map, &with(&["--solver", "reference"]), "0/2", &a);
     shard(map, &with(&["--subgoals", "suggested-changes"]), "1/2", &b);
     let err = refused_merge(&[a, b], "shards of different commands: ");
-    assert!(err.contains("--solver reference"), "{err}");
+    assert_says(&err, "--solver reference");
     let both = with(&["--subgoals", "suggested-changes", "--solver", "reference"]);
     let (c, d) = (dir.path().join("c"), dir.path().join("d"));
     shard(map, &both, "0/2", &c);
     shard(map, &both, "1/2", &d);
     let res = dir.path().join("res");
-    let run = hiirl()
-        .args(["experiment", "merge"])
-        .args([&c, &d])
-        .arg("--out")
-        .arg(&res)
-        .output()
-        .unwrap();
+    let run = support::merge(&[&c, &d], &res);
     support::assert_ok(&run);
     let command = support::results_json(&res)["command"]
         .as_str()
         .unwrap()
         .to_string();
-    assert!(
-        command.contains("--subgoals suggested-changes") && command.contains("--solver reference"),
-        "{command}"
-    );
+    assert_says(&command, "--subgoals suggested-changes");
+    assert_says(&command, "--solver reference");
 }
 
 /// `hiirl experiment merge ARGS --out OUT` (in `dir`), killed and failed if it takes 10 s.
@@ -709,7 +680,7 @@ fn merge_refuses_fifos_devices_huge_numbers_and_edited_shards_at_once() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{args:?}: merged");
         assert!(err.contains(want), "{args:?}: {err}");
-        assert!(!err.contains("panicked"), "{err}");
+        assert_not_says(&err, "panicked");
         assert!(err.len() < 2000, "{} bytes of message", err.len());
     };
     // A FIFO named as a shard, with no writer.
@@ -783,14 +754,7 @@ fn merge_refuses_fifos_devices_huge_numbers_and_edited_shards_at_once() {
     refused(&[&edited], "its checksum does not match its content");
     // L3: results.json given as a shard says what it is.
     let res = d.join("res");
-    let run = hiirl()
-        .current_dir(d)
-        .args(["experiment", "merge"])
-        .arg(&ok)
-        .arg("--out")
-        .arg(&res)
-        .output()
-        .unwrap();
+    let run = support::merge(&[&ok], &res);
     support::assert_ok(&run);
     refused(
         &[&res.join("results.json")],
@@ -824,10 +788,8 @@ fn an_out_folder_that_is_not_utf8_gets_the_results() {
         .as_str()
         .unwrap()
         .to_string();
-    assert!(
-        command.contains("--out") && command.contains("res\u{FFFD}"),
-        "{command}"
-    );
+    assert_says(&command, "--out");
+    assert_says(&command, "res\u{FFFD}");
     assert!(out.join("summary.md").exists());
 }
 
@@ -863,10 +825,7 @@ fn a_shard_refuses_a_pipe_map_and_a_path_that_is_not_utf8_up_front() {
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{err}");
-    assert!(
-        err.contains("/dev/stdin: not a regular file (a pipe?)"),
-        "{err}"
-    );
+    assert_says(&err, "/dev/stdin: not a regular file (a pipe?)");
     assert!(!dir.path().join("sh").exists());
     let odd = dir.path().join(std::ffi::OsStr::from_bytes(b"g\xff.ron"));
     std::fs::write(&odd, &text).unwrap();
@@ -888,10 +847,8 @@ fn a_shard_refuses_a_pipe_map_and_a_path_that_is_not_utf8_up_front() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("is not UTF-8; rename the file"),
-        "{err}"
-    );
+    assert!(!out.status.success(), "{err}");
+    assert_says(&err, "is not UTF-8; rename the file");
 }
 
 /// L6: `merge --out` and `experiment --out` onto a folder that holds results refuse before
@@ -905,22 +862,11 @@ fn an_out_folder_with_results_is_not_overwritten() {
     let res = dir.path().join("res");
     std::fs::create_dir(&res).unwrap();
     std::fs::write(res.join("terrain16.svg"), "<svg/>").unwrap();
-    let merge = || {
-        hiirl()
-            .args(["experiment", "merge"])
-            .arg(&sh)
-            .arg("--out")
-            .arg(&res)
-            .output()
-            .unwrap()
-    };
+    let merge = || support::merge(&[&sh], &res);
     let out = merge();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{err}");
-    assert!(
-        err.contains("already holds results (terrain16.svg)"),
-        "{err}"
-    );
+    assert_says(&err, "already holds results (terrain16.svg)");
     assert!(!res.join("results.json").exists());
     std::fs::remove_file(res.join("terrain16.svg")).unwrap();
     support::assert_ok(&merge());
@@ -935,10 +881,8 @@ fn an_out_folder_with_results_is_not_overwritten() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
-    assert!(
-        !run.status.success() && err.contains("already holds results (grid12.png and 3 more)"),
-        "{err}"
-    );
+    assert!(!run.status.success(), "{err}");
+    assert_says(&err, "already holds results (grid12.png and 3 more)");
     assert_eq!(std::fs::read(res.join("results.json")).unwrap(), before);
 }
 
@@ -966,16 +910,13 @@ fn an_experiment_records_its_paths_relative_to_where_it_ran() {
         .as_str()
         .unwrap()
         .to_string();
-    assert!(
-        command.contains(" experiment --maps maps/grid12.ron --net tabular ")
-            && command.ends_with(" --out out/small"),
-        "{command}"
+    assert_says(
+        &command,
+        " experiment --maps maps/grid12.ron --net tabular ",
     );
+    assert!(command.ends_with(" --out out/small"), "{command}");
     let temp = dir.path().to_str().unwrap();
-    assert!(!command.contains(temp), "{command}");
+    assert_not_says(&command, temp);
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    assert!(
-        summary.contains(&format!("Command: `{command}`")),
-        "{summary}"
-    );
+    assert_says(&summary, &format!("Command: `{command}`"));
 }

@@ -13,7 +13,10 @@ fn paper_app(world: Arc<World>, method: Method, seed: u64, auto: bool) -> App {
     app
 }
 
-use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};
+use crate::support::tui::{
+    ch, draw, expert_plan, key, mouse, screen_text, stuck_plan, trained, world,
+};
+use crate::support::{assert_begins, assert_not_says, assert_says};
 use hiirl::teach::{Giver, Method, Need};
 use hiirl::tui::app::keys::KEYS;
 use hiirl::tui::app::{line_steps, App, Effect, Mode, Screen};
@@ -100,11 +103,7 @@ fn drawing_screen() {
     }
     // (2, 4) is a wall: refused with a message, the path is unchanged.
     let _ = app.update(key(KeyCode::Right));
-    assert!(
-        app.status().message.starts_with("Refused"),
-        "{}",
-        app.status().message
-    );
+    assert_begins(&app.status().message, "Refused");
     assert_eq!(app.draft().map(|d| d.traj.len()), Some(2));
     let t = draw(&app, 100, 30);
     insta::assert_snapshot!("drawing", t.backend());
@@ -112,11 +111,7 @@ fn drawing_screen() {
     let _ = app.update(key(KeyCode::Backspace));
     assert_eq!(app.draft().map(|d| d.traj.len()), Some(1));
     let _ = app.update(key(KeyCode::Enter));
-    assert!(
-        app.status().message.starts_with("Not there yet"),
-        "{}",
-        app.status().message
-    );
+    assert_begins(&app.status().message, "Not there yet");
     // Walls are drawn as full blocks in the wall colour.
     let wall = t.backend().buffer()[(1, 2)].clone();
     assert_eq!(wall.symbol(), "█");
@@ -193,13 +188,7 @@ fn help_lists_the_key_table() {
     let mut app = app_on("grid12", Method::HiIrl, 100, 30);
     let _ = app.update(ch('?'));
     let t = draw(&app, 100, 30);
-    let screen: String = t
-        .backend()
-        .buffer()
-        .content()
-        .iter()
-        .map(|c| c.symbol())
-        .collect();
+    let screen = screen_text(&t);
     for b in KEYS.iter() {
         for line in b.help {
             assert!(screen.contains(line), "help lacks {line:?}");
@@ -247,11 +236,7 @@ fn draft_must_reach_its_target() {
     let mut app = app_on("grid12", Method::HiIrl, 100, 30);
     assert_eq!(app.draft().map(|d| d.to), Some(Target::Goal));
     let _ = app.update(key(KeyCode::Enter));
-    assert!(
-        app.status().message.contains("it must reach the goal"),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, "it must reach the goal");
     assert!(app.protocol().demos().is_empty());
     let goals = app.world().mdp.goals.clone();
     key_in_expert_path(&mut app, &goals);
@@ -270,7 +255,7 @@ fn too_small_terminal() {
     let mut app = app;
     let _ = app.update(ch('q'));
     let text = format!("{:?}", draw(&app, 60, 20).backend());
-    assert!(text.contains("Save the session before quitting?"), "{text}");
+    assert_says(&text, "Save the session before quitting?");
 }
 
 #[test]
@@ -285,11 +270,7 @@ fn parking_drawing_screen() {
     for _ in 0..20 {
         let _ = fresh.update(key(KeyCode::Down));
     }
-    assert!(
-        fresh.status().message.starts_with("Refused"),
-        "{}",
-        fresh.status().message
-    );
+    assert_begins(&fresh.status().message, "Refused");
     let t = draw(&app, 110, 40);
     insta::assert_snapshot!("parking_drawing", t.backend());
     // Colours: the bay's outline green, the car magenta, parked cars blue, all in half blocks.
@@ -761,10 +742,8 @@ fn worker_panic_is_reported_not_fatal() {
     while failures < 2 {
         let ev = rx.recv_timeout(Duration::from_secs(60)).expect("a report");
         if let Event::Worker(WorkerMsg::Failed(why)) = &ev {
-            assert!(
-                why.contains("panicked") && why.contains("injected failure"),
-                "{why}"
-            );
+            assert_says(why, "panicked");
+            assert_says(why, "injected failure");
             failures += 1;
         }
         let _ = app.update(ev);
@@ -778,10 +757,7 @@ fn worker_panic_is_reported_not_fatal() {
     assert!(!app.training().running);
     let t = draw(&app, 100, 30);
     let text = format!("{:?}", t.backend());
-    assert!(
-        text.contains("error: the training thread panicked"),
-        "{text}"
-    );
+    assert_says(&text, "error: the training thread panicked");
     // r retries: a new training command.
     let cmds = app.update(ch('r'));
     assert!(matches!(cmds.as_slice(), [Effect::Train(_)]), "{cmds:?}");
@@ -1135,14 +1111,11 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
     assert!(matches!(app.protocol().need(), Need::PartialDemo(_)));
     assert!(!request.attempt.is_empty());
     // The status gives the cost beside the steps, and the task panel asks for the piece.
-    assert!(
-        app.status().message.contains("cost ") && app.status().message.contains("best "),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, "cost ");
+    assert_says(&app.status().message, "best ");
     let t = draw(&app, 100, 30);
     let screen = format!("{:?}", t.backend());
-    assert!(screen.contains("The agent needs help"), "{screen}");
+    assert_says(&screen, "The agent needs help");
     // The request names the attempt's true cost and the subtask's least cost, which it exceeds
     // (or it missed its target).
     let mdp = &w.mdp;
@@ -1155,11 +1128,7 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
         hiirl::tui::app::cost_text(cost),
         hiirl::tui::app::cost_text(best)
     );
-    assert!(
-        app.status().message.contains(&said),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, &said);
 }
 
 #[test]
@@ -1187,11 +1156,7 @@ fn suggested_stars_are_dimmed_accepted_with_g_and_still_editable() {
     assert!(!want.is_empty());
     assert_eq!(app.marking().suggested, want);
     assert!(app.marking().marks.is_empty());
-    assert!(
-        app.status().message.contains("g marks them"),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, "g marks them");
     let symbol_at = |app: &App, s: StateId| {
         let (x, y) = cell_xy(app, s);
         let t = draw(app, 100, 30);
@@ -1239,19 +1204,9 @@ fn g_says_one_suggested_subgoal_in_the_singular() {
     let (x, y) = cell_xy(&app, want[0]);
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     let _ = app.update(ch('g'));
-    assert!(
-        app.status()
-            .message
-            .starts_with("1 suggested subgoal marked;"),
-        "{}",
-        app.status().message
-    );
+    assert_begins(&app.status().message, "1 suggested subgoal marked;");
     let _ = app.update(ch('g'));
-    assert!(
-        app.status().message.contains("all marked already"),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, "all marked already");
 }
 
 /// The marking cursor moves one cell per key, walls included: Down ten times from (0, 0) on
@@ -1275,11 +1230,7 @@ fn the_marking_cursor_moves_cell_by_cell_over_walls() {
             let before = app.marking().marks.clone();
             let _ = app.update(ch(' '));
             assert_eq!(app.marking().marks, before, "a star on a wall at ({r}, 0)");
-            assert!(
-                app.status().message.contains("is a wall"),
-                "{}",
-                app.status().message
-            );
+            assert_says(&app.status().message, "is a wall");
         }
     }
     assert!(walls > 0, "the column crosses a wall");
@@ -1317,11 +1268,7 @@ fn watch_mode_refuses_drawing_and_says_why() {
     ] {
         let _ = app.update(ev);
         assert_eq!(app.draft().map_or(0, |d| d.traj.len()), 0, "a step drawn");
-        assert!(
-            app.status().message.starts_with("Watch mode:"),
-            "{}",
-            app.status().message
-        );
+        assert_begins(&app.status().message, "Watch mode:");
     }
     let (x, y) = cell_xy(&app, state_at(app.world(), 0, 1));
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
@@ -1346,12 +1293,15 @@ fn terrain_figures_are_costs() {
     // The round's own sentence (a request the round raised follows it).
     let msg = app.status().message.clone();
     let msg = msg.split(" The agent").next().unwrap_or_default();
-    assert!(msg.contains("cost") && msg.contains("(least"), "{msg}");
-    assert!(!msg.contains("steps"), "{msg}");
+    assert_says(msg, "cost");
+    assert_says(msg, "(least");
+    assert_not_says(msg, "steps");
     let _ = app.update(ch('n'));
     let msg = app.status().message.clone();
-    assert!(msg.contains("at cost") && msg.contains("(least"), "{msg}");
-    assert!(!msg.contains("steps") && !msg.contains("oracle"), "{msg}");
+    assert_says(&msg, "at cost");
+    assert_says(&msg, "(least");
+    assert_not_says(&msg, "steps");
+    assert_not_says(&msg, "oracle");
 }
 
 /// A click on the parking lot while marking says the cursor car's pose (x, y, heading), and
@@ -1362,15 +1312,9 @@ fn parking_marking_tells_the_pose() {
     let _ = app.update(ch('e'));
     assert_eq!(app.screen(), Screen::Marking);
     let t = draw(&app, 120, 45);
-    let screen: String = t
-        .backend()
-        .buffer()
-        .content()
-        .iter()
-        .map(|c| c.symbol())
-        .collect();
-    assert!(!screen.contains("door"), "{screen}");
-    assert!(screen.contains("pose of the car"), "{screen}");
+    let screen = screen_text(&t);
+    assert_not_says(&screen, "door");
+    assert_says(&screen, "pose of the car");
     let area = app.geometry().expect("fits").panes.world;
     // The first place on the lot a click finds a free pose at.
     let mut msg = String::new();
@@ -1384,10 +1328,9 @@ fn parking_marking_tells_the_pose() {
             }
         }
     }
-    assert!(
-        msg.starts_with("Cursor car at x ") && msg.contains(", y ") && msg.contains("facing"),
-        "{msg}"
-    );
+    assert_begins(&msg, "Cursor car at x ");
+    assert_says(&msg, ", y ");
+    assert_says(&msg, "facing");
 }
 
 /// The loss is told as what it means (a fit to the demonstrations, exact when it is ~0), never
@@ -1396,23 +1339,16 @@ fn parking_marking_tells_the_pose() {
 fn the_loss_reads_as_a_fit_and_waits_after_a_resume() {
     use hiirl::tui::ui::training::fit_text;
     let exact = fit_text(Some(3.6e-14), Some(2.0));
-    assert!(exact.contains("exact") && !exact.contains("e-"), "{exact}");
+    assert_says(&exact, "exact");
+    assert_not_says(&exact, "e-");
     let down = fit_text(Some(1.25), Some(4.0));
-    assert!(
-        down.contains("1.25") && down.contains("down from 4.00"),
-        "{down}"
-    );
+    assert_says(&down, "1.25");
+    assert_says(&down, "down from 4.00");
     assert!(fit_text(None, None).contains("once a round trains"));
     let app = app_on("grid12", Method::HiIrl, 120, 45);
     let t = draw(&app, 120, 45);
-    let screen: String = t
-        .backend()
-        .buffer()
-        .content()
-        .iter()
-        .map(|c| c.symbol())
-        .collect();
-    assert!(!screen.contains("lambda -"), "{screen}");
+    let screen = screen_text(&t);
+    assert_not_says(&screen, "lambda -");
 }
 
 /// On a grid a star snaps to the nearest cell of the demonstration one cell away, and two
@@ -1437,12 +1373,9 @@ fn grid_stars_snap_to_the_demonstration() {
     let (x, y) = cell_xy(&app, state_at(&w, 5, 5));
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     assert_eq!(app.marking().marks.len(), 1);
-    assert!(
-        app.status()
-            .message
-            .starts_with("No star at (5, 5): a star is a cell of your demonstration"),
-        "{}",
-        app.status().message
+    assert_begins(
+        &app.status().message,
+        "No star at (5, 5): a star is a cell of your demonstration",
     );
     let _ = app.update(ch('e'));
     assert_eq!(app.marking().marks, w.subgoals);
@@ -1501,13 +1434,12 @@ fn parking_stars_snap_to_the_drawn_path() {
             app.status().message
         );
         if pointed != star {
-            assert!(
-                app.status().message.contains(&format!(
+            assert_says(
+                &app.status().message,
+                &format!(
                     "moved to {}, the nearest pose of your path",
                     w.state_label(star)
-                )),
-                "{}",
-                app.status().message
+                ),
             );
         }
         // Near the corner, with the pointed car's heading.
@@ -1522,11 +1454,8 @@ fn parking_stars_snap_to_the_drawn_path() {
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     let _ = app.update(ch(' '));
     assert_eq!(app.marking().marks, want);
-    assert!(
-        app.status().message.starts_with("No star at") && app.status().message.contains("px away"),
-        "{}",
-        app.status().message
-    );
+    assert_begins(&app.status().message, "No star at");
+    assert_says(&app.status().message, "px away");
     // Space on a star removes it.
     let (cx, cy) = p.center(p.pose_of(want[1]).unwrap());
     let (x, y, _) = geom.screen_of_pixel(cx, cy).expect("on screen");
@@ -1573,14 +1502,8 @@ fn requests_tell_stuck_from_too_dear() {
         .request_text(&r)
         .starts_with("The agent got stuck going from"));
     let t = draw(&app, 120, 45);
-    let all: String = t
-        .backend()
-        .buffer()
-        .content()
-        .iter()
-        .map(|c| c.symbol())
-        .collect();
-    assert!(all.contains("It got stuck at"), "{all}");
+    let all = screen_text(&t);
+    assert_says(&all, "It got stuck at");
 
     // terrain16, an agent that takes the fewest steps whatever they cost: it reaches stars
     // and the goal too dearly.
@@ -1599,21 +1522,13 @@ fn requests_tell_stuck_from_too_dear() {
                 assert!(cost > best, "{cost} {best}");
                 dear += 1;
                 let text = app.request_text(&r);
-                assert!(
-                    text.contains(" at cost ") && text.contains(", best "),
-                    "{text}"
-                );
-                assert!(!text.contains("stuck"), "{text}");
+                assert_says(&text, " at cost ");
+                assert_says(&text, ", best ");
+                assert_not_says(&text, "stuck");
                 let t = draw(&app, 140, 45);
-                let all: String = t
-                    .backend()
-                    .buffer()
-                    .content()
-                    .iter()
-                    .map(|c| c.symbol())
-                    .collect();
-                assert!(all.contains("It reached"), "{all}");
-                assert!(!all.contains("It got stuck"), "{all}");
+                let all = screen_text(&t);
+                assert_says(&all, "It reached");
+                assert_not_says(&all, "It got stuck");
             }
             Struggle::Stuck { at, .. } => {
                 assert!(!reached);
@@ -1690,18 +1605,10 @@ fn teach_more_is_not_offered_at_the_oracle() {
     let _ = app.update(trained(&w, 0, expert_plan(&w)));
     assert!(app.finish_offered());
     assert!(app.more_offered().is_none());
-    assert!(
-        app.status().message.contains("Nothing to ask"),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, "Nothing to ask");
     let _ = app.update(ch('m'));
     assert_eq!(app.screen(), Screen::Training);
-    assert!(
-        app.status().message.contains("within it"),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, "within it");
 }
 
 /// Item 2: a round that asks for nothing while the test is far above the oracle says so (not
@@ -1719,13 +1626,10 @@ fn teach_more_when_the_agent_stops_asking_too_early() {
     let _ = app.update(trained(&w, 0, lazy.clone()));
     assert!(app.finish_offered(), "{}", app.status().message);
     let msg = app.status().message.clone();
-    assert!(
-        msg.contains("The agent asks for nothing more, but its test steps")
-            && msg.contains("above the oracle's")
-            && msg.contains("m teaches it from a start you pick"),
-        "{msg}"
-    );
-    assert!(!msg.contains("Nothing to ask"), "{msg}");
+    assert_says(&msg, "The agent asks for nothing more, but its test steps");
+    assert_says(&msg, "above the oracle's");
+    assert_says(&msg, "m teaches it from a start you pick");
+    assert_not_says(&msg, "Nothing to ask");
     let t = draw(&app, 120, 45);
     let side = app.geometry().expect("fits").panes.side;
     let buf = t.backend().buffer();
@@ -1733,7 +1637,7 @@ fn teach_more_when_the_agent_stops_asking_too_early() {
         .flat_map(|y| (side.left()..side.right()).map(move |x| (x, y)))
         .map(|(x, y)| buf[(x, y)].symbol().to_string())
         .collect();
-    assert!(text.contains("asks for nothing more"), "{text}");
+    assert_says(&text, "asks for nothing more");
 
     // m while the next round runs: that round reports first, then picking starts.
     let cmds = app.update(key(KeyCode::Tab));
@@ -1755,11 +1659,8 @@ fn teach_more_when_the_agent_stops_asking_too_early() {
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     let _ = app.update(key(KeyCode::Enter));
     assert_eq!(app.screen(), Screen::PickStart);
-    assert!(
-        app.status().message.starts_with("Refused") && app.status().message.contains("test start"),
-        "{}",
-        app.status().message
-    );
+    assert_begins(&app.status().message, "Refused");
+    assert_says(&app.status().message, "test start");
     let from = state_at(&w, 7, 1);
     let (x, y) = cell_xy(&app, from);
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
@@ -1770,11 +1671,7 @@ fn teach_more_when_the_agent_stops_asking_too_early() {
     key_in_expert_path(&mut app, &w.mdp.goals);
     let drawn = app.draft().expect("drawing").traj.clone();
     let cmds = app.update(key(KeyCode::Enter));
-    assert!(
-        app.status().message.contains("given unasked"),
-        "{}",
-        app.status().message
-    );
+    assert_says(&app.status().message, "given unasked");
     let p = app.protocol();
     let last = p.demos().last().expect("a demonstration");
     assert_eq!(last.traj, drawn);
@@ -1808,10 +1705,7 @@ fn a_steady_round_says_it_kept_the_reward() {
     }
     let _ = app.update(trained(&w, 0, expert_plan(&w)));
     let first = app.status().message.clone();
-    assert!(
-        first.starts_with("Round 0 trained (60 iterations)"),
-        "{first}"
-    );
+    assert_begins(&first, "Round 0 trained (60 iterations)");
     // Tab: the person has seen the tries, and the next round starts.
     let _ = app.update(key(KeyCode::Tab));
     assert_eq!(app.protocol().need(), Need::Train, "{first}");
@@ -1821,9 +1715,9 @@ fn a_steady_round_says_it_kept_the_reward() {
     );
     let _ = app.update(trained(&w, 1, expert_plan(&w)));
     let msg = &app.status().message;
-    assert!(
-        msg.starts_with("Round 1 kept the reward (nothing new to learn from): the test tasks take"),
-        "{msg}"
+    assert_begins(
+        msg,
+        "Round 1 kept the reward (nothing new to learn from): the test tasks take",
     );
-    assert!(!msg.contains("iterations"), "{msg}");
+    assert_not_says(msg, "iterations");
 }

@@ -44,6 +44,46 @@ pub fn assert_ok(out: &std::process::Output) {
     );
 }
 
+/// Assert that `text` (what a command printed, a screen, a status line) says `piece`, showing
+/// the whole text otherwise.
+#[track_caller]
+pub fn assert_says(text: &str, piece: &str) {
+    assert!(
+        text.contains(piece),
+        "expected {piece:?} in the text:\n{text}"
+    );
+}
+
+/// Assert that `text` does not say `piece`, showing the whole text otherwise.
+#[track_caller]
+pub fn assert_not_says(text: &str, piece: &str) {
+    assert!(
+        !text.contains(piece),
+        "did not expect {piece:?} in the text:\n{text}"
+    );
+}
+
+/// Assert that `text` begins with `start`, showing the whole text otherwise.
+#[track_caller]
+pub fn assert_begins(text: &str, start: &str) {
+    assert!(
+        text.starts_with(start),
+        "expected the text to begin with {start:?}:\n{text}"
+    );
+}
+
+/// `hiirl experiment merge SHARDS --out OUT`, run from the repository root: what it did.
+pub fn merge<P: AsRef<Path>>(shards: &[P], out: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["experiment", "merge"])
+        .args(shards.iter().map(AsRef::as_ref))
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 /// The `results.json` that `hiirl experiment` wrote into `dir`.
 pub fn results_json(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("results.json")).unwrap();

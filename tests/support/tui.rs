@@ -51,6 +51,16 @@ pub fn draw(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
     t
 }
 
+/// What a drawn frame says: every cell's symbol, row after row, as one string.
+pub fn screen_text(t: &Terminal<TestBackend>) -> String {
+    t.backend()
+        .buffer()
+        .content()
+        .iter()
+        .map(|c| c.symbol())
+        .collect()
+}
+
 /// A policy that walks the shortest paths (reward = minus the distance to the goal): the
 /// automated expert standing in for a training result.
 pub fn expert_plan(world: &World) -> SoftPlan {
