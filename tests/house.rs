@@ -150,11 +150,6 @@ const LAYERS: &[&[&str]] = &[
     &["bench"],
 ];
 
-/// Folders whose modules' imports of each other are not checked for cycles yet: the TUI's
-/// models and views are being separated in its own work (its imports of the lower layers are
-/// checked all the same).
-const CYCLES_NOT_CHECKED_UNDER: &[&str] = &["tui"];
-
 /// The module path of a source file under `src/` (`src/teach/shard.rs` is `teach::shard`,
 /// `src/world/mod.rs` is `world`, `src/lib.rs` and `src/main.rs` are the crate root).
 fn module_of(rel: &Path) -> Vec<String> {
@@ -369,12 +364,6 @@ fn no_two_sibling_modules_import_each_other_round_a_circle() {
             continue;
         }
         let parent = from[..n].to_vec();
-        if parent
-            .first()
-            .is_some_and(|p| CYCLES_NOT_CHECKED_UNDER.contains(&p.as_str()))
-        {
-            continue;
-        }
         graph
             .entry(parent)
             .or_default()

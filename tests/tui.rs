@@ -16,10 +16,11 @@ fn paper_app(world: Arc<World>, method: Method, seed: u64, auto: bool) -> App {
 use crate::support::tui::{ch, draw, expert_plan, key, mouse, stuck_plan, trained, world};
 use hiirl::teach::{Giver, Method, Need};
 use hiirl::tui::app::keys::KEYS;
-use hiirl::tui::app::{line_steps, App, Effect, Mode, Screen};
+use hiirl::tui::app::{App, Effect, Mode, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
+use hiirl::tui::kit::theme::Theme;
+use hiirl::tui::kit::viewport::line_steps;
 use hiirl::tui::ui::heatmap::heat_color;
-use hiirl::tui::ui::world::{CAR, GOAL, PARKED, WALL};
 use hiirl::tui::worker::{Job, Worker};
 use hiirl::world::paths::{self};
 use hiirl::world::{Geometry, StateId, Target, World};
@@ -120,7 +121,7 @@ fn drawing_screen() {
     // Walls are drawn as full blocks in the wall colour.
     let wall = t.backend().buffer()[(1, 2)].clone();
     assert_eq!(wall.symbol(), "█");
-    assert_eq!(wall.fg, WALL);
+    assert_eq!(wall.fg, Theme::dark().wall);
 }
 
 #[test]
@@ -308,15 +309,16 @@ fn parking_drawing_screen() {
             c.bg
         }
     };
-    assert_eq!(half(p.target.x as f32, p.target.y as f32), GOAL);
+    let lot = Theme::dark().lot;
+    assert_eq!(half(p.target.x as f32, p.target.y as f32), lot.goal);
     let car = p
         .pose_of(app.draft().expect("drawing").traj.last())
         .expect("pose");
-    assert_eq!(half(car.x as f32 + 1.0, car.y as f32 + 1.0), CAR);
+    assert_eq!(half(car.x as f32 + 1.0, car.y as f32 + 1.0), lot.car);
     assert!(buf
         .content()
         .iter()
-        .any(|c| c.fg == PARKED || c.bg == PARKED));
+        .any(|c| c.fg == lot.parked || c.bg == lot.parked));
 }
 
 #[test]
@@ -985,7 +987,7 @@ fn teach_load_trains_the_next_round() {
 /// goal as before, and the legend in the world's bottom border names each class with its cost.
 #[test]
 fn terrain16_cells_have_their_class_colour_and_the_legend_names_them() {
-    use hiirl::tui::ui::terrain::terrain_color;
+    use hiirl::tui::kit::terrain::terrain_color;
     let w = world("terrain16");
     let Geometry::Grid(g) = &w.layout else {
         panic!("terrain16 is a grid")
@@ -1152,8 +1154,8 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
     assert!(cost > best || !targets.contains(&request.attempt.last()));
     let said = format!(
         "cost {}, best {}",
-        hiirl::tui::app::cost_text(cost),
-        hiirl::tui::app::cost_text(best)
+        hiirl::tui::kit::terrain::cost_text(cost),
+        hiirl::tui::kit::terrain::cost_text(best)
     );
     assert!(
         app.status().message.contains(&said),
@@ -1164,9 +1166,9 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
 
 #[test]
 fn costs_are_shown_to_one_decimal_without_a_trailing_zero() {
-    assert_eq!(hiirl::tui::app::cost_text(41.0), "41");
-    assert_eq!(hiirl::tui::app::cost_text(40.8333), "40.8");
-    assert_eq!(hiirl::tui::app::cost_text(0.1 + 0.2), "0.3");
+    assert_eq!(hiirl::tui::kit::terrain::cost_text(41.0), "41");
+    assert_eq!(hiirl::tui::kit::terrain::cost_text(40.8333), "40.8");
+    assert_eq!(hiirl::tui::kit::terrain::cost_text(0.1 + 0.2), "0.3");
 }
 
 /// After the first demonstration the agent's suggested stars are drawn dimmed; `g` marks them
@@ -1630,7 +1632,7 @@ fn requests_tell_stuck_from_too_dear() {
 /// the lot the car's outline at the star's pose is drawn in a bright colour of its own.
 #[test]
 fn stars_are_drawn_over_the_paths() {
-    use hiirl::tui::ui::world::{STAR, STAR_CAR};
+    let (star_cell, lot_star) = (Theme::dark().star_cell, Theme::dark().lot.star);
     let w = world("grid12");
     let mut app = app_on("grid12", Method::HiIrl, 100, 30);
     let _ = app.update(ch('e'));
@@ -1643,7 +1645,7 @@ fn stars_are_drawn_over_the_paths() {
     let (r, c) = g.cell_of(star);
     let rect = app.geometry().unwrap().cell_rect(r as usize, c as usize);
     for x in rect.left()..rect.right() {
-        assert_eq!(t.backend().buffer()[(x, rect.y)].bg, STAR);
+        assert_eq!(t.backend().buffer()[(x, rect.y)].bg, star_cell);
     }
 
     let w = world("parking");
@@ -1668,7 +1670,7 @@ fn stars_are_drawn_over_the_paths() {
         for (px, py) in [(x0, y0), (x1, y0), (x0, y1), (x1, y1), ((x0 + x1) / 2, y0)] {
             let (x, y, top) = geom.screen_of_pixel(px as f32, py as f32).expect("on");
             let cell = &buf[(x, y)];
-            if (if top { cell.fg } else { cell.bg }) == STAR_CAR {
+            if (if top { cell.fg } else { cell.bg }) == lot_star {
                 lit += 1;
             }
         }

@@ -315,11 +315,11 @@ fn drawing_on_terrain_shows_the_cost_so_far() {
     }
     let d = app.draft().expect("drawing").clone();
     assert_eq!(d.traj.len(), 3);
-    let cost = hiirl::tui::app::cost_text(w.mdp.path_cost(&d.traj.states));
+    let cost = hiirl::tui::kit::terrain::cost_text(w.mdp.path_cost(&d.traj.states));
     let least = hiirl::world::paths::cost_min(&w.mdp, w.mdp.start, &w.mdp.goals).expect("goal");
     let want = format!(
         "Steps so far: 3, cost {cost} (least {})",
-        hiirl::tui::app::cost_text(least)
+        hiirl::tui::kit::terrain::cost_text(least)
     );
     let t = draw(&app, 140, 45);
     let side = text_of(
@@ -509,14 +509,14 @@ fn the_chart_stands_still_while_the_first_demonstration_is_drawn() {
 /// left out).
 #[test]
 fn the_parking_legend_names_every_colour_in_both_themes_and_without_colour() {
-    use hiirl::tui::ui::world::{CAR, GOAL, PAINT, PARKED, STAR_CAR};
     let w = world("parking");
+    let lot = Theme::dark().lot;
     let items = [
-        (CAR, "@", "car"),
-        (GOAL, "G", "target bay"),
-        (STAR_CAR, "★", "star"),
-        (PARKED, "▒", "parked"),
-        (PAINT, "░", "paint"),
+        (lot.car, "@", "car"),
+        (lot.goal, "G", "target bay"),
+        (lot.star, "★", "star"),
+        (lot.parked, "▒", "parked"),
+        (lot.paint, "░", "paint"),
     ];
     for (theme, name) in [
         (Theme::dark(), "dark"),

@@ -20,7 +20,7 @@ use hiirl::teach::{Method, Need};
 use hiirl::tui::app::{App, Effect, Screen};
 use hiirl::tui::event::{Event, WorkerMsg};
 use hiirl::tui::geometry::ViewKind;
-use hiirl::tui::ui::world::WALL;
+use hiirl::tui::kit::theme::Theme;
 use hiirl::world::paths::{self};
 use hiirl::world::{Geometry, StateId, World};
 use ratatui::buffer::Buffer;
@@ -48,7 +48,7 @@ fn grid_state(world: &World, r: usize, c: usize) -> Option<StateId> {
 fn is_wall_block(buf: &Buffer, app: &App, r: usize, c: usize) -> bool {
     let rect = app.geometry().expect("fits").cell_rect(r, c);
     rect.positions()
-        .all(|p| buf[p].symbol() == "█" && buf[p].fg == WALL)
+        .all(|p| buf[p].symbol() == "█" && buf[p].fg == Theme::dark().wall)
 }
 
 /// The world fills the screen: each map and size is snapshotted, and on grids a cell spans
@@ -316,7 +316,7 @@ fn test_starts_and_rollouts_in_view() {
         let (x, y) = at(s);
         assert_eq!(
             (buf[(x, y)].symbol(), buf[(x, y)].fg),
-            ("○", hiirl::tui::ui::world::TEST_START)
+            ("○", Theme::dark().test_start.fg.unwrap_or_default())
         );
     }
     let eval = app.protocol().curve().last().expect("a round").eval.clone();

@@ -263,7 +263,7 @@ impl App {
                     return Err("No star there: that is not a pose of the lot.".into());
                 };
                 let scale = match self.geometry().map(|g| g.kind) {
-                    Some(crate::tui::ui::geometry::ViewKind::Parking { scale, .. }) => scale,
+                    Some(crate::tui::geometry::ViewKind::Parking { scale, .. }) => scale,
                     _ => 1,
                 };
                 let lot = u32::try_from(p.tolerance).unwrap_or(0);

@@ -21,12 +21,11 @@ use crate::teach::eval::{oracle_cost_mean, oracle_mean, oracle_steps, test_rollo
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
 use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
 use crate::teach::Teacher;
-pub use crate::tui::ui::terrain::cost_text;
 use crate::world::{StateId, Target, Trajectory, World};
 use ratatui::layout::Rect;
 use std::sync::Arc;
 
-pub use draft::{line_steps, steps, Drawing};
+pub use draft::{steps, Drawing};
 pub use marking::Marking;
 
 /// Ticks the automated expert waits before answering in watch mode (a tick is ~50 ms).

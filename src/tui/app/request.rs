@@ -1,9 +1,10 @@
 //! What the App says about a partial-demonstration request: the sentence and, on terrain, the
 //! attempt's cost against the subtask's least cost.
 
-use super::{cost_text, App};
+use super::App;
 use crate::teach::protocol::Struggle;
 use crate::teach::Request;
+use crate::tui::kit::terrain::cost_text;
 use crate::world::Target;
 
 impl App {

@@ -2,6 +2,7 @@
 //! finish or to teach on, and the finish itself.
 
 use super::*;
+use crate::tui::kit::terrain::cost_text;
 
 impl App {
     pub(super) fn start_training(&mut self, cmds: &mut Vec<Effect>) {

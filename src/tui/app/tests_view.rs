@@ -1,7 +1,8 @@
 //! The test tasks in view: the test starts on and off, and the latest evaluation's rollout from
 //! each test start, one at a time, told against the oracle.
 
-use super::{cost_text, steps, App};
+use super::{steps, App};
+use crate::tui::kit::terrain::cost_text;
 
 impl App {
     /// Toggle the test starts (drawn in a quiet colour).

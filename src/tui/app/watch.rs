@@ -2,6 +2,7 @@
 //! expert answering at its pace.
 
 use super::*;
+use crate::tui::kit::terrain::cost_text;
 
 impl App {
     pub(super) fn anim_total(&self) -> usize {

@@ -7,11 +7,10 @@ use super::keys::{help_rows, HELP_WIDTH};
 use super::layout::{min_size, raster_size, Geom, Kind};
 use super::model::{Ask, Check, Editor, Mode};
 use crate::tui::kit::dialog::{render_confirm as confirm_dialog, render_key_help, CONFIRM_KEYS};
+use crate::tui::kit::pixels::{Canvas, Px};
 use crate::tui::kit::status::render_status as kit_status;
+use crate::tui::kit::terrain::{cost_text, terrain_color};
 use crate::tui::kit::theme::{ink, theme};
-use crate::tui::ui::pixels::{Canvas, Px};
-use crate::tui::ui::terrain::{cost_text, terrain_color};
-use crate::tui::ui::world::{GOAL as GOAL_COLOR, WALL as WALL_COLOR};
 use crate::world::grid::Terrain;
 use crate::world::map_file::{ParkingSpec, Place, TerrainSpec};
 use crate::world::Pose;
@@ -146,9 +145,9 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
                 continue;
             };
             let (sym, style) = match doc.cell(r, c) {
-                Some(WALL) => ("█", Style::new().fg(ink(WALL_COLOR))),
+                Some(WALL) => ("█", Style::new().fg(theme().wall)),
                 Some(FREE) | Some(START) => (" ", Style::new()),
-                Some(GOAL) => (" ", Style::new().bg(ink(GOAL_COLOR))),
+                Some(GOAL) => (" ", Style::new().bg(theme().goal)),
                 Some(x) => match palette.iter().find(|(c, _)| *c == x) {
                     Some(&(_, bg)) => (" ", Style::new().bg(bg).fg(ink(Color::Gray))),
                     // A character the legend does not know: shown, and the check names it.
@@ -160,7 +159,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
             let mut marks: Vec<(String, Color)> = Vec::new();
             match doc.cell(r, c) {
                 Some(START) => marks.push(("S".into(), role_ink(theme().label))),
-                Some(GOAL) => marks.push(("G".into(), ink(Color::Black))),
+                Some(GOAL) => marks.push(("G".into(), theme().on_goal)),
                 _ => {}
             }
             let place = Place::Cell(r as u32, c as u32);
@@ -284,7 +283,7 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
     lines.push(Line::from(vec![
         Span::styled("S", Style::new().bold()),
         Span::raw(" start  "),
-        Span::styled("G", Style::new().bold().fg(ink(GOAL_COLOR))),
+        Span::styled("G", Style::new().bold().fg(theme().goal)),
         Span::raw(" goal  "),
         Span::styled("★", theme().star),
         Span::raw(format!(" stars {}", doc.subgoals.len())),
@@ -356,7 +355,7 @@ fn brush_lines(ed: &Editor) -> Vec<Line<'static>> {
         let chosen = usize::from(ed.brush()) == i;
         let swatch = match bg {
             Some(bg) => Style::new().bg(bg),
-            None if i == 0 => Style::new().fg(ink(WALL_COLOR)),
+            None if i == 0 => Style::new().fg(theme().wall),
             None => Style::new(),
         };
         let pick = if chosen { "▸" } else { " " };

@@ -52,7 +52,102 @@ pub struct Theme {
     pub ok: Style,
     /// A label drawn on the terminal's own background (S, the agent, policy arrows).
     pub label: Style,
+    /// A wall cell's block (the same grey on both backgrounds: it is a cell, not a mark).
+    pub wall: Color,
+    /// A goal cell's background.
+    pub goal: Color,
+    /// The ink of a label on a goal cell (its `G`).
+    pub on_goal: Color,
+    /// A star's whole cell on the grid (its background), so it stands out over a path's dots.
+    pub star_cell: Color,
+    /// The ink of a star's `★` and number on its cell.
+    pub on_star: Color,
+    /// The parking lot's inks ([`Lot`]).
+    pub lot: Lot,
 }
+
+/// The parking lot's inks: the lot keeps its dark asphalt on any terminal, so its marks take
+/// the same inks in both colour themes (the dark theme's, where a role has one); without colour
+/// every ink is the terminal's own and the lot is drawn in glyphs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Lot {
+    /// Bare asphalt.
+    pub asphalt: Color,
+    /// Yellow paint (the centre line).
+    pub paint: Color,
+    /// A parked car.
+    pub parked: Color,
+    /// A white line.
+    pub line: Color,
+    /// The target bay's outline.
+    pub goal: Color,
+    /// The start's outline (the editor).
+    pub start: Color,
+    /// A star's car outline and heading arrow (bright over the asphalt and the paths' dots).
+    pub star: Color,
+    /// The car (the cursor, the agent).
+    pub car: Color,
+    /// The car's heading arrow.
+    pub heading: Color,
+    /// The demonstrations already given.
+    pub demo: Color,
+    /// The trail being driven (not the centre line's yellow).
+    pub trail: Color,
+    /// A failed try.
+    pub failed: Color,
+    /// A try that reached the target bay.
+    pub reached: Color,
+    /// The test rollout on show, and its start's arrow.
+    pub test_run: Color,
+    /// The latest greedy rollout (the policy view).
+    pub rollout: Color,
+    /// A test start's arrow (quiet: context, not a task).
+    pub test_start: Color,
+    /// A suggested star's arrow.
+    pub suggested: Color,
+}
+
+/// The lot's inks on a colour terminal (either theme).
+const LOT: Lot = Lot {
+    asphalt: Color::Indexed(236),
+    paint: Color::Yellow,
+    parked: Color::Blue,
+    line: Color::White,
+    goal: Color::Green,
+    start: Color::White,
+    star: Color::LightRed,
+    car: Color::Magenta,
+    heading: Color::White,
+    demo: Color::Cyan,
+    trail: Color::Indexed(213),
+    failed: Color::LightRed,
+    reached: Color::LightGreen,
+    test_run: Color::LightBlue,
+    rollout: Color::White,
+    test_start: Color::DarkGray,
+    suggested: Color::DarkGray,
+};
+
+/// The lot without colour: the terminal's own everywhere (the canvas draws glyphs).
+const LOT_MONO: Lot = Lot {
+    asphalt: Color::Reset,
+    paint: Color::Reset,
+    parked: Color::Reset,
+    line: Color::Reset,
+    goal: Color::Reset,
+    start: Color::Reset,
+    star: Color::Reset,
+    car: Color::Reset,
+    heading: Color::Reset,
+    demo: Color::Reset,
+    trail: Color::Reset,
+    failed: Color::Reset,
+    reached: Color::Reset,
+    test_run: Color::Reset,
+    rollout: Color::Reset,
+    test_start: Color::Reset,
+    suggested: Color::Reset,
+};
 
 impl Theme {
     /// For a dark terminal background.
@@ -80,6 +175,12 @@ impl Theme {
             train_start: Style::new().fg(Color::Cyan),
             ok: Style::new().fg(Color::LightGreen),
             label: Style::new().fg(Color::White),
+            wall: Color::Gray,
+            goal: Color::Green,
+            on_goal: Color::Black,
+            star_cell: Color::Red,
+            on_star: Color::White,
+            lot: LOT,
         }
     }
 
@@ -108,6 +209,12 @@ impl Theme {
             train_start: Style::new().fg(Color::Indexed(30)),
             ok: Style::new().fg(Color::Green),
             label: Style::new().fg(Color::Black),
+            wall: Color::Gray,
+            goal: Color::Green,
+            on_goal: Color::Black,
+            star_cell: Color::Red,
+            on_star: Color::White,
+            lot: LOT,
         }
     }
 
@@ -137,6 +244,12 @@ impl Theme {
             train_start: plain,
             ok: plain,
             label: plain,
+            wall: Color::Reset,
+            goal: Color::Reset,
+            on_goal: Color::Reset,
+            star_cell: Color::Reset,
+            on_star: Color::Reset,
+            lot: LOT_MONO,
         }
     }
 

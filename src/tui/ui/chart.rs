@@ -191,7 +191,13 @@ fn render_figures(app: &App, inner: Rect, buf: &mut Buffer) {
     let mut lines = vec![Line::from(first)];
     if !p.curve().is_empty() {
         let each: Vec<String> = (p.curve().iter())
-            .map(|c| format!("{}:{}", c.round, super::terrain::cost_text(figure(app, c))))
+            .map(|c| {
+                format!(
+                    "{}:{}",
+                    c.round,
+                    crate::tui::kit::terrain::cost_text(figure(app, c))
+                )
+            })
             .collect();
         let room = usize::from(inner.width).saturating_sub("By round: … ".len());
         let mut kept: Vec<&str> = Vec::new();

@@ -4,14 +4,10 @@ pub mod chart;
 pub mod heatmap;
 pub mod overlays;
 mod parking;
-pub mod pixels;
+mod shown;
 pub mod status;
-pub mod terrain;
 pub mod training;
 pub mod world;
-
-/// The screen layout, kept where it was named before it moved out of the view.
-pub use super::geometry;
 
 use super::app::{App, Mode, Screen};
 use ratatui::buffer::Buffer;

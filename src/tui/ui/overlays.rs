@@ -1,8 +1,8 @@
 //! The help overlay, the quit question and the too-small message.
 
-use super::geometry::min_size;
 use crate::tui::app::keys::{help_rows, HELP_WIDTH};
 use crate::tui::app::App;
+use crate::tui::geometry::min_size;
 use crate::tui::kit::dialog::render_confirm as render_confirm_dialog;
 pub use crate::tui::kit::dialog::render_key_help;
 pub use crate::tui::kit::layout::centered;

@@ -1,17 +1,14 @@
 //! The parking lot's view: the raster at half-block resolution with the target bay, the paths,
 //! the stars and the car, and the heading arrows over them.
 
-use super::geometry::ViewGeom;
 use super::heatmap::{heat_color, Normaliser};
-use super::pixels::{Canvas, Px};
-use super::world::{
-    paths_of, stars_of, suggested_of, test_run, DEMO, DRAFT, FAILED, REACHED, STAR_CAR, TEST_RUN,
-    TEST_START,
-};
+use super::shown::{paths_of, stars_of, suggested_of, test_run, PathKind};
 use crate::irl::rollout::rollout_greedy;
 use crate::teach::eval::eval_cap;
 use crate::tui::app::{App, Screen};
-use crate::tui::kit::theme::{theme, Theme};
+use crate::tui::geometry::ViewGeom;
+use crate::tui::kit::pixels::{Canvas, Px};
+use crate::tui::kit::theme::theme;
 use crate::world::{ParkingLayout, Pose, Trajectory};
 use ratatui::buffer::Buffer;
 use ratatui::style::{Color, Modifier};
@@ -19,20 +16,6 @@ use ratatui::style::{Color, Modifier};
 fn car_rect(p: &ParkingLayout, pose: Pose) -> (i32, i32, i32, i32) {
     let (dx, dy) = p.extent(pose.heading);
     (pose.x, pose.y, pose.x + dx - 1, pose.y + dy - 1)
-}
-
-/// The glyph a path of role colour `c` is drawn in on the lot without colour (and named by in
-/// the legend): the demonstrations' `•`, the one being driven `+`, a failed try `×`, a passed
-/// one `·`, the test rollout `◦`, the latest rollout `∘`.
-pub(super) fn path_glyph(c: Color) -> &'static str {
-    match c {
-        DRAFT => "+",
-        DEMO => "•",
-        FAILED => "×",
-        REACHED => "·",
-        TEST_RUN => "◦",
-        _ => "∘",
-    }
 }
 
 fn heading_arrow(h: u8) -> &'static str {
@@ -64,17 +47,15 @@ pub(super) fn render_parking(
         .filter(|_| app.view().policy)
         .map(|plan| rollout_greedy(&world.mdp, plan, world.mdp.start, eval_cap(world)));
     if let Some(r) = &rollout {
-        paths.insert(0, (&r.states, Color::White));
+        paths.insert(0, (&r.states, PathKind::Rollout));
     }
     if let Some(run) = test_run(app) {
-        paths.push((run, TEST_RUN));
+        paths.push((run, PathKind::TestRun));
     }
-    // The trail being driven in its own colour: the paint's yellow is the centre line's. The
-    // lot keeps its dark asphalt on any terminal, so its marks take the dark theme's inks.
-    let trail = Theme::dark().trail.fg.unwrap_or(Color::White);
-    for (states, color) in paths {
-        let ink = if color == DRAFT { trail } else { color };
-        let dot = Px::Path(ink, path_glyph(color));
+    // The trail being driven in its own colour: the paint's yellow is the centre line's.
+    let lot = theme().lot;
+    for (states, kind) in paths {
+        let dot = Px::Path(kind.lot_ink(&lot), kind.lot_glyph());
         for &s in states {
             if let Some(pose) = p.pose_of(s) {
                 let (cx, cy) = p.center(pose);
@@ -145,12 +126,13 @@ fn heading_arrows(
     buf: &mut Buffer,
 ) {
     let world = app.world();
+    let lot = theme().lot;
     let mut arrow = |pose: Pose, color: Color| {
         let (cx, cy) = p.center(pose);
         if let Some((x, y, _)) = geom.screen_of_pixel(cx, cy) {
             if let Some(cell) = buf.cell_mut((x, y)) {
                 cell.set_symbol(heading_arrow(pose.heading));
-                cell.set_fg(theme().color(color));
+                cell.set_fg(color);
                 cell.modifier.insert(Modifier::BOLD);
             }
         }
@@ -158,7 +140,7 @@ fn heading_arrows(
     if app.view().test_starts {
         for &s in &world.test_starts {
             if let Some(pose) = p.pose_of(s) {
-                arrow(pose, TEST_START);
+                arrow(pose, lot.test_start);
             }
         }
     }
@@ -166,19 +148,19 @@ fn heading_arrows(
         .and_then(|t| t.first())
         .and_then(|&s| p.pose_of(s))
     {
-        arrow(pose, TEST_RUN);
+        arrow(pose, lot.test_run);
     }
     for s in suggested_of(app) {
         if let Some(pose) = p.pose_of(s) {
-            arrow(pose, Color::DarkGray);
+            arrow(pose, lot.suggested);
         }
     }
     for &s in stars_of(app) {
         if let Some(pose) = p.pose_of(s) {
-            arrow(pose, STAR_CAR);
+            arrow(pose, lot.star);
         }
     }
     if let Some(pose) = car.and_then(|s| p.pose_of(s)) {
-        arrow(pose, Color::White);
+        arrow(pose, lot.heading);
     }
 }

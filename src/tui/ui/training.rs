@@ -3,8 +3,8 @@
 use crate::teach::protocol::{struggle_of, Request, Struggle};
 use crate::tui::app::{App, Screen};
 use crate::tui::kit::layout::wrap;
+use crate::tui::kit::terrain::cost_text;
 use crate::tui::kit::theme::theme;
-use crate::tui::ui::terrain::cost_text;
 use crate::world::Geometry;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout as Split, Rect};
@@ -117,8 +117,8 @@ fn request_content(app: &App, req: &Request) -> (&'static str, Vec<Line<'static>
                 ),
                 Struggle::TooCostly { cost, best } => format!(
                     "It reached {to} at cost {}, best {} (red path).",
-                    crate::tui::app::cost_text(cost),
-                    crate::tui::app::cost_text(best)
+                    cost_text(cost),
+                    cost_text(best)
                 ),
                 Struggle::Unsure { disagreement } => format!(
                     "Its route (red) passes, but rewards that fit as well go {disagreement} cells apart."
@@ -329,8 +329,8 @@ fn training_lines(app: &App) -> Vec<Line<'static>> {
                 match struggle_of(app.world(), targets.get(i).copied().flatten(), traj) {
                     Struggle::TooCostly { cost, best } => format!(
                         " to {to}: reached at cost {}, best {}",
-                        crate::tui::app::cost_text(cost),
-                        crate::tui::app::cost_text(best)
+                        cost_text(cost),
+                        cost_text(best)
                     ),
                     Struggle::Stuck { at, steps } => format!(
                         " to {to}: stuck at {} after {}",

@@ -2,10 +2,11 @@
 //! walls, start, goal, stars, demonstrations, the agent's attempts and the optional overlays;
 //! terrain classes as quiet backgrounds, named with their costs in the bottom border's legend.
 
-use super::geometry::{ViewGeom, ViewKind};
 use super::heatmap::{heat_color, Normaliser};
-use super::terrain::terrain_color;
+use super::shown::{paths_of, stars_of, suggested_of, test_run, PathKind};
 use crate::tui::app::{App, Screen};
+use crate::tui::geometry::{ViewGeom, ViewKind};
+use crate::tui::kit::terrain::terrain_color;
 use crate::tui::kit::theme::{ink, theme};
 use crate::world::grid::GridLayout;
 use crate::world::{Geometry, StateId};
@@ -15,89 +16,35 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Widget};
 
-/// Wall colour.
-pub const WALL: Color = Color::Gray;
-/// Goal colour.
-pub const GOAL: Color = Color::Green;
-/// Star (subgoal) colour.
-pub const STAR: Color = Color::Red;
-/// A star's car outline and heading arrow on the parking lot (bright over the dark asphalt and
-/// the paths' dots).
-pub const STAR_CAR: Color = Color::LightRed;
-/// Colour of the demonstrations already given.
-pub const DEMO: Color = Color::Cyan;
-/// Colour of the path being drawn and of the agent.
-pub const DRAFT: Color = Color::Yellow;
-/// Colour of a failed attempt.
-pub const FAILED: Color = Color::LightRed;
-/// Colour of a successful attempt.
-pub const REACHED: Color = Color::LightGreen;
-/// Asphalt of the parking lot.
-pub const ASPHALT: Color = Color::Indexed(236);
-/// Parked cars.
-pub const PARKED: Color = Color::Blue;
-/// Yellow paint.
-pub const PAINT: Color = Color::Yellow;
-/// White lines.
-pub const LINE: Color = Color::White;
-/// The car.
-pub const CAR: Color = Color::Magenta;
-/// The test starts (quiet: they are context, not a task).
-pub const TEST_START: Color = Color::DarkGray;
-/// The test rollout on show.
-pub const TEST_RUN: Color = Color::LightBlue;
-
-/// The theme's style for a path drawn in role colour `c` (the constants above name the roles;
-/// the theme picks how each looks on this terminal).
-pub(super) fn role(c: Color) -> Style {
-    let t = theme();
-    match c {
-        DEMO => t.demo,
-        DRAFT => t.draft,
-        FAILED => t.failed,
-        REACHED => t.reached,
-        TEST_RUN => t.test_run,
-        TEST_START => t.test_start,
-        Color::White => t.label,
-        other => Style::new().fg(t.color(other)),
-    }
-}
-
 /// The legend's items for the paths on show now, each in the glyph it is drawn with and its
 /// colour (given demonstrations, the one being drawn, failed and passed tries, the test
 /// rollout); on the parking lot, the glyphs its canvas draws the paths in without colour.
 fn path_legend(app: &App) -> Vec<Span<'static>> {
-    let mut items: Vec<(&'static str, &'static str, Color)> = Vec::new();
+    let mut items: Vec<(&'static str, PathKind)> = Vec::new();
     let grid = matches!(app.world().layout, Geometry::Grid(_));
-    let glyph = |grid_glyph: &'static str, c: Color| {
-        if grid {
-            grid_glyph
-        } else {
-            super::parking::path_glyph(c)
-        }
-    };
     if !app.protocol().demos().is_empty() {
-        items.push((glyph("•", DEMO), "given", DEMO));
+        items.push(("given", PathKind::Demo));
     }
     if app.draft().is_some_and(|d| d.traj.len() > 1) {
-        items.push((glyph("•", DRAFT), "yours", DRAFT));
+        items.push(("yours", PathKind::Draft));
     }
     let tries = app.protocol().last_attempts();
     if app.view().anim > 0 && tries.iter().any(|a| !a.ok) {
-        items.push((glyph("×", FAILED), "failed", FAILED));
+        items.push(("failed", PathKind::Failed));
     }
     if app.view().anim > 0 && tries.iter().any(|a| a.ok) {
-        items.push((glyph("·", REACHED), "passed", REACHED));
+        items.push(("passed", PathKind::Reached));
     }
     if test_run(app).is_some() {
-        items.push((glyph("◦", TEST_RUN), "test", TEST_RUN));
+        items.push(("test", PathKind::TestRun));
     }
+    let t = theme();
     (items.into_iter())
-        .map(|(g, text, c)| {
-            let style = if c == DRAFT && !grid {
-                theme().trail
-            } else {
-                role(c)
+        .map(|(text, kind)| {
+            let (g, style) = match (grid, kind) {
+                (true, _) => (kind.grid_glyph(), kind.style(&t)),
+                (false, PathKind::Draft) => (kind.lot_glyph(), t.trail),
+                (false, _) => (kind.lot_glyph(), kind.style(&t)),
             };
             Span::styled(format!("{g} {text}"), style)
         })
@@ -130,74 +77,6 @@ fn fit_legend(
         spans.push(Span::raw(" "));
     }
     (Some(Line::from(spans).right_aligned()), rest)
-}
-
-/// The test rollout on show, if one is.
-pub(super) fn test_run(app: &App) -> Option<&[StateId]> {
-    let i = app.view().test_rollout?;
-    app.learned().tests.get(i).map(|t| t.states.as_slice())
-}
-
-/// Paths to draw over the world, in drawing order.
-pub(super) struct Paths<'a> {
-    pub(super) list: Vec<(&'a [StateId], Color)>,
-    /// Where the agent is in the rollout animation, while it runs.
-    pub(super) agent: Option<StateId>,
-}
-
-/// Gather the demonstrations, the animated attempts and the draft.
-pub(super) fn paths_of(app: &App) -> Paths<'_> {
-    let mut list: Vec<(&[StateId], Color)> = Vec::new();
-    for d in app.protocol().demos() {
-        list.push((&d.traj.states, DEMO));
-    }
-    let mut budget = app.view().anim;
-    let mut agent = None;
-    for crate::teach::Attempt { traj: t, ok } in app.protocol().last_attempts() {
-        if budget == 0 {
-            break;
-        }
-        let n = t.states.len().min(budget);
-        budget -= n;
-        list.push((&t.states[..n], if *ok { REACHED } else { FAILED }));
-        if n < t.states.len() || budget == 0 {
-            agent = Some(t.states[n - 1]);
-        }
-    }
-    let total: usize = app
-        .protocol()
-        .last_attempts()
-        .iter()
-        .map(|a| a.traj.states.len())
-        .sum();
-    if app.view().anim >= total {
-        agent = None;
-    }
-    if let Some(d) = app.draft() {
-        list.push((&d.traj.states, DRAFT));
-    }
-    Paths { list, agent }
-}
-
-/// The stars to draw: the marks while marking, the protocol's subgoals otherwise.
-pub(super) fn stars_of(app: &App) -> &[StateId] {
-    if app.screen() == Screen::Marking {
-        &app.marking().marks
-    } else {
-        app.protocol().subgoals()
-    }
-}
-
-/// The agent's suggested stars not yet marked, drawn dimmed while marking.
-pub(super) fn suggested_of(app: &App) -> Vec<StateId> {
-    if app.screen() != Screen::Marking {
-        return Vec::new();
-    }
-    let m = app.marking();
-    (m.suggested.iter())
-        .filter(|s| !m.marks.contains(s))
-        .copied()
-        .collect()
 }
 
 /// Draw the world view (border included) for `app` at `geom`.
@@ -284,12 +163,13 @@ fn terrain_legend(app: &App) -> Option<Line<'static>> {
 /// The parking lot's legend: each colour (or, without colour, each glyph) and what it is, as
 /// many items as `room` columns hold.
 fn parking_legend(room: usize) -> Line<'static> {
+    let lot = theme().lot;
     let items: [(Color, &str, &str); 5] = [
-        (CAR, "@", "car"),
-        (GOAL, "G", "target bay"),
-        (STAR_CAR, "★", "star"),
-        (PARKED, "▒", "parked"),
-        (PAINT, "░", "paint"),
+        (lot.car, "@", "car"),
+        (lot.goal, "G", "target bay"),
+        (lot.star, "★", "star"),
+        (lot.parked, "▒", "parked"),
+        (lot.paint, "░", "paint"),
     ];
     let mut spans = Vec::new();
     let mut used = 0;
@@ -408,6 +288,7 @@ fn grid_cells(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         .filter(|_| app.view().heatmap)
         .map(|r| (r, Normaliser::new(r)));
     let tc = app.view().truecolor;
+    let th = theme();
     let palette: Vec<Color> = g
         .terrains
         .iter()
@@ -418,8 +299,8 @@ fn grid_cells(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         for c in 0..g.cols {
             let cell = g.state_at_cell(r, c);
             let style = match cell {
-                None => Style::new().fg(ink(WALL)).bg(Color::Reset),
-                Some(s) if mdp.is_goal(s) => Style::new().bg(ink(GOAL)).fg(ink(Color::Black)),
+                None => Style::new().fg(th.wall).bg(Color::Reset),
+                Some(s) if mdp.is_goal(s) => Style::new().bg(th.goal).fg(th.on_goal),
                 Some(s) => match &heat {
                     Some((rw, n)) => Style::new().bg(heat_color(
                         n.at(rw.get(s as usize).copied().unwrap_or(0.0)),
@@ -463,35 +344,30 @@ fn grid_overlays(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
 /// The paths (demonstrations, tries, the draft, a test rollout); where the animated agent is.
 fn grid_paths(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) -> Option<StateId> {
     let paths = paths_of(app);
-    let run = test_run(app).map(|states| (states, TEST_RUN));
-    for (states, color) in paths.list.into_iter().chain(run) {
+    let t = theme();
+    let run = test_run(app).map(|states| (states, PathKind::TestRun));
+    for (states, kind) in paths.list.into_iter().chain(run) {
         for &s in states {
             let (r, c) = g.cell_of(s);
             let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-            // Symbols as well as colours, so the paths stay apart without colour too.
-            let sym = match color {
-                FAILED => "×",
-                REACHED => "·",
-                TEST_RUN => "◦",
-                _ => "•",
-            };
-            put2(buf, x, y, [sym, " "], role(color));
+            put2(buf, x, y, [kind.grid_glyph(), " "], kind.style(&t));
         }
     }
     if let Some(&first) = test_run(app).and_then(|t| t.first()) {
         let (r, c) = g.cell_of(first);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        put1(buf, x, y, "T", role(TEST_RUN).add_modifier(Modifier::BOLD));
+        put1(buf, x, y, "T", t.test_run.add_modifier(Modifier::BOLD));
     }
     paths.agent
 }
 
 /// The suggested stars (dimmed) and the stars, numbered in path order.
 fn grid_stars(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
+    let t = theme();
     for s in suggested_of(app) {
         let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        put2(buf, x, y, ["☆", " "], theme().suggested);
+        put2(buf, x, y, ["☆", " "], t.suggested);
     }
     for (i, &s) in stars_of(app).iter().enumerate() {
         let (r, c) = g.cell_of(s);
@@ -506,7 +382,7 @@ fn grid_stars(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             buf,
             geom.cell_rect(r as usize, c as usize),
             " ",
-            Style::new().bg(ink(STAR)),
+            Style::new().bg(t.star_cell),
         );
         put2(
             buf,
@@ -514,8 +390,8 @@ fn grid_stars(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
             y,
             ["★", &n],
             Style::new()
-                .fg(ink(Color::White))
-                .bg(ink(STAR))
+                .fg(t.on_star)
+                .bg(t.star_cell)
                 .add_modifier(Modifier::BOLD),
         );
     }
@@ -530,31 +406,24 @@ fn grid_labels(
     buf: &mut Buffer,
 ) {
     let mdp = &app.world().mdp;
-    let bold = Style::new()
-        .fg(ink(Color::Black))
-        .add_modifier(Modifier::BOLD);
+    let t = theme();
+    let bold = Style::new().fg(t.on_goal).add_modifier(Modifier::BOLD);
     let (r, c) = g.cell_of(mdp.start);
     let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-    put2(
-        buf,
-        x,
-        y,
-        ["S", " "],
-        theme().label.add_modifier(Modifier::BOLD),
-    );
+    put2(buf, x, y, ["S", " "], t.label.add_modifier(Modifier::BOLD));
     for &goal in &mdp.goals {
         let (r, c) = g.cell_of(goal);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
         put2(buf, x, y, ["G", " "], bold);
     }
     let head = match app.draft() {
-        Some(d) => Some((d.traj.last(), DRAFT)),
-        None => agent.map(|s| (s, Color::White)),
+        Some(d) => Some((d.traj.last(), t.draft)),
+        None => agent.map(|s| (s, t.label)),
     };
-    if let Some((s, color)) = head {
+    if let Some((s, style)) = head {
         let (r, c) = g.cell_of(s);
         let (x, y) = geom.screen_of_cell(r as usize, c as usize);
-        let style = role(color).add_modifier(Modifier::BOLD);
+        let style = style.add_modifier(Modifier::BOLD);
         if s == mdp.start {
             // Beside the S, not over it: the start stays visible before the first step.
             put1(buf, x + 1, y, "@", style);

@@ -3,9 +3,9 @@
 
 use super::prompt::{class_text, Ask};
 use super::{After, Check, EditOutcome, Editor, Effect, Mode, NO_CLASS_BRUSH, PARKING_READ_ONLY};
-use crate::tui::app::line_steps;
 use crate::tui::editor::doc::{car_extent, DocWorld, PlaceList, GOAL, START};
 use crate::tui::editor::keys::Action;
+use crate::tui::kit::viewport::line_steps;
 use crate::world::map_file::{Place, TerrainSpec};
 use ratatui::crossterm::event::{MouseButton, MouseEvent, MouseEventKind};
 

@@ -1,5 +1,6 @@
-//! Terrain colours: a fixed palette of quiet backgrounds, one per terrain class (mud brown,
-//! water blue, ...), in RGB with a 256-colour fallback, so the person sees what each cell costs.
+//! Terrain on both screens: a fixed palette of quiet backgrounds, one per terrain class (mud
+//! brown, water blue, ...), in RGB with a 256-colour fallback, so the person sees what each cell
+//! costs, and costs written as a person reads them ([`cost_text`]).
 
 use crate::world::grid::Terrain;
 use ratatui::style::Color;

@@ -1,8 +1,7 @@
 //! The parking lot's pixel canvas, shared by teach and the editor: the raster at half-block
 //! resolution with the marks over it, drawn in colour or, under `NO_COLOR`, in glyphs.
 
-use super::world::{ASPHALT, CAR, GOAL, LINE, PAINT, PARKED, STAR_CAR};
-use crate::tui::kit::theme::theme;
+use super::theme::{theme, Lot};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier};
@@ -33,18 +32,18 @@ pub enum Px {
 }
 
 impl Px {
-    /// The sub-pixel's colour on a colour terminal.
-    fn color(self) -> Color {
+    /// The sub-pixel's colour on a colour terminal, in the lot's inks.
+    fn color(self, lot: &Lot) -> Color {
         match self {
-            Px::Asphalt => ASPHALT,
-            Px::Paint => PAINT,
-            Px::Parked => PARKED,
-            Px::Line => LINE,
+            Px::Asphalt => lot.asphalt,
+            Px::Paint => lot.paint,
+            Px::Parked => lot.parked,
+            Px::Line => lot.line,
             Px::Heat(c) | Px::Path(c, _) => c,
-            Px::Goal => GOAL,
-            Px::Start => Color::White,
-            Px::Star => STAR_CAR,
-            Px::Car => CAR,
+            Px::Goal => lot.goal,
+            Px::Start => lot.start,
+            Px::Star => lot.star,
+            Px::Car => lot.car,
         }
     }
 
@@ -139,7 +138,7 @@ impl Canvas {
     /// foreground of '▀', the lower its background), or the stronger sub-pixel's glyph when the
     /// theme has no colour.
     pub fn draw(&self, inner: Rect, buf: &mut Buffer) {
-        let mono = theme().mono;
+        let t = theme();
         for cy in 0..usize::from(inner.height) {
             for cx in 0..self.w {
                 let (Ok(dx), Ok(dy)) = (u16::try_from(cx), u16::try_from(cy)) else {
@@ -154,7 +153,7 @@ impl Canvas {
                 let Some(cell) = buf.cell_mut((inner.x + dx, inner.y + dy)) else {
                     continue;
                 };
-                if mono {
+                if t.mono {
                     let shown = if bottom.glyph().0 > top.glyph().0 {
                         bottom
                     } else {
@@ -169,8 +168,8 @@ impl Canvas {
                     }
                 } else {
                     cell.set_symbol("▀");
-                    cell.set_fg(top.color());
-                    cell.set_bg(bottom.color());
+                    cell.set_fg(top.color(&t.lot));
+                    cell.set_bg(bottom.color(&t.lot));
                 }
             }
         }
