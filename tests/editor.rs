@@ -5,10 +5,10 @@
 use crate::support::tui::{ch, ctrl, key, mouse};
 use hiirl::tui::editor::doc::{DocWorld, PlaceList};
 use hiirl::tui::editor::keys::KEYS;
-use hiirl::tui::editor::layout::Kind;
 use hiirl::tui::editor::model::{NO_CLASS_BRUSH, PARKING_READ_ONLY};
 use hiirl::tui::editor::{perform, Check, EditOutcome, Editor, Effect, Mode};
 use hiirl::tui::event::Event;
+use hiirl::tui::kit::viewport::Picture;
 use hiirl::world::map_file::{load_world, Place};
 use hiirl::world::{Geometry, StateId, World};
 use rand::{Rng, SeedableRng};
@@ -36,10 +36,10 @@ fn times(code: KeyCode, n: usize) -> Vec<Event> {
 fn screen_of(ed: &Editor, r: usize, c: usize) -> (u16, u16) {
     let (w, h) = ed.size();
     let geom = ed.geometry_in(Rect::new(0, 0, w, h)).expect("the map fits");
-    let Kind::Grid { cw, ch, .. } = geom.kind else {
+    let Picture::Grid { cw, ch, .. } = geom.view.picture else {
         panic!("not a grid");
     };
-    let (x, y) = geom.screen_of_cell(r, c).expect("the cell is in view");
+    let (x, y) = geom.view.screen_of_cell(r, c).expect("the cell is in view");
     (x + cw / 2, y + ch / 2)
 }
 
@@ -564,9 +564,9 @@ fn a_grid_larger_than_the_terminal_scrolls_with_the_cursor() {
     let mut ed = Editor::open(&dir.path().join("big.ron"), (100, 80)).expect("new");
     send(&mut ed, [Event::Resize(120, 45)]);
     let geom = |ed: &Editor| ed.geometry_in(Rect::new(0, 0, 120, 45)).expect("fits");
-    let Kind::Grid {
+    let Picture::Grid {
         vis_rows, vis_cols, ..
-    } = geom(&ed).kind
+    } = geom(&ed).view.picture
     else {
         panic!("not a grid");
     };
@@ -577,7 +577,7 @@ fn a_grid_larger_than_the_terminal_scrolls_with_the_cursor() {
     assert_eq!(ed.cursor(), (79, 99));
     assert_eq!(ed.offset(), (80 - vis_rows, 100 - vis_cols));
     // The goal is drawn in the bottom-right corner of the window.
-    let (x, y) = geom(&ed).screen_of_cell(79, 99).expect("in view");
+    let (x, y) = geom(&ed).view.screen_of_cell(79, 99).expect("in view");
     let t = draw(&ed, 120, 45);
     assert_eq!(t.backend().buffer()[(x, y)].symbol(), "G");
     // A click two cells up and left paints there.

@@ -3,9 +3,11 @@
 //! the terminal allows while looking square (2x1, 4x2, 6x3 ... characters), the parking lot's
 //! half-block pixels scaled to fit, with the panels beside or below at the size they need.
 //! Plain maths, no drawing: the model ([`crate::tui::app::App::geometry`]) maps the mouse with
-//! it and the view ([`crate::tui::ui`]) draws with the same answer.
+//! it and the view ([`crate::tui::ui`]) draws with the same answer, the toolkit's one
+//! [`Viewport`] mapping terminal cells to cells and pixels for both screens.
 
 pub use crate::tui::kit::layout::{STATUS_ROWS, TITLE_ROWS};
+use crate::tui::kit::viewport::{self, Picture, Viewport};
 use crate::world::{Geometry, StateId, World};
 use ratatui::layout::Rect;
 
@@ -102,11 +104,7 @@ pub fn min_size(world: &World) -> (u16, u16) {
         Geometry::Grid(_) => 1,
         Geometry::Parking(_) => MAX_PARKING_SCALE,
     };
-    let (w, h) = world_size(world, scale);
-    (
-        (w as u16).saturating_add(2 + SIDE_COLS),
-        (h as u16).saturating_add(2 + TITLE_ROWS + STATUS_ROWS),
-    )
+    viewport::min_size(world_size(world, scale), SIDE_COLS)
 }
 
 /// Lay out the screen for `world` in `area` with a status bar of `status` rows (at least
@@ -192,6 +190,27 @@ fn place(world: &World, area: Rect, status: u16) -> Option<ViewGeom> {
 }
 
 impl ViewGeom {
+    /// The world's [`Viewport`]: its drawing area and how it is drawn there (a grid shown whole).
+    pub fn view(&self) -> Viewport {
+        let picture = match self.kind {
+            ViewKind::Grid { rows, cols, scale } => Picture::Grid {
+                rows,
+                cols,
+                cw: 2 * scale as u16,
+                ch: scale as u16,
+                r0: 0,
+                c0: 0,
+                vis_rows: rows,
+                vis_cols: cols,
+            },
+            ViewKind::Parking { scale, .. } => Picture::Parking { scale },
+        };
+        Viewport {
+            inner: self.inner,
+            picture,
+        }
+    }
+
     /// Terminal (columns, rows) per grid cell; `None` on the parking lot.
     pub fn cell_size(&self) -> Option<(u16, u16)> {
         match self.kind {
@@ -200,31 +219,18 @@ impl ViewGeom {
         }
     }
 
-    /// The grid cell `(row, col)` under terminal cell `(x, y)`.
+    /// The grid cell `(row, col)` under terminal cell `(x, y)` (the viewport's answer).
     pub fn cell_at(&self, x: u16, y: u16) -> Option<(usize, usize)> {
-        let ViewKind::Grid { rows, cols, .. } = self.kind else {
-            return None;
-        };
-        let (cw, ch) = self.cell_size()?;
-        if !self.inner.contains((x, y).into()) {
-            return None;
-        }
-        let (r, c) = (
-            ((y - self.inner.y) / ch) as usize,
-            ((x - self.inner.x) / cw) as usize,
-        );
-        (r < rows && c < cols).then_some((r, c))
+        self.view().cell_at(x, y)
     }
 
     /// The terminal cells grid cell `(row, col)` covers.
     pub fn cell_rect(&self, r: usize, c: usize) -> Rect {
         let (cw, ch) = self.cell_size().unwrap_or((2, 1));
-        Rect::new(
-            self.inner.x + cw * c as u16,
-            self.inner.y + ch * r as u16,
-            cw,
-            ch,
-        )
+        // The viewport's corner of the cell (a cell off the grid, never asked for, at the
+        // drawing area's corner).
+        let (x, y) = (self.view().screen_of_cell(r, c)).unwrap_or((self.inner.x, self.inner.y));
+        Rect::new(x, y, cw, ch)
     }
 
     /// Where grid cell `(row, col)`'s two-character label goes: the middle of its cell (the
@@ -237,32 +243,15 @@ impl ViewGeom {
         )
     }
 
-    /// The raster pixel at the middle of terminal cell `(x, y)` (parking).
+    /// The raster pixel at the middle of terminal cell `(x, y)` (parking; the viewport's answer).
     pub fn pixel_at(&self, x: u16, y: u16) -> Option<(i32, i32)> {
-        let ViewKind::Parking { scale, .. } = self.kind else {
-            return None;
-        };
-        if !self.inner.contains((x, y).into()) {
-            return None;
-        }
-        let s = scale as i32;
-        let cx = i32::from(x - self.inner.x);
-        let cy = i32::from(y - self.inner.y);
-        Some((cx * s + s / 2, cy * 2 * s + s))
+        self.view().pixel_at(x, y)
     }
 
-    /// The terminal cell and half (true = upper) showing raster pixel `(px, py)` (parking).
+    /// The terminal cell and half (true = upper) showing raster pixel `(px, py)` (parking; the
+    /// viewport's answer).
     pub fn screen_of_pixel(&self, px: f32, py: f32) -> Option<(u16, u16, bool)> {
-        let ViewKind::Parking { scale, .. } = self.kind else {
-            return None;
-        };
-        if px < 0.0 || py < 0.0 {
-            return None;
-        }
-        let s = scale as f32;
-        let (cx, sub) = ((px / s) as u16, (py / s) as u16);
-        let (x, y) = (self.inner.x + cx, self.inner.y + sub / 2);
-        (x < self.inner.right() && y < self.inner.bottom()).then_some((x, y, sub % 2 == 0))
+        self.view().screen_of_pixel(px, py)
     }
 
     /// The parking poses (any heading) whose car centre is nearest the pixel under terminal

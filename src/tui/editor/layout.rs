@@ -1,9 +1,11 @@
 //! The editor's screen layout: where the title, the map, the side panel and the status bar go
-//! for one terminal size, and the one mapping between terminal cells and map cells or pixels
-//! that rendering and mouse input share (so the model never reads the view).
+//! for one terminal size, with the map's [`Viewport`] (the toolkit's one mapping between
+//! terminal cells and map cells or pixels, which rendering and mouse input share, so the model
+//! never reads the view).
 
 use super::doc::{DocWorld, MapDoc};
 use crate::tui::kit::layout::{STATUS_ROWS, TITLE_ROWS};
+use crate::tui::kit::viewport::{self, Picture, Viewport};
 use ratatui::layout::Rect;
 
 /// Columns of the side panel.
@@ -12,36 +14,6 @@ const SIDE_COLS: u16 = 34;
 const MAX_CELL_ROWS: u16 = 3;
 /// The coarsest parking scale (raster pixels per terminal column).
 const MAX_SCALE: usize = 16;
-/// How the map is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    /// A grid: each cell `cw` columns by `ch` rows; a grid larger than the terminal shows the
-    /// window of `vis_rows` x `vis_cols` cells from `(r0, c0)`.
-    Grid {
-        /// Grid rows.
-        rows: usize,
-        /// Grid columns (the longest row).
-        cols: usize,
-        /// Terminal columns per cell.
-        cw: u16,
-        /// Terminal rows per cell.
-        ch: u16,
-        /// The first row shown.
-        r0: usize,
-        /// The first column shown.
-        c0: usize,
-        /// Rows shown.
-        vis_rows: usize,
-        /// Columns shown.
-        vis_cols: usize,
-    },
-    /// The parking lot: `scale` raster pixels per column and per half row.
-    Parking {
-        /// Pixels per terminal column.
-        scale: usize,
-    },
-}
-
 /// Where everything goes on one terminal size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Geom {
@@ -49,14 +21,12 @@ pub struct Geom {
     pub title: Rect,
     /// The map with its border.
     pub map: Rect,
-    /// The drawing area inside the border.
-    pub inner: Rect,
+    /// The map's drawing area inside the border, and how the map is drawn there.
+    pub view: Viewport,
     /// The side panel.
     pub side: Rect,
     /// The status bar.
     pub status: Rect,
-    /// Grid or parking.
-    pub kind: Kind,
 }
 
 /// The raster's (width, height) in pixels.
@@ -80,12 +50,7 @@ pub fn min_size(doc: &MapDoc) -> (u16, u16) {
             (w.div_ceil(MAX_SCALE), h.div_ceil(2 * MAX_SCALE))
         }
     };
-    let w = u16::try_from(w.max(MIN_WINDOW)).unwrap_or(u16::MAX);
-    let h = u16::try_from(h.max(MIN_WINDOW)).unwrap_or(u16::MAX);
-    (
-        w.saturating_add(2 + SIDE_COLS),
-        h.saturating_add(2 + TITLE_ROWS + STATUS_ROWS),
-    )
+    viewport::min_size((w.max(MIN_WINDOW), h.max(MIN_WINDOW)), SIDE_COLS)
 }
 
 /// The first cell of a window of `vis` cells onto `n`, as near `want` as fits.
@@ -127,7 +92,7 @@ pub fn layout(area: Rect, doc: &MapDoc, offset: (usize, usize), status: u16) -> 
                 }
             };
             (
-                Kind::Grid {
+                Picture::Grid {
                     rows,
                     cols,
                     cw: cw as u16,
@@ -146,7 +111,7 @@ pub fn layout(area: Rect, doc: &MapDoc, offset: (usize, usize), status: u16) -> 
             let scale = (1..=MAX_SCALE)
                 .find(|&s| pw.div_ceil(s) <= avail_w && ph.div_ceil(2 * s) <= avail_h)?;
             (
-                Kind::Parking { scale },
+                Picture::Parking { scale },
                 pw.div_ceil(scale),
                 ph.div_ceil(2 * scale),
             )
@@ -159,10 +124,12 @@ pub fn layout(area: Rect, doc: &MapDoc, offset: (usize, usize), status: u16) -> 
     Some(Geom {
         title: Rect::new(area.x, area.y, area.width, TITLE_ROWS),
         map,
-        inner: Rect::new(map.x + 1, map.y + 1, w, h),
+        view: Viewport {
+            inner: Rect::new(map.x + 1, map.y + 1, w, h),
+            picture: kind,
+        },
         side: Rect::new(map.right(), map.y, area.right() - map.right(), main_h),
         status: Rect::new(area.x, area.bottom() - status, area.width, status),
-        kind,
     })
 }
 
@@ -176,12 +143,16 @@ pub fn follow(
     status: u16,
 ) -> (usize, usize) {
     let Some(Geom {
-        kind:
-            Kind::Grid {
-                r0,
-                c0,
-                vis_rows,
-                vis_cols,
+        view:
+            Viewport {
+                picture:
+                    Picture::Grid {
+                        r0,
+                        c0,
+                        vis_rows,
+                        vis_cols,
+                        ..
+                    },
                 ..
             },
         ..
@@ -199,70 +170,4 @@ pub fn follow(
         }
     };
     (keep(r0, vis_rows, cursor.0), keep(c0, vis_cols, cursor.1))
-}
-
-impl Geom {
-    /// The grid cell `(row, col)` under terminal cell `(x, y)`.
-    pub fn cell_at(&self, x: u16, y: u16) -> Option<(usize, usize)> {
-        let Kind::Grid {
-            rows,
-            cols,
-            cw,
-            ch,
-            r0,
-            c0,
-            ..
-        } = self.kind
-        else {
-            return None;
-        };
-        if !self.inner.contains((x, y).into()) {
-            return None;
-        }
-        let r = r0 + usize::from((y - self.inner.y) / ch.max(1));
-        let c = c0 + usize::from((x - self.inner.x) / cw.max(1));
-        (r < rows && c < cols).then_some((r, c))
-    }
-
-    /// The raster pixel at the middle of terminal cell `(x, y)` (parking).
-    pub fn pixel_at(&self, x: u16, y: u16) -> Option<(i32, i32)> {
-        let Kind::Parking { scale } = self.kind else {
-            return None;
-        };
-        if !self.inner.contains((x, y).into()) {
-            return None;
-        }
-        let s = scale as i32;
-        let (cx, cy) = (i32::from(x - self.inner.x), i32::from(y - self.inner.y));
-        Some((cx * s + s / 2, cy * 2 * s + s))
-    }
-
-    /// The top-left terminal cell of grid cell `(r, c)`, if it is in the window shown.
-    pub fn screen_of_cell(&self, r: usize, c: usize) -> Option<(u16, u16)> {
-        let Kind::Grid {
-            cw,
-            ch,
-            r0,
-            c0,
-            vis_rows,
-            vis_cols,
-            ..
-        } = self.kind
-        else {
-            return None;
-        };
-        let (r, c) = (r.checked_sub(r0)?, c.checked_sub(c0)?);
-        if r >= vis_rows || c >= vis_cols {
-            return None;
-        }
-        let x = u16::try_from(c)
-            .ok()?
-            .checked_mul(cw)?
-            .checked_add(self.inner.x)?;
-        let y = u16::try_from(r)
-            .ok()?
-            .checked_mul(ch)?
-            .checked_add(self.inner.y)?;
-        Some((x, y))
-    }
 }

@@ -4,13 +4,14 @@
 
 use super::doc::{car_extent, DocWorld, PlaceList, FREE, GOAL, START, WALL};
 use super::keys::{help_rows, HELP_WIDTH};
-use super::layout::{min_size, raster_size, Geom, Kind};
+use super::layout::{min_size, raster_size, Geom};
 use super::model::{Ask, Check, Editor, Mode};
 use crate::tui::kit::dialog::{render_confirm as confirm_dialog, render_key_help, CONFIRM_KEYS};
 use crate::tui::kit::pixels::{Canvas, Px};
 use crate::tui::kit::status::render_status as kit_status;
 use crate::tui::kit::terrain::{cost_text, terrain_color};
 use crate::tui::kit::theme::{ink, theme};
+use crate::tui::kit::viewport::Picture;
 use crate::world::grid::Terrain;
 use crate::world::map_file::{ParkingSpec, Place, TerrainSpec};
 use crate::world::Pose;
@@ -44,8 +45,8 @@ impl Widget for &Editor {
             return;
         };
         render_title(self, geom.title, buf);
-        let title = match geom.kind {
-            Kind::Grid {
+        let title = match geom.view.picture {
+            Picture::Grid {
                 rows,
                 cols,
                 r0,
@@ -120,7 +121,7 @@ fn mark(buf: &mut Buffer, x: u16, y: u16, sym: &str, fg: Color) {
 }
 
 fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
-    let Kind::Grid {
+    let Picture::Grid {
         cw,
         ch,
         r0,
@@ -128,7 +129,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         vis_rows,
         vis_cols,
         ..
-    } = geom.kind
+    } = geom.view.picture
     else {
         return;
     };
@@ -141,7 +142,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         .collect();
     for r in r0..r0 + vis_rows {
         for c in c0..c0 + vis_cols {
-            let Some(at) = geom.screen_of_cell(r, c) else {
+            let Some(at) = geom.view.screen_of_cell(r, c) else {
                 continue;
             };
             let (sym, style) = match doc.cell(r, c) {
@@ -193,7 +194,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
 /// The cursor's cell in the cursor's colour, with a mark that shows without colour.
 fn grid_cursor(ed: &Editor, geom: &Geom, (cw, ch): (u16, u16), buf: &mut Buffer) {
     let (r, c) = ed.cursor();
-    if let Some((x, y)) = geom.screen_of_cell(r, c) {
+    if let Some((x, y)) = geom.view.screen_of_cell(r, c) {
         for dy in 0..ch {
             for dx in 0..cw {
                 if let Some(cell) = buf.cell_mut((x + dx, y + dy)) {
@@ -218,31 +219,23 @@ fn car_rect(spec: &ParkingSpec, pose: Pose) -> (i32, i32, i32, i32) {
 }
 
 fn render_parking(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
-    let (Kind::Parking { scale }, DocWorld::Parking(spec)) = (geom.kind, &ed.doc().world) else {
+    let (Picture::Parking { scale }, DocWorld::Parking(spec)) =
+        (geom.view.picture, &ed.doc().world)
+    else {
         return;
     };
-    let (w, h) = (
-        usize::from(geom.inner.width),
-        2 * usize::from(geom.inner.height),
-    );
+    let inner = geom.view.inner;
+    let (w, h) = (usize::from(inner.width), 2 * usize::from(inner.height));
     let mut cv = Canvas::lot(w, h, scale, &spec.raster);
     cv.rect(car_rect(spec, spec.target), Px::Goal, true);
     cv.rect(car_rect(spec, spec.start), Px::Start, true);
     cv.rect(car_rect(spec, ed.cursor_pose()), Px::Car, true);
-    cv.draw(geom.inner, buf);
-    let s = scale as i32;
+    cv.draw(inner, buf);
     let centre = |p: Pose| {
         let (x0, y0, x1, y1) = car_rect(spec, p);
         let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
-        if cx < 0 || cy < 0 {
-            return None;
-        }
-        let x = geom.inner.x.checked_add(u16::try_from(cx / s).ok()?)?;
-        let y = geom
-            .inner
-            .y
-            .checked_add(u16::try_from(cy / (2 * s)).ok()?)?;
-        (x < geom.inner.right() && y < geom.inner.bottom()).then_some((x, y))
+        let (x, y, _) = geom.view.screen_of_pixel(cx as f32, cy as f32)?;
+        Some((x, y))
     };
     let arrow = |h: u8| ["→", "↓", "←", "↑"][usize::from(h % 4)];
     let doc = ed.doc();

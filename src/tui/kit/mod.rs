@@ -3,8 +3,8 @@
 //! screen's fixed rows and text wrapping ([`layout`], pure maths a model may use), the status
 //! bar with its wrapping message and its key bar ([`status`]), the dialogs ([`dialog`]), the
 //! colour roles with a `NO_COLOR` fallback ([`theme`]), the terrain classes' colours and costs
-//! ([`terrain`]), the parking lot's pixel canvas ([`pixels`]) and the grid maths both models
-//! share ([`viewport`]).
+//! ([`terrain`]), the parking lot's pixel canvas ([`pixels`]) and the one mapping between
+//! terminal cells and a world's cells or pixels both screens use ([`viewport`]).
 
 pub mod dialog;
 pub mod keys;

@@ -316,13 +316,13 @@ impl Editor {
         };
         match m.kind {
             MouseEventKind::Down(MouseButton::Left) => {
-                if let Some(cell) = geom.cell_at(m.column, m.row) {
+                if let Some(cell) = geom.view.cell_at(m.column, m.row) {
                     self.cell = cell;
                     self.drag = Some(cell);
                     self.stroke = 0;
                     self.paint(&[cell]);
                 } else if let (Some((px, py)), DocWorld::Parking(spec)) =
-                    (geom.pixel_at(m.column, m.row), &self.doc.world)
+                    (geom.view.pixel_at(m.column, m.row), &self.doc.world)
                 {
                     // The car centred on the pixel, on the start's grid of steps.
                     let (w, h) = car_extent(spec, self.pose.heading);
@@ -337,7 +337,7 @@ impl Editor {
                 }
             }
             MouseEventKind::Drag(MouseButton::Left) => {
-                let (Some(from), Some(to)) = (self.drag, geom.cell_at(m.column, m.row)) else {
+                let (Some(from), Some(to)) = (self.drag, geom.view.cell_at(m.column, m.row)) else {
                     return;
                 };
                 let mut at = (from.0 as i64, from.1 as i64);
