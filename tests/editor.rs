@@ -6,7 +6,7 @@ use crate::support::tui::{ch, ctrl, key, mouse};
 use hiirl::tui::editor::doc::{DocWorld, PlaceList};
 use hiirl::tui::editor::keys::KEYS;
 use hiirl::tui::editor::model::{NO_CLASS_BRUSH, PARKING_READ_ONLY};
-use hiirl::tui::editor::{perform, Check, EditOutcome, Editor, Effect, Mode};
+use hiirl::tui::editor::{perform, Check, EditEffect, EditOutcome, Editor, Mode};
 use hiirl::tui::event::Event;
 use hiirl::tui::kit::viewport::Picture;
 use hiirl::world::map_file::{load_world, Place};
@@ -464,7 +464,7 @@ fn a_failed_write_is_reported() {
     );
     assert!(ed.dirty());
     let fx = ed.update(ctrl('s'));
-    assert!(matches!(fx.as_slice(), [Effect::Save(_)]));
+    assert!(matches!(fx.as_slice(), [EditEffect::Save(_)]));
 }
 
 /// `u` undoes one change at a time, a whole drag stroke at once, back to the map as opened.

@@ -1,7 +1,8 @@
 //! The App model: the protocol, the demonstration being drawn, the stars, the training view, and
 //! [`App::update`], which turns one [`Event`] into state changes and [`Effect`]s without any I/O.
 //! Drawing lives in [`draft`], marking in [`marking`], the key table and its handling in [`keys`],
-//! the end of a round in `rounds`, the clock and watch mode in `watch`.
+//! the end of a round in `rounds`, the clock and watch mode in `watch`, the test tasks on show
+//! in `test_tasks`.
 
 pub mod draft;
 mod effort;
@@ -9,18 +10,17 @@ pub mod keys;
 pub mod marking;
 mod request;
 mod rounds;
-mod tests_view;
+mod test_tasks;
 mod watch;
 
-use super::event::{Event, WorkerMsg};
+use super::event::Event;
 use super::geometry::{view_geometry, ViewGeom};
 use super::kit::layout::status_rows;
 use super::worker::Job;
 use crate::irl::SoftPlan;
-use crate::teach::eval::{oracle_cost_mean, oracle_mean, oracle_steps, test_rollouts};
+use crate::teach::eval::{oracle_cost_mean, oracle_mean, oracle_steps};
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
-use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
-use crate::teach::Teacher;
+use crate::teach::protocol::{Method, Need, Protocol, ProtocolConfig, Request};
 use crate::world::{StateId, Target, Trajectory, World};
 use ratatui::layout::Rect;
 use std::sync::Arc;
@@ -183,10 +183,6 @@ pub enum More {
     /// The person draws from the picked start to the goal.
     Draw,
 }
-
-/// How far above the oracle's mean test cost the latest round may be and still count as taught:
-/// the one threshold of every verdict (`teach::verdict`).
-pub use crate::teach::verdict::WITHIN_ORACLE;
 
 /// A subtask by its ends: where it starts, and its star (`None`: the goal).
 type Subtask = (StateId, Option<StateId>);

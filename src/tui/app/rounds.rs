@@ -1,8 +1,15 @@
 //! What a round's end does: the training job sent, the worker's reports taken in, the offers to
 //! finish or to teach on, and the finish itself.
 
-use super::*;
+use super::{App, Draft, Effect, More};
+use crate::irl::SoftPlan;
+use crate::teach::eval::test_rollouts;
+use crate::teach::protocol::{Answer, Need};
+use crate::teach::verdict::WITHIN_ORACLE;
+use crate::tui::event::WorkerMsg;
 use crate::tui::kit::terrain::cost_text;
+use crate::tui::worker::Job;
+use crate::world::{Target, Trajectory};
 
 impl App {
     pub(super) fn start_training(&mut self, cmds: &mut Vec<Effect>) {

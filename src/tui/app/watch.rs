@@ -1,7 +1,10 @@
 //! The clock's side of the App: the rollout animation's ticks, and watch mode's automated
 //! expert answering at its pace.
 
-use super::*;
+use super::{App, Mode, ANIM_TICKS, AUTO_PACE_TICKS};
+use crate::teach::imperfect::SimulatedTeacher;
+use crate::teach::protocol::{Answer, Need};
+use crate::teach::Teacher;
 use crate::tui::kit::terrain::cost_text;
 
 impl App {

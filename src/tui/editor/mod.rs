@@ -3,7 +3,7 @@
 //! training starts, with the real loader checking the map live.
 //!
 //! [`model::Editor`] takes one [`Event`] at a time in `update` (no I/O) and returns
-//! [`model::Effect`]s, which [`perform`] carries out (the atomic write of the map file); it draws
+//! [`model::EditEffect`]s, which [`perform`] carries out (the atomic write of the map file); it draws
 //! through `impl Widget for &Editor` ([`render`]); its keys are a table ([`keys::KEYS`]) that the
 //! help overlay reads. [`run`] drives it in the terminal with the teaching session's terminal
 //! guard, signal forwarder and input thread.
@@ -15,7 +15,7 @@ pub mod layout;
 pub mod model;
 pub mod render;
 
-pub use model::{Ask, Check, EditOutcome, Editor, Effect, Mode, Prompt};
+pub use model::{Ask, Check, EditEffect, EditOutcome, Editor, Mode, Prompt};
 
 use super::event::Event;
 use super::{input, signals, terminal, TuiError};
@@ -34,10 +34,10 @@ pub struct EditOptions {
 
 /// Carry out the editor's effects: write the map atomically (and report back), or keep unsaved
 /// work in the recovery file when a signal ends the editor.
-pub fn perform(ed: &mut Editor, effects: Vec<Effect>) {
+pub fn perform(ed: &mut Editor, effects: Vec<EditEffect>) {
     for effect in effects {
         match effect {
-            Effect::Save(text) => {
+            EditEffect::Save(text) => {
                 if disk::changed_since(ed.path(), ed.on_disk()) && !ed.take_overwrite() {
                     ed.changed_on_disk();
                     continue;
@@ -48,7 +48,7 @@ pub fn perform(ed: &mut Editor, effects: Vec<Effect>) {
                 }
                 ed.saved(result);
             }
-            Effect::Recover(text) => {
+            EditEffect::Recover(text) => {
                 let note = match disk::keep_unsaved(&ed.recovery_path(), &text) {
                     Ok(path) => format!("unsaved changes kept in {}", path.display()),
                     Err(e) => format!("unsaved changes lost: {e}"),

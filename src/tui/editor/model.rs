@@ -1,5 +1,5 @@
 //! The editor's model: the map being edited, the cursor, the brush, the live check, and
-//! [`Editor::update`], which turns one [`Event`] into changes and [`Effect`]s without any I/O.
+//! [`Editor::update`], which turns one [`Event`] into changes and [`EditEffect`]s without any I/O.
 
 use super::doc::{DocWorld, MapDoc, FREE, WALL};
 use super::keys::{action_for, Action};
@@ -21,9 +21,10 @@ pub use prompt::{
     parse_size, place_words, Ask, Prompt,
 };
 
-/// What the editor asks its runner to do (the only way `update` has effects outside the model).
+/// What the editor asks its runner to do (the only way `update` has effects outside the model;
+/// named apart from teach's `app::Effect`).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Effect {
+pub enum EditEffect {
     /// Write this text to the map's path atomically, then report with [`Editor::saved`].
     Save(String),
     /// A signal ends the editor with unsaved changes: keep this text in [`Editor::recovery_path`].
@@ -396,7 +397,7 @@ impl Editor {
     }
 
     /// Take one event; return what the runner must do. Nothing happens after the editor ended.
-    pub fn update(&mut self, ev: Event) -> Vec<Effect> {
+    pub fn update(&mut self, ev: Event) -> Vec<EditEffect> {
         let mut fx = Vec::new();
         if self.outcome.is_some() {
             return fx;
@@ -411,7 +412,7 @@ impl Editor {
             Event::Resize(w, h) => self.size = (w, h),
             Event::Signal(sig) => {
                 if self.dirty {
-                    fx.push(Effect::Recover(self.doc.to_ron()));
+                    fx.push(EditEffect::Recover(self.doc.to_ron()));
                 }
                 self.outcome = Some(EditOutcome::Signal(sig));
             }
@@ -497,7 +498,7 @@ impl Editor {
         self.recovered = Some(note);
     }
 
-    fn on_key(&mut self, k: KeyEvent, fx: &mut Vec<Effect>) {
+    fn on_key(&mut self, k: KeyEvent, fx: &mut Vec<EditEffect>) {
         if k.kind == KeyEventKind::Release {
             return;
         }
@@ -533,7 +534,7 @@ impl Editor {
         u8::try_from(i + 2).ok().map(Action::Brush)
     }
 
-    fn confirm_key(&mut self, code: KeyCode, fx: &mut Vec<Effect>) {
+    fn confirm_key(&mut self, code: KeyCode, fx: &mut Vec<EditEffect>) {
         match code {
             KeyCode::Char('y' | 'Y') => self.save(fx, Some(After::Quit)),
             KeyCode::Char('n' | 'N') => self.outcome = Some(EditOutcome::Quit),
@@ -543,12 +544,12 @@ impl Editor {
     }
 
     /// Ask the runner to write the map, if it loads; `after` goes ahead once it is written.
-    fn save(&mut self, fx: &mut Vec<Effect>, after: Option<After>) {
+    fn save(&mut self, fx: &mut Vec<EditEffect>, after: Option<After>) {
         match &self.check {
             Check::Loads { text, .. } => {
                 self.message = format!("Saving {}...", self.path.display());
                 self.after = after;
-                fx.push(Effect::Save(text.clone()));
+                fx.push(EditEffect::Save(text.clone()));
             }
             Check::Refused(why) if after == Some(After::Quit) => {
                 self.message = format!("Not saved: {why} (q, then n, quits without saving)");

@@ -2,7 +2,9 @@
 //! the brushes and terrain classes, and the mouse.
 
 use super::prompt::{class_text, Ask};
-use super::{After, Check, EditOutcome, Editor, Effect, Mode, NO_CLASS_BRUSH, PARKING_READ_ONLY};
+use super::{
+    After, Check, EditEffect, EditOutcome, Editor, Mode, NO_CLASS_BRUSH, PARKING_READ_ONLY,
+};
 use crate::tui::editor::doc::{car_extent, DocWorld, PlaceList, GOAL, START};
 use crate::tui::editor::keys::Action;
 use crate::tui::kit::viewport::line_steps;
@@ -10,7 +12,7 @@ use crate::world::map_file::{Place, TerrainSpec};
 use ratatui::crossterm::event::{MouseButton, MouseEvent, MouseEventKind};
 
 impl Editor {
-    pub(super) fn act(&mut self, action: Action, fx: &mut Vec<Effect>) {
+    pub(super) fn act(&mut self, action: Action, fx: &mut Vec<EditEffect>) {
         let parking = self.doc.is_parking();
         match action {
             Action::Up => self.step(-1, 0),
