@@ -175,7 +175,7 @@ pub struct TrainView {
     pub steady: bool,
 }
 
-/// Teaching on after the agent stopped asking too early ([`Answer::ExtraDemo`]).
+/// Teaching on after the agent stopped asking too early ([`crate::teach::protocol::Answer::ExtraDemo`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum More {
     /// The person picks the start with the marking cursor.
