@@ -6,19 +6,19 @@
 //! it and the view ([`crate::tui::ui`]) draws with the same answer, the toolkit's one
 //! [`Viewport`] mapping terminal cells to cells and pixels for both screens.
 
-pub use crate::tui::kit::layout::{STATUS_ROWS, TITLE_ROWS};
+pub(crate) use crate::tui::kit::layout::{STATUS_ROWS, TITLE_ROWS};
 use crate::tui::kit::viewport::{self, Picture, Viewport};
 use crate::world::{Geometry, StateId, World};
 use ratatui::layout::Rect;
 
 /// Columns of the side panel (task, training, chart) when it stands beside the world.
-pub const SIDE_COLS: u16 = 36;
+pub(crate) const SIDE_COLS: u16 = 36;
 /// Rows of the panels when they stand below the world (task, training and chart side by side).
-pub const BELOW_ROWS: u16 = 14;
+pub(crate) const BELOW_ROWS: u16 = 14;
 /// The coarsest parking-lot scale (pixels per terminal column) still readable.
-pub const MAX_PARKING_SCALE: usize = 8;
+pub(crate) const MAX_PARKING_SCALE: usize = 8;
 /// The largest grid cell scale tried: `2k x k` characters per cell.
-pub const MAX_GRID_SCALE: usize = 12;
+pub(crate) const MAX_GRID_SCALE: usize = 12;
 
 /// Where each panel goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -99,7 +99,7 @@ fn picture_area(world: &World, scale: usize) -> usize {
 }
 
 /// The smallest terminal (columns, rows) that shows `world` at all (with the panels beside).
-pub fn min_size(world: &World) -> (u16, u16) {
+pub(crate) fn min_size(world: &World) -> (u16, u16) {
     let scale = match world.layout {
         Geometry::Grid(_) => 1,
         Geometry::Parking(_) => MAX_PARKING_SCALE,
@@ -113,7 +113,7 @@ pub fn min_size(world: &World) -> (u16, u16) {
 ///
 /// Both placements of the panels are tried (beside the world, below it); the one that shows
 /// the world larger wins, beside on a tie. The panels get what the world leaves.
-pub fn view_geometry(world: &World, area: Rect, status: u16) -> Option<ViewGeom> {
+pub(crate) fn view_geometry(world: &World, area: Rect, status: u16) -> Option<ViewGeom> {
     let status = status.max(STATUS_ROWS);
     place(world, area, status).or_else(|| {
         (status > STATUS_ROWS)

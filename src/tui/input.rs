@@ -17,7 +17,7 @@ const POLL: Duration = Duration::from_millis(25);
 
 /// Reads the terminal while it lives; dropping it stops the thread (and waits for it, see the
 /// `Drop`), so nothing reads stdin after it is gone (a cooked prompt then has stdin to itself).
-pub struct InputForwarder {
+pub(crate) struct InputForwarder {
     stop: Arc<AtomicBool>,
     error: Arc<Mutex<Option<std::io::Error>>>,
     thread: Option<JoinHandle<()>>,
@@ -44,7 +44,7 @@ impl InputForwarder {
     }
 
     /// The error that stopped the thread, if reading the terminal failed.
-    pub fn take_error(&self) -> Option<std::io::Error> {
+    pub(crate) fn take_error(&self) -> Option<std::io::Error> {
         self.error
             .lock()
             .unwrap_or_else(PoisonError::into_inner)

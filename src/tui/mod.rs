@@ -4,15 +4,15 @@
 //! One [`app::App`] model takes one [`event::Event`] at a time in `update` (no I/O) and renders
 //! through `impl Widget for &App`; the [`worker::Worker`] owns the trainer on its own thread and
 //! reports over a channel; [`terminal::TerminalGuard`] restores the terminal on every way out;
-//! [`signals::SignalForwarder`] turns SIGTERM, SIGHUP and SIGINT into events on the same channel,
-//! and [`input::InputForwarder`] does so for the terminal's keys, mouse and resizes. [`run`] never
+//! `signals::SignalForwarder` turns SIGTERM, SIGHUP and SIGINT into events on the same channel,
+//! and `input::InputForwarder` does so for the terminal's keys, mouse and resizes. [`run`] never
 //! asks on stdin: what needs a person's answer comes back as an [`Outcome`].
 
 pub mod app;
 pub mod editor;
 pub mod event;
 pub mod geometry;
-pub mod input;
+pub(crate) mod input;
 pub mod kit;
 pub mod signals;
 pub mod terminal;
@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use worker::Worker;
 
 /// How often the App gets a [`Event::Tick`] (animations, watch-mode pace).
-pub const TICK: Duration = Duration::from_millis(50);
+pub(crate) const TICK: Duration = Duration::from_millis(50);
 
 /// The options of `hiirl teach`.
 #[derive(Debug, Clone)]
@@ -416,7 +416,7 @@ fn fresh(opts: &TeachOptions, tx: Sender<Event>) -> Result<Session, TuiError> {
 }
 
 /// Whether the terminal advertises 24-bit colour (`COLORTERM=truecolor` or `24bit`).
-pub fn truecolor_supported() -> bool {
+pub(crate) fn truecolor_supported() -> bool {
     std::env::var("COLORTERM").is_ok_and(|v| v == "truecolor" || v == "24bit")
 }
 

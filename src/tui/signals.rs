@@ -46,7 +46,7 @@ pub fn name(signal: i32) -> String {
 /// While [`SignalForwarder::exit_on_signal`] is on, a signal instead ends the process at once with
 /// [`exit_code`]: that is for the moments the program waits on a person at a cooked terminal (the
 /// "Save elsewhere?" prompt), where Ctrl-C must keep meaning "stop now".
-pub struct SignalForwarder {
+pub(crate) struct SignalForwarder {
     exit_armed: Arc<AtomicBool>,
     #[cfg(unix)]
     handle: signal_hook::iterator::Handle,
@@ -96,7 +96,7 @@ impl SignalForwarder {
     }
 
     /// Whether a signal ends the process at once (on) or is sent as an event (off).
-    pub fn exit_on_signal(&self, on: bool) {
+    pub(crate) fn exit_on_signal(&self, on: bool) {
         self.exit_armed.store(on, Ordering::SeqCst);
     }
 }

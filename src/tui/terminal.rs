@@ -22,7 +22,7 @@ static ACTIVE: AtomicBool = AtomicBool::new(false);
 static HOOK: Once = Once::new();
 
 /// The terminal type the TUI draws on.
-pub type Term = Terminal<CrosstermBackend<Stdout>>;
+pub(crate) type Term = Terminal<CrosstermBackend<Stdout>>;
 
 /// Puts the terminal in interactive mode; dropping it restores the terminal.
 pub struct TerminalGuard {
@@ -73,7 +73,7 @@ impl Drop for TerminalGuard {
 /// The alternate screen is cleared and the cursor sent home before it is left: tmux 3.3a,
 /// leaving an alternate screen whose pane grew since it was entered, puts rows of it (those
 /// wider than the old width) on the main screen, the shell's; a blank one leaves nothing.
-pub fn restore() {
+pub(crate) fn restore() {
     if ACTIVE.swap(false, Ordering::SeqCst) {
         let _ = execute!(
             stdout(),
@@ -105,7 +105,7 @@ fn install_panic_hook() {
 
 /// What waiting for the terminal's input found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Wait {
+pub(crate) enum Wait {
     /// Input may be ready (read it with crossterm).
     Input,
     /// Nothing came in time.
@@ -119,7 +119,7 @@ pub enum Wait {
 /// Asked once because the answer changes: after a hang-up `isatty(0)` fails (the tty's ioctls
 /// return EIO), and a fresh check would send [`wait_input`] to crossterm's `poll`, which spins
 /// for ever on that tty.
-pub fn stdin_is_terminal() -> bool {
+pub(crate) fn stdin_is_terminal() -> bool {
     use std::io::IsTerminal;
     static STDIN_TTY: OnceLock<bool> = OnceLock::new();
     *STDIN_TTY.get_or_init(|| std::io::stdin().is_terminal())
@@ -152,7 +152,7 @@ fn input_fd() -> Option<std::os::fd::RawFd> {
 /// Crossterm's own `poll` spins for ever on a hung-up tty (its reads return end of file), so the
 /// wait is a `poll(2)` on the terminal's descriptor (`input_fd`), which reports the hang-up;
 /// crossterm then reads without waiting.
-pub fn wait_input(timeout: Duration) -> std::io::Result<Wait> {
+pub(crate) fn wait_input(timeout: Duration) -> std::io::Result<Wait> {
     #[cfg(unix)]
     if let Some(fd) = input_fd() {
         return wait_fd(fd, timeout);
@@ -164,7 +164,7 @@ pub fn wait_input(timeout: Duration) -> std::io::Result<Wait> {
 /// `poll(2)` one terminal descriptor for input, reporting a hang-up (or a closed descriptor) as
 /// [`Wait::HungUp`] and an interrupted wait as [`Wait::Timeout`].
 #[cfg(unix)]
-pub fn wait_fd(fd: std::os::fd::RawFd, timeout: Duration) -> std::io::Result<Wait> {
+pub(crate) fn wait_fd(fd: std::os::fd::RawFd, timeout: Duration) -> std::io::Result<Wait> {
     let mut pfd = libc::pollfd {
         fd,
         events: libc::POLLIN,
@@ -190,7 +190,7 @@ pub fn wait_fd(fd: std::os::fd::RawFd, timeout: Duration) -> std::io::Result<Wai
 /// Whether the terminal the TUI reads has hung up (a check that does not wait). Asked by
 /// `poll(2)` only, never through crossterm, whose lock a thread spinning on the dead terminal
 /// may hold; without a terminal descriptor it never reports one (crossterm's poll cannot either).
-pub fn hung_up() -> bool {
+pub(crate) fn hung_up() -> bool {
     #[cfg(unix)]
     if let Some(fd) = input_fd() {
         return matches!(wait_fd(fd, Duration::ZERO), Ok(Wait::HungUp));

@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 /// The name of the training thread (the panic hook leaves the terminal alone for it).
-pub const WORKER_THREAD: &str = "hiirl-train";
+pub(crate) const WORKER_THREAD: &str = "hiirl-train";
 
 /// One training round to run.
 #[derive(Debug, Clone)]
@@ -34,7 +34,7 @@ pub struct Job {
 }
 
 /// How the worker trains one round: [`train_round`] normally; tests pass one that fails or panics.
-pub type RoundFn = fn(
+pub(crate) type RoundFn = fn(
     &mut Trainer,
     &World,
     &Job,
@@ -190,7 +190,7 @@ impl Worker {
 
     /// Record the session's automated teacher for the saves queued after this (the expert
     /// until told otherwise): the UI thread owns the teacher, the saves happen here.
-    pub fn set_teacher(&self, teacher: &SimulatedTeacher) {
+    pub(crate) fn set_teacher(&self, teacher: &SimulatedTeacher) {
         let _ = self.tx.send(ToWorker::Teacher(
             teacher.kind(),
             Box::new(teacher.rng().clone()),
@@ -223,7 +223,7 @@ impl Drop for Worker {
 }
 
 /// The text of a panic payload.
-pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {

@@ -349,7 +349,7 @@ pub fn steps(n: usize) -> String {
 }
 
 /// A car pose as a person reads it: "x 30, y 40, facing right" (a grid cell: its label).
-pub fn pose_text(world: &World, s: StateId) -> String {
+pub(crate) fn pose_text(world: &World, s: StateId) -> String {
     match &world.layout {
         Geometry::Parking(p) => match p.poses.get(s as usize) {
             Some(pose) => {

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 /// The ledger and what is being timed now.
-pub struct Tracker {
+pub(crate) struct Tracker {
     clock: Arc<dyn Clock>,
     ledger: Ledger,
     /// The demonstration being drawn, since its request was shown.
@@ -73,7 +73,7 @@ impl App {
     }
 
     /// Go on with a loaded session's ledger (`None`: a save without one; it starts empty).
-    pub fn set_ledger(&mut self, ledger: Option<Ledger>) {
+    pub(crate) fn set_ledger(&mut self, ledger: Option<Ledger>) {
         self.effort.ledger = ledger.unwrap_or_default();
     }
 

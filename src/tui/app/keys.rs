@@ -194,7 +194,7 @@ pub const KEYS: &[Binding] = &[
 ];
 
 /// The widest the help overlay is drawn.
-pub const HELP_WIDTH: u16 = 88;
+pub(crate) const HELP_WIDTH: u16 = 88;
 
 /// The help's rows: each binding's label beside its first line, then its further lines.
 pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
@@ -203,7 +203,7 @@ pub fn help_rows() -> impl Iterator<Item = (&'static str, &'static str)> {
 
 /// The action key `k` means (the toolkit's modifier rule: Ctrl and Alt exactly, Shift carried
 /// by the character).
-pub fn action_for(k: &KeyEvent) -> Option<Action> {
+pub(crate) fn action_for(k: &KeyEvent) -> Option<Action> {
     keys::action_for(KEYS, k)
 }
 

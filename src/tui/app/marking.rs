@@ -11,7 +11,7 @@ use crate::world::{paths, Geometry, StateId};
 
 /// How many rows and columns from the path a star on a grid may be pointed at and still snap
 /// to it (the map's `subgoal_tolerance` when that is larger).
-pub const SNAP_CELLS: i64 = 1;
+pub(crate) const SNAP_CELLS: i64 = 1;
 
 /// The marking screen's state.
 #[derive(Debug, Clone, PartialEq)]
@@ -233,7 +233,7 @@ impl App {
     /// first, then any heading), at most the map's subgoal tolerance in px away (the lot's `tolerance` unless `subgoal_tolerance` sets
     /// it), and never less than one terminal row of the view (`2 * scale` px: a click cannot
     /// point finer). `Err` is the status-line sentence saying why nothing is near.
-    pub fn snap_star(&self, pointed: StateId) -> Result<StateId, String> {
+    pub(crate) fn snap_star(&self, pointed: StateId) -> Result<StateId, String> {
         let path: Vec<StateId> = (self.protocol.demos().iter())
             .flat_map(|d| d.traj.states.iter().copied())
             .collect();

@@ -1,13 +1,13 @@
 //! The App model: the protocol, the demonstration being drawn, the stars, the training view, and
 //! [`App::update`], which turns one [`Event`] into state changes and [`Effect`]s without any I/O.
-//! Drawing lives in [`draft`], marking in [`marking`], the key table and its handling in [`keys`],
+//! Drawing lives in `draft`, marking in `marking`, the key table and its handling in [`keys`],
 //! the end of a round in `rounds`, the clock and watch mode in `watch`, the test tasks on show
 //! in `test_tasks`.
 
-pub mod draft;
+pub(crate) mod draft;
 mod effort;
 pub mod keys;
-pub mod marking;
+pub(crate) mod marking;
 mod request;
 mod rounds;
 mod test_tasks;
@@ -29,10 +29,10 @@ pub use draft::{steps, Drawing};
 pub use marking::Marking;
 
 /// Ticks the automated expert waits before answering in watch mode (a tick is ~50 ms).
-pub const AUTO_PACE_TICKS: u32 = 6;
+pub(crate) const AUTO_PACE_TICKS: u32 = 6;
 
 /// Ticks the rollout animation of one round's attempts lasts (about 1.5 s).
-pub const ANIM_TICKS: usize = 30;
+pub(crate) const ANIM_TICKS: usize = 30;
 
 /// Why a drawing or marking key does nothing in watch mode (the expert answers; what a person
 /// drew would be replaced by its answer), or `None` for a key that still acts there.
@@ -548,12 +548,12 @@ impl App {
     }
 
     /// Where the session was last saved, if it was.
-    pub fn saved_to(&self) -> Option<&str> {
+    pub(crate) fn saved_to(&self) -> Option<&str> {
         self.saved_to.as_deref()
     }
 
     /// "star 2 (6, 9)", "the start (3, 2)" or a bare label.
-    pub fn place_name(&self, s: StateId) -> String {
+    pub(crate) fn place_name(&self, s: StateId) -> String {
         let label = self.world.state_label(s);
         if let Some(i) = self.protocol.subgoals().iter().position(|&g| g == s) {
             format!("star {} {label}", i + 1)

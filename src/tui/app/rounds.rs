@@ -158,7 +158,7 @@ impl App {
 
     /// The latest test cost over the oracle's, when it is more than [`WITHIN_ORACLE`] times it
     /// (`None` before the first round, or within it).
-    pub fn above_oracle(&self) -> Option<(f64, f64)> {
+    pub(crate) fn above_oracle(&self) -> Option<(f64, f64)> {
         let cost = self.protocol.curve().last()?.eval.mean_cost;
         let oracle = self.oracle_cost;
         (oracle > 0.0 && cost > WITHIN_ORACLE * oracle).then_some((cost, oracle))

@@ -40,7 +40,7 @@ impl App {
 
     /// "Test 2/5 from (1, 3): reached the goal in 12 steps (oracle 10)." (on a terrain map "at cost
     /// 16 (least 14)").
-    pub fn test_rollout_text(&self, i: usize) -> String {
+    pub(crate) fn test_rollout_text(&self, i: usize) -> String {
         let Some(run) = self.learned.tests.get(i) else {
             return String::new();
         };

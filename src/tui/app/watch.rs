@@ -38,7 +38,7 @@ impl App {
     }
 
     /// Let watch mode's answers come from `teacher` (a save records its kind and stream).
-    pub fn set_teacher(&mut self, teacher: SimulatedTeacher) {
+    pub(crate) fn set_teacher(&mut self, teacher: SimulatedTeacher) {
         if self.watch.auto && !teacher.kind().is_expert() {
             self.status.message = format!(
                 "Watch mode: the automated teacher {} teaches; press ? for keys.",

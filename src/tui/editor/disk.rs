@@ -16,7 +16,7 @@ pub fn target(path: &Path) -> PathBuf {
 
 /// A symbolic link at `path` that leads nowhere readable (a loop, a missing target): the error
 /// that says so, rather than opening it as a new map whose save would replace the link.
-pub fn broken_link(path: &Path) -> Option<std::io::Error> {
+pub(crate) fn broken_link(path: &Path) -> Option<std::io::Error> {
     let link = fs::symlink_metadata(path).ok()?;
     if !link.file_type().is_symlink() {
         return None;
@@ -32,13 +32,13 @@ fn parent(p: &Path) -> PathBuf {
 }
 
 /// The hash of the file's bytes now (`None` when there is no file to read).
-pub fn hash_now(path: &Path) -> Option<String> {
+pub(crate) fn hash_now(path: &Path) -> Option<String> {
     fs::read(target(path)).ok().map(|b| sha256_hex(&b))
 }
 
 /// Whether the file at `path` differs from the bytes hashed as `then` (`None`: there was no
 /// file): another program wrote, or created, it since.
-pub fn changed_since(path: &Path, then: Option<&str>) -> bool {
+pub(crate) fn changed_since(path: &Path, then: Option<&str>) -> bool {
     match (hash_now(path), then) {
         (Some(now), Some(then)) => now != then,
         (Some(_), None) => true,
@@ -48,14 +48,14 @@ pub fn changed_since(path: &Path, then: Option<&str>) -> bool {
 
 /// Write `bytes` over the file at `path` (the target of a link), atomically, with the mode it
 /// had.
-pub fn write_map(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub(crate) fn write_map(path: &Path, bytes: &[u8]) -> Result<(), String> {
     let to = target(path);
     let mode = fs::metadata(&to).ok().map(|m| m.permissions());
     crate::store::write_atomic_with(&to, bytes, mode).map_err(|e| e.to_string())
 }
 
 /// The recovery files beside `base` (`MAP.unsaved`, `MAP.unsaved-2`, ...) that exist now.
-pub fn recovery_files(base: &Path) -> Vec<PathBuf> {
+pub(crate) fn recovery_files(base: &Path) -> Vec<PathBuf> {
     (1..=100)
         .map(|n| numbered(base, n))
         .filter(|p| fs::symlink_metadata(p).is_ok())
@@ -75,7 +75,7 @@ fn numbered(base: &Path, n: usize) -> PathBuf {
 /// Keep `text` in a new recovery file: `base` (or `base-2`, `-3`... when taken: an earlier one
 /// is never overwritten), else, where nothing can be written beside the map, the same name in
 /// the temporary folder and then the home folder. The path written, or why none was.
-pub fn keep_unsaved(base: &Path, text: &str) -> Result<PathBuf, String> {
+pub(crate) fn keep_unsaved(base: &Path, text: &str) -> Result<PathBuf, String> {
     let mut folders = vec![parent(base)];
     folders.push(std::env::temp_dir());
     if let Some(home) = std::env::var_os("HOME") {

@@ -6,16 +6,16 @@ use crate::world::map_file::{MapFile, ParkingSpec, Place, Settings, TerrainSpec,
 use serde::Serialize;
 
 /// The cell characters the legend keeps for itself.
-pub const WALL: char = '#';
+pub(crate) const WALL: char = '#';
 /// A free (plain) cell.
-pub const FREE: char = '.';
+pub(crate) const FREE: char = '.';
 /// The start cell.
-pub const START: char = 'S';
+pub(crate) const START: char = 'S';
 /// The goal cell.
-pub const GOAL: char = 'G';
+pub(crate) const GOAL: char = 'G';
 
 /// The car's (width, height) on the raster at `heading`: its length lies along headings 0 and 2.
-pub fn car_extent(spec: &ParkingSpec, heading: u8) -> (i32, i32) {
+pub(crate) fn car_extent(spec: &ParkingSpec, heading: u8) -> (i32, i32) {
     if heading.is_multiple_of(2) {
         (spec.car.length, spec.car.width)
     } else {
@@ -86,7 +86,7 @@ pub struct MapDoc {
 
 impl MapDoc {
     /// A new grid of `cols` x `rows` free cells, the start top-left and the goal bottom-right.
-    pub fn new_grid(name: &str, cols: usize, rows: usize) -> Self {
+    pub(crate) fn new_grid(name: &str, cols: usize, rows: usize) -> Self {
         let (cols, rows) = (cols.max(1), rows.max(1));
         let mut cells = vec![vec![FREE; cols]; rows];
         cells[0][0] = START;
@@ -113,7 +113,7 @@ impl MapDoc {
     }
 
     /// The editable form of a parsed map file; `text` gives its leading comment lines.
-    pub fn from_file(file: MapFile, text: &str) -> Self {
+    pub(crate) fn from_file(file: MapFile, text: &str) -> Self {
         let header = text
             .trim_start_matches('\u{feff}')
             .lines()
@@ -141,7 +141,7 @@ impl MapDoc {
     }
 
     /// Whether this is a parking map (read-only but for its places).
-    pub fn is_parking(&self) -> bool {
+    pub(crate) fn is_parking(&self) -> bool {
         matches!(self.world, DocWorld::Parking(_))
     }
 
@@ -172,7 +172,7 @@ impl MapDoc {
     }
 
     /// How many grid cells hold `ch`.
-    pub fn count_cells(&self, ch: char) -> usize {
+    pub(crate) fn count_cells(&self, ch: char) -> usize {
         match &self.world {
             DocWorld::Grid { cells, .. } => cells.iter().flatten().filter(|&&x| x == ch).count(),
             DocWorld::Parking(_) => 0,
@@ -180,7 +180,7 @@ impl MapDoc {
     }
 
     /// The grid's terrain classes, to change (`None` on a parking map).
-    pub fn terrain_mut(&mut self) -> Option<&mut Vec<TerrainSpec>> {
+    pub(crate) fn terrain_mut(&mut self) -> Option<&mut Vec<TerrainSpec>> {
         match &mut self.world {
             DocWorld::Grid { terrain, .. } => Some(terrain),
             DocWorld::Parking(_) => None,
@@ -189,7 +189,7 @@ impl MapDoc {
 
     /// What a grid of `cols` x `rows` would cut off that must stay: the start, the goal, and
     /// places of the three lists outside it, as the person reads them ("the goal at (4, 5)").
-    pub fn cut_off(&self, cols: usize, rows: usize) -> Vec<String> {
+    pub(crate) fn cut_off(&self, cols: usize, rows: usize) -> Vec<String> {
         let mut out = Vec::new();
         if let DocWorld::Grid { cells, .. } = &self.world {
             for (r, row) in cells.iter().enumerate() {
@@ -238,7 +238,7 @@ impl MapDoc {
     }
 
     /// Set grid cell `(r, c)` to `ch`; whether anything changed.
-    pub fn set_cell(&mut self, r: usize, c: usize, ch: char) -> bool {
+    pub(crate) fn set_cell(&mut self, r: usize, c: usize, ch: char) -> bool {
         let DocWorld::Grid { cells, .. } = &mut self.world else {
             return false;
         };
@@ -252,7 +252,7 @@ impl MapDoc {
     }
 
     /// Move the one `S` or `G` (`which`) to `(r, c)`: every other cell of it becomes free.
-    pub fn place_marker(&mut self, which: char, r: usize, c: usize) -> bool {
+    pub(crate) fn place_marker(&mut self, which: char, r: usize, c: usize) -> bool {
         if self.cell(r, c).is_none() {
             return false;
         }
@@ -278,7 +278,7 @@ impl MapDoc {
     }
 
     /// Add `place` to list `which`, or remove it if it is there; whether it is there now.
-    pub fn toggle(&mut self, which: PlaceList, place: Place) -> bool {
+    pub(crate) fn toggle(&mut self, which: PlaceList, place: Place) -> bool {
         let list = match which {
             PlaceList::Subgoals => &mut self.subgoals,
             PlaceList::TestStarts => &mut self.test_starts,

@@ -39,7 +39,7 @@ const MIN_WINDOW: usize = 8;
 
 /// The terminal size below which the editor shows only a "too small" message (a grid larger
 /// than the terminal scrolls, so it needs room for a window of `MIN_WINDOW` cells).
-pub fn min_size(doc: &MapDoc) -> (u16, u16) {
+pub(crate) fn min_size(doc: &MapDoc) -> (u16, u16) {
     let (w, h) = match &doc.world {
         DocWorld::Grid { .. } => {
             let (rows, cols) = doc.grid_size();
@@ -59,7 +59,7 @@ fn window_start(want: usize, vis: usize, n: usize) -> usize {
 }
 
 /// Lay out the editor for `doc` in `area` with a status bar of `status` rows (at least
-/// [`STATUS_ROWS`], and no more than the map's least size leaves), or `None` when the area is
+/// `STATUS_ROWS`, and no more than the map's least size leaves), or `None` when the area is
 /// too small for it; a grid larger than the area shows a window whose top-left cell is as near
 /// `offset` as fits.
 pub fn layout(area: Rect, doc: &MapDoc, offset: (usize, usize), status: u16) -> Option<Geom> {

@@ -4,16 +4,16 @@
 //!
 //! [`model::Editor`] takes one [`Event`] at a time in `update` (no I/O) and returns
 //! [`model::EditEffect`]s, which [`perform`] carries out (the atomic write of the map file); it draws
-//! through `impl Widget for &Editor` ([`render`]); its keys are a table ([`keys::KEYS`]) that the
+//! through `impl Widget for &Editor` (`render`); its keys are a table ([`keys::KEYS`]) that the
 //! help overlay reads. [`run`] drives it in the terminal with the teaching session's terminal
 //! guard, signal forwarder and input thread.
 
-pub mod disk;
+pub(crate) mod disk;
 pub mod doc;
 pub mod keys;
 pub mod layout;
 pub mod model;
-pub mod render;
+pub(crate) mod render;
 
 pub use model::{Ask, Check, EditEffect, EditOutcome, Editor, Mode, Prompt};
 

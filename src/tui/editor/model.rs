@@ -16,10 +16,8 @@ use std::path::{Path, PathBuf};
 mod actions;
 mod prompt;
 
-pub use prompt::{
-    check_classes, check_description, class_text, default_class_name, name_classes, parse_class,
-    parse_size, place_words, Ask, Prompt,
-};
+pub(crate) use prompt::{default_class_name, name_classes, place_words};
+pub use prompt::{parse_size, Ask, Prompt};
 
 /// What the editor asks its runner to do (the only way `update` has effects outside the model;
 /// named apart from teach's `app::Effect`).
@@ -81,10 +79,10 @@ enum After {
 pub const PARKING_READ_ONLY: &str = "The parking lot is read-only here (its raster comes from docs/tools/convert_parking.py): stars and starts can be placed.";
 
 /// How many changes `u` can undo.
-pub const UNDO_DEPTH: usize = 200;
+pub(crate) const UNDO_DEPTH: usize = 200;
 
 /// The smallest side of a new grid.
-pub const MIN_SIDE: usize = 2;
+pub(crate) const MIN_SIDE: usize = 2;
 
 /// Shown when `c` or `-` is pressed with a brush that is no terrain class.
 pub const NO_CLASS_BRUSH: &str =
@@ -210,7 +208,7 @@ impl Editor {
     }
 
     /// An editor of `doc`, to be saved at `path` (nothing is read or written).
-    pub fn with_doc(path: &Path, doc: MapDoc) -> Editor {
+    pub(crate) fn with_doc(path: &Path, doc: MapDoc) -> Editor {
         let pose = match &doc.world {
             DocWorld::Parking(spec) => spec.start,
             DocWorld::Grid { .. } => Pose::new(0, 0, 0),
@@ -279,7 +277,7 @@ impl Editor {
     }
 
     /// The brush's cell character.
-    pub fn brush_char(&self) -> char {
+    pub(crate) fn brush_char(&self) -> char {
         match self.brush {
             0 => WALL,
             1 => FREE,
@@ -317,7 +315,7 @@ impl Editor {
     }
 
     /// The first row of the help shown.
-    pub fn help_scroll(&self) -> u16 {
+    pub(crate) fn help_scroll(&self) -> u16 {
         self.help_scroll
     }
 
@@ -347,7 +345,7 @@ impl Editor {
 
     /// Rows of the status bar in `area`: what its message needs (a prompt: its line, its
     /// refusal's lines and the key bar), up to a third of the screen.
-    pub fn status_rows(&self, area: Rect) -> u16 {
+    pub(crate) fn status_rows(&self, area: Rect) -> u16 {
         let most = area.height / 3;
         match self.mode {
             Mode::Prompt(_) => {
@@ -469,22 +467,22 @@ impl Editor {
     }
 
     /// The hash of the file's bytes as last read or saved (`None`: a new map).
-    pub fn on_disk(&self) -> Option<&str> {
+    pub(crate) fn on_disk(&self) -> Option<&str> {
         self.on_disk.as_deref()
     }
 
     /// The runner saved these bytes' hash.
-    pub fn set_on_disk(&mut self, hash: Option<String>) {
+    pub(crate) fn set_on_disk(&mut self, hash: Option<String>) {
         self.on_disk = hash;
     }
 
     /// Whether this save may overwrite changes on disk; each permission serves one save.
-    pub fn take_overwrite(&mut self) -> bool {
+    pub(crate) fn take_overwrite(&mut self) -> bool {
         std::mem::take(&mut self.overwrite)
     }
 
     /// The file changed on disk: the save is refused, and the next Ctrl-S overwrites.
-    pub fn changed_on_disk(&mut self) {
+    pub(crate) fn changed_on_disk(&mut self) {
         self.after = None;
         self.overwrite = true;
         self.message = format!(
@@ -494,7 +492,7 @@ impl Editor {
     }
 
     /// The runner's report of the recovery file.
-    pub fn set_recovered(&mut self, note: String) {
+    pub(crate) fn set_recovered(&mut self, note: String) {
         self.recovered = Some(note);
     }
 

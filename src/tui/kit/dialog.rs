@@ -10,11 +10,11 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
 
 /// The keys of the quit question, on both screens.
-pub const CONFIRM_KEYS: &str = "y save and quit · n quit without saving · Esc carry on";
+pub(crate) const CONFIRM_KEYS: &str = "y save and quit · n quit without saving · Esc carry on";
 
 /// The quit question: `question` over the keys that answer it, centred in `area`, wrapped when
 /// the screen is narrower than the dialog.
-pub fn render_confirm(area: Rect, buf: &mut Buffer, question: &str) {
+pub(crate) fn render_confirm(area: Rect, buf: &mut Buffer, question: &str) {
     let inner_w = question.chars().count().max(CONFIRM_KEYS.chars().count()) as u16;
     let w = (inner_w + 4).min(area.width);
     let lines = vec![
@@ -62,14 +62,14 @@ fn key_help_layout(area: Rect, rows: &[(&str, &str)], width: u16) -> (Rect, Vec<
 }
 
 /// How far the key help of `rows` can scroll in `area`: the lines that do not fit (0 when all do).
-pub fn key_help_max_scroll(area: Rect, rows: &[(&str, &str)], width: u16) -> u16 {
+pub(crate) fn key_help_max_scroll(area: Rect, rows: &[(&str, &str)], width: u16) -> u16 {
     let (rect, lines) = key_help_layout(area, rows, width);
     (lines.len() as u16).saturating_sub(rect.height.saturating_sub(2))
 }
 
 /// The help's scroll after key `code`: ↑ ↓ a line, PgUp PgDn a page, Home End to either end,
 /// at most `max`; `None` for a key that does not scroll.
-pub fn scroll_key(code: KeyCode, scroll: u16, max: u16) -> Option<u16> {
+pub(crate) fn scroll_key(code: KeyCode, scroll: u16, max: u16) -> Option<u16> {
     let to = match code {
         KeyCode::Up | KeyCode::Char('k') => scroll.saturating_sub(1),
         KeyCode::Down | KeyCode::Char('j') => scroll.saturating_add(1),
@@ -85,7 +85,7 @@ pub fn scroll_key(code: KeyCode, scroll: u16, max: u16) -> Option<u16> {
 /// A centred overlay of `(keys, what they do)` rows under `title`, at most `width` columns wide:
 /// the help of teach and of the editor, each from its own key table. When the rows do not all
 /// fit, it shows them from row `scroll` and its title says how to scroll.
-pub fn render_key_help(
+pub(crate) fn render_key_help(
     area: Rect,
     buf: &mut Buffer,
     rows: &[(&str, &str)],

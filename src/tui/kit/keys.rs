@@ -70,7 +70,7 @@ pub struct Binding<A: 'static> {
 }
 
 /// The action the key press `k` means in `table` (see the module doc for the modifier rule).
-pub fn action_for<A: Copy>(table: &[Binding<A>], k: &KeyEvent) -> Option<A> {
+pub(crate) fn action_for<A: Copy>(table: &[Binding<A>], k: &KeyEvent) -> Option<A> {
     table
         .iter()
         .flat_map(|b| b.keys.iter())

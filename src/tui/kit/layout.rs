@@ -4,19 +4,19 @@
 use ratatui::layout::Rect;
 
 /// Rows of the title bar.
-pub const TITLE_ROWS: u16 = 1;
+pub(crate) const TITLE_ROWS: u16 = 1;
 /// Rows of the key bar at the bottom.
-pub const KEY_BAR_ROWS: u16 = 1;
+pub(crate) const KEY_BAR_ROWS: u16 = 1;
 /// Rows the status message is given at least (it may take more when it needs them).
-pub const MESSAGE_ROWS: u16 = 2;
+pub(crate) const MESSAGE_ROWS: u16 = 2;
 /// Rows of the status bar at least: the message's and the key bar's.
-pub const STATUS_ROWS: u16 = MESSAGE_ROWS + KEY_BAR_ROWS;
+pub(crate) const STATUS_ROWS: u16 = MESSAGE_ROWS + KEY_BAR_ROWS;
 
 /// `text` wrapped at word boundaries into lines of at most `width` columns (a word longer than
 /// a line is split); never empty, and every character of `text` is on some line. A word that is
 /// one sign (not a letter or digit) does not end a line that has other words: it goes down with
 /// the word after it, so a key stays with what it does ("? for keys", not "?" then "for keys").
-pub fn wrap(text: &str, width: u16) -> Vec<String> {
+pub(crate) fn wrap(text: &str, width: u16) -> Vec<String> {
     let width = usize::from(width.max(1));
     let mut lines = Vec::new();
     for para in text.split('\n') {
@@ -68,7 +68,7 @@ fn is_sign(word: &[char]) -> bool {
 
 /// Rows of the status bar for `message` at `width` columns: the message's wrapped lines (at
 /// least [`MESSAGE_ROWS`]) and the key bar, but at most `most` (and at least [`STATUS_ROWS`]).
-pub fn status_rows(message: &str, width: u16, most: u16) -> u16 {
+pub(crate) fn status_rows(message: &str, width: u16, most: u16) -> u16 {
     let need = u16::try_from(wrap(message, width).len()).unwrap_or(u16::MAX);
     need.max(MESSAGE_ROWS)
         .saturating_add(KEY_BAR_ROWS)
@@ -77,7 +77,7 @@ pub fn status_rows(message: &str, width: u16, most: u16) -> u16 {
 }
 
 /// A rectangle of `w` x `h` centred in `area` (clipped to it).
-pub fn centered(area: Rect, w: u16, h: u16) -> Rect {
+pub(crate) fn centered(area: Rect, w: u16, h: u16) -> Rect {
     let w = w.min(area.width);
     let h = h.min(area.height);
     Rect::new(

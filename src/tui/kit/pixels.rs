@@ -8,7 +8,7 @@ use ratatui::style::{Color, Modifier};
 
 /// What one sub-pixel shows, so a mono terminal can draw it as a glyph.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Px {
+pub(crate) enum Px {
     /// Bare asphalt (where a heat map may show).
     Asphalt,
     /// Yellow paint (the centre line).
@@ -65,7 +65,7 @@ impl Px {
 
 /// A pixel canvas at half-block resolution: `w` columns by `h` half rows, each sub-pixel
 /// `scale` raster pixels square.
-pub struct Canvas {
+pub(crate) struct Canvas {
     w: usize,
     h: usize,
     scale: usize,
@@ -102,7 +102,7 @@ impl Canvas {
     }
 
     /// The sub-pixels in row order (`w` per half row).
-    pub fn pixels_mut(&mut self) -> &mut [Px] {
+    pub(crate) fn pixels_mut(&mut self) -> &mut [Px] {
         &mut self.px
     }
 

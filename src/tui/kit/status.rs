@@ -11,7 +11,7 @@ use ratatui::text::Line;
 use ratatui::widgets::{Paragraph, Widget};
 
 /// Between two keys of the key bar.
-pub const SEP: &str = " · ";
+pub(crate) const SEP: &str = " · ";
 
 /// Whether a key-bar item is one that always stays (the help and quitting).
 fn kept(item: &str) -> bool {
@@ -21,7 +21,7 @@ fn kept(item: &str) -> bool {
 /// `hint` (items joined by [`SEP`]) fitted into `width` columns: whole when it fits, else
 /// without the rightmost items that are not `? help`, `q quit` or `Esc ...` until it fits
 /// (each left out is in the `?` help).
-pub fn fit_key_bar(hint: &str, width: u16) -> String {
+pub(crate) fn fit_key_bar(hint: &str, width: u16) -> String {
     let width = usize::from(width);
     let mut items: Vec<&str> = hint.split(SEP).collect();
     let len = |items: &[&str]| -> usize {
@@ -64,7 +64,7 @@ pub fn message_lines(message: &str, width: u16, rows: u16) -> Vec<String> {
 
 /// Draw the status bar in `area`: `message` in `style` on every row but the last, wrapped, and
 /// the key bar `hint` (fitted) on the last row.
-pub fn render_status(area: Rect, buf: &mut Buffer, message: &str, style: Style, hint: &str) {
+pub(crate) fn render_status(area: Rect, buf: &mut Buffer, message: &str, style: Style, hint: &str) {
     let rows = area.height.saturating_sub(1);
     let mut lines: Vec<Line> = message_lines(message, area.width, rows)
         .into_iter()

@@ -255,7 +255,7 @@ impl Theme {
 
     /// The theme the environment asks for: mono when `NO_COLOR` is non-empty, light when
     /// `HIIRL_THEME=light`, dark otherwise.
-    pub fn from_env() -> Theme {
+    pub(crate) fn from_env() -> Theme {
         let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
         if var("NO_COLOR").is_some() {
             Theme::mono()
@@ -279,7 +279,7 @@ impl Theme {
 
 /// `c` drawn with the theme in use: itself on a colour terminal, the terminal's own colour under
 /// `NO_COLOR` (for colours that are no role; the marks keep their glyphs).
-pub fn ink(c: Color) -> Color {
+pub(crate) fn ink(c: Color) -> Color {
     theme().color(c)
 }
 

@@ -1,7 +1,7 @@
 //! The one mapping between terminal cells and a world's grid cells or pixels, for both screens
 //! (teach's world view and the editor's map), plain maths without drawing so a model may map the
 //! mouse with it and the view draw with the same answer: [`Viewport`] (where a cell or pixel is,
-//! what is under the mouse), the least terminal a picture needs ([`min_size`]), and the unit
+//! what is under the mouse), the least terminal a picture needs (`min_size`), and the unit
 //! steps of a line between two grid cells ([`line_steps`], a fast drag's gaps filled).
 
 use super::layout::{STATUS_ROWS, TITLE_ROWS};
@@ -128,7 +128,7 @@ impl Viewport {
 
 /// The least terminal (columns, rows) that shows a picture of `picture` (columns, rows) with
 /// its border, a side panel of `side_cols` beside it, the title bar and the status bar.
-pub fn min_size(picture: (usize, usize), side_cols: u16) -> (u16, u16) {
+pub(crate) fn min_size(picture: (usize, usize), side_cols: u16) -> (u16, u16) {
     let w = u16::try_from(picture.0).unwrap_or(u16::MAX);
     let h = u16::try_from(picture.1).unwrap_or(u16::MAX);
     (

@@ -12,7 +12,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Widget};
 
 /// Fewest rows the chart is drawn in (border included).
-pub const MIN_ROWS: u16 = 6;
+pub(crate) const MIN_ROWS: u16 = 6;
 
 /// What the chart plots of a round: its mean test steps, or on a terrain map its mean cost.
 pub fn figure(app: &App, p: &CurvePoint) -> f64 {
@@ -24,7 +24,7 @@ pub fn figure(app: &App, p: &CurvePoint) -> f64 {
 }
 
 /// The oracle's figure: least steps, or least cost on a terrain map.
-pub fn oracle_figure(app: &App) -> f64 {
+pub(crate) fn oracle_figure(app: &App) -> f64 {
     if app.world().mdp.unit_costs() {
         app.oracle()
     } else {
@@ -33,7 +33,7 @@ pub fn oracle_figure(app: &App) -> f64 {
 }
 
 /// "26.0 steps, oracle 26.0" (or "cost 41.2, oracle 40.8"): the latest round against the oracle.
-pub fn latest_text(app: &App) -> Option<String> {
+pub(crate) fn latest_text(app: &App) -> Option<String> {
     let last = app.protocol().curve().last()?;
     let (v, o) = (figure(app, last), oracle_figure(app));
     Some(if app.world().mdp.unit_costs() {
@@ -166,7 +166,7 @@ pub fn render_chart(app: &App, area: Rect, buf: &mut Buffer) {
 
 /// Fewest rows of graph (above the round axis) the chart is drawn with: fewer cannot place a
 /// value near its tick, and the figures are written out instead (`render_figures`).
-pub const GRAPH_ROWS: u16 = 5;
+pub(crate) const GRAPH_ROWS: u16 = 5;
 
 /// The curve in words, for a chart too short to draw: the latest round against the oracle, then
 /// each round's figure, the latest ones kept when they do not all fit.
@@ -219,13 +219,13 @@ fn render_figures(app: &App, inner: Rect, buf: &mut Buffer) {
 
 /// The graph's columns inside the chart's `inner` area: its first column and its width, as
 /// ratatui lays them out (the y labels, at most a third of the width, then the y axis).
-pub fn graph_columns(inner: Rect, y_label_w: u16) -> (u16, u16) {
+pub(crate) fn graph_columns(inner: Rect, y_label_w: u16) -> (u16, u16) {
     let left = inner.left() + y_label_w.min(inner.width / 3) + 1;
     (left, inner.right().saturating_sub(left))
 }
 
 /// The column round `x` of `0..=rounds` is plotted at: where ratatui's canvas puts a point.
-pub fn round_column(left: u16, width: u16, x: f64, rounds: usize) -> u16 {
+pub(crate) fn round_column(left: u16, width: u16, x: f64, rounds: usize) -> u16 {
     let frac = x / rounds.max(1) as f64;
     left + (frac * f64::from(width.saturating_sub(1))).round() as u16
 }

@@ -12,7 +12,7 @@ const STOPS: [(u8, u8, u8); 5] = [
 ];
 
 /// The same ramp in the xterm 256-colour cube, for terminals without truecolor.
-pub const INDEXED: [u8; 10] = [53, 54, 60, 24, 30, 36, 71, 113, 149, 226];
+pub(crate) const INDEXED: [u8; 10] = [53, 54, 60, 24, 30, 36, 71, 113, 149, 226];
 
 /// The colour of a normalised reward `t` in `[0, 1]` (clamped; NaN counts as 0).
 pub fn heat_color(t: f64, truecolor: bool) -> Color {
@@ -31,7 +31,7 @@ pub fn heat_color(t: f64, truecolor: bool) -> Color {
 
 /// Scales rewards to `[0, 1]` by their minimum and maximum (all equal: everything 0.5).
 #[derive(Debug, Clone, Copy)]
-pub struct Normaliser {
+pub(crate) struct Normaliser {
     lo: f64,
     span: f64,
 }

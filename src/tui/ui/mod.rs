@@ -2,7 +2,7 @@
 
 pub mod chart;
 pub mod heatmap;
-pub mod overlays;
+pub(crate) mod overlays;
 mod parking;
 mod shown;
 pub mod status;

@@ -4,8 +4,8 @@ use crate::tui::app::keys::{help_rows, HELP_WIDTH};
 use crate::tui::app::App;
 use crate::tui::geometry::min_size;
 use crate::tui::kit::dialog::render_confirm as render_confirm_dialog;
-pub use crate::tui::kit::dialog::render_key_help;
-pub use crate::tui::kit::layout::centered;
+pub(crate) use crate::tui::kit::dialog::render_key_help;
+pub(crate) use crate::tui::kit::layout::centered;
 use crate::tui::kit::theme::theme;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{HorizontalAlignment, Rect};
@@ -15,14 +15,14 @@ use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
 
 /// The help overlay: the rows of the key table ([`crate::tui::app::keys::KEYS`]), scrolled as
 /// the person scrolled it.
-pub fn render_help(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_help(app: &App, area: Rect, buf: &mut Buffer) {
     let rows: Vec<_> = help_rows().collect();
     let scroll = app.view().help_scroll;
     render_key_help(area, buf, &rows, " Keys (? closes) ", HELP_WIDTH, scroll);
 }
 
 /// "42 s", "3 min 12 s", "1 h 05 min".
-pub fn duration_text(d: std::time::Duration) -> String {
+pub(crate) fn duration_text(d: std::time::Duration) -> String {
     let s = d.as_secs();
     match s {
         0..60 => format!("{s} s"),
@@ -46,7 +46,7 @@ fn givers(ds: &[&crate::teach::protocol::DemoRecord]) -> String {
 }
 
 /// The summary's lines: what was given, what was asked, how the agent does, time and save.
-pub fn summary_lines(app: &App) -> Vec<Line<'static>> {
+pub(crate) fn summary_lines(app: &App) -> Vec<Line<'static>> {
     let p = app.protocol();
     let (full, partial): (Vec<_>, Vec<_>) = p.demos().iter().partition(|d| d.request.is_none());
     let steps = |ds: &[&crate::teach::protocol::DemoRecord]| -> usize {
@@ -149,7 +149,7 @@ fn capitalised(k: &str) -> String {
 }
 
 /// The summary at the end of a session, over the screen (Esc hides it to show the map).
-pub fn render_summary(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_summary(app: &App, area: Rect, buf: &mut Buffer) {
     let lines = summary_lines(app);
     let w = lines.iter().map(Line::width).max().unwrap_or(0) as u16 + 4;
     let rect = centered(area, w.max(50), lines.len() as u16 + 2);
@@ -165,12 +165,12 @@ pub fn render_summary(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// The quit question (the toolkit's dialog, as in the editor).
-pub fn render_confirm(area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_confirm(area: Rect, buf: &mut Buffer) {
     render_confirm_dialog(area, buf, "Save the session before quitting?");
 }
 
 /// Shown instead of the picture when the terminal cannot hold the map.
-pub fn render_too_small(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_too_small(app: &App, area: Rect, buf: &mut Buffer) {
     let (w, h) = min_size(app.world());
     let text = vec![
         Line::from("Terminal too small".bold()),

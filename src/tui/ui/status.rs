@@ -12,7 +12,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
 /// The top line: map, method, round, demonstration steps.
-pub fn render_title(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_title(app: &App, area: Rect, buf: &mut Buffer) {
     let p = app.protocol();
     let mode = if app.watch().auto {
         " · watch mode"
@@ -73,7 +73,7 @@ pub fn keys_hint(app: &App) -> &'static str {
 
 /// The status bar: the latest message (wrapped) and the keys of this screen (fitted), drawn by
 /// the toolkit as in the editor.
-pub fn render_status(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_status(app: &App, area: Rect, buf: &mut Buffer) {
     let t = theme();
     let msg_style =
         if app.status().message.starts_with("Refused") || app.status().error.as_deref().is_some() {

@@ -14,7 +14,7 @@ use ratatui::widgets::{Block, Gauge, Paragraph, Widget, Wrap};
 
 /// The rows `lines` take wrapped at word boundaries at `width` columns (the toolkit's wrapping,
 /// so no blank rows are held back "in case").
-pub fn rows_needed(lines: &[Line], width: u16) -> u16 {
+pub(crate) fn rows_needed(lines: &[Line], width: u16) -> u16 {
     lines
         .iter()
         .map(|l| {
@@ -29,7 +29,7 @@ pub fn rows_needed(lines: &[Line], width: u16) -> u16 {
 /// The rows the task panel needs at `width` columns, border included. While a path is drawn
 /// its steps line is given the rows it takes at its widest, so the panel does not grow a row
 /// as the figures lengthen (and the chart below it keeps its rows and its axis).
-pub fn task_rows(app: &App, width: u16) -> u16 {
+pub(crate) fn task_rows(app: &App, width: u16) -> u16 {
     let inner = width.saturating_sub(2);
     let rows = |text: String| rows_needed(&[Line::from(text)], inner);
     let more = match (steps_text(app, false), steps_text(app, true)) {
@@ -40,12 +40,12 @@ pub fn task_rows(app: &App, width: u16) -> u16 {
 }
 
 /// The rows the training panel needs at `width` columns, border and gauge included.
-pub fn training_rows(app: &App, width: u16) -> u16 {
+pub(crate) fn training_rows(app: &App, width: u16) -> u16 {
     rows_needed(&training_lines(app), width.saturating_sub(2)) + 3
 }
 
 /// What the person is asked to do now (or what the agent is doing).
-pub fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_task(app: &App, area: Rect, buf: &mut Buffer) {
     let (title, lines) = task_content(app);
     Paragraph::new(lines)
         .wrap(Wrap { trim: true })
@@ -175,7 +175,7 @@ fn learning_content(app: &App) -> (&'static str, Vec<Line<'static>>) {
 }
 
 /// The training panel: a gauge for round and iteration, the loss and lambda, the latest tries.
-pub fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
+pub(crate) fn render_training(app: &App, area: Rect, buf: &mut Buffer) {
     let t = app.training();
     let p = app.protocol();
     let block = Block::bordered().title(Line::from(" Training "));

@@ -80,7 +80,7 @@ fn fit_legend(
 }
 
 /// Draw the world view (border included) for `app` at `geom`.
-pub fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
+pub(crate) fn render_world(app: &App, geom: &ViewGeom, buf: &mut Buffer) {
     let world = app.world();
     let title = if app.view().heatmap && app.learned().reward.as_deref().is_some() {
         format!(" {} · heat ", world.name)

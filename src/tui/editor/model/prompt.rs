@@ -45,7 +45,7 @@ const PROMPT_MAX: usize = 100;
 
 /// The class `CHAR COST [NAME]` typed at the prompt (the name defaults to "terrain CHAR");
 /// [`check_classes`] then judges it as the loader would.
-pub fn parse_class(text: &str) -> Result<TerrainSpec, String> {
+pub(crate) fn parse_class(text: &str) -> Result<TerrainSpec, String> {
     const HOW: &str = "type CHAR COST [NAME], e.g. `~ 20 river`";
     let text = text.trim();
     let (ch, rest) = text.split_once(char::is_whitespace).unwrap_or((text, ""));
@@ -75,12 +75,12 @@ pub fn parse_class(text: &str) -> Result<TerrainSpec, String> {
 }
 
 /// The name a class gets when none is typed: "terrain ~".
-pub fn default_class_name(c: char) -> String {
+pub(crate) fn default_class_name(c: char) -> String {
     format!("terrain {c}")
 }
 
 /// "`~` (name river, cost 20)": how messages name a terrain class.
-pub fn class_text(t: &TerrainSpec) -> String {
+pub(crate) fn class_text(t: &TerrainSpec) -> String {
     format!(
         "`{}` (name {}, cost {})",
         t.char,
@@ -92,7 +92,7 @@ pub fn class_text(t: &TerrainSpec) -> String {
 /// `text` (a loader's sentence) with each "terrain class N" of `terrain` named as the editor
 /// names a class, "terrain class `m` (mud)": the editor shows no list positions (its brush keys
 /// count from 3). A name the sentence gives after the number (`("mud")`) is not said twice.
-pub fn name_classes(text: &str, terrain: &[TerrainSpec]) -> String {
+pub(crate) fn name_classes(text: &str, terrain: &[TerrainSpec]) -> String {
     const HEAD: &str = "terrain class ";
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
@@ -115,7 +115,7 @@ pub fn name_classes(text: &str, terrain: &[TerrainSpec]) -> String {
 
 /// `text` with each place written as the map file writes it, `Cell(0, 2)` or `Pose(x: 30, y:
 /// 30, heading: 0)`, written as teach writes it, `(0, 2)` or `(x 30, y 30, h 0)`.
-pub fn place_words(text: &str) -> String {
+pub(crate) fn place_words(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     while let Some(at) = rest.find(['C', 'P']) {
@@ -157,7 +157,7 @@ pub fn place_words(text: &str) -> String {
 
 /// Judge the description `text` with the real loader, on a small map that is otherwise sound:
 /// `Err` is the loader's sentence about it.
-pub fn check_description(text: &str) -> Result<(), String> {
+pub(crate) fn check_description(text: &str) -> Result<(), String> {
     let mut probe = MapDoc::new_grid("probe", 3, 1);
     probe.toggle(PlaceList::TestStarts, Place::Cell(0, 1));
     probe.description = text.to_string();
@@ -179,7 +179,7 @@ fn parse_cost(text: &str) -> Result<f64, String> {
 
 /// Judge the terrain classes `terrain` with the real loader, on a small map that is otherwise
 /// sound: `Err` is the loader's sentence about them.
-pub fn check_classes(terrain: &[TerrainSpec]) -> Result<(), String> {
+pub(crate) fn check_classes(terrain: &[TerrainSpec]) -> Result<(), String> {
     let mut probe = MapDoc::new_grid("probe", 3, 1);
     probe.toggle(PlaceList::TestStarts, Place::Cell(0, 1));
     if let Some(list) = probe.terrain_mut() {
@@ -190,7 +190,7 @@ pub fn check_classes(terrain: &[TerrainSpec]) -> Result<(), String> {
         .map_err(|e| sentence(&e, terrain))
 }
 
-/// A size `COLSxROWS` as typed, each side from [`MIN_SIDE`] to the grid limit (as `--size`).
+/// A size `COLSxROWS` as typed, each side from `MIN_SIDE` to the grid limit (as `--size`).
 pub fn parse_size(text: &str) -> Result<(usize, usize), String> {
     let (lo, hi) = (MIN_SIDE, limits::MAX_GRID_SIDE);
     let text = text.trim();
