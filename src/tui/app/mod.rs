@@ -1,39 +1,38 @@
 //! The App model: the protocol, the demonstration being drawn, the stars, the training view, and
 //! [`App::update`], which turns one [`Event`] into state changes and [`Effect`]s without any I/O.
-//! Drawing lives in [`draft`], marking in [`marking`], the key table and its handling in [`keys`],
-//! the end of a round in `rounds`, the clock and watch mode in `watch`.
+//! Drawing lives in `draft`, marking in `marking`, the key table and its handling in [`keys`],
+//! the end of a round in `rounds`, the clock and watch mode in `watch`, the test tasks on show
+//! in `test_tasks`.
 
-pub mod draft;
+pub(crate) mod draft;
 mod effort;
 pub mod keys;
-pub mod marking;
+pub(crate) mod marking;
 mod request;
 mod rounds;
-mod tests_view;
+mod test_tasks;
 mod watch;
 
-use super::event::{Event, WorkerMsg};
+use super::event::Event;
 use super::geometry::{view_geometry, ViewGeom};
 use super::kit::layout::status_rows;
 use super::worker::Job;
 use crate::irl::SoftPlan;
-use crate::teach::eval::{oracle_cost_mean, oracle_mean, oracle_steps, test_rollouts};
+use crate::teach::eval::{oracle_cost_mean, oracle_mean, oracle_steps};
 use crate::teach::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
-use crate::teach::protocol::{Answer, Method, Need, Protocol, ProtocolConfig, Request};
-use crate::teach::Teacher;
-pub use crate::tui::ui::terrain::cost_text;
+use crate::teach::protocol::{Method, Need, Protocol, ProtocolConfig, Request};
 use crate::world::{StateId, Target, Trajectory, World};
 use ratatui::layout::Rect;
 use std::sync::Arc;
 
-pub use draft::{line_steps, steps, Drawing};
+pub use draft::{steps, Drawing};
 pub use marking::Marking;
 
 /// Ticks the automated expert waits before answering in watch mode (a tick is ~50 ms).
-pub const AUTO_PACE_TICKS: u32 = 6;
+pub(crate) const AUTO_PACE_TICKS: u32 = 6;
 
 /// Ticks the rollout animation of one round's attempts lasts (about 1.5 s).
-pub const ANIM_TICKS: usize = 30;
+pub(crate) const ANIM_TICKS: usize = 30;
 
 /// Why a drawing or marking key does nothing in watch mode (the expert answers; what a person
 /// drew would be replaced by its answer), or `None` for a key that still acts there.
@@ -176,7 +175,7 @@ pub struct TrainView {
     pub steady: bool,
 }
 
-/// Teaching on after the agent stopped asking too early ([`Answer::ExtraDemo`]).
+/// Teaching on after the agent stopped asking too early ([`crate::teach::protocol::Answer::ExtraDemo`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum More {
     /// The person picks the start with the marking cursor.
@@ -184,10 +183,6 @@ pub enum More {
     /// The person draws from the picked start to the goal.
     Draw,
 }
-
-/// How far above the oracle's mean test cost the latest round may be and still count as taught:
-/// the one threshold of every verdict (`teach::verdict`).
-pub use crate::teach::verdict::WITHIN_ORACLE;
 
 /// A subtask by its ends: where it starts, and its star (`None`: the goal).
 type Subtask = (StateId, Option<StateId>);
@@ -553,12 +548,12 @@ impl App {
     }
 
     /// Where the session was last saved, if it was.
-    pub fn saved_to(&self) -> Option<&str> {
+    pub(crate) fn saved_to(&self) -> Option<&str> {
         self.saved_to.as_deref()
     }
 
     /// "star 2 (6, 9)", "the start (3, 2)" or a bare label.
-    pub fn place_name(&self, s: StateId) -> String {
+    pub(crate) fn place_name(&self, s: StateId) -> String {
         let label = self.world.state_label(s);
         if let Some(i) = self.protocol.subgoals().iter().position(|&g| g == s) {
             format!("star {} {label}", i + 1)

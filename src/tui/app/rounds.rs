@@ -1,7 +1,15 @@
 //! What a round's end does: the training job sent, the worker's reports taken in, the offers to
 //! finish or to teach on, and the finish itself.
 
-use super::*;
+use super::{App, Draft, Effect, More};
+use crate::irl::SoftPlan;
+use crate::teach::eval::test_rollouts;
+use crate::teach::protocol::{Answer, Need};
+use crate::teach::verdict::WITHIN_ORACLE;
+use crate::tui::event::WorkerMsg;
+use crate::tui::kit::terrain::cost_text;
+use crate::tui::worker::Job;
+use crate::world::{Target, Trajectory};
 
 impl App {
     pub(super) fn start_training(&mut self, cmds: &mut Vec<Effect>) {
@@ -150,7 +158,7 @@ impl App {
 
     /// The latest test cost over the oracle's, when it is more than [`WITHIN_ORACLE`] times it
     /// (`None` before the first round, or within it).
-    pub fn above_oracle(&self) -> Option<(f64, f64)> {
+    pub(crate) fn above_oracle(&self) -> Option<(f64, f64)> {
         let cost = self.protocol.curve().last()?.eval.mean_cost;
         let oracle = self.oracle_cost;
         (oracle > 0.0 && cost > WITHIN_ORACLE * oracle).then_some((cost, oracle))

@@ -1,7 +1,11 @@
 //! The clock's side of the App: the rollout animation's ticks, and watch mode's automated
 //! expert answering at its pace.
 
-use super::*;
+use super::{App, Mode, ANIM_TICKS, AUTO_PACE_TICKS};
+use crate::teach::imperfect::SimulatedTeacher;
+use crate::teach::protocol::{Answer, Need};
+use crate::teach::Teacher;
+use crate::tui::kit::terrain::cost_text;
 
 impl App {
     pub(super) fn anim_total(&self) -> usize {
@@ -34,7 +38,7 @@ impl App {
     }
 
     /// Let watch mode's answers come from `teacher` (a save records its kind and stream).
-    pub fn set_teacher(&mut self, teacher: SimulatedTeacher) {
+    pub(crate) fn set_teacher(&mut self, teacher: SimulatedTeacher) {
         if self.watch.auto && !teacher.kind().is_expert() {
             self.status.message = format!(
                 "Watch mode: the automated teacher {} teaches; press ? for keys.",

@@ -1,5 +1,5 @@
 //! The editor's model: the map being edited, the cursor, the brush, the live check, and
-//! [`Editor::update`], which turns one [`Event`] into changes and [`Effect`]s without any I/O.
+//! [`Editor::update`], which turns one [`Event`] into changes and [`EditEffect`]s without any I/O.
 
 use super::doc::{DocWorld, MapDoc, FREE, WALL};
 use super::keys::{action_for, Action};
@@ -16,14 +16,13 @@ use std::path::{Path, PathBuf};
 mod actions;
 mod prompt;
 
-pub use prompt::{
-    check_classes, check_description, class_text, default_class_name, name_classes, parse_class,
-    parse_size, place_words, Ask, Prompt,
-};
+pub(crate) use prompt::{default_class_name, name_classes, place_words};
+pub use prompt::{parse_size, Ask, Prompt};
 
-/// What the editor asks its runner to do (the only way `update` has effects outside the model).
+/// What the editor asks its runner to do (the only way `update` has effects outside the model;
+/// named apart from teach's `app::Effect`).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Effect {
+pub enum EditEffect {
     /// Write this text to the map's path atomically, then report with [`Editor::saved`].
     Save(String),
     /// A signal ends the editor with unsaved changes: keep this text in [`Editor::recovery_path`].
@@ -80,10 +79,10 @@ enum After {
 pub const PARKING_READ_ONLY: &str = "The parking lot is read-only here (its raster comes from docs/tools/convert_parking.py): stars and starts can be placed.";
 
 /// How many changes `u` can undo.
-pub const UNDO_DEPTH: usize = 200;
+pub(crate) const UNDO_DEPTH: usize = 200;
 
 /// The smallest side of a new grid.
-pub const MIN_SIDE: usize = 2;
+pub(crate) const MIN_SIDE: usize = 2;
 
 /// Shown when `c` or `-` is pressed with a brush that is no terrain class.
 pub const NO_CLASS_BRUSH: &str =
@@ -213,7 +212,7 @@ impl Editor {
     }
 
     /// An editor of `doc`, to be saved at `path` (nothing is read or written).
-    pub fn with_doc(path: &Path, doc: MapDoc) -> Editor {
+    pub(crate) fn with_doc(path: &Path, doc: MapDoc) -> Editor {
         let pose = match &doc.world {
             DocWorld::Parking(spec) => spec.start,
             DocWorld::Grid { .. } => Pose::new(0, 0, 0),
@@ -282,7 +281,7 @@ impl Editor {
     }
 
     /// The brush's cell character.
-    pub fn brush_char(&self) -> char {
+    pub(crate) fn brush_char(&self) -> char {
         match self.brush {
             0 => WALL,
             1 => FREE,
@@ -320,7 +319,7 @@ impl Editor {
     }
 
     /// The first row of the help shown.
-    pub fn help_scroll(&self) -> u16 {
+    pub(crate) fn help_scroll(&self) -> u16 {
         self.help_scroll
     }
 
@@ -350,7 +349,7 @@ impl Editor {
 
     /// Rows of the status bar in `area`: what its message needs (a prompt: its line, its
     /// refusal's lines and the key bar), up to a third of the screen.
-    pub fn status_rows(&self, area: Rect) -> u16 {
+    pub(crate) fn status_rows(&self, area: Rect) -> u16 {
         let most = area.height / 3;
         match self.mode {
             Mode::Prompt(_) => {
@@ -400,7 +399,7 @@ impl Editor {
     }
 
     /// Take one event; return what the runner must do. Nothing happens after the editor ended.
-    pub fn update(&mut self, ev: Event) -> Vec<Effect> {
+    pub fn update(&mut self, ev: Event) -> Vec<EditEffect> {
         let mut fx = Vec::new();
         if self.outcome.is_some() {
             return fx;
@@ -415,7 +414,7 @@ impl Editor {
             Event::Resize(w, h) => self.size = (w, h),
             Event::Signal(sig) => {
                 if self.dirty {
-                    fx.push(Effect::Recover(self.doc.to_ron()));
+                    fx.push(EditEffect::Recover(self.doc.to_ron()));
                 }
                 self.outcome = Some(EditOutcome::Signal(sig));
             }
@@ -472,22 +471,22 @@ impl Editor {
     }
 
     /// The hash of the file's bytes as last read or saved (`None`: a new map).
-    pub fn on_disk(&self) -> Option<&str> {
+    pub(crate) fn on_disk(&self) -> Option<&str> {
         self.on_disk.as_deref()
     }
 
     /// The runner saved these bytes' hash.
-    pub fn set_on_disk(&mut self, hash: Option<String>) {
+    pub(crate) fn set_on_disk(&mut self, hash: Option<String>) {
         self.on_disk = hash;
     }
 
     /// Whether this save may overwrite changes on disk; each permission serves one save.
-    pub fn take_overwrite(&mut self) -> bool {
+    pub(crate) fn take_overwrite(&mut self) -> bool {
         std::mem::take(&mut self.overwrite)
     }
 
     /// The file changed on disk: the save is refused, and the next Ctrl-S overwrites.
-    pub fn changed_on_disk(&mut self) {
+    pub(crate) fn changed_on_disk(&mut self) {
         self.after = None;
         self.overwrite = true;
         self.message = format!(
@@ -497,11 +496,11 @@ impl Editor {
     }
 
     /// The runner's report of the recovery file.
-    pub fn set_recovered(&mut self, note: String) {
+    pub(crate) fn set_recovered(&mut self, note: String) {
         self.recovered = Some(note);
     }
 
-    fn on_key(&mut self, k: KeyEvent, fx: &mut Vec<Effect>) {
+    fn on_key(&mut self, k: KeyEvent, fx: &mut Vec<EditEffect>) {
         if k.kind == KeyEventKind::Release {
             return;
         }
@@ -537,7 +536,7 @@ impl Editor {
         u8::try_from(i + 2).ok().map(Action::Brush)
     }
 
-    fn confirm_key(&mut self, code: KeyCode, fx: &mut Vec<Effect>) {
+    fn confirm_key(&mut self, code: KeyCode, fx: &mut Vec<EditEffect>) {
         match code {
             KeyCode::Char('y' | 'Y') => self.save(fx, Some(After::Quit)),
             KeyCode::Char('n' | 'N') => self.outcome = Some(EditOutcome::Quit),
@@ -547,12 +546,12 @@ impl Editor {
     }
 
     /// Ask the runner to write the map, if it loads; `after` goes ahead once it is written.
-    fn save(&mut self, fx: &mut Vec<Effect>, after: Option<After>) {
+    fn save(&mut self, fx: &mut Vec<EditEffect>, after: Option<After>) {
         match &self.check {
             Check::Loads { text, .. } => {
                 self.message = format!("Saving {}...", self.path.display());
                 self.after = after;
-                fx.push(Effect::Save(text.clone()));
+                fx.push(EditEffect::Save(text.clone()));
             }
             Check::Refused(why) if after == Some(After::Quit) => {
                 self.message = format!("Not saved: {why} (q, then n, quits without saving)");

@@ -4,14 +4,14 @@
 
 use super::doc::{car_extent, DocWorld, PlaceList, FREE, GOAL, START, WALL};
 use super::keys::{help_rows, HELP_WIDTH};
-use super::layout::{min_size, raster_size, Geom, Kind};
+use super::layout::{min_size, raster_size, Geom};
 use super::model::{Ask, Check, Editor, Mode};
 use crate::tui::kit::dialog::{render_confirm as confirm_dialog, render_key_help, CONFIRM_KEYS};
+use crate::tui::kit::pixels::{Canvas, Px};
 use crate::tui::kit::status::render_status as kit_status;
+use crate::tui::kit::terrain::{cost_text, terrain_color};
 use crate::tui::kit::theme::{ink, theme};
-use crate::tui::ui::pixels::{Canvas, Px};
-use crate::tui::ui::terrain::{cost_text, terrain_color};
-use crate::tui::ui::world::{GOAL as GOAL_COLOR, WALL as WALL_COLOR};
+use crate::tui::kit::viewport::Picture;
 use crate::world::grid::Terrain;
 use crate::world::map_file::{ParkingSpec, Place, TerrainSpec};
 use crate::world::Pose;
@@ -45,8 +45,8 @@ impl Widget for &Editor {
             return;
         };
         render_title(self, geom.title, buf);
-        let title = match geom.kind {
-            Kind::Grid {
+        let title = match geom.view.picture {
+            Picture::Grid {
                 rows,
                 cols,
                 r0,
@@ -121,7 +121,7 @@ fn mark(buf: &mut Buffer, x: u16, y: u16, sym: &str, fg: Color) {
 }
 
 fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
-    let Kind::Grid {
+    let Picture::Grid {
         cw,
         ch,
         r0,
@@ -129,7 +129,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         vis_rows,
         vis_cols,
         ..
-    } = geom.kind
+    } = geom.view.picture
     else {
         return;
     };
@@ -142,13 +142,13 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
         .collect();
     for r in r0..r0 + vis_rows {
         for c in c0..c0 + vis_cols {
-            let Some(at) = geom.screen_of_cell(r, c) else {
+            let Some(at) = geom.view.screen_of_cell(r, c) else {
                 continue;
             };
             let (sym, style) = match doc.cell(r, c) {
-                Some(WALL) => ("█", Style::new().fg(ink(WALL_COLOR))),
+                Some(WALL) => ("█", Style::new().fg(theme().wall)),
                 Some(FREE) | Some(START) => (" ", Style::new()),
-                Some(GOAL) => (" ", Style::new().bg(ink(GOAL_COLOR))),
+                Some(GOAL) => (" ", Style::new().bg(theme().goal)),
                 Some(x) => match palette.iter().find(|(c, _)| *c == x) {
                     Some(&(_, bg)) => (" ", Style::new().bg(bg).fg(ink(Color::Gray))),
                     // A character the legend does not know: shown, and the check names it.
@@ -160,7 +160,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
             let mut marks: Vec<(String, Color)> = Vec::new();
             match doc.cell(r, c) {
                 Some(START) => marks.push(("S".into(), role_ink(theme().label))),
-                Some(GOAL) => marks.push(("G".into(), ink(Color::Black))),
+                Some(GOAL) => marks.push(("G".into(), theme().on_goal)),
                 _ => {}
             }
             let place = Place::Cell(r as u32, c as u32);
@@ -194,7 +194,7 @@ fn render_grid(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
 /// The cursor's cell in the cursor's colour, with a mark that shows without colour.
 fn grid_cursor(ed: &Editor, geom: &Geom, (cw, ch): (u16, u16), buf: &mut Buffer) {
     let (r, c) = ed.cursor();
-    if let Some((x, y)) = geom.screen_of_cell(r, c) {
+    if let Some((x, y)) = geom.view.screen_of_cell(r, c) {
         for dy in 0..ch {
             for dx in 0..cw {
                 if let Some(cell) = buf.cell_mut((x + dx, y + dy)) {
@@ -219,31 +219,23 @@ fn car_rect(spec: &ParkingSpec, pose: Pose) -> (i32, i32, i32, i32) {
 }
 
 fn render_parking(ed: &Editor, geom: &Geom, buf: &mut Buffer) {
-    let (Kind::Parking { scale }, DocWorld::Parking(spec)) = (geom.kind, &ed.doc().world) else {
+    let (Picture::Parking { scale }, DocWorld::Parking(spec)) =
+        (geom.view.picture, &ed.doc().world)
+    else {
         return;
     };
-    let (w, h) = (
-        usize::from(geom.inner.width),
-        2 * usize::from(geom.inner.height),
-    );
+    let inner = geom.view.inner;
+    let (w, h) = (usize::from(inner.width), 2 * usize::from(inner.height));
     let mut cv = Canvas::lot(w, h, scale, &spec.raster);
     cv.rect(car_rect(spec, spec.target), Px::Goal, true);
     cv.rect(car_rect(spec, spec.start), Px::Start, true);
     cv.rect(car_rect(spec, ed.cursor_pose()), Px::Car, true);
-    cv.draw(geom.inner, buf);
-    let s = scale as i32;
+    cv.draw(inner, buf);
     let centre = |p: Pose| {
         let (x0, y0, x1, y1) = car_rect(spec, p);
         let (cx, cy) = ((x0 + x1) / 2, (y0 + y1) / 2);
-        if cx < 0 || cy < 0 {
-            return None;
-        }
-        let x = geom.inner.x.checked_add(u16::try_from(cx / s).ok()?)?;
-        let y = geom
-            .inner
-            .y
-            .checked_add(u16::try_from(cy / (2 * s)).ok()?)?;
-        (x < geom.inner.right() && y < geom.inner.bottom()).then_some((x, y))
+        let (x, y, _) = geom.view.screen_of_pixel(cx as f32, cy as f32)?;
+        Some((x, y))
     };
     let arrow = |h: u8| ["→", "↓", "←", "↑"][usize::from(h % 4)];
     let doc = ed.doc();
@@ -284,7 +276,7 @@ fn render_side(ed: &Editor, area: Rect, buf: &mut Buffer) {
     lines.push(Line::from(vec![
         Span::styled("S", Style::new().bold()),
         Span::raw(" start  "),
-        Span::styled("G", Style::new().bold().fg(ink(GOAL_COLOR))),
+        Span::styled("G", Style::new().bold().fg(theme().goal)),
         Span::raw(" goal  "),
         Span::styled("★", theme().star),
         Span::raw(format!(" stars {}", doc.subgoals.len())),
@@ -356,7 +348,7 @@ fn brush_lines(ed: &Editor) -> Vec<Line<'static>> {
         let chosen = usize::from(ed.brush()) == i;
         let swatch = match bg {
             Some(bg) => Style::new().bg(bg),
-            None if i == 0 => Style::new().fg(ink(WALL_COLOR)),
+            None if i == 0 => Style::new().fg(theme().wall),
             None => Style::new(),
         };
         let pick = if chosen { "▸" } else { " " };

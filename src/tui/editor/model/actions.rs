@@ -2,15 +2,17 @@
 //! the brushes and terrain classes, and the mouse.
 
 use super::prompt::{class_text, Ask};
-use super::{After, Check, EditOutcome, Editor, Effect, Mode, NO_CLASS_BRUSH, PARKING_READ_ONLY};
-use crate::tui::app::line_steps;
+use super::{
+    After, Check, EditEffect, EditOutcome, Editor, Mode, NO_CLASS_BRUSH, PARKING_READ_ONLY,
+};
 use crate::tui::editor::doc::{car_extent, DocWorld, PlaceList, GOAL, START};
 use crate::tui::editor::keys::Action;
+use crate::tui::kit::viewport::line_steps;
 use crate::world::map_file::{Place, TerrainSpec};
 use ratatui::crossterm::event::{MouseButton, MouseEvent, MouseEventKind};
 
 impl Editor {
-    pub(super) fn act(&mut self, action: Action, fx: &mut Vec<Effect>) {
+    pub(super) fn act(&mut self, action: Action, fx: &mut Vec<EditEffect>) {
         let parking = self.doc.is_parking();
         match action {
             Action::Up => self.step(-1, 0),
@@ -316,13 +318,13 @@ impl Editor {
         };
         match m.kind {
             MouseEventKind::Down(MouseButton::Left) => {
-                if let Some(cell) = geom.cell_at(m.column, m.row) {
+                if let Some(cell) = geom.view.cell_at(m.column, m.row) {
                     self.cell = cell;
                     self.drag = Some(cell);
                     self.stroke = 0;
                     self.paint(&[cell]);
                 } else if let (Some((px, py)), DocWorld::Parking(spec)) =
-                    (geom.pixel_at(m.column, m.row), &self.doc.world)
+                    (geom.view.pixel_at(m.column, m.row), &self.doc.world)
                 {
                     // The car centred on the pixel, on the start's grid of steps.
                     let (w, h) = car_extent(spec, self.pose.heading);
@@ -337,7 +339,7 @@ impl Editor {
                 }
             }
             MouseEventKind::Drag(MouseButton::Left) => {
-                let (Some(from), Some(to)) = (self.drag, geom.cell_at(m.column, m.row)) else {
+                let (Some(from), Some(to)) = (self.drag, geom.view.cell_at(m.column, m.row)) else {
                     return;
                 };
                 let mut at = (from.0 as i64, from.1 as i64);
