@@ -97,7 +97,7 @@ impl Overrides {
         self.protocol.unwrap_or(ProtocolConfig::default().protocol)
     }
 
-    /// `net`, else the protocol's own for `worlds` ([`ProtocolVariant::default_net_for`]):
+    /// `net`, else the protocol's own for `worlds` ([`ProtocolVariant::default_net`]):
     /// `tabular` when every world is a table world, the protocol's default net otherwise.
     pub fn net_or_default(&self, net: Option<NetKind>, worlds: &[World]) -> NetKind {
         let protocol = self.protocol_or_default();
