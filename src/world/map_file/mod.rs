@@ -31,6 +31,8 @@ mod schema;
 pub mod source;
 mod table;
 
+pub use table::{map_text as table_map_text, world_of};
+
 pub use schema::{
     MapFile, ParkingSpec, Place, Settings, TableSpec, TerrainSpec, WorldSpec, FORMAT_VERSION,
 };
