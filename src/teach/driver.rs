@@ -329,18 +329,11 @@ impl Run {
         world: &World,
         on_event: &mut dyn FnMut(Progress),
     ) -> Result<(), RunError> {
-        let round = self.protocol.round();
-        let demos = self.protocol.demo_trajs();
-        let failures = self.protocol.training_failures();
-        let progress = |r: &IterReport| on_event(Progress::Iter { round, report: r });
-        // A round with nothing new to learn from keeps the reward as it is (`robust`): under
-        // `paper` more iterations on the same data with a fresh optimiser raised the test cost
-        // by more than 20% in 3.4% of such rounds (docs/protocol.md, "Protocol variants").
-        if !self.protocol.steady_round() {
-            self.trainer
-                .train_round(&world.mdp, &demos, &failures, None, progress)?;
-        }
-        let plan = self.trainer.plan(&world.mdp);
+        let job = super::round::RoundJob::of(&self.protocol);
+        let round = job.round;
+        let mut progress = |r: &IterReport| on_event(Progress::Iter { round, report: r });
+        let (_, plan) =
+            super::round::train_and_plan(&mut self.trainer, &world.mdp, &job, None, &mut progress)?;
         self.protocol.answer(world, Answer::Trained(plan))?;
         if let Some(p) = self.protocol.curve().last() {
             on_event(Progress::Round {

@@ -13,6 +13,7 @@ pub mod experiment;
 pub mod imperfect;
 pub mod protocol;
 pub mod recorded;
+pub mod round;
 pub mod settings;
 pub mod shard;
 pub mod stars;

@@ -9,7 +9,7 @@ use super::event::WorkerMsg;
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
 use crate::store::SessionLock;
 use crate::teach::imperfect::{SimulatedTeacher, TeacherKind};
-use crate::world::{Trajectory, World};
+use crate::world::World;
 use rand_chacha::ChaCha8Rng;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -20,18 +20,9 @@ use std::thread::JoinHandle;
 /// The name of the training thread (the panic hook leaves the terminal alone for it).
 pub(crate) const WORKER_THREAD: &str = "hiirl-train";
 
-/// One training round to run.
-#[derive(Debug, Clone)]
-pub struct Job {
-    /// The protocol's round (echoed in the reports).
-    pub round: usize,
-    /// The demonstrations D.
-    pub demos: Vec<Trajectory>,
-    /// The failure experience F.
-    pub failures: Vec<Trajectory>,
-    /// Nothing new since the last round: keep the reward as it is (no iterations).
-    pub steady: bool,
-}
+/// A round to train (the protocol's D and F, and whether it keeps the reward): the library's
+/// one form of it, [`RoundJob`](crate::teach::round::RoundJob).
+pub use crate::teach::round::RoundJob as Job;
 
 /// How the worker trains one round: [`train_round`] normally; tests pass one that fails or panics.
 pub(crate) type RoundFn = fn(
@@ -42,7 +33,7 @@ pub(crate) type RoundFn = fn(
     &mut dyn FnMut(&IterReport),
 ) -> Result<usize, TrainError>;
 
-/// One IRLFF round on the job's D and F ([`Trainer::train_round`]).
+/// One IRLFF round on the job's D and F ([`crate::teach::round::train_round`]).
 pub fn train_round(
     trainer: &mut Trainer,
     world: &World,
@@ -50,17 +41,7 @@ pub fn train_round(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&IterReport),
 ) -> Result<usize, TrainError> {
-    if job.steady {
-        Ok(0)
-    } else {
-        trainer.train_round(
-            &world.mdp,
-            &job.demos,
-            &job.failures,
-            Some(cancel),
-            progress,
-        )
-    }
+    crate::teach::round::train_round(trainer, &world.mdp, job, Some(cancel), progress)
 }
 
 /// A save to make with the worker's trainer: the protocol as the UI has it now.

@@ -13,19 +13,13 @@ use crate::world::{Target, Trajectory};
 
 impl App {
     pub(super) fn start_training(&mut self, cmds: &mut Vec<Effect>) {
-        let round = self.protocol.round();
-        let failures = self.protocol.training_failures();
+        let job = Job::of(&self.protocol);
         self.training.running = true;
-        self.training.round = round;
+        self.training.round = job.round;
         self.training.iter = 0;
         self.training.nll_first = None;
-        self.training.steady = self.protocol.steady_round();
-        cmds.push(Effect::Train(Job {
-            round,
-            demos: self.protocol.demo_trajs(),
-            failures,
-            steady: self.training.steady,
-        }));
+        self.training.steady = job.steady;
+        cmds.push(Effect::Train(job));
     }
 
     pub(super) fn on_worker(&mut self, msg: WorkerMsg, cmds: &mut Vec<Effect>) {
