@@ -5,15 +5,21 @@ use crate::arrays;
 use crate::passes::{net_kind, trajectory};
 use crate::worlds::world_from;
 use crate::{guard, value_error};
+use hiirl::irl::optimal::Act;
+use hiirl::irl::Solver;
+use hiirl::teach::config::{Ask, AttemptStarts, ProtocolVariant, ROUNDS, VOLUNTEER};
 use hiirl::teach::driver::{describe_need, Run, RunError};
 use hiirl::teach::experiment::Overrides;
 use hiirl::teach::imperfect::TeacherKind;
 use hiirl::teach::protocol::Giver;
+use hiirl::teach::settings::subgoals_flag;
+use hiirl::world::limits;
 use hiirl::world::World;
 use hiirl::{Answer, Choice, Method, Need, Teacher};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::ops::RangeInclusive;
 
 /// A method from its name, refused with the names there are.
 fn method_of(name: &str) -> PyResult<Method> {
@@ -25,16 +31,96 @@ fn method_of(name: &str) -> PyResult<Method> {
     })
 }
 
+/// A setting's integer, refused unless in `range` (the flag's own range on the command line).
+fn int_in(key: &str, v: &Bound<'_, PyAny>, range: RangeInclusive<usize>) -> PyResult<usize> {
+    let n: i64 = v
+        .extract()
+        .map_err(|_| PyTypeError::new_err(format!("setting `{key}` takes an integer")))?;
+    match usize::try_from(n) {
+        Ok(n) if range.contains(&n) => Ok(n),
+        _ => Err(PyValueError::new_err(format!(
+            "setting `{key}` = {n} is out of range: it must be from {} to {}",
+            range.start(),
+            range.end()
+        ))),
+    }
+}
+
+/// A setting's number, checked as its flag checks it.
+fn float_in(
+    key: &str,
+    v: &Bound<'_, PyAny>,
+    check: impl Fn(f64) -> Result<(), String>,
+) -> PyResult<f64> {
+    let x: f64 = v
+        .extract()
+        .map_err(|_| PyTypeError::new_err(format!("setting `{key}` takes a number")))?;
+    check(x).map_err(|why| value_error(format!("setting `{key}`: {why}")))?;
+    Ok(if x == 0.0 { 0.0 } else { x })
+}
+
+/// A setting's named choice, by the flag's names (`protocol="paper"`).
+fn choice_of<T: Choice>(key: &str, v: &Bound<'_, PyAny>) -> PyResult<T> {
+    let name: String = v.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "setting `{key}` takes a name: one of {}",
+            T::names()
+        ))
+    })?;
+    T::from_name(&name).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "setting `{key}`: unknown `{name}`: use one of {}",
+            T::names()
+        ))
+    })
+}
+
 /// The run settings (`replay`'s flags over the map's: `rounds`, `iters`, `lr`, `protocol`,
-/// ...) from Python's keyword arguments, read as the saved `Overrides` are (through JSON, so
-/// an unknown name or a wrong value is refused in serde's sentence).
+/// ...) from Python's keyword arguments, by the flags' names (`_` for `-`) and values, each
+/// checked in its flag's range; an unknown name is refused with the list.
 fn overrides(settings: Option<&Bound<'_, PyDict>>) -> PyResult<Overrides> {
+    let mut o = Overrides::default();
     let Some(settings) = settings else {
-        return Ok(Overrides::default());
+        return Ok(o);
     };
-    let json = settings.py().import("json")?;
-    let text: String = json.call_method1("dumps", (settings,))?.extract()?;
-    serde_json::from_str(&text).map_err(|e| value_error(format!("bad run setting: {e}")))
+    for (k, v) in settings.iter() {
+        let key: String = k.extract()?;
+        let v = &v;
+        match key.as_str() {
+            "rounds" => o.rounds = Some(int_in(&key, v, ROUNDS)?),
+            "step_thr" => {
+                o.step_thr = Some(int_in(&key, v, 0..=limits::MAX_STEP_THR as usize)? as u32)
+            }
+            "iters" => o.iters = Some(int_in(&key, v, limits::MIN_ITERS..=limits::MAX_ITERS)?),
+            "volunteer" => o.volunteer = Some(int_in(&key, v, VOLUNTEER)?),
+            "lambda" => o.lambda = Some(float_in(&key, v, limits::check_lambda)?),
+            "lambda_min" => {
+                o.lambda_min = Some(float_in(&key, v, |x| {
+                    limits::check_lambda_min(x, f64::MAX)
+                })?)
+            }
+            "lr" => o.lr = Some(float_in(&key, v, limits::check_lr)?),
+            "attempt_starts" => o.attempt_starts = Some(choice_of::<AttemptStarts>(&key, v)?),
+            "solver" => o.solver = Some(choice_of::<Solver>(&key, v)?),
+            "protocol" => o.protocol = Some(choice_of::<ProtocolVariant>(&key, v)?),
+            "act" => o.act = Some(choice_of::<Act>(&key, v)?),
+            "ask" => o.ask = Some(choice_of::<Ask>(&key, v)?),
+            "subgoals" => {
+                let name: String = v.extract().map_err(|_| {
+                    PyTypeError::new_err("setting `subgoals` takes a name (`map`, `every:3`, ...)")
+                })?;
+                o.subgoals = Some(subgoals_flag(&name).map_err(value_error)?);
+            }
+            _ => {
+                let names: Vec<&str> = o.values().into_iter().map(|(id, _)| id).collect();
+                return Err(PyValueError::new_err(format!(
+                    "unknown run setting `{key}`: use one of {}",
+                    names.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(o)
 }
 
 /// A run of `method` on `world` as `hiirl replay` makes it: the settings over the map's, the
@@ -177,7 +263,7 @@ pub fn teach<'py>(
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if !teacher.is_callable() {
-        return Err(pyo3::exceptions::PyTypeError::new_err(
+        return Err(PyTypeError::new_err(
             "teacher must be a callable: teacher(need: dict) -> list of states or None",
         ));
     }

@@ -64,8 +64,14 @@ def test_bad_maps(tmp_path, root):
 
 def test_bad_run_settings(root):
     grid = root / "maps" / "grid12.ron"
-    with pytest.raises(ValueError, match="unknown field `bogus`"):
+    with pytest.raises(ValueError, match="unknown run setting `bogus`: use one of rounds, "):
         hiirl.replay(grid, bogus=1)
+    with pytest.raises(ValueError, match="setting `protocol`: unknown `nope`: use one of"):
+        hiirl.replay(grid, protocol="nope")
+    with pytest.raises(TypeError, match="setting `iters` takes an integer"):
+        hiirl.replay(grid, iters="many")
+    with pytest.raises(ValueError, match="setting `lr`"):
+        hiirl.replay(grid, lr=-1.0)
     with pytest.raises(ValueError, match="unknown method `nope`"):
         hiirl.replay(grid, method="nope")
     with pytest.raises(ValueError, match="rounds"):

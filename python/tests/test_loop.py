@@ -34,6 +34,13 @@ def test_replay_of_a_table_map_defaults_to_tabular(root):
     assert s["net"] == "tabular" and s["method"] == "maxent" and s["rounds"] == 3
 
 
+def test_replay_takes_the_flags_names(root):
+    world = hiirl.load_world(root / "maps" / "chain.ron")
+    s = hiirl.replay(world, protocol="per-start", subgoals="every:2", iters=5, rounds=1)
+    # (The summary leaves out settings at the values results were made with before them.)
+    assert (s["protocol"], s["subgoals"], s["method"]) == ("per-start", "every:2", "hiirl")
+
+
 def test_a_python_teacher_answers(root):
     world = hiirl.load_world(root / "maps" / "grid12.ron")
     asked = []
