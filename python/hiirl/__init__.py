@@ -6,6 +6,8 @@ passes with numpy in and out and the GIL released (``soft_value_iteration``,
 with an automated teacher, ``teach`` with a Python callable answering). See docs/python.md.
 """
 
+import json
+
 from ._hiirl import (
     N_ACTIONS,
     Mdp,
@@ -83,10 +85,10 @@ def minigrid_map_text(env, lava_cost=20.0, name="minigrid", test_starts=None, su
     def cells_of(places):
         return ", ".join(f"Cell({int(r)}, {int(c)})" for r, c in places)
 
-    cells = "\n".join(f"            {r!r}," for r in rows).replace("'", '"')
+    cells = "\n".join(f"            {json.dumps(r)}," for r in rows)
     return f"""(
     version: 1,
-    name: {name!r},
+    name: {json.dumps(name)},
     description: "converted from a MiniGrid environment",
     world: Grid(
         cells: [
@@ -98,7 +100,7 @@ def minigrid_map_text(env, lava_cost=20.0, name="minigrid", test_starts=None, su
     test_starts: [{cells_of(test_starts)}],
     train_starts: [Cell({ay}, {ax})],
 )
-""".replace(f"name: {name!r}", f'name: "{name}"')
+"""
 
 
 def from_minigrid(env, lava_cost=20.0, name="minigrid", test_starts=None, subgoals=()):
