@@ -207,7 +207,8 @@ fn assemble(file: MapFile, built: Built, places: Places) -> World {
 
 /// Parse map source text into its [`MapFile`] without validating it, so that `hiirl edit` can
 /// open a map the loader refuses and fix it; text that does not parse as a version-1 map file is
-/// refused with [`parse_world`]'s message.
+/// refused with [`parse_world`]'s message. Only the editor reads it (feature `tui`).
+#[cfg(feature = "tui")]
 pub(crate) fn parse_map_file(src: &str, path_label: &str) -> Result<MapFile, MapError> {
     let body = plain_text(src);
     match schema::ron_options().from_str::<MapFile>(&body) {
