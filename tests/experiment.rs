@@ -392,7 +392,7 @@ fn three_shards_merged_equal_one_unsharded_run() {
     assert_eq!(
         doc["command"],
         format!(
-            "hiirl experiment --maps maps/terrain16.ron --methods hiirl,wr --net tabular --seeds 2 --rounds 3 --iters 10 --out {}",
+            "hiirl experiment --maps maps/terrain16.ron --methods hiirl,wr --net tabular --seeds 2 --rounds 3 --iters 10 --act optimal --ask ambiguous --out {}",
             merged.display()
         )
     );
@@ -914,9 +914,60 @@ fn an_experiment_records_its_paths_relative_to_where_it_ran() {
         &command,
         " experiment --maps maps/grid12.ron --net tabular ",
     );
-    assert!(command.ends_with(" --out out/small"), "{command}");
+    // SMALL gives the net; the learner choices left to the defaults follow the words given.
+    assert!(
+        command.ends_with(" --out out/small --act optimal --ask ambiguous"),
+        "{command}"
+    );
     let temp = dir.path().to_str().unwrap();
     assert_not_says(&command, temp);
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert_says(&summary, &format!("Command: `{command}`"));
+}
+
+/// Issue 31: a record names the learner choices its command left to the defaults (the net, how
+/// the agent acts, what it asks), as the runs used them, after the words given, so that it
+/// reruns as it ran after the defaults change; a choice the command gives is not named again.
+#[test]
+fn an_experiment_records_the_learner_choices_it_left_to_the_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&[&str], &str); 3] = [
+        (&[], " --net tabular --act optimal --ask ambiguous"),
+        (
+            &["--protocol", "paper"],
+            " --net tabular --act soft --ask struggles",
+        ),
+        (
+            &["--net", "tabular", "--act", "soft", "--ask", "ambiguous"],
+            "",
+        ),
+    ];
+    for (i, (given, named)) in cases.into_iter().enumerate() {
+        let out = dir.path().join(i.to_string());
+        let run = hiirl()
+            .args([
+                "experiment",
+                "--maps",
+                "maps/chain.ron",
+                "--methods",
+                "hiirl",
+            ])
+            .args(["--seeds", "1", "--rounds", "1", "--jobs", "1"])
+            .args(given)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        support::assert_ok(&run);
+        let doc = support::results_json(&out);
+        let command = doc["command"].as_str().unwrap();
+        let words = format!(" {} --out {}", given.join(" "), out.display());
+        assert!(
+            command.ends_with(&format!("{}{named}", words.replace("  ", " "))),
+            "{given:?}: {command}"
+        );
+        assert_eq!(doc["runs"][0]["net"], "tabular");
+        let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+        assert_says(&summary, &format!("Command: `{command}`"));
+    }
 }

@@ -103,7 +103,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     };
     let started = std::time::Instant::now();
     let finished = run_with_progress(&worlds, jobs, args.jobs());
-    let command = recorded_command();
+    let command = naming_defaults(recorded_command(), &args, &worlds);
     let total = started.elapsed().as_secs_f64();
     if let (Some(slice), Some(indices)) = (args.shard, indices) {
         let ran = Ran {
@@ -200,6 +200,19 @@ fn prepare(args: &ExperimentArgs) -> Result<(Vec<World>, Identity, Vec<Job>)> {
         runs: jobs.len(),
     };
     Ok((worlds, identity, jobs))
+}
+
+/// `command` with the learner choices its words left to the defaults named after them, as the
+/// runs use them (`--net`, then [`Overrides::defaulted_flags`]: `--act`, `--ask`), so that the
+/// record says what it ran and reruns so after the defaults change.
+fn naming_defaults(command: String, args: &ExperimentArgs, worlds: &[World]) -> String {
+    let net = args
+        .net
+        .is_none()
+        .then(|| format!("--net {}", args.over.net_or_default(None, worlds).name()));
+    net.into_iter()
+        .chain(args.over.defaulted_flags())
+        .fold(command, |c, flag| format!("{c} {flag}"))
 }
 
 /// Run `jobs` on `threads` at once with a progress bar naming each run as it ends.

@@ -9,6 +9,7 @@ use super::protocol::{ROUNDS, VOLUNTEER};
 use super::settings::run_settings;
 #[cfg(feature = "cli")]
 use super::settings::{float_flag, ranged, subgoals_flag};
+use crate::choice::Choice;
 use crate::irl::irlff::TrainConfig;
 use crate::irl::net::NetKind;
 use crate::irl::optimal::Act;
@@ -109,6 +110,17 @@ impl Overrides {
         )
     }
 
+    /// How the agent acts: `--act`, else the protocol's default ([`ProtocolVariant::default_act`]).
+    pub fn act_or_default(&self) -> Act {
+        self.act.unwrap_or(self.protocol_or_default().default_act())
+    }
+
+    /// What the agent asks for: `--ask`, else the protocol's default
+    /// ([`ProtocolVariant::default_ask`]).
+    pub fn ask_or_default(&self) -> Ask {
+        self.ask.unwrap_or(self.protocol_or_default().default_ask())
+    }
+
     /// The flags that give these settings (the set ones, in the list's order), as
     /// `experiment` takes them: `["--rounds 3", "--subgoals suggested"]`.
     pub fn flags(&self) -> Vec<String> {
@@ -116,6 +128,21 @@ impl Overrides {
             .into_iter()
             .filter_map(|(id, v)| Some(format!("--{} {}", flag_of(id), v?)))
             .collect()
+    }
+
+    /// The learner choices these overrides leave to the defaults, as flags giving what the runs
+    /// use (`["--act optimal", "--ask ambiguous"]`; none when `--act` and `--ask` are set): a
+    /// recorded command that names them reruns as it ran after the defaults change.
+    pub fn defaulted_flags(&self) -> Vec<String> {
+        let act = self
+            .act
+            .is_none()
+            .then(|| format!("--act {}", self.act_or_default().choice_name()));
+        let ask = self
+            .ask
+            .is_none()
+            .then(|| format!("--ask {}", self.ask_or_default().choice_name()));
+        act.into_iter().chain(ask).collect()
     }
 }
 
@@ -152,7 +179,7 @@ impl Overrides {
         pcfg.attempt_starts = self.attempt_starts.unwrap_or(pcfg.attempt_starts);
         pcfg.subgoals = self.subgoals.unwrap_or(pcfg.subgoals);
         pcfg.protocol = self.protocol.unwrap_or(pcfg.protocol);
-        pcfg.ask = self.ask.unwrap_or(pcfg.protocol.default_ask());
+        pcfg.ask = self.ask_or_default();
         pcfg.volunteer = self.volunteer.unwrap_or(pcfg.volunteer);
         let mut tcfg = TrainConfig::for_world_net(world, net);
         tcfg.iters = self.iters.unwrap_or(tcfg.iters);
@@ -165,7 +192,7 @@ impl Overrides {
         };
         tcfg.lr = self.lr.unwrap_or(tcfg.lr);
         tcfg.planner.solver = self.solver.unwrap_or(tcfg.planner.solver);
-        tcfg.act = self.act.unwrap_or(pcfg.protocol.default_act());
+        tcfg.act = self.act_or_default();
         pcfg.validate()
             .and_then(|()| tcfg.validate())
             .map_err(|why| SettingsError {

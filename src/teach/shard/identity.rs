@@ -46,7 +46,12 @@ impl Identity {
         if !self.teacher.is_expert() {
             c.push_str(&format!(" --teacher {}", self.teacher));
         }
-        for flag in self.overrides.flags() {
+        for flag in self
+            .overrides
+            .flags()
+            .into_iter()
+            .chain(self.overrides.defaulted_flags())
+        {
             c.push(' ');
             c.push_str(&flag);
         }
