@@ -96,7 +96,9 @@ wait_for_re "$A" "3 subgoals given|Round [0-9]+ trained"
 wait_for "$A" "The agent's tries:" 120
 wait_for "$A" "reached in" 120
 tmux send-keys -t "$A" Tab p
-wait_for "$A" "Policy overlay: on"
+# The status line says it until the next round's message replaces it (rounds go on by
+# themselves here, and on a loaded machine the next one can come first): the arrows stay.
+wait_for_re "$A" "Policy overlay: on|[↓←↑→]   [↓←↑→]"
 pane "$A" | grep -qE "↓|←|↑" || fail "$A" "no policy arrows on the grid"
 tmux send-keys -t "$A" h
 wait_for "$A" "grid12 · heat"

@@ -1,7 +1,7 @@
 """MaxEnt (maximum causal entropy) IRL per iteration on the 32x32 grid: hiirl against
 HumanCompatibleAI/imitation's tabular MCE IRL, one process, one thread each.
 
-    python python/bench/mce_vs_imitation.py [--map maps/grid32.ron] [--iters 20]
+    python python/bench/mce_vs_imitation.py [--map maps/grid32.ron] [--iters 20] [--horizon 50]
 
 hiirl's figure is the time of ``maxent_irl`` (tabular reward, soft value iteration, visitation,
 one Adam step per iteration) divided by its iterations. imitation's is ``mce_irl``'s iteration
@@ -43,7 +43,7 @@ def hiirl_per_iter(world, demo, iters):
     return (time.perf_counter() - t) / iters
 
 
-def imitation_per_iter(world, demo, iters, gamma=0.98):
+def imitation_per_iter(world, demo, iters, horizon, gamma=0.98):
     """imitation's MCE IRL on the same MDP; None when imitation is not installed."""
     try:
         import torch
@@ -71,7 +71,7 @@ def imitation_per_iter(world, demo, iters, gamma=0.98):
                 transition_matrix=trans,
                 observation_matrix=obs,
                 reward_matrix=-np.ones(n),
-                horizon=200,
+                horizon=horizon,
                 initial_state_dist=init,
             )
 
@@ -94,15 +94,18 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--map", default=str(ROOT / "maps" / "grid32.ron"))
     p.add_argument("--iters", type=int, default=20)
+    # imitation's MCE IRL is finite-horizon; hiirl's is discounted (gamma 0.98), whose visits
+    # fade over about 1 / (1 - gamma) = 50 steps: the default horizon.
+    p.add_argument("--horizon", type=int, default=50)
     args = p.parse_args()
     world = hiirl.load_world(args.map)
     demo = hiirl.shortest_path(world, world.start)
     print(f"{world.name}: {world.n_states} states, a demonstration of {len(demo) - 1} steps; CPU: {cpu_name()}")
     ours = hiirl_per_iter(world, demo, args.iters)
     print(f"hiirl     MCE IRL: {ours * 1e3:8.2f} ms an iteration")
-    theirs = imitation_per_iter(world, demo, max(2, args.iters // 10))
+    theirs = imitation_per_iter(world, demo, max(2, args.iters // 10), args.horizon)
     if theirs is not None:
-        print(f"imitation MCE IRL: {theirs * 1e3:8.2f} ms an iteration")
+        print(f"imitation MCE IRL: {theirs * 1e3:8.2f} ms an iteration (horizon {args.horizon})")
         print(f"ratio: {theirs / ours:.0f}x")
 
 
