@@ -3,7 +3,8 @@
 
 use crate::arrays::{self, check_shape, matrix, vec_states};
 use crate::{guard, value_error};
-use hiirl::world::table::{world_of, TableLayout, Task};
+use hiirl::world::map_file::world_of;
+use hiirl::world::table::{TableLayout, Task};
 use hiirl::world::{limits, Geometry, Mdp, World, N_ACTIONS};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
