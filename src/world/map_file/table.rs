@@ -65,26 +65,7 @@ pub(super) fn build_table(ctx: &Ctx, spec: &TableSpec) -> Result<Built, MapError
         .map(|(i, &g)| state_in(ctx, ctx.loc.item(goals_at, i), g, n, &format!("goal {i}")))
         .collect::<Result<Vec<_>, _>>()?;
     let cost = costs(ctx, spec, n)?;
-    let labels_at = ctx.loc.world_value("labels");
-    if !spec.labels.is_empty() && spec.labels.len() != n {
-        return Err(ctx.at(
-            labels_at,
-            format!(
-                "`labels` lists {} labels for {n} states; give one per state or none",
-                spec.labels.len()
-            ),
-        ));
-    }
-    if let Some(i) = spec
-        .labels
-        .iter()
-        .position(|l| l.chars().any(char::is_control))
-    {
-        return Err(ctx.at(
-            ctx.loc.item(labels_at, i),
-            format!("label {i} holds a control character; labels are shown in the terminal"),
-        ));
-    }
+    check_labels(ctx, &spec.labels, n)?;
     let mdp = Mdp::new(next, start, goals).with_costs(cost);
     Ok(Built {
         mdp,
@@ -92,6 +73,27 @@ pub(super) fn build_table(ctx: &Ctx, spec: &TableSpec) -> Result<Built, MapError
         start_at: ctx.loc.world_value("start"),
         start_label: Place::State(start).to_string(),
     })
+}
+
+/// The labels, when given: one per state, none holding a control character.
+fn check_labels(ctx: &Ctx, labels: &[String], n: usize) -> Result<(), MapError> {
+    let labels_at = ctx.loc.world_value("labels");
+    if !labels.is_empty() && labels.len() != n {
+        return Err(ctx.at(
+            labels_at,
+            format!(
+                "`labels` lists {} labels for {n} states; give one per state or none",
+                labels.len()
+            ),
+        ));
+    }
+    if let Some(i) = labels.iter().position(|l| l.chars().any(char::is_control)) {
+        return Err(ctx.at(
+            ctx.loc.item(labels_at, i),
+            format!("label {i} holds a control character; labels are shown in the terminal"),
+        ));
+    }
+    Ok(())
 }
 
 /// The entry costs: one per state, each a terrain class's range, 1 everywhere when left out.
