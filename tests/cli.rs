@@ -3,13 +3,7 @@
 use crate::support;
 use std::process::Command;
 
-fn hiirl(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hiirl"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run hiirl")
-}
+use crate::support::hiirl;
 
 #[test]
 fn info_json_on_grid12() {

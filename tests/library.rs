@@ -6,15 +6,8 @@ use hiirl::irl::net::{zero_f64_var, NetError, NetOutput, Params, RewardNet};
 use hiirl::{
     load_world, AutoExpert, Mdp, Method, NetKind, ProtocolConfig, Run, TrainConfig, Trainer,
 };
-use std::process::Command;
 
-fn hiirl(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hiirl"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run hiirl")
-}
+use crate::support::hiirl;
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()

@@ -19,6 +19,15 @@ pub const BUNDLED: [&str; 6] = [
     "parking",
 ];
 
+/// Run the `hiirl` binary with `args` from the repository root, and wait for it.
+pub fn hiirl(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_hiirl"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run hiirl")
+}
+
 /// A bundled map by file name (`grid12.ron`), loaded from the repository's `maps/`.
 pub fn bundled(name: &str) -> World {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))

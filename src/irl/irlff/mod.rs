@@ -165,7 +165,9 @@ impl Trainer {
         cfg: TrainConfig,
         net: Box<dyn RewardNet>,
     ) -> Result<Self, TrainError> {
-        check_output(net.as_ref(), mdp.n_states)?;
+        // The first forward pass both checks the model's shapes and gives the first reward.
+        let out = net.forward()?;
+        check_output(net.as_ref(), &out, mdp.n_states)?;
         let planner = SoftPlanner::new(mdp, cfg.planner);
         let mut t = Trainer {
             theta_f: vec![0.0; net.fc1_width()],
@@ -174,7 +176,7 @@ impl Trainer {
             cfg,
             reward: Vec::new(),
         };
-        t.reward = t.full_reward()?.reward;
+        t.reward = t.reward_of(out)?.reward;
         Ok(t)
     }
 
@@ -242,7 +244,11 @@ impl Trainer {
 
     /// The net's output and the reward `g + theta_f . phi` it gives with the current theta_f.
     fn full_reward(&self) -> Result<NetReward, TrainError> {
-        let out = self.net.forward()?;
+        self.reward_of(self.net.forward()?)
+    }
+
+    /// The reward `g + theta_f . phi` of the net's output `out` with the current theta_f.
+    fn reward_of(&self, out: NetOutput) -> Result<NetReward, TrainError> {
         let g = to_f64(&out.reward)?;
         if self.net.features() == Features::OneHot {
             // phi(s) = e_s: theta_f . phi(s) is theta_f[s].
@@ -446,10 +452,9 @@ impl Trainer {
     }
 }
 
-/// Refuse a reward model whose output does not fit `n_states` (one reward per state, FC1
+/// Refuse a reward model whose output `out` does not fit `n_states` (one reward per state, FC1
 /// features `[n_states, fc1_width]` when dense).
-fn check_output(net: &dyn RewardNet, n_states: usize) -> Result<(), TrainError> {
-    let out = net.forward()?;
+fn check_output(net: &dyn RewardNet, out: &NetOutput, n_states: usize) -> Result<(), TrainError> {
     let reward = out.reward.elem_count();
     let fc1 = out.fc1.dims().to_vec();
     let dense = net.features() == Features::Dense;
