@@ -31,7 +31,7 @@ mod schema;
 pub mod source;
 mod table;
 
-pub use table::{map_text as table_map_text, world_of};
+pub use table::world_of;
 
 pub use schema::{
     MapFile, ParkingSpec, Place, Settings, TableSpec, TerrainSpec, WorldSpec, FORMAT_VERSION,

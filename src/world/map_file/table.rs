@@ -138,10 +138,10 @@ fn state_in(
     }
 }
 
-/// The map text of a table world: `mdp`'s next states, costs, start and goals with `labels`
-/// (none: `s0`, `s1`, ...) and the task's places, as a `Table(..)` map file writes them, so a
+/// The map text of a table world: `mdp`'s next states, costs, start and goals (its states
+/// labelled `s0`, `s1`, ...) and the task's places, as a `Table(..)` map file writes them, so a
 /// world built in code goes through the same one door and the same checks as a file.
-pub fn map_text(name: &str, mdp: &Mdp, labels: &[String], task: &Task) -> String {
+fn map_text(name: &str, mdp: &Mdp, task: &Task) -> String {
     let rows: Vec<String> = (0..mdp.n_states as StateId)
         .map(|s| format!("{:?}", mdp.successors(s)))
         .collect();
@@ -151,7 +151,7 @@ pub fn map_text(name: &str, mdp: &Mdp, labels: &[String], task: &Task) -> String
     };
     let cost: Vec<String> = mdp.cost.iter().map(|c| format!("{c:?}")).collect();
     format!(
-        "(\n    version: 1,\n    name: {name:?},\n    world: Table(\n        next: [\n            {}\n        ],\n        cost: [{}],\n        labels: {labels:?},\n        start: {},\n        goals: {:?},\n    ),\n    subgoals: {},\n    test_starts: {},\n    train_starts: {},\n)\n",
+        "(\n    version: 1,\n    name: {name:?},\n    world: Table(\n        next: [\n            {}\n        ],\n        cost: [{}],\n        start: {},\n        goals: {:?},\n    ),\n    subgoals: {},\n    test_starts: {},\n    train_starts: {},\n)\n",
         rows.join(",\n            "),
         cost.join(", "),
         mdp.start,
@@ -181,7 +181,7 @@ pub fn map_text(name: &str, mdp: &Mdp, labels: &[String], task: &Task) -> String
 /// # Ok::<(), hiirl::world::MapError>(())
 /// ```
 pub fn world_of(name: &str, mdp: &Mdp, task: &Task) -> Result<World, MapError> {
-    let text = map_text(name, mdp, &[], task);
+    let text = map_text(name, mdp, task);
     super::parse_world(&text, name).map_err(|e| match e {
         MapError::At { at, msg } => MapError::Invalid { path: at.path, msg },
         other => other,
