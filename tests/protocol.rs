@@ -16,18 +16,7 @@ fn world(name: &str) -> World {
 
 /// A deterministic policy: `choose(s)` with probability one.
 fn plan_from(world: &World, choose: impl Fn(u32) -> usize) -> SoftPlan {
-    let n = world.mdp.n_states;
-    let mut policy = vec![0.0; n * N_ACTIONS];
-    for s in 0..n {
-        policy[s * N_ACTIONS + choose(s as u32)] = 1.0;
-    }
-    SoftPlan {
-        v: vec![0.0; n],
-        policy,
-        sweeps: 0,
-        converged: true,
-        reward: Vec::new(),
-    }
+    SoftPlan::deterministic(world.mdp.n_states, choose)
 }
 
 /// The policy that always stays put.
@@ -941,7 +930,11 @@ fn asking_where_ambiguous_is_bounded_and_never_from_a_test_start() {
             for r in &unsure {
                 assert!(!world.test_starts.contains(&r.from));
                 assert!(!world.mdp.is_goal[r.from as usize]);
-                assert_eq!(r.to, None);
+                // The piece ends where the plausible routes meet again (never a goal, never
+                // where it starts), or at the goal when they part to the end.
+                assert!(r
+                    .to
+                    .is_none_or(|t| t != r.from && !world.mdp.is_goal[t as usize]));
             }
             asked_any |= !unsure.is_empty();
         }
@@ -993,4 +986,73 @@ fn after_a_new_answer_a_start_passed_before_is_attempted_again() {
         }
     }
     assert!(rechecked > 0, "some seed drew another start in round 2");
+}
+
+/// With `--ask ambiguous`, after a round that trained on a new answer, whose attempts all pass
+/// but from whose plan some state's greedy route no longer reaches the goal (it did the round
+/// before), the agent attempts from that state (not a test start) and asks about it like any
+/// struggle; stuck there already, or `--ask struggles`, it does not.
+#[test]
+fn an_agent_newly_stuck_off_its_attempts_attempts_from_there() {
+    use hiirl::teach::Ask;
+    let w = world("grid12.ron");
+    let mdp = &w.mdp;
+    let expert = expert_plan(&w);
+    // A state no expert route passes through, off the test starts, the training starts and
+    // the goal: the agent stays there and nowhere else.
+    let through: Vec<u32> = (0..mdp.n_states as u32)
+        .flat_map(|s| {
+            hiirl::irl::rollout::rollout_greedy(mdp, &expert, s, 200).states[1..].to_vec()
+        })
+        .collect();
+    let pocket = (0..mdp.n_states as u32)
+        .find(|s| {
+            !through.contains(s)
+                && !mdp.is_goal[*s as usize]
+                && !w.test_starts.contains(s)
+                && !w.train_starts.contains(s)
+                && *s != mdp.start
+        })
+        .expect("a leaf of the expert's routes");
+    let plan = {
+        let mut p = expert.clone();
+        let row = pocket as usize * N_ACTIONS;
+        p.policy[row..row + N_ACTIONS].copy_from_slice(&[1.0, 0.0, 0.0, 0.0, 0.0]);
+        p
+    };
+    let counts = hiirl::irl::rollout::stuck_counts(mdp, &plan);
+    assert_eq!(counts[pocket as usize], 1);
+    assert_eq!(counts.iter().sum::<usize>(), 1, "only the pocket is stuck");
+    assert!(hiirl::irl::rollout::stuck_counts(mdp, &expert)
+        .iter()
+        .all(|&c| c == 0));
+    // Round 0 acts on `first`, round 1 (after an extra demonstration) on the pocket plan.
+    let run = |ask: Ask, first: &SoftPlan| {
+        let pcfg = ProtocolConfig {
+            ask,
+            protocol: ProtocolVariant::Robust,
+            stop_when_solved: false,
+            ..ProtocolConfig::for_world(&w)
+        };
+        let mut p = Protocol::new(&w, Method::HiIrl, pcfg, 1);
+        answer_until_train(&w, &mut p);
+        p.answer(&w, Answer::Trained(first.clone())).unwrap();
+        assert_eq!(p.need(), Need::Train, "nothing asked in round 0");
+        let extra = paths::shortest_path(mdp, w.train_starts[1], &mdp.goals).unwrap();
+        p.answer(&w, Answer::ExtraDemo(extra, Giver::Expert))
+            .unwrap();
+        p.answer(&w, Answer::Trained(plan.clone())).unwrap();
+        p
+    };
+    let p = run(Ask::Ambiguous, &expert);
+    let Need::PartialDemo(r) = p.need() else {
+        panic!("expected a request from the pocket, got {:?}", p.need())
+    };
+    assert_eq!(r.from, pocket);
+    assert!(r.unsure.is_none(), "a struggle, not an unsure request");
+    assert!(p.failures().iter().any(|f| f.first() == pocket));
+    // Stuck there already in round 0: nothing new broke, nothing asked.
+    assert_eq!(run(Ask::Ambiguous, &plan).need(), Need::Train);
+    // Algorithm 1's asking does not look.
+    assert_eq!(run(Ask::Struggles, &expert).need(), Need::Train);
 }

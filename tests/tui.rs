@@ -681,6 +681,7 @@ fn worker_trains_a_round() {
         demos: vec![demo],
         failures: Vec::new(),
         steady: false,
+        guard: Vec::new(),
     });
     let mut progress = 0;
     loop {
@@ -702,6 +703,7 @@ fn worker_trains_a_round() {
         demos: Vec::new(),
         failures: Vec::new(),
         steady: false,
+        guard: Vec::new(),
     });
     match rx.recv_timeout(Duration::from_secs(60)).expect("a report") {
         Event::Worker(WorkerMsg::Failed(why)) => assert!(why.contains("no demonstrations")),
@@ -733,6 +735,7 @@ fn worker_panic_is_reported_not_fatal() {
         demos: Vec::new(),
         failures: Vec::new(),
         steady: false,
+        guard: Vec::new(),
     };
     worker.train(job.clone());
     worker.train(job);
@@ -1722,4 +1725,44 @@ fn a_steady_round_says_it_kept_the_reward() {
         "Round 1 kept the reward (nothing new to learn from): the test tasks take",
     );
     assert_not_says(msg, "iterations");
+}
+
+/// A round whose new reward failed a start the one before passed says so and that it keeps the
+/// reward of the round before (the training thread sends the kept plan and those starts), and
+/// the curve point records the starts.
+#[test]
+fn a_round_that_keeps_the_reward_before_says_so() {
+    let w = world("grid12");
+    let cfg = hiirl::teach::ProtocolConfig::for_world(&w);
+    let mut app = App::with_config(Arc::clone(&w), Method::HiIrl, cfg, 1, false);
+    let _ = app.update(Event::Resize(120, 45));
+    for e in [ch('e'), ch('e'), key(KeyCode::Enter)] {
+        let _ = app.update(e);
+    }
+    let Event::Worker(WorkerMsg::Trained {
+        round,
+        iters_run,
+        reward,
+        plan,
+        ..
+    }) = trained(&w, 0, expert_plan(&w))
+    else {
+        panic!("a trained message")
+    };
+    let _ = app.update(Event::Worker(WorkerMsg::Trained {
+        round,
+        iters_run,
+        reward,
+        plan,
+        kept: vec![w.mdp.start],
+    }));
+    let msg = &app.status().message;
+    let from = format!(
+        "but the new reward failed from {}",
+        w.state_label(w.mdp.start)
+    );
+    assert_says(msg, &from);
+    assert_says(msg, "it keeps the reward of the round before");
+    let last = app.protocol().curve().last().expect("a curve point");
+    assert_eq!(last.kept, vec![w.mdp.start]);
 }

@@ -458,6 +458,12 @@ fn print_summary(world: &World, method: Method, summary: &RunSummary) {
         println!("{name}: {value}");
     }
     print_starts_off(summary);
+    for (round, starts) in &summary.kept {
+        println!(
+            "round {round}: the new reward failed from {}, which the one before passed: the reward before was kept",
+            starts.join(", ")
+        );
+    }
 }
 
 /// The test starts whose last cost is above their optimum by more than the oracle's margin

@@ -3,9 +3,7 @@
 
 use super::eval::{oracle_cost_mean, oracle_mean, start_costs, StartCost};
 use super::imperfect::{teacher_seed, SimulatedTeacher, TeacherKind};
-use super::protocol::{
-    Answer, Method, Need, Protocol, ProtocolConfig, ProtocolVariant, SubgoalSource,
-};
+use super::protocol::{Method, Need, Protocol, ProtocolConfig, ProtocolVariant, SubgoalSource};
 use super::teacher::Teacher;
 use super::verdict::{Measure, Verdict};
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
@@ -132,6 +130,11 @@ pub struct RunSummary {
     /// (absent from results made before it existed, and written back so).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub test_start_costs: Vec<StartCost>,
+    /// The rounds whose new reward failed starts the reward before passed, with those starts
+    /// (labels), for which the reward before was kept ([`super::round::guarded`]); absent when
+    /// none (results made before it read so, and write back byte-identical).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kept: Vec<(usize, Vec<String>)>,
     /// Rounds trained (the initial training counts as round 0).
     pub rounds: usize,
     /// Partial or full demonstrations requested after the initial ones.
@@ -329,12 +332,12 @@ impl Run {
         world: &World,
         on_event: &mut dyn FnMut(Progress),
     ) -> Result<(), RunError> {
-        let job = super::round::RoundJob::of(&self.protocol);
+        let job = super::round::RoundJob::of(&self.protocol, &world.mdp);
         let round = job.round;
         let mut progress = |r: &IterReport| on_event(Progress::Iter { round, report: r });
-        let (_, plan) =
+        let trained =
             super::round::train_and_plan(&mut self.trainer, &world.mdp, &job, None, &mut progress)?;
-        self.protocol.answer(world, Answer::Trained(plan))?;
+        self.protocol.answer(world, trained.answer())?;
         if let Some(p) = self.protocol.curve().last() {
             on_event(Progress::Round {
                 round: p.round,
@@ -390,6 +393,15 @@ impl Run {
                 .curve()
                 .last()
                 .map_or_else(Vec::new, |p| start_costs(world, &p.eval)),
+            kept: (self.protocol.curve().iter())
+                .filter(|p| !p.kept.is_empty())
+                .map(|p| {
+                    (
+                        p.round,
+                        p.kept.iter().map(|&s| world.state_label(s)).collect(),
+                    )
+                })
+                .collect(),
             rounds: self.protocol.curve().len(),
             requests: self
                 .protocol

@@ -74,7 +74,7 @@ mod tests {
     use super::*;
     use crate::teach::protocol::{Method, ProtocolConfig, ProtocolVariant};
     use crate::teach::{AutoExpert, Teacher};
-    use crate::world::{map_file::load_world, N_ACTIONS};
+    use crate::world::map_file::load_world;
 
     fn grid16() -> World {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/grid16.ron");
@@ -83,26 +83,7 @@ mod tests {
 
     /// A deterministic plan: a least-cost step everywhere, but staying put on `lazy` states.
     fn plan(world: &World, lazy: &[StateId]) -> SoftPlan {
-        let mdp = &world.mdp;
-        let preds = paths::Predecessors::new(mdp);
-        let dist = paths::distances_to(mdp, &preds, &mdp.goals);
-        let mut policy = vec![0.0; mdp.n_states * N_ACTIONS];
-        for s in 0..mdp.n_states as StateId {
-            let a = match lazy.contains(&s) {
-                true => 0,
-                false => (0..N_ACTIONS)
-                    .find(|&a| dist[mdp.step(s, a) as usize] + 1 == dist[s as usize])
-                    .unwrap_or(0),
-            };
-            policy[s as usize * N_ACTIONS + a] = 1.0;
-        }
-        SoftPlan {
-            v: vec![0.0; mdp.n_states],
-            policy,
-            sweeps: 0,
-            converged: true,
-            reward: Vec::new(),
-        }
+        SoftPlan::expert_but(&world.mdp, lazy)
     }
 
     /// The person picks where the agent goes most wrong, never a test start or a goal, and

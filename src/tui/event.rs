@@ -52,6 +52,9 @@ pub enum WorkerMsg {
         reward: Vec<f64>,
         /// The soft-optimal policy of that reward.
         plan: SoftPlan,
+        /// The starts the round's new reward failed where the one before passed: the reward
+        /// and plan above are then the round before's, kept (empty: the new reward stands).
+        kept: Vec<crate::world::StateId>,
     },
     /// Training failed or panicked; the message says why. The session can go on watching.
     Failed(String),

@@ -352,23 +352,25 @@ fn train_job(
 ) {
     let round = job.round;
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let n = round_fn(t, world, job, cancel, &mut |r| {
-            send(WorkerMsg::Progress {
-                round,
-                iter: r.iter,
-                iters: r.iters,
-                nll: r.nll,
-                lambda: r.lambda,
+        crate::teach::round::guarded(t, &world.mdp, job, |t| {
+            round_fn(t, world, job, cancel, &mut |r| {
+                send(WorkerMsg::Progress {
+                    round,
+                    iter: r.iter,
+                    iters: r.iters,
+                    nll: r.nll,
+                    lambda: r.lambda,
+                })
             })
-        })?;
-        Ok::<_, TrainError>((n, t.plan(&world.mdp)))
+        })
     }));
     match result {
-        Ok(Ok((iters_run, plan))) => send(WorkerMsg::Trained {
+        Ok(Ok(trained)) => send(WorkerMsg::Trained {
             round,
-            iters_run,
+            iters_run: trained.iters,
             reward: t.reward().to_vec(),
-            plan,
+            plan: trained.plan,
+            kept: trained.kept,
         }),
         Ok(Err(e)) => send(WorkerMsg::Failed(format!(
             "training round {round} failed: {e}"

@@ -89,5 +89,6 @@ pub fn trained(world: &World, round: usize, plan: SoftPlan) -> Event {
         iters_run: 60,
         reward: (0..world.mdp.n_states).map(|s| s as f64).collect(),
         plan,
+        kept: Vec::new(),
     })
 }

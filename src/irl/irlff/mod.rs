@@ -8,8 +8,10 @@
 //! `lambda_min`. A round (one IRLFF call) starts with `theta_f = 0`, lambda at its initial value and
 //! a fresh optimiser, and warm-starts the net (and the value function) from the previous round.
 
+mod checkpoint;
 mod config;
 
+pub use checkpoint::Checkpoint;
 pub use config::{limits, TrainConfig};
 
 use super::demos::{log_likelihood, DemoStats};
@@ -47,6 +49,9 @@ pub enum TrainError {
     /// The automated expert has no path to learn from (a map it cannot plan on).
     #[error("{0}")]
     NoPath(String),
+    /// Going back to a checkpoint failed (its warm start did not fit the planner).
+    #[error("going back to the reward of the round before failed: {0}")]
+    Rollback(String),
 }
 
 impl From<candle_core::Error> for TrainError {

@@ -27,6 +27,41 @@ pub struct SoftPlan {
 }
 
 impl SoftPlan {
+    /// The plan that takes `choose(s)` with probability one at each of `n_states` states (values
+    /// 0, no reward): a policy written by hand, to test what acts on a plan.
+    pub fn deterministic(n_states: usize, choose: impl Fn(StateId) -> usize) -> Self {
+        let mut policy = vec![0.0; n_states * N_ACTIONS];
+        for s in 0..n_states {
+            policy[s * N_ACTIONS + choose(s as StateId)] = 1.0;
+        }
+        SoftPlan {
+            v: vec![0.0; n_states],
+            policy,
+            sweeps: 0,
+            converged: true,
+            reward: Vec::new(),
+        }
+    }
+
+    /// The plan that follows a least-cost route to a goal from every state (the lowest such
+    /// action), except that it stays put at each of `stay`: an agent wrong exactly there.
+    #[cfg(test)]
+    pub(crate) fn expert_but(mdp: &crate::world::Mdp, stay: &[StateId]) -> Self {
+        use crate::world::paths;
+        let preds = paths::Predecessors::new(mdp);
+        let to_go = paths::costs_to(mdp, &preds, &mdp.goals);
+        SoftPlan::deterministic(mdp.n_states, |s| {
+            let down = |&a: &usize| {
+                let t = mdp.successors(s)[a];
+                t != s && to_go[t as usize] + mdp.cost[t as usize] <= to_go[s as usize] + 1e-9
+            };
+            match stay.contains(&s) {
+                true => 0,
+                false => (0..N_ACTIONS).find(down).unwrap_or(0),
+            }
+        })
+    }
+
     /// `pi(a | s)` for the five actions of `s`.
     pub fn action_probs(&self, s: StateId) -> &[f64] {
         let i = s as usize * N_ACTIONS;

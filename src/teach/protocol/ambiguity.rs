@@ -11,8 +11,12 @@
 
 use crate::world::{paths, Mdp, StateId, Trajectory};
 
-/// The exponents tried, flattest to sharpest (1: the learned reward itself).
-const EXPONENTS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
+/// The exponents tried, flattest to sharpest (1: the learned reward itself). 1.5 sits between
+/// the learned reward and the square: on generated `tworoutes` worlds (development seeds 1-20)
+/// the demonstrations often rule out 2 while 1 still crosses mud the test starts should go
+/// round, and without 1.5 nothing was left to disagree (81.7% of HI-IRL runs within 5% of the
+/// oracle; 95.0% with it, docs/results/suite).
+const EXPONENTS: [f64; 6] = [0.25, 0.5, 1.0, 1.5, 2.0, 4.0];
 
 /// A demonstration costing at most this share more than the least cost under a reward is
 /// explained by it.

@@ -118,6 +118,10 @@ pub enum Answer {
     Subgoals(Vec<StateId>),
     /// The policy after training.
     Trained(SoftPlan),
+    /// The policy of the reward before the last round's, kept because the reward trained on the
+    /// last answer failed these starts, which the one before passed
+    /// ([`Protocol::last_round_guard`](super::Protocol::last_round_guard)).
+    Kept(SoftPlan, Vec<StateId>),
     /// A full demonstration nobody asked for, from a start the teacher picked (not a test start),
     /// given between rounds or after the end
     /// ([`Protocol::takes_extra_demo`](super::Protocol::takes_extra_demo)): the person teaches on

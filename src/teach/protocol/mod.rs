@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 mod ambiguity;
+mod guard;
 mod messages;
 mod records;
 mod rounds;
@@ -17,6 +18,7 @@ pub use super::config::{
     Ask, AttemptStarts, Method, ProtocolConfig, ProtocolVariant, SubgoalSource, AMBIGUITY_REQUESTS,
     PER_ROUND, ROUNDS, VOLUNTEER,
 };
+pub use guard::{regressions, StartCheck};
 pub use messages::{struggle_of, Answer, AnswerError, Giver, Need, Request, Struggle};
 pub use records::{Attempt, CheckError, CurvePoint, DemoRecord};
 
@@ -89,6 +91,12 @@ pub struct Protocol {
     /// [`ProtocolVariant::Robust`] (absent from older saves and from `paper`'s).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     passed: Vec<StateId>,
+    /// The states from which the last plan's greedy route never reached a goal (`--ask
+    /// ambiguous`), to tell a round that left the agent stuck somewhere new; `None` before the
+    /// first such round, and in saves made before it existed (whose next round then only
+    /// records it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    stuck: Option<Vec<StateId>>,
 }
 
 impl Protocol {
@@ -113,6 +121,7 @@ impl Protocol {
             last_attempts: Vec::new(),
             last_targets: Vec::new(),
             passed: Vec::new(),
+            stuck: None,
         }
     }
 
@@ -211,6 +220,21 @@ impl Protocol {
         if let Some(i) = self.failures.iter().position(|t| !traj_ok(t)) {
             return Err(CheckError::Failure(i + 1));
         }
+        if self
+            .curve
+            .iter()
+            .flat_map(|p| &p.kept)
+            .any(|&s| !state_ok(s))
+        {
+            return Err(CheckError::Kept);
+        }
+        let stuck = self.stuck.as_deref().unwrap_or_default();
+        if stuck.iter().any(|&s| !state_ok(s)) || !stuck.is_sorted() {
+            return Err(CheckError::Stuck);
+        }
+        if let Some(&s) = self.passed.iter().find(|&&s| !state_ok(s)) {
+            return Err(CheckError::Passed(s));
+        }
         if self.last_targets.iter().flatten().any(|&s| !state_ok(s)) {
             return Err(CheckError::Target);
         }
@@ -276,7 +300,16 @@ impl Protocol {
                 self.take_extra_demo(world, traj, giver)
             }
             (Phase::Train | Phase::Requests, Answer::Trained(plan)) if self.pending.is_empty() => {
-                self.after_training(world, &plan);
+                self.after_training(world, &plan, Vec::new());
+                Ok(())
+            }
+            (Phase::Train | Phase::Requests, Answer::Kept(plan, kept))
+                if self.pending.is_empty() =>
+            {
+                if let Some(&bad) = kept.iter().find(|&&s| s as usize >= world.mdp.n_states) {
+                    return Err(AnswerError::BadDemo(format!("start {bad} is not a state")));
+                }
+                self.after_training(world, &plan, kept);
                 Ok(())
             }
             (_, a) => Err(AnswerError::Unexpected {
@@ -285,6 +318,7 @@ impl Protocol {
                     Answer::Demo(..) => "a demonstration",
                     Answer::Subgoals(_) => "subgoals",
                     Answer::Trained(_) => "a trained policy",
+                    Answer::Kept(..) => "a kept policy",
                     Answer::ExtraDemo(..) => "an extra demonstration",
                 },
             }),

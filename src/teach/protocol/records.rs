@@ -32,6 +32,11 @@ pub struct CurvePoint {
     pub demo_steps: usize,
     /// Test performance of the policy trained on them.
     pub eval: Evaluation,
+    /// The starts the round's new reward failed where the reward before passed, for which the
+    /// reward before was kept ([`Answer::Kept`](super::Answer::Kept)); empty when the new one
+    /// stands (and absent from saves then, which read and write as before).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kept: Vec<StateId>,
 }
 
 /// One of the agent's attempts at a subtask (Step 2): its path and whether it succeeded.
@@ -68,6 +73,15 @@ pub enum CheckError {
     /// Failure `n` (1-based) steps off the map's moves.
     #[error("failure {0} does not follow the map's moves")]
     Failure(usize),
+    /// A start the agent passed is not a state of the map.
+    #[error("passed start {0} is not a state of the map")]
+    Passed(StateId),
+    /// The states where the agent was stuck are not states of the map, or not in order.
+    #[error("the states where the agent was stuck are not states of the map, in order")]
+    Stuck,
+    /// A curve point's kept starts are not states of the map.
+    #[error("a round's kept starts are not states of the map")]
+    Kept,
     /// An attempt aims at a state the map does not have.
     #[error("an attempt's target is not a state of the map")]
     Target,

@@ -2,6 +2,7 @@
 //! attempts at each subtask from this round's starts, how each is judged, and the requests a
 //! struggle becomes.
 
+use super::guard::StartCheck;
 use super::{Ask, Attempt, AttemptStarts, CurvePoint, Method, Phase, Protocol, Request};
 use crate::irl::rollout::rollout_until;
 use crate::irl::SoftPlan;
@@ -12,11 +13,12 @@ use crate::world::{paths, StateId, Target, Trajectory, World};
 impl Protocol {
     /// Evaluate, record the curve point, then run this round's attempts (Step 2) and queue the
     /// partial demonstrations they call for (Step 3), or finish.
-    pub(super) fn after_training(&mut self, world: &World, plan: &SoftPlan) {
+    pub(super) fn after_training(&mut self, world: &World, plan: &SoftPlan, kept: Vec<StateId>) {
         self.curve.push(CurvePoint {
             round: self.round,
             demo_steps: self.demo_steps(),
             eval: evaluate(world, plan),
+            kept,
         });
         if self.round >= self.cfg.rounds {
             self.phase = Phase::Done;
@@ -40,6 +42,9 @@ impl Protocol {
             self.attempt(world, plan, start);
         }
         self.recheck(world, plan, &starts);
+        if self.cfg.ask == Ask::Ambiguous {
+            self.attempt_where_newly_stuck(world, plan);
+        }
         if self.pending.is_empty() && self.cfg.ask == Ask::Ambiguous {
             self.ask_where_ambiguous(world, plan);
         }
@@ -153,6 +158,38 @@ impl Protocol {
         }
     }
 
+    /// After a round that trained on a new answer: when its every attempt passed but the
+    /// agent's greedy route now never reaches a goal from states from which the round before's
+    /// did (it stays, or goes round a loop), an attempt from the one of them that most stuck
+    /// routes pass through (never a test start, a goal or where a demonstration started). It fails, and is
+    /// asked about like any struggle: the answer broke something the agent could do, and it
+    /// knows without any test. Remembers where it is stuck for the next round.
+    fn attempt_where_newly_stuck(&mut self, world: &World, plan: &SoftPlan) {
+        let mdp = &world.mdp;
+        let counts = crate::irl::rollout::stuck_counts(mdp, plan);
+        let now: Vec<StateId> = (0..mdp.n_states as StateId)
+            .filter(|&s| counts[s as usize] > 0)
+            .collect();
+        let Some(before) = self.stuck.replace(now) else {
+            return;
+        };
+        let new_answer = match self.curve.as_slice() {
+            [.., before, now] => now.demo_steps > before.demo_steps,
+            _ => false,
+        };
+        if !new_answer || !self.pending.is_empty() {
+            return;
+        }
+        let asked: Vec<StateId> = self.demos.iter().map(|d| d.traj.first()).collect();
+        let best = (self.stuck.iter().flatten().copied())
+            .filter(|s| before.binary_search(s).is_err())
+            .filter(|s| !world.test_starts.contains(s) && !asked.contains(s))
+            .max_by_key(|&s| (counts[s as usize], std::cmp::Reverse(s)));
+        if let Some(s) = best {
+            self.attempt(world, plan, s);
+        }
+    }
+
     /// When every attempt passed: a demonstration from the state where the plausible rewards
     /// drive the most different routes ([`super::ambiguity`]), never from a test start, a goal or
     /// where a demonstration already started, to where those routes meet again.
@@ -215,20 +252,8 @@ impl Protocol {
         target: Option<StateId>,
     ) -> Option<(Trajectory, bool)> {
         let mdp = &world.mdp;
-        let targets = Target::from(target).states(mdp);
-        // The expert's path: its steps are the budget's base (`step_min` on a unit-cost
-        // map), its cost the optimal cost.
-        let expert = paths::shortest_path(mdp, from, &targets)?;
-        let step_min = u32::try_from(expert.len()).unwrap_or(u32::MAX);
-        // Bounded and saturating: a step_thr from an unchecked source must neither wrap to
-        // a short cap nor allow billions of steps.
-        let cap = step_min.saturating_add(self.cfg.step_thr.min(MAX_STEP_THR)) as usize;
-        let reached = |s: StateId| targets.contains(&s);
-        let run = rollout_until(mdp, from, cap, reached, |s| plan.greedy_action(s));
-        let too_costly = !mdp.unit_costs()
-            && mdp.path_cost(&run.states) > mdp.path_cost(&expert.states) + self.cfg.cost_thr;
-        let ok = reached(run.last()) && !too_costly;
-        Some((run, ok))
+        let check = StartCheck::new(mdp, from, target, self.cfg.step_thr, self.cfg.cost_thr)?;
+        Some(check.attempt(mdp, plan))
     }
 
     /// The stars on a near-optimal route from `start` to the goal, in the route's order: those

@@ -4,7 +4,7 @@
 use super::{App, Draft, Effect, More};
 use crate::irl::SoftPlan;
 use crate::teach::eval::test_rollouts;
-use crate::teach::protocol::{Answer, Need};
+use crate::teach::protocol::Need;
 use crate::teach::verdict::WITHIN_ORACLE;
 use crate::tui::event::WorkerMsg;
 use crate::tui::kit::terrain::cost_text;
@@ -13,7 +13,7 @@ use crate::world::{Target, Trajectory};
 
 impl App {
     pub(super) fn start_training(&mut self, cmds: &mut Vec<Effect>) {
-        let job = Job::of(&self.protocol);
+        let job = Job::of(&self.protocol, &self.world.mdp);
         self.training.running = true;
         self.training.round = job.round;
         self.training.iter = 0;
@@ -50,16 +50,20 @@ impl App {
                 iters_run,
                 reward,
                 plan,
+                kept,
             } => {
                 self.training.running = false;
                 if self.protocol.need() != Need::Train {
                     self.status.message = format!("ignored a training result for round {round}");
                     return;
                 }
-                match self
-                    .protocol
-                    .answer(&self.world, Answer::Trained(plan.clone()))
-                {
+                let answer = crate::teach::round::Trained {
+                    iters: iters_run,
+                    plan: plan.clone(),
+                    kept,
+                }
+                .answer();
+                match self.protocol.answer(&self.world, answer) {
                     Ok(()) => self.on_trained(round, iters_run, reward, plan, cmds),
                     Err(e) => self.status.message = format!("the training result was refused: {e}"),
                 }
@@ -105,8 +109,16 @@ impl App {
         self.view.anim = 0;
         let last = self.protocol.curve().last();
         let mean = last.map_or(f64::NAN, |p| p.eval.mean_steps);
+        let kept = last.map(|p| p.kept.as_slice()).unwrap_or_default();
         let done = if self.training.steady {
             format!("Round {round} kept the reward (nothing new to learn from)")
+        } else if !kept.is_empty() {
+            let from: Vec<String> = kept.iter().map(|&s| self.world.state_label(s)).collect();
+            format!(
+                "Round {round} trained ({iters_run} iterations), but the new reward failed from {}, \
+                 which the one before passed: it keeps the reward of the round before",
+                from.join(", ")
+            )
         } else {
             format!("Round {round} trained ({iters_run} iterations)")
         };

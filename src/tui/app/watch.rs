@@ -59,7 +59,7 @@ impl App {
                 let what = match &answer {
                     Answer::Demo(t, _) => format!("a {}-step demonstration", t.len()),
                     Answer::Subgoals(g) => format!("{} subgoals", g.len()),
-                    Answer::Trained(_) => "a plan".into(),
+                    Answer::Trained(_) | Answer::Kept(..) => "a plan".into(),
                     Answer::ExtraDemo(t, _) => format!("a {}-step extra demonstration", t.len()),
                 };
                 match self.protocol.answer(&self.world, answer) {
