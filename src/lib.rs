@@ -23,13 +23,16 @@
 //! 1. **A world.** [`load_world`] reads any map hiirl reads (grids, terrain, the parking lot, or
 //!    a plain table of next states, `Table(..)`); [`parse_world`] takes the text itself. A
 //!    [`World`] is an [`Mdp`] (the next state of each state and action, the true entry costs,
-//!    start and goals) with the task's places beside it: stars, test and training starts.
+//!    start and goals) and a [`Task`] beside it (the stars, test and training starts), with the
+//!    picture they came from.
 //! 2. **A reward learned from demonstrations.** A [`Trainer`] turns demonstrations (a
 //!    [`Trajectory`] of state ids) and failures into a reward and a soft policy, one IRLFF
 //!    round (Algorithm 2) at a time, over any [`Mdp`]; [`NetKind`] picks one of hiirl's reward
 //!    models, or [`Trainer::new_with_net`] takes a [`RewardNet`] of your own.
 //! 3. **The protocol.** [`Protocol`] is Algorithm 1 as a state machine: it says what it needs
 //!    next ([`Need`]: a demonstration, the stars, a training round) and takes an [`Answer`].
+//!    It reads a world as a [`Teachable`]: a [`World`], or an MDP and a task alone,
+//!    `(&mdp, &task)`.
 //! 4. **A teacher.** A [`Teacher`] answers the protocol's requests: the automated expert
 //!    ([`AutoExpert`], shortest paths), a simulated imperfect person, or your own.
 //! 5. **A whole run.** [`Run`] drives protocol, teacher and trainer to the end of a session and
@@ -76,4 +79,4 @@ pub use irl::SoftPlan;
 pub use teach::driver::Run;
 pub use teach::{Answer, AutoExpert, Method, Need, Protocol, ProtocolConfig, Teacher};
 pub use world::map_file::{load_world, parse_world, MapSource};
-pub use world::{MapError, Mdp, StateId, Trajectory, World};
+pub use world::{MapError, Mdp, StateId, Task, Teachable, Trajectory, World};

@@ -1033,10 +1033,10 @@ fn replay_keeps_each_test_starts_final_cost_against_its_optimum() {
         support::assert_ok(&json);
         let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
         let starts = v["test_start_costs"].as_array().expect("test_start_costs");
-        assert_eq!(starts.len(), world.test_starts.len(), "{v}");
+        assert_eq!(starts.len(), world.task.test_starts.len(), "{v}");
         let mut sum = 0.0;
         let mut off = Vec::new();
-        for ((s, &id), &best) in starts.iter().zip(&world.test_starts).zip(&optima) {
+        for ((s, &id), &best) in starts.iter().zip(&world.task.test_starts).zip(&optima) {
             let cost = s["cost"].as_f64().unwrap();
             assert_eq!(s["start"], world.state_label(id));
             assert_eq!(s["optimum"].as_f64().unwrap(), best);

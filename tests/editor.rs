@@ -115,10 +115,10 @@ fn scripted_session_draws_places_saves_and_loads() {
     assert_eq!(world.name, "new");
     assert_eq!(world.mdp.start, state(&world, 1, 0));
     assert_eq!(world.mdp.goals, vec![state(&world, 4, 5)]);
-    assert_eq!(world.subgoals, vec![state(&world, 4, 2)]);
-    assert_eq!(world.test_starts, vec![state(&world, 0, 4)]);
+    assert_eq!(world.task.subgoals, vec![state(&world, 4, 2)]);
+    assert_eq!(world.task.test_starts, vec![state(&world, 0, 4)]);
     assert_eq!(
-        world.train_starts,
+        world.task.train_starts,
         vec![state(&world, 1, 0), state(&world, 1, 1)]
     );
     let text = std::fs::read_to_string(&path).expect("read back");
@@ -194,9 +194,9 @@ fn assert_same_world(a: &World, b: &World, what: &str) {
     assert_eq!(a.mdp.start, b.mdp.start, "{what}");
     assert_eq!(a.mdp.goals, b.mdp.goals, "{what}");
     assert_eq!(a.mdp.cost, b.mdp.cost, "{what}");
-    assert_eq!(a.subgoals, b.subgoals, "{what}");
-    assert_eq!(a.test_starts, b.test_starts, "{what}");
-    assert_eq!(a.train_starts, b.train_starts, "{what}");
+    assert_eq!(a.task.subgoals, b.task.subgoals, "{what}");
+    assert_eq!(a.task.test_starts, b.task.test_starts, "{what}");
+    assert_eq!(a.task.train_starts, b.task.train_starts, "{what}");
     assert_eq!(a.settings, b.settings, "{what}");
     match (&a.layout, &b.layout) {
         (Geometry::Grid(x), Geometry::Grid(y)) => {
@@ -289,7 +289,7 @@ fn parking_is_read_only_but_for_its_places() {
     let Geometry::Parking(p) = &world.layout else {
         panic!("not parking");
     };
-    assert_eq!(world.subgoals.last().copied(), p.state_of(pose));
+    assert_eq!(world.task.subgoals.last().copied(), p.state_of(pose));
     // A click on the lot moves the cursor car; nothing panics on the lot's edges.
     send(
         &mut ed,

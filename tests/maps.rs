@@ -33,24 +33,27 @@ fn check_grid_map(path: &str, states: usize, optimal: u32) {
     );
 
     // Test and training starts.
-    assert!(w.test_starts.len() >= 5, "{path}: at least 5 test starts");
     assert!(
-        w.train_starts.len() >= 5,
+        w.task.test_starts.len() >= 5,
+        "{path}: at least 5 test starts"
+    );
+    assert!(
+        w.task.train_starts.len() >= 5,
         "{path}: the start plus at least 4 training starts"
     );
     assert_eq!(
-        w.train_starts[0], mdp.start,
+        w.task.train_starts[0], mdp.start,
         "{path}: the start is the first training start"
     );
-    for s in &w.test_starts {
+    for s in &w.task.test_starts {
         assert!(
-            !w.train_starts.contains(s),
+            !w.task.train_starts.contains(s),
             "{path}: test start {s} is also a training start"
         );
     }
     let preds = Predecessors::new(mdp);
     let to_goal = paths::distances_to(mdp, &preds, &mdp.goals);
-    for &s in w.test_starts.iter().chain(&w.train_starts) {
+    for &s in w.task.test_starts.iter().chain(&w.task.train_starts) {
         assert_ne!(
             to_goal[s as usize], UNREACHED,
             "{path}: the goal is reachable from {s}"
@@ -63,7 +66,7 @@ fn check_grid_map(path: &str, states: usize, optimal: u32) {
     let on_shortest =
         |s: usize| from_start[s] != UNREACHED && from_start[s] + to_goal[s] == optimal;
     let mut last = 0;
-    for &g in &w.subgoals {
+    for &g in &w.task.subgoals {
         let g = g as usize;
         assert!(
             on_shortest(g),
@@ -84,7 +87,7 @@ fn check_grid_map(path: &str, states: usize, optimal: u32) {
     }
     let expert = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("a path");
     let mut visits = expert.states.iter();
-    for g in &w.subgoals {
+    for g in &w.task.subgoals {
         assert!(
             visits.any(|s| s == g),
             "{path}: the expert path meets the subgoals in order"
@@ -100,7 +103,7 @@ fn grid12_loads() {
     assert_eq!((g.rows, g.cols), (12, 12));
     assert_eq!(g.cell_of(w.mdp.start), (3, 2));
     assert_eq!(g.cell_of(w.mdp.goals[0]), (8, 3));
-    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    let cells: Vec<_> = w.task.subgoals.iter().map(|&s| g.cell_of(s)).collect();
     assert_eq!(cells, vec![(3, 6), (6, 9), (9, 10)]);
 }
 
@@ -261,10 +264,10 @@ fn a_table_map_is_the_mdp_it_lists() {
     assert_eq!(mdp.path_cost(&[0, 1, 2, 3, 4, 9]), 12.0);
     assert_eq!(w.state_label(3), "bog");
     assert_eq!(
-        (w.test_starts.clone(), w.subgoals.clone()),
+        (w.task.test_starts.clone(), w.task.subgoals.clone()),
         (vec![1, 6], vec![5])
     );
-    assert_eq!(w.train_starts, [0, 2, 7]);
+    assert_eq!(w.task.train_starts, [0, 2, 7]);
     assert_eq!(w.action_names(), ["a0", "a1", "a2", "a3", "a4"]);
     // The least-cost route is the longer, plain one.
     let best = hiirl::world::paths::shortest_path(mdp, mdp.start, &mdp.goals).unwrap();
@@ -301,9 +304,9 @@ fn loads_like_grid12(src: &str) {
     assert_eq!(w.name, reference.name);
     assert_eq!(w.description, reference.description);
     assert_eq!(w.mdp.next, reference.mdp.next);
-    assert_eq!(w.subgoals, reference.subgoals);
-    assert_eq!(w.test_starts, reference.test_starts);
-    assert_eq!(w.train_starts, reference.train_starts);
+    assert_eq!(w.task.subgoals, reference.task.subgoals);
+    assert_eq!(w.task.test_starts, reference.task.test_starts);
+    assert_eq!(w.task.train_starts, reference.task.train_starts);
 }
 
 #[test]
@@ -419,14 +422,14 @@ fn the_start_is_prepended_to_train_starts() {
     );
     let w = parse_world(&src, "m").expect("valid");
     let g = grid_of(&w);
-    let cells: Vec<_> = w.train_starts.iter().map(|&s| g.cell_of(s)).collect();
+    let cells: Vec<_> = w.task.train_starts.iter().map(|&s| g.cell_of(s)).collect();
     assert_eq!(cells, vec![(3, 2), (2, 2), (4, 2), (3, 1), (3, 3)]);
     let src = src.replace(
         "train_starts: [Cell(2, 2),",
         "train_starts: [Cell(2, 2), Cell(3, 2),",
     );
     let w = parse_world(&src, "m").expect("valid");
-    let cells: Vec<_> = w.train_starts.iter().map(|&s| g.cell_of(s)).collect();
+    let cells: Vec<_> = w.task.train_starts.iter().map(|&s| g.cell_of(s)).collect();
     assert_eq!(cells, vec![(3, 2), (2, 2), (4, 2), (3, 1), (3, 3)]);
 }
 
@@ -625,7 +628,7 @@ fn check_dijkstra_matches_bfs(path: &str) {
     assert!(mdp.unit_costs(), "{path}: a unit-cost map");
     let preds = Predecessors::new(mdp);
     let mut target_sets = vec![mdp.goals.clone()];
-    target_sets.extend(w.subgoals.iter().map(|&g| vec![g]));
+    target_sets.extend(w.task.subgoals.iter().map(|&g| vec![g]));
     for targets in &target_sets {
         let bfs = paths::distances_to(mdp, &preds, targets);
         let cost = paths::dijkstra_to(mdp, &preds, targets);
@@ -640,10 +643,11 @@ fn check_dijkstra_matches_bfs(path: &str) {
             assert_eq!(cost[s], expected, "{path}: cost-to-go of state {s}");
         }
         for &s in w
+            .task
             .test_starts
             .iter()
-            .chain(&w.train_starts)
-            .chain(&w.subgoals)
+            .chain(&w.task.train_starts)
+            .chain(&w.task.subgoals)
         {
             let old = paths::path_along(mdp, &bfs, s);
             let new = paths::shortest_path(mdp, s, targets);
@@ -696,18 +700,18 @@ fn check_terrain_map(path: &str, states: usize, start_cost: f64, test_costs: &[f
     );
     let oracle = hiirl::teach::eval::oracle_cost(&w);
     assert_eq!(oracle, test_costs, "{path}: optimal test costs");
-    assert_eq!(w.train_starts[0], mdp.start);
-    assert!(w.train_starts.len() >= 5 && w.test_starts.len() >= 5);
-    for s in &w.test_starts {
-        assert!(!w.train_starts.contains(s), "{path}: {s} is both");
+    assert_eq!(w.task.train_starts[0], mdp.start);
+    assert!(w.task.train_starts.len() >= 5 && w.task.test_starts.len() >= 5);
+    for s in &w.task.test_starts {
+        assert!(!w.task.train_starts.contains(s), "{path}: {s} is both");
     }
-    for &s in w.test_starts.iter().chain(&w.train_starts) {
+    for &s in w.task.test_starts.iter().chain(&w.task.train_starts) {
         assert!(paths::cost_min(mdp, s, &mdp.goals).is_some());
     }
     let expert = paths::shortest_path(mdp, mdp.start, &mdp.goals).expect("a path");
     assert_eq!(mdp.path_cost(&expert.states), start_cost);
     let mut visits = expert.states.iter();
-    for sg in &w.subgoals {
+    for sg in &w.task.subgoals {
         assert!(visits.any(|s| s == sg), "{path}: subgoals in path order");
     }
     // The learners' costs are hidden, but the nets see the class of each cell.
@@ -728,7 +732,7 @@ fn terrain16_loads_with_the_research_costs() {
     assert!((mean - 40.83).abs() < 0.005, "oracle mean cost {mean}");
     assert_eq!(hiirl::teach::eval::eval_cost_cap(&w), 138.0);
     let g = grid_of(&w);
-    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    let cells: Vec<_> = w.task.subgoals.iter().map(|&s| g.cell_of(s)).collect();
     assert_eq!(cells, vec![(10, 7)]);
 }
 
@@ -744,7 +748,7 @@ fn terrain32_loads_with_the_research_costs() {
     assert!((mean - 81.33).abs() < 0.005, "oracle mean cost {mean}");
     assert_eq!(hiirl::teach::eval::eval_cost_cap(&w), 267.0);
     let g = grid_of(&w);
-    let cells: Vec<_> = w.subgoals.iter().map(|&s| g.cell_of(s)).collect();
+    let cells: Vec<_> = w.task.subgoals.iter().map(|&s| g.cell_of(s)).collect();
     assert_eq!(cells, vec![(17, 16), (20, 31)]);
 }
 
@@ -778,7 +782,7 @@ fn grid_subgoals_are_exact_unless_the_map_sets_a_radius() {
     for name in ["grid12", "grid16", "grid32", "terrain16", "terrain32"] {
         let w = load_world(Path::new(&format!("maps/{name}.ron"))).unwrap();
         assert!(w.mdp.near.is_empty(), "{name}");
-        for &g in &w.subgoals {
+        for &g in &w.task.subgoals {
             assert_eq!(w.mdp.region(g), vec![g], "{name}");
         }
     }
@@ -822,7 +826,7 @@ fn parking_subgoals_are_reached_within_the_success_tolerance() {
         v.sort_unstable();
         v
     };
-    for &g in &w.subgoals {
+    for &g in &w.task.subgoals {
         let mut region = w.mdp.region(g);
         assert_eq!(region[0], g);
         region.sort_unstable();
@@ -979,7 +983,7 @@ fn every_generated_family_writes_a_map_the_loader_and_info_read() {
         let w = load_world(&path).unwrap();
         assert_eq!(w.name, format!("{family}-11"));
         assert!(
-            !w.test_starts.is_empty() && !w.subgoals.is_empty(),
+            !w.task.test_starts.is_empty() && !w.task.subgoals.is_empty(),
             "{family}"
         );
         let info = std::process::Command::new(bin)

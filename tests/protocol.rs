@@ -1,13 +1,16 @@
 //! The HI-IRL protocol: subtask dissection, struggle detection, requests, counting, methods.
 
 use crate::support;
+use candle_core::Device;
+use hiirl::irl::irlff::{TrainConfig, Trainer};
+use hiirl::irl::net::tabular::Tabular;
 use hiirl::irl::SoftPlan;
 use hiirl::teach::driver::Run;
 use hiirl::teach::protocol::AnswerError;
 use hiirl::teach::{
     Answer, AutoExpert, Giver, Method, Need, Protocol, ProtocolConfig, ProtocolVariant, Teacher,
 };
-use hiirl::world::{paths, Geometry, World, N_ACTIONS};
+use hiirl::world::{paths, Geometry, Teachable, World, N_ACTIONS};
 use std::path::Path;
 
 fn world(name: &str) -> World {
@@ -64,13 +67,13 @@ fn a_stuck_agent_struggles_on_every_subtask_and_asks_for_each_piece() {
     answer_until_train(&w, &mut p);
     assert_eq!(p.demos().len(), 1);
     assert_eq!(p.demo_steps(), 24);
-    assert_eq!(p.subgoals(), &w.subgoals[..]);
+    assert_eq!(p.subgoals(), &w.task.subgoals[..]);
     p.answer(&w, Answer::Trained(stuck(&w))).unwrap();
     // Step 2: every subtask failed; Step 3: one request per subtask, in order.
     let attempts = p.last_attempts().to_vec();
-    assert_eq!(attempts.len(), w.subgoals.len() + 1);
+    assert_eq!(attempts.len(), w.task.subgoals.len() + 1);
     assert!(attempts.iter().all(|a| !a.ok));
-    assert_eq!(p.failures().len(), w.subgoals.len() + 1);
+    assert_eq!(p.failures().len(), w.task.subgoals.len() + 1);
     let mut froms = Vec::new();
     while let Need::PartialDemo(req) = p.need() {
         // The struggle lasted exactly step_min + step_thr steps.
@@ -82,9 +85,9 @@ fn a_stuck_agent_struggles_on_every_subtask_and_asks_for_each_piece() {
         p.answer(&w, a).unwrap();
     }
     let start = attempts[0].traj.first();
-    let mut want = vec![(start, Some(w.subgoals[0]))];
-    for i in 0..w.subgoals.len() {
-        want.push((w.subgoals[i], w.subgoals.get(i + 1).copied()));
+    let mut want = vec![(start, Some(w.task.subgoals[0]))];
+    for i in 0..w.task.subgoals.len() {
+        want.push((w.task.subgoals[i], w.task.subgoals.get(i + 1).copied()));
     }
     assert_eq!(froms, want);
     assert_eq!(p.need(), Need::Train);
@@ -112,7 +115,7 @@ fn a_capable_agent_asks_for_nothing() {
         );
         let point = &p.curve()[0];
         assert_eq!(point.demo_steps, 24);
-        assert_eq!(point.eval.reached, w.test_starts.len());
+        assert_eq!(point.eval.reached, w.task.test_starts.len());
     }
 }
 
@@ -127,7 +130,7 @@ fn wos_asks_for_one_full_demonstration_from_the_start_it_failed() {
         panic!("expected a request, got {:?}", p.need())
     };
     assert_eq!(req.to, None, "wos demonstrates the whole task");
-    assert!(w.train_starts.contains(&req.from));
+    assert!(w.task.train_starts.contains(&req.from));
     let a = AutoExpert.answer(&w, &Need::PartialDemo(req)).unwrap();
     p.answer(&w, a).unwrap();
     assert_eq!(p.need(), Need::Train);
@@ -143,7 +146,7 @@ fn wr_draws_as_many_subgoals_as_the_map_from_the_first_demonstration() {
         (p.subgoals().to_vec(), p.demos()[0].traj.clone())
     };
     let (a, demo) = draw(1);
-    assert_eq!(a.len(), w.subgoals.len());
+    assert_eq!(a.len(), w.task.subgoals.len());
     let positions: Vec<usize> = a
         .iter()
         .map(|s| {
@@ -190,7 +193,7 @@ fn wrong_answers_are_refused_and_change_nothing() {
     let err = p.answer(&w, Answer::Trained(stuck(&w))).unwrap_err();
     assert!(matches!(err, AnswerError::Unexpected { .. }), "{err}");
     // A demonstration from the wrong start.
-    let other = w.train_starts[1];
+    let other = w.task.train_starts[1];
     let bad = paths::shortest_path(&w.mdp, other, &w.mdp.goals).unwrap();
     let err = p.answer(&w, Answer::Demo(bad, Giver::Person)).unwrap_err();
     assert!(err.to_string().contains("starts at"), "{err}");
@@ -257,8 +260,8 @@ fn teaching_needs(w: &World) -> Vec<Need> {
     use hiirl::teach::Request;
     let mdp = &w.mdp;
     let mut starts = vec![mdp.start];
-    starts.extend(&w.train_starts);
-    starts.extend(&w.test_starts);
+    starts.extend(&w.task.train_starts);
+    starts.extend(&w.task.test_starts);
     let mut needs: Vec<Need> = starts.iter().map(|&from| Need::FullDemo { from }).collect();
     let partial = |from, to| {
         Need::PartialDemo(Request {
@@ -269,7 +272,7 @@ fn teaching_needs(w: &World) -> Vec<Need> {
             unsure: None,
         })
     };
-    for &g in &w.subgoals {
+    for &g in &w.task.subgoals {
         needs.push(partial(mdp.start, Some(g)));
         needs.push(partial(g, None));
     }
@@ -343,7 +346,7 @@ fn imperfect_demonstrations_are_valid_and_end_at_their_targets_on_every_map() {
                     left += usize::from(d != e);
                 }
                 match t.answer(&w, &Need::Subgoals) {
-                    Some(Answer::Subgoals(g)) => assert_eq!(g, w.subgoals, "{name} {kind}"),
+                    Some(Answer::Subgoals(g)) => assert_eq!(g, w.task.subgoals, "{name} {kind}"),
                     other => panic!("{name} {kind}: subgoals answered with {other:?}"),
                 }
             }
@@ -489,7 +492,7 @@ fn fewest_steps_plan(world: &World, targets: &[u32]) -> SoftPlan {
 #[test]
 fn on_terrain_an_attempt_within_its_step_budget_struggles_on_cost() {
     let w = world("terrain16.ron");
-    let j = w.subgoals[0];
+    let j = w.task.subgoals[0];
     // Fewest steps to the wall gap J (through mud and river), then the serpentine to the goal.
     let to_j = fewest_steps_plan(&w, &[j]);
     let to_goal = expert_plan(&w);
@@ -572,7 +575,7 @@ fn the_learners_never_see_the_costs() {
     assert_ne!(blind.mdp.cost, w.mdp.cost);
     let demo = paths::shortest_path(&w.mdp, w.mdp.start, &w.mdp.goals).unwrap();
     let failure = {
-        let mut t = hiirl::world::Trajectory::at(w.train_starts[1]);
+        let mut t = hiirl::world::Trajectory::at(w.task.train_starts[1]);
         for _ in 0..6 {
             t.push(&w.mdp, 2);
         }
@@ -640,7 +643,7 @@ fn attempts_from_all_training_starts_try_each_one_every_round() {
         .iter()
         .map(|a| a.traj.states[0])
         .collect();
-    for s in &w.train_starts {
+    for s in &w.task.train_starts {
         assert!(firsts.contains(s), "no attempt from {}", w.state_label(*s));
     }
     let mut drawn = Run::new(&w, Method::HiIrl, cfg(1), tcfg, 0).unwrap();
@@ -653,7 +656,7 @@ fn attempts_from_all_training_starts_try_each_one_every_round() {
         .iter()
         .map(|a| a.traj.states[0])
         .collect();
-    assert!(drawn_firsts.len() < w.train_starts.len());
+    assert!(drawn_firsts.len() < w.task.train_starts.len());
 }
 
 /// A 3x5 room whose subgoal (2, 3) lies beside the lowest-action shortest path from S to G (down
@@ -681,7 +684,7 @@ fn an_agent_passing_beside_a_subgoal_reaches_it_within_the_maps_tolerance() {
         let attempts = p.last_attempts().to_vec();
         let first = &attempts[0].traj;
         assert!(
-            !first.states.contains(&w.subgoals[0]),
+            !first.states.contains(&w.task.subgoals[0]),
             "the path passes beside the subgoal"
         );
         assert_eq!(
@@ -714,7 +717,7 @@ fn grid12_with_an_off_route_star() -> World {
         .max_by_key(|&s| from[s as usize] + to_goal[s as usize])
         .unwrap();
     assert!(from[far as usize] + to_goal[far as usize] > to_goal[mdp.start as usize] + 4);
-    w.subgoals = vec![far];
+    w.task.subgoals = vec![far];
     w
 }
 
@@ -762,7 +765,7 @@ fn whole_task_first_asks_once_at_the_first_failed_subtask() {
     let Need::PartialDemo(r) = p.need() else {
         panic!("a stuck agent struggles")
     };
-    assert_eq!((r.from, r.to), (w.mdp.start, Some(w.subgoals[0])));
+    assert_eq!((r.from, r.to), (w.mdp.start, Some(w.task.subgoals[0])));
     assert_eq!(p.failures().len(), 1);
     let a = AutoExpert.answer(&w, &p.need()).unwrap();
     p.answer(&w, a).unwrap();
@@ -824,8 +827,8 @@ fn simulated_imperfect_stars_come_from_the_first_demonstration() {
     let Geometry::Grid(g) = &w.layout else {
         panic!()
     };
-    assert_eq!(j.subgoals().len(), w.subgoals.len());
-    for (&s, &star) in j.subgoals().iter().zip(&w.subgoals) {
+    assert_eq!(j.subgoals().len(), w.task.subgoals.len());
+    for (&s, &star) in j.subgoals().iter().zip(&w.task.subgoals) {
         assert!(
             !demo.contains(&s),
             "a jittered star is off the demonstration"
@@ -928,7 +931,7 @@ fn asking_where_ambiguous_is_bounded_and_never_from_a_test_start() {
                 unsure.len()
             );
             for r in &unsure {
-                assert!(!world.test_starts.contains(&r.from));
+                assert!(!world.task.test_starts.contains(&r.from));
                 assert!(!world.mdp.is_goal[r.from as usize]);
                 // The piece ends where the plausible routes meet again (never a goal, never
                 // where it starts), or at the goal when they part to the end.
@@ -962,7 +965,7 @@ fn after_a_new_answer_a_start_passed_before_is_attempted_again() {
         assert!(p.last_attempts().iter().all(|a| a.ok));
         // A demonstration nobody asked for: the next round trains on something new.
         assert!(p.takes_extra_demo());
-        let from = w.train_starts[w.train_starts.len() - 1];
+        let from = w.task.train_starts[w.task.train_starts.len() - 1];
         let demo = paths::shortest_path(&w.mdp, from, &w.mdp.goals).unwrap();
         p.answer(&w, Answer::ExtraDemo(demo, hiirl::teach::Giver::Expert))
             .unwrap();
@@ -1009,8 +1012,8 @@ fn an_agent_newly_stuck_off_its_attempts_attempts_from_there() {
         .find(|s| {
             !through.contains(s)
                 && !mdp.is_goal[*s as usize]
-                && !w.test_starts.contains(s)
-                && !w.train_starts.contains(s)
+                && !w.task.test_starts.contains(s)
+                && !w.task.train_starts.contains(s)
                 && *s != mdp.start
         })
         .expect("a leaf of the expert's routes");
@@ -1038,7 +1041,7 @@ fn an_agent_newly_stuck_off_its_attempts_attempts_from_there() {
         answer_until_train(&w, &mut p);
         p.answer(&w, Answer::Trained(first.clone())).unwrap();
         assert_eq!(p.need(), Need::Train, "nothing asked in round 0");
-        let extra = paths::shortest_path(mdp, w.train_starts[1], &mdp.goals).unwrap();
+        let extra = paths::shortest_path(mdp, w.task.train_starts[1], &mdp.goals).unwrap();
         p.answer(&w, Answer::ExtraDemo(extra, Giver::Expert))
             .unwrap();
         p.answer(&w, Answer::Trained(plan.clone())).unwrap();
@@ -1055,4 +1058,63 @@ fn an_agent_newly_stuck_off_its_attempts_attempts_from_there() {
     assert_eq!(run(Ask::Ambiguous, &plan).need(), Need::Train);
     // Algorithm 1's asking does not look.
     assert_eq!(run(Ask::Struggles, &expert).need(), Need::Train);
+}
+
+/// HI-IRL driven by hand on `place` (a world, or an MDP and a task alone): the automated
+/// expert answers, a per-state reward learns; each round's test costs, start by start.
+fn hand_driven(place: &dyn Teachable, rounds: usize) -> Vec<Vec<f64>> {
+    let mdp = place.mdp();
+    let mut protocol = Protocol::new(place, Method::HiIrl, ProtocolConfig::default(), 5);
+    let net = Tabular::new(mdp, &Device::Cpu).unwrap();
+    let tcfg = TrainConfig {
+        iters: 40,
+        ..TrainConfig::default()
+    };
+    let mut trainer = Trainer::new_with_net(mdp, tcfg, Box::new(net)).unwrap();
+    while protocol.curve().len() < rounds {
+        match protocol.need() {
+            Need::Done => break,
+            Need::Train => {
+                let (demos, failures) = (protocol.demo_trajs(), protocol.training_failures());
+                trainer
+                    .train_round(mdp, &demos, &failures, None, |_| {})
+                    .unwrap();
+                let plan = trainer.plan(mdp);
+                protocol.answer(place, Answer::Trained(plan)).unwrap();
+            }
+            need => {
+                let answer = AutoExpert.answer(place, &need).expect("the expert answers");
+                protocol.answer(place, answer).unwrap();
+            }
+        }
+    }
+    protocol
+        .curve()
+        .iter()
+        .map(|p| p.eval.costs.clone())
+        .collect()
+}
+
+#[test]
+fn the_protocol_runs_on_an_mdp_and_a_task_alone_as_on_their_world() {
+    let w = world("grid16.ron");
+    let (mdp, task) = (w.mdp.clone(), w.task.clone());
+    let bare = hand_driven(&(&mdp, &task), 3);
+    assert_eq!(bare.len(), 3, "three rounds on the bare MDP and task");
+    assert_eq!(
+        bare,
+        hand_driven(&w, 3),
+        "the world's picture changes nothing"
+    );
+    // The task alone decides what is tested: with one test start, one cost a round.
+    let one = hiirl::world::Task {
+        test_starts: task.test_starts[..1].to_vec(),
+        ..task.clone()
+    };
+    let curve = hand_driven(&(&mdp, &one), 2);
+    assert!(curve.iter().all(|costs| costs.len() == 1), "{curve:?}");
+    assert_eq!(
+        curve[0][0], bare[0][0],
+        "the same first round, judged on its first start"
+    );
 }

@@ -154,7 +154,7 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
     };
     let corner = grid.state_at[grid.cols + 10].expect("(1, 10) is free");
     let mut failures = Vec::new();
-    for &start in &w.train_starts {
+    for &start in &w.task.train_starts {
         if let Some(mut f) = paths::shortest_path(mdp, start, &[corner]) {
             for _ in 0..6 {
                 f.push(mdp, 0);
@@ -164,7 +164,8 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
     }
     let on_demo: std::collections::HashSet<u32> = demo.states.iter().copied().collect();
     let near_start = |s: u32| {
-        w.train_starts
+        w.task
+            .train_starts
             .iter()
             .any(|&t| paths::step_min(mdp, t, &[s]).is_some_and(|d| d < 3))
     };
@@ -193,8 +194,8 @@ fn irlff_uses_failures_to_lower_dead_end_reward_and_visitation() {
         let plan = t.plan(&w.mdp);
         let cfg = t.config().planner;
         let mut p0 = vec![0.0; mdp.n_states];
-        for &s in &w.train_starts {
-            p0[s as usize] += 1.0 / w.train_starts.len() as f64;
+        for &s in &w.task.train_starts {
+            p0[s as usize] += 1.0 / w.task.train_starts.len() as f64;
         }
         let d = state_visitation(mdp, &plan.policy, &cfg, &p0, cfg.svf_horizon());
         // The dead end's reward measured against the demonstrated path's.

@@ -1355,7 +1355,7 @@ fn unconfirmed_stars_are_saved_and_shown_again_on_load() {
     // The person marks two stars on the marking screen, not yet confirmed.
     let mut app = App::resume(Arc::new(world.clone()), run.protocol.clone(), false);
     assert_eq!(app.screen(), Screen::Marking);
-    let marks = vec![world.subgoals[0], world.mdp.start + 1];
+    let marks = vec![world.task.subgoals[0], world.mdp.start + 1];
     app.restore_stars(&marks);
     assert_eq!(app.unconfirmed_stars(), marks.as_slice());
     let path = dir.path().join("m.ron");
@@ -1425,11 +1425,12 @@ fn a_save_with_an_extra_demonstration_replays_to_the_same_curve() {
         panic!("grid")
     };
     let from = g.state_at_cell(10, 1).expect("free");
-    assert!(!world.test_starts.contains(&from));
+    assert!(!world.task.test_starts.contains(&from));
     let mdp = &world.mdp;
     let extra = hiirl::world::paths::shortest_path(mdp, from, &mdp.goals).unwrap();
     // A test start is refused.
-    let bad = hiirl::world::paths::shortest_path(mdp, world.test_starts[0], &mdp.goals).unwrap();
+    let bad =
+        hiirl::world::paths::shortest_path(mdp, world.task.test_starts[0], &mdp.goals).unwrap();
     assert!(run
         .protocol
         .answer(&world, Answer::ExtraDemo(bad, Giver::Person))
@@ -1486,7 +1487,7 @@ fn extra_from(world: &hiirl::world::World, r: usize, c: usize) -> hiirl::world::
         panic!("grid")
     };
     let from = g.state_at_cell(r, c).expect("free");
-    assert!(!world.test_starts.contains(&from));
+    assert!(!world.task.test_starts.contains(&from));
     hiirl::world::paths::shortest_path(&world.mdp, from, &world.mdp.goals).unwrap()
 }
 

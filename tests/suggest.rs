@@ -27,6 +27,7 @@ fn doors(world: &World) -> Vec<StateId> {
     let mdp = &world.mdp;
     let base = paths::cost_min(mdp, mdp.start, &mdp.goals).expect("validated maps reach the goal");
     world
+        .task
         .subgoals
         .iter()
         .copied()
@@ -50,7 +51,7 @@ fn check(name: &str, least_doors: usize) {
         doors.len() >= least_doors,
         "{name}: {} of the stars {:?} are doors",
         doors.len(),
-        world.subgoals
+        world.task.subgoals
     );
     let got = suggested(&world);
     let label = |v: &[StateId]| v.iter().map(|&s| world.state_label(s)).collect::<Vec<_>>();
@@ -63,11 +64,11 @@ fn check(name: &str, least_doors: usize) {
         );
     }
     assert!(
-        got.len() <= 2 * world.subgoals.len(),
+        got.len() <= 2 * world.task.subgoals.len(),
         "{name}: {} suggested ({:?}) against {} stars",
         got.len(),
         label(&got),
-        world.subgoals.len()
+        world.task.subgoals.len()
     );
 }
 
@@ -141,11 +142,11 @@ fn the_subgoal_source_decides_where_hiirls_stars_come_from() {
         let wr_suggested = after_first_demo(&world, Method::Wr, SubgoalSource::Suggested, seed);
         assert_eq!(random.subgoals(), wr.subgoals());
         assert_eq!(wr_suggested.subgoals(), wr.subgoals());
-        assert_eq!(random.subgoals().len(), world.subgoals.len());
+        assert_eq!(random.subgoals().len(), world.task.subgoals.len());
     }
     // The map's stars answered: the protocol keeps them.
     let mut p = map;
-    p.answer(&world, Answer::Subgoals(world.subgoals.clone()))
+    p.answer(&world, Answer::Subgoals(world.task.subgoals.clone()))
         .unwrap();
-    assert_eq!(p.subgoals(), world.subgoals.as_slice());
+    assert_eq!(p.subgoals(), world.task.subgoals.as_slice());
 }

@@ -558,7 +558,7 @@ fn scripted_grid12_session() {
     assert!(p.demos()[1..].iter().all(|d| d.request.is_some()));
     assert_eq!(p.curve().len(), p.config().rounds + 1);
     let last = p.curve().last().expect("a curve");
-    assert_eq!(last.eval.reached, w.test_starts.len());
+    assert_eq!(last.eval.reached, w.task.test_starts.len());
     let t = draw(&app, 100, 30);
     insta::assert_snapshot!("done", t.backend());
 }
@@ -596,7 +596,7 @@ fn watch_to_the_end(method: Method) {
         .iter()
         .all(|d| d.giver == Giver::Expert));
     if method == Method::HiIrl {
-        assert_eq!(app.protocol().subgoals(), w.subgoals.as_slice());
+        assert_eq!(app.protocol().subgoals(), w.task.subgoals.as_slice());
     }
     assert_eq!(
         app.protocol().curve().len(),
@@ -633,7 +633,7 @@ fn geometry_round_trips() {
     let _ = app.update(ch('e'));
     assert_eq!(app.screen(), Screen::Marking);
     let w = world("parking");
-    let target = w.subgoals[1];
+    let target = w.task.subgoals[1];
     let Geometry::Parking(p) = &w.layout else {
         panic!("parking")
     };
@@ -1076,7 +1076,7 @@ fn terrain16_tabular_teach_asks_for_help_within_three_rounds() {
     let _ = app.update(ch('e'));
     assert_eq!(app.screen(), Screen::Marking, "{}", app.status().message);
     let _ = app.update(ch('e'));
-    assert_eq!(app.marking().marks, w.subgoals);
+    assert_eq!(app.marking().marks, w.task.subgoals);
     let cmds = app.update(key(KeyCode::Enter));
     assert!(matches!(cmds.first(), Some(Effect::Train(_))), "{cmds:?}");
     run_cmds(cmds, &worker, &save, &app);
@@ -1383,7 +1383,7 @@ fn grid_stars_snap_to_the_demonstration() {
         "No star at (5, 5): a star is a cell of your demonstration",
     );
     let _ = app.update(ch('e'));
-    assert_eq!(app.marking().marks, w.subgoals);
+    assert_eq!(app.marking().marks, w.task.subgoals);
 }
 
 /// A plan that walks the expert's way everywhere but stays put on the test starts: every
@@ -1391,7 +1391,7 @@ fn grid_stars_snap_to_the_demonstration() {
 fn lazy_at_tests_plan(world: &World) -> hiirl::irl::SoftPlan {
     let mut plan = expert_plan(world);
     let n = hiirl::world::N_ACTIONS;
-    for &s in &world.test_starts {
+    for &s in &world.task.test_starts {
         for a in 0..n {
             plan.policy[s as usize * n + a] = if a == 0 { 1.0 } else { 0.0 };
         }
@@ -1555,7 +1555,7 @@ fn stars_are_drawn_over_the_paths() {
     let mut app = app_on("grid12", Method::HiIrl, 100, 30);
     let _ = app.update(ch('e'));
     let _ = app.update(ch('e'));
-    let star = w.subgoals[0];
+    let star = w.task.subgoals[0];
     let t = draw(&app, 100, 30);
     let Geometry::Grid(g) = &w.layout else {
         panic!("grid")
@@ -1581,7 +1581,7 @@ fn stars_are_drawn_over_the_paths() {
     let t = draw(&app, 140, 45);
     let geom = app.geometry().unwrap();
     let buf = t.backend().buffer();
-    for pose in poses_of(&w, &w.subgoals) {
+    for pose in poses_of(&w, &w.task.subgoals) {
         let (dx, dy) = p.extent(pose.heading);
         let (x0, y0, x1, y1) = (pose.x, pose.y, pose.x + dx - 1, pose.y + dy - 1);
         let mut lit = 0;
@@ -1660,7 +1660,7 @@ fn teach_more_when_the_agent_stops_asking_too_early() {
     );
 
     // A test start is refused; a free cell that is not one is taken.
-    let (x, y) = cell_xy(&app, w.test_starts[0]);
+    let (x, y) = cell_xy(&app, w.task.test_starts[0]);
     let _ = app.update(mouse(MouseEventKind::Down(MouseButton::Left), x, y));
     let _ = app.update(key(KeyCode::Enter));
     assert_eq!(app.screen(), Screen::PickStart);

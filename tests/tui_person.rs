@@ -46,7 +46,7 @@ fn app_on(name: &str, auto: bool, w: u16, h: u16) -> App {
 fn lazy_at_tests_plan(world: &World) -> hiirl::irl::SoftPlan {
     let mut plan = expert_plan(world);
     let n = hiirl::world::N_ACTIONS;
-    for &s in &world.test_starts {
+    for &s in &world.task.test_starts {
         for a in 0..n {
             plan.policy[s as usize * n + a] = if a == 0 { 1.0 } else { 0.0 };
         }

@@ -312,7 +312,7 @@ fn test_starts_and_rollouts_in_view() {
         .chain(w.mdp.goals.iter().copied())
         .chain(app.protocol().subgoals().iter().copied())
         .collect();
-    for &s in w.test_starts.iter().filter(|s| !special.contains(s)) {
+    for &s in w.task.test_starts.iter().filter(|s| !special.contains(s)) {
         let (x, y) = at(s);
         assert_eq!(
             (buf[(x, y)].symbol(), buf[(x, y)].fg),
@@ -320,12 +320,12 @@ fn test_starts_and_rollouts_in_view() {
         );
     }
     let eval = app.protocol().curve().last().expect("a round").eval.clone();
-    assert_eq!(app.learned().tests.len(), w.test_starts.len());
-    for i in 0..w.test_starts.len() {
+    assert_eq!(app.learned().tests.len(), w.task.test_starts.len());
+    for i in 0..w.task.test_starts.len() {
         let _ = app.update(ch('n'));
         assert_eq!(app.view().test_rollout, Some(i));
         let run = &app.learned().tests[i];
-        assert_eq!(run.first(), w.test_starts[i]);
+        assert_eq!(run.first(), w.task.test_starts[i]);
         assert_eq!(
             run.len(),
             eval.steps[i],
@@ -333,7 +333,7 @@ fn test_starts_and_rollouts_in_view() {
         );
         let msg = &app.status().message;
         assert!(
-            msg.starts_with(&format!("Test {}/{} from", i + 1, w.test_starts.len())),
+            msg.starts_with(&format!("Test {}/{} from", i + 1, w.task.test_starts.len())),
             "{msg}"
         );
         let t = draw(&app, 120, 45);

@@ -14,7 +14,7 @@ use hiirl::teach::imperfect::TeacherKind;
 use hiirl::teach::protocol::Giver;
 use hiirl::teach::settings::subgoals_flag;
 use hiirl::world::limits;
-use hiirl::world::World;
+use hiirl::world::{Teachable, World};
 use hiirl::{Answer, Choice, Method, Need, Teacher};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -188,7 +188,7 @@ impl PyTeacher<'_> {
     fn need_dict<'py>(
         &self,
         py: Python<'py>,
-        world: &World,
+        world: &dyn Teachable,
         need: &Need,
     ) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -213,13 +213,13 @@ impl PyTeacher<'_> {
     }
 
     /// Ask the callable and read its answer.
-    fn ask(&self, world: &World, need: &Need) -> PyResult<Option<Answer>> {
+    fn ask(&self, world: &dyn Teachable, need: &Need) -> PyResult<Option<Answer>> {
         let py = self.callable.py();
         let reply = self.callable.call1((self.need_dict(py, world, need)?,))?;
         if reply.is_none() {
             return Ok(None);
         }
-        let n = world.mdp.n_states;
+        let n = world.mdp().n_states;
         Ok(Some(match need {
             Need::Subgoals => {
                 Answer::Subgoals(arrays::states(&reply, "the teacher's subgoals", n)?)
@@ -227,14 +227,14 @@ impl PyTeacher<'_> {
             _ => {
                 let what = "the teacher's demonstration";
                 let states = arrays::states(&reply, what, n)?;
-                Answer::Demo(trajectory(&world.mdp, &states, what)?, Giver::Person)
+                Answer::Demo(trajectory(world.mdp(), &states, what)?, Giver::Person)
             }
         }))
     }
 }
 
 impl Teacher for PyTeacher<'_> {
-    fn answer(&mut self, world: &World, need: &Need) -> Option<Answer> {
+    fn answer(&mut self, world: &dyn Teachable, need: &Need) -> Option<Answer> {
         if self.error.is_some() {
             return None;
         }

@@ -4,8 +4,8 @@
 use crate::arrays::{self, check_shape, matrix, vec_states};
 use crate::{guard, value_error};
 use hiirl::world::map_file::world_of;
-use hiirl::world::table::{TableLayout, Task};
-use hiirl::world::{limits, Geometry, Mdp, World, N_ACTIONS};
+use hiirl::world::table::TableLayout;
+use hiirl::world::{limits, Geometry, Mdp, Task, World, N_ACTIONS};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -241,17 +241,17 @@ impl PyWorld {
     /// The critical subgoals (the map's stars), in the order a path from the start meets them.
     #[getter]
     fn subgoals<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        vec_states(py, &self.world.subgoals)
+        vec_states(py, &self.world.task.subgoals)
     }
     /// The test tasks' starts.
     #[getter]
     fn test_starts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        vec_states(py, &self.world.test_starts)
+        vec_states(py, &self.world.task.test_starts)
     }
     /// The training starts (the map's start first).
     #[getter]
     fn train_starts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        vec_states(py, &self.world.train_starts)
+        vec_states(py, &self.world.task.train_starts)
     }
     /// Whether this is a table world (no grid or parking lot: only the `tabular` and `linear`
     /// rewards read it).
@@ -321,9 +321,10 @@ pub(crate) fn learner_world(obj: &Bound<'_, PyAny>) -> PyResult<Arc<World>> {
         name: "mdp".into(),
         description: "an MDP from Python".into(),
         layout: Geometry::Table(TableLayout::new(n, &[])),
-        subgoals: Vec::new(),
-        test_starts: Vec::new(),
-        train_starts: vec![mdp.start],
+        task: Task {
+            train_starts: vec![mdp.start],
+            ..Task::default()
+        },
         settings: Default::default(),
         mdp: (*mdp).clone(),
     }))

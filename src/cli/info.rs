@@ -51,7 +51,7 @@ fn star_warnings(world: &hiirl::world::World) -> Vec<String> {
     // Per star on a least-cost route: the least and the greatest cost from the start at which
     // such a route can pass it.
     let mut spans: Vec<(String, Option<(f64, f64)>)> = Vec::new();
-    for &g in &world.subgoals {
+    for &g in &world.task.subgoals {
         let region = Target::State(g).states(mdp);
         let via = region
             .iter()

@@ -430,7 +430,7 @@ fn print_summary(world: &World, method: Method, summary: &RunSummary) {
         summary.rounds,
         summary.seconds
     );
-    let n = world.test_starts.len();
+    let n = world.task.test_starts.len();
     let on_cost = summary.judged_on_cost();
     if on_cost {
         println!(

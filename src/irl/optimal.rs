@@ -139,7 +139,7 @@ mod tests {
         assert!(plan.converged);
         let preds = paths::Predecessors::new(mdp);
         let best = paths::costs_to(mdp, &preds, &mdp.goals);
-        for &s in &world.test_starts {
+        for &s in &world.task.test_starts {
             let run = rollout_greedy(mdp, &plan, s, 10 * mdp.n_states);
             assert!(mdp.is_goal[run.last() as usize]);
             let cost = mdp.path_cost(&run.states);

@@ -8,7 +8,7 @@ use super::teacher::Teacher;
 use super::verdict::{Measure, Verdict};
 use crate::irl::irlff::{IterReport, TrainConfig, TrainError, Trainer};
 use crate::irl::net::NetKind;
-use crate::world::World;
+use crate::world::{Teachable, World};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -48,7 +48,7 @@ pub enum RunError {
 }
 
 /// What the protocol needs, in words: `a full demonstration from (0, 1)`.
-pub fn describe_need(world: &World, need: &Need) -> String {
+pub fn describe_need(world: &(impl Teachable + ?Sized), need: &Need) -> String {
     match need {
         Need::FullDemo { from } => {
             format!("a full demonstration from {}", world.state_label(*from))

@@ -5,7 +5,7 @@
 
 use crate::irl::rollout::rollout_greedy;
 use crate::irl::SoftPlan;
-use crate::world::{paths, Trajectory, World};
+use crate::world::{paths, Teachable, Trajectory};
 use serde::{Deserialize, Serialize};
 
 /// Test performance of one policy.
@@ -62,23 +62,24 @@ impl From<EvaluationFile> for Evaluation {
 }
 
 /// The evaluation cap: three times the longest shortest path from a test start.
-pub fn eval_cap(world: &World) -> usize {
+pub fn eval_cap(world: &(impl Teachable + ?Sized)) -> usize {
     3 * oracle_steps(world).into_iter().max().unwrap_or(1).max(1)
 }
 
 /// The evaluation's cost cap: three times the largest optimal cost from a test start (what a
 /// rollout that misses the goal costs).
-pub fn eval_cost_cap(world: &World) -> f64 {
+pub fn eval_cost_cap(world: &(impl Teachable + ?Sized)) -> f64 {
     let max = oracle_cost(world).into_iter().fold(0.0, f64::max);
     3.0 * if max > 0.0 { max } else { 1.0 }
 }
 
 /// Shortest-path lengths from each test start to the goal (the oracle).
-pub fn oracle_steps(world: &World) -> Vec<usize> {
-    let mdp = &world.mdp;
+pub fn oracle_steps(world: &(impl Teachable + ?Sized)) -> Vec<usize> {
+    let mdp = world.mdp();
     let preds = paths::Predecessors::new(mdp);
     let dist = paths::distances_to(mdp, &preds, &mdp.goals);
     world
+        .task()
         .test_starts
         .iter()
         .map(|&s| dist[s as usize] as usize)
@@ -86,17 +87,18 @@ pub fn oracle_steps(world: &World) -> Vec<usize> {
 }
 
 /// The oracle's mean steps over the test starts.
-pub fn oracle_mean(world: &World) -> f64 {
+pub fn oracle_mean(world: &(impl Teachable + ?Sized)) -> f64 {
     let o = oracle_steps(world);
     o.iter().sum::<usize>() as f64 / o.len().max(1) as f64
 }
 
 /// Least costs (Dijkstra on the entry costs) from each test start to the goal.
-pub fn oracle_cost(world: &World) -> Vec<f64> {
-    let mdp = &world.mdp;
+pub fn oracle_cost(world: &(impl Teachable + ?Sized)) -> Vec<f64> {
+    let mdp = world.mdp();
     let preds = paths::Predecessors::new(mdp);
     let cost = paths::costs_to(mdp, &preds, &mdp.goals);
     world
+        .task()
         .test_starts
         .iter()
         .map(|&s| cost[s as usize])
@@ -104,7 +106,7 @@ pub fn oracle_cost(world: &World) -> Vec<f64> {
 }
 
 /// The oracle's mean cost over the test starts (its mean steps on a unit-cost map).
-pub fn oracle_cost_mean(world: &World) -> f64 {
+pub fn oracle_cost_mean(world: &(impl Teachable + ?Sized)) -> f64 {
     let o = oracle_cost(world);
     o.iter().sum::<f64>() / o.len().max(1) as f64
 }
@@ -124,8 +126,9 @@ pub struct StartCost {
 
 /// Each test start of `eval` (an [`evaluate`] of `world`) against its least cost, in the map's
 /// order.
-pub fn start_costs(world: &World, eval: &Evaluation) -> Vec<StartCost> {
+pub fn start_costs(world: &(impl Teachable + ?Sized), eval: &Evaluation) -> Vec<StartCost> {
     world
+        .task()
         .test_starts
         .iter()
         .zip(&eval.costs)
@@ -143,8 +146,8 @@ const MAX_EVAL_STEPS: f64 = 1e6;
 
 /// The greedy rollout of `plan` from each test start, in the map's order, as [`evaluate`] judges
 /// them (long enough for both caps; the TUI draws them).
-pub fn test_rollouts(world: &World, plan: &SoftPlan) -> Vec<Trajectory> {
-    let mdp = &world.mdp;
+pub fn test_rollouts(world: &(impl Teachable + ?Sized), plan: &SoftPlan) -> Vec<Trajectory> {
+    let mdp = world.mdp();
     let cap = eval_cap(world);
     let cost_cap = eval_cost_cap(world);
     // Enough steps to spend the cost cap on the cheapest cells (one rollout serves both caps:
@@ -157,6 +160,7 @@ pub fn test_rollouts(world: &World, plan: &SoftPlan) -> Vec<Trajectory> {
         cap
     });
     world
+        .task()
         .test_starts
         .iter()
         .map(|&s| rollout_greedy(mdp, plan, s, horizon))
@@ -168,12 +172,12 @@ pub fn test_rollouts(world: &World, plan: &SoftPlan) -> Vec<Trajectory> {
 ///
 /// Greedy rollouts are deterministic, so the paper's five evaluation runs per test task would
 /// all agree; one is enough, and every method is evaluated the same way.
-pub fn evaluate(world: &World, plan: &SoftPlan) -> Evaluation {
-    let mdp = &world.mdp;
+pub fn evaluate(world: &(impl Teachable + ?Sized), plan: &SoftPlan) -> Evaluation {
+    let mdp = world.mdp();
     let cap = eval_cap(world);
     let cost_cap = eval_cost_cap(world);
-    let mut steps = Vec::with_capacity(world.test_starts.len());
-    let mut costs = Vec::with_capacity(world.test_starts.len());
+    let mut steps = Vec::with_capacity(world.task().test_starts.len());
+    let mut costs = Vec::with_capacity(world.task().test_starts.len());
     let mut reached = 0;
     for run in test_rollouts(world, plan) {
         let at_goal = mdp.is_goal(run.last());

@@ -10,7 +10,7 @@
 use super::protocol::{Answer, Giver, Need};
 use super::teacher::{AutoExpert, Teacher};
 use crate::world::limits::short_float;
-use crate::world::{paths, Mdp, StateId, Target, Trajectory, World, N_ACTIONS};
+use crate::world::{paths, Mdp, StateId, Target, Teachable, Trajectory, N_ACTIONS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -360,8 +360,8 @@ fn boltzmann_move(
 /// run has one teacher, whose kind its session and summary record; a new `Giver` variant would
 /// change every saved session's schema for a fact the session already holds.
 impl Teacher for SimulatedTeacher {
-    fn answer(&mut self, world: &World, need: &Need) -> Option<Answer> {
-        let mdp = &world.mdp;
+    fn answer(&mut self, world: &dyn Teachable, need: &Need) -> Option<Answer> {
+        let mdp = world.mdp();
         if self.kind == TeacherKind::Expert {
             return AutoExpert.answer(world, need);
         }
@@ -375,7 +375,7 @@ impl Teacher for SimulatedTeacher {
                     .map(|t| Answer::Demo(t, Giver::Expert))
             }
             // An imperfect teacher still marks the map's stars.
-            Need::Subgoals => Some(Answer::Subgoals(world.subgoals.clone())),
+            Need::Subgoals => Some(Answer::Subgoals(world.task().subgoals.clone())),
             Need::Train | Need::Done => None,
         }
     }

@@ -3,7 +3,7 @@
 //! what the record does not hold ([`Recorded::rerun`]).
 
 use super::{Answer, Giver, Need, Protocol, SimulatedTeacher, Teacher};
-use crate::world::{StateId, Trajectory, World};
+use crate::world::{StateId, Teachable, Trajectory};
 use serde::Serialize;
 use std::collections::VecDeque;
 
@@ -139,7 +139,7 @@ impl Recorded {
 }
 
 impl Teacher for Recorded {
-    fn answer(&mut self, world: &World, need: &Need) -> Option<Answer> {
+    fn answer(&mut self, world: &dyn Teachable, need: &Need) -> Option<Answer> {
         let piece = match need {
             Need::FullDemo { from } => (*from, None),
             Need::PartialDemo(r) => (r.from, r.to),
@@ -161,7 +161,7 @@ impl Teacher for Recorded {
         Some(answer)
     }
 
-    fn extra(&mut self, _world: &World, curve_points: usize) -> Option<Answer> {
+    fn extra(&mut self, _world: &dyn Teachable, curve_points: usize) -> Option<Answer> {
         if self.extras.front()?.0 != curve_points {
             return None;
         }

@@ -1,16 +1,16 @@
 //! Simulated imperfect stars: the states near a star that a careless person might mark instead.
 
-use crate::world::{Geometry, StateId, World};
+use crate::world::{Geometry, StateId, Teachable};
 
 /// The states other than `star` within `r` of it: grid cells at a Manhattan distance of at most
 /// `r`; on the parking lot, poses whose eight corner coordinates differ from the star's by at
 /// most `r` px in total (the measure of the subgoal tolerance). In state order.
-pub fn near(world: &World, star: StateId, r: u32) -> Vec<StateId> {
+pub fn near(world: &(impl Teachable + ?Sized), star: StateId, r: u32) -> Vec<StateId> {
     let r = i64::from(r);
-    match &world.layout {
-        Geometry::Grid(g) => {
+    match world.layout() {
+        Some(Geometry::Grid(g)) => {
             let (sr, sc) = g.cell_of(star);
-            (0..world.mdp.n_states as StateId)
+            (0..world.mdp().n_states as StateId)
                 .filter(|&s| {
                     let (cr, cc) = g.cell_of(s);
                     let d = (i64::from(cr) - i64::from(sr)).abs()
@@ -19,11 +19,11 @@ pub fn near(world: &World, star: StateId, r: u32) -> Vec<StateId> {
                 })
                 .collect()
         }
-        Geometry::Parking(p) => {
+        Some(Geometry::Parking(p)) => {
             let Some(at) = p.pose_of(star) else {
                 return Vec::new();
             };
-            (0..world.mdp.n_states as StateId)
+            (0..world.mdp().n_states as StateId)
                 .filter(|&s| {
                     s != star
                         && p.pose_of(s)
@@ -31,7 +31,7 @@ pub fn near(world: &World, star: StateId, r: u32) -> Vec<StateId> {
                 })
                 .collect()
         }
-        Geometry::Table(_) => within_steps(&world.mdp, star, r),
+        Some(Geometry::Table(_)) | None => within_steps(world.mdp(), star, r),
     }
 }
 
@@ -69,7 +69,7 @@ mod tests {
         let Geometry::Grid(g) = &world.layout else {
             panic!("grid12 is a grid")
         };
-        let star = world.subgoals[0];
+        let star = world.task.subgoals[0];
         let (sr, sc) = g.cell_of(star);
         let one = near(&world, star, 1);
         assert!(!one.is_empty() && one.len() <= 4, "{one:?}");

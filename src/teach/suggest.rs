@@ -5,7 +5,7 @@
 //! costs. A terrain class that no demonstration enters is taken as one the teacher avoids, so
 //! the searches below walk only the classes the demonstrations enter.
 
-use crate::world::{paths, Geometry, StateId, Trajectory, World};
+use crate::world::{paths, Geometry, StateId, Teachable, Trajectory};
 
 /// How the suggested subgoals are found (see docs/protocol.md, "Subgoals the agent suggests").
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -53,7 +53,11 @@ const CUT: u32 = paths::UNREACHED;
 
 /// The subgoals `rule` suggests from `demos` (with the default knobs), ordered along the first
 /// demonstration; none without a demonstration.
-pub fn suggest_subgoals(world: &World, demos: &[Trajectory], rule: SuggestRule) -> Vec<StateId> {
+pub fn suggest_subgoals(
+    world: &(impl Teachable + ?Sized),
+    demos: &[Trajectory],
+    rule: SuggestRule,
+) -> Vec<StateId> {
     suggest_with(
         world,
         demos,
@@ -65,7 +69,11 @@ pub fn suggest_subgoals(world: &World, demos: &[Trajectory], rule: SuggestRule) 
 }
 
 /// [`suggest_subgoals`] with every knob given.
-pub fn suggest_with(world: &World, demos: &[Trajectory], cfg: &SuggestConfig) -> Vec<StateId> {
+pub fn suggest_with(
+    world: &(impl Teachable + ?Sized),
+    demos: &[Trajectory],
+    cfg: &SuggestConfig,
+) -> Vec<StateId> {
     let Some(first) = demos.first() else {
         return Vec::new();
     };
@@ -98,17 +106,17 @@ fn moving_states(t: &Trajectory) -> Vec<StateId> {
     out
 }
 
-/// The terrain class of `s` (`None`: plain, and every state of the parking lot).
-fn class_of(world: &World, s: StateId) -> Option<u8> {
-    match &world.layout {
-        Geometry::Grid(g) => g.terrain.get(s as usize).copied().flatten(),
-        Geometry::Parking(_) | Geometry::Table(_) => None,
+/// The terrain class of `s` (`None`: plain, and every state of the parking lot or of an MDP alone).
+fn class_of(world: &(impl Teachable + ?Sized), s: StateId) -> Option<u8> {
+    match world.layout() {
+        Some(Geometry::Grid(g)) => g.terrain.get(s as usize).copied().flatten(),
+        Some(Geometry::Parking(_) | Geometry::Table(_)) | None => None,
     }
 }
 
 /// Per state: whether its terrain class is one some demonstration enters.
-fn entered_classes(world: &World, demos: &[Trajectory]) -> Vec<bool> {
-    let n = world.mdp.n_states;
+fn entered_classes(world: &(impl Teachable + ?Sized), demos: &[Trajectory]) -> Vec<bool> {
+    let n = world.mdp().n_states;
     let mut seen: Vec<Option<u8>> = Vec::new();
     for d in demos {
         for &s in &d.states {
@@ -126,12 +134,12 @@ fn entered_classes(world: &World, demos: &[Trajectory]) -> Vec<bool> {
 /// Rule (a): the bottlenecks of the walk, one per run of consecutive ones, scored by
 /// (lengthening, narrowness).
 fn bottlenecks(
-    world: &World,
+    world: &(impl Teachable + ?Sized),
     walk: &[StateId],
     allowed: &[bool],
     cfg: &SuggestConfig,
 ) -> Vec<(usize, (u32, u32))> {
-    let mdp = &world.mdp;
+    let mdp = world.mdp();
     let start = walk[0];
     let preds = paths::Predecessors::new(mdp);
     let to_goal = steps_to_goal_field(world, allowed, &preds, None);
@@ -145,6 +153,7 @@ fn bottlenecks(
     if cfg.rule == SuggestRule::Bottleneck {
         starts.extend(
             world
+                .task()
                 .train_starts
                 .iter()
                 .copied()
@@ -198,29 +207,29 @@ fn bottlenecks(
 /// Breadth-first steps from every state to the nearest goal over `allowed` states, never
 /// through `banned` (never a goal: a goal is no bottleneck).
 fn steps_to_goal_field(
-    world: &World,
+    world: &(impl Teachable + ?Sized),
     allowed: &[bool],
     preds: &paths::Predecessors,
     banned: Option<StateId>,
 ) -> Vec<u32> {
     let pass = |s: StateId| allowed[s as usize] && Some(s) != banned;
-    paths::distances_to_within(&world.mdp, preds, &world.mdp.goals, pass)
+    paths::distances_to_within(world.mdp(), preds, &world.mdp().goals, pass)
 }
 
 /// Whether the walk's state `i` is narrow: every move from it other than back or on along the
 /// walk is blocked or enters a class the demonstrations avoid (a door in a wall, a bridge).
-fn narrow(world: &World, allowed: &[bool], walk: &[StateId], i: usize) -> bool {
+fn narrow(world: &(impl Teachable + ?Sized), allowed: &[bool], walk: &[StateId], i: usize) -> bool {
     let (p, s, n) = (walk[i - 1], walk[i], walk[i + 1]);
     world
-        .mdp
+        .mdp()
         .successors(s)
         .iter()
         .all(|&t| t == s || t == p || t == n || !allowed[t as usize])
 }
 
 /// Rule (b): where the walk enters another terrain class (score 2) or turns (score 1).
-fn changes(world: &World, walk: &[StateId]) -> Vec<(usize, (u32, u32))> {
-    let mdp = &world.mdp;
+fn changes(world: &(impl Teachable + ?Sized), walk: &[StateId]) -> Vec<(usize, (u32, u32))> {
+    let mdp = world.mdp();
     let action =
         |a: StateId, b: StateId| (0..crate::world::N_ACTIONS).find(|&k| mdp.step(a, k) == b);
     (1..walk.len() - 1)
@@ -256,7 +265,7 @@ fn thin(mut picks: Vec<(usize, (u32, u32))>, spacing: usize, max: usize) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::{map_file::load_world, paths};
+    use crate::world::{map_file::load_world, paths, World};
     use std::path::Path;
 
     fn world(name: &str) -> World {
@@ -271,7 +280,7 @@ mod tests {
     fn the_bottlenecks_of_grid12_are_its_three_doors() {
         let w = world("grid12");
         let got = suggest_subgoals(&w, &[expert_demo(&w)], SuggestRule::Bottleneck);
-        assert_eq!(got, w.subgoals);
+        assert_eq!(got, w.task.subgoals);
     }
 
     #[test]

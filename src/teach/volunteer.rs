@@ -46,7 +46,7 @@ pub fn worst_start(world: &World, plan: &SoftPlan) -> Option<StateId> {
     let mut worst: Option<(f64, StateId)> = None;
     for s in 0..mdp.n_states as StateId {
         let least = best[s as usize];
-        if mdp.is_goal[s as usize] || world.test_starts.contains(&s) || !least.is_finite() {
+        if mdp.is_goal[s as usize] || world.task.test_starts.contains(&s) || !least.is_finite() {
             continue;
         }
         let run = rollout_greedy(mdp, plan, s, cap);
@@ -92,11 +92,11 @@ mod tests {
     fn the_start_is_where_the_agent_is_worst_and_never_a_test_start() {
         let w = grid16();
         assert_eq!(worst_start(&w, &plan(&w, &[])), None);
-        let wrong = w.train_starts[0];
-        let mut lazy = w.test_starts.clone();
+        let wrong = w.task.train_starts[0];
+        let mut lazy = w.task.test_starts.clone();
         lazy.push(wrong);
         let from = worst_start(&w, &plan(&w, &lazy)).expect("somewhere to teach");
-        assert!(!w.test_starts.contains(&from) && !w.mdp.is_goal[from as usize]);
+        assert!(!w.task.test_starts.contains(&from) && !w.mdp.is_goal[from as usize]);
         let Some(Answer::ExtraDemo(demo, Giver::Expert)) = demonstration(&w, &plan(&w, &lazy))
         else {
             panic!("an expert's extra demonstration")
@@ -114,10 +114,10 @@ mod tests {
         // Lazy at the test starts no training route passes.
         let right = plan(&w, &[]);
         let cap = eval_cap(&w);
-        let routes: Vec<StateId> = (w.train_starts.iter().chain(&w.subgoals))
+        let routes: Vec<StateId> = (w.task.train_starts.iter().chain(&w.task.subgoals))
             .flat_map(|&s| rollout_greedy(&w.mdp, &right, s, cap).states)
             .collect();
-        let off: Vec<StateId> = (w.test_starts.iter())
+        let off: Vec<StateId> = (w.task.test_starts.iter())
             .filter(|s| !routes.contains(s))
             .copied()
             .collect();
@@ -139,7 +139,7 @@ mod tests {
             assert_eq!(p.need(), Need::Train, "nothing asked");
             assert_eq!(wants(&w, &p), budget == 1);
             if budget == 1 {
-                let from = w.train_starts[0];
+                let from = w.task.train_starts[0];
                 let demo = paths::shortest_path(&w.mdp, from, &w.mdp.goals).unwrap();
                 p.answer(&w, Answer::ExtraDemo(demo, Giver::Expert))
                     .unwrap();

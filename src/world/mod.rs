@@ -12,12 +12,16 @@ pub mod region;
 pub mod summary;
 pub mod table;
 pub mod target;
+pub mod task;
+pub mod teachable;
 pub mod trajectory;
 
 pub use error::MapError;
 pub use mdp::{Mdp, StateId, N_ACTIONS};
 pub use parking::{ParkingLayout, Pose};
 pub use target::Target;
+pub use task::Task;
+pub use teachable::Teachable;
 pub use trajectory::Trajectory;
 
 use grid::GridLayout;
@@ -44,12 +48,9 @@ pub struct World {
     pub mdp: Mdp,
     /// Geometry for rendering and for the reward net's inputs.
     pub layout: Geometry,
-    /// The human-specified critical subgoals, in the order a path from the start meets them.
-    pub subgoals: Vec<StateId>,
-    /// Start states of the test tasks (disjoint from `train_starts`).
-    pub test_starts: Vec<StateId>,
-    /// Start states for demonstrations and the agent's attempts (includes the map's start).
-    pub train_starts: Vec<StateId>,
+    /// The teaching task: the stars, the test tasks' starts and the training starts (the
+    /// map's start first).
+    pub task: Task,
     /// The map file's overrides of the teaching and training defaults.
     pub settings: map_file::Settings,
 }

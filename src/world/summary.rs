@@ -119,7 +119,8 @@ pub fn summarise(world: &World) -> Info {
             .filter(|c| c.is_finite())
     };
     let places = |v: &[StateId]| v.iter().map(|&s| place_info(world, s)).collect::<Vec<_>>();
-    let test_optimal_cost: Vec<Option<f64>> = world.test_starts.iter().map(|&s| cost(s)).collect();
+    let test_optimal_cost: Vec<Option<f64>> =
+        world.task.test_starts.iter().map(|&s| cost(s)).collect();
     let (kind, size, target, tolerance) = kind_and_size(world);
     Info {
         name: world.name.clone(),
@@ -136,15 +137,16 @@ pub fn summarise(world: &World) -> Info {
             tolerance,
         },
         optimal_steps: steps(mdp.start),
-        subgoals: places(&world.subgoals),
+        subgoals: places(&world.task.subgoals),
         subgoal_region_sizes: world
+            .task
             .subgoals
             .iter()
             .map(|&g| mdp.region(g).len())
             .collect(),
-        test_starts: places(&world.test_starts),
-        train_starts: places(&world.train_starts),
-        test_optimal_steps: world.test_starts.iter().map(|&s| steps(s)).collect(),
+        test_starts: places(&world.task.test_starts),
+        train_starts: places(&world.task.train_starts),
+        test_optimal_steps: world.task.test_starts.iter().map(|&s| steps(s)).collect(),
         terrain: terrain_info(world),
         optimal_cost: cost(mdp.start),
         test_optimal_cost,
@@ -178,6 +180,7 @@ fn terrain_info(world: &World) -> Vec<TerrainInfo> {
 /// `teach::eval::oracle_cost_mean` computes it (an unreachable test start makes it infinite).
 fn oracle_cost_mean(world: &World, to_goal_cost: &[f64]) -> f64 {
     world
+        .task
         .test_starts
         .iter()
         .map(|&s| {
@@ -187,7 +190,7 @@ fn oracle_cost_mean(world: &World, to_goal_cost: &[f64]) -> f64 {
                 .unwrap_or(f64::INFINITY)
         })
         .sum::<f64>()
-        / world.test_starts.len().max(1) as f64
+        / world.task.test_starts.len().max(1) as f64
 }
 
 /// The world's kind and size as `info` prints them, with a parking lot's target and tolerance.
@@ -237,7 +240,7 @@ mod tests {
         assert_eq!(info.states, world.mdp.n_states);
         assert!(info.kind.starts_with("grid "), "{}", info.kind);
         assert!(info.start.cell.is_some() && info.start.pose.is_none());
-        assert_eq!(info.test_optimal_steps.len(), world.test_starts.len());
+        assert_eq!(info.test_optimal_steps.len(), world.task.test_starts.len());
         // A forward search from the start finds as many steps as the backward one from the goals.
         let forward = crate::world::paths::step_min(&world.mdp, world.mdp.start, &world.mdp.goals);
         assert!(forward.is_some());

@@ -36,15 +36,3 @@ impl TableLayout {
             .unwrap_or_else(|| format!("s{s}"))
     }
 }
-
-/// The teaching task on a world's states: the stars, the test tasks' starts and the training
-/// starts (the MDP's start is always the first training start).
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct Task {
-    /// The critical subgoals, in the order a path from the start meets them.
-    pub subgoals: Vec<StateId>,
-    /// The test tasks' starts (disjoint from the training starts).
-    pub test_starts: Vec<StateId>,
-    /// Further training starts.
-    pub train_starts: Vec<StateId>,
-}

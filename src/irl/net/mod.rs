@@ -223,7 +223,7 @@ pub fn build_net_on(
     let net: Box<dyn RewardNet> = match kind {
         NetKind::MapFcn => Box::new(map_fcn::MapFcn::new(world, shape, device)?),
         NetKind::StateCnn => Box::new(state_cnn::StateCnn::new(world, shape, device)?),
-        NetKind::Tabular => Box::new(tabular::Tabular::new(world, device)?),
+        NetKind::Tabular => Box::new(tabular::Tabular::new(&world.mdp, device)?),
         NetKind::Linear => Box::new(linear::Linear::new(world, device)?),
         NetKind::ClassFcn => Box::new(map_fcn::MapFcn::with_class_head(world, shape, device)?),
     };

@@ -10,7 +10,7 @@
 //! to the states no demonstration reaches, which a tabular model can never correct.
 
 use super::{Features, NetError, NetKind, NetOutput, Params, RewardNet};
-use crate::world::World;
+use crate::world::Mdp;
 use candle_core::{DType, Device, Tensor, Var};
 
 /// The safetensors key of the per-state reward.
@@ -24,9 +24,10 @@ pub struct Tabular {
 }
 
 impl Tabular {
-    /// A zero reward for every state of `world` on `device`.
-    pub fn new(world: &World, device: &Device) -> Result<Self, NetError> {
-        let n = world.mdp.n_states;
+    /// A zero reward for every state of `mdp` on `device` (a per-state reward reads nothing
+    /// else of a world, so it learns on an MDP of one's own as on a map's).
+    pub fn new(mdp: &Mdp, device: &Device) -> Result<Self, NetError> {
+        let n = mdp.n_states;
         let params = Params::new(device);
         let reward = super::zero_f64_var(&params, VAR_NAME, n)?;
         Ok(Tabular {

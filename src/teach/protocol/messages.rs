@@ -4,7 +4,7 @@
 //! demonstration ([`Giver`]).
 
 use crate::irl::SoftPlan;
-use crate::world::{paths, StateId, Target, Trajectory, World};
+use crate::world::{paths, StateId, Target, Teachable, Trajectory};
 use serde::{Deserialize, Serialize};
 
 /// Who gave a demonstration.
@@ -62,8 +62,12 @@ pub enum Struggle {
 /// How `attempt`, from its first state to `to` (`None`: a goal), struggled. An attempt that reached
 /// its target struggled on cost (the only other way [`Protocol`](super::Protocol) fails one); one
 /// that did not is stuck where it ended.
-pub fn struggle_of(world: &World, to: Option<StateId>, attempt: &Trajectory) -> Struggle {
-    let mdp = &world.mdp;
+pub fn struggle_of(
+    world: &(impl Teachable + ?Sized),
+    to: Option<StateId>,
+    attempt: &Trajectory,
+) -> Struggle {
+    let mdp = world.mdp();
     let targets = Target::from(to).states(mdp);
     let end = attempt.last();
     if targets.contains(&end) {
@@ -82,7 +86,7 @@ pub fn struggle_of(world: &World, to: Option<StateId>, attempt: &Trajectory) -> 
 
 impl Request {
     /// How the agent struggled on this request's subtask ([`struggle_of`]).
-    pub fn struggle(&self, world: &World) -> Struggle {
+    pub fn struggle(&self, world: &(impl Teachable + ?Sized)) -> Struggle {
         if let Some(disagreement) = self.unsure {
             return Struggle::Unsure { disagreement };
         }

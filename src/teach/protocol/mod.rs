@@ -1,6 +1,6 @@
 //! Algorithm 1 (HI-IRL) and the baselines MaxEntIRL, HI-IRLwos and HI-IRLwr as one state machine.
 
-use crate::world::{StateId, Target, Trajectory, World};
+use crate::world::{StateId, Target, Teachable, Trajectory};
 use rand::seq::IndexedRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -101,7 +101,12 @@ pub struct Protocol {
 
 impl Protocol {
     /// A new protocol for `world` with `method`, every random choice drawn from `seed`.
-    pub fn new(world: &World, method: Method, cfg: ProtocolConfig, seed: u64) -> Self {
+    pub fn new(
+        world: &(impl Teachable + ?Sized),
+        method: Method,
+        cfg: ProtocolConfig,
+        seed: u64,
+    ) -> Self {
         Protocol {
             method,
             cfg,
@@ -116,7 +121,7 @@ impl Protocol {
             failures: Vec::new(),
             subgoals: Vec::new(),
             pending: VecDeque::new(),
-            next_from: world.mdp.start,
+            next_from: world.mdp().start,
             curve: Vec::new(),
             last_attempts: Vec::new(),
             last_targets: Vec::new(),
@@ -206,8 +211,8 @@ impl Protocol {
 
     /// Check that every state and path in a (loaded) protocol fits `world`, so that nothing a
     /// hand-edited save says can make later steps index out of range.
-    pub fn check(&self, world: &World) -> Result<(), CheckError> {
-        let mdp = &world.mdp;
+    pub fn check(&self, world: &(impl Teachable + ?Sized)) -> Result<(), CheckError> {
+        let mdp = world.mdp();
         let state_ok = |s: StateId| (s as usize) < mdp.n_states;
         let traj_ok = |t: &Trajectory| !t.states.is_empty() && t.is_consistent(mdp);
         let req_ok =
@@ -287,7 +292,11 @@ impl Protocol {
     }
 
     /// Take the answer to [`Protocol::need`].
-    pub fn answer(&mut self, world: &World, answer: Answer) -> Result<(), AnswerError> {
+    pub fn answer(
+        &mut self,
+        world: &(impl Teachable + ?Sized),
+        answer: Answer,
+    ) -> Result<(), AnswerError> {
         match (&self.phase, answer) {
             (Phase::InitialDemos | Phase::MaxEntDemo, Answer::Demo(traj, giver)) => {
                 self.take_full_demo(world, traj, giver)
@@ -306,7 +315,7 @@ impl Protocol {
             (Phase::Train | Phase::Requests, Answer::Kept(plan, kept))
                 if self.pending.is_empty() =>
             {
-                if let Some(&bad) = kept.iter().find(|&&s| s as usize >= world.mdp.n_states) {
+                if let Some(&bad) = kept.iter().find(|&&s| s as usize >= world.mdp().n_states) {
                     return Err(AnswerError::BadDemo(format!("start {bad} is not a state")));
                 }
                 self.after_training(world, &plan, kept);
@@ -329,7 +338,7 @@ impl Protocol {
     /// subgoals once the initial demonstrations are in.
     fn take_full_demo(
         &mut self,
-        world: &World,
+        world: &(impl Teachable + ?Sized),
         traj: Trajectory,
         giver: Giver,
     ) -> Result<(), AnswerError> {
@@ -351,8 +360,12 @@ impl Protocol {
     }
 
     /// The teacher's subgoals, each a state of the map.
-    fn take_subgoals(&mut self, world: &World, goals: Vec<StateId>) -> Result<(), AnswerError> {
-        if let Some(&bad) = goals.iter().find(|&&s| s as usize >= world.mdp.n_states) {
+    fn take_subgoals(
+        &mut self,
+        world: &(impl Teachable + ?Sized),
+        goals: Vec<StateId>,
+    ) -> Result<(), AnswerError> {
+        if let Some(&bad) = goals.iter().find(|&&s| s as usize >= world.mdp().n_states) {
             return Err(AnswerError::BadDemo(format!(
                 "subgoal {bad} is not a state"
             )));
@@ -365,7 +378,7 @@ impl Protocol {
     /// The partial demonstration the first pending request asked for; training follows the last.
     fn take_partial_demo(
         &mut self,
-        world: &World,
+        world: &(impl Teachable + ?Sized),
         traj: Trajectory,
         giver: Giver,
     ) -> Result<(), AnswerError> {
@@ -388,12 +401,12 @@ impl Protocol {
     /// round trains on it.
     fn take_extra_demo(
         &mut self,
-        world: &World,
+        world: &(impl Teachable + ?Sized),
         traj: Trajectory,
         giver: Giver,
     ) -> Result<(), AnswerError> {
         let from = traj.first();
-        if world.test_starts.contains(&from) {
+        if world.task().test_starts.contains(&from) {
             return Err(AnswerError::BadDemo(format!(
                 "the demonstration starts at {}, a test start; pick a start the test does not use",
                 world.state_label(from)
@@ -431,22 +444,23 @@ impl Protocol {
                 .is_some_and(|p| p.demo_steps == self.demo_steps())
     }
 
-    fn random_train_start(&mut self, world: &World) -> StateId {
+    fn random_train_start(&mut self, world: &(impl Teachable + ?Sized)) -> StateId {
         *world
+            .task()
             .train_starts
             .choose(&mut self.rng)
-            .unwrap_or(&world.mdp.start)
+            .unwrap_or(&world.mdp().start)
     }
 }
 
 /// A demonstration must follow the world's table, start at `from` and end at `to` (or a goal).
 fn check_demo(
-    world: &World,
+    world: &(impl Teachable + ?Sized),
     traj: &Trajectory,
     from: StateId,
     to: Option<StateId>,
 ) -> Result<(), AnswerError> {
-    if !traj.is_consistent(&world.mdp) {
+    if !traj.is_consistent(world.mdp()) {
         return Err(AnswerError::BadDemo(
             "the demonstration does not follow the world's moves".into(),
         ));
@@ -460,7 +474,7 @@ fn check_demo(
     }
     let end = traj.last();
     let target = Target::from(to);
-    if !target.reached(&world.mdp, end) {
+    if !target.reached(world.mdp(), end) {
         return Err(AnswerError::BadDemo(format!(
             "the demonstration ends at {}, not at {}",
             world.state_label(end),

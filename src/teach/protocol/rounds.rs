@@ -8,12 +8,17 @@ use crate::irl::rollout::rollout_until;
 use crate::irl::SoftPlan;
 use crate::teach::eval::evaluate;
 use crate::world::limits::MAX_STEP_THR;
-use crate::world::{paths, StateId, Target, Trajectory, World};
+use crate::world::{paths, StateId, Target, Teachable, Trajectory};
 
 impl Protocol {
     /// Evaluate, record the curve point, then run this round's attempts (Step 2) and queue the
     /// partial demonstrations they call for (Step 3), or finish.
-    pub(super) fn after_training(&mut self, world: &World, plan: &SoftPlan, kept: Vec<StateId>) {
+    pub(super) fn after_training(
+        &mut self,
+        world: &(impl Teachable + ?Sized),
+        plan: &SoftPlan,
+        kept: Vec<StateId>,
+    ) {
         self.curve.push(CurvePoint {
             round: self.round,
             demo_steps: self.demo_steps(),
@@ -36,7 +41,7 @@ impl Protocol {
             AttemptStarts::Draw => (0..self.cfg.attempts.max(1))
                 .map(|_| self.random_train_start(world))
                 .collect(),
-            AttemptStarts::All => world.train_starts.clone(),
+            AttemptStarts::All => world.task().train_starts.clone(),
         };
         for &start in &starts {
             self.attempt(world, plan, start);
@@ -63,8 +68,8 @@ impl Protocol {
     /// Under [`ProtocolVariant::Paper`] the chain is every star, in order, and every subtask is
     /// judged (Algorithm 1 as written); the other variants fit the chain to the start
     /// ([`Protocol::route_chain`]) and/or judge the whole task first.
-    fn attempt(&mut self, world: &World, plan: &SoftPlan, start: StateId) {
-        let mdp = &world.mdp;
+    fn attempt(&mut self, world: &(impl Teachable + ?Sized), plan: &SoftPlan, start: StateId) {
+        let mdp = world.mdp();
         let variant = self.cfg.protocol;
         let whole_first = variant.whole_task_first();
         let mut whole_failure = None;
@@ -141,7 +146,7 @@ impl Protocol {
     /// becomes a request like any struggle ([`ProtocolVariant::recheck_passed`]).
     ///
     /// [`ProtocolVariant::recheck_passed`]: super::ProtocolVariant::recheck_passed
-    fn recheck(&mut self, world: &World, plan: &SoftPlan, starts: &[StateId]) {
+    fn recheck(&mut self, world: &(impl Teachable + ?Sized), plan: &SoftPlan, starts: &[StateId]) {
         let new_answer = match self.curve.as_slice() {
             [.., before, now] => now.demo_steps > before.demo_steps,
             _ => false,
@@ -164,8 +169,8 @@ impl Protocol {
     /// routes pass through (never a test start, a goal or where a demonstration started). It fails, and is
     /// asked about like any struggle: the answer broke something the agent could do, and it
     /// knows without any test. Remembers where it is stuck for the next round.
-    fn attempt_where_newly_stuck(&mut self, world: &World, plan: &SoftPlan) {
-        let mdp = &world.mdp;
+    fn attempt_where_newly_stuck(&mut self, world: &(impl Teachable + ?Sized), plan: &SoftPlan) {
+        let mdp = world.mdp();
         let counts = crate::irl::rollout::stuck_counts(mdp, plan);
         let now: Vec<StateId> = (0..mdp.n_states as StateId)
             .filter(|&s| counts[s as usize] > 0)
@@ -183,7 +188,7 @@ impl Protocol {
         let asked: Vec<StateId> = self.demos.iter().map(|d| d.traj.first()).collect();
         let best = (self.stuck.iter().flatten().copied())
             .filter(|s| before.binary_search(s).is_err())
-            .filter(|s| !world.test_starts.contains(s) && !asked.contains(s))
+            .filter(|s| !world.task().test_starts.contains(s) && !asked.contains(s))
             .max_by_key(|&s| (counts[s as usize], std::cmp::Reverse(s)));
         if let Some(s) = best {
             self.attempt(world, plan, s);
@@ -193,12 +198,12 @@ impl Protocol {
     /// When every attempt passed: a demonstration from the state where the plausible rewards
     /// drive the most different routes ([`super::ambiguity`]), never from a test start, a goal or
     /// where a demonstration already started, to where those routes meet again.
-    fn ask_where_ambiguous(&mut self, world: &World, plan: &SoftPlan) {
-        let mdp = &world.mdp;
+    fn ask_where_ambiguous(&mut self, world: &(impl Teachable + ?Sized), plan: &SoftPlan) {
+        let mdp = world.mdp();
         let asked: Vec<StateId> = self.demos.iter().map(|d| d.traj.first()).collect();
         let candidates: Vec<StateId> = (0..mdp.n_states as StateId)
             .filter(|&s| !mdp.is_goal[s as usize])
-            .filter(|s| !world.test_starts.contains(s) && !asked.contains(s))
+            .filter(|s| !world.task().test_starts.contains(s) && !asked.contains(s))
             .collect();
         let asked_before = (self.demos.iter())
             .filter(|d| d.request.as_ref().is_some_and(|r| r.unsure.is_some()))
@@ -246,12 +251,12 @@ impl Protocol {
     /// within `cost_thr` of the least cost. `None` when no path exists.
     fn judge(
         &self,
-        world: &World,
+        world: &(impl Teachable + ?Sized),
         plan: &SoftPlan,
         from: StateId,
         target: Option<StateId>,
     ) -> Option<(Trajectory, bool)> {
-        let mdp = &world.mdp;
+        let mdp = world.mdp();
         let check = StartCheck::new(mdp, from, target, self.cfg.step_thr, self.cfg.cost_thr)?;
         Some(check.attempt(mdp, plan))
     }
@@ -261,8 +266,12 @@ impl Protocol {
     /// of the best (`cost_thr` on a map with terrain costs, `step_thr` steps on a unit-cost map),
     /// ordered by the least cost from `start` to such a state. The referee uses the map's true
     /// costs, as it does to judge a struggle.
-    fn route_chain(&self, world: &World, start: StateId) -> Vec<Option<StateId>> {
-        let mdp = &world.mdp;
+    fn route_chain(
+        &self,
+        world: &(impl Teachable + ?Sized),
+        start: StateId,
+    ) -> Vec<Option<StateId>> {
+        let mdp = world.mdp();
         let preds = paths::Predecessors::new(mdp);
         let to_goal = paths::costs_to(mdp, &preds, &Target::from(None).states(mdp));
         let best = to_goal[start as usize];

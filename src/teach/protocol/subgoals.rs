@@ -3,13 +3,13 @@
 //! imperfect person's (`every:K`, `jitter:R`).
 
 use super::{Method, Phase, Protocol, SubgoalSource};
-use crate::world::{StateId, World};
+use crate::world::{StateId, Teachable};
 use rand::seq::IndexedRandom;
 
 impl Protocol {
     /// The phase after the last initial demonstration: [`Phase::Subgoals`] when the teacher is
     /// to give the map's stars, else training, with the subgoals `method` and the source draw.
-    pub(super) fn after_initial_demos(&mut self, world: &World) -> Phase {
+    pub(super) fn after_initial_demos(&mut self, world: &(impl Teachable + ?Sized)) -> Phase {
         match (self.method, self.cfg.subgoals) {
             (Method::HiIrl, SubgoalSource::Map) => Phase::Subgoals,
             (Method::HiIrl, SubgoalSource::Random) | (Method::Wr, _) => {
@@ -37,12 +37,12 @@ impl Protocol {
 
     /// HI-IRLwr: as many subgoals as the map has, drawn from the first demonstration's inner
     /// states, kept in the demonstration's order.
-    fn random_subgoals(&mut self, world: &World) -> Vec<StateId> {
+    fn random_subgoals(&mut self, world: &(impl Teachable + ?Sized)) -> Vec<StateId> {
         let Some(first) = self.demos.first() else {
             return Vec::new();
         };
         let inner = &first.traj.states[1..first.traj.states.len().saturating_sub(1)];
-        let k = world.subgoals.len().min(inner.len());
+        let k = world.task().subgoals.len().min(inner.len());
         let mut picks: Vec<usize> =
             rand::seq::index::sample(&mut self.rng, inner.len(), k).into_vec();
         picks.sort_unstable();
@@ -66,17 +66,17 @@ impl Protocol {
     /// `jitter:R`: each map star moved to a state drawn uniformly from those within `r` of it
     /// ([`crate::teach::stars::near`]) that the first demonstration does not visit; a star
     /// with no such state stays where it is. Kept in the map's order, duplicates dropped.
-    fn jittered(&mut self, world: &World, r: u32) -> Vec<StateId> {
+    fn jittered(&mut self, world: &(impl Teachable + ?Sized), r: u32) -> Vec<StateId> {
         let on_demo: std::collections::HashSet<StateId> = self
             .demos
             .first()
             .map(|d| d.traj.states.iter().copied().collect())
             .unwrap_or_default();
         let mut out: Vec<StateId> = Vec::new();
-        for &g in &world.subgoals {
+        for &g in &world.task().subgoals {
             let near: Vec<StateId> = crate::teach::stars::near(world, g, r)
                 .into_iter()
-                .filter(|s| !on_demo.contains(s) && !world.mdp.is_goal(*s))
+                .filter(|s| !on_demo.contains(s) && !world.mdp().is_goal(*s))
                 .collect();
             let pick = near.choose(&mut self.rng).copied().unwrap_or(g);
             if !out.contains(&pick) {

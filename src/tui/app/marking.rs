@@ -94,7 +94,7 @@ impl App {
                 }
             }
             Action::Expert => {
-                self.marking.marks = self.world.subgoals.clone();
+                self.marking.marks = self.world.task.subgoals.clone();
                 self.note_star(StarKind::Map, None, None);
                 self.status.message =
                     "The map's critical subgoals are marked; Enter confirms.".into();

@@ -232,7 +232,7 @@ impl App {
         let s = self.marking.cursor;
         let label = self.world.state_label(s);
         let mdp = &self.world.mdp;
-        if self.world.test_starts.contains(&s) {
+        if self.world.task.test_starts.contains(&s) {
             self.status.message = format!(
                 "Refused: {label} is a test start; the test would learn its answer. Pick another."
             );

@@ -11,7 +11,7 @@ impl App {
         self.status.message = if self.view.test_starts {
             format!(
                 "Test starts: on ({} in grey; the chart's figures are measured from them).",
-                self.world.test_starts.len()
+                self.world.task.test_starts.len()
             )
         } else {
             "Test starts: off.".into()

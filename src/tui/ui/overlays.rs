@@ -61,7 +61,7 @@ pub(crate) fn summary_lines(app: &App) -> Vec<Line<'static>> {
             let reached = p.curve().last().map_or(0, |c| c.eval.reached);
             format!(
                 "{t} ({reached}/{} test tasks reached)",
-                app.world().test_starts.len()
+                app.world().task.test_starts.len()
             )
         }
         None => "no round trained".into(),

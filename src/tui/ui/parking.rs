@@ -138,7 +138,7 @@ fn heading_arrows(
         }
     };
     if app.view().test_starts {
-        for &s in &world.test_starts {
+        for &s in &world.task.test_starts {
             if let Some(pose) = p.pose_of(s) {
                 arrow(pose, lot.test_start);
             }

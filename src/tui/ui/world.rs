@@ -334,7 +334,7 @@ fn grid_overlays(app: &App, g: &GridLayout, geom: &ViewGeom, buf: &mut Buffer) {
         }
     }
     if app.view().test_starts {
-        for &s in &world.test_starts {
+        for &s in &world.task.test_starts {
             let (r, c) = g.cell_of(s);
             let (x, y) = geom.screen_of_cell(r as usize, c as usize);
             put1(buf, x, y, "○", theme().test_start);

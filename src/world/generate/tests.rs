@@ -129,11 +129,14 @@ fn every_family_keeps_test_starts_off_the_route_and_stars_on_it() {
                     .iter()
                     .map(|&s| cell(&w, s))
                     .collect();
-                assert!(!w.test_starts.is_empty(), "{text}");
+                assert!(!w.task.test_starts.is_empty(), "{text}");
                 if !matches!(family, Family::Open | Family::Gated) {
-                    assert!(w.train_starts.len() >= 3, "training starts beside\n{text}");
+                    assert!(
+                        w.task.train_starts.len() >= 3,
+                        "training starts beside\n{text}"
+                    );
                 }
-                for &s in w.test_starts.iter().chain(&w.train_starts[1..]) {
+                for &s in w.task.test_starts.iter().chain(&w.task.train_starts[1..]) {
                     assert!(
                         !route.contains(&cell(&w, s)),
                         "{:?} on the route\n{text}",
@@ -141,11 +144,12 @@ fn every_family_keeps_test_starts_off_the_route_and_stars_on_it() {
                     );
                 }
                 assert!(
-                    !w.subgoals.is_empty() || route.len() <= OPEN_STAR_EVERY + 1,
+                    !w.task.subgoals.is_empty() || route.len() <= OPEN_STAR_EVERY + 1,
                     "{text}"
                 );
                 if family != Family::Gated {
                     let on: Vec<usize> = w
+                        .task
                         .subgoals
                         .iter()
                         .map(|&s| {
@@ -170,11 +174,11 @@ fn the_gated_star_is_on_every_route_and_open_has_no_walls() {
     let (w, text) = world(Family::Gated, 5, (16, 16));
     let preds = paths::Predecessors::new(&w.mdp);
     let to_goal = paths::costs_to(&w.mdp, &preds, &w.mdp.goals);
-    let to_star = paths::costs_to(&w.mdp, &preds, &w.subgoals);
-    for &s in w.test_starts.iter().chain(&w.train_starts) {
+    let to_star = paths::costs_to(&w.mdp, &preds, &w.task.subgoals);
+    for &s in w.task.test_starts.iter().chain(&w.task.train_starts) {
         assert!(to_goal[s as usize].is_finite() && to_star[s as usize].is_finite());
     }
-    let (gr, gc) = cell(&w, w.subgoals[0]);
+    let (gr, gc) = cell(&w, w.task.subgoals[0]);
     let belt_walls = (0..grid(&w).cols)
         .filter(|&c| grid(&w).is_wall(gr, c))
         .count();
@@ -185,7 +189,7 @@ fn the_gated_star_is_on_every_route_and_open_has_no_walls() {
     assert!(parse_world(&with_rows(&text, &rows), "t").is_err());
     let (o, _) = world(Family::Open, 5, (16, 16));
     assert!(grid(&o).walls.iter().all(|w| !w));
-    assert!(o.subgoals.len() >= 2);
+    assert!(o.task.subgoals.len() >= 2);
 }
 
 /// `rooms`: two wall lines each way, a spanning tree of doors and two more in them, and every
@@ -205,10 +209,16 @@ fn rooms_are_joined_by_doors_and_the_stars_are_doors() {
             .collect();
         assert_eq!(doors.len(), 8 + 2, "{text}");
         assert!(
-            w.subgoals.iter().all(|&s| doors.contains(&cell(&w, s))),
+            w.task
+                .subgoals
+                .iter()
+                .all(|&s| doors.contains(&cell(&w, s))),
             "{text}"
         );
-        assert!(w.subgoals.len() >= 2, "S and G are rooms apart\n{text}");
+        assert!(
+            w.task.subgoals.len() >= 2,
+            "S and G are rooms apart\n{text}"
+        );
     }
 }
 
@@ -272,7 +282,10 @@ fn tworoutes_has_two_routes_two_apart_and_test_starts_before_the_choice() {
         assert_eq!((d - o).abs(), 2.0, "{text}");
         assert_eq!(least_cost(&w), d.min(o));
         cheaper[usize::from(d < o)] += 1;
-        assert!(w.test_starts.iter().all(|&s| cell(&w, s).0 < top), "{text}");
+        assert!(
+            w.task.test_starts.iter().all(|&s| cell(&w, s).0 < top),
+            "{text}"
+        );
         assert!(top <= strip);
     }
     assert!(cheaper[0] > 0 && cheaper[1] > 0, "{cheaper:?}");

@@ -39,7 +39,7 @@ pub use schema::{
 pub use source::{sha256_hex, MapSource, BUNDLED_GRID12, DEFAULT_MAP};
 
 use super::error::FileAt;
-use super::{limits, Geometry, MapError, World};
+use super::{limits, Geometry, MapError, Task, World};
 use build::{build_grid, build_parking, Built};
 use locate::{line_col, Locator};
 use places::{resolve_places, Places};
@@ -200,9 +200,11 @@ fn assemble(file: MapFile, built: Built, places: Places) -> World {
         description: file.description,
         mdp: built.mdp.with_near(near),
         layout: built.layout,
-        subgoals: places.subgoals,
-        test_starts: places.test_starts,
-        train_starts: places.train_starts,
+        task: Task {
+            subgoals: places.subgoals,
+            test_starts: places.test_starts,
+            train_starts: places.train_starts,
+        },
         settings: file.settings,
     }
 }
@@ -438,9 +440,9 @@ mod tests {
         let src = SMALL.replace(", Cell(9, 9)", "");
         let w = parse_world(&src, "t.ron").expect("valid");
         assert_eq!(w.mdp.n_states, 3);
-        assert_eq!(w.subgoals, vec![1]);
-        assert_eq!(w.test_starts, vec![1]);
-        assert_eq!(w.train_starts, vec![0]);
+        assert_eq!(w.task.subgoals, vec![1]);
+        assert_eq!(w.task.test_starts, vec![1]);
+        assert_eq!(w.task.train_starts, vec![0]);
     }
 
     #[test]

@@ -4,8 +4,8 @@
 use super::build::Built;
 use super::schema::{Place, TableSpec};
 use super::Ctx;
-use crate::world::table::{TableLayout, Task};
-use crate::world::{limits, Geometry, MapError, Mdp, StateId, World, N_ACTIONS};
+use crate::world::table::TableLayout;
+use crate::world::{limits, Geometry, MapError, Mdp, StateId, Task, World, N_ACTIONS};
 
 /// Build the world of `spec`: `next` has one row of five next states per state, each a state
 /// of the table; `cost` and `labels`, when given, one per state; `start` and `goals` states.
@@ -166,7 +166,7 @@ fn map_text(name: &str, mdp: &Mdp, task: &Task) -> String {
 /// refusal a [`MapError`] naming `name`).
 ///
 /// ```
-/// use hiirl::world::{map_file::world_of, table::Task, Mdp};
+/// use hiirl::world::{map_file::world_of, Mdp, Task};
 ///
 /// // A corridor of 6 states, the goal at its right end: next[state * 5 + action].
 /// let next = (0..6u32).flat_map(|s| [s, s.saturating_sub(1), (s + 1).min(5), s, s]).collect();
