@@ -236,7 +236,9 @@ bad_map! {
     settings_alpha_lambda_two => ":19:30: setting alpha_lambda = 2 is out of range: it must be greater than 0 and at most 1",
     settings_lambda_min_above_lambda => ":19:48: setting lambda_min = 60 is out of range: it must be at most lambda, which is 50",
     invalid_utf8 => ":5:22: the map file is not valid UTF-8: byte 0xE9 at byte offset 128 starts no character; save the file as UTF-8",
-    table_row_short => ":14:13: state 2's row lists 4 next states; it must list 5, one per action (write the state itself for an action that does nothing)",
+    table_row_short => ":14:13: state 2's row lists 4 next states; every row must list 5, as state 0's does: one per action (write the state itself for an action that does nothing)",
+    table_row_empty => ":12:13: state 0's row lists 0 next states, which sets the number of actions; it must be 1 to 32",
+    table_row_too_long => ":12:13: state 0's row lists 33 next states, which sets the number of actions; it must be 1 to 32",
     table_next_out_of_range => ":16:20: state 4's next state for action 2 is 11, which is not a state: the table's states are 0 to 10",
     table_next_negative => ":17:20: state 5's next state for action 2 is -1, which is not a state: the table's states are 0 to 10",
     table_cost_count => ":24:15: `cost` lists 10 costs for 11 states; give one per state or none",
@@ -295,6 +297,38 @@ fn a_table_map_needs_only_its_next_states_start_and_goals() {
             "{kind:?}"
         );
     }
+}
+
+/// A table map has as many actions as its rows list: three here, and every pass (the expert,
+/// the planner, a whole run) works with three.
+#[test]
+fn a_table_maps_rows_set_its_number_of_actions() {
+    let text = "(version: 1, name: \"t\", world: Table(next: [[0, 1, 0], [1, 2, 0], [2, 2, 2], [3, 3, 1]], start: 0, goals: [2]), subgoals: [], test_starts: [State(3)])";
+    let w = parse_world(text, "t").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((w.mdp.n_states, w.mdp.n_actions), (4, 3));
+    assert_eq!(w.action_names(), ["a0", "a1", "a2"]);
+    let plan = hiirl::irl::soft_value_iteration(&w.mdp, &[0.0, 0.0, 1.0, 0.0], &Default::default());
+    assert_eq!((plan.policy.len(), plan.n_actions()), (12, 3));
+    assert_eq!(
+        plan.greedy_action(3),
+        2,
+        "from s3 only a2 moves towards the goal"
+    );
+    let mut run = hiirl::Run::new(
+        &w,
+        hiirl::Method::HiIrl,
+        hiirl::ProtocolConfig::for_world(&w),
+        hiirl::TrainConfig::for_world_net(&w, hiirl::NetKind::Tabular),
+        1,
+    )
+    .unwrap();
+    run.run(&w, &mut hiirl::AutoExpert, Some(3), &mut |_| {})
+        .unwrap();
+    let last = run.protocol.curve().last().unwrap();
+    assert_eq!(
+        last.eval.reached, 1,
+        "the agent reaches the goal from the test start"
+    );
 }
 
 /// grid12's text with its line endings and start changed must load as the same world.

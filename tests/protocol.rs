@@ -19,7 +19,7 @@ fn world(name: &str) -> World {
 
 /// A deterministic policy: `choose(s)` with probability one.
 fn plan_from(world: &World, choose: impl Fn(u32) -> usize) -> SoftPlan {
-    SoftPlan::deterministic(world.mdp.n_states, choose)
+    SoftPlan::deterministic(&world.mdp, choose)
 }
 
 /// The policy that always stays put.

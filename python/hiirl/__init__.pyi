@@ -7,7 +7,8 @@ import numpy as np
 import numpy.typing as npt
 
 N_ACTIONS: int
-"""Number of actions in every hiirl world (5: on a grid stay, up, down, left, right)."""
+"""Number of actions of hiirl's grid and parking worlds (5: on a grid stay, up, down, left,
+right); an ``Mdp`` of your own, or a table map, has its own ``n_actions``."""
 
 ArrayLike = npt.ArrayLike
 States = Union[Sequence[int], npt.NDArray[np.integer]]
@@ -22,7 +23,8 @@ class Mdp:
         goals: States,
         costs: Optional[ArrayLike] = None,
     ) -> None:
-        """Check and build an MDP: ``next`` integers of shape (n_states, 5), every entry a
+        """Check and build an MDP: ``next`` integers of shape (n_states, n_actions), 1 to 32
+        actions, every entry a
         state; ``start`` and ``goals`` states (at least one goal); ``costs`` the true cost of
         entering each state (default 1). ValueError / TypeError in a sentence otherwise."""
     @property
@@ -33,7 +35,7 @@ class Mdp:
         """Number of actions (5)."""
     @property
     def next(self) -> npt.NDArray[np.int64]:
-        """``next[state, action]``, shape (n_states, 5)."""
+        """``next[state, action]``, shape (n_states, n_actions)."""
     @property
     def costs(self) -> npt.NDArray[np.float64]:
         """The true entry cost of each state, shape (n_states,)."""
@@ -85,7 +87,7 @@ class World:
         """Number of actions (5)."""
     @property
     def next(self) -> npt.NDArray[np.int64]:
-        """``next[state, action]``, shape (n_states, 5)."""
+        """``next[state, action]``, shape (n_states, n_actions)."""
     @property
     def costs(self) -> npt.NDArray[np.float64]:
         """The true entry cost of each state."""
@@ -124,7 +126,7 @@ def state_visitation(
     gamma: float = 0.98,
     absorbing_goals: bool = True,
 ) -> npt.NDArray[np.float64]:
-    """Discounted visitation ``sum_t gamma^t P(s_t = s)`` of ``policy`` (shape (n, 5)) from
+    """Discounted visitation ``sum_t gamma^t P(s_t = s)`` of ``policy`` (shape (n, n_actions)) from
     a start state or an initial distribution, until ``gamma^t`` < 1e-6. GIL released."""
 
 def maxent_irl(

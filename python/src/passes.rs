@@ -7,7 +7,7 @@ use crate::{guard, value_error};
 use hiirl::irl::irlff::{TrainConfig, Trainer};
 use hiirl::irl::net::NetKind;
 use hiirl::irl::PlannerConfig;
-use hiirl::world::{Mdp, Trajectory, N_ACTIONS};
+use hiirl::world::{Mdp, Trajectory};
 use hiirl::Choice;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
@@ -60,7 +60,10 @@ pub fn soft_value_iteration<'py>(
         )));
     }
     let n = m.n_states;
-    Ok((vec_f64(py, plan.v), matrix(py, plan.policy, n, N_ACTIONS)?))
+    Ok((
+        vec_f64(py, plan.v),
+        matrix(py, plan.policy, n, m.n_actions)?,
+    ))
 }
 
 /// Discounted state-visitation frequencies `sum_t gamma^t P(s_t = s)` of `policy` from `start`
@@ -78,12 +81,13 @@ pub fn state_visitation<'py>(
     let (m, _) = mdp_of(mdp)?;
     let n = m.n_states;
     let p = arrays::floats(policy, "policy")?;
-    check_shape("policy", &p.shape, &[n, N_ACTIONS])?;
+    let k = m.n_actions;
+    check_shape("policy", &p.shape, &[n, k])?;
     if let Some(i) = p.data.iter().position(|&x| x < 0.0) {
         return Err(PyValueError::new_err(format!(
             "policy must hold probabilities: policy[{}, {}] is {}",
-            i / N_ACTIONS,
-            i % N_ACTIONS,
+            i / k,
+            i % k,
             p.data[i]
         )));
     }

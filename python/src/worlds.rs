@@ -5,7 +5,7 @@ use crate::arrays::{self, check_shape, matrix, vec_states};
 use crate::{guard, value_error};
 use hiirl::world::map_file::world_of;
 use hiirl::world::table::TableLayout;
-use hiirl::world::{limits, Geometry, Mdp, Task, World, N_ACTIONS};
+use hiirl::world::{limits, Geometry, Mdp, Task, World};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -32,10 +32,12 @@ fn build_mdp(
 ) -> PyResult<Mdp> {
     let read = arrays::ints(next, "next")?;
     let n = read.shape.first().copied().unwrap_or(0);
-    if read.shape.len() != 2 || read.shape[1] != N_ACTIONS {
+    let k = read.shape.get(1).copied().unwrap_or(0);
+    if read.shape.len() != 2 || k == 0 || k > limits::MAX_ACTIONS {
         return Err(PyValueError::new_err(format!(
-            "next must have shape (n_states, {N_ACTIONS}): next[state, action] is the state that \
-             action leads to, one column per action; got shape {}",
+            "next must have shape (n_states, n_actions), with 1 to {} actions: next[state, \
+             action] is the state that action leads to, one column per action; got shape {}",
+            limits::MAX_ACTIONS,
             arrays::shape_text(&read.shape)
         )));
     }
@@ -47,9 +49,8 @@ fn build_mdp(
     }
     let mut table = Vec::with_capacity(read.data.len());
     for (i, &t) in read.data.iter().enumerate() {
-        let t = arrays::state(t, n).map_err(|why| {
-            PyValueError::new_err(format!("next[{}, {}]: {why}", i / N_ACTIONS, i % N_ACTIONS))
-        })?;
+        let t = arrays::state(t, n)
+            .map_err(|why| PyValueError::new_err(format!("next[{}, {}]: {why}", i / k, i % k)))?;
         table.push(t);
     }
     let start = arrays::state(start, n).map_err(|why| value_error(format!("start: {why}")))?;
@@ -57,7 +58,7 @@ fn build_mdp(
     if goals.is_empty() {
         return Err(PyValueError::new_err("goals must name at least one state"));
     }
-    let mut mdp = Mdp::new(table, start, goals);
+    let mut mdp = Mdp::with_actions(k, table, start, goals);
     if let Some(costs) = costs {
         let read = arrays::floats(costs, "costs")?;
         check_shape("costs", &read.shape, &[n])?;
@@ -70,13 +71,13 @@ fn build_mdp(
     Ok(mdp)
 }
 
-/// `next[state, action]` as an int64 array of shape (n_states, 5).
+/// `next[state, action]` as an int64 array of shape (n_states, n_actions).
 fn next_array<'py>(py: Python<'py>, m: &Mdp) -> PyResult<Bound<'py, PyArray2<i64>>> {
     matrix(
         py,
         m.next.iter().map(|&s| s as i64).collect(),
         m.n_states,
-        N_ACTIONS,
+        m.n_actions,
     )
 }
 
@@ -101,12 +102,12 @@ impl PyMdp {
     fn n_states(&self) -> usize {
         self.table().n_states
     }
-    /// Number of actions (5 in every hiirl world).
+    /// Number of actions (5 in grid and parking worlds; a table's or an array's own).
     #[getter]
     fn n_actions(&self) -> usize {
-        N_ACTIONS
+        self.table().n_actions
     }
-    /// `next[state, action]`: the state each action leads to, shape (n_states, 5).
+    /// `next[state, action]`: the state each action leads to, shape (n_states, n_actions).
     #[getter]
     fn next<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         next_array(py, self.table())
@@ -165,12 +166,12 @@ impl PyWorld {
     fn n_states(&self) -> usize {
         self.table().n_states
     }
-    /// Number of actions (5 in every hiirl world).
+    /// Number of actions (5 in grid and parking worlds; a table's or an array's own).
     #[getter]
     fn n_actions(&self) -> usize {
-        N_ACTIONS
+        self.table().n_actions
     }
-    /// `next[state, action]`: the state each action leads to, shape (n_states, 5).
+    /// `next[state, action]`: the state each action leads to, shape (n_states, n_actions).
     #[getter]
     fn next<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         next_array(py, self.table())

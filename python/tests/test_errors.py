@@ -8,9 +8,11 @@ from conftest import chain_next
 
 
 def test_bad_shapes():
-    with pytest.raises(ValueError, match=r"shape \(n_states, 5\).*got shape \(4, 3\)"):
-        hiirl.Mdp(np.zeros((4, 3), int), 0, [1])
-    with pytest.raises(ValueError, match=r"shape \(n_states, 5\)"):
+    with pytest.raises(ValueError, match=r"shape \(n_states, n_actions\).*got shape \(4, 0\)"):
+        hiirl.Mdp(np.zeros((4, 0), int), 0, [1])
+    with pytest.raises(ValueError, match=r"1 to 32 actions.*got shape \(4, 33\)"):
+        hiirl.Mdp(np.zeros((4, 33), int), 0, [1])
+    with pytest.raises(ValueError, match=r"shape \(n_states, n_actions\)"):
         hiirl.Mdp(np.zeros(5, int), 0, [1])
     with pytest.raises(TypeError, match="integers"):
         hiirl.Mdp(np.zeros((4, 5)), 0, [1])

@@ -17,11 +17,11 @@ def soft_vi_numpy(next_, reward, goals, gamma, sweeps=2000):
         q = gamma * v[next_]
         m = q.max(axis=1)
         v = reward + m + np.log(np.exp(q - m[:, None]).sum(axis=1))
-        v[goal] = (reward[goal] + np.log(5)) / (1 - gamma)
+        v[goal] = (reward[goal] + np.log(next_.shape[1])) / (1 - gamma)
     q = gamma * v[next_]
     pi = np.exp(q - q.max(axis=1, keepdims=True))
     pi /= pi.sum(axis=1, keepdims=True)
-    pi[goal] = 1 / 5
+    pi[goal] = 1 / next_.shape[1]
     return v, pi
 
 
@@ -49,6 +49,20 @@ def test_soft_vi_matches_numpy():
     np.testing.assert_allclose(v, v_np, rtol=0, atol=1e-7)
     np.testing.assert_allclose(pi, pi_np, rtol=0, atol=1e-7)
     np.testing.assert_allclose(pi.sum(axis=1), 1.0)
+
+
+def test_soft_vi_with_three_actions_matches_numpy():
+    # An MDP of its own number of actions: the small MDP's first three columns.
+    next_, _ = small_mdp()
+    next_ = np.ascontiguousarray(next_[:, :3])
+    mdp = hiirl.Mdp(next_, 0, [5])
+    assert mdp.n_actions == 3 and mdp.next.shape == (6, 3)
+    reward = np.array([-1.0, -0.5, -2.0, -0.1, -3.0, 0.5])
+    v, pi = hiirl.soft_value_iteration(mdp, reward, gamma=0.9, tol=1e-10)
+    v_np, pi_np = soft_vi_numpy(next_, reward, [5], 0.9)
+    assert pi.shape == (6, 3)
+    np.testing.assert_allclose(v, v_np, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(pi, pi_np, rtol=0, atol=1e-7)
 
 
 def test_soft_vi_on_grid32(root):

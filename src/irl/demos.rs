@@ -14,7 +14,7 @@
 //! subgoal to the policy, so it neither claims the subgoal is terminal nor loses exactness.
 
 use super::PlannerConfig;
-use crate::world::{Mdp, StateId, Trajectory, N_ACTIONS};
+use crate::world::{Mdp, StateId, Trajectory};
 
 /// Counts and initial mass of a set of windows, averaged over the windows.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,7 +90,7 @@ pub fn log_likelihood<'a>(
         for t in 0..len {
             let s = traj.states[t] as usize;
             let a = traj.actions[t] as usize;
-            total += w * policy[s * N_ACTIONS + a].ln();
+            total += w * policy[s * mdp.n_actions + a].ln();
             w *= cfg.gamma;
         }
         n += 1;

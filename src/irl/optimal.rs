@@ -9,7 +9,7 @@
 
 use super::soft_vi::SoftPlan;
 use super::PlannerConfig;
-use crate::world::{Mdp, StateId, N_ACTIONS};
+use crate::world::{Mdp, StateId};
 use serde::{Deserialize, Serialize};
 
 /// How the agent acts on its learned reward (`--act`): in its attempts and in the test.
@@ -84,11 +84,11 @@ pub fn optimal_plan(mdp: &Mdp, reward: &[f64], cfg: &PlannerConfig) -> SoftPlan 
             break;
         }
     }
-    let mut policy = vec![0.0; mdp.n_states * N_ACTIONS];
+    let mut policy = vec![0.0; mdp.n_states * mdp.n_actions];
     for s in 0..mdp.n_states {
-        let out = &mut policy[s * N_ACTIONS..(s + 1) * N_ACTIONS];
+        let out = &mut policy[s * mdp.n_actions..(s + 1) * mdp.n_actions];
         if absorbing(s) {
-            out.iter_mut().for_each(|p| *p = 1.0 / N_ACTIONS as f64);
+            out.iter_mut().for_each(|p| *p = 1.0 / mdp.n_actions as f64);
             continue;
         }
         let succ = mdp.successors(s as StateId);

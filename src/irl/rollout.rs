@@ -1,7 +1,7 @@
 //! Rolling out a learned policy: greedy or sampled, stopping at the goal or a step cap.
 
 use super::soft_vi::SoftPlan;
-use crate::world::{Mdp, StateId, Trajectory, N_ACTIONS};
+use crate::world::{Mdp, StateId, Trajectory};
 use rand::Rng;
 
 /// Follow the most probable action from `from` until a goal or `cap` steps.
@@ -27,7 +27,7 @@ pub fn rollout_sampled(
                 return a;
             }
         }
-        N_ACTIONS - 1
+        p.len() - 1
     })
 }
 
@@ -102,15 +102,15 @@ mod tests {
         let mdp = &world.mdp;
         let a = mdp.start as usize;
         // From the start, the first move that leaves it; back from there.
-        let (act, b) = (1..N_ACTIONS)
+        let (act, b) = (1..mdp.n_actions)
             .map(|x| (x, mdp.successors(a as StateId)[x] as usize))
             .find(|&(_, t)| t != a && !mdp.is_goal[t])
             .unwrap();
-        let back = (1..N_ACTIONS)
+        let back = (1..mdp.n_actions)
             .find(|&x| mdp.successors(b as StateId)[x] as usize == a)
             .unwrap();
         let n = mdp.n_states;
-        let plan = SoftPlan::deterministic(n, |s| match s as usize {
+        let plan = SoftPlan::deterministic(mdp, |s| match s as usize {
             s if s == a => act,
             s if s == b => back,
             _ => 0,

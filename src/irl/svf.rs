@@ -1,10 +1,10 @@
 //! The forward pass: discounted state-visitation frequencies of a stochastic policy.
 
 use super::PlannerConfig;
-use crate::world::{Mdp, N_ACTIONS};
+use crate::world::Mdp;
 
 /// Discounted visitation `sum_{t < horizon} gamma^t P(s_t = s)` from the (possibly signed) initial
-/// mass `p0`, following `policy` (`[s * N_ACTIONS + a]`) through the next-state table.
+/// mass `p0`, following `policy` (`[s * mdp.n_actions + a]`) through the next-state table.
 ///
 /// The pass is linear in `p0`, which lets one call serve a whole set of demonstration windows
 /// (see [`super::demos`]). With `cfg.absorbing_goals`, mass that reaches a goal stays there.
@@ -22,7 +22,7 @@ pub fn state_visitation(
     assert_eq!(p0.len(), n, "one initial mass per state");
     assert_eq!(
         policy.len(),
-        n * N_ACTIONS,
+        n * mdp.n_actions,
         "one probability per state and action"
     );
     let gamma = cfg.gamma;
@@ -45,9 +45,9 @@ pub fn state_visitation(
                 nxt[s] += d;
                 continue;
             }
-            let row = &mdp.next[s * N_ACTIONS..(s + 1) * N_ACTIONS];
-            let pi = &policy[s * N_ACTIONS..(s + 1) * N_ACTIONS];
-            for a in 0..N_ACTIONS {
+            let row = &mdp.next[s * mdp.n_actions..(s + 1) * mdp.n_actions];
+            let pi = &policy[s * mdp.n_actions..(s + 1) * mdp.n_actions];
+            for a in 0..mdp.n_actions {
                 nxt[row[a] as usize] += d * pi[a];
             }
         }

@@ -10,7 +10,7 @@
 use super::protocol::{Answer, Giver, Need};
 use super::teacher::{AutoExpert, Teacher};
 use crate::world::limits::short_float;
-use crate::world::{paths, Mdp, StateId, Target, Teachable, Trajectory, N_ACTIONS};
+use crate::world::{paths, Mdp, StateId, Target, Teachable, Trajectory};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -169,7 +169,7 @@ impl CostToGo for StepCost {
 
     fn expert_action(&self, mdp: &Mdp, field: &[f64], s: StateId) -> Option<usize> {
         let want = field[s as usize] - 1.0;
-        (0..N_ACTIONS).find(|&a| field[mdp.step(s, a) as usize] == want)
+        (0..mdp.n_actions).find(|&a| field[mdp.step(s, a) as usize] == want)
     }
 }
 
@@ -275,7 +275,7 @@ impl SimulatedTeacher {
         let expert = self.cost.expert_action(mdp, field, s)?;
         // Each move is weighed by what it costs from here: its entry cost plus the cost-to-go
         // (on a unit-cost map the cost-to-go plus 1, which draws the same moves).
-        let moves: Vec<(usize, f64)> = (0..N_ACTIONS)
+        let moves: Vec<(usize, f64)> = (0..mdp.n_actions)
             .filter_map(|a| {
                 let t = mdp.step(s, a);
                 let c = field[t as usize];

@@ -230,8 +230,7 @@ fn narrow(world: &(impl Teachable + ?Sized), allowed: &[bool], walk: &[StateId],
 /// Rule (b): where the walk enters another terrain class (score 2) or turns (score 1).
 fn changes(world: &(impl Teachable + ?Sized), walk: &[StateId]) -> Vec<(usize, (u32, u32))> {
     let mdp = world.mdp();
-    let action =
-        |a: StateId, b: StateId| (0..crate::world::N_ACTIONS).find(|&k| mdp.step(a, k) == b);
+    let action = |a: StateId, b: StateId| (0..mdp.n_actions).find(|&k| mdp.step(a, k) == b);
     (1..walk.len() - 1)
         .filter_map(|i| {
             let class = class_of(world, walk[i]) != class_of(world, walk[i - 1]);

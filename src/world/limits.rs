@@ -18,6 +18,9 @@ pub const MAX_RASTER_SIDE: usize = 256;
 pub const MAX_STATES: usize = 4 * MAX_RASTER_SIDE * MAX_RASTER_SIDE;
 /// Most places in each of `subgoals`, `test_starts` and `train_starts`.
 pub const MAX_PLACES: usize = 1024;
+/// Most actions an MDP may have (a table map's row, an MDP from Python): the planner keeps a
+/// bit per action that stays put in one `u32`.
+pub const MAX_ACTIONS: usize = 32;
 /// Most characters of a map's `name`.
 pub const MAX_NAME_CHARS: usize = 64;
 /// The characters a name may not hold, as inclusive ranges: every Default_Ignorable_Code_Point

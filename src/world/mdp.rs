@@ -3,11 +3,12 @@
 /// Index of a state in a world's MDP (0-based, dense).
 pub type StateId = u32;
 
-/// Number of actions in every hiirl world (grid: stay, up, down, left, right;
-/// parking: stay, forward, back, turn left, turn right).
+/// Number of actions of the grid and parking worlds (grid: stay, up, down, left, right;
+/// parking: stay, forward, back, turn left, turn right), and of [`Mdp::new`]'s MDPs. An MDP's
+/// own count is [`Mdp::n_actions`]: a table map or an MDP from Python may have any.
 pub const N_ACTIONS: usize = 5;
 
-/// A deterministic tabular MDP: `next[s * N_ACTIONS + a]` is the state reached from `s` by `a`.
+/// A deterministic tabular MDP: `next[s * n_actions + a]` is the state reached from `s` by `a`.
 ///
 /// Goal states are listed in `goals`; whether they are absorbing is a choice of the planner
 /// (see `irl::SoftConfig`), not of the table, so the table always holds the world's own rules.
@@ -15,7 +16,9 @@ pub const N_ACTIONS: usize = 5;
 pub struct Mdp {
     /// Number of states.
     pub n_states: usize,
-    /// Row-major `[state][action]` next-state table, `n_states * N_ACTIONS` long.
+    /// Number of actions, the same in every state (at least 1).
+    pub n_actions: usize,
+    /// Row-major `[state][action]` next-state table, `n_states * n_actions` long.
     pub next: Vec<StateId>,
     /// The map's designated start state.
     pub start: StateId,
@@ -32,12 +35,25 @@ pub struct Mdp {
 }
 
 impl Mdp {
-    /// Build an MDP from its table, start and goal set (goals are sorted and de-duplicated).
-    pub fn new(next: Vec<StateId>, start: StateId, mut goals: Vec<StateId>) -> Self {
-        let n_states = next.len() / N_ACTIONS;
+    /// Build an MDP of [`N_ACTIONS`] actions from its table, start and goal set (goals are
+    /// sorted and de-duplicated).
+    pub fn new(next: Vec<StateId>, start: StateId, goals: Vec<StateId>) -> Self {
+        Mdp::with_actions(N_ACTIONS, next, start, goals)
+    }
+
+    /// Build an MDP of `n_actions` actions (at least 1) from its table, `n_states * n_actions`
+    /// next states, its start and goal set (goals are sorted and de-duplicated).
+    pub fn with_actions(
+        n_actions: usize,
+        next: Vec<StateId>,
+        start: StateId,
+        mut goals: Vec<StateId>,
+    ) -> Self {
+        assert!(n_actions > 0, "an MDP has at least one action");
+        let n_states = next.len() / n_actions;
         assert_eq!(
             next.len(),
-            n_states * N_ACTIONS,
+            n_states * n_actions,
             "next table is not [state][action]"
         );
         goals.sort_unstable();
@@ -48,6 +64,7 @@ impl Mdp {
         }
         Mdp {
             n_states,
+            n_actions,
             next,
             start,
             goals,
@@ -112,14 +129,14 @@ impl Mdp {
     /// The state reached from `s` by action `a`.
     #[inline]
     pub fn step(&self, s: StateId, a: usize) -> StateId {
-        self.next[s as usize * N_ACTIONS + a]
+        self.next[s as usize * self.n_actions + a]
     }
 
-    /// The five successors of `s`, one per action.
+    /// The successors of `s`, one per action.
     #[inline]
     pub fn successors(&self, s: StateId) -> &[StateId] {
-        let i = s as usize * N_ACTIONS;
-        &self.next[i..i + N_ACTIONS]
+        let i = s as usize * self.n_actions;
+        &self.next[i..i + self.n_actions]
     }
 
     /// Whether `s` is a goal state.

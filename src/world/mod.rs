@@ -64,12 +64,13 @@ impl Geometry {
 }
 
 impl World {
-    /// Names of the five actions in this world, indexed by action.
-    pub fn action_names(&self) -> [&'static str; N_ACTIONS] {
+    /// Names of this world's actions, indexed by action (a table world's are `a0`, `a1`, ...).
+    pub fn action_names(&self) -> Vec<String> {
+        let named = |names: &[&str]| names.iter().map(|a| a.to_string()).collect();
         match self.layout {
-            Geometry::Grid(_) => grid::ACTION_NAMES,
-            Geometry::Parking(_) => parking::ACTION_NAMES,
-            Geometry::Table(_) => table::ACTION_NAMES,
+            Geometry::Grid(_) => named(&grid::ACTION_NAMES),
+            Geometry::Parking(_) => named(&parking::ACTION_NAMES),
+            Geometry::Table(_) => (0..self.mdp.n_actions).map(table::action_name).collect(),
         }
     }
 

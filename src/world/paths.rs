@@ -3,7 +3,7 @@
 //! Distances in steps are breadth-first; costs (the MDP's hidden entry costs) are Dijkstra's.
 //! On a unit-cost map the two agree exactly, and so do the expert's paths.
 
-use super::{Mdp, StateId, Trajectory, N_ACTIONS};
+use super::{Mdp, StateId, Trajectory};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 
@@ -53,8 +53,8 @@ impl Predecessors {
         let mut fill = counts.clone();
         let mut entries = vec![(0, 0); mdp.next.len()];
         for s in 0..mdp.n_states {
-            for a in 0..N_ACTIONS {
-                let t = mdp.next[s * N_ACTIONS + a] as usize;
+            for a in 0..mdp.n_actions {
+                let t = mdp.next[s * mdp.n_actions + a] as usize;
                 entries[fill[t] as usize] = (s as StateId, a as u8);
                 fill[t] += 1;
             }
@@ -232,11 +232,11 @@ pub fn downhill_action(mdp: &Mdp, field: &[f64], s: StateId) -> Option<usize> {
         let t = mdp.step(s, a) as usize;
         field[t] + mdp.cost[t]
     };
-    (0..N_ACTIONS)
+    (0..mdp.n_actions)
         .filter(downhill)
         .find(|&a| via(a) == here)
         .or_else(|| {
-            (0..N_ACTIONS)
+            (0..mdp.n_actions)
                 .filter(downhill)
                 .min_by(|&a, &b| via(a).total_cmp(&via(b)))
         })
@@ -275,7 +275,7 @@ pub fn path_along(mdp: &Mdp, dist_to: &[u32], from: StateId) -> Option<Trajector
     let mut s = from;
     while dist_to[s as usize] > 0 {
         let want = dist_to[s as usize] - 1;
-        let a = (0..N_ACTIONS)
+        let a = (0..mdp.n_actions)
             .find(|&a| dist_to[mdp.step(s, a) as usize] == want)
             .expect("a BFS distance field always has a downhill neighbour");
         s = traj.push(mdp, a);

@@ -63,7 +63,7 @@ pub struct Info {
     /// Number of states.
     pub states: usize,
     /// The action names.
-    pub actions: Vec<&'static str>,
+    pub actions: Vec<String>,
     /// The start.
     pub start: PlaceInfo,
     /// The goal.
@@ -128,7 +128,7 @@ pub fn summarise(world: &World) -> Info {
         kind,
         size,
         states: mdp.n_states,
-        actions: world.action_names().to_vec(),
+        actions: world.action_names(),
         start: place_info(world, mdp.start),
         goal: GoalInfo {
             count: mdp.goals.len(),
@@ -211,7 +211,7 @@ fn kind_and_size(world: &World) -> (String, (usize, usize), Option<Pose>, Option
         ),
         Geometry::Table(t) => (
             format!("table of {} states", t.labels.len()),
-            (t.labels.len(), crate::world::N_ACTIONS),
+            (t.labels.len(), world.mdp.n_actions),
             None,
             None,
         ),

@@ -1,13 +1,15 @@
 //! A world that is only its table: a deterministic MDP given state by state (a `Table(..)`
 //! map), with no grid or parking lot to draw, for an MDP of a researcher's own.
 
-use super::{StateId, N_ACTIONS};
+use super::StateId;
 
 /// Why a table world cannot be opened in a screen (`teach`, `edit`): it has no picture.
 pub const NOT_DRAWN: &str = "this is a table map (`world: Table(..)`): it has no grid or parking lot to draw, so `teach` and `edit` cannot show it; edit it as text and teach it with `hiirl replay` or `hiirl experiment`";
 
-/// The action names of a table world: its actions are only their indices.
-pub const ACTION_NAMES: [&str; N_ACTIONS] = ["a0", "a1", "a2", "a3", "a4"];
+/// The name of a table world's action `a`: its actions are only their indices (`a0`, `a1`, ...).
+pub fn action_name(a: usize) -> String {
+    format!("a{a}")
+}
 
 /// What a table world keeps besides its MDP: a label per state (`s0`, `s1`, ... unless the
 /// map names them).

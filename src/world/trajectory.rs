@@ -57,7 +57,7 @@ impl Trajectory {
         self.states.len() == self.actions.len() + 1
             && self.states.iter().all(|&s| (s as usize) < mdp.n_states)
             && self.actions.iter().enumerate().all(|(i, &a)| {
-                (a as usize) < super::N_ACTIONS
+                (a as usize) < mdp.n_actions
                     && mdp.step(self.states[i], a as usize) == self.states[i + 1]
             })
     }

@@ -3,7 +3,6 @@
 
 use super::{larger_change, SoftPlanner, ANDERSON_DEPTH};
 use crate::irl::anderson::Anderson;
-use crate::world::N_ACTIONS;
 
 impl SoftPlanner {
     /// `Solver::Fast`: soft modified policy iteration.
@@ -96,7 +95,7 @@ impl SoftPlanner {
         let n = self.v.len();
         let gamma = self.cfg.gamma;
         let mut delta: f64 = 0.0;
-        let mut terms = [0.0; N_ACTIONS];
+        let mut terms = vec![0.0; self.n_actions];
         for k in 0..n {
             let i = if forward { k } else { n - 1 - k };
             let s = self.order[i] as usize;

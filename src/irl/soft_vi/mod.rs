@@ -4,7 +4,7 @@ mod fast;
 mod visitation;
 
 use super::PlannerConfig;
-use crate::world::{Mdp, StateId, N_ACTIONS};
+use crate::world::{Mdp, StateId};
 use fast::Linear;
 use serde::{Deserialize, Serialize};
 use visitation::InByPlace;
@@ -14,7 +14,7 @@ use visitation::InByPlace;
 pub struct SoftPlan {
     /// Soft state values `V(s)`.
     pub v: Vec<f64>,
-    /// Stochastic policy, `policy[s * N_ACTIONS + a] = pi(a | s)`.
+    /// Stochastic policy, `policy[s * n_actions + a] = pi(a | s)`.
     pub policy: Vec<f64>,
     /// Sweeps the value iteration took.
     pub sweeps: usize,
@@ -27,12 +27,13 @@ pub struct SoftPlan {
 }
 
 impl SoftPlan {
-    /// The plan that takes `choose(s)` with probability one at each of `n_states` states (values
-    /// 0, no reward): a policy written by hand, to test what acts on a plan.
-    pub fn deterministic(n_states: usize, choose: impl Fn(StateId) -> usize) -> Self {
-        let mut policy = vec![0.0; n_states * N_ACTIONS];
+    /// The plan that takes `choose(s)` with probability one at each state of `mdp` (values 0,
+    /// no reward): a policy written by hand, to test what acts on a plan.
+    pub fn deterministic(mdp: &Mdp, choose: impl Fn(StateId) -> usize) -> Self {
+        let (n_states, n_actions) = (mdp.n_states, mdp.n_actions);
+        let mut policy = vec![0.0; n_states * n_actions];
         for s in 0..n_states {
-            policy[s * N_ACTIONS + choose(s as StateId)] = 1.0;
+            policy[s * n_actions + choose(s as StateId)] = 1.0;
         }
         SoftPlan {
             v: vec![0.0; n_states],
@@ -50,29 +51,35 @@ impl SoftPlan {
         use crate::world::paths;
         let preds = paths::Predecessors::new(mdp);
         let to_go = paths::costs_to(mdp, &preds, &mdp.goals);
-        SoftPlan::deterministic(mdp.n_states, |s| {
+        SoftPlan::deterministic(mdp, |s| {
             let down = |&a: &usize| {
                 let t = mdp.successors(s)[a];
                 t != s && to_go[t as usize] + mdp.cost[t as usize] <= to_go[s as usize] + 1e-9
             };
             match stay.contains(&s) {
                 true => 0,
-                false => (0..N_ACTIONS).find(down).unwrap_or(0),
+                false => (0..mdp.n_actions).find(down).unwrap_or(0),
             }
         })
     }
 
-    /// `pi(a | s)` for the five actions of `s`.
+    /// The number of actions the policy has at each state.
+    pub fn n_actions(&self) -> usize {
+        self.policy.len() / self.v.len().max(1)
+    }
+
+    /// `pi(a | s)` for the actions of `s`.
     pub fn action_probs(&self, s: StateId) -> &[f64] {
-        let i = s as usize * N_ACTIONS;
-        &self.policy[i..i + N_ACTIONS]
+        let k = self.n_actions();
+        let i = s as usize * k;
+        &self.policy[i..i + k]
     }
 
     /// The most probable action at `s` (lowest index on ties), for greedy rollouts.
     pub fn greedy_action(&self, s: StateId) -> usize {
         let p = self.action_probs(s);
         let mut best = 0;
-        for a in 1..N_ACTIONS {
+        for a in 1..p.len() {
             if p[a] > p[best] {
                 best = a;
             }
@@ -138,8 +145,11 @@ pub struct SoftPlanner {
     /// (absorbing states have no out-edges here: all their mass stays).
     in_offsets: Vec<u32>,
     in_edges: Vec<(StateId, u8)>,
-    /// Per state, a bit for each action that stays put (the visitation solve's own term).
-    stays: Vec<u8>,
+    /// Per state, a bit for each action that stays put (the visitation solve's own term; an
+    /// MDP has at most [`MAX_ACTIONS`](crate::world::limits::MAX_ACTIONS)).
+    stays: Vec<u32>,
+    /// The MDP's number of actions, the stride of a policy's rows.
+    n_actions: usize,
     /// The in-edges laid out in sweep order, remade whenever the order changes.
     in_by_place: InByPlace,
     v: Vec<f64>,
@@ -156,6 +166,10 @@ pub struct SoftPlanner {
 impl SoftPlanner {
     /// Prepare a planner for `mdp` (cost: one pass over the next-state table).
     pub fn new(mdp: &Mdp, cfg: PlannerConfig) -> Self {
+        assert!(
+            mdp.n_actions <= crate::world::limits::MAX_ACTIONS,
+            "an MDP has at most MAX_ACTIONS actions"
+        );
         let mut offsets = Vec::with_capacity(mdp.n_states + 1);
         let mut succ = Vec::with_capacity(mdp.next.len());
         let mut mult = Vec::with_capacity(mdp.next.len());
@@ -203,7 +217,7 @@ impl SoftPlanner {
             .map(|s| {
                 (mdp.successors(s).iter().enumerate())
                     .filter(|&(_, &t)| t == s)
-                    .fold(0u8, |bits, (a, _)| bits | 1 << a)
+                    .fold(0u32, |bits, (a, _)| bits | 1 << a)
             })
             .collect();
         let mut planner = SoftPlanner {
@@ -211,6 +225,7 @@ impl SoftPlanner {
             in_offsets: in_count,
             in_edges,
             stays,
+            n_actions: mdp.n_actions,
             offsets,
             succ,
             mult,
@@ -300,7 +315,7 @@ impl SoftPlanner {
     pub fn plan(&mut self, mdp: &Mdp, reward: &[f64]) -> SoftPlan {
         assert_eq!(reward.len(), mdp.n_states, "one reward per state");
         let gamma = self.cfg.gamma;
-        let ln_a = (N_ACTIONS as f64).ln();
+        let ln_a = (mdp.n_actions as f64).ln();
         if !self.warm || self.v.iter().any(|v| !v.is_finite()) {
             self.v.iter_mut().for_each(|v| *v = 0.0);
         }
@@ -427,11 +442,12 @@ impl SoftPlanner {
     /// The soft-optimal policy `pi(a | s) = exp(gamma V(s'_a) - (V(s) - r(s)))` for the current values.
     fn policy(&self, mdp: &Mdp) -> Vec<f64> {
         let gamma = self.cfg.gamma;
-        let mut policy = vec![0.0; mdp.n_states * N_ACTIONS];
+        let k = mdp.n_actions;
+        let mut policy = vec![0.0; mdp.n_states * k];
         for s in 0..mdp.n_states {
-            let out = &mut policy[s * N_ACTIONS..(s + 1) * N_ACTIONS];
+            let out = &mut policy[s * k..(s + 1) * k];
             if self.absorbing[s] {
-                out.iter_mut().for_each(|p| *p = 1.0 / N_ACTIONS as f64);
+                out.iter_mut().for_each(|p| *p = 1.0 / k as f64);
                 continue;
             }
             let succ = mdp.successors(s as StateId);

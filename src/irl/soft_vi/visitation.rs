@@ -3,22 +3,25 @@
 
 use super::{larger_change, SoftPlan, SoftPlanner, Solver, ANDERSON_DEPTH};
 use crate::irl::anderson::Anderson;
-use crate::world::{Mdp, StateId, N_ACTIONS};
+use crate::world::{Mdp, StateId};
 
 impl SoftPlanner {
     /// Lay the in-edges out by place in the sweep order, for [`Self::visitation`]: its sweeps
     /// then read them in memory order (with the stay mask, grid32's reference visitation solve
     /// went from 47 to 32 us).
     pub(super) fn lay_out_in_edges(&mut self) {
+        let k = self.n_actions as u32;
         let lay = &mut self.in_by_place;
         lay.ends.clear();
         lay.at.clear();
+        lay.from.clear();
         lay.ends.push(0);
         for &s in &self.order {
             let s = s as usize;
             let (lo, hi) = (self.in_offsets[s] as usize, self.in_offsets[s + 1] as usize);
             for &(u, a) in &self.in_edges[lo..hi] {
-                lay.at.push(u * N_ACTIONS as u32 + a as u32);
+                lay.at.push(u * k + a as u32);
+                lay.from.push(u);
             }
             lay.ends.push(lay.at.len() as u32);
         }
@@ -38,6 +41,7 @@ impl SoftPlanner {
         assert_eq!(self.v.len(), n, "the planner was made for this MDP");
         let gamma = self.cfg.gamma;
         let policy = &plan.policy;
+        let k = self.n_actions;
         // By place in the sweep order (the in-edges laid out so by the last plan), so that a
         // sweep reads memory in order: per place, the state's initial mass and
         // 1 / (1 - gamma pi(s -> s)), per in-edge its probability. The arithmetic is the plain
@@ -50,17 +54,15 @@ impl SoftPlanner {
                     1.0
                 } else {
                     let bits = self.stays[s];
-                    (policy[s * N_ACTIONS..(s + 1) * N_ACTIONS]
-                        .iter()
-                        .enumerate())
-                    .filter(|&(a, _)| bits >> a & 1 == 1)
-                    .fold(-0.0, |sum, (_, &p)| sum + p)
+                    (policy[s * k..(s + 1) * k].iter().enumerate())
+                        .filter(|&(a, _)| bits >> a & 1 == 1)
+                        .fold(-0.0, |sum, (_, &p)| sum + p)
                 };
                 (s as u32, p0[s], 1.0 / (1.0 - gamma * stay))
             })
             .collect();
-        let edges: Vec<(StateId, f64)> = (lay.at.iter())
-            .map(|&k| (k / N_ACTIONS as u32, policy[k as usize]))
+        let edges: Vec<(StateId, f64)> = (lay.from.iter().zip(&lay.at))
+            .map(|(&u, &i)| (u, policy[i as usize]))
             .collect();
         let ends = &lay.ends;
         let tol = self.cfg.svf_tol * p0.iter().map(|x| x.abs()).sum::<f64>();
@@ -104,12 +106,15 @@ impl SoftPlanner {
 }
 
 /// The in-edges of [`SoftPlanner::in_edges`] by place in the sweep order: those of the state at
-/// place `i` are `ends[i]..ends[i + 1]`, each the index `source * N_ACTIONS + action` of its
+/// place `i` are `ends[i]..ends[i + 1]`, each the index `source * n_actions + action` of its
 /// probability in a policy.
 #[derive(Debug, Clone, Default)]
 pub(super) struct InByPlace {
     ends: Vec<u32>,
     at: Vec<u32>,
+    /// The source state of each in-edge (kept, not divided out of `at`: the stride is the
+    /// MDP's, not a constant, and a division per edge per solve showed in the timings).
+    from: Vec<StateId>,
 }
 
 #[cfg(test)]
@@ -132,7 +137,7 @@ mod tests {
                 } else {
                     mdp.successors(s as StateId)
                         .iter()
-                        .zip(&policy[s * N_ACTIONS..(s + 1) * N_ACTIONS])
+                        .zip(plan.action_probs(s as StateId))
                         .filter(|(&t, _)| t as usize == s)
                         .map(|(_, &p)| p)
                         .sum()
@@ -150,7 +155,7 @@ mod tests {
                 let hi = planner.in_offsets[s + 1] as usize;
                 let mut inflow = 0.0;
                 for &(u, a) in &planner.in_edges[lo..hi] {
-                    inflow += d[u as usize] * policy[u as usize * N_ACTIONS + a as usize];
+                    inflow += d[u as usize] * policy[u as usize * mdp.n_actions + a as usize];
                 }
                 let new = (p0[s] + gamma * inflow) * keep[s];
                 delta = larger_change(delta, (new - d[s]).abs());

@@ -78,8 +78,8 @@ pub enum WorldSpec {
     /// The parking lot: a raster and a car that drives on it.
     Parking(ParkingSpec),
     /// A deterministic MDP given as its table, with no layout: `next[state]` lists the state
-    /// each of the five actions leads to (write the state itself for an action that does
-    /// nothing). Places are written `State(id)`.
+    /// each action leads to, as many actions in every row as in the first (write the state
+    /// itself for an action that does nothing). Places are written `State(id)`.
     Table(TableSpec),
 }
 

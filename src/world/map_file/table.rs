@@ -5,7 +5,7 @@ use super::build::Built;
 use super::schema::{Place, TableSpec};
 use super::Ctx;
 use crate::world::table::TableLayout;
-use crate::world::{limits, Geometry, MapError, Mdp, StateId, Task, World, N_ACTIONS};
+use crate::world::{limits, Geometry, MapError, Mdp, StateId, Task, World};
 
 /// Build the world of `spec`: `next` has one row of five next states per state, each a state
 /// of the table; `cost` and `labels`, when given, one per state; `start` and `goals` states.
@@ -27,23 +27,7 @@ pub(super) fn build_table(ctx: &Ctx, spec: &TableSpec) -> Result<Built, MapError
             ),
         ));
     }
-    let mut next = Vec::with_capacity(n * N_ACTIONS);
-    for (s, row) in spec.next.iter().enumerate() {
-        let row_at = ctx.loc.item(next_at, s);
-        if row.len() != N_ACTIONS {
-            return Err(ctx.at(
-                row_at,
-                format!(
-                    "state {s}'s row lists {} next states; it must list {N_ACTIONS}, one per action (write the state itself for an action that does nothing)",
-                    row.len()
-                ),
-            ));
-        }
-        for (a, &t) in row.iter().enumerate() {
-            let what = format!("state {s}'s next state for action {a}");
-            next.push(state_in(ctx, ctx.loc.item(row_at, a), t, n, &what)?);
-        }
-    }
+    let (n_actions, next) = read_rows(ctx, spec, next_at, n)?;
     let start = state_in(
         ctx,
         ctx.loc.world_value("start"),
@@ -66,7 +50,7 @@ pub(super) fn build_table(ctx: &Ctx, spec: &TableSpec) -> Result<Built, MapError
         .collect::<Result<Vec<_>, _>>()?;
     let cost = costs(ctx, spec, n)?;
     check_labels(ctx, &spec.labels, n)?;
-    let mdp = Mdp::new(next, start, goals).with_costs(cost);
+    let mdp = Mdp::with_actions(n_actions, next, start, goals).with_costs(cost);
     Ok(Built {
         mdp,
         layout: Geometry::Table(TableLayout::new(n, &spec.labels)),
@@ -116,6 +100,43 @@ fn costs(ctx: &Ctx, spec: &TableSpec, n: usize) -> Result<Vec<f64>, MapError> {
             .map_err(|why| ctx.at(ctx.loc.item(cost_at, s), format!("state {s}'s {why}")))?;
     }
     Ok(spec.cost.clone())
+}
+/// The next-state table, row by row: the first row sets the number of actions (1 to
+/// [`limits::MAX_ACTIONS`]) and every row lists as many states; returns it with the table.
+fn read_rows(
+    ctx: &Ctx,
+    spec: &TableSpec,
+    next_at: Option<usize>,
+    n: usize,
+) -> Result<(usize, Vec<StateId>), MapError> {
+    let n_actions = spec.next[0].len();
+    if n_actions == 0 || n_actions > limits::MAX_ACTIONS {
+        return Err(ctx.at(
+            ctx.loc.item(next_at, 0),
+            format!(
+                "state 0's row lists {n_actions} next states, which sets the number of actions; it must be 1 to {}",
+                limits::MAX_ACTIONS
+            ),
+        ));
+    }
+    let mut next = Vec::with_capacity(n * n_actions);
+    for (s, row) in spec.next.iter().enumerate() {
+        let row_at = ctx.loc.item(next_at, s);
+        if row.len() != n_actions {
+            return Err(ctx.at(
+                row_at,
+                format!(
+                    "state {s}'s row lists {} next states; every row must list {n_actions}, as state 0's does: one per action (write the state itself for an action that does nothing)",
+                    row.len()
+                ),
+            ));
+        }
+        for (a, &t) in row.iter().enumerate() {
+            let what = format!("state {s}'s next state for action {a}");
+            next.push(state_in(ctx, ctx.loc.item(row_at, a), t, n, &what)?);
+        }
+    }
+    Ok((n_actions, next))
 }
 
 /// `v` as a state of a table of `n` states, or why not, at `at`.
