@@ -331,6 +331,31 @@ fn a_table_maps_rows_set_its_number_of_actions() {
     );
 }
 
+/// A table map of one action, and one of the most actions a table may have, load and plan.
+#[test]
+fn a_table_map_takes_one_to_thirty_two_actions() {
+    for k in [1usize, hiirl::world::limits::MAX_ACTIONS] {
+        // A corridor of 3 states, the goal at its end: action 0 moves right, the rest stay.
+        let row = |s: usize| {
+            let mut r = vec![s; k];
+            r[0] = (s + 1).min(2);
+            format!("{r:?}")
+        };
+        let rows: Vec<String> = (0..3).map(row).collect();
+        let text = format!("(version: 1, name: \"t\", world: Table(next: [{}], start: 0, goals: [2]), subgoals: [], test_starts: [State(1)])", rows.join(", "));
+        let w = parse_world(&text, "t").unwrap_or_else(|e| panic!("{k} actions: {e}"));
+        assert_eq!(w.mdp.n_actions, k);
+        let plan = hiirl::irl::soft_value_iteration(&w.mdp, &[0.0, 0.0, 1.0], &Default::default());
+        assert_eq!(
+            (plan.n_actions(), plan.greedy_action(1)),
+            (k, 0),
+            "{k} actions"
+        );
+        let best = hiirl::world::paths::shortest_path(&w.mdp, 1, &w.mdp.goals).unwrap();
+        assert_eq!(best.states, [1, 2]);
+    }
+}
+
 /// grid12's text with its line endings and start changed must load as the same world.
 fn loads_like_grid12(src: &str) {
     let w = parse_world(src, "m").unwrap_or_else(|e| panic!("{e}"));

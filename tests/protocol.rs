@@ -1099,6 +1099,7 @@ fn hand_driven(place: &dyn Teachable, rounds: usize) -> Vec<Vec<f64>> {
 fn the_protocol_runs_on_an_mdp_and_a_task_alone_as_on_their_world() {
     let w = world("grid16.ron");
     let (mdp, task) = (w.mdp.clone(), w.task.clone());
+    assert_eq!(task.check(&mdp), Ok(()));
     let bare = hand_driven(&(&mdp, &task), 3);
     assert_eq!(bare.len(), 3, "three rounds on the bare MDP and task");
     assert_eq!(

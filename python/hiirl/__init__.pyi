@@ -24,9 +24,9 @@ class Mdp:
         costs: Optional[ArrayLike] = None,
     ) -> None:
         """Check and build an MDP: ``next`` integers of shape (n_states, n_actions), 1 to 32
-        actions, every entry a
-        state; ``start`` and ``goals`` states (at least one goal); ``costs`` the true cost of
-        entering each state (default 1). ValueError / TypeError in a sentence otherwise."""
+        actions, every entry a state; ``start`` and ``goals`` states (at least one goal);
+        ``costs`` the true cost of entering each state (default 1). ValueError / TypeError in a
+        sentence otherwise."""
     @property
     def n_states(self) -> int:
         """Number of states."""
@@ -116,7 +116,7 @@ def soft_value_iteration(
     absorbing_goals: bool = True,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Soft value iteration: ``V(s) = r(s) + log sum_a exp(gamma V(next[s, a]))``, goals
-    absorbing (``V(g) = (r(g) + log 5) / (1 - gamma)``); returns ``(values, policy)`` with
+    absorbing (``V(g) = (r(g) + log n_actions) / (1 - gamma)``); returns ``(values, policy)`` with
     ``policy[s, a]`` proportional to ``exp(gamma V(next[s, a]))``. GIL released."""
 
 def state_visitation(

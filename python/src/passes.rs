@@ -33,7 +33,8 @@ fn planner(gamma: f64, tol: f64, absorbing_goals: bool) -> PyResult<PlannerConfi
     })
 }
 
-/// Soft value iteration's answer to Python: the values (n_states,) and the policy (n_states, 5).
+/// Soft value iteration's answer to Python: the values (n_states,) and the policy
+/// (n_states, n_actions).
 type ValuesPolicy<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// Soft (maximum causal entropy) value iteration: `V(s) = r(s) + log sum_a exp(gamma V(next[s, a]))`

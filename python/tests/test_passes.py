@@ -65,6 +65,20 @@ def test_soft_vi_with_three_actions_matches_numpy():
     np.testing.assert_allclose(pi, pi_np, rtol=0, atol=1e-7)
 
 
+@pytest.mark.parametrize("k", [1, 32])
+def test_one_to_thirty_two_actions(k):
+    # A corridor: action 0 moves right, every other action stays.
+    s = np.arange(4)
+    next_ = np.repeat(s[:, None], k, axis=1)
+    next_[:, 0] = np.minimum(s + 1, 3)
+    mdp = hiirl.Mdp(next_, 0, [3])
+    v, pi = hiirl.soft_value_iteration(mdp, np.zeros(4), gamma=0.9, tol=1e-10)
+    v_np, pi_np = soft_vi_numpy(next_, np.zeros(4), [3], 0.9)
+    assert mdp.n_actions == k and pi.shape == (4, k)
+    np.testing.assert_allclose(v, v_np, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(pi, pi_np, rtol=0, atol=1e-7)
+
+
 def test_soft_vi_on_grid32(root):
     world = hiirl.load_world(root / "maps" / "grid32.ron")
     # A reward only at the goal: values fall with the distance to it.

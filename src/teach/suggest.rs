@@ -153,10 +153,8 @@ fn bottlenecks(
     if cfg.rule == SuggestRule::Bottleneck {
         starts.extend(
             world
-                .task()
-                .train_starts
-                .iter()
-                .copied()
+                .train_starts()
+                .into_iter()
                 .filter(|&t| t != start && to_goal[t as usize] != CUT),
         );
     }

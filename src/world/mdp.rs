@@ -41,7 +41,8 @@ impl Mdp {
         Mdp::with_actions(N_ACTIONS, next, start, goals)
     }
 
-    /// Build an MDP of `n_actions` actions (at least 1) from its table, `n_states * n_actions`
+    /// Build an MDP of `n_actions` actions (1 to [`MAX_ACTIONS`](super::limits::MAX_ACTIONS))
+    /// from its table, `n_states * n_actions`
     /// next states, its start and goal set (goals are sorted and de-duplicated).
     pub fn with_actions(
         n_actions: usize,
@@ -49,7 +50,10 @@ impl Mdp {
         start: StateId,
         mut goals: Vec<StateId>,
     ) -> Self {
-        assert!(n_actions > 0, "an MDP has at least one action");
+        assert!(
+            (1..=super::limits::MAX_ACTIONS).contains(&n_actions),
+            "an MDP has 1 to MAX_ACTIONS actions"
+        );
         let n_states = next.len() / n_actions;
         assert_eq!(
             next.len(),

@@ -3,6 +3,9 @@
 
 use super::StateId;
 
+/// The task of a table world is every world's ([`super::Task`]); named here as before.
+pub use super::task::Task;
+
 /// Why a table world cannot be opened in a screen (`teach`, `edit`): it has no picture.
 pub const NOT_DRAWN: &str = "this is a table map (`world: Table(..)`): it has no grid or parking lot to draw, so `teach` and `edit` cannot show it; edit it as text and teach it with `hiirl replay` or `hiirl experiment`";
 

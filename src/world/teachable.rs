@@ -4,7 +4,8 @@
 use super::{Geometry, Mdp, StateId, Task, World};
 
 /// What the protocol, the evaluation and the star rules read of a world, so that they run on an
-/// MDP and a task of a researcher's own as on a map file's world.
+/// MDP and a task of a researcher's own as on a map file's world. A bare task is taken as
+/// given: [`Task::check`] says first whether it fits its MDP.
 ///
 /// ```
 /// use hiirl::world::{Mdp, Task, Teachable};
@@ -30,6 +31,15 @@ pub trait Teachable {
     /// names its states).
     fn state_label(&self, s: StateId) -> String {
         format!("s{s}")
+    }
+    /// Where demonstrations and the agent's attempts begin: the MDP's start, then the task's
+    /// other training starts (a map file lists them so; a bare task may leave the start out).
+    fn train_starts(&self) -> Vec<StateId> {
+        let start = self.mdp().start;
+        let others = self.task().train_starts.iter().copied();
+        std::iter::once(start)
+            .chain(others.filter(|&s| s != start))
+            .collect()
     }
 }
 
@@ -70,5 +80,29 @@ impl<T: Teachable + ?Sized> Teachable for std::sync::Arc<T> {
     }
     fn state_label(&self, s: StateId) -> String {
         (**self).state_label(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_start_is_always_the_first_training_start() {
+        let next = (0..4u32)
+            .flat_map(|s| [s, s.saturating_sub(1), (s + 1).min(3), s, s])
+            .collect();
+        let mdp = Mdp::new(next, 1, vec![3]);
+        let bare = Task {
+            train_starts: vec![2, 1, 0],
+            test_starts: vec![3],
+            ..Task::default()
+        };
+        assert_eq!((&mdp, &bare).train_starts(), [1, 2, 0]);
+        let none = Task::default();
+        assert_eq!((&mdp, &none).train_starts(), [1]);
+        // A loaded world lists its start first already: its list is kept as it is.
+        let world = crate::world::map_file::load_world("maps/grid16.ron".as_ref()).unwrap();
+        assert_eq!(world.train_starts(), world.task.train_starts);
     }
 }

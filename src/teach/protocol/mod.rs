@@ -446,10 +446,9 @@ impl Protocol {
 
     fn random_train_start(&mut self, world: &(impl Teachable + ?Sized)) -> StateId {
         *world
-            .task()
-            .train_starts
+            .train_starts()
             .choose(&mut self.rng)
-            .unwrap_or(&world.mdp().start)
+            .expect("the MDP's start is always a training start")
     }
 }
 

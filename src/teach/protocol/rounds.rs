@@ -41,7 +41,7 @@ impl Protocol {
             AttemptStarts::Draw => (0..self.cfg.attempts.max(1))
                 .map(|_| self.random_train_start(world))
                 .collect(),
-            AttemptStarts::All => world.task().train_starts.clone(),
+            AttemptStarts::All => world.train_starts(),
         };
         for &start in &starts {
             self.attempt(world, plan, start);

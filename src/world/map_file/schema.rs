@@ -88,7 +88,7 @@ pub enum WorldSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TableSpec {
-    /// One row per state, one next state per action (five each).
+    /// One row per state, one next state per action (as many in each row as in the first).
     pub next: Vec<Vec<i64>>,
     /// The cost of entering each state (one per state; 1 everywhere when left out).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

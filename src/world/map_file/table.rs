@@ -7,8 +7,8 @@ use super::Ctx;
 use crate::world::table::TableLayout;
 use crate::world::{limits, Geometry, MapError, Mdp, StateId, Task, World};
 
-/// Build the world of `spec`: `next` has one row of five next states per state, each a state
-/// of the table; `cost` and `labels`, when given, one per state; `start` and `goals` states.
+/// Build the world of `spec`: `next` has one row of next states per state, as many in each as
+/// in the first (the number of actions), each a state of the table; `cost` and `labels`, when given, one per state; `start` and `goals` states.
 pub(super) fn build_table(ctx: &Ctx, spec: &TableSpec) -> Result<Built, MapError> {
     let next_at = ctx.loc.world_value("next");
     let n = spec.next.len();
