@@ -4,7 +4,7 @@
 use super::{Mdp, StateId};
 
 /// The teaching task on a world's states: what the teaching loop asks and tests, where the
-/// [`Mdp`](super::Mdp) is how the world moves.
+/// [`Mdp`] is how the world moves.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Task {
     /// The critical subgoals (the map's stars), in the order a path from the start meets them.
