@@ -127,8 +127,8 @@ impl PyMdp {
     fn goals<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
         vec_states(py, &self.table().goals)
     }
-    /// An MDP from `next[state, action]` (integers, shape (n_states, n_actions)), the start, the goals
-    /// and optionally the entry costs (one per state, default 1).
+    /// An MDP from `next[state, action]` (integers, shape (n_states, n_actions)), the start, the
+    /// goals and optionally the entry costs (one per state, default 1).
     #[new]
     #[pyo3(signature = (next, start, goals, costs=None))]
     fn new(

@@ -2,8 +2,9 @@
 //! what it learned, free of the soft policy's entropy bonus.
 //!
 //! MaxEnt training needs the soft policy, whose values add up to `ln 5` a step (on a grid or the
-//! lot; `ln` of the number of actions in general) for states with many distinct moves, so its greedy route prefers open ground to an edge or a corridor when
-//! the learned reward's scale is small. The policy optimal for the learned reward does not
+//! lot; `ln` of the number of actions in general) for states with many distinct moves, so its
+//! greedy route prefers open ground to an edge or a corridor when the learned reward's scale is
+//! small. The policy optimal for the learned reward does not
 //! depend on that scale (nor on a constant added to every state's reward, with absorbing goals):
 //! it is the standard way to act on, and to judge, a learned reward.
 

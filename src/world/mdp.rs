@@ -42,8 +42,8 @@ impl Mdp {
     }
 
     /// Build an MDP of `n_actions` actions (1 to [`MAX_ACTIONS`](super::limits::MAX_ACTIONS))
-    /// from its table, `n_states * n_actions`
-    /// next states, its start and goal set (goals are sorted and de-duplicated).
+    /// from its table of `n_states * n_actions` next states, its start and goal set (goals are
+    /// sorted and de-duplicated).
     pub fn with_actions(
         n_actions: usize,
         next: Vec<StateId>,

@@ -3,6 +3,7 @@
 
 use super::{larger_change, SoftPlanner, ANDERSON_DEPTH};
 use crate::irl::anderson::Anderson;
+use crate::world::limits::MAX_ACTIONS;
 
 impl SoftPlanner {
     /// `Solver::Fast`: soft modified policy iteration.
@@ -95,7 +96,9 @@ impl SoftPlanner {
         let n = self.v.len();
         let gamma = self.cfg.gamma;
         let mut delta: f64 = 0.0;
-        let mut terms = vec![0.0; self.n_actions];
+        // One term per distinct successor, at most one per action: on the stack, no allocation
+        // in the sweep.
+        let mut terms = [0.0; MAX_ACTIONS];
         for k in 0..n {
             let i = if forward { k } else { n - 1 - k };
             let s = self.order[i] as usize;

@@ -147,11 +147,7 @@ impl Protocol {
     ///
     /// [`ProtocolVariant::recheck_passed`]: super::ProtocolVariant::recheck_passed
     fn recheck(&mut self, world: &(impl Teachable + ?Sized), plan: &SoftPlan, starts: &[StateId]) {
-        let new_answer = match self.curve.as_slice() {
-            [.., before, now] => now.demo_steps > before.demo_steps,
-            _ => false,
-        };
-        if !self.cfg.protocol.recheck_passed() || !new_answer {
+        if !self.cfg.protocol.recheck_passed() || !self.trained_on_new_answer() {
             return;
         }
         let again: Vec<StateId> = (self.passed.iter())
@@ -163,12 +159,30 @@ impl Protocol {
         }
     }
 
+    /// Whether the round just recorded trained on a new answer: its curve point has more
+    /// demonstration steps than the one before.
+    fn trained_on_new_answer(&self) -> bool {
+        match self.curve.as_slice() {
+            [.., before, now] => now.demo_steps > before.demo_steps,
+            _ => false,
+        }
+    }
+
+    /// Where the agent never asks from on its own: a test start (the test would learn its
+    /// answer) or where a demonstration already started.
+    fn not_asked_from(&self, world: &(impl Teachable + ?Sized)) -> Vec<StateId> {
+        let demo_starts = self.demos.iter().map(|d| d.traj.first());
+        (world.task().test_starts.iter().copied())
+            .chain(demo_starts)
+            .collect()
+    }
+
     /// After a round that trained on a new answer: when its every attempt passed but the
     /// agent's greedy route now never reaches a goal from states from which the round before's
     /// did (it stays, or goes round a loop), an attempt from the one of them that most stuck
-    /// routes pass through (never a test start, a goal or where a demonstration started). It fails, and is
-    /// asked about like any struggle: the answer broke something the agent could do, and it
-    /// knows without any test. Remembers where it is stuck for the next round.
+    /// routes pass through (never a test start, a goal or where a demonstration started). It
+    /// fails, and is asked about like any struggle: the answer broke something the agent could
+    /// do, and it knows without any test. Remembers where it is stuck for the next round.
     fn attempt_where_newly_stuck(&mut self, world: &(impl Teachable + ?Sized), plan: &SoftPlan) {
         let mdp = world.mdp();
         let counts = crate::irl::rollout::stuck_counts(mdp, plan);
@@ -178,17 +192,12 @@ impl Protocol {
         let Some(before) = self.stuck.replace(now) else {
             return;
         };
-        let new_answer = match self.curve.as_slice() {
-            [.., before, now] => now.demo_steps > before.demo_steps,
-            _ => false,
-        };
-        if !new_answer || !self.pending.is_empty() {
+        if !self.trained_on_new_answer() || !self.pending.is_empty() {
             return;
         }
-        let asked: Vec<StateId> = self.demos.iter().map(|d| d.traj.first()).collect();
+        let off = self.not_asked_from(world);
         let best = (self.stuck.iter().flatten().copied())
-            .filter(|s| before.binary_search(s).is_err())
-            .filter(|s| !world.task().test_starts.contains(s) && !asked.contains(s))
+            .filter(|s| before.binary_search(s).is_err() && !off.contains(s))
             .max_by_key(|&s| (counts[s as usize], std::cmp::Reverse(s)));
         if let Some(s) = best {
             self.attempt(world, plan, s);
@@ -200,10 +209,9 @@ impl Protocol {
     /// where a demonstration already started, to where those routes meet again.
     fn ask_where_ambiguous(&mut self, world: &(impl Teachable + ?Sized), plan: &SoftPlan) {
         let mdp = world.mdp();
-        let asked: Vec<StateId> = self.demos.iter().map(|d| d.traj.first()).collect();
+        let off = self.not_asked_from(world);
         let candidates: Vec<StateId> = (0..mdp.n_states as StateId)
-            .filter(|&s| !mdp.is_goal[s as usize])
-            .filter(|s| !world.task().test_starts.contains(s) && !asked.contains(s))
+            .filter(|&s| !mdp.is_goal[s as usize] && !off.contains(&s))
             .collect();
         let asked_before = (self.demos.iter())
             .filter(|d| d.request.as_ref().is_some_and(|r| r.unsure.is_some()))

@@ -8,7 +8,8 @@ use crate::world::table::TableLayout;
 use crate::world::{limits, Geometry, MapError, Mdp, StateId, Task, World};
 
 /// Build the world of `spec`: `next` has one row of next states per state, as many in each as
-/// in the first (the number of actions), each a state of the table; `cost` and `labels`, when given, one per state; `start` and `goals` states.
+/// in the first (the number of actions), each a state of the table; `cost` and `labels`, when
+/// given, one per state; `start` and `goals` states.
 pub(super) fn build_table(ctx: &Ctx, spec: &TableSpec) -> Result<Built, MapError> {
     let next_at = ctx.loc.world_value("next");
     let n = spec.next.len();
@@ -101,6 +102,7 @@ fn costs(ctx: &Ctx, spec: &TableSpec, n: usize) -> Result<Vec<f64>, MapError> {
     }
     Ok(spec.cost.clone())
 }
+
 /// The next-state table, row by row: the first row sets the number of actions (1 to
 /// [`limits::MAX_ACTIONS`]) and every row lists as many states; returns it with the table.
 fn read_rows(
