@@ -4,11 +4,12 @@
 # mouse capture, no row of the TUI left behind) after `q`, Ctrl-C and in watch mode. Exits
 # non-zero on the first failure.
 #
-# Usage: bash tests/tui_smoke.sh   (HIIRL_BIN overrides the binary, default target/release/hiirl:
-# the release build the tests already made)
+# Usage: bash tests/tui_smoke.sh   (HIIRL_BIN overrides the binary, default release/hiirl under
+# CARGO_TARGET_DIR or target/: the release build the tests already made)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BIN=${HIIRL_BIN:-target/release/hiirl}
+TARGET=${CARGO_TARGET_DIR:-target}
+BIN=${HIIRL_BIN:-$TARGET/release/hiirl}
 
 if ! command -v tmux >/dev/null 2>&1; then
     echo "tmux is missing; installing it"
@@ -172,7 +173,7 @@ wait_for "$E" "HIIRL-EXIT=0" 30
 restored "$E"
 
 # 6. A panic on the UI thread: the hook restores the terminal, then the message is printed.
-PANIC_BIN=target/release/examples/tui_panic
+PANIC_BIN=$TARGET/release/examples/tui_panic
 F="$S-f"
 SESSIONS+=("$F")
 tmux new-session -d -s "$F" -x 110 -y 40 "$PANIC_BIN; echo HIIRL-EXIT=\$?; sleep 120"

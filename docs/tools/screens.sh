@@ -7,7 +7,7 @@
 # Usage: bash docs/tools/screens.sh [OUT]   (default docs/screens; needs tmux and Pillow)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-BIN=${HIIRL_BIN:-target/release/hiirl}
+BIN=${HIIRL_BIN:-${CARGO_TARGET_DIR:-target}/release/hiirl}
 OUT=${1:-docs/screens}
 TMP=$(mktemp -d)
 trap 'tmux kill-session -t hiirl-screens 2>/dev/null || true; rm -rf "$TMP"' EXIT

@@ -19,7 +19,7 @@
 #   --size CxR       the worlds' size [16x16]
 #   --jobs N         runs in parallel [the experiment's default: one per core]
 #   --out DIR        the output folder, new or without runs [suite-out]
-#   --bin PATH       the hiirl binary [target/release/hiirl of this checkout]
+#   --bin PATH       the hiirl binary [release/hiirl under CARGO_TARGET_DIR, else this checkout's target/]
 #   -- FLAGS         passed to `hiirl experiment` as they are (e.g. -- --protocol paper)
 #
 # Example: docs/tools/suite.sh --families open,gated --worlds 1-3 --out out/suite
@@ -34,7 +34,7 @@ net=
 size=16x16
 jobs=
 out=suite-out
-bin=$root/target/release/hiirl
+bin=$(cd "$root" && realpath -m "${CARGO_TARGET_DIR:-target}/release/hiirl")
 extra=()
 
 die() {

@@ -1,6 +1,7 @@
 """The loop: replay equals the CLI's --json, and a Python teacher drives HI-IRL."""
 
 import json
+import os
 import subprocess
 
 import pytest
@@ -14,7 +15,8 @@ def without_time(summary):
 
 
 def test_replay_equals_the_cli_json(root):
-    binary = root / "target" / "release" / "hiirl"
+    # Where cargo put the release build: CARGO_TARGET_DIR (relative to the root) or target/.
+    binary = root / os.environ.get("CARGO_TARGET_DIR", "target") / "release" / "hiirl"
     if not binary.exists():
         pytest.skip(f"{binary} is not built (cargo build --release builds it)")
     args = ["--map", "maps/grid12.ron", "--net", "tabular", "--seed", "2", "--protocol-rounds", "3"]
